@@ -1,0 +1,578 @@
+//! The parameter registry: every model parameter's dotted key, SI unit, default,
+//! physical range, meaning and source, in one table.
+//!
+//! The CLI (`--set`, `railsweep params`), presets, sweep files and the per-variant
+//! buffer layout all read this table; nothing else defines a parameter. A parameter
+//! set is a flat vector of `f64` indexed by [`P`]; booleans are stored as 0/1 and
+//! categorical values as the index of the choice.
+
+use crate::units;
+use std::fmt;
+
+/// What values a parameter takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A real number in SI units `unit` (as accepted by [`units::parse_value_as`]),
+    /// within `[min, max]`, or `(min, max]` when `min_exclusive`.
+    Real {
+        /// SI unit of the stored value.
+        unit: &'static str,
+        /// Smallest physical value.
+        min: f64,
+        /// Largest physical value.
+        max: f64,
+        /// Whether `min` itself is excluded (strictly positive quantities).
+        min_exclusive: bool,
+    },
+    /// `true` / `false` (also `on`/`off`, `yes`/`no`, `1`/`0`).
+    Bool,
+    /// One of a fixed list of names; stored as the index into the list.
+    Choice(&'static [&'static str]),
+}
+
+/// One row of the registry.
+#[derive(Clone, Copy, Debug)]
+pub struct Spec {
+    /// Dotted key, e.g. `wheel.conicity`.
+    pub key: &'static str,
+    /// Value kind, unit and range.
+    pub kind: Kind,
+    /// Default value (SI; bool 0/1; choice index).
+    pub default: f64,
+    /// One-line meaning.
+    pub meaning: &'static str,
+    /// Where the default comes from.
+    pub source: &'static str,
+}
+
+const fn real(unit: &'static str, min: f64, max: f64) -> Kind {
+    Kind::Real {
+        unit,
+        min,
+        max,
+        min_exclusive: false,
+    }
+}
+
+const fn pos(unit: &'static str, max: f64) -> Kind {
+    Kind::Real {
+        unit,
+        min: 0.0,
+        max,
+        min_exclusive: true,
+    }
+}
+
+const BOOL: Kind = Kind::Bool;
+const CK: &str = "Cho & Kwak 2012 (seeds/000) Table 1";
+
+/// Vehicle configurations (`vehicle`).
+pub const VEHICLES: &[&str] = &["wheelset", "bogie", "half_car", "full_car", "two_axle"];
+/// Wheelset kinds (`wheelset.kind`).
+pub const WHEELSET_KINDS: &[&str] = &["solid", "irw", "dcw"];
+/// Contact models (`contact.model`).
+pub const CONTACT_MODELS: &[&str] = &["linear", "saturated"];
+
+macro_rules! registry {
+    ($( $id:ident = $key:literal, $kind:expr, $default:expr, $meaning:literal, $source:expr; )*) => {
+        /// Index of a parameter in the registry (and in every parameter vector).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr(usize)]
+        pub enum P {
+            $( #[doc = concat!("`", $key, "`: ", $meaning)] $id, )*
+        }
+        /// The registry, in [`P`] order.
+        pub const REGISTRY: &[Spec] = &[
+            $( Spec { key: $key, kind: $kind, default: $default, meaning: $meaning, source: $source }, )*
+        ];
+        /// All parameters in registry order.
+        pub const ALL: &[P] = &[ $( P::$id, )* ];
+    };
+}
+
+registry! {
+    Vehicle = "vehicle", Kind::Choice(VEHICLES), 1.0,
+        "vehicle configuration: wheelset | bogie | half_car | full_car | two_axle", "issue 2";
+    WheelsetKind = "wheelset.kind", Kind::Choice(WHEELSET_KINDS), 0.0,
+        "wheelset kind: solid axle | independently rotating wheels | differential-coupled", "issue 2";
+    Speed = "speed", pos("m/s", 200.0), 30.0,
+        "forward speed", "issue 3 bench workload (30 m/s)";
+    Conicity = "wheel.conicity", real("1", 0.0, 1.0), 0.05,
+        "equivalent conicity lambda of the wheel tread", CK;
+    WheelRadius = "wheel.radius", pos("m", 2.0), 0.33,
+        "nominal rolling radius r0", CK;
+    HalfGauge = "wheel.contact_half_gauge", pos("m", 1.5), 0.7175,
+        "half the lateral distance b between the two contact points", CK;
+    SpinInertia = "wheel.spin_inertia", real("kg*m^2", 0.0, 1.0e4), 21.0,
+        "spin (pitch) moment of inertia of one wheel with its share of the axle", "Cho & Kwak 2012 Table 1: Iwy = 42 kg m^2 per wheelset, halved";
+    WheelsetMass = "wheelset.mass", pos("kg", 1.0e5), 800.0,
+        "wheelset mass", CK;
+    WheelsetYawInertia = "wheelset.yaw_inertia", pos("kg*m^2", 1.0e5), 400.0,
+        "wheelset yaw moment of inertia", CK;
+    AxleLoad = "axle_load", pos("N", 1.0e7), 5.6e4,
+        "vertical load W carried by one wheelset (both wheels)", CK;
+    CreepLongitudinal = "creep.longitudinal", real("N", 0.0, 1.0e9), 2.536e6,
+        "Kalker longitudinal creep coefficient f11 per wheel", "Cho & Kwak 2012 Table 1 (their f33)";
+    CreepLateral = "creep.lateral", real("N", 0.0, 1.0e9), 2.212e6,
+        "Kalker lateral creep coefficient f22 per wheel", "Cho & Kwak 2012 Table 1 (their f11)";
+    CreepLateralSpin = "creep.lateral_spin", real("N*m", 0.0, 1.0e8), 3120.0,
+        "Kalker lateral/spin creep coefficient f23 per wheel", "Cho & Kwak 2012 Table 1 (their f12)";
+    CreepSpin = "creep.spin", real("N*m^2", 0.0, 1.0e7), 16.0,
+        "Kalker spin creep coefficient f33 per wheel", "Cho & Kwak 2012 Table 1 (their f22)";
+    CreepFromHertz = "creep.from_hertz", BOOL, 0.0,
+        "compute the four creep coefficients from Hertz contact and Kalker's table instead", "Kalker 1967; docs/model.md";
+    RailHeadRadius = "rail.head_radius", pos("m", 10.0), 0.3,
+        "transverse radius of the rail head (Hertz contact)", "UIC60 / 60E1 head radius 300 mm";
+    YoungModulus = "material.young_modulus", pos("Pa", 1.0e13), 2.1e11,
+        "Young's modulus of wheel and rail steel (Poisson's ratio fixed at 0.25)", "steel";
+    ContactModel = "contact.model", Kind::Choice(CONTACT_MODELS), 0.0,
+        "creep law: linear Kalker | saturated (Shen-Hedrick-Elkins cubic)", "issue 2; Cho & Kwak eq 33";
+    Friction = "contact.friction", pos("1", 2.0), 0.4,
+        "wheel-rail friction coefficient mu (saturation limit mu * wheel load)", CK;
+    GravitationalStiffness = "contact.gravitational_stiffness", BOOL, 1.0,
+        "lateral (W lambda / b) and yaw (-W lambda b) gravitational stiffness", "Cho & Kwak 2012 eqs 9-12; Garg & Dukkipati 1984";
+    RollCreepage = "contact.roll_creepage", BOOL, 1.0,
+        "lateral creepage from the wheelset roll rate (1 + r0 lambda / b) ydot / V", "Cho & Kwak 2012 eq 11; Garg & Dukkipati 1984";
+    Gyroscopic = "wheelset.gyroscopic", BOOL, 1.0,
+        "gyroscopic yaw moment -I_spin (V/r0)(lambda/b) ydot of the spinning wheels", "Cho & Kwak 2012 eq 10";
+    FlangeEnabled = "flange.enabled", BOOL, 0.0,
+        "flange contact as a dead-band lateral spring", "Cho & Kwak 2012 eq 34";
+    FlangeClearance = "flange.clearance", real("m", 0.0, 0.1), 0.009,
+        "lateral flange clearance delta", CK;
+    FlangeRailStiffness = "flange.rail_stiffness", real("N/m", 0.0, 1.0e10), 1.617e7,
+        "lateral rail stiffness K_r acting beyond the clearance", CK;
+    PrimaryKx = "primary.kx", real("N/m", 0.0, 1.0e10), 1.2e7,
+        "primary longitudinal stiffness per axle box (each side)", CK;
+    PrimaryKy = "primary.ky", real("N/m", 0.0, 1.0e10), 4.182e6,
+        "primary lateral stiffness per axle box (each side)", CK;
+    PrimaryCx = "primary.cx", real("N*s/m", 0.0, 1.0e8), 2.77e4,
+        "primary longitudinal damping per axle box (each side)", CK;
+    PrimaryCy = "primary.cy", real("N*s/m", 0.0, 1.0e8), 1.16e4,
+        "primary lateral damping per axle box (each side)", CK;
+    PrimaryHalfSpan = "primary.half_span", pos("m", 2.0), 1.01,
+        "lateral arm of the primary longitudinal springs (anti-yaw stiffness 2 kx d^2)", "Cho & Kwak 2012 Table 1 (b1)";
+    SemiWheelbase = "bogie.semi_wheelbase", pos("m", 10.0), 1.155,
+        "half the wheelbase of the axles under one frame (bogie, or car body of a two-axle vehicle)", "Cho & Kwak 2012 Table 1 (L1)";
+    FrameMass = "frame.mass", pos("kg", 1.0e5), 3575.0,
+        "bogie frame mass", CK;
+    FrameYawInertia = "frame.yaw_inertia", pos("kg*m^2", 1.0e6), 3100.0,
+        "bogie frame yaw moment of inertia", CK;
+    SecondaryKx = "secondary.kx", real("N/m", 0.0, 1.0e10), 1.24e5,
+        "secondary longitudinal stiffness per side", CK;
+    SecondaryKy = "secondary.ky", real("N/m", 0.0, 1.0e10), 1.24e5,
+        "secondary lateral stiffness per side", CK;
+    SecondaryCx = "secondary.cx", real("N*s/m", 0.0, 1.0e8), 0.0,
+        "secondary longitudinal damping per side", "not in Cho & Kwak Table 1: 0";
+    SecondaryCy = "secondary.cy", real("N*s/m", 0.0, 1.0e8), 0.0,
+        "secondary lateral damping per side", "not in Cho & Kwak Table 1: 0";
+    SecondaryHalfSpan = "secondary.half_span", pos("m", 3.0), 1.11,
+        "lateral arm of the secondary longitudinal springs", "Cho & Kwak 2012 Table 1 (b2)";
+    CarbodyMass = "carbody.mass", pos("kg", 1.0e6), 11970.0,
+        "car body mass (the half car carries half of it)", CK;
+    CarbodyYawInertia = "carbody.yaw_inertia", pos("kg*m^2", 1.0e8), 1.64e5,
+        "car body yaw moment of inertia (the half car carries half of it)", CK;
+    SemiBogieSpacing = "carbody.semi_bogie_spacing", pos("m", 30.0), 5.0,
+        "half the distance between bogie centres (full car)", "not in Cho & Kwak Table 1 (LC missing): 5 m, a short tram car";
+    ClutchStiffness = "clutch.stiffness", real("N*m/rad", 0.0, 1.0e12), 6.0e4,
+        "DCW coupling spring stiffness K", "Wu et al. 2014 (seeds/004) Table 1";
+    ClutchDamping = "clutch.damping", real("N*m*s/rad", 0.0, 1.0e12), 6.0e4,
+        "DCW coupling damping d (parallel to K, both in series with the clutch)", "Wu et al. 2014 Table 1";
+    ClutchStickTorque = "clutch.stick_torque", real("N*m", 0.0, 1.0e9), 500.0,
+        "DCW largest torque the stuck clutch transmits, M_stick(max)", "Wu et al. 2014 Table 1";
+    ClutchSlipTorque = "clutch.slip_torque", real("N*m", 0.0, 1.0e9), 400.0,
+        "DCW friction torque while the clutch slips, M_slip (<= stick torque)", "not in Wu et al. 2014: 0.8 x stick torque, a kinetic/static ratio typical of wet clutches";
+    TrackRadius = "track.radius", real("m", -1.0e7, 1.0e7), 0.0,
+        "radius of the circular curve, positive turning left; 0 = tangent track", "issue 2";
+    TrackCant = "track.cant", real("m", -0.3, 0.3), 0.0,
+        "cant (superelevation of the outer rail) in the circular curve; angle = cant / (2 b)", "issue 2";
+    TrackLeadIn = "track.lead_in", real("m", 0.0, 1.0e6), 50.0,
+        "tangent distance from the start to the entry transition", "issue 2";
+    TrackEntryTransition = "track.entry_transition", real("m", 0.0, 1.0e5), 0.0,
+        "length of the entry transition (curvature and cant ramp linearly)", "issue 2";
+    TrackCurveLength = "track.curve_length", real("m", 0.0, 1.0e7), 0.0,
+        "length of the circular curve", "issue 2";
+    TrackExitTransition = "track.exit_transition", real("m", 0.0, 1.0e5), 0.0,
+        "length of the exit transition", "issue 2";
+    IrregularityAmplitude = "irregularity.amplitude", real("m", -0.1, 0.1), 0.0,
+        "peak lateral alignment of a track-fixed bump 16 A u^2 (1-u)^2", "docs/model.md";
+    IrregularityStart = "irregularity.start", real("m", 0.0, 1.0e7), 10.0,
+        "track position where the lateral bump starts", "docs/model.md";
+    IrregularityLength = "irregularity.length", pos("m", 1.0e4), 10.0,
+        "length of the lateral bump", "docs/model.md";
+    TimeStep = "solver.time_step", pos("s", 0.1), 5.0e-4,
+        "fixed RK4 step", "issue 3 bench workload (0.5 ms)";
+    MaxLateral = "solver.max_lateral", pos("m", 10.0), 0.05,
+        "a variant whose wheelset leaves the track centre by more than this is stopped and flagged diverged", "docs/model.md";
+}
+
+impl P {
+    /// The registry row of this parameter.
+    pub fn spec(self) -> &'static Spec {
+        &REGISTRY[self as usize]
+    }
+    /// The dotted key.
+    pub fn key(self) -> &'static str {
+        self.spec().key
+    }
+    /// Looks a key up.
+    pub fn from_key(key: &str) -> Option<P> {
+        REGISTRY.iter().position(|s| s.key == key).map(|i| ALL[i])
+    }
+}
+
+/// A bad parameter key or value. Displayed messages name the key and say how to fix it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The key is not in the registry.
+    #[error("unknown parameter key `{key}`{}; `railsweep params` lists every key", suggestion_text(.suggestion))]
+    UnknownKey {
+        /// The key as given.
+        key: String,
+        /// The closest registered key, if any is close.
+        suggestion: Option<&'static str>,
+    },
+    /// The value could not be read.
+    #[error("`{key}` = `{value}`: {reason}")]
+    BadValue {
+        /// Key.
+        key: &'static str,
+        /// Value as given.
+        value: String,
+        /// What is wrong and what to write instead.
+        reason: String,
+    },
+    /// The value is outside the physical range.
+    #[error("`{key}` = {value} {unit} is outside the physical range {range}")]
+    OutOfRange {
+        /// Key.
+        key: &'static str,
+        /// Value in SI.
+        value: f64,
+        /// SI unit.
+        unit: &'static str,
+        /// The range, as text.
+        range: String,
+    },
+    /// Two or more parameters contradict each other.
+    #[error("{0}")]
+    Inconsistent(String),
+    /// A `--set` argument without `=`.
+    #[error("`{0}` is not KEY=VALUE (for example `wheel.conicity=0.2` or `speed=\"120 km/h\"`)")]
+    NotAssignment(String),
+}
+
+fn suggestion_text(s: &Option<&'static str>) -> String {
+    match s {
+        Some(k) => format!(" (did you mean `{k}`?)"),
+        None => String::new(),
+    }
+}
+
+/// The registered key closest to `key`, if it is reasonably close.
+pub fn closest_key(key: &str) -> Option<&'static str> {
+    REGISTRY
+        .iter()
+        .map(|s| (strsim::jaro_winkler(key, s.key), s.key))
+        .filter(|(score, _)| *score > 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, k)| k)
+}
+
+/// Parses a value for parameter `p` from text (units allowed for reals) and checks its range.
+pub fn parse_value(p: P, text: &str) -> Result<f64, ParamError> {
+    let spec = p.spec();
+    let t = text.trim();
+    let bad = |reason: String| ParamError::BadValue {
+        key: spec.key,
+        value: text.to_string(),
+        reason,
+    };
+    let v = match spec.kind {
+        Kind::Bool => match t.to_ascii_lowercase().as_str() {
+            "true" | "on" | "yes" | "1" => 1.0,
+            "false" | "off" | "no" | "0" => 0.0,
+            _ => return Err(bad("expected true or false".into())),
+        },
+        Kind::Choice(names) => match names.iter().position(|n| *n == t) {
+            Some(i) => i as f64,
+            None => {
+                let near = names
+                    .iter()
+                    .map(|n| (strsim::jaro_winkler(t, n), *n))
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .filter(|(s, _)| *s > 0.7)
+                    .map(|(_, n)| format!(" (did you mean `{n}`?)"))
+                    .unwrap_or_default();
+                return Err(bad(format!("expected one of {}{near}", names.join(" | "))));
+            }
+        },
+        Kind::Real { unit, .. } => {
+            units::parse_value_as(t, unit).map_err(|e| bad(format!("{e} (SI unit: {unit})")))?
+        }
+    };
+    check_range(p, v)?;
+    Ok(v)
+}
+
+/// Checks that an SI value is inside the parameter's physical range.
+pub fn check_range(p: P, v: f64) -> Result<(), ParamError> {
+    let spec = p.spec();
+    match spec.kind {
+        Kind::Real {
+            unit,
+            min,
+            max,
+            min_exclusive,
+        } => {
+            let below = if min_exclusive { v <= min } else { v < min };
+            if !v.is_finite() || below || v > max {
+                let open = if min_exclusive { "(" } else { "[" };
+                return Err(ParamError::OutOfRange {
+                    key: spec.key,
+                    value: v,
+                    unit,
+                    range: format!("{open}{min}, {max}] {unit}"),
+                });
+            }
+        }
+        Kind::Bool => {
+            if v != 0.0 && v != 1.0 {
+                return Err(ParamError::BadValue {
+                    key: spec.key,
+                    value: v.to_string(),
+                    reason: "expected true or false".into(),
+                });
+            }
+        }
+        Kind::Choice(names) => {
+            if v.fract() != 0.0 || v < 0.0 || v as usize >= names.len() {
+                return Err(ParamError::BadValue {
+                    key: spec.key,
+                    value: v.to_string(),
+                    reason: format!("expected one of {}", names.join(" | ")),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Formats a stored value for display (choice names, booleans, SI numbers with unit).
+pub fn format_value(p: P, v: f64) -> String {
+    match p.spec().kind {
+        Kind::Bool => (if v != 0.0 { "true" } else { "false" }).to_string(),
+        Kind::Choice(names) => names[v as usize].to_string(),
+        Kind::Real { unit, .. } => {
+            if unit == "1" {
+                format!("{v}")
+            } else {
+                format!("{v} {unit}")
+            }
+        }
+    }
+}
+
+/// A complete parameter set: one value per registry row, in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    values: Vec<f64>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            values: REGISTRY.iter().map(|s| s.default).collect(),
+        }
+    }
+}
+
+impl Params {
+    /// Value of a real (or any) parameter in SI.
+    pub fn get(&self, p: P) -> f64 {
+        self.values[p as usize]
+    }
+    /// Value of a boolean parameter.
+    pub fn flag(&self, p: P) -> bool {
+        self.values[p as usize] != 0.0
+    }
+    /// Index of a choice parameter.
+    pub fn choice(&self, p: P) -> usize {
+        self.values[p as usize] as usize
+    }
+    /// Sets an SI value after checking its range.
+    pub fn set(&mut self, p: P, v: f64) -> Result<(), ParamError> {
+        check_range(p, v)?;
+        self.values[p as usize] = v;
+        Ok(())
+    }
+    /// Sets a value from text, e.g. `("speed", "120 km/h")`.
+    pub fn set_text(&mut self, key: &str, text: &str) -> Result<(), ParamError> {
+        let p = P::from_key(key).ok_or_else(|| ParamError::UnknownKey {
+            key: key.to_string(),
+            suggestion: closest_key(key),
+        })?;
+        let v = parse_value(p, text)?;
+        self.values[p as usize] = v;
+        Ok(())
+    }
+    /// Applies a `KEY=VALUE` assignment (the `--set` syntax).
+    pub fn apply_assignment(&mut self, assignment: &str) -> Result<(), ParamError> {
+        let (k, v) = assignment
+            .split_once('=')
+            .ok_or_else(|| ParamError::NotAssignment(assignment.to_string()))?;
+        let v = v.trim().trim_matches('"');
+        self.set_text(k.trim(), v)
+    }
+    /// The raw value vector (registry order).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Checks relations between parameters that a single range cannot express.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for &p in ALL {
+            check_range(p, self.get(p))?;
+        }
+        if self.get(P::ClutchSlipTorque) > self.get(P::ClutchStickTorque) {
+            return Err(ParamError::Inconsistent(format!(
+                "`clutch.slip_torque` = {} N*m exceeds `clutch.stick_torque` = {} N*m; a clutch slips at no more than the torque it holds when stuck: lower the slip torque or raise the stick torque",
+                self.get(P::ClutchSlipTorque),
+                self.get(P::ClutchStickTorque)
+            )));
+        }
+        let kind = self.choice(P::WheelsetKind);
+        if kind != 0 && self.get(P::SpinInertia) <= 0.0 {
+            return Err(ParamError::Inconsistent(format!(
+                "`wheelset.kind` = {} needs `wheel.spin_inertia` > 0 (each wheel spins on its own); set it, e.g. `wheel.spin_inertia=21`",
+                WHEELSET_KINDS[kind]
+            )));
+        }
+        let has_curve = self.get(P::TrackRadius) != 0.0;
+        let curve_len = self.get(P::TrackEntryTransition)
+            + self.get(P::TrackCurveLength)
+            + self.get(P::TrackExitTransition);
+        if has_curve && curve_len <= 0.0 {
+            return Err(ParamError::Inconsistent(
+                "`track.radius` is set but the curve has no length: set `track.curve_length` (and transitions)".into(),
+            ));
+        }
+        if self.get(P::TrackRadius) != 0.0 && self.get(P::TrackRadius).abs() < 5.0 {
+            return Err(ParamError::Inconsistent(format!(
+                "`track.radius` = {} m is below 5 m; no railway curve is that tight",
+                self.get(P::TrackRadius)
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Display for Params {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for &p in ALL {
+            writeln!(f, "{} = {}", p.key(), format_value(p, self.get(p)))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_unique_and_enum_matches_table() {
+        for (i, p) in ALL.iter().enumerate() {
+            assert_eq!(*p as usize, i);
+            assert_eq!(P::from_key(p.key()), Some(*p));
+        }
+        let mut keys: Vec<_> = REGISTRY.iter().map(|s| s.key).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), REGISTRY.len());
+    }
+
+    #[test]
+    fn defaults_are_in_range() {
+        Params::default().validate().unwrap();
+    }
+
+    #[test]
+    fn issue_keys_exist() {
+        for k in [
+            "vehicle",
+            "wheelset.kind",
+            "speed",
+            "wheel.conicity",
+            "wheel.radius",
+            "wheel.contact_half_gauge",
+            "wheel.spin_inertia",
+            "wheelset.mass",
+            "wheelset.yaw_inertia",
+            "axle_load",
+            "creep.longitudinal",
+            "creep.lateral",
+            "creep.lateral_spin",
+            "creep.spin",
+            "contact.model",
+            "contact.friction",
+            "contact.gravitational_stiffness",
+            "wheelset.gyroscopic",
+            "flange.enabled",
+            "flange.clearance",
+            "flange.rail_stiffness",
+            "primary.kx",
+            "primary.ky",
+            "primary.cx",
+            "primary.cy",
+            "primary.half_span",
+            "bogie.semi_wheelbase",
+            "frame.mass",
+            "frame.yaw_inertia",
+            "secondary.kx",
+            "secondary.ky",
+            "secondary.cx",
+            "secondary.cy",
+            "secondary.half_span",
+            "carbody.mass",
+            "carbody.yaw_inertia",
+            "clutch.stiffness",
+            "clutch.damping",
+            "clutch.stick_torque",
+            "clutch.slip_torque",
+        ] {
+            assert!(P::from_key(k).is_some(), "missing key {k}");
+        }
+    }
+
+    #[test]
+    fn unknown_key_suggests_close_match() {
+        let mut p = Params::default();
+        let e = p.set_text("wheel.conicty", "0.2").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("wheel.conicity"), "{msg}");
+    }
+
+    #[test]
+    fn values_with_units_and_ranges() {
+        let mut p = Params::default();
+        p.apply_assignment("speed=120 km/h").unwrap();
+        assert!((p.get(P::Speed) - 120.0 / 3.6).abs() < 1e-9);
+        p.apply_assignment("flange.clearance=9mm").unwrap();
+        assert!((p.get(P::FlangeClearance) - 0.009).abs() < 1e-12);
+        let e = p.apply_assignment("wheel.conicity=-0.1").unwrap_err();
+        assert!(e.to_string().contains("wheel.conicity"));
+        let e = p.apply_assignment("wheel.radius=5 kN").unwrap_err();
+        assert!(e.to_string().contains("wheel.radius"), "{e}");
+        let e = p.apply_assignment("wheelset.kind=irv").unwrap_err();
+        assert!(e.to_string().contains("irw"), "{e}");
+        assert!(p.apply_assignment("conicity").is_err());
+    }
+
+    #[test]
+    fn slip_above_stick_is_rejected() {
+        let mut p = Params::default();
+        p.set(P::ClutchSlipTorque, 900.0).unwrap();
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("clutch.slip_torque"), "{e}");
+    }
+}

@@ -1,0 +1,311 @@
+//! Wheel–rail contact of one wheelset: creepages, Kalker creep forces (linear or
+//! saturated), gravitational stiffness, the gyroscopic yaw moment, and flange contact.
+//!
+//! Mirrors `shaders/contact.wgsl` function for function. Conventions (docs/model.md):
+//! x forward, y to the left, z up; the left wheel is at +b. The rolling radius of the
+//! left wheel is r0 + λ·y_r, of the right wheel r0 − λ·y_r, where y_r = y − y_t is the
+//! lateral displacement relative to the rails. Creep forces act on the wheels and are
+//! per wheel (force = coefficient × creepage), following Garg & Dukkipati (1984) as
+//! used by Cho & Kwak (2012, seeds/000 eqs 9–14, 33–38).
+//!
+//! Creepages (linearised, wheel left L / right R; ω_L, ω_R are spin-speed perturbations
+//! from V/r0, zero for a solid axle):
+//! - longitudinal: ξx_L = −b(ψ̇/V + κ) − λ y_r / r0 − r0 ω_L / V, ξx_R = +b(ψ̇/V + κ) + λ y_r / r0 − r0 ω_R / V
+//! - lateral: ξy = ẏ/V − ψ + ε_roll ẏ_r/V with ε_roll = r0 λ / b (wheelset roll rate)
+//! - spin: ξsp = ψ̇/V + κ
+//!
+//! Forces on each wheel: Fx = −f11 ξx, Fy = −f22 ξy − f23 ξsp, Mz = f23 ξy − f33 ξsp,
+//! all scaled in the saturated model by ε(u) = 1 − u/3 + u²/27 (u < 3) or 1/u, where
+//! u = √(Fx² + Fy²) / (μ N) (Shen, Hedrick & Elkins 1983; Cho & Kwak eq 33).
+
+use super::real::Real;
+
+/// Per-variant contact constants of one wheelset (all wheelsets of a vehicle share them).
+#[derive(Clone, Copy, Debug)]
+pub struct ContactConsts<R> {
+    /// Contact half gauge b [m].
+    pub b: R,
+    /// Nominal rolling radius r0 [m].
+    pub r0: R,
+    /// λ / r0 [1/m].
+    pub lam_r0: R,
+    /// r0 / V [s].
+    pub r0_v: R,
+    /// 1 / V [s/m].
+    pub inv_v: R,
+    /// V [m/s] (for frictional power).
+    pub v: R,
+    /// Longitudinal creep coefficient f11 per wheel [N].
+    pub f11: R,
+    /// Lateral creep coefficient f22 per wheel [N].
+    pub f22: R,
+    /// Lateral/spin creep coefficient f23 per wheel [N·m].
+    pub f23: R,
+    /// Spin creep coefficient f33 per wheel [N·m²].
+    pub f33: R,
+    /// Roll-rate lateral creepage factor r0 λ / b (0 when switched off) [1].
+    pub eps_roll: R,
+    /// 1 / (μ N), N = W/2 the static wheel load [1/N].
+    pub inv_mu_n: R,
+    /// Lateral gravitational stiffness W λ / b (0 when off) [N/m].
+    pub k_grav_y: R,
+    /// Yaw gravitational stiffness magnitude W λ b (0 when off); it destabilises [N·m/rad].
+    pub k_grav_psi: R,
+    /// Gyroscopic coefficient 2 I_wheel (V/r0)(λ/b) (0 when off) [N·s].
+    pub gyro: R,
+    /// Lateral rail stiffness beyond the flange clearance (0 when off) [N/m].
+    pub flange_k: R,
+    /// Flange clearance δ [m].
+    pub flange_delta: R,
+}
+
+/// Kinematic inputs of one wheelset, relative to the track frame at its station.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelsetKinematics<R> {
+    /// Lateral displacement relative to the rails y − y_t [m].
+    pub y_r: R,
+    /// Yaw relative to the rails ψ − dy_t/ds [rad].
+    pub psi_r: R,
+    /// Yaw angle relative to the track tangent ψ [rad].
+    pub psi: R,
+    /// Lateral velocity ẏ [m/s].
+    pub vy: R,
+    /// Lateral velocity relative to the rails ẏ − V dy_t/ds [m/s].
+    pub vy_r: R,
+    /// Yaw rate ψ̇ [rad/s].
+    pub vpsi: R,
+    /// Spin perturbation of the left wheel [rad/s].
+    pub w_l: R,
+    /// Spin perturbation of the right wheel [rad/s].
+    pub w_r: R,
+    /// Track curvature at the wheelset [1/m].
+    pub kappa: R,
+}
+
+/// Creepages of one wheelset (linear kinematics).
+#[derive(Clone, Copy, Debug)]
+pub struct Creepages<R> {
+    /// Longitudinal creepage, left wheel.
+    pub xi_x_l: R,
+    /// Longitudinal creepage, right wheel.
+    pub xi_x_r: R,
+    /// Lateral creepage (both wheels).
+    pub xi_y: R,
+    /// Spin creepage (both wheels) [1/m].
+    pub xi_sp: R,
+}
+
+/// Creep forces on one wheel (by the rail on the wheel).
+#[derive(Clone, Copy, Debug)]
+pub struct WheelForces<R> {
+    /// Longitudinal force [N].
+    pub fx: R,
+    /// Lateral force [N].
+    pub fy: R,
+    /// Spin moment about the contact normal [N·m].
+    pub mz: R,
+}
+
+/// Resultant of the contact of one wheelset.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelsetContact<R> {
+    /// Lateral force on the wheelset from creep, gravity and flange [N].
+    pub fy: R,
+    /// Yaw moment on the wheelset [N·m].
+    pub mz: R,
+    /// Torque about the axle on the left wheel [N·m].
+    pub torque_l: R,
+    /// Torque about the axle on the right wheel [N·m].
+    pub torque_r: R,
+    /// Creep forces on the left wheel.
+    pub left: WheelForces<R>,
+    /// Creep forces on the right wheel.
+    pub right: WheelForces<R>,
+    /// Flange force on the wheelset [N] (also included in `fy`).
+    pub flange: R,
+    /// Creepages used.
+    pub creep: Creepages<R>,
+}
+
+/// Creepages from the kinematics.
+#[inline(always)]
+pub fn creepages<R: Real>(c: &ContactConsts<R>, k: &WheelsetKinematics<R>) -> Creepages<R> {
+    let yaw = k.vpsi * c.inv_v + k.kappa; // ψ̇/V + κ
+    let by = c.b * yaw;
+    let rr = c.lam_r0 * k.y_r; // λ y_r / r0
+    let xi_x_l = -by - rr - c.r0_v * k.w_l;
+    let xi_x_r = by + rr - c.r0_v * k.w_r;
+    let xi_y = k.vy * c.inv_v - k.psi + c.eps_roll * (k.vy_r * c.inv_v);
+    Creepages {
+        xi_x_l,
+        xi_x_r,
+        xi_y,
+        xi_sp: yaw,
+    }
+}
+
+/// Saturation factor ε(u) of the Shen–Hedrick–Elkins cubic law, u = |F_linear| / (μN).
+#[inline(always)]
+pub fn saturation<R: Real>(u: R) -> R {
+    let one = R::c(1.0);
+    let poly = one - u * (R::c(1.0 / 3.0) - u * R::c(1.0 / 27.0));
+    R::select_lt(u, R::c(3.0), poly, one / u)
+}
+
+/// Linear Kalker forces on one wheel, optionally saturated.
+#[inline(always)]
+pub fn wheel_forces<R: Real>(
+    c: &ContactConsts<R>,
+    xi_x: R,
+    xi_y: R,
+    xi_sp: R,
+    saturated: bool,
+) -> WheelForces<R> {
+    let fx = -(c.f11 * xi_x);
+    let fy = -(c.f22 * xi_y) - c.f23 * xi_sp;
+    let mz = c.f23 * xi_y - c.f33 * xi_sp;
+    if saturated {
+        let u = (fx * fx + fy * fy).sqrt() * c.inv_mu_n;
+        let eps = saturation(u);
+        WheelForces {
+            fx: fx * eps,
+            fy: fy * eps,
+            mz: mz * eps,
+        }
+    } else {
+        WheelForces { fx, fy, mz }
+    }
+}
+
+/// Flange force: a dead-band spring, −K_r (y_r − δ) beyond +δ, −K_r (y_r + δ) beyond −δ
+/// (Cho & Kwak 2012 eq 34).
+#[inline(always)]
+pub fn flange_force<R: Real>(c: &ContactConsts<R>, y_r: R) -> R {
+    let zero = R::c(0.0);
+    let over = (y_r - c.flange_delta).max(zero) + (y_r + c.flange_delta).min(zero);
+    -(c.flange_k * over)
+}
+
+/// All contact forces and moments on one wheelset.
+#[inline(always)]
+pub fn wheelset_contact<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    saturated: bool,
+    flange: bool,
+) -> WheelsetContact<R> {
+    let cr = creepages(c, k);
+    let left = wheel_forces(c, cr.xi_x_l, cr.xi_y, cr.xi_sp, saturated);
+    let right = wheel_forces(c, cr.xi_x_r, cr.xi_y, cr.xi_sp, saturated);
+    let f_flange = if flange {
+        flange_force(c, k.y_r)
+    } else {
+        R::c(0.0)
+    };
+    // Lateral: creep + gravitational restoring + flange.
+    let fy = left.fy + right.fy - c.k_grav_y * k.y_r + f_flange;
+    // Yaw: longitudinal creep couple, spin moments, gravitational (destabilising) and
+    // gyroscopic terms (Cho & Kwak eqs 10, 12).
+    let mz =
+        c.b * (right.fx - left.fx) + left.mz + right.mz + c.k_grav_psi * k.psi_r - c.gyro * k.vy_r;
+    WheelsetContact {
+        fy,
+        mz,
+        torque_l: -(c.r0 * left.fx),
+        torque_r: -(c.r0 * right.fx),
+        left,
+        right,
+        flange: f_flange,
+        creep: cr,
+    }
+}
+
+/// Frictional power dissipated in one wheel's contact [W]: −V (Fx ξx + Fy ξy + Mz ξsp).
+#[inline(always)]
+pub fn frictional_power<R: Real>(
+    c: &ContactConsts<R>,
+    f: &WheelForces<R>,
+    xi_x: R,
+    cr: &Creepages<R>,
+) -> R {
+    -(c.v * (f.fx * xi_x + f.fy * cr.xi_y + f.mz * cr.xi_sp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saturation_law_is_continuous_and_limits_force() {
+        let e = |u: f64| saturation(u) * u; // |F| / (mu N)
+        assert!((saturation(0.0) - 1.0).abs() < 1e-15);
+        assert!((e(3.0 - 1e-12) - 1.0).abs() < 1e-9);
+        assert!((e(3.0) - 1.0).abs() < 1e-15);
+        assert!((e(10.0) - 1.0).abs() < 1e-15);
+        // monotone below the limit
+        let mut last = 0.0;
+        for i in 1..300 {
+            let v = e(i as f64 * 0.01);
+            assert!(v > last);
+            last = v;
+        }
+    }
+
+    #[test]
+    fn flange_dead_band() {
+        let mut c = consts();
+        c.flange_k = 1e7;
+        c.flange_delta = 0.009;
+        assert_eq!(flange_force(&c, 0.005), 0.0);
+        assert_eq!(flange_force(&c, -0.009), 0.0);
+        assert!((flange_force(&c, 0.010) + 1e7 * 0.001).abs() < 1e-6);
+        assert!((flange_force(&c, -0.011) - 1e7 * 0.002).abs() < 1e-6);
+    }
+
+    pub(crate) fn consts() -> ContactConsts<f64> {
+        ContactConsts {
+            b: 0.75,
+            r0: 0.45,
+            lam_r0: 0.2 / 0.45,
+            r0_v: 0.45 / 30.0,
+            inv_v: 1.0 / 30.0,
+            v: 30.0,
+            f11: 1e7,
+            f22: 9e6,
+            f23: 1e3,
+            f33: 10.0,
+            eps_roll: 0.0,
+            inv_mu_n: 1.0 / (0.4 * 5e4),
+            k_grav_y: 0.0,
+            k_grav_psi: 0.0,
+            gyro: 0.0,
+            flange_k: 0.0,
+            flange_delta: 0.0,
+        }
+    }
+
+    #[test]
+    fn kinematic_restoring_yaw_moment() {
+        // A wheelset displaced to the left (larger left radius) gets a clockwise
+        // (negative) yaw moment from longitudinal creep: 2 f11 b λ y / r0.
+        let c = consts();
+        let k = WheelsetKinematics {
+            y_r: 0.001,
+            psi_r: 0.0,
+            psi: 0.0,
+            vy: 0.0,
+            vy_r: 0.0,
+            vpsi: 0.0,
+            w_l: 0.0,
+            w_r: 0.0,
+            kappa: 0.0,
+        };
+        let r = wheelset_contact(&c, &k, false, false);
+        let expect = -2.0 * c.f11 * c.b * 0.2 * 0.001 / 0.45;
+        assert!((r.mz - expect).abs() < 1e-9 * expect.abs());
+        assert!(r.fy.abs() < 1e-12);
+        // Power is dissipated, never generated.
+        let p = frictional_power(&c, &r.left, r.creep.xi_x_l, &r.creep);
+        assert!(p > 0.0);
+    }
+}

@@ -1,0 +1,458 @@
+//! Vehicle configurations, the state layout, and the per-variant constants the
+//! equations of motion read.
+//!
+//! Every variant's state lives in one fixed-size array of [`N_STATE`] entries (so the
+//! GPU can keep states structure-of-arrays with one stride): seven per wheelset slot,
+//! four per frame slot, four for the car body. Slots a configuration does not use stay
+//! exactly zero. The constants are computed once per variant on the host in `f64` and
+//! rounded to the working precision ([`Vehicle::from_params`]); no step recomputes them.
+
+use super::clutch::ClutchConsts;
+use super::contact::ContactConsts;
+use super::hertz;
+use super::real::Real;
+use super::suspension::{Mount, Stage};
+use super::track::{TrackConsts, GRAVITY};
+use crate::params::{ParamError, Params, P};
+
+/// Most wheelsets in a vehicle.
+pub const MAX_WS: usize = 4;
+/// Most bogie frames in a vehicle.
+pub const MAX_FR: usize = 2;
+/// States per wheelset slot: y, ψ, ẏ, ψ̇, ω_L, ω_R, e.
+pub const WS_STRIDE: usize = 7;
+/// States per frame / car-body slot: y, ψ, ẏ, ψ̇.
+pub const BODY_STRIDE: usize = 4;
+/// Offset of the first frame slot.
+pub const FR_BASE: usize = MAX_WS * WS_STRIDE;
+/// Offset of the car-body slot.
+pub const CB_BASE: usize = FR_BASE + MAX_FR * BODY_STRIDE;
+/// Length of every state vector.
+pub const N_STATE: usize = CB_BASE + BODY_STRIDE;
+
+/// Offsets within a wheelset slot.
+pub mod ws {
+    /// Lateral displacement y [m].
+    pub const Y: usize = 0;
+    /// Yaw angle ψ [rad].
+    pub const PSI: usize = 1;
+    /// Lateral velocity [m/s].
+    pub const VY: usize = 2;
+    /// Yaw rate [rad/s].
+    pub const VPSI: usize = 3;
+    /// Left wheel spin perturbation [rad/s].
+    pub const WL: usize = 4;
+    /// Right wheel spin perturbation [rad/s].
+    pub const WR: usize = 5;
+    /// Clutch spring–damper deflection [rad].
+    pub const E: usize = 6;
+}
+
+/// Vehicle configuration (`vehicle`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VehicleKind {
+    /// One wheelset on primary springs to a frame fixed in the track.
+    Wheelset,
+    /// Two wheelsets and a bogie frame; the frame tied to the track-fixed body by the secondary suspension.
+    Bogie,
+    /// A bogie under half a car body (Cho & Kwak 2012).
+    HalfCar,
+    /// Two bogies under a car body.
+    FullCar,
+    /// Two wheelsets directly under a car body (seed 001).
+    TwoAxle,
+}
+
+/// Wheelset kind (`wheelset.kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum WheelsetKind {
+    /// Both wheels on one axle.
+    Solid,
+    /// Independently rotating wheels.
+    Irw,
+    /// Two IRWs coupled by a limited-slip clutch.
+    Dcw,
+}
+
+/// Where a lower body hangs from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parent {
+    /// The track-fixed body.
+    Ground,
+    /// Bogie frame slot `j`.
+    Frame(usize),
+    /// The car body.
+    Carbody,
+}
+
+/// The discrete, batch-uniform part of a variant: what equations exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Config {
+    /// Vehicle configuration.
+    pub vehicle: VehicleKind,
+    /// Wheelset kind (all wheelsets of a vehicle are of one kind).
+    pub wheelset: WheelsetKind,
+    /// Saturated creep law.
+    pub saturated: bool,
+    /// Flange contact present.
+    pub flange: bool,
+}
+
+impl Config {
+    /// Number of wheelsets.
+    pub fn n_ws(&self) -> usize {
+        match self.vehicle {
+            VehicleKind::Wheelset => 1,
+            VehicleKind::FullCar => 4,
+            _ => 2,
+        }
+    }
+    /// Number of bogie frames.
+    pub fn n_fr(&self) -> usize {
+        match self.vehicle {
+            VehicleKind::Wheelset | VehicleKind::TwoAxle => 0,
+            VehicleKind::FullCar => 2,
+            _ => 1,
+        }
+    }
+    /// Whether a car body is modelled.
+    pub fn has_carbody(&self) -> bool {
+        matches!(
+            self.vehicle,
+            VehicleKind::HalfCar | VehicleKind::FullCar | VehicleKind::TwoAxle
+        )
+    }
+    /// Parent of wheelset `i`.
+    pub fn ws_parent(&self, i: usize) -> Parent {
+        match self.vehicle {
+            VehicleKind::Wheelset => Parent::Ground,
+            VehicleKind::TwoAxle => Parent::Carbody,
+            VehicleKind::FullCar => Parent::Frame(i / 2),
+            _ => Parent::Frame(0),
+        }
+    }
+    /// Parent of frame `j`.
+    pub fn fr_parent(&self, _j: usize) -> Parent {
+        match self.vehicle {
+            VehicleKind::Bogie => Parent::Ground,
+            _ => Parent::Carbody,
+        }
+    }
+    /// Whether wheelsets carry wheel-spin states.
+    pub fn has_spin(&self) -> bool {
+        self.wheelset != WheelsetKind::Solid
+    }
+    /// Indices into the state vector that this configuration uses, in layout order;
+    /// `clutch_state` says whether DCW deflections are included.
+    pub fn active_states(&self, clutch_state: bool) -> Vec<usize> {
+        let mut out = Vec::new();
+        for i in 0..self.n_ws() {
+            let base = i * WS_STRIDE;
+            out.extend([base + ws::Y, base + ws::PSI, base + ws::VY, base + ws::VPSI]);
+            if self.has_spin() {
+                out.extend([base + ws::WL, base + ws::WR]);
+            }
+            if self.wheelset == WheelsetKind::Dcw && clutch_state {
+                out.push(base + ws::E);
+            }
+        }
+        for j in 0..self.n_fr() {
+            let base = FR_BASE + j * BODY_STRIDE;
+            out.extend(base..base + BODY_STRIDE);
+        }
+        if self.has_carbody() {
+            out.extend(CB_BASE..CB_BASE + BODY_STRIDE);
+        }
+        out
+    }
+    /// Name and unit of state `index`, e.g. `("ws1.y", "m")`.
+    pub fn state_name(index: usize) -> (String, &'static str) {
+        const WS_NAMES: [(&str, &str); WS_STRIDE] = [
+            ("y", "m"),
+            ("yaw", "rad"),
+            ("vy", "m/s"),
+            ("yaw_rate", "rad/s"),
+            ("spin_l", "rad/s"),
+            ("spin_r", "rad/s"),
+            ("clutch_e", "rad"),
+        ];
+        const BODY_NAMES: [(&str, &str); BODY_STRIDE] = [
+            ("y", "m"),
+            ("yaw", "rad"),
+            ("vy", "m/s"),
+            ("yaw_rate", "rad/s"),
+        ];
+        if index < FR_BASE {
+            let (n, u) = WS_NAMES[index % WS_STRIDE];
+            (format!("ws{}.{n}", index / WS_STRIDE + 1), u)
+        } else if index < CB_BASE {
+            let (n, u) = BODY_NAMES[(index - FR_BASE) % BODY_STRIDE];
+            (
+                format!("frame{}.{n}", (index - FR_BASE) / BODY_STRIDE + 1),
+                u,
+            )
+        } else {
+            let (n, u) = BODY_NAMES[index - CB_BASE];
+            (format!("carbody.{n}"), u)
+        }
+    }
+}
+
+/// Mass and yaw inertia of one body, with reciprocals.
+#[derive(Clone, Copy, Debug)]
+pub struct Inertia<R> {
+    /// Mass [kg].
+    pub m: R,
+    /// Yaw moment of inertia [kg·m²].
+    pub i: R,
+    /// 1/m [1/kg].
+    pub inv_m: R,
+    /// 1/I [1/(kg·m²)].
+    pub inv_i: R,
+}
+
+/// All per-variant constants of the equations of motion, in working precision.
+#[derive(Clone, Copy, Debug)]
+pub struct Vehicle<R> {
+    /// Structure of the equations.
+    pub config: Config,
+    /// Forward speed V [m/s].
+    pub v: R,
+    /// V² [m²/s²].
+    pub v2: R,
+    /// Standard gravity [m/s²].
+    pub g: R,
+    /// Contact constants (shared by all wheelsets).
+    pub contact: ContactConsts<R>,
+    /// Clutch constants (DCW).
+    pub clutch: ClutchConsts<R>,
+    /// Track geometry.
+    pub track: TrackConsts<R>,
+    /// Wheelset inertia.
+    pub ws: Inertia<R>,
+    /// 1 / wheel spin inertia [1/(kg·m²)].
+    pub inv_i_wheel: R,
+    /// Frame inertia.
+    pub fr: Inertia<R>,
+    /// Car-body inertia (halved for the half car).
+    pub cb: Inertia<R>,
+    /// Primary stage (per wheelset).
+    pub primary: Stage<R>,
+    /// Secondary stage (per frame).
+    pub secondary: Stage<R>,
+    /// Station of each wheelset slot relative to the vehicle centre [m].
+    pub x_ws: [R; MAX_WS],
+    /// Mount of each wheelset slot on its parent.
+    pub mount_ws: [Mount<R>; MAX_WS],
+    /// Station of each frame slot [m].
+    pub x_fr: [R; MAX_FR],
+    /// Mount of each frame slot on its parent.
+    pub mount_fr: [Mount<R>; MAX_FR],
+    /// Divergence bound on any wheelset's lateral displacement [m].
+    pub max_lateral: R,
+}
+
+fn inv_or_zero(x: f64) -> f64 {
+    if x != 0.0 {
+        1.0 / x
+    } else {
+        0.0
+    }
+}
+
+/// The configuration a parameter set describes.
+pub fn config_of(p: &Params) -> Config {
+    let vehicle = [
+        VehicleKind::Wheelset,
+        VehicleKind::Bogie,
+        VehicleKind::HalfCar,
+        VehicleKind::FullCar,
+        VehicleKind::TwoAxle,
+    ][p.choice(P::Vehicle)];
+    let wheelset =
+        [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw][p.choice(P::WheelsetKind)];
+    Config {
+        vehicle,
+        wheelset,
+        saturated: p.choice(P::ContactModel) == 1,
+        flange: p.flag(P::FlangeEnabled),
+    }
+}
+
+/// Creep coefficients (f11, f22, f23, f33) per wheel that a parameter set implies:
+/// given directly, or from Hertz and Kalker when `creep.from_hertz` is set.
+pub fn creep_coefficients(p: &Params) -> Result<[f64; 4], ParamError> {
+    if p.flag(P::CreepFromHertz) {
+        let c = hertz::kalker_coefficients(
+            p.get(P::AxleLoad) / 2.0,
+            p.get(P::WheelRadius),
+            p.get(P::RailHeadRadius),
+            p.get(P::YoungModulus),
+        );
+        Ok([c.f11, c.f22, c.f23, c.f33])
+    } else {
+        Ok([
+            p.get(P::CreepLongitudinal),
+            p.get(P::CreepLateral),
+            p.get(P::CreepLateralSpin),
+            p.get(P::CreepSpin),
+        ])
+    }
+}
+
+impl<R: Real> Vehicle<R> {
+    /// Builds the constants of one variant (validating the parameters first).
+    pub fn from_params(p: &Params) -> Result<Self, ParamError> {
+        p.validate()?;
+        let config = config_of(p);
+        let c = |x: f64| R::c(x);
+        let v = p.get(P::Speed);
+        let lam = p.get(P::Conicity);
+        let r0 = p.get(P::WheelRadius);
+        let b = p.get(P::HalfGauge);
+        let w = p.get(P::AxleLoad);
+        let [f11, f22, f23, f33] = creep_coefficients(p)?;
+        let gravity = p.flag(P::GravitationalStiffness);
+        let on = |flag: bool, x: f64| if flag { x } else { 0.0 };
+        let i_wheel = p.get(P::SpinInertia);
+        let contact = ContactConsts {
+            b: c(b),
+            r0: c(r0),
+            lam_r0: c(lam / r0),
+            r0_v: c(r0 / v),
+            inv_v: c(1.0 / v),
+            v: c(v),
+            f11: c(f11),
+            f22: c(f22),
+            f23: c(f23),
+            f33: c(f33),
+            eps_roll: c(on(p.flag(P::RollCreepage), r0 * lam / b)),
+            inv_mu_n: c(1.0 / (p.get(P::Friction) * w / 2.0)),
+            k_grav_y: c(on(gravity, w * lam / b)),
+            k_grav_psi: c(on(gravity, w * lam * b)),
+            gyro: c(on(
+                p.flag(P::Gyroscopic),
+                2.0 * i_wheel * (v / r0) * (lam / b),
+            )),
+            flange_k: c(on(p.flag(P::FlangeEnabled), p.get(P::FlangeRailStiffness))),
+            flange_delta: c(p.get(P::FlangeClearance)),
+        };
+        let (kc, dc) = (p.get(P::ClutchStiffness), p.get(P::ClutchDamping));
+        let clutch = ClutchConsts {
+            k: c(kc),
+            d: c(dc),
+            inv_d: c(inv_or_zero(dc)),
+            inv_k: c(inv_or_zero(kc)),
+            d_is_zero: c(if dc == 0.0 { 1.0 } else { 0.0 }),
+            stick_torque: c(p.get(P::ClutchStickTorque)),
+            slip_torque: c(p.get(P::ClutchSlipTorque)),
+        };
+        let radius = p.get(P::TrackRadius);
+        let s_entry = p.get(P::TrackLeadIn);
+        let (l1, lc, l2) = (
+            p.get(P::TrackEntryTransition),
+            p.get(P::TrackCurveLength),
+            p.get(P::TrackExitTransition),
+        );
+        let (irr_a, irr_l) = (
+            p.get(P::IrregularityAmplitude),
+            p.get(P::IrregularityLength),
+        );
+        let track = TrackConsts {
+            s_entry: c(s_entry),
+            s_arc: c(s_entry + l1),
+            s_exit: c(s_entry + l1 + lc),
+            s_end: c(s_entry + l1 + lc + l2),
+            kappa0: c(inv_or_zero(radius)),
+            cant0: c(if radius != 0.0 {
+                radius.signum() * p.get(P::TrackCant) / (2.0 * b)
+            } else {
+                0.0
+            }),
+            inv_l_entry: c(inv_or_zero(l1)),
+            inv_l_exit: c(inv_or_zero(l2)),
+            irr_start: c(p.get(P::IrregularityStart)),
+            irr_inv_len: c(1.0 / irr_l),
+            irr_amp16: c(16.0 * irr_a),
+            irr_slope32: c(32.0 * irr_a / irr_l),
+        };
+        let inertia = |m: f64, i: f64| Inertia {
+            m: c(m),
+            i: c(i),
+            inv_m: c(1.0 / m),
+            inv_i: c(1.0 / i),
+        };
+        let half = if config.vehicle == VehicleKind::HalfCar {
+            0.5
+        } else {
+            1.0
+        };
+        let stage = |ky: f64, cy: f64, kx: f64, cx: f64, d: f64| Stage {
+            ky: c(2.0 * ky),
+            cy: c(2.0 * cy),
+            kpsi: c(2.0 * kx * d * d),
+            cpsi: c(2.0 * cx * d * d),
+        };
+        let primary = stage(
+            p.get(P::PrimaryKy),
+            p.get(P::PrimaryCy),
+            p.get(P::PrimaryKx),
+            p.get(P::PrimaryCx),
+            p.get(P::PrimaryHalfSpan),
+        );
+        let secondary = stage(
+            p.get(P::SecondaryKy),
+            p.get(P::SecondaryCy),
+            p.get(P::SecondaryKx),
+            p.get(P::SecondaryCx),
+            p.get(P::SecondaryHalfSpan),
+        );
+        // Stations (relative to the vehicle centre) and offsets to the parent.
+        let a = p.get(P::SemiWheelbase);
+        let lcb = p.get(P::SemiBogieSpacing);
+        let mut x_ws = [0.0; MAX_WS];
+        let mut a_ws = [0.0; MAX_WS];
+        let mut x_fr = [0.0; MAX_FR];
+        let mut a_fr = [0.0; MAX_FR];
+        match config.vehicle {
+            VehicleKind::Wheelset => {}
+            VehicleKind::Bogie | VehicleKind::HalfCar | VehicleKind::TwoAxle => {
+                x_ws[..2].copy_from_slice(&[a, -a]);
+                a_ws[..2].copy_from_slice(&[a, -a]);
+            }
+            VehicleKind::FullCar => {
+                x_fr = [lcb, -lcb];
+                a_fr = [lcb, -lcb];
+                x_ws = [lcb + a, lcb - a, -lcb + a, -lcb - a];
+                a_ws = [a, -a, a, -a];
+            }
+        }
+        let mount = |a: f64| Mount {
+            a: c(a),
+            half_a2: c(0.5 * a * a),
+        };
+        Ok(Vehicle {
+            config,
+            v: c(v),
+            v2: c(v * v),
+            g: c(GRAVITY),
+            contact,
+            clutch,
+            track,
+            ws: inertia(p.get(P::WheelsetMass), p.get(P::WheelsetYawInertia)),
+            inv_i_wheel: c(inv_or_zero(i_wheel)),
+            fr: inertia(p.get(P::FrameMass), p.get(P::FrameYawInertia)),
+            cb: inertia(
+                half * p.get(P::CarbodyMass),
+                half * p.get(P::CarbodyYawInertia),
+            ),
+            primary,
+            secondary,
+            x_ws: x_ws.map(c),
+            mount_ws: a_ws.map(mount),
+            x_fr: x_fr.map(c),
+            mount_fr: a_fr.map(mount),
+            max_lateral: c(p.get(P::MaxLateral)),
+        })
+    }
+}

@@ -1,0 +1,30 @@
+//! Offscreen rendering of plots and maps to PNG.
+//!
+//! * [`raster`]: the RGBA8 [`Canvas`], anti-aliased polylines, bitmap text
+//!   and atomic PNG output.
+//! * [`plot`]: line plots ([`Figure`] of stacked [`Panel`]s of [`Series`])
+//!   with nice 1-2-5 ticks, grid, labels and legends.
+//!
+//! ```no_run
+//! use railsweep::render::{Figure, Panel, Series};
+//! let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.1).collect();
+//! let y = t.iter().map(|t| 1e-3 * t.sin()).collect();
+//! let fig = Figure {
+//!     width: 800,
+//!     height: 400,
+//!     title: "Lateral displacement".into(),
+//!     panels: vec![Panel {
+//!         title: "wheelset 1".into(),
+//!         x_label: "t [s]".into(),
+//!         y_label: "y [m]".into(),
+//!         series: vec![Series::new("y1", t, y)],
+//!     }],
+//! };
+//! fig.save_png(std::path::Path::new("plot.png")).unwrap();
+//! ```
+
+pub mod plot;
+pub mod raster;
+
+pub use plot::{nice_ticks, Figure, Panel, Series, Ticks, PALETTE};
+pub use raster::{Canvas, Rect, RenderError};

@@ -1,0 +1,886 @@
+//! Line plots: a [`Figure`] of vertically stacked [`Panel`]s, each holding
+//! any number of [`Series`], rendered to a [`Canvas`] or straight to PNG.
+//!
+//! Each panel gets a frame, light grid lines at "nice" (1-2-5) tick values,
+//! numeric tick labels, axis labels, a title and a legend. Non-finite data
+//! points break the line instead of failing; a panel without any finite
+//! point shows an empty box with the note "no finite data".
+
+use std::path::Path;
+
+use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
+
+/// The series colours, used in order and then cycled (Tableau 10).
+pub const PALETTE: [[u8; 4]; 10] = [
+    [31, 119, 180, 255],
+    [255, 127, 14, 255],
+    [44, 160, 44, 255],
+    [214, 39, 40, 255],
+    [148, 103, 189, 255],
+    [140, 86, 75, 255],
+    [227, 119, 194, 255],
+    [127, 127, 127, 255],
+    [188, 189, 34, 255],
+    [23, 190, 207, 255],
+];
+
+/// Colour of series number `index` (0-based) in a panel.
+pub fn series_color(index: usize) -> [u8; 4] {
+    PALETTE[index % PALETTE.len()]
+}
+
+/// Stroke width of the data lines, in pixels.
+pub const LINE_WIDTH: f64 = 2.0;
+
+const BACKGROUND: [u8; 4] = [255, 255, 255, 255];
+const TEXT: [u8; 4] = [25, 25, 25, 255];
+const NOTE: [u8; 4] = [120, 120, 120, 255];
+const FRAME: [u8; 4] = [60, 60, 60, 255];
+const GRID: [u8; 4] = [226, 226, 226, 255];
+const LEGEND_BG: [u8; 4] = [255, 255, 255, 225];
+const LEGEND_BORDER: [u8; 4] = [170, 170, 170, 255];
+const PAD: i32 = 6;
+const TICK_LEN: i32 = 4;
+const TICK_GAP: i32 = 3;
+
+/// One named line: `y[i]` plotted against `x[i]`.
+///
+/// Points where either coordinate is not finite break the line. If the two
+/// vectors differ in length, the extra values of the longer one are ignored.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+}
+
+impl Series {
+    /// Creates a series from a label and its coordinates.
+    pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Series {
+            label: label.into(),
+            x,
+            y,
+        }
+    }
+}
+
+/// One set of axes with its series.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Panel {
+    /// Title drawn above the axes.
+    pub title: String,
+    /// Label of the horizontal axis.
+    pub x_label: String,
+    /// Label of the vertical axis (drawn rotated, reading upwards).
+    pub y_label: String,
+    /// The lines to draw, coloured from [`PALETTE`] in order.
+    pub series: Vec<Series>,
+}
+
+/// A whole image: an optional title and panels stacked vertically, each
+/// using the full width and an equal share of the height.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Figure {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Title drawn (at double size) across the top; empty for none.
+    pub title: String,
+    /// Panels from top to bottom.
+    pub panels: Vec<Panel>,
+}
+
+impl Figure {
+    /// Rasterises the figure. Never panics on odd data or tiny sizes; parts
+    /// that do not fit are left out.
+    pub fn render(&self) -> Canvas {
+        let mut canvas = Canvas::new(self.width, self.height, BACKGROUND);
+        let bounds = canvas.bounds();
+        let mut top = 0;
+        if !self.title.is_empty() {
+            let scale = if Canvas::text_width(&self.title, 2) <= bounds.w - 2 * PAD {
+                2
+            } else {
+                1
+            };
+            let tw = Canvas::text_width(&self.title, scale);
+            let x = ((bounds.w - tw) / 2).max(PAD);
+            canvas.draw_text(x, PAD + 2, &self.title, scale, TEXT);
+            top = PAD + 2 + GLYPH_SIZE * scale as i32 + 2;
+        }
+        let n = self.panels.len() as i64;
+        if n == 0 {
+            return canvas;
+        }
+        let avail = (bounds.h - top).max(0) as i64;
+        for (i, panel) in self.panels.iter().enumerate() {
+            let y0 = top as i64 + avail * i as i64 / n;
+            let y1 = top as i64 + avail * (i as i64 + 1) / n;
+            let rect = Rect::new(0, y0 as i32, bounds.w, (y1 - y0) as i32);
+            draw_panel(&mut canvas, panel, rect);
+        }
+        canvas
+    }
+
+    /// Renders the figure and writes it as PNG to `path` (atomically, see
+    /// [`Canvas::write_png`]).
+    pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
+        self.render().write_png(path)
+    }
+}
+
+/// How tick values are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TickFormat {
+    /// Fixed point with this many decimals.
+    Fixed(usize),
+    /// Scientific (`1.5e-6`) with this many mantissa decimals.
+    Sci(usize),
+}
+
+/// Tick positions for one axis, as produced by [`nice_ticks`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ticks {
+    /// Lower end of the axis (equal to the first tick).
+    pub lo: f64,
+    /// Upper end of the axis (equal to the last tick).
+    pub hi: f64,
+    /// Distance between ticks: 1, 2 or 5 times a power of ten.
+    pub step: f64,
+    /// Tick values in increasing order, `lo` and `hi` included.
+    pub values: Vec<f64>,
+    format: TickFormat,
+}
+
+impl Ticks {
+    /// The tick values as compact strings, with a common number of decimals
+    /// (fixed point such as `0.25`, or scientific such as `2.5e-6` for very
+    /// small or very large values).
+    pub fn labels(&self) -> Vec<String> {
+        self.values.iter().map(|&v| self.format_value(v)).collect()
+    }
+
+    fn format_value(&self, v: f64) -> String {
+        match self.format {
+            TickFormat::Fixed(d) => format!("{v:.d$}"),
+            TickFormat::Sci(_) if v == 0.0 => "0".to_string(),
+            TickFormat::Sci(d) => format!("{v:.d$e}"),
+        }
+    }
+}
+
+/// `10^e`, as exact as f64 allows for moderate exponents.
+fn pow10(e: i32) -> f64 {
+    if e >= 0 {
+        10f64.powi(e)
+    } else if e >= -22 {
+        1.0 / 10f64.powi(-e)
+    } else {
+        10f64.powi(e)
+    }
+}
+
+/// `k * mult * 10^e`, rounded once.
+fn tick_value(k: f64, mult: f64, e: i32) -> f64 {
+    if (-22..0).contains(&e) {
+        k * mult / 10f64.powi(-e)
+    } else {
+        k * mult * pow10(e)
+    }
+}
+
+/// Turns an arbitrary data range into a finite, non-degenerate one.
+///
+/// A constant (or numerically constant) range is widened by 10% of its
+/// magnitude, so tiny values such as 1e-6 keep their own scale; an all-zero
+/// range becomes `[-1, 1]`.
+pub fn sanitize_range(lo: f64, hi: f64) -> (f64, f64) {
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    let (lo, hi) = (lo.max(-1e300), hi.min(1e300));
+    let mag = lo.abs().max(hi.abs());
+    if hi - lo <= mag * 1e-9 {
+        let c = lo / 2.0 + hi / 2.0;
+        if c.abs() < 1e-290 {
+            return (-1.0, 1.0);
+        }
+        let d = c.abs() * 0.1;
+        return (c - d, c + d);
+    }
+    (lo, hi)
+}
+
+/// Chooses about `target` ticks with a 1-2-5 step that cover `lo..=hi`.
+///
+/// The range is first passed through [`sanitize_range`]; the returned axis
+/// ends (`Ticks::lo`, `Ticks::hi`) are multiples of the step with
+/// `lo_out <= lo` and `hi_out >= hi`.
+pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
+    let (lo, hi) = sanitize_range(lo, hi);
+    let target = target.clamp(1, 50);
+    let raw = (hi - lo) / target as f64;
+    let mut e = raw.log10().floor() as i32;
+    let norm = raw / pow10(e);
+    // Pick the 1-2-5 step nearest (geometrically) to the raw step.
+    let mult = if norm < 1.5 {
+        1.0
+    } else if norm < 3.0 {
+        2.0
+    } else if norm < 7.0 {
+        5.0
+    } else {
+        e += 1;
+        1.0
+    };
+    let step = mult * pow10(e);
+    let kmin = (lo / step + 1e-9).floor();
+    let mut kmax = (hi / step - 1e-9).ceil();
+    if kmax <= kmin {
+        kmax = kmin + 1.0;
+    }
+    let count = kmax - kmin;
+    if !(step.is_finite() && step > 0.0 && count.is_finite() && count <= 200.0) {
+        // Numerically hopeless range: just label both ends.
+        return Ticks {
+            lo,
+            hi,
+            step: hi - lo,
+            values: vec![lo, hi],
+            format: TickFormat::Sci(3),
+        };
+    }
+    let values: Vec<f64> = (0..=count as i64)
+        .map(|i| tick_value(kmin + i as f64, mult, e))
+        .collect();
+    let first = values[0];
+    let last = values[values.len() - 1];
+    let maxabs = first.abs().max(last.abs());
+    let format = if (-4..=5).contains(&e) && maxabs < 1e6 {
+        TickFormat::Fixed((-e).max(0) as usize)
+    } else {
+        let lead = if maxabs > 0.0 {
+            maxabs.log10().floor() as i32
+        } else {
+            e
+        };
+        TickFormat::Sci((lead - e).clamp(0, 10) as usize)
+    };
+    Ticks {
+        lo: first,
+        hi: last,
+        step,
+        values,
+        format,
+    }
+}
+
+/// Finite `(x, y)` pairs of a series, with `None` marking breaks.
+fn series_points(s: &Series) -> impl Iterator<Item = Option<(f64, f64)>> + '_ {
+    s.x.iter().zip(s.y.iter()).map(|(&x, &y)| {
+        if x.is_finite() && y.is_finite() {
+            Some((x, y))
+        } else {
+            None
+        }
+    })
+}
+
+/// Data bounds of all finite points in a panel, if there are any.
+fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
+    let mut b: Option<((f64, f64), (f64, f64))> = None;
+    for s in &panel.series {
+        for (x, y) in series_points(s).flatten() {
+            b = Some(match b {
+                None => ((x, x), (y, y)),
+                Some(((x0, x1), (y0, y1))) => ((x0.min(x), x1.max(x)), (y0.min(y), y1.max(y))),
+            });
+        }
+    }
+    b
+}
+
+/// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
+fn fit_text(text: &str, max_px: i32) -> String {
+    let max_chars = (max_px / GLYPH_SIZE).max(0) as usize;
+    let n = text.chars().count();
+    if n <= max_chars {
+        return text.to_string();
+    }
+    if max_chars <= 2 {
+        return String::new();
+    }
+    let mut s: String = text.chars().take(max_chars - 2).collect();
+    s.push_str("..");
+    s
+}
+
+fn draw_centered(canvas: &mut Canvas, cx: i32, y: i32, text: &str, color: [u8; 4]) {
+    let tw = Canvas::text_width(text, 1);
+    let max_x = canvas.bounds().w - tw;
+    let x = (cx - tw / 2).min(max_x).max(0);
+    canvas.draw_text(x, y, text, 1, color);
+}
+
+/// Maps a data value to a continuous pixel coordinate: `lo` lands on the
+/// centre of the first pixel, `hi` on the centre of the last.
+fn map(v: f64, lo: f64, hi: f64, start: i32, len: i32) -> f64 {
+    start as f64 + 0.5 + (v - lo) / (hi - lo) * (len - 1).max(0) as f64
+}
+
+fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
+    if area.is_empty() {
+        return;
+    }
+    let right_edge = area.x + area.w;
+    let bottom_edge = area.y + area.h;
+
+    // Vertical layout.
+    let mut top = area.y + PAD;
+    if !panel.title.is_empty() {
+        let t = fit_text(&panel.title, area.w - 2 * PAD);
+        draw_centered(canvas, area.x + area.w / 2, top, &t, TEXT);
+        top += GLYPH_SIZE + PAD;
+    }
+    let mut bottom_reserved = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
+    if !panel.x_label.is_empty() {
+        bottom_reserved += GLYPH_SIZE + 5;
+    }
+    let plot_y = top;
+    let plot_h = bottom_edge - bottom_reserved - plot_y;
+
+    let bounds = data_bounds(panel);
+    let y_ticks = bounds.map(|(_, (y0, y1))| {
+        let target = (plot_h / 40).clamp(2, 10) as usize;
+        nice_ticks(y0, y1, target)
+    });
+    let y_labels = y_ticks.as_ref().map(Ticks::labels).unwrap_or_default();
+    let y_label_w = y_labels
+        .iter()
+        .map(|l| Canvas::text_width(l, 1))
+        .max()
+        .unwrap_or(0);
+
+    // Horizontal layout.
+    let mut left = area.x + PAD;
+    if !panel.y_label.is_empty() {
+        left += GLYPH_SIZE + 5;
+    }
+    left += y_label_w + TICK_GAP + TICK_LEN;
+    let plot_x = left;
+    let plot_w = right_edge - 3 * PAD - 2 - plot_x;
+    if plot_w < 8 || plot_h < 8 {
+        // Too small for axes; leave the panel blank.
+        return;
+    }
+    let plot = Rect::new(plot_x, plot_y, plot_w, plot_h);
+
+    // Axis labels.
+    if !panel.x_label.is_empty() {
+        let t = fit_text(&panel.x_label, area.w - 2 * PAD);
+        let y = plot.y + plot.h + TICK_LEN + TICK_GAP + GLYPH_SIZE + 5;
+        draw_centered(canvas, plot.x + plot.w / 2, y, &t, TEXT);
+    }
+    if !panel.y_label.is_empty() {
+        let t = fit_text(&panel.y_label, plot.h);
+        let tw = Canvas::text_width(&t, 1);
+        let yb = plot.y + plot.h / 2 + tw / 2;
+        canvas.draw_text_vertical(area.x + PAD, yb, &t, TEXT);
+    }
+
+    canvas.fill_rect(plot, BACKGROUND);
+
+    let (Some(((x0, x1), _)), Some(y_ticks)) = (bounds, y_ticks) else {
+        canvas.stroke_rect(plot, FRAME);
+        let note = "no finite data";
+        draw_centered(
+            canvas,
+            plot.x + plot.w / 2,
+            plot.y + plot.h / 2 - GLYPH_SIZE / 2,
+            &fit_text(note, plot.w - 4),
+            NOTE,
+        );
+        return;
+    };
+
+    // X ticks: as many as fit without the labels colliding.
+    let mut target = (plot.w / 90).clamp(2, 10) as usize;
+    let (x_ticks, x_labels) = loop {
+        let t = nice_ticks(x0, x1, target);
+        let labels = t.labels();
+        let widest = labels
+            .iter()
+            .map(|l| Canvas::text_width(l, 1))
+            .max()
+            .unwrap_or(0);
+        let gaps = labels.len().saturating_sub(1).max(1) as i32;
+        if target <= 1 || (widest + 2 * GLYPH_SIZE) * gaps <= plot.w {
+            break (t, labels);
+        }
+        target -= 1;
+    };
+
+    let px = |x: f64| map(x, x_ticks.lo, x_ticks.hi, plot.x, plot.w);
+    let py = |y: f64| {
+        // y grows upwards: flip around the plot's vertical centre.
+        let up = map(y, y_ticks.lo, y_ticks.hi, 0, plot.h);
+        plot.y as f64 + plot.h as f64 - up
+    };
+
+    // Grid lines, then frame, tick marks and tick labels.
+    let inner_x = (plot.x as i64 + 1, plot.x as i64 + plot.w as i64 - 2);
+    let inner_y = (plot.y as i64 + 1, plot.y as i64 + plot.h as i64 - 2);
+    for &v in &x_ticks.values {
+        let c = px(v).floor() as i64;
+        if c > inner_x.0 && c < inner_x.1 {
+            canvas.vline(c, inner_y.0, inner_y.1, GRID);
+        }
+    }
+    for &v in &y_ticks.values {
+        let r = py(v).floor() as i64;
+        if r > inner_y.0 && r < inner_y.1 {
+            canvas.hline(inner_x.0, inner_x.1, r, GRID);
+        }
+    }
+    canvas.stroke_rect(plot, FRAME);
+    let frame_bottom = plot.y as i64 + plot.h as i64 - 1;
+    for (&v, label) in x_ticks.values.iter().zip(&x_labels) {
+        let c = px(v).floor() as i64;
+        canvas.vline(c, frame_bottom + 1, frame_bottom + TICK_LEN as i64, FRAME);
+        let y = plot.y + plot.h + TICK_LEN + TICK_GAP;
+        draw_centered(canvas, c as i32 + 1, y, label, TEXT);
+    }
+    for (&v, label) in y_ticks.values.iter().zip(&y_labels) {
+        let r = py(v).floor() as i64;
+        canvas.hline(plot.x as i64 - TICK_LEN as i64, plot.x as i64 - 1, r, FRAME);
+        let tw = Canvas::text_width(label, 1);
+        let x = plot.x - TICK_LEN - TICK_GAP - tw;
+        let y = (r as i32 - GLYPH_SIZE / 2 + 1).clamp(area.y, bottom_edge - GLYPH_SIZE);
+        canvas.draw_text(x, y, label, 1, TEXT);
+    }
+
+    // Data. The stroke may overlap the frame so that extreme values stay visible.
+    let clip = plot.inflate(1);
+    let mut pts = Vec::new();
+    for (i, s) in panel.series.iter().enumerate() {
+        pts.clear();
+        pts.extend(series_points(s).map(|p| match p {
+            Some((x, y)) => (px(x), py(y)),
+            None => (f64::NAN, f64::NAN),
+        }));
+        canvas.draw_polyline(&pts, LINE_WIDTH, series_color(i), clip);
+    }
+
+    draw_legend(canvas, panel, plot);
+}
+
+fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
+    let n = panel.series.len();
+    if n == 0 {
+        return;
+    }
+    const ROW: i32 = 12;
+    const SWATCH: i32 = 18;
+    let max_label_px = plot.w - 8 - (PAD + SWATCH + PAD + PAD);
+    if max_label_px < 3 * GLYPH_SIZE {
+        return;
+    }
+    let rows_fit = ((plot.h - 8 - 6) / ROW).max(0) as usize;
+    if rows_fit == 0 {
+        return;
+    }
+    let (shown, more) = if n <= rows_fit {
+        (n, 0)
+    } else {
+        (rows_fit - 1, n - (rows_fit - 1))
+    };
+    let labels: Vec<String> = panel.series[..shown]
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let l = if s.label.is_empty() {
+                format!("series {}", i + 1)
+            } else {
+                s.label.clone()
+            };
+            fit_text(&l, max_label_px)
+        })
+        .collect();
+    let more_text = (more > 0).then(|| fit_text(&format!("+{more} more"), max_label_px));
+    let text_w = labels
+        .iter()
+        .chain(more_text.iter())
+        .map(|l| Canvas::text_width(l, 1))
+        .max()
+        .unwrap_or(0);
+    let rows = (shown + usize::from(more > 0)) as i32;
+    let box_w = PAD + SWATCH + PAD + text_w + PAD;
+    let box_h = rows * ROW + 6;
+    let bx = plot.x + plot.w - 4 - box_w;
+    let by = plot.y + 4;
+    let rect = Rect::new(bx, by, box_w, box_h);
+    canvas.fill_rect(rect, LEGEND_BG);
+    canvas.stroke_rect(rect, LEGEND_BORDER);
+    for (i, label) in labels.iter().enumerate() {
+        let row_y = by + 3 + i as i32 * ROW;
+        let mid = row_y as f64 + ROW as f64 / 2.0;
+        let sx = (bx + PAD) as f64;
+        canvas.draw_polyline(
+            &[(sx, mid), (sx + SWATCH as f64, mid)],
+            LINE_WIDTH,
+            series_color(i),
+            rect.inflate(-1),
+        );
+        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 2, label, 1, TEXT);
+    }
+    if let Some(t) = more_text {
+        let row_y = by + 3 + shown as i32 * ROW;
+        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 2, &t, 1, NOTE);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn is_step_125(step: f64) -> bool {
+        let e = step.log10().floor();
+        let m = step / 10f64.powf(e);
+        [1.0, 2.0, 5.0, 10.0].iter().any(|c| (m - c).abs() < 1e-6)
+    }
+
+    fn check_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
+        let t = nice_ticks(lo, hi, target);
+        assert!(is_step_125(t.step), "step {} for {lo}..{hi}", t.step);
+        assert!(t.values.len() >= 2);
+        assert!(t.values.len() <= 2 * target.max(1) + 2, "{:?}", t.values);
+        let (slo, shi) = sanitize_range(lo, hi);
+        let tol = t.step * 1e-6;
+        assert!(
+            t.lo <= slo + tol && t.hi >= shi - tol,
+            "{t:?} vs {slo}..{shi}"
+        );
+        for w in t.values.windows(2) {
+            assert!(((w[1] - w[0]) - t.step).abs() <= tol, "{:?}", t.values);
+        }
+        assert_eq!(t.lo, t.values[0]);
+        assert_eq!(t.hi, *t.values.last().unwrap());
+        t
+    }
+
+    #[test]
+    fn ticks_are_1_2_5_and_cover_range() {
+        let t = check_ticks(0.0, 1.0, 5);
+        assert_eq!(t.step, 0.2);
+        assert_eq!(t.labels(), ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        let t = check_ticks(0.0, 10.3, 5);
+        assert_eq!(t.labels(), ["0", "2", "4", "6", "8", "10", "12"]);
+        check_ticks(-3.7, 41.2, 4);
+        check_ticks(-1.0e-6, 1.0e-6, 5);
+        check_ticks(0.013, 0.0171, 6);
+        check_ticks(1.0e9, 3.5e9, 5);
+        check_ticks(-250.0, -249.99, 3);
+        check_ticks(1000.0, 1000.0000001, 5);
+        check_ticks(5.0, 5.0, 5);
+        check_ticks(0.0, 0.0, 5);
+        check_ticks(-1e308, 1e308, 5);
+        check_ticks(1e-300, 3e-300, 5);
+        for target in 1..12 {
+            check_ticks(0.37, 9.91, target);
+        }
+    }
+
+    #[test]
+    fn tick_labels_are_compact() {
+        let t = nice_ticks(-2.0e-6, 2.0e-6, 4);
+        let labels = t.labels();
+        assert!(labels.contains(&"0".to_string()), "{labels:?}");
+        assert!(labels.iter().all(|l| l.len() <= 7), "{labels:?}");
+        assert!(labels.iter().any(|l| l.contains("e-6")), "{labels:?}");
+        let t = nice_ticks(0.0, 0.03, 3);
+        assert_eq!(t.labels(), ["0.00", "0.01", "0.02", "0.03"]);
+        let t = nice_ticks(0.0, 4.0e7, 4);
+        assert!(t.labels().iter().all(|l| l.len() <= 5), "{:?}", t.labels());
+    }
+
+    #[test]
+    fn degenerate_ranges() {
+        assert_eq!(sanitize_range(0.0, 0.0), (-1.0, 1.0));
+        let (lo, hi) = sanitize_range(1e-6, 1e-6);
+        assert!(lo < 1e-6 && hi > 1e-6 && hi - lo < 1e-6, "{lo} {hi}");
+        let (lo, hi) = sanitize_range(-3.0, -3.0);
+        assert!(lo < -3.0 && hi > -3.0 && hi - lo < 1.0);
+        assert_eq!(sanitize_range(f64::NAN, 1.0), (0.0, 1.0));
+        assert_eq!(sanitize_range(2.0, 1.0), (1.0, 2.0));
+        // Tiny but symmetric data keeps its own scale.
+        let t = nice_ticks(-1e-6, 1e-6, 5);
+        assert!(t.step < 1e-6 && t.hi < 1e-5 && t.lo > -1e-5, "{t:?}");
+    }
+
+    /// Finds the figure's single plot frame: the dark rectangle's corners.
+    fn frame(c: &Canvas) -> Rect {
+        let w = c.width;
+        let h = c.height;
+        let mut x0 = w;
+        let mut y0 = h;
+        let mut x1 = 0;
+        let mut y1 = 0;
+        // Scan the middle row and column for frame-coloured pixels.
+        // Require a run of frame colour across the scan line, which excludes
+        // tick marks.
+        for x in 0..w {
+            if c.pixel(x, h / 2) == FRAME
+                && c.pixel(x, h / 2 - 10) == FRAME
+                && c.pixel(x, h / 2 + 10) == FRAME
+            {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+            }
+        }
+        for y in 0..h {
+            if c.pixel(w / 2, y) == FRAME
+                && c.pixel(w / 2 - 10, y) == FRAME
+                && c.pixel(w / 2 + 10, y) == FRAME
+            {
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+        Rect::new(
+            x0 as i32,
+            y0 as i32,
+            (x1 - x0 + 1) as i32,
+            (y1 - y0 + 1) as i32,
+        )
+    }
+
+    fn diag_figure(y: Vec<f64>) -> Figure {
+        let x: Vec<f64> = (0..y.len()).map(|i| i as f64).collect();
+        Figure {
+            width: 400,
+            height: 300,
+            title: String::new(),
+            panels: vec![Panel {
+                title: String::new(),
+                x_label: String::new(),
+                y_label: String::new(),
+                series: vec![Series::new("", x, y)],
+            }],
+        }
+    }
+
+    fn close_to_color(c: &Canvas, x: i32, y: i32, col: [u8; 4], r: i32) -> bool {
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (px, py) = (x + dx, y + dy);
+                if px >= 0
+                    && py >= 0
+                    && (px as u32) < c.width
+                    && (py as u32) < c.height
+                    && c.pixel(px as u32, py as u32) == col
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    #[test]
+    fn diagonal_line_hits_expected_pixels() {
+        // y = x on 0..=10: axes become exactly 0..10 on both sides.
+        let fig = diag_figure((0..=10).map(|i| i as f64).collect());
+        let c = fig.render();
+        let f = frame(&c);
+        let col = series_color(0);
+        // Frame is 1 px; interior spans the data range centre-to-centre.
+        // Stop short of the top-right corner, where the legend sits.
+        for i in 1..9 {
+            let t = i as f64 / 10.0;
+            let x = f.x as f64 + 0.5 + t * (f.w - 1) as f64;
+            let y = f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64;
+            assert!(
+                close_to_color(&c, x as i32, y as i32, col, 1),
+                "no series colour near ({x}, {y}), frame {f:?}"
+            );
+        }
+        // And nowhere near the opposite diagonal (away from the legend, top-right).
+        let x = f.x + f.w / 4;
+        let y = f.y + f.h / 4;
+        assert!(!close_to_color(&c, x, y, col, 3));
+    }
+
+    #[test]
+    fn nan_breaks_the_line_without_panicking() {
+        let mut y: Vec<f64> = (0..=10).map(|i| i as f64).collect();
+        y[5] = f64::NAN;
+        let c = diag_figure(y).render();
+        let f = frame(&c);
+        let col = series_color(0);
+        let at = |t: f64| {
+            (
+                (f.x as f64 + 0.5 + t * (f.w - 1) as f64) as i32,
+                (f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64) as i32,
+            )
+        };
+        let (x, y) = at(0.5);
+        assert!(
+            !close_to_color(&c, x, y, col, 3),
+            "gap expected at ({x}, {y})"
+        );
+        let (x, y) = at(0.2);
+        assert!(close_to_color(&c, x, y, col, 1));
+        let (x, y) = at(0.8);
+        assert!(close_to_color(&c, x, y, col, 1));
+        // Infinities and mismatched lengths are harmless too.
+        let mut fig = diag_figure(vec![1.0, f64::INFINITY, f64::NEG_INFINITY, 2.0, 3.0]);
+        fig.panels[0].series[0].x.truncate(3);
+        fig.render();
+    }
+
+    #[test]
+    fn empty_and_degenerate_panels() {
+        let fig = Figure {
+            width: 500,
+            height: 600,
+            title: "Degenerate cases".into(),
+            panels: vec![
+                Panel {
+                    title: "empty".into(),
+                    x_label: "t [s]".into(),
+                    y_label: "y [m]".into(),
+                    series: vec![Series::new("nothing", vec![], vec![])],
+                },
+                Panel {
+                    title: "all NaN".into(),
+                    series: vec![Series::new("nan", vec![0.0, 1.0], vec![f64::NAN; 2])],
+                    ..Panel::default()
+                },
+                Panel {
+                    title: "constant".into(),
+                    series: vec![Series::new("c", vec![0.0, 1.0, 2.0], vec![3.0; 3])],
+                    ..Panel::default()
+                },
+                Panel {
+                    title: "tiny".into(),
+                    series: vec![Series::new(
+                        "um",
+                        (0..100).map(|i| i as f64 * 0.01).collect(),
+                        (0..100).map(|i| 1e-6 * (i as f64 * 0.3).sin()).collect(),
+                    )],
+                    ..Panel::default()
+                },
+                Panel::default(),
+            ],
+        };
+        let c = fig.render();
+        assert_eq!((c.width, c.height), (500, 600));
+        if let Some(dir) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            c.write_png(&Path::new(&dir).join("degenerate.png"))
+                .unwrap();
+        }
+        // The first panel must show the frame and the note in grey.
+        let top = &c.rgba[..(c.width * 120 * 4) as usize];
+        assert!(top.chunks(4).any(|p| p == NOTE));
+        assert!(top.chunks(4).any(|p| p == FRAME));
+        // Tiny sizes must not panic.
+        for (w, h) in [(0, 0), (1, 1), (10, 300), (300, 10), (40, 40)] {
+            let mut f = fig.clone();
+            f.width = w;
+            f.height = h;
+            let c = f.render();
+            assert_eq!(c.rgba.len(), (w * h * 4) as usize);
+        }
+    }
+
+    fn sample_figure() -> Figure {
+        let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.02).collect();
+        let series = (0..12)
+            .map(|k| {
+                Series::new(
+                    format!("wheelset {k}"),
+                    t.clone(),
+                    t.iter()
+                        .map(|&t| 1e-3 * (t * (1.0 + k as f64 * 0.3)).sin() * (-0.1 * t).exp())
+                        .collect(),
+                )
+            })
+            .collect();
+        Figure {
+            width: 800,
+            height: 600,
+            title: "Lateral displacement".into(),
+            panels: vec![
+                Panel {
+                    title: "Front wheelset".into(),
+                    x_label: "time [s]".into(),
+                    y_label: "y [m]".into(),
+                    series,
+                },
+                Panel {
+                    title: "Yaw".into(),
+                    x_label: "time [s]".into(),
+                    y_label: "psi [rad]".into(),
+                    series: vec![Series::new(
+                        "psi",
+                        t.clone(),
+                        t.iter().map(|&t| 2e-6 * (t * 3.0).cos()).collect(),
+                    )],
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn deterministic_png_bytes() {
+        let fig = sample_figure();
+        let a = fig.render().encode_png().unwrap();
+        let b = fig.clone().render().encode_png().unwrap();
+        assert_eq!(a, b);
+        // Different data gives a different image.
+        let mut other = fig.clone();
+        other.panels[1].series[0].y[10] = 1.0;
+        assert_ne!(a, other.render().encode_png().unwrap());
+    }
+
+    #[test]
+    fn save_png_round_trip() {
+        let dir = std::env::temp_dir().join(format!("railsweep-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("sample.png");
+        let fig = sample_figure();
+        fig.save_png(&path).unwrap();
+        let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
+        let mut reader = png::Decoder::new(file).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (800, 600));
+        assert_eq!(&buf[..info.buffer_size()], &fig.render().rgba[..]);
+        if let Some(keep) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            std::fs::copy(&path, Path::new(&keep).join("sample.png")).unwrap();
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        let err = fig
+            .save_png(Path::new("/nonexistent-railsweep-dir/x/plot.png"))
+            .unwrap_err();
+        assert!(err
+            .to_string()
+            .contains("/nonexistent-railsweep-dir/x/plot.png"));
+    }
+
+    #[test]
+    fn palette_is_distinct() {
+        for (i, a) in PALETTE.iter().enumerate() {
+            for b in &PALETTE[..i] {
+                assert_ne!(a, b);
+            }
+        }
+        assert!(PALETTE.len() >= 8);
+    }
+}

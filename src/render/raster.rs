@@ -1,0 +1,743 @@
+//! Low-level software rasteriser: an RGBA8 [`Canvas`], alpha blending,
+//! rectangles, anti-aliased thick polylines, 8x8 bitmap text and PNG output.
+//!
+//! Everything here is deterministic: the same drawing calls always produce
+//! the same bytes, and [`Canvas::encode_png`] uses fixed encoder settings.
+
+use std::fmt;
+use std::fs;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Errors raised while producing or writing an image.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// An I/O operation on `path` failed.
+    #[error("I/O error on {}: {source}", path.display())]
+    Io {
+        /// The file (or temporary file) being written.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: io::Error,
+    },
+    /// The PNG encoder rejected the image.
+    #[error("PNG encoding failed: {0}")]
+    Encode(#[from] png::EncodingError),
+    /// The canvas has a zero width or height, which PNG cannot represent.
+    #[error("invalid image size {width}x{height}: PNG needs a non-zero width and height")]
+    EmptyImage {
+        /// Canvas width in pixels.
+        width: u32,
+        /// Canvas height in pixels.
+        height: u32,
+    },
+    /// The pixel buffer length does not match `width * height * 4`.
+    #[error(
+        "pixel buffer holds {actual} bytes, but a {width}x{height} RGBA8 image needs {expected}"
+    )]
+    BufferSize {
+        /// Canvas width in pixels.
+        width: u32,
+        /// Canvas height in pixels.
+        height: u32,
+        /// Expected buffer length in bytes.
+        expected: usize,
+        /// Actual buffer length in bytes.
+        actual: usize,
+    },
+}
+
+impl RenderError {
+    fn io(path: &Path, source: io::Error) -> Self {
+        RenderError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// An axis-aligned rectangle in pixel coordinates (`x`, `y` = top-left).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Rect {
+    /// Left edge (inclusive).
+    pub x: i32,
+    /// Top edge (inclusive).
+    pub y: i32,
+    /// Width in pixels (may be zero or negative for an empty rectangle).
+    pub w: i32,
+    /// Height in pixels (may be zero or negative for an empty rectangle).
+    pub h: i32,
+}
+
+impl Rect {
+    /// Creates a rectangle from its top-left corner and size.
+    pub fn new(x: i32, y: i32, w: i32, h: i32) -> Self {
+        Rect { x, y, w, h }
+    }
+
+    /// True when the rectangle covers no pixels.
+    pub fn is_empty(&self) -> bool {
+        self.w <= 0 || self.h <= 0
+    }
+
+    /// The rectangle grown by `d` pixels on every side (shrunk if `d < 0`).
+    pub fn inflate(&self, d: i32) -> Rect {
+        Rect::new(self.x - d, self.y - d, self.w + 2 * d, self.h + 2 * d)
+    }
+
+    fn right(&self) -> i64 {
+        self.x as i64 + self.w as i64
+    }
+
+    fn bottom(&self) -> i64 {
+        self.y as i64 + self.h as i64
+    }
+}
+
+/// Width in pixels of one glyph of the 8x8 font at scale 1.
+pub const GLYPH_SIZE: i32 = 8;
+
+/// An RGBA8 image buffer, row-major with no padding between rows.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Canvas {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Pixel data: `width * height` pixels, 4 bytes (R, G, B, A) each.
+    pub rgba: Vec<u8>,
+}
+
+impl fmt::Debug for Canvas {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Canvas")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("rgba_len", &self.rgba.len())
+            .finish()
+    }
+}
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+impl Canvas {
+    /// Creates a canvas filled with `background`.
+    pub fn new(width: u32, height: u32, background: [u8; 4]) -> Self {
+        let n = width as usize * height as usize;
+        let mut rgba = Vec::with_capacity(n * 4);
+        for _ in 0..n {
+            rgba.extend_from_slice(&background);
+        }
+        Canvas {
+            width,
+            height,
+            rgba,
+        }
+    }
+
+    /// Returns the pixel at (`x`, `y`).
+    ///
+    /// # Panics
+    ///
+    /// Panics if the coordinates lie outside the canvas.
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside {}x{} canvas",
+            self.width,
+            self.height
+        );
+        let i = (y as usize * self.width as usize + x as usize) * 4;
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
+    }
+
+    /// The whole canvas as a [`Rect`].
+    pub fn bounds(&self) -> Rect {
+        Rect::new(
+            0,
+            0,
+            self.width.min(i32::MAX as u32) as i32,
+            self.height.min(i32::MAX as u32) as i32,
+        )
+    }
+
+    /// Overwrites the pixel at (`x`, `y`); coordinates outside the canvas are ignored.
+    pub fn set_pixel(&mut self, x: i64, y: i64, color: [u8; 4]) {
+        if let Some(i) = self.index(x, y) {
+            self.rgba[i..i + 4].copy_from_slice(&color);
+        }
+    }
+
+    /// Composites `color` over the pixel at (`x`, `y`) with extra opacity
+    /// `coverage` in `[0, 1]` ("source over"). Out-of-canvas coordinates and
+    /// non-finite or non-positive coverage are ignored.
+    pub fn blend_pixel(&mut self, x: i64, y: i64, color: [u8; 4], coverage: f32) {
+        if coverage.is_nan() || coverage <= 0.0 {
+            return;
+        }
+        let Some(i) = self.index(x, y) else { return };
+        let a = (coverage.min(1.0) * color[3] as f32 / 255.0).clamp(0.0, 1.0);
+        if a >= 1.0 {
+            self.rgba[i..i + 4].copy_from_slice(&color);
+            return;
+        }
+        let dst = &mut self.rgba[i..i + 4];
+        let da = dst[3] as f32 / 255.0;
+        let out_a = a + da * (1.0 - a);
+        if out_a <= 0.0 {
+            return;
+        }
+        for c in 0..3 {
+            let v = (color[c] as f32 * a + dst[c] as f32 * da * (1.0 - a)) / out_a;
+            dst[c] = v.round().clamp(0.0, 255.0) as u8;
+        }
+        dst[3] = (out_a * 255.0).round().clamp(0.0, 255.0) as u8;
+    }
+
+    fn index(&self, x: i64, y: i64) -> Option<usize> {
+        if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
+            return None;
+        }
+        Some((y as usize * self.width as usize + x as usize) * 4)
+    }
+
+    /// Blends `color` over every pixel of `rect` (clipped to the canvas).
+    pub fn fill_rect(&mut self, rect: Rect, color: [u8; 4]) {
+        let x0 = (rect.x as i64).max(0);
+        let y0 = (rect.y as i64).max(0);
+        let x1 = rect.right().min(self.width as i64);
+        let y1 = rect.bottom().min(self.height as i64);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                self.blend_pixel(x, y, color, 1.0);
+            }
+        }
+    }
+
+    /// Draws the one-pixel outline of `rect` (clipped to the canvas).
+    pub fn stroke_rect(&mut self, rect: Rect, color: [u8; 4]) {
+        if rect.is_empty() {
+            return;
+        }
+        let (x0, y0) = (rect.x as i64, rect.y as i64);
+        let (x1, y1) = (rect.right() - 1, rect.bottom() - 1);
+        self.hline(x0, x1, y0, color);
+        self.hline(x0, x1, y1, color);
+        self.vline(x0, y0, y1, color);
+        self.vline(x1, y0, y1, color);
+    }
+
+    /// Draws a horizontal one-pixel line from `x0` to `x1` (inclusive) at row `y`.
+    pub fn hline(&mut self, x0: i64, x1: i64, y: i64, color: [u8; 4]) {
+        if y < 0 || y >= self.height as i64 {
+            return;
+        }
+        let (a, b) = (x0.min(x1).max(0), x0.max(x1).min(self.width as i64 - 1));
+        for x in a..=b {
+            self.blend_pixel(x, y, color, 1.0);
+        }
+    }
+
+    /// Draws a vertical one-pixel line from `y0` to `y1` (inclusive) at column `x`.
+    pub fn vline(&mut self, x: i64, y0: i64, y1: i64, color: [u8; 4]) {
+        if x < 0 || x >= self.width as i64 {
+            return;
+        }
+        let (a, b) = (y0.min(y1).max(0), y0.max(y1).min(self.height as i64 - 1));
+        for y in a..=b {
+            self.blend_pixel(x, y, color, 1.0);
+        }
+    }
+
+    /// Width in pixels of `text` drawn with [`Canvas::draw_text`] at `scale`.
+    pub fn text_width(text: &str, scale: u32) -> i32 {
+        let n = text.chars().count().min(i32::MAX as usize / 64) as i32;
+        n.saturating_mul(GLYPH_SIZE)
+            .saturating_mul(scale.min(64) as i32)
+    }
+
+    /// Draws `text` with the 8x8 bitmap font, top-left corner at (`x`, `y`),
+    /// each font pixel enlarged to `scale` x `scale` canvas pixels. Characters
+    /// outside ASCII are drawn as `?`. Pixels outside the canvas are clipped.
+    pub fn draw_text(&mut self, x: i32, y: i32, text: &str, scale: u32, color: [u8; 4]) {
+        let s = scale.clamp(1, 64) as i64;
+        let mut ox = x as i64;
+        for ch in text.chars() {
+            let glyph = glyph(ch);
+            if ox >= self.width as i64 {
+                break;
+            }
+            for (gy, row) in glyph.iter().enumerate() {
+                for gx in 0..8 {
+                    if row & (1 << gx) != 0 {
+                        let px = ox + gx as i64 * s;
+                        let py = y as i64 + gy as i64 * s;
+                        for dy in 0..s {
+                            for dx in 0..s {
+                                self.blend_pixel(px + dx, py + dy, color, 1.0);
+                            }
+                        }
+                    }
+                }
+            }
+            ox += 8 * s;
+        }
+    }
+
+    /// Draws `text` rotated 90 degrees counter-clockwise (reading bottom to
+    /// top), with the bottom-left corner of the first glyph at (`x`, `y`).
+    /// The text occupies columns `x .. x + 8` and rows up to `y`.
+    pub fn draw_text_vertical(&mut self, x: i32, y: i32, text: &str, color: [u8; 4]) {
+        let mut oy = y as i64;
+        for ch in text.chars() {
+            if oy < 0 {
+                break;
+            }
+            let glyph = glyph(ch);
+            for (gy, row) in glyph.iter().enumerate() {
+                for gx in 0..8 {
+                    if row & (1 << gx) != 0 {
+                        // Glyph right (+gx) maps to canvas up, glyph down (+gy) to canvas right.
+                        self.blend_pixel(x as i64 + gy as i64, oy - gx as i64, color, 1.0);
+                    }
+                }
+            }
+            oy -= 8;
+        }
+    }
+
+    /// Draws an anti-aliased polyline of the given stroke `width` (pixels)
+    /// through `points` (pixel coordinates, `(x, y)` with y pointing down),
+    /// clipped to `clip`. A non-finite coordinate breaks the line; an isolated
+    /// finite point is drawn as a dot. Overlapping parts of the stroke are not
+    /// blended twice, so joints look uniform.
+    pub fn draw_polyline(&mut self, points: &[(f64, f64)], width: f64, color: [u8; 4], clip: Rect) {
+        let clip = intersect(clip, self.bounds());
+        if clip.is_empty() || points.is_empty() {
+            return;
+        }
+        let hw = if width.is_finite() && width > 0.0 {
+            (width / 2.0).min(64.0)
+        } else {
+            1.0
+        };
+        let mut mask = Mask::new(clip);
+        let mut prev: Option<(f64, f64)> = None;
+        let mut run_len = 0usize;
+        for &(px, py) in points {
+            if !(px.is_finite() && py.is_finite()) {
+                if run_len == 1 {
+                    if let Some(p) = prev {
+                        mask.segment(p, p, hw);
+                    }
+                }
+                prev = None;
+                run_len = 0;
+                continue;
+            }
+            let p = (px, py);
+            if let Some(q) = prev {
+                mask.segment(q, p, hw);
+            }
+            prev = Some(p);
+            run_len += 1;
+        }
+        if run_len == 1 {
+            if let Some(p) = prev {
+                mask.segment(p, p, hw);
+            }
+        }
+        mask.composite(self, color);
+    }
+
+    /// Encodes the canvas as an 8-bit RGBA PNG in memory.
+    ///
+    /// The encoder settings are fixed, so identical canvases give identical bytes.
+    pub fn encode_png(&self) -> Result<Vec<u8>, RenderError> {
+        if self.width == 0 || self.height == 0 {
+            return Err(RenderError::EmptyImage {
+                width: self.width,
+                height: self.height,
+            });
+        }
+        let expected = self.width as usize * self.height as usize * 4;
+        if self.rgba.len() != expected {
+            return Err(RenderError::BufferSize {
+                width: self.width,
+                height: self.height,
+                expected,
+                actual: self.rgba.len(),
+            });
+        }
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, self.width, self.height);
+            enc.set_color(png::ColorType::Rgba);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.set_compression(png::Compression::Balanced);
+            let mut writer = enc.write_header()?;
+            writer.write_image_data(&self.rgba)?;
+            writer.finish()?;
+        }
+        Ok(out)
+    }
+
+    /// Encodes the canvas as PNG and writes it to `path` atomically: the data
+    /// goes to a temporary file in the same directory, which is then renamed
+    /// over `path`. On failure the temporary file is removed, so `path` is
+    /// either left untouched or holds the complete image. I/O errors name the
+    /// path involved.
+    pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
+        let bytes = self.encode_png()?;
+        write_atomic(path, &bytes)
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary sibling file and a rename.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    let Some(file_name) = path.file_name() else {
+        return Err(RenderError::io(
+            path,
+            io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"),
+        ));
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(file_name);
+    tmp_name.push(format!(".{}.{}.tmp", std::process::id(), n));
+    let tmp = dir.join(tmp_name);
+
+    let result = (|| -> Result<(), RenderError> {
+        let mut f = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| RenderError::io(path, e))?;
+        f.write_all(bytes).map_err(|e| RenderError::io(path, e))?;
+        f.sync_all().map_err(|e| RenderError::io(path, e))?;
+        drop(f);
+        fs::rename(&tmp, path).map_err(|e| RenderError::io(path, e))
+    })();
+    if result.is_err() {
+        // Best effort: the temporary file may never have been created.
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn glyph(ch: char) -> [u8; 8] {
+    let c = ch as u32;
+    let idx = if c < 128 { c as usize } else { b'?' as usize };
+    font8x8::legacy::BASIC_LEGACY[idx]
+}
+
+fn intersect(a: Rect, b: Rect) -> Rect {
+    let x0 = (a.x as i64).max(b.x as i64);
+    let y0 = (a.y as i64).max(b.y as i64);
+    let x1 = a.right().min(b.right());
+    let y1 = a.bottom().min(b.bottom());
+    Rect::new(
+        x0 as i32,
+        y0 as i32,
+        (x1 - x0).max(0) as i32,
+        (y1 - y0).max(0) as i32,
+    )
+}
+
+/// Per-pixel coverage for one stroke, combined with `max` so that
+/// overlapping segments do not darken joints.
+struct Mask {
+    rect: Rect,
+    cov: Vec<f32>,
+}
+
+impl Mask {
+    fn new(rect: Rect) -> Self {
+        Mask {
+            rect,
+            cov: vec![0.0; rect.w as usize * rect.h as usize],
+        }
+    }
+
+    fn put(&mut self, x: i64, y: i64, c: f32) {
+        let lx = x - self.rect.x as i64;
+        let ly = y - self.rect.y as i64;
+        if lx < 0 || ly < 0 || lx >= self.rect.w as i64 || ly >= self.rect.h as i64 {
+            return;
+        }
+        let i = ly as usize * self.rect.w as usize + lx as usize;
+        if c > self.cov[i] {
+            self.cov[i] = c;
+        }
+    }
+
+    /// Adds a segment of half-width `hw` from `a` to `b` (a dot when equal).
+    fn segment(&mut self, a: (f64, f64), b: (f64, f64), hw: f64) {
+        // Reach of the anti-aliased edge from the centre line.
+        let r = hw + 0.5;
+        let margin = r + 2.0;
+        let lo = (self.rect.x as f64 - margin, self.rect.y as f64 - margin);
+        let hi = (
+            self.rect.right() as f64 + margin,
+            self.rect.bottom() as f64 + margin,
+        );
+        let Some((a, b)) = clip_segment(a, b, lo, hi) else {
+            return;
+        };
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let x_major = dx.abs() >= dy.abs();
+        // Work in (u, v) where u is the major axis.
+        let (a_u, a_v, b_u, b_v) = if x_major {
+            (a.0, a.1, b.0, b.1)
+        } else {
+            (a.1, a.0, b.1, b.0)
+        };
+        let (u0, u1) = if a_u <= b_u { (a_u, b_u) } else { (b_u, a_u) };
+        let du = b_u - a_u;
+        let slope = if du != 0.0 { (b_v - a_v) / du } else { 0.0 };
+        let ext = r * (1.0 + slope * slope).sqrt() + 1.0;
+        let len2 = dx * dx + dy * dy;
+        let ui0 = (u0 - r - 1.0).floor() as i64;
+        let ui1 = (u1 + r + 1.0).ceil() as i64;
+        for ui in ui0..=ui1 {
+            let uc = ui as f64 + 0.5;
+            let v_line = a_v + (uc.clamp(u0, u1) - a_u) * slope;
+            let vi0 = (v_line - ext).floor() as i64;
+            let vi1 = (v_line + ext).ceil() as i64;
+            for vi in vi0..=vi1 {
+                let vc = vi as f64 + 0.5;
+                let (px, py) = if x_major { (uc, vc) } else { (vc, uc) };
+                let t = if len2 > 0.0 {
+                    (((px - a.0) * dx + (py - a.1) * dy) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let qx = a.0 + t * dx - px;
+                let qy = a.1 + t * dy - py;
+                let d = (qx * qx + qy * qy).sqrt();
+                let c = (r - d).clamp(0.0, 1.0) as f32;
+                if c > 0.0 {
+                    let (x, y) = if x_major { (ui, vi) } else { (vi, ui) };
+                    self.put(x, y, c);
+                }
+            }
+        }
+    }
+
+    fn composite(&self, canvas: &mut Canvas, color: [u8; 4]) {
+        let w = self.rect.w as usize;
+        for (i, &c) in self.cov.iter().enumerate() {
+            if c > 0.0 {
+                let x = self.rect.x as i64 + (i % w) as i64;
+                let y = self.rect.y as i64 + (i / w) as i64;
+                canvas.blend_pixel(x, y, color, c);
+            }
+        }
+    }
+}
+
+/// Cohen-Sutherland clipping of segment `a`-`b` to the box `lo`..`hi`.
+///
+/// Each clipped endpoint is computed from the slope, so a segment with a
+/// far-away endpoint (even around 1e300) still clips accurately when the
+/// slope itself is well defined.
+fn clip_segment(
+    mut a: (f64, f64),
+    mut b: (f64, f64),
+    lo: (f64, f64),
+    hi: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let code = |p: (f64, f64)| -> u8 {
+        u8::from(p.0 < lo.0)
+            | u8::from(p.0 > hi.0) << 1
+            | u8::from(p.1 < lo.1) << 2
+            | u8::from(p.1 > hi.1) << 3
+    };
+    let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
+    for _ in 0..8 {
+        if !(finite(a) && finite(b)) {
+            return None;
+        }
+        let (ca, cb) = (code(a), code(b));
+        if ca | cb == 0 {
+            return Some((a, b));
+        }
+        if ca & cb != 0 {
+            return None;
+        }
+        let (out, other, c) = if ca != 0 { (a, b, ca) } else { (b, a, cb) };
+        let moved = if c & 0b0011 != 0 {
+            let x = if c & 1 != 0 { lo.0 } else { hi.0 };
+            let slope = (other.1 - out.1) / (other.0 - out.0);
+            (x, out.1 + slope * (x - out.0))
+        } else {
+            let y = if c & 4 != 0 { lo.1 } else { hi.1 };
+            let slope = (other.0 - out.0) / (other.1 - out.1);
+            (out.0 + slope * (y - out.1), y)
+        };
+        if ca != 0 {
+            a = moved;
+        } else {
+            b = moved;
+        }
+    }
+    // Rounding kept an endpoint marginally outside; pin both into the box.
+    let pin = |p: (f64, f64)| (p.0.clamp(lo.0, hi.0), p.1.clamp(lo.1, hi.1));
+    (finite(a) && finite(b)).then(|| (pin(a), pin(b)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WHITE: [u8; 4] = [255, 255, 255, 255];
+    const RED: [u8; 4] = [200, 0, 0, 255];
+
+    fn tmp_dir(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("railsweep-render-{}-{}", name, std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn png_round_trip_size_and_pixels() {
+        let mut c = Canvas::new(37, 21, WHITE);
+        c.set_pixel(5, 7, RED);
+        let bytes = c.encode_png().unwrap();
+        let dec = png::Decoder::new(io::Cursor::new(&bytes));
+        let mut reader = dec.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (37, 21));
+        assert_eq!(info.color_type, png::ColorType::Rgba);
+        assert_eq!(&buf[..info.buffer_size()], &c.rgba[..]);
+    }
+
+    #[test]
+    fn write_png_to_file_and_no_leftovers() {
+        let d = tmp_dir("write");
+        let p = d.join("out.png");
+        Canvas::new(4, 3, WHITE).write_png(&p).unwrap();
+        let bytes = fs::read(&p).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        let names: Vec<_> = fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("out.png")]);
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn unwritable_path_error_names_path() {
+        let p = std::env::temp_dir()
+            .join("railsweep-definitely-missing-dir-8c1f")
+            .join("sub")
+            .join("plot.png");
+        let err = Canvas::new(2, 2, WHITE).write_png(&p).unwrap_err();
+        assert!(matches!(err, RenderError::Io { .. }));
+        let msg = err.to_string();
+        assert!(msg.contains(&p.display().to_string()), "message: {msg}");
+    }
+
+    #[test]
+    fn failed_rename_leaves_no_temp_file() {
+        // The target is an existing non-empty directory, so the final rename fails.
+        let d = tmp_dir("rename");
+        let target = d.join("busy.png");
+        fs::create_dir_all(target.join("x")).unwrap();
+        let err = Canvas::new(2, 2, WHITE).write_png(&target).unwrap_err();
+        assert!(err.to_string().contains("busy.png"));
+        let mut names: Vec<_> = fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        names.sort();
+        assert_eq!(names, vec![std::ffi::OsString::from("busy.png")]);
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn empty_canvas_is_an_error_not_a_panic() {
+        assert!(matches!(
+            Canvas::new(0, 5, WHITE).encode_png(),
+            Err(RenderError::EmptyImage { .. })
+        ));
+        let mut c = Canvas::new(3, 3, WHITE);
+        c.rgba.pop();
+        assert!(matches!(
+            c.encode_png(),
+            Err(RenderError::BufferSize { .. })
+        ));
+    }
+
+    #[test]
+    fn polyline_is_two_pixels_wide_and_breaks_on_nan() {
+        let mut c = Canvas::new(60, 20, WHITE);
+        let pts = [
+            (2.0, 10.0),
+            (20.0, 10.0),
+            (f64::NAN, 10.0),
+            (40.0, 10.0),
+            (58.0, 10.0),
+        ];
+        c.draw_polyline(&pts, 2.0, RED, c.bounds());
+        // Centre line y = 10 lies on the boundary between rows 9 and 10.
+        assert_eq!(c.pixel(10, 9), RED);
+        assert_eq!(c.pixel(10, 10), RED);
+        assert_eq!(c.pixel(10, 7), WHITE);
+        assert_eq!(c.pixel(10, 12), WHITE);
+        // Gap between x = 20 and x = 40.
+        assert_eq!(c.pixel(30, 9), WHITE);
+        assert_eq!(c.pixel(30, 10), WHITE);
+        assert_eq!(c.pixel(50, 10), RED);
+    }
+
+    #[test]
+    fn polyline_clipping_and_extreme_coordinates() {
+        let mut c = Canvas::new(20, 20, WHITE);
+        let clip = Rect::new(5, 5, 10, 10);
+        c.draw_polyline(
+            &[(-1e300, 10.0), (1e300, 10.0), (f64::INFINITY, 0.0)],
+            2.0,
+            RED,
+            clip,
+        );
+        assert_eq!(c.pixel(2, 10), WHITE);
+        assert_eq!(c.pixel(10, 10), RED);
+        assert_eq!(c.pixel(17, 10), WHITE);
+    }
+
+    #[test]
+    fn text_draws_inside_its_box() {
+        let mut c = Canvas::new(40, 12, WHITE);
+        c.draw_text(2, 2, "Ab", 1, RED);
+        let mut inked = 0;
+        for y in 0..12 {
+            for x in 0..40 {
+                if c.pixel(x, y) != WHITE {
+                    assert!((2..18).contains(&x) && (2..10).contains(&y));
+                    inked += 1;
+                }
+            }
+        }
+        assert!(inked > 10);
+        assert_eq!(Canvas::text_width("Ab", 2), 32);
+        // Off-canvas and non-ASCII text must not panic.
+        c.draw_text(-100, -100, "zz\u{e9}\u{1F600}", 3, RED);
+        c.draw_text_vertical(35, 5, "vertical text", RED);
+    }
+}
