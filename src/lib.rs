@@ -5,3 +5,4 @@ pub mod params;
 pub mod physics;
 pub mod render;
 pub mod units;
+pub mod stability;

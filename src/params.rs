@@ -95,7 +95,7 @@ registry! {
         "vehicle configuration: wheelset | bogie | half_car | full_car | two_axle", "issue 2";
     WheelsetKind = "wheelset.kind", Kind::Choice(WHEELSET_KINDS), 0.0,
         "wheelset kind: solid axle | independently rotating wheels | differential-coupled", "issue 2";
-    Speed = "speed", pos("m/s", 200.0), 30.0,
+    Speed = "speed", pos("m/s", 300.0), 30.0,
         "forward speed", "issue 3 bench workload (30 m/s)";
     Conicity = "wheel.conicity", real("1", 0.0, 1.0), 0.05,
         "equivalent conicity lambda of the wheel tread", CK;

@@ -1,0 +1,198 @@
+//! Linear stability: the Jacobian of the very same right-hand side the integrators use,
+//! taken by central differences in `f64` about the centred equilibrium on tangent
+//! track, its eigenvalues (nalgebra's real Schur form), and the linear critical speed.
+//!
+//! At the centred equilibrium the saturation of the creep law and the flange dead band
+//! have no first-order effect, so the linear model is the linear Kalker model whatever
+//! `contact.model` says. A DCW clutch is linearised stuck when `clutch.stick_torque` > 0
+//! (infinitesimal motions never break it loose) and open otherwise; the open clutch's
+//! spring deflection then drops out of the state. Curves and irregularities are
+//! ignored here (they are inputs, not part of the homogeneous linear system).
+
+use crate::params::{ParamError, Params, P};
+use crate::physics::dynamics::rhs;
+use crate::physics::vehicle::{Config, WheelsetKind, MAX_WS, N_STATE};
+use crate::physics::Vehicle;
+use nalgebra::DMatrix;
+
+/// One eigenvalue of the linearised system, reported once per complex pair.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Mode {
+    /// Real part [1/s].
+    pub real: f64,
+    /// Imaginary part, ≥ 0 [rad/s].
+    pub imag: f64,
+    /// Damped frequency |Im| / 2π [Hz].
+    pub frequency_hz: f64,
+    /// Damping ratio −Re / |λ| (negative when the mode grows) [1].
+    pub damping_ratio: f64,
+}
+
+/// The linear model at one speed: Jacobian over the active states.
+#[derive(Clone, Debug)]
+pub struct Linearisation {
+    /// Indices of the states kept (into the full state layout).
+    pub states: Vec<usize>,
+    /// ∂f/∂x restricted to `states`.
+    pub jacobian: DMatrix<f64>,
+}
+
+/// Parameters with the track made tangent and smooth, at the given speed.
+fn linear_params(p: &Params, speed: f64) -> Result<Params, ParamError> {
+    let mut q = p.clone();
+    q.set(P::Speed, speed)?;
+    q.set(P::TrackRadius, 0.0)?;
+    q.set(P::IrregularityAmplitude, 0.0)?;
+    Ok(q)
+}
+
+/// Whether the clutch is linearised stuck.
+fn clutch_stuck(p: &Params) -> bool {
+    p.get(P::ClutchStickTorque) > 0.0
+}
+
+/// Linearises the equations of motion at `speed` [m/s].
+pub fn linearise(p: &Params, speed: f64) -> Result<Linearisation, ParamError> {
+    let q = linear_params(p, speed)?;
+    let veh = Vehicle::<f64>::from_params(&q)?;
+    let cfg: Config = veh.config;
+    let stuck = clutch_stuck(&q);
+    let states = cfg.active_states(cfg.wheelset == WheelsetKind::Dcw && stuck);
+    let modes = [if stuck { 0.0 } else { 1.0 }; MAX_WS];
+    let u = [0.0; MAX_WS];
+    let n = states.len();
+    let mut jac = DMatrix::<f64>::zeros(n, n);
+    let h = 1e-7;
+    let mut fp = [0.0; N_STATE];
+    let mut fm = [0.0; N_STATE];
+    for (col, &j) in states.iter().enumerate() {
+        let mut x = [0.0; N_STATE];
+        x[j] = h;
+        rhs(&veh, 0.0, &x, &modes, &u, &mut fp);
+        x[j] = -h;
+        rhs(&veh, 0.0, &x, &modes, &u, &mut fm);
+        for (row, &i) in states.iter().enumerate() {
+            jac[(row, col)] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    Ok(Linearisation {
+        states,
+        jacobian: jac,
+    })
+}
+
+/// Eigenvalues of the linear model at `speed`, as (re, im) pairs, all of them.
+pub fn eigenvalues(p: &Params, speed: f64) -> Result<Vec<(f64, f64)>, ParamError> {
+    let lin = linearise(p, speed)?;
+    Ok(lin
+        .jacobian
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| (c.re, c.im))
+        .collect())
+}
+
+/// Modes (one per real eigenvalue or complex pair), least damped first.
+pub fn modes(p: &Params, speed: f64) -> Result<Vec<Mode>, ParamError> {
+    let mut out: Vec<Mode> = eigenvalues(p, speed)?
+        .into_iter()
+        .filter(|&(_, im)| im >= 0.0)
+        .map(|(re, im)| {
+            let mag = (re * re + im * im).sqrt();
+            Mode {
+                real: re,
+                imag: im,
+                frequency_hz: im / (2.0 * std::f64::consts::PI),
+                damping_ratio: if mag > 0.0 { -re / mag } else { 0.0 },
+            }
+        })
+        .collect();
+    out.sort_by(|a, b| b.real.total_cmp(&a.real));
+    Ok(out)
+}
+
+/// Largest real part and the eigenvalue that has it, with the threshold above which
+/// it counts as growing: 1e-9 × max(1, spectral radius), so that structurally neutral
+/// modes (an IRW's free lateral drift) computed as ±1e-12 are not called unstable.
+fn leading(p: &Params, speed: f64) -> Result<((f64, f64), f64), ParamError> {
+    let ev = eigenvalues(p, speed)?;
+    let radius = ev
+        .iter()
+        .map(|&(r, i)| (r * r + i * i).sqrt())
+        .fold(1.0, f64::max);
+    let lead = ev
+        .into_iter()
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((f64::NEG_INFINITY, 0.0));
+    Ok((lead, 1e-9 * radius))
+}
+
+/// Whether the linear model is unstable (some mode grows) at `speed`.
+pub fn is_unstable(p: &Params, speed: f64) -> Result<bool, ParamError> {
+    let ((re, _), tol) = leading(p, speed)?;
+    Ok(re > tol)
+}
+
+/// Result of a linear critical-speed search.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CriticalSpeed {
+    /// Lowest speed at which a mode starts to grow [m/s]; `None` when stable over
+    /// the whole search range, or when already unstable at its lowest speed.
+    pub critical_speed_m_s: Option<f64>,
+    /// Frequency of the mode that goes unstable, at the critical speed [Hz]
+    /// (0 for a non-oscillatory divergence).
+    pub hunting_frequency_hz: Option<f64>,
+    /// Lowest speed searched [m/s].
+    pub search_from_m_s: f64,
+    /// Highest speed searched [m/s].
+    pub search_to_m_s: f64,
+    /// True when the model is unstable already at `search_from_m_s`.
+    pub unstable_at_lowest_speed: bool,
+}
+
+/// Scan step of the critical-speed search [m/s].
+pub const SCAN_STEP: f64 = 0.5;
+/// Bisection tolerance of the critical-speed search [m/s] (reported to 0.01 m/s).
+pub const SPEED_TOLERANCE: f64 = 1e-3;
+
+/// Finds the lowest speed in [`from`, `to`] where the largest real part crosses zero:
+/// a scan in steps of [`SCAN_STEP`], then bisection to [`SPEED_TOLERANCE`].
+pub fn critical_speed(p: &Params, from: f64, to: f64) -> Result<CriticalSpeed, ParamError> {
+    let mut result = CriticalSpeed {
+        critical_speed_m_s: None,
+        hunting_frequency_hz: None,
+        search_from_m_s: from,
+        search_to_m_s: to,
+        unstable_at_lowest_speed: false,
+    };
+    if is_unstable(p, from)? {
+        result.unstable_at_lowest_speed = true;
+        return Ok(result);
+    }
+    let mut lo = from;
+    let mut hi = None;
+    let n = ((to - from) / SCAN_STEP).ceil() as usize;
+    for k in 1..=n {
+        let v = (from + k as f64 * SCAN_STEP).min(to);
+        if is_unstable(p, v)? {
+            hi = Some(v);
+            break;
+        }
+        lo = v;
+    }
+    let Some(mut hi) = hi else {
+        return Ok(result);
+    };
+    while hi - lo > SPEED_TOLERANCE {
+        let mid = 0.5 * (lo + hi);
+        if is_unstable(p, mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let ((_, im), _) = leading(p, hi)?;
+    result.critical_speed_m_s = Some(0.5 * (lo + hi));
+    result.hunting_frequency_hz = Some(im.abs() / (2.0 * std::f64::consts::PI));
+    Ok(result)
+}

@@ -1,0 +1,467 @@
+//! Physics checks against closed-form answers and independent methods.
+
+use railsweep::params::{Params, P};
+use railsweep::physics::dynamics::{integrate, State, StepConsts};
+use railsweep::physics::vehicle::{ws, WS_STRIDE};
+use railsweep::physics::Vehicle;
+use railsweep::stability;
+
+fn set(p: &mut Params, kv: &[(&str, &str)]) {
+    for (k, v) in kv {
+        p.set_text(k, v).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
+
+/// The classical Wickens wheelset: no gravitational stiffness, gyroscopic, spin or
+/// roll-rate terms, no damping.
+fn wickens_wheelset() -> Params {
+    let mut p = Params::default();
+    set(
+        &mut p,
+        &[
+            ("vehicle", "wheelset"),
+            ("wheelset.kind", "solid"),
+            ("contact.gravitational_stiffness", "false"),
+            ("contact.roll_creepage", "false"),
+            ("wheelset.gyroscopic", "false"),
+            ("creep.lateral_spin", "0"),
+            ("creep.spin", "0"),
+            ("primary.cx", "0"),
+            ("primary.cy", "0"),
+        ],
+    );
+    p
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn klingel_wavelength_from_eigenvalues_and_time_history() {
+    let mut p = wickens_wheelset();
+    set(
+        &mut p,
+        &[
+            ("primary.kx", "0"),
+            ("primary.ky", "0"),
+            ("wheel.conicity", "0.2"),
+            ("wheel.radius", "0.45"),
+            ("wheel.contact_half_gauge", "0.75"),
+            ("speed", "1"),
+            ("solver.time_step", "1e-4"),
+        ],
+    );
+    let (r0, b, lam) = (0.45_f64, 0.75_f64, 0.2_f64);
+    let klingel = 2.0 * std::f64::consts::PI * (r0 * b / lam).sqrt();
+    // Eigenvalues: the oscillatory mode's wavelength V / f.
+    let modes = stability::modes(&p, 1.0).unwrap();
+    let osc = modes.iter().find(|m| m.frequency_hz > 0.0).expect("an oscillatory mode");
+    let from_eig = 1.0 / osc.frequency_hz;
+    println!("Klingel {klingel:.5} m, eigenvalues {from_eig:.5} m");
+    assert!(rel(from_eig, klingel) < 0.005, "eigen wavelength {from_eig}");
+    // Time history: distance between successive upward zero crossings of y.
+    let veh = Vehicle::<f64>::from_params(&p).unwrap();
+    let h = StepConsts::new(1e-4);
+    let mut s = State::zero();
+    s.x[ws::Y] = 1e-3;
+    let mut last = s.x[ws::Y];
+    let mut crossings = Vec::new();
+    integrate(&veh, &h, &mut s, 0, 300_000, |n, st| {
+        let y = st.x[ws::Y];
+        if last < 0.0 && y >= 0.0 {
+            // linear interpolation of the crossing time
+            let t = (n as f64 - 1.0 + (-last) / (y - last)) * 1e-4;
+            crossings.push(t);
+        }
+        last = y;
+    })
+    .unwrap();
+    assert!(crossings.len() >= 3, "{crossings:?}");
+    let periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
+    let mean = periods.iter().sum::<f64>() / periods.len() as f64;
+    let from_sim = mean * 1.0;
+    println!("time history {from_sim:.5} m over {} periods", periods.len());
+    assert!(rel(from_sim, klingel) < 0.005, "simulated wavelength {from_sim}");
+}
+
+/// V² = 4 b r0 (f22 I + f11 b² m)(f11 b² ky + f22 kψ) / [4λ(f22 I + f11 b² m)² − b r0 (m kψ − I ky)²]
+fn closed_form_critical_speed(p: &Params) -> Option<f64> {
+    let b = p.get(P::HalfGauge);
+    let r0 = p.get(P::WheelRadius);
+    let lam = p.get(P::Conicity);
+    let m = p.get(P::WheelsetMass);
+    let i = p.get(P::WheelsetYawInertia);
+    let f11 = p.get(P::CreepLongitudinal);
+    let f22 = p.get(P::CreepLateral);
+    let ky = 2.0 * p.get(P::PrimaryKy);
+    let kpsi = 2.0 * p.get(P::PrimaryKx) * p.get(P::PrimaryHalfSpan).powi(2);
+    let q = f22 * i + f11 * b * b * m;
+    let num = 4.0 * b * r0 * q * (f11 * b * b * ky + f22 * kpsi);
+    let den = 4.0 * lam * q * q - b * r0 * (m * kpsi - i * ky).powi(2);
+    (den > 0.0).then(|| (num / den).sqrt())
+}
+
+#[test]
+fn suspended_wheelset_critical_speed_matches_closed_form() {
+    // Three parameter sets: Cho & Kwak's wheelset on soft primary springs, a soft-yaw
+    // main-line wheelset, and a high-conicity one. (Cho & Kwak's own stiff primary
+    // suspension has no critical speed in this model: the denominator is negative.)
+    let cases: [&[(&str, &str)]; 3] = [
+        &[("primary.kx", "1.2e5"), ("primary.ky", "4.182e5")],
+        &[
+            ("wheel.conicity", "0.15"),
+            ("wheel.radius", "0.45"),
+            ("wheel.contact_half_gauge", "0.75"),
+            ("wheelset.mass", "1250"),
+            ("wheelset.yaw_inertia", "700"),
+            ("creep.longitudinal", "1e7"),
+            ("creep.lateral", "9e6"),
+            ("primary.kx", "2e5"),
+            ("primary.ky", "4e5"),
+            ("primary.half_span", "1.0"),
+        ],
+        &[
+            ("wheel.conicity", "0.4"),
+            ("primary.kx", "3e6"),
+            ("primary.ky", "1e6"),
+        ],
+    ];
+    for (n, kv) in cases.iter().enumerate() {
+        let mut p = wickens_wheelset();
+        set(&mut p, kv);
+        let expect = closed_form_critical_speed(&p).expect("case has a critical speed");
+        assert!(expect < 300.0);
+        let got = stability::critical_speed(&p, 1.0, 300.0).unwrap();
+        let v = got.critical_speed_m_s.expect("found a critical speed");
+        println!("case {n}: closed form {expect:.3} m/s, eigenvalues {v:.3} m/s");
+        assert!(rel(v, expect) < 0.005, "case {n}: {v} vs {expect}");
+    }
+    // And where the closed form has no real root, the search finds none either.
+    let p = wickens_wheelset();
+    assert!(closed_form_critical_speed(&p).is_none());
+    let got = stability::critical_speed(&p, 1.0, 300.0).unwrap();
+    assert_eq!(got.critical_speed_m_s, None, "{got:?}");
+    assert!(!got.unstable_at_lowest_speed);
+}
+
+fn dcw_bogie() -> Params {
+    let mut p = Params::default();
+    set(&mut p, &[("vehicle", "bogie"), ("wheelset.kind", "dcw"), ("wheel.conicity", "0.2")]);
+    p
+}
+
+#[test]
+fn locked_dcw_is_a_solid_axle_in_critical_speed() {
+    let mut solid = dcw_bogie();
+    set(&mut solid, &[("wheelset.kind", "solid")]);
+    let mut locked = dcw_bogie();
+    set(
+        &mut locked,
+        &[
+            ("clutch.stick_torque", "1e9"),
+            ("clutch.slip_torque", "1e9"),
+            ("clutch.stiffness", "1e10"),
+            ("clutch.damping", "0"),
+        ],
+    );
+    let a = stability::critical_speed(&solid, 1.0, 150.0).unwrap();
+    let b = stability::critical_speed(&locked, 1.0, 150.0).unwrap();
+    let (va, vb) = (a.critical_speed_m_s.unwrap(), b.critical_speed_m_s.unwrap());
+    println!("solid {va:.3} m/s, locked DCW {vb:.3} m/s");
+    assert!(rel(vb, va) < 0.005);
+}
+
+#[test]
+fn free_dcw_is_irw_in_critical_speed() {
+    let mut irw = dcw_bogie();
+    set(&mut irw, &[("wheelset.kind", "irw"), ("primary.kx", "2e5"), ("wheel.conicity", "0.4")]);
+    let mut free = irw.clone();
+    set(
+        &mut free,
+        &[
+            ("wheelset.kind", "dcw"),
+            ("clutch.stick_torque", "0"),
+            ("clutch.slip_torque", "0"),
+            ("clutch.stiffness", "0"),
+            ("clutch.damping", "0"),
+        ],
+    );
+    let a = stability::critical_speed(&irw, 1.0, 150.0).unwrap();
+    let b = stability::critical_speed(&free, 1.0, 150.0).unwrap();
+    println!("IRW {a:?}\nfree DCW {b:?}");
+    assert_eq!(a.critical_speed_m_s.is_some(), b.critical_speed_m_s.is_some());
+    if let (Some(va), Some(vb)) = (a.critical_speed_m_s, b.critical_speed_m_s) {
+        assert!(rel(vb, va) < 0.005);
+    }
+}
+
+/// Runs a time history and returns the lateral displacement of wheelset 1 at each step.
+fn history(p: &Params, steps: u32, y0: f64) -> Vec<f64> {
+    let veh = Vehicle::<f64>::from_params(p).unwrap();
+    let h = StepConsts::new(p.get(P::TimeStep));
+    let mut s = State::zero();
+    for i in 0..veh.config.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = y0;
+    }
+    let mut out = Vec::new();
+    integrate(&veh, &h, &mut s, 0, steps, |_, st| out.push(st.x[ws::Y])).unwrap();
+    out
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn dcw_limits_in_time_history() {
+    // Below the critical speed, from a 5 mm offset: locked DCW vs solid, free DCW vs IRW.
+    let mut solid = dcw_bogie();
+    set(&mut solid, &[("wheelset.kind", "solid"), ("speed", "25"), ("solver.time_step", "2e-5")]);
+    let mut locked = solid.clone();
+    set(
+        &mut locked,
+        &[
+            ("wheelset.kind", "dcw"),
+            ("clutch.stick_torque", "1e9"),
+            ("clutch.slip_torque", "1e9"),
+            ("clutch.stiffness", "1e8"),
+            ("clutch.damping", "0"),
+        ],
+    );
+    let steps = 100_000; // 2 s
+    let a = history(&solid, steps, 0.005);
+    let b = history(&locked, steps, 0.005);
+    let peak = a.iter().fold(0.0_f64, |m, y| m.max(y.abs()));
+    let d = max_abs_diff(&a, &b);
+    println!("locked DCW vs solid: max |dy| = {d:.3e} m of peak {peak:.3e} m");
+    assert!(d < 0.005 * peak);
+
+    let mut irw = solid.clone();
+    set(&mut irw, &[("wheelset.kind", "irw"), ("solver.time_step", "5e-4")]);
+    let mut free = irw.clone();
+    set(
+        &mut free,
+        &[
+            ("wheelset.kind", "dcw"),
+            ("clutch.stick_torque", "0"),
+            ("clutch.slip_torque", "0"),
+            ("clutch.stiffness", "0"),
+            ("clutch.damping", "0"),
+        ],
+    );
+    let a = history(&irw, 4000, 0.005);
+    let b = history(&free, 4000, 0.005);
+    let peak = a.iter().fold(0.0_f64, |m, y| m.max(y.abs()));
+    let d = max_abs_diff(&a, &b);
+    println!("free DCW vs IRW: max |dy| = {d:.3e} m of peak {peak:.3e} m");
+    assert!(d <= 0.005 * peak);
+}
+
+#[test]
+fn dcw_clutch_slips_under_large_wheel_speed_difference_and_sticks_under_small() {
+    // A DCW bogie at speed from a 5 mm offset: with M_stick = 500 N m the clutch must
+    // slip at some point (the stuck torque of a 5 mm hunting cycle is kN m), with 1e9 never.
+    let count_slips = |stick: &str| {
+        let mut p = dcw_bogie();
+        // 0.1 ms: the stuck clutch's damping 2d/I_wheel ≈ 5700 1/s needs it (RK4 limit 2.8/5700 s).
+        set(
+            &mut p,
+            &[
+                ("speed", "20"),
+                ("clutch.stick_torque", stick),
+                ("clutch.slip_torque", "400"),
+                ("solver.time_step", "1e-4"),
+            ],
+        );
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        let h = StepConsts::new(p.get(P::TimeStep));
+        let mut s = State::zero();
+        s.x[ws::Y] = 0.005;
+        s.x[WS_STRIDE + ws::Y] = 0.005;
+        let mut slips = 0;
+        integrate(&veh, &h, &mut s, 0, 20_000, |_, st| {
+            if st.modes[0] != 0.0 {
+                slips += 1
+            }
+        })
+        .unwrap();
+        slips
+    };
+    let a = count_slips("500");
+    let b = count_slips("1e9");
+    println!("steps slipping: M_stick 500 N m -> {a}, 1e9 N m -> {b}");
+    assert!(a > 0);
+    assert_eq!(b, 0);
+}
+
+fn mirrored(p: &Params, sign: f64) -> Vec<[f64; 40]> {
+    let veh = Vehicle::<f64>::from_params(p).unwrap();
+    let h = StepConsts::new(p.get(P::TimeStep));
+    let mut s = State::zero();
+    for i in 0..veh.config.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = sign * 0.004;
+        s.x[i * WS_STRIDE + ws::PSI] = sign * 0.001;
+    }
+    let mut out = Vec::new();
+    integrate(&veh, &h, &mut s, 0, 2000, |_, st| out.push(st.x)).unwrap();
+    out
+}
+
+#[test]
+fn mirror_symmetry_every_configuration_and_kind() {
+    // Mirroring the initial state (y, ψ → −y, −ψ) mirrors the whole trajectory, for every
+    // vehicle, wheelset kind and contact model, with flange contact.
+    for vehicle in ["wheelset", "bogie", "half_car", "full_car", "two_axle"] {
+        for kind in ["solid", "irw", "dcw"] {
+            for model in ["linear", "saturated"] {
+                let mut p = Params::default();
+                set(
+                    &mut p,
+                    &[
+                        ("vehicle", vehicle),
+                        ("wheelset.kind", kind),
+                        ("contact.model", model),
+                        ("flange.enabled", "true"),
+                        ("wheel.conicity", "0.2"),
+                        ("speed", "25"),
+                    ],
+                );
+                let a = mirrored(&p, 1.0);
+                let b = mirrored(&p, -1.0);
+                let mut worst = 0.0_f64;
+                let mut scale = 0.0_f64;
+                for (xa, xb) in a.iter().zip(&b) {
+                    for (u, v) in xa.iter().zip(xb) {
+                        worst = worst.max((u + v).abs());
+                        scale = scale.max(u.abs());
+                    }
+                }
+                assert!(
+                    worst <= 1e-12 * scale,
+                    "{vehicle}/{kind}/{model}: asymmetry {worst:e} of {scale:e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rk4_is_fourth_order() {
+    // Error against a fine-step reference at t = 0.5 s; halving the step divides it by ~16.
+    let mut p = Params::default();
+    set(&mut p, &[("vehicle", "bogie"), ("wheel.conicity", "0.2"), ("speed", "25")]);
+    let end = |dt: f64| {
+        let mut q = p.clone();
+        q.set(P::TimeStep, dt).unwrap();
+        let steps = (0.5 / dt).round() as u32;
+        *history(&q, steps, 0.005).last().unwrap()
+    };
+    let reference = end(1.25e-5);
+    let e1 = (end(4e-4) - reference).abs();
+    let e2 = (end(2e-4) - reference).abs();
+    let e3 = (end(1e-4) - reference).abs();
+    println!("errors {e1:.3e} {e2:.3e} {e3:.3e}; ratios {:.2} {:.2}", e1 / e2, e2 / e3);
+    for r in [e1 / e2, e2 / e3] {
+        assert!((12.0..20.0).contains(&r), "ratio {r}");
+    }
+}
+
+#[test]
+fn f32_follows_f64_on_a_stable_case() {
+    // Same parameters in f32 and f64 (the f32 path is what the GPU mirrors): on a stable
+    // case the trajectories stay within 1e-4 of the initial offset.
+    let mut p = Params::default();
+    set(
+        &mut p,
+        &[
+            ("vehicle", "bogie"),
+            ("wheelset.kind", "irw"),
+            ("speed", "20"),
+            ("contact.model", "saturated"),
+        ],
+    );
+    assert!(!stability::is_unstable(&p, 20.0).unwrap(), "case must be linearly stable");
+    let v64 = Vehicle::<f64>::from_params(&p).unwrap();
+    let v32 = Vehicle::<f32>::from_params(&p).unwrap();
+    let (h64, h32) = (StepConsts::<f64>::new(5e-4), StepConsts::<f32>::new(5e-4));
+    let mut s64 = State::<f64>::zero();
+    let mut s32 = State::<f32>::zero();
+    s64.x[ws::Y] = 0.005;
+    s32.x[ws::Y] = 0.005;
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    integrate(&v64, &h64, &mut s64, 0, 4000, |_, s| a.push(s.x[ws::Y])).unwrap();
+    integrate(&v32, &h32, &mut s32, 0, 4000, |_, s| b.push(s.x[ws::Y] as f64)).unwrap();
+    let d = max_abs_diff(&a, &b);
+    println!("f32 vs f64: max |dy| = {d:.3e} m");
+    assert!(d < 1e-4 * 0.005);
+}
+
+#[test]
+fn suspended_wheelset_in_curve_settles_at_closed_form_offset() {
+    // A wheelset on springs to a frame that follows the track, in a circular curve.
+    // Steady state (ẏ = ψ̇ = 0, linear creep, no gravity/spin terms):
+    //   lateral: 2 f22 ψ − ky y + m a = 0,  a = g φ − V² κ (cant deficiency)
+    //   yaw:    −2 f11 b (b κ + λ y / r0) − kψ ψ = 0
+    // so y = (−2 f11 b² κ + kψ m a / (2 f22)) / (2 f11 b λ / r0 + kψ ky / (2 f22)).
+    for (cant, label) in [(None, "balanced cant"), (Some(0.0), "no cant")] {
+        let mut p = wickens_wheelset();
+        let (r, v) = (300.0_f64, 10.0_f64);
+        let b = p.get(P::HalfGauge);
+        let balanced = 2.0 * b * v * v / (r * 9.80665);
+        let cant = cant.unwrap_or(balanced);
+        set(
+            &mut p,
+            &[
+                ("wheel.conicity", "0.2"),
+                ("speed", "10"),
+                ("track.radius", "300"),
+                ("track.cant", &cant.to_string()),
+                ("track.lead_in", "0"),
+                ("track.curve_length", "10000"),
+                ("solver.time_step", "2e-4"),
+            ],
+        );
+        let y = history(&p, 25_000, 0.0);
+        let (f11, f22) = (p.get(P::CreepLongitudinal), p.get(P::CreepLateral));
+        let (r0, lam, m) = (p.get(P::WheelRadius), 0.2, p.get(P::WheelsetMass));
+        let ky = 2.0 * p.get(P::PrimaryKy);
+        let kpsi = 2.0 * p.get(P::PrimaryKx) * p.get(P::PrimaryHalfSpan).powi(2);
+        let kappa = 1.0 / r;
+        let a = 9.80665 * cant / (2.0 * b) - v * v * kappa;
+        let expect = (-2.0 * f11 * b * b * kappa + kpsi * m * a / (2.0 * f22))
+            / (2.0 * f11 * b * lam / r0 + kpsi * ky / (2.0 * f22));
+        let got = *y.last().unwrap();
+        println!("{label}: steady offset {got:.6e} m, closed form {expect:.6e} m");
+        assert!(rel(got, expect) < 1e-3, "{label}");
+    }
+}
+
+#[test]
+fn yaw_torque_input_drives_yaw_acceleration() {
+    use railsweep::physics::dynamics::rhs;
+    let p = wickens_wheelset();
+    let veh = Vehicle::<f64>::from_params(&p).unwrap();
+    let mut dx = [0.0; 40];
+    let x = [0.0; 40];
+    rhs(&veh, 0.0, &x, &[0.0; 4], &[1000.0, 0.0, 0.0, 0.0], &mut dx);
+    let expect = 1000.0 / p.get(P::WheelsetYawInertia);
+    assert!(rel(dx[ws::VPSI], expect) < 1e-12);
+    assert_eq!(dx[ws::VY], 0.0);
+}
+
+#[test]
+fn unstable_variant_is_flagged_diverged_not_a_panic() {
+    // Far above its critical speed, without flange contact, the bogie's hunting grows
+    // until a wheelset leaves the bound: integrate stops with an error, no panic, no NaN.
+    let mut p = Params::default();
+    set(&mut p, &[("vehicle", "bogie"), ("wheel.conicity", "0.4"), ("primary.kx", "2e5"), ("speed", "150")]);
+    let veh = Vehicle::<f32>::from_params(&p).unwrap();
+    let h = StepConsts::<f32>::new(5e-4);
+    let mut s = State::<f32>::zero();
+    s.x[ws::Y] = 0.001;
+    let r = integrate(&veh, &h, &mut s, 0, 200_000, |_, _| {});
+    println!("{r:?}");
+    assert!(r.is_err());
+}
