@@ -1,8 +1,11 @@
 //! railsweep: lateral dynamics of rail vehicles, swept over design spaces.
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod params;
 pub mod physics;
+pub mod presets;
 pub mod render;
-pub mod units;
+pub mod simulate;
 pub mod stability;
+pub mod units;

@@ -192,7 +192,8 @@ pub fn critical_speed(p: &Params, from: f64, to: f64) -> Result<CriticalSpeed, P
         }
     }
     let ((_, im), _) = leading(p, hi)?;
-    result.critical_speed_m_s = Some(0.5 * (lo + hi));
+    // reported to 1 mm/s (the bisection bracket is narrower than that)
+    result.critical_speed_m_s = Some((0.5 * (lo + hi) * 1e3).round() / 1e3);
     result.hunting_frequency_hz = Some(im.abs() / (2.0 * std::f64::consts::PI));
     Ok(result)
 }

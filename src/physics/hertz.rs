@@ -21,6 +21,7 @@
 /// Poisson's ratio the Kalker table is for.
 pub const POISSON: f64 = 0.25;
 
+#[allow(clippy::approx_constant)] // 3.14 is Kalker's C22 at g = 0.6, not π
 /// Kalker's creepage coefficients for ν = 0.25: (g = a_x/a_y, C11, C22, C23, C33).
 /// g ≤ 1 from Kalker's table as reproduced by Garg & Dukkipati (1984); g = 2 and 10
 /// from `shared/NOTES.md` (C33 unavailable there, see the module doc).

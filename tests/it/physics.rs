@@ -56,10 +56,16 @@ fn klingel_wavelength_from_eigenvalues_and_time_history() {
     let klingel = 2.0 * std::f64::consts::PI * (r0 * b / lam).sqrt();
     // Eigenvalues: the oscillatory mode's wavelength V / f.
     let modes = stability::modes(&p, 1.0).unwrap();
-    let osc = modes.iter().find(|m| m.frequency_hz > 0.0).expect("an oscillatory mode");
+    let osc = modes
+        .iter()
+        .find(|m| m.frequency_hz > 0.0)
+        .expect("an oscillatory mode");
     let from_eig = 1.0 / osc.frequency_hz;
     println!("Klingel {klingel:.5} m, eigenvalues {from_eig:.5} m");
-    assert!(rel(from_eig, klingel) < 0.005, "eigen wavelength {from_eig}");
+    assert!(
+        rel(from_eig, klingel) < 0.005,
+        "eigen wavelength {from_eig}"
+    );
     // Time history: distance between successive upward zero crossings of y.
     let veh = Vehicle::<f64>::from_params(&p).unwrap();
     let h = StepConsts::new(1e-4);
@@ -81,8 +87,14 @@ fn klingel_wavelength_from_eigenvalues_and_time_history() {
     let periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
     let mean = periods.iter().sum::<f64>() / periods.len() as f64;
     let from_sim = mean * 1.0;
-    println!("time history {from_sim:.5} m over {} periods", periods.len());
-    assert!(rel(from_sim, klingel) < 0.005, "simulated wavelength {from_sim}");
+    println!(
+        "time history {from_sim:.5} m over {} periods",
+        periods.len()
+    );
+    assert!(
+        rel(from_sim, klingel) < 0.005,
+        "simulated wavelength {from_sim}"
+    );
 }
 
 /// V² = 4 b r0 (f22 I + f11 b² m)(f11 b² ky + f22 kψ) / [4λ(f22 I + f11 b² m)² − b r0 (m kψ − I ky)²]
@@ -147,7 +159,14 @@ fn suspended_wheelset_critical_speed_matches_closed_form() {
 
 fn dcw_bogie() -> Params {
     let mut p = Params::default();
-    set(&mut p, &[("vehicle", "bogie"), ("wheelset.kind", "dcw"), ("wheel.conicity", "0.2")]);
+    set(
+        &mut p,
+        &[
+            ("vehicle", "bogie"),
+            ("wheelset.kind", "dcw"),
+            ("wheel.conicity", "0.2"),
+        ],
+    );
     p
 }
 
@@ -175,7 +194,14 @@ fn locked_dcw_is_a_solid_axle_in_critical_speed() {
 #[test]
 fn free_dcw_is_irw_in_critical_speed() {
     let mut irw = dcw_bogie();
-    set(&mut irw, &[("wheelset.kind", "irw"), ("primary.kx", "2e5"), ("wheel.conicity", "0.4")]);
+    set(
+        &mut irw,
+        &[
+            ("wheelset.kind", "irw"),
+            ("primary.kx", "2e5"),
+            ("wheel.conicity", "0.4"),
+        ],
+    );
     let mut free = irw.clone();
     set(
         &mut free,
@@ -190,7 +216,10 @@ fn free_dcw_is_irw_in_critical_speed() {
     let a = stability::critical_speed(&irw, 1.0, 150.0).unwrap();
     let b = stability::critical_speed(&free, 1.0, 150.0).unwrap();
     println!("IRW {a:?}\nfree DCW {b:?}");
-    assert_eq!(a.critical_speed_m_s.is_some(), b.critical_speed_m_s.is_some());
+    assert_eq!(
+        a.critical_speed_m_s.is_some(),
+        b.critical_speed_m_s.is_some()
+    );
     if let (Some(va), Some(vb)) = (a.critical_speed_m_s, b.critical_speed_m_s) {
         assert!(rel(vb, va) < 0.005);
     }
@@ -210,14 +239,24 @@ fn history(p: &Params, steps: u32, y0: f64) -> Vec<f64> {
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
 fn dcw_limits_in_time_history() {
     // Below the critical speed, from a 5 mm offset: locked DCW vs solid, free DCW vs IRW.
     let mut solid = dcw_bogie();
-    set(&mut solid, &[("wheelset.kind", "solid"), ("speed", "25"), ("solver.time_step", "2e-5")]);
+    set(
+        &mut solid,
+        &[
+            ("wheelset.kind", "solid"),
+            ("speed", "25"),
+            ("solver.time_step", "2e-5"),
+        ],
+    );
     let mut locked = solid.clone();
     set(
         &mut locked,
@@ -238,7 +277,10 @@ fn dcw_limits_in_time_history() {
     assert!(d < 0.005 * peak);
 
     let mut irw = solid.clone();
-    set(&mut irw, &[("wheelset.kind", "irw"), ("solver.time_step", "5e-4")]);
+    set(
+        &mut irw,
+        &[("wheelset.kind", "irw"), ("solver.time_step", "5e-4")],
+    );
     let mut free = irw.clone();
     set(
         &mut free,
@@ -350,7 +392,14 @@ fn mirror_symmetry_every_configuration_and_kind() {
 fn rk4_is_fourth_order() {
     // Error against a fine-step reference at t = 0.5 s; halving the step divides it by ~16.
     let mut p = Params::default();
-    set(&mut p, &[("vehicle", "bogie"), ("wheel.conicity", "0.2"), ("speed", "25")]);
+    set(
+        &mut p,
+        &[
+            ("vehicle", "bogie"),
+            ("wheel.conicity", "0.2"),
+            ("speed", "25"),
+        ],
+    );
     let end = |dt: f64| {
         let mut q = p.clone();
         q.set(P::TimeStep, dt).unwrap();
@@ -361,7 +410,11 @@ fn rk4_is_fourth_order() {
     let e1 = (end(4e-4) - reference).abs();
     let e2 = (end(2e-4) - reference).abs();
     let e3 = (end(1e-4) - reference).abs();
-    println!("errors {e1:.3e} {e2:.3e} {e3:.3e}; ratios {:.2} {:.2}", e1 / e2, e2 / e3);
+    println!(
+        "errors {e1:.3e} {e2:.3e} {e3:.3e}; ratios {:.2} {:.2}",
+        e1 / e2,
+        e2 / e3
+    );
     for r in [e1 / e2, e2 / e3] {
         assert!((12.0..20.0).contains(&r), "ratio {r}");
     }
@@ -381,7 +434,10 @@ fn f32_follows_f64_on_a_stable_case() {
             ("contact.model", "saturated"),
         ],
     );
-    assert!(!stability::is_unstable(&p, 20.0).unwrap(), "case must be linearly stable");
+    assert!(
+        !stability::is_unstable(&p, 20.0).unwrap(),
+        "case must be linearly stable"
+    );
     let v64 = Vehicle::<f64>::from_params(&p).unwrap();
     let v32 = Vehicle::<f32>::from_params(&p).unwrap();
     let (h64, h32) = (StepConsts::<f64>::new(5e-4), StepConsts::<f32>::new(5e-4));
@@ -392,7 +448,10 @@ fn f32_follows_f64_on_a_stable_case() {
     let mut a = Vec::new();
     let mut b = Vec::new();
     integrate(&v64, &h64, &mut s64, 0, 4000, |_, s| a.push(s.x[ws::Y])).unwrap();
-    integrate(&v32, &h32, &mut s32, 0, 4000, |_, s| b.push(s.x[ws::Y] as f64)).unwrap();
+    integrate(&v32, &h32, &mut s32, 0, 4000, |_, s| {
+        b.push(s.x[ws::Y] as f64)
+    })
+    .unwrap();
     let d = max_abs_diff(&a, &b);
     println!("f32 vs f64: max |dy| = {d:.3e} m");
     assert!(d < 1e-4 * 0.005);
@@ -456,7 +515,15 @@ fn unstable_variant_is_flagged_diverged_not_a_panic() {
     // Far above its critical speed, without flange contact, the bogie's hunting grows
     // until a wheelset leaves the bound: integrate stops with an error, no panic, no NaN.
     let mut p = Params::default();
-    set(&mut p, &[("vehicle", "bogie"), ("wheel.conicity", "0.4"), ("primary.kx", "2e5"), ("speed", "150")]);
+    set(
+        &mut p,
+        &[
+            ("vehicle", "bogie"),
+            ("wheel.conicity", "0.4"),
+            ("primary.kx", "2e5"),
+            ("speed", "150"),
+        ],
+    );
     let veh = Vehicle::<f32>::from_params(&p).unwrap();
     let h = StepConsts::<f32>::new(5e-4);
     let mut s = State::<f32>::zero();

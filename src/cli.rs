@@ -1,0 +1,305 @@
+//! The command line: raw arguments are parsed by clap, turned into a validated plan
+//! (parameters, speeds, paths), and only then is work started. Bad input of any kind
+//! is a [`UsageError`] and exits with status 2 before anything is written.
+
+use crate::params::{self, Kind, ParamError, Params, P, REGISTRY};
+use crate::presets;
+use crate::simulate;
+use crate::stability;
+use crate::units;
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Bad input from the user (exit status 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+impl From<ParamError> for UsageError {
+    fn from(e: ParamError) -> Self {
+        UsageError(e.to_string())
+    }
+}
+
+/// railsweep: lateral stability, curving and safety of rail vehicles with solid,
+/// independently rotating and differential-coupled wheelsets.
+#[derive(Parser, Debug)]
+#[command(name = "railsweep", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Parameter selection shared by the commands.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ParamArgs {
+    /// Preset to start from (`railsweep presets` lists them).
+    #[arg(long, short = 'p', default_value = "cho-kwak-2012")]
+    pub preset: String,
+    /// Override a parameter: KEY=VALUE, units allowed (`wheel.conicity=0.2`, `speed=120km/h`). Repeatable.
+    #[arg(long = "set", short = 's', value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Eigenvalue analysis: the modes at one speed and the linear critical speed.
+    Linear {
+        /// Parameters.
+        #[command(flatten)]
+        params: ParamArgs,
+        /// Speed for the mode table (default: the preset's `speed`), e.g. `80kmh`, `25`.
+        #[arg(long)]
+        speed: Option<String>,
+        /// Upper end of the critical-speed search [default 150 m/s].
+        #[arg(long, default_value = "150")]
+        max_speed: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time history of one variant from an initial lateral disturbance: CSV + PNG.
+    Simulate {
+        /// Parameters.
+        #[command(flatten)]
+        params: ParamArgs,
+        /// Forward speed, e.g. `300kmh`.
+        #[arg(long)]
+        speed: String,
+        /// Simulated time, e.g. `3`, `3 s`.
+        #[arg(long)]
+        duration: String,
+        /// Initial lateral displacement of every wheelset.
+        #[arg(long, default_value = "5mm")]
+        disturbance: String,
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "results/simulate")]
+        out: PathBuf,
+    },
+    /// List every parameter key with unit, value, meaning and source.
+    Params {
+        /// Show this preset's values instead of the registry defaults.
+        #[arg(long, short = 'p')]
+        preset: Option<String>,
+    },
+    /// List the presets.
+    Presets,
+}
+
+/// Builds the parameter set from a preset and `--set` overrides, validated.
+pub fn build_params(args: &ParamArgs) -> Result<Params, UsageError> {
+    let mut p = presets::params(&args.preset)?;
+    for a in &args.set {
+        p.apply_assignment(a)
+            .map_err(|e| UsageError(format!("--set {a}: {e}")))?;
+    }
+    p.validate()?;
+    Ok(p)
+}
+
+fn quantity(flag: &str, text: &str, unit: &str) -> Result<f64, UsageError> {
+    let v = units::parse_value_as(text, unit)
+        .map_err(|e| UsageError(format!("{flag} {text}: {e} (expected {unit})")))?;
+    if v.is_nan() || v <= 0.0 {
+        return Err(UsageError(format!("{flag} {text}: must be positive")));
+    }
+    Ok(v)
+}
+
+/// Runs the CLI; returns the exit code. Usage errors are reported by `main`.
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Linear {
+            params,
+            speed,
+            max_speed,
+            json,
+        } => {
+            let mut p = build_params(&params)?;
+            if let Some(s) = &speed {
+                let v = quantity("--speed", s, "m/s")?;
+                p.set(P::Speed, v).map_err(UsageError::from)?;
+            }
+            let vmax = quantity("--max-speed", &max_speed, "m/s")?;
+            if vmax > 300.0 || vmax <= 1.0 {
+                return Err(UsageError(format!(
+                    "--max-speed {max_speed}: the search runs from 1 m/s to at most 300 m/s"
+                ))
+                .into());
+            }
+            let v = p.get(P::Speed);
+            let modes = stability::modes(&p, v)?;
+            let crit = stability::critical_speed(&p, 1.0, vmax)?;
+            if json {
+                let out = serde_json::json!({
+                    "preset": params.preset,
+                    "set": params.set,
+                    "backend": "cpu-f64",
+                    "speed_m_s": v,
+                    "critical_speed_m_s": crit.critical_speed_m_s,
+                    "hunting_frequency_hz": crit.hunting_frequency_hz,
+                    "unstable_at_lowest_speed": crit.unstable_at_lowest_speed,
+                    "search_from_m_s": crit.search_from_m_s,
+                    "search_to_m_s": crit.search_to_m_s,
+                    "modes": modes,
+                });
+                println!("{}", serde_json::to_string_pretty(&out)?);
+            } else {
+                println!(
+                    "{} ({}, {}), linear model at {:.2} m/s ({:.1} km/h)",
+                    params.preset,
+                    params::format_value(P::Vehicle, p.get(P::Vehicle)),
+                    params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
+                    v,
+                    v * 3.6
+                );
+                println!(
+                    "{:>12} {:>12} {:>14} {:>14}",
+                    "freq [Hz]", "damping [1]", "Re [1/s]", "Im [rad/s]"
+                );
+                for m in &modes {
+                    println!(
+                        "{:>12.4} {:>12.5} {:>14.5e} {:>14.5e}",
+                        m.frequency_hz, m.damping_ratio, m.real, m.imag
+                    );
+                }
+                match (crit.critical_speed_m_s, crit.unstable_at_lowest_speed) {
+                    (Some(vc), _) => println!(
+                        "linear critical speed: {:.2} m/s ({:.1} km/h), hunting frequency {:.3} Hz",
+                        vc,
+                        vc * 3.6,
+                        crit.hunting_frequency_hz.unwrap_or(0.0)
+                    ),
+                    (None, true) => println!(
+                        "unstable already at the lowest searched speed, {:.2} m/s",
+                        crit.search_from_m_s
+                    ),
+                    (None, false) => println!(
+                        "stable up to the search limit, {:.2} m/s ({:.1} km/h)",
+                        crit.search_to_m_s,
+                        crit.search_to_m_s * 3.6
+                    ),
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Simulate {
+            params,
+            speed,
+            duration,
+            disturbance,
+            out,
+        } => {
+            let mut p = build_params(&params)?;
+            let v = quantity("--speed", &speed, "m/s")?;
+            p.set(P::Speed, v).map_err(UsageError::from)?;
+            let t = quantity("--duration", &duration, "s")?;
+            let y0 = units::parse_value_as(&disturbance, "m")
+                .map_err(|e| UsageError(format!("--disturbance {disturbance}: {e}")))?;
+            if y0.abs() >= p.get(P::MaxLateral) {
+                return Err(UsageError(format!(
+                    "--disturbance {disturbance}: at or beyond the divergence bound solver.max_lateral = {} m",
+                    p.get(P::MaxLateral)
+                ))
+                .into());
+            }
+            if t / p.get(P::TimeStep) > 2.0e7 {
+                return Err(UsageError(format!(
+                    "--duration {duration}: more than 2e7 steps of {} s; shorten it or raise solver.time_step",
+                    p.get(P::TimeStep)
+                ))
+                .into());
+            }
+            simulate::check_time_step(&p)?;
+            let hist = simulate::run(&p, t, y0, 1e-3)?;
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("creating output folder {}", out.display()))?;
+            let csv = out.join("history.csv");
+            simulate::write_atomic(&csv, hist.to_csv().as_bytes())
+                .with_context(|| format!("writing {}", csv.display()))?;
+            let png = out.join("history.png");
+            let title = format!(
+                "{} {} {} at {:.1} km/h, {} mm disturbance",
+                params.preset,
+                params::format_value(P::Vehicle, p.get(P::Vehicle)),
+                params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
+                v * 3.6,
+                y0 * 1e3
+            );
+            hist.figure(&title).save_png(&png)?;
+            let run = serde_json::json!({
+                "command": "simulate",
+                "preset": params.preset,
+                "set": params.set,
+                "backend": "cpu-f64",
+                "speed_m_s": v,
+                "duration_s": t,
+                "disturbance_m": y0,
+                "time_step_s": p.get(P::TimeStep),
+                "diverged": hist.diverged.map(|d| d.to_string()),
+                "parameters": params::ALL.iter().map(|&k| (k.key(), params::format_value(k, p.get(k)))).collect::<std::collections::BTreeMap<_, _>>(),
+            });
+            let json = out.join("run.json");
+            simulate::write_atomic(&json, serde_json::to_string_pretty(&run)?.as_bytes())
+                .with_context(|| format!("writing {}", json.display()))?;
+            match &hist.diverged {
+                Some(d) => println!("diverged: {d}"),
+                None => println!(
+                    "integrated {t} s in {} steps",
+                    (t / p.get(P::TimeStep)).round()
+                ),
+            }
+            println!(
+                "wrote {}, {}, {}",
+                csv.display(),
+                png.display(),
+                json.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Params { preset } => {
+            let (p, pre) = match &preset {
+                Some(name) => (
+                    presets::params(name).map_err(UsageError::from)?,
+                    presets::find(name),
+                ),
+                None => (Params::default(), None),
+            };
+            println!(
+                "{:<34} {:<22} {:<10} meaning [source]",
+                "key", "value", "unit"
+            );
+            for (i, spec) in REGISTRY.iter().enumerate() {
+                let k = params::ALL[i];
+                let unit = match spec.kind {
+                    Kind::Real { unit, .. } => unit,
+                    Kind::Bool => "bool",
+                    Kind::Choice(_) => "choice",
+                };
+                let value = match spec.kind {
+                    Kind::Real { .. } => format!("{}", p.get(k)),
+                    _ => params::format_value(k, p.get(k)),
+                };
+                println!(
+                    "{:<34} {:<22} {:<10} {} [{}]",
+                    spec.key,
+                    value,
+                    unit,
+                    spec.meaning,
+                    presets::source(pre, spec.key)
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Presets => {
+            for p in presets::PRESETS {
+                println!("{:<22} {}", p.name, p.description);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

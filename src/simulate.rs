@@ -1,0 +1,193 @@
+//! Single-variant time histories (the `simulate` command): RK4 in `f64` from an initial
+//! lateral disturbance of every wheelset, recorded to CSV (one column per state, units
+//! in the header) and plotted to PNG (wheelset lateral displacements and yaw angles, as
+//! Cho & Kwak 2012 Figs 5–12, plus frame displacements when there are frames).
+
+use crate::params::{ParamError, Params, P};
+use crate::physics::dynamics::{integrate, Divergence, State, StepConsts};
+use crate::physics::vehicle::{ws, Config, BODY_STRIDE, FR_BASE, WS_STRIDE};
+use crate::physics::Vehicle;
+use crate::render::{Figure, Panel, Series};
+use crate::stability;
+use std::io::Write;
+use std::path::Path;
+
+/// RK4's stability limit along the negative real axis, |λ h| ≤ 2.785 (≈ 2.83 on the
+/// imaginary axis); 2.7 leaves a small margin.
+pub const RK4_LIMIT: f64 = 2.7;
+
+/// Largest stable RK4 step for the linearised variant at its speed [s].
+pub fn rk4_step_limit(p: &Params) -> Result<f64, ParamError> {
+    let ev = stability::eigenvalues(p, p.get(P::Speed))?;
+    let radius = ev
+        .iter()
+        .map(|&(r, i)| (r * r + i * i).sqrt())
+        .fold(0.0, f64::max);
+    Ok(if radius > 0.0 {
+        RK4_LIMIT / radius
+    } else {
+        f64::INFINITY
+    })
+}
+
+/// Checks `solver.time_step` against [`rk4_step_limit`]; the error says what to set.
+pub fn check_time_step(p: &Params) -> Result<(), ParamError> {
+    let limit = rk4_step_limit(p)?;
+    let h = p.get(P::TimeStep);
+    if h > limit {
+        return Err(ParamError::Inconsistent(format!(
+            "`solver.time_step` = {:.4} ms is above the RK4 stability limit {:.4} ms of this variant (its fastest linear mode, {:.0} 1/s, would blow up numerically); set `--set solver.time_step={:.3}ms` or smaller",
+            h * 1e3,
+            limit * 1e3,
+            RK4_LIMIT / limit,
+            (limit * 0.9 * 1e3 * 1000.0).floor() / 1000.0
+        )));
+    }
+    Ok(())
+}
+
+/// A recorded time history.
+#[derive(Clone, Debug)]
+pub struct History {
+    /// Vehicle structure.
+    pub config: Config,
+    /// Recorded state indices (into the full layout).
+    pub states: Vec<usize>,
+    /// Time of each row [s].
+    pub t: Vec<f64>,
+    /// One row per recorded time, values of `states`.
+    pub rows: Vec<Vec<f64>>,
+    /// Set when the run stopped early.
+    pub diverged: Option<Divergence>,
+}
+
+/// Integrates `duration` seconds from every wheelset displaced by `disturbance` [m],
+/// recording every `record_every` seconds (rounded to whole steps, at least one).
+pub fn run(
+    p: &Params,
+    duration: f64,
+    disturbance: f64,
+    record_every: f64,
+) -> Result<History, ParamError> {
+    check_time_step(p)?;
+    let veh = Vehicle::<f64>::from_params(p)?;
+    let cfg = veh.config;
+    let dt = p.get(P::TimeStep);
+    let h = StepConsts::new(dt);
+    let steps = (duration / dt).round() as u32;
+    let every = ((record_every / dt).round() as u32).max(1);
+    let states = cfg.active_states(true);
+    let mut s = State::zero();
+    for i in 0..cfg.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = disturbance;
+    }
+    let mut t = vec![0.0];
+    let mut rows = vec![states.iter().map(|&i| s.x[i]).collect::<Vec<_>>()];
+    let r = integrate(&veh, &h, &mut s, 0, steps, |n, st| {
+        if n % every == 0 || n == steps {
+            t.push(n as f64 * dt);
+            rows.push(states.iter().map(|&i| st.x[i]).collect());
+        }
+    });
+    Ok(History {
+        config: cfg,
+        states,
+        t,
+        rows,
+        diverged: r.err(),
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, so a failure
+/// never leaves a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = match dir {
+        Some(d) => d.join(format!(".{name}.tmp")),
+        None => Path::new(&format!(".{name}.tmp")).to_path_buf(),
+    };
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+impl History {
+    /// CSV text: a header `t [s],ws1.y [m],...` then one row per record.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("t [s]");
+        for &i in &self.states {
+            let (n, u) = Config::state_name(i);
+            out.push_str(&format!(",{n} [{u}]"));
+        }
+        out.push('\n');
+        for (t, row) in self.t.iter().zip(&self.rows) {
+            out.push_str(&format!("{t}"));
+            for v in row {
+                out.push_str(&format!(",{v:e}"));
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    fn column(&self, index: usize, scale: f64) -> Option<Vec<f64>> {
+        let k = self.states.iter().position(|&i| i == index)?;
+        Some(self.rows.iter().map(|r| r[k] * scale).collect())
+    }
+
+    /// The plot: wheelset lateral displacement [mm], wheelset yaw [mrad], frame lateral [mm].
+    pub fn figure(&self, title: &str) -> Figure {
+        let mut panels = Vec::new();
+        let ws_series = |offset: usize, scale: f64, what: &str| {
+            (0..self.config.n_ws())
+                .filter_map(|i| {
+                    self.column(i * WS_STRIDE + offset, scale).map(|y| {
+                        Series::new(format!("wheelset {} {what}", i + 1), self.t.clone(), y)
+                    })
+                })
+                .collect::<Vec<_>>()
+        };
+        panels.push(Panel {
+            title: "Wheelset lateral displacements".into(),
+            x_label: "time [s]".into(),
+            y_label: "y [mm]".into(),
+            series: ws_series(ws::Y, 1e3, "y"),
+        });
+        panels.push(Panel {
+            title: "Wheelset yaw angles".into(),
+            x_label: "time [s]".into(),
+            y_label: "yaw [mrad]".into(),
+            series: ws_series(ws::PSI, 1e3, "yaw"),
+        });
+        if self.config.n_fr() > 0 {
+            panels.push(Panel {
+                title: "Bogie frame lateral displacements".into(),
+                x_label: "time [s]".into(),
+                y_label: "y [mm]".into(),
+                series: (0..self.config.n_fr())
+                    .filter_map(|j| {
+                        self.column(FR_BASE + j * BODY_STRIDE, 1e3)
+                            .map(|y| Series::new(format!("frame {} y", j + 1), self.t.clone(), y))
+                    })
+                    .collect(),
+            });
+        }
+        Figure {
+            width: 1000,
+            height: 300 * panels.len() as u32 + 40,
+            title: title.to_string(),
+            panels,
+        }
+    }
+}
