@@ -2,10 +2,13 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod consistency;
+pub mod engine;
 pub mod params;
 pub mod physics;
 pub mod presets;
 pub mod render;
 pub mod simulate;
 pub mod stability;
+pub mod sweep;
 pub mod units;

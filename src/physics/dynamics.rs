@@ -8,7 +8,7 @@
 //! Equations are written out in `docs/model.md`.
 
 use super::clutch::{clutch_torque, clutch_update};
-use super::contact::{wheelset_contact, WheelsetKinematics};
+use super::contact::{frictional_power, wheelset_contact, WheelsetKinematics};
 use super::real::Real;
 use super::suspension::{connection, Planar};
 use super::track::track_at;
@@ -50,6 +50,33 @@ fn planar<R: Real>(x: &[R; N_STATE], base: usize) -> Planar<R> {
     }
 }
 
+/// Contact quantities the accumulators need, captured from one right-hand-side
+/// evaluation (the first RK4 stage, i.e. at the start of each step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe<R> {
+    /// Lateral rail force on the left wheel, creep plus flange when the left flange is in contact [N].
+    pub q_l: [R; MAX_WS],
+    /// The same for the right wheel [N].
+    pub q_r: [R; MAX_WS],
+    /// Frictional power in the left wheel's contact [W].
+    pub p_l: [R; MAX_WS],
+    /// Frictional power in the right wheel's contact [W].
+    pub p_r: [R; MAX_WS],
+}
+
+impl<R: Real> Probe<R> {
+    /// All zero.
+    pub fn zero() -> Self {
+        let z = [R::c(0.0); MAX_WS];
+        Probe {
+            q_l: z,
+            q_r: z,
+            p_l: z,
+            p_r: z,
+        }
+    }
+}
+
 /// Time derivative of the state at time `t` [s] (the vehicle centre is at distance V t).
 pub fn rhs<R: Real>(
     veh: &Vehicle<R>,
@@ -58,6 +85,19 @@ pub fn rhs<R: Real>(
     modes: &[R; MAX_WS],
     u: &Inputs<R>,
     dx: &mut [R; N_STATE],
+) {
+    rhs_probe::<R, false>(veh, t, x, modes, u, dx, &mut Probe::zero());
+}
+
+/// [`rhs`], also filling `probe` when `PROBE` is true.
+pub fn rhs_probe<R: Real, const PROBE: bool>(
+    veh: &Vehicle<R>,
+    t: R,
+    x: &[R; N_STATE],
+    modes: &[R; MAX_WS],
+    u: &Inputs<R>,
+    dx: &mut [R; N_STATE],
+    probe: &mut Probe<R>,
 ) {
     let zero = R::c(0.0);
     let cfg = veh.config;
@@ -120,6 +160,14 @@ pub fn rhs<R: Real>(
             kappa: tp.kappa,
         };
         let c = wheelset_contact(&veh.contact, &kin, cfg.saturated, cfg.flange);
+        if PROBE {
+            // The flange force acts on the wheel whose flange touches: the left one when
+            // the wheelset is displaced to the left (y_r > 0).
+            probe.q_l[i] = c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero);
+            probe.q_r[i] = c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero);
+            probe.p_l[i] = frictional_power(&veh.contact, &c.left, c.creep.xi_x_l, &c.creep);
+            probe.p_r[i] = frictional_power(&veh.contact, &c.right, c.creep.xi_x_r, &c.creep);
+        }
         let parent = cfg.ws_parent(i);
         let (upper, k_u, kr_u) = match parent {
             Parent::Ground => (ground, zero, zero),
@@ -228,9 +276,23 @@ pub fn rk4_step<R: Real>(
     u: &Inputs<R>,
     k: &mut [[R; N_STATE]; 5],
 ) {
+    rk4_step_probe::<R, false>(veh, h, t, s, u, k, &mut Probe::zero());
+}
+
+/// [`rk4_step`], filling `probe` from the first stage (the state at the step's start)
+/// when `PROBE` is true.
+pub fn rk4_step_probe<R: Real, const PROBE: bool>(
+    veh: &Vehicle<R>,
+    h: &StepConsts<R>,
+    t: R,
+    s: &mut State<R>,
+    u: &Inputs<R>,
+    k: &mut [[R; N_STATE]; 5],
+    probe: &mut Probe<R>,
+) {
     let two = R::c(2.0);
     let [k1, k2, k3, k4, xs] = k;
-    rhs(veh, t, &s.x, &s.modes, u, k1);
+    rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, k1, probe);
     for n in 0..N_STATE {
         xs[n] = s.x[n] + h.half_dt * k1[n];
     }

@@ -8,11 +8,13 @@
 //! | [`suspension`] | `shaders/suspension.wgsl` | spring–damper connections between bodies |
 //! | [`track`] | `shaders/track.wgsl` | curvature, cant, irregularity |
 //! | [`dynamics`] | `shaders/dynamics.wgsl` | right-hand side, RK4 step, divergence |
+//! | [`accumulators`] | `shaders/accumulators.wgsl` | per-variant running metrics |
 //!
 //! Conicity enters the equations in [`contact::creepages`] (rolling-radius difference
 //! λ y_r / r0, via `ContactConsts::lam_r0`) and in the gravitational, roll-creepage and
 //! gyroscopic constants built in [`vehicle::Vehicle::from_params`].
 
+pub mod accumulators;
 pub mod clutch;
 pub mod contact;
 pub mod dynamics;

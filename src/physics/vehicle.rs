@@ -9,6 +9,7 @@
 
 use super::clutch::ClutchConsts;
 use super::contact::ContactConsts;
+use super::dynamics::StepConsts;
 use super::hertz;
 use super::real::Real;
 use super::suspension::{Mount, Stage};
@@ -250,6 +251,10 @@ pub struct Vehicle<R> {
     pub mount_fr: [Mount<R>; MAX_FR],
     /// Divergence bound on any wheelset's lateral displacement [m].
     pub max_lateral: R,
+    /// 1 / P, P = W/2 the static wheel load [1/N].
+    pub inv_wheel_load: R,
+    /// RK4 step constants (`solver.time_step`).
+    pub step: StepConsts<R>,
 }
 
 fn inv_or_zero(x: f64) -> f64 {
@@ -453,6 +458,8 @@ impl<R: Real> Vehicle<R> {
             x_fr: x_fr.map(c),
             mount_fr: a_fr.map(mount),
             max_lateral: c(p.get(P::MaxLateral)),
+            inv_wheel_load: c(2.0 / w),
+            step: StepConsts::new(p.get(P::TimeStep)),
         })
     }
 }

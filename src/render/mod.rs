@@ -23,8 +23,10 @@
 //! fig.save_png(std::path::Path::new("plot.png")).unwrap();
 //! ```
 
+pub mod heatmap;
 pub mod plot;
 pub mod raster;
 
+pub use heatmap::{Colormap, HeatAxis, Heatmap};
 pub use plot::{nice_ticks, Figure, Panel, Series, Ticks, PALETTE};
 pub use raster::{Canvas, Rect, RenderError};

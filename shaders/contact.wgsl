@@ -1,0 +1,61 @@
+// Mirrors src/physics/contact.rs function for function (see its doc for the equations).
+struct Kinematics { y_r: f32, psi_r: f32, psi: f32, vy: f32, vy_r: f32, vpsi: f32, w_l: f32, w_r: f32, kappa: f32 }
+struct Creepages { xi_x_l: f32, xi_x_r: f32, xi_y: f32, xi_sp: f32 }
+struct WheelForces { fx: f32, fy: f32, mz: f32 }
+struct WheelsetContact {
+    fy: f32, mz: f32, torque_l: f32, torque_r: f32,
+    left: WheelForces, right: WheelForces, flange: f32, creep: Creepages,
+}
+
+fn creepages(k: Kinematics) -> Creepages {
+    let yaw = add(mul(k.vpsi, V.inv_v), k.kappa);
+    let by = mul(V.b, yaw);
+    let rr = mul(V.lam_r0, k.y_r);
+    let xi_x_l = sub(sub(-by, rr), mul(V.r0_v, k.w_l));
+    let xi_x_r = sub(add(by, rr), mul(V.r0_v, k.w_r));
+    let xi_y = add(sub(mul(k.vy, V.inv_v), k.psi), mul(V.eps_roll, mul(k.vy_r, V.inv_v)));
+    return Creepages(xi_x_l, xi_x_r, xi_y, yaw);
+}
+
+// 1/3 and 1/27 rounded to f32, written with enough digits to round-trip.
+const THIRD: f32 = 0.333333343;
+const NINTH_THIRD: f32 = 0.0370370373;
+
+fn saturation(u: f32) -> f32 {
+    let poly = sub(1.0, mul(u, sub(THIRD, mul(u, NINTH_THIRD))));
+    return sel_lt(u, 3.0, poly, div(1.0, u));
+}
+
+fn wheel_forces(xi_x: f32, xi_y: f32, xi_sp: f32) -> WheelForces {
+    let fx = -mul(V.f11, xi_x);
+    let fy = sub(-mul(V.f22, xi_y), mul(V.f23, xi_sp));
+    let mz = sub(mul(V.f23, xi_y), mul(V.f33, xi_sp));
+    if (U.saturated != 0u) {
+        let u = mul(rsqrt_exact(add(mul(fx, fx), mul(fy, fy))), V.inv_mu_n);
+        let eps = saturation(u);
+        return WheelForces(mul(fx, eps), mul(fy, eps), mul(mz, eps));
+    }
+    return WheelForces(fx, fy, mz);
+}
+
+fn flange_force(y_r: f32) -> f32 {
+    let over = add(rmax(sub(y_r, V.flange_delta), 0.0), rmin(add(y_r, V.flange_delta), 0.0));
+    return -mul(V.flange_k, over);
+}
+
+fn wheelset_contact(k: Kinematics) -> WheelsetContact {
+    let cr = creepages(k);
+    let left = wheel_forces(cr.xi_x_l, cr.xi_y, cr.xi_sp);
+    let right = wheel_forces(cr.xi_x_r, cr.xi_y, cr.xi_sp);
+    var f_flange = 0.0;
+    if (U.flange != 0u) {
+        f_flange = flange_force(k.y_r);
+    }
+    let fy = add(sub(add(left.fy, right.fy), mul(V.k_grav_y, k.y_r)), f_flange);
+    let mz = sub(add(add(add(mul(V.b, sub(right.fx, left.fx)), left.mz), right.mz), mul(V.k_grav_psi, k.psi_r)), mul(V.gyro, k.vy_r));
+    return WheelsetContact(fy, mz, -mul(V.r0, left.fx), -mul(V.r0, right.fx), left, right, f_flange, cr);
+}
+
+fn frictional_power(f: WheelForces, xi_x: f32, cr: Creepages) -> f32 {
+    return -mul(V.v, add(add(mul(f.fx, xi_x), mul(f.fy, cr.xi_y)), mul(f.mz, cr.xi_sp)));
+}

@@ -1,0 +1,235 @@
+// Mirrors src/physics/dynamics.rs (rhs, rk4_step, clutch_modes_update) and the
+// per-variant loop of src/engine/mod.rs (integrate_variant).
+
+var<private> X: array<f32, 40>;
+var<private> X0: array<f32, 40>;
+var<private> XS: array<f32, 40>;
+var<private> K1: array<f32, 40>;
+var<private> K2: array<f32, 40>;
+var<private> K3: array<f32, 40>;
+var<private> K4: array<f32, 40>;
+var<private> MODES: array<f32, 4>;
+
+fn planar(x: ptr<private, array<f32, 40>>, base: u32) -> Planar {
+    return Planar((*x)[base], (*x)[base + 1u], (*x)[base + 2u], (*x)[base + 3u]);
+}
+
+fn ws_parent(i: u32) -> u32 {
+    switch i {
+        case 0u: { return U.ws_parent0; }
+        case 1u: { return U.ws_parent1; }
+        case 2u: { return U.ws_parent2; }
+        default: { return U.ws_parent3; }
+    }
+}
+
+fn fr_parent(j: u32) -> u32 {
+    if (j == 0u) { return U.fr_parent0; }
+    return U.fr_parent1;
+}
+
+fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>, probe_on: bool) {
+    let s0 = mul(V.v, t);
+    let ground = Planar(0.0, 0.0, 0.0, 0.0);
+    let primary = Stage(V.p_ky, V.p_cy, V.p_kpsi, V.p_cpsi);
+    let secondary = Stage(V.s_ky, V.s_cy, V.s_kpsi, V.s_cpsi);
+    var f_fr = array<f32, 2>(0.0, 0.0);
+    var m_fr = array<f32, 2>(0.0, 0.0);
+    var f_cb = 0.0;
+    var m_cb = 0.0;
+    let u_in = array<f32, 4>(0.0, 0.0, 0.0, 0.0); // active yaw torques: none in batch runs
+    let cb_state = planar(x, CB_BASE);
+    let cb_track = track_at(s0);
+
+    var fr_state = array<Planar, 2>(ground, ground);
+    var fr_kappa = array<f32, 2>(0.0, 0.0);
+    var fr_kappa_rate = array<f32, 2>(0.0, 0.0);
+    for (var j = 0u; j < U.n_fr; j++) {
+        let base = FR_BASE + j * 4u;
+        let st = planar(x, base);
+        fr_state[j] = st;
+        let tp = track_at(add(s0, V.x_fr[j]));
+        fr_kappa[j] = tp.kappa;
+        fr_kappa_rate[j] = mul(V.v, tp.dkappa);
+        var upper = ground;
+        var k_u = 0.0;
+        var kr_u = 0.0;
+        if (fr_parent(j) == 3u) {
+            upper = cb_state;
+            k_u = cb_track.kappa;
+            kr_u = mul(V.v, cb_track.dkappa);
+        }
+        let c = connection(secondary, V.a_fr[j], V.ha2_fr[j], st, upper, k_u, kr_u);
+        f_fr[j] = add(add(f_fr[j], c.x), mul(V.fr_m, sub(mul(V.g, tp.cant), mul(V.v2, tp.kappa))));
+        m_fr[j] = sub(add(m_fr[j], c.y), mul(V.fr_i, mul(V.v2, tp.dkappa)));
+        if (fr_parent(j) == 3u) {
+            f_cb = add(f_cb, c.z);
+            m_cb = add(m_cb, c.w);
+        }
+    }
+
+    for (var i = 0u; i < U.n_ws; i++) {
+        let base = i * WS_STRIDE;
+        let st = planar(x, base);
+        let tp = track_at(add(s0, V.x_ws[i]));
+        let w_l = (*x)[base + 4u];
+        let w_r = (*x)[base + 5u];
+        let kin = Kinematics(
+            sub(st.y, tp.y_irr),
+            sub(st.psi, tp.dy_irr),
+            st.psi,
+            st.vy,
+            sub(st.vy, mul(V.v, tp.dy_irr)),
+            st.vpsi,
+            w_l,
+            w_r,
+            tp.kappa,
+        );
+        let c = wheelset_contact(kin);
+        if (probe_on) {
+            PROBE.q_l[i] = add(c.left.fy, sel_lt(0.0, kin.y_r, c.flange, 0.0));
+            PROBE.q_r[i] = add(c.right.fy, sel_lt(kin.y_r, 0.0, c.flange, 0.0));
+            PROBE.p_l[i] = frictional_power(c.left, c.creep.xi_x_l, c.creep);
+            PROBE.p_r[i] = frictional_power(c.right, c.creep.xi_x_r, c.creep);
+        }
+        let parent = ws_parent(i);
+        var upper = ground;
+        var k_u = 0.0;
+        var kr_u = 0.0;
+        if (parent == 1u || parent == 2u) {
+            upper = fr_state[parent - 1u];
+            k_u = fr_kappa[parent - 1u];
+            kr_u = fr_kappa_rate[parent - 1u];
+        } else if (parent == 3u) {
+            upper = cb_state;
+            k_u = cb_track.kappa;
+            kr_u = mul(V.v, cb_track.dkappa);
+        }
+        let sp = connection(primary, V.a_ws[i], V.ha2_ws[i], st, upper, k_u, kr_u);
+        if (parent == 1u || parent == 2u) {
+            let j = parent - 1u;
+            f_fr[j] = add(f_fr[j], sp.z);
+            m_fr[j] = sub(add(m_fr[j], sp.w), u_in[i]);
+        } else if (parent == 3u) {
+            f_cb = add(f_cb, sp.z);
+            m_cb = sub(add(m_cb, sp.w), u_in[i]);
+        }
+        let fy = add(add(c.fy, sp.x), mul(V.ws_m, sub(mul(V.g, tp.cant), mul(V.v2, tp.kappa))));
+        let mz = sub(add(add(c.mz, sp.y), u_in[i]), mul(V.ws_i, mul(V.v2, tp.dkappa)));
+        (*dx)[base] = st.vy;
+        (*dx)[base + 1u] = st.vpsi;
+        (*dx)[base + 2u] = mul(fy, V.ws_inv_m);
+        (*dx)[base + 3u] = mul(mz, V.ws_inv_i);
+        if (U.wheelset == 0u) {
+            (*dx)[base + 4u] = 0.0;
+            (*dx)[base + 5u] = 0.0;
+            (*dx)[base + 6u] = 0.0;
+        } else if (U.wheelset == 1u) {
+            (*dx)[base + 4u] = mul(c.torque_l, V.inv_i_wheel);
+            (*dx)[base + 5u] = mul(c.torque_r, V.inv_i_wheel);
+            (*dx)[base + 6u] = 0.0;
+        } else {
+            let cl = clutch_torque(MODES[i], (*x)[base + 6u], sub(w_l, w_r));
+            (*dx)[base + 4u] = mul(sub(c.torque_l, cl.x), V.inv_i_wheel);
+            (*dx)[base + 5u] = mul(add(c.torque_r, cl.x), V.inv_i_wheel);
+            (*dx)[base + 6u] = cl.y;
+        }
+    }
+    for (var i = U.n_ws; i < MAX_WS; i++) {
+        for (var k = 0u; k < WS_STRIDE; k++) {
+            (*dx)[i * WS_STRIDE + k] = 0.0;
+        }
+    }
+    for (var j = 0u; j < 2u; j++) {
+        let base = FR_BASE + j * 4u;
+        if (j < U.n_fr) {
+            let st = fr_state[j];
+            (*dx)[base] = st.vy;
+            (*dx)[base + 1u] = st.vpsi;
+            (*dx)[base + 2u] = mul(f_fr[j], V.fr_inv_m);
+            (*dx)[base + 3u] = mul(m_fr[j], V.fr_inv_i);
+        } else {
+            for (var k = 0u; k < 4u; k++) {
+                (*dx)[base + k] = 0.0;
+            }
+        }
+    }
+    if (U.has_cb != 0u) {
+        f_cb = add(f_cb, mul(V.cb_m, sub(mul(V.g, cb_track.cant), mul(V.v2, cb_track.kappa))));
+        m_cb = sub(m_cb, mul(V.cb_i, mul(V.v2, cb_track.dkappa)));
+        (*dx)[CB_BASE] = cb_state.vy;
+        (*dx)[CB_BASE + 1u] = cb_state.vpsi;
+        (*dx)[CB_BASE + 2u] = mul(f_cb, V.cb_inv_m);
+        (*dx)[CB_BASE + 3u] = mul(m_cb, V.cb_inv_i);
+    } else {
+        for (var k = 0u; k < 4u; k++) {
+            (*dx)[CB_BASE + k] = 0.0;
+        }
+    }
+}
+
+// One classical RK4 step from time t (clutch modes held), probe from the first stage.
+fn rk4_step(t: f32) {
+    rhs(t, &X, &K1, true);
+    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.half_dt, K1[n])); }
+    rhs(add(t, V.half_dt), &XS, &K2, false);
+    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.half_dt, K2[n])); }
+    rhs(add(t, V.half_dt), &XS, &K3, false);
+    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.dt, K3[n])); }
+    rhs(add(t, V.dt), &XS, &K4, false);
+    for (var n = 0u; n < N_STATE; n++) {
+        X[n] = add(X[n], mul(V.dt6, add(add(add(K1[n], mul(2.0, K2[n])), mul(2.0, K3[n])), K4[n])));
+    }
+}
+
+fn clutch_modes_update() {
+    if (U.wheelset != 2u) { return; }
+    for (var i = 0u; i < U.n_ws; i++) {
+        let base = i * WS_STRIDE;
+        let r = clutch_update(MODES[i], X[base + 6u], sub(X[base + 4u], X[base + 5u]));
+        MODES[i] = r.x;
+        X[base + 6u] = r.y;
+    }
+}
+
+fn within_bounds() -> bool {
+    var ok = true;
+    for (var n = 0u; n < N_STATE; n++) {
+        ok = ok && finite(X[n]);
+    }
+    for (var i = 0u; i < U.n_ws; i++) {
+        ok = ok && (rabs(X[i * WS_STRIDE]) <= V.max_lateral);
+    }
+    return ok;
+}
+
+@compute @workgroup_size(64)
+fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let tid = gid.x + gid.y * nwg.x * 64u;
+    let n = U.n;
+    if (tid >= n) { return; }
+    if (status[2u * tid] != 0u) { return; }
+    V = vehicles[tid];
+    for (var k = 0u; k < N_STATE; k++) { X[k] = state[k * n + tid]; }
+    for (var k = 0u; k < MAX_WS; k++) { MODES[k] = modes[k * n + tid]; }
+    for (var k = 0u; k < N_ACCUM; k++) { ACC[k] = accum[k * n + tid]; }
+    var diverged_at = 0u;
+    for (var step = U.step0; step < U.step0 + U.nsteps; step++) {
+        let t = mul(f32(step), V.dt);
+        X0 = X;
+        rk4_step(t);
+        accumulate(&X0, t, step >= U.window_start);
+        clutch_modes_update();
+        if (!within_bounds()) {
+            diverged_at = step + 1u;
+            break;
+        }
+    }
+    for (var k = 0u; k < N_STATE; k++) { state[k * n + tid] = X[k]; }
+    for (var k = 0u; k < MAX_WS; k++) { modes[k * n + tid] = MODES[k]; }
+    for (var k = 0u; k < N_ACCUM; k++) { accum[k * n + tid] = ACC[k]; }
+    if (diverged_at != 0u) {
+        status[2u * tid] = 1u;
+        status[2u * tid + 1u] = diverged_at;
+    }
+}

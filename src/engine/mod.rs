@@ -1,0 +1,159 @@
+//! Batch integration of many variants: the common batch API, the per-variant results,
+//! and the two back ends that implement it, [`cpu`] (rayon) and [`gpu`] (wgpu/WGSL).
+//!
+//! Data flow: per-variant [`Vehicle<f32>`] constants (built on the host from each
+//! variant's parameters) + a [`Run`] (steps, window, threshold, disturbance) →
+//! [`Backend::run`] → one [`VariantResult`] per variant, in input order. Both back ends
+//! group variants by [`Config`] (the structure of the equations), start every variant
+//! from the same initial state, and perform the same `f32` operations in the same
+//! order (docs/consistency.md); only results come back, never time histories.
+
+pub mod cpu;
+pub mod gpu;
+pub mod layout;
+
+use crate::physics::accumulators::{Accum, N_ACCUM};
+use crate::physics::vehicle::{ws, Config, MAX_WS, N_STATE, WS_STRIDE};
+use crate::physics::{State, Vehicle};
+
+/// What to integrate: the same for every variant of a batch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run {
+    /// Number of RK4 steps.
+    pub steps: u32,
+    /// First step of the metrics window (peak and RMS of y); usually 3/4 of `steps`.
+    pub window_start: u32,
+    /// Lateral displacement threshold for the crossing time and the stability verdict [m].
+    pub threshold: f32,
+    /// Initial lateral displacement of every wheelset [m].
+    pub disturbance: f32,
+}
+
+impl Run {
+    /// A run of `steps` steps whose window is the last quarter.
+    pub fn new(steps: u32, threshold: f64, disturbance: f64) -> Self {
+        Run {
+            steps,
+            window_start: steps - steps / 4,
+            threshold: threshold as f32,
+            disturbance: disturbance as f32,
+        }
+    }
+}
+
+/// The initial state every variant starts from: every wheelset displaced by `y0`.
+pub fn initial_state(config: &Config, y0: f32) -> State<f32> {
+    let mut s = State::zero();
+    for i in 0..config.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = y0;
+    }
+    s
+}
+
+/// What comes back for one variant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VariantResult {
+    /// State at the end (or where it diverged).
+    pub state: [f32; N_STATE],
+    /// Clutch modes at the end.
+    pub modes: [f32; MAX_WS],
+    /// Accumulators in the flat layout of [`Accum::to_flat`].
+    pub accum: [f32; N_ACCUM],
+    /// The variant left the physical bounds or became non-finite.
+    pub diverged: bool,
+    /// Steps completed when it diverged (0 if it did not).
+    pub diverged_step: u32,
+}
+
+impl VariantResult {
+    /// Peak |y| over the window, largest over the wheelsets [m].
+    pub fn peak_y(&self) -> f32 {
+        self.accum[..MAX_WS].iter().fold(0.0, |m, v| m.max(*v))
+    }
+    /// Stability verdict: diverged, or a wheelset's windowed peak |y| above the threshold.
+    pub fn unstable(&self, run: &Run) -> bool {
+        self.diverged || self.peak_y() > run.threshold
+    }
+}
+
+/// Progress between dispatches: variant-steps done out of the total.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Variant-steps completed.
+    pub done: u64,
+    /// Variant-steps in the batch.
+    pub total: u64,
+}
+
+/// A batch back end.
+pub trait Backend {
+    /// Name for reports and result files, e.g. `cpu (rayon, 2 threads)` or the adapter name.
+    fn name(&self) -> String;
+    /// Integrates every variant; results in input order.
+    fn run(
+        &mut self,
+        vehicles: &[Vehicle<f32>],
+        run: &Run,
+        progress: &mut dyn FnMut(Progress),
+    ) -> anyhow::Result<Vec<VariantResult>>;
+}
+
+/// Indices of `vehicles` grouped by configuration, groups in order of first appearance.
+pub fn groups(vehicles: &[Vehicle<f32>]) -> Vec<(Config, Vec<usize>)> {
+    let mut out: Vec<(Config, Vec<usize>)> = Vec::new();
+    for (i, v) in vehicles.iter().enumerate() {
+        match out.iter_mut().find(|(c, _)| *c == v.config) {
+            Some((_, idx)) => idx.push(i),
+            None => out.push((v.config, vec![i])),
+        }
+    }
+    out
+}
+
+/// The reference per-variant loop both back ends implement: `run.steps` RK4 steps with
+/// accumulators, clutch switching and the divergence check, in `f32`.
+pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
+    use crate::physics::accumulators::accumulate;
+    use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
+    let mut s = initial_state(&veh.config, run.disturbance);
+    let mut acc = Accum::<f32>::new();
+    let mut probe = Probe::zero();
+    let mut k = [[0.0f32; N_STATE]; 5];
+    let u = [0.0f32; MAX_WS];
+    let mut diverged_step = 0;
+    for n in 0..run.steps {
+        let t = n as f32 * veh.step.dt;
+        let x0 = s.x;
+        rk4_step_probe::<f32, true>(veh, &veh.step, t, &mut s, &u, &mut k, &mut probe);
+        accumulate(
+            &mut acc,
+            veh,
+            &x0,
+            &probe,
+            t,
+            n >= run.window_start,
+            run.threshold,
+        );
+        clutch_modes_update(veh, &mut s);
+        if !within_bounds(veh, &s.x) {
+            diverged_step = n + 1;
+            break;
+        }
+    }
+    VariantResult {
+        state: s.x,
+        modes: s.modes,
+        accum: acc.to_flat(),
+        diverged: diverged_step > 0,
+        diverged_step,
+    }
+}
+
+/// The divergence test both back ends apply after every step: every state finite and
+/// every wheelset's |y| ≤ `solver.max_lateral`.
+#[inline(always)]
+pub fn within_bounds(veh: &Vehicle<f32>, x: &[f32; N_STATE]) -> bool {
+    let finite = x.iter().all(|v| v.is_finite());
+    let inside = (0..veh.config.n_ws()).all(|i| x[i * WS_STRIDE + ws::Y].abs() <= veh.max_lateral);
+    finite && inside
+}

@@ -1,0 +1,1755 @@
+//! Sweep files: a TOML description of a design-space sweep.
+//!
+//! A sweep file names a preset, overrides some of its parameters (`[set]`), says what
+//! to simulate (`[scenario]`) and which parameters to sweep (`[[axis]]`, one table per
+//! axis). The variants are the full grid (the Cartesian product of the axes), numbered
+//! row-major with the **last** axis fastest.
+//!
+//! ```toml
+//! name = "dcw-conicity-vs-clutch"
+//! preset = "wu-dcw-2014"            # optional, default "cho-kwak-2012"
+//! [set]                             # any registry key; numbers are SI, strings may carry units
+//! "clutch.stiffness" = "60 kN*m/rad"
+//! [scenario]
+//! kind = "stability_at_speed"
+//! speed = "120 km/h"
+//! duration = "1 s"                  # or steps = 2000 (not both); default 1 s
+//! disturbance = "5 mm"              # default 5 mm
+//! threshold = "3 mm"                # default 3 mm
+//! [[axis]]
+//! key = "wheel.conicity"
+//! from = 0.05
+//! to = 0.4
+//! steps = 32
+//! scale = "lin"                     # or "log"; or `values = [...]` instead of from/to/steps
+//! ```
+//!
+//! Every error ([`SweepError`]) names the file, the line and column, the key path
+//! (`set."wheel.conicity"`, `axis[1].steps`, `scenario.speed`; axes count from 0) and a
+//! concrete fix.
+
+// `SweepError` (file, position, key, message, fix) is the prescribed error type of the
+// public API; errors are cold, so its size does not matter.
+#![allow(clippy::result_large_err)]
+
+use crate::params::{self, Kind, ParamError, Params, P};
+use crate::{presets, units};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::de::{DeString, DeTable, DeValue};
+use toml::Spanned;
+
+/// The largest number of variants one sweep file may describe.
+pub const MAX_VARIANTS: u64 = 10_000_000;
+/// The preset used when a sweep file names none.
+pub const DEFAULT_PRESET: &str = "cho-kwak-2012";
+/// Simulated time when a scenario gives neither `duration` nor `steps`, in s.
+pub const DEFAULT_DURATION: f64 = 1.0;
+/// Default initial lateral offset of every wheelset, in m.
+pub const DEFAULT_DISTURBANCE: f64 = 0.005;
+/// Default instability threshold on |y| in the end window, in m.
+pub const DEFAULT_THRESHOLD: f64 = 0.003;
+
+const TOP_KEYS: &[&str] = &["name", "preset", "set", "scenario", "axis"];
+const SCENARIO_KEYS: &[&str] = &[
+    "kind",
+    "speed",
+    "duration",
+    "steps",
+    "disturbance",
+    "threshold",
+];
+const AXIS_KEYS: &[&str] = &["key", "from", "to", "steps", "scale", "values"];
+
+/// Spacing of a `from`/`to`/`steps` axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scale {
+    /// Evenly spaced: `from + (to - from) * i / (steps - 1)`.
+    Lin,
+    /// Geometrically spaced: `from * (to / from)^(i / (steps - 1))`; needs `from, to > 0`.
+    Log,
+}
+
+impl Scale {
+    /// Every scale, in the order the file format lists them.
+    pub const ALL: &'static [Scale] = &[Scale::Lin, Scale::Log];
+
+    /// The name used in sweep files (`lin`, `log`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Scale::Lin => "lin",
+            Scale::Log => "log",
+        }
+    }
+
+    /// Looks a scale up by its file name.
+    pub fn from_name(name: &str) -> Option<Scale> {
+        Scale::ALL.iter().copied().find(|s| s.name() == name)
+    }
+}
+
+/// One swept parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The parameter.
+    pub key: P,
+    /// Its values in SI (booleans as 0/1, choices as the index), in grid order.
+    pub values: Vec<f64>,
+    /// The spacing for `from`/`to`/`steps` axes; `None` for explicit `values`.
+    pub scale: Option<Scale>,
+}
+
+/// What a scenario simulates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScenarioKind {
+    /// Tangent track at a fixed speed, every wheelset displaced laterally at the start;
+    /// a variant is unstable when |y| stays above the threshold at the end.
+    StabilityAtSpeed,
+}
+
+impl ScenarioKind {
+    /// Every scenario kind.
+    pub const ALL: &'static [ScenarioKind] = &[ScenarioKind::StabilityAtSpeed];
+
+    /// The name used in sweep files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScenarioKind::StabilityAtSpeed => "stability_at_speed",
+        }
+    }
+
+    /// Looks a kind up by its file name.
+    pub fn from_name(name: &str) -> Option<ScenarioKind> {
+        ScenarioKind::ALL.iter().copied().find(|k| k.name() == name)
+    }
+
+    /// Whether this kind needs `scenario.speed` (or a `speed` axis).
+    fn required_speed(self) -> bool {
+        match self {
+            ScenarioKind::StabilityAtSpeed => true,
+        }
+    }
+}
+
+/// The `[scenario]` table: what to simulate for every variant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// The scenario kind.
+    pub kind: ScenarioKind,
+    /// Forward speed in m/s. When `speed` is an axis, this is the axis's first value
+    /// (each variant takes its own speed from the axis).
+    pub speed: f64,
+    /// Number of solver steps, when given as `steps`.
+    pub steps: Option<u32>,
+    /// Simulated time in s, when given as `duration`.
+    pub duration: Option<f64>,
+    /// Initial lateral offset of every wheelset, in m.
+    pub disturbance: f64,
+    /// |y| in the end window above this (m) counts as unstable.
+    pub threshold: f64,
+}
+
+impl Scenario {
+    /// The number of solver steps for a time step `time_step` (s): `steps` if given,
+    /// else `round(duration / time_step)` (duration defaults to 1 s), at least 1.
+    pub fn steps(&self, time_step: f64) -> u32 {
+        match self.steps {
+            Some(n) => n,
+            None => {
+                let d = self.duration.unwrap_or(DEFAULT_DURATION);
+                let n = (d / time_step).round();
+                if n.is_nan() {
+                    1
+                } else {
+                    n.clamp(1.0, u32::MAX as f64) as u32
+                }
+            }
+        }
+    }
+}
+
+/// A loaded, validated sweep file.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// The sweep's name (letters, digits, `-`, `_`).
+    pub name: String,
+    /// The preset it starts from.
+    pub preset: String,
+    /// The preset with `[set]` applied and, unless `speed` is an axis, the scenario speed.
+    /// Its values of swept keys are overridden in every variant (and are not checked
+    /// against the other parameters; the variants are).
+    pub base: Params,
+    /// The `[set]` entries as written, in file order: (key, value text). Each pair
+    /// re-applies with [`Params::set_text`]; strings are given without quotes.
+    pub set: Vec<(String, String)>,
+    /// What to simulate.
+    pub scenario: Scenario,
+    /// The swept parameters, in file order (the last one varies fastest).
+    pub axes: Vec<Axis>,
+}
+
+/// A problem in a sweep file, with where it is and how to fix it.
+///
+/// Displays as `sweeps/x.toml:12:5: `axis[2].to`: <message>; fix: <fix>`, leaving out
+/// the parts that are not known.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", self.render())]
+pub struct SweepError {
+    /// The sweep file.
+    pub file: PathBuf,
+    /// 1-based line, where known.
+    pub line: Option<usize>,
+    /// 1-based column (in characters), where known.
+    pub column: Option<usize>,
+    /// Key path, e.g. `set."wheel.conicity"`, `axis[1].steps`, `scenario.speed`.
+    pub key: Option<String>,
+    /// What is wrong.
+    pub message: String,
+    /// What to write instead.
+    pub fix: Option<String>,
+}
+
+impl SweepError {
+    fn render(&self) -> String {
+        let mut s = self.file.display().to_string();
+        if let Some(l) = self.line {
+            s.push_str(&format!(":{l}"));
+            if let Some(c) = self.column {
+                s.push_str(&format!(":{c}"));
+            }
+        }
+        s.push_str(": ");
+        if let Some(k) = &self.key {
+            s.push_str(&format!("`{k}`: "));
+        }
+        s.push_str(&self.message);
+        if let Some(f) = &self.fix {
+            s.push_str("; fix: ");
+            s.push_str(f);
+        }
+        s
+    }
+}
+
+type Val<'i> = Spanned<DeValue<'i>>;
+type Key<'i> = Spanned<DeString<'i>>;
+
+/// Source text and file name, for locating errors.
+struct Ctx<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Ctx<'_> {
+    /// 1-based line and column (characters) of byte offset `at`.
+    fn line_col(&self, at: usize) -> (usize, usize) {
+        let at = at.min(self.text.len());
+        let before = &self.text[..at];
+        let line = before.matches('\n').count() + 1;
+        let start = before.rfind('\n').map_or(0, |i| i + 1);
+        (line, before[start..].chars().count() + 1)
+    }
+
+    fn err(
+        &self,
+        span: Option<Range<usize>>,
+        key: &str,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> SweepError {
+        let (line, column) = match span.map(|s| self.line_col(s.start)) {
+            Some((l, c)) => (Some(l), Some(c)),
+            None => (None, None),
+        };
+        let fix = fix.into();
+        SweepError {
+            file: self.path.to_path_buf(),
+            line,
+            column,
+            key: (!key.is_empty()).then(|| key.to_string()),
+            message: message.into(),
+            fix: (!fix.is_empty()).then_some(fix),
+        }
+    }
+
+    fn line_of(&self, span: &Range<usize>) -> usize {
+        self.line_col(span.start).0
+    }
+
+    /// Rejects keys of `table` not in `known`, suggesting the closest one.
+    fn check_keys(
+        &self,
+        table: &DeTable<'_>,
+        known: &[&str],
+        prefix: &str,
+        section: &str,
+    ) -> Result<(), SweepError> {
+        for (k, _) in sorted(table) {
+            let name: &str = k.get_ref();
+            if known.contains(&name) {
+                continue;
+            }
+            let path = format!("{prefix}{}", quote_key(name));
+            let message = format!(
+                "unknown key `{name}` in {section}; known keys: {}",
+                known.join(", ")
+            );
+            let is_param = P::from_key(name).is_some()
+                || params::REGISTRY
+                    .iter()
+                    .any(|s| s.key.starts_with(&format!("{name}.")));
+            let fix = if let Some(near) = closest(name, known) {
+                format!("did you mean `{near}`?")
+            } else if prefix.is_empty() && is_param {
+                format!(
+                    "parameter overrides go under [set] with the full key quoted, e.g. [set] \"{}\" = ...",
+                    P::from_key(name).map_or_else(
+                        || {
+                            params::REGISTRY
+                                .iter()
+                                .find(|s| s.key.starts_with(&format!("{name}.")))
+                                .map_or(name, |s| s.key)
+                        },
+                        |p| p.key()
+                    )
+                )
+            } else {
+                format!("remove `{name}`")
+            };
+            return Err(self.err(Some(k.span()), &path, message, fix));
+        }
+        Ok(())
+    }
+
+    /// A value for registry parameter `p`: a number (SI), a string (units allowed,
+    /// choices by name, booleans as text) or a TOML boolean for boolean keys.
+    fn param_value(&self, p: P, v: &Val<'_>, path: &str) -> Result<f64, SweepError> {
+        let spec = p.spec();
+        let result = match (v.get_ref(), spec.kind) {
+            (DeValue::String(s), _) => params::parse_value(p, s),
+            (DeValue::Boolean(b), Kind::Bool) => Ok(if *b { 1.0 } else { 0.0 }),
+            (DeValue::Integer(_) | DeValue::Float(_), Kind::Real { .. }) => {
+                let x = number(v.get_ref()).unwrap_or(f64::NAN);
+                params::check_range(p, x).map(|_| x)
+            }
+            (other, _) => {
+                return Err(self.err(
+                    Some(v.span()),
+                    path,
+                    format!(
+                        "`{}` takes {}, not {}",
+                        spec.key,
+                        expects(p),
+                        article(other.type_str())
+                    ),
+                    format!("write {}", example(p)),
+                ))
+            }
+        };
+        result.map_err(|e| self.err(Some(v.span()), path, e.to_string(), param_fix(p, &e)))
+    }
+
+    /// A physical quantity that is not a registry parameter, in SI unit `unit`:
+    /// a number (SI) or a string with units; within `[min, max]` (`(min, max]` when
+    /// `min_exclusive`).
+    #[allow(clippy::too_many_arguments)]
+    fn quantity(
+        &self,
+        v: &Val<'_>,
+        path: &str,
+        unit: &str,
+        min: f64,
+        max: f64,
+        min_exclusive: bool,
+        example: &str,
+    ) -> Result<f64, SweepError> {
+        let x = match v.get_ref() {
+            DeValue::String(s) => units::parse_value_as(s, unit).map_err(|e| {
+                self.err(
+                    Some(v.span()),
+                    path,
+                    e.to_string(),
+                    format!("write a number in {unit} or a value with units, e.g. \"{example}\""),
+                )
+            })?,
+            other => match number(other) {
+                Some(x) => x,
+                None => {
+                    return Err(self.err(
+                        Some(v.span()),
+                        path,
+                        format!(
+                            "expected a number in {unit} or a quoted value with units, not {}",
+                            article(other.type_str())
+                        ),
+                        format!("write e.g. \"{example}\""),
+                    ))
+                }
+            },
+        };
+        let below = if min_exclusive { x <= min } else { x < min };
+        if !x.is_finite() || below || x > max {
+            let open = if min_exclusive { "(" } else { "[" };
+            return Err(self.err(
+                Some(v.span()),
+                path,
+                format!("{x} {unit} is outside the range {open}{min}, {max}] {unit}"),
+                format!("use a value in {open}{min}, {max}] {unit}, e.g. \"{example}\""),
+            ));
+        }
+        Ok(x)
+    }
+
+    /// A positive integer (at most `max`).
+    fn count(&self, v: &Val<'_>, path: &str, max: u64) -> Result<u64, SweepError> {
+        let bad = |what: String| {
+            self.err(
+                Some(v.span()),
+                path,
+                what,
+                format!(
+                    "write a whole number from 1 to {max}, e.g. {path_example}",
+                    path_example = 16.min(max)
+                ),
+            )
+        };
+        match v.get_ref() {
+            DeValue::Integer(i) => match u64::from_str_radix(i.as_str(), i.radix()) {
+                Ok(n) if (1..=max).contains(&n) => Ok(n),
+                _ => Err(bad(format!("{i} is not a whole number from 1 to {max}"))),
+            },
+            other => Err(bad(format!(
+                "expected a whole number, not {}",
+                article(other.type_str())
+            ))),
+        }
+    }
+
+    fn string<'v>(&self, v: &'v Val<'_>, path: &str, fix: &str) -> Result<&'v str, SweepError> {
+        match v.get_ref() {
+            DeValue::String(s) => Ok(s),
+            other => Err(self.err(
+                Some(v.span()),
+                path,
+                format!("expected a string, not {}", article(other.type_str())),
+                fix,
+            )),
+        }
+    }
+
+    fn table<'v, 'i>(
+        &self,
+        v: &'v Val<'i>,
+        path: &str,
+        fix: &str,
+    ) -> Result<&'v DeTable<'i>, SweepError> {
+        match v.get_ref() {
+            DeValue::Table(t) => Ok(t),
+            other => Err(self.err(
+                Some(v.span()),
+                path,
+                format!("expected a table, not {}", article(other.type_str())),
+                fix,
+            )),
+        }
+    }
+}
+
+/// Table entries in file order.
+fn sorted<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Val<'i>)> {
+    let mut v: Vec<_> = t.iter().collect();
+    v.sort_by_key(|(k, _)| k.span().start);
+    v
+}
+
+/// A TOML integer or float as `f64`.
+fn number(v: &DeValue<'_>) -> Option<f64> {
+    match v {
+        DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix())
+            .map(|x| x as f64)
+            .ok()
+            .or_else(|| {
+                u64::from_str_radix(i.as_str(), i.radix())
+                    .ok()
+                    .map(|x| x as f64)
+            }),
+        DeValue::Float(f) => f.as_str().parse().ok(),
+        _ => None,
+    }
+}
+
+fn article(type_str: &str) -> String {
+    let a = if type_str.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{a} {type_str}")
+}
+
+/// A key as it would appear in a TOML key path.
+fn quote_key(k: &str) -> String {
+    if !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        k.to_string()
+    } else {
+        format!("\"{k}\"")
+    }
+}
+
+/// The closest name in `known`, if reasonably close.
+fn closest<'k>(name: &str, known: &[&'k str]) -> Option<&'k str> {
+    known
+        .iter()
+        .map(|k| (strsim::jaro_winkler(name, k), *k))
+        .filter(|(s, _)| *s > 0.75)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, k)| k)
+}
+
+/// What a parameter's value looks like, in words.
+fn expects(p: P) -> String {
+    match p.spec().kind {
+        Kind::Real { unit, .. } => {
+            format!("a number in {unit} (SI) or a quoted value with units")
+        }
+        Kind::Bool => "true or false".into(),
+        Kind::Choice(names) => format!("one of the names {}", names.join(" | ")),
+    }
+}
+
+/// An example value for a parameter, as TOML.
+fn example(p: P) -> String {
+    let spec = p.spec();
+    match spec.kind {
+        Kind::Real { unit, .. } if unit != "1" => format!(
+            "{} or \"{}\"",
+            spec.default,
+            params::format_value(p, spec.default)
+        ),
+        Kind::Real { .. } => format!("{}", spec.default),
+        Kind::Bool => "true or false".into(),
+        Kind::Choice(names) => names
+            .iter()
+            .map(|n| format!("\"{n}\""))
+            .collect::<Vec<_>>()
+            .join(" or "),
+    }
+}
+
+fn param_fix(p: P, e: &ParamError) -> String {
+    match e {
+        ParamError::OutOfRange { range, .. } => format!("use a value in {range}"),
+        _ => format!("write {}", example(p)),
+    }
+}
+
+/// `[[axis]]` as read, before its values are generated.
+struct AxisSpec {
+    key: P,
+    key_span: Range<usize>,
+    header: Range<usize>,
+    shape: Shape,
+}
+
+enum Shape {
+    Values(Vec<f64>),
+    Range {
+        from: f64,
+        to: f64,
+        steps: u64,
+        scale: Scale,
+    },
+}
+
+impl AxisSpec {
+    fn len(&self) -> u64 {
+        match &self.shape {
+            Shape::Values(v) => v.len() as u64,
+            Shape::Range { steps, .. } => *steps,
+        }
+    }
+
+    fn build(self) -> Axis {
+        match self.shape {
+            Shape::Values(values) => Axis {
+                key: self.key,
+                values,
+                scale: None,
+            },
+            Shape::Range {
+                from,
+                to,
+                steps,
+                scale,
+            } => {
+                let n = steps as usize;
+                let values = (0..n)
+                    .map(|i| {
+                        if i == 0 {
+                            from
+                        } else if i == n - 1 {
+                            to
+                        } else {
+                            let t = i as f64 / (n - 1) as f64;
+                            match scale {
+                                Scale::Lin => from + (to - from) * t,
+                                Scale::Log => from * (to / from).powf(t),
+                            }
+                        }
+                    })
+                    .collect();
+                Axis {
+                    key: self.key,
+                    values,
+                    scale: Some(scale),
+                }
+            }
+        }
+    }
+}
+
+/// Sets `p` without re-checking its range (values were checked at load).
+fn put(params: &mut Params, p: P, v: f64) {
+    params
+        .set(p, v)
+        .unwrap_or_else(|e| panic!("sweep axis value out of range: {e}"));
+}
+
+impl Sweep {
+    /// Reads and validates a sweep file.
+    pub fn load(path: &Path) -> Result<Sweep, SweepError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SweepError {
+            file: path.to_path_buf(),
+            line: None,
+            column: None,
+            key: None,
+            message: format!("cannot read the sweep file: {e}"),
+            fix: Some(
+                "check the path (sweep files live in sweeps/, e.g. sweeps/quickstart.toml)".into(),
+            ),
+        })?;
+        Sweep::parse(&text, path)
+    }
+
+    /// Parses and validates sweep-file text; `path` is only used in errors and kept in
+    /// [`Sweep::path`].
+    pub fn parse(text: &str, path: &Path) -> Result<Sweep, SweepError> {
+        let cx = Ctx { text, path };
+        let doc = DeTable::parse(text).map_err(|e| {
+            cx.err(
+                e.span(),
+                "",
+                format!("TOML syntax error: {}", e.message()),
+                "correct the TOML at this position (values with units are quoted strings, e.g. speed = \"120 km/h\")",
+            )
+        })?;
+        let doc = doc.get_ref();
+        cx.check_keys(doc, TOP_KEYS, "", "the top level")?;
+
+        // name
+        let stem = path
+            .file_stem()
+            .map(|s| sanitize(&s.to_string_lossy()))
+            .filter(|s| !s.is_empty())
+            .unwrap_or_else(|| "my-sweep".into());
+        let name = match doc.get("name") {
+            None => {
+                return Err(cx.err(
+                    None,
+                    "name",
+                    "the sweep has no name",
+                    format!("add `name = \"{stem}\"` at the top of the file"),
+                ))
+            }
+            Some(v) => {
+                let fix = format!("write e.g. name = \"{stem}\"");
+                let s = cx.string(v, "name", &fix)?;
+                if s.is_empty() || sanitize(s) != s {
+                    let good = Some(sanitize(s)).filter(|g| !g.is_empty()).unwrap_or(stem);
+                    return Err(cx.err(
+                        Some(v.span()),
+                        "name",
+                        format!("name \"{s}\" must be non-empty and use only letters, digits, '-' and '_'"),
+                        format!("write name = \"{good}\""),
+                    ));
+                }
+                s.to_string()
+            }
+        };
+
+        // preset
+        let preset = match doc.get("preset") {
+            None => DEFAULT_PRESET.to_string(),
+            Some(v) => {
+                let list = presets::names().join(", ");
+                let s = cx.string(v, "preset", &format!("write one of: {list}"))?;
+                if presets::find(s).is_none() {
+                    let fix = match closest(s, &presets::names()) {
+                        Some(n) => format!("did you mean preset = \"{n}\"? presets: {list}"),
+                        None => format!("use one of: {list} (`railsweep presets` describes them)"),
+                    };
+                    return Err(cx.err(
+                        Some(v.span()),
+                        "preset",
+                        format!("unknown preset \"{s}\""),
+                        fix,
+                    ));
+                }
+                s.to_string()
+            }
+        };
+        let mut base = presets::params(&preset).map_err(|e| {
+            cx.err(
+                doc.get("preset").map(|v| v.span()),
+                "preset",
+                e.to_string(),
+                "",
+            )
+        })?;
+
+        // [set]
+        let mut set = Vec::new();
+        let mut set_keys: Vec<(P, Range<usize>)> = Vec::new();
+        if let Some(v) = doc.get("set") {
+            let t = cx.table(
+                v,
+                "set",
+                "write the overrides as a table: [set] then \"wheel.conicity\" = 0.2",
+            )?;
+            let mut flat = Vec::new();
+            flatten(t, "", &mut flat);
+            flat.sort_by_key(|(_, k, _)| k.start);
+            for (key, key_span, value) in flat {
+                let path = format!("set.{}", quote_key(&key));
+                let p = P::from_key(&key).ok_or_else(|| {
+                    let fix = match params::closest_key(&key) {
+                        Some(k) => {
+                            format!("did you mean \"{k}\"? (`railsweep params` lists every key)")
+                        }
+                        None => "`railsweep params` lists every key".into(),
+                    };
+                    cx.err(
+                        Some(key_span.clone()),
+                        &path,
+                        format!("unknown parameter key `{key}`"),
+                        fix,
+                    )
+                })?;
+                if p == P::Speed {
+                    return Err(cx.err(
+                        Some(key_span),
+                        &path,
+                        "the speed belongs to the scenario",
+                        "move it to [scenario]: speed = \"120 km/h\" (or sweep it with an axis)",
+                    ));
+                }
+                if let Some((_, first)) = set_keys.iter().find(|(q, _)| *q == p) {
+                    return Err(cx.err(
+                        Some(key_span),
+                        &path,
+                        format!("`{key}` is set twice (first on line {})", cx.line_of(first)),
+                        "keep one of them",
+                    ));
+                }
+                let x = cx.param_value(p, value, &path)?;
+                put(&mut base, p, x);
+                let written = match value.get_ref() {
+                    DeValue::String(s) => s.to_string(),
+                    _ => text[value.span()].trim().to_string(),
+                };
+                set.push((key, written));
+                set_keys.push((p, key_span));
+            }
+        }
+
+        // [scenario]
+        let scenario_fix = "add\n[scenario]\nkind = \"stability_at_speed\"\nspeed = \"120 km/h\"";
+        let sv = doc.get("scenario").ok_or_else(|| {
+            cx.err(
+                None,
+                "scenario",
+                "the sweep has no [scenario] (what to simulate)",
+                scenario_fix,
+            )
+        })?;
+        let st = cx.table(sv, "scenario", scenario_fix)?;
+        cx.check_keys(st, SCENARIO_KEYS, "scenario.", "[scenario]")?;
+        let kinds = ScenarioKind::ALL
+            .iter()
+            .map(|k| format!("\"{}\"", k.name()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let kind = match st.get("kind") {
+            None => {
+                return Err(cx.err(
+                    Some(sv.span()),
+                    "scenario.kind",
+                    "[scenario] has no `kind`",
+                    format!("add kind = one of {kinds}"),
+                ))
+            }
+            Some(v) => {
+                let s = cx.string(v, "scenario.kind", &format!("write kind = one of {kinds}"))?;
+                ScenarioKind::from_name(s).ok_or_else(|| {
+                    let names: Vec<_> = ScenarioKind::ALL.iter().map(|k| k.name()).collect();
+                    let near = closest(s, &names)
+                        .map(|n| format!("did you mean \"{n}\"? "))
+                        .unwrap_or_default();
+                    cx.err(
+                        Some(v.span()),
+                        "scenario.kind",
+                        format!("unknown scenario kind \"{s}\"; known kinds: {kinds}"),
+                        format!("{near}write kind = one of {kinds}"),
+                    )
+                })?
+            }
+        };
+        let speed = match st.get("speed") {
+            Some(v) => Some((cx.param_value(P::Speed, v, "scenario.speed")?, v.span())),
+            None => None,
+        };
+        let duration = match st.get("duration") {
+            Some(v) => Some(cx.quantity(v, "scenario.duration", "s", 0.0, 1.0e6, true, "1 s")?),
+            None => None,
+        };
+        let steps = match st.get("steps") {
+            Some(v) => Some(cx.count(v, "scenario.steps", u32::MAX as u64)? as u32),
+            None => None,
+        };
+        if let (Some(_), Some(v)) = (duration, st.get("steps")) {
+            return Err(cx.err(
+                Some(v.span()),
+                "scenario.steps",
+                "[scenario] gives both `duration` and `steps`",
+                "keep one: duration (simulated time) or steps (solver steps)",
+            ));
+        }
+        let disturbance = match st.get("disturbance") {
+            Some(v) => cx.quantity(v, "scenario.disturbance", "m", 0.0, 0.1, false, "5 mm")?,
+            None => DEFAULT_DISTURBANCE,
+        };
+        let threshold = match st.get("threshold") {
+            Some(v) => cx.quantity(v, "scenario.threshold", "m", 0.0, 1.0, true, "3 mm")?,
+            None => DEFAULT_THRESHOLD,
+        };
+
+        // [[axis]]
+        let mut specs: Vec<AxisSpec> = Vec::new();
+        if let Some(av) = doc.get("axis") {
+            let axis_fix =
+                "write each axis as its own [[axis]] table with key and from/to/steps or values";
+            let items = match av.get_ref() {
+                DeValue::Array(a) => a,
+                other => {
+                    return Err(cx.err(
+                        Some(av.span()),
+                        "axis",
+                        format!(
+                            "expected an array of tables ([[axis]]), not {}",
+                            article(other.type_str())
+                        ),
+                        axis_fix,
+                    ))
+                }
+            };
+            for (i, item) in items.iter().enumerate() {
+                let prefix = format!("axis[{i}]");
+                let t = cx.table(item, &prefix, axis_fix)?;
+                let spec = parse_axis(&cx, t, item.span(), &prefix)?;
+                if let Some((j, first)) = specs.iter().enumerate().find(|(_, s)| s.key == spec.key)
+                {
+                    return Err(cx.err(
+                        Some(spec.key_span),
+                        &format!("{prefix}.key"),
+                        format!(
+                            "`{}` is swept twice (axis[{j}] on line {} already sweeps it)",
+                            spec.key.key(),
+                            cx.line_of(&first.key_span)
+                        ),
+                        "merge the two axes into one (values = [...] lists any values)",
+                    ));
+                }
+                if let Some((_, s)) = set_keys.iter().find(|(p, _)| *p == spec.key) {
+                    return Err(cx.err(
+                        Some(spec.key_span),
+                        &format!("{prefix}.key"),
+                        format!(
+                            "`{}` is both fixed in [set] (line {}) and swept by this axis",
+                            spec.key.key(),
+                            cx.line_of(s)
+                        ),
+                        "remove it from [set] or drop the axis",
+                    ));
+                }
+                specs.push(spec);
+            }
+        }
+
+        // speed: from the scenario, or from an axis
+        let speed_axis = specs.iter().find(|s| s.key == P::Speed);
+        let speed = match (speed, speed_axis) {
+            (Some((_, span)), Some(a)) => {
+                return Err(cx.err(
+                    Some(span),
+                    "scenario.speed",
+                    format!(
+                        "the speed is both given here and swept by the axis on line {}",
+                        cx.line_of(&a.header)
+                    ),
+                    "remove scenario.speed (the axis gives every speed) or drop the speed axis",
+                ))
+            }
+            (Some((v, _)), None) => {
+                put(&mut base, P::Speed, v);
+                v
+            }
+            (None, Some(a)) => match &a.shape {
+                Shape::Values(v) => v[0],
+                Shape::Range { from, .. } => *from,
+            },
+            (None, None) if kind.required_speed() => {
+                return Err(cx.err(
+                    Some(sv.span()),
+                    "scenario.speed",
+                    format!("scenario kind \"{}\" needs a speed", kind.name()),
+                    "add speed = \"120 km/h\" to [scenario] (numbers are m/s), or sweep `speed` with an axis",
+                ))
+            }
+            (None, None) => base.get(P::Speed),
+        };
+
+        // size
+        let total = specs
+            .iter()
+            .fold(1u128, |acc, s| acc.saturating_mul(s.len() as u128));
+        if total > MAX_VARIANTS as u128 {
+            let dims = specs
+                .iter()
+                .map(|s| s.len().to_string())
+                .collect::<Vec<_>>()
+                .join(" x ");
+            return Err(cx.err(
+                specs.first().map(|s| s.header.clone()),
+                "axis",
+                format!("the axes give {dims} = {total} variants, more than the limit of {MAX_VARIANTS}"),
+                "split the sweep into several files (e.g. one per value of the first axis) or use fewer steps",
+            ));
+        }
+        let spans: Vec<(Range<usize>, Range<usize>)> = specs
+            .iter()
+            .map(|s| (s.header.clone(), s.key_span.clone()))
+            .collect();
+        let axes: Vec<Axis> = specs.into_iter().map(AxisSpec::build).collect();
+
+        // base consistency. A failure that names a swept key is left to the grid scan
+        // below: every variant overrides the base's value of that key.
+        if let Err(e) = base.validate() {
+            let msg = e.to_string();
+            let names = |p: P| msg.contains(&format!("`{}`", p.key()));
+            if !axes.iter().any(|a| names(a.key)) {
+                let culprit = set_keys.iter().find(|(p, _)| names(*p));
+                let (span, key) = match culprit {
+                    Some((p, s)) => (Some(s.clone()), format!("set.{}", quote_key(p.key()))),
+                    None => (doc.get("set").map(|v| v.span()), "set".to_string()),
+                };
+                return Err(cx.err(
+                    span,
+                    &key,
+                    format!(
+                        "the base parameters (preset \"{preset}\" with [set]) are inconsistent: {msg}"
+                    ),
+                    "change the [set] values named above",
+                ));
+            }
+        }
+
+        let sweep = Sweep {
+            path: path.to_path_buf(),
+            name,
+            preset,
+            base,
+            set,
+            scenario: Scenario {
+                kind,
+                speed,
+                steps,
+                duration,
+                disturbance,
+                threshold,
+            },
+            axes,
+        };
+
+        // every grid point
+        if let Some((index, coords, e)) = sweep.first_inconsistent() {
+            let msg = e.to_string();
+            let k = sweep
+                .axes
+                .iter()
+                .position(|a| msg.contains(&format!("`{}`", a.key.key())))
+                .unwrap_or(0);
+            let at = sweep
+                .axes
+                .iter()
+                .zip(&coords)
+                .map(|(a, &c)| {
+                    format!(
+                        "{} = {}",
+                        a.key.key(),
+                        params::format_value(a.key, a.values[c])
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            return Err(cx.err(
+                Some(spans[k].0.clone()),
+                &format!("axis[{k}]"),
+                format!("variant {index} at coordinates {coords:?} ({at}) is inconsistent: {msg}"),
+                format!(
+                    "narrow axis[{k}] (`{}`) or change [set] so that every grid point is consistent (the grid is the full product of the axes)",
+                    sweep.axes[k].key.key()
+                ),
+            ));
+        }
+        Ok(sweep)
+    }
+
+    /// The first variant whose parameters fail [`Params::validate`], with its coordinates.
+    fn first_inconsistent(&self) -> Option<(u64, Vec<usize>, ParamError)> {
+        let len = self.len();
+        if self.axes.is_empty() {
+            return None;
+        }
+        let mut coords = vec![0usize; self.axes.len()];
+        let mut p = self.base.clone();
+        for a in &self.axes {
+            put(&mut p, a.key, a.values[0]);
+        }
+        for index in 0..len {
+            if index > 0 {
+                // odometer step, last axis fastest
+                let mut k = self.axes.len() - 1;
+                loop {
+                    coords[k] += 1;
+                    if coords[k] < self.axes[k].values.len() {
+                        put(&mut p, self.axes[k].key, self.axes[k].values[coords[k]]);
+                        break;
+                    }
+                    coords[k] = 0;
+                    put(&mut p, self.axes[k].key, self.axes[k].values[0]);
+                    if k == 0 {
+                        break;
+                    }
+                    k -= 1;
+                }
+            }
+            if let Err(e) = p.validate() {
+                return Some((index, coords, e));
+            }
+        }
+        None
+    }
+
+    /// The number of variants: the product of the axis lengths (1 with no axes).
+    pub fn len(&self) -> u64 {
+        self.axes.iter().map(|a| a.values.len() as u64).product()
+    }
+
+    /// Whether the sweep has no variants (never, for a loaded sweep).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The axis coordinates of variant `index`: row-major, the last axis fastest.
+    pub fn coords(&self, index: u64) -> Vec<usize> {
+        let mut rest = index;
+        let mut c = vec![0usize; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            let n = a.values.len() as u64;
+            c[k] = (rest % n) as usize;
+            rest /= n;
+        }
+        c
+    }
+
+    /// The parameters of variant `index`: the base with each axis's value at the
+    /// variant's coordinates (the speed is the scenario's unless `speed` is an axis).
+    ///
+    /// # Panics
+    /// If `index >= len()`, or if axis values were changed after loading to values out
+    /// of range.
+    pub fn variant(&self, index: u64) -> Params {
+        assert!(
+            index < self.len(),
+            "variant {index} out of range (the sweep has {})",
+            self.len()
+        );
+        let mut p = self.base.clone();
+        for (a, c) in self.axes.iter().zip(self.coords(index)) {
+            put(&mut p, a.key, a.values[c]);
+        }
+        p
+    }
+
+    /// Contiguous index ranges of at most `batch` variants (0 is taken as 1) that cover
+    /// `0..len()` exactly, in order.
+    pub fn batches(&self, batch: usize) -> impl Iterator<Item = Range<u64>> + '_ {
+        let len = self.len();
+        let b = batch.max(1) as u64;
+        (0..len.div_ceil(b)).map(move |i| i * b..((i + 1) * b).min(len))
+    }
+}
+
+/// Flattens nested tables in `[set]` (from unquoted dotted keys such as
+/// `wheel.conicity = 0.2`) into dotted keys, with the span of the innermost key.
+fn flatten<'t, 'i>(
+    t: &'t DeTable<'i>,
+    prefix: &str,
+    out: &mut Vec<(String, Range<usize>, &'t Val<'i>)>,
+) {
+    for (k, v) in t.iter() {
+        let key = format!("{prefix}{}", k.get_ref());
+        match v.get_ref() {
+            DeValue::Table(inner) => flatten(inner, &format!("{key}."), out),
+            _ => out.push((key, k.span(), v)),
+        }
+    }
+}
+
+/// `s` with every character other than letters, digits, '-' and '_' replaced by '-'.
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
+/// Reads one `[[axis]]` table.
+fn parse_axis(
+    cx: &Ctx<'_>,
+    t: &DeTable<'_>,
+    header: Range<usize>,
+    prefix: &str,
+) -> Result<AxisSpec, SweepError> {
+    cx.check_keys(t, AXIS_KEYS, &format!("{prefix}."), "[[axis]]")?;
+    let path = |k: &str| format!("{prefix}.{k}");
+    let kv = t.get("key").ok_or_else(|| {
+        cx.err(
+            Some(header.clone()),
+            &path("key"),
+            "the axis has no `key`",
+            "add key = \"wheel.conicity\" (any key of `railsweep params`)",
+        )
+    })?;
+    let name = cx.string(kv, &path("key"), "write key = \"wheel.conicity\"")?;
+    let key = P::from_key(name).ok_or_else(|| {
+        let fix = match params::closest_key(name) {
+            Some(k) => format!("did you mean key = \"{k}\"? (`railsweep params` lists every key)"),
+            None => "`railsweep params` lists every key".into(),
+        };
+        cx.err(
+            Some(kv.span()),
+            &path("key"),
+            format!("unknown parameter key `{name}`"),
+            fix,
+        )
+    })?;
+    let categorical = !matches!(key.spec().kind, Kind::Real { .. });
+    let (from, to, steps, scale) = (t.get("from"), t.get("to"), t.get("steps"), t.get("scale"));
+    if let Some(vv) = t.get("values") {
+        if let Some((k, v)) = [
+            ("from", from),
+            ("to", to),
+            ("steps", steps),
+            ("scale", scale),
+        ]
+        .into_iter()
+        .find_map(|(k, v)| v.map(|v| (k, v)))
+        {
+            return Err(cx.err(
+                Some(v.span()),
+                &path(k),
+                "an axis takes either `values` or `from`/`to`/`steps` (with `scale`), not both",
+                format!("remove `{k}` or `values`"),
+            ));
+        }
+        let arr = match vv.get_ref() {
+            DeValue::Array(a) if !a.is_empty() => a,
+            _ => {
+                return Err(cx.err(
+                    Some(vv.span()),
+                    &path("values"),
+                    "`values` must be a non-empty array",
+                    format!("write values = [{}]", example(key).replace(" or ", ", ")),
+                ))
+            }
+        };
+        let mut values: Vec<f64> = Vec::with_capacity(arr.len());
+        for (j, e) in arr.iter().enumerate() {
+            let vp = format!("{prefix}.values[{j}]");
+            let x = cx.param_value(key, e, &vp)?;
+            if let Some(first) = values.iter().position(|&y| y == x) {
+                return Err(cx.err(
+                    Some(e.span()),
+                    &vp,
+                    format!(
+                        "{} is listed twice (also values[{first}])",
+                        params::format_value(key, x)
+                    ),
+                    "list each value once",
+                ));
+            }
+            values.push(x);
+        }
+        return Ok(AxisSpec {
+            key,
+            key_span: kv.span(),
+            header,
+            shape: Shape::Values(values),
+        });
+    }
+    if categorical {
+        let listing = example(key).replace(" or ", ", ");
+        let at = from
+            .or(to)
+            .or(steps)
+            .map(|v| v.span())
+            .unwrap_or(header.clone());
+        return Err(cx.err(
+            Some(at),
+            &path("values"),
+            format!(
+                "`{}` is {}: sweep it with an explicit list",
+                name,
+                if matches!(key.spec().kind, Kind::Bool) {
+                    "boolean"
+                } else {
+                    "categorical"
+                }
+            ),
+            format!("write values = [{listing}] instead of from/to/steps"),
+        ));
+    }
+    let missing: Vec<&str> = [("from", from), ("to", to), ("steps", steps)]
+        .iter()
+        .filter(|(_, v)| v.is_none())
+        .map(|(k, _)| *k)
+        .collect();
+    if !missing.is_empty() {
+        return Err(cx.err(
+            Some(header.clone()),
+            &path(missing[0]),
+            format!("the axis lacks `{}`", missing.join("`, `")),
+            "give from, to and steps (e.g. from = 0.05, to = 0.4, steps = 16), or values = [...]",
+        ));
+    }
+    let (fv, tv, sv) = (from.unwrap(), to.unwrap(), steps.unwrap());
+    let from = cx.param_value(key, fv, &path("from"))?;
+    let to = cx.param_value(key, tv, &path("to"))?;
+    let steps = cx.count(sv, &path("steps"), MAX_VARIANTS)?;
+    let scale = match scale {
+        None => Scale::Lin,
+        Some(v) => {
+            let s = cx.string(v, &path("scale"), "write scale = \"lin\" or \"log\"")?;
+            Scale::from_name(s).ok_or_else(|| {
+                cx.err(
+                    Some(v.span()),
+                    &path("scale"),
+                    format!("unknown scale \"{s}\"; scales: lin, log"),
+                    "write scale = \"lin\" (even spacing) or \"log\" (geometric spacing)",
+                )
+            })?
+        }
+    };
+    if scale == Scale::Log {
+        for (k, x, v, other) in [("from", from, fv, to), ("to", to, tv, from)] {
+            if x <= 0.0 {
+                let hint = if other > 0.0 {
+                    format!("{k} = {}", other / 1000.0)
+                } else {
+                    format!("{k} > 0")
+                };
+                return Err(cx.err(
+                    Some(v.span()),
+                    &path(k),
+                    format!(
+                        "a log axis needs from and to > 0, but {k} = {}",
+                        params::format_value(key, x)
+                    ),
+                    format!("use a positive value (e.g. {hint}) or scale = \"lin\""),
+                ));
+            }
+        }
+    }
+    if steps > 1 && from == to {
+        return Err(cx.err(
+            Some(tv.span()),
+            &path("to"),
+            format!(
+                "from and to are equal ({}), so all {steps} values are the same",
+                params::format_value(key, from)
+            ),
+            "use steps = 1, or different from and to",
+        ));
+    }
+    Ok(AxisSpec {
+        key,
+        key_span: kv.span(),
+        header,
+        shape: Shape::Range {
+            from,
+            to,
+            steps,
+            scale,
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ISSUE: &str = "sweeps/dcw-conicity-vs-clutch.toml";
+
+    fn parse(text: &str) -> Result<Sweep, SweepError> {
+        Sweep::parse(text, Path::new("sweeps/t.toml"))
+    }
+
+    fn err(text: &str) -> SweepError {
+        match parse(text) {
+            Ok(_) => panic!("expected an error for:\n{text}"),
+            Err(e) => e,
+        }
+    }
+
+    const HEAD: &str =
+        "name = \"t\"\n[scenario]\nkind = \"stability_at_speed\"\nspeed = \"120 km/h\"\n";
+
+    fn repo(path: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+    }
+
+    #[test]
+    fn every_example_loads_and_builds() {
+        let mut n = 0;
+        for entry in std::fs::read_dir(repo("sweeps")).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let s = Sweep::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                assert!(!s.is_empty());
+                for i in (0..s.len()).step_by((s.len() / 500).max(1) as usize) {
+                    crate::physics::Vehicle::<f64>::from_params(&s.variant(i))
+                        .unwrap_or_else(|e| panic!("{}: variant {i}: {e}", path.display()));
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 4, "only {n} example sweeps");
+        let q = Sweep::load(&repo("sweeps/quickstart.toml")).unwrap();
+        assert_eq!(q.len(), 256);
+        assert!((q.base.get(P::Speed) - 120.0 / 3.6).abs() < 1e-12);
+        assert_eq!(q.scenario.steps(q.base.get(P::TimeStep)), 2000);
+        let b = Sweep::load(&repo("sweeps/bench-linear-bogie.toml")).unwrap();
+        assert_eq!(b.len(), 4096);
+        assert_eq!(b.scenario.steps(1.0), 2000);
+        assert_eq!(b.base.get(P::Speed), 30.0);
+        assert_eq!(b.base.get(P::TimeStep), 5e-4);
+        assert!(!b.base.flag(P::GravitationalStiffness));
+        assert_eq!(b.base.get(P::PrimaryCy), 0.0);
+        let c = Sweep::load(&repo("sweeps/consistency.toml")).unwrap();
+        assert_eq!(c.len(), 360);
+        assert_eq!(c.base.get(P::ClutchStickTorque), 300.0);
+        assert_eq!(c.axes[3].values, vec![1.0, 0.0]);
+        assert_eq!(c.axes[0].values, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(c.axes[0].scale, None);
+    }
+
+    #[test]
+    fn issue_example_grid() {
+        let s = Sweep::load(&repo(ISSUE)).unwrap();
+        assert_eq!(s.name, "dcw-conicity-vs-clutch");
+        assert_eq!(s.preset, "wu-dcw-2014");
+        assert_eq!(s.len(), 32 * 32 * 8);
+        assert_eq!(
+            s.set,
+            vec![
+                ("wheelset.kind".to_string(), "dcw".to_string()),
+                ("clutch.stiffness".to_string(), "60 kN*m/rad".to_string()),
+                ("clutch.slip_torque".to_string(), "0".to_string()),
+            ]
+        );
+        let sc = &s.scenario;
+        assert_eq!(sc.kind, ScenarioKind::StabilityAtSpeed);
+        assert!((sc.speed - 120.0 / 3.6).abs() < 1e-12);
+        assert_eq!(sc.duration, Some(1.0));
+        assert_eq!(sc.steps, None);
+        assert_eq!(sc.steps(1e-4), 10_000);
+        assert!((sc.disturbance - 0.005).abs() < 1e-15);
+        assert!((sc.threshold - 0.003).abs() < 1e-15);
+        let [a, b, c] = &s.axes[..] else {
+            panic!("three axes")
+        };
+        assert_eq!(a.key, P::Conicity);
+        assert_eq!(a.scale, Some(Scale::Lin));
+        assert_eq!((a.values[0], a.values[31]), (0.05, 0.4));
+        assert!((a.values[1] - (0.05 + 0.35 / 31.0)).abs() < 1e-15);
+        assert_eq!(b.key, P::ClutchStickTorque);
+        assert_eq!((b.values[0], b.values[31]), (0.0, 2000.0));
+        assert_eq!(c.key, P::ClutchDamping);
+        assert_eq!(c.scale, Some(Scale::Log));
+        assert_eq!((c.values[0], c.values[7]), (1000.0, 200_000.0));
+        let ratio = c.values[1] / c.values[0];
+        assert!((ratio - 200f64.powf(1.0 / 7.0)).abs() < 1e-12);
+        for w in c.values.windows(2) {
+            assert!((w[1] / w[0] - ratio).abs() < 1e-12, "geometric spacing");
+        }
+        // the base carries the preset, [set] and the scenario speed
+        assert_eq!(s.base.choice(P::WheelsetKind), 2);
+        assert_eq!(s.base.get(P::ClutchStiffness), 60_000.0);
+        assert!((s.base.get(P::Speed) - 120.0 / 3.6).abs() < 1e-12);
+        assert_eq!(s.base.get(P::TimeStep), 1e-4);
+    }
+
+    #[test]
+    fn coords_and_variants_round_trip() {
+        let s = Sweep::load(&repo(ISSUE)).unwrap();
+        assert_eq!(s.coords(0), vec![0, 0, 0]);
+        assert_eq!(s.coords(1), vec![0, 0, 1]);
+        assert_eq!(s.coords(8), vec![0, 1, 0]);
+        assert_eq!(s.coords(8 * 32), vec![1, 0, 0]);
+        assert_eq!(s.coords(s.len() - 1), vec![31, 31, 7]);
+        for i in (0..s.len()).step_by(37) {
+            let c = s.coords(i);
+            let back = (c[0] as u64 * 32 + c[1] as u64) * 8 + c[2] as u64;
+            assert_eq!(back, i);
+            let v = s.variant(i);
+            for (a, &k) in s.axes.iter().zip(&c) {
+                assert_eq!(v.get(a.key), a.values[k]);
+            }
+            assert_eq!(v.get(P::Speed), s.base.get(P::Speed));
+            assert_eq!(v.get(P::FrameMass), s.base.get(P::FrameMass));
+        }
+        // no axes: one variant, the base
+        let one = parse(HEAD).unwrap();
+        assert_eq!(one.len(), 1);
+        assert_eq!(one.coords(0), Vec::<usize>::new());
+        assert_eq!(one.variant(0), one.base);
+        // a speed axis replaces the scenario speed
+        let sp = parse(
+            "name = \"t\"\n[scenario]\nkind = \"stability_at_speed\"\n[[axis]]\nkey = \"speed\"\nvalues = [\"10 m/s\", \"72 km/h\"]\n",
+        )
+        .unwrap();
+        assert_eq!(sp.scenario.speed, 10.0);
+        assert!((sp.variant(1).get(P::Speed) - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn batches_cover_exactly() {
+        let s = Sweep::load(&repo(ISSUE)).unwrap();
+        for batch in [0, 1, 7, 1000, 8192, 10_000] {
+            let mut next = 0;
+            for r in s.batches(batch) {
+                assert_eq!(r.start, next);
+                assert!(r.end > r.start && r.end - r.start <= batch.max(1) as u64);
+                next = r.end;
+            }
+            assert_eq!(next, s.len(), "batch {batch}");
+        }
+        assert_eq!(s.batches(1000).count(), 9);
+    }
+
+    #[test]
+    fn unknown_parameter_key_names_line_and_suggestion() {
+        let text = format!("{HEAD}[set]\n\"wheelset.kind\" = \"irw\"\n\"wheel.conicty\" = 0.2\n");
+        let e = err(&text);
+        assert_eq!((e.line, e.column), (Some(7), Some(1)), "{e}");
+        assert_eq!(e.key.as_deref(), Some("set.\"wheel.conicty\""));
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("sweeps/t.toml:7:1: `set.\"wheel.conicty\"`: unknown parameter key"),
+            "{msg}"
+        );
+        assert!(msg.contains("wheel.conicity"), "{msg}");
+        // also as an axis key, and as an unquoted dotted key
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kxx\"\nvalues = [1]\n"
+        ));
+        assert_eq!((e.line, e.column), (Some(6), Some(7)), "{e}");
+        assert!(e.to_string().contains("primary.kx"), "{e}");
+        let e = err(&format!("{HEAD}[set]\nwheel.conicty = 0.2\n"));
+        assert_eq!(e.line, Some(6), "{e}");
+        assert!(e.to_string().contains("wheel.conicity"), "{e}");
+    }
+
+    #[test]
+    fn unknown_structural_keys_suggest() {
+        let e = err(&format!("{HEAD}durations = \"1 s\"\n"));
+        assert_eq!(e.key.as_deref(), Some("scenario.durations"));
+        assert_eq!(e.line, Some(5));
+        assert!(e.fix.as_deref().unwrap().contains("`duration`"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0\nto = 1\nstep = 3\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].step"));
+        assert!(e.to_string().contains("`steps`"), "{e}");
+        let e = err(&format!("presets = \"x\"\n{HEAD}"));
+        assert!(e.to_string().contains("`preset`"), "{e}");
+        let e = err(&format!("{HEAD}[axes]\n"));
+        assert!(e.to_string().contains("`axis`"), "{e}");
+        let e = err(&format!("[wheel]\nconicity = 2\n{HEAD}"));
+        assert!(e.to_string().contains("[set]"), "{e}");
+        let e = err(&HEAD
+            .replace("wu", "")
+            .replace("name = \"t\"\n", "preset = \"wu-dcw\"\nname = \"t\"\n"));
+        assert!(e.to_string().contains("wu-dcw-2014"), "{e}");
+        let e = err(&HEAD.replace("\"t\"", "\"my sweep\""));
+        assert!(e.to_string().contains("my-sweep"), "{e}");
+        let e = err(&HEAD.replace("name = \"t\"\n", ""));
+        assert_eq!(e.key.as_deref(), Some("name"));
+    }
+
+    #[test]
+    fn bad_unit_and_wrong_types() {
+        let e = err(&format!("{HEAD}[set]\n\"primary.kx\" = \"5 kN\"\n"));
+        assert_eq!((e.line, e.column), (Some(6), Some(16)), "{e}");
+        assert!(e.to_string().contains("primary.kx"), "{e}");
+        assert!(e.to_string().contains("N/m"), "{e}");
+        let e = err(&format!("{HEAD}[set]\n\"primary.kx\" = \"5 kN/furlong\"\n"));
+        assert!(e.to_string().contains("furlong"), "{e}");
+        let e = err(&format!("{HEAD}[set]\n\"primary.kx\" = true\n"));
+        assert!(e.to_string().contains("not a boolean"), "{e}");
+        let e = err(&format!("{HEAD}[set]\n\"wheelset.kind\" = 1\n"));
+        assert!(e.to_string().contains("\"solid\""), "{e}");
+        let e = err(&format!("{HEAD}[set]\n\"flange.enabled\" = \"perhaps\"\n"));
+        assert!(e.to_string().contains("true or false"), "{e}");
+        // booleans as TOML booleans and as text
+        let s = parse(&format!(
+            "{HEAD}[set]\n\"flange.enabled\" = true\n\"wheelset.gyroscopic\" = \"off\"\n"
+        ))
+        .unwrap();
+        assert!(s.base.flag(P::FlangeEnabled));
+        assert!(!s.base.flag(P::Gyroscopic));
+        assert_eq!(s.set[0], ("flange.enabled".into(), "true".into()));
+        let mut again = presets::params(DEFAULT_PRESET).unwrap();
+        for (k, v) in &s.set {
+            again.set_text(k, v).unwrap();
+        }
+        again.set(P::Speed, s.scenario.speed).unwrap();
+        assert_eq!(again, s.base);
+    }
+
+    #[test]
+    fn out_of_range_values() {
+        let e = err(&format!("{HEAD}[set]\n\"wheel.conicity\" = 1.5\n"));
+        assert_eq!((e.line, e.column), (Some(6), Some(20)), "{e}");
+        assert!(e.to_string().contains("outside the physical range"), "{e}");
+        assert!(e.fix.as_deref().unwrap().contains("[0, 1]"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0\nto = \"2\"\nsteps = 4\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].to"));
+        assert_eq!(e.line, Some(8));
+        let e = err(&HEAD.replace("\"120 km/h\"", "\"-3 m/s\""));
+        assert_eq!(e.key.as_deref(), Some("scenario.speed"));
+        assert_eq!(e.line, Some(4));
+        let e = err(&format!("{HEAD}disturbance = \"20 cm\"\n"));
+        assert_eq!(e.key.as_deref(), Some("scenario.disturbance"));
+    }
+
+    #[test]
+    fn log_axis_needs_positive_ends() {
+        let e = err(&format!("{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 0\nto = 1e8\nsteps = 8\nscale = \"log\"\n"));
+        assert_eq!(e.key.as_deref(), Some("axis[0].from"));
+        assert_eq!((e.line, e.column), (Some(7), Some(8)), "{e}");
+        assert!(e.message.contains("> 0"), "{e}");
+        assert!(e.fix.as_deref().unwrap().contains("100000"), "{e}");
+        let e = err(&format!("{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 1\nto = 1e8\nsteps = 8\nscale = \"logarithmic\"\n"));
+        assert_eq!(e.key.as_deref(), Some("axis[0].scale"));
+    }
+
+    #[test]
+    fn axis_shape_rules() {
+        let s = parse(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 5\nto = 9\nsteps = 1\n"
+        ))
+        .unwrap();
+        assert_eq!(s.axes[0].values, vec![5.0]);
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 5\nsteps = 3\n"
+        ));
+        assert!(e.message.contains("`to`"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 5\nto = 6\nsteps = 0\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].steps"));
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nvalues = [1, 2]\nsteps = 3\n"
+        ));
+        assert!(e.message.contains("not both"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"wheelset.kind\"\nfrom = 0\nto = 2\nsteps = 3\n"
+        ));
+        assert!(e.fix.as_deref().unwrap().contains("\"irw\""), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"wheelset.kind\"\nvalues = [\"solid\", \"iwr\"]\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].values[1]"));
+        assert!(e.to_string().contains("irw"), "{e}");
+    }
+
+    #[test]
+    fn missing_speed_and_unknown_kind() {
+        let e =
+            err("name = \"t\"\n[scenario]\nkind = \"stability_at_speed\"\nduration = \"2 s\"\n");
+        assert_eq!(e.key.as_deref(), Some("scenario.speed"));
+        assert_eq!(e.line, Some(2), "{e}");
+        assert!(e.fix.as_deref().unwrap().contains("speed = "), "{e}");
+        let e = err(&HEAD.replace("stability_at_speed", "curving"));
+        assert_eq!(e.key.as_deref(), Some("scenario.kind"));
+        assert_eq!((e.line, e.column), (Some(3), Some(8)), "{e}");
+        assert!(e.message.contains("\"stability_at_speed\""), "{e}");
+        let e = err(&HEAD.replace("stability_at_speed", "stability_at_sped"));
+        assert!(e.fix.as_deref().unwrap().contains("did you mean"), "{e}");
+        let e = err(&format!("{HEAD}duration = \"1 s\"\nsteps = 100\n"));
+        assert_eq!(e.key.as_deref(), Some("scenario.steps"));
+        let e = err("name = \"t\"\n");
+        assert_eq!(e.key.as_deref(), Some("scenario"));
+        let e = err(&format!("{HEAD}[set]\nspeed = 3\n"));
+        assert!(e.fix.as_deref().unwrap().contains("[scenario]"), "{e}");
+    }
+
+    #[test]
+    fn duplicate_and_ambiguous_axes() {
+        let text = format!("{HEAD}[[axis]]\nkey = \"primary.kx\"\nvalues = [1, 2]\n[[axis]]\nkey = \"primary.kx\"\nvalues = [3]\n");
+        let e = err(&text);
+        assert_eq!(e.key.as_deref(), Some("axis[1].key"));
+        assert_eq!((e.line, e.column), (Some(9), Some(7)), "{e}");
+        assert!(e.message.contains("axis[0] on line 6"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[set]\n\"primary.kx\" = 1\n[[axis]]\nkey = \"primary.kx\"\nvalues = [3]\n"
+        ));
+        assert!(e.message.contains("[set] (line 6)"), "{e}");
+        let e = err(&format!("{HEAD}[[axis]]\nkey = \"speed\"\nvalues = [3]\n"));
+        assert_eq!(e.key.as_deref(), Some("scenario.speed"));
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nvalues = [1, 2, 1]\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].values[2]"));
+    }
+
+    #[test]
+    fn too_many_variants() {
+        let mut text = HEAD.to_string();
+        for key in ["primary.kx", "primary.ky", "primary.cx", "primary.cy"] {
+            text.push_str(&format!(
+                "[[axis]]\nkey = \"{key}\"\nfrom = 1\nto = 2\nsteps = 100\n"
+            ));
+        }
+        let e = err(&text);
+        assert_eq!(e.key.as_deref(), Some("axis"));
+        assert!(e.message.contains("100000000"), "{e}");
+        assert!(e.message.contains("10000000"), "{e}");
+        assert!(e.fix.as_deref().unwrap().contains("split"), "{e}");
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nfrom = 1\nto = 2\nsteps = 20000000\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].steps"));
+    }
+
+    #[test]
+    fn toml_syntax_error_has_line() {
+        let e = err(&format!("{HEAD}threshold = 3 mm\n"));
+        assert_eq!(e.line, Some(5), "{e}");
+        assert_eq!(e.column, Some(13), "{e}");
+        assert!(e.message.contains("TOML"), "{e}");
+        let e = err("name = \"t\"\n[scenario\n");
+        assert_eq!(e.line, Some(2), "{e}");
+    }
+
+    #[test]
+    fn inconsistent_grid_point_names_coordinates() {
+        let text = format!(
+            "{HEAD}[set]\n\"clutch.stick_torque\" = \"300 N*m\"\n[[axis]]\nkey = \"wheel.conicity\"\nvalues = [0.1, 0.2]\n[[axis]]\nkey = \"clutch.slip_torque\"\nfrom = 0\nto = \"400 N*m\"\nsteps = 5\n"
+        );
+        let e = err(&text);
+        assert_eq!(e.key.as_deref(), Some("axis[1]"));
+        assert_eq!(e.line, Some(10), "{e}");
+        assert!(e.message.contains("variant 4 at coordinates [0, 4]"), "{e}");
+        assert!(e.message.contains("clutch.slip_torque = 400 N*m"), "{e}");
+        assert!(e.message.contains("wheel.conicity = 0.1"), "{e}");
+        // the base is checked first, pointing at the [set] entry
+        let e = err(&format!(
+            "{HEAD}[set]\n\"clutch.slip_torque\" = \"900 N*m\"\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("set.\"clutch.slip_torque\""));
+        assert_eq!(e.line, Some(6), "{e}");
+    }
+
+    #[test]
+    fn issue_text_verbatim_is_inconsistent_at_zero_stick_torque() {
+        // The issue's example without the `clutch.slip_torque` line: the preset's slip
+        // torque (400 N*m) exceeds the stick torque at the start of its axis.
+        let text = std::fs::read_to_string(repo(ISSUE)).unwrap();
+        let verbatim: String = text
+            .lines()
+            .filter(|l| !l.starts_with("\"clutch.slip_torque\""))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let e = err(&verbatim);
+        assert_eq!(e.key.as_deref(), Some("axis[1]"), "{e}");
+        assert_eq!(e.line, Some(17), "{e}");
+        assert!(
+            e.message.contains("variant 0 at coordinates [0, 0, 0]"),
+            "{e}"
+        );
+        // an axis key whose base value is inconsistent is fine when every grid point is
+        let s = parse(&format!(
+            "{HEAD}[set]\n\"clutch.stick_torque\" = \"300 N*m\"\n[[axis]]\nkey = \"clutch.slip_torque\"\nvalues = [100, 200]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.len(), 2);
+    }
+
+    #[test]
+    fn display_format() {
+        let e = SweepError {
+            file: "sweeps/x.toml".into(),
+            line: Some(12),
+            column: Some(5),
+            key: Some("axis[2].to".into()),
+            message: "bad".into(),
+            fix: Some("good".into()),
+        };
+        assert_eq!(
+            e.to_string(),
+            "sweeps/x.toml:12:5: `axis[2].to`: bad; fix: good"
+        );
+        let e = SweepError {
+            line: None,
+            column: None,
+            key: None,
+            fix: None,
+            ..e
+        };
+        assert_eq!(e.to_string(), "sweeps/x.toml: bad");
+        let e = Sweep::load(Path::new("sweeps/nope.toml")).unwrap_err();
+        assert!(e.message.contains("cannot read"), "{e}");
+    }
+}
+#[test]
+fn tmp_perf() {
+    let text = "name = \"t\"\n[scenario]\nkind = \"stability_at_speed\"\nspeed = 30\n[[axis]]\nkey = \"primary.kx\"\nfrom = 1\nto = 2\nsteps = 10\n[[axis]]\nkey = \"primary.ky\"\nfrom = 1\nto = 2\nsteps = 1000\n[[axis]]\nkey = \"primary.cx\"\nfrom = 1\nto = 2\nsteps = 1000\n";
+    let t = std::time::Instant::now();
+    let s = Sweep::parse(text, std::path::Path::new("x")).unwrap();
+    eprintln!("len {} in {:?}", s.len(), t.elapsed());
+}

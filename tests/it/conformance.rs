@@ -1,0 +1,213 @@
+//! One conformance suite, instantiated for every back end (cubecl style): each check
+//! compares a back end's batch results with the f64 oracle or a closed form.
+
+use railsweep::consistency::{compare, fresh_seed, random_batch, Tolerances};
+use railsweep::engine::{Backend, Run};
+use railsweep::params::{Params, P};
+use railsweep::physics::dynamics::{integrate, State, StepConsts};
+use railsweep::physics::vehicle::{ws, WS_STRIDE};
+use railsweep::physics::Vehicle;
+
+fn vehicles(ps: &[Params]) -> Vec<Vehicle<f32>> {
+    ps.iter()
+        .map(|p| Vehicle::<f32>::from_params(p).unwrap())
+        .collect()
+}
+
+fn base(kv: &[(&str, &str)]) -> Params {
+    let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+    for (k, v) in kv {
+        p.set_text(k, v).unwrap();
+    }
+    p
+}
+
+/// f64 oracle: wheelset-1 lateral displacement after `steps` steps from `y0` on every wheelset.
+fn oracle_y(p: &Params, steps: u32, y0: f64) -> (f64, f64) {
+    let veh = Vehicle::<f64>::from_params(p).unwrap();
+    let h = StepConsts::new(p.get(P::TimeStep));
+    let mut s = State::zero();
+    for i in 0..veh.config.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = y0;
+    }
+    let mut peak = 0.0_f64;
+    let window = steps - steps / 4;
+    let mut n = 0;
+    integrate(&veh, &h, &mut s, 0, steps, |k, st| {
+        // accumulators see the state at the start of each step: steps window..steps-1
+        if k >= window && k < steps {
+            peak = peak.max(st.x[ws::Y].abs());
+        }
+        n = k;
+    })
+    .unwrap();
+    let _ = n;
+    (s.x[ws::Y], peak)
+}
+
+pub fn f32_batch_follows_f64_oracle(b: &mut dyn Backend) {
+    // Stable variants of every configuration: the batch's f32 end state follows the f64
+    // oracle to 1e-4 of the initial offset.
+    let mut ps = Vec::new();
+    for vehicle in ["wheelset", "bogie", "half_car", "full_car", "two_axle"] {
+        for kind in ["solid", "irw", "dcw"] {
+            ps.push(base(&[
+                ("vehicle", vehicle),
+                ("wheelset.kind", kind),
+                ("speed", "15"),
+                ("solver.time_step", "2e-4"),
+                ("contact.model", "saturated"),
+            ]));
+        }
+    }
+    let run = Run::new(2000, 0.003, 0.005);
+    let res = b.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
+    for (p, r) in ps.iter().zip(&res) {
+        let (y, _) = oracle_y(p, 2000, 0.005);
+        assert!(!r.diverged, "{}", railsweep::consistency::describe(p));
+        let d = (r.state[ws::Y] as f64 - y).abs();
+        assert!(
+            d < 1e-4 * 0.005,
+            "{}: f32 {} vs f64 {y}",
+            railsweep::consistency::describe(p),
+            r.state[ws::Y]
+        );
+    }
+}
+
+pub fn results_do_not_depend_on_batch_order(b: &mut dyn Backend) {
+    let ps = random_batch(7, 60);
+    let run = Run::new(300, 0.003, 0.005);
+    let v = vehicles(&ps);
+    let forward = b.run(&v, &run, &mut |_| {}).unwrap();
+    let mut rev = v.clone();
+    rev.reverse();
+    let mut backward = b.run(&rev, &run, &mut |_| {}).unwrap();
+    backward.reverse();
+    for (i, (x, y)) in forward.iter().zip(&backward).enumerate() {
+        assert_eq!(x.diverged, y.diverged, "variant {i}");
+        for k in 0..40 {
+            assert_eq!(
+                x.state[k].to_bits(),
+                y.state[k].to_bits(),
+                "variant {i} state {k}"
+            );
+        }
+    }
+}
+
+pub fn diverging_variant_is_flagged_and_others_unaffected(b: &mut dyn Backend) {
+    let stable = base(&[("vehicle", "bogie"), ("speed", "20")]);
+    let wild = base(&[
+        ("vehicle", "bogie"),
+        ("speed", "150"),
+        ("wheel.conicity", "0.4"),
+        ("primary.kx", "2e5"),
+    ]);
+    let run = Run::new(4000, 0.003, 0.005);
+    let alone = b
+        .run(&vehicles(&[stable.clone()]), &run, &mut |_| {})
+        .unwrap();
+    let mixed = b
+        .run(&vehicles(&[wild, stable]), &run, &mut |_| {})
+        .unwrap();
+    assert!(mixed[0].diverged && mixed[0].diverged_step > 0 && mixed[0].diverged_step < 4000);
+    assert!(!mixed[1].diverged);
+    assert_eq!(
+        alone[0].state.map(f32::to_bits),
+        mixed[1].state.map(f32::to_bits)
+    );
+    assert!(mixed[0].unstable(&run) && !mixed[1].unstable(&run));
+}
+
+pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
+    // A hunting (unstable, flange-limited) bogie: the windowed peak |y| accumulator against
+    // the f64 oracle's history.
+    let p = base(&[
+        ("vehicle", "bogie"),
+        ("speed", "80"),
+        ("flange.enabled", "true"),
+        ("contact.model", "saturated"),
+    ]);
+    let run = Run::new(4000, 0.003, 0.005);
+    let r = b.run(&vehicles(&[p.clone()]), &run, &mut |_| {}).unwrap();
+    let (_, peak) = oracle_y(&p, 4000, 0.005);
+    let got = r[0].accum[0] as f64;
+    println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");
+    assert!(peak > 0.009, "the case hunts into the flange");
+    assert!((got - peak).abs() < 1e-3 * peak);
+    assert!(r[0].unstable(&run));
+}
+
+macro_rules! conformance {
+    ($backend:ident, $with:path) => {
+        mod $backend {
+            #[test]
+            fn f32_batch_follows_f64_oracle() {
+                $with(
+                    concat!(stringify!($backend), "::f32_batch_follows_f64_oracle"),
+                    |b| super::f32_batch_follows_f64_oracle(b),
+                );
+            }
+            #[test]
+            fn results_do_not_depend_on_batch_order() {
+                $with(
+                    concat!(
+                        stringify!($backend),
+                        "::results_do_not_depend_on_batch_order"
+                    ),
+                    |b| super::results_do_not_depend_on_batch_order(b),
+                );
+            }
+            #[test]
+            fn diverging_variant_is_flagged_and_others_unaffected() {
+                $with(
+                    concat!(stringify!($backend), "::diverging_variant_is_flagged"),
+                    |b| super::diverging_variant_is_flagged_and_others_unaffected(b),
+                );
+            }
+            #[test]
+            fn windowed_peak_matches_oracle() {
+                $with(
+                    concat!(stringify!($backend), "::windowed_peak_matches_oracle"),
+                    |b| super::windowed_peak_matches_oracle(b),
+                );
+            }
+        }
+    };
+}
+
+conformance!(cpu, crate::backends::with_cpu);
+conformance!(gpu, crate::backends::with_gpu);
+
+#[test]
+fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
+    // Issue 3's requirement on lavapipe: after 2,000 steps, states of every non-diverged
+    // variant within 4 ULP, accumulators within 1e-5 relative, identical verdicts.
+    let seed = fresh_seed();
+    println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
+    let seed = std::env::var("RAILSWEEP_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(seed);
+    let ps = random_batch(seed, 1080);
+    let v = vehicles(&ps);
+    let configs: Vec<_> = v.iter().map(|x| x.config).collect();
+    let run = Run::new(2000, 0.003, 0.005);
+    crate::backends::with_both("gpu_and_cpu_agree_on_a_fresh_random_batch", |cpu, gpu| {
+        let a = cpu.run(&v, &run, &mut |_| {}).unwrap();
+        let b = gpu.run(&v, &run, &mut |_| {}).unwrap();
+        let report = compare(
+            &cpu.name(),
+            &gpu.name(),
+            &ps,
+            &configs,
+            &a,
+            &b,
+            &run,
+            Tolerances::default(),
+        );
+        println!("seed {seed}\n{report}");
+        assert!(report.passed(), "seed {seed}");
+    });
+}
