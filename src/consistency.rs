@@ -224,6 +224,7 @@ pub fn describe(p: &Params) -> String {
 }
 
 /// Compares results `ra` (back end `a`) and `rb` element by element.
+#[allow(clippy::too_many_arguments)] // the two sides plus the batch's description
 pub fn compare(
     a: &str,
     b: &str,
@@ -270,8 +271,8 @@ pub fn compare(
             same &= x.state[k].to_bits() == y.state[k].to_bits();
         }
         states_identical += same as usize;
-        for k in 0..N_ACCUM {
-            accum[k].add(v, x.accum[k], y.accum[k]);
+        for (k, w) in accum.iter_mut().enumerate() {
+            w.add(v, x.accum[k], y.accum[k]);
         }
     }
     states.retain(|w| w.compared > 0);

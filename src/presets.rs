@@ -167,7 +167,7 @@ pub const PRESETS: &[Preset] = &[
             ("secondary.cy", "3e4 N*s/m", "C_s = 60 kN s/m per bogie, per side"),
             ("secondary.kx", "0", "not given"),
             ("secondary.cx", "0", "not given"),
-            ("axle_load", "142 kN", "not given: (45920 + 2 x 4000 + 4 x 1800) kg x g / 4"),
+            ("axle_load", "149.8 kN", "not given: (45920 + 2 x 4000 + 4 x 1800) kg x g / 4"),
             ("track.radius", "1500 m", "seed 001 §curve"),
             ("track.cant", "0.171 m", "seed 001: 7 deg cant (linearised on 2b = 1.4 m)"),
             ("track.lead_in", "60 m", "seed 001"),

@@ -43,6 +43,9 @@ fn linear_params(p: &Params, speed: f64) -> Result<Params, ParamError> {
     q.set(P::Speed, speed)?;
     q.set(P::TrackRadius, 0.0)?;
     q.set(P::IrregularityAmplitude, 0.0)?;
+    // Saturation has no first-order effect at the centred equilibrium; the linear law
+    // makes the central differences exact.
+    q.set(P::ContactModel, 0.0)?;
     Ok(q)
 }
 
@@ -152,7 +155,7 @@ pub struct CriticalSpeed {
 
 /// Scan step of the critical-speed search [m/s].
 pub const SCAN_STEP: f64 = 0.5;
-/// Bisection tolerance of the critical-speed search [m/s] (reported to 0.01 m/s).
+/// Bisection tolerance of the critical-speed search [m/s]; results are rounded to 1 mm/s.
 pub const SPEED_TOLERANCE: f64 = 1e-3;
 
 /// Finds the lowest speed in [`from`, `to`] where the largest real part crosses zero:
@@ -192,7 +195,7 @@ pub fn critical_speed(p: &Params, from: f64, to: f64) -> Result<CriticalSpeed, P
         }
     }
     let ((_, im), _) = leading(p, hi)?;
-    // reported to 1 mm/s (the bisection bracket is narrower than that)
+    // reported to 1 mm/s (the bisection bracket is at most that wide)
     result.critical_speed_m_s = Some((0.5 * (lo + hi) * 1e3).round() / 1e3);
     result.hunting_frequency_hz = Some(im.abs() / (2.0 * std::f64::consts::PI));
     Ok(result)

@@ -1746,10 +1746,3 @@ mod tests {
         assert!(e.message.contains("cannot read"), "{e}");
     }
 }
-#[test]
-fn tmp_perf() {
-    let text = "name = \"t\"\n[scenario]\nkind = \"stability_at_speed\"\nspeed = 30\n[[axis]]\nkey = \"primary.kx\"\nfrom = 1\nto = 2\nsteps = 10\n[[axis]]\nkey = \"primary.ky\"\nfrom = 1\nto = 2\nsteps = 1000\n[[axis]]\nkey = \"primary.cx\"\nfrom = 1\nto = 2\nsteps = 1000\n";
-    let t = std::time::Instant::now();
-    let s = Sweep::parse(text, std::path::Path::new("x")).unwrap();
-    eprintln!("len {} in {:?}", s.len(), t.elapsed());
-}

@@ -223,7 +223,7 @@ impl GpuBackend {
             (N_STATE * 4) as u64,
             (N_ACCUM * 4) as u64,
         ];
-        let binding = ctx.limits.max_storage_buffer_binding_size as u64;
+        let binding = ctx.limits.max_storage_buffer_binding_size;
         let buffer = ctx.limits.max_buffer_size;
         let readback_per = ((N_STATE + MAX_WS + N_ACCUM + 2) * 4) as u64;
         let mut max_chunk = u64::MAX;
