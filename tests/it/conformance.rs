@@ -106,7 +106,7 @@ pub fn diverging_variant_is_flagged_and_others_unaffected(b: &mut dyn Backend) {
     ]);
     let run = Run::new(4000, 0.003, 0.005);
     let alone = b
-        .run(&vehicles(&[stable.clone()]), &run, &mut |_| {})
+        .run(&vehicles(std::slice::from_ref(&stable)), &run, &mut |_| {})
         .unwrap();
     let mixed = b
         .run(&vehicles(&[wild, stable]), &run, &mut |_| {})
@@ -130,7 +130,7 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
         ("contact.model", "saturated"),
     ]);
     let run = Run::new(4000, 0.003, 0.005);
-    let r = b.run(&vehicles(&[p.clone()]), &run, &mut |_| {}).unwrap();
+    let r = b.run(&vehicles(std::slice::from_ref(&p)), &run, &mut |_| {}).unwrap();
     let (_, peak) = oracle_y(&p, 4000, 0.005);
     let got = r[0].accum[0] as f64;
     println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");
