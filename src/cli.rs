@@ -2,10 +2,15 @@
 //! (parameters, speeds, paths), and only then is work started. Bad input of any kind
 //! is a [`UsageError`] and exits with status 2 before anything is written.
 
+use crate::consistency;
+use crate::engine::gpu::Arithmetic;
+use crate::engine::{BackendChoice, Progress, Run};
 use crate::params::{self, Kind, ParamError, Params, P, REGISTRY};
+use crate::physics::Vehicle;
 use crate::presets;
 use crate::simulate;
 use crate::stability;
+use crate::sweep::Sweep;
 use crate::units;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -88,6 +93,53 @@ pub enum Command {
     },
     /// List the presets.
     Presets,
+    /// Run every variant of a sweep file; results (manifest.json, variants.csv, map.png) to results/NAME/.
+    Run {
+        /// The sweep file (TOML), e.g. sweeps/quickstart.toml.
+        sweep: PathBuf,
+        /// Back end: auto takes a hardware GPU when present, else the CPU.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Result folder [default: results/NAME].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the scenario's number of steps.
+        #[arg(long)]
+        steps: Option<u32>,
+        /// GPU: unfenced shader arithmetic (faster, not bit-identical with the CPU).
+        #[arg(long)]
+        fast: bool,
+    },
+    /// Run a sweep (or a random batch) on the CPU and the GPU back ends and compare
+    /// every state and metric; exits 1 when a consistency requirement is not met.
+    Check {
+        /// The sweep file; omit with --random.
+        sweep: Option<PathBuf>,
+        /// Steps per variant [default: the scenario's; 2000 with --random].
+        #[arg(long)]
+        steps: Option<u32>,
+        /// Instead of a sweep: this many random variants covering every configuration.
+        #[arg(long)]
+        random: Option<usize>,
+        /// Seed for --random [default: fresh, printed].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Compare the unfenced (fast) shader instead of the exact one.
+        #[arg(long)]
+        fast: bool,
+    },
+    /// Throughput benchmark (variant-steps/s, GFLOP/s) on each available back end.
+    Bench {
+        /// Only this back end [default: CPU and every GPU arithmetic available].
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
+        /// Steps per variant [default: 2000].
+        #[arg(long)]
+        steps: Option<u32>,
+        /// Print JSON lines instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Builds the parameter set from a preset and `--set` overrides, validated.
@@ -300,6 +352,179 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 println!("{:<22} {}", p.name, p.description);
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Run {
+            sweep,
+            backend,
+            out,
+            steps,
+            fast,
+        } => {
+            let sw = Sweep::load(&sweep).map_err(|e| UsageError(e.to_string()))?;
+            let out = out.unwrap_or_else(|| PathBuf::from("results").join(&sw.name));
+            let mut be = crate::engine::select(backend, arith(fast))?;
+            println!("{}: {} variants on {}", sw.name, sw.len(), be.name());
+            let mut bar = ProgressLine::new();
+            let s = crate::results::run_sweep(&sw, be.as_mut(), &out, steps, 1 << 16, &mut |p| {
+                bar.show(p)
+            })?;
+            bar.done();
+            println!(
+                "{} variants in {:.2} s ({:.3e} variant-steps/s): {} unstable, {} diverged",
+                s.variants,
+                s.seconds,
+                s.variants as f64
+                    * steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep))) as f64
+                    / s.seconds.max(1e-9),
+                s.unstable,
+                s.diverged
+            );
+            println!(
+                "wrote {}/manifest.json, variants.csv, map.png",
+                s.dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check {
+            sweep,
+            steps,
+            random,
+            seed,
+            fast,
+        } => {
+            let (params, run, what) = match (&sweep, random) {
+                (Some(path), None) => {
+                    let sw = Sweep::load(path).map_err(|e| UsageError(e.to_string()))?;
+                    let n = steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep)));
+                    let params: Vec<Params> = (0..sw.len()).map(|i| sw.variant(i)).collect();
+                    let run = Run::new(n, sw.scenario.threshold, sw.scenario.disturbance);
+                    (params, run, format!("sweep {}", path.display()))
+                }
+                (None, Some(n)) => {
+                    let seed = seed.unwrap_or_else(consistency::fresh_seed);
+                    let run = Run::new(steps.unwrap_or(2000), 0.003, 0.005);
+                    (
+                        consistency::random_batch(seed, n),
+                        run,
+                        format!("random batch, seed {seed}"),
+                    )
+                }
+                _ => {
+                    return Err(UsageError(
+                        "check: give a sweep file or --random N (not both)".into(),
+                    )
+                    .into())
+                }
+            };
+            let vehicles = params
+                .iter()
+                .map(Vehicle::<f32>::from_params)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(UsageError::from)?;
+            let configs: Vec<_> = vehicles.iter().map(|v| v.config).collect();
+            let mut cpu = crate::engine::select(BackendChoice::Cpu, Arithmetic::Exact)?;
+            let mut gpu = crate::engine::select(BackendChoice::Gpu, arith(fast))?;
+            println!("{what}: {} variants x {} steps", params.len(), run.steps);
+            let a = cpu.run(&vehicles, &run, &mut |_| {})?;
+            let b = gpu.run(&vehicles, &run, &mut |_| {})?;
+            let report = consistency::compare(
+                &cpu.name(),
+                &gpu.name(),
+                &params,
+                &configs,
+                &a,
+                &b,
+                &run,
+                consistency::Tolerances::default(),
+            );
+            println!("{report}");
+            Ok(if report.passed() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Command::Bench {
+            backend,
+            steps,
+            json,
+        } => {
+            let (vehicles, run, flops) = crate::bench::workload(steps)?;
+            let mut list: Vec<Box<dyn crate::engine::Backend>> = Vec::new();
+            match backend {
+                Some(choice) => list.push(crate::engine::select(choice, Arithmetic::Exact)?),
+                None => {
+                    list.push(crate::engine::select(
+                        BackendChoice::Cpu,
+                        Arithmetic::Exact,
+                    )?);
+                    for a in [Arithmetic::Exact, Arithmetic::Fast] {
+                        match crate::engine::select(BackendChoice::Gpu, a) {
+                            Ok(b) => list.push(b),
+                            Err(e) => eprintln!("skipping GPU: {e}"),
+                        }
+                    }
+                }
+            }
+            if !json {
+                println!(
+                    "workload: {} variants x {} steps (linear bogie), {} flop per variant-step (counted)",
+                    vehicles.len(),
+                    run.steps,
+                    flops
+                );
+            }
+            for b in list.iter_mut() {
+                let m = crate::bench::measure(b.as_mut(), &vehicles, &run, flops)?;
+                if json {
+                    println!("{}", serde_json::to_string(&m)?);
+                } else {
+                    println!(
+                        "{:<70} {:>10.3} s {:>12.3e} variant-steps/s {:>8.2} GFLOP/s",
+                        m.backend, m.seconds, m.variant_steps_per_s, m.gflops
+                    );
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn arith(fast: bool) -> Arithmetic {
+    if fast {
+        Arithmetic::Fast
+    } else {
+        Arithmetic::Exact
+    }
+}
+
+/// Progress on stderr, at most once a second.
+struct ProgressLine {
+    last: std::time::Instant,
+    shown: bool,
+}
+
+impl ProgressLine {
+    fn new() -> Self {
+        ProgressLine {
+            last: std::time::Instant::now(),
+            shown: false,
+        }
+    }
+    fn show(&mut self, p: Progress) {
+        if self.last.elapsed().as_secs_f64() >= 1.0 && p.total > 0 {
+            eprint!(
+                "\r{:5.1} % of {:.3e} variant-steps",
+                100.0 * p.done as f64 / p.total as f64,
+                p.total as f64
+            );
+            self.last = std::time::Instant::now();
+            self.shown = true;
+        }
+    }
+    fn done(&self) {
+        if self.shown {
+            eprintln!();
         }
     }
 }

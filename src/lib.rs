@@ -1,6 +1,7 @@
 //! railsweep: lateral dynamics of rail vehicles, swept over design spaces.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod cli;
 pub mod consistency;
 pub mod engine;
@@ -8,6 +9,7 @@ pub mod params;
 pub mod physics;
 pub mod presets;
 pub mod render;
+pub mod results;
 pub mod simulate;
 pub mod stability;
 pub mod sweep;

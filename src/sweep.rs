@@ -1020,19 +1020,26 @@ impl Sweep {
     }
 
     /// The first variant whose parameters fail [`Params::validate`], with its coordinates.
+    /// Scans the grid in parallel blocks; the result is the lowest failing index.
     fn first_inconsistent(&self) -> Option<(u64, Vec<usize>, ParamError)> {
-        let len = self.len();
+        use rayon::prelude::*;
         if self.axes.is_empty() {
             return None;
         }
-        let mut coords = vec![0usize; self.axes.len()];
-        let mut p = self.base.clone();
-        for a in &self.axes {
-            put(&mut p, a.key, a.values[0]);
-        }
-        for index in 0..len {
-            if index > 0 {
-                // odometer step, last axis fastest
+        const BLOCK: usize = 1 << 16;
+        let blocks: Vec<Range<u64>> = self.batches(BLOCK).collect();
+        blocks
+            .into_par_iter()
+            .find_map_first(|r| self.first_inconsistent_in(r))
+    }
+
+    /// [`Sweep::first_inconsistent`] within `range`, stepping the coordinates like an
+    /// odometer (last axis fastest) and changing only the parameters that move.
+    fn first_inconsistent_in(&self, range: Range<u64>) -> Option<(u64, Vec<usize>, ParamError)> {
+        let mut coords = self.coords(range.start);
+        let mut p = self.variant(range.start);
+        for index in range.clone() {
+            if index > range.start {
                 let mut k = self.axes.len() - 1;
                 loop {
                     coords[k] += 1;

@@ -157,3 +157,32 @@ pub fn within_bounds(veh: &Vehicle<f32>, x: &[f32; N_STATE]) -> bool {
     let inside = (0..veh.config.n_ws()).all(|i| x[i * WS_STRIDE + ws::Y].abs() <= veh.max_lateral);
     finite && inside
 }
+
+/// Which back end the user asked for (`--backend`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// A hardware GPU when one is present, else the CPU back end.
+    Auto,
+    /// A GPU adapter (a CPU Vulkan implementation such as lavapipe counts).
+    Gpu,
+    /// The rayon CPU back end.
+    Cpu,
+}
+
+/// Opens the chosen back end. `--backend gpu` without any adapter is an error.
+pub fn select(choice: BackendChoice, arith: gpu::Arithmetic) -> anyhow::Result<Box<dyn Backend>> {
+    use gpu::{acquire, AdapterChoice, GpuBackend};
+    match choice {
+        BackendChoice::Cpu => Ok(Box::new(cpu::CpuBackend)),
+        BackendChoice::Auto => match acquire(AdapterChoice::Hardware)? {
+            Some(ctx) => Ok(Box::new(GpuBackend::new(ctx, arith)?)),
+            None => Ok(Box::new(cpu::CpuBackend)),
+        },
+        BackendChoice::Gpu => match acquire(AdapterChoice::Any)? {
+            Some(ctx) => Ok(Box::new(GpuBackend::new(ctx, arith)?)),
+            None => anyhow::bail!(
+                "--backend gpu: no GPU adapter found (on a machine without a GPU, `apt-get install mesa-vulkan-drivers` gives a CPU Vulkan device; or use --backend cpu)"
+            ),
+        },
+    }
+}

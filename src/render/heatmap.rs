@@ -760,15 +760,16 @@ impl AxisMap {
         (i as f64 + 0.5 + s) / n as f64
     }
 
-    /// The transformed coordinates of both cell edges, `(min, max)`.
-    fn edges(&self) -> (f64, f64) {
-        let n = self.n();
-        let a = self.u[0] - 0.5 * (self.u[1] - self.u[0]);
-        let b = self.u[n - 1] + 0.5 * (self.u[n - 1] - self.u[n - 2]);
+    /// The range of the transformed grid-point coordinates, `(min, max)`.
+    /// Ticks stay inside it, so that no label names a coordinate beyond the
+    /// outermost grid points.
+    fn span(&self) -> (f64, f64) {
+        let (a, b) = (self.u[0], self.u[self.n() - 1]);
         (a.min(b), a.max(b))
     }
 
-    /// Ticks for this axis: the densest candidate set accepted by `fits`.
+    /// Ticks for this axis: the densest candidate set that `fits` accepts,
+    /// preferring sets of 2 to `n` ticks (no more ticks than grid points).
     fn ticks(&self, fits: impl Fn(&[Tick]) -> bool) -> Vec<Tick> {
         let n = self.n();
         if n == 0 {
@@ -785,7 +786,7 @@ impl AxisMap {
                 label: fmt_compact(v),
             }];
         }
-        let (u0, u1) = self.edges();
+        let (u0, u1) = self.span();
         let inside = |u: f64| u >= u0 - (u1 - u0) * 1e-9 && u <= u1 + (u1 - u0) * 1e-9;
         let mut candidates: Vec<Vec<Tick>> = Vec::new();
         if self.log {
@@ -877,11 +878,12 @@ impl AxisMap {
         }
         candidates
             .iter()
-            .find(|s| s.len() >= 2 && fits(s))
+            .find(|s| (2..=n).contains(&s.len()) && fits(s))
+            .or_else(|| candidates.iter().find(|s| s.len() >= 2 && fits(s)))
             .or_else(|| candidates.iter().find(|s| fits(s)))
             .or_else(|| candidates.last())
             .map(|s| {
-                // Still crowded: keep the ends only.
+                // Still crowded: keep the first tick only.
                 if fits(s) || s.len() <= 1 {
                     s.clone()
                 } else {

@@ -130,7 +130,9 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
         ("contact.model", "saturated"),
     ]);
     let run = Run::new(4000, 0.003, 0.005);
-    let r = b.run(&vehicles(std::slice::from_ref(&p)), &run, &mut |_| {}).unwrap();
+    let r = b
+        .run(&vehicles(std::slice::from_ref(&p)), &run, &mut |_| {})
+        .unwrap();
     let (_, peak) = oracle_y(&p, 4000, 0.005);
     let got = r[0].accum[0] as f64;
     println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");

@@ -1,0 +1,158 @@
+//! `railsweep bench`: a fixed workload on each available back end, reporting
+//! variant-steps per second and, from a counted number of floating-point operations per
+//! step, the achieved GFLOP/s. Speed is measured here, never asserted in tests.
+//!
+//! Workload (issue 3): the linear bogie of `vehicle = bogie` (solid axles, linear
+//! contact, no gravitational stiffness, no spin creep, no suspension damping) over a
+//! 64 × 64 grid of conicity 0.02–0.4 × `primary.kx` 1e5–1e8 N/m (log), 2,000 RK4 steps
+//! of 0.5 ms at 30 m/s: `sweeps/bench-linear-bogie.toml`.
+
+use crate::engine::{Backend, Run};
+use crate::physics::accumulators::{accumulate, Accum};
+use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe, State};
+use crate::physics::real::Real;
+use crate::physics::vehicle::{MAX_WS, N_STATE};
+use crate::physics::Vehicle;
+use crate::sweep::Sweep;
+use std::cell::Cell;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// The bench sweep file, embedded so the workload cannot drift.
+pub const WORKLOAD: &str = include_str!("../sweeps/bench-linear-bogie.toml");
+
+thread_local! {
+    static FLOPS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// An `f64` that counts its arithmetic operations (+ − × ÷ √; selects and negation are free).
+#[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
+pub struct Counted(pub f64);
+
+fn tick() {
+    FLOPS.with(|c| c.set(c.get() + 1));
+}
+
+macro_rules! counted_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Counted {
+            type Output = Counted;
+            fn $f(self, o: Counted) -> Counted {
+                tick();
+                Counted(self.0 $op o.0)
+            }
+        }
+    };
+}
+counted_op!(Add, add, +);
+counted_op!(Sub, sub, -);
+counted_op!(Mul, mul, *);
+counted_op!(Div, div, /);
+
+impl Neg for Counted {
+    type Output = Counted;
+    fn neg(self) -> Counted {
+        Counted(-self.0)
+    }
+}
+
+impl Real for Counted {
+    fn c(x: f64) -> Self {
+        Counted(x)
+    }
+    fn to_f64(self) -> f64 {
+        self.0
+    }
+    fn sqrt(self) -> Self {
+        tick();
+        Counted(self.0.sqrt())
+    }
+    fn select_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        if a.0 < b.0 {
+            x
+        } else {
+            y
+        }
+    }
+    fn is_finite(self) -> bool {
+        self.0.is_finite()
+    }
+}
+
+/// Floating-point operations of one step of variant `p` (RK4, accumulators, clutch switch),
+/// counted by running that step over [`Counted`].
+pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
+    let veh = Vehicle::<Counted>::from_params(p)?;
+    let mut s = State::<Counted>::zero();
+    s.x[0] = Counted(0.005);
+    let mut k = [[Counted(0.0); N_STATE]; 5];
+    let mut probe = Probe::zero();
+    let mut acc = Accum::new();
+    let u = [Counted(0.0); MAX_WS];
+    FLOPS.with(|c| c.set(0));
+    let x0 = s.x;
+    let t = Counted(0.0) * veh.step.dt;
+    rk4_step_probe::<Counted, true>(&veh, &veh.step, t, &mut s, &u, &mut k, &mut probe);
+    accumulate(&mut acc, &veh, &x0, &probe, t, true, Counted(0.003));
+    clutch_modes_update(&veh, &mut s);
+    Ok(FLOPS.with(|c| c.get()))
+}
+
+/// One bench measurement.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Measurement {
+    /// Back end name.
+    pub backend: String,
+    /// Variants.
+    pub variants: u64,
+    /// Steps per variant.
+    pub steps: u32,
+    /// Wall time [s].
+    pub seconds: f64,
+    /// Variant-steps per second.
+    pub variant_steps_per_s: f64,
+    /// Achieved GFLOP/s from the counted operations per step.
+    pub gflops: f64,
+}
+
+/// The workload's variants and run.
+pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u64)> {
+    let sweep = Sweep::parse(
+        WORKLOAD,
+        std::path::Path::new("sweeps/bench-linear-bogie.toml"),
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let dt = sweep.base.get(crate::params::P::TimeStep);
+    let steps = steps.unwrap_or_else(|| sweep.scenario.steps(dt));
+    let vehicles = (0..sweep.len())
+        .map(|i| Vehicle::<f32>::from_params(&sweep.variant(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let flops = flops_per_step(&sweep.variant(0))?;
+    Ok((
+        vehicles,
+        Run::new(steps, sweep.scenario.threshold, sweep.scenario.disturbance),
+        flops,
+    ))
+}
+
+/// Times `backend` on the workload (after a short warm-up run).
+pub fn measure(
+    backend: &mut dyn Backend,
+    vehicles: &[Vehicle<f32>],
+    run: &Run,
+    flops: u64,
+) -> anyhow::Result<Measurement> {
+    let warm = Run::new(10, run.threshold as f64, run.disturbance as f64);
+    backend.run(&vehicles[..vehicles.len().min(256)], &warm, &mut |_| {})?;
+    let start = std::time::Instant::now();
+    backend.run(vehicles, run, &mut |_| {})?;
+    let seconds = start.elapsed().as_secs_f64();
+    let vs = vehicles.len() as f64 * run.steps as f64;
+    Ok(Measurement {
+        backend: backend.name(),
+        variants: vehicles.len() as u64,
+        steps: run.steps,
+        seconds,
+        variant_steps_per_s: vs / seconds,
+        gflops: vs * flops as f64 / seconds / 1e9,
+    })
+}
