@@ -192,7 +192,7 @@ pub struct Sweep {
 
 /// A problem in a sweep file, with where it is and how to fix it.
 ///
-/// Displays as `sweeps/x.toml:12:5: `axis[2].to`: <message>; fix: <fix>`, leaving out
+/// Displays as ``sweeps/x.toml:12:5: `axis[2].to`: <message>; fix: <fix>``, leaving out
 /// the parts that are not known.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}", self.render())]
@@ -293,7 +293,7 @@ impl Ctx<'_> {
             }
             let path = format!("{prefix}{}", quote_key(name));
             let message = format!(
-                "unknown key `{name}` in {section}; known keys: {}",
+                "unknown key `{name}` {section}; known keys: {}",
                 known.join(", ")
             );
             let is_param = P::from_key(name).is_some()
@@ -533,17 +533,29 @@ fn example(p: P) -> String {
         ),
         Kind::Real { .. } => format!("{}", spec.default),
         Kind::Bool => "true or false".into(),
+        Kind::Choice(_) => format!("one of {}", listing(p)),
+    }
+}
+
+/// Example values for an axis's `values` list, as TOML.
+fn listing(p: P) -> String {
+    let spec = p.spec();
+    match spec.kind {
         Kind::Choice(names) => names
             .iter()
             .map(|n| format!("\"{n}\""))
             .collect::<Vec<_>>()
-            .join(" or "),
+            .join(", "),
+        Kind::Bool => "true, false".into(),
+        Kind::Real { .. } => format!("{}, ...", spec.default),
     }
 }
 
 fn param_fix(p: P, e: &ParamError) -> String {
     match e {
-        ParamError::OutOfRange { range, .. } => format!("use a value in {range}"),
+        ParamError::OutOfRange { range, .. } => {
+            format!("use a value in {}", range.trim_end_matches(" 1"))
+        }
         _ => format!("write {}", example(p)),
     }
 }
@@ -649,7 +661,7 @@ impl Sweep {
             )
         })?;
         let doc = doc.get_ref();
-        cx.check_keys(doc, TOP_KEYS, "", "the top level")?;
+        cx.check_keys(doc, TOP_KEYS, "", "at the top level")?;
 
         // name
         let stem = path
@@ -778,7 +790,7 @@ impl Sweep {
             )
         })?;
         let st = cx.table(sv, "scenario", scenario_fix)?;
-        cx.check_keys(st, SCENARIO_KEYS, "scenario.", "[scenario]")?;
+        cx.check_keys(st, SCENARIO_KEYS, "scenario.", "in [scenario]")?;
         let kinds = ScenarioKind::ALL
             .iter()
             .map(|k| format!("\"{}\"", k.name()))
@@ -1148,7 +1160,7 @@ fn parse_axis(
     header: Range<usize>,
     prefix: &str,
 ) -> Result<AxisSpec, SweepError> {
-    cx.check_keys(t, AXIS_KEYS, &format!("{prefix}."), "[[axis]]")?;
+    cx.check_keys(t, AXIS_KEYS, &format!("{prefix}."), "in [[axis]]")?;
     let path = |k: &str| format!("{prefix}.{k}");
     let kv = t.get("key").ok_or_else(|| {
         cx.err(
@@ -1197,7 +1209,7 @@ fn parse_axis(
                     Some(vv.span()),
                     &path("values"),
                     "`values` must be a non-empty array",
-                    format!("write values = [{}]", example(key).replace(" or ", ", ")),
+                    format!("write values = [{}]", listing(key)),
                 ))
             }
         };
@@ -1226,7 +1238,7 @@ fn parse_axis(
         });
     }
     if categorical {
-        let listing = example(key).replace(" or ", ", ");
+        let listing = listing(key);
         let at = from
             .or(to)
             .or(steps)
