@@ -39,7 +39,7 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     var m_cb = 0.0;
     let u_in = array<f32, 4>(0.0, 0.0, 0.0, 0.0); // active yaw torques: none in batch runs
     let cb_state = planar(x, CB_BASE);
-    let cb_track = track_at(s0);
+    let cb_track = track_or_zero(s0);
 
     var fr_state = array<Planar, 2>(ground, ground);
     var fr_kappa = array<f32, 2>(0.0, 0.0);
@@ -48,7 +48,7 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
         let base = FR_BASE + j * 4u;
         let st = planar(x, base);
         fr_state[j] = st;
-        let tp = track_at(add(s0, V.x_fr[j]));
+        let tp = track_or_zero(add(s0, V.x_fr[j]));
         fr_kappa[j] = tp.kappa;
         fr_kappa_rate[j] = mul(V.v, tp.dkappa);
         var upper = ground;
@@ -71,7 +71,7 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     for (var i = 0u; i < U.n_ws; i++) {
         let base = i * WS_STRIDE;
         let st = planar(x, base);
-        let tp = track_at(add(s0, V.x_ws[i]));
+        let tp = track_or_zero(add(s0, V.x_ws[i]));
         let w_l = (*x)[base + 4u];
         let w_r = (*x)[base + 5u];
         let kin = Kinematics(

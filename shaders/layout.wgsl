@@ -27,7 +27,7 @@ struct Uniforms {
     n_ws: u32, n_fr: u32, has_cb: u32, wheelset: u32, saturated: u32, flange: u32,
     ws_parent0: u32, ws_parent1: u32, ws_parent2: u32, ws_parent3: u32,
     fr_parent0: u32, fr_parent1: u32,
-    pad0: u32, pad1: u32,
+    has_track: u32, pad: u32,
 }
 
 // State layout (src/physics/vehicle.rs): 7 per wheelset slot, 4 per frame slot, 4 car body.

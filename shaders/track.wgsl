@@ -23,6 +23,15 @@ fn irregularity(s: f32) -> vec2<f32> {
     return vec2<f32>(mul(y, inside), mul(dy, inside));
 }
 
+// Mirrors the `track` closure of src/physics/dynamics.rs: without track input every
+// term is zero and is not evaluated.
+fn track_or_zero(s: f32) -> TrackPoint {
+    if (U.has_track == 0u) {
+        return TrackPoint(0.0, 0.0, 0.0, 0.0, 0.0);
+    }
+    return track_at(s);
+}
+
 fn track_at(s: f32) -> TrackPoint {
     let rr = curve_ramp(s);
     let irr = irregularity(s);

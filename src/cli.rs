@@ -58,10 +58,10 @@ pub enum Command {
         #[command(flatten)]
         params: ParamArgs,
         /// Speed for the mode table (default: the preset's `speed`), e.g. `80kmh`, `25`.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
         /// Upper end of the critical-speed search [default 150 m/s].
-        #[arg(long, default_value = "150")]
+        #[arg(long, default_value = "150", allow_hyphen_values = true)]
         max_speed: String,
         /// Print one JSON object instead of a table.
         #[arg(long)]
@@ -73,13 +73,13 @@ pub enum Command {
         #[command(flatten)]
         params: ParamArgs,
         /// Forward speed, e.g. `300kmh`.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: String,
         /// Simulated time, e.g. `3`, `3 s`.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         duration: String,
         /// Initial lateral displacement of every wheelset.
-        #[arg(long, default_value = "5mm")]
+        #[arg(long, default_value = "5mm", allow_hyphen_values = true)]
         disturbance: String,
         /// Output folder (created if missing).
         #[arg(long, default_value = "results/simulate")]
@@ -103,8 +103,8 @@ pub enum Command {
         /// Result folder [default: results/NAME].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the scenario's number of steps.
-        #[arg(long)]
+        /// Override the scenario's number of steps (at least 1).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         steps: Option<u32>,
         /// GPU: unfenced shader arithmetic (faster, not bit-identical with the CPU).
         #[arg(long)]
@@ -116,7 +116,7 @@ pub enum Command {
         /// The sweep file; omit with --random.
         sweep: Option<PathBuf>,
         /// Steps per variant [default: the scenario's; 2000 with --random].
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         steps: Option<u32>,
         /// Instead of a sweep: this many random variants covering every configuration.
         #[arg(long)]
@@ -134,7 +134,7 @@ pub enum Command {
         #[arg(long, value_enum)]
         backend: Option<BackendChoice>,
         /// Steps per variant [default: 2000].
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         steps: Option<u32>,
         /// Print JSON lines instead of a table.
         #[arg(long)]

@@ -6,6 +6,13 @@ use railsweep::params::ParamError;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // `railsweep linear --json | head`: end quietly when the reader goes away instead of
+    // panicking on a broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => e.exit(), // clap: usage errors exit 2, --help/--version exit 0

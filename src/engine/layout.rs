@@ -6,93 +6,110 @@
 //! Per-variant states, clutch modes and accumulators are structure-of-arrays `f32`
 //! buffers, `buf[k * n + variant]`, so consecutive invocations read consecutive words.
 
-use crate::physics::vehicle::{Config, Parent, Vehicle, WheelsetKind};
+use crate::physics::clutch::ClutchConsts;
+use crate::physics::contact::ContactConsts;
+use crate::physics::dynamics::StepConsts;
+use crate::physics::real::Real;
+use crate::physics::suspension::{Mount, Stage};
+use crate::physics::track::TrackConsts;
+use crate::physics::vehicle::{Config, Inertia, Parent, Vehicle, WheelsetKind};
 use bytemuck::{Pod, Zeroable};
 
 /// Per-variant constants as the shader reads them (a flat copy of [`Vehicle<f32>`]).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(missing_docs)] // each field is the same-named field of `Vehicle` / its parts
-pub struct GpuVehicle {
-    pub v: f32,
-    pub v2: f32,
-    pub g: f32,
-    pub b: f32,
-    pub r0: f32,
-    pub lam_r0: f32,
-    pub r0_v: f32,
-    pub inv_v: f32,
-    pub f11: f32,
-    pub f22: f32,
-    pub f23: f32,
-    pub f33: f32,
-    pub eps_roll: f32,
-    pub inv_mu_n: f32,
-    pub k_grav_y: f32,
-    pub k_grav_psi: f32,
-    pub gyro: f32,
-    pub flange_k: f32,
-    pub flange_delta: f32,
-    pub c_k: f32,
-    pub c_d: f32,
-    pub c_inv_d: f32,
-    pub c_inv_k: f32,
-    pub c_d_is_zero: f32,
-    pub c_stick: f32,
-    pub c_slip: f32,
-    pub s_entry: f32,
-    pub s_arc: f32,
-    pub s_exit: f32,
-    pub s_end: f32,
-    pub kappa0: f32,
-    pub cant0: f32,
-    pub inv_l_entry: f32,
-    pub inv_l_exit: f32,
-    pub irr_start: f32,
-    pub irr_inv_len: f32,
-    pub irr_amp16: f32,
-    pub irr_slope32: f32,
-    pub ws_m: f32,
-    pub ws_i: f32,
-    pub ws_inv_m: f32,
-    pub ws_inv_i: f32,
-    pub inv_i_wheel: f32,
-    pub fr_m: f32,
-    pub fr_i: f32,
-    pub fr_inv_m: f32,
-    pub fr_inv_i: f32,
-    pub cb_m: f32,
-    pub cb_i: f32,
-    pub cb_inv_m: f32,
-    pub cb_inv_i: f32,
-    pub p_ky: f32,
-    pub p_cy: f32,
-    pub p_kpsi: f32,
-    pub p_cpsi: f32,
-    pub s_ky: f32,
-    pub s_cy: f32,
-    pub s_kpsi: f32,
-    pub s_cpsi: f32,
-    pub x_ws: [f32; 4],
-    pub a_ws: [f32; 4],
-    pub ha2_ws: [f32; 4],
-    pub x_fr: [f32; 2],
-    pub a_fr: [f32; 2],
-    pub ha2_fr: [f32; 2],
-    pub max_lateral: f32,
-    pub inv_wheel_load: f32,
-    pub dt: f32,
-    pub half_dt: f32,
-    pub dt6: f32,
+pub struct Flat<T> {
+    pub v: T,
+    pub v2: T,
+    pub g: T,
+    pub b: T,
+    pub r0: T,
+    pub lam_r0: T,
+    pub r0_v: T,
+    pub inv_v: T,
+    pub f11: T,
+    pub f22: T,
+    pub f23: T,
+    pub f33: T,
+    pub eps_roll: T,
+    pub inv_mu_n: T,
+    pub k_grav_y: T,
+    pub k_grav_psi: T,
+    pub gyro: T,
+    pub flange_k: T,
+    pub flange_delta: T,
+    pub c_k: T,
+    pub c_d: T,
+    pub c_inv_d: T,
+    pub c_inv_k: T,
+    pub c_d_is_zero: T,
+    pub c_stick: T,
+    pub c_slip: T,
+    pub s_entry: T,
+    pub s_arc: T,
+    pub s_exit: T,
+    pub s_end: T,
+    pub kappa0: T,
+    pub cant0: T,
+    pub inv_l_entry: T,
+    pub inv_l_exit: T,
+    pub irr_start: T,
+    pub irr_inv_len: T,
+    pub irr_amp16: T,
+    pub irr_slope32: T,
+    pub ws_m: T,
+    pub ws_i: T,
+    pub ws_inv_m: T,
+    pub ws_inv_i: T,
+    pub inv_i_wheel: T,
+    pub fr_m: T,
+    pub fr_i: T,
+    pub fr_inv_m: T,
+    pub fr_inv_i: T,
+    pub cb_m: T,
+    pub cb_i: T,
+    pub cb_inv_m: T,
+    pub cb_inv_i: T,
+    pub p_ky: T,
+    pub p_cy: T,
+    pub p_kpsi: T,
+    pub p_cpsi: T,
+    pub s_ky: T,
+    pub s_cy: T,
+    pub s_kpsi: T,
+    pub s_cpsi: T,
+    pub x_ws: [T; 4],
+    pub a_ws: [T; 4],
+    pub ha2_ws: [T; 4],
+    pub x_fr: [T; 2],
+    pub a_fr: [T; 2],
+    pub ha2_fr: [T; 2],
+    pub max_lateral: T,
+    pub inv_wheel_load: T,
+    pub dt: T,
+    pub half_dt: T,
+    pub dt6: T,
 }
 
-impl GpuVehicle {
+/// The shader's view: [`Flat`] over `f32`.
+pub type GpuVehicle = Flat<f32>;
+
+// SAFETY: `Flat<f32>` is `repr(C)` and consists only of `f32` and arrays of `f32`,
+// so it has no padding and every bit pattern is valid.
+unsafe impl Zeroable for Flat<f32> {}
+unsafe impl Pod for Flat<f32> {}
+
+/// Number of scalars in a [`Flat`].
+pub const N_FLAT: usize = std::mem::size_of::<GpuVehicle>() / 4;
+
+impl<R: Real> Flat<R> {
     /// Copies the constants of one variant.
-    pub fn pack(v: &Vehicle<f32>) -> Self {
+    pub fn pack(v: &Vehicle<R>) -> Self {
         let c = &v.contact;
         let k = &v.clutch;
         let t = &v.track;
-        GpuVehicle {
+        Flat {
             v: v.v,
             v2: v.v2,
             g: v.g,
@@ -165,6 +182,105 @@ impl GpuVehicle {
             dt6: v.step.dt6,
         }
     }
+
+    /// The inverse of [`Flat::pack`] (the configuration is not part of the flat data).
+    pub fn unpack(&self, config: Config) -> Vehicle<R> {
+        let f = self;
+        let inertia = |m: R, i: R, inv_m: R, inv_i: R| Inertia { m, i, inv_m, inv_i };
+        let stage = |ky: R, cy: R, kpsi: R, cpsi: R| Stage { ky, cy, kpsi, cpsi };
+        let mounts4 = [0, 1, 2, 3].map(|k| Mount {
+            a: f.a_ws[k],
+            half_a2: f.ha2_ws[k],
+        });
+        let mounts2 = [0, 1].map(|k| Mount {
+            a: f.a_fr[k],
+            half_a2: f.ha2_fr[k],
+        });
+        Vehicle {
+            config,
+            v: f.v,
+            v2: f.v2,
+            g: f.g,
+            contact: ContactConsts {
+                b: f.b,
+                r0: f.r0,
+                lam_r0: f.lam_r0,
+                r0_v: f.r0_v,
+                inv_v: f.inv_v,
+                v: f.v,
+                f11: f.f11,
+                f22: f.f22,
+                f23: f.f23,
+                f33: f.f33,
+                eps_roll: f.eps_roll,
+                inv_mu_n: f.inv_mu_n,
+                k_grav_y: f.k_grav_y,
+                k_grav_psi: f.k_grav_psi,
+                gyro: f.gyro,
+                flange_k: f.flange_k,
+                flange_delta: f.flange_delta,
+            },
+            clutch: ClutchConsts {
+                k: f.c_k,
+                d: f.c_d,
+                inv_d: f.c_inv_d,
+                inv_k: f.c_inv_k,
+                d_is_zero: f.c_d_is_zero,
+                stick_torque: f.c_stick,
+                slip_torque: f.c_slip,
+            },
+            track: TrackConsts {
+                s_entry: f.s_entry,
+                s_arc: f.s_arc,
+                s_exit: f.s_exit,
+                s_end: f.s_end,
+                kappa0: f.kappa0,
+                cant0: f.cant0,
+                inv_l_entry: f.inv_l_entry,
+                inv_l_exit: f.inv_l_exit,
+                irr_start: f.irr_start,
+                irr_inv_len: f.irr_inv_len,
+                irr_amp16: f.irr_amp16,
+                irr_slope32: f.irr_slope32,
+            },
+            ws: inertia(f.ws_m, f.ws_i, f.ws_inv_m, f.ws_inv_i),
+            inv_i_wheel: f.inv_i_wheel,
+            fr: inertia(f.fr_m, f.fr_i, f.fr_inv_m, f.fr_inv_i),
+            cb: inertia(f.cb_m, f.cb_i, f.cb_inv_m, f.cb_inv_i),
+            primary: stage(f.p_ky, f.p_cy, f.p_kpsi, f.p_cpsi),
+            secondary: stage(f.s_ky, f.s_cy, f.s_kpsi, f.s_cpsi),
+            x_ws: f.x_ws,
+            mount_ws: mounts4,
+            x_fr: f.x_fr,
+            mount_fr: mounts2,
+            max_lateral: f.max_lateral,
+            inv_wheel_load: f.inv_wheel_load,
+            step: StepConsts {
+                dt: f.dt,
+                half_dt: f.half_dt,
+                dt6: f.dt6,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pack_unpack_round_trip_every_preset() {
+        for p in crate::presets::PRESETS {
+            let params = crate::presets::params(p.name).unwrap();
+            let v = Vehicle::<f32>::from_params(&params).unwrap();
+            let flat = GpuVehicle::pack(&v);
+            let back = flat.unpack(v.config);
+            assert_eq!(format!("{v:?}"), format!("{back:?}"), "{}", p.name);
+            // and every scalar of the flat struct is used: no field left at a default
+            let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&flat));
+            assert_eq!(words.len(), N_FLAT);
+        }
+    }
 }
 
 /// Per-dispatch uniforms (`struct Uniforms` in `shaders/layout.wgsl`).
@@ -199,8 +315,10 @@ pub struct Uniforms {
     pub ws_parent: [u32; 4],
     /// Parent of each frame slot (same code).
     pub fr_parent: [u32; 2],
+    /// 1 with track input (curve or irregularity), else every track term is zero.
+    pub has_track: u32,
     /// Padding to a multiple of 16 bytes.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
 fn parent_code(p: Parent) -> u32 {
@@ -240,7 +358,8 @@ impl Uniforms {
             flange: cfg.flange as u32,
             ws_parent: [0, 1, 2, 3].map(|i| parent_code(cfg.ws_parent(i))),
             fr_parent: [0, 1].map(|j| parent_code(cfg.fr_parent(j))),
-            pad: [0; 2],
+            has_track: cfg.track as u32,
+            pad: 0,
         }
     }
 }

@@ -10,6 +10,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod lanes;
 pub mod layout;
 
 use crate::physics::accumulators::{Accum, N_ACCUM};
@@ -173,10 +174,10 @@ pub enum BackendChoice {
 pub fn select(choice: BackendChoice, arith: gpu::Arithmetic) -> anyhow::Result<Box<dyn Backend>> {
     use gpu::{acquire, AdapterChoice, GpuBackend};
     match choice {
-        BackendChoice::Cpu => Ok(Box::new(cpu::CpuBackend)),
+        BackendChoice::Cpu => Ok(Box::new(cpu::CpuBackend::default())),
         BackendChoice::Auto => match acquire(AdapterChoice::Hardware)? {
             Some(ctx) => Ok(Box::new(GpuBackend::new(ctx, arith)?)),
-            None => Ok(Box::new(cpu::CpuBackend)),
+            None => Ok(Box::new(cpu::CpuBackend::default())),
         },
         BackendChoice::Gpu => match acquire(AdapterChoice::Any)? {
             Some(ctx) => Ok(Box::new(GpuBackend::new(ctx, arith)?)),

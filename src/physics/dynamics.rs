@@ -11,7 +11,7 @@ use super::clutch::{clutch_torque, clutch_update};
 use super::contact::{frictional_power, wheelset_contact, WheelsetKinematics};
 use super::real::Real;
 use super::suspension::{connection, Planar};
-use super::track::track_at;
+use super::track::{track_at, TrackPoint};
 use super::vehicle::{
     ws, Parent, Vehicle, WheelsetKind, BODY_STRIDE, CB_BASE, FR_BASE, MAX_FR, MAX_WS, N_STATE,
     WS_STRIDE,
@@ -78,6 +78,7 @@ impl<R: Real> Probe<R> {
 }
 
 /// Time derivative of the state at time `t` [s] (the vehicle centre is at distance V t).
+#[inline(always)]
 pub fn rhs<R: Real>(
     veh: &Vehicle<R>,
     t: R,
@@ -90,6 +91,7 @@ pub fn rhs<R: Real>(
 }
 
 /// [`rhs`], also filling `probe` when `PROBE` is true.
+#[inline(always)]
 pub fn rhs_probe<R: Real, const PROBE: bool>(
     veh: &Vehicle<R>,
     t: R,
@@ -114,7 +116,15 @@ pub fn rhs_probe<R: Real, const PROBE: bool>(
     let mut f_cb = zero;
     let mut m_cb = zero;
     let cb_state = planar(x, CB_BASE);
-    let cb_track = track_at(&veh.track, s0);
+    // Without track input (Config::track) every track term is zero: skip evaluating it.
+    let track = |s: R| {
+        if cfg.track {
+            track_at(&veh.track, s)
+        } else {
+            TrackPoint::zero()
+        }
+    };
+    let cb_track = track(s0);
 
     // Frames: secondary suspension, curve inertia terms.
     let n_fr = cfg.n_fr();
@@ -125,7 +135,7 @@ pub fn rhs_probe<R: Real, const PROBE: bool>(
         let base = FR_BASE + j * BODY_STRIDE;
         let st = planar(x, base);
         fr_state[j] = st;
-        let tp = track_at(&veh.track, s0 + veh.x_fr[j]);
+        let tp = track(s0 + veh.x_fr[j]);
         fr_kappa[j] = tp.kappa;
         fr_kappa_rate[j] = veh.v * tp.dkappa;
         let (upper, k_u, kr_u) = match cfg.fr_parent(j) {
@@ -145,7 +155,7 @@ pub fn rhs_probe<R: Real, const PROBE: bool>(
     for i in 0..cfg.n_ws() {
         let base = i * WS_STRIDE;
         let st = planar(x, base);
-        let tp = track_at(&veh.track, s0 + veh.x_ws[i]);
+        let tp = track(s0 + veh.x_ws[i]);
         let w_l = x[base + ws::WL];
         let w_r = x[base + ws::WR];
         let kin = WheelsetKinematics {
@@ -281,6 +291,7 @@ pub fn rk4_step<R: Real>(
 
 /// [`rk4_step`], filling `probe` from the first stage (the state at the step's start)
 /// when `PROBE` is true.
+#[inline(always)]
 pub fn rk4_step_probe<R: Real, const PROBE: bool>(
     veh: &Vehicle<R>,
     h: &StepConsts<R>,
@@ -293,24 +304,50 @@ pub fn rk4_step_probe<R: Real, const PROBE: bool>(
     let two = R::c(2.0);
     let [k1, k2, k3, k4, xs] = k;
     rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, k1, probe);
-    for n in 0..N_STATE {
-        xs[n] = s.x[n] + h.half_dt * k1[n];
+    // Only the slots this configuration uses: the others stay exactly 0 (the GPU
+    // updates them too, 0 + h·0 = 0, so results are the same bits).
+    let ranges = active_ranges(&veh.config);
+    for &(a, b) in &ranges {
+        for n in a..b {
+            xs[n] = s.x[n] + h.half_dt * k1[n];
+        }
     }
     rhs(veh, t + h.half_dt, xs, &s.modes, u, k2);
-    for n in 0..N_STATE {
-        xs[n] = s.x[n] + h.half_dt * k2[n];
+    for &(a, b) in &ranges {
+        for n in a..b {
+            xs[n] = s.x[n] + h.half_dt * k2[n];
+        }
     }
     rhs(veh, t + h.half_dt, xs, &s.modes, u, k3);
-    for n in 0..N_STATE {
-        xs[n] = s.x[n] + h.dt * k3[n];
+    for &(a, b) in &ranges {
+        for n in a..b {
+            xs[n] = s.x[n] + h.dt * k3[n];
+        }
     }
     rhs(veh, t + h.dt, xs, &s.modes, u, k4);
-    for n in 0..N_STATE {
-        s.x[n] = s.x[n] + h.dt6 * (k1[n] + two * k2[n] + two * k3[n] + k4[n]);
+    for &(a, b) in &ranges {
+        for n in a..b {
+            s.x[n] = s.x[n] + h.dt6 * (k1[n] + two * k2[n] + two * k3[n] + k4[n]);
+        }
     }
 }
 
+/// The state-index ranges a configuration uses: wheelset slots, frame slots, car body.
+#[inline(always)]
+pub fn active_ranges(cfg: &super::vehicle::Config) -> [(usize, usize); 3] {
+    [
+        (0, cfg.n_ws() * WS_STRIDE),
+        (FR_BASE, FR_BASE + cfg.n_fr() * BODY_STRIDE),
+        if cfg.has_carbody() {
+            (CB_BASE, CB_BASE + BODY_STRIDE)
+        } else {
+            (CB_BASE, CB_BASE)
+        },
+    ]
+}
+
 /// Between-step clutch switching of every DCW (no-op for other wheelset kinds).
+#[inline(always)]
 pub fn clutch_modes_update<R: Real>(veh: &Vehicle<R>, s: &mut State<R>) {
     if veh.config.wheelset != WheelsetKind::Dcw {
         return;

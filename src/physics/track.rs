@@ -61,6 +61,20 @@ pub struct TrackPoint<R> {
     pub dy_irr: R,
 }
 
+impl<R: Real> TrackPoint<R> {
+    /// Tangent, perfectly aligned track.
+    pub fn zero() -> Self {
+        let z = R::c(0.0);
+        TrackPoint {
+            kappa: z,
+            dkappa: z,
+            cant: z,
+            y_irr: z,
+            dy_irr: z,
+        }
+    }
+}
+
 /// Curve ramp r(s) ∈ [0, 1] and its slope dr/ds: 0 on tangents, linear in the
 /// transitions, 1 on the arc. Written as a chain of selects (no branches).
 #[inline(always)]

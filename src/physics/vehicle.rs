@@ -97,6 +97,9 @@ pub struct Config {
     pub saturated: bool,
     /// Flange contact present.
     pub flange: bool,
+    /// Track input present (a curve or an irregularity); without it every track term is
+    /// zero and is not evaluated.
+    pub track: bool,
 }
 
 impl Config {
@@ -281,6 +284,7 @@ pub fn config_of(p: &Params) -> Config {
         wheelset,
         saturated: p.choice(P::ContactModel) == 1,
         flange: p.flag(P::FlangeEnabled),
+        track: p.get(P::TrackRadius) != 0.0 || p.get(P::IrregularityAmplitude) != 0.0,
     }
 }
 

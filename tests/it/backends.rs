@@ -31,12 +31,17 @@ pub fn with_gpu(test: &str, f: impl FnOnce(&mut GpuBackend)) {
     }
 }
 
-/// Runs `f` with the CPU back end.
+/// Runs `f` with the CPU back end (lanes of 8, as users run it).
 pub fn with_cpu(_test: &str, f: impl FnOnce(&mut CpuBackend)) {
-    f(&mut CpuBackend)
+    f(&mut CpuBackend::default())
+}
+
+/// Runs `f` with the CPU back end's scalar reference path.
+pub fn with_cpu_scalar(_test: &str, f: impl FnOnce(&mut CpuBackend)) {
+    f(&mut CpuBackend { scalar: true })
 }
 
 /// Both, for tests that compare them.
 pub fn with_both(test: &str, f: impl FnOnce(&mut dyn Backend, &mut dyn Backend)) {
-    with_gpu(test, |g| f(&mut CpuBackend, g));
+    with_gpu(test, |g| f(&mut CpuBackend::default(), g));
 }

@@ -180,6 +180,7 @@ macro_rules! conformance {
 }
 
 conformance!(cpu, crate::backends::with_cpu);
+conformance!(cpu_scalar, crate::backends::with_cpu_scalar);
 conformance!(gpu, crate::backends::with_gpu);
 
 #[test]
@@ -212,4 +213,39 @@ fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
         println!("seed {seed}\n{report}");
         assert!(report.passed(), "seed {seed}");
     });
+}
+
+#[test]
+fn cpu_lanes_reproduce_the_scalar_path_bit_for_bit() {
+    // Lanes of 8 (with a partial last group and every configuration) against one
+    // variant at a time.
+    let seed = fresh_seed();
+    println!("seed {seed}");
+    let ps = random_batch(seed, 203);
+    let v = vehicles(&ps);
+    let run = Run::new(800, 0.003, 0.005);
+    let a = railsweep::engine::cpu::CpuBackend { scalar: true }
+        .run(&v, &run, &mut |_| {})
+        .unwrap();
+    let b = railsweep::engine::cpu::CpuBackend::default()
+        .run(&v, &run, &mut |_| {})
+        .unwrap();
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x.diverged_step, y.diverged_step, "seed {seed} variant {i}");
+        assert_eq!(
+            x.state.map(f32::to_bits),
+            y.state.map(f32::to_bits),
+            "seed {seed} variant {i}"
+        );
+        assert_eq!(
+            x.accum.map(f32::to_bits),
+            y.accum.map(f32::to_bits),
+            "seed {seed} variant {i}"
+        );
+        assert_eq!(
+            x.modes.map(f32::to_bits),
+            y.modes.map(f32::to_bits),
+            "seed {seed} variant {i}"
+        );
+    }
 }

@@ -1,6 +1,7 @@
 //! Integration tests, one binary (`cargo test --release`).
 
 mod backends;
+mod cli;
 mod conformance;
 mod physics;
 mod shaders;

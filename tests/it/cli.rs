@@ -1,0 +1,771 @@
+//! The `railsweep` binary from the outside: every test runs the release binary in a
+//! fresh temporary folder and looks at its exit status, its output and the files it
+//! wrote (or, for bad input, did not write).
+
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fresh, empty working folder under the system temporary folder, removed on drop.
+struct Dir {
+    path: PathBuf,
+}
+
+impl Dir {
+    fn new() -> Dir {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+        let path =
+            std::env::temp_dir().join(format!("railsweep-cli-test-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).expect("creating the test folder");
+        Dir { path }
+    }
+
+    /// Runs the binary with this folder as the working directory.
+    fn railsweep(&self, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_railsweep"))
+            .args(args)
+            .current_dir(&self.path)
+            .env_remove("RUST_BACKTRACE")
+            .output()
+            .expect("starting railsweep")
+    }
+
+    fn join(&self, rel: &str) -> PathBuf {
+        self.path.join(rel)
+    }
+
+    fn write(&self, rel: &str, text: &str) {
+        std::fs::write(self.join(rel), text).expect("writing a test file");
+    }
+
+    fn read(&self, rel: &str) -> String {
+        std::fs::read_to_string(self.join(rel)).unwrap_or_else(|e| panic!("reading {rel}: {e}"))
+    }
+
+    fn json(&self, rel: &str) -> Value {
+        serde_json::from_str(&self.read(rel)).unwrap_or_else(|e| panic!("{rel} is not JSON: {e}"))
+    }
+
+    /// Names of the entries of a folder (relative to this one), sorted.
+    fn entries(&self, rel: &str) -> BTreeSet<String> {
+        std::fs::read_dir(self.join(rel))
+            .unwrap_or_else(|e| panic!("listing {rel}: {e}"))
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect()
+    }
+
+    /// Runs `args`, expecting a usage error: exit status 2, every one of `needles` in
+    /// stderr, nothing on stdout, `out` not created and nothing else written.
+    fn assert_usage_error(&self, args: &[&str], out: &str, needles: &[&str]) {
+        let before = self.entries(".");
+        let o = self.railsweep(args);
+        let err = stderr(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "railsweep {args:?}: expected exit 2\nstdout:\n{}\nstderr:\n{err}",
+            stdout(&o)
+        );
+        for n in needles {
+            assert!(
+                err.contains(n),
+                "railsweep {args:?}: stderr does not mention {n:?}:\n{err}"
+            );
+        }
+        assert!(
+            !err.contains("panicked"),
+            "railsweep {args:?} panicked:\n{err}"
+        );
+        assert_eq!(
+            stdout(&o),
+            "",
+            "railsweep {args:?}: printed to stdout on a usage error"
+        );
+        assert!(
+            !self.join(out).exists(),
+            "railsweep {args:?}: created {out} despite the error"
+        );
+        assert_eq!(
+            self.entries("."),
+            before,
+            "railsweep {args:?}: wrote something despite the error"
+        );
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+/// Runs the binary in a fresh temporary folder (for commands that write nothing).
+fn railsweep(args: &[&str]) -> Output {
+    Dir::new().railsweep(args)
+}
+
+/// In a fresh folder, `args` must be a usage error that writes nothing (see
+/// [`Dir::assert_usage_error`]).
+fn assert_usage_error(args: &[&str], out: &str, needles: &[&str]) {
+    Dir::new().assert_usage_error(args, out, needles)
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts exit status 0 and returns stdout.
+fn success(args: &[&str], o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "railsweep {args:?} failed with {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        stdout(o),
+        stderr(o)
+    );
+    stdout(o)
+}
+
+/// Runs `args` in `dir`, asserting success; returns stdout.
+fn ok_in(dir: &Dir, args: &[&str]) -> String {
+    success(args, &dir.railsweep(args))
+}
+
+/// Runs `args` in a fresh folder, asserting success; returns stdout.
+fn ok(args: &[&str]) -> String {
+    success(args, &railsweep(args))
+}
+
+fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 100,
+        "{} is suspiciously small",
+        path.display()
+    );
+}
+
+/// `simulate` arguments that would succeed, followed by `extra`.
+fn simulate_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "simulate",
+        "--speed",
+        "300kmh",
+        "--duration",
+        "0.1",
+        "--out",
+        "X",
+    ];
+    v.extend_from_slice(extra);
+    v
+}
+
+/// A 3 x 2 sweep of the Cho & Kwak bogie, 200 steps. Line 6 is blank (see
+/// [`tiny_sweep_with_line_6`]).
+const TINY_SWEEP: &str = r#"name = "tiny"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "bogie"
+
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+steps = 200
+
+[[axis]]
+key = "wheel.conicity"
+from = 0.05
+to = 0.3
+steps = 3
+
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "10 MN/m"]
+"#;
+
+/// [`TINY_SWEEP`] with its blank line 6 replaced by `line`.
+fn tiny_sweep_with_line_6(line: &str) -> String {
+    let mut lines: Vec<&str> = TINY_SWEEP.lines().collect();
+    assert_eq!(lines[5], "");
+    lines[5] = line;
+    lines.join("\n") + "\n"
+}
+
+fn run_tiny_sweep(dir: &Dir, out: &str) -> String {
+    dir.write("sweep.toml", TINY_SWEEP);
+    ok_in(
+        dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", out],
+    )
+}
+
+// ---------------------------------------------------------------- presets, params
+
+#[test]
+fn presets_lists_all_five() {
+    let out = ok(&["presets"]);
+    let names: Vec<&str> = out
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    for p in [
+        "cho-kwak-2012",
+        "wu-dcw-2014",
+        "active-two-axle",
+        "active-bogie-vehicle",
+        "metro-inner-axlebox",
+    ] {
+        assert!(names.contains(&p), "`presets` does not list {p}:\n{out}");
+    }
+}
+
+/// Parses the `params` table into key -> (value, unit).
+fn params_table(out: &str) -> BTreeMap<String, (String, String)> {
+    let mut lines = out.lines();
+    let header = lines.next().expect("a header line");
+    for col in ["key", "value", "unit", "meaning"] {
+        assert!(header.contains(col), "header lacks {col}: {header}");
+    }
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            assert!(f.len() >= 4, "short `params` line: {l}");
+            (f[0].to_string(), (f[1].to_string(), f[2].to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn params_lists_every_required_key_with_its_unit() {
+    let out = ok(&["params"]);
+    let table = params_table(&out);
+    let required: &[(&str, &str)] = &[
+        ("vehicle", "choice"),
+        ("wheelset.kind", "choice"),
+        ("speed", "m/s"),
+        ("wheel.conicity", "1"),
+        ("wheel.radius", "m"),
+        ("wheel.contact_half_gauge", "m"),
+        ("wheel.spin_inertia", "kg*m^2"),
+        ("wheelset.mass", "kg"),
+        ("wheelset.yaw_inertia", "kg*m^2"),
+        ("axle_load", "N"),
+        ("creep.longitudinal", "N"),
+        ("creep.lateral", "N"),
+        ("creep.lateral_spin", "N*m"),
+        ("creep.spin", "N*m^2"),
+        ("creep.from_hertz", "bool"),
+        ("rail.head_radius", "m"),
+        ("material.young_modulus", "Pa"),
+        ("contact.model", "choice"),
+        ("contact.friction", "1"),
+        ("contact.gravitational_stiffness", "bool"),
+        ("contact.roll_creepage", "bool"),
+        ("wheelset.gyroscopic", "bool"),
+        ("flange.enabled", "bool"),
+        ("flange.clearance", "m"),
+        ("flange.rail_stiffness", "N/m"),
+        ("primary.kx", "N/m"),
+        ("primary.ky", "N/m"),
+        ("primary.cx", "N*s/m"),
+        ("primary.cy", "N*s/m"),
+        ("primary.half_span", "m"),
+        ("bogie.semi_wheelbase", "m"),
+        ("frame.mass", "kg"),
+        ("frame.yaw_inertia", "kg*m^2"),
+        ("secondary.kx", "N/m"),
+        ("secondary.ky", "N/m"),
+        ("secondary.cx", "N*s/m"),
+        ("secondary.cy", "N*s/m"),
+        ("secondary.half_span", "m"),
+        ("carbody.mass", "kg"),
+        ("carbody.yaw_inertia", "kg*m^2"),
+        ("carbody.semi_bogie_spacing", "m"),
+        ("clutch.stiffness", "N*m/rad"),
+        ("clutch.damping", "N*m*s/rad"),
+        ("clutch.stick_torque", "N*m"),
+        ("clutch.slip_torque", "N*m"),
+        ("track.radius", "m"),
+        ("track.cant", "m"),
+        ("track.lead_in", "m"),
+        ("track.entry_transition", "m"),
+        ("track.curve_length", "m"),
+        ("track.exit_transition", "m"),
+        ("irregularity.amplitude", "m"),
+        ("irregularity.start", "m"),
+        ("irregularity.length", "m"),
+        ("solver.time_step", "s"),
+        ("solver.max_lateral", "m"),
+    ];
+    for &(key, unit) in required {
+        let (_, u) = table
+            .get(key)
+            .unwrap_or_else(|| panic!("`params` does not list {key}:\n{out}"));
+        assert_eq!(u, unit, "unit of {key}");
+    }
+}
+
+#[test]
+fn params_preset_shows_the_presets_values() {
+    let table = params_table(&ok(&["params", "--preset", "wu-dcw-2014"]));
+    assert_eq!(table["wheel.radius"], ("0.325".into(), "m".into()));
+    let defaults = params_table(&ok(&["params"]));
+    assert_ne!(defaults["wheel.radius"].0, "0.325");
+}
+
+#[test]
+fn params_unknown_preset_exits_2_and_suggests() {
+    assert_usage_error(
+        &["params", "--preset", "wu"],
+        "X",
+        &["unknown preset `wu`", "wu-dcw-2014"],
+    );
+}
+
+// ---------------------------------------------------------------- linear
+
+fn linear_json(args: &[&str]) -> Value {
+    let mut all = vec!["linear", "--json"];
+    all.extend_from_slice(args);
+    let out = ok(&all);
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("`linear --json` is not JSON: {e}\n{out}"))
+}
+
+#[test]
+fn linear_json_has_critical_speed_and_modes() {
+    let j = linear_json(&["--preset", "cho-kwak-2012"]);
+    let vc = j["critical_speed_m_s"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("critical_speed_m_s is not a number: {j}"));
+    assert!(vc > 1.0 && vc < 150.0, "critical speed {vc} m/s");
+    let f = j["hunting_frequency_hz"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("hunting_frequency_hz is not a number: {j}"));
+    assert!(f > 0.0, "hunting frequency {f} Hz");
+    let modes = j["modes"].as_array().expect("modes is an array");
+    assert!(!modes.is_empty(), "no modes");
+    for m in modes {
+        assert!(
+            m["frequency_hz"].is_number(),
+            "mode without frequency_hz: {m}"
+        );
+        assert!(
+            m["damping_ratio"].is_number(),
+            "mode without damping_ratio: {m}"
+        );
+    }
+}
+
+#[test]
+fn linear_json_irw_stable_up_to_search_limit_has_null_critical_speed() {
+    let j = linear_json(&[
+        "--preset",
+        "cho-kwak-2012",
+        "--set",
+        "wheelset.kind=irw",
+        "--max-speed",
+        "100",
+    ]);
+    assert!(j["critical_speed_m_s"].is_null(), "{j}");
+    assert!(j["hunting_frequency_hz"].is_null(), "{j}");
+    assert_eq!(j["unstable_at_lowest_speed"], Value::Bool(false), "{j}");
+    assert_eq!(j["search_to_m_s"].as_f64(), Some(100.0), "{j}");
+    assert!(!j["modes"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn linear_table_reports_critical_speed() {
+    let out = ok(&["linear", "--preset", "cho-kwak-2012"]);
+    assert!(out.contains("freq [Hz]"), "{out}");
+    assert!(out.contains("linear critical speed:"), "{out}");
+}
+
+#[test]
+fn linear_max_speed_beyond_300_exits_2() {
+    assert_usage_error(
+        &["linear", "--max-speed", "400"],
+        "X",
+        &["--max-speed 400", "300 m/s"],
+    );
+}
+
+// ---------------------------------------------------------------- bad --set / preset / flags
+
+#[test]
+fn unknown_set_key_exits_2_and_suggests() {
+    assert_usage_error(
+        &simulate_args(&["--set", "wheel.conicty=0.2"]),
+        "X",
+        &["wheel.conicty", "unknown parameter key", "wheel.conicity"],
+    );
+}
+
+#[test]
+fn set_with_wrong_unit_exits_2_and_names_the_expected_unit() {
+    assert_usage_error(
+        &simulate_args(&["--set", "speed=5kN"]),
+        "X",
+        &["speed", "5kN", "force", "m/s"],
+    );
+}
+
+#[test]
+fn set_out_of_range_exits_2_and_gives_the_range() {
+    assert_usage_error(
+        &simulate_args(&["--set", "wheel.conicity=-1"]),
+        "X",
+        &["wheel.conicity", "outside the physical range", "[0, 1]"],
+    );
+}
+
+#[test]
+fn malformed_set_exits_2_and_shows_the_form() {
+    assert_usage_error(
+        &simulate_args(&["--set", "conicity"]),
+        "X",
+        &["conicity", "KEY=VALUE", "wheel.conicity=0.2"],
+    );
+}
+
+#[test]
+fn unknown_preset_exits_2_and_suggests() {
+    assert_usage_error(
+        &simulate_args(&["--preset", "cho-kwak"]),
+        "X",
+        &["unknown preset `cho-kwak`", "cho-kwak-2012"],
+    );
+}
+
+#[test]
+fn unknown_flag_exits_2() {
+    assert_usage_error(
+        &simulate_args(&["--bogus"]),
+        "X",
+        &["unexpected argument '--bogus'", "Usage"],
+    );
+    assert_usage_error(&["linear", "--bogus"], "X", &["'--bogus'"]);
+}
+
+// ---------------------------------------------------------------- simulate
+
+#[test]
+fn negative_duration_exits_2_and_writes_nothing() {
+    assert_usage_error(
+        &[
+            "simulate",
+            "--speed",
+            "300kmh",
+            "--duration",
+            "-1",
+            "--out",
+            "X",
+        ],
+        "X",
+        &["-1"],
+    );
+}
+
+#[test]
+fn negative_duration_with_equals_exits_2_and_names_the_flag() {
+    assert_usage_error(
+        &[
+            "simulate",
+            "--speed",
+            "300kmh",
+            "--duration=-1",
+            "--out",
+            "X",
+        ],
+        "X",
+        &["--duration -1", "must be positive"],
+    );
+}
+
+#[test]
+fn negative_duration_reports_must_be_positive() {
+    assert_usage_error(
+        &[
+            "simulate",
+            "--speed",
+            "300kmh",
+            "--duration",
+            "-1",
+            "--out",
+            "X",
+        ],
+        "X",
+        &["--duration -1", "must be positive"],
+    );
+}
+
+#[test]
+fn zero_speed_exits_2() {
+    assert_usage_error(
+        &["simulate", "--speed", "0", "--duration", "1", "--out", "X"],
+        "X",
+        &["--speed 0", "must be positive"],
+    );
+}
+
+#[test]
+fn disturbance_beyond_divergence_bound_exits_2() {
+    assert_usage_error(
+        &simulate_args(&["--disturbance", "80mm"]),
+        "X",
+        &["--disturbance 80mm", "solver.max_lateral"],
+    );
+}
+
+#[test]
+fn disturbance_with_wrong_unit_exits_2() {
+    assert_usage_error(
+        &simulate_args(&["--disturbance", "5kg"]),
+        "X",
+        &["--disturbance 5kg", "length (m)"],
+    );
+}
+
+#[test]
+fn dcw_time_step_above_rk4_limit_exits_2_and_suggests_a_step() {
+    assert_usage_error(
+        &[
+            "simulate",
+            "-p",
+            "wu-dcw-2014",
+            "--set",
+            "solver.time_step=0.5ms",
+            "--speed",
+            "60kmh",
+            "--duration",
+            "1",
+            "--out",
+            "X",
+        ],
+        "X",
+        &[
+            "solver.time_step",
+            "RK4 stability limit",
+            "--set solver.time_step=",
+        ],
+    );
+}
+
+#[test]
+fn simulate_writes_history_csv_png_and_run_json() {
+    let dir = Dir::new();
+    let out = ok_in(
+        &dir,
+        &[
+            "simulate",
+            "-p",
+            "cho-kwak-2012",
+            "--speed",
+            "300kmh",
+            "--duration",
+            "0.5",
+            "--out",
+            "OUT",
+        ],
+    );
+    assert!(out.contains("wrote"), "{out}");
+    let files: BTreeSet<String> = ["history.csv", "history.png", "run.json"]
+        .into_iter()
+        .map(String::from)
+        .collect();
+    assert_eq!(dir.entries("OUT"), files, "no temporary files left behind");
+
+    // CSV: header with units, one row per millisecond from 0 to 0.5 s inclusive.
+    let csv = dir.read("OUT/history.csv");
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t [s],ws1.y [m]"), "{header}");
+    let columns = header.split(',').count();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            let r: Vec<f64> = l
+                .split(',')
+                .map(|x| {
+                    x.parse()
+                        .unwrap_or_else(|_| panic!("bad number {x:?} in {l}"))
+                })
+                .collect();
+            assert_eq!(r.len(), columns, "row width: {l}");
+            r
+        })
+        .collect();
+    assert_eq!(rows.len(), 501, "data rows at the 1 ms record interval");
+    for (i, r) in rows.iter().enumerate() {
+        assert!(
+            (r[0] - i as f64 * 1e-3).abs() < 1e-9,
+            "row {i}: t = {}",
+            r[0]
+        );
+        assert!(r.iter().all(|x| x.is_finite()), "row {i} not finite");
+    }
+    assert_eq!(
+        rows[0][1], 0.005,
+        "initial disturbance of ws1.y (default 5 mm)"
+    );
+
+    assert_png(&dir.join("OUT/history.png"));
+
+    let run = dir.json("OUT/run.json");
+    assert_eq!(run["command"], "simulate");
+    assert_eq!(run["preset"], "cho-kwak-2012");
+    assert_eq!(run["duration_s"].as_f64(), Some(0.5));
+    assert!(run["diverged"].is_null(), "{run}");
+    let v = run["speed_m_s"].as_f64().unwrap();
+    assert!((v - 300.0 / 3.6).abs() < 1e-9, "speed {v}");
+    assert!(run["parameters"]["wheel.conicity"].is_string(), "{run}");
+}
+
+// ---------------------------------------------------------------- run
+
+#[test]
+fn run_tiny_sweep_writes_manifest_csv_and_map() {
+    let dir = Dir::new();
+    let out = run_tiny_sweep(&dir, "OUT");
+    assert!(out.contains("6 variants"), "{out}");
+
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(m["variants"].as_u64(), Some(6), "{m}");
+    assert_eq!(m["name"], "tiny");
+    assert_eq!(m["scenario"]["steps"].as_u64(), Some(200));
+    let backend = m["backend"].as_str().expect("backend is a string");
+    assert!(backend.starts_with("cpu"), "backend {backend}");
+
+    let csv = dir.read("OUT/variants.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 7, "header + 6 rows:\n{csv}");
+    assert!(
+        lines[0].starts_with("index,wheel.conicity [1],primary.kx [N/m],"),
+        "{}",
+        lines[0]
+    );
+    let width = lines[0].split(',').count();
+    let mut points = BTreeSet::new();
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), width, "row width: {l}");
+        points.insert((f[1].to_string(), f[2].to_string()));
+    }
+    assert_eq!(points.len(), 6, "every grid point once:\n{csv}");
+
+    assert_png(&dir.join("OUT/map.png"));
+    assert_eq!(
+        dir.entries("."),
+        ["OUT", "sweep.toml"]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+        "nothing but the result folder written"
+    );
+}
+
+#[test]
+fn sweep_unknown_set_key_exits_2_with_file_line_and_key() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        &tiny_sweep_with_line_6("\"wheel.conicty\" = 0.2"),
+    );
+    dir.assert_usage_error(
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "OUT"],
+        "OUT",
+        &["sweep.toml:6", "wheel.conicty", "wheel.conicity"],
+    );
+}
+
+#[test]
+fn sweep_file_missing_exits_2() {
+    assert_usage_error(
+        &["run", "nope.toml", "--backend", "cpu", "--out", "OUT"],
+        "OUT",
+        &["nope.toml", "cannot read"],
+    );
+}
+
+#[test]
+fn rerun_into_existing_out_replaces_it() {
+    let dir = Dir::new();
+    run_tiny_sweep(&dir, "OUT");
+    dir.write("OUT/stale.txt", "from before");
+    run_tiny_sweep(&dir, "OUT");
+    assert!(!dir.join("OUT/stale.txt").exists(), "OUT was not replaced");
+    assert_eq!(dir.json("OUT/manifest.json")["variants"].as_u64(), Some(6));
+    let partial: Vec<String> = dir
+        .entries(".")
+        .into_iter()
+        .filter(|n| n.starts_with(".OUT.partial-"))
+        .collect();
+    assert!(partial.is_empty(), "leftover partial folders: {partial:?}");
+}
+
+#[test]
+fn run_nested_out_creates_parents() {
+    let dir = Dir::new();
+    run_tiny_sweep(&dir, "results/a/OUT");
+    assert!(dir.join("results/a/OUT/manifest.json").is_file());
+    assert_eq!(
+        dir.entries("results/a"),
+        ["OUT".to_string()].into_iter().collect()
+    );
+}
+
+#[test]
+fn run_with_zero_steps_exits_2() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", TINY_SWEEP);
+    dir.assert_usage_error(
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--steps",
+            "0",
+            "--out",
+            "OUT",
+        ],
+        "OUT",
+        &["--steps"],
+    );
+}
+
+#[test]
+fn run_quickstart_on_cpu() {
+    let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+    let dir = Dir::new();
+    ok_in(
+        &dir,
+        &[
+            "run",
+            sweep.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--steps",
+            "100",
+            "--out",
+            "OUT",
+        ],
+    );
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(m["variants"].as_u64(), Some(256), "{m}");
+    assert_eq!(m["scenario"]["steps"].as_u64(), Some(100), "{m}");
+    assert_eq!(dir.read("OUT/variants.csv").lines().count(), 257);
+    assert_png(&dir.join("OUT/map.png"));
+}
