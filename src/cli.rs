@@ -128,7 +128,8 @@ pub enum Command {
         #[arg(long)]
         fast: bool,
     },
-    /// Throughput benchmark (variant-steps/s, GFLOP/s) on each available back end.
+    /// Throughput benchmark (variant-steps/s, GFLOP/s) on each available back end
+    /// (and the CPU's one-variant-at-a-time reference path).
     Bench {
         /// Only this back end [default: CPU and every GPU arithmetic available].
         #[arg(long, value_enum)]
@@ -361,6 +362,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             fast,
         } => {
             let sw = Sweep::load(&sweep).map_err(|e| UsageError(e.to_string()))?;
+            check_steps(
+                &sweep,
+                steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep))),
+            )?;
             let out = out.unwrap_or_else(|| PathBuf::from("results").join(&sw.name));
             let mut be = crate::engine::select(backend, arith(fast))?;
             println!("{}: {} variants on {}", sw.name, sw.len(), be.name());
@@ -396,6 +401,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 (Some(path), None) => {
                     let sw = Sweep::load(path).map_err(|e| UsageError(e.to_string()))?;
                     let n = steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep)));
+                    check_steps(path, n)?;
                     let params: Vec<Params> = (0..sw.len()).map(|i| sw.variant(i)).collect();
                     let run = Run::new(n, sw.scenario.threshold, sw.scenario.disturbance);
                     (params, run, format!("sweep {}", path.display()))
@@ -458,6 +464,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                         BackendChoice::Cpu,
                         Arithmetic::Exact,
                     )?);
+                    list.push(Box::new(crate::engine::cpu::CpuBackend { scalar: true }));
                     for a in [Arithmetic::Exact, Arithmetic::Fast] {
                         match crate::engine::select(BackendChoice::Gpu, a) {
                             Ok(b) => list.push(b),
@@ -488,6 +495,17 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+fn check_steps(path: &std::path::Path, steps: u32) -> Result<(), UsageError> {
+    if steps > crate::engine::MAX_STEPS {
+        return Err(UsageError(format!(
+            "{}: {steps} steps per variant exceed {} (time is f32(step) x h, exact only below 2^24 steps); shorten `scenario.duration`, raise `solver.time_step`, or split the run",
+            path.display(),
+            crate::engine::MAX_STEPS
+        )));
+    }
+    Ok(())
 }
 
 fn arith(fast: bool) -> Arithmetic {

@@ -16,13 +16,22 @@ use std::path::Path;
 /// imaginary axis); 2.7 leaves a small margin.
 pub const RK4_LIMIT: f64 = 2.7;
 
-/// Largest stable RK4 step for the linearised variant at its speed [s].
+/// Largest stable RK4 step for the variant at its speed [s]: from the spectral radius
+/// of the linearised system, and of the two stiff elements the linearisation does not
+/// see — the rail spring behind the flange clearance (√(K_r / m) of the wheelset) and a
+/// slipping DCW clutch's spring relaxing through its damper (K / d).
 pub fn rk4_step_limit(p: &Params) -> Result<f64, ParamError> {
     let ev = stability::eigenvalues(p, p.get(P::Speed))?;
-    let radius = ev
+    let mut radius = ev
         .iter()
         .map(|&(r, i)| (r * r + i * i).sqrt())
         .fold(0.0, f64::max);
+    if p.flag(P::FlangeEnabled) {
+        radius = radius.max((p.get(P::FlangeRailStiffness) / p.get(P::WheelsetMass)).sqrt());
+    }
+    if p.choice(P::WheelsetKind) == 2 && p.get(P::ClutchDamping) > 0.0 {
+        radius = radius.max(p.get(P::ClutchStiffness) / p.get(P::ClutchDamping));
+    }
     Ok(if radius > 0.0 {
         RK4_LIMIT / radius
     } else {

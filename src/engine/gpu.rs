@@ -127,6 +127,9 @@ pub fn acquire(choice: AdapterChoice) -> Result<Option<GpuContext>> {
         ..Default::default()
     }))
     .with_context(|| format!("opening a device on {}", info.name))?;
+    device.set_device_lost_callback(|reason, message| {
+        eprintln!("railsweep: GPU device lost ({reason:?}): {message}");
+    });
     Ok(Some(GpuContext {
         device,
         queue,
@@ -159,8 +162,10 @@ pub struct GpuBackend {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     buffers: Option<Buffers>,
-    /// Largest chunk the device's limits allow.
+    /// Chunk size in use.
     pub max_chunk: u32,
+    /// Largest chunk the device's limits allow.
+    pub limit_chunk: u32,
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -247,14 +252,17 @@ impl GpuBackend {
             layout,
             buffers: None,
             max_chunk,
+            limit_chunk: max_chunk,
         })
     }
 
-    /// Caps the chunk size (to exercise chunking in tests, or to bound memory).
-    pub fn with_max_chunk(mut self, n: u32) -> Self {
-        self.max_chunk = self.max_chunk.min(n.max(1));
-        self.buffers = None;
-        self
+    /// Caps the chunk size (to exercise chunking in tests, or to bound memory); `None`
+    /// restores the largest chunk the device's limits allow.
+    pub fn set_max_chunk(&mut self, n: Option<u32>) {
+        self.max_chunk = match n {
+            Some(n) => self.limit_chunk.min(n.max(1)),
+            None => self.limit_chunk,
+        };
     }
 
     /// The adapter's name and type.

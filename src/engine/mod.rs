@@ -17,6 +17,10 @@ use crate::physics::accumulators::{Accum, N_ACCUM};
 use crate::physics::vehicle::{ws, Config, MAX_WS, N_STATE, WS_STRIDE};
 use crate::physics::{State, Vehicle};
 
+/// Most steps in one run: time is formed as `f32(n) · h`, exact only while the step
+/// index n fits the 24-bit `f32` significand.
+pub const MAX_STEPS: u32 = 1 << 24;
+
 /// What to integrate: the same for every variant of a batch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Run {

@@ -249,3 +249,45 @@ fn cpu_lanes_reproduce_the_scalar_path_bit_for_bit() {
         );
     }
 }
+
+#[test]
+fn gpu_chunking_by_limits_gives_the_same_bits() {
+    // A batch split into chunks of 37 (as a small device's buffer limits would split it)
+    // against one chunk: identical results, in input order.
+    let ps = random_batch(11, 150);
+    let v = vehicles(&ps);
+    let run = Run::new(200, 0.003, 0.005);
+    crate::backends::with_gpu("gpu_chunking_by_limits_gives_the_same_bits", |g| {
+        let whole = g.run(&v, &run, &mut |_| {}).unwrap();
+        g.set_max_chunk(Some(37));
+        let mut seen = Vec::new();
+        let chunked = g.run(&v, &run, &mut |p| seen.push(p.done)).unwrap();
+        g.set_max_chunk(None);
+        assert!(
+            seen.windows(2).all(|w| w[0] <= w[1]),
+            "progress is monotone"
+        );
+        assert_eq!(*seen.last().unwrap(), 150 * 200);
+        for (i, (a, b)) in whole.iter().zip(&chunked).enumerate() {
+            assert_eq!(
+                a.state.map(f32::to_bits),
+                b.state.map(f32::to_bits),
+                "variant {i}"
+            );
+            assert_eq!(
+                a.accum.map(f32::to_bits),
+                b.accum.map(f32::to_bits),
+                "variant {i}"
+            );
+        }
+    });
+}
+
+#[test]
+fn empty_batch_gives_no_results_on_both_back_ends() {
+    let run = Run::new(10, 0.003, 0.005);
+    crate::backends::with_both("empty_batch_gives_no_results_on_both_back_ends", |c, g| {
+        assert!(c.run(&[], &run, &mut |_| {}).unwrap().is_empty());
+        assert!(g.run(&[], &run, &mut |_| {}).unwrap().is_empty());
+    });
+}
