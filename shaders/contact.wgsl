@@ -31,7 +31,7 @@ fn wheel_forces(xi_x: f32, xi_y: f32, xi_sp: f32) -> WheelForces {
     let fy = sub(-mul(V.f22, xi_y), mul(V.f23, xi_sp));
     let mz = sub(mul(V.f23, xi_y), mul(V.f33, xi_sp));
     if (U.saturated != 0u) {
-        let u = mul(rsqrt_exact(add(mul(fx, fx), mul(fy, fy))), V.inv_mu_n);
+        let u = mul(sqrt_q(add(mul(fx, fx), mul(fy, fy))), V.inv_mu_n);
         let eps = saturation(u);
         return WheelForces(mul(fx, eps), mul(fy, eps), mul(mz, eps));
     }

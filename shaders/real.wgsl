@@ -3,7 +3,7 @@ fn add(a: f32, b: f32) -> f32 { return q(a + b); }
 fn sub(a: f32, b: f32) -> f32 { return q(a - b); }
 fn mul(a: f32, b: f32) -> f32 { return q(a * b); }
 fn div(a: f32, b: f32) -> f32 { return q(a / b); }
-fn rsqrt_exact(a: f32) -> f32 { return q(sqrt(a)); }
+fn sqrt_q(a: f32) -> f32 { return q(sqrt(a)); }
 // Real::select_lt(a, b, x, y) = if a < b { x } else { y }
 fn sel_lt(a: f32, b: f32, x: f32, y: f32) -> f32 { return select(y, x, a < b); }
 // Real::max(a, b) = select_lt(a, b, b, a); Real::min(a, b) = select_lt(a, b, a, b)

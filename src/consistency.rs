@@ -78,6 +78,54 @@ pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
             r(&mut p, P::ClutchDamping, rng.uniform(0.0, 2e3));
             r(&mut p, P::SpinInertia, rng.uniform(15.0, 60.0));
             r(&mut p, P::TimeStep, if kind == "dcw" { 2e-4 } else { 4e-4 });
+            r(&mut p, P::SecondaryCy, rng.uniform(0.0, 2e4));
+            r(&mut p, P::CreepLateralSpin, rng.uniform(0.0, 5e3));
+            if rng.unit() < 0.15 {
+                r(&mut p, P::Friction, rng.uniform(0.05, 0.12)); // deep saturation (u >= 3)
+            }
+            // Clutch edge cases: no damping, no spring, breakaway at zero torque.
+            match rng.next_u64() % 8 {
+                0 => r(&mut p, P::ClutchDamping, 0.0),
+                1 => r(&mut p, P::ClutchStiffness, 0.0),
+                2 => {
+                    r(&mut p, P::ClutchSlipTorque, 0.0);
+                    r(&mut p, P::ClutchStickTorque, 0.0);
+                }
+                _ => {}
+            }
+            // Track input on about a third: curves of both hands (transitions of zero or
+            // positive length, with cant) and lateral bumps.
+            match rng.next_u64() % 6 {
+                0 | 1 => {
+                    let hand = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                    r(
+                        &mut p,
+                        P::TrackRadius,
+                        hand * rng.log_uniform(150.0, 3000.0),
+                    );
+                    r(&mut p, P::TrackCant, rng.uniform(0.0, 0.15));
+                    r(&mut p, P::TrackLeadIn, rng.uniform(0.0, 20.0));
+                    let l1 = if rng.unit() < 0.3 {
+                        0.0
+                    } else {
+                        rng.uniform(5.0, 40.0)
+                    };
+                    r(&mut p, P::TrackEntryTransition, l1);
+                    r(&mut p, P::TrackCurveLength, rng.uniform(10.0, 60.0));
+                    let l2 = if rng.unit() < 0.3 {
+                        0.0
+                    } else {
+                        rng.uniform(5.0, 40.0)
+                    };
+                    r(&mut p, P::TrackExitTransition, l2);
+                }
+                2 => {
+                    r(&mut p, P::IrregularityAmplitude, rng.uniform(-0.01, 0.01));
+                    r(&mut p, P::IrregularityStart, rng.uniform(0.0, 20.0));
+                    r(&mut p, P::IrregularityLength, rng.uniform(2.0, 30.0));
+                }
+                _ => {}
+            }
             p
         })
         .collect()
@@ -154,20 +202,36 @@ impl Worst {
     }
 }
 
-/// Requirements of the consistency check (issue 3).
+/// Requirements of the consistency check.
 #[derive(Clone, Copy, Debug)]
 pub struct Tolerances {
     /// States of non-diverged variants [ULP].
     pub state_ulps: u64,
     /// Accumulated metrics, relative.
     pub accum_rel: f64,
+    /// Require every state, metric, clutch mode and divergence step bit-identical
+    /// (what the fenced shader gives on lavapipe; the test suite holds it to that).
+    pub bit_identical: bool,
 }
 
 impl Default for Tolerances {
+    /// Issue 3's requirement: 4 ULP on states, 1e-5 relative on metrics.
     fn default() -> Self {
         Tolerances {
             state_ulps: 4,
             accum_rel: 1e-5,
+            bit_identical: false,
+        }
+    }
+}
+
+impl Tolerances {
+    /// Bit identity of everything.
+    pub fn bit_identical() -> Self {
+        Tolerances {
+            state_ulps: 0,
+            accum_rel: 0.0,
+            bit_identical: true,
         }
     }
 }
@@ -185,8 +249,10 @@ pub struct Report {
     pub diverged: (usize, usize),
     /// Variants whose stable/unstable verdict differs.
     pub verdict_mismatch: Vec<usize>,
-    /// Variants whose diverged flag differs.
+    /// Variants whose diverged flag or divergence step differs.
     pub diverged_mismatch: Vec<usize>,
+    /// Non-diverged variants whose clutch modes or metrics are not bit-identical.
+    pub other_mismatch: Vec<usize>,
     /// Variants whose whole state vector is bit-identical (among non-diverged).
     pub states_identical: usize,
     /// Worst element per state entry (non-diverged variants).
@@ -250,6 +316,7 @@ pub fn compare(
         .collect();
     let mut verdict_mismatch = Vec::new();
     let mut diverged_mismatch = Vec::new();
+    let mut other_mismatch = Vec::new();
     let mut states_identical = 0;
     let mut diverged = (0, 0);
     for (v, (x, y)) in ra.iter().zip(rb).enumerate() {
@@ -258,7 +325,7 @@ pub fn compare(
         if x.unstable(run) != y.unstable(run) {
             verdict_mismatch.push(v);
         }
-        if x.diverged != y.diverged {
+        if x.diverged != y.diverged || x.diverged_step != y.diverged_step {
             diverged_mismatch.push(v);
         }
         if x.diverged || y.diverged {
@@ -274,6 +341,11 @@ pub fn compare(
         for (k, w) in accum.iter_mut().enumerate() {
             w.add(v, x.accum[k], y.accum[k]);
         }
+        if x.modes.map(f32::to_bits) != y.modes.map(f32::to_bits)
+            || x.accum.map(f32::to_bits) != y.accum.map(f32::to_bits)
+        {
+            other_mismatch.push(v);
+        }
     }
     states.retain(|w| w.compared > 0);
     accum.retain(|w| w.compared > 0);
@@ -284,6 +356,7 @@ pub fn compare(
         diverged,
         verdict_mismatch,
         diverged_mismatch,
+        other_mismatch,
         states_identical,
         states,
         accum,
@@ -319,10 +392,14 @@ impl Report {
     }
     /// Whether every requirement holds.
     pub fn passed(&self) -> bool {
-        self.worst_state_ulps() <= self.tol.state_ulps
+        let loose = self.worst_state_ulps() <= self.tol.state_ulps
             && self.worst_accum_rel() <= self.tol.accum_rel
             && self.verdict_mismatch.is_empty()
-            && self.diverged_mismatch.is_empty()
+            && self.diverged_mismatch.is_empty();
+        let exact = !self.tol.bit_identical
+            || (self.other_mismatch.is_empty()
+                && self.states_identical == self.variants - self.diverged.0);
+        loose && exact
     }
 }
 
@@ -362,9 +439,11 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "stable/unstable verdicts differing: {}; diverged flags differing: {}",
+            "stable/unstable verdicts differing: {}; divergence (flag or step) differing: {}; clutch modes or metrics not bit-identical: {}{}",
             self.verdict_mismatch.len(),
-            self.diverged_mismatch.len()
+            self.diverged_mismatch.len(),
+            self.other_mismatch.len(),
+            if self.tol.bit_identical { " (bit identity required)" } else { "" }
         )?;
         for (i, d) in &self.described {
             writeln!(f, "  variant {i}: {d}")?;

@@ -64,8 +64,11 @@ pub fn shader_source(arith: Arithmetic, upto: Option<&str>) -> String {
     s
 }
 
-/// Steps per dispatch: bounded so no single dispatch runs for long.
+/// Most steps per dispatch.
 pub const STEPS_PER_DISPATCH: u32 = 250;
+/// Most variant-steps per dispatch (about 3 s on lavapipe, milliseconds on a
+/// datacentre GPU): no single dispatch runs long enough to trip a watchdog.
+pub const DISPATCH_BUDGET: u64 = 4_000_000;
 const WORKGROUP: u32 = 64;
 
 /// A device and queue with what was learned about the adapter.
@@ -164,6 +167,8 @@ pub struct GpuBackend {
     buffers: Option<Buffers>,
     /// Chunk size in use.
     pub max_chunk: u32,
+    /// Cap on workgroups along x (tests force the 2-D grid with it); `None`: the device limit.
+    pub max_groups_x: Option<u32>,
     /// Largest chunk the device's limits allow.
     pub limit_chunk: u32,
 }
@@ -253,6 +258,7 @@ impl GpuBackend {
             buffers: None,
             max_chunk,
             limit_chunk: max_chunk,
+            max_groups_x: None,
         })
     }
 
@@ -263,6 +269,11 @@ impl GpuBackend {
             Some(n) => self.limit_chunk.min(n.max(1)),
             None => self.limit_chunk,
         };
+    }
+
+    /// Caps the workgroups along x (so a small batch dispatches as a 2-D grid).
+    pub fn set_max_groups_x(&mut self, n: Option<u32>) {
+        self.max_groups_x = n.map(|n| n.max(1));
     }
 
     /// The adapter's name and type.
@@ -359,6 +370,9 @@ impl GpuBackend {
     ) -> Result<Vec<VariantResult>> {
         let n = vehicles.len() as u32;
         let n_us = n as usize;
+        if n == 0 {
+            return Ok(Vec::new());
+        }
         // Host-side initial data, structure of arrays.
         let packed: Vec<GpuVehicle> = vehicles.iter().map(|v| GpuVehicle::pack(v)).collect();
         let s0 = initial_state(cfg, run.disturbance);
@@ -382,13 +396,19 @@ impl GpuBackend {
         q.write_buffer(&b.accum, 0, bytemuck::cast_slice(&accum));
         q.write_buffer(&b.status, 0, bytemuck::cast_slice(&status));
         let groups_total = n.div_ceil(WORKGROUP);
-        let max_dim = self.ctx.limits.max_compute_workgroups_per_dimension;
+        let max_dim = self
+            .max_groups_x
+            .unwrap_or(u32::MAX)
+            .min(self.ctx.limits.max_compute_workgroups_per_dimension);
         let gx = groups_total.min(max_dim);
         let gy = groups_total.div_ceil(gx);
         let device = &self.ctx.device;
         let mut step0 = 0;
+        // Bounded work per dispatch: at most STEPS_PER_DISPATCH steps and at most
+        // DISPATCH_BUDGET variant-steps, so a large chunk gets shorter dispatches.
+        let per_dispatch = (DISPATCH_BUDGET / n as u64).clamp(1, STEPS_PER_DISPATCH as u64) as u32;
         while step0 < run.steps {
-            let nsteps = STEPS_PER_DISPATCH.min(run.steps - step0);
+            let nsteps = per_dispatch.min(run.steps - step0);
             let u = Uniforms::new(cfg, n, step0, nsteps, run.window_start, run.threshold);
             // A fresh small uniform buffer per dispatch keeps each dispatch's values.
             let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -448,7 +468,10 @@ impl GpuBackend {
             let _ = tx.send(r);
         });
         device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: Some(std::time::Duration::from_secs(600)),
+            })
             .map_err(|e| anyhow!("GPU readback did not finish: {e}"))?;
         rx.recv()?
             .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;

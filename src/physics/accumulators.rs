@@ -35,7 +35,8 @@ pub struct Accum<R> {
 }
 
 impl<R: Real> Accum<R> {
-    /// Initial values (t_cross = −1, all else 0; `above` starts from the initial state).
+    /// Initial values: t_cross = −1, all else 0 (`above` = 0: a first step above the
+    /// threshold counts as a crossing at t = 0).
     pub fn new() -> Self {
         let z = [R::c(0.0); MAX_WS];
         Accum {

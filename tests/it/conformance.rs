@@ -141,6 +141,86 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
     assert!(r[0].unstable(&run));
 }
 
+/// f64 oracle of every accumulator: the same loop as the batch back ends, in f64.
+fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators::N_ACCUM] {
+    use railsweep::physics::accumulators::{accumulate, Accum};
+    use railsweep::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
+    let veh = Vehicle::<f64>::from_params(p).unwrap();
+    let mut s = State::<f64>::zero();
+    for i in 0..veh.config.n_ws() {
+        s.x[i * WS_STRIDE + ws::Y] = run.disturbance as f64;
+    }
+    let mut acc = Accum::<f64>::new();
+    let mut probe = Probe::zero();
+    let mut k = [[0.0; 40]; 5];
+    for n in 0..run.steps {
+        let t = n as f64 * veh.step.dt;
+        let x0 = s.x;
+        rk4_step_probe::<f64, true>(&veh, &veh.step, t, &mut s, &[0.0; 4], &mut k, &mut probe);
+        accumulate(
+            &mut acc,
+            &veh,
+            &x0,
+            &probe,
+            t,
+            n >= run.window_start,
+            run.threshold as f64,
+        );
+        clutch_modes_update(&veh, &mut s);
+    }
+    acc.to_flat()
+}
+
+pub fn every_accumulator_matches_f64_oracle(b: &mut dyn Backend) {
+    // Stable and flange-hunting variants of several configurations, on a curve with an
+    // irregularity: every accumulator of the f32 batch against the f64 oracle.
+    let names = railsweep::physics::accumulators::accum_names();
+    let mut ps = Vec::new();
+    for (vehicle, kind) in [
+        ("bogie", "solid"),
+        ("full_car", "irw"),
+        ("bogie", "dcw"),
+        ("two_axle", "solid"),
+    ] {
+        for speed in ["12", "60"] {
+            ps.push(base(&[
+                ("vehicle", vehicle),
+                ("wheelset.kind", kind),
+                ("speed", speed),
+                ("solver.time_step", "2e-4"),
+                ("contact.model", "saturated"),
+                ("flange.enabled", "true"),
+                ("track.radius", "-400"),
+                ("track.lead_in", "5"),
+                ("track.entry_transition", "10"),
+                ("track.curve_length", "50"),
+                ("track.cant", "0.05"),
+                ("irregularity.amplitude", "2mm"),
+                ("irregularity.start", "2"),
+            ]));
+        }
+    }
+    let run = Run::new(3000, 0.003, 0.005);
+    let res = b.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
+    for (p, r) in ps.iter().zip(&res) {
+        assert!(!r.diverged, "{}", railsweep::consistency::describe(p));
+        let o = oracle_accum(p, &run);
+        for (k, (name, _)) in names.iter().enumerate() {
+            let (got, want) = (r.accum[k] as f64, o[k]);
+            let ok = if name == "t_cross" {
+                (got - want).abs() <= 2.0 * p.get(P::TimeStep) + 1e-9
+            } else {
+                (got - want).abs() <= 1e-3 * want.abs() + 1e-9
+            };
+            assert!(
+                ok,
+                "{}: {name} f32 {got} vs f64 {want}",
+                railsweep::consistency::describe(p)
+            );
+        }
+    }
+}
+
 macro_rules! conformance {
     ($backend:ident, $with:path) => {
         mod $backend {
@@ -166,6 +246,16 @@ macro_rules! conformance {
                 $with(
                     concat!(stringify!($backend), "::diverging_variant_is_flagged"),
                     |b| super::diverging_variant_is_flagged_and_others_unaffected(b),
+                );
+            }
+            #[test]
+            fn every_accumulator_matches_f64_oracle() {
+                $with(
+                    concat!(
+                        stringify!($backend),
+                        "::every_accumulator_matches_f64_oracle"
+                    ),
+                    |b| super::every_accumulator_matches_f64_oracle(b),
                 );
             }
             #[test]
