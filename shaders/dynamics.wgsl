@@ -2,12 +2,9 @@
 // per-variant loop of src/engine/mod.rs (integrate_variant).
 
 var<private> X: array<f32, 40>;
-var<private> X0: array<f32, 40>;
 var<private> XS: array<f32, 40>;
-var<private> K1: array<f32, 40>;
-var<private> K2: array<f32, 40>;
-var<private> K3: array<f32, 40>;
-var<private> K4: array<f32, 40>;
+var<private> K: array<f32, 40>;
+var<private> SUM: array<f32, 40>;
 var<private> MODES: array<f32, 4>;
 
 fn planar(x: ptr<private, array<f32, 40>>, base: u32) -> Planar {
@@ -168,17 +165,29 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     }
 }
 
-// One classical RK4 step from time t (clutch modes held), probe from the first stage.
-fn rk4_step(t: f32) {
-    rhs(t, &X, &K1, true);
-    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.half_dt, K1[n])); }
-    rhs(add(t, V.half_dt), &XS, &K2, false);
-    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.half_dt, K2[n])); }
-    rhs(add(t, V.half_dt), &XS, &K3, false);
-    for (var n = 0u; n < N_STATE; n++) { XS[n] = add(X[n], mul(V.dt, K3[n])); }
-    rhs(add(t, V.dt), &XS, &K4, false);
+// One classical RK4 step from time t (clutch modes held); the probe comes from the
+// first stage, and the accumulators run right after it while X is still the state at
+// the step's start. Running sum ((k1 + 2 k2) + 2 k3) + k4 as in the Rust.
+fn rk4_step(t: f32, in_window: bool) {
+    rhs(t, &X, &K, true);
+    accumulate(&X, t, in_window);
     for (var n = 0u; n < N_STATE; n++) {
-        X[n] = add(X[n], mul(V.dt6, add(add(add(K1[n], mul(2.0, K2[n])), mul(2.0, K3[n])), K4[n])));
+        SUM[n] = K[n];
+        XS[n] = add(X[n], mul(V.half_dt, K[n]));
+    }
+    rhs(add(t, V.half_dt), &XS, &K, false);
+    for (var n = 0u; n < N_STATE; n++) {
+        SUM[n] = add(SUM[n], mul(2.0, K[n]));
+        XS[n] = add(X[n], mul(V.half_dt, K[n]));
+    }
+    rhs(add(t, V.half_dt), &XS, &K, false);
+    for (var n = 0u; n < N_STATE; n++) {
+        SUM[n] = add(SUM[n], mul(2.0, K[n]));
+        XS[n] = add(X[n], mul(V.dt, K[n]));
+    }
+    rhs(add(t, V.dt), &XS, &K, false);
+    for (var n = 0u; n < N_STATE; n++) {
+        X[n] = add(X[n], mul(V.dt6, add(SUM[n], K[n])));
     }
 }
 
@@ -216,9 +225,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     var diverged_at = 0u;
     for (var step = U.step0; step < U.step0 + U.nsteps; step++) {
         let t = mul(f32(step), V.dt);
-        X0 = X;
-        rk4_step(t);
-        accumulate(&X0, t, step >= U.window_start);
+        rk4_step(t, step >= U.window_start);
         clutch_modes_update();
         if (!within_bounds()) {
             diverged_at = step + 1u;

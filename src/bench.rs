@@ -84,15 +84,22 @@ pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
     let veh = Vehicle::<Counted>::from_params(p)?;
     let mut s = State::<Counted>::zero();
     s.x[0] = Counted(0.005);
-    let mut k = [[Counted(0.0); N_STATE]; 5];
+    let mut k = [[Counted(0.0); N_STATE]; 3];
     let mut probe = Probe::zero();
     let mut acc = Accum::new();
     let u = [Counted(0.0); MAX_WS];
     FLOPS.with(|c| c.set(0));
-    let x0 = s.x;
     let t = Counted(0.0) * veh.step.dt;
-    rk4_step_probe::<Counted, true>(&veh, &veh.step, t, &mut s, &u, &mut k, &mut probe);
-    accumulate(&mut acc, &veh, &x0, &probe, t, true, Counted(0.003));
+    rk4_step_probe::<Counted, true>(
+        &veh,
+        &veh.step,
+        t,
+        &mut s,
+        &u,
+        &mut k,
+        &mut probe,
+        |x, p| accumulate(&mut acc, &veh, x, p, t, true, Counted(0.003)),
+    );
     clutch_modes_update(&veh, &mut s);
     Ok(FLOPS.with(|c| c.get()))
 }

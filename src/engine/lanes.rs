@@ -197,7 +197,7 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
     };
     let mut acc = Accum::<Lanes<N>>::new();
     let mut probe = Probe::zero();
-    let mut k = [[Lanes([0.0; N]); N_STATE]; 5];
+    let mut k = [[Lanes([0.0; N]); N_STATE]; 3];
     let u = [Lanes([0.0; N]); MAX_WS];
     let threshold = Lanes([run.threshold; N]);
     let mut out: Vec<Option<VariantResult>> = vec![None; vs.len()];
@@ -212,16 +212,16 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
     let mut live = vs.len();
     for n in 0..run.steps {
         let t = Lanes([n as f32; N]) * veh.step.dt;
-        let x0 = s.x;
-        rk4_step_probe::<Lanes<N>, true>(&veh, &veh.step, t, &mut s, &u, &mut k, &mut probe);
-        accumulate(
-            &mut acc,
+        let in_window = n >= run.window_start;
+        rk4_step_probe::<Lanes<N>, true>(
             &veh,
-            &x0,
-            &probe,
+            &veh.step,
             t,
-            n >= run.window_start,
-            threshold,
+            &mut s,
+            &u,
+            &mut k,
+            &mut probe,
+            |x, p| accumulate(&mut acc, &veh, x, p, t, in_window, threshold),
         );
         clutch_modes_update(&veh, &mut s);
         for (l, slot) in out.iter_mut().enumerate() {

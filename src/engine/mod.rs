@@ -123,22 +123,15 @@ pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
     let mut s = initial_state(&veh.config, run.disturbance);
     let mut acc = Accum::<f32>::new();
     let mut probe = Probe::zero();
-    let mut k = [[0.0f32; N_STATE]; 5];
+    let mut k = [[0.0f32; N_STATE]; 3];
     let u = [0.0f32; MAX_WS];
     let mut diverged_step = 0;
     for n in 0..run.steps {
         let t = n as f32 * veh.step.dt;
-        let x0 = s.x;
-        rk4_step_probe::<f32, true>(veh, &veh.step, t, &mut s, &u, &mut k, &mut probe);
-        accumulate(
-            &mut acc,
-            veh,
-            &x0,
-            &probe,
-            t,
-            n >= run.window_start,
-            run.threshold,
-        );
+        let in_window = n >= run.window_start;
+        rk4_step_probe::<f32, true>(veh, &veh.step, t, &mut s, &u, &mut k, &mut probe, |x, p| {
+            accumulate(&mut acc, veh, x, p, t, in_window, run.threshold)
+        });
         clutch_modes_update(veh, &mut s);
         if !within_bounds(veh, &s.x) {
             diverged_step = n + 1;

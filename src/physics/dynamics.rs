@@ -277,20 +277,26 @@ impl<R: Real> StepConsts<R> {
 }
 
 /// One classical RK4 step from time `t`; clutch modes are held over the step.
-/// `k` is caller-provided scratch (four derivative vectors and a stage state).
+/// `k` is caller-provided scratch: the current stage derivative, the running RK4 sum and
+/// the stage state.
 pub fn rk4_step<R: Real>(
     veh: &Vehicle<R>,
     h: &StepConsts<R>,
     t: R,
     s: &mut State<R>,
     u: &Inputs<R>,
-    k: &mut [[R; N_STATE]; 5],
+    k: &mut [[R; N_STATE]; 3],
 ) {
-    rk4_step_probe::<R, false>(veh, h, t, s, u, k, &mut Probe::zero());
+    rk4_step_probe::<R, false>(veh, h, t, s, u, k, &mut Probe::zero(), |_, _| {});
 }
 
-/// [`rk4_step`], filling `probe` from the first stage (the state at the step's start)
-/// when `PROBE` is true.
+/// [`rk4_step`], filling `probe` from the first stage when `PROBE` is true and calling
+/// `first_stage(x, probe)` right after it, while `x` is still the state at the step's
+/// start (the accumulators run there, so no copy of the state is needed).
+///
+/// The combination is kept as a running sum, `((k1 + 2 k2) + 2 k3) + k4`, in exactly
+/// the order of the textbook formula, so it needs one derivative buffer, not four.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn rk4_step_probe<R: Real, const PROBE: bool>(
     veh: &Vehicle<R>,
@@ -298,36 +304,41 @@ pub fn rk4_step_probe<R: Real, const PROBE: bool>(
     t: R,
     s: &mut State<R>,
     u: &Inputs<R>,
-    k: &mut [[R; N_STATE]; 5],
+    k: &mut [[R; N_STATE]; 3],
     probe: &mut Probe<R>,
+    mut first_stage: impl FnMut(&[R; N_STATE], &Probe<R>),
 ) {
     let two = R::c(2.0);
-    let [k1, k2, k3, k4, xs] = k;
-    rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, k1, probe);
+    let [kk, sum, xs] = k;
+    rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, kk, probe);
+    first_stage(&s.x, probe);
     // Only the slots this configuration uses: the others stay exactly 0 (the GPU
     // updates them too, 0 + h·0 = 0, so results are the same bits).
     let ranges = active_ranges(&veh.config);
     for &(a, b) in &ranges {
         for n in a..b {
-            xs[n] = s.x[n] + h.half_dt * k1[n];
+            sum[n] = kk[n];
+            xs[n] = s.x[n] + h.half_dt * kk[n];
         }
     }
-    rhs(veh, t + h.half_dt, xs, &s.modes, u, k2);
+    rhs(veh, t + h.half_dt, xs, &s.modes, u, kk);
     for &(a, b) in &ranges {
         for n in a..b {
-            xs[n] = s.x[n] + h.half_dt * k2[n];
+            sum[n] = sum[n] + two * kk[n];
+            xs[n] = s.x[n] + h.half_dt * kk[n];
         }
     }
-    rhs(veh, t + h.half_dt, xs, &s.modes, u, k3);
+    rhs(veh, t + h.half_dt, xs, &s.modes, u, kk);
     for &(a, b) in &ranges {
         for n in a..b {
-            xs[n] = s.x[n] + h.dt * k3[n];
+            sum[n] = sum[n] + two * kk[n];
+            xs[n] = s.x[n] + h.dt * kk[n];
         }
     }
-    rhs(veh, t + h.dt, xs, &s.modes, u, k4);
+    rhs(veh, t + h.dt, xs, &s.modes, u, kk);
     for &(a, b) in &ranges {
         for n in a..b {
-            s.x[n] = s.x[n] + h.dt6 * (k1[n] + two * k2[n] + two * k3[n] + k4[n]);
+            s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
         }
     }
 }
@@ -403,7 +414,7 @@ pub fn integrate<R: Real>(
     mut observe: impl FnMut(u32, &State<R>),
 ) -> Result<(), Divergence> {
     let u = [R::c(0.0); MAX_WS];
-    let mut k = [[R::c(0.0); N_STATE]; 5];
+    let mut k = [[R::c(0.0); N_STATE]; 3];
     for n in start..start + steps {
         // t = n h, formed from the step index so no rounding accumulates.
         let t = R::c(n as f64) * h.dt;

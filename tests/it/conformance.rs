@@ -152,11 +152,22 @@ fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators
     }
     let mut acc = Accum::<f64>::new();
     let mut probe = Probe::zero();
-    let mut k = [[0.0; 40]; 5];
+    let mut k = [[0.0; 40]; 3];
     for n in 0..run.steps {
         let t = n as f64 * veh.step.dt;
+        // Written independently of the back ends: copy the start state and accumulate
+        // after the step instead of in the first-stage callback.
         let x0 = s.x;
-        rk4_step_probe::<f64, true>(&veh, &veh.step, t, &mut s, &[0.0; 4], &mut k, &mut probe);
+        rk4_step_probe::<f64, true>(
+            &veh,
+            &veh.step,
+            t,
+            &mut s,
+            &[0.0; 4],
+            &mut k,
+            &mut probe,
+            |_, _| {},
+        );
         accumulate(
             &mut acc,
             &veh,
