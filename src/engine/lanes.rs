@@ -111,8 +111,8 @@ fn lane<const M: usize, const N: usize>(a: &[Lanes<N>; M], l: usize) -> [f32; M]
     a.map(|x| x.0[l])
 }
 
-/// Lanes per group: 8 (16 lanes under AVX-512 measured no faster: 1.40e7 vs 1.49e7
-/// variant-steps/s on the bench workload, docs/performance.md).
+/// Lanes per group: 8. Sixteen lanes under AVX-512 measured slower (0.8–1.1e7 vs
+/// 1.5–1.8e7 variant-steps/s on the bench workload, docs/performance.md).
 pub fn lane_width() -> usize {
     8
 }
