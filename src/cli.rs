@@ -402,11 +402,25 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     let sw = Sweep::load(path).map_err(|e| UsageError(e.to_string()))?;
                     let n = steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep)));
                     check_steps(path, n)?;
+                    if sw.len() > CHECK_MAX_VARIANTS {
+                        return Err(UsageError(format!(
+                            "{}: {} variants; `check` holds both back ends' results in memory and compares at most {CHECK_MAX_VARIANTS}: check a coarser copy of the sweep, or use --random N",
+                            path.display(),
+                            sw.len()
+                        ))
+                        .into());
+                    }
                     let params: Vec<Params> = (0..sw.len()).map(|i| sw.variant(i)).collect();
                     let run = Run::new(n, sw.scenario.threshold, sw.scenario.disturbance);
                     (params, run, format!("sweep {}", path.display()))
                 }
                 (None, Some(n)) => {
+                    if n == 0 || n as u64 > CHECK_MAX_VARIANTS {
+                        return Err(UsageError(format!(
+                            "--random {n}: give 1 to {CHECK_MAX_VARIANTS} variants"
+                        ))
+                        .into());
+                    }
                     let seed = seed.unwrap_or_else(consistency::fresh_seed);
                     let run = Run::new(steps.unwrap_or(2000), 0.003, 0.005);
                     (
@@ -496,6 +510,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
     }
 }
+
+/// Most variants `check` compares in one go.
+const CHECK_MAX_VARIANTS: u64 = 200_000;
 
 fn check_steps(path: &std::path::Path, steps: u32) -> Result<(), UsageError> {
     if steps > crate::engine::MAX_STEPS {

@@ -1,5 +1,5 @@
 //! Named parameter sets from the seed papers. Each value carries its source; values a
-//! paper leaves out carry the default chosen here and why (`docs/presets.md` tabulates
+//! paper leaves out carry the default chosen here and why (`docs/model.md` §12 tabulates
 //! them). A preset starts from the registry defaults (Cho & Kwak 2012 Table 1) and
 //! overrides what its paper gives.
 
