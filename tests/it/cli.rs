@@ -775,20 +775,32 @@ fn quickstart_results_are_byte_identical_on_cpu_and_gpu() {
     // The product promise: a map made on a GPU reproduces exactly on a CPU. The result
     // files of the two back ends must be the same bytes (only the manifest names the
     // back end).
-    crate::backends::with_gpu("quickstart_results_are_byte_identical_on_cpu_and_gpu", |_| {
-        let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
-        let dir = Dir::new();
-        for (backend, out) in [("cpu", "CPU"), ("gpu", "GPU")] {
-            ok_in(
-                &dir,
-                &["run", sweep.to_str().unwrap(), "--backend", backend, "--steps", "500", "--out", out],
-            );
-        }
-        let read = |p: &str| std::fs::read(dir.join(p)).unwrap();
-        assert_eq!(read("CPU/variants.csv"), read("GPU/variants.csv"));
-        assert_eq!(read("CPU/map.png"), read("GPU/map.png"));
-        let (c, g) = (dir.json("CPU/manifest.json"), dir.json("GPU/manifest.json"));
-        assert!(c["backend"].as_str().unwrap().starts_with("cpu"));
-        assert!(g["backend"].as_str().unwrap().starts_with("gpu"));
-    });
+    crate::backends::with_gpu(
+        "quickstart_results_are_byte_identical_on_cpu_and_gpu",
+        |_| {
+            let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+            let dir = Dir::new();
+            for (backend, out) in [("cpu", "CPU"), ("gpu", "GPU")] {
+                ok_in(
+                    &dir,
+                    &[
+                        "run",
+                        sweep.to_str().unwrap(),
+                        "--backend",
+                        backend,
+                        "--steps",
+                        "500",
+                        "--out",
+                        out,
+                    ],
+                );
+            }
+            let read = |p: &str| std::fs::read(dir.join(p)).unwrap();
+            assert_eq!(read("CPU/variants.csv"), read("GPU/variants.csv"));
+            assert_eq!(read("CPU/map.png"), read("GPU/map.png"));
+            let (c, g) = (dir.json("CPU/manifest.json"), dir.json("GPU/manifest.json"));
+            assert!(c["backend"].as_str().unwrap().starts_with("cpu"));
+            assert!(g["backend"].as_str().unwrap().starts_with("gpu"));
+        },
+    );
 }

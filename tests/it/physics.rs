@@ -532,3 +532,50 @@ fn unstable_variant_is_flagged_diverged_not_a_panic() {
     println!("{r:?}");
     assert!(r.is_err());
 }
+
+#[test]
+fn eigenvalue_growth_rate_matches_time_domain_around_critical_speed() {
+    // Independent methods: the least-damped eigenvalue's real part (Jacobian by central
+    // differences + Schur) against the growth rate of a small-amplitude time history
+    // (RK4, linear contact, no flange), just below and just above the linear critical
+    // speed of Cho & Kwak's solid-axle bogie.
+    let p = railsweep::presets::params("cho-kwak-2012").unwrap();
+    let crit = stability::critical_speed(&p, 1.0, 150.0).unwrap();
+    let vc = crit
+        .critical_speed_m_s
+        .expect("the bogie has a critical speed");
+    for factor in [0.9, 1.1] {
+        let v = vc * factor;
+        let mut q = p.clone();
+        q.set(P::Speed, v).unwrap();
+        q.set(P::TimeStep, 2e-4).unwrap();
+        let re = stability::modes(&q, v).unwrap()[0].real;
+        // Envelope of |y1| from successive local maxima of |y| over 6 s after a
+        // 4 s transient, started from a 10 micrometre offset.
+        let y = history(&q, 50_000, 1e-5);
+        let h = 2e-4;
+        let mut peaks = Vec::new();
+        for n in 20_000..y.len() - 1 {
+            let (a, b, c) = (y[n - 1].abs(), y[n].abs(), y[n + 1].abs());
+            if b > a && b >= c {
+                peaks.push(((n + 1) as f64 * h, b.ln()));
+            }
+        }
+        // least-squares slope of ln(peak) over time
+        let m = peaks.len() as f64;
+        let (st, sl) = peaks
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (t, l)| (a + t, b + l));
+        let (tm, lm) = (st / m, sl / m);
+        let (num, den) = peaks.iter().fold((0.0, 0.0), |(n, d), (t, l)| {
+            (n + (t - tm) * (l - lm), d + (t - tm) * (t - tm))
+        });
+        let rate = num / den;
+        println!("V = {v:.2} m/s ({factor} V_crit): eigenvalue Re = {re:.4} 1/s, time-domain envelope rate = {rate:.4} 1/s");
+        assert_eq!(re > 0.0, rate > 0.0, "growth and decay agree");
+        assert!(
+            (rate - re).abs() < 0.05 * re.abs() + 0.01,
+            "rates agree within 5 %"
+        );
+    }
+}
