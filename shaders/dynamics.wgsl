@@ -165,6 +165,14 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     }
 }
 
+// Whether state slot n is one the configuration uses (dynamics.rs::active_ranges):
+// wheelset slots, frame slots, car body. The other slots stay exactly 0.
+fn slot_used(n: u32) -> bool {
+    return n < U.n_ws * WS_STRIDE
+        || (n >= FR_BASE && n < FR_BASE + U.n_fr * 4u)
+        || (n >= CB_BASE && U.has_cb != 0u);
+}
+
 // One classical RK4 step from time t (clutch modes held); the probe comes from the
 // first stage, and the accumulators run right after it while X is still the state at
 // the step's start. Running sum ((k1 + 2 k2) + 2 k3) + k4 as in the Rust.
@@ -172,22 +180,30 @@ fn rk4_step(t: f32, in_window: bool) {
     rhs(t, &X, &K, true);
     accumulate(&X, t, in_window);
     for (var n = 0u; n < N_STATE; n++) {
-        SUM[n] = K[n];
-        XS[n] = add(X[n], mul(V.half_dt, K[n]));
+        if (slot_used(n)) {
+            SUM[n] = K[n];
+            XS[n] = add(X[n], mul(V.half_dt, K[n]));
+        }
     }
     rhs(add(t, V.half_dt), &XS, &K, false);
     for (var n = 0u; n < N_STATE; n++) {
-        SUM[n] = add(SUM[n], mul(2.0, K[n]));
-        XS[n] = add(X[n], mul(V.half_dt, K[n]));
+        if (slot_used(n)) {
+            SUM[n] = add(SUM[n], mul(2.0, K[n]));
+            XS[n] = add(X[n], mul(V.half_dt, K[n]));
+        }
     }
     rhs(add(t, V.half_dt), &XS, &K, false);
     for (var n = 0u; n < N_STATE; n++) {
-        SUM[n] = add(SUM[n], mul(2.0, K[n]));
-        XS[n] = add(X[n], mul(V.dt, K[n]));
+        if (slot_used(n)) {
+            SUM[n] = add(SUM[n], mul(2.0, K[n]));
+            XS[n] = add(X[n], mul(V.dt, K[n]));
+        }
     }
     rhs(add(t, V.dt), &XS, &K, false);
     for (var n = 0u; n < N_STATE; n++) {
-        X[n] = add(X[n], mul(V.dt6, add(SUM[n], K[n])));
+        if (slot_used(n)) {
+            X[n] = add(X[n], mul(V.dt6, add(SUM[n], K[n])));
+        }
     }
 }
 

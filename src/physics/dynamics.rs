@@ -312,8 +312,8 @@ pub fn rk4_step_probe<R: Real, const PROBE: bool>(
     let [kk, sum, xs] = k;
     rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, kk, probe);
     first_stage(&s.x, probe);
-    // Only the slots this configuration uses: the others stay exactly 0 (the GPU
-    // updates them too, 0 + h·0 = 0, so results are the same bits).
+    // Only the slots this configuration uses (the shader loops over the same ranges);
+    // the others stay exactly 0.
     let ranges = active_ranges(&veh.config);
     for &(a, b) in &ranges {
         for n in a..b {
