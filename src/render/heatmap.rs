@@ -27,7 +27,7 @@
 
 use std::path::Path;
 
-use super::plot::nice_ticks;
+use super::plot::{draw_centered, fit_text, nice_ticks};
 use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
 
 /// Colour of cells without a value (`NaN`), distinct from every entry of
@@ -974,28 +974,6 @@ fn fmt_compact(v: f64) -> String {
             _ => s,
         }
     }
-}
-
-/// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
-fn fit_text(text: &str, max_px: i32) -> String {
-    let max_chars = (max_px / GLYPH_SIZE).max(0) as usize;
-    if text.chars().count() <= max_chars {
-        return text.to_string();
-    }
-    if max_chars <= 2 {
-        return String::new();
-    }
-    let mut s: String = text.chars().take(max_chars - 2).collect();
-    s.push_str("..");
-    s
-}
-
-/// Draws `text` centred on column `cx`, kept inside the canvas.
-fn draw_centered(canvas: &mut Canvas, cx: i32, y: i32, text: &str, color: [u8; 4]) {
-    let tw = Canvas::text_width(text, 1);
-    let max_x = canvas.bounds().w - tw;
-    let x = (cx - tw / 2).min(max_x).max(0);
-    canvas.draw_text(x, y, text, 1, color);
 }
 
 #[cfg(test)]

@@ -307,7 +307,7 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
 }
 
 /// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
-fn fit_text(text: &str, max_px: i32) -> String {
+pub(crate) fn fit_text(text: &str, max_px: i32) -> String {
     let max_chars = (max_px / GLYPH_SIZE).max(0) as usize;
     let n = text.chars().count();
     if n <= max_chars {
@@ -321,7 +321,8 @@ fn fit_text(text: &str, max_px: i32) -> String {
     s
 }
 
-fn draw_centered(canvas: &mut Canvas, cx: i32, y: i32, text: &str, color: [u8; 4]) {
+/// Draws `text` centred on column `cx`, kept inside the canvas.
+pub(crate) fn draw_centered(canvas: &mut Canvas, cx: i32, y: i32, text: &str, color: [u8; 4]) {
     let tw = Canvas::text_width(text, 1);
     let max_x = canvas.bounds().w - tw;
     let x = (cx - tw / 2).min(max_x).max(0);
