@@ -7,11 +7,9 @@
 //! 64 × 64 grid of conicity 0.02–0.4 × `primary.kx` 1e5–1e8 N/m (log), 2,000 RK4 steps
 //! of 0.5 ms at 30 m/s: `sweeps/bench-linear-bogie.toml`.
 
-use crate::engine::{Backend, Run};
-use crate::physics::accumulators::{accumulate, Accum};
-use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe, State};
+use crate::engine::{Backend, Run, Stepper};
+use crate::physics::dynamics::State;
 use crate::physics::real::Real;
-use crate::physics::vehicle::{MAX_WS, N_STATE};
 use crate::physics::Vehicle;
 use crate::sweep::Sweep;
 use std::cell::Cell;
@@ -84,23 +82,9 @@ pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
     let veh = Vehicle::<Counted>::from_params(p)?;
     let mut s = State::<Counted>::zero();
     s.x[0] = Counted(0.005);
-    let mut k = [[Counted(0.0); N_STATE]; 3];
-    let mut probe = Probe::zero();
-    let mut acc = Accum::new();
-    let u = [Counted(0.0); MAX_WS];
+    let mut st = Stepper::<Counted>::new();
     FLOPS.with(|c| c.set(0));
-    let t = Counted(0.0) * veh.step.dt;
-    rk4_step_probe::<Counted, true>(
-        &veh,
-        &veh.step,
-        t,
-        &mut s,
-        &u,
-        &mut k,
-        &mut probe,
-        |x, p| accumulate(&mut acc, &veh, x, p, t, true, Counted(0.003)),
-    );
-    clutch_modes_update(&veh, &mut s);
+    st.step(&veh, &mut s, 0, 0, Counted(0.003));
     Ok(FLOPS.with(|c| c.get()))
 }
 

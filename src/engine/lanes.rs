@@ -3,12 +3,11 @@
 //! vectorises. Every lane operation is the IEEE `f32` operation of the scalar path, so
 //! lane results are bit-identical with [`super::integrate_variant`].
 
-use super::{initial_state, within_bounds, Run, VariantResult};
+use super::{initial_state, within_bounds, Run, Stepper, VariantResult};
 use crate::engine::layout::{Flat, GpuVehicle, N_FLAT};
-use crate::physics::accumulators::{accumulate, Accum};
-use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe, State};
+use crate::physics::accumulators::Accum;
+use crate::physics::dynamics::State;
 use crate::physics::real::Real;
-use crate::physics::vehicle::{MAX_WS, N_STATE};
 use crate::physics::Vehicle;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -195,10 +194,7 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
         x: s0.x.map(|x| Lanes([x; N])),
         modes: s0.modes.map(|x| Lanes([x; N])),
     };
-    let mut acc = Accum::<Lanes<N>>::new();
-    let mut probe = Probe::zero();
-    let mut k = [[Lanes([0.0; N]); N_STATE]; 3];
-    let u = [Lanes([0.0; N]); MAX_WS];
+    let mut st = Stepper::<Lanes<N>>::new();
     let threshold = Lanes([run.threshold; N]);
     let mut out: Vec<Option<VariantResult>> = vec![None; vs.len()];
     let collect =
@@ -211,22 +207,10 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
         };
     let mut live = vs.len();
     for n in 0..run.steps {
-        let t = Lanes([n as f32; N]) * veh.step.dt;
-        let in_window = n >= run.window_start;
-        rk4_step_probe::<Lanes<N>, true>(
-            &veh,
-            &veh.step,
-            t,
-            &mut s,
-            &u,
-            &mut k,
-            &mut probe,
-            |x, p| accumulate(&mut acc, &veh, x, p, t, in_window, threshold),
-        );
-        clutch_modes_update(&veh, &mut s);
+        st.step(&veh, &mut s, n, run.window_start, threshold);
         for (l, slot) in out.iter_mut().enumerate() {
             if slot.is_none() && !within_bounds(vs[l], &lane(&s.x, l)) {
-                *slot = Some(collect(&s, &acc, l, n + 1));
+                *slot = Some(collect(&s, &st.acc, l, n + 1));
                 live -= 1;
             }
         }
@@ -236,6 +220,6 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
     }
     out.into_iter()
         .enumerate()
-        .map(|(l, r)| r.unwrap_or_else(|| collect(&s, &acc, l, 0)))
+        .map(|(l, r)| r.unwrap_or_else(|| collect(&s, &st.acc, l, 0)))
         .collect()
 }

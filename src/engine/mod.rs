@@ -13,7 +13,9 @@ pub mod gpu;
 pub mod lanes;
 pub mod layout;
 
-use crate::physics::accumulators::{Accum, N_ACCUM};
+use crate::physics::accumulators::{accumulate, Accum, N_ACCUM};
+use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
+use crate::physics::real::Real;
 use crate::physics::vehicle::{ws, Config, MAX_WS, N_STATE, WS_STRIDE};
 use crate::physics::{State, Vehicle};
 
@@ -115,24 +117,68 @@ pub fn groups(vehicles: &[Vehicle<f32>]) -> Vec<(Config, Vec<usize>)> {
     out
 }
 
+/// The body of the per-variant loop, shared by the scalar path, the lanes and the FLOP
+/// count (and mirrored by the WGSL kernel): one RK4 step with the accumulators run from
+/// its first stage, then the clutch switch. Owns the step's scratch.
+pub struct Stepper<R> {
+    /// Running accumulators.
+    pub acc: Accum<R>,
+    probe: Probe<R>,
+    k: [[R; N_STATE]; 3],
+}
+
+impl<R: Real> Stepper<R> {
+    /// Fresh accumulators and scratch.
+    pub fn new() -> Self {
+        Stepper {
+            acc: Accum::new(),
+            probe: Probe::zero(),
+            k: [[R::c(0.0); N_STATE]; 3],
+        }
+    }
+
+    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`.
+    #[inline(always)]
+    pub fn step(
+        &mut self,
+        veh: &Vehicle<R>,
+        s: &mut State<R>,
+        n: u32,
+        window_start: u32,
+        threshold: R,
+    ) {
+        let t = R::c(n as f64) * veh.step.dt;
+        let in_window = n >= window_start;
+        let u = [R::c(0.0); MAX_WS]; // batch runs have no active yaw torque (nor has the shader)
+        let acc = &mut self.acc;
+        rk4_step_probe::<R, true>(
+            veh,
+            &veh.step,
+            t,
+            s,
+            &u,
+            &mut self.k,
+            &mut self.probe,
+            |x, p| accumulate(acc, veh, x, p, t, in_window, threshold),
+        );
+        clutch_modes_update(veh, s);
+    }
+}
+
+impl<R: Real> Default for Stepper<R> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The reference per-variant loop both back ends implement: `run.steps` RK4 steps with
 /// accumulators, clutch switching and the divergence check, in `f32`.
 pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
-    use crate::physics::accumulators::accumulate;
-    use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
     let mut s = initial_state(&veh.config, run.disturbance);
-    let mut acc = Accum::<f32>::new();
-    let mut probe = Probe::zero();
-    let mut k = [[0.0f32; N_STATE]; 3];
-    let u = [0.0f32; MAX_WS];
+    let mut st = Stepper::<f32>::new();
     let mut diverged_step = 0;
     for n in 0..run.steps {
-        let t = n as f32 * veh.step.dt;
-        let in_window = n >= run.window_start;
-        rk4_step_probe::<f32, true>(veh, &veh.step, t, &mut s, &u, &mut k, &mut probe, |x, p| {
-            accumulate(&mut acc, veh, x, p, t, in_window, run.threshold)
-        });
-        clutch_modes_update(veh, &mut s);
+        st.step(veh, &mut s, n, run.window_start, run.threshold);
         if !within_bounds(veh, &s.x) {
             diverged_step = n + 1;
             break;
@@ -141,7 +187,7 @@ pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
     VariantResult {
         state: s.x,
         modes: s.modes,
-        accum: acc.to_flat(),
+        accum: st.acc.to_flat(),
         diverged: diverged_step > 0,
         diverged_step,
     }

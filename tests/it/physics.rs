@@ -157,6 +157,15 @@ fn suspended_wheelset_critical_speed_matches_closed_form() {
     assert!(!got.unstable_at_lowest_speed);
 }
 
+/// A DCW whose clutch transmits nothing: no spring, no damper, no torque (the IRW limit).
+const FREE_DCW: &[(&str, &str)] = &[
+    ("wheelset.kind", "dcw"),
+    ("clutch.stick_torque", "0"),
+    ("clutch.slip_torque", "0"),
+    ("clutch.stiffness", "0"),
+    ("clutch.damping", "0"),
+];
+
 fn dcw_bogie() -> Params {
     let mut p = Params::default();
     set(
@@ -203,16 +212,7 @@ fn free_dcw_is_irw_in_critical_speed() {
         ],
     );
     let mut free = irw.clone();
-    set(
-        &mut free,
-        &[
-            ("wheelset.kind", "dcw"),
-            ("clutch.stick_torque", "0"),
-            ("clutch.slip_torque", "0"),
-            ("clutch.stiffness", "0"),
-            ("clutch.damping", "0"),
-        ],
-    );
+    set(&mut free, FREE_DCW);
     let a = stability::critical_speed(&irw, 1.0, 150.0).unwrap();
     let b = stability::critical_speed(&free, 1.0, 150.0).unwrap();
     println!("IRW {a:?}\nfree DCW {b:?}");
@@ -282,16 +282,7 @@ fn dcw_limits_in_time_history() {
         &[("wheelset.kind", "irw"), ("solver.time_step", "5e-4")],
     );
     let mut free = irw.clone();
-    set(
-        &mut free,
-        &[
-            ("wheelset.kind", "dcw"),
-            ("clutch.stick_torque", "0"),
-            ("clutch.slip_torque", "0"),
-            ("clutch.stiffness", "0"),
-            ("clutch.damping", "0"),
-        ],
-    );
+    set(&mut free, FREE_DCW);
     let a = history(&irw, 4000, 0.005);
     let b = history(&free, 4000, 0.005);
     let peak = a.iter().fold(0.0_f64, |m, y| m.max(y.abs()));
