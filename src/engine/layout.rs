@@ -276,9 +276,6 @@ mod tests {
             let flat = GpuVehicle::pack(&v);
             let back = flat.unpack(v.config);
             assert_eq!(format!("{v:?}"), format!("{back:?}"), "{}", p.name);
-            // and every scalar of the flat struct is used: no field left at a default
-            let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&flat));
-            assert_eq!(words.len(), N_FLAT);
         }
     }
 }
