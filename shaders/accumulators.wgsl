@@ -17,8 +17,10 @@ fn accumulate(x: ptr<private, array<f32, 40>>, t: f32, in_window: bool) {
             ACC[i] = rmax(ACC[i], ay);
             ACC[4u + i] = add(ACC[4u + i], mul(y, y));
         }
-        let dw = rabs(sub((*x)[base + 4u], (*x)[base + 5u]));
-        ACC[8u + i] = rmax(ACC[8u + i], dw);
+        if (U.wheelset != 0u) {
+            let dw = rabs(sub((*x)[base + 4u], (*x)[base + 5u]));
+            ACC[8u + i] = rmax(ACC[8u + i], dw);
+        }
         let qv = rmax(rabs(PROBE.q_l[i]), rabs(PROBE.q_r[i]));
         ACC[12u + i] = rmax(ACC[12u + i], qv);
         ACC[16u + i] = rmax(ACC[16u + i], mul(qv, V.inv_wheel_load));

@@ -8,12 +8,22 @@ struct WheelsetContact {
 }
 
 fn creepages(k: Kinematics) -> Creepages {
-    let yaw = add(mul(k.vpsi, V.inv_v), k.kappa);
+    var yaw = mul(k.vpsi, V.inv_v);
+    if (U.has_track != 0u) {
+        yaw = add(yaw, k.kappa);
+    }
     let by = mul(V.b, yaw);
     let rr = mul(V.lam_r0, k.y_r);
-    let xi_x_l = sub(sub(-by, rr), mul(V.r0_v, k.w_l));
-    let xi_x_r = sub(add(by, rr), mul(V.r0_v, k.w_r));
-    let xi_y = add(sub(mul(k.vy, V.inv_v), k.psi), mul(V.eps_roll, mul(k.vy_r, V.inv_v)));
+    var xi_x_l = sub(-by, rr);
+    var xi_x_r = add(by, rr);
+    if (U.wheelset != 0u) {
+        xi_x_l = sub(xi_x_l, mul(V.r0_v, k.w_l));
+        xi_x_r = sub(xi_x_r, mul(V.r0_v, k.w_r));
+    }
+    var xi_y = sub(mul(k.vy, V.inv_v), k.psi);
+    if (has_term(TERM_ROLL)) {
+        xi_y = add(xi_y, mul(V.eps_roll, mul(k.vy_r, V.inv_v)));
+    }
     return Creepages(xi_x_l, xi_x_r, xi_y, yaw);
 }
 
@@ -27,13 +37,21 @@ fn saturation(u: f32) -> f32 {
 }
 
 fn wheel_forces(xi_x: f32, xi_y: f32, xi_sp: f32) -> WheelForces {
+    let spin = has_term(TERM_SPIN_CREEP);
     let fx = -mul(V.f11, xi_x);
-    let fy = sub(-mul(V.f22, xi_y), mul(V.f23, xi_sp));
-    let mz = sub(mul(V.f23, xi_y), mul(V.f33, xi_sp));
+    var fy = -mul(V.f22, xi_y);
+    var mz = 0.0;
+    if (spin) {
+        fy = sub(fy, mul(V.f23, xi_sp));
+        mz = sub(mul(V.f23, xi_y), mul(V.f33, xi_sp));
+    }
     if (U.saturated != 0u) {
         let u = mul(sqrt_q(add(mul(fx, fx), mul(fy, fy))), V.inv_mu_n);
         let eps = saturation(u);
-        return WheelForces(mul(fx, eps), mul(fy, eps), mul(mz, eps));
+        if (spin) {
+            mz = mul(mz, eps);
+        }
+        return WheelForces(mul(fx, eps), mul(fy, eps), mz);
     }
     return WheelForces(fx, fy, mz);
 }
@@ -51,11 +69,36 @@ fn wheelset_contact(k: Kinematics) -> WheelsetContact {
     if (U.flange != 0u) {
         f_flange = flange_force(k.y_r);
     }
-    let fy = add(sub(add(left.fy, right.fy), mul(V.k_grav_y, k.y_r)), f_flange);
-    let mz = sub(add(add(add(mul(V.b, sub(right.fx, left.fx)), left.mz), right.mz), mul(V.k_grav_psi, k.psi_r)), mul(V.gyro, k.vy_r));
-    return WheelsetContact(fy, mz, -mul(V.r0, left.fx), -mul(V.r0, right.fx), left, right, f_flange, cr);
+    var fy = add(left.fy, right.fy);
+    if (has_term(TERM_GRAVITY)) {
+        fy = sub(fy, mul(V.k_grav_y, k.y_r));
+    }
+    if (U.flange != 0u) {
+        fy = add(fy, f_flange);
+    }
+    var mz = mul(V.b, sub(right.fx, left.fx));
+    if (has_term(TERM_SPIN_CREEP)) {
+        mz = add(add(mz, left.mz), right.mz);
+    }
+    if (has_term(TERM_GRAVITY)) {
+        mz = add(mz, mul(V.k_grav_psi, k.psi_r));
+    }
+    if (has_term(TERM_GYRO)) {
+        mz = sub(mz, mul(V.gyro, k.vy_r));
+    }
+    var torque_l = 0.0;
+    var torque_r = 0.0;
+    if (U.wheelset != 0u) {
+        torque_l = -mul(V.r0, left.fx);
+        torque_r = -mul(V.r0, right.fx);
+    }
+    return WheelsetContact(fy, mz, torque_l, torque_r, left, right, f_flange, cr);
 }
 
 fn frictional_power(f: WheelForces, xi_x: f32, cr: Creepages) -> f32 {
-    return -mul(V.v, add(add(mul(f.fx, xi_x), mul(f.fy, cr.xi_y)), mul(f.mz, cr.xi_sp)));
+    var w = add(mul(f.fx, xi_x), mul(f.fy, cr.xi_y));
+    if (has_term(TERM_SPIN_CREEP)) {
+        w = add(w, mul(f.mz, cr.xi_sp));
+    }
+    return -mul(V.v, w);
 }

@@ -25,7 +25,16 @@ fn fr_parent(j: u32) -> u32 {
     return U.fr_parent1;
 }
 
+// Curve inertia terms of one body: m (g cant - V^2 kappa) and I V^2 dkappa/ds.
+fn curve_force(m: f32, tp: TrackPoint) -> f32 {
+    return mul(m, sub(mul(V.g, tp.cant), mul(V.v2, tp.kappa)));
+}
+fn curve_moment(i: f32, tp: TrackPoint) -> f32 {
+    return mul(i, mul(V.v2, tp.dkappa));
+}
+
 fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>, probe_on: bool) {
+    let track = U.has_track != 0u;
     let s0 = mul(V.v, t);
     let ground = Planar(0.0, 0.0, 0.0, 0.0);
     let primary = Stage(V.p_ky, V.p_cy, V.p_kpsi, V.p_cpsi);
@@ -34,32 +43,32 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     var m_fr = array<f32, 2>(0.0, 0.0);
     var f_cb = 0.0;
     var m_cb = 0.0;
-    let u_in = array<f32, 4>(0.0, 0.0, 0.0, 0.0); // active yaw torques: none in batch runs
     let cb_state = planar(x, CB_BASE);
     let cb_track = track_or_zero(s0);
+    var cb_upper = Upper(cb_state, cb_track.kappa, 0.0);
+    if (track) {
+        cb_upper.kappa_rate = mul(V.v, cb_track.dkappa);
+    }
 
-    var fr_state = array<Planar, 2>(ground, ground);
-    var fr_kappa = array<f32, 2>(0.0, 0.0);
-    var fr_kappa_rate = array<f32, 2>(0.0, 0.0);
+    let none = Upper(ground, 0.0, 0.0);
+    var fr_upper = array<Upper, 2>(none, none);
     for (var j = 0u; j < U.n_fr; j++) {
         let base = FR_BASE + j * 4u;
         let st = planar(x, base);
-        fr_state[j] = st;
         let tp = track_or_zero(add(s0, V.x_fr[j]));
-        fr_kappa[j] = tp.kappa;
-        fr_kappa_rate[j] = mul(V.v, tp.dkappa);
-        var upper = ground;
-        var k_u = 0.0;
-        var kr_u = 0.0;
-        if (fr_parent(j) == 3u) {
-            upper = cb_state;
-            k_u = cb_track.kappa;
-            kr_u = mul(V.v, cb_track.dkappa);
+        fr_upper[j] = Upper(st, tp.kappa, 0.0);
+        if (track) {
+            fr_upper[j].kappa_rate = mul(V.v, tp.dkappa);
         }
-        let c = connection(secondary, V.a_fr[j], V.ha2_fr[j], st, upper, k_u, kr_u);
-        f_fr[j] = add(add(f_fr[j], c.x), mul(V.fr_m, sub(mul(V.g, tp.cant), mul(V.v2, tp.kappa))));
-        m_fr[j] = sub(add(m_fr[j], c.y), mul(V.fr_i, mul(V.v2, tp.dkappa)));
-        if (fr_parent(j) == 3u) {
+        let on_carbody = fr_parent(j) == 3u;
+        let c = connection(secondary, V.a_fr[j], V.ha2_fr[j], st, !on_carbody, cb_upper);
+        f_fr[j] = add(f_fr[j], c.x);
+        m_fr[j] = add(m_fr[j], c.y);
+        if (track) {
+            f_fr[j] = add(f_fr[j], curve_force(V.fr_m, tp));
+            m_fr[j] = sub(m_fr[j], curve_moment(V.fr_i, tp));
+        }
+        if (on_carbody) {
             f_cb = add(f_cb, c.z);
             m_cb = add(m_cb, c.w);
         }
@@ -69,50 +78,61 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
         let base = i * WS_STRIDE;
         let st = planar(x, base);
         let tp = track_or_zero(add(s0, V.x_ws[i]));
-        let w_l = (*x)[base + 4u];
-        let w_r = (*x)[base + 5u];
-        let kin = Kinematics(
-            sub(st.y, tp.y_irr),
-            sub(st.psi, tp.dy_irr),
-            st.psi,
-            st.vy,
-            sub(st.vy, mul(V.v, tp.dy_irr)),
-            st.vpsi,
-            w_l,
-            w_r,
-            tp.kappa,
-        );
+        var w_l = 0.0;
+        var w_r = 0.0;
+        if (U.wheelset != 0u) {
+            w_l = (*x)[base + 4u];
+            w_r = (*x)[base + 5u];
+        }
+        var kin = Kinematics(st.y, st.psi, st.psi, st.vy, st.vy, st.vpsi, w_l, w_r, 0.0);
+        if (track) {
+            kin = Kinematics(
+                sub(st.y, tp.y_irr),
+                sub(st.psi, tp.dy_irr),
+                st.psi,
+                st.vy,
+                sub(st.vy, mul(V.v, tp.dy_irr)),
+                st.vpsi,
+                w_l,
+                w_r,
+                tp.kappa,
+            );
+        }
         let c = wheelset_contact(kin);
         if (probe_on) {
-            PROBE.q_l[i] = add(c.left.fy, sel_lt(0.0, kin.y_r, c.flange, 0.0));
-            PROBE.q_r[i] = add(c.right.fy, sel_lt(kin.y_r, 0.0, c.flange, 0.0));
+            if (U.flange != 0u) {
+                PROBE.q_l[i] = add(c.left.fy, sel_lt(0.0, kin.y_r, c.flange, 0.0));
+                PROBE.q_r[i] = add(c.right.fy, sel_lt(kin.y_r, 0.0, c.flange, 0.0));
+            } else {
+                PROBE.q_l[i] = c.left.fy;
+                PROBE.q_r[i] = c.right.fy;
+            }
             PROBE.p_l[i] = frictional_power(c.left, c.creep.xi_x_l, c.creep);
             PROBE.p_r[i] = frictional_power(c.right, c.creep.xi_x_r, c.creep);
         }
         let parent = ws_parent(i);
-        var upper = ground;
-        var k_u = 0.0;
-        var kr_u = 0.0;
+        var upper = none;
         if (parent == 1u || parent == 2u) {
-            upper = fr_state[parent - 1u];
-            k_u = fr_kappa[parent - 1u];
-            kr_u = fr_kappa_rate[parent - 1u];
+            upper = fr_upper[parent - 1u];
         } else if (parent == 3u) {
-            upper = cb_state;
-            k_u = cb_track.kappa;
-            kr_u = mul(V.v, cb_track.dkappa);
+            upper = cb_upper;
         }
-        let sp = connection(primary, V.a_ws[i], V.ha2_ws[i], st, upper, k_u, kr_u);
+        let sp = connection(primary, V.a_ws[i], V.ha2_ws[i], st, parent == 0u, upper);
+        // Batch runs have no active yaw torque: no input terms (Rust: u = None).
         if (parent == 1u || parent == 2u) {
             let j = parent - 1u;
             f_fr[j] = add(f_fr[j], sp.z);
-            m_fr[j] = sub(add(m_fr[j], sp.w), u_in[i]);
+            m_fr[j] = add(m_fr[j], sp.w);
         } else if (parent == 3u) {
             f_cb = add(f_cb, sp.z);
-            m_cb = sub(add(m_cb, sp.w), u_in[i]);
+            m_cb = add(m_cb, sp.w);
         }
-        let fy = add(add(c.fy, sp.x), mul(V.ws_m, sub(mul(V.g, tp.cant), mul(V.v2, tp.kappa))));
-        let mz = sub(add(add(c.mz, sp.y), u_in[i]), mul(V.ws_i, mul(V.v2, tp.dkappa)));
+        var fy = add(c.fy, sp.x);
+        var mz = add(c.mz, sp.y);
+        if (track) {
+            fy = add(fy, curve_force(V.ws_m, tp));
+            mz = sub(mz, curve_moment(V.ws_i, tp));
+        }
         (*dx)[base] = st.vy;
         (*dx)[base + 1u] = st.vpsi;
         (*dx)[base + 2u] = mul(fy, V.ws_inv_m);
@@ -140,7 +160,7 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     for (var j = 0u; j < 2u; j++) {
         let base = FR_BASE + j * 4u;
         if (j < U.n_fr) {
-            let st = fr_state[j];
+            let st = fr_upper[j].body;
             (*dx)[base] = st.vy;
             (*dx)[base + 1u] = st.vpsi;
             (*dx)[base + 2u] = mul(f_fr[j], V.fr_inv_m);
@@ -152,8 +172,10 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
         }
     }
     if (U.has_cb != 0u) {
-        f_cb = add(f_cb, mul(V.cb_m, sub(mul(V.g, cb_track.cant), mul(V.v2, cb_track.kappa))));
-        m_cb = sub(m_cb, mul(V.cb_i, mul(V.v2, cb_track.dkappa)));
+        if (track) {
+            f_cb = add(f_cb, curve_force(V.cb_m, cb_track));
+            m_cb = sub(m_cb, curve_moment(V.cb_i, cb_track));
+        }
         (*dx)[CB_BASE] = cb_state.vy;
         (*dx)[CB_BASE + 1u] = cb_state.vpsi;
         (*dx)[CB_BASE + 2u] = mul(f_cb, V.cb_inv_m);
@@ -165,12 +187,19 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     }
 }
 
-// Whether state slot n is one the configuration uses (dynamics.rs::active_ranges):
-// wheelset slots, frame slots, car body. The other slots stay exactly 0.
+// Whether state slot n is one the configuration integrates (vehicle.rs::Config::slot_active):
+// y, yaw and their rates of each wheelset, its wheel spins unless solid, its clutch
+// deflection if DCW; frame slots; car body. The other slots stay exactly 0.
 fn slot_used(n: u32) -> bool {
-    return n < U.n_ws * WS_STRIDE
-        || (n >= FR_BASE && n < FR_BASE + U.n_fr * 4u)
-        || (n >= CB_BASE && U.has_cb != 0u);
+    if (n < FR_BASE) {
+        let i = n / WS_STRIDE;
+        let k = n % WS_STRIDE;
+        return i < U.n_ws && (k < 4u || (k < 6u && U.wheelset != 0u) || (k == 6u && U.wheelset == 2u));
+    }
+    if (n < CB_BASE) {
+        return (n - FR_BASE) / 4u < U.n_fr;
+    }
+    return U.has_cb != 0u;
 }
 
 // One classical RK4 step from time t (clutch modes held); the probe comes from the

@@ -27,8 +27,16 @@ struct Uniforms {
     n_ws: u32, n_fr: u32, has_cb: u32, wheelset: u32, saturated: u32, flange: u32,
     ws_parent0: u32, ws_parent1: u32, ws_parent2: u32, ws_parent3: u32,
     fr_parent0: u32, fr_parent1: u32,
-    has_track: u32, pad: u32,
+    has_track: u32, terms: u32,
 }
+
+// Bits of Uniforms.terms (vehicle.rs::Terms): which optional terms are evaluated.
+const TERM_GRAVITY: u32 = 1u;
+const TERM_SPIN_CREEP: u32 = 2u;
+const TERM_ROLL: u32 = 4u;
+const TERM_GYRO: u32 = 8u;
+const TERM_DAMPING: u32 = 16u;
+fn has_term(bit: u32) -> bool { return (U.terms & bit) != 0u; }
 
 // State layout (src/physics/vehicle.rs): 7 per wheelset slot, 4 per frame slot, 4 car body.
 const N_STATE: u32 = 40u;

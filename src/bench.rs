@@ -84,11 +84,11 @@ pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
     s.x[0] = Counted(0.005);
     let mut st = Stepper::<Counted>::new();
     FLOPS.with(|c| c.set(0));
-    st.step(&veh, &mut s, 0, 0, Counted(0.003));
+    st.step(&veh, veh.config, &mut s, 0, 0, Counted(0.003));
     Ok(FLOPS.with(|c| c.get()))
 }
 
-/// One bench measurement.
+/// One bench measurement: the workload run repeatedly, timed run by run.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Measurement {
     /// Back end name.
@@ -97,13 +97,22 @@ pub struct Measurement {
     pub variants: u64,
     /// Steps per variant.
     pub steps: u32,
-    /// Wall time [s].
+    /// Timed runs of the whole workload.
+    pub runs: u32,
+    /// Median wall time of one run [s].
     pub seconds: f64,
-    /// Variant-steps per second.
+    /// Variant-steps per second of the median run.
     pub variant_steps_per_s: f64,
-    /// Achieved GFLOP/s from the counted operations per step.
+    /// Variant-steps per second of the fastest run.
+    pub best_variant_steps_per_s: f64,
+    /// Achieved GFLOP/s of the median run, from the counted operations per step.
     pub gflops: f64,
 }
+
+/// Timed runs continue until this much wall time has been spent (at least one run).
+pub const MEASURE_SECONDS: f64 = 3.0;
+/// Most timed runs.
+pub const MAX_RUNS: u32 = 200;
 
 /// The workload's variants and run.
 pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u64)> {
@@ -125,7 +134,9 @@ pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u
     ))
 }
 
-/// Times `backend` on the workload (after a short warm-up run).
+/// Times `backend` on the workload: a short warm-up run, then whole runs until
+/// [`MEASURE_SECONDS`] have passed (a shared machine's load varies from run to run; the
+/// median is the figure to quote, the best shows what the machine gives when quiet).
 pub fn measure(
     backend: &mut dyn Backend,
     vehicles: &[Vehicle<f32>],
@@ -134,16 +145,26 @@ pub fn measure(
 ) -> anyhow::Result<Measurement> {
     let warm = Run::new(10, run.threshold as f64, run.disturbance as f64);
     backend.run(&vehicles[..vehicles.len().min(256)], &warm, &mut |_| {})?;
-    let start = std::time::Instant::now();
-    backend.run(vehicles, run, &mut |_| {})?;
-    let seconds = start.elapsed().as_secs_f64();
+    let mut times = Vec::new();
+    let total = std::time::Instant::now();
+    while times.is_empty()
+        || (total.elapsed().as_secs_f64() < MEASURE_SECONDS && times.len() < MAX_RUNS as usize)
+    {
+        let start = std::time::Instant::now();
+        backend.run(vehicles, run, &mut |_| {})?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
     let vs = vehicles.len() as f64 * run.steps as f64;
     Ok(Measurement {
         backend: backend.name(),
         variants: vehicles.len() as u64,
         steps: run.steps,
-        seconds,
-        variant_steps_per_s: vs / seconds,
-        gflops: vs * flops as f64 / seconds / 1e9,
+        runs: times.len() as u32,
+        seconds: median,
+        variant_steps_per_s: vs / median,
+        best_variant_steps_per_s: vs / times[0],
+        gflops: vs * flops as f64 / median / 1e9,
     })
 }

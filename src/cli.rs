@@ -501,8 +501,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     println!("{}", serde_json::to_string(&m)?);
                 } else {
                     println!(
-                        "{:<70} {:>10.3} s {:>12.3e} variant-steps/s {:>8.2} GFLOP/s",
-                        m.backend, m.seconds, m.variant_steps_per_s, m.gflops
+                        "{:<62} {:>4} runs, median {:>8.3} s {:>10.3e} variant-steps/s (best {:>9.3e}) {:>7.2} GFLOP/s",
+                        m.backend,
+                        m.runs,
+                        m.seconds,
+                        m.variant_steps_per_s,
+                        m.best_variant_steps_per_s,
+                        m.gflops
                     );
                 }
             }

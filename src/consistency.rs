@@ -46,7 +46,9 @@ pub fn fresh_seed() -> u64 {
 
 /// `n` random variants cycling through every vehicle × wheelset kind × contact model,
 /// with flange contact on half of them, random conicity, speed, suspension and clutch
-/// (stick–slip happens: stick torques down to 0), stable and unstable ones.
+/// (stick–slip happens: stick torques down to 0), the optional terms (gravitational
+/// stiffness, roll creepage, gyroscopic, spin creep, damping) each on and off, stable and
+/// unstable ones.
 pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
     let mut rng = SplitMix64(seed);
     let vehicles = ["wheelset", "bogie", "half_car", "full_car", "two_axle"];
@@ -82,6 +84,23 @@ pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
             r(&mut p, P::CreepLateralSpin, rng.uniform(0.0, 5e3));
             if rng.unit() < 0.15 {
                 r(&mut p, P::Friction, rng.uniform(0.05, 0.12)); // deep saturation (u >= 3)
+            }
+            // Optional terms on and off (Config::terms), so both forms of every term run.
+            for key in [
+                "contact.gravitational_stiffness",
+                "contact.roll_creepage",
+                "wheelset.gyroscopic",
+            ] {
+                set(&mut p, key, if rng.unit() < 0.5 { "true" } else { "false" });
+            }
+            if rng.unit() < 0.3 {
+                r(&mut p, P::CreepLateralSpin, 0.0);
+                r(&mut p, P::CreepSpin, 0.0);
+            }
+            if rng.unit() < 0.3 {
+                for key in [P::PrimaryCx, P::PrimaryCy, P::SecondaryCx, P::SecondaryCy] {
+                    r(&mut p, key, 0.0);
+                }
             }
             // Clutch edge cases: no damping, no spring, breakaway at zero torque.
             match rng.next_u64() % 8 {

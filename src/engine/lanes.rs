@@ -1,27 +1,43 @@
-//! Eight or sixteen variants at once: [`Lanes`] implements the physics' scalar trait lane by lane,
-//! so the very same equations run over structure-of-arrays lanes that the compiler
-//! vectorises. Every lane operation is the IEEE `f32` operation of the scalar path, so
-//! lane results are bit-identical with [`super::integrate_variant`].
+//! Several variants at once: a lane type ([`LaneReal`]) implements the physics' scalar
+//! trait lane by lane, so the very same equations run over structure-of-arrays lanes.
+//! [`Lanes`] is the portable one (loops the compiler vectorises); the x86 vector types of
+//! [`super::simd`] are used under AVX2 and AVX-512. Every lane operation is the IEEE
+//! `f32` operation of the scalar path, so lane results are bit-identical with
+//! [`super::integrate_variant`].
 
-use super::{initial_state, within_bounds, Run, Stepper, VariantResult};
+#[cfg(target_arch = "x86_64")]
+use super::simd::{F32x16, F32x8};
+use super::{Run, Stepper, VariantResult};
 use crate::engine::layout::{Flat, GpuVehicle, N_FLAT};
 use crate::physics::accumulators::Accum;
 use crate::physics::dynamics::State;
 use crate::physics::real::Real;
+use crate::physics::vehicle::{each_active_slot, ws, Config, Fixed, Shape, N_STATE, WS_STRIDE};
 use crate::physics::Vehicle;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Most lanes per group a caller may ask for.
 pub const LANES: usize = 16;
 
+/// A lane type: `N` variants' `f32` values, each operation the scalar `f32` operation
+/// lane by lane.
+pub trait LaneReal: Real {
+    /// Lanes.
+    const N: usize;
+    /// Lane `l` is `f(l)`.
+    fn from_fn(f: impl FnMut(usize) -> f32) -> Self;
+    /// Lane `l`.
+    fn lane(self, l: usize) -> f32;
+    /// Bit `l` set where |x_l| ≤ bound_l (false for NaN).
+    fn in_bounds_mask(x: Self, bound: Self) -> u32;
+    /// Bit `l` set where x_l is finite.
+    fn finite_mask(x: Self) -> u32;
+}
+
 /// `N` `f32` lanes.
 #[repr(transparent)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lanes<const N: usize>(pub [f32; N]);
-/// Eight lanes (one AVX2 register).
-pub type F32x8 = Lanes<8>;
-/// Sixteen lanes (one AVX-512 register).
-pub type F32x16 = Lanes<16>;
 
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt) => {
@@ -80,62 +96,87 @@ impl<const N: usize> Real for Lanes<N> {
     }
 }
 
-/// The constants of up to `N` variants of one configuration, lane by lane; missing
+impl<const N: usize> LaneReal for Lanes<N> {
+    const N: usize = N;
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f32) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn lane(self, l: usize) -> f32 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn in_bounds_mask(x: Self, bound: Self) -> u32 {
+        let mut m = 0;
+        for l in 0..N {
+            m |= ((x.0[l].abs() <= bound.0[l]) as u32) << l;
+        }
+        m
+    }
+    #[inline(always)]
+    fn finite_mask(x: Self) -> u32 {
+        let mut m = 0;
+        for l in 0..N {
+            m |= (x.0[l].is_finite() as u32) << l;
+        }
+        m
+    }
+}
+
+/// The constants of up to `L::N` variants of one configuration, lane by lane; missing
 /// lanes repeat the first variant.
 #[inline(always)]
-pub fn lane_vehicle<const N: usize>(vs: &[&Vehicle<f32>]) -> Vehicle<Lanes<N>> {
-    assert!(!vs.is_empty() && vs.len() <= N);
+pub fn lane_vehicle<L: LaneReal>(vs: &[&Vehicle<f32>]) -> Vehicle<L> {
+    assert!(!vs.is_empty() && vs.len() <= L::N);
     let flats: Vec<GpuVehicle> = vs.iter().map(|v| GpuVehicle::pack(v)).collect();
-    let mut lanes = [Lanes([0.0; N]); N_FLAT];
-    for l in 0..N {
-        let f = &flats[l.min(flats.len() - 1)];
-        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(f));
-        for (k, w) in words.iter().enumerate() {
-            lanes[k].0[l] = *w;
-        }
-    }
+    let words: Vec<&[f32]> = flats
+        .iter()
+        .map(|f| bytemuck::cast_slice(std::slice::from_ref(f)))
+        .collect();
+    let lanes: Vec<L> = (0..N_FLAT)
+        .map(|k| L::from_fn(|l| words[l.min(words.len() - 1)][k]))
+        .collect();
     assert_eq!(
-        std::mem::size_of::<Flat<Lanes<N>>>(),
-        N_FLAT * std::mem::size_of::<Lanes<N>>()
+        std::mem::size_of::<Flat<L>>(),
+        N_FLAT * std::mem::size_of::<L>()
     );
-    // SAFETY: Flat<Lanes<N>> is repr(C) and made only of Lanes<N> fields and arrays of
-    // them (repr(transparent) over [f32; N], alignment 4): its layout is N_FLAT
-    // consecutive Lanes<N> in declaration order, exactly the vector's contents (size
-    // asserted above).
-    let flat: Flat<Lanes<N>> = unsafe { std::ptr::read(lanes.as_ptr() as *const Flat<Lanes<N>>) };
+    assert_eq!(std::mem::align_of::<Flat<L>>(), std::mem::align_of::<L>());
+    // SAFETY: Flat<L> is repr(C) and made only of L fields and arrays of them, all of one
+    // size and alignment: its layout is N_FLAT consecutive L in declaration order,
+    // exactly the vector's contents (size and alignment asserted above; the Vec's buffer
+    // is aligned for L).
+    let flat: Flat<L> = unsafe { std::ptr::read(lanes.as_ptr() as *const Flat<L>) };
     flat.unpack(vs[0].config)
 }
 
-fn lane<const M: usize, const N: usize>(a: &[Lanes<N>; M], l: usize) -> [f32; M] {
-    a.map(|x| x.0[l])
+fn lane<const M: usize, L: LaneReal>(a: &[L; M], l: usize) -> [f32; M] {
+    a.map(|x| x.lane(l))
 }
 
-/// Lanes per group: 8. Sixteen lanes under AVX-512 measured slower (0.8–1.1e7 vs
-/// 1.5–1.8e7 variant-steps/s on the bench workload, docs/performance.md).
+/// Lanes per group on this CPU: 16 under AVX-512 (one `zmm` register), else 8.
 pub fn lane_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            return 16;
+        }
+    }
     8
 }
 
 /// Integrates up to [`lane_width`] variants of one configuration together (see
 /// [`super::integrate_variant`], which this reproduces bit for bit per lane).
 ///
-/// The same code is compiled three times and chosen at run time by CPU feature:
-/// AVX-512, AVX2, or the baseline (SSE2). Wider vectors change how many lanes one
+/// Chosen at run time by CPU feature: AVX-512 ([`F32x16`]), AVX2 ([`F32x8`]), or the
+/// portable [`Lanes`] at the baseline. Wider vectors change how many lanes one
 /// instruction processes, not the IEEE `f32` result of any lane (rustc never contracts
-/// to FMA), so all three give identical bits.
+/// to FMA), so all give identical bits. Under AVX-512 and AVX2 the vehicle configuration
+/// and wheelset kind are also compile-time constants ([`Fixed`]): one instantiation per
+/// pair, so that the compiler unrolls the loops over bodies and state slots and keeps the
+/// states in use in registers (the optional-term flags stay run-time, uniform branches).
 pub fn integrate_lanes(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked above).
-            return unsafe { integrate_lanes_avx512(vs, run) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked above).
-            return unsafe { integrate_lanes_avx2(vs, run) };
-        }
-    }
-    integrate_lanes_impl::<8>(vs, run)
+    integrate_lanes_with(lane_isa(), vs, run).expect("the detected ISA is available")
 }
 
 /// Which instruction set [`integrate_lanes`] uses on this CPU.
@@ -152,19 +193,9 @@ pub fn lane_isa() -> &'static str {
     "baseline"
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn integrate_lanes_avx512(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    integrate_lanes_impl::<8>(vs, run)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn integrate_lanes_avx2(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    integrate_lanes_impl::<8>(vs, run)
-}
-
-/// Forces a specific code path (tests compare them): "avx512", "avx2" or "baseline".
+/// Forces a specific code path (tests compare them): "avx512" (16 lanes), "avx2" (8),
+/// or "baseline" (8, configuration read at run time); `None` when this CPU lacks it.
+/// At most that path's lane count of variants.
 pub fn integrate_lanes_with(
     isa: &str,
     vs: &[&Vehicle<f32>],
@@ -181,36 +212,128 @@ pub fn integrate_lanes_with(
             // SAFETY: feature checked.
             Some(unsafe { integrate_lanes_avx2(vs, run) })
         }
-        "baseline" => Some(integrate_lanes_impl::<8>(vs, run)),
+        "baseline" => Some(integrate_lanes_impl::<Lanes<8>, _>(vs, run, vs[0].config)),
         _ => None,
     }
 }
 
+/// Calls `$f::<VEH, WS>` for the configuration of the lane group.
+#[cfg(target_arch = "x86_64")]
+macro_rules! shaped {
+    ($vs:expr, $run:expr, $f:ident) => {{
+        use crate::physics::vehicle::{VehicleKind as V, WheelsetKind as W};
+        let c = $vs[0].config;
+        match (c.vehicle, c.wheelset) {
+            (V::Wheelset, W::Solid) => $f::<0, 0>($vs, $run),
+            (V::Wheelset, W::Irw) => $f::<0, 1>($vs, $run),
+            (V::Wheelset, W::Dcw) => $f::<0, 2>($vs, $run),
+            (V::Bogie, W::Solid) => $f::<1, 0>($vs, $run),
+            (V::Bogie, W::Irw) => $f::<1, 1>($vs, $run),
+            (V::Bogie, W::Dcw) => $f::<1, 2>($vs, $run),
+            (V::HalfCar, W::Solid) => $f::<2, 0>($vs, $run),
+            (V::HalfCar, W::Irw) => $f::<2, 1>($vs, $run),
+            (V::HalfCar, W::Dcw) => $f::<2, 2>($vs, $run),
+            (V::FullCar, W::Solid) => $f::<3, 0>($vs, $run),
+            (V::FullCar, W::Irw) => $f::<3, 1>($vs, $run),
+            (V::FullCar, W::Dcw) => $f::<3, 2>($vs, $run),
+            (V::TwoAxle, W::Solid) => $f::<4, 0>($vs, $run),
+            (V::TwoAxle, W::Irw) => $f::<4, 1>($vs, $run),
+            (V::TwoAxle, W::Dcw) => $f::<4, 2>($vs, $run),
+        }
+    }};
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn integrate_lanes_avx512(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
+    shaped!(vs, run, fixed_avx512)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn integrate_lanes_avx2(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
+    shaped!(vs, run, fixed_avx2)
+}
+
+/// [`integrate_lanes_impl`] over [`F32x16`] for one (vehicle, wheelset kind) pair.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn fixed_avx512<const VEH: u8, const WS: u8>(
+    vs: &[&Vehicle<f32>],
+    run: &Run,
+) -> Vec<VariantResult> {
+    integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<VEH, WS>(vs[0].config))
+}
+
+/// [`integrate_lanes_impl`] over [`F32x8`] for one (vehicle, wheelset kind) pair.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fixed_avx2<const VEH: u8, const WS: u8>(
+    vs: &[&Vehicle<f32>],
+    run: &Run,
+) -> Vec<VariantResult> {
+    integrate_lanes_impl::<F32x8, _>(vs, run, Fixed::<VEH, WS>(vs[0].config))
+}
+
+/// Bit `l` set where lane `l` is still within bounds: the test of
+/// [`super::within_bounds`] (every state finite, every wheelset's |y| ≤
+/// `solver.max_lateral`) over the slots `cfg` integrates (the others are exactly 0).
 #[inline(always)]
-fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    let veh = lane_vehicle::<N>(vs);
-    let s0 = initial_state(&vs[0].config, run.disturbance);
-    let mut s = State::<Lanes<N>> {
-        x: s0.x.map(|x| Lanes([x; N])),
-        modes: s0.modes.map(|x| Lanes([x; N])),
-    };
-    let mut st = Stepper::<Lanes<N>>::new();
-    let threshold = Lanes([run.threshold; N]);
+fn lanes_within_bounds<L: LaneReal, S: Shape>(
+    cfg: &Config,
+    max_lateral: L,
+    x: &[L; N_STATE],
+) -> u32 {
+    let mut ok = u32::MAX;
+    each_active_slot::<S>(cfg, |n| ok &= L::finite_mask(x[n]));
+    crate::physics::unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
+        ok &= L::in_bounds_mask(x[i * WS_STRIDE + ws::Y], max_lateral);
+    });
+    ok
+}
+
+#[inline(always)]
+fn integrate_lanes_impl<L: LaneReal, S: Shape>(
+    vs: &[&Vehicle<f32>],
+    run: &Run,
+    shape: S,
+) -> Vec<VariantResult> {
+    let cfg = shape.config();
+    debug_assert!(vs.iter().all(|v| v.config == cfg));
+    let veh = lane_vehicle::<L>(vs);
+    // initial_state, written with constant indices only: neither the state nor the
+    // stepper may be touched through a run-time index or escape into a call that is not
+    // inlined, or the optimiser keeps them in memory instead of registers.
+    let mut s = State::<L>::zero();
+    crate::physics::unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
+        s.x[i * WS_STRIDE + ws::Y] = L::c(run.disturbance as f64);
+    });
+    let mut st = Stepper::<L>::new();
+    let threshold = L::c(run.threshold as f64);
     let mut out: Vec<Option<VariantResult>> = vec![None; vs.len()];
-    let collect =
-        |s: &State<Lanes<N>>, acc: &Accum<Lanes<N>>, l: usize, diverged_step: u32| VariantResult {
-            state: lane(&s.x, l),
-            modes: lane(&s.modes, l),
-            accum: lane(&acc.to_flat(), l),
-            diverged: diverged_step > 0,
-            diverged_step,
-        };
+    // Lanes are read out by a run-time index only from copies (passed by value).
+    let collect = |s: State<L>, acc: Accum<L>, l: usize, diverged_step: u32| VariantResult {
+        state: lane(&s.x, l),
+        modes: lane(&s.modes, l),
+        accum: lane(&acc.to_flat(), l),
+        diverged: diverged_step > 0,
+        diverged_step,
+    };
+    let all = if L::N >= 32 {
+        u32::MAX
+    } else {
+        (1u32 << L::N) - 1
+    };
     let mut live = vs.len();
     for n in 0..run.steps {
-        st.step(&veh, &mut s, n, run.window_start, threshold);
+        st.step(&veh, shape, &mut s, n, run.window_start, threshold);
+        let ok = lanes_within_bounds::<L, S>(&cfg, veh.max_lateral, &s.x);
+        if ok & all == all {
+            continue;
+        }
         for (l, slot) in out.iter_mut().enumerate() {
-            if slot.is_none() && !within_bounds(vs[l], &lane(&s.x, l)) {
-                *slot = Some(collect(&s, &st.acc, l, n + 1));
+            if slot.is_none() && ok & (1 << l) == 0 {
+                *slot = Some(collect(s, st.acc, l, n + 1));
                 live -= 1;
             }
         }
@@ -220,6 +343,6 @@ fn integrate_lanes_impl<const N: usize>(vs: &[&Vehicle<f32>], run: &Run) -> Vec<
     }
     out.into_iter()
         .enumerate()
-        .map(|(l, r)| r.unwrap_or_else(|| collect(&s, &st.acc, l, 0)))
+        .map(|(l, r)| r.unwrap_or_else(|| collect(s, st.acc, l, 0)))
         .collect()
 }

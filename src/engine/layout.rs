@@ -12,7 +12,7 @@ use crate::physics::dynamics::StepConsts;
 use crate::physics::real::Real;
 use crate::physics::suspension::{Mount, Stage};
 use crate::physics::track::TrackConsts;
-use crate::physics::vehicle::{Config, Inertia, Parent, Vehicle, WheelsetKind};
+use crate::physics::vehicle::{Config, Inertia, Parent, Terms, Vehicle, WheelsetKind};
 use bytemuck::{Pod, Zeroable};
 
 /// Per-variant constants as the shader reads them (a flat copy of [`Vehicle<f32>`]).
@@ -314,8 +314,9 @@ pub struct Uniforms {
     pub fr_parent: [u32; 2],
     /// 1 with track input (curve or irregularity), else every track term is zero.
     pub has_track: u32,
-    /// Padding to a multiple of 16 bytes.
-    pub pad: u32,
+    /// Optional terms present, a bit each ([`Uniforms::TERM_GRAVITY`] …; `Terms` in
+    /// `vehicle.rs`, `TERM_*` in `layout.wgsl`).
+    pub terms: u32,
 }
 
 fn parent_code(p: Parent) -> u32 {
@@ -327,6 +328,31 @@ fn parent_code(p: Parent) -> u32 {
 }
 
 impl Uniforms {
+    /// Bit of gravitational stiffness in [`Uniforms::terms`].
+    pub const TERM_GRAVITY: u32 = 1;
+    /// Bit of spin creep.
+    pub const TERM_SPIN_CREEP: u32 = 2;
+    /// Bit of roll creepage.
+    pub const TERM_ROLL: u32 = 4;
+    /// Bit of the gyroscopic term.
+    pub const TERM_GYRO: u32 = 8;
+    /// Bit of suspension damping.
+    pub const TERM_DAMPING: u32 = 16;
+
+    /// The bits of `t`.
+    pub fn term_bits(t: &Terms) -> u32 {
+        [
+            (t.gravity, Self::TERM_GRAVITY),
+            (t.spin_creep, Self::TERM_SPIN_CREEP),
+            (t.roll, Self::TERM_ROLL),
+            (t.gyro, Self::TERM_GYRO),
+            (t.damping, Self::TERM_DAMPING),
+        ]
+        .iter()
+        .filter(|(on, _)| *on)
+        .fold(0, |bits, (_, bit)| bits | bit)
+    }
+
     /// Uniforms for a chunk of `n` variants of configuration `cfg`.
     pub fn new(
         cfg: &Config,
@@ -356,7 +382,7 @@ impl Uniforms {
             ws_parent: [0, 1, 2, 3].map(|i| parent_code(cfg.ws_parent(i))),
             fr_parent: [0, 1].map(|j| parent_code(cfg.fr_parent(j))),
             has_track: cfg.track as u32,
-            pad: 0,
+            terms: Self::term_bits(&cfg.terms),
         }
     }
 }

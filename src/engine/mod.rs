@@ -12,11 +12,12 @@ pub mod cpu;
 pub mod gpu;
 pub mod lanes;
 pub mod layout;
+pub mod simd;
 
 use crate::physics::accumulators::{accumulate, Accum, N_ACCUM};
 use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
 use crate::physics::real::Real;
-use crate::physics::vehicle::{ws, Config, MAX_WS, N_STATE, WS_STRIDE};
+use crate::physics::vehicle::{ws, Config, Shape, MAX_WS, N_STATE, WS_STRIDE};
 use crate::physics::{State, Vehicle};
 
 /// Most steps in one run: time is formed as `f32(n) · h`, exact only while the step
@@ -137,11 +138,13 @@ impl<R: Real> Stepper<R> {
         }
     }
 
-    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`.
+    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`; `cfg` is the
+    /// variants' [`Vehicle::config`] (partly a compile-time constant in the specialised lanes).
     #[inline(always)]
-    pub fn step(
+    pub fn step<S: Shape>(
         &mut self,
         veh: &Vehicle<R>,
+        shape: S,
         s: &mut State<R>,
         n: u32,
         window_start: u32,
@@ -149,19 +152,21 @@ impl<R: Real> Stepper<R> {
     ) {
         let t = R::c(n as f64) * veh.step.dt;
         let in_window = n >= window_start;
-        let u = [R::c(0.0); MAX_WS]; // batch runs have no active yaw torque (nor has the shader)
         let acc = &mut self.acc;
-        rk4_step_probe::<R, true>(
+        // Batch runs have no active yaw torque (nor has the shader): no input terms.
+        rk4_step_probe::<R, S, true>(
             veh,
+            shape,
             &veh.step,
             t,
             s,
-            &u,
+            None,
             &mut self.k,
             &mut self.probe,
-            |x, p| accumulate(acc, veh, x, p, t, in_window, threshold),
+            #[inline(always)]
+            |x, p| accumulate(acc, veh, shape, x, p, t, in_window, threshold),
         );
-        clutch_modes_update(veh, s);
+        clutch_modes_update(veh, shape, s);
     }
 }
 
@@ -178,7 +183,7 @@ pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
     let mut st = Stepper::<f32>::new();
     let mut diverged_step = 0;
     for n in 0..run.steps {
-        st.step(veh, &mut s, n, run.window_start, run.threshold);
+        st.step(veh, veh.config, &mut s, n, run.window_start, run.threshold);
         if !within_bounds(veh, &s.x) {
             diverged_step = n + 1;
             break;

@@ -7,7 +7,7 @@
 
 use super::dynamics::Probe;
 use super::real::Real;
-use super::vehicle::{ws, Vehicle, MAX_WS, N_STATE, WS_STRIDE};
+use super::vehicle::{ws, Shape, Vehicle, MAX_WS, N_STATE, WS_STRIDE};
 
 /// Running accumulators of one variant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -111,9 +111,11 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
 
 /// Updates the accumulators with the state at time `t` (start of a step of length `dt`).
 #[inline(always)]
-pub fn accumulate<R: Real>(
+#[allow(clippy::too_many_arguments)]
+pub fn accumulate<R: Real, S: Shape>(
     a: &mut Accum<R>,
     veh: &Vehicle<R>,
+    shape: S,
     x: &[R; N_STATE],
     p: &Probe<R>,
     t: R,
@@ -123,8 +125,9 @@ pub fn accumulate<R: Real>(
     let zero = R::c(0.0);
     let one = R::c(1.0);
     let dt = veh.step.dt;
+    let cfg = shape.config();
     let mut worst = zero;
-    for i in 0..veh.config.n_ws() {
+    unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let y = x[base + ws::Y];
         let ay = y.abs();
@@ -133,14 +136,17 @@ pub fn accumulate<R: Real>(
             a.peak_y[i] = a.peak_y[i].max(ay);
             a.sumsq_y[i] = a.sumsq_y[i] + y * y;
         }
-        let dw = (x[base + ws::WL] - x[base + ws::WR]).abs();
-        a.max_dw[i] = a.max_dw[i].max(dw);
+        if cfg.has_spin() {
+            // A solid axle has no spin states: its max_dw stays 0.
+            let dw = (x[base + ws::WL] - x[base + ws::WR]).abs();
+            a.max_dw[i] = a.max_dw[i].max(dw);
+        }
         let q = p.q_l[i].abs().max(p.q_r[i].abs());
         a.max_q[i] = a.max_q[i].max(q);
         a.max_qp[i] = a.max_qp[i].max(q * veh.inv_wheel_load);
         a.energy_l[i] = a.energy_l[i] + p.p_l[i] * dt;
         a.energy_r[i] = a.energy_r[i] + p.p_r[i] * dt;
-    }
+    });
     let now_above = R::select_lt(threshold, worst, one, zero);
     let change = now_above - a.above;
     a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, t);

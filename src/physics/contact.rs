@@ -19,6 +19,7 @@
 //! u = √(Fx² + Fy²) / (μ N) (Shen, Hedrick & Elkins 1983; Cho & Kwak eq 33).
 
 use super::real::Real;
+use super::vehicle::Config;
 
 /// Per-variant contact constants of one wheelset (all wheelsets of a vehicle share them).
 #[derive(Clone, Copy, Debug)]
@@ -127,15 +128,30 @@ pub struct WheelsetContact<R> {
     pub creep: Creepages<R>,
 }
 
-/// Creepages from the kinematics.
+/// Creepages from the kinematics. Terms absent from `cfg` (curvature without track
+/// input, wheel spin of a solid axle, roll creepage) are not evaluated.
 #[inline(always)]
-pub fn creepages<R: Real>(c: &ContactConsts<R>, k: &WheelsetKinematics<R>) -> Creepages<R> {
-    let yaw = k.vpsi * c.inv_v + k.kappa; // ψ̇/V + κ
+pub fn creepages<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    cfg: &Config,
+) -> Creepages<R> {
+    let mut yaw = k.vpsi * c.inv_v; // ψ̇/V + κ
+    if cfg.track {
+        yaw = yaw + k.kappa;
+    }
     let by = c.b * yaw;
     let rr = c.lam_r0 * k.y_r; // λ y_r / r0
-    let xi_x_l = -by - rr - c.r0_v * k.w_l;
-    let xi_x_r = by + rr - c.r0_v * k.w_r;
-    let xi_y = k.vy * c.inv_v - k.psi + c.eps_roll * (k.vy_r * c.inv_v);
+    let mut xi_x_l = -by - rr;
+    let mut xi_x_r = by + rr;
+    if cfg.has_spin() {
+        xi_x_l = xi_x_l - c.r0_v * k.w_l;
+        xi_x_r = xi_x_r - c.r0_v * k.w_r;
+    }
+    let mut xi_y = k.vy * c.inv_v - k.psi;
+    if cfg.terms.roll {
+        xi_y = xi_y + c.eps_roll * (k.vy_r * c.inv_v);
+    }
     Creepages {
         xi_x_l,
         xi_x_r,
@@ -152,25 +168,31 @@ pub fn saturation<R: Real>(u: R) -> R {
     R::select_lt(u, R::c(3.0), poly, one / u)
 }
 
-/// Linear Kalker forces on one wheel, optionally saturated.
+/// Linear Kalker forces on one wheel, saturated when `cfg.saturated`; without spin creep
+/// (f23 = f33 = 0) the spin terms and the spin moment are not evaluated (Mz = 0).
 #[inline(always)]
 pub fn wheel_forces<R: Real>(
     c: &ContactConsts<R>,
     xi_x: R,
     xi_y: R,
     xi_sp: R,
-    saturated: bool,
+    cfg: &Config,
 ) -> WheelForces<R> {
+    let spin = cfg.terms.spin_creep;
     let fx = -(c.f11 * xi_x);
-    let fy = -(c.f22 * xi_y) - c.f23 * xi_sp;
-    let mz = c.f23 * xi_y - c.f33 * xi_sp;
-    if saturated {
+    let mut fy = -(c.f22 * xi_y);
+    let mut mz = R::c(0.0);
+    if spin {
+        fy = fy - c.f23 * xi_sp;
+        mz = c.f23 * xi_y - c.f33 * xi_sp;
+    }
+    if cfg.saturated {
         let u = (fx * fx + fy * fy).sqrt() * c.inv_mu_n;
         let eps = saturation(u);
         WheelForces {
             fx: fx * eps,
             fy: fy * eps,
-            mz: mz * eps,
+            mz: if spin { mz * eps } else { mz },
         }
     } else {
         WheelForces { fx, fy, mz }
@@ -186,33 +208,53 @@ pub fn flange_force<R: Real>(c: &ContactConsts<R>, y_r: R) -> R {
     -(c.flange_k * over)
 }
 
-/// All contact forces and moments on one wheelset.
+/// All contact forces and moments on one wheelset. Terms absent from `cfg` are not
+/// evaluated; the ones present are summed in one fixed order.
 #[inline(always)]
 pub fn wheelset_contact<R: Real>(
     c: &ContactConsts<R>,
     k: &WheelsetKinematics<R>,
-    saturated: bool,
-    flange: bool,
+    cfg: &Config,
 ) -> WheelsetContact<R> {
-    let cr = creepages(c, k);
-    let left = wheel_forces(c, cr.xi_x_l, cr.xi_y, cr.xi_sp, saturated);
-    let right = wheel_forces(c, cr.xi_x_r, cr.xi_y, cr.xi_sp, saturated);
-    let f_flange = if flange {
+    let zero = R::c(0.0);
+    let cr = creepages(c, k, cfg);
+    let left = wheel_forces(c, cr.xi_x_l, cr.xi_y, cr.xi_sp, cfg);
+    let right = wheel_forces(c, cr.xi_x_r, cr.xi_y, cr.xi_sp, cfg);
+    let f_flange = if cfg.flange {
         flange_force(c, k.y_r)
     } else {
-        R::c(0.0)
+        zero
     };
     // Lateral: creep + gravitational restoring + flange.
-    let fy = left.fy + right.fy - c.k_grav_y * k.y_r + f_flange;
+    let mut fy = left.fy + right.fy;
+    if cfg.terms.gravity {
+        fy = fy - c.k_grav_y * k.y_r;
+    }
+    if cfg.flange {
+        fy = fy + f_flange;
+    }
     // Yaw: longitudinal creep couple, spin moments, gravitational (destabilising) and
     // gyroscopic terms (Cho & Kwak eqs 10, 12).
-    let mz =
-        c.b * (right.fx - left.fx) + left.mz + right.mz + c.k_grav_psi * k.psi_r - c.gyro * k.vy_r;
+    let mut mz = c.b * (right.fx - left.fx);
+    if cfg.terms.spin_creep {
+        mz = mz + left.mz + right.mz;
+    }
+    if cfg.terms.gravity {
+        mz = mz + c.k_grav_psi * k.psi_r;
+    }
+    if cfg.terms.gyro {
+        mz = mz - c.gyro * k.vy_r;
+    }
+    let (torque_l, torque_r) = if cfg.has_spin() {
+        (-(c.r0 * left.fx), -(c.r0 * right.fx))
+    } else {
+        (zero, zero)
+    };
     WheelsetContact {
         fy,
         mz,
-        torque_l: -(c.r0 * left.fx),
-        torque_r: -(c.r0 * right.fx),
+        torque_l,
+        torque_r,
         left,
         right,
         flange: f_flange,
@@ -220,15 +262,21 @@ pub fn wheelset_contact<R: Real>(
     }
 }
 
-/// Frictional power dissipated in one wheel's contact [W]: −V (Fx ξx + Fy ξy + Mz ξsp).
+/// Frictional power dissipated in one wheel's contact [W]: −V (Fx ξx + Fy ξy + Mz ξsp)
+/// (the spin term only with spin creep: Mz = 0 without it).
 #[inline(always)]
 pub fn frictional_power<R: Real>(
     c: &ContactConsts<R>,
     f: &WheelForces<R>,
     xi_x: R,
     cr: &Creepages<R>,
+    cfg: &Config,
 ) -> R {
-    -(c.v * (f.fx * xi_x + f.fy * cr.xi_y + f.mz * cr.xi_sp))
+    let mut w = f.fx * xi_x + f.fy * cr.xi_y;
+    if cfg.terms.spin_creep {
+        w = w + f.mz * cr.xi_sp;
+    }
+    -(c.v * w)
 }
 
 #[cfg(test)]
@@ -260,6 +308,18 @@ mod tests {
         assert_eq!(flange_force(&c, -0.009), 0.0);
         assert!((flange_force(&c, 0.010) + 1e7 * 0.001).abs() < 1e-6);
         assert!((flange_force(&c, -0.011) - 1e7 * 0.002).abs() < 1e-6);
+    }
+
+    fn test_config() -> Config {
+        use crate::physics::vehicle::{Terms, VehicleKind, WheelsetKind};
+        Config {
+            vehicle: VehicleKind::Wheelset,
+            wheelset: WheelsetKind::Solid,
+            saturated: false,
+            flange: false,
+            track: false,
+            terms: Terms::ALL,
+        }
     }
 
     pub(crate) fn consts() -> ContactConsts<f64> {
@@ -300,12 +360,12 @@ mod tests {
             w_r: 0.0,
             kappa: 0.0,
         };
-        let r = wheelset_contact(&c, &k, false, false);
+        let r = wheelset_contact(&c, &k, &test_config());
         let expect = -2.0 * c.f11 * c.b * 0.2 * 0.001 / 0.45;
         assert!((r.mz - expect).abs() < 1e-9 * expect.abs());
         assert!(r.fy.abs() < 1e-12);
         // Power is dissipated, never generated.
-        let p = frictional_power(&c, &r.left, r.creep.xi_x_l, &r.creep);
+        let p = frictional_power(&c, &r.left, r.creep.xi_x_l, &r.creep, &test_config());
         assert!(p > 0.0);
     }
 }

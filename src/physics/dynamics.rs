@@ -10,11 +10,11 @@
 use super::clutch::{clutch_torque, clutch_update};
 use super::contact::{frictional_power, wheelset_contact, WheelsetKinematics};
 use super::real::Real;
-use super::suspension::{connection, Planar};
+use super::suspension::{connection, Planar, Upper};
 use super::track::{track_at, TrackPoint};
 use super::vehicle::{
-    ws, Parent, Vehicle, WheelsetKind, BODY_STRIDE, CB_BASE, FR_BASE, MAX_FR, MAX_WS, N_STATE,
-    WS_STRIDE,
+    each_active_slot, ws, Config, Parent, Shape, Vehicle, WheelsetKind, BODY_STRIDE, CB_BASE,
+    FR_BASE, MAX_FR, MAX_WS, N_STATE, WS_STRIDE,
 };
 
 /// The complete integrable state of one variant.
@@ -87,22 +87,41 @@ pub fn rhs<R: Real>(
     u: &Inputs<R>,
     dx: &mut [R; N_STATE],
 ) {
-    rhs_probe::<R, false>(veh, t, x, modes, u, dx, &mut Probe::zero());
+    rhs_probe::<R, Config, false>(
+        veh,
+        veh.config,
+        t,
+        x,
+        modes,
+        Some(u),
+        dx,
+        &mut Probe::zero(),
+    );
 }
 
-/// [`rhs`], also filling `probe` when `PROBE` is true.
+/// [`rhs`] for the structure `shape.config()` (the variant's own [`Vehicle::config`],
+/// passed separately so that a caller can make it a compile-time constant, [`Shape`]), with the active yaw
+/// torques `u` (`None`: no actuator), also filling `probe` when `PROBE` is true.
+///
+/// Terms that the configuration says are absent are not evaluated; slots the
+/// configuration does not use get a zero derivative (left untouched when `S` is
+/// [`Shape::FIXED`]: only [`rk4_step_probe`] uses such shapes, and it reads only the
+/// active slots).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn rhs_probe<R: Real, const PROBE: bool>(
+pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     veh: &Vehicle<R>,
+    shape: S,
     t: R,
     x: &[R; N_STATE],
     modes: &[R; MAX_WS],
-    u: &Inputs<R>,
+    u: Option<&Inputs<R>>,
     dx: &mut [R; N_STATE],
     probe: &mut Probe<R>,
 ) {
     let zero = R::c(0.0);
-    let cfg = veh.config;
+    let cfg = shape.config();
+    let (damping, track) = (cfg.terms.damping, cfg.track);
     let s0 = veh.v * t;
     let ground = Planar {
         y: zero,
@@ -117,101 +136,144 @@ pub fn rhs_probe<R: Real, const PROBE: bool>(
     let mut m_cb = zero;
     let cb_state = planar(x, CB_BASE);
     // Without track input (Config::track) every track term is zero: skip evaluating it.
-    let track = |s: R| {
-        if cfg.track {
+    let track_point = |s: R| {
+        if track {
             track_at(&veh.track, s)
         } else {
             TrackPoint::zero()
         }
     };
-    let cb_track = track(s0);
+    let cb_track = track_point(s0);
+    let cb_upper = Upper {
+        body: cb_state,
+        kappa: cb_track.kappa,
+        kappa_rate: if track { veh.v * cb_track.dkappa } else { zero },
+    };
+    // Curve inertia terms of one body: m (g φ − V² κ) and −I V² dκ/ds.
+    let curve_force = |m: R, tp: &TrackPoint<R>| m * (veh.g * tp.cant - veh.v2 * tp.kappa);
+    let curve_moment = |i: R, tp: &TrackPoint<R>| i * (veh.v2 * tp.dkappa);
 
     // Frames: secondary suspension, curve inertia terms.
     let n_fr = cfg.n_fr();
-    let mut fr_state = [ground; MAX_FR];
-    let mut fr_kappa = [zero; MAX_FR];
-    let mut fr_kappa_rate = [zero; MAX_FR];
-    for j in 0..n_fr {
+    let mut fr_upper = [Upper {
+        body: ground,
+        kappa: zero,
+        kappa_rate: zero,
+    }; MAX_FR];
+    unrolled!(S, j in [0, 1] < n_fr => {
         let base = FR_BASE + j * BODY_STRIDE;
         let st = planar(x, base);
-        fr_state[j] = st;
-        let tp = track(s0 + veh.x_fr[j]);
-        fr_kappa[j] = tp.kappa;
-        fr_kappa_rate[j] = veh.v * tp.dkappa;
-        let (upper, k_u, kr_u) = match cfg.fr_parent(j) {
-            Parent::Carbody => (cb_state, cb_track.kappa, veh.v * cb_track.dkappa),
-            _ => (ground, zero, zero),
+        let tp = track_point(s0 + veh.x_fr[j]);
+        fr_upper[j] = Upper {
+            body: st,
+            kappa: tp.kappa,
+            kappa_rate: if track { veh.v * tp.dkappa } else { zero },
         };
-        let (fl, ml, fu, mu) = connection(&veh.secondary, &veh.mount_fr[j], &st, &upper, k_u, kr_u);
-        f_fr[j] = f_fr[j] + fl + veh.fr.m * (veh.g * tp.cant - veh.v2 * tp.kappa);
-        m_fr[j] = m_fr[j] + ml - veh.fr.i * (veh.v2 * tp.dkappa);
-        if cfg.fr_parent(j) == Parent::Carbody {
+        let on_carbody = cfg.fr_parent(j) == Parent::Carbody;
+        let upper = if on_carbody { Some(&cb_upper) } else { None };
+        let (fl, ml, fu, mu) =
+            connection(&veh.secondary, &veh.mount_fr[j], &st, upper, damping, track);
+        f_fr[j] = f_fr[j] + fl;
+        m_fr[j] = m_fr[j] + ml;
+        if track {
+            f_fr[j] = f_fr[j] + curve_force(veh.fr.m, &tp);
+            m_fr[j] = m_fr[j] - curve_moment(veh.fr.i, &tp);
+        }
+        if on_carbody {
             f_cb = f_cb + fu;
             m_cb = m_cb + mu;
         }
-    }
+    });
 
     // Wheelsets: contact, clutch, primary suspension, curve inertia terms.
-    for i in 0..cfg.n_ws() {
+    unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let st = planar(x, base);
-        let tp = track(s0 + veh.x_ws[i]);
-        let w_l = x[base + ws::WL];
-        let w_r = x[base + ws::WR];
-        let kin = WheelsetKinematics {
-            y_r: st.y - tp.y_irr,
-            psi_r: st.psi - tp.dy_irr,
-            psi: st.psi,
-            vy: st.vy,
-            vy_r: st.vy - veh.v * tp.dy_irr,
-            vpsi: st.vpsi,
-            w_l,
-            w_r,
-            kappa: tp.kappa,
+        let tp = track_point(s0 + veh.x_ws[i]);
+        let (w_l, w_r) = if cfg.has_spin() {
+            (x[base + ws::WL], x[base + ws::WR])
+        } else {
+            (zero, zero)
         };
-        let c = wheelset_contact(&veh.contact, &kin, cfg.saturated, cfg.flange);
+        let kin = if track {
+            WheelsetKinematics {
+                y_r: st.y - tp.y_irr,
+                psi_r: st.psi - tp.dy_irr,
+                psi: st.psi,
+                vy: st.vy,
+                vy_r: st.vy - veh.v * tp.dy_irr,
+                vpsi: st.vpsi,
+                w_l,
+                w_r,
+                kappa: tp.kappa,
+            }
+        } else {
+            WheelsetKinematics {
+                y_r: st.y,
+                psi_r: st.psi,
+                psi: st.psi,
+                vy: st.vy,
+                vy_r: st.vy,
+                vpsi: st.vpsi,
+                w_l,
+                w_r,
+                kappa: zero,
+            }
+        };
+        let c = wheelset_contact(&veh.contact, &kin, &cfg);
         if PROBE {
             // The flange force acts on the wheel whose flange touches: the left one when
             // the wheelset is displaced to the left (y_r > 0).
-            probe.q_l[i] = c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero);
-            probe.q_r[i] = c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero);
-            probe.p_l[i] = frictional_power(&veh.contact, &c.left, c.creep.xi_x_l, &c.creep);
-            probe.p_r[i] = frictional_power(&veh.contact, &c.right, c.creep.xi_x_r, &c.creep);
+            if cfg.flange {
+                probe.q_l[i] = c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero);
+                probe.q_r[i] = c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero);
+            } else {
+                probe.q_l[i] = c.left.fy;
+                probe.q_r[i] = c.right.fy;
+            }
+            probe.p_l[i] =
+                frictional_power(&veh.contact, &c.left, c.creep.xi_x_l, &c.creep, &cfg);
+            probe.p_r[i] =
+                frictional_power(&veh.contact, &c.right, c.creep.xi_x_r, &c.creep, &cfg);
         }
         let parent = cfg.ws_parent(i);
-        let (upper, k_u, kr_u) = match parent {
-            Parent::Ground => (ground, zero, zero),
-            Parent::Frame(j) => (fr_state[j], fr_kappa[j], fr_kappa_rate[j]),
-            Parent::Carbody => (cb_state, cb_track.kappa, veh.v * cb_track.dkappa),
+        let upper = match parent {
+            Parent::Ground => None,
+            Parent::Frame(j) => Some(&fr_upper[j]),
+            Parent::Carbody => Some(&cb_upper),
         };
-        let (fl, ml, fu, mu) = connection(&veh.primary, &veh.mount_ws[i], &st, &upper, k_u, kr_u);
-        match parent {
-            Parent::Ground => {}
-            Parent::Frame(j) => {
-                f_fr[j] = f_fr[j] + fu;
-                m_fr[j] = m_fr[j] + mu - u[i];
-            }
-            Parent::Carbody => {
-                f_cb = f_cb + fu;
-                m_cb = m_cb + mu - u[i];
+        let (fl, ml, fu, mu) =
+            connection(&veh.primary, &veh.mount_ws[i], &st, upper, damping, track);
+        let (fp, mp) = match parent {
+            Parent::Ground => (None, None),
+            Parent::Frame(j) => (Some(&mut f_fr[j]), Some(&mut m_fr[j])),
+            Parent::Carbody => (Some(&mut f_cb), Some(&mut m_cb)),
+        };
+        if let (Some(fp), Some(mp)) = (fp, mp) {
+            *fp = *fp + fu;
+            *mp = *mp + mu;
+            if let Some(u) = u {
+                *mp = *mp - u[i];
             }
         }
-        let fy = c.fy + fl + veh.ws.m * (veh.g * tp.cant - veh.v2 * tp.kappa);
-        let mz = c.mz + ml + u[i] - veh.ws.i * (veh.v2 * tp.dkappa);
+        let mut fy = c.fy + fl;
+        let mut mz = c.mz + ml;
+        if let Some(u) = u {
+            mz = mz + u[i];
+        }
+        if track {
+            fy = fy + curve_force(veh.ws.m, &tp);
+            mz = mz - curve_moment(veh.ws.i, &tp);
+        }
         dx[base + ws::Y] = st.vy;
         dx[base + ws::PSI] = st.vpsi;
         dx[base + ws::VY] = fy * veh.ws.inv_m;
         dx[base + ws::VPSI] = mz * veh.ws.inv_i;
         match cfg.wheelset {
-            WheelsetKind::Solid => {
-                dx[base + ws::WL] = zero;
-                dx[base + ws::WR] = zero;
-                dx[base + ws::E] = zero;
-            }
+            WheelsetKind::Solid => {}
             WheelsetKind::Irw => {
                 dx[base + ws::WL] = c.torque_l * veh.inv_i_wheel;
                 dx[base + ws::WR] = c.torque_r * veh.inv_i_wheel;
-                dx[base + ws::E] = zero;
             }
             WheelsetKind::Dcw => {
                 let (m, e_dot) = clutch_torque(&veh.clutch, modes[i], x[base + ws::E], w_l - w_r);
@@ -220,37 +282,33 @@ pub fn rhs_probe<R: Real, const PROBE: bool>(
                 dx[base + ws::E] = e_dot;
             }
         }
-    }
-    for i in cfg.n_ws()..MAX_WS {
-        for k in 0..WS_STRIDE {
-            dx[i * WS_STRIDE + k] = zero;
-        }
-    }
-    for j in 0..MAX_FR {
+    });
+    unrolled!(S, j in [0, 1] < n_fr => {
         let base = FR_BASE + j * BODY_STRIDE;
-        if j < n_fr {
-            let st = fr_state[j];
-            dx[base] = st.vy;
-            dx[base + 1] = st.vpsi;
-            dx[base + 2] = f_fr[j] * veh.fr.inv_m;
-            dx[base + 3] = m_fr[j] * veh.fr.inv_i;
-        } else {
-            for k in 0..BODY_STRIDE {
-                dx[base + k] = zero;
+        let st = fr_upper[j].body;
+        dx[base] = st.vy;
+        dx[base + 1] = st.vpsi;
+        dx[base + 2] = f_fr[j] * veh.fr.inv_m;
+        dx[base + 3] = m_fr[j] * veh.fr.inv_i;
+    });
+    // Unused slots get a zero derivative. With a compile-time shape (the CPU lanes) the
+    // caller, rk4_step_probe, reads only the active slots, so they are left as they are.
+    if !S::FIXED {
+        for (n, d) in dx.iter_mut().enumerate() {
+            if !cfg.slot_active(n) {
+                *d = zero;
             }
         }
     }
     if cfg.has_carbody() {
-        f_cb = f_cb + veh.cb.m * (veh.g * cb_track.cant - veh.v2 * cb_track.kappa);
-        m_cb = m_cb - veh.cb.i * (veh.v2 * cb_track.dkappa);
+        if track {
+            f_cb = f_cb + curve_force(veh.cb.m, &cb_track);
+            m_cb = m_cb - curve_moment(veh.cb.i, &cb_track);
+        }
         dx[CB_BASE] = cb_state.vy;
         dx[CB_BASE + 1] = cb_state.vpsi;
         dx[CB_BASE + 2] = f_cb * veh.cb.inv_m;
         dx[CB_BASE + 3] = m_cb * veh.cb.inv_i;
-    } else {
-        for k in 0..BODY_STRIDE {
-            dx[CB_BASE + k] = zero;
-        }
     }
 }
 
@@ -287,89 +345,80 @@ pub fn rk4_step<R: Real>(
     u: &Inputs<R>,
     k: &mut [[R; N_STATE]; 3],
 ) {
-    rk4_step_probe::<R, false>(veh, h, t, s, u, k, &mut Probe::zero(), |_, _| {});
+    rk4_step_probe::<R, Config, false>(
+        veh,
+        veh.config,
+        h,
+        t,
+        s,
+        Some(u),
+        k,
+        &mut Probe::zero(),
+        |_, _| {},
+    );
 }
 
-/// [`rk4_step`], filling `probe` from the first stage when `PROBE` is true and calling
-/// `first_stage(x, probe)` right after it, while `x` is still the state at the step's
-/// start (the accumulators run there, so no copy of the state is needed).
+/// [`rk4_step`] for the structure `shape` (see [`rhs_probe`]), filling `probe` from the
+/// first stage when `PROBE` is true and calling `first_stage(x, probe)` right after it,
+/// while `x` is still the state at the step's start (the accumulators run there, so no
+/// copy of the state is needed).
 ///
-/// The combination is kept as a running sum, `((k1 + 2 k2) + 2 k3) + k4`, in exactly
-/// the order of the textbook formula, so it needs one derivative buffer, not four.
+/// Only the slots the configuration integrates ([`Config::slot_active`]) are updated;
+/// the others stay exactly zero. The combination is kept as a running sum,
+/// `((k1 + 2 k2) + 2 k3) + k4`, in exactly the order of the textbook formula, so it
+/// needs one derivative buffer, not four.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn rk4_step_probe<R: Real, const PROBE: bool>(
+pub fn rk4_step_probe<R: Real, S: Shape, const PROBE: bool>(
     veh: &Vehicle<R>,
+    shape: S,
     h: &StepConsts<R>,
     t: R,
     s: &mut State<R>,
-    u: &Inputs<R>,
+    u: Option<&Inputs<R>>,
     k: &mut [[R; N_STATE]; 3],
     probe: &mut Probe<R>,
     mut first_stage: impl FnMut(&[R; N_STATE], &Probe<R>),
 ) {
     let two = R::c(2.0);
+    let cfg = shape.config();
     let [kk, sum, xs] = k;
-    rhs_probe::<R, PROBE>(veh, t, &s.x, &s.modes, u, kk, probe);
+    rhs_probe::<R, S, PROBE>(veh, shape, t, &s.x, &s.modes, u, kk, probe);
     first_stage(&s.x, probe);
-    // Only the slots this configuration uses (the shader loops over the same ranges);
-    // the others stay exactly 0.
-    let ranges = active_ranges(&veh.config);
-    for &(a, b) in &ranges {
-        for n in a..b {
-            sum[n] = kk[n];
-            xs[n] = s.x[n] + h.half_dt * kk[n];
-        }
-    }
-    rhs(veh, t + h.half_dt, xs, &s.modes, u, kk);
-    for &(a, b) in &ranges {
-        for n in a..b {
-            sum[n] = sum[n] + two * kk[n];
-            xs[n] = s.x[n] + h.half_dt * kk[n];
-        }
-    }
-    rhs(veh, t + h.half_dt, xs, &s.modes, u, kk);
-    for &(a, b) in &ranges {
-        for n in a..b {
-            sum[n] = sum[n] + two * kk[n];
-            xs[n] = s.x[n] + h.dt * kk[n];
-        }
-    }
-    rhs(veh, t + h.dt, xs, &s.modes, u, kk);
-    for &(a, b) in &ranges {
-        for n in a..b {
-            s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
-        }
-    }
-}
-
-/// The state-index ranges a configuration uses: wheelset slots, frame slots, car body.
-#[inline(always)]
-pub fn active_ranges(cfg: &super::vehicle::Config) -> [(usize, usize); 3] {
-    [
-        (0, cfg.n_ws() * WS_STRIDE),
-        (FR_BASE, FR_BASE + cfg.n_fr() * BODY_STRIDE),
-        if cfg.has_carbody() {
-            (CB_BASE, CB_BASE + BODY_STRIDE)
-        } else {
-            (CB_BASE, CB_BASE)
-        },
-    ]
+    each_active_slot::<S>(&cfg, |n| {
+        sum[n] = kk[n];
+        xs[n] = s.x[n] + h.half_dt * kk[n];
+    });
+    rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
+    each_active_slot::<S>(&cfg, |n| {
+        sum[n] = sum[n] + two * kk[n];
+        xs[n] = s.x[n] + h.half_dt * kk[n];
+    });
+    rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
+    each_active_slot::<S>(&cfg, |n| {
+        sum[n] = sum[n] + two * kk[n];
+        xs[n] = s.x[n] + h.dt * kk[n];
+    });
+    rhs_probe::<R, S, false>(veh, shape, t + h.dt, xs, &s.modes, u, kk, probe);
+    each_active_slot::<S>(&cfg, |n| {
+        s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
+    });
 }
 
 /// Between-step clutch switching of every DCW (no-op for other wheelset kinds).
 #[inline(always)]
-pub fn clutch_modes_update<R: Real>(veh: &Vehicle<R>, s: &mut State<R>) {
-    if veh.config.wheelset != WheelsetKind::Dcw {
+pub fn clutch_modes_update<R: Real, S: Shape>(veh: &Vehicle<R>, shape: S, s: &mut State<R>) {
+    let cfg = shape.config();
+    if cfg.wheelset != WheelsetKind::Dcw {
         return;
     }
-    for i in 0..veh.config.n_ws() {
+    unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let dw = s.x[base + ws::WL] - s.x[base + ws::WR];
         let (mode, e) = clutch_update(&veh.clutch, s.modes[i], s.x[base + ws::E], dw);
         s.modes[i] = mode;
         s.x[base + ws::E] = e;
-    }
+    });
 }
 
 /// Whether the state is still physical: every entry finite and every wheelset within
@@ -419,7 +468,7 @@ pub fn integrate<R: Real>(
         // t = n h, formed from the step index so no rounding accumulates.
         let t = R::c(n as f64) * h.dt;
         rk4_step(veh, h, t, s, &u, &mut k);
-        clutch_modes_update(veh, s);
+        clutch_modes_update(veh, veh.config, s);
         let time = (n + 1) as f64 * h.dt.to_f64();
         if !s.x.iter().all(|v| v.is_finite()) {
             return Err(Divergence::NonFinite { time });

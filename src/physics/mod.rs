@@ -14,6 +14,28 @@
 //! λ y_r / r0, via `ContactConsts::lam_r0`) and in the gravitational, roll-creepage and
 //! gyroscopic constants built in [`vehicle::Vehicle::from_params`].
 
+/// `for $i in 0..$n { $body }`. When the shape type `$S` is [`vehicle::Shape::FIXED`]
+/// (the CPU lanes: configuration known at compile time) the loop is written out over the
+/// listed indices, so that every copy of the body sees a constant index and the compiler
+/// keeps the arrays it indexes in registers; otherwise it is the plain loop (a run-time
+/// configuration gains nothing from the copies and would only compile slower).
+macro_rules! unrolled {
+    ($S:ty, $i:ident in [$($k:literal),*] < $n:expr => $body:block) => {{
+        let n: usize = $n;
+        if <$S as $crate::physics::vehicle::Shape>::FIXED {
+            $(
+                if $k < n {
+                    let $i: usize = $k;
+                    $body
+                }
+            )*
+        } else {
+            for $i in 0..n $body
+        }
+    }};
+}
+pub(crate) use unrolled;
+
 pub mod accumulators;
 pub mod clutch;
 pub mod contact;

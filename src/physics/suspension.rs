@@ -47,22 +47,62 @@ pub struct Mount<R> {
     pub half_a2: R,
 }
 
+/// The body a connection hangs from, with the track curvature at its station.
+#[derive(Clone, Copy, Debug)]
+pub struct Upper<R> {
+    /// Its planar state.
+    pub body: Planar<R>,
+    /// Curvature at its station κ_u [1/m].
+    pub kappa: R,
+    /// Rate of that curvature V dκ/ds [1/(m·s)].
+    pub kappa_rate: R,
+}
+
 /// Forces of one connection: (lateral force on lower, yaw moment on lower,
 /// lateral force on upper, yaw moment on upper).
+///
+/// `upper` is `None` for the track-fixed ground (its state and curvature are zero, and
+/// the reactions on it are not needed). Damping terms are evaluated only with
+/// `damping`, curvature terms only with `track`: skipping them is exact when their
+/// coefficients or inputs are zero.
 #[inline(always)]
 pub fn connection<R: Real>(
     s: &Stage<R>,
     m: &Mount<R>,
     lower: &Planar<R>,
-    upper: &Planar<R>,
-    kappa_u: R,
-    kappa_rate_u: R,
+    upper: Option<&Upper<R>>,
+    damping: bool,
+    track: bool,
 ) -> (R, R, R, R) {
-    let dy = lower.y - upper.y - m.a * upper.psi + m.half_a2 * kappa_u;
-    let dvy = lower.vy - upper.vy - m.a * upper.vpsi + m.half_a2 * kappa_rate_u;
-    let dpsi = lower.psi - upper.psi + m.a * kappa_u;
-    let dvpsi = lower.vpsi - upper.vpsi + m.a * kappa_rate_u;
-    let f = -(s.ky * dy + s.cy * dvy);
-    let mz = -(s.kpsi * dpsi + s.cpsi * dvpsi);
-    (f, mz, -f, -mz - m.a * f)
+    let (dy, dvy, dpsi, dvpsi) = match upper {
+        None => (lower.y, lower.vy, lower.psi, lower.vpsi),
+        Some(u) => {
+            let b = &u.body;
+            let mut dy = lower.y - b.y - m.a * b.psi;
+            let mut dpsi = lower.psi - b.psi;
+            if track {
+                dy = dy + m.half_a2 * u.kappa;
+                dpsi = dpsi + m.a * u.kappa;
+            }
+            let (mut dvy, mut dvpsi) = (lower.vy, lower.vpsi);
+            if damping {
+                dvy = dvy - b.vy - m.a * b.vpsi;
+                dvpsi = dvpsi - b.vpsi;
+                if track {
+                    dvy = dvy + m.half_a2 * u.kappa_rate;
+                    dvpsi = dvpsi + m.a * u.kappa_rate;
+                }
+            }
+            (dy, dvy, dpsi, dvpsi)
+        }
+    };
+    let (f, mz) = if damping {
+        (-(s.ky * dy + s.cy * dvy), -(s.kpsi * dpsi + s.cpsi * dvpsi))
+    } else {
+        (-(s.ky * dy), -(s.kpsi * dpsi))
+    };
+    match upper {
+        None => (f, mz, R::c(0.0), R::c(0.0)),
+        Some(_) => (f, mz, -f, -mz - m.a * f),
+    }
 }

@@ -100,6 +100,37 @@ pub struct Config {
     /// Track input present (a curve or an irregularity); without it every track term is
     /// zero and is not evaluated.
     pub track: bool,
+    /// Which optional terms have non-zero coefficients.
+    pub terms: Terms,
+}
+
+/// Optional terms of the equations, each present only when its coefficient is non-zero
+/// in the variant. A term that is absent is not evaluated, on every back end: skipping
+/// `+ 0·x` is exact (up to the sign of a zero result), so this changes no number, only
+/// the work per step (docs/performance.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Terms {
+    /// Gravitational stiffness W λ / b and W λ b.
+    pub gravity: bool,
+    /// Spin creep: f23 or f33 non-zero.
+    pub spin_creep: bool,
+    /// Roll-rate lateral creepage r0 λ / b.
+    pub roll: bool,
+    /// Gyroscopic yaw moment.
+    pub gyro: bool,
+    /// Suspension damping: any of the primary or secondary c_y, c_x non-zero.
+    pub damping: bool,
+}
+
+impl Terms {
+    /// Every optional term present (what a configuration with all coefficients set has).
+    pub const ALL: Terms = Terms {
+        gravity: true,
+        spin_creep: true,
+        roll: true,
+        gyro: true,
+        damping: true,
+    };
 }
 
 impl Config {
@@ -145,6 +176,23 @@ impl Config {
     /// Whether wheelsets carry wheel-spin states.
     pub fn has_spin(&self) -> bool {
         self.wheelset != WheelsetKind::Solid
+    }
+    /// Whether state slot `n` of the fixed layout is one this configuration integrates
+    /// (the same set as [`Config::active_states`] with the clutch deflections included).
+    /// Every other slot stays exactly zero.
+    #[inline(always)]
+    pub fn slot_active(&self, n: usize) -> bool {
+        if n < FR_BASE {
+            let (i, k) = (n / WS_STRIDE, n % WS_STRIDE);
+            i < self.n_ws()
+                && (k < ws::WL
+                    || (k < ws::E && self.has_spin())
+                    || (k == ws::E && self.wheelset == WheelsetKind::Dcw))
+        } else if n < CB_BASE {
+            (n - FR_BASE) / BODY_STRIDE < self.n_fr()
+        } else {
+            n < N_STATE && self.has_carbody()
+        }
     }
     /// Indices into the state vector that this configuration uses, in layout order;
     /// `clutch_state` says whether DCW deflections are included.
@@ -198,6 +246,71 @@ impl Config {
         } else {
             let (n, u) = BODY_NAMES[index - CB_BASE];
             (format!("carbody.{n}"), u)
+        }
+    }
+}
+
+/// Where the structure of the equations comes from when a step is compiled: a
+/// [`Config`] read at run time, or [`Fixed`], whose vehicle configuration and wheelset
+/// kind are compile-time constants (one instantiation of the step per pair).
+pub trait Shape: Copy {
+    /// Whether the vehicle configuration and wheelset kind are compile-time constants.
+    const FIXED: bool;
+    /// The configuration.
+    fn config(&self) -> Config;
+}
+
+impl Shape for Config {
+    const FIXED: bool = false;
+    #[inline(always)]
+    fn config(&self) -> Config {
+        *self
+    }
+}
+
+/// A configuration whose vehicle (`VEH`: 0 wheelset, 1 bogie, 2 half car, 3 full car,
+/// 4 two-axle) and wheelset kind (`WS`: 0 solid, 1 IRW, 2 DCW) are constants; the
+/// flags come from the wrapped run-time [`Config`], which must agree on the two.
+#[derive(Clone, Copy, Debug)]
+pub struct Fixed<const VEH: u8, const WS: u8>(pub Config);
+
+impl<const VEH: u8, const WS: u8> Shape for Fixed<VEH, WS> {
+    const FIXED: bool = true;
+    #[inline(always)]
+    fn config(&self) -> Config {
+        const VEHICLES: [VehicleKind; 5] = [
+            VehicleKind::Wheelset,
+            VehicleKind::Bogie,
+            VehicleKind::HalfCar,
+            VehicleKind::FullCar,
+            VehicleKind::TwoAxle,
+        ];
+        const KINDS: [WheelsetKind; 3] =
+            [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw];
+        Config {
+            vehicle: VEHICLES[VEH as usize],
+            wheelset: KINDS[WS as usize],
+            ..self.0
+        }
+    }
+}
+
+/// Calls `f(n)` for every slot `n` that [`Config::slot_active`] accepts, in layout order
+/// (written out slot by slot when `S` is [`Shape::FIXED`], see `unrolled!`).
+#[inline(always)]
+pub fn each_active_slot<S: Shape>(cfg: &Config, mut f: impl FnMut(usize)) {
+    if S::FIXED {
+        macro_rules! slots {
+            ($($n:literal)*) => {
+                $( if cfg.slot_active($n) { f($n) } )*
+            };
+        }
+        slots!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39);
+    } else {
+        for n in 0..N_STATE {
+            if cfg.slot_active(n) {
+                f(n)
+            }
         }
     }
 }
@@ -279,18 +392,30 @@ pub fn config_of(p: &Params) -> Config {
     ][p.choice(P::Vehicle)];
     let wheelset =
         [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw][p.choice(P::WheelsetKind)];
+    let lam = p.get(P::Conicity);
+    let [_, _, f23, f33] = creep_coefficients(p);
+    let damping = [P::PrimaryCy, P::PrimaryCx, P::SecondaryCy, P::SecondaryCx]
+        .iter()
+        .any(|&k| p.get(k) != 0.0);
     Config {
         vehicle,
         wheelset,
         saturated: p.choice(P::ContactModel) == 1,
         flange: p.flag(P::FlangeEnabled),
         track: p.get(P::TrackRadius) != 0.0 || p.get(P::IrregularityAmplitude) != 0.0,
+        terms: Terms {
+            gravity: p.flag(P::GravitationalStiffness) && lam != 0.0,
+            spin_creep: f23 != 0.0 || f33 != 0.0,
+            roll: p.flag(P::RollCreepage) && lam != 0.0,
+            gyro: p.flag(P::Gyroscopic) && lam != 0.0 && p.get(P::SpinInertia) != 0.0,
+            damping,
+        },
     }
 }
 
 /// Creep coefficients (f11, f22, f23, f33) per wheel that a parameter set implies:
 /// given directly, or from Hertz and Kalker when `creep.from_hertz` is set.
-pub fn creep_coefficients(p: &Params) -> Result<[f64; 4], ParamError> {
+pub fn creep_coefficients(p: &Params) -> [f64; 4] {
     if p.flag(P::CreepFromHertz) {
         let c = hertz::kalker_coefficients(
             p.get(P::AxleLoad) / 2.0,
@@ -298,14 +423,14 @@ pub fn creep_coefficients(p: &Params) -> Result<[f64; 4], ParamError> {
             p.get(P::RailHeadRadius),
             p.get(P::YoungModulus),
         );
-        Ok([c.f11, c.f22, c.f23, c.f33])
+        [c.f11, c.f22, c.f23, c.f33]
     } else {
-        Ok([
+        [
             p.get(P::CreepLongitudinal),
             p.get(P::CreepLateral),
             p.get(P::CreepLateralSpin),
             p.get(P::CreepSpin),
-        ])
+        ]
     }
 }
 
@@ -320,7 +445,7 @@ impl<R: Real> Vehicle<R> {
         let r0 = p.get(P::WheelRadius);
         let b = p.get(P::HalfGauge);
         let w = p.get(P::AxleLoad);
-        let [f11, f22, f23, f33] = creep_coefficients(p)?;
+        let [f11, f22, f23, f33] = creep_coefficients(p);
         let gravity = p.flag(P::GravitationalStiffness);
         let on = |flag: bool, x: f64| if flag { x } else { 0.0 };
         let i_wheel = p.get(P::SpinInertia);

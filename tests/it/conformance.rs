@@ -158,12 +158,13 @@ fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators
         // Written independently of the back ends: copy the start state and accumulate
         // after the step instead of in the first-stage callback.
         let x0 = s.x;
-        rk4_step_probe::<f64, true>(
+        rk4_step_probe::<f64, _, true>(
             &veh,
+            veh.config,
             &veh.step,
             t,
             &mut s,
-            &[0.0; 4],
+            None,
             &mut k,
             &mut probe,
             |_, _| {},
@@ -171,13 +172,14 @@ fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators
         accumulate(
             &mut acc,
             &veh,
+            veh.config,
             &x0,
             &probe,
             t,
             n >= run.window_start,
             run.threshold as f64,
         );
-        clutch_modes_update(&veh, &mut s);
+        clutch_modes_update(&veh, veh.config, &mut s);
     }
     acc.to_flat()
 }

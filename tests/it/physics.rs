@@ -570,3 +570,43 @@ fn eigenvalue_growth_rate_matches_time_domain_around_critical_speed() {
         );
     }
 }
+
+/// Skipping a term whose coefficient is zero (`Config::terms`, `Config::track`,
+/// `Config::flange`) is exact: the same variants integrated in f32 with every optional
+/// term evaluated (its zero coefficient multiplied in) give equal numbers. `==` on f32,
+/// so only the sign of a zero may differ.
+#[test]
+fn skipped_zero_terms_change_no_number() {
+    use railsweep::consistency::{fresh_seed, random_batch};
+    use railsweep::engine::{integrate_variant, Run};
+    use railsweep::physics::vehicle::Terms;
+    let seed = fresh_seed();
+    println!("seed {seed}");
+    let run = Run::new(600, 0.003, 0.005);
+    let mut skipped = 0;
+    for (i, p) in random_batch(seed, 90).iter().enumerate() {
+        let lean = Vehicle::<f32>::from_params(p).unwrap();
+        let mut full = lean;
+        full.config.terms = Terms::ALL;
+        full.config.track = true;
+        full.config.flange = true;
+        if full.config != lean.config {
+            skipped += 1;
+        }
+        let (a, b) = (
+            integrate_variant(&lean, &run),
+            integrate_variant(&full, &run),
+        );
+        let ctx = format!("seed {seed} variant {i}: {:?}", lean.config);
+        assert_eq!(a.diverged_step, b.diverged_step, "{ctx}");
+        if !a.diverged {
+            assert_eq!(a.state, b.state, "{ctx}");
+            assert_eq!(a.accum, b.accum, "{ctx}");
+            assert_eq!(a.modes, b.modes, "{ctx}");
+        }
+    }
+    assert!(
+        skipped > 60,
+        "only {skipped} of 90 variants had a term to skip"
+    );
+}
