@@ -187,19 +187,14 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
     }
 }
 
-// Whether state slot n is one the configuration integrates (vehicle.rs::Config::slot_active):
-// y, yaw and their rates of each wheelset, its wheel spins unless solid, its clutch
-// deflection if DCW; frame slots; car body. The other slots stay exactly 0.
+// Whether state slot n is one the configuration integrates: bit n of the host's
+// Config::active_mask (y, yaw and their rates of each wheelset, its wheel spins unless
+// solid, its clutch deflection if DCW; frame slots; car body). Other slots stay 0.
 fn slot_used(n: u32) -> bool {
-    if (n < FR_BASE) {
-        let i = n / WS_STRIDE;
-        let k = n % WS_STRIDE;
-        return i < U.n_ws && (k < 4u || (k < 6u && U.wheelset != 0u) || (k == 6u && U.wheelset == 2u));
+    if (n < 32u) {
+        return ((U.active_lo >> n) & 1u) != 0u;
     }
-    if (n < CB_BASE) {
-        return (n - FR_BASE) / 4u < U.n_fr;
-    }
-    return U.has_cb != 0u;
+    return ((U.active_hi >> (n - 32u)) & 1u) != 0u;
 }
 
 // One classical RK4 step from time t (clutch modes held); the probe comes from the

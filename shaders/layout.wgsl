@@ -28,6 +28,7 @@ struct Uniforms {
     ws_parent0: u32, ws_parent1: u32, ws_parent2: u32, ws_parent3: u32,
     fr_parent0: u32, fr_parent1: u32,
     has_track: u32, terms: u32,
+    active_lo: u32, active_hi: u32, pad0: u32, pad1: u32,
 }
 
 // Bits of Uniforms.terms (vehicle.rs::Terms): which optional terms are evaluated.

@@ -317,6 +317,10 @@ pub struct Uniforms {
     /// Optional terms present, a bit each ([`Uniforms::TERM_GRAVITY`] …; `Terms` in
     /// `vehicle.rs`, `TERM_*` in `layout.wgsl`).
     pub terms: u32,
+    /// [`Config::active_mask`] (the state slots integrated), low and high 32 bits.
+    pub active: [u32; 2],
+    /// Padding to a multiple of 16 bytes.
+    pub pad: [u32; 2],
 }
 
 fn parent_code(p: Parent) -> u32 {
@@ -383,6 +387,8 @@ impl Uniforms {
             fr_parent: [0, 1].map(|j| parent_code(cfg.fr_parent(j))),
             has_track: cfg.track as u32,
             terms: Self::term_bits(&cfg.terms),
+            active: [cfg.active_mask() as u32, (cfg.active_mask() >> 32) as u32],
+            pad: [0; 2],
         }
     }
 }

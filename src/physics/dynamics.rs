@@ -294,10 +294,10 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     // Unused slots get a zero derivative. With a compile-time shape (the CPU lanes) the
     // caller, rk4_step_probe, reads only the active slots, so they are left as they are.
     if !S::FIXED {
-        for (n, d) in dx.iter_mut().enumerate() {
-            if !cfg.slot_active(n) {
-                *d = zero;
-            }
+        let mut unused = !cfg.active_mask() & ((1u64 << N_STATE) - 1);
+        while unused != 0 {
+            dx[unused.trailing_zeros() as usize] = zero;
+            unused &= unused - 1;
         }
     }
     if cfg.has_carbody() {

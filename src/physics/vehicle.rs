@@ -177,22 +177,34 @@ impl Config {
     pub fn has_spin(&self) -> bool {
         self.wheelset != WheelsetKind::Solid
     }
-    /// Whether state slot `n` of the fixed layout is one this configuration integrates
-    /// (the same set as [`Config::active_states`] with the clutch deflections included).
-    /// Every other slot stays exactly zero.
+    /// Bit `n` set for every state slot `n` of the fixed layout this configuration
+    /// integrates: y, ψ, ẏ, ψ̇ of each wheelset, its wheel spins unless solid, its clutch
+    /// deflection if DCW, the frames' and the car body's four states. Every other slot
+    /// stays exactly zero. (The GPU gets the same mask in its uniforms.)
+    #[inline(always)]
+    pub fn active_mask(&self) -> u64 {
+        let mut per_ws: u64 = 0b1111;
+        if self.has_spin() {
+            per_ws |= 0b11_0000;
+        }
+        if self.wheelset == WheelsetKind::Dcw {
+            per_ws |= 0b100_0000;
+        }
+        let mut m = 0;
+        for i in 0..self.n_ws() {
+            m |= per_ws << (i * WS_STRIDE);
+        }
+        m |= ((1u64 << (BODY_STRIDE * self.n_fr())) - 1) << FR_BASE;
+        if self.has_carbody() {
+            m |= 0b1111 << CB_BASE;
+        }
+        m
+    }
+    /// Whether state slot `n` is one this configuration integrates ([`Config::active_mask`];
+    /// the same set as [`Config::active_states`] with the clutch deflections included).
     #[inline(always)]
     pub fn slot_active(&self, n: usize) -> bool {
-        if n < FR_BASE {
-            let (i, k) = (n / WS_STRIDE, n % WS_STRIDE);
-            i < self.n_ws()
-                && (k < ws::WL
-                    || (k < ws::E && self.has_spin())
-                    || (k == ws::E && self.wheelset == WheelsetKind::Dcw))
-        } else if n < CB_BASE {
-            (n - FR_BASE) / BODY_STRIDE < self.n_fr()
-        } else {
-            n < N_STATE && self.has_carbody()
-        }
+        n < N_STATE && (self.active_mask() >> n) & 1 != 0
     }
     /// Indices into the state vector that this configuration uses, in layout order;
     /// `clutch_state` says whether DCW deflections are included.
@@ -307,10 +319,10 @@ pub fn each_active_slot<S: Shape>(cfg: &Config, mut f: impl FnMut(usize)) {
         }
         slots!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39);
     } else {
-        for n in 0..N_STATE {
-            if cfg.slot_active(n) {
-                f(n)
-            }
+        let mut m = cfg.active_mask();
+        while m != 0 {
+            f(m.trailing_zeros() as usize);
+            m &= m - 1;
         }
     }
 }
@@ -590,5 +602,37 @@ impl<R: Real> Vehicle<R> {
             inv_wheel_load: c(2.0 / w),
             step: StepConsts::new(p.get(P::TimeStep)),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn active_mask_is_the_active_states_with_clutch() {
+        use VehicleKind::*;
+        use WheelsetKind::*;
+        for vehicle in [Wheelset, Bogie, HalfCar, FullCar, TwoAxle] {
+            for wheelset in [Solid, Irw, Dcw] {
+                let cfg = Config {
+                    vehicle,
+                    wheelset,
+                    saturated: false,
+                    flange: false,
+                    track: false,
+                    terms: Terms::ALL,
+                };
+                let want = cfg
+                    .active_states(true)
+                    .iter()
+                    .fold(0u64, |m, &n| m | 1 << n);
+                assert_eq!(cfg.active_mask(), want, "{vehicle:?} {wheelset:?}");
+                let mut seen = Vec::new();
+                each_active_slot::<Config>(&cfg, |n| seen.push(n));
+                assert_eq!(seen, cfg.active_states(true), "{vehicle:?} {wheelset:?}");
+                assert!((0..N_STATE).all(|n| cfg.slot_active(n) == (want >> n & 1 == 1)));
+            }
+        }
     }
 }

@@ -394,3 +394,52 @@ fn empty_batch_gives_no_results_on_both_back_ends() {
         assert!(g.run(&[], &run, &mut |_| {}).unwrap().is_empty());
     });
 }
+
+/// Every lane instruction set this CPU has (AVX-512: 16 lanes over compile-time vehicle
+/// shapes; AVX2: 8 lanes, the same; baseline: 8 portable lanes, configuration at run
+/// time) against the one-variant-at-a-time reference, bit for bit, on a fresh batch.
+#[test]
+fn every_lane_instruction_set_reproduces_the_scalar_path() {
+    use railsweep::engine::lanes::integrate_lanes_with;
+    use railsweep::engine::{groups, integrate_variant};
+    let seed = fresh_seed();
+    println!("seed {seed}");
+    let ps = random_batch(seed, 150);
+    let v = vehicles(&ps);
+    let run = Run::new(700, 0.003, 0.005);
+    let reference: Vec<_> = v.iter().map(|x| integrate_variant(x, &run)).collect();
+    for (isa, width) in [("avx512", 16), ("avx2", 8), ("baseline", 8)] {
+        let mut compared = 0;
+        'groups: for (_, idx) in groups(&v) {
+            for chunk in idx.chunks(width) {
+                let vs: Vec<&Vehicle<f32>> = chunk.iter().map(|&i| &v[i]).collect();
+                let Some(got) = integrate_lanes_with(isa, &vs, &run) else {
+                    println!("{isa}: not on this CPU, not compared");
+                    break 'groups;
+                };
+                for (&i, r) in chunk.iter().zip(&got) {
+                    let want = &reference[i];
+                    let ctx = format!("{isa}, seed {seed}, variant {i}: {:?}", v[i].config);
+                    assert_eq!(r.diverged_step, want.diverged_step, "{ctx}");
+                    assert_eq!(
+                        r.state.map(f32::to_bits),
+                        want.state.map(f32::to_bits),
+                        "{ctx}"
+                    );
+                    assert_eq!(
+                        r.accum.map(f32::to_bits),
+                        want.accum.map(f32::to_bits),
+                        "{ctx}"
+                    );
+                    assert_eq!(
+                        r.modes.map(f32::to_bits),
+                        want.modes.map(f32::to_bits),
+                        "{ctx}"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        println!("{isa}: {compared} variants bit-identical with the scalar path");
+    }
+}

@@ -185,4 +185,58 @@ fn uniforms_layout_matches_rust() {
             (format!("fr_parent{k}"), fp + 4 * k)
         );
     }
+    let tail = [
+        ("has_track", std::mem::offset_of!(Uniforms, has_track)),
+        ("terms", std::mem::offset_of!(Uniforms, terms)),
+        ("active_lo", std::mem::offset_of!(Uniforms, active)),
+        ("active_hi", std::mem::offset_of!(Uniforms, active) + 4),
+        ("pad0", std::mem::offset_of!(Uniforms, pad)),
+        ("pad1", std::mem::offset_of!(Uniforms, pad) + 4),
+    ];
+    assert_eq!(members.len(), 18 + tail.len());
+    for (k, (name, off)) in tail.iter().enumerate() {
+        assert_eq!(members[18 + k], (name.to_string(), *off as u32));
+    }
+}
+
+/// The `TERM_*` bits of `layout.wgsl` are the ones `Uniforms::term_bits` sets.
+#[test]
+fn term_bits_agree_between_rust_and_wgsl() {
+    let src = shader_source(Arithmetic::Exact, Some("layout.wgsl"));
+    let module = validate(&src, "layout.wgsl");
+    let wgsl = |name: &str| -> u32 {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{name} missing from layout.wgsl"));
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref e => panic!("{name}: not a u32 literal: {e:?}"),
+        }
+    };
+    let rust = [
+        ("TERM_GRAVITY", Uniforms::TERM_GRAVITY),
+        ("TERM_SPIN_CREEP", Uniforms::TERM_SPIN_CREEP),
+        ("TERM_ROLL", Uniforms::TERM_ROLL),
+        ("TERM_GYRO", Uniforms::TERM_GYRO),
+        ("TERM_DAMPING", Uniforms::TERM_DAMPING),
+    ];
+    let mut all = 0;
+    for (name, bit) in rust {
+        assert_eq!(wgsl(name), bit, "{name}");
+        assert_eq!(bit.count_ones(), 1, "{name}");
+        assert_eq!(all & bit, 0, "{name} overlaps another bit");
+        all |= bit;
+    }
+    use railsweep::physics::vehicle::Terms;
+    assert_eq!(Uniforms::term_bits(&Terms::ALL), all);
+    let none = Terms {
+        gravity: false,
+        spin_creep: false,
+        roll: false,
+        gyro: false,
+        damping: false,
+    };
+    assert_eq!(Uniforms::term_bits(&none), 0);
 }
