@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// CPU back end over rayon's global thread pool.
 #[derive(Clone, Debug, Default)]
 pub struct CpuBackend {
-    /// Integrate one variant at a time instead of in lanes of 8 (the reference path).
+    /// Integrate one variant at a time instead of in lanes (the reference path).
     pub scalar: bool,
 }
 
