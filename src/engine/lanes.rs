@@ -1,7 +1,7 @@
 //! Several variants at once: a lane type ([`LaneReal`]) implements the physics' scalar
 //! trait lane by lane, so the very same equations run over structure-of-arrays lanes.
 //! [`Lanes`] is the portable one (loops the compiler vectorises); the x86 vector types of
-//! [`super::simd`] are used under AVX2 and AVX-512. Every lane operation is the IEEE
+//! `engine::simd` (private to the crate) are used under AVX2 and AVX-512. Every lane operation is the IEEE
 //! `f32` operation of the scalar path, so lane results are bit-identical with
 //! [`super::integrate_variant`].
 
@@ -168,7 +168,7 @@ pub fn lane_width() -> usize {
 /// Integrates up to [`lane_width`] variants of one configuration together (see
 /// [`super::integrate_variant`], which this reproduces bit for bit per lane).
 ///
-/// Chosen at run time by CPU feature: AVX-512 ([`F32x16`]), AVX2 ([`F32x8`]), or the
+/// Chosen at run time by CPU feature: AVX-512 (`F32x16`), AVX2 (`F32x8`), or the
 /// portable [`Lanes`] at the baseline. Wider vectors change how many lanes one
 /// instruction processes, not the IEEE `f32` result of any lane (rustc never contracts
 /// to FMA), so all give identical bits. Under AVX-512 and AVX2 the vehicle configuration
@@ -255,7 +255,7 @@ unsafe fn integrate_lanes_avx2(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantRe
     shaped!(vs, run, fixed_avx2)
 }
 
-/// [`integrate_lanes_impl`] over [`F32x16`] for one (vehicle, wheelset kind) pair.
+/// [`integrate_lanes_impl`] over `F32x16` for one (vehicle, wheelset kind) pair.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn fixed_avx512<const VEH: u8, const WS: u8>(
@@ -265,7 +265,7 @@ unsafe fn fixed_avx512<const VEH: u8, const WS: u8>(
     integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<VEH, WS>(vs[0].config))
 }
 
-/// [`integrate_lanes_impl`] over [`F32x8`] for one (vehicle, wheelset kind) pair.
+/// [`integrate_lanes_impl`] over `F32x8` for one (vehicle, wheelset kind) pair.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn fixed_avx2<const VEH: u8, const WS: u8>(

@@ -12,7 +12,7 @@ pub mod cpu;
 pub mod gpu;
 pub mod lanes;
 pub mod layout;
-pub mod simd;
+pub(crate) mod simd;
 
 use crate::physics::accumulators::{accumulate, Accum, N_ACCUM};
 use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};

@@ -12,7 +12,9 @@
 //!
 //! Their operations call `core::arch` intrinsics and must only run inside functions
 //! compiled with the matching target feature (`avx` for `F32x8`, `avx512f` for `F32x16`),
-//! after checking the CPU has it: [`super::lanes`] does both.
+//! after checking the CPU has it: [`super::lanes`] does both. That is why the module is
+//! private to the crate: its safe `Real` impls would be unsound in the hands of a caller
+//! on a CPU without the feature.
 
 #![cfg(target_arch = "x86_64")]
 
