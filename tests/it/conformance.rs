@@ -334,23 +334,32 @@ fn cpu_lanes_reproduce_the_scalar_path_bit_for_bit() {
         .run(&v, &run, &mut |_| {})
         .unwrap();
     for (i, (x, y)) in a.iter().zip(&b).enumerate() {
-        assert_eq!(x.diverged_step, y.diverged_step, "seed {seed} variant {i}");
-        assert_eq!(
-            x.state.map(f32::to_bits),
-            y.state.map(f32::to_bits),
-            "seed {seed} variant {i}"
-        );
-        assert_eq!(
-            x.accum.map(f32::to_bits),
-            y.accum.map(f32::to_bits),
-            "seed {seed} variant {i}"
-        );
-        assert_eq!(
-            x.modes.map(f32::to_bits),
-            y.modes.map(f32::to_bits),
-            "seed {seed} variant {i}"
-        );
+        assert_same_bits(x, y, &format!("seed {seed} variant {i}"));
     }
+}
+
+/// Two results are the same bits: divergence step, every state, accumulator and mode.
+fn assert_same_bits(
+    a: &railsweep::engine::VariantResult,
+    b: &railsweep::engine::VariantResult,
+    ctx: &str,
+) {
+    assert_eq!(a.diverged_step, b.diverged_step, "{ctx}");
+    assert_eq!(
+        a.state.map(f32::to_bits),
+        b.state.map(f32::to_bits),
+        "{ctx}"
+    );
+    assert_eq!(
+        a.accum.map(f32::to_bits),
+        b.accum.map(f32::to_bits),
+        "{ctx}"
+    );
+    assert_eq!(
+        a.modes.map(f32::to_bits),
+        b.modes.map(f32::to_bits),
+        "{ctx}"
+    );
 }
 
 #[test]
@@ -418,24 +427,8 @@ fn every_lane_instruction_set_reproduces_the_scalar_path() {
                     break 'groups;
                 };
                 for (&i, r) in chunk.iter().zip(&got) {
-                    let want = &reference[i];
                     let ctx = format!("{isa}, seed {seed}, variant {i}: {:?}", v[i].config);
-                    assert_eq!(r.diverged_step, want.diverged_step, "{ctx}");
-                    assert_eq!(
-                        r.state.map(f32::to_bits),
-                        want.state.map(f32::to_bits),
-                        "{ctx}"
-                    );
-                    assert_eq!(
-                        r.accum.map(f32::to_bits),
-                        want.accum.map(f32::to_bits),
-                        "{ctx}"
-                    );
-                    assert_eq!(
-                        r.modes.map(f32::to_bits),
-                        want.modes.map(f32::to_bits),
-                        "{ctx}"
-                    );
+                    assert_same_bits(r, &reference[i], &ctx);
                     compared += 1;
                 }
             }
