@@ -375,7 +375,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             })?;
             bar.done();
             println!(
-                "{} variants in {:.2} s ({:.3e} variant-steps/s): {} unstable, {} diverged",
+                "{} variants in {:.3} s ({:.3e} variant-steps/s): {} unstable, {} diverged",
                 s.variants,
                 s.seconds,
                 s.variants as f64
