@@ -152,6 +152,9 @@ fn rhs(t: f32, x: ptr<private, array<f32, 40>>, dx: ptr<private, array<f32, 40>>
             (*dx)[base + 6u] = cl.y;
         }
     }
+    // Zero derivatives of unused slots. RK4 never reads them, but dropping these stores
+    // (with the frame loop below bounded by U.n_fr) miscompared on lavapipe
+    // (docs/consistency.md, "A miscompare the suite caught"): keep this form.
     for (var i = U.n_ws; i < MAX_WS; i++) {
         for (var k = 0u; k < WS_STRIDE; k++) {
             (*dx)[i * WS_STRIDE + k] = 0.0;

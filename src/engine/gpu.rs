@@ -375,7 +375,7 @@ impl GpuBackend {
         }
         // Host-side initial data, structure of arrays.
         let packed: Vec<GpuVehicle> = vehicles.iter().map(|v| GpuVehicle::pack(v)).collect();
-        let s0 = initial_state(cfg, run.disturbance);
+        let s0: crate::physics::State<f32> = initial_state(*cfg, run.disturbance);
         let mut state = vec![0.0f32; N_STATE * n_us];
         for k in 0..N_STATE {
             state[k * n_us..(k + 1) * n_us].fill(s0.x[k]);

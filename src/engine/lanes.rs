@@ -1,13 +1,13 @@
 //! Several variants at once: a lane type ([`LaneReal`]) implements the physics' scalar
 //! trait lane by lane, so the very same equations run over structure-of-arrays lanes.
 //! [`Lanes`] is the portable one (loops the compiler vectorises); the x86 vector types of
-//! `engine::simd` (private to the crate) are used under AVX2 and AVX-512. Every lane operation is the IEEE
-//! `f32` operation of the scalar path, so lane results are bit-identical with
-//! [`super::integrate_variant`].
+//! `engine::simd` (private to the crate) are used under AVX2 and AVX-512. Every lane
+//! operation is the IEEE `f32` operation of the scalar path, so lane results are
+//! bit-identical with [`super::integrate_variant`].
 
 #[cfg(target_arch = "x86_64")]
 use super::simd::{F32x16, F32x8};
-use super::{Run, Stepper, VariantResult};
+use super::{initial_state, Run, Stepper, VariantResult};
 use crate::engine::layout::{Flat, GpuVehicle, N_FLAT};
 use crate::physics::accumulators::Accum;
 use crate::physics::dynamics::State;
@@ -15,9 +15,6 @@ use crate::physics::real::Real;
 use crate::physics::vehicle::{each_active_slot, ws, Config, Fixed, Shape, N_STATE, WS_STRIDE};
 use crate::physics::Vehicle;
 use std::ops::{Add, Div, Mul, Neg, Sub};
-
-/// Most lanes per group a caller may ask for.
-pub const LANES: usize = 16;
 
 /// A lane type: `N` variants' `f32` values, each operation the scalar `f32` operation
 /// lane by lane.
@@ -156,13 +153,10 @@ fn lane<const M: usize, L: LaneReal>(a: &[L; M], l: usize) -> [f32; M] {
 
 /// Lanes per group on this CPU: 16 under AVX-512 (one `zmm` register), else 8.
 pub fn lane_width() -> usize {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            return 16;
-        }
+    match lane_isa() {
+        "avx512" => 16,
+        _ => 8,
     }
-    8
 }
 
 /// Integrates up to [`lane_width`] variants of one configuration together (see
@@ -301,13 +295,10 @@ fn integrate_lanes_impl<L: LaneReal, S: Shape>(
     let cfg = shape.config();
     debug_assert!(vs.iter().all(|v| v.config == cfg));
     let veh = lane_vehicle::<L>(vs);
-    // initial_state, written with constant indices only: neither the state nor the
-    // stepper may be touched through a run-time index or escape into a call that is not
-    // inlined, or the optimiser keeps them in memory instead of registers.
-    let mut s = State::<L>::zero();
-    crate::physics::unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
-        s.x[i * WS_STRIDE + ws::Y] = L::c(run.disturbance as f64);
-    });
+    // Neither the state nor the stepper may be touched through a run-time index or
+    // escape into a call that is not inlined, or the optimiser keeps them in memory
+    // instead of registers.
+    let mut s: State<L> = initial_state(shape, run.disturbance);
     let mut st = Stepper::<L>::new();
     let threshold = L::c(run.threshold as f64);
     let mut out: Vec<Option<VariantResult>> = vec![None; vs.len()];

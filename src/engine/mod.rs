@@ -50,11 +50,15 @@ impl Run {
 }
 
 /// The initial state every variant starts from: every wheelset displaced by `y0`.
-pub fn initial_state(config: &Config, y0: f32) -> State<f32> {
+/// Written with constant indices only (`unrolled!`), so that in the CPU lanes the state
+/// can live in registers from the start.
+#[inline(always)]
+pub fn initial_state<R: Real, S: Shape>(shape: S, y0: f32) -> State<R> {
+    let cfg = shape.config();
     let mut s = State::zero();
-    for i in 0..config.n_ws() {
-        s.x[i * WS_STRIDE + ws::Y] = y0;
-    }
+    crate::physics::unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
+        s.x[i * WS_STRIDE + ws::Y] = R::c(y0 as f64);
+    });
     s
 }
 
@@ -138,8 +142,8 @@ impl<R: Real> Stepper<R> {
         }
     }
 
-    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`; `cfg` is the
-    /// variants' [`Vehicle::config`] (partly a compile-time constant in the specialised lanes).
+    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`; `shape` gives
+    /// the variants' [`Vehicle::config`] (partly a compile-time constant in the lanes).
     #[inline(always)]
     pub fn step<S: Shape>(
         &mut self,
@@ -179,7 +183,7 @@ impl<R: Real> Default for Stepper<R> {
 /// The reference per-variant loop both back ends implement: `run.steps` RK4 steps with
 /// accumulators, clutch switching and the divergence check, in `f32`.
 pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
-    let mut s = initial_state(&veh.config, run.disturbance);
+    let mut s = initial_state(veh.config, run.disturbance);
     let mut st = Stepper::<f32>::new();
     let mut diverged_step = 0;
     for n in 0..run.steps {

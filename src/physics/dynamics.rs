@@ -100,8 +100,9 @@ pub fn rhs<R: Real>(
 }
 
 /// [`rhs`] for the structure `shape.config()` (the variant's own [`Vehicle::config`],
-/// passed separately so that a caller can make it a compile-time constant, [`Shape`]), with the active yaw
-/// torques `u` (`None`: no actuator), also filling `probe` when `PROBE` is true.
+/// passed separately so that a caller can make it a compile-time constant, [`Shape`]),
+/// with the active yaw torques `u` (`None`: no actuator), also filling `probe` when
+/// `PROBE` is true.
 ///
 /// Terms that the configuration says are absent are not evaluated; slots the
 /// configuration does not use get a zero derivative (left untouched when `S` is
@@ -244,17 +245,18 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         };
         let (fl, ml, fu, mu) =
             connection(&veh.primary, &veh.mount_ws[i], &st, upper, damping, track);
-        let (fp, mp) = match parent {
-            Parent::Ground => (None, None),
-            Parent::Frame(j) => (Some(&mut f_fr[j]), Some(&mut m_fr[j])),
-            Parent::Carbody => (Some(&mut f_cb), Some(&mut m_cb)),
-        };
-        if let (Some(fp), Some(mp)) = (fp, mp) {
-            *fp = *fp + fu;
-            *mp = *mp + mu;
+        // Reactions on the parent (the actuator's torque too: it acts between the two).
+        let react = |f: &mut R, m: &mut R| {
+            *f = *f + fu;
+            *m = *m + mu;
             if let Some(u) = u {
-                *mp = *mp - u[i];
+                *m = *m - u[i];
             }
+        };
+        match parent {
+            Parent::Ground => {}
+            Parent::Frame(j) => react(&mut f_fr[j], &mut m_fr[j]),
+            Parent::Carbody => react(&mut f_cb, &mut m_cb),
         }
         let mut fy = c.fy + fl;
         let mut mz = c.mz + ml;

@@ -64,6 +64,18 @@ pub enum VehicleKind {
     TwoAxle,
 }
 
+impl VehicleKind {
+    /// Every configuration, in the order of the `vehicle` parameter's choices (and of
+    /// [`Fixed`]'s `VEH` codes).
+    pub const ALL: [VehicleKind; 5] = [
+        VehicleKind::Wheelset,
+        VehicleKind::Bogie,
+        VehicleKind::HalfCar,
+        VehicleKind::FullCar,
+        VehicleKind::TwoAxle,
+    ];
+}
+
 /// Wheelset kind (`wheelset.kind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum WheelsetKind {
@@ -73,6 +85,12 @@ pub enum WheelsetKind {
     Irw,
     /// Two IRWs coupled by a limited-slip clutch.
     Dcw,
+}
+
+impl WheelsetKind {
+    /// Every kind, in the order of the `wheelset.kind` parameter's choices (and of
+    /// [`Fixed`]'s `WS` codes).
+    pub const ALL: [WheelsetKind; 3] = [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw];
 }
 
 /// Where a lower body hangs from.
@@ -280,8 +298,8 @@ impl Shape for Config {
     }
 }
 
-/// A configuration whose vehicle (`VEH`: 0 wheelset, 1 bogie, 2 half car, 3 full car,
-/// 4 two-axle) and wheelset kind (`WS`: 0 solid, 1 IRW, 2 DCW) are constants; the
+/// A configuration whose vehicle (`VEH`, an index into [`VehicleKind::ALL`]) and
+/// wheelset kind (`WS`, into [`WheelsetKind::ALL`]) are constants; the
 /// flags come from the wrapped run-time [`Config`], which must agree on the two.
 #[derive(Clone, Copy, Debug)]
 pub struct Fixed<const VEH: u8, const WS: u8>(pub Config);
@@ -290,18 +308,9 @@ impl<const VEH: u8, const WS: u8> Shape for Fixed<VEH, WS> {
     const FIXED: bool = true;
     #[inline(always)]
     fn config(&self) -> Config {
-        const VEHICLES: [VehicleKind; 5] = [
-            VehicleKind::Wheelset,
-            VehicleKind::Bogie,
-            VehicleKind::HalfCar,
-            VehicleKind::FullCar,
-            VehicleKind::TwoAxle,
-        ];
-        const KINDS: [WheelsetKind; 3] =
-            [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw];
         Config {
-            vehicle: VEHICLES[VEH as usize],
-            wheelset: KINDS[WS as usize],
+            vehicle: VehicleKind::ALL[VEH as usize],
+            wheelset: WheelsetKind::ALL[WS as usize],
             ..self.0
         }
     }
@@ -395,15 +404,8 @@ fn inv_or_zero(x: f64) -> f64 {
 
 /// The configuration a parameter set describes.
 pub fn config_of(p: &Params) -> Config {
-    let vehicle = [
-        VehicleKind::Wheelset,
-        VehicleKind::Bogie,
-        VehicleKind::HalfCar,
-        VehicleKind::FullCar,
-        VehicleKind::TwoAxle,
-    ][p.choice(P::Vehicle)];
-    let wheelset =
-        [WheelsetKind::Solid, WheelsetKind::Irw, WheelsetKind::Dcw][p.choice(P::WheelsetKind)];
+    let vehicle = VehicleKind::ALL[p.choice(P::Vehicle)];
+    let wheelset = WheelsetKind::ALL[p.choice(P::WheelsetKind)];
     let lam = p.get(P::Conicity);
     let [_, _, f23, f33] = creep_coefficients(p);
     let damping = [P::PrimaryCy, P::PrimaryCx, P::SecondaryCy, P::SecondaryCx]
@@ -611,10 +613,8 @@ mod tests {
 
     #[test]
     fn active_mask_is_the_active_states_with_clutch() {
-        use VehicleKind::*;
-        use WheelsetKind::*;
-        for vehicle in [Wheelset, Bogie, HalfCar, FullCar, TwoAxle] {
-            for wheelset in [Solid, Irw, Dcw] {
+        for vehicle in VehicleKind::ALL {
+            for wheelset in WheelsetKind::ALL {
                 let cfg = Config {
                     vehicle,
                     wheelset,
