@@ -200,12 +200,26 @@ fn slot_used(n: u32) -> bool {
     return ((U.active_hi >> (n - 32u)) & 1u) != 0u;
 }
 
-// One classical RK4 step from time t (clutch modes held); the probe comes from the
+// Where step n lies among the verdict windows (Run::edge in src/engine/mod.rs): the
+// first sample of a window (x) and the last (y).
+fn window_edge(n: u32) -> vec2<bool> {
+    let s0 = U.verdict_start;
+    let len = U.verdict_len;
+    if (len == 0u) {
+        return vec2<bool>(false, false);
+    }
+    let first = n == 0u || (n > s0 && (n - s0) % len == 0u);
+    let last = n + 1u >= s0 + len && (n + 1u - s0) % len == 0u;
+    return vec2<bool>(first, last);
+}
+
+// One classical RK4 step n from time t (clutch modes held); the probe comes from the
 // first stage, and the accumulators run right after it while X is still the state at
 // the step's start. Running sum ((k1 + 2 k2) + 2 k3) + k4 as in the Rust.
-fn rk4_step(t: f32, in_window: bool) {
+fn rk4_step(n: u32, t: f32, in_window: bool) {
     rhs(t, &X, &K, true);
-    accumulate(&X, t, in_window);
+    let edge = window_edge(n);
+    accumulate(&X, t, in_window, edge.x, edge.y);
     for (var n = 0u; n < N_STATE; n++) {
         if (slot_used(n)) {
             SUM[n] = K[n];
@@ -268,7 +282,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     var diverged_at = 0u;
     for (var step = U.step0; step < U.step0 + U.nsteps; step++) {
         let t = mul(f32(step), V.dt);
-        rk4_step(t, step >= U.window_start);
+        rk4_step(step, t, step >= U.window_start);
         clutch_modes_update();
         if (!within_bounds()) {
             diverged_at = step + 1u;

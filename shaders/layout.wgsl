@@ -28,7 +28,7 @@ struct Uniforms {
     ws_parent0: u32, ws_parent1: u32, ws_parent2: u32, ws_parent3: u32,
     fr_parent0: u32, fr_parent1: u32,
     has_track: u32, terms: u32,
-    active_lo: u32, active_hi: u32, pad0: u32, pad1: u32,
+    active_lo: u32, active_hi: u32, verdict_start: u32, verdict_len: u32,
 }
 
 // Bits of Uniforms.terms (vehicle.rs::Terms): which optional terms are evaluated.
@@ -45,7 +45,7 @@ const WS_STRIDE: u32 = 7u;
 const FR_BASE: u32 = 28u;
 const CB_BASE: u32 = 36u;
 const MAX_WS: u32 = 4u;
-const N_ACCUM: u32 = 31u;
+const N_ACCUM: u32 = 50u;
 
 @group(0) @binding(0) var<uniform> U: Uniforms;
 @group(0) @binding(1) var<storage, read> vehicles: array<GpuVehicle>;

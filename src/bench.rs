@@ -84,7 +84,11 @@ pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
     s.x[0] = Counted(0.005);
     let mut st = Stepper::<Counted>::new();
     FLOPS.with(|c| c.set(0));
-    st.step(&veh, veh.config, &mut s, 0, 0, Counted(0.003));
+    // A typical step: inside the metrics window, neither first nor last of its verdict
+    // window.
+    let mut run = crate::engine::Run::new(2000, 0.003, 0.005);
+    run.window_start = 0;
+    st.step(&veh, veh.config, &mut s, 1, &run, Counted(0.003));
     Ok(FLOPS.with(|c| c.get()))
 }
 
@@ -122,7 +126,7 @@ pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u
     )
     .map_err(|e| anyhow::anyhow!("{e}"))?;
     let dt = sweep.base.get(crate::params::P::TimeStep);
-    let steps = steps.unwrap_or_else(|| sweep.scenario.steps(dt));
+    let steps = steps.unwrap_or_else(|| sweep.scenario.explicit_steps(dt).unwrap_or(2000));
     let vehicles = (0..sweep.len())
         .map(|i| Vehicle::<f32>::from_params(&sweep.variant(i)))
         .collect::<Result<Vec<_>, _>>()?;

@@ -5,7 +5,7 @@
 use crate::consistency;
 use crate::engine::gpu::Arithmetic;
 use crate::engine::{BackendChoice, Progress, Run};
-use crate::params::{self, Kind, ParamError, Params, P, REGISTRY};
+use crate::params::{self, Kind, Params, P, REGISTRY};
 use crate::physics::Vehicle;
 use crate::presets;
 use crate::simulate;
@@ -17,16 +17,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Bad input from the user (exit status 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-impl From<ParamError> for UsageError {
-    fn from(e: ParamError) -> Self {
-        UsageError(e.to_string())
-    }
-}
+pub use crate::error::UsageError;
 
 /// railsweep: lateral stability, curving and safety of rail vehicles with solid,
 /// independently rotating and differential-coupled wheelsets.
@@ -100,15 +91,27 @@ pub enum Command {
         /// Back end: auto takes a hardware GPU when present, else the CPU.
         #[arg(long, value_enum, default_value = "auto")]
         backend: BackendChoice,
-        /// Result folder [default: results/NAME].
+        /// Result folder [default: results/NAME]: new, empty, or an earlier result of this sweep.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the scenario's number of steps (at least 1).
+        /// Override the run length in steps (refused when too short to judge stability).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         steps: Option<u32>,
-        /// GPU: unfenced shader arithmetic (faster, not bit-identical with the CPU).
+        /// GPU only: unfenced shader arithmetic (faster, not bit-identical with the CPU).
         #[arg(long)]
         fast: bool,
+        /// Continue the interrupted run of this sweep (same settings) from its last finished batch.
+        #[arg(long)]
+        resume: bool,
+        /// Replace another sweep's result in --out, or discard an interrupted run's partial result.
+        #[arg(long)]
+        force: bool,
+        /// Record variants that are not valid runs (time step above the RK4 limit, ...) with status `invalid` instead of refusing the sweep.
+        #[arg(long)]
+        skip_invalid: bool,
+        /// Variants per batch: the checkpoint granularity (an interrupted run keeps its finished batches).
+        #[arg(long, default_value_t = crate::plan::DEFAULT_BATCH, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=(1 << 24)))]
+        batch: usize,
     },
     /// Run a sweep (or a random batch) on the CPU and the GPU back ends and compare
     /// every state and metric; exits 1 when a consistency requirement is not met.
@@ -146,12 +149,47 @@ pub enum Command {
 /// Builds the parameter set from a preset and `--set` overrides, validated.
 pub fn build_params(args: &ParamArgs) -> Result<Params, UsageError> {
     let mut p = presets::params(&args.preset)?;
+    let mut seen: Vec<(String, &str)> = Vec::new();
     for a in &args.set {
         p.apply_assignment(a)
             .map_err(|e| UsageError(format!("--set {a}: {e}")))?;
+        let key = a.split_once('=').map_or(a.as_str(), |(k, _)| k).trim();
+        if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
+            return Err(UsageError(format!(
+                "--set {a}: `{key}` is already set by --set {first}; give each key once"
+            )));
+        }
+        seen.push((key.to_string(), a));
     }
     p.validate()?;
     Ok(p)
+}
+
+/// The settings of `p` that the linear model leaves out (it is linearised about the
+/// centred equilibrium on tangent, smooth track with the linear creep law), as
+/// `key = value` texts.
+pub fn outside_linear_model(p: &Params) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut note = |k: P| {
+        out.push(format!(
+            "{} = {}",
+            k.key(),
+            params::format_value(k, p.get(k))
+        ))
+    };
+    if p.choice(P::ContactModel) == 1 {
+        note(P::ContactModel);
+    }
+    if p.flag(P::FlangeEnabled) {
+        note(P::FlangeEnabled);
+    }
+    if p.get(P::TrackRadius) != 0.0 {
+        note(P::TrackRadius);
+    }
+    if p.get(P::IrregularityAmplitude) != 0.0 {
+        note(P::IrregularityAmplitude);
+    }
+    out
 }
 
 fn quantity(flag: &str, text: &str, unit: &str) -> Result<f64, UsageError> {
@@ -185,20 +223,31 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 .into());
             }
             let v = p.get(P::Speed);
-            let modes = stability::modes(&p, v)?;
+            let outside = outside_linear_model(&p);
+            let modes = stability::modes(&p, v);
             let crit = stability::critical_speed(&p, 1.0, vmax)?;
+            let linearised = "the centred equilibrium on tangent, smooth track, linear Kalker creep; a DCW clutch stuck when clutch.stick_torque > 0";
             if json {
+                let (modes, failure) = match &modes {
+                    Ok(m) => (serde_json::json!(m), serde_json::Value::Null),
+                    Err(e) => (serde_json::Value::Null, serde_json::json!(e.to_string())),
+                };
                 let out = serde_json::json!({
                     "preset": params.preset,
                     "set": params.set,
                     "backend": "cpu-f64",
+                    "linearised_about": linearised,
+                    "not_in_linear_model": outside,
                     "speed_m_s": v,
+                    "status": crit.status,
                     "critical_speed_m_s": crit.critical_speed_m_s,
                     "hunting_frequency_hz": crit.hunting_frequency_hz,
                     "unstable_at_lowest_speed": crit.unstable_at_lowest_speed,
                     "search_from_m_s": crit.search_from_m_s,
                     "search_to_m_s": crit.search_to_m_s,
+                    "search_failure": crit.failure,
                     "modes": modes,
+                    "modes_failure": failure,
                 });
                 println!("{}", serde_json::to_string_pretty(&out)?);
             } else {
@@ -210,31 +259,53 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     v,
                     v * 3.6
                 );
-                println!(
-                    "{:>12} {:>12} {:>14} {:>14}",
-                    "freq [Hz]", "damping [1]", "Re [1/s]", "Im [rad/s]"
-                );
-                for m in &modes {
+                println!("linearised about {linearised}");
+                if !outside.is_empty() {
                     println!(
-                        "{:>12.4} {:>12.5} {:>14.5e} {:>14.5e}",
-                        m.frequency_hz, m.damping_ratio, m.real, m.imag
+                        "note: not part of the linear model (they matter only away from the centred equilibrium; `simulate` and `run` include them): {}",
+                        outside.join(", ")
                     );
                 }
-                match (crit.critical_speed_m_s, crit.unstable_at_lowest_speed) {
-                    (Some(vc), _) => println!(
-                        "linear critical speed: {:.2} m/s ({:.1} km/h), hunting frequency {:.3} Hz",
-                        vc,
-                        vc * 3.6,
-                        crit.hunting_frequency_hz.unwrap_or(0.0)
-                    ),
-                    (None, true) => println!(
+                match &modes {
+                    Ok(modes) => {
+                        println!(
+                            "{:>12} {:>12} {:>14} {:>14}",
+                            "freq [Hz]", "damping [1]", "Re [1/s]", "Im [rad/s]"
+                        );
+                        for m in modes {
+                            println!(
+                                "{:>12.4} {:>12.5} {:>14.5e} {:>14.5e}",
+                                m.frequency_hz, m.damping_ratio, m.real, m.imag
+                            );
+                        }
+                    }
+                    Err(e) => println!("no modes at this speed: {e}"),
+                }
+                use stability::SearchStatus;
+                match crit.status {
+                    SearchStatus::Found => {
+                        let vc = crit.critical_speed_m_s.unwrap_or(f64::NAN);
+                        println!(
+                            "linear critical speed: {:.2} m/s ({:.1} km/h), hunting frequency {:.3} Hz",
+                            vc,
+                            vc * 3.6,
+                            crit.hunting_frequency_hz.unwrap_or(f64::NAN)
+                        )
+                    }
+                    SearchStatus::UnstableAtLowestSpeed => println!(
                         "unstable already at the lowest searched speed, {:.2} m/s",
                         crit.search_from_m_s
                     ),
-                    (None, false) => println!(
+                    SearchStatus::StableToLimit => println!(
                         "stable up to the search limit, {:.2} m/s ({:.1} km/h)",
                         crit.search_to_m_s,
                         crit.search_to_m_s * 3.6
+                    ),
+                    SearchStatus::LinearFailed => println!(
+                        "linear_failed: no critical speed: {}",
+                        crit.failure
+                            .as_deref()
+                            .unwrap_or("the eigenvalue problem failed")
                     ),
                 }
             }
@@ -360,30 +431,122 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             out,
             steps,
             fast,
+            resume,
+            force,
+            skip_invalid,
+            batch,
         } => {
-            let sw = Sweep::load(&sweep).map_err(|e| UsageError(e.to_string()))?;
-            check_steps(
-                &sweep,
-                steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep))),
-            )?;
-            let out = out.unwrap_or_else(|| PathBuf::from("results").join(&sw.name));
+            let request = crate::plan::RunRequest {
+                sweep,
+                out,
+                steps,
+                batch,
+                resume,
+                force,
+                skip_invalid,
+                command_line: std::env::args().collect(),
+            };
+            let mut plan = crate::plan::plan(request)?;
             let mut be = crate::engine::select(backend, arith(fast))?;
-            println!("{}: {} variants on {}", sw.name, sw.len(), be.name());
+            if fast && !be.name().starts_with("gpu") {
+                return Err(UsageError(format!(
+                    "--fast selects the GPU shader's unfenced arithmetic, but this run is on {} (the CPU back end has one arithmetic); drop --fast, or use --backend gpu",
+                    be.name()
+                ))
+                .into());
+            }
+            plan.take_folder()?;
+            for note in &plan.notes {
+                eprintln!("note: {note}");
+            }
+            let out_dir = plan.out.given.display().to_string();
+            match &plan.start {
+                crate::plan::Start::AlreadyComplete => {
+                    println!(
+                        "{}: the result in {out_dir} is complete already (same sweep file, settings and railsweep build); nothing to do",
+                        plan.sweep.name
+                    );
+                    if let Some(lock) = plan.lock.take() {
+                        lock.release_and_remove();
+                    }
+                    return Ok(ExitCode::SUCCESS);
+                }
+                crate::plan::Start::Resume(p) if p.complete => {
+                    crate::results::publish_finished(&mut plan)?;
+                    println!(
+                        "{}: published the finished result of the interrupted run into {out_dir}",
+                        plan.sweep.name
+                    );
+                    return Ok(ExitCode::SUCCESS);
+                }
+                crate::plan::Start::Resume(p) => println!(
+                    "{}: resuming at batch {} of {} ({} variants in all) on {}",
+                    plan.sweep.name,
+                    p.batches_done + 1,
+                    p.batches,
+                    plan.sweep.len(),
+                    be.name()
+                ),
+                crate::plan::Start::Fresh => println!(
+                    "{}: {} variants x {} steps ({:.2} s) on {}",
+                    plan.sweep.name,
+                    plan.sweep.len(),
+                    plan.steps,
+                    plan.steps as f64 * plan.sweep.base.get(P::TimeStep),
+                    be.name()
+                ),
+            }
+            if !plan.invalid.is_empty() {
+                println!(
+                    "{} variants are invalid (--skip-invalid): recorded with status `invalid`, not run",
+                    plan.invalid.len()
+                );
+            }
+            let steps_per_variant = plan.steps;
             let mut bar = ProgressLine::new();
-            let s = crate::results::run_sweep(&sw, be.as_mut(), &out, steps, 1 << 16, &mut |p| {
-                bar.show(p)
-            })?;
+            let result = crate::results::run_sweep(&mut plan, be.as_mut(), &mut |p| bar.show(p));
             bar.done();
+            let s = match result {
+                Ok(s) => s,
+                Err(e) => {
+                    if let Some(i) = e.downcast_ref::<crate::results::SweepInterrupted>() {
+                        eprintln!("railsweep: {i}");
+                        eprintln!(
+                            "continue with: railsweep run {} --resume{}",
+                            plan.request.sweep.display(),
+                            match &plan.request.out {
+                                Some(o) => format!(" --out {}", o.display()),
+                                None => String::new(),
+                            }
+                        );
+                        return Ok(ExitCode::from(130));
+                    }
+                    return Err(e);
+                }
+            };
+            use crate::verdict::Status;
             println!(
-                "{} variants in {:.3} s ({:.3e} variant-steps/s): {} unstable, {} diverged",
-                s.variants,
+                "{} variants integrated in {:.3} s ({:.3e} variant-steps/s)",
+                s.integrated,
                 s.seconds,
-                s.variants as f64
-                    * steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep))) as f64
-                    / s.seconds.max(1e-9),
-                s.unstable,
-                s.diverged
+                s.integrated as f64 * steps_per_variant as f64 / s.seconds.max(1e-9),
             );
+            println!(
+                "{} variants: {} decaying, {} limit cycle, {} growing, {} diverged, {} undetermined, {} invalid; {} unstable",
+                s.variants,
+                s.count(Status::Decaying),
+                s.count(Status::LimitCycle),
+                s.count(Status::Growing),
+                s.count(Status::Diverged),
+                s.count(Status::Undetermined),
+                s.count(Status::Invalid),
+                s.unstable
+            );
+            if s.count(Status::Undetermined) > 0 {
+                println!(
+                    "note: undetermined variants moved too slowly for the verdict windows (see the `reason` column); a longer scenario.duration judges them"
+                );
+            }
             println!(
                 "wrote {}/manifest.json, variants.csv, map.png",
                 s.dir.display()
@@ -400,7 +563,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             let (params, run, what) = match (&sweep, random) {
                 (Some(path), None) => {
                     let sw = Sweep::load(path).map_err(|e| UsageError(e.to_string()))?;
-                    let n = steps.unwrap_or_else(|| sw.scenario.steps(sw.base.get(P::TimeStep)));
+                    let n = match steps.or(sw.scenario.explicit_steps(sw.base.get(P::TimeStep))) {
+                        Some(n) => n,
+                        None => crate::plan::derived_steps(&sw)?,
+                    };
                     check_steps(path, n)?;
                     if sw.len() > CHECK_MAX_VARIANTS {
                         return Err(UsageError(format!(

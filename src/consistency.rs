@@ -266,7 +266,7 @@ pub struct Report {
     pub variants: usize,
     /// Variants diverged on a (and b).
     pub diverged: (usize, usize),
-    /// Variants whose stable/unstable verdict differs.
+    /// Variants whose verdict (status: decaying, growing, …) differs.
     pub verdict_mismatch: Vec<usize>,
     /// Variants whose diverged flag or divergence step differs.
     pub diverged_mismatch: Vec<usize>,
@@ -341,7 +341,10 @@ pub fn compare(
     for (v, (x, y)) in ra.iter().zip(rb).enumerate() {
         diverged.0 += x.diverged as usize;
         diverged.1 += y.diverged as usize;
-        if x.unstable(run) != y.unstable(run) {
+        let dt = params[v].get(P::TimeStep);
+        let tol = crate::verdict::DEFAULT_GROWTH_TOLERANCE;
+        let judge = |r| crate::verdict::judge(r, run, dt, tol).status;
+        if judge(x) != judge(y) {
             verdict_mismatch.push(v);
         }
         if x.diverged != y.diverged || x.diverged_step != y.diverged_step {
@@ -458,7 +461,7 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "stable/unstable verdicts differing: {}; divergence (flag or step) differing: {}; clutch modes or metrics not bit-identical: {}{}",
+            "verdicts (status) differing: {}; divergence (flag or step) differing: {}; clutch modes or metrics not bit-identical: {}{}",
             self.verdict_mismatch.len(),
             self.diverged_mismatch.len(),
             self.other_mismatch.len(),

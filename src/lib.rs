@@ -4,9 +4,13 @@
 pub mod bench;
 pub mod cli;
 pub mod consistency;
+pub mod eigen;
 pub mod engine;
+pub mod error;
+pub mod interrupt;
 pub mod params;
 pub mod physics;
+pub mod plan;
 pub mod presets;
 pub mod render;
 pub mod results;
@@ -14,3 +18,4 @@ pub mod simulate;
 pub mod stability;
 pub mod sweep;
 pub mod units;
+pub mod verdict;

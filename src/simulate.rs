@@ -16,36 +16,79 @@ use std::path::Path;
 /// imaginary axis); 2.7 leaves a small margin.
 pub const RK4_LIMIT: f64 = 2.7;
 
+/// How the fastest linear mode behind [`rk4_step_limit`] was found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RadiusSource {
+    /// The spectral radius of the linearised system (bounded eigenvalue path).
+    Eigenvalues,
+    /// The eigenvalue problem failed: a Gershgorin bound of the balanced Jacobian, an
+    /// upper bound on the spectral radius (so the step limit is conservative).
+    GershgorinBound,
+}
+
+/// The largest stable RK4 step of a variant and where it comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepLimit {
+    /// Largest stable step [s] (infinite when nothing moves).
+    pub limit: f64,
+    /// The fastest rate it is derived from [1/s].
+    pub radius: f64,
+    /// How `radius` was found.
+    pub source: RadiusSource,
+}
+
 /// Largest stable RK4 step for the variant at its speed [s]: from the spectral radius
 /// of the linearised system, and of the two stiff elements the linearisation does not
 /// see — the rail spring behind the flange clearance (√(K_r / m) of the wheelset) and a
-/// slipping DCW clutch's spring relaxing through its damper (K / d).
-pub fn rk4_step_limit(p: &Params) -> Result<f64, ParamError> {
-    let ev = stability::eigenvalues(p, p.get(P::Speed))?;
-    let mut radius = ev
-        .iter()
-        .map(|&(r, i)| (r * r + i * i).sqrt())
-        .fold(0.0, f64::max);
+/// slipping DCW clutch's spring relaxing through its damper (K / d). Always ends: the
+/// eigenvalues come from the bounded path of [`crate::eigen`], and where that fails the
+/// Gershgorin bound of the Jacobian stands in (conservative).
+pub fn rk4_step_limit(p: &Params) -> Result<StepLimit, ParamError> {
+    let lin = stability::linearise(p, p.get(P::Speed))?;
+    let (mut radius, source) = match crate::eigen::eigenvalues(&lin.jacobian) {
+        Ok(s) => (
+            s.values
+                .iter()
+                .map(|&(r, i)| (r * r + i * i).sqrt())
+                .fold(0.0, f64::max),
+            RadiusSource::Eigenvalues,
+        ),
+        Err(_) => (
+            crate::eigen::spectral_radius_bound(&lin.jacobian),
+            RadiusSource::GershgorinBound,
+        ),
+    };
     if p.flag(P::FlangeEnabled) {
         radius = radius.max((p.get(P::FlangeRailStiffness) / p.get(P::WheelsetMass)).sqrt());
     }
     if p.choice(P::WheelsetKind) == 2 && p.get(P::ClutchDamping) > 0.0 {
         radius = radius.max(p.get(P::ClutchStiffness) / p.get(P::ClutchDamping));
     }
-    Ok(if radius > 0.0 {
+    let limit = if radius > 0.0 {
         RK4_LIMIT / radius
     } else {
         f64::INFINITY
+    };
+    Ok(StepLimit {
+        limit,
+        radius,
+        source,
     })
 }
 
 /// Checks `solver.time_step` against [`rk4_step_limit`]; the error says what to set.
 pub fn check_time_step(p: &Params) -> Result<(), ParamError> {
-    let limit = rk4_step_limit(p)?;
+    let StepLimit { limit, source, .. } = rk4_step_limit(p)?;
     let h = p.get(P::TimeStep);
     if h > limit {
+        let how = match source {
+            RadiusSource::Eigenvalues => "",
+            RadiusSource::GershgorinBound => {
+                " (a conservative bound: the eigenvalue iteration did not converge)"
+            }
+        };
         return Err(ParamError::Inconsistent(format!(
-            "`solver.time_step` = {:.4} ms is above the RK4 stability limit {:.4} ms of this variant (its fastest linear mode, {:.0} 1/s, would blow up numerically); set `--set solver.time_step={:.3}ms` or smaller",
+            "`solver.time_step` = {:.4} ms is above the RK4 stability limit {:.4} ms of this variant{how} (its fastest linear mode, {:.0} 1/s, would blow up numerically); set `--set solver.time_step={:.3}ms` or smaller",
             h * 1e3,
             limit * 1e3,
             RK4_LIMIT / limit,

@@ -1,6 +1,7 @@
 //! Linear stability: the Jacobian of the very same right-hand side the integrators use,
 //! taken by central differences in `f64` about the centred equilibrium on tangent
-//! track, its eigenvalues (nalgebra's real Schur form), and the linear critical speed.
+//! track, its eigenvalues (by the bounded path of [`crate::eigen`]: an answer or a
+//! stated failure, never a hang), and the linear critical speed.
 //!
 //! At the centred equilibrium the saturation of the creep law and the flange dead band
 //! have no first-order effect, so the linear model is the linear Kalker model whatever
@@ -9,6 +10,7 @@
 //! spring deflection then drops out of the state. Curves and irregularities are
 //! ignored here (they are inputs, not part of the homogeneous linear system).
 
+use crate::eigen::{self, EigenError};
 use crate::params::{ParamError, Params, P};
 use crate::physics::dynamics::rhs;
 use crate::physics::vehicle::{Config, WheelsetKind, MAX_WS, N_STATE};
@@ -84,19 +86,35 @@ pub fn linearise(p: &Params, speed: f64) -> Result<Linearisation, ParamError> {
     })
 }
 
+/// Why the linear analysis of a variant gave no answer.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LinearError {
+    /// The parameters (with the speed asked for) are not a valid variant.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// The eigenvalue problem at this speed has no answer (status `linear_failed`).
+    #[error("linear analysis at {speed_m_s:.3} m/s: {source}")]
+    Eigen {
+        /// The speed linearised at [m/s].
+        speed_m_s: f64,
+        /// What the eigenvalue solver said.
+        source: EigenError,
+    },
+}
+
 /// Eigenvalues of the linear model at `speed`, as (re, im) pairs, all of them.
-pub fn eigenvalues(p: &Params, speed: f64) -> Result<Vec<(f64, f64)>, ParamError> {
+pub fn eigenvalues(p: &Params, speed: f64) -> Result<Vec<(f64, f64)>, LinearError> {
     let lin = linearise(p, speed)?;
-    Ok(lin
-        .jacobian
-        .complex_eigenvalues()
-        .iter()
-        .map(|c| (c.re, c.im))
-        .collect())
+    eigen::eigenvalues(&lin.jacobian)
+        .map(|s| s.values)
+        .map_err(|source| LinearError::Eigen {
+            speed_m_s: speed,
+            source,
+        })
 }
 
 /// Modes (one per real eigenvalue or complex pair), least damped first.
-pub fn modes(p: &Params, speed: f64) -> Result<Vec<Mode>, ParamError> {
+pub fn modes(p: &Params, speed: f64) -> Result<Vec<Mode>, LinearError> {
     let mut out: Vec<Mode> = eigenvalues(p, speed)?
         .into_iter()
         .filter(|&(_, im)| im >= 0.0)
@@ -117,7 +135,7 @@ pub fn modes(p: &Params, speed: f64) -> Result<Vec<Mode>, ParamError> {
 /// Largest real part and the eigenvalue that has it, with the threshold above which
 /// it counts as growing: 1e-9 × max(1, spectral radius), so that structurally neutral
 /// modes (an IRW's free lateral drift) computed as ±1e-12 are not called unstable.
-fn leading(p: &Params, speed: f64) -> Result<((f64, f64), f64), ParamError> {
+fn leading(p: &Params, speed: f64) -> Result<((f64, f64), f64), LinearError> {
     let ev = eigenvalues(p, speed)?;
     let radius = ev
         .iter()
@@ -131,16 +149,33 @@ fn leading(p: &Params, speed: f64) -> Result<((f64, f64), f64), ParamError> {
 }
 
 /// Whether the linear model is unstable (some mode grows) at `speed`.
-pub fn is_unstable(p: &Params, speed: f64) -> Result<bool, ParamError> {
+pub fn is_unstable(p: &Params, speed: f64) -> Result<bool, LinearError> {
     let ((re, _), tol) = leading(p, speed)?;
     Ok(re > tol)
 }
 
-/// Result of a linear critical-speed search.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+/// How a linear critical-speed search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SearchStatus {
+    /// A critical speed was found in the range.
+    Found,
+    /// Stable over the whole range.
+    StableToLimit,
+    /// Already unstable at the lowest speed searched.
+    UnstableAtLowestSpeed,
+    /// The eigenvalue problem failed at some speed of the search (`linear_failed`);
+    /// no critical speed is reported.
+    LinearFailed,
+}
+
+/// Result of a linear critical-speed search: an answer or a stated failure.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CriticalSpeed {
-    /// Lowest speed at which a mode starts to grow [m/s]; `None` when stable over
-    /// the whole search range, or when already unstable at its lowest speed.
+    /// How the search ended.
+    pub status: SearchStatus,
+    /// Lowest speed at which a mode starts to grow [m/s]; `None` unless `status` is
+    /// [`SearchStatus::Found`].
     pub critical_speed_m_s: Option<f64>,
     /// Frequency of the mode that goes unstable, at the critical speed [Hz]
     /// (0 for a non-oscillatory divergence).
@@ -151,6 +186,8 @@ pub struct CriticalSpeed {
     pub search_to_m_s: f64,
     /// True when the model is unstable already at `search_from_m_s`.
     pub unstable_at_lowest_speed: bool,
+    /// For [`SearchStatus::LinearFailed`]: what failed, and at which speed.
+    pub failure: Option<String>,
 }
 
 /// Scan step of the critical-speed search [m/s].
@@ -159,42 +196,69 @@ pub const SCAN_STEP: f64 = 0.5;
 pub const SPEED_TOLERANCE: f64 = 1e-3;
 
 /// Finds the lowest speed in [`from`, `to`] where the largest real part crosses zero:
-/// a scan in steps of [`SCAN_STEP`], then bisection to [`SPEED_TOLERANCE`].
+/// a scan in steps of [`SCAN_STEP`], then bisection to [`SPEED_TOLERANCE`]. Every
+/// eigenvalue problem is bounded, so the search always ends: with a speed, "stable to
+/// the limit", "unstable at the lowest speed", or [`SearchStatus::LinearFailed`] naming
+/// the speed where the eigenvalue iteration gave up. `Err` only for parameters that
+/// are not a valid variant at some speed of the range.
 pub fn critical_speed(p: &Params, from: f64, to: f64) -> Result<CriticalSpeed, ParamError> {
     let mut result = CriticalSpeed {
+        status: SearchStatus::StableToLimit,
         critical_speed_m_s: None,
         hunting_frequency_hz: None,
         search_from_m_s: from,
         search_to_m_s: to,
         unstable_at_lowest_speed: false,
+        failure: None,
     };
-    if is_unstable(p, from)? {
-        result.unstable_at_lowest_speed = true;
-        return Ok(result);
+    let failed = |mut r: CriticalSpeed, e: LinearError| match e {
+        LinearError::Param(e) => Err(e),
+        e @ LinearError::Eigen { .. } => {
+            r.status = SearchStatus::LinearFailed;
+            r.failure = Some(e.to_string());
+            Ok(r)
+        }
+    };
+    match is_unstable(p, from) {
+        Ok(true) => {
+            result.status = SearchStatus::UnstableAtLowestSpeed;
+            result.unstable_at_lowest_speed = true;
+            return Ok(result);
+        }
+        Ok(false) => {}
+        Err(e) => return failed(result, e),
     }
     let mut lo = from;
     let mut hi = None;
     let n = ((to - from) / SCAN_STEP).ceil() as usize;
     for k in 1..=n {
         let v = (from + k as f64 * SCAN_STEP).min(to);
-        if is_unstable(p, v)? {
-            hi = Some(v);
-            break;
+        match is_unstable(p, v) {
+            Ok(true) => {
+                hi = Some(v);
+                break;
+            }
+            Ok(false) => lo = v,
+            Err(e) => return failed(result, e),
         }
-        lo = v;
     }
     let Some(mut hi) = hi else {
         return Ok(result);
     };
+    // At most log2(SCAN_STEP / SPEED_TOLERANCE) + 1 = 10 halvings.
     while hi - lo > SPEED_TOLERANCE {
         let mid = 0.5 * (lo + hi);
-        if is_unstable(p, mid)? {
-            hi = mid;
-        } else {
-            lo = mid;
+        match is_unstable(p, mid) {
+            Ok(true) => hi = mid,
+            Ok(false) => lo = mid,
+            Err(e) => return failed(result, e),
         }
     }
-    let ((_, im), _) = leading(p, hi)?;
+    let im = match leading(p, hi) {
+        Ok(((_, im), _)) => im,
+        Err(e) => return failed(result, e),
+    };
+    result.status = SearchStatus::Found;
     // reported to 1 mm/s (the bisection bracket is at most that wide)
     result.critical_speed_m_s = Some((0.5 * (lo + hi) * 1e3).round() / 1e3);
     result.hunting_frequency_hz = Some(im.abs() / (2.0 * std::f64::consts::PI));

@@ -13,9 +13,10 @@
 //! [scenario]
 //! kind = "stability_at_speed"
 //! speed = "120 km/h"
-//! duration = "1 s"                  # or steps = 2000 (not both); default 1 s
+//! duration = "20 s"                 # or steps = 40000 (not both); default: derived
 //! disturbance = "5 mm"              # default 5 mm
-//! threshold = "3 mm"                # default 3 mm
+//! threshold = "3 mm"                # default 3 mm (for t_cross)
+//! growth_tolerance = "0.01 1/s"     # default 0.01 1/s (the verdict's neutral band)
 //! [[axis]]
 //! key = "wheel.conicity"
 //! from = 0.05
@@ -43,12 +44,12 @@ use toml::Spanned;
 pub const MAX_VARIANTS: u64 = 10_000_000;
 /// The preset used when a sweep file names none.
 pub const DEFAULT_PRESET: &str = "cho-kwak-2012";
-/// Simulated time when a scenario gives neither `duration` nor `steps`, in s.
-pub const DEFAULT_DURATION: f64 = 1.0;
 /// Default initial lateral offset of every wheelset, in m.
 pub const DEFAULT_DISTURBANCE: f64 = 0.005;
-/// Default instability threshold on |y| in the end window, in m.
+/// Default threshold on |y| for the crossing time `t_cross`, in m.
 pub const DEFAULT_THRESHOLD: f64 = 0.003;
+/// Longest sweep name (it names the result folder `results/NAME`).
+pub const MAX_NAME_LEN: usize = 100;
 
 const TOP_KEYS: &[&str] = &["name", "preset", "set", "scenario", "axis"];
 const SCENARIO_KEYS: &[&str] = &[
@@ -58,6 +59,7 @@ const SCENARIO_KEYS: &[&str] = &[
     "steps",
     "disturbance",
     "threshold",
+    "growth_tolerance",
 ];
 const AXIS_KEYS: &[&str] = &["key", "from", "to", "steps", "scale", "values"];
 
@@ -102,8 +104,8 @@ pub struct Axis {
 /// What a scenario simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScenarioKind {
-    /// Tangent track at a fixed speed, every wheelset displaced laterally at the start;
-    /// a variant is unstable when |y| stays above the threshold at the end.
+    /// A fixed speed, every wheelset displaced laterally at the start; the verdict is
+    /// the growth of the oscillation ([`crate::verdict`]).
     StabilityAtSpeed,
 }
 
@@ -145,26 +147,33 @@ pub struct Scenario {
     pub duration: Option<f64>,
     /// Initial lateral offset of every wheelset, in m.
     pub disturbance: f64,
-    /// |y| in the end window above this (m) counts as unstable.
+    /// |y| above this (m) counts as a crossing for `t_cross`.
     pub threshold: f64,
+    /// Growth rates within ± this (1/s) are neither growing nor decaying
+    /// ([`crate::verdict::judge`]).
+    pub growth_tolerance: f64,
 }
 
 impl Scenario {
-    /// The number of solver steps for a time step `time_step` (s): `steps` if given,
-    /// else `round(duration / time_step)` (duration defaults to 1 s), at least 1.
-    pub fn steps(&self, time_step: f64) -> u32 {
-        match self.steps {
-            Some(n) => n,
-            None => {
-                let d = self.duration.unwrap_or(DEFAULT_DURATION);
-                let n = (d / time_step).round();
-                if n.is_nan() {
-                    1
-                } else {
-                    n.clamp(1.0, u32::MAX as f64) as u32
-                }
-            }
+    /// The number of solver steps the file asks for, for a time step `time_step` (s):
+    /// `steps` if given, else `round(duration / time_step)` (at least 1); `None` when
+    /// it gives neither (the run length is then derived, [`crate::verdict::min_duration`]).
+    pub fn explicit_steps(&self, time_step: f64) -> Option<u32> {
+        match (self.steps, self.duration) {
+            (Some(n), _) => Some(n),
+            (None, Some(d)) => Some(steps_for(d, time_step)),
+            (None, None) => None,
         }
+    }
+}
+
+/// `round(duration / time_step)`, at least 1.
+pub fn steps_for(duration: f64, time_step: f64) -> u32 {
+    let n = (duration / time_step).round();
+    if n.is_nan() {
+        1
+    } else {
+        n.clamp(1.0, u32::MAX as f64) as u32
     }
 }
 
@@ -173,6 +182,8 @@ impl Scenario {
 pub struct Sweep {
     /// The file it came from.
     pub path: PathBuf,
+    /// The file's text, as read.
+    pub text: String,
     /// The sweep's name (letters, digits, `-`, `_`).
     pub name: String,
     /// The preset it starts from.
@@ -635,7 +646,7 @@ fn put(params: &mut Params, p: P, v: f64) {
 impl Sweep {
     /// Reads and validates a sweep file.
     pub fn load(path: &Path) -> Result<Sweep, SweepError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SweepError {
+        let bytes = std::fs::read(path).map_err(|e| SweepError {
             file: path.to_path_buf(),
             line: None,
             column: None,
@@ -645,7 +656,32 @@ impl Sweep {
                 "check the path (sweep files live in sweeps/, e.g. sweeps/quickstart.toml)".into(),
             ),
         })?;
-        Sweep::parse(&text, path)
+        let text = match std::str::from_utf8(&bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                let at = e.valid_up_to();
+                let good = std::str::from_utf8(&bytes[..at]).unwrap_or("");
+                let line = good.matches('\n').count() + 1;
+                let column = good[good.rfind('\n').map_or(0, |i| i + 1)..]
+                    .chars()
+                    .count()
+                    + 1;
+                return Err(SweepError {
+                    file: path.to_path_buf(),
+                    line: Some(line),
+                    column: Some(column),
+                    key: None,
+                    message: format!(
+                        "the file is not UTF-8 text: byte {at} (0x{:02x}) does not start a valid UTF-8 character",
+                        bytes[at]
+                    ),
+                    fix: Some(
+                        "save the sweep file as UTF-8 (TOML requires it); units can be written in ASCII, e.g. \"kN*m/rad\"".into(),
+                    ),
+                });
+            }
+        };
+        Sweep::parse(text, path)
     }
 
     /// Parses and validates sweep-file text; `path` is only used in errors and kept in
@@ -683,11 +719,24 @@ impl Sweep {
                 let s = cx.string(v, "name", &fix)?;
                 if s.is_empty() || sanitize(s) != s {
                     let good = Some(sanitize(s)).filter(|g| !g.is_empty()).unwrap_or(stem);
+                    let good: String = good.chars().take(MAX_NAME_LEN).collect();
                     return Err(cx.err(
                         Some(v.span()),
                         "name",
                         format!("name \"{s}\" must be non-empty and use only letters, digits, '-' and '_'"),
                         format!("write name = \"{good}\""),
+                    ));
+                }
+                if s.len() > MAX_NAME_LEN {
+                    let good: String = s.chars().take(MAX_NAME_LEN).collect();
+                    return Err(cx.err(
+                        Some(v.span()),
+                        "name",
+                        format!(
+                            "the name has {} characters, more than {MAX_NAME_LEN} (it names the result folder results/NAME)",
+                            s.len()
+                        ),
+                        format!("write a shorter name, e.g. name = \"{good}\""),
                     ));
                 }
                 s.to_string()
@@ -849,6 +898,18 @@ impl Sweep {
             Some(v) => cx.quantity(v, "scenario.threshold", "m", 0.0, 1.0, true, "3 mm")?,
             None => DEFAULT_THRESHOLD,
         };
+        let growth_tolerance = match st.get("growth_tolerance") {
+            Some(v) => cx.quantity(
+                v,
+                "scenario.growth_tolerance",
+                "1/s",
+                0.0,
+                10.0,
+                false,
+                "0.01 1/s",
+            )?,
+            None => crate::verdict::DEFAULT_GROWTH_TOLERANCE,
+        };
 
         // [[axis]]
         let mut specs: Vec<AxisSpec> = Vec::new();
@@ -980,8 +1041,32 @@ impl Sweep {
             }
         }
 
+        // The disturbance and the threshold must be inside the divergence bound (each
+        // variant is checked again before a run, where `solver.max_lateral` is swept).
+        if !axes.iter().any(|a| a.key == P::MaxLateral) {
+            let bound = base.get(P::MaxLateral);
+            for (key, x) in [("disturbance", disturbance), ("threshold", threshold)] {
+                if x.abs() >= bound {
+                    return Err(cx.err(
+                        st.get(key).map(|v| v.span()).or(Some(sv.span())),
+                        &format!("scenario.{key}"),
+                        format!(
+                            "{key} {} is at or beyond the divergence bound `solver.max_lateral` = {}: every variant would be flagged diverged",
+                            params::format_value(P::MaxLateral, x),
+                            params::format_value(P::MaxLateral, bound)
+                        ),
+                        format!(
+                            "use a {key} below {}, or raise \"solver.max_lateral\" in [set]",
+                            params::format_value(P::MaxLateral, bound)
+                        ),
+                    ));
+                }
+            }
+        }
+
         let sweep = Sweep {
             path: path.to_path_buf(),
+            text: text.to_string(),
             name,
             preset,
             base,
@@ -993,6 +1078,7 @@ impl Sweep {
                 duration,
                 disturbance,
                 threshold,
+                growth_tolerance,
             },
             axes,
         };
@@ -1005,19 +1091,7 @@ impl Sweep {
                 .iter()
                 .position(|a| msg.contains(&format!("`{}`", a.key.key())))
                 .unwrap_or(0);
-            let at = sweep
-                .axes
-                .iter()
-                .zip(&coords)
-                .map(|(a, &c)| {
-                    format!(
-                        "{} = {}",
-                        a.key.key(),
-                        params::format_value(a.key, a.values[c])
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", ");
+            let at = sweep.describe(index);
             return Err(cx.err(
                 Some(spans[k].0.clone()),
                 &format!("axis[{k}]"),
@@ -1072,6 +1146,26 @@ impl Sweep {
             }
         }
         None
+    }
+
+    /// Variant `index` by its axis values, e.g. `wheel.conicity = 0.02, primary.kx = 100 kN/m`
+    /// (`the only variant` without axes).
+    pub fn describe(&self, index: u64) -> String {
+        if self.axes.is_empty() {
+            return "the only variant".into();
+        }
+        self.axes
+            .iter()
+            .zip(self.coords(index))
+            .map(|(a, c)| {
+                format!(
+                    "{} = {}",
+                    a.key.key(),
+                    params::format_value(a.key, a.values[c])
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The number of variants: the product of the axis lengths (1 with no axes).
@@ -1214,10 +1308,14 @@ fn parse_axis(
             }
         };
         let mut values: Vec<f64> = Vec::with_capacity(arr.len());
+        // Value (as bits, with -0 as 0) -> its first index: duplicates in linear time.
+        let mut seen: std::collections::HashMap<u64, usize> =
+            std::collections::HashMap::with_capacity(arr.len());
         for (j, e) in arr.iter().enumerate() {
             let vp = format!("{prefix}.values[{j}]");
             let x = cx.param_value(key, e, &vp)?;
-            if let Some(first) = values.iter().position(|&y| y == x) {
+            let bits = if x == 0.0 { 0 } else { x.to_bits() };
+            if let Some(&first) = seen.get(&bits) {
                 return Err(cx.err(
                     Some(e.span()),
                     &vp,
@@ -1228,6 +1326,7 @@ fn parse_axis(
                     "list each value once",
                 ));
             }
+            seen.insert(bits, j);
             values.push(x);
         }
         return Ok(AxisSpec {
@@ -1377,10 +1476,14 @@ mod tests {
         let q = Sweep::load(&repo("sweeps/quickstart.toml")).unwrap();
         assert_eq!(q.len(), 256);
         assert!((q.base.get(P::Speed) - 120.0 / 3.6).abs() < 1e-12);
-        assert_eq!(q.scenario.steps(q.base.get(P::TimeStep)), 2000);
+        assert_eq!(
+            q.scenario.explicit_steps(q.base.get(P::TimeStep)),
+            None,
+            "derived"
+        );
         let b = Sweep::load(&repo("sweeps/bench-linear-bogie.toml")).unwrap();
         assert_eq!(b.len(), 4096);
-        assert_eq!(b.scenario.steps(1.0), 2000);
+        assert_eq!(b.scenario.explicit_steps(1.0), Some(2000));
         assert_eq!(b.base.get(P::Speed), 30.0);
         assert_eq!(b.base.get(P::TimeStep), 5e-4);
         assert!(!b.base.flag(P::GravitationalStiffness));
@@ -1410,9 +1513,13 @@ mod tests {
         let sc = &s.scenario;
         assert_eq!(sc.kind, ScenarioKind::StabilityAtSpeed);
         assert!((sc.speed - 120.0 / 3.6).abs() < 1e-12);
-        assert_eq!(sc.duration, Some(1.0));
+        assert_eq!(sc.duration, None, "the run length is derived");
         assert_eq!(sc.steps, None);
-        assert_eq!(sc.steps(1e-4), 10_000);
+        assert_eq!(sc.explicit_steps(1e-4), None);
+        assert_eq!(
+            sc.growth_tolerance,
+            crate::verdict::DEFAULT_GROWTH_TOLERANCE
+        );
         assert!((sc.disturbance - 0.005).abs() < 1e-15);
         assert!((sc.threshold - 0.003).abs() < 1e-15);
         let [a, b, c] = &s.axes[..] else {
@@ -1726,7 +1833,7 @@ mod tests {
             .collect();
         let e = err(&verbatim);
         assert_eq!(e.key.as_deref(), Some("axis[1]"), "{e}");
-        assert_eq!(e.line, Some(17), "{e}");
+        assert_eq!(e.line, Some(18), "{e}");
         assert!(
             e.message.contains("variant 0 at coordinates [0, 0, 0]"),
             "{e}"

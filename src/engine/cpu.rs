@@ -62,6 +62,7 @@ impl Backend for CpuBackend {
                     done: done.load(Ordering::Relaxed),
                     total,
                 });
+                crate::interrupt::check()?;
             }
         }
         out.extend(

@@ -409,7 +409,7 @@ impl GpuBackend {
         let per_dispatch = (DISPATCH_BUDGET / n as u64).clamp(1, STEPS_PER_DISPATCH as u64) as u32;
         while step0 < run.steps {
             let nsteps = per_dispatch.min(run.steps - step0);
-            let u = Uniforms::new(cfg, n, step0, nsteps, run.window_start, run.threshold);
+            let u = Uniforms::new(cfg, n, step0, nsteps, run);
             // A fresh small uniform buffer per dispatch keeps each dispatch's values.
             let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("uniforms"),
@@ -446,6 +446,7 @@ impl GpuBackend {
                 done: done_before + n as u64 * step0 as u64,
                 total,
             });
+            crate::interrupt::check()?;
         }
         // Read back state, modes, accumulators and status in one mapping.
         let sizes = [

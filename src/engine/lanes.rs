@@ -317,7 +317,7 @@ fn integrate_lanes_impl<L: LaneReal, S: Shape>(
     };
     let mut live = vs.len();
     for n in 0..run.steps {
-        st.step(&veh, shape, &mut s, n, run.window_start, threshold);
+        st.step(&veh, shape, &mut s, n, run, threshold);
         let ok = lanes_within_bounds::<L, S>(&cfg, veh.max_lateral, &s.x);
         if ok & all == all {
             continue;

@@ -319,8 +319,10 @@ pub struct Uniforms {
     pub terms: u32,
     /// [`Config::active_mask`] (the state slots integrated), low and high 32 bits.
     pub active: [u32; 2],
-    /// Padding to a multiple of 16 bytes.
-    pub pad: [u32; 2],
+    /// [`crate::engine::Run::verdict_start`].
+    pub verdict_start: u32,
+    /// [`crate::engine::Run::verdict_len`].
+    pub verdict_len: u32,
 }
 
 fn parent_code(p: Parent) -> u32 {
@@ -357,21 +359,15 @@ impl Uniforms {
         .fold(0, |bits, (_, bit)| bits | bit)
     }
 
-    /// Uniforms for a chunk of `n` variants of configuration `cfg`.
-    pub fn new(
-        cfg: &Config,
-        n: u32,
-        step0: u32,
-        nsteps: u32,
-        window_start: u32,
-        threshold: f32,
-    ) -> Self {
+    /// Uniforms for a dispatch of steps `step0 .. step0 + nsteps` of `run` over a chunk
+    /// of `n` variants of configuration `cfg`.
+    pub fn new(cfg: &Config, n: u32, step0: u32, nsteps: u32, run: &crate::engine::Run) -> Self {
         Uniforms {
             n,
             step0,
             nsteps,
-            window_start,
-            threshold,
+            window_start: run.window_start,
+            threshold: run.threshold,
             zero: 0,
             n_ws: cfg.n_ws() as u32,
             n_fr: cfg.n_fr() as u32,
@@ -388,7 +384,8 @@ impl Uniforms {
             has_track: cfg.track as u32,
             terms: Self::term_bits(&cfg.terms),
             active: [cfg.active_mask() as u32, (cfg.active_mask() >> 32) as u32],
-            pad: [0; 2],
+            verdict_start: run.verdict_start,
+            verdict_len: run.verdict_len,
         }
     }
 }

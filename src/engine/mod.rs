@@ -14,7 +14,7 @@ pub mod lanes;
 pub mod layout;
 pub(crate) mod simd;
 
-use crate::physics::accumulators::{accumulate, Accum, N_ACCUM};
+use crate::physics::accumulators::{accumulate, Accum, WindowEdge, N_ACCUM};
 use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
 use crate::physics::real::Real;
 use crate::physics::vehicle::{ws, Config, Shape, MAX_WS, N_STATE, WS_STRIDE};
@@ -35,16 +35,43 @@ pub struct Run {
     pub threshold: f32,
     /// Initial lateral displacement of every wheelset [m].
     pub disturbance: f32,
+    /// First step of the second verdict window: the run is cut into
+    /// [`crate::verdict::WINDOWS`] windows of `verdict_len` steps ending at `steps`, the
+    /// first one longer by the remainder (docs/reliability.md).
+    pub verdict_start: u32,
+    /// Steps per verdict window (0 when the run has fewer steps than windows).
+    pub verdict_len: u32,
 }
 
 impl Run {
-    /// A run of `steps` steps whose window is the last quarter.
+    /// A run of `steps` steps whose metrics window is the last quarter, cut into
+    /// [`crate::verdict::WINDOWS`] verdict windows.
     pub fn new(steps: u32, threshold: f64, disturbance: f64) -> Self {
+        let w = crate::verdict::WINDOWS;
+        let verdict_len = steps / w;
         Run {
             steps,
             window_start: steps - steps / 4,
             threshold: threshold as f32,
             disturbance: disturbance as f32,
+            verdict_start: steps - w * verdict_len,
+            verdict_len,
+        }
+    }
+
+    /// Where step `n` lies among the verdict windows: window k ≥ 1 covers steps
+    /// `verdict_start + (k − 1)·len .. verdict_start + k·len`, window 0 the steps before
+    /// (those of the first window and the remainder). Mirrored by `window_edge` in
+    /// `shaders/dynamics.wgsl`.
+    #[inline(always)]
+    pub fn edge(&self, n: u32) -> WindowEdge {
+        let (s0, len) = (self.verdict_start, self.verdict_len);
+        if len == 0 {
+            return WindowEdge::default();
+        }
+        WindowEdge {
+            first: n == 0 || (n > s0 && (n - s0).is_multiple_of(len)),
+            last: n + 1 >= s0 + len && (n + 1 - s0).is_multiple_of(len),
         }
     }
 }
@@ -82,10 +109,6 @@ impl VariantResult {
     pub fn peak_y(&self) -> f32 {
         self.accum[..MAX_WS].iter().fold(0.0, |m, v| m.max(*v))
     }
-    /// Stability verdict: diverged, or a wheelset's windowed peak |y| above the threshold.
-    pub fn unstable(&self, run: &Run) -> bool {
-        self.diverged || self.peak_y() > run.threshold
-    }
 }
 
 /// Progress between dispatches: variant-steps done out of the total.
@@ -101,7 +124,9 @@ pub struct Progress {
 pub trait Backend {
     /// Name for reports and result files, e.g. `cpu (rayon, 2 threads)` or the adapter name.
     fn name(&self) -> String;
-    /// Integrates every variant; results in input order.
+    /// Integrates every variant; results in input order. Between chunks and
+    /// dispatches it checks [`crate::interrupt::check`] and ends with
+    /// [`crate::interrupt::Interrupted`] when a stop was requested.
     fn run(
         &mut self,
         vehicles: &[Vehicle<f32>],
@@ -142,8 +167,9 @@ impl<R: Real> Stepper<R> {
         }
     }
 
-    /// Step `n` (time n·h) of `s`, in the window when `n >= window_start`; `shape` gives
-    /// the variants' [`Vehicle::config`] (partly a compile-time constant in the lanes).
+    /// Step `n` (time n·h) of `s`, in the metrics window when `n >= run.window_start`;
+    /// `shape` gives the variants' [`Vehicle::config`] (partly a compile-time constant in
+    /// the lanes); `threshold` is `run.threshold` in `R`.
     #[inline(always)]
     pub fn step<S: Shape>(
         &mut self,
@@ -151,11 +177,12 @@ impl<R: Real> Stepper<R> {
         shape: S,
         s: &mut State<R>,
         n: u32,
-        window_start: u32,
+        run: &Run,
         threshold: R,
     ) {
         let t = R::c(n as f64) * veh.step.dt;
-        let in_window = n >= window_start;
+        let in_window = n >= run.window_start;
+        let edge = run.edge(n);
         let acc = &mut self.acc;
         // Batch runs have no active yaw torque (nor has the shader): no input terms.
         rk4_step_probe::<R, S, true>(
@@ -168,7 +195,7 @@ impl<R: Real> Stepper<R> {
             &mut self.k,
             &mut self.probe,
             #[inline(always)]
-            |x, p| accumulate(acc, veh, shape, x, p, t, in_window, threshold),
+            |x, p| accumulate(acc, veh, shape, x, p, t, in_window, edge, threshold),
         );
         clutch_modes_update(veh, shape, s);
     }
@@ -187,7 +214,7 @@ pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
     let mut st = Stepper::<f32>::new();
     let mut diverged_step = 0;
     for n in 0..run.steps {
-        st.step(veh, veh.config, &mut s, n, run.window_start, run.threshold);
+        st.step(veh, veh.config, &mut s, n, run, run.threshold);
         if !within_bounds(veh, &s.x) {
             diverged_step = n + 1;
             break;

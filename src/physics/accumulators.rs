@@ -4,6 +4,13 @@
 //! Every quantity is taken at the start of each step (the state and the contact forces
 //! of RK4's first stage, see [`super::dynamics::Probe`]); windowed quantities only over
 //! steps `n ≥ window_start`.
+//!
+//! The stability verdict ([`crate::verdict`]) needs the growth of the oscillation, not
+//! its size: the run is cut into [`crate::verdict::WINDOWS`] equal verdict windows, and
+//! for each the accumulators keep every wheelset's largest and smallest y (the
+//! oscillation amplitude is half the peak-to-peak, so a steady curving offset does not
+//! count) and the number of sign changes of wheelset 1's lateral velocity (two per
+//! period of the motion). The last three windows' values are kept, oldest first.
 
 use super::dynamics::Probe;
 use super::real::Real;
@@ -32,6 +39,37 @@ pub struct Accum<R> {
     pub above: R,
     /// Number of steps in the window.
     pub n_window: R,
+    /// Largest y of each wheelset in the current verdict window [m].
+    pub osc_max: [R; MAX_WS],
+    /// Smallest y of each wheelset in the current verdict window [m].
+    pub osc_min: [R; MAX_WS],
+    /// Oscillation amplitude of the last three completed verdict windows, oldest first:
+    /// half the peak-to-peak y, largest over the wheelsets [m].
+    pub amp: [R; 3],
+    /// Sign changes of wheelset 1's lateral velocity in the last three completed
+    /// verdict windows, oldest first.
+    pub turns: [R; 3],
+    /// Sign changes of wheelset 1's lateral velocity so far in the current window.
+    pub turn_count: R,
+    /// 1 while wheelset 1's lateral velocity is negative, else 0.
+    pub vy_sign: R,
+    /// Time of the first sign change in the current verdict window [s].
+    pub t_first_turn: R,
+    /// Time of the latest sign change in the current verdict window [s].
+    pub t_last_turn: R,
+    /// Time from the first to the last sign change in the last completed window [s]
+    /// (with `turns[2]`, the frequency: (turns − 1) / (2 span)).
+    pub turn_span: R,
+}
+
+/// Where a step lies among the verdict windows (the same for every variant of a run).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct WindowEdge {
+    /// The step's sample is the first of a verdict window: the window's extremes start
+    /// from it and its sign-change count from zero.
+    pub first: bool,
+    /// The step's sample is the last of a verdict window: the window is closed after it.
+    pub last: bool,
 }
 
 impl<R: Real> Accum<R> {
@@ -50,6 +88,15 @@ impl<R: Real> Accum<R> {
             t_cross: R::c(-1.0),
             above: R::c(0.0),
             n_window: R::c(0.0),
+            osc_max: z,
+            osc_min: z,
+            amp: [R::c(0.0); 3],
+            turns: [R::c(0.0); 3],
+            turn_count: R::c(0.0),
+            vy_sign: R::c(0.0),
+            t_first_turn: R::c(0.0),
+            t_last_turn: R::c(0.0),
+            turn_span: R::c(0.0),
         }
     }
 }
@@ -61,11 +108,57 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 7 * MAX_WS + 3;
+pub const N_ACCUM: usize = 9 * MAX_WS + 3 + 11;
+
+/// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
+/// where the group has [`MAX_WS`] entries).
+pub mod flat {
+    use super::MAX_WS;
+    /// Peak |y| over the metrics window.
+    pub const PEAK_Y: usize = 0;
+    /// Σ y² over the metrics window.
+    pub const SUMSQ_Y: usize = MAX_WS;
+    /// Largest |ω_L − ω_R|.
+    pub const MAX_DW: usize = 2 * MAX_WS;
+    /// Largest |Q|.
+    pub const MAX_Q: usize = 3 * MAX_WS;
+    /// Largest |Q| / P.
+    pub const MAX_QP: usize = 4 * MAX_WS;
+    /// Frictional energy, left wheels.
+    pub const ENERGY_L: usize = 5 * MAX_WS;
+    /// Frictional energy, right wheels.
+    pub const ENERGY_R: usize = 6 * MAX_WS;
+    /// Last threshold crossing time.
+    pub const T_CROSS: usize = 7 * MAX_WS;
+    /// Above-threshold flag.
+    pub const ABOVE: usize = 7 * MAX_WS + 1;
+    /// Steps in the metrics window.
+    pub const N_WINDOW: usize = 7 * MAX_WS + 2;
+    /// Largest y in the current verdict window.
+    pub const OSC_MAX: usize = 7 * MAX_WS + 3;
+    /// Smallest y in the current verdict window.
+    pub const OSC_MIN: usize = 8 * MAX_WS + 3;
+    /// Amplitudes of the last three verdict windows, oldest first.
+    pub const AMP: usize = 9 * MAX_WS + 3;
+    /// Sign changes of wheelset 1's lateral velocity in the last three windows.
+    pub const TURNS: usize = 9 * MAX_WS + 6;
+    /// Sign changes in the current window.
+    pub const TURN_COUNT: usize = 9 * MAX_WS + 9;
+    /// Sign of wheelset 1's lateral velocity at the last sample.
+    pub const VY_SIGN: usize = 9 * MAX_WS + 10;
+    /// Time of the first sign change in the current window.
+    pub const T_FIRST_TURN: usize = 9 * MAX_WS + 11;
+    /// Time of the latest sign change in the current window.
+    pub const T_LAST_TURN: usize = 9 * MAX_WS + 12;
+    /// First-to-last sign change span of the last completed window.
+    pub const TURN_SPAN: usize = 9 * MAX_WS + 13;
+}
 
 impl<R: Real> Accum<R> {
     /// Flat layout: peak_y, sumsq_y, max_dw, max_q, max_qp, energy_l, energy_r (4 each),
-    /// then t_cross, above, n_window. The GPU buffers use the same order.
+    /// then t_cross, above, n_window, then osc_max, osc_min (4 each), amp (3), turns (3),
+    /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span (offsets in [`flat`]).
+    /// The GPU buffers use the same order.
     pub fn to_flat(&self) -> [R; N_ACCUM] {
         let mut out = [R::c(0.0); N_ACCUM];
         let groups = [
@@ -80,9 +173,18 @@ impl<R: Real> Accum<R> {
         for (g, arr) in groups.iter().enumerate() {
             out[g * MAX_WS..(g + 1) * MAX_WS].copy_from_slice(&arr[..]);
         }
-        out[7 * MAX_WS] = self.t_cross;
-        out[7 * MAX_WS + 1] = self.above;
-        out[7 * MAX_WS + 2] = self.n_window;
+        out[flat::T_CROSS] = self.t_cross;
+        out[flat::ABOVE] = self.above;
+        out[flat::N_WINDOW] = self.n_window;
+        out[flat::OSC_MAX..flat::OSC_MAX + MAX_WS].copy_from_slice(&self.osc_max);
+        out[flat::OSC_MIN..flat::OSC_MIN + MAX_WS].copy_from_slice(&self.osc_min);
+        out[flat::AMP..flat::AMP + 3].copy_from_slice(&self.amp);
+        out[flat::TURNS..flat::TURNS + 3].copy_from_slice(&self.turns);
+        out[flat::TURN_COUNT] = self.turn_count;
+        out[flat::VY_SIGN] = self.vy_sign;
+        out[flat::T_FIRST_TURN] = self.t_first_turn;
+        out[flat::T_LAST_TURN] = self.t_last_turn;
+        out[flat::TURN_SPAN] = self.turn_span;
         out
     }
 }
@@ -106,10 +208,28 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
     out.push(("t_cross".into(), "s"));
     out.push(("above".into(), "1"));
     out.push(("n_window".into(), "1"));
+    for (name, unit) in [("osc_max", "m"), ("osc_min", "m")] {
+        for i in 0..MAX_WS {
+            out.push((format!("ws{}.{name}", i + 1), unit));
+        }
+    }
+    for k in 0..3 {
+        out.push((format!("amp[{k}]"), "m"));
+    }
+    for k in 0..3 {
+        out.push((format!("turns[{k}]"), "1"));
+    }
+    out.push(("turn_count".into(), "1"));
+    out.push(("vy_sign".into(), "1"));
+    out.push(("t_first_turn".into(), "s"));
+    out.push(("t_last_turn".into(), "s"));
+    out.push(("turn_span".into(), "s"));
+    debug_assert_eq!(out.len(), N_ACCUM);
     out
 }
 
-/// Updates the accumulators with the state at time `t` (start of a step of length `dt`).
+/// Updates the accumulators with the state at time `t` (start of a step of length `dt`);
+/// `edge` says where the step lies among the verdict windows.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate<R: Real, S: Shape>(
@@ -120,6 +240,7 @@ pub fn accumulate<R: Real, S: Shape>(
     p: &Probe<R>,
     t: R,
     in_window: bool,
+    edge: WindowEdge,
     threshold: R,
 ) {
     let zero = R::c(0.0);
@@ -135,6 +256,13 @@ pub fn accumulate<R: Real, S: Shape>(
         if in_window {
             a.peak_y[i] = a.peak_y[i].max(ay);
             a.sumsq_y[i] = a.sumsq_y[i] + y * y;
+        }
+        if edge.first {
+            a.osc_max[i] = y;
+            a.osc_min[i] = y;
+        } else {
+            a.osc_max[i] = a.osc_max[i].max(y);
+            a.osc_min[i] = a.osc_min[i].min(y);
         }
         if cfg.has_spin() {
             // A solid axle has no spin states: its max_dw stays 0.
@@ -153,5 +281,26 @@ pub fn accumulate<R: Real, S: Shape>(
     a.above = now_above;
     if in_window {
         a.n_window = a.n_window + one;
+    }
+    // Sign changes of wheelset 1's lateral velocity ((s − s_prev)² is 0 or 1 exactly).
+    let sign = R::select_lt(x[ws::VY], zero, one, zero);
+    let d = sign - a.vy_sign;
+    let count = if edge.first { zero } else { a.turn_count };
+    let turned = d * d;
+    let half = R::c(0.5);
+    // The window's first sign change: none counted before this sample, one at it.
+    let opens = R::select_lt(count, half, turned, zero);
+    a.t_first_turn = R::select_lt(half, opens, t, a.t_first_turn);
+    a.t_last_turn = R::select_lt(half, turned, t, a.t_last_turn);
+    a.turn_count = count + turned;
+    a.vy_sign = sign;
+    if edge.last {
+        let mut amp = zero;
+        unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
+            amp = amp.max(a.osc_max[i] - a.osc_min[i]);
+        });
+        a.amp = [a.amp[1], a.amp[2], amp * R::c(0.5)];
+        a.turns = [a.turns[1], a.turns[2], a.turn_count];
+        a.turn_span = a.t_last_turn - a.t_first_turn;
     }
 }

@@ -9,12 +9,12 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A fresh, empty working folder under the system temporary folder, removed on drop.
-struct Dir {
-    path: PathBuf,
+pub(crate) struct Dir {
+    pub(crate) path: PathBuf,
 }
 
 impl Dir {
-    fn new() -> Dir {
+    pub(crate) fn new() -> Dir {
         static COUNTER: AtomicUsize = AtomicUsize::new(0);
         let n = COUNTER.fetch_add(1, Ordering::SeqCst);
         let path =
@@ -25,7 +25,7 @@ impl Dir {
     }
 
     /// Runs the binary with this folder as the working directory.
-    fn railsweep(&self, args: &[&str]) -> Output {
+    pub(crate) fn railsweep(&self, args: &[&str]) -> Output {
         Command::new(env!("CARGO_BIN_EXE_railsweep"))
             .args(args)
             .current_dir(&self.path)
@@ -34,24 +34,24 @@ impl Dir {
             .expect("starting railsweep")
     }
 
-    fn join(&self, rel: &str) -> PathBuf {
+    pub(crate) fn join(&self, rel: &str) -> PathBuf {
         self.path.join(rel)
     }
 
-    fn write(&self, rel: &str, text: &str) {
+    pub(crate) fn write(&self, rel: &str, text: &str) {
         std::fs::write(self.join(rel), text).expect("writing a test file");
     }
 
-    fn read(&self, rel: &str) -> String {
+    pub(crate) fn read(&self, rel: &str) -> String {
         std::fs::read_to_string(self.join(rel)).unwrap_or_else(|e| panic!("reading {rel}: {e}"))
     }
 
-    fn json(&self, rel: &str) -> Value {
+    pub(crate) fn json(&self, rel: &str) -> Value {
         serde_json::from_str(&self.read(rel)).unwrap_or_else(|e| panic!("{rel} is not JSON: {e}"))
     }
 
     /// Names of the entries of a folder (relative to this one), sorted.
-    fn entries(&self, rel: &str) -> BTreeSet<String> {
+    pub(crate) fn entries(&self, rel: &str) -> BTreeSet<String> {
         std::fs::read_dir(self.join(rel))
             .unwrap_or_else(|e| panic!("listing {rel}: {e}"))
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -60,7 +60,7 @@ impl Dir {
 
     /// Runs `args`, expecting a usage error: exit status 2, every one of `needles` in
     /// stderr, nothing on stdout, `out` not created and nothing else written.
-    fn assert_usage_error(&self, args: &[&str], out: &str, needles: &[&str]) {
+    pub(crate) fn assert_usage_error(&self, args: &[&str], out: &str, needles: &[&str]) {
         let before = self.entries(".");
         let o = self.railsweep(args);
         let err = stderr(&o);
@@ -114,16 +114,16 @@ fn assert_usage_error(args: &[&str], out: &str, needles: &[&str]) {
     Dir::new().assert_usage_error(args, out, needles)
 }
 
-fn stdout(o: &Output) -> String {
+pub(crate) fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-fn stderr(o: &Output) -> String {
+pub(crate) fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Asserts exit status 0 and returns stdout.
-fn success(args: &[&str], o: &Output) -> String {
+pub(crate) fn success(args: &[&str], o: &Output) -> String {
     assert!(
         o.status.success(),
         "railsweep {args:?} failed with {:?}\nstdout:\n{}\nstderr:\n{}",
@@ -135,7 +135,7 @@ fn success(args: &[&str], o: &Output) -> String {
 }
 
 /// Runs `args` in `dir`, asserting success; returns stdout.
-fn ok_in(dir: &Dir, args: &[&str]) -> String {
+pub(crate) fn ok_in(dir: &Dir, args: &[&str]) -> String {
     success(args, &dir.railsweep(args))
 }
 
@@ -144,7 +144,7 @@ fn ok(args: &[&str]) -> String {
     success(args, &railsweep(args))
 }
 
-fn assert_png(path: &Path) {
+pub(crate) fn assert_png(path: &Path) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     assert!(
         bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
@@ -173,7 +173,7 @@ fn simulate_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
     v
 }
 
-/// A 3 x 2 sweep of the Cho & Kwak bogie, 200 steps. Line 6 is blank (see
+/// A 3 x 2 sweep of the Cho & Kwak bogie, its run length derived. Line 6 is blank (see
 /// [`tiny_sweep_with_line_6`]).
 const TINY_SWEEP: &str = r#"name = "tiny"
 preset = "cho-kwak-2012"
@@ -184,7 +184,6 @@ preset = "cho-kwak-2012"
 [scenario]
 kind = "stability_at_speed"
 speed = "120 km/h"
-steps = 200
 
 [[axis]]
 key = "wheel.conicity"
@@ -644,7 +643,8 @@ fn run_tiny_sweep_writes_manifest_csv_and_map() {
     let m = dir.json("OUT/manifest.json");
     assert_eq!(m["variants"].as_u64(), Some(6), "{m}");
     assert_eq!(m["name"], "tiny");
-    assert_eq!(m["scenario"]["steps"].as_u64(), Some(200));
+    assert_eq!(m["scenario"]["length"]["source"], "derived", "{m}");
+    assert_eq!(m["complete"], true, "{m}");
     let backend = m["backend"].as_str().expect("backend is a string");
     assert!(backend.starts_with("cpu"), "backend {backend}");
 
@@ -703,16 +703,20 @@ fn sweep_file_missing_exits_2() {
 fn rerun_into_existing_out_replaces_it() {
     let dir = Dir::new();
     run_tiny_sweep(&dir, "OUT");
-    dir.write("OUT/stale.txt", "from before");
+    let first = dir.json("OUT/manifest.json")["started"].clone();
+    std::thread::sleep(std::time::Duration::from_millis(1100));
     run_tiny_sweep(&dir, "OUT");
-    assert!(!dir.join("OUT/stale.txt").exists(), "OUT was not replaced");
-    assert_eq!(dir.json("OUT/manifest.json")["variants"].as_u64(), Some(6));
-    let partial: Vec<String> = dir
-        .entries(".")
-        .into_iter()
-        .filter(|n| n.starts_with(".OUT.partial-"))
-        .collect();
-    assert!(partial.is_empty(), "leftover partial folders: {partial:?}");
+    let m = dir.json("OUT/manifest.json");
+    assert_ne!(m["started"], first, "OUT was not replaced");
+    assert_eq!(m["variants"].as_u64(), Some(6));
+    assert_eq!(
+        dir.entries("."),
+        ["OUT", "sweep.toml"]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+        "no work folder or lock left behind"
+    );
 }
 
 #[test]
@@ -757,15 +761,12 @@ fn run_quickstart_on_cpu() {
             sweep.to_str().unwrap(),
             "--backend",
             "cpu",
-            "--steps",
-            "100",
             "--out",
             "OUT",
         ],
     );
     let m = dir.json("OUT/manifest.json");
     assert_eq!(m["variants"].as_u64(), Some(256), "{m}");
-    assert_eq!(m["scenario"]["steps"].as_u64(), Some(100), "{m}");
     assert_eq!(dir.read("OUT/variants.csv").lines().count(), 257);
     assert_png(&dir.join("OUT/map.png"));
 }
@@ -788,8 +789,6 @@ fn quickstart_results_are_byte_identical_on_cpu_and_gpu() {
                         sweep.to_str().unwrap(),
                         "--backend",
                         backend,
-                        "--steps",
-                        "500",
                         "--out",
                         out,
                     ],

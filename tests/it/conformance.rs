@@ -109,7 +109,7 @@ pub fn diverging_variant_is_flagged_and_others_unaffected(b: &mut dyn Backend) {
         .run(&vehicles(std::slice::from_ref(&stable)), &run, &mut |_| {})
         .unwrap();
     let mixed = b
-        .run(&vehicles(&[wild, stable]), &run, &mut |_| {})
+        .run(&vehicles(&[wild, stable.clone()]), &run, &mut |_| {})
         .unwrap();
     assert!(mixed[0].diverged && mixed[0].diverged_step > 0 && mixed[0].diverged_step < 4000);
     assert!(!mixed[1].diverged);
@@ -117,7 +117,11 @@ pub fn diverging_variant_is_flagged_and_others_unaffected(b: &mut dyn Backend) {
         alone[0].state.map(f32::to_bits),
         mixed[1].state.map(f32::to_bits)
     );
-    assert!(mixed[0].unstable(&run) && !mixed[1].unstable(&run));
+    let dt = stable.get(P::TimeStep);
+    let tol = railsweep::verdict::DEFAULT_GROWTH_TOLERANCE;
+    let status = |r| railsweep::verdict::judge(r, &run, dt, tol).status;
+    assert_eq!(status(&mixed[0]), railsweep::verdict::Status::Diverged);
+    assert_ne!(status(&mixed[1]), railsweep::verdict::Status::Diverged);
 }
 
 pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
@@ -129,16 +133,18 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
         ("flange.enabled", "true"),
         ("contact.model", "saturated"),
     ]);
-    let run = Run::new(4000, 0.003, 0.005);
+    // 8 s: verdict windows of 1 s hold about three periods of the hunting motion.
+    let run = Run::new(16000, 0.003, 0.005);
     let r = b
         .run(&vehicles(std::slice::from_ref(&p)), &run, &mut |_| {})
         .unwrap();
-    let (_, peak) = oracle_y(&p, 4000, 0.005);
+    let (_, peak) = oracle_y(&p, 16000, 0.005);
     let got = r[0].accum[0] as f64;
     println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");
     assert!(peak > 0.009, "the case hunts into the flange");
     assert!((got - peak).abs() < 1e-3 * peak);
-    assert!(r[0].unstable(&run));
+    let j = railsweep::verdict::judge(&r[0], &run, p.get(P::TimeStep), 0.01);
+    assert_eq!(j.status.unstable(), Some(true), "{j:?}");
 }
 
 /// f64 oracle of every accumulator: the same loop as the batch back ends, in f64.
@@ -177,6 +183,7 @@ fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators
             &probe,
             t,
             n >= run.window_start,
+            run.edge(n),
             run.threshold as f64,
         );
         clutch_modes_update(&veh, veh.config, &mut s);
@@ -220,8 +227,15 @@ pub fn every_accumulator_matches_f64_oracle(b: &mut dyn Backend) {
         let o = oracle_accum(p, &run);
         for (k, (name, _)) in names.iter().enumerate() {
             let (got, want) = (r.accum[k] as f64, o[k]);
-            let ok = if name == "t_cross" {
-                (got - want).abs() <= 2.0 * p.get(P::TimeStep) + 1e-9
+            let dt = p.get(P::TimeStep);
+            let ok = if ["t_cross", "t_first_turn", "t_last_turn"].contains(&name.as_str()) {
+                // a crossing or a sign change may fall one step earlier or later in f32
+                (got - want).abs() <= 2.0 * dt + 1e-9
+            } else if name == "turn_span" {
+                (got - want).abs() <= 4.0 * dt + 1e-9
+            } else if name.starts_with("turns") || name == "turn_count" || name == "vy_sign" {
+                // sign changes of a velocity passing through ~0 may differ by one
+                (got - want).abs() <= 1.0
             } else {
                 (got - want).abs() <= 1e-3 * want.abs() + 1e-9
             };

@@ -190,8 +190,11 @@ fn uniforms_layout_matches_rust() {
         ("terms", std::mem::offset_of!(Uniforms, terms)),
         ("active_lo", std::mem::offset_of!(Uniforms, active)),
         ("active_hi", std::mem::offset_of!(Uniforms, active) + 4),
-        ("pad0", std::mem::offset_of!(Uniforms, pad)),
-        ("pad1", std::mem::offset_of!(Uniforms, pad) + 4),
+        (
+            "verdict_start",
+            std::mem::offset_of!(Uniforms, verdict_start),
+        ),
+        ("verdict_len", std::mem::offset_of!(Uniforms, verdict_len)),
     ];
     assert_eq!(members.len(), 18 + tail.len());
     for (k, (name, off)) in tail.iter().enumerate() {

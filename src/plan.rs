@@ -1,0 +1,426 @@
+//! `railsweep run`: the request turned into a validated plan before any work starts.
+//!
+//! [`plan`] loads the sweep file, validates every variant as `simulate` validates one
+//! (time step against the RK4 limit, disturbance and threshold inside
+//! `solver.max_lateral`), fixes the run length (derived from the variants' slowest
+//! motion, or the file's, checked against it), and resolves the output folder (which
+//! folders may be written, [`crate::results::folder`]). Nothing is written until
+//! [`RunPlan::take_folder`] locks the folder and decides between a fresh start, a
+//! resumed partial result, and "already complete".
+
+use crate::engine::{Run, MAX_STEPS};
+use crate::error::UsageError;
+use crate::params::P;
+use crate::results::folder::{Lock, Occupant, OutDir, Partial};
+use crate::sweep::Sweep;
+use crate::verdict;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Default variants per batch (the checkpoint granularity of `run`).
+pub const DEFAULT_BATCH: usize = 1 << 16;
+/// Shortest derived run [s]: enough for the transient of a fast-decaying variant.
+pub const MIN_DERIVED_DURATION: f64 = 1.0;
+/// Longest derived run [s]; beyond it the sweep must say `scenario.duration` itself.
+pub const MAX_DERIVED_DURATION: f64 = 600.0;
+
+/// What the user asked `run` to do.
+#[derive(Clone, Debug)]
+pub struct RunRequest {
+    /// The sweep file.
+    pub sweep: PathBuf,
+    /// `--out` (default `results/NAME`).
+    pub out: Option<PathBuf>,
+    /// `--steps`.
+    pub steps: Option<u32>,
+    /// `--batch` (variants per batch and checkpoint).
+    pub batch: usize,
+    /// `--resume`: continue an interrupted run of the same sweep and settings.
+    pub resume: bool,
+    /// `--force`: replace another sweep's result, or discard a partial one.
+    pub force: bool,
+    /// `--skip-invalid`: record invalid variants with a status instead of refusing.
+    pub skip_invalid: bool,
+    /// The command line, for the manifest.
+    pub command_line: Vec<String>,
+}
+
+/// Where the run length came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Length {
+    /// Derived: [`verdict::min_duration`] of the slowest variant, `index`.
+    Derived {
+        /// That variant.
+        index: u64,
+        /// Its minimum duration [s].
+        min_duration: f64,
+    },
+    /// `scenario.duration` or `scenario.steps`.
+    Scenario,
+    /// `--steps`.
+    Cli,
+}
+
+/// Why a variant is not run (the `reason` column of an `invalid` variant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Invalid {
+    /// `solver.time_step` above the variant's RK4 stability limit.
+    TimeStep,
+    /// The initial disturbance at or beyond `solver.max_lateral`.
+    Disturbance,
+    /// The threshold at or beyond `solver.max_lateral`.
+    Threshold,
+}
+
+impl Invalid {
+    /// The code in results.
+    pub fn code(self) -> &'static str {
+        match self {
+            Invalid::TimeStep => "time_step_above_rk4_limit",
+            Invalid::Disturbance => "disturbance_beyond_max_lateral",
+            Invalid::Threshold => "threshold_beyond_max_lateral",
+        }
+    }
+}
+
+/// How the run starts.
+#[derive(Clone, Debug)]
+pub enum Start {
+    /// From the first batch.
+    Fresh,
+    /// From the partial result of an interrupted run.
+    Resume(Partial),
+    /// The output folder already holds this very result (`--resume`): nothing to do.
+    AlreadyComplete,
+}
+
+/// A validated `run`.
+#[derive(Debug)]
+pub struct RunPlan {
+    /// The request.
+    pub request: RunRequest,
+    /// The sweep.
+    pub sweep: Sweep,
+    /// The sweep file's canonical path (how results of the same sweep are recognised).
+    pub sweep_identity: PathBuf,
+    /// The output folder.
+    pub out: OutDir,
+    /// What the output folder holds now.
+    pub occupant: Occupant,
+    /// Steps per variant.
+    pub steps: u32,
+    /// Where `steps` came from.
+    pub length: Length,
+    /// The run every variant gets.
+    pub run: Run,
+    /// Variants per batch.
+    pub batch: usize,
+    /// Variants refused (with `--skip-invalid`), by index.
+    pub invalid: HashMap<u64, Invalid>,
+    /// The lock, once taken ([`RunPlan::take_folder`]).
+    pub lock: Option<Lock>,
+    /// How the run starts (set by [`RunPlan::take_folder`]).
+    pub start: Start,
+    /// Notes for the user (a discarded empty partial, nothing to resume, …).
+    pub notes: Vec<String>,
+}
+
+/// Checks of one variant, before any run.
+struct VariantCheck {
+    invalid: Option<(Invalid, String)>,
+    min_duration: Option<f64>,
+    dt: f64,
+}
+
+fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
+    let p = sweep.variant(index);
+    let dt = p.get(P::TimeStep);
+    let bound = p.get(P::MaxLateral);
+    let sc = &sweep.scenario;
+    let invalid = if sc.disturbance.abs() >= bound {
+        Some((
+            Invalid::Disturbance,
+            format!(
+                "the disturbance {} m is at or beyond `solver.max_lateral` = {bound} m",
+                sc.disturbance
+            ),
+        ))
+    } else if sc.threshold >= bound {
+        Some((
+            Invalid::Threshold,
+            format!(
+                "the threshold {} m is at or beyond `solver.max_lateral` = {bound} m",
+                sc.threshold
+            ),
+        ))
+    } else {
+        match crate::simulate::check_time_step(&p) {
+            Ok(()) => None,
+            Err(e) => Some((Invalid::TimeStep, e.to_string())),
+        }
+    };
+    VariantCheck {
+        invalid,
+        min_duration: verdict::min_duration(&p),
+        dt,
+    }
+}
+
+/// Validates a `run` request (nothing is written).
+pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
+    let sweep = Sweep::load(&request.sweep).map_err(|e| UsageError(e.to_string()))?;
+    let file = request.sweep.display().to_string();
+    if request.batch == 0 {
+        return Err(UsageError(
+            "--batch 0: give at least 1 variant per batch".into(),
+        ));
+    }
+    // Every variant, in parallel blocks.
+    let n = sweep.len();
+    let checks: Vec<VariantCheck> = (0..n)
+        .into_par_iter()
+        .map(|i| check_variant(&sweep, i))
+        .collect();
+    let mut invalid = HashMap::new();
+    let mut first_invalid = None;
+    for (i, c) in checks.iter().enumerate() {
+        if let Some((why, msg)) = &c.invalid {
+            invalid.insert(i as u64, *why);
+            first_invalid.get_or_insert((i as u64, msg.clone()));
+        }
+    }
+    if let Some((i, msg)) = first_invalid {
+        if !request.skip_invalid {
+            return Err(UsageError(format!(
+                "{file}: {} of {n} variants are not valid runs; the first is variant {i} ({}): {msg}; fix: change [set] or narrow the axes so every variant is valid, or pass --skip-invalid to record such variants with status `invalid` and empty metrics",
+                invalid.len(),
+                sweep.describe(i)
+            )));
+        }
+    }
+    // Run length.
+    let dt_base = sweep.base.get(P::TimeStep);
+    let explicit = match request.steps {
+        Some(s) => Some((s, Length::Cli)),
+        None => sweep
+            .scenario
+            .explicit_steps(dt_base)
+            .map(|s| (s, Length::Scenario)),
+    };
+    // The variant that needs the longest run, among the valid ones.
+    let mut need: Option<(u64, f64, u32)> = None; // (index, min duration, steps)
+    for (i, c) in checks.iter().enumerate() {
+        if c.invalid.is_some() {
+            continue;
+        }
+        let Some(d) = c.min_duration else {
+            if explicit.is_none() {
+                return Err(UsageError(format!(
+                    "{file}: cannot derive a run length: variant {i} ({}) has no bounded slowest period (zero conicity with a solid axle, or a body on zero stiffness); give `scenario.duration` in the sweep file",
+                    sweep.describe(i as u64)
+                )));
+            }
+            continue;
+        };
+        let steps = (d.max(MIN_DERIVED_DURATION) / c.dt).ceil() as u32;
+        if need.is_none_or(|(_, _, s)| steps > s) {
+            need = Some((i as u64, d, steps));
+        }
+    }
+    let (steps, length) = match explicit {
+        Some((s, how)) => {
+            if let Some((i, d, _)) = need {
+                let short = checks
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.invalid.is_none())
+                    .filter_map(|(k, c)| c.min_duration.map(|d| (k, d, s as f64 * c.dt)))
+                    .filter(|(_, d, have)| have < d)
+                    .count();
+                let have = s as f64 * checks[i as usize].dt;
+                if have < d {
+                    let dmin = (d * 10.0).ceil() / 10.0;
+                    let steps_min = (d / checks[i as usize].dt).ceil();
+                    let (given, fix) = match how {
+                        Length::Cli => (
+                            format!("--steps {s}"),
+                            format!("drop --steps (railsweep then derives the length) or give --steps {steps_min} or more"),
+                        ),
+                        _ => (
+                            match sweep.scenario.duration {
+                                Some(dur) => format!("scenario.duration = {dur} s"),
+                                None => format!("scenario.steps = {s}"),
+                            },
+                            format!("remove `duration`/`steps` from [scenario] (railsweep then derives the length) or give at least {dmin:.1} s"),
+                        ),
+                    };
+                    return Err(UsageError(format!(
+                        "{file}: {given} ({have:.3} s) is too short to judge stability for {short} of {n} variants: the verdict compares {w} windows of {p} periods of a variant's slowest motion, and variant {i} ({}) needs {d:.2} s; fix: {fix}",
+                        sweep.describe(i),
+                        w = verdict::WINDOWS,
+                        p = verdict::PERIODS_PER_WINDOW,
+                    )));
+                }
+            }
+            (s, how)
+        }
+        None => {
+            let Some((i, d, s)) = need else {
+                return Err(UsageError(format!(
+                    "{file}: every variant is invalid; nothing to run"
+                )));
+            };
+            let t = s as f64 * checks[i as usize].dt;
+            if t > MAX_DERIVED_DURATION {
+                return Err(UsageError(format!(
+                    "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",
+                    sweep.describe(i)
+                )));
+            }
+            (
+                s,
+                Length::Derived {
+                    index: i,
+                    min_duration: d,
+                },
+            )
+        }
+    };
+    if steps > MAX_STEPS {
+        return Err(UsageError(format!(
+            "{file}: {steps} steps per variant exceed {MAX_STEPS} (time is f32(step) x h, exact only below 2^24 steps); shorten `scenario.duration`, raise `solver.time_step`, or split the run"
+        )));
+    }
+    let run = Run::new(steps, sweep.scenario.threshold, sweep.scenario.disturbance);
+    let sweep_identity = crate::results::folder::sweep_identity(&request.sweep);
+    let out_path = request
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&sweep.name));
+    let out = OutDir::resolve(&out_path, &request.sweep)?;
+    let occupant = out.occupant(&sweep_identity, request.force)?;
+    let batch = request.batch;
+    Ok(RunPlan {
+        request,
+        sweep,
+        sweep_identity,
+        out,
+        occupant,
+        steps,
+        length,
+        run,
+        batch,
+        invalid,
+        lock: None,
+        start: Start::Fresh,
+        notes: Vec::new(),
+    })
+}
+
+/// The run length `check` uses when the sweep gives none: the derived one of `run`
+/// (without validating the variants).
+pub fn derived_steps(sweep: &Sweep) -> Result<u32, UsageError> {
+    let mut steps = 1u32;
+    for i in 0..sweep.len() {
+        let p = sweep.variant(i);
+        let d = verdict::min_duration(&p).ok_or_else(|| {
+            UsageError(format!(
+                "{}: cannot derive a run length: variant {i} ({}) has no bounded slowest period; give `scenario.duration` or --steps",
+                sweep.path.display(),
+                sweep.describe(i)
+            ))
+        })?;
+        let n = (d.max(MIN_DERIVED_DURATION) / p.get(P::TimeStep)).ceil();
+        steps = steps.max(n.min(u32::MAX as f64) as u32);
+    }
+    Ok(steps)
+}
+
+impl RunPlan {
+    /// Number of batches.
+    pub fn batches(&self) -> u64 {
+        self.sweep.len().div_ceil(self.batch as u64)
+    }
+
+    /// The fingerprint of what this run computes (same fingerprint: same bytes).
+    pub fn fingerprint(&self) -> String {
+        crate::results::manifest::fingerprint(self)
+    }
+
+    /// Locks the output folder and decides how the run starts; refuses (exit 2) when
+    /// another run holds the folder, or when an earlier run's partial result is there
+    /// and neither `--resume` nor `--force` says what to do with it.
+    pub fn take_folder(&mut self) -> Result<(), UsageError> {
+        let lock = self.out.lock()?;
+        match self.decide() {
+            Ok(start) => {
+                self.start = start;
+                self.lock = Some(lock);
+                Ok(())
+            }
+            Err(e) => {
+                lock.release_and_remove();
+                Err(e)
+            }
+        }
+    }
+
+    fn decide(&mut self) -> Result<Start, UsageError> {
+        let fp = self.fingerprint();
+        let (resume, force) = (self.request.resume, self.request.force);
+        let work = self.out.work.display().to_string();
+        let cmd = format!("railsweep run {}", self.request.sweep.display());
+        let partial = self.out.partial()?;
+        let discard = |plan: &mut RunPlan, note: String| -> Result<(), UsageError> {
+            plan.out.discard_partial().map_err(|e| {
+                UsageError(format!("cannot remove the partial result in {work}: {e}"))
+            })?;
+            plan.notes.push(note);
+            Ok(())
+        };
+        match partial {
+            None => {
+                if self.out.staging().exists() {
+                    discard(
+                        self,
+                        format!("removed an empty partial result (no batch finished) in {work}"),
+                    )?;
+                }
+                if resume {
+                    if let Occupant::Result(r) = &self.occupant {
+                        if r.complete && r.fingerprint.as_deref() == Some(fp.as_str()) {
+                            return Ok(Start::AlreadyComplete);
+                        }
+                    }
+                    self.notes.push(
+                        "--resume: no partial result to continue; starting from the first batch"
+                            .into(),
+                    );
+                }
+                Ok(Start::Fresh)
+            }
+            Some(p) => {
+                let what = format!(
+                    "an earlier run (PID {}, started {}) left a partial result with {} of {} batches in {work}",
+                    p.pid, p.started, p.batches_done, p.batches
+                );
+                if resume && p.fingerprint == fp {
+                    return Ok(Start::Resume(p));
+                }
+                if resume && !force {
+                    return Err(UsageError(format!(
+                        "{what}, made with other settings (the sweep file, --steps, --batch, --skip-invalid or the railsweep build differ), so it cannot be continued; run with the settings it was made with, or discard it with --force"
+                    )));
+                }
+                if force {
+                    discard(self, format!("--force: discarded {what}"))?;
+                    return Ok(Start::Fresh);
+                }
+                Err(UsageError(format!(
+                    "{what}; continue it with `{cmd} --resume` (same settings), or discard it with `--force`"
+                )))
+            }
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! `manifest.json`: everything needed to reproduce a run and read its files — the
+//! railsweep version and commit, the command line, the sweep file (its text and SHA-256),
+//! every resolved parameter of the base variant in SI, the scenario as run, the axes,
+//! the back end and adapter, start and end times, how many batches are in the folder
+//! and whether the result is complete, the files and their columns with units.
+
+use super::{Progress, COLUMNS};
+use crate::params::{self, Kind};
+use crate::plan::{Length, RunPlan};
+use crate::verdict::Status;
+use serde_json::{json, Value};
+use sha2::{Digest, Sha256};
+
+/// railsweep's version.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The git commit the binary was built from ("unknown" outside a checkout).
+pub const COMMIT: &str = env!("RAILSWEEP_GIT_COMMIT");
+/// Whether the working tree differed from that commit ("true", "false", "unknown").
+pub const DIRTY: &str = env!("RAILSWEEP_GIT_DIRTY");
+
+/// SHA-256 of `bytes` in lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// A digest of everything that decides the bytes of a run's files: the railsweep
+/// build, the sweep file's text, the steps, the batch size and `--skip-invalid`. A
+/// partial result is continued only under the same fingerprint, and `--resume` finds
+/// a complete result with it already done.
+pub fn fingerprint(plan: &RunPlan) -> String {
+    let key = json!({
+        "railsweep": VERSION,
+        "commit": COMMIT,
+        "dirty": DIRTY,
+        "sweep_sha256": sha256_hex(plan.sweep.text.as_bytes()),
+        "steps": plan.steps,
+        "batch": plan.batch,
+        "skip_invalid": plan.request.skip_invalid,
+    });
+    sha256_hex(key.to_string().as_bytes())
+}
+
+/// Now as RFC 3339 UTC, to the second.
+pub fn now() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
+
+fn unit(k: params::P) -> &'static str {
+    match k.spec().kind {
+        Kind::Real { unit, .. } => unit,
+        Kind::Bool => "bool",
+        Kind::Choice(_) => "choice",
+    }
+}
+
+/// The manifest of `plan` in the state `progress`.
+pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
+    let sweep = &plan.sweep;
+    let base = &sweep.base;
+    let dt = base.get(params::P::TimeStep);
+    let parameters: serde_json::Map<String, Value> = params::ALL
+        .iter()
+        .map(|&k| {
+            let v = base.get(k);
+            let value = match k.spec().kind {
+                Kind::Real { .. } => json!(v),
+                Kind::Bool => json!(v != 0.0),
+                Kind::Choice(_) => json!(params::format_value(k, v)),
+            };
+            (
+                k.key().to_string(),
+                json!({"value": value, "unit": unit(k)}),
+            )
+        })
+        .collect();
+    let length = match &plan.length {
+        Length::Derived {
+            index,
+            min_duration,
+        } => json!({
+            "source": "derived",
+            "slowest_variant": index,
+            "slowest_variant_axes": sweep.describe(*index),
+            "min_duration_s": min_duration,
+            "rule": format!("{} verdict windows of {} periods of the slowest variant's slowest motion (verdict::reference_period), at least {} s", crate::verdict::WINDOWS, crate::verdict::PERIODS_PER_WINDOW, crate::plan::MIN_DERIVED_DURATION),
+        }),
+        Length::Scenario => json!({"source": "scenario"}),
+        Length::Cli => json!({"source": "--steps"}),
+    };
+    let status_counts: serde_json::Map<String, Value> = Status::ALL
+        .iter()
+        .map(|s| {
+            (
+                s.name().to_string(),
+                json!(progress.counts.get(s).copied().unwrap_or(0)),
+            )
+        })
+        .collect();
+    let complete = progress.batches_done == plan.batches();
+    json!({
+        "railsweep": VERSION,
+        "commit": COMMIT,
+        "commit_dirty": DIRTY,
+        "complete": complete && progress.finished.is_some(),
+        "batches": plan.batches(),
+        "batches_done": progress.batches_done,
+        "batch_size": plan.batch,
+        "csv_bytes": progress.csv_bytes,
+        "fingerprint": plan.fingerprint(),
+        "pid": std::process::id(),
+        "command_line": plan.request.command_line,
+        "name": sweep.name,
+        "sweep_file": plan.request.sweep.display().to_string(),
+        "sweep_file_canonical": plan.sweep_identity.display().to_string(),
+        "sweep_sha256": sha256_hex(sweep.text.as_bytes()),
+        "sweep_text": sweep.text,
+        "preset": sweep.preset,
+        "set": sweep.set,
+        "parameters": parameters,
+        "scenario": {
+            "kind": sweep.scenario.kind.name(),
+            "speed_m_s": sweep.scenario.speed,
+            "steps": plan.steps,
+            "time_step_s": dt,
+            "duration_s": plan.steps as f64 * dt,
+            "length": length,
+            "disturbance_m": sweep.scenario.disturbance,
+            "threshold_m": sweep.scenario.threshold,
+            "growth_tolerance_per_s": sweep.scenario.growth_tolerance,
+            "metrics_window_start_step": plan.run.window_start,
+            "verdict_windows": crate::verdict::WINDOWS,
+            "verdict_window_steps": plan.run.verdict_len,
+            "verdict_start_step": plan.run.verdict_start,
+        },
+        "axes": sweep.axes.iter().map(|a| json!({
+            "key": a.key.key(),
+            "unit": unit(a.key),
+            "values": a.values.iter().map(|&v| params::format_value(a.key, v)).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "variants": sweep.len(),
+        "variants_done": progress.variants_done,
+        "status_counts": status_counts,
+        "unstable": progress.unstable,
+        "skip_invalid": plan.request.skip_invalid,
+        "backend": progress.backends.join("; "),
+        "started": progress.started,
+        "finished": progress.finished,
+        "integration_seconds": progress.seconds,
+        "files": {
+            "variants.csv": "one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)",
+            "map.png": "peak |y| over the metrics window across the first two axes (other axes at their first value); hatched cells diverged, grey cells have no value",
+        },
+        "columns": COLUMNS.iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning})).collect::<Vec<_>>(),
+        "statuses": Status::ALL.iter().map(|s| s.name()).collect::<Vec<_>>(),
+    })
+}

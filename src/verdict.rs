@@ -1,0 +1,372 @@
+//! The stability verdict of a fixed-speed run, from the growth of the oscillation.
+//!
+//! A threshold on |y| at the end of a short run does not tell hunting from a slowly
+//! decaying motion (railsweep issue 7: 38 of 217 "unstable" quickstart variants were
+//! stable by their eigenvalues). What decides stability is whether the oscillation
+//! grows, so the verdict compares the oscillation amplitude of successive windows:
+//!
+//! * the run is cut into [`WINDOWS`] equal verdict windows (the first one also takes
+//!   the remainder steps); in each, the amplitude A is half the peak-to-peak lateral
+//!   displacement, largest over the wheelsets (a steady curving offset is not an
+//!   oscillation), and the number of sign changes of wheelset 1's lateral velocity is
+//!   counted (two per period);
+//! * with A₅, A₆, A₇ the last three windows' amplitudes and T_w the window length, the
+//!   growth rates are g₁ = ln(A₆/A₅)/T_w and g₂ = ln(A₇/A₆)/T_w. For a linear model
+//!   dominated by its least-damped mode, A ∝ e^{σt} and g ≈ σ = max Re λ: the
+//!   time-domain counterpart of the eigenvalue verdict (measured: g₂ within 0.003 1/s
+//!   of σ on the quickstart grid);
+//! * **decaying** when g₂ < −tol and g₁ < tol, or when the amplitude of the last two
+//!   windows is below [`AMPLITUDE_FLOOR`] (settled: what is left is rounding);
+//!   **growing** when g₂ > tol and g₁ > −tol; otherwise **limit_cycle**: a sustained
+//!   oscillation neither growing nor decaying by more than `tol` (hunting with bounded
+//!   amplitude, reported as `amplitude`); **diverged** when the run left
+//!   `solver.max_lateral` or became non-finite; **undetermined** when a judged window
+//!   holds fewer than [`MIN_TURNS`] sign changes but some (less than 1.5 periods of its
+//!   motion: its peak-to-peak depends on the phase, so no growth can be read off).
+//!
+//! Unstable means growing, limit_cycle or diverged. The run must be long enough for
+//! the slowest motion it judges: [`reference_period`] estimates the slowest period of a
+//! variant (kinematic hunting, Klingel; the bodies on their suspensions), and a run
+//! needs [`PERIODS_PER_WINDOW`] of them per window ([`min_duration`]). `run` derives its
+//! default duration from it and refuses shorter runs (docs/reliability.md).
+
+use crate::engine::{Run, VariantResult};
+use crate::params::{Params, P};
+use crate::physics::accumulators::flat;
+use crate::physics::vehicle::{config_of, VehicleKind, WheelsetKind};
+
+/// Verdict windows per run.
+pub const WINDOWS: u32 = 8;
+/// Periods of the slowest motion ([`reference_period`]) each window must span.
+pub const PERIODS_PER_WINDOW: f64 = 2.0;
+/// Fewest sign changes of wheelset 1's lateral velocity a judged window needs when it
+/// has any (1.5 periods).
+pub const MIN_TURNS: f32 = 3.0;
+/// Oscillation amplitude below which a variant counts as settled [m] (0.1 µm; the
+/// rounding noise of a steady curving offset of millimetres in `f32` is ~1e-10 m).
+pub const AMPLITUDE_FLOOR: f64 = 1e-7;
+/// Default growth-rate tolerance [1/s]: an amplitude changing by less than about 1 %
+/// per second is neither growing nor decaying (`scenario.growth_tolerance`).
+pub const DEFAULT_GROWTH_TOLERANCE: f64 = 0.01;
+
+/// What a variant's run says about its stability (the `status` column).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The oscillation decays (stable).
+    Decaying,
+    /// A sustained oscillation of bounded amplitude (hunting).
+    LimitCycle,
+    /// The oscillation grows.
+    Growing,
+    /// Left `solver.max_lateral` or became non-finite.
+    Diverged,
+    /// The run is too short for this variant's motion to be judged.
+    Undetermined,
+    /// Refused before the run (`--skip-invalid`); not integrated.
+    Invalid,
+}
+
+impl Status {
+    /// Every status.
+    pub const ALL: [Status; 6] = [
+        Status::Decaying,
+        Status::LimitCycle,
+        Status::Growing,
+        Status::Diverged,
+        Status::Undetermined,
+        Status::Invalid,
+    ];
+
+    /// The name in results (`decaying`, `limit_cycle`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Decaying => "decaying",
+            Status::LimitCycle => "limit_cycle",
+            Status::Growing => "growing",
+            Status::Diverged => "diverged",
+            Status::Undetermined => "undetermined",
+            Status::Invalid => "invalid",
+        }
+    }
+
+    /// Looks a status up by its name.
+    pub fn from_name(name: &str) -> Option<Status> {
+        Status::ALL.iter().copied().find(|s| s.name() == name)
+    }
+
+    /// The stable/unstable verdict; `None` where there is none (undetermined, invalid).
+    pub fn unstable(self) -> Option<bool> {
+        match self {
+            Status::Decaying => Some(false),
+            Status::LimitCycle | Status::Growing | Status::Diverged => Some(true),
+            Status::Undetermined | Status::Invalid => None,
+        }
+    }
+}
+
+/// The verdict of one variant and the numbers it rests on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Judgement {
+    /// The verdict.
+    pub status: Status,
+    /// g₂, the growth rate of the oscillation amplitude over the last two windows [1/s];
+    /// `None` when diverged or when an amplitude is exactly zero.
+    pub growth_rate: Option<f64>,
+    /// A₇, the oscillation amplitude in the last window [m]; `None` when diverged.
+    pub amplitude: Option<f64>,
+    /// Frequency of wheelset 1's lateral motion in the last window, from its velocity's
+    /// sign changes: n of them from t₁ to t_n span n − 1 half periods, so
+    /// f = (n − 1) / (2 (t_n − t₁)) [Hz]; `None` when diverged or with fewer than two.
+    pub frequency: Option<f64>,
+    /// Why the status is `undetermined` (a code for the `reason` column).
+    pub reason: Option<&'static str>,
+}
+
+impl Judgement {
+    /// No numbers, only a status.
+    pub fn bare(status: Status) -> Self {
+        Judgement {
+            status,
+            growth_rate: None,
+            amplitude: None,
+            frequency: None,
+            reason: None,
+        }
+    }
+}
+
+/// Judges one variant's result of `run` (time step `dt`, growth tolerance `tol` [1/s]).
+pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
+    if r.diverged {
+        return Judgement::bare(Status::Diverged);
+    }
+    if run.verdict_len == 0 {
+        return Judgement {
+            reason: Some("run_shorter_than_windows"),
+            ..Judgement::bare(Status::Undetermined)
+        };
+    }
+    let tw = run.verdict_len as f64 * dt;
+    let amp = |k: usize| r.accum[flat::AMP + k] as f64;
+    let turns = |k: usize| r.accum[flat::TURNS + k];
+    let (a0, a1, a2) = (amp(0), amp(1), amp(2));
+    let span = r.accum[flat::TURN_SPAN] as f64;
+    let rate = |a: f64, b: f64| (a > 0.0 && b > 0.0).then(|| (b / a).ln() / tw);
+    let g1 = rate(a0, a1);
+    let g2 = rate(a1, a2);
+    let mut j = Judgement {
+        status: Status::Undetermined,
+        growth_rate: g2,
+        amplitude: Some(a2),
+        // n sign changes span n − 1 half periods.
+        frequency: (turns(2) >= 2.0 && span > 0.0).then(|| (turns(2) as f64 - 1.0) / (2.0 * span)),
+        reason: None,
+    };
+    if a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR {
+        j.status = Status::Decaying;
+        return j;
+    }
+    let short = |t: f32| t > 0.0 && t < MIN_TURNS;
+    if short(turns(1)) || short(turns(2)) {
+        j.reason = Some("window_shorter_than_motion");
+        return j;
+    }
+    let (Some(g1), Some(g2)) = (g1, g2) else {
+        // The motion started from exactly nothing within the judged windows (a track
+        // input late in the run): no growth rate to read.
+        j.reason = Some("motion_started_late");
+        return j;
+    };
+    j.status = if g2 > tol && g1 > -tol {
+        Status::Growing
+    } else if g2 < -tol && g1 < tol {
+        Status::Decaying
+    } else {
+        Status::LimitCycle
+    };
+    j
+}
+
+/// Estimate of the slowest period of motion of a variant at its speed [s], the longest
+/// of: the kinematic (Klingel) hunting period 2π/(V·√(λ/(b r0))) of a solid or coupled
+/// wheelset, lengthened by √(1 + a²/b²) for two wheelsets in one frame (a the semi
+/// wheelbase; the rigid-bogie wavelength, longer than any flexible bogie's); and the
+/// lateral and yaw periods of the frames and car body on their springs. `None` when a
+/// period is unbounded (zero conicity or stiffness with a solid axle).
+pub fn reference_period(p: &Params) -> Option<f64> {
+    let cfg = config_of(p);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut periods = Vec::new();
+    if cfg.wheelset != WheelsetKind::Irw {
+        // IRWs have no kinematic oscillation: their rolling-radius difference does not steer.
+        let (v, lam) = (p.get(P::Speed), p.get(P::Conicity));
+        let (b, r0) = (p.get(P::HalfGauge), p.get(P::WheelRadius));
+        let geometric = match cfg.vehicle {
+            VehicleKind::Wheelset => 1.0,
+            _ => {
+                let a = p.get(P::SemiWheelbase);
+                (1.0 + a * a / (b * b)).sqrt()
+            }
+        };
+        periods.push(two_pi / (v * (lam / (b * r0)).sqrt()) * geometric);
+    }
+    let period = |k: f64, m: f64| two_pi * (m / k).sqrt();
+    let (kxs, kys) = (p.get(P::SecondaryKx), p.get(P::SecondaryKy));
+    let b2 = p.get(P::SecondaryHalfSpan);
+    let (kxp, kyp) = (p.get(P::PrimaryKx), p.get(P::PrimaryKy));
+    let b1 = p.get(P::PrimaryHalfSpan);
+    let (mc, ic) = (p.get(P::CarbodyMass), p.get(P::CarbodyYawInertia));
+    let (mf, iff) = (p.get(P::FrameMass), p.get(P::FrameYawInertia));
+    // Frames on the secondary (two sides; per frame).
+    if cfg.n_fr() > 0 {
+        periods.push(period(2.0 * kys, mf));
+        periods.push(period(2.0 * kxs * b2 * b2, iff));
+    }
+    match cfg.vehicle {
+        VehicleKind::HalfCar => {
+            periods.push(period(2.0 * kys, mc / 2.0));
+            periods.push(period(2.0 * kxs * b2 * b2, ic / 2.0));
+        }
+        VehicleKind::FullCar => {
+            let lc = p.get(P::SemiBogieSpacing);
+            periods.push(period(4.0 * kys, mc));
+            periods.push(period(4.0 * kxs * b2 * b2 + 4.0 * kys * lc * lc, ic));
+        }
+        VehicleKind::TwoAxle => {
+            let a = p.get(P::SemiWheelbase);
+            periods.push(period(4.0 * kyp, mc));
+            periods.push(period(4.0 * kxp * b1 * b1 + 4.0 * kyp * a * a, ic));
+        }
+        VehicleKind::Wheelset | VehicleKind::Bogie => {}
+    }
+    let t = periods.into_iter().fold(0.0, f64::max);
+    t.is_finite().then_some(t)
+}
+
+/// The shortest run that can judge a variant: [`WINDOWS`] × [`PERIODS_PER_WINDOW`]
+/// reference periods [s]; `None` when unbounded.
+pub fn min_duration(p: &Params) -> Option<f64> {
+    reference_period(p).map(|t| WINDOWS as f64 * PERIODS_PER_WINDOW * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::accumulators::N_ACCUM;
+
+    fn result(amp: [f32; 3], turns: [f32; 3]) -> VariantResult {
+        let mut accum = [0.0; N_ACCUM];
+        accum[flat::AMP..flat::AMP + 3].copy_from_slice(&amp);
+        accum[flat::TURNS..flat::TURNS + 3].copy_from_slice(&turns);
+        // the last window's sign changes 0.125 s apart: 4 Hz
+        accum[flat::TURN_SPAN] = (turns[2] - 1.0) * 0.125;
+        VariantResult {
+            state: [0.0; crate::physics::vehicle::N_STATE],
+            modes: [0.0; 4],
+            accum,
+            diverged: false,
+            diverged_step: 0,
+        }
+    }
+
+    /// 8 windows of 1000 steps of 1 ms: T_w = 1 s.
+    fn run() -> Run {
+        Run::new(8000, 0.003, 0.005)
+    }
+
+    #[test]
+    fn growth_rate_is_the_log_ratio_per_window_length() {
+        let r = result([1e-3, 1e-3 * 0.5f32.exp(), 1e-3], [8.0; 3]);
+        let j = judge(&r, &run(), 1e-3, 0.01);
+        let g = j.growth_rate.unwrap();
+        assert!((g + 0.5).abs() < 1e-6, "{g}");
+        assert_eq!(j.status, Status::LimitCycle, "grew then decayed");
+        assert_eq!(j.frequency, Some(4.0));
+    }
+
+    #[test]
+    fn statuses() {
+        let dt = 1e-3;
+        let s = |a: [f32; 3], t: [f32; 3]| judge(&result(a, t), &run(), dt, 0.01).status;
+        assert_eq!(s([4e-3, 2e-3, 1e-3], [6.0; 3]), Status::Decaying);
+        assert_eq!(s([1e-3, 2e-3, 4e-3], [6.0; 3]), Status::Growing);
+        assert_eq!(s([3e-3, 3e-3, 3e-3], [6.0; 3]), Status::LimitCycle);
+        // within the tolerance: 0.5 % per window of 1 s
+        assert_eq!(s([3e-3, 3.015e-3, 3.03e-3], [6.0; 3]), Status::LimitCycle);
+        assert_eq!(s([1e-3, 1e-9, 1e-10], [6.0; 3]), Status::Decaying);
+        assert_eq!(s([0.0, 0.0, 0.0], [0.0; 3]), Status::Decaying, "at rest");
+        // 2 sign changes in the last window: less than 1.5 periods
+        assert_eq!(s([4e-3, 2e-3, 1e-3], [6.0, 6.0, 2.0]), Status::Undetermined);
+        // monotone (no sign change at all) is judged by the ratio
+        assert_eq!(s([4e-3, 2e-3, 1e-3], [0.0; 3]), Status::Decaying);
+        assert_eq!(s([0.0, 0.0, 1e-3], [0.0, 0.0, 6.0]), Status::Undetermined);
+        let mut d = result([0.0; 3], [0.0; 3]);
+        d.diverged = true;
+        assert_eq!(
+            judge(&d, &run(), dt, 0.01),
+            Judgement::bare(Status::Diverged)
+        );
+        assert_eq!(
+            judge(
+                &result([1e-3; 3], [6.0; 3]),
+                &Run::new(7, 0.003, 0.005),
+                dt,
+                0.01
+            )
+            .status,
+            Status::Undetermined
+        );
+    }
+
+    #[test]
+    fn unstable_only_where_there_is_a_verdict() {
+        let unstable: Vec<_> = Status::ALL.iter().map(|s| s.unstable()).collect();
+        assert_eq!(
+            unstable,
+            [Some(false), Some(true), Some(true), Some(true), None, None]
+        );
+        for s in Status::ALL {
+            assert_eq!(Status::from_name(s.name()), Some(s));
+        }
+    }
+
+    #[test]
+    fn reference_period_is_klingel_for_a_free_wheelset() {
+        let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+        p.set(P::Vehicle, 0.0).unwrap();
+        p.set(P::Speed, 30.0).unwrap();
+        p.set(P::Conicity, 0.1).unwrap();
+        // the wheelset's primary springs go to the track-fixed frame: no body periods
+        let (b, r0) = (p.get(P::HalfGauge), p.get(P::WheelRadius));
+        let klingel = 2.0 * std::f64::consts::PI * (b * r0 / 0.1).sqrt() / 30.0;
+        assert!((reference_period(&p).unwrap() - klingel).abs() < 1e-12);
+        p.set(P::Conicity, 0.0).unwrap();
+        assert_eq!(reference_period(&p), None);
+    }
+
+    #[test]
+    fn windows_partition_the_run() {
+        for steps in [8u32, 9, 15, 16, 1000, 8001, 12345] {
+            let run = Run::new(steps, 0.003, 0.005);
+            let (mut firsts, mut lasts) = (Vec::new(), Vec::new());
+            for n in 0..steps {
+                let e = run.edge(n);
+                if e.first {
+                    firsts.push(n);
+                }
+                if e.last {
+                    lasts.push(n);
+                }
+            }
+            assert_eq!(firsts.len(), WINDOWS as usize, "steps {steps}");
+            assert_eq!(lasts.len(), WINDOWS as usize, "steps {steps}");
+            assert_eq!(*lasts.last().unwrap(), steps - 1);
+            assert_eq!(firsts[0], 0);
+            for k in 1..WINDOWS as usize {
+                assert_eq!(firsts[k], lasts[k - 1] + 1);
+                assert_eq!(lasts[k] - lasts[k - 1], run.verdict_len);
+            }
+        }
+    }
+}
