@@ -5,9 +5,40 @@
 use railsweep::engine::cpu::CpuBackend;
 use railsweep::engine::gpu::{acquire, AdapterChoice, Arithmetic, GpuBackend};
 use railsweep::engine::Backend;
-use std::sync::{Mutex, OnceLock};
+use std::io::Write;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, Once, OnceLock};
 
 static GPU: OnceLock<Option<Mutex<GpuBackend>>> = OnceLock::new();
+static SKIPPED: AtomicUsize = AtomicUsize::new(0);
+static SUMMARY: Once = Once::new();
+
+/// Printed when the test binary exits, right under libtest's own summary line.
+extern "C" fn skip_summary() {
+    let n = SKIPPED.load(Ordering::SeqCst);
+    if n > 0 {
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: {n} GPU tests did not run (no GPU adapter; install mesa-vulkan-drivers for lavapipe, or set RAILSWEEP_REQUIRE_GPU=1 to make this a failure)"
+        );
+    }
+}
+
+/// Records a skipped GPU test: a line on the real stderr (not the captured test output,
+/// so it shows in the test log) and a count printed at exit after the summary.
+fn skipped(test: &str) {
+    SKIPPED.fetch_add(1, Ordering::SeqCst);
+    SUMMARY.call_once(|| {
+        // SAFETY: registering a plain extern "C" function with no preconditions.
+        unsafe {
+            libc::atexit(skip_summary);
+        }
+    });
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: no GPU adapter found (install mesa-vulkan-drivers for lavapipe; set RAILSWEEP_REQUIRE_GPU=1 to make this a failure)"
+    );
+}
 
 /// Runs `f` with the shared GPU back end (exact arithmetic), or skips/fails without one.
 pub fn with_gpu(test: &str, f: impl FnOnce(&mut GpuBackend)) {
@@ -26,7 +57,7 @@ pub fn with_gpu(test: &str, f: impl FnOnce(&mut GpuBackend)) {
             if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
                 panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
             }
-            eprintln!("SKIPPED {test}: no GPU adapter found (install mesa-vulkan-drivers for lavapipe; set RAILSWEEP_REQUIRE_GPU=1 to make this a failure)");
+            skipped(test);
         }
     }
 }

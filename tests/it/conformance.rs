@@ -22,8 +22,9 @@ fn base(kv: &[(&str, &str)]) -> Params {
     p
 }
 
-/// f64 oracle: wheelset-1 lateral displacement after `steps` steps from `y0` on every wheelset.
-fn oracle_y(p: &Params, steps: u32, y0: f64) -> (f64, f64) {
+/// f64 oracle: the state after `steps` steps from `y0` on every wheelset, and the
+/// windowed peak |y| of wheelset 1.
+fn oracle(p: &Params, steps: u32, y0: f64) -> ([f64; 40], f64) {
     let veh = Vehicle::<f64>::from_params(p).unwrap();
     let h = StepConsts::new(p.get(P::TimeStep));
     let mut s = State::zero();
@@ -32,22 +33,21 @@ fn oracle_y(p: &Params, steps: u32, y0: f64) -> (f64, f64) {
     }
     let mut peak = 0.0_f64;
     let window = steps - steps / 4;
-    let mut n = 0;
     integrate(&veh, &h, &mut s, 0, steps, |k, st| {
         // accumulators see the state at the start of each step: steps window..steps-1
         if k >= window && k < steps {
             peak = peak.max(st.x[ws::Y].abs());
         }
-        n = k;
     })
     .unwrap();
-    let _ = n;
-    (s.x[ws::Y], peak)
+    (s.x, peak)
 }
 
 pub fn f32_batch_follows_f64_oracle(b: &mut dyn Backend) {
-    // Stable variants of every configuration: the batch's f32 end state follows the f64
-    // oracle to 1e-4 of the initial offset.
+    // Stable variants of every configuration: every wheelset's y and yaw at the end of
+    // the f32 batch follow the f64 oracle to 1e-5 of the largest |y|. After 0.06 s the
+    // motion is still of the order of the disturbance (asserted), so an end state of 0
+    // or any other fabricated value cannot pass.
     let mut ps = Vec::new();
     for vehicle in ["wheelset", "bogie", "half_car", "full_car", "two_axle"] {
         for kind in ["solid", "irw", "dcw"] {
@@ -60,19 +60,37 @@ pub fn f32_batch_follows_f64_oracle(b: &mut dyn Backend) {
             ]));
         }
     }
-    let run = Run::new(2000, 0.003, 0.005);
+    let steps = 300;
+    let run = Run::new(steps, 0.003, 0.005);
     let res = b.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
+    let mut worst = 0.0f64;
     for (p, r) in ps.iter().zip(&res) {
-        let (y, _) = oracle_y(p, 2000, 0.005);
-        assert!(!r.diverged, "{}", railsweep::consistency::describe(p));
-        let d = (r.state[ws::Y] as f64 - y).abs();
+        let what = railsweep::consistency::describe(p);
+        assert!(!r.diverged, "{what}");
+        let (x, _) = oracle(p, steps, 0.005);
+        let n_ws = railsweep::physics::config_of(p).n_ws();
+        let scale = (0..n_ws)
+            .map(|i| x[i * WS_STRIDE + ws::Y].abs())
+            .fold(0.0, f64::max);
         assert!(
-            d < 1e-4 * 0.005,
-            "{}: f32 {} vs f64 {y}",
-            railsweep::consistency::describe(p),
-            r.state[ws::Y]
+            scale > 1e-4,
+            "{what}: the oracle's |y| has decayed to {scale}: the check would be weak"
         );
+        for i in 0..n_ws {
+            for k in [ws::Y, ws::PSI] {
+                let n = i * WS_STRIDE + k;
+                let rel = (r.state[n] as f64 - x[n]).abs() / scale;
+                worst = worst.max(rel);
+                assert!(
+                    rel < 1e-5,
+                    "{what}: state {n}: f32 {} vs f64 {} ({rel:.2e} of {scale:.3e})",
+                    r.state[n],
+                    x[n]
+                );
+            }
+        }
     }
+    println!("f32 batch vs f64 oracle after {steps} steps: worst |difference| {worst:.3e} of the largest |y|");
 }
 
 pub fn results_do_not_depend_on_batch_order(b: &mut dyn Backend) {
@@ -138,7 +156,7 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
     let r = b
         .run(&vehicles(std::slice::from_ref(&p)), &run, &mut |_| {})
         .unwrap();
-    let (_, peak) = oracle_y(&p, 16000, 0.005);
+    let (_, peak) = oracle(&p, 16000, 0.005);
     let got = r[0].accum[0] as f64;
     println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");
     assert!(peak > 0.009, "the case hunts into the flange");
@@ -248,6 +266,106 @@ pub fn every_accumulator_matches_f64_oracle(b: &mut dyn Backend) {
     }
 }
 
+/// The quickstart grid: Cho & Kwak's bogie with linear creep and no flange (a linear
+/// model), 16 conicities from 0.02 to 0.4 x 16 primary longitudinal stiffnesses from
+/// 1e5 to 1e8 N/m (log), at 120 km/h.
+fn linear_grid() -> Vec<Params> {
+    let mut ps = Vec::new();
+    for i in 0..16 {
+        for j in 0..16 {
+            let mut p = base(&[("vehicle", "bogie")]);
+            p.set(P::Conicity, 0.02 + (0.4 - 0.02) * i as f64 / 15.0)
+                .unwrap();
+            p.set(P::PrimaryKx, 1e5 * 1e3f64.powf(j as f64 / 15.0))
+                .unwrap();
+            p.set(P::Speed, 120.0 / 3.6).unwrap();
+            assert!(
+                railsweep::cli::outside_linear_model(&p).is_empty(),
+                "a linear model"
+            );
+            ps.push(p);
+        }
+    }
+    ps
+}
+
+pub fn linear_verdict_agrees_with_eigenvalues(b: &mut dyn Backend) {
+    // On a linear model the time-domain verdict must be the eigenvalue verdict for every
+    // variant whose speed is more than 2 % away from its linear critical speed; and the
+    // measured growth rate of the oscillation amplitude must be the largest real part
+    // of the eigenvalues (two independent methods: RK4 in f32 on the back end, and the
+    // f64 Jacobian's spectrum).
+    use railsweep::stability;
+    use railsweep::verdict::{self, Status};
+    let ps = linear_grid();
+    // The run length `run` derives for this grid.
+    let steps = ps
+        .iter()
+        .map(|p| {
+            let d = verdict::min_duration(p)
+                .unwrap()
+                .max(railsweep::plan::MIN_DERIVED_DURATION);
+            (d / p.get(P::TimeStep)).ceil() as u32
+        })
+        .max()
+        .unwrap();
+    let run = Run::new(steps, 0.003, 0.005);
+    let res = b.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
+    let speed = 120.0 / 3.6;
+    let (mut compared, mut near, mut rates, mut worst_rate) = (0, 0, 0, (0.0f64, 0.0, 0.0));
+    let mut counts = std::collections::BTreeMap::new();
+    for (p, r) in ps.iter().zip(&res) {
+        let what = railsweep::consistency::describe(p);
+        let sigma = stability::modes(p, speed).unwrap()[0].real;
+        let crit = stability::critical_speed(p, 1.0, 150.0).unwrap();
+        let j = verdict::judge(
+            r,
+            &run,
+            p.get(P::TimeStep),
+            verdict::DEFAULT_GROWTH_TOLERANCE,
+        );
+        *counts.entry(j.status.name()).or_insert(0) += 1;
+        if crit
+            .critical_speed_m_s
+            .is_some_and(|vc| (speed - vc).abs() <= 0.02 * vc)
+        {
+            near += 1;
+            continue;
+        }
+        compared += 1;
+        assert_eq!(
+            j.status.unstable(),
+            Some(sigma > 0.0),
+            "{what}: time domain {j:?}, eigenvalues max Re = {sigma:.5} 1/s, V_crit = {:?} m/s",
+            crit.critical_speed_m_s
+        );
+        if j.status != Status::Diverged && j.amplitude.unwrap() > verdict::AMPLITUDE_FLOOR {
+            let g = j.growth_rate.unwrap();
+            let err = (g - sigma).abs();
+            rates += 1;
+            if err > worst_rate.0 {
+                worst_rate = (err, g, sigma);
+            }
+            assert!(
+                err <= 0.1 * sigma.abs() + 0.01,
+                "{what}: growth rate {g:.5} 1/s vs max Re(lambda) {sigma:.5} 1/s"
+            );
+        }
+    }
+    println!(
+        "{} variants x {steps} steps: {counts:?}; {compared} compared with the eigenvalue verdict, {near} within 2 % of V_crit left out; growth rate vs max Re(lambda) on {rates}: worst |difference| {:.4} 1/s ({:.4} vs {:.4})",
+        ps.len(),
+        worst_rate.0,
+        worst_rate.1,
+        worst_rate.2
+    );
+    assert!(compared >= 200, "only {compared} variants compared");
+    assert!(
+        counts.get("decaying").copied().unwrap_or(0) > 50,
+        "both verdicts occur: {counts:?}"
+    );
+}
+
 macro_rules! conformance {
     ($backend:ident, $with:path) => {
         mod $backend {
@@ -286,6 +404,16 @@ macro_rules! conformance {
                 );
             }
             #[test]
+            fn linear_verdict_agrees_with_eigenvalues() {
+                $with(
+                    concat!(
+                        stringify!($backend),
+                        "::linear_verdict_agrees_with_eigenvalues"
+                    ),
+                    |b| super::linear_verdict_agrees_with_eigenvalues(b),
+                );
+            }
+            #[test]
             fn windowed_peak_matches_oracle() {
                 $with(
                     concat!(stringify!($backend), "::windowed_peak_matches_oracle"),
@@ -302,8 +430,10 @@ conformance!(gpu, crate::backends::with_gpu);
 
 #[test]
 fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
-    // Issue 3's requirement on lavapipe: after 2,000 steps, states of every non-diverged
-    // variant within 4 ULP, accumulators within 1e-5 relative, identical verdicts.
+    // What docs/consistency.md claims: on lavapipe every state, accumulator, clutch mode,
+    // divergence step and verdict of a fresh random batch is bit-identical with the CPU
+    // back end. On a hardware adapter (not yet measured) issue 3's bound applies instead:
+    // states within 4 ULP, accumulators within 1e-5 relative, identical verdicts.
     let seed = fresh_seed();
     println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
     let seed = std::env::var("RAILSWEEP_SEED")
@@ -317,17 +447,21 @@ fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
     crate::backends::with_both("gpu_and_cpu_agree_on_a_fresh_random_batch", |cpu, gpu| {
         let a = cpu.run(&v, &run, &mut |_| {}).unwrap();
         let b = gpu.run(&v, &run, &mut |_| {}).unwrap();
-        let report = compare(
-            &cpu.name(),
-            &gpu.name(),
-            &ps,
-            &configs,
-            &a,
-            &b,
-            &run,
-            Tolerances::default(),
+        let lavapipe = gpu.name().contains("llvmpipe");
+        let tol = if lavapipe {
+            Tolerances::bit_identical()
+        } else {
+            Tolerances::default()
+        };
+        let report = compare(&cpu.name(), &gpu.name(), &ps, &configs, &a, &b, &run, tol);
+        println!(
+            "seed {seed}, requirement: {}\n{report}",
+            if lavapipe {
+                "bit identity (lavapipe)"
+            } else {
+                "4 ULP / 1e-5 (hardware GPU)"
+            }
         );
-        println!("seed {seed}\n{report}");
         assert!(report.passed(), "seed {seed}");
     });
 }

@@ -610,3 +610,195 @@ fn skipped_zero_terms_change_no_number() {
         "only {skipped} of 90 variants had a term to skip"
     );
 }
+
+#[test]
+fn every_preset_vehicle_and_kind_linearises_and_ends() {
+    // Regression (issue 7): nalgebra's unbounded Schur iteration hung `linear` for
+    // full_car x irw/dcw and for bogies at low conicity. Every preset x vehicle x
+    // wheelset kind must give modes (or a stated failure) and a critical-speed answer.
+    // A watchdog turns a hang into a failure; the times are printed (docs/reliability.md
+    // records them; speed is not asserted here).
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut rows = Vec::new();
+        for preset in railsweep::presets::names() {
+            for vehicle in railsweep::params::VEHICLES {
+                for kind in railsweep::params::WHEELSET_KINDS {
+                    let mut p = railsweep::presets::params(preset).unwrap();
+                    set(&mut p, &[("vehicle", vehicle), ("wheelset.kind", kind)]);
+                    let t = std::time::Instant::now();
+                    let modes = stability::modes(&p, p.get(P::Speed));
+                    let crit = stability::critical_speed(&p, 1.0, 150.0).unwrap();
+                    rows.push((
+                        format!("{preset} {vehicle} {kind}"),
+                        t.elapsed().as_secs_f64(),
+                        modes.is_ok(),
+                        crit,
+                    ));
+                }
+            }
+        }
+        tx.send(rows).unwrap();
+    });
+    let rows = rx
+        .recv_timeout(std::time::Duration::from_secs(300))
+        .expect("a linearisation did not end within 300 s (the unbounded-iteration hang)");
+    let slowest = rows.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    println!(
+        "{} combinations linearised; slowest {} in {:.3} s",
+        rows.len(),
+        slowest.0,
+        slowest.1
+    );
+    assert_eq!(rows.len(), 5 * 5 * 3);
+    for (what, _, modes_ok, crit) in &rows {
+        use railsweep::stability::SearchStatus;
+        assert!(modes_ok, "{what}: no modes");
+        assert_ne!(
+            crit.status,
+            SearchStatus::LinearFailed,
+            "{what}: {:?}",
+            crit.failure
+        );
+        assert_eq!(
+            crit.critical_speed_m_s.is_some(),
+            crit.status == SearchStatus::Found,
+            "{what}"
+        );
+    }
+}
+
+#[test]
+fn verdict_windows_match_the_time_history() {
+    // The verdict accumulators (per-window amplitude, velocity sign changes and their
+    // span) against the same quantities computed afresh from a recorded f64 time
+    // history (`simulate::run`, every step): an independent implementation of the
+    // window bookkeeping, on the same trajectory, so they must agree to rounding.
+    use railsweep::engine::Run;
+    use railsweep::physics::accumulators::{accumulate, flat, Accum};
+    use railsweep::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
+    let cases: [&[(&str, &str)]; 3] = [
+        &[("vehicle", "bogie"), ("speed", "25")],
+        &[
+            ("vehicle", "bogie"),
+            ("speed", "60"),
+            ("flange.enabled", "true"),
+            ("contact.model", "saturated"),
+        ],
+        &[
+            ("vehicle", "full_car"),
+            ("wheelset.kind", "dcw"),
+            ("speed", "30"),
+            ("solver.time_step", "2e-4"),
+        ],
+    ];
+    for kv in cases {
+        let mut p = Params::default();
+        set(&mut p, kv);
+        let steps = 24_003; // 12 s, not a multiple of the 8 windows
+        let run = Run::new(steps, 0.003, 0.005);
+        let dt = p.get(P::TimeStep);
+        // Accumulators in f64.
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        let mut s = State::<f64>::zero();
+        for i in 0..veh.config.n_ws() {
+            s.x[i * WS_STRIDE + ws::Y] = 0.005;
+        }
+        let mut acc = Accum::<f64>::new();
+        let mut probe = Probe::zero();
+        let mut k = [[0.0; 40]; 3];
+        for n in 0..steps {
+            let t = n as f64 * dt;
+            let x0 = s.x;
+            rk4_step_probe::<f64, _, true>(
+                &veh,
+                veh.config,
+                &veh.step,
+                t,
+                &mut s,
+                None,
+                &mut k,
+                &mut probe,
+                |_, _| {},
+            );
+            accumulate(
+                &mut acc,
+                &veh,
+                veh.config,
+                &x0,
+                &probe,
+                t,
+                n >= run.window_start,
+                run.edge(n),
+                0.003,
+            );
+            clutch_modes_update(&veh, veh.config, &mut s);
+        }
+        let a = acc.to_flat();
+        // The same from the history: window k >= 1 is steps s0 + (k-1) len .. s0 + k len.
+        let h = railsweep::simulate::run(&p, steps as f64 * dt, 0.005, dt).unwrap();
+        assert!(h.diverged.is_none());
+        let n_ws = veh.config.n_ws();
+        let col = |i: usize, off: usize| {
+            h.states
+                .iter()
+                .position(|&c| c == i * WS_STRIDE + off)
+                .unwrap()
+        };
+        let (s0, len) = (run.verdict_start as usize, run.verdict_len as usize);
+        let window = |w: usize| -> std::ops::Range<usize> {
+            if w == 0 {
+                0..s0 + len
+            } else {
+                s0 + w * len..s0 + (w + 1) * len
+            }
+        };
+        for (slot, w) in [(0, 5), (1, 6), (2, 7)] {
+            let rows = &h.rows[window(w)];
+            let amp = (0..n_ws)
+                .map(|i| {
+                    let c = col(i, ws::Y);
+                    let hi = rows.iter().map(|r| r[c]).fold(f64::MIN, f64::max);
+                    let lo = rows.iter().map(|r| r[c]).fold(f64::MAX, f64::min);
+                    (hi - lo) / 2.0
+                })
+                .fold(0.0, f64::max);
+            let got = a[flat::AMP + slot];
+            assert!(
+                (got - amp).abs() <= 1e-9 * amp.abs() + 1e-15,
+                "{kv:?} window {w}: amplitude {got} vs history {amp}"
+            );
+            // Sign changes of ws1's lateral velocity between consecutive samples, the
+            // first sample of the window compared with the one before it.
+            let c = col(0, ws::VY);
+            let r = window(w);
+            let neg = |n: usize| h.rows[n][c] < 0.0;
+            let changes: Vec<usize> = r
+                .clone()
+                .filter(|&n| n > 0 && neg(n) != neg(n - 1))
+                .collect();
+            assert_eq!(
+                a[flat::TURNS + slot],
+                changes.len() as f64,
+                "{kv:?} window {w}: sign changes"
+            );
+            if slot == 2 && changes.len() >= 2 {
+                let span = (changes[changes.len() - 1] - changes[0]) as f64 * dt;
+                assert!(
+                    (a[flat::TURN_SPAN] - span).abs() < 1e-9,
+                    "{kv:?}: span {} vs {span}",
+                    a[flat::TURN_SPAN]
+                );
+            }
+        }
+        println!(
+            "{kv:?}: amplitudes {:.4e} {:.4e} {:.4e} m, sign changes {} {} {}",
+            a[flat::AMP],
+            a[flat::AMP + 1],
+            a[flat::AMP + 2],
+            a[flat::TURNS],
+            a[flat::TURNS + 1],
+            a[flat::TURNS + 2]
+        );
+    }
+}
