@@ -473,3 +473,40 @@ impl fmt::Display for Report {
         write!(f, "{}", if self.passed() { "PASS" } else { "FAIL" })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::{integrate_variant, Run};
+    use crate::physics::Vehicle;
+
+    /// `check` exits 1 when the report fails: one ULP in one state fails bit identity
+    /// (and passes issue 3's 4-ULP bound); a changed verdict fails both.
+    #[test]
+    fn one_ulp_fails_bit_identity() {
+        let ps = random_batch(11, 6);
+        let vs: Vec<_> = ps
+            .iter()
+            .map(|p| Vehicle::<f32>::from_params(p).unwrap())
+            .collect();
+        let configs: Vec<_> = vs.iter().map(|v| v.config).collect();
+        let run = Run::new(400, 0.003, 0.005);
+        let a: Vec<_> = vs.iter().map(|v| integrate_variant(v, &run)).collect();
+        let k = a
+            .iter()
+            .position(|r| !r.diverged)
+            .expect("a variant that does not diverge");
+        let mut b = a.clone();
+        b[k].state[0] = f32::from_bits(b[k].state[0].to_bits() + 1);
+        let cmp = |b: &[VariantResult], tol| compare("a", "b", &ps, &configs, &a, b, &run, tol);
+        assert!(cmp(&a, Tolerances::bit_identical()).passed());
+        assert!(!cmp(&b, Tolerances::bit_identical()).passed());
+        assert!(cmp(&b, Tolerances::default()).passed());
+        let mut c = a.clone();
+        c[k].diverged = true;
+        c[k].diverged_step = 7;
+        let r = cmp(&c, Tolerances::default());
+        assert!(!r.passed());
+        assert_eq!(r.verdict_mismatch, vec![k]);
+    }
+}

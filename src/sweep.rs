@@ -1771,6 +1771,33 @@ mod tests {
             "{HEAD}[[axis]]\nkey = \"primary.kx\"\nvalues = [1, 2, 1]\n"
         ));
         assert_eq!(e.key.as_deref(), Some("axis[0].values[2]"));
+        // 300,000 values with the duplicate last: found (in linear time: a hash set)
+        let mut list: Vec<String> = (0..300_000)
+            .map(|i| format!("{}", 1e5 + i as f64))
+            .collect();
+        list.push("100003".into());
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"primary.kx\"\nvalues = [{}]\n",
+            list.join(", ")
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].values[300000]"), "{e}");
+        assert!(e.message.contains("also values[3]"), "{e}");
+        // 0 and -0 are the same value
+        let e = err(&format!(
+            "{HEAD}[[axis]]\nkey = \"track.radius\"\nvalues = [0, -0.0]\n"
+        ));
+        assert_eq!(e.key.as_deref(), Some("axis[0].values[1]"), "{e}");
+    }
+
+    #[test]
+    fn long_name_is_refused() {
+        let long = "n".repeat(MAX_NAME_LEN + 1);
+        let e = err(&HEAD.replace("name = \"t\"", &format!("name = \"{long}\"")));
+        assert_eq!(e.key.as_deref(), Some("name"), "{e}");
+        assert!(e.message.contains("more than 100"), "{e}");
+        assert!(
+            parse(&HEAD.replace("name = \"t\"", &format!("name = \"{}\"", &long[1..]))).is_ok()
+        );
     }
 
     #[test]

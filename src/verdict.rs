@@ -192,8 +192,9 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
 /// of: the kinematic (Klingel) hunting period 2π/(V·√(λ/(b r0))) of a solid or coupled
 /// wheelset, lengthened by √(1 + a²/b²) for two wheelsets in one frame (a the semi
 /// wheelbase; the rigid-bogie wavelength, longer than any flexible bogie's); and the
-/// lateral and yaw periods of the frames and car body on their springs. `None` when a
-/// period is unbounded (zero conicity or stiffness with a solid axle).
+/// lateral and yaw periods of the wheelsets, frames and car body on their springs.
+/// `None` when a period is unbounded (zero conicity with a solid axle, a zero
+/// stiffness).
 pub fn reference_period(p: &Params) -> Option<f64> {
     let cfg = config_of(p);
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -212,10 +213,13 @@ pub fn reference_period(p: &Params) -> Option<f64> {
         periods.push(two_pi / (v * (lam / (b * r0)).sqrt()) * geometric);
     }
     let period = |k: f64, m: f64| two_pi * (m / k).sqrt();
-    let (kxs, kys) = (p.get(P::SecondaryKx), p.get(P::SecondaryKy));
-    let b2 = p.get(P::SecondaryHalfSpan);
+    // Wheelsets on their primary springs (lateral, yaw; two sides).
     let (kxp, kyp) = (p.get(P::PrimaryKx), p.get(P::PrimaryKy));
     let b1 = p.get(P::PrimaryHalfSpan);
+    periods.push(period(2.0 * kyp, p.get(P::WheelsetMass)));
+    periods.push(period(2.0 * kxp * b1 * b1, p.get(P::WheelsetYawInertia)));
+    let (kxs, kys) = (p.get(P::SecondaryKx), p.get(P::SecondaryKy));
+    let b2 = p.get(P::SecondaryHalfSpan);
     let (mc, ic) = (p.get(P::CarbodyMass), p.get(P::CarbodyYawInertia));
     let (mf, iff) = (p.get(P::FrameMass), p.get(P::FrameYawInertia));
     // Frames on the secondary (two sides; per frame).
@@ -337,10 +341,26 @@ mod tests {
         p.set(P::Vehicle, 0.0).unwrap();
         p.set(P::Speed, 30.0).unwrap();
         p.set(P::Conicity, 0.1).unwrap();
-        // the wheelset's primary springs go to the track-fixed frame: no body periods
+        // the wheelset's primary springs go to the track-fixed frame: no body periods,
+        // and its own periods on them are far shorter than the kinematic one
         let (b, r0) = (p.get(P::HalfGauge), p.get(P::WheelRadius));
         let klingel = 2.0 * std::f64::consts::PI * (b * r0 / 0.1).sqrt() / 30.0;
         assert!((reference_period(&p).unwrap() - klingel).abs() < 1e-12);
+        p.set(P::WheelsetKind, 1.0).unwrap();
+        let lateral = 2.0
+            * std::f64::consts::PI
+            * (p.get(P::WheelsetMass) / (2.0 * p.get(P::PrimaryKy))).sqrt();
+        let yaw = 2.0
+            * std::f64::consts::PI
+            * (p.get(P::WheelsetYawInertia)
+                / (2.0 * p.get(P::PrimaryKx) * p.get(P::PrimaryHalfSpan).powi(2)))
+            .sqrt();
+        assert_eq!(
+            reference_period(&p),
+            Some(lateral.max(yaw)),
+            "IRW: no kinematic period"
+        );
+        p.set(P::WheelsetKind, 0.0).unwrap();
         p.set(P::Conicity, 0.0).unwrap();
         assert_eq!(reference_period(&p), None);
     }

@@ -350,7 +350,14 @@ fn linear_json_has_critical_speed_and_modes() {
     let vc = j["critical_speed_m_s"]
         .as_f64()
         .unwrap_or_else(|| panic!("critical_speed_m_s is not a number: {j}"));
-    assert!(vc > 1.0 && vc < 150.0, "critical speed {vc} m/s");
+    // The Cho & Kwak bogie's linear critical speed (docs/model.md, 146.5 km/h), and it
+    // is a crossing: stable 1 cm/s below, unstable 1 cm/s above (the library's
+    // eigenvalues, not the CLI's search).
+    assert!((vc - 40.69).abs() <= 0.01, "critical speed {vc} m/s");
+    let p = railsweep::presets::params("cho-kwak-2012").unwrap();
+    assert!(!railsweep::stability::is_unstable(&p, vc - 0.01).unwrap());
+    assert!(railsweep::stability::is_unstable(&p, vc + 0.01).unwrap());
+    assert_eq!(j["status"], "found", "{j}");
     let f = j["hunting_frequency_hz"]
         .as_f64()
         .unwrap_or_else(|| panic!("hunting_frequency_hz is not a number: {j}"));
@@ -384,6 +391,57 @@ fn linear_json_irw_stable_up_to_search_limit_has_null_critical_speed() {
     assert_eq!(j["unstable_at_lowest_speed"], Value::Bool(false), "{j}");
     assert_eq!(j["search_to_m_s"].as_f64(), Some(100.0), "{j}");
     assert!(!j["modes"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn linear_states_what_it_leaves_out() {
+    let j = linear_json(&[
+        "--set",
+        "contact.model=saturated",
+        "--set",
+        "flange.enabled=true",
+        "--set",
+        "track.radius=300",
+        "--set",
+        "track.curve_length=100",
+    ]);
+    let left: Vec<&str> = j["not_in_linear_model"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        left,
+        [
+            "contact.model = saturated",
+            "flange.enabled = true",
+            "track.radius = 300 m"
+        ],
+        "{j}"
+    );
+    assert!(
+        j["linearised_about"].as_str().unwrap().contains("tangent"),
+        "{j}"
+    );
+    // The same linear model as without those settings.
+    let plain = linear_json(&[]);
+    assert_eq!(j["critical_speed_m_s"], plain["critical_speed_m_s"]);
+    let out = ok(&["linear", "--set", "flange.enabled=true"]);
+    assert!(
+        out.contains("not part of the linear model") && out.contains("flange.enabled = true"),
+        "{out}"
+    );
+    assert!(!ok(&["linear"]).contains("not part of the linear model"));
+}
+
+#[test]
+fn duplicated_set_is_refused() {
+    assert_usage_error(
+        &simulate_args(&["--set", "wheel.conicity=0.1", "--set", "wheel.conicity=0.2"]),
+        "X",
+        &["wheel.conicity", "already set", "wheel.conicity=0.1"],
+    );
 }
 
 #[test]
@@ -802,4 +860,127 @@ fn quickstart_results_are_byte_identical_on_cpu_and_gpu() {
             assert!(g["backend"].as_str().unwrap().starts_with("gpu"));
         },
     );
+}
+
+// ---------------------------------------------------------------- smaller items of issue 7
+
+#[test]
+fn non_utf8_sweep_file_names_the_byte() {
+    let dir = Dir::new();
+    std::fs::write(dir.join("bad.toml"), b"name = \"t\"\n# caf\xe9\n").unwrap();
+    dir.assert_usage_error(
+        &["run", "bad.toml", "--backend", "cpu", "--out", "OUT"],
+        "OUT",
+        &[
+            "bad.toml:2:6",
+            "not UTF-8",
+            "byte 16",
+            "0xe9",
+            "save the sweep file as UTF-8",
+        ],
+    );
+}
+
+#[test]
+fn gpu_probe_prints_no_xdg_runtime_dir_lines() {
+    crate::backends::with_gpu("gpu_probe_prints_no_xdg_runtime_dir_lines", |_| {
+        let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
+            .args(["check", "--random", "5", "--steps", "10"])
+            .env_remove("XDG_RUNTIME_DIR")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert!(o.status.success(), "{err}");
+        assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    });
+}
+
+#[test]
+fn check_exit_codes_and_the_consistency_sweep() {
+    // 0: the consistency requirement met on every configuration of the consistency
+    // sweep (bit identity on lavapipe is what `check` reports; the library test
+    // `consistency::tests::one_ulp_fails_bit_identity` covers the exit-1 path's test);
+    // 2: bad input, before any work.
+    assert_usage_error(&["check"], "X", &["give a sweep file or --random N"]);
+    assert_usage_error(&["check", "--random", "0"], "X", &["--random 0"]);
+    crate::backends::with_gpu("check_exit_codes_and_the_consistency_sweep", |_| {
+        let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/consistency.toml");
+        let out = ok(&["check", sweep.to_str().unwrap()]);
+        assert!(out.contains("360 variants x 2000 steps"), "{out}");
+        assert!(out.contains("states bit-identical in"), "{out}");
+    });
+}
+
+#[test]
+fn bench_json_reports_a_measurement() {
+    let out = ok(&["bench", "--backend", "cpu", "--steps", "20", "--json"]);
+    let m: Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    assert!(m["backend"].as_str().unwrap().starts_with("cpu"), "{m}");
+    assert!(m["variant_steps_per_s"].as_f64().unwrap() > 0.0, "{m}");
+    assert_eq!(m["steps"].as_u64(), Some(20), "{m}");
+}
+
+#[test]
+fn backend_auto_takes_no_cpu_rasteriser() {
+    // auto takes a hardware GPU when there is one, else the CPU back end, never lavapipe.
+    let dir = Dir::new();
+    dir.write("sweep.toml", TINY_SWEEP);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "auto", "--out", "OUT"],
+    );
+    let b = dir.json("OUT/manifest.json")["backend"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        b.starts_with("cpu") || (b.starts_with("gpu") && !b.contains("llvmpipe")),
+        "{b}"
+    );
+}
+
+#[test]
+fn a_sweep_of_more_than_one_batch() {
+    // 70,000 variants, more than the default batch of 65,536: two batches, every row
+    // once and in order.
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        r#"name = "big"
+[set]
+"vehicle" = "wheelset"
+"wheelset.kind" = "irw"
+[scenario]
+kind = "stability_at_speed"
+speed = "20 m/s"
+[[axis]]
+key = "wheel.conicity"
+from = 0.05
+to = 0.4
+steps = 350
+[[axis]]
+key = "primary.ky"
+from = 1e6
+to = 1e7
+steps = 200
+"#,
+    );
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "OUT"],
+    );
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(
+        (m["batches"].as_u64(), m["batches_done"].as_u64()),
+        (Some(2), Some(2)),
+        "{m}"
+    );
+    let csv = dir.read("OUT/variants.csv");
+    let mut n = 0u64;
+    for (i, line) in csv.lines().skip(1).enumerate() {
+        assert!(line.starts_with(&format!("{i},")), "row {i}: {line}");
+        n += 1;
+    }
+    assert_eq!(n, 70_000);
 }

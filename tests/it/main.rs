@@ -4,4 +4,5 @@ mod backends;
 mod cli;
 mod conformance;
 mod physics;
+mod reliability;
 mod shaders;

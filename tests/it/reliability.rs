@@ -1,0 +1,566 @@
+//! What `run` guarantees about the user's files and its own results (docs/reliability.md
+//! lists each guarantee with the test that checks it): output folders are never
+//! destroyed, two runs never share a folder, an interrupted run loses nothing and
+//! resumes to the same bytes, bad variants are refused before work starts, and no
+//! metric is invented.
+
+use crate::cli::{assert_png, ok_in, stderr, stdout, Dir};
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A sweep of `nx` conicities x `ny` primary stiffnesses of the Cho & Kwak bogie at
+/// `speed` (stable at low speed: every variant runs its whole length).
+fn grid(name: &str, nx: usize, ny: usize, speed: &str) -> String {
+    format!(
+        r#"name = "{name}"
+preset = "cho-kwak-2012"
+[set]
+"vehicle" = "bogie"
+[scenario]
+kind = "stability_at_speed"
+speed = "{speed}"
+[[axis]]
+key = "wheel.conicity"
+from = 0.02
+to = 0.4
+steps = {nx}
+[[axis]]
+key = "primary.kx"
+from = 1e5
+to = 1e8
+steps = {ny}
+scale = "log"
+"#
+    )
+}
+
+/// The long sweep of the interruption tests: 1,024 variants at 60 km/h, about 80,000
+/// steps each, in 32 batches of 32 (about 5 s on the CPU back end of a 2-core machine).
+const LONG: (usize, usize, &str) = (16, 64, "60 km/h");
+const LONG_BATCH: &str = "32";
+
+fn spawn(dir: &Dir, args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_railsweep"))
+        .args(args)
+        .current_dir(&dir.path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting railsweep")
+}
+
+/// Waits (at most `limit`) until `cond` holds.
+fn wait_until(limit: Duration, what: &str, mut cond: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !cond() {
+        assert!(start.elapsed() < limit, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Batches in the partial result of `out` (0 while there is none).
+fn batches_done(dir: &Dir, out: &str) -> u64 {
+    std::fs::read_to_string(dir.join(&format!(".{out}.partial/result/manifest.json")))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|m| m["batches_done"].as_u64())
+        .unwrap_or(0)
+}
+
+fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["run", "sweep.toml", "--backend", "cpu", "--out", out];
+    v.extend_from_slice(extra);
+    v
+}
+
+/// The uninterrupted reference result of the long sweep, in `REF`.
+fn reference(dir: &Dir) {
+    ok_in(dir, &run_args("REF", &["--batch", LONG_BATCH]));
+}
+
+fn same_bytes(dir: &Dir, a: &str, b: &str) {
+    for f in ["variants.csv", "map.png"] {
+        let x = std::fs::read(dir.join(&format!("{a}/{f}"))).unwrap();
+        let y = std::fs::read(dir.join(&format!("{b}/{f}"))).unwrap();
+        assert!(x == y, "{a}/{f} and {b}/{f} differ");
+    }
+}
+
+fn kill(child: &Child, signal: i32) {
+    // SAFETY: sending a signal to our own child process.
+    unsafe {
+        libc::kill(child.id() as i32, signal);
+    }
+}
+
+// ------------------------------------------------------------ folders never destroyed
+
+#[test]
+fn folder_with_a_foreign_file_is_refused_and_the_file_survives() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    std::fs::create_dir(dir.join("mydata")).unwrap();
+    dir.write("mydata/thesis.tex", "\\documentclass{article}");
+    let o = dir.railsweep(&run_args("mydata", &[]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("thesis.tex"), "{}", stderr(&o));
+    assert_eq!(dir.read("mydata/thesis.tex"), "\\documentclass{article}");
+    // --force replaces railsweep results only, never a folder of other files
+    let o = dir.railsweep(&run_args("mydata", &["--force"]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(dir.read("mydata/thesis.tex"), "\\documentclass{article}");
+    assert_eq!(dir.entries("mydata").len(), 1);
+    assert!(!dir.join(".mydata.partial").exists(), "no work folder left");
+}
+
+#[test]
+fn dot_dotdot_root_home_and_results_are_refused() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    std::fs::create_dir(dir.join("home")).unwrap();
+    std::fs::create_dir(dir.join("results")).unwrap();
+    let before = dir.entries(".");
+    let home = dir.join("home");
+    for out in [
+        ".",
+        "..",
+        "/",
+        "./",
+        "results",
+        "results/..",
+        home.to_str().unwrap(),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
+            .args(run_args(out, &["--force"]))
+            .current_dir(&dir.path)
+            .env("HOME", &home)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "--out {out}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--out"), "--out {out}: {}", stderr(&o));
+    }
+    assert_eq!(dir.entries("."), before, "nothing written or removed");
+    assert!(dir.entries("home").is_empty() && dir.entries("results").is_empty());
+}
+
+#[test]
+fn result_of_another_sweep_is_refused_unless_forced() {
+    // Two sweep files with the same name collide in results/NAME: the second is refused
+    // (the first result survives), and replaces it only with --force.
+    let dir = Dir::new();
+    dir.write("a.toml", &grid("same", 3, 2, "120 km/h"));
+    dir.write("b.toml", &grid("same", 2, 2, "120 km/h"));
+    ok_in(&dir, &["run", "a.toml", "--backend", "cpu"]);
+    let o = dir.railsweep(&["run", "b.toml", "--backend", "cpu"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another sweep"), "{}", stderr(&o));
+    assert_eq!(dir.json("results/same/manifest.json")["variants"], 6);
+    ok_in(&dir, &["run", "b.toml", "--backend", "cpu", "--force"]);
+    assert_eq!(dir.json("results/same/manifest.json")["variants"], 4);
+}
+
+#[test]
+fn result_folder_with_an_added_file_is_refused_even_with_force() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    ok_in(&dir, &run_args("OUT", &[]));
+    dir.write("OUT/notes.txt", "mine");
+    for extra in [&[][..], &["--force"][..]] {
+        let o = dir.railsweep(&run_args("OUT", extra));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
+    }
+    assert_eq!(dir.read("OUT/notes.txt"), "mine");
+    assert!(
+        dir.join("OUT/variants.csv").is_file(),
+        "the result is intact"
+    );
+}
+
+// ------------------------------------------------------------ interruption and resume
+
+#[test]
+fn kill_9_mid_run_then_resume_gives_byte_identical_files() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("long", LONG.0, LONG.1, LONG.2));
+    reference(&dir);
+    let mut child = spawn(&dir, &run_args("OUT", &["--batch", LONG_BATCH]));
+    wait_until(Duration::from_secs(120), "3 finished batches", || {
+        batches_done(&dir, "OUT") >= 3
+    });
+    kill(&child, libc::SIGKILL);
+    let _ = child.wait();
+    let done = batches_done(&dir, "OUT");
+    assert!(
+        !dir.join("OUT").exists(),
+        "nothing published by the killed run"
+    );
+    let m = dir.json(".OUT.partial/result/manifest.json");
+    assert_eq!(m["complete"], false, "{m}");
+    assert!(done >= 3 && done < 32, "{done} batches");
+    // Without --resume the stale partial result is reported, not overwritten.
+    let o = dir.railsweep(&run_args("OUT", &["--batch", LONG_BATCH]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--resume") && stderr(&o).contains("--force"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        batches_done(&dir, "OUT"),
+        done,
+        "the partial result is untouched"
+    );
+    // A resume with other settings is refused.
+    let o = dir.railsweep(&run_args("OUT", &["--batch", "64", "--resume"]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let out = ok_in(&dir, &run_args("OUT", &["--batch", LONG_BATCH, "--resume"]));
+    assert!(
+        out.contains(&format!("resuming at batch {}", done + 1)),
+        "{out}"
+    );
+    same_bytes(&dir, "REF", "OUT");
+    assert_eq!(dir.json("OUT/manifest.json")["complete"], true);
+    assert!(!dir.join(".OUT.partial").exists(), "work folder removed");
+    // Resuming a complete result does nothing.
+    let out = ok_in(&dir, &run_args("OUT", &["--batch", LONG_BATCH, "--resume"]));
+    assert!(out.contains("complete already"), "{out}");
+}
+
+#[test]
+fn ctrl_c_stops_at_a_batch_boundary_and_says_how_to_resume() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("long", LONG.0, LONG.1, LONG.2));
+    reference(&dir);
+    let child = spawn(&dir, &run_args("OUT", &["--batch", LONG_BATCH]));
+    wait_until(Duration::from_secs(120), "2 finished batches", || {
+        batches_done(&dir, "OUT") >= 2
+    });
+    kill(&child, libc::SIGINT);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("Ctrl-C") && err.contains("--resume"), "{err}");
+    let m = dir.json(".OUT.partial/result/manifest.json");
+    assert_eq!(m["complete"], false);
+    let done = m["batches_done"].as_u64().unwrap();
+    assert!(
+        err.contains(&format!("after {done} of 32 batches")),
+        "{err}"
+    );
+    ok_in(&dir, &run_args("OUT", &["--batch", LONG_BATCH, "--resume"]));
+    same_bytes(&dir, "REF", "OUT");
+}
+
+#[test]
+fn force_discards_a_partial_result_and_starts_afresh() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("long", LONG.0, LONG.1, LONG.2));
+    let mut child = spawn(&dir, &run_args("OUT", &["--batch", LONG_BATCH]));
+    wait_until(Duration::from_secs(120), "a finished batch", || {
+        batches_done(&dir, "OUT") >= 1
+    });
+    kill(&child, libc::SIGKILL);
+    let _ = child.wait();
+    let o = dir.railsweep(&run_args("OUT", &["--batch", LONG_BATCH, "--force"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("discarded"), "{}", stderr(&o));
+    assert_eq!(dir.json("OUT/manifest.json")["batches_done"], 32);
+}
+
+#[test]
+fn concurrent_runs_into_one_folder_one_refused_the_other_complete() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("long", LONG.0, LONG.1, LONG.2));
+    let first = spawn(&dir, &run_args("OUT", &["--batch", LONG_BATCH]));
+    let pid = first.id();
+    wait_until(Duration::from_secs(60), "the first run's lock", || {
+        std::fs::read_to_string(dir.join(".OUT.partial/lock"))
+            .is_ok_and(|t| t.trim() == pid.to_string())
+    });
+    let o = dir.railsweep(&run_args("OUT", &["--batch", LONG_BATCH]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("PID {pid}")), "{}", stderr(&o));
+    let o = first.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(
+        (m["complete"].as_bool(), m["variants"].as_u64()),
+        (Some(true), Some(1024))
+    );
+    assert_eq!(dir.read("OUT/variants.csv").lines().count(), 1025);
+}
+
+// ------------------------------------------------------------ validated before work
+
+#[test]
+fn too_short_a_run_is_refused() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    dir.assert_usage_error(
+        &run_args("OUT", &["--steps", "200"]),
+        "OUT",
+        &["--steps 200", "too short to judge stability", "--steps"],
+    );
+    let short = grid("g", 3, 2, "120 km/h").replace(
+        "speed = \"120 km/h\"\n",
+        "speed = \"120 km/h\"\nduration = \"1 s\"\n",
+    );
+    dir.write("sweep.toml", &short);
+    dir.assert_usage_error(
+        &run_args("OUT", &[]),
+        "OUT",
+        &["scenario.duration = 1 s", "too short", "remove `duration`"],
+    );
+}
+
+#[test]
+fn time_step_above_the_rk4_limit_is_refused_or_recorded_invalid() {
+    let dir = Dir::new();
+    // The issue's example: a 50 ms step, far above the RK4 limit, next to 0.5 ms.
+    let sweep = grid("g", 3, 2, "120 km/h")
+        + "[[axis]]\nkey = \"solver.time_step\"\nvalues = [\"0.5 ms\", \"50 ms\"]\n";
+    dir.write("sweep.toml", &sweep);
+    dir.assert_usage_error(
+        &run_args("OUT", &[]),
+        "OUT",
+        &[
+            "6 of 12 variants are not valid runs",
+            "solver.time_step = ",
+            "RK4 stability limit",
+            "--skip-invalid",
+        ],
+    );
+    ok_in(&dir, &run_args("OUT", &["--skip-invalid"]));
+    let csv = dir.read("OUT/variants.csv");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let status = header.iter().position(|h| h.starts_with("status")).unwrap();
+    let mut invalid = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[3] == "0.05" {
+            invalid += 1;
+            assert_eq!(f[status], "invalid", "{line}");
+            assert_eq!(f[status + 1], "time_step_above_rk4_limit", "{line}");
+            assert!(
+                f[status + 2..].iter().all(|c| c.is_empty()),
+                "empty metrics: {line}"
+            );
+        } else {
+            assert_ne!(f[status], "invalid", "{line}");
+        }
+    }
+    assert_eq!(invalid, 6);
+    assert_eq!(dir.json("OUT/manifest.json")["status_counts"]["invalid"], 6);
+}
+
+#[test]
+fn disturbance_beyond_the_divergence_bound_is_refused() {
+    let dir = Dir::new();
+    let sweep = grid("g", 3, 2, "120 km/h").replace(
+        "speed = \"120 km/h\"\n",
+        "speed = \"120 km/h\"\ndisturbance = \"60 mm\"\n",
+    );
+    dir.write("sweep.toml", &sweep);
+    dir.assert_usage_error(
+        &run_args("OUT", &[]),
+        "OUT",
+        &["scenario.disturbance", "solver.max_lateral"],
+    );
+}
+
+#[test]
+fn fast_on_the_cpu_is_refused() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    dir.assert_usage_error(&run_args("OUT", &["--fast"]), "OUT", &["--fast", "cpu"]);
+}
+
+// ------------------------------------------------------------ no invented numbers
+
+/// `variants.csv` as (header, rows of cells).
+fn csv(dir: &Dir, out: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = dir.read(&format!("{out}/variants.csv"));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
+    // Every row of variants.csv against an independent in-process computation of the
+    // same variant (scalar reference path, verdict, cells), and no diverged variant
+    // with a metric.
+    use railsweep::engine::{integrate_variant, Run};
+    use railsweep::physics::Vehicle;
+    use railsweep::verdict;
+    let sweep_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+    let dir = Dir::new();
+    ok_in(
+        &dir,
+        &[
+            "run",
+            sweep_path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            "OUT",
+        ],
+    );
+    let (header, rows) = csv(&dir, "OUT");
+    let sweep = railsweep::sweep::Sweep::load(&sweep_path).unwrap();
+    let m = dir.json("OUT/manifest.json");
+    let steps = m["scenario"]["steps"].as_u64().unwrap() as u32;
+    let run = Run::new(steps, sweep.scenario.threshold, sweep.scenario.disturbance);
+    let status = header.iter().position(|h| h.starts_with("status")).unwrap();
+    let mut diverged = 0;
+    for (i, row) in rows.iter().enumerate() {
+        let p = sweep.variant(i as u64);
+        let v = Vehicle::<f32>::from_params(&p).unwrap();
+        let r = integrate_variant(&v, &run);
+        let j = verdict::judge(
+            &r,
+            &run,
+            p.get(railsweep::params::P::TimeStep),
+            sweep.scenario.growth_tolerance,
+        );
+        let cells: Vec<String> = railsweep::results::cells(
+            &r,
+            &j,
+            &run,
+            v.config.n_ws(),
+            p.get(railsweep::params::P::TimeStep),
+        )
+        .iter()
+        .map(|c| c.csv())
+        .collect();
+        assert_eq!(&row[status..], &cells[..], "row {i}");
+        if row[status] == "diverged" {
+            diverged += 1;
+            let metrics: Vec<&String> = row[status + 3..].iter().collect();
+            let at = header
+                .iter()
+                .position(|h| h.starts_with("diverged_at"))
+                .unwrap();
+            assert!(row[at].parse::<f64>().unwrap() > 0.0, "row {i}");
+            assert_eq!(
+                metrics.iter().filter(|c| !c.is_empty()).count(),
+                1,
+                "row {i}: a diverged variant has only diverged_at: {row:?}"
+            );
+        }
+    }
+    assert!(diverged > 0, "the quickstart has diverged variants");
+    assert_eq!(m["status_counts"]["diverged"], diverged);
+}
+
+#[test]
+fn map_png_draws_the_csv_values() {
+    use railsweep::render::heatmap::DIVERGED_COLOR;
+    use railsweep::render::{HeatAxis, Heatmap};
+    let sweep_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+    let dir = Dir::new();
+    ok_in(
+        &dir,
+        &[
+            "run",
+            sweep_path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            "OUT",
+        ],
+    );
+    assert_png(&dir.join("OUT/map.png"));
+    let (header, rows) = csv(&dir, "OUT");
+    let peak = header.iter().position(|h| h.starts_with("peak_y")).unwrap();
+    let status = header.iter().position(|h| h.starts_with("status")).unwrap();
+    // Row-major index = ix * 16 + iy (last axis fastest); the map is values[iy * nx + ix].
+    let mut values = vec![f64::NAN; 256];
+    let mut flags = vec![0u8; 256];
+    for (i, r) in rows.iter().enumerate() {
+        let (ix, iy) = (i / 16, i % 16);
+        values[iy * 16 + ix] = r[peak].parse::<f64>().map_or(f64::NAN, |v| v * 1e3);
+        flags[iy * 16 + ix] = (r[status] == "diverged") as u8;
+    }
+    let mut expect = Heatmap::new(
+        HeatAxis::new("", vec![0.0; 16]),
+        HeatAxis::new("", vec![0.0; 16]),
+        values,
+    );
+    expect.flags = flags;
+    let cells = expect.cells_rgba();
+    // Decode the PNG and collect its colours.
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.join("OUT/map.png")).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (900, 700));
+    let px = info.color_type.samples();
+    let colours: std::collections::HashSet<[u8; 3]> = buf[..info.buffer_size()]
+        .chunks(px)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    for (k, c) in cells.chunks(4).enumerate() {
+        assert!(
+            colours.contains(&[c[0], c[1], c[2]]),
+            "cell {k}'s colour {c:?} is not in map.png"
+        );
+    }
+    let d = DIVERGED_COLOR;
+    assert!(
+        colours.contains(&[d[0], d[1], d[2]]),
+        "diverged cells drawn"
+    );
+}
+
+// ------------------------------------------------------------ the manifest
+
+#[test]
+fn manifest_reproduces_the_run() {
+    let dir = Dir::new();
+    let text = grid("g", 3, 2, "120 km/h");
+    dir.write("sweep.toml", &text);
+    ok_in(&dir, &run_args("OUT", &["--batch", "4"]));
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(m["railsweep"], env!("CARGO_PKG_VERSION"));
+    assert!(
+        m["commit"]
+            .as_str()
+            .is_some_and(|c| c.len() == 40 || c == "unknown"),
+        "{m}"
+    );
+    assert_eq!(m["sweep_text"], text);
+    use sha2::Digest;
+    let sha: String = sha2::Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(m["sweep_sha256"], sha);
+    let cl: Vec<&str> = m["command_line"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(&cl[1..], &run_args("OUT", &["--batch", "4"])[..]);
+    assert_eq!(m["parameters"]["vehicle"]["value"], "bogie");
+    assert_eq!(m["parameters"]["wheel.radius"]["unit"], "m");
+    assert!(m["parameters"]["wheel.radius"]["value"].is_f64());
+    assert_eq!(
+        (m["batches"].as_u64(), m["batches_done"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(m["complete"], true);
+    for k in ["started", "finished", "backend"] {
+        assert!(m[k].as_str().is_some_and(|s| !s.is_empty()), "{k}: {m}");
+    }
+    assert!(stdout(&dir.railsweep(&["presets"])).contains("cho-kwak-2012"));
+}
