@@ -199,7 +199,7 @@ fn kill_9_mid_run_then_resume_gives_byte_identical_files() {
     );
     let m = dir.json(".OUT.partial/result/manifest.json");
     assert_eq!(m["complete"], false, "{m}");
-    assert!(done >= 3 && done < 32, "{done} batches");
+    assert!((3..32).contains(&done), "{done} batches");
     // Without --resume the stale partial result is reported, not overwritten.
     let o = dir.railsweep(&run_args("OUT", &["--batch", LONG_BATCH]));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
