@@ -126,7 +126,7 @@ pub struct RunPlan {
     pub notes: Vec<String>,
 }
 
-/// Checks of one variant, before any run.
+/// What one variant's checks found.
 struct VariantCheck {
     invalid: Option<(Invalid, String)>,
     min_duration: Option<f64>,
@@ -167,6 +167,70 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
     }
 }
 
+/// The checks of every variant, reduced (in parallel, without keeping a record per
+/// variant: a sweep may have 1e7 of them). Where a "first" is kept, it is the lowest index.
+#[derive(Default)]
+struct Scan {
+    /// Invalid variants.
+    invalid: Vec<(u64, Invalid)>,
+    /// The first invalid one and why.
+    first_invalid: Option<(u64, String)>,
+    /// The first valid variant without a bounded reference period.
+    unbounded: Option<u64>,
+    /// The valid variant that needs the most steps: (index, min duration, dt, steps).
+    need: Option<(u64, f64, f64, u32)>,
+    /// With an explicit length: valid variants it is too short for.
+    short: u64,
+}
+
+impl Scan {
+    fn add(mut self, i: u64, c: VariantCheck, explicit: Option<u32>) -> Scan {
+        if let Some((why, msg)) = c.invalid {
+            self.invalid.push((i, why));
+            if self.first_invalid.as_ref().is_none_or(|(k, _)| i < *k) {
+                self.first_invalid = Some((i, msg));
+            }
+            return self;
+        }
+        let Some(d) = c.min_duration else {
+            self.unbounded = Some(self.unbounded.map_or(i, |k| k.min(i)));
+            return self;
+        };
+        let steps = (d.max(MIN_DERIVED_DURATION) / c.dt)
+            .ceil()
+            .min(u32::MAX as f64) as u32;
+        let better = |(k, _, _, s): (u64, f64, f64, u32)| steps > s || (steps == s && i < k);
+        if self.need.is_none_or(better) {
+            self.need = Some((i, d, c.dt, steps));
+        }
+        if let Some(s) = explicit {
+            self.short += ((s as f64) * c.dt < d) as u64;
+        }
+        self
+    }
+
+    fn merge(mut self, o: Scan) -> Scan {
+        self.invalid.extend(o.invalid);
+        if let Some((i, m)) = o.first_invalid {
+            if self.first_invalid.as_ref().is_none_or(|(k, _)| i < *k) {
+                self.first_invalid = Some((i, m));
+            }
+        }
+        self.unbounded = match (self.unbounded, o.unbounded) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        if let Some(n) = o.need {
+            let better = |(k, _, _, s): (u64, f64, f64, u32)| n.3 > s || (n.3 == s && n.0 < k);
+            if self.need.is_none_or(better) {
+                self.need = Some(n);
+            }
+        }
+        self.short += o.short;
+        self
+    }
+}
+
 /// Validates a `run` request (nothing is written).
 pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     let sweep = Sweep::load(&request.sweep).map_err(|e| UsageError(e.to_string()))?;
@@ -176,30 +240,6 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
             "--batch 0: give at least 1 variant per batch".into(),
         ));
     }
-    // Every variant, in parallel blocks.
-    let n = sweep.len();
-    let checks: Vec<VariantCheck> = (0..n)
-        .into_par_iter()
-        .map(|i| check_variant(&sweep, i))
-        .collect();
-    let mut invalid = HashMap::new();
-    let mut first_invalid = None;
-    for (i, c) in checks.iter().enumerate() {
-        if let Some((why, msg)) = &c.invalid {
-            invalid.insert(i as u64, *why);
-            first_invalid.get_or_insert((i as u64, msg.clone()));
-        }
-    }
-    if let Some((i, msg)) = first_invalid {
-        if !request.skip_invalid {
-            return Err(UsageError(format!(
-                "{file}: {} of {n} variants are not valid runs; the first is variant {i} ({}): {msg}; fix: change [set] or narrow the axes so every variant is valid, or pass --skip-invalid to record such variants with status `invalid` and empty metrics",
-                invalid.len(),
-                sweep.describe(i)
-            )));
-        }
-    }
-    // Run length.
     let dt_base = sweep.base.get(P::TimeStep);
     let explicit = match request.steps {
         Some(s) => Some((s, Length::Cli)),
@@ -208,40 +248,34 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
             .explicit_steps(dt_base)
             .map(|s| (s, Length::Scenario)),
     };
-    // The variant that needs the longest run, among the valid ones.
-    let mut need: Option<(u64, f64, u32)> = None; // (index, min duration, steps)
-    for (i, c) in checks.iter().enumerate() {
-        if c.invalid.is_some() {
-            continue;
-        }
-        let Some(d) = c.min_duration else {
-            if explicit.is_none() {
-                return Err(UsageError(format!(
-                    "{file}: cannot derive a run length: variant {i} ({}) has no bounded slowest period (zero conicity with a solid axle, or a body on zero stiffness); give `scenario.duration` in the sweep file",
-                    sweep.describe(i as u64)
-                )));
-            }
-            continue;
-        };
-        let steps = (d.max(MIN_DERIVED_DURATION) / c.dt).ceil() as u32;
-        if need.is_none_or(|(_, _, s)| steps > s) {
-            need = Some((i as u64, d, steps));
+    let n = sweep.len();
+    if n > 100_000 {
+        eprintln!("checking {n} variants (time step against the RK4 limit, run length) ...");
+    }
+    let scan = (0..n)
+        .into_par_iter()
+        .fold(Scan::default, |acc, i| {
+            acc.add(i, check_variant(&sweep, i), explicit.as_ref().map(|e| e.0))
+        })
+        .reduce(Scan::default, Scan::merge);
+    if let Some((i, msg)) = &scan.first_invalid {
+        if !request.skip_invalid {
+            return Err(UsageError(format!(
+                "{file}: {} of {n} variants are not valid runs; the first is variant {i} ({}): {msg}; fix: change [set] or narrow the axes so every variant is valid, or pass --skip-invalid to record such variants with status `invalid` and empty metrics",
+                scan.invalid.len(),
+                sweep.describe(*i)
+            )));
         }
     }
+    let invalid: HashMap<u64, Invalid> = scan.invalid.iter().copied().collect();
+    // Run length.
     let (steps, length) = match explicit {
         Some((s, how)) => {
-            if let Some((i, d, _)) = need {
-                let short = checks
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| c.invalid.is_none())
-                    .filter_map(|(k, c)| c.min_duration.map(|d| (k, d, s as f64 * c.dt)))
-                    .filter(|(_, d, have)| have < d)
-                    .count();
-                let have = s as f64 * checks[i as usize].dt;
-                if have < d {
+            if let Some((i, d, dt, _)) = scan.need {
+                let have = s as f64 * dt;
+                if scan.short > 0 {
                     let dmin = (d * 10.0).ceil() / 10.0;
-                    let steps_min = (d / checks[i as usize].dt).ceil();
+                    let steps_min = (d / dt).ceil();
                     let (given, fix) = match how {
                         Length::Cli => (
                             format!("--steps {s}"),
@@ -256,7 +290,8 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
                         ),
                     };
                     return Err(UsageError(format!(
-                        "{file}: {given} ({have:.3} s) is too short to judge stability for {short} of {n} variants: the verdict compares {w} windows of {p} periods of a variant's slowest motion, and variant {i} ({}) needs {d:.2} s; fix: {fix}",
+                        "{file}: {given} ({have:.3} s) is too short to judge stability for {} of {n} variants: the verdict compares {w} windows of {p} periods of a variant's slowest motion, and variant {i} ({}) needs {d:.2} s; fix: {fix}",
+                        scan.short,
                         sweep.describe(i),
                         w = verdict::WINDOWS,
                         p = verdict::PERIODS_PER_WINDOW,
@@ -266,12 +301,18 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
             (s, how)
         }
         None => {
-            let Some((i, d, s)) = need else {
+            if let Some(i) = scan.unbounded {
+                return Err(UsageError(format!(
+                    "{file}: cannot derive a run length: variant {i} ({}) has no bounded slowest period (zero conicity with a solid axle, or a zero stiffness); give `scenario.duration` in the sweep file",
+                    sweep.describe(i)
+                )));
+            }
+            let Some((i, d, dt, s)) = scan.need else {
                 return Err(UsageError(format!(
                     "{file}: every variant is invalid; nothing to run"
                 )));
             };
-            let t = s as f64 * checks[i as usize].dt;
+            let t = s as f64 * dt;
             if t > MAX_DERIVED_DURATION {
                 return Err(UsageError(format!(
                     "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",
@@ -301,6 +342,23 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     let out = OutDir::resolve(&out_path, &request.sweep)?;
     let occupant = out.occupant(&sweep_identity, request.force)?;
     let batch = request.batch;
+    // Railsweep before issue 7 left `.NAME.partial-PID/` folders on interruption:
+    // report them (they cannot be resumed; they are the user's to remove).
+    let old_prefix = format!(".{}.partial-", out.name);
+    let mut notes = Vec::new();
+    if let Ok(entries) = std::fs::read_dir(&out.parent) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if let Some(pid) = name.strip_prefix(&old_prefix) {
+                if !pid.is_empty() && pid.chars().all(|c| c.is_ascii_digit()) {
+                    notes.push(format!(
+                        "{} was left by an interrupted run of an earlier railsweep version; it cannot be resumed: remove it when you no longer need it",
+                        out.parent.join(&name).display()
+                    ));
+                }
+            }
+        }
+    }
     Ok(RunPlan {
         request,
         sweep,
@@ -314,7 +372,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         invalid,
         lock: None,
         start: Start::Fresh,
-        notes: Vec::new(),
+        notes,
     })
 }
 

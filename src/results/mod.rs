@@ -259,7 +259,7 @@ impl Summary {
 
 /// A run stopped by Ctrl-C or SIGTERM: the finished batches are in the work folder.
 #[derive(Debug, thiserror::Error)]
-#[error("{signal}: stopped after {batches_done} of {batches} batches; they are kept in {}", work.display())]
+#[error("{signal}: stopped after {batches_done} of {batches} batches; the finished batches are kept in {}", work.display())]
 pub struct SweepInterrupted {
     /// The signal.
     pub signal: Interrupted,
