@@ -532,6 +532,50 @@ mod tests {
         assert!(close(&before, &after, 1e-9), "{before:?} vs {after:?}");
     }
 
+    /// Regression (issue 7): the Jacobian of Cho & Kwak's bogie at conicity 0.1213,
+    /// `primary.kx` 2.51 MN/m and 1 m/s (a point of the quickstart grid's critical-speed
+    /// scan) defeats nalgebra's Schur iteration, raw and balanced; before the cap its
+    /// `complex_eigenvalues` cycled for ever there. The fallback solves it, and each
+    /// eigenvalue it returns is verified independently: J − λI is singular (its
+    /// smallest singular value is at rounding level relative to ‖J‖).
+    #[test]
+    fn the_matrix_that_hung_nalgebra_is_solved_by_the_fallback() {
+        use crate::params::P;
+        use nalgebra::Complex;
+        let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+        p.set(P::Vehicle, 1.0).unwrap();
+        p.set(P::Conicity, 0.02 + (0.4 - 0.02) * 4.0 / 15.0)
+            .unwrap();
+        p.set(P::PrimaryKx, 1e5 * 1e3f64.powf(7.0 / 15.0)).unwrap();
+        let j = crate::stability::linearise(&p, 1.0).unwrap().jacobian;
+        let n = j.nrows();
+        assert!(
+            nalgebra::Schur::try_new(j.clone(), f64::EPSILON, 100 * n).is_none(),
+            "nalgebra now converges here: find another regression matrix"
+        );
+        let s = eigenvalues(&j).unwrap();
+        assert_eq!(s.method, Method::Hqr);
+        assert_eq!(s.values.len(), n);
+        let norm = j.norm();
+        for &(re, im) in &s.values {
+            let a = DMatrix::from_fn(n, n, |r, c| {
+                Complex::new(
+                    j[(r, c)] - if r == c { re } else { 0.0 },
+                    if r == c { -im } else { 0.0 },
+                )
+            });
+            let sv = a.singular_values();
+            let smallest = sv.iter().cloned().fold(f64::INFINITY, f64::min);
+            assert!(
+                smallest <= 1e-9 * norm,
+                "λ = {re} + {im}i: σ_min {smallest:e}, ‖J‖ {norm:e}"
+            );
+        }
+        let trace: f64 = (0..n).map(|i| j[(i, i)]).sum();
+        let sum: f64 = s.values.iter().map(|v| v.0).sum();
+        assert!((trace - sum).abs() <= 1e-9 * norm, "trace {trace} vs {sum}");
+    }
+
     #[test]
     fn non_finite_matrix_is_an_error_not_a_hang() {
         let m = DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, 0.0, 1.0]);

@@ -361,6 +361,20 @@ mod tests {
             "IRW: no kinematic period"
         );
         p.set(P::WheelsetKind, 0.0).unwrap();
+        // A bogie at low conicity: the rigid-bogie wavelength 2π √(b r0/λ (1 + a²/b²))
+        // is the longest period (its frame periods on the secondary are shorter).
+        p.set(P::Vehicle, 1.0).unwrap();
+        p.set(P::Conicity, 0.02).unwrap();
+        let a = p.get(P::SemiWheelbase);
+        let bogie =
+            2.0 * std::f64::consts::PI * (b * r0 / 0.02 * (1.0 + a * a / (b * b))).sqrt() / 30.0;
+        assert!((reference_period(&p).unwrap() - bogie).abs() < 1e-12);
+        let frame = 2.0
+            * std::f64::consts::PI
+            * (p.get(P::FrameMass) / (2.0 * p.get(P::SecondaryKy))).sqrt();
+        assert!(frame < bogie);
+        assert!((min_duration(&p).unwrap() - 16.0 * bogie).abs() < 1e-9);
+        p.set(P::Vehicle, 0.0).unwrap();
         p.set(P::Conicity, 0.0).unwrap();
         assert_eq!(reference_period(&p), None);
     }

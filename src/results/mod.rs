@@ -598,3 +598,81 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
     heat.save_png(path)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::accumulators::N_ACCUM;
+
+    /// A two-wheelset result with known accumulators: every cell by hand.
+    #[test]
+    fn cells_from_known_accumulators() {
+        let mut accum = [0.0f32; N_ACCUM];
+        accum[flat::PEAK_Y] = 0.002;
+        accum[flat::PEAK_Y + 1] = 0.003;
+        accum[flat::PEAK_Y + 2] = 9.0; // a wheelset slot the vehicle does not have
+        accum[flat::SUMSQ_Y] = 4e-6 * 100.0;
+        accum[flat::SUMSQ_Y + 1] = 1e-6 * 100.0;
+        accum[flat::N_WINDOW] = 100.0;
+        accum[flat::MAX_Q] = 1000.0;
+        accum[flat::MAX_Q + 1] = 3000.0;
+        accum[flat::MAX_QP] = 0.25;
+        accum[flat::ENERGY_L] = 10.0;
+        accum[flat::ENERGY_R] = 20.0;
+        accum[flat::ENERGY_L + 1] = 30.0;
+        accum[flat::ENERGY_R + 1] = 40.0;
+        accum[flat::MAX_DW + 1] = 0.5;
+        accum[flat::T_CROSS] = 1.5;
+        let r = VariantResult {
+            state: [0.0; crate::physics::vehicle::N_STATE],
+            modes: [0.0; 4],
+            accum,
+            diverged: false,
+            diverged_step: 0,
+        };
+        let run = Run::new(4000, 0.003, 0.005);
+        let j = Judgement {
+            status: Status::Decaying,
+            growth_rate: Some(-0.5),
+            amplitude: Some(1e-3),
+            frequency: None,
+            reason: None,
+        };
+        let c = cells(&r, &j, &run, 2, 5e-4);
+        let f = |x: f32| Cell::Num(x as f64);
+        assert_eq!(c[0], Cell::Text("decaying"));
+        assert_eq!(c[1], Cell::Empty);
+        assert_eq!(c[2], Cell::Bool(false));
+        assert_eq!(c[3], Cell::Num(-0.5));
+        assert_eq!(c[4], Cell::Num(1e-3));
+        assert_eq!(c[5], Cell::Empty);
+        assert_eq!(c[6], Cell::Empty, "not diverged");
+        assert_eq!(c[7], f(0.003), "peak over the two wheelsets only");
+        let rms = ((4e-6f32 * 100.0) as f64 / 100.0).sqrt();
+        assert_eq!(c[8], Cell::Num(rms));
+        assert_eq!(c[9], f(3000.0));
+        assert_eq!(c[10], f(0.25));
+        assert_eq!(
+            c[11],
+            Cell::Num(100.0 / (4000.0 * 5e-4)),
+            "energy over the run time"
+        );
+        assert_eq!(c[12], f(0.5));
+        assert_eq!(c[13], f(1.5));
+        let mut d = r;
+        d.diverged = true;
+        d.diverged_step = 1234;
+        let c = cells(&d, &Judgement::bare(Status::Diverged), &run, 2, 5e-4);
+        assert_eq!(c[6], Cell::Num(1234.0 * 5e-4));
+        assert_eq!(c[2], Cell::Bool(true));
+        let filled: Vec<usize> = (0..c.len()).filter(|&k| c[k] != Cell::Empty).collect();
+        assert_eq!(
+            filled,
+            [0, 2, 6],
+            "a diverged variant: status, unstable, diverged_at"
+        );
+        let c = invalid_cells("time_step_above_rk4_limit");
+        assert_eq!(c.iter().filter(|x| **x != Cell::Empty).count(), 2);
+        assert_eq!(c.len(), COLUMNS.len());
+    }
+}
