@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""A scripted mutation run: each mutant flips a sign, drops a term or breaks a rule in
+the source, the tests that should notice it run, and the mutant is reported caught or
+surviving. A survivor of the targeted tests is run against the whole suite before it is
+reported as a survivor. The tree is restored after every mutant (git checkout).
+
+    python3 scripts/mutants.py [--list NAME] [--only ID ...]
+
+Lists live in this file (issue 7's new code: verdict, accumulators, eigenvalues, result
+folders). Results are printed as a table; docs/reliability.md records the last run.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# (id, file, old, new, test filters)
+ISSUE7 = [
+    ("verdict-growing-or", "src/verdict.rs", "g2 > tol && g1 > -tol", "g2 > tol || g1 > -tol", ["verdict::", "linear_verdict"]),
+    ("verdict-decay-sign", "src/verdict.rs", "g2 < -tol && g1 < tol", "g2 < tol && g1 < tol", ["verdict::", "linear_verdict"]),
+    ("verdict-ratio-flipped", "src/verdict.rs", "(b / a).ln() / tw", "(a / b).ln() / tw", ["verdict::", "linear_verdict"]),
+    ("verdict-short-window-dropped", "src/verdict.rs", "short(turns(1)) || short(turns(2))", "short(turns(1))", ["verdict::"]),
+    ("verdict-bogie-wavelength-dropped", "src/verdict.rs", "(1.0 + a * a / (b * b)).sqrt()\n", "1.0\n", ["verdict::"]),
+    ("verdict-floor-dropped", "src/verdict.rs", "a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR", "a1 < 0.0 && a2 < 0.0", ["verdict::", "linear_verdict"]),
+    ("accum-min-is-max", "src/physics/accumulators.rs", "a.osc_min[i] = a.osc_min[i].min(y);", "a.osc_min[i] = a.osc_min[i].max(y);", ["verdict_windows_match", "conformance::cpu::"]),
+    ("accum-half-dropped", "src/physics/accumulators.rs", "amp * R::c(0.5)", "amp * R::c(1.0)", ["verdict_windows_match", "conformance::gpu::every_accumulator"]),
+    ("accum-turn-not-counted", "src/physics/accumulators.rs", "a.turn_count = count + turned;", "a.turn_count = count;", ["verdict_windows_match"]),
+    ("accum-count-not-reset", "src/physics/accumulators.rs", "let count = if edge.first { zero } else { a.turn_count };", "let count = a.turn_count;", ["verdict_windows_match"]),
+    ("accum-span-from-zero", "src/physics/accumulators.rs", "a.turn_span = a.t_last_turn - a.t_first_turn;", "a.turn_span = a.t_last_turn;", ["verdict_windows_match"]),
+    ("edge-first-off-by-one", "src/engine/mod.rs", "(n > s0 && (n - s0).is_multiple_of(len))", "(n > s0 && (n + 1 - s0).is_multiple_of(len))", ["verdict::tests::windows_partition", "verdict_windows_match"]),
+    ("wgsl-half-dropped", "shaders/accumulators.wgsl", "ACC[41] = mul(amp, 0.5);", "ACC[41] = amp;", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
+    ("wgsl-turn-not-counted", "shaders/accumulators.wgsl", "ACC[45] = add(count, turned);", "ACC[45] = count;", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
+    ("wgsl-edge-last-off-by-one", "shaders/dynamics.wgsl", "(n + 1u - s0) % len == 0u", "(n - s0) % len == 0u", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
+    ("hqr-no-exceptional-shift", "src/eigen.rs", "if its == 10 || its == 20 {", "if its == 1000 {", ["eigen::"]),
+    ("hqr-shift-sign", "src/eigen.rs", "w = -0.4375 * s * s;", "w = 0.4375 * s * s;", ["eigen::"]),
+    ("hqr-row-update-sign", "src/eigen.rs", "a[(k + 1, j)] -= pp * y;", "a[(k + 1, j)] += pp * y;", ["eigen::"]),
+    ("balance-wrong-way", "src/eigen.rs", "a[(i, j)] /= f;", "a[(i, j)] *= f;", ["eigen::"]),
+    ("isolate-rows-only", "src/eigen.rs", "zero_off(j, true) || zero_off(j, false)", "zero_off(j, true)", ["eigen::"]),
+    ("schur-uncapped-fallback-off", "src/eigen.rs", "    let h = nalgebra::Hessenberg::new(rest).unpack_h();\n    match hqr(h) {", "    let h = nalgebra::Hessenberg::new(rest).unpack_h();\n    match None::<Vec<(f64, f64)>>.or(if false { hqr(h) } else { None }) {", ["eigen::", "every_preset_vehicle"]),
+    ("cells-peak-column", "src/results/mod.rs", "Cell::Num(over(flat::PEAK_Y)),", "Cell::Num(over(flat::SUMSQ_Y)),", ["results::tests"]),
+    ("cells-diverged-keeps-metrics", "src/results/mod.rs", "    if r.diverged {\n        let mut c", "    if false {\n        let mut c", ["results::tests", "quickstart_rows"]),
+    ("folder-force-ignored", "src/results/folder.rs", "if !r.same_sweep && !force {", "if !r.same_sweep {", ["result_of_another_sweep"]),
+    ("folder-foreign-check-inverted", "src/results/folder.rs", ".filter(|e| e.as_str() != \"manifest.json\" && !files.contains_key(e.as_str()))", ".filter(|e| e.as_str() != \"manifest.json\" && files.contains_key(e.as_str()))", ["reliability::"]),
+    ("folder-cwd-allowed", "src/results/folder.rs", "if cwd.starts_with(&path) {", "if cwd == path.join(\"never\") {", ["dot_dotdot"]),
+    ("resume-not-truncated", "src/results/mod.rs", "f.set_len(p.csv_bytes)?;", "let _ = p.csv_bytes;", ["kill_9", "ctrl_c"]),
+    ("plan-short-run-accepted", "src/plan.rs", "if scan.short > 0 {", "if scan.short > u64::MAX - 1 {", ["too_short"]),
+    ("plan-time-step-unchecked", "src/plan.rs", "match crate::simulate::check_time_step(&p) {", "match Ok::<(), crate::params::ParamError>(()) {", ["time_step_above"]),
+]
+
+LISTS = {"issue7": ISSUE7}
+
+
+def run(cmd, timeout):
+    try:
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+        return r.returncode, r.stdout + r.stderr
+    except subprocess.TimeoutExpired:
+        return 124, "timeout"
+
+
+def tests(filters, timeout):
+    cmd = ["cargo", "test", "--release", "--"] + filters
+    return run(cmd, timeout)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--list", default="issue7")
+    ap.add_argument("--only", nargs="*")
+    ap.add_argument("--timeout", type=int, default=1500)
+    args = ap.parse_args()
+    env_ok = os.environ.get("RAILSWEEP_REQUIRE_GPU")
+    if not env_ok:
+        print("note: RAILSWEEP_REQUIRE_GPU is not set; GPU mutants may survive by skipping", file=sys.stderr)
+    results = []
+    for mid, path, old, new, filters in LISTS[args.list]:
+        if args.only and mid not in args.only:
+            continue
+        full = os.path.join(ROOT, path)
+        text = open(full).read()
+        if text.count(old) != 1:
+            results.append((mid, "NOT APPLIED", f"pattern found {text.count(old)} times"))
+            print(f"{mid}: NOT APPLIED", flush=True)
+            continue
+        open(full, "w").write(text.replace(old, new))
+        t0 = time.time()
+        try:
+            rc, out = tests(filters, args.timeout)
+            how = "targeted"
+            if rc == 0:
+                rc, out = tests([], args.timeout)
+                how = "full suite"
+        finally:
+            subprocess.run(["git", "checkout", "--", path], cwd=ROOT)
+        if "error[E" in out and "could not compile" in out:
+            verdict = "DOES NOT COMPILE"
+        elif rc == 0:
+            verdict = "SURVIVED"
+        else:
+            verdict = "caught"
+        failed = [l.split()[1] for l in out.splitlines() if l.startswith("test ") and l.endswith("FAILED")]
+        results.append((mid, verdict, f"{how}, {time.time() - t0:.0f} s; failing: {', '.join(failed[:3])}"))
+        print(f"{mid}: {verdict} ({results[-1][2]})", flush=True)
+    print()
+    print("| mutant | result | how |")
+    print("|---|---|---|")
+    for mid, v, how in results:
+        print(f"| `{mid}` | {v} | {how} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
