@@ -252,12 +252,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     if n > 100_000 {
         eprintln!("checking {n} variants (time step against the RK4 limit, run length) ...");
     }
-    let scan = (0..n)
-        .into_par_iter()
-        .fold(Scan::default, |acc, i| {
-            acc.add(i, check_variant(&sweep, i), explicit.as_ref().map(|e| e.0))
-        })
-        .reduce(Scan::default, Scan::merge);
+    let scan = scan(&sweep, explicit.as_ref().map(|e| e.0));
     if let Some((i, msg)) = &scan.first_invalid {
         if !request.skip_invalid {
             return Err(UsageError(format!(
@@ -300,33 +295,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
             }
             (s, how)
         }
-        None => {
-            if let Some(i) = scan.unbounded {
-                return Err(UsageError(format!(
-                    "{file}: cannot derive a run length: variant {i} ({}) has no bounded slowest period (zero conicity with a solid axle, or a zero stiffness); give `scenario.duration` in the sweep file",
-                    sweep.describe(i)
-                )));
-            }
-            let Some((i, d, dt, s)) = scan.need else {
-                return Err(UsageError(format!(
-                    "{file}: every variant is invalid; nothing to run"
-                )));
-            };
-            let t = s as f64 * dt;
-            if t > MAX_DERIVED_DURATION {
-                return Err(UsageError(format!(
-                    "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",
-                    sweep.describe(i)
-                )));
-            }
-            (
-                s,
-                Length::Derived {
-                    index: i,
-                    min_duration: d,
-                },
-            )
-        }
+        None => derive(&sweep, &scan)?,
     };
     if steps > MAX_STEPS {
         return Err(UsageError(format!(
@@ -376,23 +345,51 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     })
 }
 
-/// The run length `check` uses when the sweep gives none: the derived one of `run`
-/// (without validating the variants).
-pub fn derived_steps(sweep: &Sweep) -> Result<u32, UsageError> {
-    let mut steps = 1u32;
-    for i in 0..sweep.len() {
-        let p = sweep.variant(i);
-        let d = verdict::min_duration(&p).ok_or_else(|| {
-            UsageError(format!(
-                "{}: cannot derive a run length: variant {i} ({}) has no bounded slowest period; give `scenario.duration` or --steps",
-                sweep.path.display(),
-                sweep.describe(i)
-            ))
-        })?;
-        let n = (d.max(MIN_DERIVED_DURATION) / p.get(P::TimeStep)).ceil();
-        steps = steps.max(n.min(u32::MAX as f64) as u32);
+/// Every variant of `sweep` checked, in parallel (with `explicit` steps: counting the
+/// variants that is too short for).
+fn scan(sweep: &Sweep, explicit: Option<u32>) -> Scan {
+    (0..sweep.len())
+        .into_par_iter()
+        .fold(Scan::default, |acc, i| {
+            acc.add(i, check_variant(sweep, i), explicit)
+        })
+        .reduce(Scan::default, Scan::merge)
+}
+
+/// The derived run length (`run` without `duration`/`steps`): the steps the slowest
+/// valid variant needs, or why there is none.
+fn derive(sweep: &Sweep, scan: &Scan) -> Result<(u32, Length), UsageError> {
+    let file = sweep.path.display();
+    if let Some(i) = scan.unbounded {
+        return Err(UsageError(format!(
+            "{file}: cannot derive a run length: variant {i} ({}) has no bounded slowest period (zero conicity with a solid axle, or a zero stiffness); give `scenario.duration` in the sweep file",
+            sweep.describe(i)
+        )));
     }
-    Ok(steps)
+    let Some((i, d, dt, s)) = scan.need else {
+        return Err(UsageError(format!(
+            "{file}: every variant is invalid; nothing to run"
+        )));
+    };
+    let t = s as f64 * dt;
+    if t > MAX_DERIVED_DURATION {
+        return Err(UsageError(format!(
+            "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",
+            sweep.describe(i)
+        )));
+    }
+    Ok((
+        s,
+        Length::Derived {
+            index: i,
+            min_duration: d,
+        },
+    ))
+}
+
+/// The run length `check` uses when the sweep gives none: the one `run` derives.
+pub fn derived_steps(sweep: &Sweep) -> Result<u32, UsageError> {
+    derive(sweep, &scan(sweep, None)).map(|(s, _)| s)
 }
 
 impl RunPlan {
@@ -456,6 +453,17 @@ impl RunPlan {
                             .into(),
                     );
                 }
+                Ok(Start::Fresh)
+            }
+            Some(p) if p.batches_done == 0 && !p.complete => {
+                // Killed before its first batch finished: nothing worth keeping.
+                discard(
+                    self,
+                    format!(
+                        "removed the partial result of an earlier run (PID {}) that finished no batch, in {work}",
+                        p.pid
+                    ),
+                )?;
                 Ok(Start::Fresh)
             }
             Some(p) => {

@@ -166,7 +166,10 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
 }
 
 /// f64 oracle of every accumulator: the same loop as the batch back ends, in f64.
-fn oracle_accum(p: &Params, run: &Run) -> [f64; railsweep::physics::accumulators::N_ACCUM] {
+pub(crate) fn oracle_accum(
+    p: &Params,
+    run: &Run,
+) -> [f64; railsweep::physics::accumulators::N_ACCUM] {
     use railsweep::physics::accumulators::{accumulate, Accum};
     use railsweep::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
     let veh = Vehicle::<f64>::from_params(p).unwrap();

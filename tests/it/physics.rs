@@ -675,8 +675,7 @@ fn verdict_windows_match_the_time_history() {
     // history (`simulate::run`, every step): an independent implementation of the
     // window bookkeeping, on the same trajectory, so they must agree to rounding.
     use railsweep::engine::Run;
-    use railsweep::physics::accumulators::{accumulate, flat, Accum};
-    use railsweep::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
+    use railsweep::physics::accumulators::flat;
     let cases: [&[(&str, &str)]; 3] = [
         &[("vehicle", "bogie"), ("speed", "25")],
         &[
@@ -698,45 +697,12 @@ fn verdict_windows_match_the_time_history() {
         let steps = 24_003; // 12 s, not a multiple of the 8 windows
         let run = Run::new(steps, 0.003, 0.005);
         let dt = p.get(P::TimeStep);
-        // Accumulators in f64.
+        // Accumulators in f64 (the conformance suite's oracle loop).
+        let a = crate::conformance::oracle_accum(&p, &run);
         let veh = Vehicle::<f64>::from_params(&p).unwrap();
-        let mut s = State::<f64>::zero();
-        for i in 0..veh.config.n_ws() {
-            s.x[i * WS_STRIDE + ws::Y] = 0.005;
-        }
-        let mut acc = Accum::<f64>::new();
-        let mut probe = Probe::zero();
-        let mut k = [[0.0; 40]; 3];
-        for n in 0..steps {
-            let t = n as f64 * dt;
-            let x0 = s.x;
-            rk4_step_probe::<f64, _, true>(
-                &veh,
-                veh.config,
-                &veh.step,
-                t,
-                &mut s,
-                None,
-                &mut k,
-                &mut probe,
-                |_, _| {},
-            );
-            accumulate(
-                &mut acc,
-                &veh,
-                veh.config,
-                &x0,
-                &probe,
-                t,
-                n >= run.window_start,
-                run.edge(n),
-                0.003,
-            );
-            clutch_modes_update(&veh, veh.config, &mut s);
-        }
-        let a = acc.to_flat();
         // The same from the history: window k >= 1 is steps s0 + (k-1) len .. s0 + k len.
-        let h = railsweep::simulate::run(&p, steps as f64 * dt, 0.005, dt).unwrap();
+        let h =
+            railsweep::simulate::run(&p, steps as f64 * dt, run.disturbance as f64, dt).unwrap();
         assert!(h.diverged.is_none());
         let n_ws = veh.config.n_ws();
         let col = |i: usize, off: usize| {

@@ -391,6 +391,15 @@ fn csv(dir: &Dir, out: &str) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// `sweeps/quickstart.toml` run on the CPU back end into `OUT` of a fresh folder.
+fn quickstart_on_cpu() -> (Dir, std::path::PathBuf) {
+    let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+    let dir = Dir::new();
+    let s = sweep.to_str().unwrap();
+    ok_in(&dir, &["run", s, "--backend", "cpu", "--out", "OUT"]);
+    (dir, sweep)
+}
+
 #[test]
 fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
     // Every row of variants.csv against an independent in-process computation of the
@@ -399,19 +408,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
     use railsweep::engine::{integrate_variant, Run};
     use railsweep::physics::Vehicle;
     use railsweep::verdict;
-    let sweep_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
-    let dir = Dir::new();
-    ok_in(
-        &dir,
-        &[
-            "run",
-            sweep_path.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            "OUT",
-        ],
-    );
+    let (dir, sweep_path) = quickstart_on_cpu();
     let (header, rows) = csv(&dir, "OUT");
     let sweep = railsweep::sweep::Sweep::load(&sweep_path).unwrap();
     let m = dir.json("OUT/manifest.json");
@@ -463,19 +460,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
 fn map_png_draws_the_csv_values() {
     use railsweep::render::heatmap::DIVERGED_COLOR;
     use railsweep::render::{HeatAxis, Heatmap};
-    let sweep_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
-    let dir = Dir::new();
-    ok_in(
-        &dir,
-        &[
-            "run",
-            sweep_path.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            "OUT",
-        ],
-    );
+    let (dir, _) = quickstart_on_cpu();
     assert_png(&dir.join("OUT/map.png"));
     let (header, rows) = csv(&dir, "OUT");
     let peak = header.iter().position(|h| h.starts_with("peak_y")).unwrap();
