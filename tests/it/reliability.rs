@@ -117,32 +117,77 @@ fn folder_with_a_foreign_file_is_refused_and_the_file_survives() {
 
 #[test]
 fn dot_dotdot_root_home_and_results_are_refused() {
+    // Each by its own rule (an empty working folder, so that "not empty" cannot be why).
     let dir = Dir::new();
     dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
-    std::fs::create_dir(dir.join("home")).unwrap();
-    std::fs::create_dir(dir.join("results")).unwrap();
-    let before = dir.entries(".");
+    for sub in ["work", "home", "work/results"] {
+        std::fs::create_dir(dir.join(sub)).unwrap();
+    }
+    let work = dir.join("work");
     let home = dir.join("home");
-    for out in [
-        ".",
-        "..",
-        "/",
-        "./",
-        "results",
-        "results/..",
-        home.to_str().unwrap(),
-    ] {
+    let sweep = dir.join("sweep.toml");
+    let cases = [
+        (".", "the working folder or one of its parents"),
+        ("./", "the working folder or one of its parents"),
+        ("..", "the working folder or one of its parents"),
+        ("/", "the file system root"),
+        ("results", "the results folder itself"),
+        ("results/..", "the working folder or one of its parents"),
+        (home.to_str().unwrap(), "your home folder"),
+        (
+            dir.path.to_str().unwrap(),
+            "the working folder or one of its parents",
+        ),
+    ];
+    let before = dir.entries("work");
+    for (out, why) in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
-            .args(run_args(out, &["--force"]))
-            .current_dir(&dir.path)
+            .args([
+                "run",
+                sweep.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--force",
+                "--out",
+                out,
+            ])
+            .current_dir(&work)
             .env("HOME", &home)
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(2), "--out {out}: {}", stderr(&o));
-        assert!(stderr(&o).contains("--out"), "--out {out}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(why),
+            "--out {out}: expected {why:?}: {}",
+            stderr(&o)
+        );
     }
-    assert_eq!(dir.entries("."), before, "nothing written or removed");
-    assert!(dir.entries("home").is_empty() && dir.entries("results").is_empty());
+    // A folder holding the sweep file (not a parent of the working folder).
+    std::fs::create_dir(dir.join("sweeps")).unwrap();
+    dir.write("sweeps/s.toml", &grid("g", 3, 2, "120 km/h"));
+    let held = dir.join("sweeps");
+    let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
+        .args([
+            "run",
+            held.join("s.toml").to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--force",
+            "--out",
+            held.to_str().unwrap(),
+        ])
+        .current_dir(&work)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds the sweep file"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(dir.entries("sweeps").len(), 1);
+    assert_eq!(dir.entries("work"), before, "nothing written or removed");
+    assert!(dir.entries("home").is_empty() && dir.entries("work/results").is_empty());
 }
 
 #[test]
@@ -213,6 +258,16 @@ fn kill_9_mid_run_then_resume_gives_byte_identical_files() {
         done,
         "the partial result is untouched"
     );
+    // A kill can land while a batch's rows are being written: simulate the torn row
+    // (resume truncates the file to the checkpoint's length).
+    {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(".OUT.partial/result/variants.csv"))
+            .unwrap();
+        f.write_all(b"999999,0.123,4567,decay").unwrap();
+    }
     // A resume with other settings is refused.
     let o = dir.railsweep(&run_args("OUT", &["--batch", "64", "--resume"]));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
