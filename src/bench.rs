@@ -74,6 +74,7 @@ impl Real for Counted {
     fn is_finite(self) -> bool {
         self.0.is_finite()
     }
+    crate::bool_flags!();
 }
 
 /// Floating-point operations of one step of variant `p` (RK4, accumulators, clutch switch),

@@ -131,6 +131,16 @@ pub enum Command {
         #[arg(long)]
         fast: bool,
     },
+    /// Print the GPU kernel generated from the Rust model for a variant's vehicle shape
+    /// (configuration, wheelset kind, contact model, flange, track input, optional terms).
+    Shader {
+        /// Parameters.
+        #[command(flatten)]
+        params: ParamArgs,
+        /// The unfenced (fast) arithmetic instead of the exact one.
+        #[arg(long)]
+        fast: bool,
+    },
     /// Throughput benchmark (variant-steps/s, GFLOP/s) on each available back end
     /// (and the CPU's one-variant-at-a-time reference path).
     Bench {
@@ -417,6 +427,16 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     presets::source(pre, spec.key)
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Shader { params, fast } => {
+            let p = build_params(&params)?;
+            let cfg = crate::physics::config_of(&p);
+            let k = crate::engine::kernel::generate(
+                crate::engine::kernel::Shape::of(&cfg),
+                arith(fast),
+            );
+            print!("{}", k.source);
             Ok(ExitCode::SUCCESS)
         }
         Command::Presets => {

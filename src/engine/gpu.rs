@@ -1,13 +1,16 @@
 //! The wgpu back end: WGSL compute shaders integrate one variant per invocation.
 //!
 //! Getting a device ([`acquire`]) is separate from running kernels ([`GpuBackend`]):
-//! tests pass a device in. [`GpuBackend`] builds the pipeline, bind-group layout and
-//! buffers once and reuses them for every chunk. Long runs are split into dispatches of
+//! tests pass a device in. [`GpuBackend`] builds the bind-group layout and buffers once
+//! and reuses them for every chunk; each vehicle shape present in a batch gets its own
+//! kernel, generated from the Rust model ([`super::kernel`]) and compiled on first use,
+//! then cached for the back end's life. Long runs are split into dispatches of
 //! at most [`STEPS_PER_DISPATCH`] steps (no dispatch runs long enough to trip a driver
 //! watchdog); states stay on the GPU between dispatches and progress is reported after
 //! each. Batches larger than the device's buffer limits (read from the adapter) are
 //! split into chunks. Only final states, modes, accumulators and status come back.
 
+use super::kernel;
 use super::layout::{GpuVehicle, Uniforms};
 use super::{groups, initial_state, Backend, Progress, Run, VariantResult};
 use crate::physics::accumulators::{Accum, N_ACCUM};
@@ -15,53 +18,16 @@ use crate::physics::vehicle::{Config, MAX_WS, N_STATE};
 use crate::physics::Vehicle;
 use anyhow::{anyhow, bail, Context, Result};
 use std::borrow::Cow;
+use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
-/// Shader sources in dependency order (the fence prelude goes first).
-pub const SHADERS: &[(&str, &str)] = &[
-    ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
-    ("real.wgsl", include_str!("../../shaders/real.wgsl")),
-    ("track.wgsl", include_str!("../../shaders/track.wgsl")),
-    (
-        "suspension.wgsl",
-        include_str!("../../shaders/suspension.wgsl"),
-    ),
-    ("contact.wgsl", include_str!("../../shaders/contact.wgsl")),
-    ("clutch.wgsl", include_str!("../../shaders/clutch.wgsl")),
-    (
-        "accumulators.wgsl",
-        include_str!("../../shaders/accumulators.wgsl"),
-    ),
-    ("dynamics.wgsl", include_str!("../../shaders/dynamics.wgsl")),
-];
-/// The exact rounding fence (docs/consistency.md).
-pub const FENCE_EXACT: &str = include_str!("../../shaders/fence_exact.wgsl");
-/// The identity fence: faster, not bit-identical.
-pub const FENCE_FAST: &str = include_str!("../../shaders/fence_fast.wgsl");
-
 /// Which arithmetic the shader uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Arithmetic {
     /// Every operation fenced: bit-identical with the CPU back end on the drivers checked.
     Exact,
     /// No fences: the driver may fuse and reassociate.
     Fast,
-}
-
-/// The complete WGSL module: fence + every file of [`SHADERS`] up to and including `upto`.
-pub fn shader_source(arith: Arithmetic, upto: Option<&str>) -> String {
-    let mut s = String::from(match arith {
-        Arithmetic::Exact => FENCE_EXACT,
-        Arithmetic::Fast => FENCE_FAST,
-    });
-    for (name, src) in SHADERS {
-        s.push_str(&format!("\n// ---- {name} ----\n"));
-        s.push_str(src);
-        if Some(*name) == upto {
-            break;
-        }
-    }
-    s
 }
 
 /// Most steps per dispatch.
@@ -158,11 +124,14 @@ struct Buffers {
     bind_group: wgpu::BindGroup,
 }
 
-/// The GPU back end: pipeline, layout and buffers built once, reused per batch.
+/// The GPU back end: layout and buffers built once, reused per batch; one pipeline per
+/// vehicle shape, generated and compiled on first use.
 pub struct GpuBackend {
     ctx: GpuContext,
     arith: Arithmetic,
-    pipeline: wgpu::ComputePipeline,
+    /// One kernel per vehicle and wheelset kind ([`kernel::Shape`]).
+    pipelines: HashMap<kernel::Shape, wgpu::ComputePipeline>,
+    pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
     buffers: Option<Buffers>,
     /// Chunk size in use.
@@ -187,13 +156,9 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl GpuBackend {
-    /// Compiles the shader and builds the pipeline on `ctx`.
+    /// Builds the bind-group layout on `ctx` (kernels are generated per shape, on first use).
     pub fn new(ctx: GpuContext, arith: Arithmetic) -> Result<Self> {
         let device = &ctx.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("railsweep dynamics"),
-            source: wgpu::ShaderSource::Wgsl(Cow::Owned(shader_source(arith, None))),
-        });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("railsweep bindings"),
             entries: &[
@@ -214,18 +179,10 @@ impl GpuBackend {
                 storage_entry(5, false),
             ],
         });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("railsweep pipeline layout"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("railsweep integrate"),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("integrate"),
-            compilation_options: Default::default(),
-            cache: None,
         });
         // Chunk size from the limits: the largest per-variant buffer decides.
         let per_variant = [
@@ -253,7 +210,8 @@ impl GpuBackend {
         Ok(GpuBackend {
             ctx,
             arith,
-            pipeline,
+            pipelines: HashMap::new(),
+            pipeline_layout,
             layout,
             buffers: None,
             max_chunk,
@@ -279,6 +237,37 @@ impl GpuBackend {
     /// The adapter's name and type.
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.ctx.info
+    }
+
+    /// The kernel of `cfg`'s shape, generated and compiled the first time it is asked for.
+    fn pipeline(&mut self, cfg: &Config) -> Result<()> {
+        let shape = kernel::Shape::of(cfg);
+        if self.pipelines.contains_key(&shape) {
+            return Ok(());
+        }
+        let k = kernel::generate(shape, self.arith);
+        let device = &self.ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("railsweep kernel"),
+            source: wgpu::ShaderSource::Wgsl(Cow::Owned(k.source)),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("railsweep integrate"),
+            layout: Some(&self.pipeline_layout),
+            module: &module,
+            entry_point: Some("integrate"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            bail!(
+                "the generated kernel for {shape} does not compile on {}: {e}",
+                self.ctx.info.name
+            );
+        }
+        self.pipelines.insert(shape, pipeline);
+        Ok(())
     }
 
     fn buffers(&mut self, n: u32) -> &Buffers {
@@ -387,6 +376,7 @@ impl GpuBackend {
             accum[k * n_us..(k + 1) * n_us].fill(a0[k]);
         }
         let status = vec![0u32; 2 * n_us];
+        self.pipeline(cfg)?;
         self.buffers(n);
         let b = self.buffers.as_ref().unwrap();
         let q = &self.ctx.queue;
@@ -430,7 +420,7 @@ impl GpuBackend {
                     label: Some("integrate"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&self.pipeline);
+                pass.set_pipeline(&self.pipelines[&kernel::Shape::of(cfg)]);
                 pass.set_bind_group(0, &b.bind_group, &[]);
                 pass.dispatch_workgroups(gx, gy, 1);
             }

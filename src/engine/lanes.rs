@@ -91,6 +91,7 @@ impl<const N: usize> Real for Lanes<N> {
     fn is_finite(self) -> bool {
         self.0.iter().all(|x| x.is_finite())
     }
+    crate::bool_flags!();
 }
 
 impl<const N: usize> LaneReal for Lanes<N> {
@@ -134,16 +135,7 @@ pub fn lane_vehicle<L: LaneReal>(vs: &[&Vehicle<f32>]) -> Vehicle<L> {
     let lanes: Vec<L> = (0..N_FLAT)
         .map(|k| L::from_fn(|l| words[l.min(words.len() - 1)][k]))
         .collect();
-    assert_eq!(
-        std::mem::size_of::<Flat<L>>(),
-        N_FLAT * std::mem::size_of::<L>()
-    );
-    assert_eq!(std::mem::align_of::<Flat<L>>(), std::mem::align_of::<L>());
-    // SAFETY: Flat<L> is repr(C) and made only of L fields and arrays of them, all of one
-    // size and alignment: its layout is N_FLAT consecutive L in declaration order,
-    // exactly the vector's contents (size and alignment asserted above; the Vec's buffer
-    // is aligned for L).
-    let flat: Flat<L> = unsafe { std::ptr::read(lanes.as_ptr() as *const Flat<L>) };
+    let flat = Flat::from_scalars(&lanes);
     flat.unpack(vs[0].config)
 }
 

@@ -1,7 +1,8 @@
-//! Buffer layouts shared with the WGSL shaders, pinned on both sides: [`GpuVehicle`]
-//! mirrors `struct GpuVehicle` in `shaders/layout.wgsl` field for field (all `f32`,
-//! so no padding rules apply), and [`Uniforms`] mirrors `struct Uniforms`. A test
-//! compares every member offset and the struct sizes with naga's layouter.
+//! Buffer layouts shared with the generated WGSL, each described once: [`flat_layout`]
+//! defines [`Flat`] (the per-variant constants, all `f32`, so no padding rules apply)
+//! with its field list [`FLAT_FIELDS`], and [`uniforms_layout`] defines [`Uniforms`]
+//! with [`UNIFORM_FIELDS`]; `engine::kernel` writes the WGSL structs from those lists,
+//! and a test compares every member offset and the struct sizes with naga's layouter.
 //!
 //! Per-variant states, clutch modes and accumulators are structure-of-arrays `f32`
 //! buffers, `buf[k * n + variant]`, so consecutive invocations read consecutive words.
@@ -12,84 +13,111 @@ use crate::physics::dynamics::StepConsts;
 use crate::physics::real::Real;
 use crate::physics::suspension::{Mount, Stage};
 use crate::physics::track::TrackConsts;
-use crate::physics::vehicle::{Config, Inertia, Parent, Terms, Vehicle, WheelsetKind};
+use crate::physics::vehicle::{Config, Inertia, Vehicle};
 use bytemuck::{Pod, Zeroable};
 
-/// Per-variant constants as the shader reads them (a flat copy of [`Vehicle<f32>`]).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[allow(missing_docs)] // each field is the same-named field of `Vehicle` / its parts
-pub struct Flat<T> {
-    pub v: T,
-    pub v2: T,
-    pub g: T,
-    pub b: T,
-    pub r0: T,
-    pub lam_r0: T,
-    pub r0_v: T,
-    pub inv_v: T,
-    pub f11: T,
-    pub f22: T,
-    pub f23: T,
-    pub f33: T,
-    pub eps_roll: T,
-    pub inv_mu_n: T,
-    pub k_grav_y: T,
-    pub k_grav_psi: T,
-    pub gyro: T,
-    pub flange_k: T,
-    pub flange_delta: T,
-    pub c_k: T,
-    pub c_d: T,
-    pub c_inv_d: T,
-    pub c_inv_k: T,
-    pub c_d_is_zero: T,
-    pub c_stick: T,
-    pub c_slip: T,
-    pub s_entry: T,
-    pub s_arc: T,
-    pub s_exit: T,
-    pub s_end: T,
-    pub kappa0: T,
-    pub cant0: T,
-    pub inv_l_entry: T,
-    pub inv_l_exit: T,
-    pub irr_start: T,
-    pub irr_inv_len: T,
-    pub irr_amp16: T,
-    pub irr_slope32: T,
-    pub ws_m: T,
-    pub ws_i: T,
-    pub ws_inv_m: T,
-    pub ws_inv_i: T,
-    pub inv_i_wheel: T,
-    pub fr_m: T,
-    pub fr_i: T,
-    pub fr_inv_m: T,
-    pub fr_inv_i: T,
-    pub cb_m: T,
-    pub cb_i: T,
-    pub cb_inv_m: T,
-    pub cb_inv_i: T,
-    pub p_ky: T,
-    pub p_cy: T,
-    pub p_kpsi: T,
-    pub p_cpsi: T,
-    pub s_ky: T,
-    pub s_cy: T,
-    pub s_kpsi: T,
-    pub s_cpsi: T,
-    pub x_ws: [T; 4],
-    pub a_ws: [T; 4],
-    pub ha2_ws: [T; 4],
-    pub x_fr: [T; 2],
-    pub a_fr: [T; 2],
-    pub ha2_fr: [T; 2],
-    pub max_lateral: T,
-    pub inv_wheel_load: T,
-    pub dt: T,
-    pub half_dt: T,
-    pub dt6: T,
+/// Defines [`Flat`] and [`FLAT_FIELDS`] from one list of (name: length) pairs: the
+/// single description of the per-variant constants' layout that the Rust packing,
+/// the lanes and the generated WGSL struct (`engine::wgsl`) all follow.
+macro_rules! flat_layout {
+    ($( $name:ident : $ty:ty ),* $(,)?) => {
+        /// Per-variant constants as the shader reads them (a flat copy of
+        /// [`Vehicle<f32>`], every field `f32` or an array of them: no padding).
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(missing_docs)] // each field is the same-named field of `Vehicle` / its parts
+        pub struct Flat<T> {
+            $( pub $name: $ty, )*
+        }
+
+        /// Every field of [`Flat`] in declaration order: (name, number of scalars,
+        /// byte offset in `Flat<f32>`).
+        pub const FLAT_FIELDS: &[(&str, usize, usize)] = &[
+            $( (
+                stringify!($name),
+                {
+                    // the field's type with T = f32 (type names are not hygienic)
+                    #[allow(dead_code)]
+                    type T = f32;
+                    std::mem::size_of::<$ty>() / 4
+                },
+                std::mem::offset_of!(Flat<f32>, $name),
+            ), )*
+        ];
+    };
+}
+
+flat_layout! {
+    v: T,
+    v2: T,
+    g: T,
+    b: T,
+    r0: T,
+    lam_r0: T,
+    r0_v: T,
+    inv_v: T,
+    f11: T,
+    f22: T,
+    f23: T,
+    f33: T,
+    eps_roll: T,
+    inv_mu_n: T,
+    k_grav_y: T,
+    k_grav_psi: T,
+    gyro: T,
+    flange_k: T,
+    flange_delta: T,
+    c_k: T,
+    c_d: T,
+    c_inv_d: T,
+    c_inv_k: T,
+    c_d_is_zero: T,
+    c_stick: T,
+    c_slip: T,
+    s_entry: T,
+    s_arc: T,
+    s_exit: T,
+    s_end: T,
+    kappa0: T,
+    cant0: T,
+    inv_l_entry: T,
+    inv_l_exit: T,
+    irr_start: T,
+    irr_inv_len: T,
+    irr_amp16: T,
+    irr_slope32: T,
+    ws_m: T,
+    ws_i: T,
+    ws_inv_m: T,
+    ws_inv_i: T,
+    inv_i_wheel: T,
+    fr_m: T,
+    fr_i: T,
+    fr_inv_m: T,
+    fr_inv_i: T,
+    cb_m: T,
+    cb_i: T,
+    cb_inv_m: T,
+    cb_inv_i: T,
+    p_ky: T,
+    p_cy: T,
+    p_kpsi: T,
+    p_cpsi: T,
+    s_ky: T,
+    s_cy: T,
+    s_kpsi: T,
+    s_cpsi: T,
+    x_ws: [T; 4],
+    a_ws: [T; 4],
+    ha2_ws: [T; 4],
+    x_fr: [T; 2],
+    a_fr: [T; 2],
+    ha2_fr: [T; 2],
+    max_lateral: T,
+    inv_wheel_load: T,
+    dt: T,
+    half_dt: T,
+    dt6: T,
 }
 
 /// The shader's view: [`Flat`] over `f32`.
@@ -102,6 +130,24 @@ unsafe impl Pod for Flat<f32> {}
 
 /// Number of scalars in a [`Flat`].
 pub const N_FLAT: usize = std::mem::size_of::<GpuVehicle>() / 4;
+
+impl<T: Copy> Flat<T> {
+    /// The flat constants from their [`N_FLAT`] scalars in declaration order (the
+    /// order of [`FLAT_FIELDS`], arrays element by element).
+    pub fn from_scalars(v: &[T]) -> Flat<T> {
+        assert_eq!(v.len(), N_FLAT, "one scalar per flat field element");
+        assert_eq!(
+            std::mem::size_of::<Flat<T>>(),
+            N_FLAT * std::mem::size_of::<T>()
+        );
+        assert_eq!(std::mem::align_of::<Flat<T>>(), std::mem::align_of::<T>());
+        // SAFETY: Flat<T> is repr(C) and made only of T fields and arrays of them, all
+        // of one size and alignment: its layout is N_FLAT consecutive T in declaration
+        // order (size and alignment asserted above), exactly the slice's contents, and
+        // T is Copy, so reading it duplicates nothing that owns resources.
+        unsafe { std::ptr::read_unaligned(v.as_ptr() as *const Flat<T>) }
+    }
+}
 
 impl<R: Real> Flat<R> {
     /// Copies the constants of one variant.
@@ -264,6 +310,76 @@ impl<R: Real> Flat<R> {
     }
 }
 
+/// Defines [`Uniforms`] and [`UNIFORM_FIELDS`] from one list (as [`flat_layout`]).
+macro_rules! uniforms_layout {
+    ($( $( #[doc = $doc:literal] )* $name:ident : $ty:ident ),* $(,)?) => {
+        /// Per-dispatch uniforms of the kernel (its WGSL `struct Uniforms` is generated
+        /// from [`UNIFORM_FIELDS`]). Everything that defines a vehicle shape is baked
+        /// into that shape's generated kernel; only the run and the dispatch remain.
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+        pub struct Uniforms {
+            $( $( #[doc = $doc] )* pub $name: $ty, )*
+        }
+
+        /// Every field of [`Uniforms`]: (name, WGSL type, byte offset).
+        pub const UNIFORM_FIELDS: &[(&str, &str, usize)] = &[
+            $( (stringify!($name), stringify!($ty), std::mem::offset_of!(Uniforms, $name)), )*
+        ];
+    };
+}
+
+uniforms_layout! {
+    /// Variants in this chunk.
+    n: u32,
+    /// First step of this dispatch.
+    step0: u32,
+    /// Steps in this dispatch.
+    nsteps: u32,
+    /// First step of the metrics window.
+    window_start: u32,
+    /// Threshold for the crossing time [m].
+    threshold: f32,
+    /// Always 0: the rounding fence XORs results with it (docs/consistency.md).
+    zero: u32,
+    /// [`crate::engine::Run::verdict_start`].
+    verdict_start: u32,
+    /// [`crate::engine::Run::verdict_len`].
+    verdict_len: u32,
+    /// The configuration's switches, a bit each in the order of
+    /// [`crate::physics::vehicle::SWITCHES`] ([`Config::switch_bits`]).
+    switches: u32,
+    /// Padding to a multiple of 16 bytes.
+    pad0: u32,
+    /// Padding.
+    pad1: u32,
+    /// Padding.
+    pad2: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<Uniforms>().is_multiple_of(16));
+
+impl Uniforms {
+    /// Uniforms for a dispatch of steps `step0 .. step0 + nsteps` of `run` over a chunk
+    /// of `n` variants of configuration `cfg`.
+    pub fn new(cfg: &Config, n: u32, step0: u32, nsteps: u32, run: &crate::engine::Run) -> Self {
+        Uniforms {
+            n,
+            step0,
+            nsteps,
+            window_start: run.window_start,
+            threshold: run.threshold,
+            zero: 0,
+            verdict_start: run.verdict_start,
+            verdict_len: run.verdict_len,
+            switches: cfg.switch_bits(),
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,116 +392,6 @@ mod tests {
             let flat = GpuVehicle::pack(&v);
             let back = flat.unpack(v.config);
             assert_eq!(format!("{v:?}"), format!("{back:?}"), "{}", p.name);
-        }
-    }
-}
-
-/// Per-dispatch uniforms (`struct Uniforms` in `shaders/layout.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct Uniforms {
-    /// Variants in this chunk.
-    pub n: u32,
-    /// First step of this dispatch.
-    pub step0: u32,
-    /// Steps in this dispatch.
-    pub nsteps: u32,
-    /// First step of the metrics window.
-    pub window_start: u32,
-    /// Threshold [m].
-    pub threshold: f32,
-    /// Always 0: the rounding fence XORs results with it (docs/consistency.md).
-    pub zero: u32,
-    /// Wheelsets.
-    pub n_ws: u32,
-    /// Frames.
-    pub n_fr: u32,
-    /// 1 when a car body is modelled.
-    pub has_cb: u32,
-    /// 0 solid, 1 IRW, 2 DCW.
-    pub wheelset: u32,
-    /// 1 for the saturated creep law.
-    pub saturated: u32,
-    /// 1 with flange contact.
-    pub flange: u32,
-    /// Parent of each wheelset slot: 0 ground, 1 frame 1, 2 frame 2, 3 car body.
-    pub ws_parent: [u32; 4],
-    /// Parent of each frame slot (same code).
-    pub fr_parent: [u32; 2],
-    /// 1 with track input (curve or irregularity), else every track term is zero.
-    pub has_track: u32,
-    /// Optional terms present, a bit each ([`Uniforms::TERM_GRAVITY`] …; `Terms` in
-    /// `vehicle.rs`, `TERM_*` in `layout.wgsl`).
-    pub terms: u32,
-    /// [`Config::active_mask`] (the state slots integrated), low and high 32 bits.
-    pub active: [u32; 2],
-    /// [`crate::engine::Run::verdict_start`].
-    pub verdict_start: u32,
-    /// [`crate::engine::Run::verdict_len`].
-    pub verdict_len: u32,
-}
-
-fn parent_code(p: Parent) -> u32 {
-    match p {
-        Parent::Ground => 0,
-        Parent::Frame(j) => 1 + j as u32,
-        Parent::Carbody => 3,
-    }
-}
-
-impl Uniforms {
-    /// Bit of gravitational stiffness in [`Uniforms::terms`].
-    pub const TERM_GRAVITY: u32 = 1;
-    /// Bit of spin creep.
-    pub const TERM_SPIN_CREEP: u32 = 2;
-    /// Bit of roll creepage.
-    pub const TERM_ROLL: u32 = 4;
-    /// Bit of the gyroscopic term.
-    pub const TERM_GYRO: u32 = 8;
-    /// Bit of suspension damping.
-    pub const TERM_DAMPING: u32 = 16;
-
-    /// The bits of `t`.
-    pub fn term_bits(t: &Terms) -> u32 {
-        [
-            (t.gravity, Self::TERM_GRAVITY),
-            (t.spin_creep, Self::TERM_SPIN_CREEP),
-            (t.roll, Self::TERM_ROLL),
-            (t.gyro, Self::TERM_GYRO),
-            (t.damping, Self::TERM_DAMPING),
-        ]
-        .iter()
-        .filter(|(on, _)| *on)
-        .fold(0, |bits, (_, bit)| bits | bit)
-    }
-
-    /// Uniforms for a dispatch of steps `step0 .. step0 + nsteps` of `run` over a chunk
-    /// of `n` variants of configuration `cfg`.
-    pub fn new(cfg: &Config, n: u32, step0: u32, nsteps: u32, run: &crate::engine::Run) -> Self {
-        Uniforms {
-            n,
-            step0,
-            nsteps,
-            window_start: run.window_start,
-            threshold: run.threshold,
-            zero: 0,
-            n_ws: cfg.n_ws() as u32,
-            n_fr: cfg.n_fr() as u32,
-            has_cb: cfg.has_carbody() as u32,
-            wheelset: match cfg.wheelset {
-                WheelsetKind::Solid => 0,
-                WheelsetKind::Irw => 1,
-                WheelsetKind::Dcw => 2,
-            },
-            saturated: cfg.saturated as u32,
-            flange: cfg.flange as u32,
-            ws_parent: [0, 1, 2, 3].map(|i| parent_code(cfg.ws_parent(i))),
-            fr_parent: [0, 1].map(|j| parent_code(cfg.fr_parent(j))),
-            has_track: cfg.track as u32,
-            terms: Self::term_bits(&cfg.terms),
-            active: [cfg.active_mask() as u32, (cfg.active_mask() >> 32) as u32],
-            verdict_start: run.verdict_start,
-            verdict_len: run.verdict_len,
         }
     }
 }

@@ -10,11 +10,13 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod kernel;
 pub mod lanes;
 pub mod layout;
 pub(crate) mod simd;
+pub mod trace;
 
-use crate::physics::accumulators::{accumulate, Accum, WindowEdge, N_ACCUM};
+use crate::physics::accumulators::{accumulate, Accum, StepFlags, WindowEdge, N_ACCUM};
 use crate::physics::dynamics::{clutch_modes_update, rk4_step_probe, Probe};
 use crate::physics::real::Real;
 use crate::physics::vehicle::{ws, Config, Shape, MAX_WS, N_STATE, WS_STRIDE};
@@ -180,9 +182,29 @@ impl<R: Real> Stepper<R> {
         run: &Run,
         threshold: R,
     ) {
-        let t = R::c(n as f64) * veh.step.dt;
-        let in_window = n >= run.window_start;
-        let edge = run.edge(n);
+        let flags = StepFlags::new(n >= run.window_start, run.edge(n));
+        let flags = StepFlags {
+            in_window: R::flag(flags.in_window),
+            first: R::flag(flags.first),
+            last: R::flag(flags.last),
+        };
+        self.step_at(veh, shape, s, R::c(n as f64), flags, threshold);
+    }
+
+    /// The step itself, from the step index `n` as a number (the time is n·h) and the
+    /// step's flags: what the shader generator traces (`engine::trace`), with `n` and
+    /// the flags as the kernel's run-time values.
+    #[inline(always)]
+    pub fn step_at<S: Shape>(
+        &mut self,
+        veh: &Vehicle<R>,
+        shape: S,
+        s: &mut State<R>,
+        n: R,
+        flags: StepFlags<R::Flag>,
+        threshold: R,
+    ) {
+        let t = n * veh.step.dt;
         let acc = &mut self.acc;
         // Batch runs have no active yaw torque (nor has the shader): no input terms.
         rk4_step_probe::<R, S, true>(
@@ -195,7 +217,7 @@ impl<R: Real> Stepper<R> {
             &mut self.k,
             &mut self.probe,
             #[inline(always)]
-            |x, p| accumulate(acc, veh, shape, x, p, t, in_window, edge, threshold),
+            |x, p| accumulate(acc, veh, shape, x, p, t, flags, threshold),
         );
         clutch_modes_update(veh, shape, s);
     }

@@ -123,6 +123,7 @@ impl Real for F32x8 {
     fn is_finite(self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }
+    crate::bool_flags!();
 }
 
 impl Real for F32x16 {
@@ -151,6 +152,7 @@ impl Real for F32x16 {
     fn is_finite(self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }
+    crate::bool_flags!();
 }
 
 impl LaneReal for F32x8 {

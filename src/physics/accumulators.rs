@@ -72,6 +72,29 @@ pub struct WindowEdge {
     pub last: bool,
 }
 
+/// Where a step lies, as flags of the scalar type (the same for every variant at a
+/// step: `bool` for numbers and lanes, named conditions for the shader generator).
+#[derive(Clone, Copy, Debug)]
+pub struct StepFlags<F> {
+    /// The step is in the metrics window (peak, RMS).
+    pub in_window: F,
+    /// [`WindowEdge::first`].
+    pub first: F,
+    /// [`WindowEdge::last`].
+    pub last: F,
+}
+
+impl StepFlags<bool> {
+    /// The flags of step `n` (in the metrics window from `window_start`, at `edge`).
+    pub fn new(in_window: bool, edge: WindowEdge) -> Self {
+        StepFlags {
+            in_window,
+            first: edge.first,
+            last: edge.last,
+        }
+    }
+}
+
 impl<R: Real> Accum<R> {
     /// Initial values: t_cross = −1, all else 0 (`above` = 0: a first step above the
     /// threshold counts as a crossing at t = 0).
@@ -189,6 +212,35 @@ impl<R: Real> Accum<R> {
     }
 }
 
+impl<R: Real> Accum<R> {
+    /// The inverse of [`Accum::to_flat`].
+    pub fn from_flat(f: &[R; N_ACCUM]) -> Self {
+        let g = |base: usize| -> [R; MAX_WS] { std::array::from_fn(|i| f[base + i]) };
+        let three = |base: usize| -> [R; 3] { std::array::from_fn(|i| f[base + i]) };
+        Accum {
+            peak_y: g(flat::PEAK_Y),
+            sumsq_y: g(flat::SUMSQ_Y),
+            max_dw: g(flat::MAX_DW),
+            max_q: g(flat::MAX_Q),
+            max_qp: g(flat::MAX_QP),
+            energy_l: g(flat::ENERGY_L),
+            energy_r: g(flat::ENERGY_R),
+            t_cross: f[flat::T_CROSS],
+            above: f[flat::ABOVE],
+            n_window: f[flat::N_WINDOW],
+            osc_max: g(flat::OSC_MAX),
+            osc_min: g(flat::OSC_MIN),
+            amp: three(flat::AMP),
+            turns: three(flat::TURNS),
+            turn_count: f[flat::TURN_COUNT],
+            vy_sign: f[flat::VY_SIGN],
+            t_first_turn: f[flat::T_FIRST_TURN],
+            t_last_turn: f[flat::T_LAST_TURN],
+            turn_span: f[flat::TURN_SPAN],
+        }
+    }
+}
+
 /// Names and units of the flat accumulator entries.
 pub fn accum_names() -> Vec<(String, &'static str)> {
     let mut out = Vec::new();
@@ -229,7 +281,8 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
 }
 
 /// Updates the accumulators with the state at time `t` (start of a step of length `dt`);
-/// `edge` says where the step lies among the verdict windows.
+/// `flags` say whether the step is in the metrics window and where it lies among the
+/// verdict windows.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate<R: Real, S: Shape>(
@@ -239,31 +292,29 @@ pub fn accumulate<R: Real, S: Shape>(
     x: &[R; N_STATE],
     p: &Probe<R>,
     t: R,
-    in_window: bool,
-    edge: WindowEdge,
+    flags: StepFlags<R::Flag>,
     threshold: R,
 ) {
+    let _scope = R::scope("accumulators::accumulate");
     let zero = R::c(0.0);
     let one = R::c(1.0);
     let dt = veh.step.dt;
     let cfg = shape.config();
+    let StepFlags {
+        in_window,
+        first,
+        last,
+    } = flags;
     let mut worst = zero;
     unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let y = x[base + ws::Y];
         let ay = y.abs();
         worst = worst.max(ay);
-        if in_window {
-            a.peak_y[i] = a.peak_y[i].max(ay);
-            a.sumsq_y[i] = a.sumsq_y[i] + y * y;
-        }
-        if edge.first {
-            a.osc_max[i] = y;
-            a.osc_min[i] = y;
-        } else {
-            a.osc_max[i] = a.osc_max[i].max(y);
-            a.osc_min[i] = a.osc_min[i].min(y);
-        }
+        a.peak_y[i] = crate::choose!(R, in_window, a.peak_y[i].max(ay), a.peak_y[i]);
+        a.sumsq_y[i] = crate::choose!(R, in_window, a.sumsq_y[i] + y * y, a.sumsq_y[i]);
+        a.osc_max[i] = crate::choose!(R, first, y, a.osc_max[i].max(y));
+        a.osc_min[i] = crate::choose!(R, first, y, a.osc_min[i].min(y));
         if cfg.has_spin() {
             // A solid axle has no spin states: its max_dw stays 0.
             let dw = (x[base + ws::WL] - x[base + ws::WR]).abs();
@@ -279,13 +330,11 @@ pub fn accumulate<R: Real, S: Shape>(
     let change = now_above - a.above;
     a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, t);
     a.above = now_above;
-    if in_window {
-        a.n_window = a.n_window + one;
-    }
+    a.n_window = crate::choose!(R, in_window, a.n_window + one, a.n_window);
     // Sign changes of wheelset 1's lateral velocity ((s − s_prev)² is 0 or 1 exactly).
     let sign = R::select_lt(x[ws::VY], zero, one, zero);
     let d = sign - a.vy_sign;
-    let count = if edge.first { zero } else { a.turn_count };
+    let count = crate::choose!(R, first, zero, a.turn_count);
     let turned = d * d;
     let half = R::c(0.5);
     // The window's first sign change: none counted before this sample, one at it.
@@ -294,13 +343,21 @@ pub fn accumulate<R: Real, S: Shape>(
     a.t_last_turn = R::select_lt(half, turned, t, a.t_last_turn);
     a.turn_count = count + turned;
     a.vy_sign = sign;
-    if edge.last {
+    // Closing a window shifts the last three windows' values.
+    let amp = || {
         let mut amp = zero;
         unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
             amp = amp.max(a.osc_max[i] - a.osc_min[i]);
         });
-        a.amp = [a.amp[1], a.amp[2], amp * R::c(0.5)];
-        a.turns = [a.turns[1], a.turns[2], a.turn_count];
-        a.turn_span = a.t_last_turn - a.t_first_turn;
-    }
+        amp * R::c(0.5)
+    };
+    let (amp0, amp1) = (a.amp[1], a.amp[2]);
+    a.amp[2] = R::choose(last, amp, a.amp[2]);
+    a.amp[1] = crate::choose!(R, last, amp1, a.amp[1]);
+    a.amp[0] = crate::choose!(R, last, amp0, a.amp[0]);
+    let (turns0, turns1) = (a.turns[1], a.turns[2]);
+    a.turns[2] = crate::choose!(R, last, a.turn_count, a.turns[2]);
+    a.turns[1] = crate::choose!(R, last, turns1, a.turns[1]);
+    a.turns[0] = crate::choose!(R, last, turns0, a.turns[0]);
+    a.turn_span = crate::choose!(R, last, a.t_last_turn - a.t_first_turn, a.turn_span);
 }

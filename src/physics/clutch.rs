@@ -45,6 +45,7 @@ pub struct ClutchConsts<R> {
 /// Transmitted torque M and deflection rate ė for the current mode.
 #[inline(always)]
 pub fn clutch_torque<R: Real>(c: &ClutchConsts<R>, mode: R, e: R, dw: R) -> (R, R) {
+    let _scope = R::scope("clutch::clutch_torque");
     let m_stick = c.k * e + c.d * dw;
     let m_slip = mode * c.slip_torque;
     let e_dot_slip = (m_slip - c.k * e) * c.inv_d;
@@ -57,6 +58,7 @@ pub fn clutch_torque<R: Real>(c: &ClutchConsts<R>, mode: R, e: R, dw: R) -> (R, 
 /// Mode switch between steps: returns the new (mode, e).
 #[inline(always)]
 pub fn clutch_update<R: Real>(c: &ClutchConsts<R>, mode: R, e: R, dw: R) -> (R, R) {
+    let _scope = R::scope("clutch::clutch_update");
     let zero = R::c(0.0);
     let one = R::c(1.0);
     let half = R::c(0.5);

@@ -136,10 +136,10 @@ pub fn creepages<R: Real>(
     k: &WheelsetKinematics<R>,
     cfg: &Config,
 ) -> Creepages<R> {
-    let mut yaw = k.vpsi * c.inv_v; // ψ̇/V + κ
-    if cfg.track {
-        yaw = yaw + k.kappa;
-    }
+    let _scope = R::scope("contact::creepages");
+    let sw = cfg.switches::<R>();
+    let yaw = k.vpsi * c.inv_v; // ψ̇/V + κ
+    let yaw = crate::choose!(R, sw.track, yaw + k.kappa, yaw);
     let by = c.b * yaw;
     let rr = c.lam_r0 * k.y_r; // λ y_r / r0
     let mut xi_x_l = -by - rr;
@@ -148,10 +148,8 @@ pub fn creepages<R: Real>(
         xi_x_l = xi_x_l - c.r0_v * k.w_l;
         xi_x_r = xi_x_r - c.r0_v * k.w_r;
     }
-    let mut xi_y = k.vy * c.inv_v - k.psi;
-    if cfg.terms.roll {
-        xi_y = xi_y + c.eps_roll * (k.vy_r * c.inv_v);
-    }
+    let xi_y = k.vy * c.inv_v - k.psi;
+    let xi_y = crate::choose!(R, sw.roll, xi_y + c.eps_roll * (k.vy_r * c.inv_v), xi_y);
     Creepages {
         xi_x_l,
         xi_x_r,
@@ -163,6 +161,7 @@ pub fn creepages<R: Real>(
 /// Saturation factor ε(u) of the Shen–Hedrick–Elkins cubic law, u = |F_linear| / (μN).
 #[inline(always)]
 pub fn saturation<R: Real>(u: R) -> R {
+    let _scope = R::scope("contact::saturation");
     let one = R::c(1.0);
     let poly = one - u * (R::c(1.0 / 3.0) - u * R::c(1.0 / 27.0));
     R::select_lt(u, R::c(3.0), poly, one / u)
@@ -178,31 +177,35 @@ pub fn wheel_forces<R: Real>(
     xi_sp: R,
     cfg: &Config,
 ) -> WheelForces<R> {
-    let spin = cfg.terms.spin_creep;
+    let _scope = R::scope("contact::wheel_forces");
+    let sw = cfg.switches::<R>();
+    let spin = sw.spin_creep;
     let fx = -(c.f11 * xi_x);
-    let mut fy = -(c.f22 * xi_y);
-    let mut mz = R::c(0.0);
-    if spin {
-        fy = fy - c.f23 * xi_sp;
-        mz = c.f23 * xi_y - c.f33 * xi_sp;
-    }
-    if cfg.saturated {
-        let u = (fx * fx + fy * fy).sqrt() * c.inv_mu_n;
-        let eps = saturation(u);
-        WheelForces {
-            fx: fx * eps,
-            fy: fy * eps,
-            mz: if spin { mz * eps } else { mz },
-        }
-    } else {
-        WheelForces { fx, fy, mz }
-    }
+    let fy = -(c.f22 * xi_y);
+    let fy = crate::choose!(R, spin, fy - c.f23 * xi_sp, fy);
+    let mz = crate::choose!(R, spin, c.f23 * xi_y - c.f33 * xi_sp, R::c(0.0));
+    let linear = WheelForces { fx, fy, mz };
+    crate::choose_with!(
+        R,
+        sw.saturated,
+        {
+            let u = (fx * fx + fy * fy).sqrt() * c.inv_mu_n;
+            let eps = saturation(u);
+            WheelForces {
+                fx: fx * eps,
+                fy: fy * eps,
+                mz: crate::choose!(R, spin, mz * eps, mz),
+            }
+        },
+        linear,
+    )
 }
 
 /// Flange force: a dead-band spring, −K_r (y_r − δ) beyond +δ, −K_r (y_r + δ) beyond −δ
 /// (Cho & Kwak 2012 eq 34).
 #[inline(always)]
 pub fn flange_force<R: Real>(c: &ContactConsts<R>, y_r: R) -> R {
+    let _scope = R::scope("contact::flange_force");
     let zero = R::c(0.0);
     let over = (y_r - c.flange_delta).max(zero) + (y_r + c.flange_delta).min(zero);
     -(c.flange_k * over)
@@ -216,35 +219,23 @@ pub fn wheelset_contact<R: Real>(
     k: &WheelsetKinematics<R>,
     cfg: &Config,
 ) -> WheelsetContact<R> {
+    let _scope = R::scope("contact::wheelset_contact");
+    let sw = cfg.switches::<R>();
     let zero = R::c(0.0);
     let cr = creepages(c, k, cfg);
     let left = wheel_forces(c, cr.xi_x_l, cr.xi_y, cr.xi_sp, cfg);
     let right = wheel_forces(c, cr.xi_x_r, cr.xi_y, cr.xi_sp, cfg);
-    let f_flange = if cfg.flange {
-        flange_force(c, k.y_r)
-    } else {
-        zero
-    };
+    let f_flange = crate::choose!(R, sw.flange, flange_force(c, k.y_r), zero);
     // Lateral: creep + gravitational restoring + flange.
-    let mut fy = left.fy + right.fy;
-    if cfg.terms.gravity {
-        fy = fy - c.k_grav_y * k.y_r;
-    }
-    if cfg.flange {
-        fy = fy + f_flange;
-    }
+    let fy = left.fy + right.fy;
+    let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);
+    let fy = crate::choose!(R, sw.flange, fy + f_flange, fy);
     // Yaw: longitudinal creep couple, spin moments, gravitational (destabilising) and
     // gyroscopic terms (Cho & Kwak eqs 10, 12).
-    let mut mz = c.b * (right.fx - left.fx);
-    if cfg.terms.spin_creep {
-        mz = mz + left.mz + right.mz;
-    }
-    if cfg.terms.gravity {
-        mz = mz + c.k_grav_psi * k.psi_r;
-    }
-    if cfg.terms.gyro {
-        mz = mz - c.gyro * k.vy_r;
-    }
+    let mz = c.b * (right.fx - left.fx);
+    let mz = crate::choose!(R, sw.spin_creep, mz + left.mz + right.mz, mz);
+    let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);
+    let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);
     let (torque_l, torque_r) = if cfg.has_spin() {
         (-(c.r0 * left.fx), -(c.r0 * right.fx))
     } else {
@@ -272,10 +263,9 @@ pub fn frictional_power<R: Real>(
     cr: &Creepages<R>,
     cfg: &Config,
 ) -> R {
-    let mut w = f.fx * xi_x + f.fy * cr.xi_y;
-    if cfg.terms.spin_creep {
-        w = w + f.mz * cr.xi_sp;
-    }
+    let _scope = R::scope("contact::frictional_power");
+    let w = f.fx * xi_x + f.fy * cr.xi_y;
+    let w = R::choose(cfg.switches::<R>().spin_creep, || w + f.mz * cr.xi_sp, w);
     -(c.v * w)
 }
 
@@ -369,3 +359,16 @@ mod tests {
         assert!(p > 0.0);
     }
 }
+
+crate::blend_fields!(WheelForces { fx, fy, mz });
+crate::blend_fields!(WheelsetKinematics {
+    y_r,
+    psi_r,
+    psi,
+    vy,
+    vy_r,
+    vpsi,
+    w_l,
+    w_r,
+    kappa
+});

@@ -120,9 +120,11 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     dx: &mut [R; N_STATE],
     probe: &mut Probe<R>,
 ) {
+    let _scope = R::scope("dynamics::rhs_probe");
     let zero = R::c(0.0);
     let cfg = shape.config();
-    let (damping, track) = (cfg.terms.damping, cfg.track);
+    let sw = cfg.switches::<R>();
+    let (damping, track) = (sw.damping, sw.track);
     let s0 = veh.v * t;
     let ground = Planar {
         y: zero,
@@ -137,18 +139,12 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     let mut m_cb = zero;
     let cb_state = planar(x, CB_BASE);
     // Without track input (Config::track) every track term is zero: skip evaluating it.
-    let track_point = |s: R| {
-        if track {
-            track_at(&veh.track, s)
-        } else {
-            TrackPoint::zero()
-        }
-    };
+    let track_point = |s: R| R::choose_with(track, || track_at(&veh.track, s), TrackPoint::zero());
     let cb_track = track_point(s0);
     let cb_upper = Upper {
         body: cb_state,
         kappa: cb_track.kappa,
-        kappa_rate: if track { veh.v * cb_track.dkappa } else { zero },
+        kappa_rate: crate::choose!(R, track, veh.v * cb_track.dkappa, zero),
     };
     // Curve inertia terms of one body: m (g φ − V² κ) and −I V² dκ/ds.
     let curve_force = |m: R, tp: &TrackPoint<R>| m * (veh.g * tp.cant - veh.v2 * tp.kappa);
@@ -168,7 +164,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         fr_upper[j] = Upper {
             body: st,
             kappa: tp.kappa,
-            kappa_rate: if track { veh.v * tp.dkappa } else { zero },
+            kappa_rate: crate::choose!(R, track, veh.v * tp.dkappa, zero),
         };
         let on_carbody = cfg.fr_parent(j) == Parent::Carbody;
         let upper = if on_carbody { Some(&cb_upper) } else { None };
@@ -176,10 +172,8 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
             connection(&veh.secondary, &veh.mount_fr[j], &st, upper, damping, track);
         f_fr[j] = f_fr[j] + fl;
         m_fr[j] = m_fr[j] + ml;
-        if track {
-            f_fr[j] = f_fr[j] + curve_force(veh.fr.m, &tp);
-            m_fr[j] = m_fr[j] - curve_moment(veh.fr.i, &tp);
-        }
+        f_fr[j] = crate::choose!(R, track, f_fr[j] + curve_force(veh.fr.m, &tp), f_fr[j]);
+        m_fr[j] = crate::choose!(R, track, m_fr[j] - curve_moment(veh.fr.i, &tp), m_fr[j]);
         if on_carbody {
             f_cb = f_cb + fu;
             m_cb = m_cb + mu;
@@ -196,8 +190,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         } else {
             (zero, zero)
         };
-        let kin = if track {
-            WheelsetKinematics {
+        let kin = crate::choose_with!(R, track, WheelsetKinematics {
                 y_r: st.y - tp.y_irr,
                 psi_r: st.psi - tp.dy_irr,
                 psi: st.psi,
@@ -207,8 +200,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
                 w_l,
                 w_r,
                 kappa: tp.kappa,
-            }
-        } else {
+            },
             WheelsetKinematics {
                 y_r: st.y,
                 psi_r: st.psi,
@@ -219,19 +211,18 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
                 w_l,
                 w_r,
                 kappa: zero,
-            }
-        };
+            },
+        );
         let c = wheelset_contact(&veh.contact, &kin, &cfg);
         if PROBE {
             // The flange force acts on the wheel whose flange touches: the left one when
             // the wheelset is displaced to the left (y_r > 0).
-            if cfg.flange {
-                probe.q_l[i] = c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero);
-                probe.q_r[i] = c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero);
-            } else {
-                probe.q_l[i] = c.left.fy;
-                probe.q_r[i] = c.right.fy;
-            }
+            probe.q_l[i] = crate::choose!(R, sw.flange, c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero),
+                c.left.fy,
+            );
+            probe.q_r[i] = crate::choose!(R, sw.flange, c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero),
+                c.right.fy,
+            );
             probe.p_l[i] =
                 frictional_power(&veh.contact, &c.left, c.creep.xi_x_l, &c.creep, &cfg);
             probe.p_r[i] =
@@ -263,10 +254,8 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         if let Some(u) = u {
             mz = mz + u[i];
         }
-        if track {
-            fy = fy + curve_force(veh.ws.m, &tp);
-            mz = mz - curve_moment(veh.ws.i, &tp);
-        }
+        fy = crate::choose!(R, track, fy + curve_force(veh.ws.m, &tp), fy);
+        mz = crate::choose!(R, track, mz - curve_moment(veh.ws.i, &tp), mz);
         dx[base + ws::Y] = st.vy;
         dx[base + ws::PSI] = st.vpsi;
         dx[base + ws::VY] = fy * veh.ws.inv_m;
@@ -303,10 +292,8 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         }
     }
     if cfg.has_carbody() {
-        if track {
-            f_cb = f_cb + curve_force(veh.cb.m, &cb_track);
-            m_cb = m_cb - curve_moment(veh.cb.i, &cb_track);
-        }
+        f_cb = crate::choose!(R, track, f_cb + curve_force(veh.cb.m, &cb_track), f_cb);
+        m_cb = crate::choose!(R, track, m_cb - curve_moment(veh.cb.i, &cb_track), m_cb);
         dx[CB_BASE] = cb_state.vy;
         dx[CB_BASE + 1] = cb_state.vpsi;
         dx[CB_BASE + 2] = f_cb * veh.cb.inv_m;
@@ -387,29 +374,42 @@ pub fn rk4_step_probe<R: Real, S: Shape, const PROBE: bool>(
     let [kk, sum, xs] = k;
     rhs_probe::<R, S, PROBE>(veh, shape, t, &s.x, &s.modes, u, kk, probe);
     first_stage(&s.x, probe);
-    each_active_slot::<S>(&cfg, |n| {
-        sum[n] = kk[n];
-        xs[n] = s.x[n] + h.half_dt * kk[n];
-    });
+    {
+        let _scope = R::scope("dynamics::rk4_step_probe (RK4: sum = k1, x + h/2 k1)");
+        each_active_slot::<S>(&cfg, |n| {
+            sum[n] = kk[n];
+            xs[n] = s.x[n] + h.half_dt * kk[n];
+        });
+    }
     rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
-    each_active_slot::<S>(&cfg, |n| {
-        sum[n] = sum[n] + two * kk[n];
-        xs[n] = s.x[n] + h.half_dt * kk[n];
-    });
+    {
+        let _scope = R::scope("dynamics::rk4_step_probe (RK4: sum + 2 k2, x + h/2 k2)");
+        each_active_slot::<S>(&cfg, |n| {
+            sum[n] = sum[n] + two * kk[n];
+            xs[n] = s.x[n] + h.half_dt * kk[n];
+        });
+    }
     rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
-    each_active_slot::<S>(&cfg, |n| {
-        sum[n] = sum[n] + two * kk[n];
-        xs[n] = s.x[n] + h.dt * kk[n];
-    });
+    {
+        let _scope = R::scope("dynamics::rk4_step_probe (RK4: sum + 2 k3, x + h k3)");
+        each_active_slot::<S>(&cfg, |n| {
+            sum[n] = sum[n] + two * kk[n];
+            xs[n] = s.x[n] + h.dt * kk[n];
+        });
+    }
     rhs_probe::<R, S, false>(veh, shape, t + h.dt, xs, &s.modes, u, kk, probe);
-    each_active_slot::<S>(&cfg, |n| {
-        s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
-    });
+    {
+        let _scope = R::scope("dynamics::rk4_step_probe (RK4: x + h/6 (sum + k4))");
+        each_active_slot::<S>(&cfg, |n| {
+            s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
+        });
+    }
 }
 
 /// Between-step clutch switching of every DCW (no-op for other wheelset kinds).
 #[inline(always)]
 pub fn clutch_modes_update<R: Real, S: Shape>(veh: &Vehicle<R>, shape: S, s: &mut State<R>) {
+    let _scope = R::scope("dynamics::clutch_modes_update");
     let cfg = shape.config();
     if cfg.wheelset != WheelsetKind::Dcw {
         return;

@@ -46,6 +46,170 @@ pub trait Real:
     }
     /// Whether the value is finite (neither NaN nor infinite).
     fn is_finite(self) -> bool;
+
+    /// A condition that is the same for every variant at a step (in the metrics window;
+    /// the first or last sample of a verdict window), or for every variant of a vehicle
+    /// shape (a switch of the configuration: a term present, saturated contact, …):
+    /// a plain `bool` for numbers and lanes, a named run-time condition for the
+    /// recording scalar of the kernel generator (`engine::trace`), which must record
+    /// both outcomes.
+    type Flag: Copy + Debug;
+    /// The flag of a condition known here.
+    fn flag(b: bool) -> Self::Flag;
+    /// The flag's value if it is known here (always for `bool` flags).
+    fn known(f: Self::Flag) -> Option<bool>;
+    /// `if f { x } else { y }` for a flag that is not known here (never called for
+    /// `bool` flags); a select, which does not round.
+    fn select_flag(f: Self::Flag, x: Self, y: Self) -> Self;
+    /// A switch of the configuration, `name` (e.g. `gravity`), that is `on` for this
+    /// variant. Numbers and lanes take `on`; the recording scalar makes it a run-time
+    /// condition, so that one generated kernel serves every setting of the switches.
+    #[inline(always)]
+    fn switch(name: &'static str, on: bool) -> Self::Flag {
+        let _ = name;
+        Self::flag(on)
+    }
+
+    /// `if f { then() } else { otherwise }`: for a known flag only the taken side is
+    /// evaluated; otherwise both are (the recording scalar records both) and a select
+    /// picks one (the same bits: a select does not round).
+    #[inline(always)]
+    fn choose(f: Self::Flag, then: impl FnOnce() -> Self, otherwise: Self) -> Self {
+        match Self::known(f) {
+            Some(true) => then(),
+            Some(false) => otherwise,
+            None => Self::select_flag(f, then(), otherwise),
+        }
+    }
+
+    /// [`Real::choose`] for a value made of several scalars ([`Blend`]).
+    #[inline(always)]
+    fn choose_with<T: Blend<Self>>(f: Self::Flag, then: impl FnOnce() -> T, otherwise: T) -> T {
+        match Self::known(f) {
+            Some(true) => then(),
+            Some(false) => otherwise,
+            None => T::blend(f, then(), otherwise),
+        }
+    }
+
+    /// What [`Real::scope`] returns: `()` for numbers and lanes (no drop glue in the
+    /// hot loop, measured: a guard with a `Drop` impl cost the CPU lanes ~15 %), the
+    /// recording scalar's guard that leaves the scope when dropped.
+    type Scope;
+    /// Marks the operations until the returned guard drops as coming from the Rust
+    /// function `name` (e.g. `contact::creepages`): the generated WGSL says so in a
+    /// comment.
+    fn scope(name: &'static str) -> Self::Scope;
+}
+
+/// [`Real::choose_with`] written at the call site, without a closure:
+/// `choose_with!(R, flag, then, otherwise)`. `then` is written once and evaluated only
+/// when the flag is not known false; `otherwise` should be a variable or a constant.
+///
+/// Measured (instructions per lane step of the bench workload, callgrind, AVX2): the
+/// closure form of `choose_with` in `contact::wheel_forces` cost 2,558 against 2,213
+/// for this macro; in `dynamics::rhs_probe` the macro cost 3,097 against 2,558 for the
+/// closure, so each site uses the form that measured faster (docs/performance.md).
+#[macro_export]
+macro_rules! choose_with {
+    ($R:ty, $f:expr, $then:expr, $otherwise:expr $(,)?) => {{
+        let f = $f;
+        match <$R as $crate::physics::real::Real>::known(f) {
+            Some(false) => $otherwise,
+            known => {
+                let taken = $then;
+                match known {
+                    Some(_) => taken,
+                    None => $crate::physics::real::Blend::<$R>::blend(f, taken, $otherwise),
+                }
+            }
+        }
+    }};
+}
+
+/// [`Real::choose`] written at the call site (as [`choose_with!`]).
+#[macro_export]
+macro_rules! choose {
+    ($R:ty, $f:expr, $then:expr, $otherwise:expr $(,)?) => {{
+        let f = $f;
+        match <$R as $crate::physics::real::Real>::known(f) {
+            Some(false) => $otherwise,
+            known => {
+                let taken: $R = $then;
+                match known {
+                    Some(_) => taken,
+                    None => <$R as $crate::physics::real::Real>::select_flag(f, taken, $otherwise),
+                }
+            }
+        }
+    }};
+}
+
+/// The `bool` flags of [`Real::Flag`] for a numeric type (in its `impl Real`).
+#[macro_export]
+macro_rules! bool_flags {
+    () => {
+        type Scope = ();
+        #[inline(always)]
+        fn scope(_name: &'static str) {}
+        type Flag = bool;
+        #[inline(always)]
+        fn flag(b: bool) -> bool {
+            b
+        }
+        #[inline(always)]
+        fn known(f: bool) -> Option<bool> {
+            Some(f)
+        }
+        #[inline(always)]
+        fn select_flag(f: bool, x: Self, y: Self) -> Self {
+            if f {
+                x
+            } else {
+                y
+            }
+        }
+    };
+}
+
+/// A value made of scalars that [`Real::choose_with`] can select field by field.
+pub trait Blend<R: Real>: Copy {
+    /// `if f { a } else { b }`, field by field ([`Real::select_flag`]).
+    fn blend(f: R::Flag, a: Self, b: Self) -> Self;
+}
+
+impl<R: Real> Blend<R> for R {
+    #[inline(always)]
+    fn blend(f: R::Flag, a: R, b: R) -> R {
+        R::select_flag(f, a, b)
+    }
+}
+
+impl<R: Real, const N: usize> Blend<R> for [R; N] {
+    #[inline(always)]
+    fn blend(f: R::Flag, a: Self, b: Self) -> Self {
+        std::array::from_fn(|i| R::select_flag(f, a[i], b[i]))
+    }
+}
+
+impl<R: Real> Blend<R> for (R, R) {
+    #[inline(always)]
+    fn blend(f: R::Flag, a: Self, b: Self) -> Self {
+        (R::select_flag(f, a.0, b.0), R::select_flag(f, a.1, b.1))
+    }
+}
+
+/// Implements [`Blend`] for a struct of scalar fields: `blend_fields!(TrackPoint { kappa, cant })`.
+#[macro_export]
+macro_rules! blend_fields {
+    ($ty:ident { $($field:ident),* $(,)? }) => {
+        impl<R: $crate::physics::real::Real> $crate::physics::real::Blend<R> for $ty<R> {
+            #[inline(always)]
+            fn blend(f: R::Flag, a: Self, b: Self) -> Self {
+                $ty { $( $field: R::select_flag(f, a.$field, b.$field), )* }
+            }
+        }
+    };
 }
 
 impl Real for f64 {
@@ -73,6 +237,7 @@ impl Real for f64 {
     fn is_finite(self) -> bool {
         f64::is_finite(self)
     }
+    crate::bool_flags!();
 }
 
 impl Real for f32 {
@@ -100,4 +265,5 @@ impl Real for f32 {
     fn is_finite(self) -> bool {
         f32::is_finite(self)
     }
+    crate::bool_flags!();
 }

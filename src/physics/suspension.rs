@@ -63,44 +63,48 @@ pub struct Upper<R> {
 ///
 /// `upper` is `None` for the track-fixed ground (its state and curvature are zero, and
 /// the reactions on it are not needed). Damping terms are evaluated only with
-/// `damping`, curvature terms only with `track`: skipping them is exact when their
-/// coefficients or inputs are zero.
+/// `damping`, curvature terms only with `track` (switches of the configuration):
+/// skipping them is exact when their coefficients or inputs are zero.
 #[inline(always)]
 pub fn connection<R: Real>(
     s: &Stage<R>,
     m: &Mount<R>,
     lower: &Planar<R>,
     upper: Option<&Upper<R>>,
-    damping: bool,
-    track: bool,
+    damping: R::Flag,
+    track: R::Flag,
 ) -> (R, R, R, R) {
+    let _scope = R::scope("suspension::connection");
     let (dy, dvy, dpsi, dvpsi) = match upper {
         None => (lower.y, lower.vy, lower.psi, lower.vpsi),
         Some(u) => {
             let b = &u.body;
-            let mut dy = lower.y - b.y - m.a * b.psi;
-            let mut dpsi = lower.psi - b.psi;
-            if track {
-                dy = dy + m.half_a2 * u.kappa;
-                dpsi = dpsi + m.a * u.kappa;
-            }
-            let (mut dvy, mut dvpsi) = (lower.vy, lower.vpsi);
-            if damping {
-                dvy = dvy - b.vy - m.a * b.vpsi;
-                dvpsi = dvpsi - b.vpsi;
-                if track {
-                    dvy = dvy + m.half_a2 * u.kappa_rate;
-                    dvpsi = dvpsi + m.a * u.kappa_rate;
-                }
-            }
+            let dy = lower.y - b.y - m.a * b.psi;
+            let dpsi = lower.psi - b.psi;
+            let dy = crate::choose!(R, track, dy + m.half_a2 * u.kappa, dy);
+            let dpsi = crate::choose!(R, track, dpsi + m.a * u.kappa, dpsi);
+            let (dvy, dvpsi) = crate::choose_with!(
+                R,
+                damping,
+                {
+                    let dvy = lower.vy - b.vy - m.a * b.vpsi;
+                    let dvpsi = lower.vpsi - b.vpsi;
+                    (
+                        crate::choose!(R, track, dvy + m.half_a2 * u.kappa_rate, dvy),
+                        crate::choose!(R, track, dvpsi + m.a * u.kappa_rate, dvpsi),
+                    )
+                },
+                (lower.vy, lower.vpsi),
+            );
             (dy, dvy, dpsi, dvpsi)
         }
     };
-    let (f, mz) = if damping {
-        (-(s.ky * dy + s.cy * dvy), -(s.kpsi * dpsi + s.cpsi * dvpsi))
-    } else {
-        (-(s.ky * dy), -(s.kpsi * dpsi))
-    };
+    let (f, mz) = crate::choose_with!(
+        R,
+        damping,
+        (-(s.ky * dy + s.cy * dvy), -(s.kpsi * dpsi + s.cpsi * dvpsi)),
+        (-(s.ky * dy), -(s.kpsi * dpsi)),
+    );
     match upper {
         None => (f, mz, R::c(0.0), R::c(0.0)),
         Some(_) => (f, mz, -f, -mz - m.a * f),

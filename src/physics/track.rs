@@ -79,6 +79,7 @@ impl<R: Real> TrackPoint<R> {
 /// transitions, 1 on the arc. Written as a chain of selects (no branches).
 #[inline(always)]
 pub fn curve_ramp<R: Real>(t: &TrackConsts<R>, s: R) -> (R, R) {
+    let _scope = R::scope("track::curve_ramp");
     let zero = R::c(0.0);
     let one = R::c(1.0);
     // s >= s_entry  <=>  !(s < s_entry)
@@ -97,6 +98,7 @@ pub fn curve_ramp<R: Real>(t: &TrackConsts<R>, s: R) -> (R, R) {
 /// A polynomial, so both back ends evaluate it identically.
 #[inline(always)]
 pub fn irregularity<R: Real>(t: &TrackConsts<R>, s: R) -> (R, R) {
+    let _scope = R::scope("track::irregularity");
     let zero = R::c(0.0);
     let one = R::c(1.0);
     let u = (s - t.irr_start) * t.irr_inv_len;
@@ -111,6 +113,7 @@ pub fn irregularity<R: Real>(t: &TrackConsts<R>, s: R) -> (R, R) {
 /// Everything a body at station `s` needs from the track.
 #[inline(always)]
 pub fn track_at<R: Real>(t: &TrackConsts<R>, s: R) -> TrackPoint<R> {
+    let _scope = R::scope("track::track_at");
     let (r, dr) = curve_ramp(t, s);
     let (y_irr, dy_irr) = irregularity(t, s);
     TrackPoint {
@@ -185,3 +188,11 @@ mod tests {
         assert_eq!(track_at(&t, 7.5).y_irr, 0.0);
     }
 }
+
+crate::blend_fields!(TrackPoint {
+    kappa,
+    dkappa,
+    cant,
+    y_irr,
+    dy_irr
+});

@@ -122,6 +122,42 @@ pub struct Config {
     pub terms: Terms,
 }
 
+/// The switches of a configuration as flags of a scalar type ([`Config::switches`]):
+/// `bool`s for numbers and lanes; run-time conditions of the generated GPU kernel, which
+/// serves every setting of them for one vehicle and wheelset kind.
+#[derive(Clone, Copy, Debug)]
+pub struct Switches<F> {
+    /// Saturated creep law.
+    pub saturated: F,
+    /// Flange contact.
+    pub flange: F,
+    /// Track input.
+    pub track: F,
+    /// Gravitational stiffness.
+    pub gravity: F,
+    /// Spin creep.
+    pub spin_creep: F,
+    /// Roll-rate creepage.
+    pub roll: F,
+    /// Gyroscopic moment.
+    pub gyro: F,
+    /// Suspension damping.
+    pub damping: F,
+}
+
+/// The names of the switches, in the order of their bits in the kernel's uniforms
+/// (`engine::layout::Uniforms::switches`).
+pub const SWITCHES: [&str; 8] = [
+    "saturated",
+    "flange",
+    "track",
+    "gravity",
+    "spin_creep",
+    "roll",
+    "gyro",
+    "damping",
+];
+
 /// Optional terms of the equations, each present only when its coefficient is non-zero
 /// in the variant. A term that is absent is not evaluated, on every back end: skipping
 /// `+ 0·x` is exact (up to the sign of a zero result), so this changes no number, only
@@ -191,6 +227,40 @@ impl Config {
             _ => Parent::Carbody,
         }
     }
+    /// The switches of this configuration as flags of `R` ([`Real::switch`]).
+    #[inline(always)]
+    pub fn switches<R: Real>(&self) -> Switches<R::Flag> {
+        let t = &self.terms;
+        Switches {
+            saturated: R::switch(SWITCHES[0], self.saturated),
+            flange: R::switch(SWITCHES[1], self.flange),
+            track: R::switch(SWITCHES[2], self.track),
+            gravity: R::switch(SWITCHES[3], t.gravity),
+            spin_creep: R::switch(SWITCHES[4], t.spin_creep),
+            roll: R::switch(SWITCHES[5], t.roll),
+            gyro: R::switch(SWITCHES[6], t.gyro),
+            damping: R::switch(SWITCHES[7], t.damping),
+        }
+    }
+
+    /// The switches as bits, in the order of [`SWITCHES`].
+    pub fn switch_bits(&self) -> u32 {
+        let t = &self.terms;
+        [
+            self.saturated,
+            self.flange,
+            self.track,
+            t.gravity,
+            t.spin_creep,
+            t.roll,
+            t.gyro,
+            t.damping,
+        ]
+        .iter()
+        .enumerate()
+        .fold(0, |bits, (i, &on)| bits | ((on as u32) << i))
+    }
+
     /// Whether wheelsets carry wheel-spin states.
     pub fn has_spin(&self) -> bool {
         self.wheelset != WheelsetKind::Solid

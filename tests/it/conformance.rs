@@ -203,8 +203,7 @@ pub(crate) fn oracle_accum(
             &x0,
             &probe,
             t,
-            n >= run.window_start,
-            run.edge(n),
+            railsweep::physics::accumulators::StepFlags::new(n >= run.window_start, run.edge(n)),
             run.threshold as f64,
         );
         clutch_modes_update(&veh, veh.config, &mut s);
