@@ -6,8 +6,8 @@ reported as a survivor. The tree is restored after every mutant (git checkout).
 
     python3 scripts/mutants.py [--list NAME] [--only ID ...]
 
-Lists live in this file (issue 7's new code: verdict, accumulators, eigenvalues, result
-folders). Results are printed as a table; docs/reliability.md records the last run.
+Lists live in this file (issue7: verdict, accumulators, eigenvalues, result folders;
+issue8: the kernel generator). Results are printed as a table; docs/reliability.md records the last run.
 """
 import argparse
 import os
@@ -31,9 +31,6 @@ ISSUE7 = [
     ("accum-count-not-reset", "src/physics/accumulators.rs", "let count = if edge.first { zero } else { a.turn_count };", "let count = a.turn_count;", ["verdict_windows_match"]),
     ("accum-span-from-zero", "src/physics/accumulators.rs", "a.turn_span = a.t_last_turn - a.t_first_turn;", "a.turn_span = a.t_last_turn;", ["verdict_windows_match"]),
     ("edge-first-off-by-one", "src/engine/mod.rs", "(n > s0 && (n - s0).is_multiple_of(len))", "(n > s0 && (n + 1 - s0).is_multiple_of(len))", ["verdict::tests::windows_partition", "verdict_windows_match"]),
-    ("wgsl-half-dropped", "shaders/accumulators.wgsl", "ACC[41] = mul(amp, 0.5);", "ACC[41] = amp;", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
-    ("wgsl-turn-not-counted", "shaders/accumulators.wgsl", "ACC[45] = add(count, turned);", "ACC[45] = count;", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
-    ("wgsl-edge-last-off-by-one", "shaders/dynamics.wgsl", "(n + 1u - s0) % len == 0u", "(n - s0) % len == 0u", ["conformance::gpu::every_accumulator", "gpu_and_cpu_agree"]),
     ("hqr-no-exceptional-shift", "src/eigen.rs", "if its == 10 || its == 20 {", "if its == 1000 {", ["eigen::"]),
     ("hqr-shift-sign", "src/eigen.rs", "w = -0.4375 * s * s;", "w = 0.4375 * s * s;", ["eigen::"]),
     ("hqr-row-update-sign", "src/eigen.rs", "a[(k + 1, j)] -= pp * y;", "a[(k + 1, j)] += pp * y;", ["eigen::"]),
@@ -50,7 +47,19 @@ ISSUE7 = [
     ("plan-time-step-unchecked", "src/plan.rs", "match crate::simulate::check_time_step(&p) {", "match Ok::<(), crate::params::ParamError>(()) {", ["time_step_above"]),
 ]
 
-LISTS = {"issue7": ISSUE7}
+# Issue 8's generator: the kernel is written from the Rust step, so a mutant of the
+# emitter, the recording or the frame must make the ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"] disagree with the CPU.
+ISSUE8 = [
+    ("kernel-select-arms-swapped", "src/engine/kernel.rs", 'format!("select({}, {}, {} < {})", n(y), n(x), n(a), n(b))', 'format!("select({}, {}, {} < {})", n(x), n(y), n(a), n(b))', ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("kernel-choose-arms-swapped", "src/engine/kernel.rs", 'format!("select({}, {}, {})", n(y), n(x), g.flags', 'format!("select({}, {}, {})", n(x), n(y), g.flags', ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("kernel-bounds-abs-dropped", "src/engine/kernel.rs", 'format!("(select({y}, -{y}, {y} < 0.0f) <= {bound})")', 'format!("({y} <= {bound})")', ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("trace-fold-sub-as-add", "src/engine/trace.rs", "binary!(Sub, sub, Sub, -);", "binary!(Sub, sub, Sub, +);", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("choose-runtime-takes-then", "src/physics/real.rs", "None => $crate::physics::real::Blend::<$R>::blend(f, taken, $otherwise),", "None => taken,", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("choose-scalar-runtime-takes-then", "src/physics/real.rs", "None => <$R as $crate::physics::real::Real>::select_flag(f, taken, $otherwise),", "None => taken,", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+    ("frame-edge-last-off-by-one", "shaders/kernel.wgsl", "(n + 1u - s0) % len == 0u", "(n - s0) % len == 0u", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
+]
+
+LISTS = {"issue7": ISSUE7, "issue8": ISSUE8}
 
 
 def run(cmd, timeout):
