@@ -418,4 +418,47 @@ mod tests {
         assert_eq!(g.eval(&[3.0], &[true])[out.0 as usize], 9.0);
         assert_eq!(g.eval(&[3.0], &[false])[out.0 as usize], 3.0);
     }
+
+    /// Constant folding must give what the CPU computes at run time: each operation on
+    /// two recorded constants (and √, −, select_lt of constants) against the f32
+    /// operation, on values where a wrong operator or operand order shows (found by the
+    /// mutation run: no constant-constant subtraction occurs in today's step, so the
+    /// step's own test could not see a wrong fold).
+    #[test]
+    fn constant_folding_is_the_f32_operation() {
+        let (a, b) = (1.7f32, -0.3f32);
+        let (g, outs) = record(|| {
+            let (x, y) = (Sym::c(a as f64), Sym::c(b as f64));
+            [
+                x + y,
+                x - y,
+                y - x,
+                x * y,
+                x / y,
+                y / x,
+                x.sqrt(),
+                -y,
+                Sym::select_lt(x, y, x, y),
+                Sym::select_lt(y, x, x, y),
+            ]
+        });
+        let want = [
+            a + b,
+            a - b,
+            b - a,
+            a * b,
+            a / b,
+            b / a,
+            a.sqrt(),
+            -b,
+            if a < b { a } else { b },
+            if b < a { a } else { b },
+        ];
+        for (i, (o, w)) in outs.iter().zip(want).enumerate() {
+            match g.nodes[o.0 as usize].op {
+                Op::Const(c) => assert_eq!(c.to_bits(), w.to_bits(), "operation {i}"),
+                ref op => panic!("operation {i} not folded: {op:?}"),
+            }
+        }
+    }
 }
