@@ -109,9 +109,9 @@ pub enum Command {
         /// Record variants that are not valid runs (time step above the RK4 limit, ...) with status `invalid` instead of refusing the sweep.
         #[arg(long)]
         skip_invalid: bool,
-        /// Variants per batch: the checkpoint granularity (an interrupted run keeps its finished batches).
-        #[arg(long, default_value_t = crate::plan::DEFAULT_BATCH, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=(1 << 24)))]
-        batch: usize,
+        /// Variants per batch: the checkpoint granularity (an interrupted run keeps its finished batches). Default: the back end's (65,536 on the CPU and CPU Vulkan devices; up to 1,048,576 on a hardware GPU, to fill it). A resume must use the same size.
+        #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=(1 << 24)))]
+        batch: Option<usize>,
     },
     /// Run a sweep (or a random batch) on the CPU and the GPU back ends and compare
     /// every state and metric; exits 1 when a consistency requirement is not met.
@@ -475,6 +475,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 ))
                 .into());
             }
+            plan.set_batch(be.preferred_batch());
             plan.take_folder()?;
             for note in &plan.notes {
                 eprintln!("note: {note}");

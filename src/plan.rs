@@ -34,8 +34,9 @@ pub struct RunRequest {
     pub out: Option<PathBuf>,
     /// `--steps`.
     pub steps: Option<u32>,
-    /// `--batch` (variants per batch and checkpoint).
-    pub batch: usize,
+    /// `--batch` (variants per batch and checkpoint); `None`: the back end's
+    /// [`crate::engine::Backend::preferred_batch`], set with [`RunPlan::set_batch`].
+    pub batch: Option<usize>,
     /// `--resume`: continue an interrupted run of the same sweep and settings.
     pub resume: bool,
     /// `--force`: replace another sweep's result, or discard a partial one.
@@ -235,7 +236,7 @@ impl Scan {
 pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     let sweep = Sweep::load(&request.sweep).map_err(|e| UsageError(e.to_string()))?;
     let file = request.sweep.display().to_string();
-    if request.batch == 0 {
+    if request.batch == Some(0) {
         return Err(UsageError(
             "--batch 0: give at least 1 variant per batch".into(),
         ));
@@ -310,7 +311,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         .unwrap_or_else(|| Path::new("results").join(&sweep.name));
     let out = OutDir::resolve(&out_path, &request.sweep)?;
     let occupant = out.occupant(&sweep_identity, request.force)?;
-    let batch = request.batch;
+    let batch = request.batch.unwrap_or(DEFAULT_BATCH);
     // Railsweep before issue 7 left `.NAME.partial-PID/` folders on interruption:
     // report them (they cannot be resumed; they are the user's to remove).
     let old_prefix = format!(".{}.partial-", out.name);
@@ -393,6 +394,15 @@ pub fn derived_steps(sweep: &Sweep) -> Result<u32, UsageError> {
 }
 
 impl RunPlan {
+    /// The batch size when `--batch` was not given: the back end's preferred one. Call
+    /// before [`RunPlan::take_folder`] (the batch size is part of what a resume must
+    /// match).
+    pub fn set_batch(&mut self, preferred: usize) {
+        if self.request.batch.is_none() {
+            self.batch = preferred.max(1);
+        }
+    }
+
     /// Number of batches.
     pub fn batches(&self) -> u64 {
         self.sweep.len().div_ceil(self.batch as u64)

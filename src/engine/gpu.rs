@@ -501,7 +501,27 @@ impl GpuBackend {
     }
 }
 
+/// Variants per batch that keep a GPU of this type busy ([`Backend::preferred_batch`]):
+/// a hardware GPU holds hundreds of thousands of resident threads (an H100: 132 SMs x
+/// 2,048 = 270,336), so it gets 2^20 variants per batch, 3.9 waves of such a GPU,
+/// capped by the chunk its buffer limits allow; a CPU Vulkan device (lavapipe) has a
+/// few threads and keeps the CPU default.
+pub fn preferred_batch_for(device_type: wgpu::DeviceType, limit_chunk: u32) -> usize {
+    const HARDWARE_BATCH: usize = 1 << 20;
+    match device_type {
+        wgpu::DeviceType::DiscreteGpu
+        | wgpu::DeviceType::IntegratedGpu
+        | wgpu::DeviceType::VirtualGpu => HARDWARE_BATCH.min(limit_chunk as usize),
+        wgpu::DeviceType::Cpu | wgpu::DeviceType::Other => crate::plan::DEFAULT_BATCH,
+    }
+    .max(1)
+}
+
 impl Backend for GpuBackend {
+    fn preferred_batch(&self) -> usize {
+        preferred_batch_for(self.ctx.info.device_type, self.limit_chunk)
+    }
+
     fn name(&self) -> String {
         format!(
             "gpu ({}, {:?}, {:?}, {} arithmetic)",
@@ -538,5 +558,28 @@ impl Backend for GpuBackend {
             .into_iter()
             .map(|r| r.expect("every variant integrated"))
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hardware_gpu_gets_a_batch_that_fills_it_and_lavapipe_the_cpu_default() {
+        use wgpu::DeviceType as D;
+        // 2^20 variants: 3.9 waves of an H100's 270,336 resident threads.
+        assert_eq!(preferred_batch_for(D::DiscreteGpu, 1 << 22), 1 << 20);
+        assert_eq!(preferred_batch_for(D::IntegratedGpu, 1 << 22), 1 << 20);
+        // Never more than the device's buffer limits allow in one chunk.
+        assert_eq!(preferred_batch_for(D::DiscreteGpu, 100_000), 100_000);
+        assert_eq!(
+            preferred_batch_for(D::Cpu, 1 << 22),
+            crate::plan::DEFAULT_BATCH
+        );
+        assert_eq!(
+            preferred_batch_for(D::Other, 1 << 22),
+            crate::plan::DEFAULT_BATCH
+        );
     }
 }

@@ -135,6 +135,11 @@ pub trait Backend {
         run: &Run,
         progress: &mut dyn FnMut(Progress),
     ) -> anyhow::Result<Vec<VariantResult>>;
+    /// Variants per batch of `run` when `--batch` is not given: what keeps this back end
+    /// busy between checkpoints ([`crate::plan::DEFAULT_BATCH`] unless it says more).
+    fn preferred_batch(&self) -> usize {
+        crate::plan::DEFAULT_BATCH
+    }
 }
 
 /// Indices of `vehicles` grouped by configuration, groups in order of first appearance.
