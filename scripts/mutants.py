@@ -55,7 +55,6 @@ ISSUE8 = [
     ("kernel-bounds-abs-dropped", "src/engine/kernel.rs", 'format!("(select({y}, -{y}, {y} < 0.0f) <= {bound})")', 'format!("({y} <= {bound})")', ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
     ("trace-fold-sub-as-add", "src/engine/trace.rs", "binary!(Sub, sub, Sub, -);", "binary!(Sub, sub, Sub, +);", ["engine::trace::", "engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
     ("choose-runtime-takes-then", "src/physics/real.rs", "None => $crate::physics::real::Blend::<$R>::blend(f, taken, $otherwise),", "None => taken,", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
-    ("choose-scalar-runtime-takes-then", "src/physics/real.rs", "None => <$R as $crate::physics::real::Real>::select_flag(f, taken, $otherwise),", "None => taken,", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
     ("frame-edge-last-off-by-one", "shaders/kernel.wgsl", "(n + 1u - s0) % len == 0u", "(n - s0) % len == 0u", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
 ]
 

@@ -315,7 +315,8 @@ macro_rules! uniforms_layout {
     ($( $( #[doc = $doc:literal] )* $name:ident : $ty:ident ),* $(,)?) => {
         /// Per-dispatch uniforms of the kernel (its WGSL `struct Uniforms` is generated
         /// from [`UNIFORM_FIELDS`]). Everything that defines a vehicle shape is baked
-        /// into that shape's generated kernel; only the run and the dispatch remain.
+        /// into that shape's generated kernel; the run, the dispatch and the
+        /// configuration's switches remain.
         #[repr(C)]
         #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
         pub struct Uniforms {

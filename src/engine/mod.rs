@@ -187,12 +187,7 @@ impl<R: Real> Stepper<R> {
         run: &Run,
         threshold: R,
     ) {
-        let flags = StepFlags::new(n >= run.window_start, run.edge(n));
-        let flags = StepFlags {
-            in_window: R::flag(flags.in_window),
-            first: R::flag(flags.first),
-            last: R::flag(flags.last),
-        };
+        let flags = StepFlags::new(n >= run.window_start, run.edge(n)).map(R::flag);
         self.step_at(veh, shape, s, R::c(n as f64), flags, threshold);
     }
 

@@ -412,7 +412,7 @@ mod tests {
         let (g, out) = record(|| {
             let f = flag_input("f_first");
             let x = input("x");
-            Sym::choose(f, || x * x, x)
+            crate::choose!(Sym, f, x * x, x)
         });
         assert!(matches!(g.nodes[out.0 as usize].op, Op::Choose(0, _, _)));
         assert_eq!(g.eval(&[3.0], &[true])[out.0 as usize], 9.0);

@@ -93,6 +93,16 @@ impl StepFlags<bool> {
             last: edge.last,
         }
     }
+
+    /// The same flags as another flag type (e.g. [`Real::flag`]).
+    #[inline(always)]
+    pub fn map<F>(self, f: impl Fn(bool) -> F) -> StepFlags<F> {
+        StepFlags {
+            in_window: f(self.in_window),
+            first: f(self.first),
+            last: f(self.last),
+        }
+    }
 }
 
 impl<R: Real> Accum<R> {
@@ -215,8 +225,11 @@ impl<R: Real> Accum<R> {
 impl<R: Real> Accum<R> {
     /// The inverse of [`Accum::to_flat`].
     pub fn from_flat(f: &[R; N_ACCUM]) -> Self {
-        let g = |base: usize| -> [R; MAX_WS] { std::array::from_fn(|i| f[base + i]) };
-        let three = |base: usize| -> [R; 3] { std::array::from_fn(|i| f[base + i]) };
+        fn take<R: Copy, const N: usize>(f: &[R], base: usize) -> [R; N] {
+            std::array::from_fn(|i| f[base + i])
+        }
+        let g = |base| take::<R, MAX_WS>(f, base);
+        let three = |base| take::<R, 3>(f, base);
         Accum {
             peak_y: g(flat::PEAK_Y),
             sumsq_y: g(flat::SUMSQ_Y),
@@ -344,15 +357,19 @@ pub fn accumulate<R: Real, S: Shape>(
     a.turn_count = count + turned;
     a.vy_sign = sign;
     // Closing a window shifts the last three windows' values.
-    let amp = || {
-        let mut amp = zero;
-        unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
-            amp = amp.max(a.osc_max[i] - a.osc_min[i]);
-        });
-        amp * R::c(0.5)
-    };
     let (amp0, amp1) = (a.amp[1], a.amp[2]);
-    a.amp[2] = R::choose(last, amp, a.amp[2]);
+    a.amp[2] = crate::choose!(
+        R,
+        last,
+        {
+            let mut amp = zero;
+            unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
+                amp = amp.max(a.osc_max[i] - a.osc_min[i]);
+            });
+            amp * R::c(0.5)
+        },
+        a.amp[2]
+    );
     a.amp[1] = crate::choose!(R, last, amp1, a.amp[1]);
     a.amp[0] = crate::choose!(R, last, amp0, a.amp[0]);
     let (turns0, turns1) = (a.turns[1], a.turns[2]);

@@ -265,7 +265,7 @@ pub fn frictional_power<R: Real>(
 ) -> R {
     let _scope = R::scope("contact::frictional_power");
     let w = f.fx * xi_x + f.fy * cr.xi_y;
-    let w = R::choose(cfg.switches::<R>().spin_creep, || w + f.mz * cr.xi_sp, w);
+    let w = crate::choose!(R, cfg.switches::<R>().spin_creep, w + f.mz * cr.xi_sp, w);
     -(c.v * w)
 }
 

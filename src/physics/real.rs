@@ -70,19 +70,10 @@ pub trait Real:
         Self::flag(on)
     }
 
-    /// `if f { then() } else { otherwise }`: for a known flag only the taken side is
-    /// evaluated; otherwise both are (the recording scalar records both) and a select
-    /// picks one (the same bits: a select does not round).
-    #[inline(always)]
-    fn choose(f: Self::Flag, then: impl FnOnce() -> Self, otherwise: Self) -> Self {
-        match Self::known(f) {
-            Some(true) => then(),
-            Some(false) => otherwise,
-            None => Self::select_flag(f, then(), otherwise),
-        }
-    }
-
-    /// [`Real::choose`] for a value made of several scalars ([`Blend`]).
+    /// `if f { then() } else { otherwise }` for a value made of scalars ([`Blend`]): for
+    /// a known flag only the taken side is evaluated; otherwise both are (the recording
+    /// scalar records both) and a select picks one (the same bits: a select does not
+    /// round). The closure form of [`choose_with!`], kept where it measured faster.
     #[inline(always)]
     fn choose_with<T: Blend<Self>>(f: Self::Flag, then: impl FnOnce() -> T, otherwise: T) -> T {
         match Self::known(f) {
@@ -107,9 +98,10 @@ pub trait Real:
 /// when the flag is not known false; `otherwise` should be a variable or a constant.
 ///
 /// Measured (instructions per lane step of the bench workload, callgrind, AVX2): the
-/// closure form of `choose_with` in `contact::wheel_forces` cost 2,558 against 2,213
-/// for this macro; in `dynamics::rhs_probe` the macro cost 3,097 against 2,558 for the
-/// closure, so each site uses the form that measured faster (docs/performance.md).
+/// closure form [`Real::choose_with`] in `contact::wheel_forces` cost 2,558 against
+/// 2,213 for this macro; in `dynamics::rhs_probe`'s `track_point` the macro cost 3,097
+/// against 2,558 for the closure, so that one site keeps the closure
+/// (docs/performance.md).
 #[macro_export]
 macro_rules! choose_with {
     ($R:ty, $f:expr, $then:expr, $otherwise:expr $(,)?) => {{
@@ -127,21 +119,12 @@ macro_rules! choose_with {
     }};
 }
 
-/// [`Real::choose`] written at the call site (as [`choose_with!`]).
+/// [`choose_with!`] for one scalar: `if flag { then } else { otherwise }`.
 #[macro_export]
 macro_rules! choose {
     ($R:ty, $f:expr, $then:expr, $otherwise:expr $(,)?) => {{
-        let f = $f;
-        match <$R as $crate::physics::real::Real>::known(f) {
-            Some(false) => $otherwise,
-            known => {
-                let taken: $R = $then;
-                match known {
-                    Some(_) => taken,
-                    None => <$R as $crate::physics::real::Real>::select_flag(f, taken, $otherwise),
-                }
-            }
-        }
+        let chosen: $R = $crate::choose_with!($R, $f, $then, $otherwise);
+        chosen
     }};
 }
 

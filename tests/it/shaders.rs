@@ -1,8 +1,8 @@
 //! CPU-only checks of the generated kernels: naga validates the kernel of every vehicle
 //! shape (so every file of shaders/ that goes into one), the generated structs lay out
-//! as the Rust ones, the generated step computes what the CPU computes (an independent
-//! interpreter of the recording), and a snapshot of one small shape keeps changes to
-//! the generator visible in review.
+//! as the Rust ones, and a snapshot of one small shape keeps changes to the generator
+//! visible in review. (That the recorded step computes what the CPU computes is the
+//! unit test `engine::kernel::tests::the_recorded_step_is_the_cpu_step_bit_for_bit`.)
 
 use railsweep::engine::gpu::Arithmetic;
 use railsweep::engine::kernel::{generate, Shape};
@@ -52,10 +52,9 @@ fn the_generated_kernel_of_every_shape_validates() {
 fn struct_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    for (handle, ty) in module.types.iter() {
+    for (_, ty) in module.types.iter() {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, span } = &ty.inner {
-                let _ = handle;
                 return (
                     *span,
                     members
