@@ -9,11 +9,14 @@
 
 @group(0) @binding(0) var<uniform> U: Uniforms;
 @group(0) @binding(1) var<storage, read> vehicles: array<GpuVehicle>;
-// Structure of arrays: state[k * n + variant], modes[i * n + variant], accum[k * n + variant].
+// A job's buffers hold its groups one after another (a group: the variants of one
+// configuration, from variant U.base on); each group's states, modes and accumulators
+// are a structure of arrays of its own: state[U.base * N_STATE + k * n + i] for
+// variant i of the group (likewise with MAX_WS and N_ACCUM), vehicles[U.base + i].
 @group(0) @binding(2) var<storage, read_write> state: array<f32>;
 @group(0) @binding(3) var<storage, read_write> modes: array<f32>;
 @group(0) @binding(4) var<storage, read_write> accum: array<f32>;
-// status[2 * variant] = 1 once diverged; status[2 * variant + 1] = steps completed then.
+// status[2 * v] = 1 once variant v diverged; status[2 * v + 1] = steps completed then.
 @group(0) @binding(5) var<storage, read_write> status: array<u32>;
 
 // Arithmetic through the rounding fence `q` (fence_exact.wgsl or fence_fast.wgsl).
@@ -43,7 +46,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     let tid = gid.x + gid.y * nwg.x * 64u;
     let n = U.n;
     if (tid >= n) { return; }
-    if (status[2u * tid] != 0u) { return; }
+    // the variant's place in the job's buffers
+    let vid = U.base + tid;
+    if (status[2u * vid] != 0u) { return; }
     // @generate load
     var diverged_at = 0u;
     for (var step = U.step0; step < U.step0 + U.nsteps; step++) {
@@ -63,7 +68,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     }
     // @generate store
     if (diverged_at != 0u) {
-        status[2u * tid] = 1u;
-        status[2u * tid + 1u] = diverged_at;
+        status[2u * vid] = 1u;
+        status[2u * vid + 1u] = diverged_at;
     }
 }

@@ -132,7 +132,8 @@ pub enum Command {
         fast: bool,
     },
     /// Print the GPU kernel generated from the Rust model for a variant's vehicle shape
-    /// (configuration, wheelset kind, contact model, flange, track input, optional terms).
+    /// (vehicle configuration and wheelset kind; the contact model, flange, track input
+    /// and optional terms are run-time switches in it).
     Shader {
         /// Parameters.
         #[command(flatten)]
@@ -140,6 +141,10 @@ pub enum Command {
         /// The unfenced (fast) arithmetic instead of the exact one.
         #[arg(long)]
         fast: bool,
+        /// The kernel baked for the variant's whole configuration (its switches fixed, what
+        /// the GPU back end compiles for a configuration that keeps it busy).
+        #[arg(long)]
+        baked: bool,
     },
     /// Throughput benchmark (variant-steps/s, GFLOP/s) on each available back end
     /// (and the CPU's one-variant-at-a-time reference path).
@@ -429,13 +434,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Shader { params, fast } => {
+        Command::Shader {
+            params,
+            fast,
+            baked,
+        } => {
+            use crate::engine::kernel::{generate_for, Shape, Target};
             let p = build_params(&params)?;
             let cfg = crate::physics::config_of(&p);
-            let k = crate::engine::kernel::generate(
-                crate::engine::kernel::Shape::of(&cfg),
-                arith(fast),
-            );
+            let target = if baked {
+                Target::Config(cfg)
+            } else {
+                Target::Shape(Shape::of(&cfg))
+            };
+            let k = generate_for(target, arith(fast));
             print!("{}", k.source);
             Ok(ExitCode::SUCCESS)
         }

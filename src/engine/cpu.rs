@@ -3,7 +3,7 @@
 //! variants. It is what users without a GPU run.
 
 use super::lanes::{integrate_lanes, lane_width};
-use super::{groups, integrate_variant, Backend, Progress, Run, VariantResult};
+use super::{groups, integrate_variant, Backend, Progress, Run, Started, VariantResult};
 use crate::physics::Vehicle;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -28,8 +28,21 @@ impl Backend for CpuBackend {
         )
     }
 
-    fn run(
+    fn start(
         &mut self,
+        vehicles: &[Vehicle<f32>],
+        run: &Run,
+        progress: &mut dyn FnMut(Progress),
+    ) -> anyhow::Result<Started> {
+        self.integrate(vehicles, run, progress).map(Started::Done)
+    }
+}
+
+impl CpuBackend {
+    /// Integrates every variant: lane groups of one configuration each, in parallel over
+    /// rayon's pool, progress and the interrupt check after every 4,096 variants.
+    fn integrate(
+        &self,
         vehicles: &[Vehicle<f32>],
         run: &Run,
         progress: &mut dyn FnMut(Progress),

@@ -1,18 +1,29 @@
 //! The wgpu back end: WGSL compute shaders integrate one variant per invocation.
 //!
 //! Getting a device ([`acquire`]) is separate from running kernels ([`GpuBackend`]):
-//! tests pass a device in. [`GpuBackend`] builds the bind-group layout and buffers once
-//! and reuses them for every chunk; each vehicle shape present in a batch gets its own
-//! kernel, generated from the Rust model ([`super::kernel`]) and compiled on first use,
-//! then cached for the back end's life. Long runs are split into dispatches of
-//! at most [`STEPS_PER_DISPATCH`] steps (no dispatch runs long enough to trip a driver
-//! watchdog); states stay on the GPU between dispatches and progress is reported after
-//! each. Batches larger than the device's buffer limits (read from the adapter) are
-//! split into chunks. Only final states, modes, accumulators and status come back.
+//! tests pass a device in. [`GpuBackend`] builds the bind-group layout once and keeps
+//! two sets of buffers, reused by every job.
+//!
+//! * **Kernels.** Each vehicle shape present in a batch gets its own kernel, generated
+//!   from the Rust model ([`super::kernel`]) and compiled on first use, then cached for
+//!   the back end's life; its switches are run-time conditions. A configuration that
+//!   has kept the GPU busy for as long as its shape's kernel took to compile gets a
+//!   kernel of its own with the switches baked in ([`Bake`]).
+//! * **Jobs.** A batch is cut into jobs of at most [`GpuBackend::max_chunk`] variants
+//!   (the device's buffer limits); a job holds its configurations' groups one after
+//!   another in one buffer set. [`Backend::start`] packs, uploads and queues every
+//!   dispatch of a batch and returns; [`Backend::finish`] waits and reads back. With two
+//!   buffer sets the host packs and uploads the next job, and writes the last batch's
+//!   results, while the GPU integrates.
+//! * **Dispatches.** Long runs are split into dispatches of at most
+//!   [`STEPS_PER_DISPATCH`] steps and a bounded number of variant-steps (no dispatch
+//!   runs long enough to trip a driver watchdog); states stay on the GPU between
+//!   dispatches, and progress and the interrupt check come after each. Only final
+//!   states, modes, accumulators and status come back.
 
 use super::kernel;
 use super::layout::{GpuVehicle, Uniforms};
-use super::{groups, initial_state, Backend, Progress, Run, VariantResult};
+use super::{groups, initial_state, Backend, Progress, Run, Started, VariantResult};
 use crate::physics::accumulators::{Accum, N_ACCUM};
 use crate::physics::vehicle::{Config, MAX_WS, N_STATE};
 use crate::physics::Vehicle;
@@ -32,9 +43,13 @@ pub enum Arithmetic {
 
 /// Most steps per dispatch.
 pub const STEPS_PER_DISPATCH: u32 = 250;
-/// Most variant-steps per dispatch (about 3 s on lavapipe, milliseconds on a
-/// datacentre GPU): no single dispatch runs long enough to trip a watchdog.
+/// Most variant-steps per dispatch on a CPU Vulkan device (about 0.3 s on lavapipe):
+/// no single dispatch runs long enough to trip a watchdog, and progress and the
+/// interrupt check come between dispatches.
 pub const DISPATCH_BUDGET: u64 = 4_000_000;
+/// Most variant-steps per dispatch on a hardware GPU: about 0.1 s at 1e10
+/// variant-steps/s, so that a batch of 2^20 variants still takes 100 steps at a time.
+pub const HARDWARE_DISPATCH_BUDGET: u64 = 1_000_000_000;
 const WORKGROUP: u32 = 64;
 
 /// A device and queue with what was learned about the adapter.
@@ -111,35 +126,113 @@ fn backends() -> wgpu::Backends {
     wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12
 }
 
-/// Buffers of one chunk capacity, reused across chunks.
+/// Buffer sets: while the GPU integrates the job in one, the host packs and uploads
+/// the next job into the other, and reads the previous one back.
+const SETS: usize = 2;
+
+/// The buffers of one job (up to their capacity in variants), reused by later jobs.
 struct Buffers {
     capacity: u32,
-    uniforms: wgpu::Buffer,
     vehicles: wgpu::Buffer,
     state: wgpu::Buffer,
     modes: wgpu::Buffer,
     accum: wgpu::Buffer,
     status: wgpu::Buffer,
     readback: wgpu::Buffer,
+    /// Each dispatch's uniforms are copied here in queue order before it runs.
+    uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
 }
 
-/// The GPU back end: layout and buffers built once, reused per batch; one pipeline per
-/// vehicle shape, generated and compiled on first use.
+/// When a configuration gets a kernel of its own with its switches baked in
+/// ([`kernel::Target::Config`]): smaller and faster than its shape's kernel (2.5x on
+/// lavapipe on the bench workload), but it costs a compilation per configuration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bake {
+    /// Never: every configuration runs its shape's kernel.
+    Never,
+    /// Always: every configuration is compiled on its own (tests of baked kernels).
+    Always,
+    /// Once a configuration has run, on its shape's kernel, for as long as that kernel
+    /// took to compile (measured on this device): a configuration that keeps the GPU
+    /// busy gets its own kernel, and the compilations of a mixed batch of small groups
+    /// never cost more than the integration itself. The default.
+    Tiered,
+}
+
+/// A job's group of variants of one configuration: buffer slots `base .. base + len`.
+struct Group {
+    base: u32,
+    len: u32,
+}
+
+/// One dispatch of a job, submitted.
+struct Dispatch {
+    index: wgpu::SubmissionIndex,
+    submitted: std::time::Instant,
+    /// Variant-steps it integrates.
+    work: u64,
+    cfg: Config,
+    /// It runs the configuration's baked kernel.
+    baked: bool,
+}
+
+/// Up to [`GpuBackend::max_chunk`] variants of one batch, uploaded and dispatched
+/// into one buffer set; read back by [`GpuBackend::finish_job`].
+struct Job {
+    batch: u64,
+    set: usize,
+    n: u32,
+    /// Each variant's place in its batch, in buffer order.
+    index: Vec<usize>,
+    groups: Vec<Group>,
+    dispatches: Vec<Dispatch>,
+    /// Bytes copied into the readback buffer.
+    readback: u64,
+}
+
+/// A batch started and not yet finished.
+struct InFlight {
+    id: u64,
+    results: Vec<Option<VariantResult>>,
+    jobs_left: usize,
+    done: u64,
+    total: u64,
+}
+
+/// The GPU back end: the bind-group layout built once, two sets of buffers reused by
+/// every job, one kernel per vehicle shape (and, [`Bake`], per busy configuration),
+/// generated and compiled on first use.
 pub struct GpuBackend {
     ctx: GpuContext,
     arith: Arithmetic,
-    /// One kernel per vehicle and wheelset kind ([`kernel::Shape`]).
-    pipelines: HashMap<kernel::Shape, wgpu::ComputePipeline>,
+    /// The compiled kernels.
+    pipelines: HashMap<kernel::Target, wgpu::ComputePipeline>,
+    /// Seconds each shape's kernel took to generate and compile.
+    compile_s: HashMap<kernel::Shape, f64>,
+    /// Seconds each configuration has run on its shape's kernel.
+    spent_s: HashMap<Config, f64>,
+    /// When the last waited-for dispatch completed.
+    last_done: Option<std::time::Instant>,
     pipeline_layout: wgpu::PipelineLayout,
     layout: wgpu::BindGroupLayout,
-    buffers: Option<Buffers>,
-    /// Chunk size in use.
+    sets: [Option<Buffers>; SETS],
+    /// Jobs in flight, oldest first (at most [`SETS`]).
+    jobs: std::collections::VecDeque<Job>,
+    /// Batches started and not finished, oldest first.
+    batches: std::collections::VecDeque<InFlight>,
+    next_batch: u64,
+    next_set: usize,
+    /// Chunk size in use: the most variants in one job.
     pub max_chunk: u32,
     /// Cap on workgroups along x (tests force the 2-D grid with it); `None`: the device limit.
     pub max_groups_x: Option<u32>,
     /// Largest chunk the device's limits allow.
     pub limit_chunk: u32,
+    /// Most variant-steps in one dispatch.
+    pub dispatch_budget: u64,
+    /// When a configuration gets a baked kernel.
+    pub bake: Bake,
 }
 
 fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -152,6 +245,20 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
             min_binding_size: None,
         },
         count: None,
+    }
+}
+
+/// Words read back per variant: state, modes, accumulators, status.
+const READBACK_WORDS: usize = N_STATE + MAX_WS + N_ACCUM + 2;
+
+/// Whether a configuration that has run `spent` seconds on its shape's kernel, which
+/// took `compile` seconds to compile, gets its own kernel now ([`Bake::Tiered`]): the
+/// rent-or-buy rule, which never spends more than twice the best choice in hindsight.
+pub fn bake_now(bake: Bake, spent: f64, compile: f64) -> bool {
+    match bake {
+        Bake::Never => false,
+        Bake::Always => true,
+        Bake::Tiered => spent >= compile,
     }
 }
 
@@ -192,12 +299,11 @@ impl GpuBackend {
         ];
         let binding = ctx.limits.max_storage_buffer_binding_size;
         let buffer = ctx.limits.max_buffer_size;
-        let readback_per = ((N_STATE + MAX_WS + N_ACCUM + 2) * 4) as u64;
         let mut max_chunk = u64::MAX;
         for b in per_variant {
             max_chunk = max_chunk.min(binding.min(buffer) / b);
         }
-        max_chunk = max_chunk.min(buffer / readback_per);
+        max_chunk = max_chunk.min(buffer / (READBACK_WORDS * 4) as u64);
         let max_groups = ctx.limits.max_compute_workgroups_per_dimension as u64;
         max_chunk = max_chunk.min(max_groups * max_groups * WORKGROUP as u64);
         let max_chunk = max_chunk.min(1 << 22) as u32;
@@ -207,16 +313,29 @@ impl GpuBackend {
                 ctx.info.name
             );
         }
+        let dispatch_budget = match ctx.info.device_type {
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::Other => DISPATCH_BUDGET,
+            _ => HARDWARE_DISPATCH_BUDGET,
+        };
         Ok(GpuBackend {
             ctx,
             arith,
             pipelines: HashMap::new(),
+            compile_s: HashMap::new(),
+            spent_s: HashMap::new(),
+            last_done: None,
             pipeline_layout,
             layout,
-            buffers: None,
+            sets: [None, None],
+            jobs: Default::default(),
+            batches: Default::default(),
+            next_batch: 0,
+            next_set: 0,
             max_chunk,
             limit_chunk: max_chunk,
             max_groups_x: None,
+            dispatch_budget,
+            bake: Bake::Tiered,
         })
     }
 
@@ -239,13 +358,31 @@ impl GpuBackend {
         &self.ctx.info
     }
 
-    /// The kernel of `cfg`'s shape, generated and compiled the first time it is asked for.
-    fn pipeline(&mut self, cfg: &Config) -> Result<()> {
+    /// The kernels compiled so far.
+    pub fn kernels(&self) -> Vec<kernel::Target> {
+        self.pipelines.keys().copied().collect()
+    }
+
+    /// The kernel `cfg` runs now: its shape's, or its own under [`Bake`]; generated
+    /// and compiled the first time it is asked for.
+    fn pipeline(&mut self, cfg: &Config) -> Result<kernel::Target> {
         let shape = kernel::Shape::of(cfg);
-        if self.pipelines.contains_key(&shape) {
-            return Ok(());
+        let baked = kernel::Target::Config(*cfg);
+        if self.pipelines.contains_key(&baked) {
+            return Ok(baked);
         }
-        let k = kernel::generate(shape, self.arith);
+        let target = match self.compile_s.get(&shape) {
+            Some(&c) if bake_now(self.bake, self.spent_s.get(cfg).copied().unwrap_or(0.0), c) => {
+                baked
+            }
+            _ if self.bake == Bake::Always => baked,
+            _ => kernel::Target::Shape(shape),
+        };
+        if self.pipelines.contains_key(&target) {
+            return Ok(target);
+        }
+        let t0 = std::time::Instant::now();
+        let k = kernel::generate_for(target, self.arith);
         let device = &self.ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -262,18 +399,21 @@ impl GpuBackend {
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             bail!(
-                "the generated kernel for {shape} does not compile on {}: {e}",
+                "the generated kernel for the {target} does not compile on {}: {e}",
                 self.ctx.info.name
             );
         }
-        self.pipelines.insert(shape, pipeline);
-        Ok(())
+        if let kernel::Target::Shape(s) = target {
+            self.compile_s.insert(s, t0.elapsed().as_secs_f64());
+        }
+        self.pipelines.insert(target, pipeline);
+        Ok(target)
     }
 
-    fn buffers(&mut self, n: u32) -> &Buffers {
-        let need = self.buffers.as_ref().is_none_or(|b| b.capacity < n);
+    /// Buffer set `set`, grown to hold `n` variants.
+    fn buffers(&mut self, set: usize, n: u32) -> &Buffers {
+        let need = self.sets[set].as_ref().is_none_or(|b| b.capacity < n);
         if need {
-            let cap = n;
             let d = &self.ctx.device;
             let storage = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
                 d.create_buffer(&wgpu::BufferDescriptor {
@@ -286,7 +426,7 @@ impl GpuBackend {
             let rw = wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_DST
                 | wgpu::BufferUsages::COPY_SRC;
-            let c = cap as u64;
+            let c = n as u64;
             let uniforms = storage(
                 "uniforms",
                 std::mem::size_of::<Uniforms>() as u64,
@@ -299,41 +439,29 @@ impl GpuBackend {
             let status = storage("status", c * 8, rw);
             let readback = storage(
                 "readback",
-                c * ((N_STATE + MAX_WS + N_ACCUM + 2) * 4) as u64,
+                c * (READBACK_WORDS * 4) as u64,
                 wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             );
+            fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+                wgpu::BindGroupEntry {
+                    binding,
+                    resource: b.as_entire_binding(),
+                }
+            }
             let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("railsweep bind group"),
                 layout: &self.layout,
                 entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: vehicles.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: state.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: modes.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: accum.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: status.as_entire_binding(),
-                    },
+                    entry(0, &uniforms),
+                    entry(1, &vehicles),
+                    entry(2, &state),
+                    entry(3, &modes),
+                    entry(4, &accum),
+                    entry(5, &status),
                 ],
             });
-            self.buffers = Some(Buffers {
-                capacity: cap,
+            self.sets[set] = Some(Buffers {
+                capacity: n,
                 uniforms,
                 vehicles,
                 state,
@@ -344,116 +472,185 @@ impl GpuBackend {
                 bind_group,
             });
         }
-        self.buffers.as_ref().unwrap()
+        self.sets[set].as_ref().unwrap()
     }
 
-    /// Integrates one chunk of variants that share `cfg`.
-    fn run_chunk(
+    /// Packs, uploads and dispatches one job: the variants `members` (each with its
+    /// place in the batch), one group per configuration, into the next buffer set, with
+    /// the copy into its readback buffer queued behind the last dispatch. Waits first
+    /// for the oldest job in flight when both sets are taken.
+    fn launch(
         &mut self,
-        cfg: &Config,
-        vehicles: &[&Vehicle<f32>],
+        batch: u64,
+        parts: Vec<(Config, Vec<usize>)>,
+        vehicles: &[Vehicle<f32>],
         run: &Run,
-        done_before: u64,
-        total: u64,
-        progress: &mut dyn FnMut(Progress),
-    ) -> Result<Vec<VariantResult>> {
-        let n = vehicles.len() as u32;
+    ) -> Result<()> {
+        if self.jobs.len() >= SETS {
+            self.finish_job(None, &mut |_| {})?;
+        }
+        let n: u32 = parts.iter().map(|(_, idx)| idx.len() as u32).sum();
         let n_us = n as usize;
-        if n == 0 {
-            return Ok(Vec::new());
-        }
-        // Host-side initial data, structure of arrays.
-        let packed: Vec<GpuVehicle> = vehicles.iter().map(|v| GpuVehicle::pack(v)).collect();
-        let s0: crate::physics::State<f32> = initial_state(*cfg, run.disturbance);
+        // Host-side initial data: groups one after another, each a structure of arrays.
+        let mut packed: Vec<GpuVehicle> = Vec::with_capacity(n_us);
         let mut state = vec![0.0f32; N_STATE * n_us];
-        for k in 0..N_STATE {
-            state[k * n_us..(k + 1) * n_us].fill(s0.x[k]);
-        }
         let modes = vec![0.0f32; MAX_WS * n_us];
-        let a0 = Accum::<f32>::new().to_flat();
         let mut accum = vec![0.0f32; N_ACCUM * n_us];
-        for k in 0..N_ACCUM {
-            accum[k * n_us..(k + 1) * n_us].fill(a0[k]);
-        }
         let status = vec![0u32; 2 * n_us];
-        self.pipeline(cfg)?;
-        self.buffers(n);
-        let b = self.buffers.as_ref().unwrap();
-        let q = &self.ctx.queue;
+        let a0 = Accum::<f32>::new().to_flat();
+        let mut groups = Vec::with_capacity(parts.len());
+        let mut index = Vec::with_capacity(n_us);
+        let mut targets = Vec::with_capacity(parts.len());
+        for (cfg, idx) in &parts {
+            let (base, len) = (packed.len(), idx.len());
+            packed.extend(idx.iter().map(|&i| GpuVehicle::pack(&vehicles[i])));
+            index.extend_from_slice(idx);
+            let s0: crate::physics::State<f32> = initial_state(*cfg, run.disturbance);
+            for (k, &x) in s0.x.iter().enumerate() {
+                let at = base * N_STATE + k * len;
+                state[at..at + len].fill(x);
+            }
+            for (k, &a) in a0.iter().enumerate() {
+                let at = base * N_ACCUM + k * len;
+                accum[at..at + len].fill(a);
+            }
+            groups.push(Group {
+                base: base as u32,
+                len: len as u32,
+            });
+            targets.push(self.pipeline(cfg)?);
+        }
+        let set = self.next_set;
+        self.next_set = (set + 1) % SETS;
+        self.buffers(set, n);
+        let b = self.sets[set].as_ref().unwrap();
+        let (q, device) = (&self.ctx.queue, &self.ctx.device);
         q.write_buffer(&b.vehicles, 0, bytemuck::cast_slice(&packed));
         q.write_buffer(&b.state, 0, bytemuck::cast_slice(&state));
         q.write_buffer(&b.modes, 0, bytemuck::cast_slice(&modes));
         q.write_buffer(&b.accum, 0, bytemuck::cast_slice(&accum));
         q.write_buffer(&b.status, 0, bytemuck::cast_slice(&status));
-        let groups_total = n.div_ceil(WORKGROUP);
         let max_dim = self
             .max_groups_x
             .unwrap_or(u32::MAX)
             .min(self.ctx.limits.max_compute_workgroups_per_dimension);
-        let gx = groups_total.min(max_dim);
-        let gy = groups_total.div_ceil(gx);
-        let device = &self.ctx.device;
-        let mut step0 = 0;
-        // Bounded work per dispatch: at most STEPS_PER_DISPATCH steps and at most
-        // DISPATCH_BUDGET variant-steps, so a large chunk gets shorter dispatches.
-        let per_dispatch = (DISPATCH_BUDGET / n as u64).clamp(1, STEPS_PER_DISPATCH as u64) as u32;
-        while step0 < run.steps {
-            let nsteps = per_dispatch.min(run.steps - step0);
-            let u = Uniforms::new(cfg, n, step0, nsteps, run);
-            // A fresh small uniform buffer per dispatch keeps each dispatch's values.
-            let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("uniforms"),
-                contents: bytemuck::bytes_of(&u),
-                usage: wgpu::BufferUsages::COPY_SRC,
-            });
-            let mut enc =
-                device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-            enc.copy_buffer_to_buffer(
-                &ub,
-                0,
-                &b.uniforms,
-                0,
-                std::mem::size_of::<Uniforms>() as u64,
-            );
-            {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("integrate"),
-                    timestamp_writes: None,
+        let mut dispatches = Vec::new();
+        for (((cfg, _), g), target) in parts.iter().zip(&groups).zip(&targets) {
+            let groups_total = g.len.div_ceil(WORKGROUP);
+            let gx = groups_total.min(max_dim);
+            let gy = groups_total.div_ceil(gx);
+            // Bounded work per dispatch: at most STEPS_PER_DISPATCH steps and at most
+            // `dispatch_budget` variant-steps, so a large group gets shorter dispatches.
+            let per_dispatch =
+                (self.dispatch_budget / g.len as u64).clamp(1, STEPS_PER_DISPATCH as u64) as u32;
+            let pipeline = &self.pipelines[target];
+            let mut step0 = 0;
+            while step0 < run.steps {
+                let nsteps = per_dispatch.min(run.steps - step0);
+                let u = Uniforms::new(cfg, g.base, g.len, step0, nsteps, run);
+                // A fresh small buffer per dispatch keeps each dispatch's values.
+                let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("uniforms"),
+                    contents: bytemuck::bytes_of(&u),
+                    usage: wgpu::BufferUsages::COPY_SRC,
                 });
-                pass.set_pipeline(&self.pipelines[&kernel::Shape::of(cfg)]);
-                pass.set_bind_group(0, &b.bind_group, &[]);
-                pass.dispatch_workgroups(gx, gy, 1);
+                let mut enc =
+                    device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+                enc.copy_buffer_to_buffer(
+                    &ub,
+                    0,
+                    &b.uniforms,
+                    0,
+                    std::mem::size_of::<Uniforms>() as u64,
+                );
+                {
+                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("integrate"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &b.bind_group, &[]);
+                    pass.dispatch_workgroups(gx, gy, 1);
+                }
+                dispatches.push(Dispatch {
+                    index: q.submit([enc.finish()]),
+                    submitted: std::time::Instant::now(),
+                    work: g.len as u64 * nsteps as u64,
+                    cfg: *cfg,
+                    baked: matches!(target, kernel::Target::Config(_)),
+                });
+                step0 += nsteps;
             }
-            let idx = q.submit([enc.finish()]);
-            device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: Some(idx),
-                    timeout: Some(std::time::Duration::from_secs(600)),
-                })
-                .map_err(|e| anyhow!("GPU dispatch did not finish: {e}"))?;
-            step0 += nsteps;
-            progress(Progress {
-                done: done_before + n as u64 * step0 as u64,
-                total,
-            });
-            crate::interrupt::check()?;
         }
-        // Read back state, modes, accumulators and status in one mapping.
-        let sizes = [
-            (N_STATE * 4) as u64 * n as u64,
-            (MAX_WS * 4) as u64 * n as u64,
-            (N_ACCUM * 4) as u64 * n as u64,
-            8 * n as u64,
-        ];
+        // The results into the readback buffer, queued behind the last dispatch.
         let mut enc =
             device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         let mut off = 0;
-        for (buf, size) in [&b.state, &b.modes, &b.accum, &b.status].iter().zip(sizes) {
+        for (buf, words) in [
+            (&b.state, N_STATE),
+            (&b.modes, MAX_WS),
+            (&b.accum, N_ACCUM),
+            (&b.status, 2),
+        ] {
+            let size = (words * 4) as u64 * n as u64;
             enc.copy_buffer_to_buffer(buf, 0, &b.readback, off, size);
             off += size;
         }
         q.submit([enc.finish()]);
-        let slice = b.readback.slice(0..off);
+        self.jobs.push_back(Job {
+            batch,
+            set,
+            n,
+            index,
+            groups,
+            dispatches,
+            readback: off,
+        });
+        Ok(())
+    }
+
+    /// Waits for the oldest job in flight, dispatch by dispatch (the interrupt check
+    /// after each, and `progress` when the job is of batch `reporting`), reads its
+    /// results back and files them with its batch.
+    fn finish_job(
+        &mut self,
+        reporting: Option<u64>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<()> {
+        let job = self.jobs.pop_front().context("no GPU job in flight")?;
+        let device = &self.ctx.device;
+        for d in &job.dispatches {
+            device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(d.index.clone()),
+                    timeout: Some(std::time::Duration::from_secs(600)),
+                })
+                .map_err(|e| anyhow!("GPU dispatch did not finish: {e}"))?;
+            let now = std::time::Instant::now();
+            // What this dispatch ran for: since it was submitted, or since the one
+            // before it completed if that was later.
+            let began = self.last_done.map_or(d.submitted, |t| t.max(d.submitted));
+            self.last_done = Some(now);
+            if !d.baked {
+                *self.spent_s.entry(d.cfg).or_insert(0.0) +=
+                    now.saturating_duration_since(began).as_secs_f64();
+            }
+            let batch = self
+                .batches
+                .iter_mut()
+                .find(|b| b.id == job.batch)
+                .context("a job of a batch not in flight")?;
+            batch.done += d.work;
+            if reporting == Some(job.batch) {
+                progress(Progress {
+                    done: batch.done,
+                    total: batch.total,
+                });
+            }
+            crate::interrupt::check()?;
+        }
+        let b = self.sets[job.set].as_ref().unwrap();
+        let slice = b.readback.slice(0..job.readback);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -466,16 +663,24 @@ impl GpuBackend {
             .map_err(|e| anyhow!("GPU readback did not finish: {e}"))?;
         rx.recv()?
             .map_err(|e| anyhow!("mapping the readback buffer: {e}"))?;
-        let out = {
+        let batch = self
+            .batches
+            .iter_mut()
+            .find(|b| b.id == job.batch)
+            .context("a job of a batch not in flight")?;
+        {
             let view = slice
                 .get_mapped_range()
                 .map_err(|e| anyhow!("reading the mapped readback buffer: {e}"))?;
             let words: &[u32] = bytemuck::cast_slice(&view);
             let f = |i: usize| f32::from_bits(words[i]);
-            let (o_state, o_modes, o_acc) = (0, N_STATE * n_us, (N_STATE + MAX_WS) * n_us);
-            let o_status = (N_STATE + MAX_WS + N_ACCUM) * n_us;
-            (0..n_us)
-                .map(|v| {
+            let n = job.n as usize;
+            let (o_state, o_modes, o_acc) = (0, N_STATE * n, (N_STATE + MAX_WS) * n);
+            let o_status = (N_STATE + MAX_WS + N_ACCUM) * n;
+            for g in &job.groups {
+                let (base, len) = (g.base as usize, g.len as usize);
+                for j in 0..len {
+                    let v = base + j;
                     let mut r = VariantResult {
                         state: [0.0; N_STATE],
                         modes: [0.0; MAX_WS],
@@ -484,20 +689,21 @@ impl GpuBackend {
                         diverged_step: words[o_status + 2 * v + 1],
                     };
                     for k in 0..N_STATE {
-                        r.state[k] = f(o_state + k * n_us + v);
+                        r.state[k] = f(o_state + base * N_STATE + k * len + j);
                     }
                     for k in 0..MAX_WS {
-                        r.modes[k] = f(o_modes + k * n_us + v);
+                        r.modes[k] = f(o_modes + base * MAX_WS + k * len + j);
                     }
                     for k in 0..N_ACCUM {
-                        r.accum[k] = f(o_acc + k * n_us + v);
+                        r.accum[k] = f(o_acc + base * N_ACCUM + k * len + j);
                     }
-                    r
-                })
-                .collect()
-        };
+                    batch.results[job.index[v]] = Some(r);
+                }
+            }
+        }
         b.readback.unmap();
-        Ok(out)
+        batch.jobs_left -= 1;
+        Ok(())
     }
 }
 
@@ -535,29 +741,95 @@ impl Backend for GpuBackend {
         )
     }
 
-    fn run(
+    fn start(
         &mut self,
         vehicles: &[Vehicle<f32>],
         run: &Run,
-        progress: &mut dyn FnMut(Progress),
-    ) -> Result<Vec<VariantResult>> {
-        let total = vehicles.len() as u64 * run.steps as u64;
-        let mut out: Vec<Option<VariantResult>> = vec![None; vehicles.len()];
-        let mut done = 0u64;
+        _progress: &mut dyn FnMut(Progress),
+    ) -> Result<Started> {
+        let id = self.next_batch;
+        self.next_batch += 1;
+        if vehicles.is_empty() {
+            return Ok(Started::Done(Vec::new()));
+        }
+        // Jobs of at most max_chunk variants, groups of one configuration in each.
+        let mut jobs: Vec<Vec<(Config, Vec<usize>)>> = vec![Vec::new()];
+        let mut room = self.max_chunk as usize;
         for (cfg, idx) in groups(vehicles) {
-            for chunk in idx.chunks(self.max_chunk as usize) {
-                let vs: Vec<&Vehicle<f32>> = chunk.iter().map(|&i| &vehicles[i]).collect();
-                let res = self.run_chunk(&cfg, &vs, run, done, total, progress)?;
-                done += chunk.len() as u64 * run.steps as u64;
-                for (&i, r) in chunk.iter().zip(res) {
-                    out[i] = Some(r);
+            let mut rest = &idx[..];
+            while !rest.is_empty() {
+                if room == 0 {
+                    jobs.push(Vec::new());
+                    room = self.max_chunk as usize;
                 }
+                let (part, more) = rest.split_at(rest.len().min(room));
+                jobs.last_mut().unwrap().push((cfg, part.to_vec()));
+                room -= part.len();
+                rest = more;
             }
         }
-        Ok(out
+        self.batches.push_back(InFlight {
+            id,
+            results: vec![None; vehicles.len()],
+            jobs_left: jobs.len(),
+            done: 0,
+            total: vehicles.len() as u64 * run.steps as u64,
+        });
+        for parts in jobs {
+            if let Err(e) = self.launch(id, parts, vehicles, run) {
+                self.abandon();
+                return Err(e);
+            }
+        }
+        Ok(Started::Queued(id))
+    }
+
+    fn finish(
+        &mut self,
+        started: Started,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Vec<VariantResult>> {
+        let id = match started {
+            Started::Done(r) => return Ok(r),
+            Started::Queued(id) => id,
+        };
+        let at = |s: &Self| s.batches.iter().position(|b| b.id == id);
+        let Some(k) = at(self) else {
+            bail!("GPU batch {id} is not in flight (finished already?)");
+        };
+        progress(Progress {
+            done: self.batches[k].done,
+            total: self.batches[k].total,
+        });
+        // Jobs complete in the order they were queued: those of earlier batches first
+        // (their results wait for their own `finish`).
+        while self.batches[at(self).expect("in flight")].jobs_left > 0 {
+            if let Err(e) = self.finish_job(Some(id), progress) {
+                self.abandon();
+                return Err(e);
+            }
+        }
+        let b = self
+            .batches
+            .remove(at(self).expect("in flight"))
+            .expect("the batch");
+        Ok(b.results
             .into_iter()
             .map(|r| r.expect("every variant integrated"))
             .collect())
+    }
+}
+
+impl GpuBackend {
+    /// Drops every batch and job in flight (after an error or an interruption): their
+    /// results are not wanted, and the next batch starts from empty buffer sets.
+    fn abandon(&mut self) {
+        let _ = self.ctx.device.poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: Some(std::time::Duration::from_secs(600)),
+        });
+        self.jobs.clear();
+        self.batches.clear();
     }
 }
 

@@ -14,7 +14,7 @@
 //! * the WGSL structs from the one layout description of `engine::layout`
 //!   ([`FLAT_FIELDS`], [`UNIFORM_FIELDS`]);
 //! * before the step loop, the per-variant constants the step uses, loaded once
-//!   (`let v_f11 = vehicles[tid].f11;`), and the states, clutch modes and
+//!   (`let v_f11 = vehicles[vid].f11;`), and the states, clutch modes and
 //!   accumulators it carries, as scalar `var`s (no run-time-indexed array anywhere, so
 //!   that the driver can keep them in registers);
 //! * the step: one `let` per recorded operation, in the order Rust performs them, each
@@ -131,6 +131,58 @@ impl Shape {
     }
 }
 
+/// What one kernel is generated for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Target {
+    /// Every configuration of a shape: the switches are run-time conditions read from
+    /// the uniforms (compiled once per shape; what a mixed batch runs).
+    Shape(Shape),
+    /// One configuration, its switches baked in: a switched-off term is not in the
+    /// kernel at all and no switch is tested at run time. Smaller and faster (on
+    /// lavapipe 2.5x on the bench workload, docs/performance.md), but one kernel per
+    /// configuration: the GPU back end compiles it only for a configuration that has
+    /// already run for longer than its shape's kernel took to compile
+    /// (`engine::gpu`).
+    Config(Config),
+}
+
+impl Target {
+    /// The shape the kernel integrates.
+    pub fn shape(&self) -> Shape {
+        match self {
+            Target::Shape(s) => *s,
+            Target::Config(c) => Shape::of(c),
+        }
+    }
+}
+
+impl std::fmt::Display for Target {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Target::Shape(s) => write!(f, "{s}"),
+            Target::Config(c) => {
+                let bits = c.switch_bits();
+                let on: Vec<&str> = SWITCHES
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| bits & (1 << i) != 0)
+                    .map(|(_, n)| *n)
+                    .collect();
+                write!(
+                    f,
+                    "{}, switches baked in (on: {})",
+                    Shape::of(c),
+                    if on.is_empty() {
+                        "none".to_string()
+                    } else {
+                        on.join(", ")
+                    }
+                )
+            }
+        }
+    }
+}
+
 impl std::fmt::Display for Shape {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{:?} with {:?} wheelsets", self.vehicle, self.wheelset)
@@ -140,8 +192,8 @@ impl std::fmt::Display for Shape {
 /// A generated kernel.
 #[derive(Clone, Debug)]
 pub struct Kernel {
-    /// The shape it integrates.
-    pub shape: Shape,
+    /// What it integrates.
+    pub target: Target,
     /// The complete WGSL module.
     pub source: String,
     /// Arithmetic operations (+ − × ÷ √) in one step.
@@ -158,9 +210,16 @@ struct Recording {
     outputs: Vec<(Sym, Input)>,
 }
 
-fn record(cfg: &Config) -> Recording {
+/// The recording of `cfg`'s step: with its switches as run-time flags, or (`baked`)
+/// as the values `cfg` gives them.
+fn record(cfg: &Config, baked: bool) -> Recording {
     let mut inputs = Vec::new();
-    let (graph, outputs) = trace::record(|| {
+    let recorder = if baked {
+        trace::record_baked
+    } else {
+        trace::record
+    };
+    let (graph, outputs) = recorder(|| {
         let mut input = |kind: Input| {
             inputs.push(kind);
             trace::input(kind.name())
@@ -306,11 +365,20 @@ fn literal(c: f32) -> String {
     }
 }
 
-/// Generates the kernel of `shape` with the given arithmetic.
+/// Generates the kernel of `shape` (its switches run-time conditions) with the given
+/// arithmetic.
 pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
-    let config = shape.config(true);
+    generate_for(Target::Shape(shape), arith)
+}
+
+/// Generates the kernel of `target` with the given arithmetic.
+pub fn generate_for(target: Target, arith: Arithmetic) -> Kernel {
+    let (config, baked) = match target {
+        Target::Shape(shape) => (shape.config(true), false),
+        Target::Config(cfg) => (cfg, true),
+    };
     let cfg = &config;
-    let rec = record(cfg);
+    let rec = record(cfg, baked);
     let g = &rec.graph;
     let input_of = |s: Sym| match g.nodes[s.0 as usize].op {
         Op::Input(i) => Some(rec.inputs[i as usize]),
@@ -424,10 +492,12 @@ pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
     }
     // Loads before the loop: constants as lets, carried values as vars.
     let mut load = String::new();
-    let _ = writeln!(
-        load,
-        "    // the configuration's switches (Uniforms.switches, physics::vehicle::SWITCHES)"
-    );
+    if !baked {
+        let _ = writeln!(
+            load,
+            "    // the configuration's switches (Uniforms.switches, physics::vehicle::SWITCHES)"
+        );
+    }
     for f in &g.flags {
         if let Some(name) = f.strip_prefix("s_") {
             let bit = SWITCHES
@@ -450,18 +520,18 @@ pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
                 } else {
                     format!("[{elem}]")
                 };
-                let _ = writeln!(load, "    let {} = vehicles[tid].{fname}{at};", inp.name());
+                let _ = writeln!(load, "    let {} = vehicles[vid].{fname}{at};", inp.name());
             }
         }
     }
     let _ = writeln!(
         load,
-        "    // states, clutch modes and accumulators the step carries"
+        "    // states, clutch modes and accumulators the step carries: this group's\n    // structures of arrays in the job's buffers (Uniforms.base)\n    let sb = U.base * {N_STATE}u;\n    let mb = U.base * {MAX_WS}u;\n    let ab = U.base * {N_ACCUM}u;"
     );
     let buffer = |inp: Input| match inp {
-        Input::State(k) => format!("state[{k}u * n + tid]"),
-        Input::Mode(i) => format!("modes[{i}u * n + tid]"),
-        Input::Accum(k) => format!("accum[{k}u * n + tid]"),
+        Input::State(k) => format!("state[sb + {k}u * n + tid]"),
+        Input::Mode(i) => format!("modes[mb + {i}u * n + tid]"),
+        Input::Accum(k) => format!("accum[ab + {k}u * n + tid]"),
         _ => unreachable!(),
     };
     let acc_names = accum_names();
@@ -519,7 +589,7 @@ pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
     if !load.contains(&format!("let {bound} ")) {
         // The step may not read the bound itself.
         let (fname, _, _) = FLAT_FIELDS[max_lateral];
-        let _ = writeln!(load, "    let {bound} = vehicles[tid].{fname};");
+        let _ = writeln!(load, "    let {bound} = vehicles[vid].{fname};");
     }
     // Structs from the layout description.
     let mut structs = String::new();
@@ -543,8 +613,9 @@ pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
     }
     let _ = writeln!(structs, "}}");
     let header = format!(
-        "// Generated by railsweep {} (engine::kernel) for the {shape}: {flops} arithmetic operations and {selects} selects per step with every switch on.\n",
+        "// Generated by railsweep {} (engine::kernel) for the {target}: {flops} arithmetic operations and {selects} selects per step{}.\n",
         env!("CARGO_PKG_VERSION"),
+        if baked { "" } else { " with every switch on" },
     );
     let fence = match arith {
         Arithmetic::Exact => FENCE_EXACT,
@@ -557,7 +628,7 @@ pub fn generate(shape: Shape, arith: Arithmetic) -> Kernel {
         .replace("// @generate bounds", &bounds)
         .replace("    // @generate store\n", &store);
     Kernel {
-        shape,
+        target,
         source: format!("{header}{fence}\n{body}"),
         flops,
         selects,
@@ -573,8 +644,9 @@ mod tests {
 
     /// The recording, evaluated by its own interpreter ([`Graph::eval`]) for a variant's
     /// constants and a random state, gives the bits of the CPU's `f32` step, for every
-    /// shape of a random batch and every combination of the step flags: the recording
-    /// is the CPU's computation.
+    /// shape of a random batch and every combination of the step flags, both the shape's
+    /// recording (switches as run-time flags) and the one baked for the variant's
+    /// configuration: the recording is the CPU's computation.
     #[test]
     fn the_recorded_step_is_the_cpu_step_bit_for_bit() {
         let mut rng = SplitMix64(0x7ACE);
@@ -582,8 +654,15 @@ mod tests {
         for p in random_batch(3, 120) {
             let veh = Vehicle::<f32>::from_params(&p).unwrap();
             let cfg = veh.config;
-            // The recording of the shape (the switches are run-time conditions in it).
-            let rec = record(&Shape::of(&cfg).config(true));
+            // The recording of the shape (the switches are run-time conditions in it)
+            // and the one baked for this configuration.
+            let shape_rec = record(&Shape::of(&cfg).config(true), false);
+            let baked_rec = record(&cfg, true);
+            assert!(
+                baked_rec.graph.flags.iter().all(|f| f.starts_with("f_")),
+                "{cfg:?}: a baked recording tests no switch: {:?}",
+                baked_rec.graph.flags
+            );
             shapes.insert(cfg);
             let flat: Vec<f32> = {
                 let f = crate::engine::layout::GpuVehicle::pack(&veh);
@@ -601,12 +680,15 @@ mod tests {
                 }
             }
             let acc0: [f32; N_ACCUM] = std::array::from_fn(|_| rng.uniform(0.0, 0.01) as f32);
-            for (n, flags) in [
-                (7u32, [true, false, false]),
-                (8, [false, true, false]),
-                (9, [true, false, true]),
-                (10, [false, true, true]),
-            ] {
+            for (rec, n, flags) in [&shape_rec, &baked_rec].into_iter().flat_map(|rec| {
+                [
+                    (7u32, [true, false, false]),
+                    (8, [false, true, false]),
+                    (9, [true, false, true]),
+                    (10, [false, true, true]),
+                ]
+                .map(|(n, f)| (rec, n, f))
+            }) {
                 let run = Run::new(1000, 0.003, 0.005);
                 let mut cpu = Stepper::<f32>::new();
                 cpu.acc = Accum::from_flat(&acc0);
@@ -666,13 +748,42 @@ mod tests {
         assert!(shapes.len() > 20, "{} configurations", shapes.len());
     }
 
+    /// A baked kernel leaves out what its switches turn off: with every switch off it
+    /// has fewer operations than its shape's kernel, with every switch on no more, and
+    /// it reads no switch from the uniforms.
+    #[test]
+    fn a_baked_kernel_holds_only_its_configurations_terms() {
+        for shape in Shape::all() {
+            let k = generate(shape, Arithmetic::Exact);
+            let on = generate_for(Target::Config(shape.config(true)), Arithmetic::Exact);
+            let off = generate_for(Target::Config(shape.config(false)), Arithmetic::Exact);
+            assert!(k.source.contains("U.switches"), "{shape}");
+            for b in [&on, &off] {
+                assert!(!b.source.contains("U.switches"), "{}", b.target);
+                assert!(
+                    b.flops <= k.flops,
+                    "{}: {} > {}",
+                    b.target,
+                    b.flops,
+                    k.flops
+                );
+            }
+            assert!(
+                off.flops < on.flops,
+                "{shape}: {} vs {}",
+                off.flops,
+                on.flops
+            );
+        }
+    }
+
     /// No switch is baked into a kernel: recording a shape with every switch off gives
     /// the same kernel as with every switch on.
     #[test]
     fn the_switches_are_run_time_conditions() {
         for shape in Shape::all() {
-            let on = record(&shape.config(true));
-            let off = record(&shape.config(false));
+            let on = record(&shape.config(true), false);
+            let off = record(&shape.config(false), false);
             assert_eq!(on.graph, off.graph, "{shape}");
             assert!(on.graph.flags.len() >= 8, "{shape}: {:?}", on.graph.flags);
         }

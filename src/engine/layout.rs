@@ -350,8 +350,12 @@ uniforms_layout! {
     /// The configuration's switches, a bit each in the order of
     /// [`crate::physics::vehicle::SWITCHES`] ([`Config::switch_bits`]).
     switches: u32,
+    /// The first variant of this dispatch's group in the job's buffers: the groups of a
+    /// job lie one after another, `vehicles[base ..]`, `status[2 base ..]`, and each
+    /// group's states, modes and accumulators are a structure of arrays of its own
+    /// (`state[base·N_STATE + k·n + i]`, likewise with `MAX_WS` and `N_ACCUM`).
+    base: u32,
     /// Padding to a multiple of 16 bytes.
-    pad0: u32,
     /// Padding.
     pad1: u32,
     /// Padding.
@@ -361,9 +365,17 @@ uniforms_layout! {
 const _: () = assert!(std::mem::size_of::<Uniforms>().is_multiple_of(16));
 
 impl Uniforms {
-    /// Uniforms for a dispatch of steps `step0 .. step0 + nsteps` of `run` over a chunk
-    /// of `n` variants of configuration `cfg`.
-    pub fn new(cfg: &Config, n: u32, step0: u32, nsteps: u32, run: &crate::engine::Run) -> Self {
+    /// Uniforms for a dispatch of steps `step0 .. step0 + nsteps` of `run` over a group
+    /// of `n` variants of configuration `cfg` that starts at variant `base` of the
+    /// job's buffers.
+    pub fn new(
+        cfg: &Config,
+        base: u32,
+        n: u32,
+        step0: u32,
+        nsteps: u32,
+        run: &crate::engine::Run,
+    ) -> Self {
         Uniforms {
             n,
             step0,
@@ -374,7 +386,7 @@ impl Uniforms {
             verdict_start: run.verdict_start,
             verdict_len: run.verdict_len,
             switches: cfg.switch_bits(),
-            pad0: 0,
+            base,
             pad1: 0,
             pad2: 0,
         }

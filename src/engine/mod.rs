@@ -122,6 +122,16 @@ pub struct Progress {
     pub total: u64,
 }
 
+/// A batch that [`Backend::start`] began; [`Backend::finish`] gives its results.
+#[must_use = "a started batch is finished with Backend::finish"]
+#[derive(Debug)]
+pub enum Started {
+    /// Integrated already (the CPU back end integrates in `start`).
+    Done(Vec<VariantResult>),
+    /// Queued on the device: the batch's number among those started.
+    Queued(u64),
+}
+
 /// A batch back end.
 pub trait Backend {
     /// Name for reports and result files, e.g. `cpu (rayon, 2 threads)` or the adapter name.
@@ -134,7 +144,35 @@ pub trait Backend {
         vehicles: &[Vehicle<f32>],
         run: &Run,
         progress: &mut dyn FnMut(Progress),
-    ) -> anyhow::Result<Vec<VariantResult>>;
+    ) -> anyhow::Result<Vec<VariantResult>> {
+        let started = self.start(vehicles, run, progress)?;
+        self.finish(started, progress)
+    }
+    /// Begins a batch, and returns as soon as the back end can go on without the host:
+    /// the GPU back end packs and uploads it and queues its dispatches (into the second
+    /// of its two buffer sets while the first still computes), so that the host can
+    /// write the previous batch's results meanwhile; the CPU back end integrates it
+    /// here, reporting `progress`. Batches may be finished in any order.
+    fn start(
+        &mut self,
+        vehicles: &[Vehicle<f32>],
+        run: &Run,
+        progress: &mut dyn FnMut(Progress),
+    ) -> anyhow::Result<Started>;
+    /// Waits for the started batch `started` (and for what was queued before it) and
+    /// returns its results in input order, reporting `progress` (the batch's
+    /// variant-steps done) and checking for an interruption while it waits.
+    fn finish(
+        &mut self,
+        started: Started,
+        progress: &mut dyn FnMut(Progress),
+    ) -> anyhow::Result<Vec<VariantResult>> {
+        let _ = progress;
+        match started {
+            Started::Done(r) => Ok(r),
+            Started::Queued(_) => anyhow::bail!("{} queues no batches", self.name()),
+        }
+    }
     /// Variants per batch of `run` when `--batch` is not given: what keeps this back end
     /// busy between checkpoints ([`crate::plan::DEFAULT_BATCH`] unless it says more).
     fn preferred_batch(&self) -> usize {

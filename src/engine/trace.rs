@@ -94,6 +94,9 @@ pub struct Graph {
     pub flags: Vec<String>,
     /// Scope names, by index (index 0: the top level).
     pub scopes: Vec<String>,
+    /// The configuration's switches are known values of the recording (a kernel baked
+    /// for one configuration, [`record_baked`]), not run-time flags.
+    pub baked: bool,
     current: u32,
     stack: Vec<u32>,
 }
@@ -133,11 +136,23 @@ fn constant(s: Sym) -> Option<f32> {
 /// Runs `f` with a fresh recording and returns what it recorded with `f`'s result.
 /// Recordings do not nest.
 pub fn record<T>(f: impl FnOnce() -> T) -> (Graph, T) {
+    record_as(false, f)
+}
+
+/// [`record`] with the configuration's switches taken as the known values the model
+/// passes to [`Real::switch`]: the recording of one configuration, in which a
+/// switched-off term is not recorded at all (a kernel baked for that configuration).
+pub fn record_baked<T>(f: impl FnOnce() -> T) -> (Graph, T) {
+    record_as(true, f)
+}
+
+fn record_as<T>(baked: bool, f: impl FnOnce() -> T) -> (Graph, T) {
     GRAPH.with(|g| {
         let mut g = g.borrow_mut();
         assert!(g.is_none(), "trace::record does not nest");
         *g = Some(Graph {
             scopes: vec![String::new()],
+            baked,
             ..Default::default()
         });
     });
@@ -294,9 +309,14 @@ impl Real for Sym {
             Flag::Input(i) => push(Op::Choose(i, x, y)),
         }
     }
-    /// Every switch of the configuration is a run-time condition of the kernel.
-    fn switch(name: &'static str, _on: bool) -> Flag {
-        flag_input(format!("s_{name}"))
+    /// Every switch of the configuration is a run-time condition of the kernel, or,
+    /// in a baked recording ([`record_baked`]), the value `on` it has.
+    fn switch(name: &'static str, on: bool) -> Flag {
+        if with(|g| g.baked) {
+            Flag::Known(on)
+        } else {
+            flag_input(format!("s_{name}"))
+        }
     }
 }
 

@@ -15,9 +15,9 @@
 pub mod folder;
 pub mod manifest;
 
-use crate::engine::{Backend, Run, VariantResult};
+use crate::engine::{Backend, Run, Started, VariantResult};
 use crate::interrupt::Interrupted;
-use crate::params::{format_value, Kind, P};
+use crate::params::{format_value, Kind, Params, P};
 use crate::physics::accumulators::flat;
 use crate::physics::Vehicle;
 use crate::plan::{RunPlan, Start};
@@ -334,6 +334,58 @@ fn progress_of(p: &folder::Partial) -> Progress {
     }
 }
 
+/// A batch started on the back end and not yet written: its number, its variants,
+/// their parameters and vehicles.
+struct Open {
+    k: usize,
+    range: std::ops::Range<u64>,
+    params: Vec<Params>,
+    vehicles: Vec<Vehicle<f32>>,
+    started: Started,
+}
+
+/// The CSV rows of one finished batch (the variants `range`), counting each row's
+/// status into `prog`.
+fn rows(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    res: &[crate::engine::VariantResult],
+    vehicles: &[Vehicle<f32>],
+    params: &[Params],
+    prog: &mut Progress,
+) -> String {
+    let mut text = String::new();
+    for ((i, r), (v, p)) in range.clone().zip(res).zip(vehicles.iter().zip(params)) {
+        let dt = p.get(P::TimeStep);
+        let row = match plan.invalid.get(&i) {
+            Some(why) => invalid_cells(why.code()),
+            None => {
+                let j = verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
+                cells(r, &j, &plan.run, v.config.n_ws(), dt)
+            }
+        };
+        text.push_str(&i.to_string());
+        for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
+            text.push(',');
+            text.push_str(&match ax.key.spec().kind {
+                Kind::Real { .. } => format!("{}", ax.values[c]),
+                _ => format_value(ax.key, ax.values[c]),
+            });
+        }
+        for c in &row {
+            text.push(',');
+            text.push_str(&c.csv());
+        }
+        text.push('\n');
+        if let Cell::Text(s) = row[STATUS_COL] {
+            let s = Status::from_name(s).expect("a status name");
+            *prog.counts.entry(s).or_insert(0) += 1;
+            prog.unstable += s.unstable().unwrap_or(false) as u64;
+        }
+    }
+    text
+}
+
 /// Runs `plan` (its folder taken, [`RunPlan::take_folder`]) on `backend`: every batch
 /// not yet in the work folder, a checkpoint after each, then the map, the final
 /// manifest and the publication. On an error or an interruption the finished batches
@@ -411,62 +463,72 @@ pub fn run_sweep(
                 .open(&csv_path)
                 .with_context(|| format!("opening {}", csv_path.display()))?,
         );
-        for (k, range) in batch_ranges.iter().enumerate().skip(first_batch as usize) {
-            if let Err(e) = crate::interrupt::check() {
-                return Err(kept(e.into(), prog.batches_done));
-            }
-            let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
-            let vehicles = params
-                .iter()
-                .map(Vehicle::<f32>::from_params)
-                .collect::<Result<Vec<_>, _>>()?;
-            let done_before = range.start * plan.steps as u64;
-            let res = backend
-                .run(&vehicles, &plan.run, &mut |p| {
-                    progress(crate::engine::Progress {
-                        done: done_before + p.done,
-                        total: total_steps,
-                    })
-                })
-                .map_err(|e| kept(e, prog.batches_done))?;
-            let mut text = String::new();
-            for ((i, r), (v, p)) in range.clone().zip(&res).zip(vehicles.iter().zip(&params)) {
-                let dt = p.get(P::TimeStep);
-                let row = match plan.invalid.get(&i) {
-                    Some(why) => invalid_cells(why.code()),
-                    None => {
-                        let j =
-                            verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
-                        cells(r, &j, &plan.run, v.config.n_ws(), dt)
+        // Batch k + 1 is started (uploaded and queued on a GPU) before batch k's rows
+        // are written, so that the device computes while the host writes; a batch's
+        // rows reach the file and the checkpoint only once it is finished, in order.
+        let mut pending: Option<Open> = None;
+        let mut todo = batch_ranges.iter().enumerate().skip(first_batch as usize);
+        loop {
+            let next = todo.next();
+            let started = match next {
+                Some((k, range)) => {
+                    if let Err(e) = crate::interrupt::check() {
+                        return Err(kept(e.into(), prog.batches_done));
                     }
-                };
-                text.push_str(&i.to_string());
-                for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
-                    text.push(',');
-                    text.push_str(&match ax.key.spec().kind {
-                        Kind::Real { .. } => format!("{}", ax.values[c]),
-                        _ => format_value(ax.key, ax.values[c]),
-                    });
+                    let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
+                    let vehicles = params
+                        .iter()
+                        .map(Vehicle::<f32>::from_params)
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let done_before = range.start * plan.steps as u64;
+                    let started = backend
+                        .start(&vehicles, &plan.run, &mut |p| {
+                            progress(crate::engine::Progress {
+                                done: done_before + p.done,
+                                total: total_steps,
+                            })
+                        })
+                        .map_err(|e| kept(e, prog.batches_done))?;
+                    Some(Open {
+                        k,
+                        range: range.clone(),
+                        params,
+                        vehicles,
+                        started,
+                    })
                 }
-                for c in &row {
-                    text.push(',');
-                    text.push_str(&c.csv());
-                }
-                text.push('\n');
-                if let Cell::Text(s) = row[STATUS_COL] {
-                    let s = Status::from_name(s).expect("a status name");
-                    *prog.counts.entry(s).or_insert(0) += 1;
-                    prog.unstable += s.unstable().unwrap_or(false) as u64;
-                }
+                None => None,
+            };
+            if let Some(Open {
+                k,
+                range,
+                params,
+                vehicles,
+                started,
+            }) = std::mem::replace(&mut pending, started)
+            {
+                let done_before = range.start * plan.steps as u64;
+                let res = backend
+                    .finish(started, &mut |p| {
+                        progress(crate::engine::Progress {
+                            done: done_before + p.done,
+                            total: total_steps,
+                        })
+                    })
+                    .map_err(|e| kept(e, prog.batches_done))?;
+                let text = rows(plan, &range, &res, &vehicles, &params, &mut prog);
+                csv.write_all(text.as_bytes())?;
+                csv.flush()?;
+                csv.get_ref().sync_data()?;
+                prog.csv_bytes += text.len() as u64;
+                prog.batches_done = k as u64 + 1;
+                prog.variants_done += range.end - range.start;
+                prog.seconds = seconds_before + start.elapsed().as_secs_f64();
+                checkpoint(plan, &staging, &prog)?;
             }
-            csv.write_all(text.as_bytes())?;
-            csv.flush()?;
-            csv.get_ref().sync_data()?;
-            prog.csv_bytes += text.len() as u64;
-            prog.batches_done = k as u64 + 1;
-            prog.variants_done += range.end - range.start;
-            prog.seconds = seconds_before + start.elapsed().as_secs_f64();
-            checkpoint(plan, &staging, &prog)?;
+            if pending.is_none() {
+                break;
+            }
         }
     }
     let seconds = start.elapsed().as_secs_f64();

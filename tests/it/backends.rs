@@ -3,7 +3,7 @@
 //! RAILSWEEP_REQUIRE_GPU is set, in which case they fail.
 
 use railsweep::engine::cpu::CpuBackend;
-use railsweep::engine::gpu::{acquire, AdapterChoice, Arithmetic, GpuBackend};
+use railsweep::engine::gpu::{acquire, AdapterChoice, Arithmetic, Bake, GpuBackend};
 use railsweep::engine::Backend;
 use std::io::Write;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -44,9 +44,12 @@ fn skipped(test: &str) {
 pub fn with_gpu(test: &str, f: impl FnOnce(&mut GpuBackend)) {
     let gpu = GPU.get_or_init(|| {
         let ctx = acquire(AdapterChoice::Any).expect("querying adapters")?;
-        Some(Mutex::new(
-            GpuBackend::new(ctx, Arithmetic::Exact).expect("building the GPU pipeline"),
-        ))
+        let mut g = GpuBackend::new(ctx, Arithmetic::Exact).expect("building the GPU pipeline");
+        // The suite runs the shape kernels, whatever ran before; the kernels baked for
+        // one configuration, and the tiering that picks them, have tests of their own
+        // (conformance.rs), which set `bake` and put it back.
+        g.bake = Bake::Never;
+        Some(Mutex::new(g))
     });
     match gpu {
         Some(m) => {

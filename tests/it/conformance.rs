@@ -468,6 +468,190 @@ fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
     });
 }
 
+/// The tolerance of a GPU-vs-CPU comparison on this adapter (docs/consistency.md): bit
+/// identity on lavapipe, issue 3's bound on a hardware GPU.
+fn gpu_tolerance(gpu: &dyn Backend) -> Tolerances {
+    if gpu.name().contains("llvmpipe") {
+        Tolerances::bit_identical()
+    } else {
+        Tolerances::default()
+    }
+}
+
+#[test]
+fn gpu_kernels_baked_for_one_configuration_give_the_cpu_bits() {
+    // The kernels with a configuration's switches baked in (engine::gpu::Bake) against
+    // the CPU, on the configurations of a fresh random batch: the eight with the most
+    // variants, up to 30 variants each.
+    let seed = fresh_seed();
+    println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
+    let seed = std::env::var("RAILSWEEP_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(seed);
+    let all = random_batch(seed, 3000);
+    let mut by_cfg: std::collections::HashMap<_, Vec<Params>> = Default::default();
+    for p in all {
+        by_cfg
+            .entry(railsweep::physics::config_of(&p))
+            .or_default()
+            .push(p);
+    }
+    let mut groups: Vec<_> = by_cfg.into_iter().collect();
+    groups.sort_by_key(|(c, ps)| (std::cmp::Reverse(ps.len()), format!("{c:?}")));
+    let ps: Vec<Params> = groups
+        .iter()
+        .take(8)
+        .flat_map(|(_, ps)| ps.iter().take(30).cloned())
+        .collect();
+    let v = vehicles(&ps);
+    let configs: Vec<_> = v.iter().map(|x| x.config).collect();
+    let run = Run::new(1500, 0.003, 0.005);
+    crate::backends::with_gpu("gpu_kernels_baked_for_one_configuration", |gpu| {
+        use railsweep::engine::gpu::Bake;
+        use railsweep::engine::kernel::Target;
+        let a = railsweep::engine::cpu::CpuBackend::default()
+            .run(&v, &run, &mut |_| {})
+            .unwrap();
+        gpu.bake = Bake::Always;
+        let b = gpu.run(&v, &run, &mut |_| {});
+        gpu.bake = Bake::Never;
+        let b = b.unwrap();
+        let kernels = gpu.kernels();
+        for (c, _) in groups.iter().take(8) {
+            assert!(
+                kernels.contains(&Target::Config(*c)),
+                "seed {seed}: no baked kernel for {c:?}"
+            );
+        }
+        let report = compare(
+            "cpu",
+            &gpu.name(),
+            &ps,
+            &configs,
+            &a,
+            &b,
+            &run,
+            gpu_tolerance(gpu),
+        );
+        println!(
+            "seed {seed}, {} variants of 8 configurations\n{report}",
+            ps.len()
+        );
+        assert!(report.passed(), "seed {seed}");
+    });
+}
+
+#[test]
+fn gpu_tiers_a_busy_configuration_up_to_its_own_kernel() {
+    // Under Bake::Tiered a configuration that keeps running gets its own kernel once it
+    // has run for as long as its shape's kernel took to compile; the results stay the
+    // CPU's before and after. Bounded: 90 s of runs.
+    let ps: Vec<Params> = (0..1024)
+        .map(|i| {
+            base(&[
+                ("vehicle", "bogie"),
+                (
+                    "wheel.conicity",
+                    &format!("{}", 0.05 + 0.3 * i as f64 / 1024.0),
+                ),
+                ("contact.model", "linear"),
+            ])
+        })
+        .collect();
+    let v = vehicles(&ps);
+    let cfg = v[0].config;
+    let run = Run::new(1000, 0.003, 0.005);
+    let cpu = railsweep::engine::cpu::CpuBackend::default()
+        .run(&v, &run, &mut |_| {})
+        .unwrap();
+    crate::backends::with_gpu("gpu_tiers_a_busy_configuration", |gpu| {
+        use railsweep::engine::gpu::Bake;
+        use railsweep::engine::kernel::Target;
+        gpu.bake = Bake::Tiered;
+        let t0 = std::time::Instant::now();
+        let mut runs = 0;
+        let outcome = loop {
+            let baked_before = gpu.kernels().contains(&Target::Config(cfg));
+            let r = gpu.run(&v, &run, &mut |_| {});
+            runs += 1;
+            let r = match r {
+                Ok(r) => r,
+                Err(e) => break Err(format!("{e:#}")),
+            };
+            for (i, (a, b)) in cpu.iter().zip(&r).enumerate() {
+                if gpu.name().contains("llvmpipe") {
+                    assert_same_bits(a, b, &format!("run {runs}, variant {i}"));
+                }
+            }
+            if baked_before {
+                break Ok(());
+            }
+            if t0.elapsed().as_secs() > 90 {
+                break Err(format!("no baked kernel after {runs} runs"));
+            }
+        };
+        gpu.bake = Bake::Never;
+        println!(
+            "baked after {runs} runs, {:.1} s",
+            t0.elapsed().as_secs_f64()
+        );
+        outcome.unwrap();
+    });
+}
+
+#[test]
+fn gpu_batches_in_flight_together_give_the_cpu_bits_finished_in_any_order() {
+    // Two batches started before either is finished (each split into jobs of 37, so the
+    // two buffer sets are reused while batches are in flight) give what each gives
+    // alone, whichever is finished first.
+    let seed = fresh_seed();
+    println!("seed {seed}");
+    let ps = random_batch(seed, 150);
+    let v = vehicles(&ps);
+    let (va, vb) = v.split_at(90);
+    let run = Run::new(300, 0.003, 0.005);
+    let mut cpu = railsweep::engine::cpu::CpuBackend::default();
+    let ca = cpu.run(va, &run, &mut |_| {}).unwrap();
+    let cb = cpu.run(vb, &run, &mut |_| {}).unwrap();
+    crate::backends::with_gpu("gpu_batches_in_flight_together", |g| {
+        g.set_max_chunk(Some(37));
+        let mut got = Vec::new();
+        for later_first in [false, true] {
+            let a = g.start(va, &run, &mut |_| {}).unwrap();
+            let b = g.start(vb, &run, &mut |_| {}).unwrap();
+            let mut seen = Vec::new();
+            let (ra, rb) = if later_first {
+                let rb = g.finish(b, &mut |p| seen.push(p.done)).unwrap();
+                (g.finish(a, &mut |_| {}).unwrap(), rb)
+            } else {
+                let ra = g.finish(a, &mut |p| seen.push(p.done)).unwrap();
+                (ra, g.finish(b, &mut |_| {}).unwrap())
+            };
+            assert!(
+                seen.windows(2).all(|w| w[0] <= w[1]),
+                "progress is monotone"
+            );
+            let n = if later_first { 60 } else { 90 };
+            assert_eq!(seen.last().copied(), Some(n * 300));
+            got.push((ra, rb));
+        }
+        g.set_max_chunk(None);
+        let lavapipe = g.name().contains("llvmpipe");
+        let pairs = got.iter().flat_map(|(ra, rb)| [(&ca, ra), (&cb, rb)]);
+        for (want, got) in pairs {
+            assert_eq!(want.len(), got.len());
+            for (i, (x, y)) in want.iter().zip(got).enumerate() {
+                if lavapipe {
+                    assert_same_bits(x, y, &format!("seed {seed} variant {i}"));
+                } else {
+                    assert_eq!(x.diverged, y.diverged, "seed {seed} variant {i}");
+                }
+            }
+        }
+    });
+}
+
 #[test]
 fn cpu_lanes_reproduce_the_scalar_path_bit_for_bit() {
     // Lanes of 8 (with a partial last group and every configuration) against one

@@ -5,7 +5,7 @@
 //! unit test `engine::kernel::tests::the_recorded_step_is_the_cpu_step_bit_for_bit`.)
 
 use railsweep::engine::gpu::Arithmetic;
-use railsweep::engine::kernel::{generate, Shape};
+use railsweep::engine::kernel::{generate, generate_for, Shape, Target};
 use railsweep::engine::layout::{GpuVehicle, Uniforms, FLAT_FIELDS, UNIFORM_FIELDS};
 use railsweep::params::Params;
 
@@ -47,6 +47,28 @@ fn the_generated_kernel_of_every_shape_validates() {
         on_disk,
         ["fence_exact.wgsl", "fence_fast.wgsl", "kernel.wgsl"]
     );
+}
+
+/// The kernels baked for one configuration (`kernel::Target::Config`) validate too: for
+/// every shape with every switch on, every switch off, and the configurations of a
+/// fresh random batch.
+#[test]
+fn the_baked_kernels_of_a_random_batch_validate() {
+    let seed = railsweep::consistency::fresh_seed();
+    println!("seed {seed}");
+    let mut configs: Vec<_> = Shape::all()
+        .flat_map(|s| [s.config(true), s.config(false)])
+        .collect();
+    for p in railsweep::consistency::random_batch(seed, 40) {
+        configs.push(railsweep::physics::config_of(&p));
+    }
+    configs.sort_by_key(|c| format!("{c:?}"));
+    configs.dedup();
+    for cfg in &configs {
+        let k = generate_for(Target::Config(*cfg), Arithmetic::Exact);
+        validate(&k.source, &format!("seed {seed}: {}", k.target));
+    }
+    println!("{} baked kernels validated", configs.len());
 }
 
 fn struct_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {

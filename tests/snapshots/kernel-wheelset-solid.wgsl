@@ -98,18 +98,21 @@ struct Uniforms {
     verdict_start: u32,
     verdict_len: u32,
     switches: u32,
-    pad0: u32,
+    base: u32,
     pad1: u32,
     pad2: u32,
 }
 
 @group(0) @binding(0) var<uniform> U: Uniforms;
 @group(0) @binding(1) var<storage, read> vehicles: array<GpuVehicle>;
-// Structure of arrays: state[k * n + variant], modes[i * n + variant], accum[k * n + variant].
+// A job's buffers hold its groups one after another (a group: the variants of one
+// configuration, from variant U.base on); each group's states, modes and accumulators
+// are a structure of arrays of its own: state[U.base * N_STATE + k * n + i] for
+// variant i of the group (likewise with MAX_WS and N_ACCUM), vehicles[U.base + i].
 @group(0) @binding(2) var<storage, read_write> state: array<f32>;
 @group(0) @binding(3) var<storage, read_write> modes: array<f32>;
 @group(0) @binding(4) var<storage, read_write> accum: array<f32>;
-// status[2 * variant] = 1 once diverged; status[2 * variant + 1] = steps completed then.
+// status[2 * v] = 1 once variant v diverged; status[2 * v + 1] = steps completed then.
 @group(0) @binding(5) var<storage, read_write> status: array<u32>;
 
 // Arithmetic through the rounding fence `q` (fence_exact.wgsl or fence_fast.wgsl).
@@ -139,7 +142,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     let tid = gid.x + gid.y * nwg.x * 64u;
     let n = U.n;
     if (tid >= n) { return; }
-    if (status[2u * tid] != 0u) { return; }
+    // the variant's place in the job's buffers
+    let vid = U.base + tid;
+    if (status[2u * vid] != 0u) { return; }
     // the configuration's switches (Uniforms.switches, physics::vehicle::SWITCHES)
     let s_saturated = (U.switches & 1u) != 0u;
     let s_flange = (U.switches & 2u) != 0u;
@@ -150,76 +155,80 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     let s_gyro = (U.switches & 64u) != 0u;
     let s_damping = (U.switches & 128u) != 0u;
     // per-variant constants the step reads (engine::layout::Flat)
-    let v_v = vehicles[tid].v;
-    let v_v2 = vehicles[tid].v2;
-    let v_g = vehicles[tid].g;
-    let v_b = vehicles[tid].b;
-    let v_lam_r0 = vehicles[tid].lam_r0;
-    let v_inv_v = vehicles[tid].inv_v;
-    let v_f11 = vehicles[tid].f11;
-    let v_f22 = vehicles[tid].f22;
-    let v_f23 = vehicles[tid].f23;
-    let v_f33 = vehicles[tid].f33;
-    let v_eps_roll = vehicles[tid].eps_roll;
-    let v_inv_mu_n = vehicles[tid].inv_mu_n;
-    let v_k_grav_y = vehicles[tid].k_grav_y;
-    let v_k_grav_psi = vehicles[tid].k_grav_psi;
-    let v_gyro = vehicles[tid].gyro;
-    let v_flange_k = vehicles[tid].flange_k;
-    let v_flange_delta = vehicles[tid].flange_delta;
-    let v_s_entry = vehicles[tid].s_entry;
-    let v_s_arc = vehicles[tid].s_arc;
-    let v_s_exit = vehicles[tid].s_exit;
-    let v_s_end = vehicles[tid].s_end;
-    let v_kappa0 = vehicles[tid].kappa0;
-    let v_cant0 = vehicles[tid].cant0;
-    let v_inv_l_entry = vehicles[tid].inv_l_entry;
-    let v_inv_l_exit = vehicles[tid].inv_l_exit;
-    let v_irr_start = vehicles[tid].irr_start;
-    let v_irr_inv_len = vehicles[tid].irr_inv_len;
-    let v_irr_amp16 = vehicles[tid].irr_amp16;
-    let v_irr_slope32 = vehicles[tid].irr_slope32;
-    let v_ws_m = vehicles[tid].ws_m;
-    let v_ws_i = vehicles[tid].ws_i;
-    let v_ws_inv_m = vehicles[tid].ws_inv_m;
-    let v_ws_inv_i = vehicles[tid].ws_inv_i;
-    let v_p_ky = vehicles[tid].p_ky;
-    let v_p_cy = vehicles[tid].p_cy;
-    let v_p_kpsi = vehicles[tid].p_kpsi;
-    let v_p_cpsi = vehicles[tid].p_cpsi;
-    let v_x_ws_0 = vehicles[tid].x_ws[0];
-    let v_inv_wheel_load = vehicles[tid].inv_wheel_load;
-    let v_dt = vehicles[tid].dt;
-    let v_half_dt = vehicles[tid].half_dt;
-    let v_dt6 = vehicles[tid].dt6;
-    // states, clutch modes and accumulators the step carries
-    var x0: f32 = state[0u * n + tid]; // ws1.y
-    var x1: f32 = state[1u * n + tid]; // ws1.yaw
-    var x2: f32 = state[2u * n + tid]; // ws1.vy
-    var x3: f32 = state[3u * n + tid]; // ws1.yaw_rate
-    var a0: f32 = accum[0u * n + tid]; // ws1.peak_y
-    var a4: f32 = accum[4u * n + tid]; // ws1.sumsq_y
-    var a12: f32 = accum[12u * n + tid]; // ws1.max_q
-    var a16: f32 = accum[16u * n + tid]; // ws1.max_qp
-    var a20: f32 = accum[20u * n + tid]; // ws1.energy_l
-    var a24: f32 = accum[24u * n + tid]; // ws1.energy_r
-    var a28: f32 = accum[28u * n + tid]; // t_cross
-    var a29: f32 = accum[29u * n + tid]; // above
-    var a30: f32 = accum[30u * n + tid]; // n_window
-    var a31: f32 = accum[31u * n + tid]; // ws1.osc_max
-    var a35: f32 = accum[35u * n + tid]; // ws1.osc_min
-    var a39: f32 = accum[39u * n + tid]; // amp[0]
-    var a40: f32 = accum[40u * n + tid]; // amp[1]
-    var a41: f32 = accum[41u * n + tid]; // amp[2]
-    var a42: f32 = accum[42u * n + tid]; // turns[0]
-    var a43: f32 = accum[43u * n + tid]; // turns[1]
-    var a44: f32 = accum[44u * n + tid]; // turns[2]
-    var a45: f32 = accum[45u * n + tid]; // turn_count
-    var a46: f32 = accum[46u * n + tid]; // vy_sign
-    var a47: f32 = accum[47u * n + tid]; // t_first_turn
-    var a48: f32 = accum[48u * n + tid]; // t_last_turn
-    var a49: f32 = accum[49u * n + tid]; // turn_span
-    let v_max_lateral = vehicles[tid].max_lateral;
+    let v_v = vehicles[vid].v;
+    let v_v2 = vehicles[vid].v2;
+    let v_g = vehicles[vid].g;
+    let v_b = vehicles[vid].b;
+    let v_lam_r0 = vehicles[vid].lam_r0;
+    let v_inv_v = vehicles[vid].inv_v;
+    let v_f11 = vehicles[vid].f11;
+    let v_f22 = vehicles[vid].f22;
+    let v_f23 = vehicles[vid].f23;
+    let v_f33 = vehicles[vid].f33;
+    let v_eps_roll = vehicles[vid].eps_roll;
+    let v_inv_mu_n = vehicles[vid].inv_mu_n;
+    let v_k_grav_y = vehicles[vid].k_grav_y;
+    let v_k_grav_psi = vehicles[vid].k_grav_psi;
+    let v_gyro = vehicles[vid].gyro;
+    let v_flange_k = vehicles[vid].flange_k;
+    let v_flange_delta = vehicles[vid].flange_delta;
+    let v_s_entry = vehicles[vid].s_entry;
+    let v_s_arc = vehicles[vid].s_arc;
+    let v_s_exit = vehicles[vid].s_exit;
+    let v_s_end = vehicles[vid].s_end;
+    let v_kappa0 = vehicles[vid].kappa0;
+    let v_cant0 = vehicles[vid].cant0;
+    let v_inv_l_entry = vehicles[vid].inv_l_entry;
+    let v_inv_l_exit = vehicles[vid].inv_l_exit;
+    let v_irr_start = vehicles[vid].irr_start;
+    let v_irr_inv_len = vehicles[vid].irr_inv_len;
+    let v_irr_amp16 = vehicles[vid].irr_amp16;
+    let v_irr_slope32 = vehicles[vid].irr_slope32;
+    let v_ws_m = vehicles[vid].ws_m;
+    let v_ws_i = vehicles[vid].ws_i;
+    let v_ws_inv_m = vehicles[vid].ws_inv_m;
+    let v_ws_inv_i = vehicles[vid].ws_inv_i;
+    let v_p_ky = vehicles[vid].p_ky;
+    let v_p_cy = vehicles[vid].p_cy;
+    let v_p_kpsi = vehicles[vid].p_kpsi;
+    let v_p_cpsi = vehicles[vid].p_cpsi;
+    let v_x_ws_0 = vehicles[vid].x_ws[0];
+    let v_inv_wheel_load = vehicles[vid].inv_wheel_load;
+    let v_dt = vehicles[vid].dt;
+    let v_half_dt = vehicles[vid].half_dt;
+    let v_dt6 = vehicles[vid].dt6;
+    // states, clutch modes and accumulators the step carries: this group's
+    // structures of arrays in the job's buffers (Uniforms.base)
+    let sb = U.base * 40u;
+    let mb = U.base * 4u;
+    let ab = U.base * 50u;
+    var x0: f32 = state[sb + 0u * n + tid]; // ws1.y
+    var x1: f32 = state[sb + 1u * n + tid]; // ws1.yaw
+    var x2: f32 = state[sb + 2u * n + tid]; // ws1.vy
+    var x3: f32 = state[sb + 3u * n + tid]; // ws1.yaw_rate
+    var a0: f32 = accum[ab + 0u * n + tid]; // ws1.peak_y
+    var a4: f32 = accum[ab + 4u * n + tid]; // ws1.sumsq_y
+    var a12: f32 = accum[ab + 12u * n + tid]; // ws1.max_q
+    var a16: f32 = accum[ab + 16u * n + tid]; // ws1.max_qp
+    var a20: f32 = accum[ab + 20u * n + tid]; // ws1.energy_l
+    var a24: f32 = accum[ab + 24u * n + tid]; // ws1.energy_r
+    var a28: f32 = accum[ab + 28u * n + tid]; // t_cross
+    var a29: f32 = accum[ab + 29u * n + tid]; // above
+    var a30: f32 = accum[ab + 30u * n + tid]; // n_window
+    var a31: f32 = accum[ab + 31u * n + tid]; // ws1.osc_max
+    var a35: f32 = accum[ab + 35u * n + tid]; // ws1.osc_min
+    var a39: f32 = accum[ab + 39u * n + tid]; // amp[0]
+    var a40: f32 = accum[ab + 40u * n + tid]; // amp[1]
+    var a41: f32 = accum[ab + 41u * n + tid]; // amp[2]
+    var a42: f32 = accum[ab + 42u * n + tid]; // turns[0]
+    var a43: f32 = accum[ab + 43u * n + tid]; // turns[1]
+    var a44: f32 = accum[ab + 44u * n + tid]; // turns[2]
+    var a45: f32 = accum[ab + 45u * n + tid]; // turn_count
+    var a46: f32 = accum[ab + 46u * n + tid]; // vy_sign
+    var a47: f32 = accum[ab + 47u * n + tid]; // t_first_turn
+    var a48: f32 = accum[ab + 48u * n + tid]; // t_last_turn
+    var a49: f32 = accum[ab + 49u * n + tid]; // turn_span
+    let v_max_lateral = vehicles[vid].max_lateral;
     var diverged_at = 0u;
     for (var step = U.step0; step < U.step0 + U.nsteps; step++) {
         // The step's run-time values: its index as a number (time = n_f * h), and
@@ -2103,34 +2112,34 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         }
     }
     // the carried values back
-    state[0u * n + tid] = x0;
-    state[1u * n + tid] = x1;
-    state[2u * n + tid] = x2;
-    state[3u * n + tid] = x3;
-    accum[0u * n + tid] = a0;
-    accum[4u * n + tid] = a4;
-    accum[12u * n + tid] = a12;
-    accum[16u * n + tid] = a16;
-    accum[20u * n + tid] = a20;
-    accum[24u * n + tid] = a24;
-    accum[28u * n + tid] = a28;
-    accum[29u * n + tid] = a29;
-    accum[30u * n + tid] = a30;
-    accum[31u * n + tid] = a31;
-    accum[35u * n + tid] = a35;
-    accum[39u * n + tid] = a39;
-    accum[40u * n + tid] = a40;
-    accum[41u * n + tid] = a41;
-    accum[42u * n + tid] = a42;
-    accum[43u * n + tid] = a43;
-    accum[44u * n + tid] = a44;
-    accum[45u * n + tid] = a45;
-    accum[46u * n + tid] = a46;
-    accum[47u * n + tid] = a47;
-    accum[48u * n + tid] = a48;
-    accum[49u * n + tid] = a49;
+    state[sb + 0u * n + tid] = x0;
+    state[sb + 1u * n + tid] = x1;
+    state[sb + 2u * n + tid] = x2;
+    state[sb + 3u * n + tid] = x3;
+    accum[ab + 0u * n + tid] = a0;
+    accum[ab + 4u * n + tid] = a4;
+    accum[ab + 12u * n + tid] = a12;
+    accum[ab + 16u * n + tid] = a16;
+    accum[ab + 20u * n + tid] = a20;
+    accum[ab + 24u * n + tid] = a24;
+    accum[ab + 28u * n + tid] = a28;
+    accum[ab + 29u * n + tid] = a29;
+    accum[ab + 30u * n + tid] = a30;
+    accum[ab + 31u * n + tid] = a31;
+    accum[ab + 35u * n + tid] = a35;
+    accum[ab + 39u * n + tid] = a39;
+    accum[ab + 40u * n + tid] = a40;
+    accum[ab + 41u * n + tid] = a41;
+    accum[ab + 42u * n + tid] = a42;
+    accum[ab + 43u * n + tid] = a43;
+    accum[ab + 44u * n + tid] = a44;
+    accum[ab + 45u * n + tid] = a45;
+    accum[ab + 46u * n + tid] = a46;
+    accum[ab + 47u * n + tid] = a47;
+    accum[ab + 48u * n + tid] = a48;
+    accum[ab + 49u * n + tid] = a49;
     if (diverged_at != 0u) {
-        status[2u * tid] = 1u;
-        status[2u * tid + 1u] = diverged_at;
+        status[2u * vid] = 1u;
+        status[2u * vid + 1u] = diverged_at;
     }
 }
