@@ -58,7 +58,17 @@ ISSUE8 = [
     ("frame-edge-last-off-by-one", "shaders/kernel.wgsl", "(n + 1u - s0) % len == 0u", "(n - s0) % len == 0u", ["engine::kernel::", "conformance::gpu::", "gpu_and_cpu_agree"]),
 ]
 
-LISTS = {"issue7": ISSUE7, "issue8": ISSUE8}
+# The second part of issue 8: baked kernels, jobs of groups in two buffer sets, the track
+# switch as a compile-time constant of the CPU lanes.
+ISSUE8B = [
+    ("bake-switch-inverted", "src/engine/trace.rs", "            Flag::Known(on)\n", "            Flag::Known(!on)\n", ["engine::kernel::", "conformance::gpu_kernels_baked", "conformance::gpu_tiers"]),
+    ("group-base-ignored", "src/engine/kernel.rs", "let sb = U.base * {N_STATE}u;", "let sb = 0u;", ["conformance::gpu_batches_in_flight", "gpu_and_cpu_agree", "gpu_chunking"]),
+    ("readback-group-offset-dropped", "src/engine/gpu.rs", "r.accum[k] = f(o_acc + base * N_ACCUM + k * len + j);", "r.accum[k] = f(o_acc + k * len + j);", ["conformance::gpu_batches_in_flight", "gpu_and_cpu_agree", "gpu_chunking"]),
+    ("tier-never-bakes", "src/engine/gpu.rs", "Bake::Tiered => spent >= compile,", "Bake::Tiered => false,", ["conformance::gpu_tiers"]),
+    ("fixed-track-ignored", "src/physics/vehicle.rs", "            track: TRACK,\n", "            track: false,\n", ["cpu_lanes_reproduce", "every_lane_instruction_set", "conformance::cpu::"]),
+]
+
+LISTS = {"issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B}
 
 
 def run(cmd, timeout):

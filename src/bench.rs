@@ -2,10 +2,15 @@
 //! variant-steps per second and, from a counted number of floating-point operations per
 //! step, the achieved GFLOP/s. Speed is measured here, never asserted in tests.
 //!
-//! Workload (issue 3): the linear bogie of `vehicle = bogie` (solid axles, linear
-//! contact, no gravitational stiffness, no spin creep, no suspension damping) over a
-//! 64 × 64 grid of conicity 0.02–0.4 × `primary.kx` 1e5–1e8 N/m (log), 2,000 RK4 steps
-//! of 0.5 ms at 30 m/s: `sweeps/bench-linear-bogie.toml`.
+//! Workloads ([`WORKLOADS`]), each a 64 × 64 grid of conicity 0.02–0.4 × `primary.kx`
+//! 1e5–1e8 N/m (log), 2,000 RK4 steps of 0.5 ms:
+//!
+//! * `linear-bogie` (issue 3, the default): the linear bogie of `vehicle = bogie`
+//!   (solid axles, linear contact, no gravitational stiffness, no spin creep, no
+//!   suspension damping) at 30 m/s, `sweeps/bench-linear-bogie.toml`;
+//! * `curving-bogie`: the same bogie with every term on (saturated and flange contact,
+//!   all optional terms, damping) entering a 600 m curve at 60 km/h,
+//!   `sweeps/bench-curving-bogie.toml`.
 
 use crate::engine::{Backend, Run, Stepper};
 use crate::physics::dynamics::State;
@@ -15,8 +20,22 @@ use crate::sweep::Sweep;
 use std::cell::Cell;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// The bench sweep file, embedded so the workload cannot drift.
-pub const WORKLOAD: &str = include_str!("../sweeps/bench-linear-bogie.toml");
+/// The bench workloads, embedded so that they cannot drift: (name, sweep file, text).
+pub const WORKLOADS: &[(&str, &str, &str)] = &[
+    (
+        "linear-bogie",
+        "sweeps/bench-linear-bogie.toml",
+        include_str!("../sweeps/bench-linear-bogie.toml"),
+    ),
+    (
+        "curving-bogie",
+        "sweeps/bench-curving-bogie.toml",
+        include_str!("../sweeps/bench-curving-bogie.toml"),
+    ),
+];
+
+/// The default bench workload (issue 3): the linear bogie, every optional term off.
+pub const WORKLOAD: &str = WORKLOADS[0].2;
 
 thread_local! {
     static FLOPS: Cell<u64> = const { Cell::new(0) };
@@ -98,6 +117,8 @@ pub fn flops_per_step(p: &crate::params::Params) -> anyhow::Result<u64> {
 pub struct Measurement {
     /// Back end name.
     pub backend: String,
+    /// Workload name ([`WORKLOADS`]).
+    pub workload: String,
     /// Variants.
     pub variants: u64,
     /// Steps per variant.
@@ -119,13 +140,14 @@ pub const MEASURE_SECONDS: f64 = 3.0;
 /// Most timed runs.
 pub const MAX_RUNS: u32 = 200;
 
-/// The workload's variants and run.
-pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u64)> {
-    let sweep = Sweep::parse(
-        WORKLOAD,
-        std::path::Path::new("sweeps/bench-linear-bogie.toml"),
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+/// The variants and run of the workload `name` (one of [`WORKLOADS`]).
+pub fn workload(name: &str, steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u64)> {
+    let (_, file, text) = WORKLOADS
+        .iter()
+        .find(|w| w.0 == name)
+        .ok_or_else(|| anyhow::anyhow!("no bench workload {name}"))?;
+    let sweep =
+        Sweep::parse(text, std::path::Path::new(file)).map_err(|e| anyhow::anyhow!("{e}"))?;
     let dt = sweep.base.get(crate::params::P::TimeStep);
     let steps = steps.unwrap_or_else(|| sweep.scenario.explicit_steps(dt).unwrap_or(2000));
     let vehicles = (0..sweep.len())
@@ -144,6 +166,7 @@ pub fn workload(steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u
 /// median is the figure to quote, the best shows what the machine gives when quiet).
 pub fn measure(
     backend: &mut dyn Backend,
+    workload: &str,
     vehicles: &[Vehicle<f32>],
     run: &Run,
     flops: u64,
@@ -164,6 +187,7 @@ pub fn measure(
     let vs = vehicles.len() as f64 * run.steps as f64;
     Ok(Measurement {
         backend: backend.name(),
+        workload: workload.to_string(),
         variants: vehicles.len() as u64,
         steps: run.steps,
         runs: times.len() as u32,

@@ -158,6 +158,10 @@ pub enum Command {
         /// Print JSON lines instead of a table.
         #[arg(long)]
         json: bool,
+        /// The workload: `linear-bogie` (every optional term off) or `curving-bogie`
+        /// (every term on, on a curve).
+        #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie"]))]
+        workload: String,
     },
 }
 
@@ -667,8 +671,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             backend,
             steps,
             json,
+            workload,
         } => {
-            let (vehicles, run, flops) = crate::bench::workload(steps)?;
+            let (vehicles, run, flops) = crate::bench::workload(&workload, steps)?;
             let mut list: Vec<Box<dyn crate::engine::Backend>> = Vec::new();
             match backend {
                 Some(choice) => list.push(crate::engine::select(choice, Arithmetic::Exact)?),
@@ -688,14 +693,14 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             if !json {
                 println!(
-                    "workload: {} variants x {} steps (linear bogie), {} flop per variant-step (counted)",
+                    "workload {workload}: {} variants x {} steps, {} flop per variant-step (counted)",
                     vehicles.len(),
                     run.steps,
                     flops
                 );
             }
             for b in list.iter_mut() {
-                let m = crate::bench::measure(b.as_mut(), &vehicles, &run, flops)?;
+                let m = crate::bench::measure(b.as_mut(), &workload, &vehicles, &run, flops)?;
                 if json {
                     println!("{}", serde_json::to_string(&m)?);
                 } else {

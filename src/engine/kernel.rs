@@ -7,7 +7,7 @@
 //! (saturated contact, flange, track input, the optional terms) are run-time
 //! conditions of the kernel ([`crate::physics::real::Real::switch`]), read from the
 //! uniforms: one kernel serves all 256 settings of them, as the CPU's compile-time
-//! shapes do (`Fixed<VEH, WS>`), so that a batch needs at most 15 kernels however its
+//! shapes do (`Fixed<VEH, WS, TRACK>`), so that a batch needs at most 15 kernels however its
 //! switches vary (a random batch of 1,080 variants has about 900 distinct
 //! configurations). The generated code:
 //!

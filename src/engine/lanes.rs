@@ -157,10 +157,11 @@ pub fn lane_width() -> usize {
 /// Chosen at run time by CPU feature: AVX-512 (`F32x16`), AVX2 (`F32x8`), or the
 /// portable [`Lanes`] at the baseline. Wider vectors change how many lanes one
 /// instruction processes, not the IEEE `f32` result of any lane (rustc never contracts
-/// to FMA), so all give identical bits. Under AVX-512 and AVX2 the vehicle configuration
-/// and wheelset kind are also compile-time constants ([`Fixed`]): one instantiation per
-/// pair, so that the compiler unrolls the loops over bodies and state slots and keeps the
-/// states in use in registers (the optional-term flags stay run-time, uniform branches).
+/// to FMA), so all give identical bits. Under AVX-512 and AVX2 the vehicle configuration,
+/// wheelset kind and track switch are also compile-time constants ([`Fixed`]): one
+/// instantiation per triple, so that the compiler unrolls the loops over bodies and
+/// state slots and keeps the states in use in registers (the other switches stay
+/// run-time, uniform branches).
 pub fn integrate_lanes(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
     integrate_lanes_with(lane_isa(), vs, run).expect("the detected ISA is available")
 }
@@ -203,28 +204,37 @@ pub fn integrate_lanes_with(
     }
 }
 
-/// Calls `$f::<VEH, WS>` for the configuration of the lane group.
+/// Calls `$f::<VEH, WS, TRACK>` for the configuration of the lane group.
 #[cfg(target_arch = "x86_64")]
 macro_rules! shaped {
     ($vs:expr, $run:expr, $f:ident) => {{
         use crate::physics::vehicle::{VehicleKind as V, WheelsetKind as W};
         let c = $vs[0].config;
+        macro_rules! by_track {
+            ($veh:literal, $ws:literal) => {
+                if c.track {
+                    $f::<$veh, $ws, true>($vs, $run)
+                } else {
+                    $f::<$veh, $ws, false>($vs, $run)
+                }
+            };
+        }
         match (c.vehicle, c.wheelset) {
-            (V::Wheelset, W::Solid) => $f::<0, 0>($vs, $run),
-            (V::Wheelset, W::Irw) => $f::<0, 1>($vs, $run),
-            (V::Wheelset, W::Dcw) => $f::<0, 2>($vs, $run),
-            (V::Bogie, W::Solid) => $f::<1, 0>($vs, $run),
-            (V::Bogie, W::Irw) => $f::<1, 1>($vs, $run),
-            (V::Bogie, W::Dcw) => $f::<1, 2>($vs, $run),
-            (V::HalfCar, W::Solid) => $f::<2, 0>($vs, $run),
-            (V::HalfCar, W::Irw) => $f::<2, 1>($vs, $run),
-            (V::HalfCar, W::Dcw) => $f::<2, 2>($vs, $run),
-            (V::FullCar, W::Solid) => $f::<3, 0>($vs, $run),
-            (V::FullCar, W::Irw) => $f::<3, 1>($vs, $run),
-            (V::FullCar, W::Dcw) => $f::<3, 2>($vs, $run),
-            (V::TwoAxle, W::Solid) => $f::<4, 0>($vs, $run),
-            (V::TwoAxle, W::Irw) => $f::<4, 1>($vs, $run),
-            (V::TwoAxle, W::Dcw) => $f::<4, 2>($vs, $run),
+            (V::Wheelset, W::Solid) => by_track!(0, 0),
+            (V::Wheelset, W::Irw) => by_track!(0, 1),
+            (V::Wheelset, W::Dcw) => by_track!(0, 2),
+            (V::Bogie, W::Solid) => by_track!(1, 0),
+            (V::Bogie, W::Irw) => by_track!(1, 1),
+            (V::Bogie, W::Dcw) => by_track!(1, 2),
+            (V::HalfCar, W::Solid) => by_track!(2, 0),
+            (V::HalfCar, W::Irw) => by_track!(2, 1),
+            (V::HalfCar, W::Dcw) => by_track!(2, 2),
+            (V::FullCar, W::Solid) => by_track!(3, 0),
+            (V::FullCar, W::Irw) => by_track!(3, 1),
+            (V::FullCar, W::Dcw) => by_track!(3, 2),
+            (V::TwoAxle, W::Solid) => by_track!(4, 0),
+            (V::TwoAxle, W::Irw) => by_track!(4, 1),
+            (V::TwoAxle, W::Dcw) => by_track!(4, 2),
         }
     }};
 }
@@ -241,24 +251,24 @@ unsafe fn integrate_lanes_avx2(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantRe
     shaped!(vs, run, fixed_avx2)
 }
 
-/// [`integrate_lanes_impl`] over `F32x16` for one (vehicle, wheelset kind) pair.
+/// [`integrate_lanes_impl`] over `F32x16` for one (vehicle, wheelset kind, track) triple.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn fixed_avx512<const VEH: u8, const WS: u8>(
+unsafe fn fixed_avx512<const VEH: u8, const WS: u8, const TRACK: bool>(
     vs: &[&Vehicle<f32>],
     run: &Run,
 ) -> Vec<VariantResult> {
-    integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<VEH, WS>(vs[0].config))
+    integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<VEH, WS, TRACK>(vs[0].config))
 }
 
-/// [`integrate_lanes_impl`] over `F32x8` for one (vehicle, wheelset kind) pair.
+/// [`integrate_lanes_impl`] over `F32x8` for one (vehicle, wheelset kind, track) triple.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn fixed_avx2<const VEH: u8, const WS: u8>(
+unsafe fn fixed_avx2<const VEH: u8, const WS: u8, const TRACK: bool>(
     vs: &[&Vehicle<f32>],
     run: &Run,
 ) -> Vec<VariantResult> {
-    integrate_lanes_impl::<F32x8, _>(vs, run, Fixed::<VEH, WS>(vs[0].config))
+    integrate_lanes_impl::<F32x8, _>(vs, run, Fixed::<VEH, WS, TRACK>(vs[0].config))
 }
 
 /// Bit `l` set where lane `l` is still within bounds: the test of

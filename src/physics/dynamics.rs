@@ -11,7 +11,7 @@ use super::clutch::{clutch_torque, clutch_update};
 use super::contact::{frictional_power, wheelset_contact, WheelsetKinematics};
 use super::real::Real;
 use super::suspension::{connection, Planar, Upper};
-use super::track::{track_at, TrackPoint};
+use super::track::{track_point, TrackPoint};
 use super::vehicle::{
     each_active_slot, ws, Config, Parent, Shape, Vehicle, WheelsetKind, BODY_STRIDE, CB_BASE,
     FR_BASE, MAX_FR, MAX_WS, N_STATE, WS_STRIDE,
@@ -139,8 +139,10 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     let mut m_cb = zero;
     let cb_state = planar(x, CB_BASE);
     // Without track input (Config::track) every track term is zero: skip evaluating it.
-    let track_point = |s: R| R::choose_with(track, || track_at(&veh.track, s), TrackPoint::zero());
-    let cb_track = track_point(s0);
+    // A function, not a closure: a closure that the optimiser does not inline is
+    // compiled without the lanes' target features, and its SIMD intrinsics become
+    // calls (it made the AVX2 lanes 10x slower with track input, docs/performance.md).
+    let cb_track = track_point(&veh.track, track, s0);
     let cb_upper = Upper {
         body: cb_state,
         kappa: cb_track.kappa,
@@ -160,7 +162,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     unrolled!(S, j in [0, 1] < n_fr => {
         let base = FR_BASE + j * BODY_STRIDE;
         let st = planar(x, base);
-        let tp = track_point(s0 + veh.x_fr[j]);
+        let tp = track_point(&veh.track, track, s0 + veh.x_fr[j]);
         fr_upper[j] = Upper {
             body: st,
             kappa: tp.kappa,
@@ -184,7 +186,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let st = planar(x, base);
-        let tp = track_point(s0 + veh.x_ws[i]);
+        let tp = track_point(&veh.track, track, s0 + veh.x_ws[i]);
         let (w_l, w_r) = if cfg.has_spin() {
             (x[base + ws::WL], x[base + ws::WR])
         } else {

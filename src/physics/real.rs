@@ -70,19 +70,6 @@ pub trait Real:
         Self::flag(on)
     }
 
-    /// `if f { then() } else { otherwise }` for a value made of scalars ([`Blend`]): for
-    /// a known flag only the taken side is evaluated; otherwise both are (the recording
-    /// scalar records both) and a select picks one (the same bits: a select does not
-    /// round). The closure form of [`choose_with!`], kept where it measured faster.
-    #[inline(always)]
-    fn choose_with<T: Blend<Self>>(f: Self::Flag, then: impl FnOnce() -> T, otherwise: T) -> T {
-        match Self::known(f) {
-            Some(true) => then(),
-            Some(false) => otherwise,
-            None => T::blend(f, then(), otherwise),
-        }
-    }
-
     /// What [`Real::scope`] returns: `()` for numbers and lanes (no drop glue in the
     /// hot loop, measured: a guard with a `Drop` impl cost the CPU lanes ~15 %), the
     /// recording scalar's guard that leaves the scope when dropped.
@@ -93,14 +80,17 @@ pub trait Real:
     fn scope(name: &'static str) -> Self::Scope;
 }
 
-/// [`Real::choose_with`] written at the call site, without a closure:
-/// `choose_with!(R, flag, then, otherwise)`. `then` is written once and evaluated only
-/// when the flag is not known false; `otherwise` should be a variable or a constant.
+/// `if flag { then } else { otherwise }` for a value made of scalars ([`Blend`]),
+/// written at the call site: `choose_with!(R, flag, then, otherwise)`. For a known flag
+/// only the taken side is evaluated; for a run-time flag of the recording scalar both
+/// are (the recording records both) and a select picks one (the same bits: a select
+/// does not round). `then` is written once and evaluated only when the flag is not
+/// known false; `otherwise` should be a variable or a constant.
 ///
-/// Measured (instructions per lane step of the bench workload, callgrind, AVX2): the
-/// closure form [`Real::choose_with`] in `contact::wheel_forces` cost 2,558 against
-/// 2,213 for this macro; in `dynamics::rhs_probe`'s `track_point` the macro cost 3,097
-/// against 2,558 for the closure, so that one site keeps the closure
+/// A macro, not a function taking a closure for `then`: a closure that the optimiser
+/// does not inline is compiled without the lanes' target features (AVX2, AVX-512), so
+/// every SIMD intrinsic in it becomes a function call. The closure form in
+/// `dynamics::rhs_probe`'s track point made the AVX2 lanes 10x slower with track input
 /// (docs/performance.md).
 #[macro_export]
 macro_rules! choose_with {
@@ -155,7 +145,7 @@ macro_rules! bool_flags {
     };
 }
 
-/// A value made of scalars that [`Real::choose_with`] can select field by field.
+/// A value made of scalars that [`choose_with!`] can select field by field.
 pub trait Blend<R: Real>: Copy {
     /// `if f { a } else { b }`, field by field ([`Real::select_flag`]).
     fn blend(f: R::Flag, a: Self, b: Self) -> Self;

@@ -110,6 +110,15 @@ pub fn irregularity<R: Real>(t: &TrackConsts<R>, s: R) -> (R, R) {
     (y * inside, dy * inside)
 }
 
+/// [`track_at`] where there is track input (`track`, [`Config::track`]), else the zero
+/// point (nothing evaluated).
+///
+/// [`Config::track`]: crate::physics::vehicle::Config::track
+#[inline(always)]
+pub fn track_point<R: Real>(t: &TrackConsts<R>, track: R::Flag, s: R) -> TrackPoint<R> {
+    crate::choose_with!(R, track, track_at(t, s), TrackPoint::zero())
+}
+
 /// Everything a body at station `s` needs from the track.
 #[inline(always)]
 pub fn track_at<R: Real>(t: &TrackConsts<R>, s: R) -> TrackPoint<R> {

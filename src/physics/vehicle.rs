@@ -351,8 +351,9 @@ impl Config {
 }
 
 /// Where the structure of the equations comes from when a step is compiled: a
-/// [`Config`] read at run time, or [`Fixed`], whose vehicle configuration and wheelset
-/// kind are compile-time constants (one instantiation of the step per pair).
+/// [`Config`] read at run time, or [`Fixed`], whose vehicle configuration, wheelset
+/// kind and track switch are compile-time constants (one instantiation of the step per
+/// triple).
 pub trait Shape: Copy {
     /// Whether the vehicle configuration and wheelset kind are compile-time constants.
     const FIXED: bool;
@@ -368,19 +369,28 @@ impl Shape for Config {
     }
 }
 
-/// A configuration whose vehicle (`VEH`, an index into [`VehicleKind::ALL`]) and
-/// wheelset kind (`WS`, into [`WheelsetKind::ALL`]) are constants; the
-/// flags come from the wrapped run-time [`Config`], which must agree on the two.
+/// A configuration whose vehicle (`VEH`, an index into [`VehicleKind::ALL`]),
+/// wheelset kind (`WS`, into [`WheelsetKind::ALL`]) and track input (`TRACK`,
+/// [`Config::track`]) are constants; the other switches come from the wrapped
+/// run-time [`Config`], which must agree on the three.
+///
+/// Why the track switch too: it is tested in every body's terms of every stage (the
+/// track point, the relative kinematics, the curve loads, the suspension's track
+/// terms). As a run-time `bool` they cost the AVX2 lanes 1,792 instructions per lane
+/// step on the bench workload (track off) and 0.82 s on a curving sweep; as a constant
+/// 1,624 and 0.62 s, against 1,735 and 0.74 s before issue 8 (docs/performance.md).
+/// It doubles the instantiations (30 per instruction set).
 #[derive(Clone, Copy, Debug)]
-pub struct Fixed<const VEH: u8, const WS: u8>(pub Config);
+pub struct Fixed<const VEH: u8, const WS: u8, const TRACK: bool>(pub Config);
 
-impl<const VEH: u8, const WS: u8> Shape for Fixed<VEH, WS> {
+impl<const VEH: u8, const WS: u8, const TRACK: bool> Shape for Fixed<VEH, WS, TRACK> {
     const FIXED: bool = true;
     #[inline(always)]
     fn config(&self) -> Config {
         Config {
             vehicle: VehicleKind::ALL[VEH as usize],
             wheelset: WheelsetKind::ALL[WS as usize],
+            track: TRACK,
             ..self.0
         }
     }

@@ -919,6 +919,29 @@ fn bench_json_reports_a_measurement() {
     assert!(m["backend"].as_str().unwrap().starts_with("cpu"), "{m}");
     assert!(m["variant_steps_per_s"].as_f64().unwrap() > 0.0, "{m}");
     assert_eq!(m["steps"].as_u64(), Some(20), "{m}");
+    assert_eq!(m["workload"].as_str(), Some("linear-bogie"), "{m}");
+    // The workload with every term on, on a curve: more counted work per step.
+    let text = ok(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--steps",
+        "5",
+        "--workload",
+        "curving-bogie",
+    ]);
+    let flops = |t: &str| -> u64 {
+        let line = t.lines().find(|l| l.starts_with("workload")).unwrap();
+        let before = line.split(" flop per variant-step").next().unwrap();
+        before.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    let linear = ok(&["bench", "--backend", "cpu", "--steps", "5"]);
+    assert!(flops(&text) > 2 * flops(&linear), "{text}\n{linear}");
+    assert_usage_error(
+        &["bench", "--workload", "nonesuch"],
+        "X",
+        &["nonesuch", "linear-bogie", "curving-bogie"],
+    );
 }
 
 #[test]

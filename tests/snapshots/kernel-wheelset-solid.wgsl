@@ -241,6 +241,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         // values computed only under a condition (set in the `if` blocks below)
         var t155: f32;
         var t198: f32;
+        var t201: f32;
         var t202: f32;
         var t203: f32;
         var t204: f32;
@@ -253,7 +254,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t211: f32;
         var t212: f32;
         var t213: f32;
-        var t214: f32;
+        var t216: f32;
         var t217: f32;
         var t218: f32;
         var t219: f32;
@@ -270,7 +271,6 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t230: f32;
         var t231: f32;
         var t232: f32;
-        var t233: f32;
         var t234: f32;
         var t235: f32;
         var t236: f32;
@@ -388,6 +388,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t473: f32;
         var t475: f32;
         var t518: f32;
+        var t521: f32;
         var t522: f32;
         var t523: f32;
         var t524: f32;
@@ -400,7 +401,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t531: f32;
         var t532: f32;
         var t533: f32;
-        var t534: f32;
+        var t536: f32;
         var t537: f32;
         var t538: f32;
         var t539: f32;
@@ -417,7 +418,6 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t550: f32;
         var t551: f32;
         var t552: f32;
-        var t553: f32;
         var t554: f32;
         var t555: f32;
         var t556: f32;
@@ -517,6 +517,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t722: f32;
         var t724: f32;
         var t767: f32;
+        var t770: f32;
         var t771: f32;
         var t772: f32;
         var t773: f32;
@@ -529,7 +530,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t780: f32;
         var t781: f32;
         var t782: f32;
-        var t783: f32;
+        var t785: f32;
         var t786: f32;
         var t787: f32;
         var t788: f32;
@@ -546,7 +547,6 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t799: f32;
         var t800: f32;
         var t801: f32;
-        var t802: f32;
         var t803: f32;
         var t804: f32;
         var t805: f32;
@@ -646,6 +646,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t971: f32;
         var t973: f32;
         var t1016: f32;
+        var t1019: f32;
         var t1020: f32;
         var t1021: f32;
         var t1022: f32;
@@ -658,7 +659,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t1029: f32;
         var t1030: f32;
         var t1031: f32;
-        var t1032: f32;
+        var t1034: f32;
         var t1035: f32;
         var t1036: f32;
         var t1037: f32;
@@ -675,7 +676,6 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         var t1048: f32;
         var t1049: f32;
         var t1050: f32;
-        var t1051: f32;
         var t1052: f32;
         var t1053: f32;
         var t1054: f32;
@@ -778,44 +778,44 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
             t155 = mul(v_v, t152);
             t198 = add(t155, v_x_ws_0);
             // track::curve_ramp
-            t202 = sub(t198, v_s_entry);
-            t203 = mul(t202, v_inv_l_entry);
-            t204 = select(t203, 0.0f, t198 < v_s_entry);
-            t205 = select(v_inv_l_entry, 0.0f, t198 < v_s_entry);
-            t206 = select(1.0f, t204, t198 < v_s_arc);
-            t207 = select(0.0f, t205, t198 < v_s_arc);
-            t208 = sub(v_s_end, t198);
-            t209 = mul(t208, v_inv_l_exit);
-            t210 = select(t209, t206, t198 < v_s_exit);
-            t211 = -(v_inv_l_exit);
-            t212 = select(t211, t207, t198 < v_s_exit);
-            t213 = select(0.0f, t210, t198 < v_s_end);
-            t214 = select(0.0f, t212, t198 < v_s_end);
+            t201 = sub(t198, v_s_entry);
+            t202 = mul(t201, v_inv_l_entry);
+            t203 = select(t202, 0.0f, t198 < v_s_entry);
+            t204 = select(v_inv_l_entry, 0.0f, t198 < v_s_entry);
+            t205 = select(1.0f, t203, t198 < v_s_arc);
+            t206 = select(0.0f, t204, t198 < v_s_arc);
+            t207 = sub(v_s_end, t198);
+            t208 = mul(t207, v_inv_l_exit);
+            t209 = select(t208, t205, t198 < v_s_exit);
+            t210 = -(v_inv_l_exit);
+            t211 = select(t210, t206, t198 < v_s_exit);
+            t212 = select(0.0f, t209, t198 < v_s_end);
+            t213 = select(0.0f, t211, t198 < v_s_end);
             // track::irregularity
-            t217 = sub(t198, v_irr_start);
-            t218 = mul(t217, v_irr_inv_len);
-            t219 = sub(1.0f, t218);
-            t220 = mul(t218, t219);
-            t221 = mul(v_irr_amp16, t220);
-            t222 = mul(t221, t220);
-            t223 = mul(v_irr_slope32, t220);
-            t224 = add(t218, t218);
-            t225 = sub(1.0f, t224);
-            t226 = mul(t223, t225);
-            t227 = select(1.0f, 0.0f, t218 < 0.0f);
-            t228 = select(0.0f, t227, t218 < 1.0f);
-            t229 = mul(t222, t228);
-            t230 = mul(t226, t228);
+            t216 = sub(t198, v_irr_start);
+            t217 = mul(t216, v_irr_inv_len);
+            t218 = sub(1.0f, t217);
+            t219 = mul(t217, t218);
+            t220 = mul(v_irr_amp16, t219);
+            t221 = mul(t220, t219);
+            t222 = mul(v_irr_slope32, t219);
+            t223 = add(t217, t217);
+            t224 = sub(1.0f, t223);
+            t225 = mul(t222, t224);
+            t226 = select(1.0f, 0.0f, t217 < 0.0f);
+            t227 = select(0.0f, t226, t217 < 1.0f);
+            t228 = mul(t221, t227);
+            t229 = mul(t225, t227);
             // track::track_at
+            t230 = mul(v_kappa0, t212);
             t231 = mul(v_kappa0, t213);
-            t232 = mul(v_kappa0, t214);
-            t233 = mul(v_cant0, t213);
+            t232 = mul(v_cant0, t212);
             // dynamics::rhs_probe
-            t234 = select(0.0f, t231, s_track);
-            t235 = select(0.0f, t232, s_track);
-            t236 = select(0.0f, t233, s_track);
-            t237 = select(0.0f, t229, s_track);
-            t238 = select(0.0f, t230, s_track);
+            t234 = select(0.0f, t230, s_track);
+            t235 = select(0.0f, t231, s_track);
+            t236 = select(0.0f, t232, s_track);
+            t237 = select(0.0f, t228, s_track);
+            t238 = select(0.0f, t229, s_track);
             t239 = sub(x0, t237);
         }
         if (s_track && s_gravity) {
@@ -1186,44 +1186,44 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
             t475 = mul(v_v, t473);
             t518 = add(t475, v_x_ws_0);
             // track::curve_ramp
-            t522 = sub(t518, v_s_entry);
-            t523 = mul(t522, v_inv_l_entry);
-            t524 = select(t523, 0.0f, t518 < v_s_entry);
-            t525 = select(v_inv_l_entry, 0.0f, t518 < v_s_entry);
-            t526 = select(1.0f, t524, t518 < v_s_arc);
-            t527 = select(0.0f, t525, t518 < v_s_arc);
-            t528 = sub(v_s_end, t518);
-            t529 = mul(t528, v_inv_l_exit);
-            t530 = select(t529, t526, t518 < v_s_exit);
-            t531 = -(v_inv_l_exit);
-            t532 = select(t531, t527, t518 < v_s_exit);
-            t533 = select(0.0f, t530, t518 < v_s_end);
-            t534 = select(0.0f, t532, t518 < v_s_end);
+            t521 = sub(t518, v_s_entry);
+            t522 = mul(t521, v_inv_l_entry);
+            t523 = select(t522, 0.0f, t518 < v_s_entry);
+            t524 = select(v_inv_l_entry, 0.0f, t518 < v_s_entry);
+            t525 = select(1.0f, t523, t518 < v_s_arc);
+            t526 = select(0.0f, t524, t518 < v_s_arc);
+            t527 = sub(v_s_end, t518);
+            t528 = mul(t527, v_inv_l_exit);
+            t529 = select(t528, t525, t518 < v_s_exit);
+            t530 = -(v_inv_l_exit);
+            t531 = select(t530, t526, t518 < v_s_exit);
+            t532 = select(0.0f, t529, t518 < v_s_end);
+            t533 = select(0.0f, t531, t518 < v_s_end);
             // track::irregularity
-            t537 = sub(t518, v_irr_start);
-            t538 = mul(t537, v_irr_inv_len);
-            t539 = sub(1.0f, t538);
-            t540 = mul(t538, t539);
-            t541 = mul(v_irr_amp16, t540);
-            t542 = mul(t541, t540);
-            t543 = mul(v_irr_slope32, t540);
-            t544 = add(t538, t538);
-            t545 = sub(1.0f, t544);
-            t546 = mul(t543, t545);
-            t547 = select(1.0f, 0.0f, t538 < 0.0f);
-            t548 = select(0.0f, t547, t538 < 1.0f);
-            t549 = mul(t542, t548);
-            t550 = mul(t546, t548);
+            t536 = sub(t518, v_irr_start);
+            t537 = mul(t536, v_irr_inv_len);
+            t538 = sub(1.0f, t537);
+            t539 = mul(t537, t538);
+            t540 = mul(v_irr_amp16, t539);
+            t541 = mul(t540, t539);
+            t542 = mul(v_irr_slope32, t539);
+            t543 = add(t537, t537);
+            t544 = sub(1.0f, t543);
+            t545 = mul(t542, t544);
+            t546 = select(1.0f, 0.0f, t537 < 0.0f);
+            t547 = select(0.0f, t546, t537 < 1.0f);
+            t548 = mul(t541, t547);
+            t549 = mul(t545, t547);
             // track::track_at
+            t550 = mul(v_kappa0, t532);
             t551 = mul(v_kappa0, t533);
-            t552 = mul(v_kappa0, t534);
-            t553 = mul(v_cant0, t533);
+            t552 = mul(v_cant0, t532);
             // dynamics::rhs_probe
-            t554 = select(0.0f, t551, s_track);
-            t555 = select(0.0f, t552, s_track);
-            t556 = select(0.0f, t553, s_track);
-            t557 = select(0.0f, t549, s_track);
-            t558 = select(0.0f, t550, s_track);
+            t554 = select(0.0f, t550, s_track);
+            t555 = select(0.0f, t551, s_track);
+            t556 = select(0.0f, t552, s_track);
+            t557 = select(0.0f, t548, s_track);
+            t558 = select(0.0f, t549, s_track);
             t559 = sub(t466, t557);
         }
         if (s_track && s_gravity) {
@@ -1485,44 +1485,44 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
             t724 = mul(v_v, t722);
             t767 = add(t724, v_x_ws_0);
             // track::curve_ramp
-            t771 = sub(t767, v_s_entry);
-            t772 = mul(t771, v_inv_l_entry);
-            t773 = select(t772, 0.0f, t767 < v_s_entry);
-            t774 = select(v_inv_l_entry, 0.0f, t767 < v_s_entry);
-            t775 = select(1.0f, t773, t767 < v_s_arc);
-            t776 = select(0.0f, t774, t767 < v_s_arc);
-            t777 = sub(v_s_end, t767);
-            t778 = mul(t777, v_inv_l_exit);
-            t779 = select(t778, t775, t767 < v_s_exit);
-            t780 = -(v_inv_l_exit);
-            t781 = select(t780, t776, t767 < v_s_exit);
-            t782 = select(0.0f, t779, t767 < v_s_end);
-            t783 = select(0.0f, t781, t767 < v_s_end);
+            t770 = sub(t767, v_s_entry);
+            t771 = mul(t770, v_inv_l_entry);
+            t772 = select(t771, 0.0f, t767 < v_s_entry);
+            t773 = select(v_inv_l_entry, 0.0f, t767 < v_s_entry);
+            t774 = select(1.0f, t772, t767 < v_s_arc);
+            t775 = select(0.0f, t773, t767 < v_s_arc);
+            t776 = sub(v_s_end, t767);
+            t777 = mul(t776, v_inv_l_exit);
+            t778 = select(t777, t774, t767 < v_s_exit);
+            t779 = -(v_inv_l_exit);
+            t780 = select(t779, t775, t767 < v_s_exit);
+            t781 = select(0.0f, t778, t767 < v_s_end);
+            t782 = select(0.0f, t780, t767 < v_s_end);
             // track::irregularity
-            t786 = sub(t767, v_irr_start);
-            t787 = mul(t786, v_irr_inv_len);
-            t788 = sub(1.0f, t787);
-            t789 = mul(t787, t788);
-            t790 = mul(v_irr_amp16, t789);
-            t791 = mul(t790, t789);
-            t792 = mul(v_irr_slope32, t789);
-            t793 = add(t787, t787);
-            t794 = sub(1.0f, t793);
-            t795 = mul(t792, t794);
-            t796 = select(1.0f, 0.0f, t787 < 0.0f);
-            t797 = select(0.0f, t796, t787 < 1.0f);
-            t798 = mul(t791, t797);
-            t799 = mul(t795, t797);
+            t785 = sub(t767, v_irr_start);
+            t786 = mul(t785, v_irr_inv_len);
+            t787 = sub(1.0f, t786);
+            t788 = mul(t786, t787);
+            t789 = mul(v_irr_amp16, t788);
+            t790 = mul(t789, t788);
+            t791 = mul(v_irr_slope32, t788);
+            t792 = add(t786, t786);
+            t793 = sub(1.0f, t792);
+            t794 = mul(t791, t793);
+            t795 = select(1.0f, 0.0f, t786 < 0.0f);
+            t796 = select(0.0f, t795, t786 < 1.0f);
+            t797 = mul(t790, t796);
+            t798 = mul(t794, t796);
             // track::track_at
+            t799 = mul(v_kappa0, t781);
             t800 = mul(v_kappa0, t782);
-            t801 = mul(v_kappa0, t783);
-            t802 = mul(v_cant0, t782);
+            t801 = mul(v_cant0, t781);
             // dynamics::rhs_probe
-            t803 = select(0.0f, t800, s_track);
-            t804 = select(0.0f, t801, s_track);
-            t805 = select(0.0f, t802, s_track);
-            t806 = select(0.0f, t798, s_track);
-            t807 = select(0.0f, t799, s_track);
+            t803 = select(0.0f, t799, s_track);
+            t804 = select(0.0f, t800, s_track);
+            t805 = select(0.0f, t801, s_track);
+            t806 = select(0.0f, t797, s_track);
+            t807 = select(0.0f, t798, s_track);
             t808 = sub(t709, t806);
         }
         if (s_track && s_gravity) {
@@ -1784,44 +1784,44 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
             t973 = mul(v_v, t971);
             t1016 = add(t973, v_x_ws_0);
             // track::curve_ramp
-            t1020 = sub(t1016, v_s_entry);
-            t1021 = mul(t1020, v_inv_l_entry);
-            t1022 = select(t1021, 0.0f, t1016 < v_s_entry);
-            t1023 = select(v_inv_l_entry, 0.0f, t1016 < v_s_entry);
-            t1024 = select(1.0f, t1022, t1016 < v_s_arc);
-            t1025 = select(0.0f, t1023, t1016 < v_s_arc);
-            t1026 = sub(v_s_end, t1016);
-            t1027 = mul(t1026, v_inv_l_exit);
-            t1028 = select(t1027, t1024, t1016 < v_s_exit);
-            t1029 = -(v_inv_l_exit);
-            t1030 = select(t1029, t1025, t1016 < v_s_exit);
-            t1031 = select(0.0f, t1028, t1016 < v_s_end);
-            t1032 = select(0.0f, t1030, t1016 < v_s_end);
+            t1019 = sub(t1016, v_s_entry);
+            t1020 = mul(t1019, v_inv_l_entry);
+            t1021 = select(t1020, 0.0f, t1016 < v_s_entry);
+            t1022 = select(v_inv_l_entry, 0.0f, t1016 < v_s_entry);
+            t1023 = select(1.0f, t1021, t1016 < v_s_arc);
+            t1024 = select(0.0f, t1022, t1016 < v_s_arc);
+            t1025 = sub(v_s_end, t1016);
+            t1026 = mul(t1025, v_inv_l_exit);
+            t1027 = select(t1026, t1023, t1016 < v_s_exit);
+            t1028 = -(v_inv_l_exit);
+            t1029 = select(t1028, t1024, t1016 < v_s_exit);
+            t1030 = select(0.0f, t1027, t1016 < v_s_end);
+            t1031 = select(0.0f, t1029, t1016 < v_s_end);
             // track::irregularity
-            t1035 = sub(t1016, v_irr_start);
-            t1036 = mul(t1035, v_irr_inv_len);
-            t1037 = sub(1.0f, t1036);
-            t1038 = mul(t1036, t1037);
-            t1039 = mul(v_irr_amp16, t1038);
-            t1040 = mul(t1039, t1038);
-            t1041 = mul(v_irr_slope32, t1038);
-            t1042 = add(t1036, t1036);
-            t1043 = sub(1.0f, t1042);
-            t1044 = mul(t1041, t1043);
-            t1045 = select(1.0f, 0.0f, t1036 < 0.0f);
-            t1046 = select(0.0f, t1045, t1036 < 1.0f);
-            t1047 = mul(t1040, t1046);
-            t1048 = mul(t1044, t1046);
+            t1034 = sub(t1016, v_irr_start);
+            t1035 = mul(t1034, v_irr_inv_len);
+            t1036 = sub(1.0f, t1035);
+            t1037 = mul(t1035, t1036);
+            t1038 = mul(v_irr_amp16, t1037);
+            t1039 = mul(t1038, t1037);
+            t1040 = mul(v_irr_slope32, t1037);
+            t1041 = add(t1035, t1035);
+            t1042 = sub(1.0f, t1041);
+            t1043 = mul(t1040, t1042);
+            t1044 = select(1.0f, 0.0f, t1035 < 0.0f);
+            t1045 = select(0.0f, t1044, t1035 < 1.0f);
+            t1046 = mul(t1039, t1045);
+            t1047 = mul(t1043, t1045);
             // track::track_at
+            t1048 = mul(v_kappa0, t1030);
             t1049 = mul(v_kappa0, t1031);
-            t1050 = mul(v_kappa0, t1032);
-            t1051 = mul(v_cant0, t1031);
+            t1050 = mul(v_cant0, t1030);
             // dynamics::rhs_probe
-            t1052 = select(0.0f, t1049, s_track);
-            t1053 = select(0.0f, t1050, s_track);
-            t1054 = select(0.0f, t1051, s_track);
-            t1055 = select(0.0f, t1047, s_track);
-            t1056 = select(0.0f, t1048, s_track);
+            t1052 = select(0.0f, t1048, s_track);
+            t1053 = select(0.0f, t1049, s_track);
+            t1054 = select(0.0f, t1050, s_track);
+            t1055 = select(0.0f, t1046, s_track);
+            t1056 = select(0.0f, t1047, s_track);
             t1057 = sub(t958, t1055);
         }
         if (s_track && s_gravity) {
