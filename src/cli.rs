@@ -162,6 +162,10 @@ pub enum Command {
         /// (every term on, on a curve).
         #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie"]))]
         workload: String,
+        /// When the GPU back end compiles a kernel of a configuration's own (its
+        /// switches baked in) instead of running its shape's kernel.
+        #[arg(long, value_enum, default_value = "tiered")]
+        bake: crate::engine::gpu::Bake,
     },
 }
 
@@ -672,6 +676,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             steps,
             json,
             workload,
+            bake,
         } => {
             let (vehicles, run, flops) = crate::bench::workload(&workload, steps)?;
             let mut list: Vec<Box<dyn crate::engine::Backend>> = Vec::new();
@@ -700,6 +705,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             for b in list.iter_mut() {
+                b.set_bake(bake);
                 let m = crate::bench::measure(b.as_mut(), &workload, &vehicles, &run, flops)?;
                 if json {
                     println!("{}", serde_json::to_string(&m)?);

@@ -147,7 +147,7 @@ struct Buffers {
 /// When a configuration gets a kernel of its own with its switches baked in
 /// ([`kernel::Target::Config`]): smaller and faster than its shape's kernel (2.5x on
 /// lavapipe on the bench workload), but it costs a compilation per configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Bake {
     /// Never: every configuration runs its shape's kernel.
     Never,
@@ -724,6 +724,10 @@ pub fn preferred_batch_for(device_type: wgpu::DeviceType, limit_chunk: u32) -> u
 }
 
 impl Backend for GpuBackend {
+    fn set_bake(&mut self, bake: Bake) {
+        self.bake = bake;
+    }
+
     fn preferred_batch(&self) -> usize {
         preferred_batch_for(self.ctx.info.device_type, self.limit_chunk)
     }

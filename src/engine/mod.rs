@@ -173,6 +173,10 @@ pub trait Backend {
             Started::Queued(_) => anyhow::bail!("{} queues no batches", self.name()),
         }
     }
+    /// When a configuration gets a kernel of its own (GPU back ends; others ignore it).
+    fn set_bake(&mut self, bake: gpu::Bake) {
+        let _ = bake;
+    }
     /// Variants per batch of `run` when `--batch` is not given: what keeps this back end
     /// busy between checkpoints ([`crate::plan::DEFAULT_BATCH`] unless it says more).
     fn preferred_batch(&self) -> usize {
