@@ -22,5 +22,7 @@ bin=.device/railsweep
     echo "== consistency, sweeps/consistency.toml"
     timeout 60 "$bin" check sweeps/consistency.toml
     echo "== bench"
-    timeout 180 "$bin" bench
+    timeout 150 "$bin" bench
+    echo "== bench, every term on a curve, GPU"
+    timeout 60 "$bin" bench --workload curving-bogie --backend gpu
 } 2>&1 | grep -v XDG_RUNTIME_DIR | tee "$out/device-report.txt"

@@ -166,15 +166,28 @@ struct Group {
     len: u32,
 }
 
-/// One dispatch of a job, submitted.
+/// Dispatches submitted ahead of the one the host waits for: enough to keep the device
+/// busy while the host writes a batch (each dispatch is bounded, [`DISPATCH_BUDGET`],
+/// [`HARDWARE_DISPATCH_BUDGET`]), few enough that an interruption waits for at most
+/// this many dispatches.
+pub const QUEUE_AHEAD: usize = 8;
+
+/// One dispatch of a job: steps `step0 .. step0 + nsteps` of one group.
 struct Dispatch {
-    index: wgpu::SubmissionIndex,
-    submitted: std::time::Instant,
-    /// Variant-steps it integrates.
-    work: u64,
+    group: usize,
+    step0: u32,
+    nsteps: u32,
+    target: kernel::Target,
     cfg: Config,
-    /// It runs the configuration's baked kernel.
-    baked: bool,
+    /// Set once it is submitted: its submission and when.
+    submitted: Option<(wgpu::SubmissionIndex, std::time::Instant)>,
+}
+
+impl Dispatch {
+    /// Variant-steps it integrates.
+    fn work(&self, groups: &[Group]) -> u64 {
+        groups[self.group].len as u64 * self.nsteps as u64
+    }
 }
 
 /// Up to [`GpuBackend::max_chunk`] variants of one batch, uploaded and dispatched
@@ -186,9 +199,14 @@ struct Job {
     /// Each variant's place in its batch, in buffer order.
     index: Vec<usize>,
     groups: Vec<Group>,
+    /// Its dispatches in order; those before `waited` have completed.
     dispatches: Vec<Dispatch>,
-    /// Bytes copied into the readback buffer.
-    readback: u64,
+    waited: usize,
+    /// The run (for the dispatches' uniforms).
+    run: Run,
+    /// Bytes copied into the readback buffer, once that copy is submitted (after the
+    /// last dispatch).
+    readback: Option<u64>,
 }
 
 /// A batch started and not yet finished.
@@ -524,30 +542,77 @@ impl GpuBackend {
         self.next_set = (set + 1) % SETS;
         self.buffers(set, n);
         let b = self.sets[set].as_ref().unwrap();
-        let (q, device) = (&self.ctx.queue, &self.ctx.device);
+        let q = &self.ctx.queue;
         q.write_buffer(&b.vehicles, 0, bytemuck::cast_slice(&packed));
         q.write_buffer(&b.state, 0, bytemuck::cast_slice(&state));
         q.write_buffer(&b.modes, 0, bytemuck::cast_slice(&modes));
         q.write_buffer(&b.accum, 0, bytemuck::cast_slice(&accum));
         q.write_buffer(&b.status, 0, bytemuck::cast_slice(&status));
-        let max_dim = self
-            .max_groups_x
-            .unwrap_or(u32::MAX)
-            .min(self.ctx.limits.max_compute_workgroups_per_dimension);
         let mut dispatches = Vec::new();
-        for (((cfg, _), g), target) in parts.iter().zip(&groups).zip(&targets) {
-            let groups_total = g.len.div_ceil(WORKGROUP);
-            let gx = groups_total.min(max_dim);
-            let gy = groups_total.div_ceil(gx);
+        for (k, ((cfg, _), g)) in parts.iter().zip(&groups).enumerate() {
             // Bounded work per dispatch: at most STEPS_PER_DISPATCH steps and at most
             // `dispatch_budget` variant-steps, so a large group gets shorter dispatches.
             let per_dispatch =
                 (self.dispatch_budget / g.len as u64).clamp(1, STEPS_PER_DISPATCH as u64) as u32;
-            let pipeline = &self.pipelines[target];
             let mut step0 = 0;
             while step0 < run.steps {
                 let nsteps = per_dispatch.min(run.steps - step0);
-                let u = Uniforms::new(cfg, g.base, g.len, step0, nsteps, run);
+                dispatches.push(Dispatch {
+                    group: k,
+                    step0,
+                    nsteps,
+                    target: targets[k],
+                    cfg: *cfg,
+                    submitted: None,
+                });
+                step0 += nsteps;
+            }
+        }
+        self.jobs.push_back(Job {
+            batch,
+            set,
+            n,
+            index,
+            groups,
+            dispatches,
+            waited: 0,
+            run: *run,
+            readback: None,
+        });
+        self.top_up();
+        Ok(())
+    }
+
+    /// Submits the next dispatches of the jobs in flight, in order, until
+    /// [`QUEUE_AHEAD`] are queued and not yet waited for; after a job's last dispatch,
+    /// the copy of its results into its readback buffer.
+    fn top_up(&mut self) {
+        let (q, device) = (&self.ctx.queue, &self.ctx.device);
+        let max_dim = self
+            .max_groups_x
+            .unwrap_or(u32::MAX)
+            .min(self.ctx.limits.max_compute_workgroups_per_dimension);
+        let mut queued: usize = self
+            .jobs
+            .iter()
+            .map(|j| {
+                j.dispatches[j.waited..]
+                    .iter()
+                    .filter(|d| d.submitted.is_some())
+                    .count()
+            })
+            .sum();
+        for job in self.jobs.iter_mut() {
+            let b = self.sets[job.set].as_ref().expect("the job's buffers");
+            for d in job.dispatches.iter_mut().filter(|d| d.submitted.is_none()) {
+                if queued >= QUEUE_AHEAD {
+                    return;
+                }
+                let g = &job.groups[d.group];
+                let groups_total = g.len.div_ceil(WORKGROUP);
+                let gx = groups_total.min(max_dim);
+                let gy = groups_total.div_ceil(gx);
+                let u = Uniforms::new(&d.cfg, g.base, g.len, d.step0, d.nsteps, &job.run);
                 // A fresh small buffer per dispatch keeps each dispatch's values.
                 let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("uniforms"),
@@ -568,45 +633,32 @@ impl GpuBackend {
                         label: Some("integrate"),
                         timestamp_writes: None,
                     });
-                    pass.set_pipeline(pipeline);
+                    pass.set_pipeline(&self.pipelines[&d.target]);
                     pass.set_bind_group(0, &b.bind_group, &[]);
                     pass.dispatch_workgroups(gx, gy, 1);
                 }
-                dispatches.push(Dispatch {
-                    index: q.submit([enc.finish()]),
-                    submitted: std::time::Instant::now(),
-                    work: g.len as u64 * nsteps as u64,
-                    cfg: *cfg,
-                    baked: matches!(target, kernel::Target::Config(_)),
-                });
-                step0 += nsteps;
+                d.submitted = Some((q.submit([enc.finish()]), std::time::Instant::now()));
+                queued += 1;
+            }
+            if job.readback.is_none() {
+                // The results into the readback buffer, queued behind the last dispatch.
+                let mut enc =
+                    device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+                let mut off = 0;
+                for (buf, words) in [
+                    (&b.state, N_STATE),
+                    (&b.modes, MAX_WS),
+                    (&b.accum, N_ACCUM),
+                    (&b.status, 2),
+                ] {
+                    let size = (words * 4) as u64 * job.n as u64;
+                    enc.copy_buffer_to_buffer(buf, 0, &b.readback, off, size);
+                    off += size;
+                }
+                q.submit([enc.finish()]);
+                job.readback = Some(off);
             }
         }
-        // The results into the readback buffer, queued behind the last dispatch.
-        let mut enc =
-            device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        let mut off = 0;
-        for (buf, words) in [
-            (&b.state, N_STATE),
-            (&b.modes, MAX_WS),
-            (&b.accum, N_ACCUM),
-            (&b.status, 2),
-        ] {
-            let size = (words * 4) as u64 * n as u64;
-            enc.copy_buffer_to_buffer(buf, 0, &b.readback, off, size);
-            off += size;
-        }
-        q.submit([enc.finish()]);
-        self.jobs.push_back(Job {
-            batch,
-            set,
-            n,
-            index,
-            groups,
-            dispatches,
-            readback: off,
-        });
-        Ok(())
     }
 
     /// Waits for the oldest job in flight, dispatch by dispatch (the interrupt check
@@ -617,31 +669,44 @@ impl GpuBackend {
         reporting: Option<u64>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<()> {
-        let job = self.jobs.pop_front().context("no GPU job in flight")?;
-        let device = &self.ctx.device;
-        for d in &job.dispatches {
-            device
+        anyhow::ensure!(!self.jobs.is_empty(), "no GPU job in flight");
+        loop {
+            let job = &self.jobs[0];
+            let Some(d) = job.dispatches.get(job.waited) else {
+                break;
+            };
+            let (index, submitted) = d.submitted.clone().expect("submitted in order");
+            let (work, cfg, baked) = (
+                d.work(&job.groups),
+                d.cfg,
+                matches!(d.target, kernel::Target::Config(_)),
+            );
+            let batch_id = job.batch;
+            self.ctx
+                .device
                 .poll(wgpu::PollType::Wait {
-                    submission_index: Some(d.index.clone()),
+                    submission_index: Some(index),
                     timeout: Some(std::time::Duration::from_secs(600)),
                 })
                 .map_err(|e| anyhow!("GPU dispatch did not finish: {e}"))?;
             let now = std::time::Instant::now();
+            self.jobs[0].waited += 1;
+            self.top_up();
             // What this dispatch ran for: since it was submitted, or since the one
             // before it completed if that was later.
-            let began = self.last_done.map_or(d.submitted, |t| t.max(d.submitted));
+            let began = self.last_done.map_or(submitted, |t| t.max(submitted));
             self.last_done = Some(now);
-            if !d.baked {
-                *self.spent_s.entry(d.cfg).or_insert(0.0) +=
+            if !baked {
+                *self.spent_s.entry(cfg).or_insert(0.0) +=
                     now.saturating_duration_since(began).as_secs_f64();
             }
             let batch = self
                 .batches
                 .iter_mut()
-                .find(|b| b.id == job.batch)
+                .find(|b| b.id == batch_id)
                 .context("a job of a batch not in flight")?;
-            batch.done += d.work;
-            if reporting == Some(job.batch) {
+            batch.done += work;
+            if reporting == Some(batch_id) {
                 progress(Progress {
                     done: batch.done,
                     total: batch.total,
@@ -649,8 +714,12 @@ impl GpuBackend {
             }
             crate::interrupt::check()?;
         }
+        let job = self.jobs.pop_front().expect("the job");
+        let device = &self.ctx.device;
         let b = self.sets[job.set].as_ref().unwrap();
-        let slice = b.readback.slice(0..job.readback);
+        let slice = b
+            .readback
+            .slice(0..job.readback.expect("submitted after the last dispatch"));
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
