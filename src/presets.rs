@@ -196,7 +196,7 @@ pub const PRESETS: &[Preset] = &[
             ("primary.half_span", "0.565 m", "seed 002 Table 1: inner axle box (outer: 0.978 m)"),
             ("secondary.kx", "0.13 MN/m", MI),
             ("secondary.ky", "0.13 MN/m", MI),
-            ("secondary.half_span", "1.245 m", "seed 002 Table 1 (outer vehicle's air springs)"),
+            ("secondary.half_span", "0.565 m", "seed 002 Table 1: b_2 = 0.565 m for the inner axle box vehicle (1.245 m for the outer)"),
             ("secondary.cy", "30 kN*s/m", "not given: a metro lateral damper"),
             ("secondary.cx", "0", "not given"),
             ("primary.kx", "10 MN/m", "not given: a metro rubber-metal primary spring"),
