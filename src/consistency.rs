@@ -79,6 +79,7 @@ pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
             r(&mut p, P::ClutchStiffness, rng.log_uniform(1e3, 1e6));
             r(&mut p, P::ClutchDamping, rng.uniform(0.0, 2e3));
             r(&mut p, P::SpinInertia, rng.uniform(15.0, 60.0));
+            r(&mut p, P::WheelsetSpinInertia, rng.uniform(30.0, 120.0));
             r(&mut p, P::TimeStep, if kind == "dcw" { 2e-4 } else { 4e-4 });
             r(&mut p, P::SecondaryCy, rng.uniform(0.0, 2e4));
             r(&mut p, P::CreepLateralSpin, rng.uniform(0.0, 5e3));

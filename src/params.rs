@@ -103,8 +103,10 @@ registry! {
         "nominal rolling radius r0", CK;
     HalfGauge = "wheel.contact_half_gauge", pos("m", 1.5), 0.7175,
         "half the lateral distance b between the two contact points", CK;
-    SpinInertia = "wheel.spin_inertia", real("kg*m^2", 0.0, 1.0e4), 21.0,
-        "spin (pitch) moment of inertia of one wheel with its share of the axle", "Cho & Kwak 2012 Table 1: Iwy = 42 kg m^2 per wheelset, halved";
+    SpinInertia = "wheel.spin_inertia", real("kg*m^2", 0.0, 1.0e4), 100.0,
+        "spin moment of inertia of one independently rotating wheel, in the wheel-spin equations of IRW and DCW wheelsets", "Cho & Kwak 2012 Table 1: Iw1 = 100 kg m^2";
+    WheelsetSpinInertia = "wheelset.spin_inertia", real("kg*m^2", 0.0, 1.0e4), 42.0,
+        "spin (pitch) moment of inertia of the whole wheelset about its axle, in the gyroscopic yaw moment", "Cho & Kwak 2012 Table 1: Iwy = 42 kg m^2";
     WheelsetMass = "wheelset.mass", pos("kg", 1.0e5), 800.0,
         "wheelset mass", CK;
     WheelsetYawInertia = "wheelset.yaw_inertia", pos("kg*m^2", 1.0e5), 400.0,
@@ -443,7 +445,7 @@ impl Params {
         let kind = self.choice(P::WheelsetKind);
         if kind != 0 && self.get(P::SpinInertia) <= 0.0 {
             return Err(ParamError::Inconsistent(format!(
-                "`wheelset.kind` = {} needs `wheel.spin_inertia` > 0 (each wheel spins on its own); set it, e.g. `wheel.spin_inertia=21`",
+                "`wheelset.kind` = {} needs `wheel.spin_inertia` > 0 (each wheel spins on its own); set it, e.g. `wheel.spin_inertia=100`",
                 WHEELSET_KINDS[kind]
             )));
         }
@@ -506,6 +508,7 @@ mod tests {
             "wheel.radius",
             "wheel.contact_half_gauge",
             "wheel.spin_inertia",
+            "wheelset.spin_inertia",
             "wheelset.mass",
             "wheelset.yaw_inertia",
             "axle_load",

@@ -501,7 +501,7 @@ pub fn config_of(p: &Params) -> Config {
             gravity: p.flag(P::GravitationalStiffness) && lam != 0.0,
             spin_creep: f23 != 0.0 || f33 != 0.0,
             roll: p.flag(P::RollCreepage) && lam != 0.0,
-            gyro: p.flag(P::Gyroscopic) && lam != 0.0 && p.get(P::SpinInertia) != 0.0,
+            gyro: p.flag(P::Gyroscopic) && lam != 0.0 && p.get(P::WheelsetSpinInertia) != 0.0,
             damping,
         },
     }
@@ -558,9 +558,11 @@ impl<R: Real> Vehicle<R> {
             inv_mu_n: c(1.0 / (p.get(P::Friction) * w / 2.0)),
             k_grav_y: c(on(gravity, w * lam / b)),
             k_grav_psi: c(on(gravity, w * lam * b)),
+            // I_wy (V/r0)(λ/b): the whole wheelset's spin inertia (Cho & Kwak eq 10),
+            // not the IRW wheel's (`wheel.spin_inertia`, eqs 13-14).
             gyro: c(on(
                 p.flag(P::Gyroscopic),
-                2.0 * i_wheel * (v / r0) * (lam / b),
+                p.get(P::WheelsetSpinInertia) * (v / r0) * (lam / b),
             )),
             flange_k: c(on(p.flag(P::FlangeEnabled), p.get(P::FlangeRailStiffness))),
             flange_delta: c(p.get(P::FlangeClearance)),
@@ -690,6 +692,37 @@ impl<R: Real> Vehicle<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two spin inertias have one role each (issue 9): the whole wheelset's,
+    /// `wheelset.spin_inertia`, in the gyroscopic coefficient I_wy (V/r0)(λ/b) of Cho &
+    /// Kwak's eq 10; one IRW wheel's, `wheel.spin_inertia`, in the wheel-spin equations.
+    #[test]
+    fn each_spin_inertia_enters_its_own_term() {
+        let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+        p.set_text("wheelset.kind", "irw").unwrap();
+        let (v, lam, r0, b) = (
+            p.get(P::Speed),
+            p.get(P::Conicity),
+            p.get(P::WheelRadius),
+            p.get(P::HalfGauge),
+        );
+        let base = Vehicle::<f64>::from_params(&p).unwrap();
+        let want = 42.0 * (v / r0) * (lam / b);
+        assert!(
+            (base.contact.gyro - want).abs() <= 1e-12 * want,
+            "{}",
+            base.contact.gyro
+        );
+        assert_eq!(base.inv_i_wheel, 1.0 / 100.0);
+        p.set_text("wheel.spin_inertia", "50 kg*m^2").unwrap();
+        let wheel = Vehicle::<f64>::from_params(&p).unwrap();
+        assert_eq!(wheel.contact.gyro, base.contact.gyro);
+        assert_eq!(wheel.inv_i_wheel, 1.0 / 50.0);
+        p.set_text("wheelset.spin_inertia", "84 kg*m^2").unwrap();
+        let ws = Vehicle::<f64>::from_params(&p).unwrap();
+        assert!((ws.contact.gyro - 2.0 * want).abs() <= 1e-12 * want);
+        assert_eq!(ws.inv_i_wheel, wheel.inv_i_wheel);
+    }
 
     #[test]
     fn active_mask_is_the_active_states_with_clutch() {

@@ -260,6 +260,7 @@ fn params_lists_every_required_key_with_its_unit() {
         ("wheel.radius", "m"),
         ("wheel.contact_half_gauge", "m"),
         ("wheel.spin_inertia", "kg*m^2"),
+        ("wheelset.spin_inertia", "kg*m^2"),
         ("wheelset.mass", "kg"),
         ("wheelset.yaw_inertia", "kg*m^2"),
         ("axle_load", "N"),
@@ -378,18 +379,20 @@ fn linear_json_has_critical_speed_and_modes() {
 
 #[test]
 fn linear_json_irw_stable_up_to_search_limit_has_null_critical_speed() {
+    // The IRW bogie of Cho & Kwak's Table 1 (I_wy = 42, I_w1 = 100 kg m^2) hunts at
+    // 96.8 m/s (348 km/h): stable up to a search limit of 80 m/s.
     let j = linear_json(&[
         "--preset",
         "cho-kwak-2012",
         "--set",
         "wheelset.kind=irw",
         "--max-speed",
-        "100",
+        "80",
     ]);
     assert!(j["critical_speed_m_s"].is_null(), "{j}");
     assert!(j["hunting_frequency_hz"].is_null(), "{j}");
     assert_eq!(j["unstable_at_lowest_speed"], Value::Bool(false), "{j}");
-    assert_eq!(j["search_to_m_s"].as_f64(), Some(100.0), "{j}");
+    assert_eq!(j["search_to_m_s"].as_f64(), Some(80.0), "{j}");
     assert!(!j["modes"].as_array().unwrap().is_empty());
 }
 
