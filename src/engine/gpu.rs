@@ -145,8 +145,9 @@ struct Buffers {
 }
 
 /// When a configuration gets a kernel of its own with its switches baked in
-/// ([`kernel::Target::Config`]): smaller and faster than its shape's kernel (2.5x on
-/// lavapipe on the bench workload), but it costs a compilation per configuration.
+/// ([`kernel::Target::Config`]): smaller and faster than its shape's kernel (3.5x on
+/// lavapipe on the linear-bogie bench workload, 1.8e7 against 6.3e7 variant-steps/s,
+/// docs/performance.md), but it costs a compilation per configuration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Bake {
     /// Never: every configuration runs its shape's kernel.
@@ -160,10 +161,13 @@ pub enum Bake {
     Tiered,
 }
 
-/// A job's group of variants of one configuration: buffer slots `base .. base + len`.
+/// A job's group of variants of one configuration: buffer slots `base .. base + len`,
+/// integrated by the kernel `target`.
 struct Group {
     base: u32,
     len: u32,
+    cfg: Config,
+    target: kernel::Target,
 }
 
 /// Dispatches submitted ahead of the one the host waits for: enough to keep the device
@@ -172,22 +176,13 @@ struct Group {
 /// this many dispatches.
 pub const QUEUE_AHEAD: usize = 8;
 
-/// One dispatch of a job: steps `step0 .. step0 + nsteps` of one group.
+/// One dispatch of a job: steps `step0 .. step0 + nsteps` of group `group`.
 struct Dispatch {
     group: usize,
     step0: u32,
     nsteps: u32,
-    target: kernel::Target,
-    cfg: Config,
     /// Set once it is submitted: its submission and when.
     submitted: Option<(wgpu::SubmissionIndex, std::time::Instant)>,
-}
-
-impl Dispatch {
-    /// Variant-steps it integrates.
-    fn work(&self, groups: &[Group]) -> u64 {
-        groups[self.group].len as u64 * self.nsteps as u64
-    }
 }
 
 /// Up to [`GpuBackend::max_chunk`] variants of one batch, uploaded and dispatched
@@ -204,16 +199,21 @@ struct Job {
     waited: usize,
     /// The run (for the dispatches' uniforms).
     run: Run,
-    /// Bytes copied into the readback buffer, once that copy is submitted (after the
-    /// last dispatch).
-    readback: Option<u64>,
+    /// The copy into the readback buffer is submitted (after the last dispatch).
+    readback_queued: bool,
+}
+
+impl Job {
+    /// Bytes its results take in the readback buffer.
+    fn readback_bytes(&self) -> u64 {
+        (READBACK_WORDS * 4) as u64 * self.n as u64
+    }
 }
 
 /// A batch started and not yet finished.
 struct InFlight {
     id: u64,
     results: Vec<Option<VariantResult>>,
-    jobs_left: usize,
     done: u64,
     total: u64,
 }
@@ -389,12 +389,13 @@ impl GpuBackend {
         if self.pipelines.contains_key(&baked) {
             return Ok(baked);
         }
-        let target = match self.compile_s.get(&shape) {
-            Some(&c) if bake_now(self.bake, self.spent_s.get(cfg).copied().unwrap_or(0.0), c) => {
-                baked
-            }
-            _ if self.bake == Bake::Always => baked,
-            _ => kernel::Target::Shape(shape),
+        // Before its shape's kernel has run at all, only Bake::Always bakes.
+        let spent = self.spent_s.get(cfg).copied().unwrap_or(0.0);
+        let compile = self.compile_s.get(&shape).copied().unwrap_or(f64::INFINITY);
+        let target = if bake_now(self.bake, spent, compile) {
+            baked
+        } else {
+            kernel::Target::Shape(shape)
         };
         if self.pipelines.contains_key(&target) {
             return Ok(target);
@@ -518,7 +519,6 @@ impl GpuBackend {
         let a0 = Accum::<f32>::new().to_flat();
         let mut groups = Vec::with_capacity(parts.len());
         let mut index = Vec::with_capacity(n_us);
-        let mut targets = Vec::with_capacity(parts.len());
         for (cfg, idx) in &parts {
             let (base, len) = (packed.len(), idx.len());
             packed.extend(idx.iter().map(|&i| GpuVehicle::pack(&vehicles[i])));
@@ -535,8 +535,9 @@ impl GpuBackend {
             groups.push(Group {
                 base: base as u32,
                 len: len as u32,
+                cfg: *cfg,
+                target: self.pipeline(cfg)?,
             });
-            targets.push(self.pipeline(cfg)?);
         }
         let set = self.next_set;
         self.next_set = (set + 1) % SETS;
@@ -549,7 +550,7 @@ impl GpuBackend {
         q.write_buffer(&b.accum, 0, bytemuck::cast_slice(&accum));
         q.write_buffer(&b.status, 0, bytemuck::cast_slice(&status));
         let mut dispatches = Vec::new();
-        for (k, ((cfg, _), g)) in parts.iter().zip(&groups).enumerate() {
+        for (k, g) in groups.iter().enumerate() {
             // Bounded work per dispatch: at most STEPS_PER_DISPATCH steps and at most
             // `dispatch_budget` variant-steps, so a large group gets shorter dispatches.
             let per_dispatch =
@@ -561,8 +562,6 @@ impl GpuBackend {
                     group: k,
                     step0,
                     nsteps,
-                    target: targets[k],
-                    cfg: *cfg,
                     submitted: None,
                 });
                 step0 += nsteps;
@@ -577,7 +576,7 @@ impl GpuBackend {
             dispatches,
             waited: 0,
             run: *run,
-            readback: None,
+            readback_queued: false,
         });
         self.top_up();
         Ok(())
@@ -612,7 +611,7 @@ impl GpuBackend {
                 let groups_total = g.len.div_ceil(WORKGROUP);
                 let gx = groups_total.min(max_dim);
                 let gy = groups_total.div_ceil(gx);
-                let u = Uniforms::new(&d.cfg, g.base, g.len, d.step0, d.nsteps, &job.run);
+                let u = Uniforms::new(&g.cfg, g.base, g.len, d.step0, d.nsteps, &job.run);
                 // A fresh small buffer per dispatch keeps each dispatch's values.
                 let ub = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("uniforms"),
@@ -633,14 +632,14 @@ impl GpuBackend {
                         label: Some("integrate"),
                         timestamp_writes: None,
                     });
-                    pass.set_pipeline(&self.pipelines[&d.target]);
+                    pass.set_pipeline(&self.pipelines[&g.target]);
                     pass.set_bind_group(0, &b.bind_group, &[]);
                     pass.dispatch_workgroups(gx, gy, 1);
                 }
                 d.submitted = Some((q.submit([enc.finish()]), std::time::Instant::now()));
                 queued += 1;
             }
-            if job.readback.is_none() {
+            if !job.readback_queued {
                 // The results into the readback buffer, queued behind the last dispatch.
                 let mut enc =
                     device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
@@ -655,8 +654,9 @@ impl GpuBackend {
                     enc.copy_buffer_to_buffer(buf, 0, &b.readback, off, size);
                     off += size;
                 }
+                debug_assert_eq!(off, job.readback_bytes());
                 q.submit([enc.finish()]);
-                job.readback = Some(off);
+                job.readback_queued = true;
             }
         }
     }
@@ -676,11 +676,9 @@ impl GpuBackend {
                 break;
             };
             let (index, submitted) = d.submitted.clone().expect("submitted in order");
-            let (work, cfg, baked) = (
-                d.work(&job.groups),
-                d.cfg,
-                matches!(d.target, kernel::Target::Config(_)),
-            );
+            let g = &job.groups[d.group];
+            let (work, cfg) = (g.len as u64 * d.nsteps as u64, g.cfg);
+            let baked = matches!(g.target, kernel::Target::Config(_));
             let batch_id = job.batch;
             self.ctx
                 .device
@@ -717,9 +715,8 @@ impl GpuBackend {
         let job = self.jobs.pop_front().expect("the job");
         let device = &self.ctx.device;
         let b = self.sets[job.set].as_ref().unwrap();
-        let slice = b
-            .readback
-            .slice(0..job.readback.expect("submitted after the last dispatch"));
+        debug_assert!(job.readback_queued, "queued after the last dispatch");
+        let slice = b.readback.slice(0..job.readback_bytes());
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -771,7 +768,6 @@ impl GpuBackend {
             }
         }
         b.readback.unmap();
-        batch.jobs_left -= 1;
         Ok(())
     }
 }
@@ -844,7 +840,6 @@ impl Backend for GpuBackend {
         self.batches.push_back(InFlight {
             id,
             results: vec![None; vehicles.len()],
-            jobs_left: jobs.len(),
             done: 0,
             total: vehicles.len() as u64 * run.steps as u64,
         });
@@ -876,7 +871,7 @@ impl Backend for GpuBackend {
         });
         // Jobs complete in the order they were queued: those of earlier batches first
         // (their results wait for their own `finish`).
-        while self.batches[at(self).expect("in flight")].jobs_left > 0 {
+        while self.jobs.iter().any(|j| j.batch == id) {
             if let Err(e) = self.finish_job(Some(id), progress) {
                 self.abandon();
                 return Err(e);

@@ -138,11 +138,11 @@ pub enum Target {
     /// the uniforms (compiled once per shape; what a mixed batch runs).
     Shape(Shape),
     /// One configuration, its switches baked in: a switched-off term is not in the
-    /// kernel at all and no switch is tested at run time. Smaller and faster (on
-    /// lavapipe 2.5x on the bench workload, docs/performance.md), but one kernel per
-    /// configuration: the GPU back end compiles it only for a configuration that has
-    /// already run for longer than its shape's kernel took to compile
-    /// (`engine::gpu`).
+    /// kernel at all and no switch is tested at run time. Smaller and faster (3.5x on
+    /// lavapipe on the linear-bogie bench workload, docs/performance.md), but one
+    /// kernel per configuration: the GPU back end compiles it only for a configuration
+    /// that has already run for longer than its shape's kernel took to compile
+    /// (`engine::gpu::Bake`).
     Config(Config),
 }
 

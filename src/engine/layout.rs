@@ -18,7 +18,7 @@ use bytemuck::{Pod, Zeroable};
 
 /// Defines [`Flat`] and [`FLAT_FIELDS`] from one list of (name: length) pairs: the
 /// single description of the per-variant constants' layout that the Rust packing,
-/// the lanes and the generated WGSL struct (`engine::wgsl`) all follow.
+/// the lanes and the generated WGSL struct (`engine::kernel`) all follow.
 macro_rules! flat_layout {
     ($( $name:ident : $ty:ty ),* $(,)?) => {
         /// Per-variant constants as the shader reads them (a flat copy of

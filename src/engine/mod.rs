@@ -63,8 +63,8 @@ impl Run {
 
     /// Where step `n` lies among the verdict windows: window k ≥ 1 covers steps
     /// `verdict_start + (k − 1)·len .. verdict_start + k·len`, window 0 the steps before
-    /// (those of the first window and the remainder). Mirrored by `window_edge` in
-    /// `shaders/dynamics.wgsl`.
+    /// (those of the first window and the remainder). Repeated by `window_edge` in
+    /// `shaders/kernel.wgsl`, the frame of the generated kernel.
     #[inline(always)]
     pub fn edge(&self, n: u32) -> WindowEdge {
         let (s0, len) = (self.verdict_start, self.verdict_len);
@@ -197,7 +197,7 @@ pub fn groups(vehicles: &[Vehicle<f32>]) -> Vec<(Config, Vec<usize>)> {
 }
 
 /// The body of the per-variant loop, shared by the scalar path, the lanes and the FLOP
-/// count (and mirrored by the WGSL kernel): one RK4 step with the accumulators run from
+/// count (and recorded into the generated WGSL kernel): one RK4 step with the accumulators run from
 /// its first stage, then the clutch switch. Owns the step's scratch.
 pub struct Stepper<R> {
     /// Running accumulators.

@@ -1,6 +1,6 @@
 //! A recording scalar: running the generic model over [`Sym`] writes down every
 //! floating-point operation it performs, in the order Rust performs it, as a graph
-//! of single operations (`engine::wgsl` turns it into straight-line WGSL).
+//! of single operations (`engine::kernel` turns it into straight-line WGSL).
 //!
 //! This is how the GPU kernel is made from the Rust model instead of being kept in
 //! step with it by hand (issue 8): the same generic code ([`super::Stepper::step_at`])

@@ -1,5 +1,6 @@
 //! Per-variant running accumulators, updated once per step inside the integration loop
-//! so that a sweep never downloads time histories. Mirrors `shaders/accumulators.wgsl`.
+//! so that a sweep never downloads time histories. The GPU kernel is generated from this code
+//! (`engine::kernel`).
 //!
 //! Every quantity is taken at the start of each step (the state and the contact forces
 //! of RK4's first stage, see [`super::dynamics::Probe`]); windowed quantities only over

@@ -3,7 +3,7 @@
 //! damper d in parallel, in series with a friction clutch that sticks while the torque
 //! it must transmit stays at or below M_stick(max) and slips at M_slip otherwise.
 //!
-//! Mirrors `shaders/clutch.wgsl` function for function.
+//! The GPU kernel is generated from this code (`engine::kernel`).
 //!
 //! States per DCW: the spring–damper deflection `e` [rad] (continuous, integrated by
 //! RK4) and the clutch mode σ ∈ {−1, 0, +1} (0 stuck, ±1 slipping in that direction),

@@ -1,7 +1,7 @@
 //! Wheel–rail contact of one wheelset: creepages, Kalker creep forces (linear or
 //! saturated), gravitational stiffness, the gyroscopic yaw moment, and flange contact.
 //!
-//! Mirrors `shaders/contact.wgsl` function for function. Conventions (docs/model.md):
+//! The GPU kernel is generated from this code (`engine::kernel`). Conventions (docs/model.md):
 //! x forward, y to the left, z up; the left wheel is at +b. The rolling radius of the
 //! left wheel is r0 + λ·y_r, of the right wheel r0 − λ·y_r, where y_r = y − y_t is the
 //! lateral displacement relative to the rails. Creep forces act on the wheels and are

@@ -1,6 +1,6 @@
 //! Equations of motion of a whole vehicle and the fixed-step classical RK4 integrator.
 //!
-//! Mirrors `shaders/dynamics.wgsl` function for function: [`rhs`] assembles contact
+//! The GPU kernel is generated from this code (`engine::kernel`): [`rhs`] assembles contact
 //! ([`super::contact`]), clutch ([`super::clutch`]), suspension ([`super::suspension`])
 //! and track ([`super::track`]) terms into accelerations; [`rk4_step`] advances one step
 //! with no allocation and no hidden state; [`clutch_modes_update`] performs the

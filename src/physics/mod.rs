@@ -1,14 +1,16 @@
-//! The vehicle model: one source of the equations of motion, generic over the scalar
-//! type, which the WGSL shaders mirror function for function.
+//! The vehicle model: the one source of the equations of motion, generic over the scalar
+//! type. The CPU back end runs it; the GPU kernel is generated from it (`engine::trace`
+//! records the step, `engine::kernel` writes it as WGSL, each block commented with the
+//! function below that it came from).
 //!
-//! | Rust | WGSL | contents |
-//! |---|---|---|
-//! | [`contact`] | `shaders/contact.wgsl` | creepages, creep forces, gravitational stiffness, flange |
-//! | [`clutch`] | `shaders/clutch.wgsl` | DCW stick–slip torque element |
-//! | [`suspension`] | `shaders/suspension.wgsl` | spring–damper connections between bodies |
-//! | [`track`] | `shaders/track.wgsl` | curvature, cant, irregularity |
-//! | [`dynamics`] | `shaders/dynamics.wgsl` | right-hand side, RK4 step, divergence |
-//! | [`accumulators`] | `shaders/accumulators.wgsl` | per-variant running metrics |
+//! | module | contents |
+//! |---|---|
+//! | [`contact`] | creepages, creep forces, gravitational stiffness, flange |
+//! | [`clutch`] | DCW stick–slip torque element |
+//! | [`suspension`] | spring–damper connections between bodies |
+//! | [`track`] | curvature, cant, irregularity |
+//! | [`dynamics`] | right-hand side, RK4 step, divergence |
+//! | [`accumulators`] | per-variant running metrics |
 //!
 //! Conicity enters the equations in [`contact::creepages`] (rolling-radius difference
 //! λ y_r / r0, via `ContactConsts::lam_r0`) and in the gravitational, roll-creepage and

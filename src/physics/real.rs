@@ -1,7 +1,7 @@
 //! The scalar type the physics is written over.
 //!
 //! Every equation in [`crate::physics`] is generic over [`Real`], so the same source
-//! runs in `f64` (the oracle), in `f32` (the arithmetic the GPU shaders mirror), and,
+//! runs in `f64` (the oracle), in `f32` (the arithmetic the GPU kernel repeats), and,
 //! later, in lane types that hold several variants at once. The trait is deliberately
 //! small: the four arithmetic operations, `sqrt`, and *selects* instead of branches,
 //! because a branch on a value cannot be taken per lane and because the WGSL mirror

@@ -1,7 +1,7 @@
 //! Linear spring–damper connections between a lower body (wheelset or frame) and the
 //! upper body it hangs from (frame, car body, or the track-fixed ground).
 //!
-//! Mirrors `shaders/suspension.wgsl`. Each body's y and ψ are measured from the track
+//! The GPU kernel is generated from this code (`engine::kernel`). Each body's y and ψ are measured from the track
 //! centre line and tangent at that body's own station. The lower body sits a distance
 //! `a` ahead of the upper one; on a curve of curvature κ (taken at the upper body) the
 //! centre line at the lower body lies κa²/2 to the inside of the upper body's tangent

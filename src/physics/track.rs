@@ -1,7 +1,7 @@
 //! Track geometry as seen by one body: curvature, its rate along the track, cant,
 //! and a track-fixed lateral alignment irregularity, all as functions of distance.
 //!
-//! Mirrors `shaders/track.wgsl` (to come with the GPU engine) function for function.
+//! The GPU kernel is generated from this code (`engine::kernel`).
 //!
 //! A curve is tangent (`track.lead_in`), then an entry transition over which
 //! curvature and cant rise linearly (a clothoid with linear cant ramp), the circular

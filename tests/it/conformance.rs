@@ -430,18 +430,38 @@ conformance!(cpu, crate::backends::with_cpu);
 conformance!(cpu_scalar, crate::backends::with_cpu_scalar);
 conformance!(gpu, crate::backends::with_gpu);
 
+/// `RAILSWEEP_SEED` when set (to rerun a failure), else a fresh seed; printed.
+fn test_seed() -> u64 {
+    let seed = std::env::var("RAILSWEEP_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(fresh_seed);
+    println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
+    seed
+}
+
+/// The GPU back end runs on lavapipe, where the CPU's bits are required.
+fn on_lavapipe(gpu: &dyn Backend) -> bool {
+    gpu.name().contains("llvmpipe")
+}
+
+/// The tolerance of a GPU-vs-CPU comparison on this adapter (docs/consistency.md): bit
+/// identity on lavapipe, issue 3's bound on a hardware GPU.
+fn gpu_tolerance(gpu: &dyn Backend) -> Tolerances {
+    if on_lavapipe(gpu) {
+        Tolerances::bit_identical()
+    } else {
+        Tolerances::default()
+    }
+}
+
 #[test]
 fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
     // What docs/consistency.md claims: on lavapipe every state, accumulator, clutch mode,
     // divergence step and verdict of a fresh random batch is bit-identical with the CPU
     // back end. On a hardware adapter (not yet measured) issue 3's bound applies instead:
     // states within 4 ULP, accumulators within 1e-5 relative, identical verdicts.
-    let seed = fresh_seed();
-    println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
-    let seed = std::env::var("RAILSWEEP_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(seed);
+    let seed = test_seed();
     let ps = random_batch(seed, 1080);
     let v = vehicles(&ps);
     let configs: Vec<_> = v.iter().map(|x| x.config).collect();
@@ -449,16 +469,19 @@ fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
     crate::backends::with_both("gpu_and_cpu_agree_on_a_fresh_random_batch", |cpu, gpu| {
         let a = cpu.run(&v, &run, &mut |_| {}).unwrap();
         let b = gpu.run(&v, &run, &mut |_| {}).unwrap();
-        let lavapipe = gpu.name().contains("llvmpipe");
-        let tol = if lavapipe {
-            Tolerances::bit_identical()
-        } else {
-            Tolerances::default()
-        };
-        let report = compare(&cpu.name(), &gpu.name(), &ps, &configs, &a, &b, &run, tol);
+        let report = compare(
+            &cpu.name(),
+            &gpu.name(),
+            &ps,
+            &configs,
+            &a,
+            &b,
+            &run,
+            gpu_tolerance(gpu),
+        );
         println!(
             "seed {seed}, requirement: {}\n{report}",
-            if lavapipe {
+            if on_lavapipe(gpu) {
                 "bit identity (lavapipe)"
             } else {
                 "4 ULP / 1e-5 (hardware GPU)"
@@ -468,27 +491,12 @@ fn gpu_and_cpu_agree_on_a_fresh_random_batch() {
     });
 }
 
-/// The tolerance of a GPU-vs-CPU comparison on this adapter (docs/consistency.md): bit
-/// identity on lavapipe, issue 3's bound on a hardware GPU.
-fn gpu_tolerance(gpu: &dyn Backend) -> Tolerances {
-    if gpu.name().contains("llvmpipe") {
-        Tolerances::bit_identical()
-    } else {
-        Tolerances::default()
-    }
-}
-
 #[test]
 fn gpu_kernels_baked_for_one_configuration_give_the_cpu_bits() {
     // The kernels with a configuration's switches baked in (engine::gpu::Bake) against
     // the CPU, on the configurations of a fresh random batch: the eight with the most
     // variants, up to 30 variants each.
-    let seed = fresh_seed();
-    println!("seed {seed} (rerun: RAILSWEEP_SEED={seed})");
-    let seed = std::env::var("RAILSWEEP_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(seed);
+    let seed = test_seed();
     let all = random_batch(seed, 3000);
     let mut by_cfg: std::collections::HashMap<_, Vec<Params>> = Default::default();
     for p in all {
@@ -580,7 +588,7 @@ fn gpu_tiers_a_busy_configuration_up_to_its_own_kernel() {
                 Err(e) => break Err(format!("{e:#}")),
             };
             for (i, (a, b)) in cpu.iter().zip(&r).enumerate() {
-                if gpu.name().contains("llvmpipe") {
+                if on_lavapipe(gpu) {
                     assert_same_bits(a, b, &format!("run {runs}, variant {i}"));
                 }
             }
@@ -605,8 +613,7 @@ fn gpu_batches_in_flight_together_give_the_cpu_bits_finished_in_any_order() {
     // Two batches started before either is finished (each split into jobs of 37, so the
     // two buffer sets are reused while batches are in flight) give what each gives
     // alone, whichever is finished first.
-    let seed = fresh_seed();
-    println!("seed {seed}");
+    let seed = test_seed();
     let ps = random_batch(seed, 150);
     let v = vehicles(&ps);
     let (va, vb) = v.split_at(90);
@@ -637,7 +644,7 @@ fn gpu_batches_in_flight_together_give_the_cpu_bits_finished_in_any_order() {
             got.push((ra, rb));
         }
         g.set_max_chunk(None);
-        let lavapipe = g.name().contains("llvmpipe");
+        let lavapipe = on_lavapipe(g);
         let pairs = got.iter().flat_map(|(ra, rb)| [(&ca, ra), (&cb, rb)]);
         for (want, got) in pairs {
             assert_eq!(want.len(), got.len());
@@ -656,8 +663,7 @@ fn gpu_batches_in_flight_together_give_the_cpu_bits_finished_in_any_order() {
 fn cpu_lanes_reproduce_the_scalar_path_bit_for_bit() {
     // Lanes of 8 (with a partial last group and every configuration) against one
     // variant at a time.
-    let seed = fresh_seed();
-    println!("seed {seed}");
+    let seed = test_seed();
     let ps = random_batch(seed, 203);
     let v = vehicles(&ps);
     let run = Run::new(800, 0.003, 0.005);
@@ -745,8 +751,7 @@ fn empty_batch_gives_no_results_on_both_back_ends() {
 fn every_lane_instruction_set_reproduces_the_scalar_path() {
     use railsweep::engine::lanes::integrate_lanes_with;
     use railsweep::engine::{groups, integrate_variant};
-    let seed = fresh_seed();
-    println!("seed {seed}");
+    let seed = test_seed();
     let ps = random_batch(seed, 150);
     let v = vehicles(&ps);
     let run = Run::new(700, 0.003, 0.005);
