@@ -95,7 +95,7 @@ ISSUE9 = [
 # comparison, a strict one.)
 ALL = []
 ISSUE9_NAMED = [
-    ("spin-creep-sign-in-lateral-force", "src/physics/contact.rs", "let fy = crate::choose!(R, spin, fy - c.f23 * xi_sp, fy);", "let fy = crate::choose!(R, spin, fy + c.f23 * xi_sp, fy);", ALL),
+    ("spin-creep-sign-in-lateral-force", "src/physics/contact.rs", "let fy = crate::choose!(R, spin, fy - f23 * xi_sp, fy);", "let fy = crate::choose!(R, spin, fy + f23 * xi_sp, fy);", ALL),
     ("lateral-gravitational-stiffness-dropped", "src/physics/contact.rs", "let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);", "let fy = crate::choose!(R, sw.gravity, fy, fy);", ALL),
     ("yaw-gravitational-stiffness-dropped", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);", "let mz = crate::choose!(R, sw.gravity, mz, mz);", ALL),
     ("gyroscopic-moment-sign", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);", "let mz = crate::choose!(R, sw.gyro, mz + c.gyro * k.vy_r, mz);", ALL),
@@ -103,7 +103,23 @@ ISSUE9_NAMED = [
     ("cant-sign-on-right-hand-curves", "src/physics/vehicle.rs", "radius.signum() * p.get(P::TrackCant) / (2.0 * b)", "p.get(P::TrackCant) / (2.0 * b)", ALL),
 ]
 
-LISTS = {"issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED}
+# Profile contact in the step (physics::contact_table, contact::profile_contact): each
+# profile-only term and the lookup, against tests/it/profiles.rs.
+PROFILES = ["profiles::", "contact_table::", "engine::kernel::"]
+ISSUE9_PROFILES = [
+    ("profile-spin-angle-sign", "src/physics/contact.rs", "xi_sp: yaw * cos_l - g[col::SPIN_L],", "xi_sp: yaw * cos_l + g[col::SPIN_L],", PROFILES),
+    ("profile-normal-lateral-sign", "src/physics/contact.rs", "let y_r = crate::choose!(R, sw.gravity, y_r + c.wheel_load * tan_r, y_r);", "let y_r = crate::choose!(R, sw.gravity, y_r - c.wheel_load * tan_r, y_r);", PROFILES),
+    ("profile-normal-yaw-dropped", "src/physics/contact.rs", "mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r)),", "mz,", PROFILES),
+    ("profile-gyro-sign", "src/physics/contact.rs", "mz - c.gyro_spin * (g[col::ROLL_Y] * k.vy_r)", "mz + c.gyro_spin * (g[col::ROLL_Y] * k.vy_r)", PROFILES),
+    ("profile-creep-plane-cos-dropped", "src/physics/contact.rs", "xi_y: xi_y / cos_r,", "xi_y: xi_y,", PROFILES),
+    ("profile-saturation-normal-load", "src/physics/contact.rs", "c.inv_mu_n * cos_l,", "c.inv_mu_n,", PROFILES),
+    ("profile-ratio-column-shifted", "src/physics/contact.rs", "c.f22 * g[q + 1],", "c.f22 * g[q],", PROFILES),
+    ("lookup-slope-dropped", "src/physics/contact_table.rs", "R::gather(table, row, 1 + 2 * j) + R::gather(table, row, 2 + 2 * j) * d", "R::gather(table, row, 1 + 2 * j)", PROFILES),
+    ("lookup-no-upper-clamp", "src/physics/contact_table.rs", "let row = u.max(R::c(0.0)).min(last).floor();", "let row = u.max(R::c(0.0)).floor();", PROFILES),
+    ("table-right-from-right", "src/physics/contact_table.rs", "                out[r] = mirror[l];", "                out[r] = row[r];", PROFILES),
+]
+
+LISTS = {"issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

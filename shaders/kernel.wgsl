@@ -18,6 +18,9 @@
 @group(0) @binding(4) var<storage, read_write> accum: array<f32>;
 // status[2 * v] = 1 once variant v diverged; status[2 * v + 1] = steps completed then.
 @group(0) @binding(5) var<storage, read_write> status: array<u32>;
+// The contact tables of the job's variants, one after another (physics::contact_table):
+// a variant's start is its `tab_base`; row k, column j at tab_base + k * STRIDE + j.
+@group(0) @binding(6) var<storage, read> tables: array<f32>;
 
 // Arithmetic through the rounding fence `q` (fence_exact.wgsl or fence_fast.wgsl).
 fn add(a: f32, b: f32) -> f32 { return q(a + b); }

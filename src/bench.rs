@@ -93,6 +93,16 @@ impl Real for Counted {
     fn is_finite(self) -> bool {
         self.0.is_finite()
     }
+    fn floor(self) -> Self {
+        Counted(self.0.floor())
+    }
+    type Table = crate::physics::contact_table::TableRef;
+    fn gather(t: Self::Table, row: Self, col: usize) -> Self {
+        Counted(f64::gather(t, row.0, col))
+    }
+    fn table_of(t: Self::Table) -> Self::Table {
+        t
+    }
     crate::bool_flags!();
 }
 

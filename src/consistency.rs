@@ -146,6 +146,15 @@ pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
                 }
                 _ => {}
             }
+            // Profile contact on about a third, over two rail inclinations and two
+            // gauges: a job's variants read several tables.
+            if rng.unit() < 0.3 {
+                set(&mut p, "contact.geometry", "profiles");
+                let incl = if rng.unit() < 0.5 { 0.025 } else { 0.05 };
+                r(&mut p, P::RailInclination, incl);
+                let gauge = if rng.unit() < 0.5 { 1.435 } else { 1.432 };
+                r(&mut p, P::TrackGauge, gauge);
+            }
             p
         })
         .collect()
@@ -292,6 +301,9 @@ pub fn describe(p: &Params) -> String {
         P::Vehicle,
         P::WheelsetKind,
         P::ContactModel,
+        P::ContactGeometry,
+        P::RailInclination,
+        P::TrackGauge,
         P::FlangeEnabled,
         P::Conicity,
         P::Speed,

@@ -74,6 +74,12 @@ pub const WHEELSET_KINDS: &[&str] = &["solid", "irw", "dcw"];
 pub const SECONDARY_GROUNDS: &[&str] = &["track_fixed", "load_only"];
 /// Where the DCW's coupling damping acts (`clutch.topology`).
 pub const CLUTCH_TOPOLOGIES: &[&str] = &["series", "parallel"];
+/// Contact geometries (`contact.geometry`).
+pub const CONTACT_GEOMETRIES: &[&str] = &["cone", "profiles"];
+/// Built-in wheel profiles (`contact.wheel_profile`).
+pub const WHEEL_PROFILES: &[&str] = &["S1002"];
+/// Built-in rail profiles (`contact.rail_profile`).
+pub const RAIL_PROFILES: &[&str] = &["60E1"];
 /// Contact models (`contact.model`).
 pub const CONTACT_MODELS: &[&str] = &["linear", "saturated"];
 
@@ -103,6 +109,8 @@ registry! {
         "forward speed", "issue 3 bench workload (30 m/s)";
     Conicity = "wheel.conicity", real("1", 0.0, 1.0), 0.05,
         "equivalent conicity lambda of the wheel tread", CK;
+    ConicityAmplitude = "wheel.conicity_amplitude", real("m", 0.0, 0.006), 0.0,
+        "when > 0: wheel.conicity is the equivalent conicity (EN 15302) of contact.wheel_profile on contact.rail_profile (track.gauge, wheelset.flange_back, track.rail_inclination, wheel.radius) at this amplitude; 0 = wheel.conicity as given", "EN 15302 Annex B; issue 9";
     WheelRadius = "wheel.radius", pos("m", 2.0), 0.33,
         "nominal rolling radius r0", CK;
     HalfGauge = "wheel.contact_half_gauge", pos("m", 1.5), 0.7175,
@@ -131,6 +139,18 @@ registry! {
         "transverse radius of the rail head (Hertz contact)", "UIC60 / 60E1 head radius 300 mm";
     YoungModulus = "material.young_modulus", pos("Pa", 1.0e13), 2.1e11,
         "Young's modulus of wheel and rail steel (Poisson's ratio fixed at 0.25)", "steel";
+    ContactGeometry = "contact.geometry", Kind::Choice(CONTACT_GEOMETRIES), 0.0,
+        "wheel-rail contact geometry: cone (conicity, knife-edge rails, dead-band flange spring) | profiles (wheel and rail profiles through the contact search, tables in the step)", "issue 9; docs/model.md 13.5";
+    WheelProfile = "contact.wheel_profile", Kind::Choice(WHEEL_PROFILES), 0.0,
+        "wheel profile with contact.geometry = profiles (a CSV of points: railsweep conicity --wheel FILE)", "EN 13715 S1002";
+    RailProfile = "contact.rail_profile", Kind::Choice(RAIL_PROFILES), 0.0,
+        "rail profile with contact.geometry = profiles", "EN 13674-1 60E1 (UIC 60)";
+    RailInclination = "track.rail_inclination", real("1", 0.0, 0.1), 0.025,
+        "rail inclination toward the track centre as a slope (1:40 = 0.025, 1:20 = 0.05), with contact.geometry = profiles", "1:40, European standard gauge";
+    TrackGauge = "track.gauge", real("m", 0.5, 2.0), 1.435,
+        "track gauge, 14 mm below the crowns, with contact.geometry = profiles", "standard gauge; EN 13848-1";
+    FlangeBack = "wheelset.flange_back", real("m", 0.5, 2.0), 1.360,
+        "flange-back (back-to-back) distance of the wheels, with contact.geometry = profiles", "EN 13260 nominal";
     ContactModel = "contact.model", Kind::Choice(CONTACT_MODELS), 0.0,
         "creep law: linear Kalker | saturated (Shen-Hedrick-Elkins cubic)", "issue 2; Cho & Kwak eq 33";
     Friction = "contact.friction", pos("1", 2.0), 0.4,
@@ -268,6 +288,12 @@ pub enum ParamError {
     /// Two or more parameters contradict each other.
     #[error("{0}")]
     Inconsistent(String),
+    /// The wheel and rail profiles with the track and wheelset dimensions give no
+    /// contact geometry (the contact search failed).
+    #[error(
+        "{0}; check track.gauge, wheelset.flange_back, track.rail_inclination and wheel.radius"
+    )]
+    Geometry(String),
     /// A `--set` argument without `=`.
     #[error("`{0}` is not KEY=VALUE (for example `wheel.conicity=0.2` or `speed=\"120 km/h\"`)")]
     NotAssignment(String),

@@ -201,7 +201,10 @@ pub fn reference_period(p: &Params) -> Option<f64> {
     let mut periods = Vec::new();
     if cfg.wheelset != WheelsetKind::Irw {
         // IRWs have no kinematic oscillation: their rolling-radius difference does not steer.
-        let (v, lam) = (p.get(P::Speed), p.get(P::Conicity));
+        let (v, lam) = (
+            p.get(P::Speed),
+            crate::physics::vehicle::reference_conicity(p),
+        );
         let (b, r0) = (p.get(P::HalfGauge), p.get(P::WheelRadius));
         let geometric = match cfg.vehicle {
             VehicleKind::Wheelset => 1.0,

@@ -25,6 +25,7 @@ use super::kernel;
 use super::layout::{GpuVehicle, Uniforms};
 use super::{groups, initial_state, Backend, Progress, Run, Started, VariantResult};
 use crate::physics::accumulators::{Accum, N_ACCUM};
+use crate::physics::contact_table::TableData;
 use crate::physics::vehicle::{Config, MAX_WS, N_STATE};
 use crate::physics::Vehicle;
 use anyhow::{anyhow, bail, Context, Result};
@@ -133,6 +134,11 @@ const SETS: usize = 2;
 /// The buffers of one job (up to their capacity in variants), reused by later jobs.
 struct Buffers {
     capacity: u32,
+    /// Words the table buffer holds.
+    table_capacity: usize,
+    /// The contact tables of the job's variants (`physics::contact_table`), one after
+    /// another; each variant's `tab_base` is where its table starts.
+    tables: wgpu::Buffer,
     vehicles: wgpu::Buffer,
     state: wgpu::Buffer,
     modes: wgpu::Buffer,
@@ -302,6 +308,7 @@ impl GpuBackend {
                 storage_entry(3, false),
                 storage_entry(4, false),
                 storage_entry(5, false),
+                storage_entry(6, true),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -429,10 +436,17 @@ impl GpuBackend {
         Ok(target)
     }
 
-    /// Buffer set `set`, grown to hold `n` variants.
-    fn buffers(&mut self, set: usize, n: u32) -> &Buffers {
-        let need = self.sets[set].as_ref().is_none_or(|b| b.capacity < n);
+    /// Buffer set `set`, grown to hold `n` variants and `table_words` words of tables.
+    fn buffers(&mut self, set: usize, n: u32, table_words: usize) -> &Buffers {
+        let need = self.sets[set]
+            .as_ref()
+            .is_none_or(|b| b.capacity < n || b.table_capacity < table_words);
         if need {
+            // Grow both to at least what the set had, so alternating jobs do not shrink it.
+            let (n, table_words) = match &self.sets[set] {
+                Some(b) => (n.max(b.capacity), table_words.max(b.table_capacity)),
+                None => (n, table_words),
+            };
             let d = &self.ctx.device;
             let storage = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
                 d.create_buffer(&wgpu::BufferDescriptor {
@@ -456,6 +470,7 @@ impl GpuBackend {
             let modes = storage("modes", c * (MAX_WS * 4) as u64, rw);
             let accum = storage("accum", c * (N_ACCUM * 4) as u64, rw);
             let status = storage("status", c * 8, rw);
+            let tables = storage("tables", 4 * table_words as u64, rw);
             let readback = storage(
                 "readback",
                 c * (READBACK_WORDS * 4) as u64,
@@ -477,10 +492,13 @@ impl GpuBackend {
                     entry(3, &modes),
                     entry(4, &accum),
                     entry(5, &status),
+                    entry(6, &tables),
                 ],
             });
             self.sets[set] = Some(Buffers {
                 capacity: n,
+                table_capacity: table_words,
+                tables,
                 uniforms,
                 vehicles,
                 state,
@@ -539,11 +557,36 @@ impl GpuBackend {
                 target: self.pipeline(cfg)?,
             });
         }
+        // The contact tables the job's variants read, each once; every variant is told
+        // where its own starts.
+        let mut tables: Vec<f32> = Vec::new();
+        let mut starts: HashMap<*const TableData, u32> = HashMap::new();
+        for (flat, &i) in packed.iter_mut().zip(&index) {
+            let t = vehicles[i].contact.table.data();
+            if !vehicles[i].config.profiles {
+                continue;
+            }
+            let start = *starts.entry(t as *const TableData).or_insert_with(|| {
+                let at = tables.len() as u32;
+                tables.extend_from_slice(&t.f32s);
+                at
+            });
+            flat.tab_base = start as f32;
+        }
+        if tables.len() >= 1 << 24 {
+            bail!(
+                "the job's contact tables hold {} words, more than an f32 offset addresses (2^24): run fewer distinct geometries per batch",
+                tables.len()
+            );
+        }
         let set = self.next_set;
         self.next_set = (set + 1) % SETS;
-        self.buffers(set, n);
+        self.buffers(set, n, tables.len().max(4));
         let b = self.sets[set].as_ref().unwrap();
         let q = &self.ctx.queue;
+        if !tables.is_empty() {
+            q.write_buffer(&b.tables, 0, bytemuck::cast_slice(&tables));
+        }
         q.write_buffer(&b.vehicles, 0, bytemuck::cast_slice(&packed));
         q.write_buffer(&b.state, 0, bytemuck::cast_slice(&state));
         q.write_buffer(&b.modes, 0, bytemuck::cast_slice(&modes));

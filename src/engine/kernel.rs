@@ -120,6 +120,7 @@ impl Shape {
             saturated: on,
             flange: on,
             track: on,
+            profiles: on,
             terms: Terms {
                 gravity: on,
                 spin_creep: on,
@@ -231,7 +232,8 @@ fn record(cfg: &Config, baked: bool) -> Recording {
                 scalars.push(input(Input::Flat { field, elem }));
             }
         }
-        let veh = Flat::from_scalars(&scalars).unpack(*cfg);
+        let flat = Flat::from_scalars(&scalars);
+        let veh = flat.unpack(*cfg, flat.tab_base);
         let zero = Sym::c(0.0);
         let mut s = State {
             x: [zero; N_STATE],
@@ -466,6 +468,13 @@ pub fn generate_for(target: Target, arith: Arithmetic) -> Kernel {
             Op::Neg(a) => format!("-({})", n(a)),
             Op::SelectLt(a, b, x, y) => format!("select({}, {}, {} < {})", n(y), n(x), n(a), n(b)),
             Op::Choose(f, x, y) => format!("select({}, {}, {})", n(y), n(x), g.flags[*f as usize]),
+            Op::Floor(a) => format!("floor({})", n(a)),
+            Op::Gather { base, row, col } => format!(
+                "tables[u32({}) + u32({}) * {}u + {col}u]",
+                n(base),
+                n(row),
+                crate::physics::contact_table::STRIDE
+            ),
             Op::Input(_) | Op::Const(_) => unreachable!(),
         };
         if guard.is_true() {
@@ -727,7 +736,11 @@ mod tests {
                         }
                     })
                     .collect();
-                let v = rec.graph.eval(&inputs, &flag_values);
+                let v = rec.graph.eval_with_tables(
+                    &inputs,
+                    &flag_values,
+                    &veh.contact.table.data().f32s,
+                );
                 let acc = cpu.acc.to_flat();
                 for &(sym, dest) in &rec.outputs {
                     let want = match dest {

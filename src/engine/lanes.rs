@@ -10,6 +10,7 @@ use super::simd::{F32x16, F32x8};
 use super::{initial_state, Run, Stepper, VariantResult};
 use crate::engine::layout::{Flat, GpuVehicle, N_FLAT};
 use crate::physics::accumulators::Accum;
+use crate::physics::contact_table::TableRef;
 use crate::physics::dynamics::State;
 use crate::physics::real::Real;
 use crate::physics::vehicle::{each_active_slot, ws, Config, Fixed, Shape, N_STATE, WS_STRIDE};
@@ -29,6 +30,8 @@ pub trait LaneReal: Real {
     fn in_bounds_mask(x: Self, bound: Self) -> u32;
     /// Bit `l` set where x_l is finite.
     fn finite_mask(x: Self) -> u32;
+    /// The tables of the lanes: lane `l` reads `f(l)`.
+    fn tables(f: impl FnMut(usize) -> TableRef) -> Self::Table;
 }
 
 /// `N` `f32` lanes.
@@ -91,7 +94,30 @@ impl<const N: usize> Real for Lanes<N> {
     fn is_finite(self) -> bool {
         self.0.iter().all(|x| x.is_finite())
     }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        Lanes(self.0.map(f32::floor))
+    }
+    type Table = LaneTables<N>;
+    #[inline(always)]
+    fn gather(t: LaneTables<N>, row: Self, col: usize) -> Self {
+        Lanes(std::array::from_fn(|l| f32::gather(t.0[l], row.0[l], col)))
+    }
+    fn table_of(t: TableRef) -> LaneTables<N> {
+        LaneTables([t; N])
+    }
     crate::bool_flags!();
+}
+
+/// One table per lane (lanes of one configuration may differ in geometry).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneTables<const N: usize>(pub [TableRef; N]);
+
+impl<const N: usize> LaneTables<N> {
+    /// Lane l's table is `f(l)`'s.
+    pub fn from_fn(f: impl FnMut(usize) -> TableRef) -> Self {
+        LaneTables(std::array::from_fn(f))
+    }
 }
 
 impl<const N: usize> LaneReal for Lanes<N> {
@@ -120,6 +146,9 @@ impl<const N: usize> LaneReal for Lanes<N> {
         }
         m
     }
+    fn tables(f: impl FnMut(usize) -> TableRef) -> LaneTables<N> {
+        LaneTables::from_fn(f)
+    }
 }
 
 /// The constants of up to `L::N` variants of one configuration, lane by lane; missing
@@ -136,7 +165,8 @@ pub fn lane_vehicle<L: LaneReal>(vs: &[&Vehicle<f32>]) -> Vehicle<L> {
         .map(|k| L::from_fn(|l| words[l.min(words.len() - 1)][k]))
         .collect();
     let flat = Flat::from_scalars(&lanes);
-    flat.unpack(vs[0].config)
+    let tables = L::tables(|l| vs[l.min(vs.len() - 1)].contact.table);
+    flat.unpack(vs[0].config, tables)
 }
 
 fn lane<const M: usize, L: LaneReal>(a: &[L; M], l: usize) -> [f32; M] {

@@ -67,6 +67,13 @@ flat_layout! {
     gyro: T,
     flange_k: T,
     flange_delta: T,
+    wheel_load: T,
+    roll_r0: T,
+    gyro_spin: T,
+    tab_base: T,
+    tab_y0: T,
+    tab_inv_dy: T,
+    tab_last: T,
     c_k: T,
     c_d: T,
     c_d_par: T,
@@ -177,6 +184,15 @@ impl<R: Real> Flat<R> {
             gyro: c.gyro,
             flange_k: c.flange_k,
             flange_delta: c.flange_delta,
+            wheel_load: c.wheel_load,
+            roll_r0: c.roll_r0,
+            gyro_spin: c.gyro_spin,
+            // The GPU back end sets the variant's offset in the job's table buffer; the
+            // CPU reads the variant's table through `contact.table`.
+            tab_base: R::c(0.0),
+            tab_y0: c.tab_y0,
+            tab_inv_dy: c.tab_inv_dy,
+            tab_last: c.tab_last,
             c_k: k.k,
             c_d: k.d,
             c_d_par: k.d_parallel,
@@ -233,8 +249,9 @@ impl<R: Real> Flat<R> {
         }
     }
 
-    /// The inverse of [`Flat::pack`] (the configuration is not part of the flat data).
-    pub fn unpack(&self, config: Config) -> Vehicle<R> {
+    /// The inverse of [`Flat::pack`] (the configuration and the handle of the contact
+    /// table are not part of the flat data).
+    pub fn unpack(&self, config: Config, table: R::Table) -> Vehicle<R> {
         let f = self;
         let inertia = |m: R, i: R, inv_m: R, inv_i: R| Inertia { m, i, inv_m, inv_i };
         let stage = |ky: R, cy: R, kpsi: R, cpsi: R| Stage { ky, cy, kpsi, cpsi };
@@ -269,6 +286,13 @@ impl<R: Real> Flat<R> {
                 gyro: f.gyro,
                 flange_k: f.flange_k,
                 flange_delta: f.flange_delta,
+                wheel_load: f.wheel_load,
+                roll_r0: f.roll_r0,
+                gyro_spin: f.gyro_spin,
+                table,
+                tab_y0: f.tab_y0,
+                tab_inv_dy: f.tab_inv_dy,
+                tab_last: f.tab_last,
             },
             clutch: ClutchConsts {
                 k: f.c_k,
@@ -409,7 +433,7 @@ mod tests {
             let params = crate::presets::params(p.name).unwrap();
             let v = Vehicle::<f32>::from_params(&params).unwrap();
             let flat = GpuVehicle::pack(&v);
-            let back = flat.unpack(v.config);
+            let back = flat.unpack(v.config, v.contact.table);
             assert_eq!(format!("{v:?}"), format!("{back:?}"), "{}", p.name);
         }
     }

@@ -18,7 +18,8 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::lanes::LaneReal;
+use super::lanes::{LaneReal, LaneTables};
+use crate::physics::contact_table::TableRef;
 use crate::physics::real::Real;
 use std::arch::x86_64::*;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -123,6 +124,20 @@ impl Real for F32x8 {
     fn is_finite(self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        // SAFETY: see above. Rounds toward −∞, exact, as f32::floor.
+        F32x8(unsafe { _mm256_floor_ps(self.0) })
+    }
+    type Table = LaneTables<8>;
+    #[inline(always)]
+    fn gather(t: LaneTables<8>, row: Self, col: usize) -> Self {
+        let r = row.to_array();
+        Self::from_fn(|l| f32::gather(t.0[l], r[l], col))
+    }
+    fn table_of(t: TableRef) -> LaneTables<8> {
+        LaneTables([t; 8])
+    }
     crate::bool_flags!();
 }
 
@@ -152,6 +167,22 @@ impl Real for F32x16 {
     fn is_finite(self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        // SAFETY: see above. Rounds toward −∞, exact, as f32::floor.
+        F32x16(unsafe {
+            _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)
+        })
+    }
+    type Table = LaneTables<16>;
+    #[inline(always)]
+    fn gather(t: LaneTables<16>, row: Self, col: usize) -> Self {
+        let r = row.to_array();
+        Self::from_fn(|l| f32::gather(t.0[l], r[l], col))
+    }
+    fn table_of(t: TableRef) -> LaneTables<16> {
+        LaneTables([t; 16])
+    }
     crate::bool_flags!();
 }
 
@@ -178,6 +209,9 @@ impl LaneReal for F32x8 {
     #[inline(always)]
     fn finite_mask(x: Self) -> u32 {
         Self::in_bounds_mask(x, Self::c(f64::from(f32::MAX)))
+    }
+    fn tables(f: impl FnMut(usize) -> TableRef) -> LaneTables<8> {
+        LaneTables::from_fn(f)
     }
 }
 
@@ -207,5 +241,8 @@ impl LaneReal for F32x16 {
     #[inline(always)]
     fn finite_mask(x: Self) -> u32 {
         Self::in_bounds_mask(x, Self::c(f64::from(f32::MAX)))
+    }
+    fn tables(f: impl FnMut(usize) -> TableRef) -> LaneTables<16> {
+        LaneTables::from_fn(f)
     }
 }

@@ -72,6 +72,19 @@ pub enum Op {
     SelectLt(Sym, Sym, Sym, Sym),
     /// `if flag { x } else { y }` for a run-time flag (index into [`Graph::flags`]).
     Choose(u32, Sym, Sym),
+    /// ⌊a⌋ (exact).
+    Floor(Sym),
+    /// Element `col` of row `row` of the contact table that starts at word `base` of the
+    /// kernel's table buffer ([`Real::gather`]; `base` is the variant's table offset, a
+    /// whole number): `tables[base + row · STRIDE + col]`.
+    Gather {
+        /// The table's first word (a per-variant input).
+        base: Sym,
+        /// The row (a whole number, clamped by the model).
+        row: Sym,
+        /// The column.
+        col: u32,
+    },
 }
 
 /// A recorded node: the operation and the scope it was recorded in.
@@ -282,6 +295,26 @@ impl Real for Sym {
     fn is_finite(self) -> bool {
         true
     }
+    fn floor(self) -> Self {
+        match constant(self) {
+            Some(a) => push(Op::Const(a.floor())),
+            None => push(Op::Floor(self)),
+        }
+    }
+    /// The variant's table offset in the kernel's table buffer.
+    type Table = Sym;
+    /// Not available: the recording's table is the variant's offset input
+    /// (`engine::kernel` unpacks the flat constants with it).
+    fn table_of(_t: crate::physics::contact_table::TableRef) -> Sym {
+        panic!("a recording reads its table through the variant's tab_base input")
+    }
+    fn gather(base: Sym, row: Sym, col: usize) -> Sym {
+        push(Op::Gather {
+            base,
+            row,
+            col: col as u32,
+        })
+    }
     type Scope = ScopeGuard;
     fn scope(name: &'static str) -> ScopeGuard {
         scope(name)
@@ -326,7 +359,8 @@ impl Graph {
         match &self.nodes[s.0 as usize].op {
             Op::Input(_) | Op::Const(_) => vec![],
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![*a, *b],
-            Op::Neg(a) | Op::Sqrt(a) => vec![*a],
+            Op::Neg(a) | Op::Sqrt(a) | Op::Floor(a) => vec![*a],
+            Op::Gather { base, row, .. } => vec![*base, *row],
             Op::SelectLt(a, b, x, y) => vec![*a, *b, *x, *y],
             Op::Choose(_, x, y) => vec![*x, *y],
         }
@@ -364,6 +398,11 @@ impl Graph {
     /// Evaluates the recording in `f32` for the inputs `inputs` (by index) and flags
     /// `flags`: an independent interpreter of the graph, for tests.
     pub fn eval(&self, inputs: &[f32], flags: &[bool]) -> Vec<f32> {
+        self.eval_with_tables(inputs, flags, &[])
+    }
+
+    /// [`Graph::eval`] with the kernel's table buffer `tables`.
+    pub fn eval_with_tables(&self, inputs: &[f32], flags: &[bool], tables: &[f32]) -> Vec<f32> {
         let mut v = vec![0.0f32; self.nodes.len()];
         for (k, n) in self.nodes.iter().enumerate() {
             let g = |s: &Sym| v[s.0 as usize];
@@ -389,6 +428,13 @@ impl Graph {
                     } else {
                         g(y)
                     }
+                }
+                Op::Floor(a) => g(a).floor(),
+                Op::Gather { base, row, col } => {
+                    let at = g(base) as usize
+                        + g(row) as usize * crate::physics::contact_table::STRIDE
+                        + *col as usize;
+                    tables[at]
                 }
             };
         }

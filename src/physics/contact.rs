@@ -23,7 +23,7 @@ use super::vehicle::Config;
 
 /// Per-variant contact constants of one wheelset (all wheelsets of a vehicle share them).
 #[derive(Clone, Copy, Debug)]
-pub struct ContactConsts<R> {
+pub struct ContactConsts<R: Real> {
     /// Contact half gauge b [m].
     pub b: R,
     /// Nominal rolling radius r0 [m].
@@ -58,6 +58,23 @@ pub struct ContactConsts<R> {
     pub flange_k: R,
     /// Flange clearance δ [m].
     pub flange_delta: R,
+    /// The static wheel load P = W/2 when the gravitational stiffness is on, else 0 [N]
+    /// (profile contact: the normal forces' lateral components).
+    pub wheel_load: R,
+    /// r0 when the roll-rate creepage is on, else 0 [m] (profile contact: the lateral
+    /// slip r0 (dφ/dy) ẏ_r of the contact from the wheelset's roll).
+    pub roll_r0: R,
+    /// I_wy V / r0, the wheelset's spin angular momentum (0 when the gyroscopic term is
+    /// off) [N·m·s]: profile contact multiplies it by the roll rate (dφ/dy) ẏ_r.
+    pub gyro_spin: R,
+    /// The variant's contact table ([`super::contact_table`]; unused by the cone).
+    pub table: R::Table,
+    /// First grid point of the table y0 [m].
+    pub tab_y0: R,
+    /// 1 / grid step [1/m].
+    pub tab_inv_dy: R,
+    /// Last row index of the table (rows − 1), a whole number.
+    pub tab_last: R,
 }
 
 /// Kinematic inputs of one wheelset, relative to the track frame at its station.
@@ -81,6 +98,17 @@ pub struct WheelsetKinematics<R> {
     pub w_r: R,
     /// Track curvature at the wheelset [1/m].
     pub kappa: R,
+}
+
+/// Creepages of one wheel.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelCreep<R> {
+    /// Longitudinal [1].
+    pub xi_x: R,
+    /// Lateral [1].
+    pub xi_y: R,
+    /// Spin [1/m].
+    pub xi_sp: R,
 }
 
 /// Creepages of one wheelset (linear kinematics).
@@ -122,10 +150,34 @@ pub struct WheelsetContact<R> {
     pub left: WheelForces<R>,
     /// Creep forces on the right wheel.
     pub right: WheelForces<R>,
-    /// Flange force on the wheelset [N] (also included in `fy`).
-    pub flange: R,
-    /// Creepages used.
-    pub creep: Creepages<R>,
+    /// Lateral force of the left rail on the left wheel in the track frame [N]: creep
+    /// and flange (cone), or creep and the normal force's lateral component (profiles).
+    pub y_l: R,
+    /// The same on the right wheel [N].
+    pub y_r: R,
+    /// Creepages of the left wheel.
+    pub creep_l: WheelCreep<R>,
+    /// Creepages of the right wheel.
+    pub creep_r: WheelCreep<R>,
+}
+
+impl<R: Real> crate::physics::real::Blend<R> for WheelsetContact<R> {
+    #[inline(always)]
+    fn blend(f: R::Flag, a: Self, b: Self) -> Self {
+        use crate::physics::real::Blend;
+        WheelsetContact {
+            fy: R::select_flag(f, a.fy, b.fy),
+            mz: R::select_flag(f, a.mz, b.mz),
+            torque_l: R::select_flag(f, a.torque_l, b.torque_l),
+            torque_r: R::select_flag(f, a.torque_r, b.torque_r),
+            left: Blend::blend(f, a.left, b.left),
+            right: Blend::blend(f, a.right, b.right),
+            y_l: R::select_flag(f, a.y_l, b.y_l),
+            y_r: R::select_flag(f, a.y_r, b.y_r),
+            creep_l: Blend::blend(f, a.creep_l, b.creep_l),
+            creep_r: Blend::blend(f, a.creep_r, b.creep_r),
+        }
+    }
 }
 
 /// Creepages from the kinematics. Terms absent from `cfg` (curvature without track
@@ -178,18 +230,39 @@ pub fn wheel_forces<R: Real>(
     cfg: &Config,
 ) -> WheelForces<R> {
     let _scope = R::scope("contact::wheel_forces");
+    wheel_forces_with(
+        [c.f11, c.f22, c.f23, c.f33],
+        c.inv_mu_n,
+        xi_x,
+        xi_y,
+        xi_sp,
+        cfg,
+    )
+}
+
+/// [`wheel_forces`] with the coefficients (f11, f22, f23, f33) and 1/(μN) given.
+#[inline(always)]
+pub fn wheel_forces_with<R: Real>(
+    f: [R; 4],
+    inv_mu_n: R,
+    xi_x: R,
+    xi_y: R,
+    xi_sp: R,
+    cfg: &Config,
+) -> WheelForces<R> {
     let sw = cfg.switches::<R>();
     let spin = sw.spin_creep;
-    let fx = -(c.f11 * xi_x);
-    let fy = -(c.f22 * xi_y);
-    let fy = crate::choose!(R, spin, fy - c.f23 * xi_sp, fy);
-    let mz = crate::choose!(R, spin, c.f23 * xi_y - c.f33 * xi_sp, R::c(0.0));
+    let [f11, f22, f23, f33] = f;
+    let fx = -(f11 * xi_x);
+    let fy = -(f22 * xi_y);
+    let fy = crate::choose!(R, spin, fy - f23 * xi_sp, fy);
+    let mz = crate::choose!(R, spin, f23 * xi_y - f33 * xi_sp, R::c(0.0));
     let linear = WheelForces { fx, fy, mz };
     crate::choose_with!(
         R,
         sw.saturated,
         {
-            let u = (fx * fx + fy * fy).sqrt() * c.inv_mu_n;
+            let u = (fx * fx + fy * fy).sqrt() * inv_mu_n;
             let eps = saturation(u);
             WheelForces {
                 fx: fx * eps,
@@ -211,15 +284,36 @@ pub fn flange_force<R: Real>(c: &ContactConsts<R>, y_r: R) -> R {
     -(c.flange_k * over)
 }
 
-/// All contact forces and moments on one wheelset. Terms absent from `cfg` are not
-/// evaluated; the ones present are summed in one fixed order.
+/// All contact forces and moments on one wheelset: the cone model
+/// ([`cone_contact`]) or the profiles' ([`profile_contact`]), as the variant's
+/// `contact.geometry` says.
 #[inline(always)]
 pub fn wheelset_contact<R: Real>(
     c: &ContactConsts<R>,
     k: &WheelsetKinematics<R>,
     cfg: &Config,
 ) -> WheelsetContact<R> {
-    let _scope = R::scope("contact::wheelset_contact");
+    let sw = cfg.switches::<R>();
+    match R::known(sw.profiles) {
+        Some(true) => profile_contact(c, k, cfg),
+        Some(false) => cone_contact(c, k, cfg),
+        None => {
+            let cone = cone_contact(c, k, cfg);
+            crate::choose_with!(R, sw.profiles, profile_contact(c, k, cfg), cone)
+        }
+    }
+}
+
+/// The cone model's contact forces and moments on one wheelset (Cho & Kwak 2012 eqs
+/// 9–12, 33–34). Terms absent from `cfg` are not evaluated; the ones present are
+/// summed in one fixed order.
+#[inline(always)]
+pub fn cone_contact<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    cfg: &Config,
+) -> WheelsetContact<R> {
+    let _scope = R::scope("contact::cone_contact");
     let sw = cfg.switches::<R>();
     let zero = R::c(0.0);
     let cr = creepages(c, k, cfg);
@@ -241,6 +335,20 @@ pub fn wheelset_contact<R: Real>(
     } else {
         (zero, zero)
     };
+    // The flange force acts on the wheel whose flange touches: the left one when the
+    // wheelset is displaced to the left (y_r > 0).
+    let y_l = crate::choose!(
+        R,
+        sw.flange,
+        left.fy + R::select_lt(zero, k.y_r, f_flange, zero),
+        left.fy
+    );
+    let y_r = crate::choose!(
+        R,
+        sw.flange,
+        right.fy + R::select_lt(k.y_r, zero, f_flange, zero),
+        right.fy
+    );
     WheelsetContact {
         fy,
         mz,
@@ -248,8 +356,137 @@ pub fn wheelset_contact<R: Real>(
         torque_r,
         left,
         right,
-        flange: f_flange,
-        creep: cr,
+        y_l,
+        y_r,
+        creep_l: WheelCreep {
+            xi_x: cr.xi_x_l,
+            xi_y: cr.xi_y,
+            xi_sp: cr.xi_sp,
+        },
+        creep_r: WheelCreep {
+            xi_x: cr.xi_x_r,
+            xi_y: cr.xi_y,
+            xi_sp: cr.xi_sp,
+        },
+    }
+}
+
+/// Contact forces and moments on one wheelset from the profiles' contact table
+/// ([`super::contact_table`], docs/model.md §13.5). With the table's functions at y_r
+/// (ρ = (r − r0)/r0, tan γ, dφ/dy, sin γ / r and the creep-coefficient ratios q per
+/// wheel, L at +b, R at −b, angles positive toward the track centre, and cos γ) and
+/// P the static wheel load:
+///
+/// - creepages (ρ = (r − r_c)/r_c, r_c the centred rolling radius): ξx_L = −b(ψ̇/V + κ) − ρ_L − r0 ω_L/V, ξx_R = +b(ψ̇/V + κ) − ρ_R − r0 ω_R/V;
+///   ξy_i = (ẏ/V − ψ + r0 (dφ/dy) ẏ_r/V) / cos γ_i (the lateral slip in the contact
+///   plane); ξsp_L = (ψ̇/V + κ) cos γ_L − sin γ_L/r_L, ξsp_R = (ψ̇/V + κ) cos γ_R +
+///   sin γ_R/r_R (the wheel's spin about the contact normal, whose lateral component
+///   is −sin γ on the left wheel, +sin γ on the right);
+/// - creep forces in each contact plane with the coefficients q_i f_ij, saturated at
+///   μ N_i, N_i = P / cos γ_i (vertical equilibrium of each wheel);
+/// - lateral force on the wheelset: F_y,L cos γ_L + F_y,R cos γ_R − P (tan γ_L − tan γ_R),
+///   the last term the normal forces' lateral components (the gravitational stiffness,
+///   including the flange's: no dead-band spring);
+/// - yaw moment: b (F_x,R − F_x,L) + M_z,L + M_z,R + b ψ_r P (tan γ_L + tan γ_R) (the
+///   normal forces' lateral components at the yawed contact points) − I_wy (V/r0)
+///   (dφ/dy) ẏ_r (gyroscopic).
+///
+/// With the cone's table ([`super::contact_table::cone_coefficients`]: small angles, no
+/// spin from the contact angle) this is the cone model to rounding (tests/it/profiles.rs).
+#[inline(always)]
+pub fn profile_contact<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    cfg: &Config,
+) -> WheelsetContact<R> {
+    use super::contact_table::{col, lookup};
+    let g = lookup::<R>(c.table, c.tab_y0, c.tab_inv_dy, c.tab_last, k.y_r).f;
+    let _scope = R::scope("contact::profile_contact");
+    let sw = cfg.switches::<R>();
+    let zero = R::c(0.0);
+    let (tan_l, tan_r) = (g[col::TAN_L], g[col::TAN_R]);
+    let (cos_l, cos_r) = (g[col::COS_L], g[col::COS_R]);
+    let yaw = k.vpsi * c.inv_v;
+    let yaw = crate::choose!(R, sw.track, yaw + k.kappa, yaw);
+    let by = c.b * yaw;
+    let mut xi_x_l = -by - g[col::RHO_L];
+    let mut xi_x_r = by - g[col::RHO_R];
+    if cfg.has_spin() {
+        xi_x_l = xi_x_l - c.r0_v * k.w_l;
+        xi_x_r = xi_x_r - c.r0_v * k.w_r;
+    }
+    let xi_y = k.vy * c.inv_v - k.psi;
+    let xi_y = crate::choose!(
+        R,
+        sw.roll,
+        xi_y + c.roll_r0 * g[col::ROLL_Y] * (k.vy_r * c.inv_v),
+        xi_y
+    );
+    let creep_l = WheelCreep {
+        xi_x: xi_x_l,
+        xi_y: xi_y / cos_l,
+        xi_sp: yaw * cos_l - g[col::SPIN_L],
+    };
+    let creep_r = WheelCreep {
+        xi_x: xi_x_r,
+        xi_y: xi_y / cos_r,
+        xi_sp: yaw * cos_r + g[col::SPIN_R],
+    };
+    let coef = |q: usize| {
+        [
+            c.f11 * g[q],
+            c.f22 * g[q + 1],
+            c.f23 * g[q + 2],
+            c.f33 * g[q + 3],
+        ]
+    };
+    let left = wheel_forces_with(
+        coef(col::CREEP_L),
+        c.inv_mu_n * cos_l,
+        creep_l.xi_x,
+        creep_l.xi_y,
+        creep_l.xi_sp,
+        cfg,
+    );
+    let right = wheel_forces_with(
+        coef(col::CREEP_R),
+        c.inv_mu_n * cos_r,
+        creep_r.xi_x,
+        creep_r.xi_y,
+        creep_r.xi_sp,
+        cfg,
+    );
+    // Per wheel, in the track frame: creep plus the normal force's lateral component.
+    let y_l = left.fy * cos_l;
+    let y_r = right.fy * cos_r;
+    let y_l = crate::choose!(R, sw.gravity, y_l - c.wheel_load * tan_l, y_l);
+    let y_r = crate::choose!(R, sw.gravity, y_r + c.wheel_load * tan_r, y_r);
+    let fy = y_l + y_r;
+    let mz = c.b * (right.fx - left.fx);
+    let mz = crate::choose!(R, sw.spin_creep, mz + left.mz + right.mz, mz);
+    let mz = crate::choose!(
+        R,
+        sw.gravity,
+        mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r)),
+        mz
+    );
+    let mz = crate::choose!(R, sw.gyro, mz - c.gyro_spin * (g[col::ROLL_Y] * k.vy_r), mz);
+    let (torque_l, torque_r) = if cfg.has_spin() {
+        (-(c.r0 * left.fx), -(c.r0 * right.fx))
+    } else {
+        (zero, zero)
+    };
+    WheelsetContact {
+        fy,
+        mz,
+        torque_l,
+        torque_r,
+        left,
+        right,
+        y_l,
+        y_r,
+        creep_l,
+        creep_r,
     }
 }
 
@@ -259,12 +496,11 @@ pub fn wheelset_contact<R: Real>(
 pub fn frictional_power<R: Real>(
     c: &ContactConsts<R>,
     f: &WheelForces<R>,
-    xi_x: R,
-    cr: &Creepages<R>,
+    cr: &WheelCreep<R>,
     cfg: &Config,
 ) -> R {
     let _scope = R::scope("contact::frictional_power");
-    let w = f.fx * xi_x + f.fy * cr.xi_y;
+    let w = f.fx * cr.xi_x + f.fy * cr.xi_y;
     let w = crate::choose!(R, cfg.switches::<R>().spin_creep, w + f.mz * cr.xi_sp, w);
     -(c.v * w)
 }
@@ -308,6 +544,7 @@ mod tests {
             saturated: false,
             flange: false,
             track: false,
+            profiles: false,
             terms: Terms::ALL,
         }
     }
@@ -331,6 +568,13 @@ mod tests {
             gyro: 0.0,
             flange_k: 0.0,
             flange_delta: 0.0,
+            wheel_load: 2.5e4,
+            roll_r0: 0.0,
+            gyro_spin: 0.0,
+            table: Default::default(),
+            tab_y0: -1.0,
+            tab_inv_dy: 1.0,
+            tab_last: 1.0,
         }
     }
 
@@ -355,12 +599,13 @@ mod tests {
         assert!((r.mz - expect).abs() < 1e-9 * expect.abs());
         assert!(r.fy.abs() < 1e-12);
         // Power is dissipated, never generated.
-        let p = frictional_power(&c, &r.left, r.creep.xi_x_l, &r.creep, &test_config());
+        let p = frictional_power(&c, &r.left, &r.creep_l, &test_config());
         assert!(p > 0.0);
     }
 }
 
 crate::blend_fields!(WheelForces { fx, fy, mz });
+crate::blend_fields!(WheelCreep { xi_x, xi_y, xi_sp });
 crate::blend_fields!(WheelsetKinematics {
     y_r,
     psi_r,

@@ -217,18 +217,10 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         );
         let c = wheelset_contact(&veh.contact, &kin, &cfg);
         if PROBE {
-            // The flange force acts on the wheel whose flange touches: the left one when
-            // the wheelset is displaced to the left (y_r > 0).
-            probe.q_l[i] = crate::choose!(R, sw.flange, c.left.fy + R::select_lt(zero, kin.y_r, c.flange, zero),
-                c.left.fy,
-            );
-            probe.q_r[i] = crate::choose!(R, sw.flange, c.right.fy + R::select_lt(kin.y_r, zero, c.flange, zero),
-                c.right.fy,
-            );
-            probe.p_l[i] =
-                frictional_power(&veh.contact, &c.left, c.creep.xi_x_l, &c.creep, &cfg);
-            probe.p_r[i] =
-                frictional_power(&veh.contact, &c.right, c.creep.xi_x_r, &c.creep, &cfg);
+            probe.q_l[i] = c.y_l;
+            probe.q_r[i] = c.y_r;
+            probe.p_l[i] = frictional_power(&veh.contact, &c.left, &c.creep_l, &cfg);
+            probe.p_r[i] = frictional_power(&veh.contact, &c.right, &c.creep_r, &cfg);
         }
         let parent = cfg.ws_parent(i);
         let upper = match parent {

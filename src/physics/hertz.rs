@@ -73,8 +73,13 @@ pub struct Ellipse {
 /// Contact ellipse of a wheel of rolling radius `r0` on a rail head of transverse
 /// radius `r_rail` under normal load `n` [N], both of Young's modulus `young`.
 pub fn ellipse(n: f64, r0: f64, r_rail: f64, young: f64) -> Ellipse {
-    let ca = 1.0 / (2.0 * r0);
-    let cb = 1.0 / (2.0 * r_rail);
+    ellipse_ab(n, 1.0 / (2.0 * r0), 1.0 / (2.0 * r_rail), young)
+}
+
+/// Contact ellipse under normal load `n` [N] for the relative curvatures A (in the
+/// rolling direction) and B (across it) [1/m], both positive, of bodies of Young's
+/// modulus `young`: Hertz's A + B = (1/2)(1/R'x + 1/R'y) form.
+pub fn ellipse_ab(n: f64, ca: f64, cb: f64, young: f64) -> Ellipse {
     let ratio = ca.max(cb) / ca.min(cb); // ≥ 1
     let ratio_of = |e: f64| {
         let (k_, e_) = elliptic_ke(e);
@@ -142,7 +147,13 @@ pub struct Coefficients {
 
 /// Kalker creep coefficients of one wheel under normal load `n` [N].
 pub fn kalker_coefficients(n: f64, r0: f64, r_rail: f64, young: f64) -> Coefficients {
-    let el = ellipse(n, r0, r_rail, young);
+    kalker_coefficients_ab(n, 1.0 / (2.0 * r0), 1.0 / (2.0 * r_rail), young)
+}
+
+/// Kalker creep coefficients of one contact under normal load `n` [N] with the relative
+/// curvatures A (rolling direction) and B (lateral) of [`ellipse_ab`].
+pub fn kalker_coefficients_ab(n: f64, ca: f64, cb: f64, young: f64) -> Coefficients {
+    let el = ellipse_ab(n, ca, cb, young);
     let shear = young / (2.0 * (1.0 + POISSON));
     let c2 = el.ax * el.ay;
     let [c11, c22, c23, c33] = kalker_c(el.ax / el.ay);

@@ -6,6 +6,7 @@
 //! | module | contents |
 //! |---|---|
 //! | [`contact`] | creepages, creep forces, gravitational stiffness, flange |
+//! | [`contact_table`] | contact geometry from wheel and rail profiles, as tables the step reads |
 //! | [`clutch`] | DCW stick–slip torque element |
 //! | [`suspension`] | spring–damper connections between bodies |
 //! | [`track`] | curvature, cant, irregularity |
@@ -41,6 +42,7 @@ pub(crate) use unrolled;
 pub mod accumulators;
 pub mod clutch;
 pub mod contact;
+pub mod contact_table;
 pub mod dynamics;
 pub mod hertz;
 pub mod real;

@@ -8,6 +8,7 @@
 //! uses `select` with the same operands. No transcendental functions appear here: GPU
 //! and CPU do not evaluate them identically (see `docs/consistency.md`).
 
+use super::contact_table::{TableRef, STRIDE};
 use std::fmt::Debug;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -46,6 +47,20 @@ pub trait Real:
     }
     /// Whether the value is finite (neither NaN nor infinite).
     fn is_finite(self) -> bool;
+
+    /// Largest integer not above the value (exact; WGSL `floor`).
+    fn floor(self) -> Self;
+    /// The handle of a contact table this type reads
+    /// ([`crate::physics::contact_table`]): the table of a variant for numbers, one per
+    /// lane for lanes, the variant's table offset for the recording scalar.
+    type Table: Copy + Debug + Send + Sync;
+    /// Element `col` of row `row` of table `t`, `row` a whole number in
+    /// `[0, rows − 1]` (the caller clamps; a row out of range panics on the CPU and
+    /// reads within the buffer on the GPU). `f64` reads the table's `f64` numbers,
+    /// every `f32` type its `f32` ones.
+    fn gather(t: Self::Table, row: Self, col: usize) -> Self;
+    /// The handle of table `t` for every variant this value holds.
+    fn table_of(t: TableRef) -> Self::Table;
 
     /// A condition that is the same for every variant at a step (in the metrics window;
     /// the first or last sample of a verdict window), or for every variant of a vehicle
@@ -210,6 +225,19 @@ impl Real for f64 {
     fn is_finite(self) -> bool {
         f64::is_finite(self)
     }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        f64::floor(self)
+    }
+    type Table = TableRef;
+    #[inline(always)]
+    fn gather(t: TableRef, row: Self, col: usize) -> Self {
+        t.0.f64s[row as usize * STRIDE + col]
+    }
+    #[inline(always)]
+    fn table_of(t: TableRef) -> TableRef {
+        t
+    }
     crate::bool_flags!();
 }
 
@@ -237,6 +265,19 @@ impl Real for f32 {
     #[inline(always)]
     fn is_finite(self) -> bool {
         f32::is_finite(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        f32::floor(self)
+    }
+    type Table = TableRef;
+    #[inline(always)]
+    fn gather(t: TableRef, row: Self, col: usize) -> Self {
+        t.0.f32s[row as usize * STRIDE + col]
+    }
+    #[inline(always)]
+    fn table_of(t: TableRef) -> TableRef {
+        t
     }
     crate::bool_flags!();
 }

@@ -9,12 +9,13 @@
 
 use super::clutch::ClutchConsts;
 use super::contact::ContactConsts;
+use super::contact_table::{self, TableRef};
 use super::dynamics::StepConsts;
 use super::hertz;
 use super::real::Real;
 use super::suspension::{Mount, Stage};
 use super::track::{TrackConsts, GRAVITY};
-use crate::params::{ParamError, Params, P};
+use crate::params::{ParamError, Params, P, RAIL_PROFILES, WHEEL_PROFILES};
 
 /// Most wheelsets in a vehicle.
 pub const MAX_WS: usize = 4;
@@ -118,6 +119,9 @@ pub struct Config {
     /// Track input present (a curve or an irregularity); without it every track term is
     /// zero and is not evaluated.
     pub track: bool,
+    /// Contact geometry from wheel and rail profiles (`contact.geometry = profiles`,
+    /// [`super::contact::profile_contact`]) instead of the cone.
+    pub profiles: bool,
     /// Which optional terms have non-zero coefficients.
     pub terms: Terms,
 }
@@ -143,11 +147,13 @@ pub struct Switches<F> {
     pub gyro: F,
     /// Suspension damping.
     pub damping: F,
+    /// Contact geometry from profiles.
+    pub profiles: F,
 }
 
 /// The names of the switches, in the order of their bits in the kernel's uniforms
 /// (`engine::layout::Uniforms::switches`).
-pub const SWITCHES: [&str; 8] = [
+pub const SWITCHES: [&str; 9] = [
     "saturated",
     "flange",
     "track",
@@ -156,6 +162,7 @@ pub const SWITCHES: [&str; 8] = [
     "roll",
     "gyro",
     "damping",
+    "profiles",
 ];
 
 /// Optional terms of the equations, each present only when its coefficient is non-zero
@@ -240,6 +247,7 @@ impl Config {
             roll: R::switch(SWITCHES[5], t.roll),
             gyro: R::switch(SWITCHES[6], t.gyro),
             damping: R::switch(SWITCHES[7], t.damping),
+            profiles: R::switch(SWITCHES[8], self.profiles),
         }
     }
 
@@ -255,6 +263,7 @@ impl Config {
             t.roll,
             t.gyro,
             t.damping,
+            self.profiles,
         ]
         .iter()
         .enumerate()
@@ -431,7 +440,7 @@ pub struct Inertia<R> {
 
 /// All per-variant constants of the equations of motion, in working precision.
 #[derive(Clone, Copy, Debug)]
-pub struct Vehicle<R> {
+pub struct Vehicle<R: Real> {
     /// Structure of the equations.
     pub config: Config,
     /// Forward speed V [m/s].
@@ -491,7 +500,14 @@ fn inv_or_zero(x: f64) -> f64 {
 pub fn config_of(p: &Params) -> Config {
     let vehicle = VehicleKind::ALL[p.choice(P::Vehicle)];
     let wheelset = WheelsetKind::ALL[p.choice(P::WheelsetKind)];
-    let lam = p.get(P::Conicity);
+    let profiles = p.choice(P::ContactGeometry) == 1;
+    // With profiles the contact angles, not λ, give the gravitational, roll and
+    // gyroscopic terms; a conicity from the profiles is positive.
+    let lam = if profiles || p.get(P::ConicityAmplitude) > 0.0 {
+        1.0
+    } else {
+        p.get(P::Conicity)
+    };
     let [_, _, f23, f33] = creep_coefficients(p);
     let damping = [P::PrimaryCy, P::PrimaryCx, P::SecondaryCy, P::SecondaryCx]
         .iter()
@@ -502,6 +518,7 @@ pub fn config_of(p: &Params) -> Config {
         saturated: p.choice(P::ContactModel) == 1,
         flange: p.flag(P::FlangeEnabled),
         track: p.get(P::TrackRadius) != 0.0 || p.get(P::IrregularityAmplitude) != 0.0,
+        profiles,
         terms: Terms {
             gravity: p.flag(P::GravitationalStiffness) && lam != 0.0,
             spin_creep: f23 != 0.0 || f33 != 0.0,
@@ -533,6 +550,95 @@ pub fn creep_coefficients(p: &Params) -> [f64; 4] {
     }
 }
 
+/// The conicity λ the cone model of `p` runs with: `wheel.conicity`, or with
+/// `wheel.conicity_amplitude` A > 0 the equivalent conicity of the variant's profile
+/// pair at A (EN 15302: the reference convention, vertical roll, over ±12 mm in 0.05 mm
+/// steps; [`crate::geometry::conicity`]), computed once per geometry and amplitude.
+pub fn conicity(p: &Params) -> Result<f64, ParamError> {
+    use crate::geometry::conicity::{equivalent_conicity, DeltaR};
+    use crate::geometry::search::Roll;
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    let amp = p.get(P::ConicityAmplitude);
+    if amp <= 0.0 {
+        return Ok(p.get(P::Conicity));
+    }
+    let (key, mut pair) = profile_pair(p);
+    pair.layout.roll = Roll::Vertical;
+    let key = format!("{key}, amplitude {amp:?} m");
+    static CACHE: OnceLock<Mutex<HashMap<String, f64>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(&l) = cache.lock().unwrap().get(&key) {
+        return Ok(l);
+    }
+    let geometry = |e: String| ParamError::Geometry(format!("wheel.conicity_amplitude: {e}"));
+    let t = pair
+        .table(contact_table::PROFILE_Y_MAX, 480)
+        .map_err(|e| geometry(e.to_string()))?;
+    let dr = DeltaR::new(t.y(), t.delta_r());
+    let e = t.centre().half_contact_distance();
+    let lam = equivalent_conicity(&dr, e, pair.layout.radius, amp)
+        .map_err(|e| geometry(e.to_string()))?;
+    cache.lock().unwrap().insert(key, lam);
+    Ok(lam)
+}
+
+/// The conicity that characterises `p`'s kinematic oscillation (for time scales such
+/// as the verdict's reference period): [`conicity`], or with `contact.geometry =
+/// profiles` the pair's equivalent conicity at 3 mm (EN 15302's reference amplitude);
+/// `wheel.conicity` where the profiles give none.
+pub fn reference_conicity(p: &Params) -> f64 {
+    let mut q = p.clone();
+    if p.choice(P::ContactGeometry) == 1 && q.set(P::ConicityAmplitude, 0.003).is_err() {
+        return p.get(P::Conicity);
+    }
+    conicity(&q).unwrap_or(p.get(P::Conicity))
+}
+
+/// The profile pair of `p` and the text naming its geometry.
+fn profile_pair(p: &Params) -> (String, crate::geometry::search::Pair) {
+    use crate::geometry::profile::{RailProfile, WheelProfile};
+    use crate::geometry::search::{Layout, Pair};
+    let wheel = WHEEL_PROFILES[p.choice(P::WheelProfile)];
+    let rail = RAIL_PROFILES[p.choice(P::RailProfile)];
+    let layout = Layout {
+        gauge: p.get(P::TrackGauge),
+        inclination: p.get(P::RailInclination).atan(),
+        flange_back: p.get(P::FlangeBack),
+        radius: p.get(P::WheelRadius),
+        ..Layout::default()
+    };
+    let key = format!(
+        "{wheel} on {rail}, inclination {:?}, gauge {:?} m, flange back {:?} m, r0 {:?} m",
+        p.get(P::RailInclination),
+        layout.gauge,
+        layout.flange_back,
+        layout.radius
+    );
+    let pair = Pair {
+        wheel: WheelProfile::S1002,
+        rail: RailProfile::R60E1,
+        layout,
+    };
+    (key, pair)
+}
+
+/// The contact table of a variant with `contact.geometry = profiles`: its profiles,
+/// rail inclination, gauge, flange-back distance and wheel radius, searched once per
+/// process ([`contact_table::intern`]).
+pub fn profile_table(p: &Params) -> Result<TableRef, ParamError> {
+    let (key, pair) = profile_pair(p);
+    contact_table::intern(key.clone(), || {
+        contact_table::from_pair(
+            key.clone(),
+            &pair,
+            contact_table::PROFILE_Y_MAX,
+            contact_table::PROFILE_DY,
+        )
+    })
+    .map_err(|e| ParamError::Geometry(e.to_string()))
+}
+
 impl<R: Real> Vehicle<R> {
     /// Builds the constants of one variant (validating the parameters first).
     pub fn from_params(p: &Params) -> Result<Self, ParamError> {
@@ -540,7 +646,7 @@ impl<R: Real> Vehicle<R> {
         let config = config_of(p);
         let c = |x: f64| R::c(x);
         let v = p.get(P::Speed);
-        let lam = p.get(P::Conicity);
+        let lam = conicity(p)?;
         let r0 = p.get(P::WheelRadius);
         let b = p.get(P::HalfGauge);
         let w = p.get(P::AxleLoad);
@@ -571,7 +677,29 @@ impl<R: Real> Vehicle<R> {
             )),
             flange_k: c(on(p.flag(P::FlangeEnabled), p.get(P::FlangeRailStiffness))),
             flange_delta: c(p.get(P::FlangeClearance)),
+            wheel_load: c(on(gravity, w / 2.0)),
+            roll_r0: c(on(p.flag(P::RollCreepage), r0)),
+            gyro_spin: c(on(
+                p.flag(P::Gyroscopic),
+                p.get(P::WheelsetSpinInertia) * v / r0,
+            )),
+            table: R::table_of(TableRef::default()),
+            tab_y0: c(-1.0),
+            tab_inv_dy: c(1.0),
+            tab_last: c(1.0),
         };
+        let mut contact = contact;
+        let mut max_lateral = p.get(P::MaxLateral);
+        if config.profiles {
+            let t = profile_table(p)?;
+            let d = t.data();
+            contact.table = R::table_of(t);
+            contact.tab_y0 = c(d.y0);
+            contact.tab_inv_dy = c(1.0 / d.dy);
+            contact.tab_last = c((d.rows - 1) as f64);
+            // Beyond the table the wheel climbs off the rail: that is divergence.
+            max_lateral = max_lateral.min(d.y_max());
+        }
         let (kc, d) = (p.get(P::ClutchStiffness), p.get(P::ClutchDamping));
         // series: d in the branch with the clutch; parallel: d across the element.
         let (dc, d_par) = if p.choice(P::ClutchTopology) == 1 {
@@ -706,7 +834,7 @@ impl<R: Real> Vehicle<R> {
             mount_ws: a_ws.map(mount),
             x_fr: x_fr.map(c),
             mount_fr: a_fr.map(mount),
-            max_lateral: c(p.get(P::MaxLateral)),
+            max_lateral: c(max_lateral),
             inv_wheel_load: c(2.0 / w),
             step: StepConsts::new(p.get(P::TimeStep)),
         })
@@ -758,6 +886,7 @@ mod tests {
                     saturated: false,
                     flange: false,
                     track: false,
+                    profiles: false,
                     terms: Terms::ALL,
                 };
                 let want = cfg

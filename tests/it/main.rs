@@ -5,5 +5,6 @@ mod cli;
 mod conformance;
 mod geometry;
 mod physics;
+mod profiles;
 mod reliability;
 mod shaders;

@@ -961,3 +961,63 @@ fn load_only_secondary_does_not_centre_the_frame() {
         );
     }
 }
+
+/// A right-hand curve is the mirror image of the left-hand one (issue 9's named
+/// survivor: the cant's sign on right-hand curves): the full car with solid axles
+/// (secondary damping 3e4 N·s/m, flange on, 10 m/s) on R = ±600 m with 100 mm cant, with the cone and with S1002/60E1 profiles, ends with
+/// every state negated (solid axles: every state is lateral or yaw) to 1e-9 of the
+/// largest; the left-hand run must actually lean on its cant (its states differ from
+/// the run without cant by more than 1e-4 of the largest).
+#[test]
+fn right_hand_curves_mirror_left_hand_curves() {
+    use railsweep::physics::vehicle::N_STATE;
+    let end = |geometry: &str, radius: f64, cant: f64| -> [f64; N_STATE] {
+        let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+        set(
+            &mut p,
+            &[
+                ("vehicle", "full_car"),
+                ("wheelset.kind", "solid"),
+                ("contact.geometry", geometry),
+                ("contact.model", "saturated"),
+                ("flange.enabled", "true"),
+                ("secondary.cx", "3e4"),
+                ("secondary.cy", "3e4"),
+                ("speed", "10"),
+                ("track.lead_in", "5"),
+                ("track.entry_transition", "20"),
+                ("track.curve_length", "100"),
+                ("solver.time_step", "2e-4"),
+            ],
+        );
+        p.set(P::TrackRadius, radius).unwrap();
+        p.set(P::TrackCant, cant).unwrap();
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        let h = StepConsts::new(p.get(P::TimeStep));
+        let mut s = State::zero();
+        integrate(&veh, &h, &mut s, 0, 10_000, |_, _| {}).unwrap();
+        s.x
+    };
+    for geometry in ["cone", "profiles"] {
+        let left = end(geometry, 600.0, 0.1);
+        let right = end(geometry, -600.0, 0.1);
+        let flat = end(geometry, 600.0, 0.0);
+        let scale = left.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mirror = (0..N_STATE)
+            .map(|k| (left[k] + right[k]).abs())
+            .fold(0.0, f64::max);
+        let cant = (0..N_STATE)
+            .map(|k| (left[k] - flat[k]).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "{geometry}: |left + right| {:.1e}, cant effect {:.1e} of {scale:.3e}",
+            mirror / scale,
+            cant / scale
+        );
+        assert!(
+            mirror < 1e-9 * scale,
+            "{geometry}: right-hand curve not mirrored: {left:?} vs {right:?}"
+        );
+        assert!(cant > 1e-4 * scale, "{geometry}: the cant changes nothing");
+    }
+}

@@ -1,0 +1,429 @@
+//! Profile contact in the equations of motion (`contact.geometry = profiles`,
+//! physics::contact_table, physics::contact::profile_contact): the cone limit, each
+//! profile-only term against a hand-computed value, the tables' symmetry.
+
+use railsweep::params::{Params, P};
+use railsweep::physics::contact::{profile_contact, ContactConsts, WheelsetKinematics};
+use railsweep::physics::contact_table::{self, col, TableData, TableRef, N_FN};
+use railsweep::physics::dynamics::rhs;
+use railsweep::physics::vehicle::{Config, Terms, VehicleKind, WheelsetKind, MAX_WS, N_STATE};
+use railsweep::physics::Vehicle;
+
+fn leak(t: TableData) -> TableRef {
+    TableRef(Box::leak(Box::new(t)))
+}
+
+/// The variant `p` (cone geometry) with its contact read from the linear table of its
+/// own cone through the profile path.
+fn through_cone_table(v: &Vehicle<f64>, lam: f64) -> Vehicle<f64> {
+    let c = &v.contact;
+    let (a, s) = contact_table::cone_coefficients(lam, c.r0, c.b);
+    let (y0, dy, rows) = (-0.012, 5e-5, 481);
+    let mut w = *v;
+    w.config.profiles = true;
+    w.contact.table = leak(TableData::linear("cone".into(), y0, dy, rows, a, s));
+    w.contact.tab_y0 = y0;
+    w.contact.tab_inv_dy = 1.0 / dy;
+    w.contact.tab_last = (rows - 1) as f64;
+    w
+}
+
+/// The cone limit: Cho & Kwak's linearised cone as a table, through the profile path
+/// (lookup, per-wheel creepages and coefficients, normal forces' lateral components,
+/// gyroscopic term from dφ/dy), gives the cone model's right-hand side to rounding
+/// (1e-12 of the largest term), for every vehicle and wheelset kind, linear and
+/// saturated, with every optional term on, at random states. A sign or a dropped term
+/// in the profile path that the cone model shares fails here.
+#[test]
+fn cone_table_through_the_profile_path_is_the_cone_model() {
+    let seed = railsweep::consistency::fresh_seed();
+    println!("seed {seed}");
+    let mut rng = railsweep::consistency::SplitMix64(seed);
+    let mut worst = 0.0f64;
+    for vehicle in ["wheelset", "bogie", "half_car", "full_car", "two_axle"] {
+        for kind in ["solid", "irw", "dcw"] {
+            for model in ["linear", "saturated"] {
+                let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+                p.set_text("vehicle", vehicle).unwrap();
+                p.set_text("wheelset.kind", kind).unwrap();
+                p.set_text("contact.model", model).unwrap();
+                p.set_text("flange.enabled", "false").unwrap();
+                p.set(P::SecondaryCy, 1e4).unwrap();
+                p.set(P::Friction, 0.15).unwrap();
+                let lam = rng.uniform(0.05, 0.4);
+                p.set(P::Conicity, lam).unwrap();
+                let cone = Vehicle::<f64>::from_params(&p).unwrap();
+                assert!(
+                    cone.config.terms == Terms::ALL,
+                    "{vehicle} {kind}: every term on"
+                );
+                let prof = through_cone_table(&cone, lam);
+                for _ in 0..20 {
+                    let mut x = [0.0; N_STATE];
+                    for (k, xk) in x.iter_mut().enumerate() {
+                        if cone.config.slot_active(k) {
+                            *xk = rng.uniform(-0.008, 0.008);
+                        }
+                    }
+                    let modes = [1.0; MAX_WS];
+                    let u = [0.0; MAX_WS];
+                    let (mut fa, mut fb) = ([0.0; N_STATE], [0.0; N_STATE]);
+                    rhs(&cone, 0.0, &x, &modes, &u, &mut fa);
+                    rhs(&prof, 0.0, &x, &modes, &u, &mut fb);
+                    let scale = fa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    for k in 0..N_STATE {
+                        let d = (fa[k] - fb[k]).abs() / scale;
+                        worst = worst.max(d);
+                        assert!(
+                            d < 1e-12,
+                            "{vehicle} {kind} {model} λ = {lam}: slot {k}: cone {} vs table {} (x = {x:?})",
+                            fa[k],
+                            fb[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!("worst |cone − table| / max|f| = {worst:.2e}");
+}
+
+fn consts() -> ContactConsts<f64> {
+    let mut p = Params::default();
+    p.set_text("vehicle", "wheelset").unwrap();
+    let mut c = Vehicle::<f64>::from_params(&p).unwrap().contact;
+    c.f11 = 1.0e7;
+    c.f22 = 0.9e7;
+    c.f23 = 2.0e3;
+    c.f33 = 30.0;
+    c.wheel_load = 5.0e4;
+    c.tab_y0 = -0.01;
+    c.tab_inv_dy = 1.0 / 0.01;
+    c.tab_last = 2.0;
+    c
+}
+
+fn config(saturated: bool) -> Config {
+    Config {
+        vehicle: VehicleKind::Wheelset,
+        wheelset: WheelsetKind::Solid,
+        saturated,
+        flange: false,
+        track: false,
+        profiles: true,
+        terms: Terms::ALL,
+    }
+}
+
+/// A constant table (every row the same values, zero slopes).
+fn constant_table(v: [f64; N_FN]) -> TableRef {
+    leak(TableData::linear(
+        "const".into(),
+        -0.01,
+        0.01,
+        3,
+        v,
+        [0.0; N_FN],
+    ))
+}
+
+fn at_rest() -> WheelsetKinematics<f64> {
+    WheelsetKinematics {
+        y_r: 0.0,
+        psi_r: 0.0,
+        psi: 0.0,
+        vy: 0.0,
+        vy_r: 0.0,
+        vpsi: 0.0,
+        w_l: 0.0,
+        w_r: 0.0,
+        kappa: 0.0,
+    }
+}
+
+/// The terms the cone has not got, each against its value computed by hand from the
+/// physics (module doc of physics::contact::profile_contact):
+/// - the spin of the contact angle: the wheel turns at Ω = V/r about the axle, whose
+///   component about the left contact normal (0, −sin γ, cos γ) is −Ω sin γ, about
+///   the right one +Ω sin γ; with F_y = −f23 ξsp each wheel is pushed toward the side
+///   its normal leans from: F = f23 (sin γ_L/r_L) cos γ_L − f23 (sin γ_R/r_R) cos γ_R,
+///   and the spin moments M_z = −f33 ξsp sum to f33 (s_L − s_R);
+/// - the normal forces' lateral components −P tan γ_L + P tan γ_R, and their yaw
+///   moment b ψ P (tan γ_L + tan γ_R);
+/// - the lateral creepage in the contact plane ξy / cos γ, its force projected back by
+///   cos γ; the creep coefficients scaled per wheel; saturation at μ P / cos γ.
+#[test]
+fn profile_only_terms_have_their_hand_computed_values() {
+    let mut c = consts();
+    // Spin of the contact angle: distinct left and right values.
+    let mut v = [0.0; N_FN];
+    let (s_l, s_r, cos_l, cos_r) = (0.4, 0.1, 0.8, 0.95);
+    v[col::SPIN_L] = s_l;
+    v[col::SPIN_R] = s_r;
+    v[col::COS_L] = cos_l;
+    v[col::COS_R] = cos_r;
+    for j in 0..4 {
+        v[col::CREEP_L + j] = 1.0;
+        v[col::CREEP_R + j] = 1.0;
+    }
+    c.table = constant_table(v);
+    let r = profile_contact(&c, &at_rest(), &config(false));
+    let want_fy = c.f23 * s_l * cos_l - c.f23 * s_r * cos_r;
+    assert!(
+        (r.fy - want_fy).abs() < 1e-9 * want_fy.abs(),
+        "spin: {} vs {want_fy}",
+        r.fy
+    );
+    let want_mz = c.f33 * (s_l - s_r);
+    assert!(
+        (r.mz - want_mz).abs() < 1e-9 * want_mz.abs(),
+        "spin moment: {} vs {want_mz}",
+        r.mz
+    );
+
+    // Normal forces: tan γ_L = 0.3, tan γ_R = 0.1, yawed by ψ.
+    let mut v = [0.0; N_FN];
+    v[col::TAN_L] = 0.3;
+    v[col::TAN_R] = 0.1;
+    v[col::COS_L] = 1.0;
+    v[col::COS_R] = 1.0;
+    c.table = constant_table(v);
+    let mut k = at_rest();
+    k.psi_r = 0.002;
+    k.psi = 0.0; // no lateral creepage from the yaw in this check
+    let r = profile_contact(&c, &k, &config(false));
+    let want_fy = -c.wheel_load * 0.3 + c.wheel_load * 0.1;
+    assert!(
+        (r.fy - want_fy).abs() < 1e-9 * want_fy.abs(),
+        "normal: {} vs {want_fy}",
+        r.fy
+    );
+    let want_mz = c.b * 0.002 * c.wheel_load * 0.4;
+    assert!(
+        (r.mz - want_mz).abs() < 1e-9 * want_mz.abs(),
+        "normal yaw: {} vs {want_mz}",
+        r.mz
+    );
+    assert!((r.y_l + c.wheel_load * 0.3).abs() < 1e-9 && (r.y_r - c.wheel_load * 0.1).abs() < 1e-9);
+
+    // Lateral creepage in the contact plane with per-wheel coefficient ratios.
+    let mut v = [0.0; N_FN];
+    let (q_l, q_r) = (1.7, 0.6);
+    v[col::COS_L] = cos_l;
+    v[col::COS_R] = cos_r;
+    for j in 0..4 {
+        v[col::CREEP_L + j] = q_l;
+        v[col::CREEP_R + j] = q_r;
+    }
+    c.table = constant_table(v);
+    c.f23 = 0.0;
+    c.f33 = 0.0;
+    let mut cfg = config(false);
+    cfg.terms.spin_creep = false;
+    let mut k = at_rest();
+    k.psi = 0.001; // ξy = −ψ
+    let r = profile_contact(&c, &k, &cfg);
+    let want_l = -(q_l * c.f22) * (-0.001 / cos_l) * cos_l;
+    let want_r = -(q_r * c.f22) * (-0.001 / cos_r) * cos_r;
+    assert!(
+        (r.left.fy - want_l / cos_l).abs() < 1e-6 && (r.right.fy - want_r / cos_r).abs() < 1e-6
+    );
+    assert!(
+        (r.fy - (want_l + want_r)).abs() < 1e-6 * want_l.abs(),
+        "{} vs {}",
+        r.fy,
+        want_l + want_r
+    );
+    // Longitudinal creep from the rolling radii, with the ratios: a radius difference
+    // turns the wheelset (yaw moment b (F_x,R − F_x,L)).
+    let mut v2 = v;
+    v2[col::RHO_L] = 0.002;
+    v2[col::RHO_R] = -0.001;
+    c.table = constant_table(v2);
+    let r = profile_contact(&c, &at_rest(), &cfg);
+    let (fx_l, fx_r) = (q_l * c.f11 * 0.002, q_r * c.f11 * -0.001);
+    let want = c.b * (fx_r - fx_l);
+    assert!(
+        (r.mz - want).abs() < 1e-9 * want.abs(),
+        "{} vs {want}",
+        r.mz
+    );
+    // Saturation at μ N with N = P / cos γ: a large creepage gives |F| = μ P / cos γ.
+    let mut k = at_rest();
+    k.psi = 0.5;
+    let r = profile_contact(&c, &k, &config(true));
+    let mu = 1.0 / (c.inv_mu_n * c.wheel_load);
+    let want_l = mu * c.wheel_load / cos_l;
+    let f_l = (r.left.fx * r.left.fx + r.left.fy * r.left.fy).sqrt();
+    assert!(
+        (f_l - want_l).abs() < 1e-9 * want_l,
+        "{} vs {want_l}",
+        r.left.fy
+    );
+}
+
+/// S1002 on 60E1 (1:40 and 1:20): the raw search is mirror symmetric (the right wheel at
+/// y is the left wheel at −y: radius to 1e-4 of r0, angle to 2e-3 rad, worst printed;
+/// measured 6e-9 and 2e-7 at 1:40, 5.9e-5 and 1.2e-3 at 1:20, where the residual sits in
+/// conformal flange-root contact with a gap flat along the profile), the vehicle's table is symmetric exactly (it is built mirrored), the
+/// centred wheelset rolls on its reference radius (ρ = 0) and the flange (contact angle
+/// above 60°) is reached on both sides inside the table.
+#[test]
+fn profile_tables_are_mirror_symmetric_and_reach_the_flange() {
+    use railsweep::geometry::profile::{RailProfile, WheelProfile};
+    use railsweep::geometry::search::{Layout, Pair};
+    let preset = railsweep::presets::params("wu-dcw-2014").unwrap();
+    for incl in [0.025f64, 0.05] {
+        let pair = Pair {
+            wheel: WheelProfile::S1002,
+            rail: RailProfile::R60E1,
+            layout: Layout {
+                inclination: incl.atan(),
+                radius: preset.get(P::WheelRadius),
+                ..Layout::default()
+            },
+        };
+        let raw = pair.table(0.012, 480).unwrap();
+        let n = raw.rows.len();
+        let (mut worst_r, mut worst_a) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            let (a, b) = (&raw.rows[k].left, &raw.rows[n - 1 - k].right);
+            worst_r = worst_r.max((a.radius - b.radius).abs() / pair.layout.radius);
+            worst_a = worst_a.max((a.angle - b.angle).abs());
+        }
+        println!("1:{:.0}: raw search, worst mirror difference: radius {worst_r:.1e} r0, angle {worst_a:.1e} rad", 1.0 / incl);
+        assert!(
+            worst_r < 1e-4 && worst_a < 2e-3,
+            "1:{}: {worst_r} {worst_a}",
+            1.0 / incl
+        );
+
+        let mut p = preset.clone();
+        p.set_text("contact.geometry", "profiles").unwrap();
+        p.set(P::RailInclination, incl).unwrap();
+        let t = railsweep::physics::vehicle::profile_table(&p)
+            .unwrap()
+            .data();
+        assert_eq!(t.rows, n);
+        let pairs = [
+            (col::RHO_L, col::RHO_R),
+            (col::TAN_L, col::TAN_R),
+            (col::SPIN_L, col::SPIN_R),
+            (col::COS_L, col::COS_R),
+            (col::CREEP_L, col::CREEP_R),
+            (col::CREEP_L + 1, col::CREEP_R + 1),
+            (col::CREEP_L + 2, col::CREEP_R + 2),
+            (col::CREEP_L + 3, col::CREEP_R + 3),
+            (col::ROLL_Y, col::ROLL_Y),
+        ];
+        for k in 0..n {
+            let (a, b) = (t.node(k), t.node(n - 1 - k));
+            for &(l, r) in &pairs {
+                assert_eq!(a[l], b[r], "1:{}: row {k} fn {l}/{r}", 1.0 / incl);
+            }
+            // The table's left wheel is the search's.
+            let s = &raw.rows[k];
+            let r_c = raw.centre().left.radius;
+            assert!((a[col::RHO_L] - (s.left.radius - r_c) / r_c).abs() < 1e-12);
+            assert!((a[col::TAN_L] - s.left.angle.tan()).abs() < 1e-12);
+        }
+        let c = t.node(n / 2);
+        assert!(c[col::RHO_L] == 0.0 && c[col::RHO_R] == 0.0);
+        let flange = 60f64.to_radians().tan();
+        let steepest = (0..n).map(|k| t.node(k)[col::TAN_L]).fold(0.0, f64::max);
+        assert!(
+            steepest > flange,
+            "1:{}: steepest left contact {:.1}°",
+            1.0 / incl,
+            steepest.atan().to_degrees()
+        );
+    }
+}
+
+/// The peak |y| of any wheelset over the last quarter of `seconds` of running at
+/// `speed` from every wheelset displaced by `y0` [m] (the CPU back end, f32).
+fn settled_amplitude(p: &Params, speed: f64, y0: f64, seconds: f64) -> Option<f64> {
+    let mut q = p.clone();
+    q.set(P::Speed, speed).unwrap();
+    let v = Vehicle::<f32>::from_params(&q).unwrap();
+    let steps = (seconds / q.get(P::TimeStep)).round() as u32;
+    let r =
+        railsweep::engine::integrate_variant(&v, &railsweep::engine::Run::new(steps, 0.002, y0));
+    (!r.diverged).then(|| r.peak_y() as f64)
+}
+
+/// Issue 9: the nonlinearity of the profiles' contact gives the DCW bogie a subcritical
+/// branch, a hunting limit cycle below its linear critical speed V_A (so V_B < V_A),
+/// where the cone has none. Wu et al.'s DCW bogie (saturated creep, tangent track):
+/// on S1002/60E1 at 0.86 V_A a small disturbance (0.5 mm) and a large one (6 mm) end on
+/// different attractors, the large one a flange-contact limit cycle above the 2 mm
+/// threshold; on the cone of `wheel.conicity` at 0.86 of its own V_A both decay.
+/// (Measured when written: profiles V_A = 174.3 km/h; at 150 km/h 4.0 mm and 6.7 mm;
+/// cone V_A = 156.6 km/h, at 135 km/h both below 0.01 mm.)
+#[test]
+fn dcw_bogie_on_s1002_hunts_below_its_linear_critical_speed_where_the_cone_does_not() {
+    let mut p = railsweep::presets::params("wu-dcw-2014").unwrap();
+    p.set_text("contact.model", "saturated").unwrap();
+    p.set_text("track.radius", "0").unwrap();
+    let mut prof = p.clone();
+    prof.set_text("contact.geometry", "profiles").unwrap();
+    for (name, q) in [("profiles", &prof), ("cone", &p)] {
+        let va = railsweep::stability::critical_speed(q, 1.0, 150.0)
+            .unwrap()
+            .critical_speed_m_s
+            .expect("a linear critical speed");
+        let v = 0.86 * va;
+        let small = settled_amplitude(q, v, 0.0005, 8.0).expect("no divergence");
+        let large = settled_amplitude(q, v, 0.006, 8.0).expect("no divergence");
+        println!(
+            "{name}: V_A = {:.1} km/h; at {:.1} km/h from 0.5 mm: {:.3} mm, from 6 mm: {:.3} mm",
+            va * 3.6,
+            v * 3.6,
+            small * 1e3,
+            large * 1e3
+        );
+        if name == "profiles" {
+            assert!(large > 0.002, "no hunting below V_A: {large}");
+            assert!(
+                large > small + 0.001,
+                "one attractor only: {small} vs {large}"
+            );
+        } else {
+            assert!(
+                small < 1e-4 && large < 1e-4,
+                "the cone hunts below V_A: {small}, {large}"
+            );
+        }
+    }
+}
+
+/// `wheel.conicity_amplitude`: the cone runs with the profile pair's equivalent conicity
+/// at that amplitude (EN 15302's convention), whatever `wheel.conicity` says. S1002 on
+/// 60E1 at 1:40, 1435/1360 mm, r0 460 mm: 0.175 at 3 mm and 0.219 at 2 mm (docs/model.md
+/// §13.4, within 0.004 of an independent implementation); 1:20 gives another value.
+#[test]
+fn conicity_from_profiles_at_an_amplitude() {
+    let lam_of = |kv: &[(&str, &str)]| {
+        let mut p = railsweep::presets::params("wu-dcw-2014").unwrap();
+        p.set_text("wheel.radius", "0.46").unwrap();
+        for (k, v) in kv {
+            p.set_text(k, v).unwrap();
+        }
+        let v = Vehicle::<f64>::from_params(&p).unwrap();
+        v.contact.lam_r0 * v.contact.r0
+    };
+    let at3 = lam_of(&[("wheel.conicity_amplitude", "3mm")]);
+    assert!((at3 - 0.175).abs() < 0.001, "{at3}");
+    let at2 = lam_of(&[
+        ("wheel.conicity_amplitude", "2mm"),
+        ("wheel.conicity", "0.9"),
+    ]);
+    assert!((at2 - 0.219).abs() < 0.001, "{at2}");
+    let steep = lam_of(&[
+        ("wheel.conicity_amplitude", "3mm"),
+        ("track.rail_inclination", "0.05"),
+    ]);
+    assert!((steep - at3).abs() > 0.01, "1:20 {steep} vs 1:40 {at3}");
+    assert!((lam_of(&[("wheel.conicity", "0.123")]) - 0.123).abs() < 1e-15);
+    println!("λ_eq: 1:40 2 mm {at2:.4}, 3 mm {at3:.4}; 1:20 3 mm {steep:.4}");
+}
