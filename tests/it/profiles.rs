@@ -150,6 +150,7 @@ fn at_rest() -> WheelsetKinematics<f64> {
 ///   and the spin moments M_z = −f33 ξsp sum to f33 (s_L − s_R);
 /// - the normal forces' lateral components −P tan γ_L + P tan γ_R, and their yaw
 ///   moment b ψ P (tan γ_L + tan γ_R);
+/// - the gyroscopic moment −I_wy (V/r0) (dφ/dy) ẏ_r;
 /// - the lateral creepage in the contact plane ξy / cos γ, its force projected back by
 ///   cos γ; the creep coefficients scaled per wheel; saturation at μ P / cos γ.
 #[test]
@@ -205,6 +206,30 @@ fn profile_only_terms_have_their_hand_computed_values() {
         r.mz
     );
     assert!((r.y_l + c.wheel_load * 0.3).abs() < 1e-9 && (r.y_r - c.wheel_load * 0.1).abs() < 1e-9);
+
+    // Gyroscopic: the wheelset spinning at V/r0 rolls at φ̇ = (dφ/dy) ẏ_r; the yaw
+    // moment is −I_wy (V/r0) φ̇ (Cho & Kwak eq 10's −I_wy (V/r0)(λ/b) ẏ with the cone's
+    // dφ/dy = λ/b).
+    let mut v = [0.0; N_FN];
+    v[col::ROLL_Y] = 0.27;
+    v[col::COS_L] = 1.0;
+    v[col::COS_R] = 1.0;
+    c.table = constant_table(v);
+    c.gyro_spin = 42.0 * 30.0 / 0.45;
+    let mut k = at_rest();
+    k.vy = 0.01;
+    k.vy_r = 0.01;
+    let mut cfg = config(false);
+    cfg.terms.roll = false;
+    cfg.terms.spin_creep = false;
+    let r = profile_contact(&c, &k, &cfg);
+    let want = -c.gyro_spin * 0.27 * 0.01;
+    // The lateral creepage ẏ/V gives no yaw moment (equal on both wheels).
+    assert!(
+        (r.mz - want).abs() < 1e-9 * want.abs(),
+        "gyro: {} vs {want}",
+        r.mz
+    );
 
     // Lateral creepage in the contact plane with per-wheel coefficient ratios.
     let mut v = [0.0; N_FN];
