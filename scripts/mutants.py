@@ -94,13 +94,15 @@ ISSUE9 = [
 # stick test `<=` made `<`, has no textual form here: `select_lt` is the only
 # comparison, a strict one.)
 ALL = []
+# The targeted tests of the named survivors (a survivor of them runs the whole suite).
+NAMED = ["profiles::", "physics::"]
 ISSUE9_NAMED = [
-    ("spin-creep-sign-in-lateral-force", "src/physics/contact.rs", "let fy = crate::choose!(R, spin, fy - f23 * xi_sp, fy);", "let fy = crate::choose!(R, spin, fy + f23 * xi_sp, fy);", ALL),
-    ("lateral-gravitational-stiffness-dropped", "src/physics/contact.rs", "let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);", "let fy = crate::choose!(R, sw.gravity, fy, fy);", ALL),
-    ("yaw-gravitational-stiffness-dropped", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);", "let mz = crate::choose!(R, sw.gravity, mz, mz);", ALL),
-    ("gyroscopic-moment-sign", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);", "let mz = crate::choose!(R, sw.gyro, mz + c.gyro * k.vy_r, mz);", ALL),
-    ("half-car-body-not-halved", "src/physics/vehicle.rs", "                half * p.get(P::CarbodyMass),", "                p.get(P::CarbodyMass),", ALL),
-    ("cant-sign-on-right-hand-curves", "src/physics/vehicle.rs", "radius.signum() * p.get(P::TrackCant) / (2.0 * b)", "p.get(P::TrackCant) / (2.0 * b)", ALL),
+    ("spin-creep-sign-in-lateral-force", "src/physics/contact.rs", "let fy = crate::choose!(R, spin, fy - f23 * xi_sp, fy);", "let fy = crate::choose!(R, spin, fy + f23 * xi_sp, fy);", NAMED),
+    ("lateral-gravitational-stiffness-dropped", "src/physics/contact.rs", "let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);", "let fy = crate::choose!(R, sw.gravity, fy, fy);", NAMED),
+    ("yaw-gravitational-stiffness-dropped", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);", "let mz = crate::choose!(R, sw.gravity, mz, mz);", NAMED),
+    ("gyroscopic-moment-sign", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);", "let mz = crate::choose!(R, sw.gyro, mz + c.gyro * k.vy_r, mz);", NAMED),
+    ("half-car-body-not-halved", "src/physics/vehicle.rs", "                half * p.get(P::CarbodyMass),", "                p.get(P::CarbodyMass),", NAMED),
+    ("cant-sign-on-right-hand-curves", "src/physics/vehicle.rs", "radius.signum() * p.get(P::TrackCant) / (2.0 * b)", "p.get(P::TrackCant) / (2.0 * b)", NAMED),
 ]
 
 # Profile contact in the step (physics::contact_table, contact::profile_contact): each

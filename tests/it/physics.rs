@@ -1021,3 +1021,42 @@ fn right_hand_curves_mirror_left_hand_curves() {
         assert!(cant > 1e-4 * scale, "{geometry}: the cant changes nothing");
     }
 }
+
+/// The half car carries half the car body (Cho & Kwak eq 18; issue 9's named survivor
+/// "the half car's body mass not halved"): on a steady curve without cant the
+/// secondary's lateral deflection is the half body's curve load over the secondary's
+/// lateral stiffness, y_c − y_f = (m_c/2)(g φ − V² κ) / (2 k_sy) (the body hangs from
+/// the frame at its own station: no yaw arm). Cho & Kwak's half car, 5 m/s on R = 150 m
+/// (flange on: the wheelsets run against it) with secondary damping 3e4 N·s/m, after
+/// 30 s (20 s in the circular curve): within 1 % of the closed form (about −4 mm).
+#[test]
+fn half_car_secondary_deflection_is_half_the_body_curve_load() {
+    use railsweep::physics::vehicle::{CB_BASE, FR_BASE};
+    let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+    set(
+        &mut p,
+        &[
+            ("vehicle", "half_car"),
+            ("wheelset.kind", "solid"),
+            ("speed", "5"),
+            ("flange.enabled", "true"),
+            ("track.radius", "150"),
+            ("track.cant", "0"),
+            ("track.lead_in", "0"),
+            ("track.entry_transition", "50"),
+            ("track.curve_length", "10000"),
+            ("secondary.cx", "3e4"),
+            ("secondary.cy", "3e4"),
+            ("solver.time_step", "5e-4"),
+        ],
+    );
+    let veh = Vehicle::<f64>::from_params(&p).unwrap();
+    let h = StepConsts::new(p.get(P::TimeStep));
+    let mut s = State::zero();
+    integrate(&veh, &h, &mut s, 0, 60_000, |_, _| {}).unwrap();
+    let (v, r) = (p.get(P::Speed), p.get(P::TrackRadius));
+    let want = 0.5 * p.get(P::CarbodyMass) * (-v * v / r) / (2.0 * p.get(P::SecondaryKy));
+    let got = s.x[CB_BASE] - s.x[FR_BASE];
+    println!("half car secondary deflection {got:.6e} m, closed form {want:.6e} m");
+    assert!((got - want).abs() < 0.01 * want.abs(), "{got} vs {want}");
+}
