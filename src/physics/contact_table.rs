@@ -82,7 +82,7 @@ pub mod col {
     pub const COS_R: usize = 16;
 }
 
-/// Most distinct tables one process keeps (each about 60 KB): a sweep over more
+/// Most distinct tables one process keeps (each 481 rows × 35 × (8 + 4) B ≈ 200 KB): a sweep over more
 /// geometries than this is refused with a message, not allowed to grow without bound.
 pub const MAX_TABLES: usize = 4096;
 
