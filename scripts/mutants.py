@@ -98,8 +98,8 @@ ALL = []
 NAMED = ["profiles::", "physics::"]
 ISSUE9_NAMED = [
     ("spin-creep-sign-in-lateral-force", "src/physics/contact.rs", "let fy = crate::choose!(R, spin, fy - f23 * xi_sp, fy);", "let fy = crate::choose!(R, spin, fy + f23 * xi_sp, fy);", NAMED),
-    ("lateral-gravitational-stiffness-dropped", "src/physics/contact.rs", "let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);", "let fy = crate::choose!(R, sw.gravity, fy, fy);", NAMED),
-    ("yaw-gravitational-stiffness-dropped", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);", "let mz = crate::choose!(R, sw.gravity, mz, mz);", NAMED),
+    ("lateral-gravitational-stiffness-dropped", "src/physics/contact.rs", "            fy - c.k_grav_y * k.y_r\n", "            fy\n", NAMED),
+    ("yaw-gravitational-stiffness-dropped", "src/physics/contact.rs", "            mz + c.k_grav_psi * k.psi_r\n", "            mz\n", NAMED),
     ("gyroscopic-moment-sign", "src/physics/contact.rs", "let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);", "let mz = crate::choose!(R, sw.gyro, mz + c.gyro * k.vy_r, mz);", NAMED),
     ("half-car-body-not-halved", "src/physics/vehicle.rs", "                half * p.get(P::CarbodyMass),", "                p.get(P::CarbodyMass),", NAMED),
     ("cant-sign-on-right-hand-curves", "src/physics/vehicle.rs", "radius.signum() * p.get(P::TrackCant) / (2.0 * b)", "p.get(P::TrackCant) / (2.0 * b)", NAMED),
@@ -110,18 +110,32 @@ ISSUE9_NAMED = [
 PROFILES = ["profiles::", "contact_table::", "engine::kernel::"]
 ISSUE9_PROFILES = [
     ("profile-spin-angle-sign", "src/physics/contact.rs", "xi_sp: yaw * cos_l - g[col::SPIN_L],", "xi_sp: yaw * cos_l + g[col::SPIN_L],", PROFILES),
-    ("profile-normal-lateral-sign", "src/physics/contact.rs", "let y_r = crate::choose!(R, sw.gravity, y_r + c.wheel_load * tan_r, y_r);", "let y_r = crate::choose!(R, sw.gravity, y_r - c.wheel_load * tan_r, y_r);", PROFILES),
-    ("profile-normal-yaw-dropped", "src/physics/contact.rs", "mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r)),", "mz,", PROFILES),
+    ("profile-normal-lateral-sign", "src/physics/contact.rs", "let y_r = crate::choose!(R, sw.gravity, y_r + q_r * tan_r, y_r);", "let y_r = crate::choose!(R, sw.gravity, y_r - q_r * tan_r, y_r);", PROFILES),
+    ("profile-normal-yaw-dropped", "src/physics/contact.rs", "            mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r))\n", "            mz\n", PROFILES),
     ("profile-gyro-sign", "src/physics/contact.rs", "mz - c.gyro_spin * (g[col::ROLL_Y] * k.vy_r)", "mz + c.gyro_spin * (g[col::ROLL_Y] * k.vy_r)", PROFILES),
     ("profile-creep-plane-cos-dropped", "src/physics/contact.rs", "xi_y: xi_y / cos_r,", "xi_y: xi_y,", PROFILES),
-    ("profile-saturation-normal-load", "src/physics/contact.rs", "c.inv_mu_n * cos_l,", "c.inv_mu_n,", PROFILES),
+    ("profile-saturation-normal-load", "src/physics/contact.rs", "fl.inv_mu_n * cos_l,", "fl.inv_mu_n,", PROFILES),
     ("profile-ratio-column-shifted", "src/physics/contact.rs", "c.f22 * g[q + 1],", "c.f22 * g[q],", PROFILES),
     ("lookup-slope-dropped", "src/physics/contact_table.rs", "R::gather(table, row, 1 + 2 * j) + R::gather(table, row, 2 + 2 * j) * d", "R::gather(table, row, 1 + 2 * j)", PROFILES),
     ("lookup-no-upper-clamp", "src/physics/contact_table.rs", "let row = u.max(R::c(0.0)).min(last).floor();", "let row = u.max(R::c(0.0)).floor();", PROFILES),
     ("table-right-from-right", "src/physics/contact_table.rs", "                out[r] = mirror[l];", "                out[r] = row[r];", PROFILES),
 ]
 
-LISTS = {"issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# The quasi-static wheel loads (contact::load_ratios, wheel_loads, loading; the cone's
+# and the profiles' per-wheel terms; the accumulators' Y/Q and unloading).
+LOADS = ["profiles::", "contact::", "accumulators::"]
+ISSUE9_LOADS = [
+    ("load-transfer-sign", "src/physics/contact.rs", "crate::choose!(R, sw.load_transfer, one - d, one),", "crate::choose!(R, sw.load_transfer, one + d, one),", LOADS),
+    ("load-cant-term-dropped", "src/physics/contact.rs", "c.lt_v2 * k.kappa - c.lt_g * k.cant", "c.lt_v2 * k.kappa", LOADS),
+    ("load-f33-power", "src/physics/contact.rs", "            f33: f[3] * w.qm,", "            f33: f[3] * w.m2,", LOADS),
+    ("load-saturation-static", "src/physics/contact.rs", "            inv_mu_n: inv_mu_n * w.inv_q,", "            inv_mu_n,", LOADS),
+    ("load-cone-lateral-dropped", "src/physics/contact.rs", "fy - half * (c.k_grav_y * (k.y_r * (wl.q + wr.q) - c.b * (wr.q - wl.q))),", "fy - c.k_grav_y * k.y_r,", LOADS),
+    ("load-profile-normal-static", "src/physics/contact.rs", "let q_r = crate::choose!(R, sw.load_transfer, c.wheel_load * wr.q, c.wheel_load);", "let q_r = c.wheel_load;", LOADS),
+    ("yq-at-static-load", "src/physics/accumulators.rs", "(p.q_l[i].abs() / p.load_l[i].max(floor))", "(p.q_l[i].abs())", LOADS),
+    ("roll-flexibility-dropped", "src/physics/vehicle.rs", "p.get(P::CgHeight) * (1.0 + p.get(P::RollFlexibility)) / (b * GRAVITY)", "p.get(P::CgHeight) / (b * GRAVITY)", LOADS),
+]
+
+LISTS = {"issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

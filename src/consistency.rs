@@ -138,6 +138,11 @@ pub fn random_batch(seed: u64, n: usize) -> Vec<Params> {
                         rng.uniform(5.0, 40.0)
                     };
                     r(&mut p, P::TrackExitTransition, l2);
+                    // The quasi-static wheel-load transfer on most curves.
+                    if rng.unit() < 0.7 {
+                        r(&mut p, P::CgHeight, rng.uniform(0.5, 2.0));
+                        r(&mut p, P::RollFlexibility, rng.uniform(0.0, 0.3));
+                    }
                 }
                 2 => {
                     r(&mut p, P::IrregularityAmplitude, rng.uniform(-0.01, 0.01));
@@ -313,6 +318,9 @@ pub fn describe(p: &Params) -> String {
         P::ClutchSlipTorque,
         P::ClutchStiffness,
         P::ClutchDamping,
+        P::TrackRadius,
+        P::TrackCant,
+        P::CgHeight,
         P::TimeStep,
     ];
     keys.iter()

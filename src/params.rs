@@ -125,6 +125,10 @@ registry! {
         "wheelset yaw moment of inertia", CK;
     AxleLoad = "axle_load", pos("N", 1.0e7), 5.6e4,
         "vertical load W carried by one wheelset (both wheels)", CK;
+    CgHeight = "vehicle.cg_height", real("m", 0.0, 5.0), 0.0,
+        "height above the rails of the centre of gravity of what a wheelset carries (its axle load W), for the quasi-static wheel-load transfer in curves: outer minus inner wheel load 2 dQ = W h (1 + s) (V^2/R - g phi) / (g b); 0 = equal wheel loads W/2", "Cho & Kwak 2012: equal wheel loads (0); docs/model.md 13.6";
+    RollFlexibility = "vehicle.roll_flexibility", real("1", 0.0, 1.0), 0.0,
+        "flexibility coefficient s of the body in roll (EN 15273-1: body roll / cant): the centre of gravity moves outward by s h a_q/g in curves, the load transfer grows by (1 + s)", "rigid (0); seed 002 Table 1 for its metro";
     CreepLongitudinal = "creep.longitudinal", real("N", 0.0, 1.0e9), 2.536e6,
         "Kalker longitudinal creep coefficient f11 per wheel", "Cho & Kwak 2012 Table 1 (their f33)";
     CreepLateral = "creep.lateral", real("N", 0.0, 1.0e9), 2.212e6,

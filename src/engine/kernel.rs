@@ -127,6 +127,7 @@ impl Shape {
                 roll: on,
                 gyro: on,
                 damping: on,
+                load_transfer: on,
             },
         }
     }

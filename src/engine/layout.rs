@@ -70,6 +70,8 @@ flat_layout! {
     wheel_load: T,
     roll_r0: T,
     gyro_spin: T,
+    lt_v2: T,
+    lt_g: T,
     tab_base: T,
     tab_y0: T,
     tab_inv_dy: T,
@@ -187,6 +189,8 @@ impl<R: Real> Flat<R> {
             wheel_load: c.wheel_load,
             roll_r0: c.roll_r0,
             gyro_spin: c.gyro_spin,
+            lt_v2: c.lt_v2,
+            lt_g: c.lt_g,
             // The GPU back end sets the variant's offset in the job's table buffer; the
             // CPU reads the variant's table through `contact.table`.
             tab_base: R::c(0.0),
@@ -289,6 +293,8 @@ impl<R: Real> Flat<R> {
                 wheel_load: f.wheel_load,
                 roll_r0: f.roll_r0,
                 gyro_spin: f.gyro_spin,
+                lt_v2: f.lt_v2,
+                lt_g: f.lt_g,
                 table,
                 tab_y0: f.tab_y0,
                 tab_inv_dy: f.tab_inv_dy,

@@ -28,7 +28,9 @@ pub struct Accum<R> {
     pub max_dw: [R; MAX_WS],
     /// Largest lateral rail force on either wheel of each wheelset, |Q| [N].
     pub max_q: [R; MAX_WS],
-    /// Largest |Q| / P with P = W/2 the static wheel load [1].
+    /// Largest derailment quotient Y/Q of either wheel of each wheelset: its lateral
+    /// rail force over its vertical load, Q = P q with P = W/2 the static wheel load
+    /// and q the load transfer of curves (1 without) [1].
     pub max_qp: [R; MAX_WS],
     /// Frictional energy dissipated in each left wheel's contact, Σ P h [J].
     pub energy_l: [R; MAX_WS],
@@ -61,6 +63,9 @@ pub struct Accum<R> {
     /// Time from the first to the last sign change in the last completed window [s]
     /// (with `turns[2]`, the frequency: (turns − 1) / (2 span)).
     pub turn_span: R,
+    /// Largest wheel-load reduction ΔQ/P = 1 − Q/P of either wheel of each wheelset [1]
+    /// (0 without load transfer).
+    pub max_unload: [R; MAX_WS],
 }
 
 /// Where a step lies among the verdict windows (the same for every variant of a run).
@@ -131,6 +136,7 @@ impl<R: Real> Accum<R> {
             t_first_turn: R::c(0.0),
             t_last_turn: R::c(0.0),
             turn_span: R::c(0.0),
+            max_unload: z,
         }
     }
 }
@@ -142,7 +148,7 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 9 * MAX_WS + 3 + 11;
+pub const N_ACCUM: usize = 10 * MAX_WS + 3 + 11;
 
 /// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
 /// where the group has [`MAX_WS`] entries).
@@ -186,12 +192,15 @@ pub mod flat {
     pub const T_LAST_TURN: usize = 9 * MAX_WS + 12;
     /// First-to-last sign change span of the last completed window.
     pub const TURN_SPAN: usize = 9 * MAX_WS + 13;
+    /// Largest wheel-load reduction ΔQ/P.
+    pub const MAX_UNLOAD: usize = 9 * MAX_WS + 14;
 }
 
 impl<R: Real> Accum<R> {
     /// Flat layout: peak_y, sumsq_y, max_dw, max_q, max_qp, energy_l, energy_r (4 each),
     /// then t_cross, above, n_window, then osc_max, osc_min (4 each), amp (3), turns (3),
-    /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span (offsets in [`flat`]).
+    /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span, then max_unload (4)
+    /// (offsets in [`flat`]).
     /// The GPU buffers use the same order.
     pub fn to_flat(&self) -> [R; N_ACCUM] {
         let mut out = [R::c(0.0); N_ACCUM];
@@ -219,6 +228,7 @@ impl<R: Real> Accum<R> {
         out[flat::T_FIRST_TURN] = self.t_first_turn;
         out[flat::T_LAST_TURN] = self.t_last_turn;
         out[flat::TURN_SPAN] = self.turn_span;
+        out[flat::MAX_UNLOAD..flat::MAX_UNLOAD + MAX_WS].copy_from_slice(&self.max_unload);
         out
     }
 }
@@ -251,6 +261,7 @@ impl<R: Real> Accum<R> {
             t_first_turn: f[flat::T_FIRST_TURN],
             t_last_turn: f[flat::T_LAST_TURN],
             turn_span: f[flat::TURN_SPAN],
+            max_unload: g(flat::MAX_UNLOAD),
         }
     }
 }
@@ -290,6 +301,9 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
     out.push(("t_first_turn".into(), "s"));
     out.push(("t_last_turn".into(), "s"));
     out.push(("turn_span".into(), "s"));
+    for i in 0..MAX_WS {
+        out.push((format!("ws{}.max_unload", i + 1), "1"));
+    }
     debug_assert_eq!(out.len(), N_ACCUM);
     out
 }
@@ -314,6 +328,7 @@ pub fn accumulate<R: Real, S: Shape>(
     let one = R::c(1.0);
     let dt = veh.step.dt;
     let cfg = shape.config();
+    let lt = cfg.switches::<R>().load_transfer;
     let StepFlags {
         in_window,
         first,
@@ -336,7 +351,24 @@ pub fn accumulate<R: Real, S: Shape>(
         }
         let q = p.q_l[i].abs().max(p.q_r[i].abs());
         a.max_q[i] = a.max_q[i].max(q);
-        a.max_qp[i] = a.max_qp[i].max(q * veh.inv_wheel_load);
+        // Y/Q per wheel at its own load (floored as in the contact forces).
+        let qp = crate::choose_with!(
+            R,
+            lt,
+            {
+                let floor = R::c(crate::physics::contact::LOAD_FLOOR);
+                (p.q_l[i].abs() / p.load_l[i].max(floor))
+                    .max(p.q_r[i].abs() / p.load_r[i].max(floor))
+            },
+            q
+        );
+        a.max_qp[i] = a.max_qp[i].max(qp * veh.inv_wheel_load);
+        a.max_unload[i] = crate::choose!(
+            R,
+            lt,
+            a.max_unload[i].max(one - p.load_l[i].min(p.load_r[i])),
+            a.max_unload[i]
+        );
         a.energy_l[i] = a.energy_l[i] + p.p_l[i] * dt;
         a.energy_r[i] = a.energy_r[i] + p.p_r[i] * dt;
     });
@@ -378,4 +410,53 @@ pub fn accumulate<R: Real, S: Shape>(
     a.turns[1] = crate::choose!(R, last, turns1, a.turns[1]);
     a.turns[0] = crate::choose!(R, last, turns0, a.turns[0]);
     a.turn_span = crate::choose!(R, last, a.t_last_turn - a.t_first_turn, a.turn_span);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Params, P};
+
+    /// Y/Q is taken per wheel at its own load (not the largest Y over the static load),
+    /// and the wheel-load reduction is 1 − the lighter wheel's Q/P: a heavily loaded
+    /// outer wheel with the larger Y can have the smaller quotient.
+    #[test]
+    fn derailment_quotient_is_per_wheel_at_its_load() {
+        let mut p = Params::default();
+        p.set_text("vehicle", "wheelset").unwrap();
+        p.set(P::TrackRadius, 300.0).unwrap();
+        p.set(P::TrackCurveLength, 100.0).unwrap();
+        p.set(P::CgHeight, 1.5).unwrap();
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        assert!(veh.config.terms.load_transfer);
+        let w_half = p.get(P::AxleLoad) / 2.0;
+        let mut probe = crate::physics::dynamics::Probe::zero();
+        probe.q_l[0] = 1.0e4; // inner, light wheel
+        probe.q_r[0] = -2.0e4; // outer, heavy wheel
+        probe.load_l[0] = 0.6;
+        probe.load_r[0] = 1.4;
+        let x = [0.0; N_STATE];
+        let flags = StepFlags::new(true, WindowEdge::default());
+        let mut a = Accum::<f64>::new();
+        accumulate(&mut a, &veh, veh.config, &x, &probe, 0.0, flags, 1e-3);
+        let want = (1.0e4 / (0.6 * w_half)).max(2.0e4 / (1.4 * w_half));
+        assert!(
+            (a.max_qp[0] - want).abs() < 1e-12 * want,
+            "{} vs {want}",
+            a.max_qp[0]
+        );
+        assert!(
+            (want - 1.0e4 / (0.6 * w_half)).abs() < 1e-15,
+            "the inner wheel governs"
+        );
+        assert!((a.max_unload[0] - 0.4).abs() < 1e-12, "{}", a.max_unload[0]);
+        assert_eq!(a.max_q[0], 2.0e4);
+        // Without load transfer: the largest Y over the static load, no reduction.
+        let mut cfg = veh.config;
+        cfg.terms.load_transfer = false;
+        let mut b = Accum::<f64>::new();
+        accumulate(&mut b, &veh, cfg, &x, &probe, 0.0, flags, 1e-3);
+        assert_eq!(b.max_qp[0], 2.0e4 / w_half);
+        assert_eq!(b.max_unload[0], 0.0);
+    }
 }

@@ -67,6 +67,12 @@ pub struct ContactConsts<R: Real> {
     /// I_wy V / r0, the wheelset's spin angular momentum (0 when the gyroscopic term is
     /// off) [N·m·s]: profile contact multiplies it by the roll rate (dφ/dy) ẏ_r.
     pub gyro_spin: R,
+    /// Quasi-static load transfer per unit curvature, k V² with k = h_G (1 + s) / (b g)
+    /// (`vehicle.cg_height` h_G, `vehicle.roll_flexibility` s; 0 without) [m]: the
+    /// outer-minus-inner wheel load ΔQ/P = k (V² κ − g φ) ([`load_ratios`]).
+    pub lt_v2: R,
+    /// k g, the same per unit cant angle [1].
+    pub lt_g: R,
     /// The variant's contact table ([`super::contact_table`]; unused by the cone).
     pub table: R::Table,
     /// First grid point of the table y0 [m].
@@ -98,6 +104,8 @@ pub struct WheelsetKinematics<R> {
     pub w_r: R,
     /// Track curvature at the wheelset [1/m].
     pub kappa: R,
+    /// Cant angle at the wheelset [rad] (positive raises the right rail).
+    pub cant: R,
 }
 
 /// Creepages of one wheel.
@@ -159,6 +167,11 @@ pub struct WheelsetContact<R> {
     pub creep_l: WheelCreep<R>,
     /// Creepages of the right wheel.
     pub creep_r: WheelCreep<R>,
+    /// Vertical load of the left wheel over the static wheel load, Q_L / P (1 without
+    /// load transfer; not floored: a value ≤ 0 is a wheel that has lifted).
+    pub load_l: R,
+    /// The same for the right wheel, Q_R / P.
+    pub load_r: R,
 }
 
 impl<R: Real> crate::physics::real::Blend<R> for WheelsetContact<R> {
@@ -176,6 +189,8 @@ impl<R: Real> crate::physics::real::Blend<R> for WheelsetContact<R> {
             y_r: R::select_flag(f, a.y_r, b.y_r),
             creep_l: Blend::blend(f, a.creep_l, b.creep_l),
             creep_r: Blend::blend(f, a.creep_r, b.creep_r),
+            load_l: R::select_flag(f, a.load_l, b.load_l),
+            load_r: R::select_flag(f, a.load_r, b.load_r),
         }
     }
 }
@@ -219,28 +234,165 @@ pub fn saturation<R: Real>(u: R) -> R {
     R::select_lt(u, R::c(3.0), poly, one / u)
 }
 
-/// Linear Kalker forces on one wheel, saturated when `cfg.saturated`; without spin creep
-/// (f23 = f33 = 0) the spin terms and the spin moment are not evaluated (Mz = 0).
+/// Smallest wheel load the contact forces are computed with, as a fraction of the
+/// static load: below it (in curves far beyond the overturning limit) the load is
+/// floored here so that the saturation limit μQ stays positive. The result columns
+/// report the unfloored load ([`WheelsetContact::load_l`]).
+pub const LOAD_FLOOR: f64 = 0.05;
+
+/// Vertical wheel loads over the static wheel load P = W/2, (Q_L/P, Q_R/P) =
+/// (1 − d, 1 + d) with d = k (V² κ − g φ), k = h_G (1 + s) / (b g) (docs/model.md
+/// §13.6): the moment of the quasi-static lateral load m (V² κ − g φ) of the mass the
+/// wheelset carries, at its centre of gravity h_G above the rails, about the low
+/// wheel's contact point, the body's roll in the suspension (flexibility coefficient
+/// s: the body rolls by s times the track-plane lateral acceleration over g, EN
+/// 15273-1; seed 002 eq 2) moving the centre of gravity outward by s h_G (a_q/g).
+/// (1, 1) without load transfer. In a left curve (κ > 0) with cant deficiency the
+/// right (outer) wheel is the heavier.
 #[inline(always)]
-pub fn wheel_forces<R: Real>(
+pub fn load_ratios<R: Real>(
     c: &ContactConsts<R>,
-    xi_x: R,
-    xi_y: R,
-    xi_sp: R,
+    k: &WheelsetKinematics<R>,
     cfg: &Config,
-) -> WheelForces<R> {
-    let _scope = R::scope("contact::wheel_forces");
-    wheel_forces_with(
-        [c.f11, c.f22, c.f23, c.f33],
-        c.inv_mu_n,
-        xi_x,
-        xi_y,
-        xi_sp,
-        cfg,
+) -> (R, R) {
+    let sw = cfg.switches::<R>();
+    let one = R::c(1.0);
+    let d = crate::choose!(
+        R,
+        sw.load_transfer,
+        c.lt_v2 * k.kappa - c.lt_g * k.cant,
+        R::c(0.0)
+    );
+    (
+        crate::choose!(R, sw.load_transfer, one - d, one),
+        crate::choose!(R, sw.load_transfer, one + d, one),
     )
 }
 
-/// [`wheel_forces`] with the coefficients (f11, f22, f23, f33) and 1/(μN) given.
+/// q^(1/3) for q > 0 by five Newton steps on z³ = q from the tangent at q = 1,
+/// z ← (2z + q/z²)/3, with only the operations both back ends round alike (+, ×, ÷):
+/// to 4 ulp of f64 over q = 0.3–2 and to 1e-9 down to [`LOAD_FLOOR`] (unit test; an f32
+/// step converges in four).
+#[inline(always)]
+pub fn cube_root<R: Real>(q: R) -> R {
+    let third = R::c(1.0 / 3.0);
+    let mut z = (R::c(2.0) + q) * third;
+    for _ in 0..5 {
+        z = (z + z + q / (z * z)) * third;
+    }
+    z
+}
+
+/// One wheel's vertical load and the powers of it the contact needs, computed once
+/// per wheelset and step for both contact models ([`wheel_loads`]).
+#[derive(Clone, Copy, Debug)]
+pub struct WheelLoad<R> {
+    /// Q / P as the load transfer gives it (not floored: ≤ 0 is a lifted wheel).
+    pub load: R,
+    /// Q / P floored at [`LOAD_FLOOR`], the load the contact forces use.
+    pub q: R,
+    /// q^(2/3).
+    pub m2: R,
+    /// q^(4/3).
+    pub qm: R,
+    /// 1 / q.
+    pub inv_q: R,
+}
+
+/// The two wheels' loads ([`load_ratios`]) and their powers; all ones (not computed)
+/// without load transfer.
+#[inline(always)]
+pub fn wheel_loads<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    cfg: &Config,
+) -> (WheelLoad<R>, WheelLoad<R>) {
+    let _scope = R::scope("contact::wheel_loads");
+    let sw = cfg.switches::<R>();
+    let (l, r) = load_ratios(c, k, cfg);
+    let one = R::c(1.0);
+    let unit = WheelLoad {
+        load: one,
+        q: one,
+        m2: one,
+        qm: one,
+        inv_q: one,
+    };
+    let of = |load: R| {
+        crate::choose_with!(
+            R,
+            sw.load_transfer,
+            {
+                let q = load.max(R::c(LOAD_FLOOR));
+                let m = cube_root(q);
+                WheelLoad {
+                    load,
+                    q,
+                    m2: m * m,
+                    qm: q * m,
+                    inv_q: one / q,
+                }
+            },
+            unit
+        )
+    };
+    (of(l), of(r))
+}
+
+/// One wheel's creep coefficients and saturation limit at its load.
+#[derive(Clone, Copy, Debug)]
+pub struct Loading<R> {
+    /// f11 at the wheel's load [N].
+    pub f11: R,
+    /// f22 [N].
+    pub f22: R,
+    /// f23 [N·m].
+    pub f23: R,
+    /// f33 [N·m²].
+    pub f33: R,
+    /// 1 / (μ Q) [1/N].
+    pub inv_mu_n: R,
+}
+
+/// The coefficients `f` (at the static load P) and `inv_mu_n` = 1/(μP) at the wheel
+/// load Q = q P: Hertz's contact ellipse has ab ∝ Q^(2/3), Kalker's coefficients are
+/// G ab C11, G ab C22, G (ab)^(3/2) C23 and G (ab)² C33 (Kalker 1967), so f11 and f22
+/// scale with q^(2/3), f23 with q and f33 with q^(4/3); the saturation limit is μ Q.
+/// Unchanged without load transfer.
+#[inline(always)]
+pub fn loading<R: Real>(f: [R; 4], inv_mu_n: R, w: &WheelLoad<R>, cfg: &Config) -> Loading<R> {
+    let sw = cfg.switches::<R>();
+    crate::choose_with!(
+        R,
+        sw.load_transfer,
+        Loading {
+            f11: f[0] * w.m2,
+            f22: f[1] * w.m2,
+            f23: f[2] * w.q,
+            f33: f[3] * w.qm,
+            inv_mu_n: inv_mu_n * w.inv_q,
+        },
+        Loading {
+            f11: f[0],
+            f22: f[1],
+            f23: f[2],
+            f33: f[3],
+            inv_mu_n,
+        },
+    )
+}
+
+impl<R: Copy> Loading<R> {
+    /// (f11, f22, f23, f33).
+    #[inline(always)]
+    pub fn coefficients(&self) -> [R; 4] {
+        [self.f11, self.f22, self.f23, self.f33]
+    }
+}
+
+/// Linear Kalker forces on one wheel with the coefficients (f11, f22, f23, f33) and
+/// 1/(μN) given, saturated when `cfg.saturated`; without spin creep (f23 = f33 = 0)
+/// the spin terms and the spin moment are not evaluated (Mz = 0).
 #[inline(always)]
 pub fn wheel_forces_with<R: Real>(
     f: [R; 4],
@@ -294,12 +446,13 @@ pub fn wheelset_contact<R: Real>(
     cfg: &Config,
 ) -> WheelsetContact<R> {
     let sw = cfg.switches::<R>();
+    let loads = wheel_loads(c, k, cfg);
     match R::known(sw.profiles) {
-        Some(true) => profile_contact(c, k, cfg),
-        Some(false) => cone_contact(c, k, cfg),
+        Some(true) => profile_contact_at(c, k, loads, cfg),
+        Some(false) => cone_contact_at(c, k, loads, cfg),
         None => {
-            let cone = cone_contact(c, k, cfg);
-            crate::choose_with!(R, sw.profiles, profile_contact(c, k, cfg), cone)
+            let cone = cone_contact_at(c, k, loads, cfg);
+            crate::choose_with!(R, sw.profiles, profile_contact_at(c, k, loads, cfg), cone)
         }
     }
 }
@@ -313,22 +466,78 @@ pub fn cone_contact<R: Real>(
     k: &WheelsetKinematics<R>,
     cfg: &Config,
 ) -> WheelsetContact<R> {
+    cone_contact_at(c, k, wheel_loads(c, k, cfg), cfg)
+}
+
+/// [`cone_contact`] at the wheel loads `loads` ([`wheel_loads`]).
+#[inline(always)]
+pub fn cone_contact_at<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    (wl, wr): (WheelLoad<R>, WheelLoad<R>),
+    cfg: &Config,
+) -> WheelsetContact<R> {
     let _scope = R::scope("contact::cone_contact");
     let sw = cfg.switches::<R>();
     let zero = R::c(0.0);
     let cr = creepages(c, k, cfg);
-    let left = wheel_forces(c, cr.xi_x_l, cr.xi_y, cr.xi_sp, cfg);
-    let right = wheel_forces(c, cr.xi_x_r, cr.xi_y, cr.xi_sp, cfg);
+    let f = [c.f11, c.f22, c.f23, c.f33];
+    let fl = loading(f, c.inv_mu_n, &wl, cfg);
+    let fr = loading(f, c.inv_mu_n, &wr, cfg);
+    let left = wheel_forces_with(
+        fl.coefficients(),
+        fl.inv_mu_n,
+        cr.xi_x_l,
+        cr.xi_y,
+        cr.xi_sp,
+        cfg,
+    );
+    let right = wheel_forces_with(
+        fr.coefficients(),
+        fr.inv_mu_n,
+        cr.xi_x_r,
+        cr.xi_y,
+        cr.xi_sp,
+        cfg,
+    );
     let f_flange = crate::choose!(R, sw.flange, flange_force(c, k.y_r), zero);
-    // Lateral: creep + gravitational restoring + flange.
+    let half = R::c(0.5);
+    // Lateral: creep + gravitational restoring + flange. With unequal wheel loads the
+    // cone's normal forces (contact angles tan γ = λ (1 ± y_r/b), the angles behind
+    // W λ / b and W λ b) give −P q_L tan γ_L + P q_R tan γ_R
+    // = −(W λ / 2b) (y_r (q_L + q_R) − b (q_R − q_L)).
     let fy = left.fy + right.fy;
-    let fy = crate::choose!(R, sw.gravity, fy - c.k_grav_y * k.y_r, fy);
+    let fy = crate::choose!(
+        R,
+        sw.gravity,
+        crate::choose!(
+            R,
+            sw.load_transfer,
+            fy - half * (c.k_grav_y * (k.y_r * (wl.q + wr.q) - c.b * (wr.q - wl.q))),
+            fy - c.k_grav_y * k.y_r
+        ),
+        fy
+    );
     let fy = crate::choose!(R, sw.flange, fy + f_flange, fy);
     // Yaw: longitudinal creep couple, spin moments, gravitational (destabilising) and
-    // gyroscopic terms (Cho & Kwak eqs 10, 12).
+    // gyroscopic terms (Cho & Kwak eqs 10, 12); with unequal loads the normal forces'
+    // moment b ψ_r P (q_L tan γ_L + q_R tan γ_R).
     let mz = c.b * (right.fx - left.fx);
     let mz = crate::choose!(R, sw.spin_creep, mz + left.mz + right.mz, mz);
-    let mz = crate::choose!(R, sw.gravity, mz + c.k_grav_psi * k.psi_r, mz);
+    let mz = crate::choose!(
+        R,
+        sw.gravity,
+        crate::choose!(
+            R,
+            sw.load_transfer,
+            mz + half
+                * (k.psi_r
+                    * (c.k_grav_psi * (wl.q + wr.q)
+                        + c.k_grav_y * (c.b * (k.y_r * (wl.q - wr.q))))),
+            mz + c.k_grav_psi * k.psi_r
+        ),
+        mz
+    );
     let mz = crate::choose!(R, sw.gyro, mz - c.gyro * k.vy_r, mz);
     let (torque_l, torque_r) = if cfg.has_spin() {
         (-(c.r0 * left.fx), -(c.r0 * right.fx))
@@ -368,6 +577,8 @@ pub fn cone_contact<R: Real>(
             xi_y: cr.xi_y,
             xi_sp: cr.xi_sp,
         },
+        load_l: wl.load,
+        load_r: wr.load,
     }
 }
 
@@ -397,6 +608,17 @@ pub fn cone_contact<R: Real>(
 pub fn profile_contact<R: Real>(
     c: &ContactConsts<R>,
     k: &WheelsetKinematics<R>,
+    cfg: &Config,
+) -> WheelsetContact<R> {
+    profile_contact_at(c, k, wheel_loads(c, k, cfg), cfg)
+}
+
+/// [`profile_contact`] at the wheel loads `loads` ([`wheel_loads`]).
+#[inline(always)]
+pub fn profile_contact_at<R: Real>(
+    c: &ContactConsts<R>,
+    k: &WheelsetKinematics<R>,
+    (wl, wr): (WheelLoad<R>, WheelLoad<R>),
     cfg: &Config,
 ) -> WheelsetContact<R> {
     use super::contact_table::{col, lookup};
@@ -440,34 +662,44 @@ pub fn profile_contact<R: Real>(
             c.f33 * g[q + 3],
         ]
     };
+    let fl = loading(coef(col::CREEP_L), c.inv_mu_n, &wl, cfg);
+    let fr = loading(coef(col::CREEP_R), c.inv_mu_n, &wr, cfg);
     let left = wheel_forces_with(
-        coef(col::CREEP_L),
-        c.inv_mu_n * cos_l,
+        fl.coefficients(),
+        fl.inv_mu_n * cos_l,
         creep_l.xi_x,
         creep_l.xi_y,
         creep_l.xi_sp,
         cfg,
     );
     let right = wheel_forces_with(
-        coef(col::CREEP_R),
-        c.inv_mu_n * cos_r,
+        fr.coefficients(),
+        fr.inv_mu_n * cos_r,
         creep_r.xi_x,
         creep_r.xi_y,
         creep_r.xi_sp,
         cfg,
     );
+    // The wheel loads Q_i = P q_i (P without load transfer).
+    let q_l = crate::choose!(R, sw.load_transfer, c.wheel_load * wl.q, c.wheel_load);
+    let q_r = crate::choose!(R, sw.load_transfer, c.wheel_load * wr.q, c.wheel_load);
     // Per wheel, in the track frame: creep plus the normal force's lateral component.
     let y_l = left.fy * cos_l;
     let y_r = right.fy * cos_r;
-    let y_l = crate::choose!(R, sw.gravity, y_l - c.wheel_load * tan_l, y_l);
-    let y_r = crate::choose!(R, sw.gravity, y_r + c.wheel_load * tan_r, y_r);
+    let y_l = crate::choose!(R, sw.gravity, y_l - q_l * tan_l, y_l);
+    let y_r = crate::choose!(R, sw.gravity, y_r + q_r * tan_r, y_r);
     let fy = y_l + y_r;
     let mz = c.b * (right.fx - left.fx);
     let mz = crate::choose!(R, sw.spin_creep, mz + left.mz + right.mz, mz);
     let mz = crate::choose!(
         R,
         sw.gravity,
-        mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r)),
+        crate::choose!(
+            R,
+            sw.load_transfer,
+            mz + c.b * k.psi_r * (q_l * tan_l + q_r * tan_r),
+            mz + c.b * k.psi_r * (c.wheel_load * (tan_l + tan_r))
+        ),
         mz
     );
     let mz = crate::choose!(R, sw.gyro, mz - c.gyro_spin * (g[col::ROLL_Y] * k.vy_r), mz);
@@ -487,6 +719,8 @@ pub fn profile_contact<R: Real>(
         y_r,
         creep_l,
         creep_r,
+        load_l: wl.load,
+        load_r: wr.load,
     }
 }
 
@@ -523,6 +757,27 @@ mod tests {
             assert!(v > last);
             last = v;
         }
+    }
+
+    #[test]
+    fn cube_root_is_exact_to_rounding_over_the_loads() {
+        let (mut worst, mut worst_low) = (0.0f64, 0.0f64);
+        for i in 0..=1950 {
+            let q = LOAD_FLOOR + i as f64 * 1e-3;
+            let e = (cube_root(q) - q.cbrt()).abs() / q.cbrt();
+            if q >= 0.3 {
+                worst = worst.max(e);
+            } else {
+                worst_low = worst_low.max(e);
+            }
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
+        assert!(
+            worst_low < 1e-9,
+            "worst relative error below 0.3: {worst_low:e}"
+        );
+        let z = cube_root(0.3f32);
+        assert!((z - 0.3f32.cbrt()).abs() <= 2.0 * f32::EPSILON * z, "{z}");
     }
 
     #[test]
@@ -571,6 +826,8 @@ mod tests {
             wheel_load: 2.5e4,
             roll_r0: 0.0,
             gyro_spin: 0.0,
+            lt_v2: 0.0,
+            lt_g: 0.0,
             table: Default::default(),
             tab_y0: -1.0,
             tab_inv_dy: 1.0,
@@ -593,6 +850,7 @@ mod tests {
             w_l: 0.0,
             w_r: 0.0,
             kappa: 0.0,
+            cant: 0.0,
         };
         let r = wheelset_contact(&c, &k, &test_config());
         let expect = -2.0 * c.f11 * c.b * 0.2 * 0.001 / 0.45;
@@ -606,6 +864,20 @@ mod tests {
 
 crate::blend_fields!(WheelForces { fx, fy, mz });
 crate::blend_fields!(WheelCreep { xi_x, xi_y, xi_sp });
+crate::blend_fields!(Loading {
+    f11,
+    f22,
+    f23,
+    f33,
+    inv_mu_n
+});
+crate::blend_fields!(WheelLoad {
+    load,
+    q,
+    m2,
+    qm,
+    inv_q
+});
 crate::blend_fields!(WheelsetKinematics {
     y_r,
     psi_r,
@@ -615,5 +887,6 @@ crate::blend_fields!(WheelsetKinematics {
     vpsi,
     w_l,
     w_r,
-    kappa
+    kappa,
+    cant
 });

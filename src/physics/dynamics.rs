@@ -62,6 +62,10 @@ pub struct Probe<R> {
     pub p_l: [R; MAX_WS],
     /// Frictional power in the right wheel's contact [W].
     pub p_r: [R; MAX_WS],
+    /// Vertical load of the left wheel over the static wheel load, Q_L / P [1].
+    pub load_l: [R; MAX_WS],
+    /// The same for the right wheel [1].
+    pub load_r: [R; MAX_WS],
 }
 
 impl<R: Real> Probe<R> {
@@ -73,6 +77,8 @@ impl<R: Real> Probe<R> {
             q_r: z,
             p_l: z,
             p_r: z,
+            load_l: z,
+            load_r: z,
         }
     }
 }
@@ -202,6 +208,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
                 w_l,
                 w_r,
                 kappa: tp.kappa,
+                cant: tp.cant,
             },
             WheelsetKinematics {
                 y_r: st.y,
@@ -213,6 +220,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
                 w_l,
                 w_r,
                 kappa: zero,
+                cant: zero,
             },
         );
         let c = wheelset_contact(&veh.contact, &kin, &cfg);
@@ -221,6 +229,8 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
             probe.q_r[i] = c.y_r;
             probe.p_l[i] = frictional_power(&veh.contact, &c.left, &c.creep_l, &cfg);
             probe.p_r[i] = frictional_power(&veh.contact, &c.right, &c.creep_r, &cfg);
+            probe.load_l[i] = c.load_l;
+            probe.load_r[i] = c.load_r;
         }
         let parent = cfg.ws_parent(i);
         let upper = match parent {

@@ -145,6 +145,8 @@ pub struct Switches<F> {
     pub roll: F,
     /// Gyroscopic moment.
     pub gyro: F,
+    /// Quasi-static wheel-load transfer in curves.
+    pub load_transfer: F,
     /// Suspension damping.
     pub damping: F,
     /// Contact geometry from profiles.
@@ -153,7 +155,7 @@ pub struct Switches<F> {
 
 /// The names of the switches, in the order of their bits in the kernel's uniforms
 /// (`engine::layout::Uniforms::switches`).
-pub const SWITCHES: [&str; 9] = [
+pub const SWITCHES: [&str; 10] = [
     "saturated",
     "flange",
     "track",
@@ -163,6 +165,7 @@ pub const SWITCHES: [&str; 9] = [
     "gyro",
     "damping",
     "profiles",
+    "load_transfer",
 ];
 
 /// Optional terms of the equations, each present only when its coefficient is non-zero
@@ -181,6 +184,8 @@ pub struct Terms {
     pub gyro: bool,
     /// Suspension damping: any of the primary or secondary c_y, c_x non-zero.
     pub damping: bool,
+    /// Quasi-static wheel-load transfer: a curve and `vehicle.cg_height` > 0.
+    pub load_transfer: bool,
 }
 
 impl Terms {
@@ -191,6 +196,7 @@ impl Terms {
         roll: true,
         gyro: true,
         damping: true,
+        load_transfer: true,
     };
 }
 
@@ -248,6 +254,7 @@ impl Config {
             gyro: R::switch(SWITCHES[6], t.gyro),
             damping: R::switch(SWITCHES[7], t.damping),
             profiles: R::switch(SWITCHES[8], self.profiles),
+            load_transfer: R::switch(SWITCHES[9], t.load_transfer),
         }
     }
 
@@ -264,6 +271,7 @@ impl Config {
             t.gyro,
             t.damping,
             self.profiles,
+            t.load_transfer,
         ]
         .iter()
         .enumerate()
@@ -525,6 +533,7 @@ pub fn config_of(p: &Params) -> Config {
             roll: p.flag(P::RollCreepage) && lam != 0.0,
             gyro: p.flag(P::Gyroscopic) && lam != 0.0 && p.get(P::WheelsetSpinInertia) != 0.0,
             damping,
+            load_transfer: p.get(P::TrackRadius) != 0.0 && p.get(P::CgHeight) > 0.0,
         },
     }
 }
@@ -595,6 +604,21 @@ pub fn reference_conicity(p: &Params) -> f64 {
     conicity(&q).unwrap_or(p.get(P::Conicity))
 }
 
+/// The equivalent conicity of `p` (the `equivalent_conicity` result column): on the
+/// cone the conicity it runs with ([`conicity`]: `wheel.conicity`, or the profiles'
+/// at `wheel.conicity_amplitude`); with `contact.geometry = profiles` the pair's
+/// EN 15302 equivalent conicity at `wheel.conicity_amplitude`, or at 3 mm (the
+/// reference amplitude) when that is 0. `None` where the profiles give none (e.g. the
+/// amplitude reaches the flange): never a substitute value.
+pub fn equivalent_conicity(p: &Params) -> Option<f64> {
+    if p.choice(P::ContactGeometry) == 1 && p.get(P::ConicityAmplitude) <= 0.0 {
+        let mut q = p.clone();
+        q.set(P::ConicityAmplitude, 0.003).ok()?;
+        return conicity(&q).ok();
+    }
+    conicity(p).ok()
+}
+
 /// The profile pair of `p` and the text naming its geometry.
 fn profile_pair(p: &Params) -> (String, crate::geometry::search::Pair) {
     use crate::geometry::profile::{RailProfile, WheelProfile};
@@ -654,6 +678,12 @@ impl<R: Real> Vehicle<R> {
         let gravity = p.flag(P::GravitationalStiffness);
         let on = |flag: bool, x: f64| if flag { x } else { 0.0 };
         let i_wheel = p.get(P::SpinInertia);
+        // ΔQ/P per unit track-plane lateral acceleration (contact::load_ratios).
+        let k_load = if config.terms.load_transfer {
+            p.get(P::CgHeight) * (1.0 + p.get(P::RollFlexibility)) / (b * GRAVITY)
+        } else {
+            0.0
+        };
         let contact = ContactConsts {
             b: c(b),
             r0: c(r0),
@@ -683,6 +713,8 @@ impl<R: Real> Vehicle<R> {
                 p.flag(P::Gyroscopic),
                 p.get(P::WheelsetSpinInertia) * v / r0,
             )),
+            lt_v2: c(k_load * v * v),
+            lt_g: c(k_load * GRAVITY),
             table: R::table_of(TableRef::default()),
             tab_y0: c(-1.0),
             tab_inv_dy: c(1.0),

@@ -94,7 +94,7 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "max_qp",
         unit: "1",
-        meaning: "largest Q/P, P the static wheel load W/2; empty when diverged",
+        meaning: "largest derailment quotient Y/Q of any wheel: its lateral rail force over its vertical load, the static W/2 shifted by the quasi-static load transfer of curves (vehicle.cg_height; none when 0); empty when diverged",
     },
     Column {
         name: "frictional_power",
@@ -111,13 +111,25 @@ pub const COLUMNS: &[Column] = &[
         unit: "s",
         meaning: "time of the last crossing of the threshold by max |y| (-1: never crossed); empty when diverged",
     },
+    Column {
+        name: "max_unloading",
+        unit: "1",
+        meaning: "largest quasi-static wheel-load reduction dQ/Q0 = 1 - Q/(W/2) of any wheel in curves (cant deficiency and body roll: vehicle.cg_height, vehicle.roll_flexibility; 0 without load transfer); empty when diverged",
+    },
+    Column {
+        name: "equivalent_conicity",
+        unit: "1",
+        meaning: "the variant's equivalent conicity: on the cone the conicity it runs with (wheel.conicity, or EN 15302 from the profiles at wheel.conicity_amplitude); with contact.geometry = profiles the profile pair's EN 15302 value at wheel.conicity_amplitude, 3 mm when that is 0; a property of the parameters, given for diverged variants too; empty where the profiles give none",
+    },
 ];
 
 /// Position of the `status` column among [`COLUMNS`].
 const STATUS_COL: usize = 0;
 /// Position of the `peak_y` column among [`COLUMNS`].
 const PEAK_COL: usize = 7;
-const _: () = assert!(COLUMNS.len() == 14);
+/// Position of the `equivalent_conicity` column among [`COLUMNS`].
+const CONICITY_COL: usize = 15;
+const _: () = assert!(COLUMNS.len() == 16);
 
 /// One cell of a row.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,8 +178,17 @@ pub fn invalid_cells(reason: &'static str) -> Vec<Cell> {
 }
 
 /// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
-/// (`n_ws` wheelsets, time step `dt`) and its verdict `j`.
-pub fn cells(r: &VariantResult, j: &Judgement, run: &Run, n_ws: usize, dt: f64) -> Vec<Cell> {
+/// (`n_ws` wheelsets, time step `dt`), its verdict `j` and its parameters `p` (the
+/// columns that are properties of the parameters).
+pub fn cells(
+    r: &VariantResult,
+    j: &Judgement,
+    run: &Run,
+    n_ws: usize,
+    dt: f64,
+    p: &Params,
+) -> Vec<Cell> {
+    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
     let status = Cell::Text(j.status.name());
     let reason = j.reason.map_or(Cell::Empty, Cell::Text);
     let unstable = j.status.unstable().map_or(Cell::Empty, Cell::Bool);
@@ -176,6 +197,7 @@ pub fn cells(r: &VariantResult, j: &Judgement, run: &Run, n_ws: usize, dt: f64) 
         c[STATUS_COL] = status;
         c[2] = unstable;
         c[6] = Cell::Num(r.diverged_step as f64 * dt);
+        c[CONICITY_COL] = conicity;
         return c;
     }
     let a = |k: usize| r.accum[k] as f64;
@@ -205,6 +227,8 @@ pub fn cells(r: &VariantResult, j: &Judgement, run: &Run, n_ws: usize, dt: f64) 
         Cell::opt((seconds > 0.0).then(|| energy / seconds)),
         Cell::Num(over(flat::MAX_DW)),
         Cell::Num(a(flat::T_CROSS)),
+        Cell::Num(over(flat::MAX_UNLOAD)),
+        conicity,
     ]
 }
 
@@ -361,7 +385,7 @@ fn rows(
             Some(why) => invalid_cells(why.code()),
             None => {
                 let j = verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
-                cells(r, &j, &plan.run, v.config.n_ws(), dt)
+                cells(r, &j, &plan.run, v.config.n_ws(), dt, p)
             }
         };
         text.push_str(&i.to_string());
@@ -679,6 +703,7 @@ mod tests {
         accum[flat::MAX_Q] = 1000.0;
         accum[flat::MAX_Q + 1] = 3000.0;
         accum[flat::MAX_QP] = 0.25;
+        accum[flat::MAX_UNLOAD + 1] = 0.375;
         accum[flat::ENERGY_L] = 10.0;
         accum[flat::ENERGY_R] = 20.0;
         accum[flat::ENERGY_L + 1] = 30.0;
@@ -700,7 +725,7 @@ mod tests {
             frequency: None,
             reason: None,
         };
-        let c = cells(&r, &j, &run, 2, 5e-4);
+        let c = cells(&r, &j, &run, 2, 5e-4, &Params::default());
         let f = |x: f32| Cell::Num(x as f64);
         assert_eq!(c[0], Cell::Text("decaying"));
         assert_eq!(c[1], Cell::Empty);
@@ -721,17 +746,30 @@ mod tests {
         );
         assert_eq!(c[12], f(0.5));
         assert_eq!(c[13], f(1.5));
+        assert_eq!(c[14], f(0.375), "max_unloading over the wheelsets");
+        assert_eq!(
+            c[15],
+            Cell::Num(Params::default().get(P::Conicity)),
+            "the cone's λ"
+        );
         let mut d = r;
         d.diverged = true;
         d.diverged_step = 1234;
-        let c = cells(&d, &Judgement::bare(Status::Diverged), &run, 2, 5e-4);
+        let c = cells(
+            &d,
+            &Judgement::bare(Status::Diverged),
+            &run,
+            2,
+            5e-4,
+            &Params::default(),
+        );
         assert_eq!(c[6], Cell::Num(1234.0 * 5e-4));
         assert_eq!(c[2], Cell::Bool(true));
         let filled: Vec<usize> = (0..c.len()).filter(|&k| c[k] != Cell::Empty).collect();
         assert_eq!(
             filled,
-            [0, 2, 6],
-            "a diverged variant: status, unstable, diverged_at"
+            [0, 2, 6, CONICITY_COL],
+            "a diverged variant: status, unstable, diverged_at (and the parameters' λ)"
         );
         let c = invalid_cells("time_step_above_rk4_limit");
         assert_eq!(c.iter().filter(|x| **x != Cell::Empty).count(), 2);

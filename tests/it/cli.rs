@@ -1147,3 +1147,70 @@ fn conicity_reads_a_profile_file_and_reports_its_bad_line() {
         &["bad.csv:2"],
     );
 }
+
+/// The `equivalent_conicity` column: on the cone the conicity the variant runs with,
+/// with profiles the pair's EN 15302 value at 3 mm, the same number `railsweep
+/// conicity` prints for that geometry (its own argument path: profiles, inclination,
+/// gauge, flange back and radius given on the command line), within 1e-9.
+#[test]
+fn equivalent_conicity_column_matches_the_conicity_command() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        r#"name = "conicity-column"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "wheelset"
+"wheel.conicity" = 0.12
+"track.rail_inclination" = 0.05
+
+[scenario]
+kind = "stability_at_speed"
+speed = "60 km/h"
+
+[[axis]]
+key = "contact.geometry"
+values = ["cone", "profiles"]
+"#,
+    );
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "OUT"],
+    );
+    let csv = dir.read("OUT/variants.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| h.starts_with("equivalent_conicity"))
+        .unwrap_or_else(|| panic!("no equivalent_conicity column: {}", lines[0]));
+    let value = |row: usize| -> f64 {
+        let f: Vec<&str> = lines[row].split(',').collect();
+        f[col]
+            .parse()
+            .unwrap_or_else(|_| panic!("row {row}: {}", lines[row]))
+    };
+    assert_eq!(value(1), 0.12, "the cone's conicity");
+    let out = ok(&[
+        "conicity",
+        "--wheel",
+        "S1002",
+        "--rail",
+        "60E1",
+        "--inclination",
+        "1:20",
+        "--radius",
+        "330mm",
+        "--amplitudes",
+        "3mm",
+        "--range",
+        "12mm",
+        "--json",
+    ]);
+    let j: Value = serde_json::from_str(&out).unwrap();
+    let want = j["equivalent_conicity"][0]["conicity"].as_f64().unwrap();
+    let got = value(2);
+    println!("profiles: column {got}, railsweep conicity {want}");
+    assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+}

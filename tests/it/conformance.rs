@@ -222,11 +222,14 @@ pub fn every_accumulator_matches_f64_oracle(b: &mut dyn Backend) {
         ("bogie", "dcw"),
         ("two_axle", "solid"),
     ] {
-        for speed in ["12", "60"] {
+        for (speed, cg) in [("12", "0"), ("60", "1.5")] {
             ps.push(base(&[
                 ("vehicle", vehicle),
                 ("wheelset.kind", kind),
                 ("speed", speed),
+                // the quasi-static wheel loads: Y/Q per wheel, max_unload
+                ("vehicle.cg_height", cg),
+                ("vehicle.roll_flexibility", "0.1"),
                 ("solver.time_step", "2e-4"),
                 ("contact.model", "saturated"),
                 ("flange.enabled", "true"),

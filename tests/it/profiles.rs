@@ -40,10 +40,34 @@ fn cone_table_through_the_profile_path_is_the_cone_model() {
     println!("seed {seed}");
     let mut rng = railsweep::consistency::SplitMix64(seed);
     let mut worst = 0.0f64;
-    for vehicle in ["wheelset", "bogie", "half_car", "full_car", "two_axle"] {
+    for (vehicle, curved) in [
+        ("wheelset", false),
+        ("bogie", false),
+        ("half_car", false),
+        ("full_car", false),
+        ("two_axle", false),
+        ("wheelset", true),
+        ("bogie", true),
+        ("full_car", true),
+    ] {
         for kind in ["solid", "irw", "dcw"] {
             for model in ["linear", "saturated"] {
                 let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+                // In the circular part of a cant-deficient curve with the quasi-static
+                // load transfer (unequal wheel loads, load-scaled creep coefficients).
+                let t = if curved {
+                    p.set(P::TrackLeadIn, 5.0).unwrap();
+                    p.set(P::TrackEntryTransition, 5.0).unwrap();
+                    p.set(P::TrackCurveLength, 400.0).unwrap();
+                    p.set(P::TrackRadius, rng.uniform(150.0, 600.0)).unwrap();
+                    p.set(P::TrackCant, rng.uniform(0.0, 0.1)).unwrap();
+                    p.set(P::CgHeight, rng.uniform(0.8, 1.8)).unwrap();
+                    p.set(P::RollFlexibility, rng.uniform(0.0, 0.3)).unwrap();
+                    p.set(P::Speed, 25.0).unwrap();
+                    200.0 / 25.0
+                } else {
+                    0.0
+                };
                 p.set_text("vehicle", vehicle).unwrap();
                 p.set_text("wheelset.kind", kind).unwrap();
                 p.set_text("contact.model", model).unwrap();
@@ -53,10 +77,11 @@ fn cone_table_through_the_profile_path_is_the_cone_model() {
                 let lam = rng.uniform(0.05, 0.4);
                 p.set(P::Conicity, lam).unwrap();
                 let cone = Vehicle::<f64>::from_params(&p).unwrap();
-                assert!(
-                    cone.config.terms == Terms::ALL,
-                    "{vehicle} {kind}: every term on"
-                );
+                let all = Terms {
+                    load_transfer: curved,
+                    ..Terms::ALL
+                };
+                assert!(cone.config.terms == all, "{vehicle} {kind}: every term on");
                 let prof = through_cone_table(&cone, lam);
                 for _ in 0..20 {
                     let mut x = [0.0; N_STATE];
@@ -68,15 +93,15 @@ fn cone_table_through_the_profile_path_is_the_cone_model() {
                     let modes = [1.0; MAX_WS];
                     let u = [0.0; MAX_WS];
                     let (mut fa, mut fb) = ([0.0; N_STATE], [0.0; N_STATE]);
-                    rhs(&cone, 0.0, &x, &modes, &u, &mut fa);
-                    rhs(&prof, 0.0, &x, &modes, &u, &mut fb);
+                    rhs(&cone, t, &x, &modes, &u, &mut fa);
+                    rhs(&prof, t, &x, &modes, &u, &mut fb);
                     let scale = fa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     for k in 0..N_STATE {
                         let d = (fa[k] - fb[k]).abs() / scale;
                         worst = worst.max(d);
                         assert!(
                             d < 1e-12,
-                            "{vehicle} {kind} {model} λ = {lam}: slot {k}: cone {} vs table {} (x = {x:?})",
+                            "{vehicle} {kind} {model} curved {curved} λ = {lam}: slot {k}: cone {} vs table {} (x = {x:?})",
                             fa[k],
                             fb[k]
                         );
@@ -138,6 +163,7 @@ fn at_rest() -> WheelsetKinematics<f64> {
         w_l: 0.0,
         w_r: 0.0,
         kappa: 0.0,
+        cant: 0.0,
     }
 }
 
@@ -451,4 +477,159 @@ fn conicity_from_profiles_at_an_amplitude() {
     assert!((steep - at3).abs() > 0.01, "1:20 {steep} vs 1:40 {at3}");
     assert!((lam_of(&[("wheel.conicity", "0.123")]) - 0.123).abs() < 1e-15);
     println!("λ_eq: 1:40 2 mm {at2:.4}, 3 mm {at3:.4}; 1:20 3 mm {steep:.4}");
+}
+
+/// The quasi-static wheel loads (docs/model.md §13.6) against the moment balance worked
+/// by hand, and their effects in the profile path against hand values. A wheelset with
+/// W = 100 kN, h_G = 1.5 m, s = 0.2, b = 0.75 m at 20 m/s on a left-hand R = 300 m curve
+/// with 100 mm cant over 2b: the track-plane lateral acceleration a_q = V²/R − g φ acts
+/// on W/g at h_G (1 + s) (the body's roll moves the centre of gravity outward by
+/// s h_G a_q/g), so (Q_R − Q_L) b = W h_G (1 + s) a_q / g, Q_L + Q_R = W. At the
+/// balancing speed V² = g φ R the loads are equal; on a right-hand curve the left wheel
+/// is the heavier. Then, per wheel at Q_i: the normal forces' lateral components
+/// −Q_L tan γ_L + Q_R tan γ_R and their yaw moment; the creep coefficients at Q_i
+/// (f11, f22 ∝ Q^(2/3), f23 ∝ Q, f33 ∝ Q^(4/3): Hertz's ab ∝ Q^(2/3) in Kalker's
+/// coefficients, computed here with powf); saturation at μ Q_i / cos γ_i.
+#[test]
+fn wheel_loads_follow_the_moment_balance_and_scale_the_contact() {
+    use railsweep::physics::contact::load_ratios;
+    let g = 9.80665;
+    let (w, h, s, b, v, radius, cant) = (1.0e5, 1.5, 0.2, 0.75, 20.0, 300.0, 0.1);
+    let mut p = Params::default();
+    p.set_text("vehicle", "wheelset").unwrap();
+    for (key, x) in [
+        (P::AxleLoad, w),
+        (P::CgHeight, h),
+        (P::RollFlexibility, s),
+        (P::HalfGauge, b),
+        (P::Speed, v),
+        (P::TrackRadius, radius),
+        (P::TrackCurveLength, 100.0),
+        (P::TrackCant, cant),
+    ] {
+        p.set(key, x).unwrap();
+    }
+    let veh = Vehicle::<f64>::from_params(&p).unwrap();
+    assert!(veh.config.terms.load_transfer && veh.config.track);
+    let phi = cant / (2.0 * b);
+    let mut k = at_rest();
+    k.kappa = 1.0 / radius;
+    k.cant = phi;
+    let a_q = v * v / radius - g * phi;
+    let dq = w * h * (1.0 + s) * a_q / g / (2.0 * b); // per wheel
+    let pw = w / 2.0;
+    let (ql, qr) = load_ratios(&veh.contact, &k, &veh.config);
+    println!(
+        "Q_L {:.1} N, Q_R {:.1} N (hand: {:.1}, {:.1})",
+        ql * pw,
+        qr * pw,
+        pw - dq,
+        pw + dq
+    );
+    assert!(
+        (ql * pw - (pw - dq)).abs() < 1e-9 * pw,
+        "Q_L {} vs {}",
+        ql * pw,
+        pw - dq
+    );
+    assert!(
+        (qr * pw - (pw + dq)).abs() < 1e-9 * pw,
+        "Q_R {} vs {}",
+        qr * pw,
+        pw + dq
+    );
+    assert!(dq > 0.1 * pw, "the case has a real load transfer");
+    // Right-hand curve: the mirror image.
+    let mut pr = p.clone();
+    pr.set(P::TrackRadius, -radius).unwrap();
+    let vr = Vehicle::<f64>::from_params(&pr).unwrap();
+    let mut kr = k;
+    kr.kappa = -k.kappa;
+    kr.cant = -phi;
+    let (ql_r, qr_r) = load_ratios(&vr.contact, &kr, &vr.config);
+    assert!((ql_r - qr).abs() < 1e-12 && (qr_r - ql).abs() < 1e-12);
+    // The balancing speed: equal loads.
+    let mut pb = p.clone();
+    pb.set(P::Speed, (g * phi * radius).sqrt()).unwrap();
+    let vb = Vehicle::<f64>::from_params(&pb).unwrap();
+    let (qlb, qrb) = load_ratios(&vb.contact, &k, &vb.config);
+    assert!(
+        (qlb - 1.0).abs() < 1e-12 && (qrb - 1.0).abs() < 1e-12,
+        "{qlb} {qrb}"
+    );
+
+    // The effects in the profile path, at these loads.
+    let mut c = consts();
+    c.lt_v2 = veh.contact.lt_v2;
+    c.lt_g = veh.contact.lt_g;
+    c.b = b;
+    c.wheel_load = pw;
+    let (q_l, q_r) = (pw - dq, pw + dq);
+    let mut cfg = config(false);
+    cfg.track = true;
+    cfg.terms.load_transfer = true;
+    let close = |got: f64, want: f64, what: &str| {
+        assert!(
+            (got - want).abs() < 1e-9 * want.abs(),
+            "{what}: {got} vs {want}"
+        );
+    };
+    // Normal forces: tan γ_L = 0.3, tan γ_R = 0.1, no creep (zero coefficient ratios).
+    let mut t = [0.0; N_FN];
+    t[col::TAN_L] = 0.3;
+    t[col::TAN_R] = 0.1;
+    t[col::COS_L] = 1.0;
+    t[col::COS_R] = 1.0;
+    c.table = constant_table(t);
+    let mut kp = k;
+    kp.psi_r = 0.002;
+    let r = profile_contact(&c, &kp, &cfg);
+    close(r.fy, -q_l * 0.3 + q_r * 0.1, "normal forces");
+    close(
+        r.mz,
+        b * 0.002 * (q_l * 0.3 + q_r * 0.1),
+        "their yaw moment",
+    );
+    close(r.load_l, q_l / pw, "load_l");
+    close(r.load_r, q_r / pw, "load_r");
+    // Creep coefficients at the wheel loads: ξx_L = −b κ, ξx_R = +b κ, ξsp = κ, ξy = −ψ.
+    let mut t = [0.0; N_FN];
+    t[col::COS_L] = 1.0;
+    t[col::COS_R] = 1.0;
+    for j in 0..4 {
+        t[col::CREEP_L + j] = 1.0;
+        t[col::CREEP_R + j] = 1.0;
+    }
+    c.table = constant_table(t);
+    let mut kc = k;
+    kc.psi = 0.001;
+    let r = profile_contact(&c, &kc, &cfg);
+    let (ml, mr) = ((q_l / pw).powf(2.0 / 3.0), (q_r / pw).powf(2.0 / 3.0));
+    let kappa = k.kappa;
+    close(r.left.fx, c.f11 * ml * b * kappa, "F_x,L");
+    close(r.right.fx, -c.f11 * mr * b * kappa, "F_x,R");
+    let fy = |m: f64, q: f64| c.f22 * m * 0.001 - c.f23 * (q / pw) * kappa;
+    close(r.left.fy, fy(ml, q_l), "F_y,L");
+    close(r.right.fy, fy(mr, q_r), "F_y,R");
+    let mz = |q: f64| c.f23 * (q / pw) * -0.001 - c.f33 * (q / pw).powf(4.0 / 3.0) * kappa;
+    close(r.left.mz, mz(q_l), "M_z,L");
+    close(r.right.mz, mz(q_r), "M_z,R");
+    // Saturation at μ Q_i / cos γ_i.
+    let mut t2 = t;
+    t2[col::COS_L] = 0.8;
+    t2[col::COS_R] = 0.9;
+    c.table = constant_table(t2);
+    let mut ks = k;
+    ks.psi = 0.5;
+    let r = profile_contact(&c, &ks, &config_sat(cfg));
+    let mu = 1.0 / (c.inv_mu_n * pw);
+    let norm =
+        |f: &railsweep::physics::contact::WheelForces<f64>| (f.fx * f.fx + f.fy * f.fy).sqrt();
+    close(norm(&r.left), mu * q_l / 0.8, "saturated |F_L|");
+    close(norm(&r.right), mu * q_r / 0.9, "saturated |F_R|");
+}
+
+fn config_sat(mut c: Config) -> Config {
+    c.saturated = true;
+    c
 }

@@ -487,6 +487,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
             &run,
             v.config.n_ws(),
             p.get(railsweep::params::P::TimeStep),
+            &p,
         )
         .iter()
         .map(|c| c.csv())
@@ -494,7 +495,18 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
         assert_eq!(&row[status..], &cells[..], "row {i}");
         if row[status] == "diverged" {
             diverged += 1;
-            let metrics: Vec<&String> = row[status + 3..].iter().collect();
+            // The measured metrics: every column after status, reason and unstable but
+            // the parameters' own (equivalent_conicity).
+            let lam = header
+                .iter()
+                .position(|h| h.starts_with("equivalent_conicity"))
+                .unwrap();
+            let metrics: Vec<&String> = row
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| k >= status + 3 && k != lam)
+                .map(|(_, c)| c)
+                .collect();
             let at = header
                 .iter()
                 .position(|h| h.starts_with("diverged_at"))
@@ -504,6 +516,11 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
                 metrics.iter().filter(|c| !c.is_empty()).count(),
                 1,
                 "row {i}: a diverged variant has only diverged_at: {row:?}"
+            );
+            assert_eq!(
+                row[lam].parse::<f64>().unwrap(),
+                p.get(railsweep::params::P::Conicity),
+                "row {i}: the cone's conicity"
             );
         }
     }
