@@ -132,6 +132,7 @@ ISSUE9_LOADS = [
     ("load-cone-lateral-dropped", "src/physics/contact.rs", "fy - half * (c.k_grav_y * (k.y_r * (wl.q + wr.q) - c.b * (wr.q - wl.q))),", "fy - c.k_grav_y * k.y_r,", LOADS),
     ("load-profile-normal-static", "src/physics/contact.rs", "let q_r = crate::choose!(R, sw.load_transfer, c.wheel_load * wr.q, c.wheel_load);", "let q_r = c.wheel_load;", LOADS),
     ("yq-at-static-load", "src/physics/accumulators.rs", "(p.q_l[i].abs() / p.load_l[i].max(floor))", "(p.q_l[i].abs())", LOADS),
+    ("clutch-stick-test-strict", "src/physics/clutch.rs", "let cand = R::select_lt(c.stick_torque, m_trial.abs(), direction, zero);", "let cand = R::select_lt(m_trial.abs(), c.stick_torque, zero, direction);", ["clutch::"]),
     ("roll-flexibility-dropped", "src/physics/vehicle.rs", "p.get(P::CgHeight) * (1.0 + p.get(P::RollFlexibility)) / (b * GRAVITY)", "p.get(P::CgHeight) / (b * GRAVITY)", LOADS),
 ]
 

@@ -124,6 +124,39 @@ mod tests {
         assert_eq!(mode, -1.0);
     }
 
+    /// Issue 9's named survivor "the stick test `<=` made `<`": the clutch holds while
+    /// the torque it must transmit is *at or below* M_stick(max) (Wu et al. 2014 §2), so
+    /// at exactly M_stick it stays stuck, in both directions, and one ulp above it slips.
+    /// K e = 1000 × 0.5 = 500 N·m is exact in f64 and f32.
+    #[test]
+    fn holds_at_exactly_the_stick_torque_and_slips_just_above() {
+        let c = consts(1000.0, 0.0, 500.0, 400.0);
+        assert_eq!(clutch_update(&c, 0.0, 0.5, 0.0).0, 0.0, "+M_stick: stuck");
+        assert_eq!(clutch_update(&c, 0.0, -0.5, 0.0).0, 0.0, "-M_stick: stuck");
+        let above = f64::from_bits(0.5f64.to_bits() + 1);
+        assert_eq!(clutch_update(&c, 0.0, above, 0.0).0, 1.0, "above: slips");
+        assert_eq!(
+            clutch_update(&c, 0.0, -above, 0.0).0,
+            -1.0,
+            "below -M_stick: slips"
+        );
+        let c32 = ClutchConsts::<f32> {
+            k: 1000.0,
+            d: 0.0,
+            d_parallel: 0.0,
+            inv_d: 0.0,
+            inv_k: 1e-3,
+            d_is_zero: 1.0,
+            stick_torque: 500.0,
+            slip_torque: 400.0,
+        };
+        assert_eq!(
+            clutch_update(&c32, 0.0, 0.5, 0.0).0,
+            0.0,
+            "f32: stuck at M_stick"
+        );
+    }
+
     #[test]
     fn re_sticks_when_slip_rate_reverses() {
         let c = consts(6e4, 6e4, 500.0, 400.0);
