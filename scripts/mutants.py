@@ -133,6 +133,7 @@ ISSUE9_LOADS = [
     ("load-profile-normal-static", "src/physics/contact.rs", "let q_r = crate::choose!(R, sw.load_transfer, c.wheel_load * wr.q, c.wheel_load);", "let q_r = c.wheel_load;", LOADS),
     ("yq-at-static-load", "src/physics/accumulators.rs", "(p.q_l[i].abs() / p.load_l[i].max(floor))", "(p.q_l[i].abs())", LOADS),
     ("clutch-stick-test-strict", "src/physics/clutch.rs", "let cand = R::select_lt(c.stick_torque, m_trial.abs(), direction, zero);", "let cand = R::select_lt(m_trial.abs(), c.stick_torque, zero, direction);", ["clutch::"]),
+    ("half-car-inertia-not-halved", "src/physics/vehicle.rs", "                half * p.get(P::CarbodyYawInertia),", "                p.get(P::CarbodyYawInertia),", ["physics::half_car"]),
     ("roll-flexibility-dropped", "src/physics/vehicle.rs", "p.get(P::CgHeight) * (1.0 + p.get(P::RollFlexibility)) / (b * GRAVITY)", "p.get(P::CgHeight) / (b * GRAVITY)", LOADS),
 ]
 

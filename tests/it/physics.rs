@@ -1022,6 +1022,48 @@ fn right_hand_curves_mirror_left_hand_curves() {
     }
 }
 
+/// The half car carries half the car body's yaw inertia too (issue 9's named survivor
+/// "the half car's body inertia not halved"; docs/model.md §2): with only the body yawed
+/// by ψ_c (frame and wheelsets at rest, no damping in play at zero velocity, tangent
+/// track) the one moment on it is the secondary yaw stiffness −2 k_sx b2² ψ_c (the half
+/// body hangs from the frame at its own station: no lateral arm), so its yaw
+/// acceleration is −2 k_sx b2² ψ_c / (I_cz / 2), to 1e-12; the full car's body gets
+/// −2 (2 k_sx b2² + 2 k_sy L_c²) ψ_c / I_cz (two bogies at ±L_c whose lateral springs
+/// the yaw deflects by ±L_c ψ_c, the full inertia).
+#[test]
+fn half_car_body_yaws_with_half_the_body_inertia() {
+    use railsweep::physics::dynamics::rhs;
+    use railsweep::physics::vehicle::CB_BASE;
+    for (vehicle, bogies, inertia) in [("half_car", 1.0, 0.5), ("full_car", 2.0, 1.0)] {
+        let mut p = railsweep::presets::params("cho-kwak-2012").unwrap();
+        set(&mut p, &[("vehicle", vehicle), ("wheelset.kind", "solid")]);
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        let mut x = [0.0; 40];
+        let psi = 1e-3;
+        x[CB_BASE + 1] = psi;
+        let mut dx = [0.0; 40];
+        rhs(&veh, 0.0, &x, &[1.0; 4], &[0.0; 4], &mut dx);
+        let (kx, b2) = (p.get(P::SecondaryKx), p.get(P::SecondaryHalfSpan));
+        let (ky, lc) = (p.get(P::SecondaryKy), p.get(P::SemiBogieSpacing));
+        let arm = if bogies > 1.0 {
+            2.0 * ky * lc * lc
+        } else {
+            0.0
+        };
+        let want =
+            -bogies * (2.0 * kx * b2 * b2 + arm) * psi / (inertia * p.get(P::CarbodyYawInertia));
+        println!(
+            "{vehicle}: body yaw acceleration {:.6e}, closed form {want:.6e}",
+            dx[CB_BASE + 3]
+        );
+        assert!(
+            rel(dx[CB_BASE + 3], want) < 1e-12,
+            "{vehicle}: {} vs {want}",
+            dx[CB_BASE + 3]
+        );
+    }
+}
+
 /// The half car carries half the car body (Cho & Kwak eq 18; issue 9's named survivor
 /// "the half car's body mass not halved"): on a steady curve without cant the
 /// secondary's lateral deflection is the half body's curve load over the secondary's
