@@ -10,7 +10,11 @@
 //!   suspension damping) at 30 m/s, `sweeps/bench-linear-bogie.toml`;
 //! * `curving-bogie`: the same bogie with every term on (saturated and flange contact,
 //!   all optional terms, damping, the wheel-load transfer) entering a 600 m curve at 60 km/h,
-//!   `sweeps/bench-curving-bogie.toml`.
+//!   `sweeps/bench-curving-bogie.toml`;
+//! * `linear-stability`: the `linear_stability` scenario (eigenvalues on the CPU in
+//!   `f64`, no time run) on the preset's damped bogie, 32 × 32 variants,
+//!   `sweeps/bench-linear-stability.toml`; reported in variants per second
+//!   ([`linear_stability`]).
 
 use crate::engine::{Backend, Run, Stepper};
 use crate::physics::dynamics::State;
@@ -33,6 +37,92 @@ pub const WORKLOADS: &[(&str, &str, &str)] = &[
         include_str!("../sweeps/bench-curving-bogie.toml"),
     ),
 ];
+
+/// The `linear_stability` bench workload (not a time run: [`linear_stability`]).
+pub const LINEAR_STABILITY: (&str, &str, &str) = (
+    "linear-stability",
+    "sweeps/bench-linear-stability.toml",
+    include_str!("../sweeps/bench-linear-stability.toml"),
+);
+
+/// What [`linear_stability`] measured.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LinearMeasurement {
+    /// The workload.
+    pub workload: String,
+    /// Where it ran.
+    pub backend: String,
+    /// Variants per run.
+    pub variants: u64,
+    /// Whole runs timed.
+    pub runs: u32,
+    /// Median wall time of a run [s].
+    pub seconds: f64,
+    /// Variants per second at the median.
+    pub variants_per_s: f64,
+    /// Variants per second of the fastest run.
+    pub best_variants_per_s: f64,
+    /// Eigenvalue problems per variant (mean).
+    pub eigen_solves_per_variant: f64,
+    /// Variants per second of the reference: [`crate::stability::critical_speed`]
+    /// (`railsweep linear`'s search, every 0.5 m/s with every band named) on the same
+    /// variants and range, one run.
+    pub reference_variants_per_s: f64,
+}
+
+/// Times the `linear_stability` workload: every variant's cells on rayon, as
+/// `railsweep run` computes them, whole runs until [`MEASURE_SECONDS`] have passed.
+pub fn linear_stability() -> anyhow::Result<LinearMeasurement> {
+    use rayon::prelude::*;
+    let (name, file, text) = LINEAR_STABILITY;
+    let sweep =
+        Sweep::parse(text, std::path::Path::new(file)).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let n = sweep.len();
+    let search = sweep.scenario.search;
+    let solves_col = crate::scenario::ScenarioKind::LinearStability
+        .column("eigen_solves")
+        .expect("a column");
+    let run_once = || -> f64 {
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                crate::scenario::linear_stability::cells(&sweep.variant(i), search)[solves_col]
+                    .number()
+            })
+            .sum()
+    };
+    let solves = run_once();
+    let mut times = Vec::new();
+    let start = std::time::Instant::now();
+    while times.is_empty() || start.elapsed().as_secs_f64() < MEASURE_SECONDS {
+        let t = std::time::Instant::now();
+        std::hint::black_box(run_once());
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let t = std::time::Instant::now();
+    let found: usize = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            crate::stability::critical_speed(&sweep.variant(i), search.from, search.to)
+                .map_or(0, |c| c.critical_speed_m_s.is_some() as usize)
+        })
+        .sum();
+    std::hint::black_box(found);
+    let reference = t.elapsed().as_secs_f64();
+    Ok(LinearMeasurement {
+        workload: name.to_string(),
+        backend: crate::results::cpu_scenario_backend(),
+        variants: n,
+        runs: times.len() as u32,
+        seconds: median,
+        variants_per_s: n as f64 / median,
+        best_variants_per_s: n as f64 / times[0],
+        eigen_solves_per_variant: solves / n as f64,
+        reference_variants_per_s: n as f64 / reference,
+    })
+}
 
 /// The default bench workload (issue 3): the linear bogie, every optional term off.
 pub const WORKLOAD: &str = WORKLOADS[0].2;

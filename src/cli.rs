@@ -162,9 +162,10 @@ pub enum Command {
         /// Print JSON lines instead of a table.
         #[arg(long)]
         json: bool,
-        /// The workload: `linear-bogie` (every optional term off) or `curving-bogie`
-        /// (every term on, on a curve).
-        #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie"]))]
+        /// The workload: `linear-bogie` (every optional term off), `curving-bogie`
+        /// (every term on, on a curve) or `linear-stability` (the eigenvalue scenario,
+        /// CPU only, in variants per second).
+        #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie", "linear-stability"]))]
         workload: String,
         /// When the GPU back end compiles a kernel of a configuration's own (its
         /// switches baked in) instead of running its shape's kernel.
@@ -522,7 +523,23 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 command_line: std::env::args().collect(),
             };
             let mut plan = crate::plan::plan(request)?;
-            let mut be = crate::engine::select(backend, arith(fast))?;
+            let kind = plan.sweep.scenario.kind;
+            let time_domain = kind.time_domain();
+            if !time_domain && (backend == BackendChoice::Gpu || fast) {
+                return Err(UsageError(format!(
+                    "{}: scenario kind \"{}\" solves the eigenvalues of the linear model on the CPU (f64, rayon); there is no GPU path for it: drop {}",
+                    plan.request.sweep.display(),
+                    kind.name(),
+                    if fast { "--fast" } else { "--backend gpu" }
+                ))
+                .into());
+            }
+            let choice = if time_domain {
+                backend
+            } else {
+                BackendChoice::Cpu
+            };
+            let mut be = crate::engine::select(choice, arith(fast))?;
             if fast && !be.name().starts_with("gpu") {
                 return Err(UsageError(format!(
                     "--fast selects the GPU shader's unfenced arithmetic, but this run is on {} (the CPU back end has one arithmetic); drop --fast, or use --backend gpu",
@@ -530,7 +547,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 ))
                 .into());
             }
-            plan.set_batch(be.preferred_batch());
+            plan.set_batch(if time_domain {
+                be.preferred_batch()
+            } else {
+                CPU_SCENARIO_BATCH
+            });
             plan.take_folder()?;
             for note in &plan.notes {
                 eprintln!("note: {note}");
@@ -561,7 +582,18 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     p.batches_done + 1,
                     p.batches,
                     plan.sweep.len(),
-                    be.name()
+                    if time_domain {
+                        be.name()
+                    } else {
+                        crate::results::cpu_scenario_backend()
+                    }
+                ),
+                crate::plan::Start::Fresh if !time_domain => println!(
+                    "{}: {} variants, {} on {}",
+                    plan.sweep.name,
+                    plan.sweep.len(),
+                    kind.name(),
+                    crate::results::cpu_scenario_backend()
                 ),
                 crate::plan::Start::Fresh => println!(
                     "{}: {} variants x {} steps ({:.2} s) on {}",
@@ -579,7 +611,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             let steps_per_variant = plan.steps;
-            let mut bar = ProgressLine::new();
+            let mut bar = ProgressLine::new(if time_domain {
+                "variant-steps"
+            } else {
+                "variants"
+            });
             let result = crate::results::run_sweep(&mut plan, be.as_mut(), &mut |p| bar.show(p));
             bar.done();
             let s = match result {
@@ -601,21 +637,30 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 }
             };
             use crate::verdict::Status;
+            if time_domain {
+                println!(
+                    "{} variants integrated in {:.3} s ({:.3e} variant-steps/s)",
+                    s.integrated,
+                    s.seconds,
+                    s.integrated as f64 * steps_per_variant as f64 / s.seconds.max(1e-9),
+                );
+            } else {
+                println!(
+                    "{} variants computed in {:.3} s ({:.0} variants/s)",
+                    s.integrated,
+                    s.seconds,
+                    s.integrated as f64 / s.seconds.max(1e-9),
+                );
+            }
+            let counts: Vec<String> = kind
+                .statuses()
+                .iter()
+                .map(|&st| format!("{} {}", s.count(st), st.name().replace('_', " ")))
+                .collect();
             println!(
-                "{} variants integrated in {:.3} s ({:.3e} variant-steps/s)",
-                s.integrated,
-                s.seconds,
-                s.integrated as f64 * steps_per_variant as f64 / s.seconds.max(1e-9),
-            );
-            println!(
-                "{} variants: {} decaying, {} limit cycle, {} growing, {} diverged, {} undetermined, {} invalid; {} unstable",
+                "{} variants: {}; {} unstable",
                 s.variants,
-                s.count(Status::Decaying),
-                s.count(Status::LimitCycle),
-                s.count(Status::Growing),
-                s.count(Status::Diverged),
-                s.count(Status::Undetermined),
-                s.count(Status::Invalid),
+                counts.join(", "),
                 s.unstable
             );
             if s.count(Status::Undetermined) > 0 {
@@ -624,7 +669,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             println!(
-                "wrote {}/manifest.json, variants.csv, map.png",
+                "wrote {}/manifest.json, variants.csv, npy/, map.png",
                 s.dir.display()
             );
             Ok(ExitCode::SUCCESS)
@@ -639,6 +684,14 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             let (params, run, what) = match (&sweep, random) {
                 (Some(path), None) => {
                     let sw = Sweep::load(path).map_err(|e| UsageError(e.to_string()))?;
+                    if !sw.scenario.kind.time_domain() {
+                        return Err(UsageError(format!(
+                            "{}: scenario kind \"{}\" runs on the CPU only (f64 eigenvalues): `check` compares the engine's back ends on time runs; give it a stability_at_speed sweep",
+                            path.display(),
+                            sw.scenario.kind.name()
+                        ))
+                        .into());
+                    }
                     let n = match steps.or(sw.scenario.explicit_steps(sw.base.get(P::TimeStep))) {
                         Some(n) => n,
                         None => crate::plan::derived_steps(&sw)?,
@@ -713,6 +766,33 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             workload,
             bake,
         } => {
+            if workload == crate::bench::LINEAR_STABILITY.0 {
+                if backend.is_some_and(|b| b != BackendChoice::Cpu) || steps.is_some() {
+                    return Err(UsageError(
+                        "--workload linear-stability runs on the CPU and has no steps: drop --backend and --steps".into(),
+                    )
+                    .into());
+                }
+                let m = crate::bench::linear_stability()?;
+                if json {
+                    println!("{}", serde_json::to_string(&m)?);
+                } else {
+                    println!(
+                        "workload {}: {} variants, {:.1} eigenvalue problems per variant",
+                        m.workload, m.variants, m.eigen_solves_per_variant
+                    );
+                    println!(
+                        "{:<62} {:>4} runs, median {:>8.3} s {:>10.1} variants/s (best {:>8.1})",
+                        m.backend, m.runs, m.seconds, m.variants_per_s, m.best_variants_per_s
+                    );
+                    println!(
+                        "reference: railsweep linear's search (every {} m/s) on the same variants: {:.1} variants/s",
+                        crate::stability::SCAN_STEP,
+                        m.reference_variants_per_s
+                    );
+                }
+                return Ok(ExitCode::SUCCESS);
+            }
             let (vehicles, run, flops) = crate::bench::workload(&workload, steps)?;
             let mut list: Vec<Box<dyn crate::engine::Backend>> = Vec::new();
             match backend {
@@ -763,6 +843,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
 
 /// Most variants `check` compares in one go.
 const CHECK_MAX_VARIANTS: u64 = 200_000;
+/// Variants per batch (between checkpoints) of a scenario computed on the CPU from the
+/// parameters alone: about 2–4 s of `linear_stability` on 2 cores.
+const CPU_SCENARIO_BATCH: usize = 4096;
 
 fn check_steps(path: &std::path::Path, steps: u32) -> Result<(), UsageError> {
     if steps > crate::engine::MAX_STEPS {
@@ -787,21 +870,24 @@ fn arith(fast: bool) -> Arithmetic {
 struct ProgressLine {
     last: std::time::Instant,
     shown: bool,
+    unit: &'static str,
 }
 
 impl ProgressLine {
-    fn new() -> Self {
+    fn new(unit: &'static str) -> Self {
         ProgressLine {
             last: std::time::Instant::now(),
             shown: false,
+            unit,
         }
     }
     fn show(&mut self, p: Progress) {
         if self.last.elapsed().as_secs_f64() >= 1.0 && p.total > 0 {
             eprint!(
-                "\r{:5.1} % of {:.3e} variant-steps",
+                "\r{:5.1} % of {:.3e} {}",
                 100.0 * p.done as f64 / p.total as f64,
-                p.total as f64
+                p.total as f64,
+                self.unit
             );
             self.last = std::time::Instant::now();
             self.shown = true;

@@ -15,6 +15,7 @@ pub mod plan;
 pub mod presets;
 pub mod render;
 pub mod results;
+pub mod scenario;
 pub mod simulate;
 pub mod stability;
 pub mod sweep;

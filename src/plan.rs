@@ -61,6 +61,9 @@ pub enum Length {
     Scenario,
     /// `--steps`.
     Cli,
+    /// No time run: the scenario is computed from the parameters alone
+    /// (`linear_stability`); `steps` is 0.
+    NotATimeRun,
 }
 
 /// Why a variant is not run (the `reason` column of an `invalid` variant).
@@ -241,6 +244,9 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
             "--batch 0: give at least 1 variant per batch".into(),
         ));
     }
+    if !sweep.scenario.kind.time_domain() {
+        return plan_without_time_run(request, sweep);
+    }
     let dt_base = sweep.base.get(P::TimeStep);
     let explicit = match request.steps {
         Some(s) => Some((s, Length::Cli)),
@@ -304,6 +310,35 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         )));
     }
     let run = Run::new(steps, sweep.scenario.threshold, sweep.scenario.disturbance);
+    finish_plan(request, sweep, steps, length, run, invalid)
+}
+
+/// The plan of a scenario computed from the parameters alone (`linear_stability`):
+/// no run length, no time-step check; every variant's parameters were checked when the
+/// sweep was loaded.
+fn plan_without_time_run(request: RunRequest, sweep: Sweep) -> Result<RunPlan, UsageError> {
+    let kind = sweep.scenario.kind;
+    if let Some(s) = request.steps {
+        return Err(UsageError(format!(
+            "--steps {s}: scenario kind \"{}\" in {} has no time run (it solves the eigenvalues of the linear model); drop --steps",
+            kind.name(),
+            request.sweep.display()
+        )));
+    }
+    let run = Run::new(0, sweep.scenario.threshold, sweep.scenario.disturbance);
+    finish_plan(request, sweep, 0, Length::NotATimeRun, run, HashMap::new())
+}
+
+/// The output folder, its occupant and the batch size: the part of a plan every
+/// scenario shares.
+fn finish_plan(
+    request: RunRequest,
+    sweep: Sweep,
+    steps: u32,
+    length: Length,
+    run: Run,
+    invalid: HashMap<u64, Invalid>,
+) -> Result<RunPlan, UsageError> {
     let sweep_identity = crate::results::folder::sweep_identity(&request.sweep);
     let out_path = request
         .out

@@ -41,6 +41,19 @@ pub enum ModeKind {
 }
 
 impl ModeKind {
+    /// The name in result files: `bogie_hunting`, `clutch_oscillation`, ...
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeKind::WheelsetHunting => "wheelset_hunting",
+            ModeKind::BogieHunting => "bogie_hunting",
+            ModeKind::CarBodyHunting => "car_body_hunting",
+            ModeKind::ClutchOscillation => "clutch_oscillation",
+            ModeKind::SpinOscillation => "spin_oscillation",
+            ModeKind::Divergence => "divergence",
+            ModeKind::SpinMode => "spin_mode",
+        }
+    }
+
     /// Words for tables: `bogie hunting`, `clutch oscillation`, ...
     pub fn words(self) -> &'static str {
         match self {
@@ -196,6 +209,54 @@ pub fn modes(p: &Params, speed: f64) -> Result<Vec<Mode>, LinearError> {
         .collect();
     out.sort_by(|a, b| b.real.total_cmp(&a.real));
     Ok(out)
+}
+
+/// The linear model at one speed, reduced to what a sweep reports ([`at_speed`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AtSpeed {
+    /// The largest real part of any eigenvalue [1/s] (the growth rate of the
+    /// least stable motion; structurally neutral modes give about ±1e-12).
+    pub growth_rate: f64,
+    /// Whether some mode grows (a real part above [`neutral_tolerance`]).
+    pub unstable: bool,
+    /// The mode with the least damping ratio −Re λ / |λ| (a real eigenvalue: ±1),
+    /// named from its eigenvector, among the eigenvalues with |λ| above the neutral
+    /// tolerance (a zero eigenvalue, an IRW's free lateral drift, has no damping
+    /// ratio); `None` when there is none.
+    pub least_damped: Option<Mode>,
+}
+
+/// The growth rate, the stability and the least damped mode of the linear model at
+/// `speed` [m/s]: one eigenvalue problem and one eigenvector.
+pub fn at_speed(p: &Params, speed: f64) -> Result<AtSpeed, LinearError> {
+    let lin = linearise(p, speed)?;
+    let ev = eigen::eigenvalues(&lin.jacobian)
+        .map_err(|source| LinearError::Eigen {
+            speed_m_s: speed,
+            source,
+        })?
+        .values;
+    let tol = neutral_tolerance(&ev);
+    let growth_rate = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
+    let zeta = |&(re, im): &(f64, f64)| -re / (re * re + im * im).sqrt();
+    let least = ev
+        .iter()
+        .filter(|&&(re, im)| im >= 0.0 && (re * re + im * im).sqrt() > tol)
+        .min_by(|a, b| zeta(a).total_cmp(&zeta(b)));
+    let cfg = crate::physics::config_of(p);
+    let least_damped = least.map(|&(re, im)| Mode {
+        real: re,
+        imag: im,
+        frequency_hz: im / (2.0 * std::f64::consts::PI),
+        damping_ratio: zeta(&(re, im)),
+        kind: classify(&cfg, &lin, (re, im), tol),
+        neutral: false,
+    });
+    Ok(AtSpeed {
+        growth_rate,
+        unstable: growth_rate > tol,
+        least_damped,
+    })
 }
 
 /// An eigenvector of `lin` for the eigenvalue `lambda`, by inverse iteration on
@@ -390,6 +451,198 @@ pub struct CriticalSpeed {
     pub failure: Option<String>,
 }
 
+impl SearchStatus {
+    /// The name in result files (`found`, `stable_to_limit`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            SearchStatus::Found => "found",
+            SearchStatus::StableToLimit => "stable_to_limit",
+            SearchStatus::UnstableAtLowestSpeed => "unstable_at_lowest_speed",
+            SearchStatus::LinearFailed => "linear_failed",
+        }
+    }
+}
+
+/// Where the linear model of a variant first loses its stability with rising speed
+/// ([`critical_speed_scan`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Onset {
+    /// How the search ended ([`SearchStatus`]).
+    pub status: SearchStatus,
+    /// The linear critical speed V_A, refined to [`SPEED_TOLERANCE`] and rounded to
+    /// 1 mm/s [m/s]; `None` unless found.
+    pub speed_m_s: Option<f64>,
+    /// Frequency of the mode that goes unstable there [Hz] (0 for a divergence).
+    pub frequency_hz: Option<f64>,
+    /// The mode that goes unstable there.
+    pub mode: Option<ModeKind>,
+    /// Eigenvalue problems solved.
+    pub evaluations: u32,
+}
+
+/// At most this many refinement steps per crossing (each one eigenvalue problem):
+/// bisection alone needs log2(scan step / [`SPEED_TOLERANCE`]) + 1 ≈ 14 for a 5 m/s
+/// scan step; the safeguarded regula falsi needs fewer, never more than 64.
+const MAX_REFINE: u32 = 64;
+
+/// The linear critical speed of `p` by a coarse scan (`search.step`, from
+/// `search.from` to `search.to`) and a safeguarded regula falsi on the leading real
+/// part, for sweeps: about 15–40 eigenvalue problems per variant where
+/// [`critical_speed`] (every 0.5 m/s, each band named) solves some 300.
+///
+/// It answers the same question as [`critical_speed`] — the lowest speed where a
+/// stable band ends in an instability — and stops there. Between scan points that are
+/// all stable, a parabola through three neighbouring growth rates that peaks above
+/// zero inside their span gets one more evaluation at its vertex, so that an unstable
+/// band narrower than the scan step but with a smooth growth-rate hump is still found;
+/// a band narrower than the step and invisible to that test can be missed (use a
+/// smaller `scan_step`, or `railsweep linear`). The refinement keeps a bracket
+/// [stable, unstable] and takes the Illinois regula falsi step (bisection whenever two
+/// steps have not halved the bracket), to a width of [`SPEED_TOLERANCE`].
+///
+/// `Err` for parameters that are not a valid variant (at some speed of the range);
+/// an eigenvalue problem with no answer gives [`SearchStatus::LinearFailed`].
+pub fn critical_speed_scan(
+    p: &Params,
+    search: crate::sweep::LinearSearch,
+) -> Result<Onset, ParamError> {
+    let mut evaluations = 0u32;
+    let mut onset = Onset {
+        status: SearchStatus::StableToLimit,
+        speed_m_s: None,
+        frequency_hz: None,
+        mode: None,
+        evaluations: 0,
+    };
+    let failed = |mut o: Onset, e: LinearError, n: u32| match e {
+        LinearError::Param(e) => Err(e),
+        LinearError::Eigen { .. } => {
+            o.status = SearchStatus::LinearFailed;
+            o.evaluations = n;
+            Ok(o)
+        }
+    };
+    // g(V): the leading real part above the neutral tolerance (> 0: unstable).
+    let mut g = |v: f64| -> Result<f64, LinearError> {
+        evaluations += 1;
+        let ((re, _), tol) = leading(p, v)?;
+        Ok(re - tol)
+    };
+    let n = ((search.to - search.from) / search.step).ceil().max(1.0) as usize;
+    let speed_at = |k: usize| (search.from + k as f64 * search.step).min(search.to);
+    // The scan, up to the first stable-to-unstable change.
+    let mut seen_stable = false;
+    let mut prev: Vec<(f64, f64)> = Vec::with_capacity(3); // last scan points (v, g)
+    let mut bracket = None;
+    for k in 0..=n {
+        let v = speed_at(k);
+        let gv = match g(v) {
+            Ok(x) => x,
+            Err(e) => return failed(onset, e, evaluations),
+        };
+        if gv > 0.0 {
+            if let Some(&(lo, glo)) = prev.last().filter(|_| seen_stable) {
+                bracket = Some(((lo, glo), (v, gv)));
+                break;
+            }
+            prev.clear();
+        } else {
+            seen_stable = true;
+            prev.push((v, gv));
+            if prev.len() > 3 {
+                prev.remove(0);
+            }
+            if let [a, b, c] = prev[..] {
+                if let Some(vx) = hump_above_zero(a, b, c) {
+                    let gx = match g(vx) {
+                        Ok(x) => x,
+                        Err(e) => return failed(onset, e, evaluations),
+                    };
+                    if gx > 0.0 {
+                        let lo = if vx > b.0 { b } else { a };
+                        bracket = Some((lo, (vx, gx)));
+                        break;
+                    }
+                }
+            }
+        }
+        if k == n {
+            break;
+        }
+    }
+    let Some(((mut a, mut fa), (mut b, mut fb))) = bracket else {
+        onset.status = if seen_stable {
+            SearchStatus::StableToLimit
+        } else {
+            SearchStatus::UnstableAtLowestSpeed
+        };
+        onset.evaluations = evaluations;
+        return Ok(onset);
+    };
+    // Refinement: fa <= 0 < fb throughout.
+    let mut widths = [b - a; 2];
+    let mut last_side = 0i8;
+    for it in 0..MAX_REFINE {
+        let w = b - a;
+        if w <= SPEED_TOLERANCE {
+            break;
+        }
+        let stalled = it >= 2 && w > 0.5 * widths[0];
+        let mut c = a - fa * (b - a) / (fb - fa);
+        if stalled || c.is_nan() || c <= a || c >= b {
+            c = 0.5 * (a + b);
+        }
+        widths = [widths[1], w];
+        let fc = match g(c) {
+            Ok(x) => x,
+            Err(e) => return failed(onset, e, evaluations),
+        };
+        if fc > 0.0 {
+            (b, fb) = (c, fc);
+            if last_side == 1 {
+                fa *= 0.5; // Illinois: the end that stayed counts half
+            }
+            last_side = 1;
+        } else {
+            (a, fa) = (c, fc);
+            if last_side == -1 {
+                fb *= 0.5;
+            }
+            last_side = -1;
+        }
+    }
+    let at = (0.5 * (a + b) * 1e3).round() / 1e3;
+    let ((_, im), kind) = match leading_mode(p, b) {
+        Ok(m) => m,
+        Err(e) => return failed(onset, e, evaluations),
+    };
+    evaluations += 1;
+    onset.status = SearchStatus::Found;
+    onset.speed_m_s = Some(at);
+    onset.frequency_hz = Some(im.abs() / (2.0 * std::f64::consts::PI));
+    onset.mode = Some(kind);
+    onset.evaluations = evaluations;
+    Ok(onset)
+}
+
+/// The vertex of the parabola through three scan points `(v, g)` when it is a maximum
+/// above zero strictly inside their span: where an unstable band narrower than the
+/// scan step may hide.
+fn hump_above_zero(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<f64> {
+    // Newton's divided differences.
+    let d1 = (b.1 - a.1) / (b.0 - a.0);
+    let d2 = (c.1 - b.1) / (c.0 - b.0);
+    let curv = (d2 - d1) / (c.0 - a.0);
+    // Only a maximum (negative curvature; NaN from coincident speeds is none).
+    if curv.is_nan() || curv >= 0.0 {
+        return None;
+    }
+    // g(v) = a.1 + d1 (v − a.0) + curv (v − a.0)(v − b.0)
+    let vx = 0.5 * (a.0 + b.0) - d1 / (2.0 * curv);
+    let gx = a.1 + d1 * (vx - a.0) + curv * (vx - a.0) * (vx - b.0);
+    (vx > a.0 && vx < c.0 && gx > 0.0).then_some(vx)
+}
+
 /// Scan step of the critical-speed search [m/s]: bands narrower than this can be
 /// missed.
 pub const SCAN_STEP: f64 = 0.5;
@@ -522,6 +775,22 @@ fn band(
 mod tests {
     use super::*;
     use crate::physics::vehicle::{ws, CB_BASE, FR_BASE};
+
+    /// The hump test finds the vertex of a parabola that peaks above zero between
+    /// three stable scan points, and nothing for one that stays below zero or bends up.
+    #[test]
+    fn hump_above_zero_finds_a_band_between_stable_scan_points() {
+        let g = |v: f64| 0.5 - (v - 10.0) * (v - 10.0) / 10.0;
+        let at = |v: f64| (v, g(v));
+        let vx = hump_above_zero(at(7.5), at(12.5), at(17.5)).expect("a hump");
+        assert!((vx - 10.0).abs() < 1e-12, "{vx}");
+        let low = |v: f64| (v, g(v) - 1.0);
+        assert_eq!(hump_above_zero(low(7.5), low(12.5), low(17.5)), None);
+        let up = |v: f64| (v, -g(v) - 1.0);
+        assert_eq!(hump_above_zero(up(7.5), up(12.5), up(17.5)), None);
+        // A peak outside the three points' span is not theirs.
+        assert_eq!(hump_above_zero(at(12.5), at(17.5), at(22.5)), None);
+    }
 
     /// Two uncoupled oscillators, one on the car body's lateral motion (1 Hz) and one on
     /// a wheelset's (5 Hz), with a frame at rest: each eigenvalue's mode is named after

@@ -60,7 +60,20 @@ const SCENARIO_KEYS: &[&str] = &[
     "disturbance",
     "threshold",
     "growth_tolerance",
+    "search_from",
+    "search_to",
+    "scan_step",
 ];
+/// The `[scenario]` keys of the time-domain scenarios only.
+const TIME_KEYS: &[&str] = &[
+    "duration",
+    "steps",
+    "disturbance",
+    "threshold",
+    "growth_tolerance",
+];
+/// The `[scenario]` keys of `linear_stability` only.
+const LINEAR_KEYS: &[&str] = &["search_from", "search_to", "scan_step"];
 const AXIS_KEYS: &[&str] = &["key", "from", "to", "steps", "scale", "values"];
 
 /// Spacing of a `from`/`to`/`steps` axis.
@@ -107,16 +120,32 @@ pub enum ScenarioKind {
     /// A fixed speed, every wheelset displaced laterally at the start; the verdict is
     /// the growth of the oscillation ([`crate::verdict`]).
     StabilityAtSpeed,
+    /// The linear model's eigenvalues (CPU, `f64`): its damping at the speed and its
+    /// linear critical speed V_A ([`crate::scenario::linear_stability`]).
+    LinearStability,
 }
 
 impl ScenarioKind {
     /// Every scenario kind.
-    pub const ALL: &'static [ScenarioKind] = &[ScenarioKind::StabilityAtSpeed];
+    pub const ALL: &'static [ScenarioKind] = &[
+        ScenarioKind::StabilityAtSpeed,
+        ScenarioKind::LinearStability,
+    ];
 
     /// The name used in sweep files.
     pub fn name(self) -> &'static str {
         match self {
             ScenarioKind::StabilityAtSpeed => "stability_at_speed",
+            ScenarioKind::LinearStability => "linear_stability",
+        }
+    }
+
+    /// Whether the kind integrates the equations of motion on the engine (a time
+    /// run); otherwise it is computed on the CPU from the parameters alone.
+    pub fn time_domain(self) -> bool {
+        match self {
+            ScenarioKind::StabilityAtSpeed => true,
+            ScenarioKind::LinearStability => false,
         }
     }
 
@@ -128,7 +157,32 @@ impl ScenarioKind {
     /// Whether this kind needs `scenario.speed` (or a `speed` axis).
     fn required_speed(self) -> bool {
         match self {
-            ScenarioKind::StabilityAtSpeed => true,
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::LinearStability => true,
+        }
+    }
+}
+
+/// The speed range and scan of a linear critical-speed search (`linear_stability`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSearch {
+    /// Lowest speed searched [m/s] (`scenario.search_from`, default 1 m/s).
+    pub from: f64,
+    /// Highest speed searched [m/s] (`scenario.search_to`, default 150 m/s = 540 km/h,
+    /// as `railsweep linear`).
+    pub to: f64,
+    /// Scan step [m/s] (`scenario.scan_step`, default 5 m/s): the growth rate is
+    /// evaluated every step, and between steps where a parabola through three of them
+    /// peaks above zero ([`crate::stability::critical_speed_scan`]); crossings are
+    /// refined to 1 mm/s.
+    pub step: f64,
+}
+
+impl Default for LinearSearch {
+    fn default() -> Self {
+        LinearSearch {
+            from: 1.0,
+            to: 150.0,
+            step: 5.0,
         }
     }
 }
@@ -152,6 +206,8 @@ pub struct Scenario {
     /// Growth rates within ± this (1/s) are neither growing nor decaying
     /// ([`crate::verdict::judge`]).
     pub growth_tolerance: f64,
+    /// The linear critical-speed search (`linear_stability`; defaults otherwise).
+    pub search: LinearSearch,
 }
 
 impl Scenario {
@@ -870,6 +926,84 @@ impl Sweep {
                 })?
             }
         };
+        let (theirs, other) = if kind.time_domain() {
+            (TIME_KEYS, LINEAR_KEYS)
+        } else {
+            (LINEAR_KEYS, TIME_KEYS)
+        };
+        for key in other {
+            if let Some(v) = st.get(*key) {
+                return Err(cx.err(
+                    Some(v.span()),
+                    &format!("scenario.{key}"),
+                    format!(
+                        "`{key}` is not a setting of scenario kind \"{}\"{}",
+                        kind.name(),
+                        if kind.time_domain() {
+                            " (it belongs to linear_stability's critical-speed search)"
+                        } else {
+                            " (linear_stability solves eigenvalues: there is no time run)"
+                        }
+                    ),
+                    format!(
+                        "remove it; the settings of {} are {}",
+                        kind.name(),
+                        std::iter::once("speed")
+                            .chain(theirs.iter().copied())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        let speed_max = match P::Speed.spec().kind {
+            Kind::Real { max, .. } => max,
+            _ => unreachable!("speed is a real parameter"),
+        };
+        let mut search = LinearSearch::default();
+        for (key, slot, example) in [
+            ("search_from", &mut search.from, "10 km/h"),
+            ("search_to", &mut search.to, "540 km/h"),
+            ("scan_step", &mut search.step, "18 km/h"),
+        ] {
+            if let Some(v) = st.get(key) {
+                *slot = cx.quantity(
+                    v,
+                    &format!("scenario.{key}"),
+                    "m/s",
+                    0.0,
+                    speed_max,
+                    true,
+                    example,
+                )?;
+            }
+        }
+        if search.to <= search.from {
+            let v = st
+                .get("search_to")
+                .or(st.get("search_from"))
+                .map(|v| v.span());
+            return Err(cx.err(
+                v.or(Some(sv.span())),
+                "scenario.search_to",
+                format!(
+                    "the search range is empty: search_to = {} m/s is not above search_from = {} m/s",
+                    search.to, search.from
+                ),
+                "give search_to above search_from, e.g. search_from = \"10 km/h\", search_to = \"540 km/h\"",
+            ));
+        }
+        if search.step > search.to - search.from {
+            return Err(cx.err(
+                st.get("scan_step").map(|v| v.span()).or(Some(sv.span())),
+                "scenario.scan_step",
+                format!(
+                    "scan_step = {} m/s is wider than the search range {} to {} m/s",
+                    search.step, search.from, search.to
+                ),
+                "use a scan step a fraction of the range, e.g. scan_step = \"18 km/h\"",
+            ));
+        }
         let speed = match st.get("speed") {
             Some(v) => Some((cx.param_value(P::Speed, v, "scenario.speed")?, v.span())),
             None => None,
@@ -1043,7 +1177,7 @@ impl Sweep {
 
         // The disturbance and the threshold must be inside the divergence bound (each
         // variant is checked again before a run, where `solver.max_lateral` is swept).
-        if !axes.iter().any(|a| a.key == P::MaxLateral) {
+        if kind.time_domain() && !axes.iter().any(|a| a.key == P::MaxLateral) {
             let bound = base.get(P::MaxLateral);
             for (key, x) in [("disturbance", disturbance), ("threshold", threshold)] {
                 if x.abs() >= bound {
@@ -1079,6 +1213,7 @@ impl Sweep {
                 disturbance,
                 threshold,
                 growth_tolerance,
+                search,
             },
             axes,
         };

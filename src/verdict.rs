@@ -65,17 +65,27 @@ pub enum Status {
     Undetermined,
     /// Refused before the run (`--skip-invalid`); not integrated.
     Invalid,
+    /// `linear_stability`: every mode of the linear model decays (or is neutral) at the
+    /// speed.
+    Stable,
+    /// `linear_stability`: some mode of the linear model grows at the speed.
+    Unstable,
+    /// `linear_stability`: the eigenvalue problem at the speed had no answer.
+    LinearFailed,
 }
 
 impl Status {
     /// Every status.
-    pub const ALL: [Status; 6] = [
+    pub const ALL: [Status; 9] = [
         Status::Decaying,
         Status::LimitCycle,
         Status::Growing,
         Status::Diverged,
         Status::Undetermined,
         Status::Invalid,
+        Status::Stable,
+        Status::Unstable,
+        Status::LinearFailed,
     ];
 
     /// The name in results (`decaying`, `limit_cycle`, …).
@@ -87,6 +97,9 @@ impl Status {
             Status::Diverged => "diverged",
             Status::Undetermined => "undetermined",
             Status::Invalid => "invalid",
+            Status::Stable => "stable",
+            Status::Unstable => "unstable",
+            Status::LinearFailed => "linear_failed",
         }
     }
 
@@ -98,9 +111,11 @@ impl Status {
     /// The stable/unstable verdict; `None` where there is none (undetermined, invalid).
     pub fn unstable(self) -> Option<bool> {
         match self {
-            Status::Decaying => Some(false),
-            Status::LimitCycle | Status::Growing | Status::Diverged => Some(true),
-            Status::Undetermined | Status::Invalid => None,
+            Status::Decaying | Status::Stable => Some(false),
+            Status::LimitCycle | Status::Growing | Status::Diverged | Status::Unstable => {
+                Some(true)
+            }
+            Status::Undetermined | Status::Invalid | Status::LinearFailed => None,
         }
     }
 }
@@ -331,7 +346,17 @@ mod tests {
         let unstable: Vec<_> = Status::ALL.iter().map(|s| s.unstable()).collect();
         assert_eq!(
             unstable,
-            [Some(false), Some(true), Some(true), Some(true), None, None]
+            [
+                Some(false),
+                Some(true),
+                Some(true),
+                Some(true),
+                None,
+                None,
+                Some(false),
+                Some(true),
+                None
+            ]
         );
         for s in Status::ALL {
             assert_eq!(Status::from_name(s.name()), Some(s));

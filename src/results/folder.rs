@@ -334,11 +334,34 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
         ));
     };
     let files = m["files"].as_object().expect("checked above");
-    let foreign: Vec<String> = entries
+    let mut foreign: Vec<String> = entries
         .iter()
         .filter(|e| e.as_str() != "manifest.json" && !files.contains_key(e.as_str()))
         .cloned()
         .collect();
+    // The array folder: railsweep wrote one `.npy` per column it lists, and axes.json.
+    let npy = path.join(super::npy::FOLDER);
+    if files.contains_key(super::npy::FOLDER) && npy.is_dir() {
+        let own: std::collections::HashSet<String> = m["columns"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|c| c["name"].as_str())
+            .map(|n| format!("{n}.npy"))
+            .chain(std::iter::once("axes.json".to_string()))
+            .collect();
+        let mut inside: Vec<String> = std::fs::read_dir(&npy)
+            .map_err(|e| format!("cannot list {}: {e}", npy.display()))?
+            .filter_map(|e| e.ok())
+            .filter(|e| {
+                !(e.file_type().is_ok_and(|t| t.is_file())
+                    && own.contains(&*e.file_name().to_string_lossy()))
+            })
+            .map(|e| format!("{}/{}", super::npy::FOLDER, e.file_name().to_string_lossy()))
+            .collect();
+        inside.sort();
+        foreign.extend(inside);
+    }
     if !foreign.is_empty() {
         return Err(format!(
             "it holds a railsweep result and files railsweep did not write ({})",

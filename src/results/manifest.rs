@@ -4,10 +4,10 @@
 //! the back end and adapter, start and end times, how many batches are in the folder
 //! and whether the result is complete, the files and their columns with units.
 
-use super::{Progress, COLUMNS};
+use super::Progress;
 use crate::params::{self, Kind};
 use crate::plan::{Length, RunPlan};
-use crate::verdict::Status;
+use crate::scenario::ScenarioKind;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 
@@ -71,7 +71,6 @@ fn unit(k: params::P) -> &'static str {
 pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
     let sweep = &plan.sweep;
     let base = &sweep.base;
-    let dt = base.get(params::P::TimeStep);
     let parameters: serde_json::Map<String, Value> = params::ALL
         .iter()
         .map(|&k| {
@@ -100,8 +99,11 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         }),
         Length::Scenario => json!({"source": "scenario"}),
         Length::Cli => json!({"source": "--steps"}),
+        Length::NotATimeRun => json!({"source": "none: no time run"}),
     };
-    let status_counts: serde_json::Map<String, Value> = Status::ALL
+    let kind = sweep.scenario.kind;
+    let status_counts: serde_json::Map<String, Value> = kind
+        .statuses()
         .iter()
         .map(|s| {
             (
@@ -132,21 +134,7 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "preset": sweep.preset,
         "set": sweep.set,
         "parameters": parameters,
-        "scenario": {
-            "kind": sweep.scenario.kind.name(),
-            "speed_m_s": sweep.scenario.speed,
-            "steps": plan.steps,
-            "time_step_s": dt,
-            "duration_s": plan.steps as f64 * dt,
-            "length": length,
-            "disturbance_m": sweep.scenario.disturbance,
-            "threshold_m": sweep.scenario.threshold,
-            "growth_tolerance_per_s": sweep.scenario.growth_tolerance,
-            "metrics_window_start_step": plan.run.window_start,
-            "verdict_windows": crate::verdict::WINDOWS,
-            "verdict_window_steps": plan.run.verdict_len,
-            "verdict_start_step": plan.run.verdict_start,
-        },
+        "scenario": scenario(plan, length),
         "axes": sweep.axes.iter().map(|a| json!({
             "key": a.key.key(),
             "unit": unit(a.key),
@@ -163,9 +151,46 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "integration_seconds": progress.seconds,
         "files": {
             "variants.csv": "one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)",
-            "map.png": "peak |y| over the metrics window across the first two axes (other axes at their first value); hatched cells diverged, grey cells have no value",
+            "npy": "one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values",
+            "map.png": format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
+                ScenarioKind::StabilityAtSpeed => "diverged",
+                ScenarioKind::LinearStability => "linear_failed",
+            }),
         },
-        "columns": COLUMNS.iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning})).collect::<Vec<_>>(),
-        "statuses": Status::ALL.iter().map(|s| s.name()).collect::<Vec<_>>(),
+        "columns": kind.columns().iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning})).collect::<Vec<_>>(),
+        "statuses": kind.statuses().iter().map(|s| s.name()).collect::<Vec<_>>(),
     })
+}
+
+/// The scenario as run: its kind and its settings as resolved.
+fn scenario(plan: &RunPlan, length: Value) -> Value {
+    let sc = &plan.sweep.scenario;
+    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
+    match sc.kind {
+        ScenarioKind::StabilityAtSpeed => json!({
+            "kind": sc.kind.name(),
+            "speed_m_s": sc.speed,
+            "steps": plan.steps,
+            "time_step_s": dt,
+            "duration_s": plan.steps as f64 * dt,
+            "length": length,
+            "disturbance_m": sc.disturbance,
+            "threshold_m": sc.threshold,
+            "growth_tolerance_per_s": sc.growth_tolerance,
+            "metrics_window_start_step": plan.run.window_start,
+            "verdict_windows": crate::verdict::WINDOWS,
+            "verdict_window_steps": plan.run.verdict_len,
+            "verdict_start_step": plan.run.verdict_start,
+        }),
+        ScenarioKind::LinearStability => json!({
+            "kind": sc.kind.name(),
+            "speed_m_s": sc.speed,
+            "search_from_m_s": sc.search.from,
+            "search_to_m_s": sc.search.to,
+            "scan_step_m_s": sc.search.step,
+            "speed_tolerance_m_s": crate::stability::SPEED_TOLERANCE,
+            "linear_model": "the Jacobian of the equations of motion by central differences (f64) about the centred equilibrium on tangent, smooth track, linear Kalker creep, a DCW clutch stuck when clutch.stick_torque > 0; eigenvalues by nalgebra's Schur QR with an EISPACK-style fallback (docs/scenarios.md)",
+            "neutral_tolerance": "1e-9 x max(1, spectral radius) [1/s]",
+        }),
+    }
 }

@@ -1,7 +1,7 @@
-//! What a sweep produces: the per-variant columns derived from the accumulators and the
-//! verdict, and the result folder — `manifest.json` (what was run and how to reproduce
-//! it, [`manifest`]), `variants.csv` (one row per variant: axis values, then the
-//! columns of [`COLUMNS`]) and `map.png` (the first two axes).
+//! What a sweep produces: the result folder — `manifest.json` (what was run and how to
+//! reproduce it, [`manifest`]), `variants.csv` (one row per variant: axis values, then
+//! the scenario's metric columns, [`crate::scenario`]), one `.npy` array per column
+//! shaped as the grid with `axes.json` ([`npy`]) and `map.png` (the first two axes).
 //!
 //! A metric that does not exist for a variant is an empty cell, never a number: all
 //! metrics of a diverged variant (its run left the physical bounds, what it recorded
@@ -14,16 +14,18 @@
 
 pub mod folder;
 pub mod manifest;
+pub mod npy;
 
-use crate::engine::{Backend, Run, Started, VariantResult};
+use crate::engine::{Backend, Started, VariantResult};
 use crate::interrupt::Interrupted;
 use crate::params::{format_value, Kind, Params, P};
-use crate::physics::accumulators::flat;
 use crate::physics::Vehicle;
 use crate::plan::{RunPlan, Start};
 use crate::render::{Colormap, HeatAxis, Heatmap};
-use crate::verdict::{self, Judgement, Status};
+use crate::scenario::{invalid_cells, stability_at_speed, ScenarioKind, STATUS_COL};
+use crate::verdict::{self, Status};
 use anyhow::{Context, Result};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -39,98 +41,6 @@ pub struct Column {
     pub meaning: &'static str,
 }
 
-/// The metric columns, after `index` and the axis columns.
-pub const COLUMNS: &[Column] = &[
-    Column {
-        name: "status",
-        unit: "-",
-        meaning: "decaying | limit_cycle | growing | diverged | undetermined | invalid: the verdict from the growth of the oscillation amplitude over the verdict windows (docs/reliability.md)",
-    },
-    Column {
-        name: "reason",
-        unit: "-",
-        meaning: "why a variant is invalid or undetermined (a code); empty otherwise",
-    },
-    Column {
-        name: "unstable",
-        unit: "bool",
-        meaning: "growing, limit_cycle or diverged; empty when undetermined or invalid",
-    },
-    Column {
-        name: "growth_rate",
-        unit: "1/s",
-        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is 0",
-    },
-    Column {
-        name: "amplitude",
-        unit: "m",
-        meaning: "oscillation amplitude in the last verdict window: half the peak-to-peak lateral displacement, largest over the wheelsets (a limit cycle's amplitude); empty when diverged",
-    },
-    Column {
-        name: "frequency",
-        unit: "Hz",
-        meaning: "frequency of wheelset 1's lateral motion in the last verdict window, from the sign changes of its velocity; empty when diverged or without oscillation",
-    },
-    Column {
-        name: "diverged_at",
-        unit: "s",
-        meaning: "time at which the run left solver.max_lateral or became non-finite; empty when it did not",
-    },
-    Column {
-        name: "peak_y",
-        unit: "m",
-        meaning: "largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged",
-    },
-    Column {
-        name: "rms_y",
-        unit: "m",
-        meaning: "largest RMS y over the metrics window, over the wheelsets; empty when diverged",
-    },
-    Column {
-        name: "max_q",
-        unit: "N",
-        meaning: "largest lateral rail force on any wheel (creep + flange); empty when diverged",
-    },
-    Column {
-        name: "max_qp",
-        unit: "1",
-        meaning: "largest derailment quotient Y/Q of any wheel: its lateral rail force over its vertical load, the static W/2 shifted by the quasi-static load transfer of curves (vehicle.cg_height; none when 0); empty when diverged",
-    },
-    Column {
-        name: "frictional_power",
-        unit: "W",
-        meaning: "mean frictional power of all wheels over the run; empty when diverged",
-    },
-    Column {
-        name: "max_dw",
-        unit: "rad/s",
-        meaning: "largest |omega_L - omega_R| of any wheelset (0 for solid axles); empty when diverged",
-    },
-    Column {
-        name: "t_cross",
-        unit: "s",
-        meaning: "time of the last crossing of the threshold by max |y| (-1: never crossed); empty when diverged",
-    },
-    Column {
-        name: "max_unloading",
-        unit: "1",
-        meaning: "largest quasi-static wheel-load reduction dQ/Q0 = 1 - Q/(W/2) of any wheel in curves (cant deficiency and body roll: vehicle.cg_height, vehicle.roll_flexibility; 0 without load transfer); empty when diverged",
-    },
-    Column {
-        name: "equivalent_conicity",
-        unit: "1",
-        meaning: "the variant's equivalent conicity: on the cone the conicity it runs with (wheel.conicity, or EN 15302 from the profiles at wheel.conicity_amplitude); with contact.geometry = profiles the profile pair's EN 15302 value at wheel.conicity_amplitude, 3 mm when that is 0; a property of the parameters, given for diverged variants too; empty where the profiles give none",
-    },
-];
-
-/// Position of the `status` column among [`COLUMNS`].
-const STATUS_COL: usize = 0;
-/// Position of the `peak_y` column among [`COLUMNS`].
-const PEAK_COL: usize = 7;
-/// Position of the `equivalent_conicity` column among [`COLUMNS`].
-const CONICITY_COL: usize = 15;
-const _: () = assert!(COLUMNS.len() == 16);
-
 /// One cell of a row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Cell {
@@ -145,7 +55,8 @@ pub enum Cell {
 }
 
 impl Cell {
-    fn opt(x: Option<f64>) -> Cell {
+    /// A number, or empty.
+    pub fn opt(x: Option<f64>) -> Cell {
         x.map_or(Cell::Empty, Cell::Num)
     }
 
@@ -167,69 +78,6 @@ impl Cell {
             Cell::Empty | Cell::Text(_) => f64::NAN,
         }
     }
-}
-
-/// The cells of an invalid variant: its status and reason, nothing else.
-pub fn invalid_cells(reason: &'static str) -> Vec<Cell> {
-    let mut cells = vec![Cell::Empty; COLUMNS.len()];
-    cells[STATUS_COL] = Cell::Text(Status::Invalid.name());
-    cells[1] = Cell::Text(reason);
-    cells
-}
-
-/// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
-/// (`n_ws` wheelsets, time step `dt`), its verdict `j` and its parameters `p` (the
-/// columns that are properties of the parameters).
-pub fn cells(
-    r: &VariantResult,
-    j: &Judgement,
-    run: &Run,
-    n_ws: usize,
-    dt: f64,
-    p: &Params,
-) -> Vec<Cell> {
-    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
-    let status = Cell::Text(j.status.name());
-    let reason = j.reason.map_or(Cell::Empty, Cell::Text);
-    let unstable = j.status.unstable().map_or(Cell::Empty, Cell::Bool);
-    if r.diverged {
-        let mut c = vec![Cell::Empty; COLUMNS.len()];
-        c[STATUS_COL] = status;
-        c[2] = unstable;
-        c[6] = Cell::Num(r.diverged_step as f64 * dt);
-        c[CONICITY_COL] = conicity;
-        return c;
-    }
-    let a = |k: usize| r.accum[k] as f64;
-    let over = |base: usize| (0..n_ws).map(|i| a(base + i)).fold(0.0, f64::max);
-    let n_window = a(flat::N_WINDOW);
-    let rms = (n_window > 0.0).then(|| {
-        (0..n_ws)
-            .map(|i| (a(flat::SUMSQ_Y + i) / n_window).sqrt())
-            .fold(0.0, f64::max)
-    });
-    let energy: f64 = (0..n_ws)
-        .map(|i| a(flat::ENERGY_L + i) + a(flat::ENERGY_R + i))
-        .sum();
-    let seconds = run.steps as f64 * dt;
-    vec![
-        status,
-        reason,
-        unstable,
-        Cell::opt(j.growth_rate),
-        Cell::opt(j.amplitude),
-        Cell::opt(j.frequency),
-        Cell::Empty,
-        Cell::Num(over(flat::PEAK_Y)),
-        Cell::opt(rms),
-        Cell::Num(over(flat::MAX_Q)),
-        Cell::Num(over(flat::MAX_QP)),
-        Cell::opt((seconds > 0.0).then(|| energy / seconds)),
-        Cell::Num(over(flat::MAX_DW)),
-        Cell::Num(a(flat::T_CROSS)),
-        Cell::Num(over(flat::MAX_UNLOAD)),
-        conicity,
-    ]
 }
 
 /// Where a run stands (what the checkpoint manifest records).
@@ -305,7 +153,7 @@ fn header(plan: &RunPlan) -> String {
         };
         h.push(format!("{} [{unit}]", ax.key.key()));
     }
-    for c in COLUMNS {
+    for c in plan.sweep.scenario.kind.columns() {
         h.push(format!("{} [{}]", c.name, c.unit));
     }
     h.join(",") + "\n"
@@ -358,36 +206,114 @@ fn progress_of(p: &folder::Partial) -> Progress {
     }
 }
 
-/// A batch started on the back end and not yet written: its number, its variants,
-/// their parameters and vehicles.
+/// A batch started and not yet written: its number, its variants and what computes
+/// their rows.
 struct Open {
     k: usize,
     range: std::ops::Range<u64>,
-    params: Vec<Params>,
-    vehicles: Vec<Vehicle<f32>>,
-    started: Started,
+    job: Job,
 }
 
-/// The CSV rows of one finished batch (the variants `range`), counting each row's
-/// status into `prog`.
+/// The computation of a batch's rows.
+enum Job {
+    /// On the engine: the variants' parameters and vehicles, and the started batch.
+    Engine {
+        params: Vec<Params>,
+        vehicles: Vec<Vehicle<f32>>,
+        started: Started,
+    },
+    /// Computed already (scenarios that run on the CPU from the parameters alone).
+    Ready(Vec<Vec<Cell>>),
+}
+
+/// The back end's name in results for a scenario computed on the CPU from the
+/// parameters alone.
+pub fn cpu_scenario_backend() -> String {
+    format!(
+        "cpu (rayon, {} threads, f64 eigenvalues)",
+        rayon::current_num_threads()
+    )
+}
+
+/// Variants of a CPU scenario computed between two interruption checks.
+const CPU_CHUNK: usize = 256;
+
+/// The rows of the variants `range` of a scenario computed on the CPU from the
+/// parameters alone (rayon over the variants; an interruption is noticed within
+/// [`CPU_CHUNK`] variants), reporting the variants done.
+fn cpu_rows(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    progress: &mut dyn FnMut(crate::engine::Progress),
+) -> Result<Vec<Vec<Cell>>> {
+    let kind = plan.sweep.scenario.kind;
+    let search = plan.sweep.scenario.search;
+    let mut out = Vec::with_capacity((range.end - range.start) as usize);
+    let mut at = range.start;
+    while at < range.end {
+        crate::interrupt::check()?;
+        let end = (at + CPU_CHUNK as u64).min(range.end);
+        let chunk: Vec<Vec<Cell>> = (at..end)
+            .into_par_iter()
+            .map(|i| match plan.invalid.get(&i) {
+                Some(why) => invalid_cells(kind, why.code()),
+                None => match kind {
+                    ScenarioKind::LinearStability => {
+                        crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
+                    }
+                    ScenarioKind::StabilityAtSpeed => {
+                        unreachable!("a time-domain scenario runs on the engine")
+                    }
+                },
+            })
+            .collect();
+        out.extend(chunk);
+        at = end;
+        progress(crate::engine::Progress {
+            done: at,
+            total: plan.sweep.len(),
+        });
+    }
+    Ok(out)
+}
+
+/// The rows of an engine batch: the verdict and the accumulators' metrics of each
+/// variant ([`stability_at_speed::cells`]).
+fn engine_rows(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    res: &[VariantResult],
+    vehicles: &[Vehicle<f32>],
+    params: &[Params],
+) -> Vec<Vec<Cell>> {
+    let kind = plan.sweep.scenario.kind;
+    range
+        .clone()
+        .zip(res)
+        .zip(vehicles.iter().zip(params))
+        .map(|((i, r), (v, p))| {
+            let dt = p.get(P::TimeStep);
+            match plan.invalid.get(&i) {
+                Some(why) => invalid_cells(kind, why.code()),
+                None => {
+                    let j = verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
+                    stability_at_speed::cells(r, &j, &plan.run, v.config.n_ws(), dt, p)
+                }
+            }
+        })
+        .collect()
+}
+
+/// The CSV text of one finished batch (the variants `range`, their `cells`), counting
+/// each row's status into `prog`.
 fn rows(
     plan: &RunPlan,
     range: &std::ops::Range<u64>,
-    res: &[crate::engine::VariantResult],
-    vehicles: &[Vehicle<f32>],
-    params: &[Params],
+    cells: &[Vec<Cell>],
     prog: &mut Progress,
 ) -> String {
     let mut text = String::new();
-    for ((i, r), (v, p)) in range.clone().zip(res).zip(vehicles.iter().zip(params)) {
-        let dt = p.get(P::TimeStep);
-        let row = match plan.invalid.get(&i) {
-            Some(why) => invalid_cells(why.code()),
-            None => {
-                let j = verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
-                cells(r, &j, &plan.run, v.config.n_ws(), dt, p)
-            }
-        };
+    for (i, row) in range.clone().zip(cells) {
         text.push_str(&i.to_string());
         for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
             text.push(',');
@@ -396,7 +322,7 @@ fn rows(
                 _ => format_value(ax.key, ax.values[c]),
             });
         }
-        for c in &row {
+        for c in row {
             text.push(',');
             text.push_str(&c.csv());
         }
@@ -425,7 +351,11 @@ pub fn run_sweep(
         .context("run_sweep needs the output folder locked (RunPlan::take_folder)")?;
     let staging = plan.out.staging();
     let csv_path = staging.join("variants.csv");
-    let name = backend.name();
+    let name = if plan.sweep.scenario.kind.time_domain() {
+        backend.name()
+    } else {
+        cpu_scenario_backend()
+    };
     let (mut prog, first_batch) = match &plan.start {
         Start::AlreadyComplete => anyhow::bail!("nothing to run: the result is complete"),
         Start::Fresh => {
@@ -499,48 +429,61 @@ pub fn run_sweep(
                     if let Err(e) = crate::interrupt::check() {
                         return Err(kept(e.into(), prog.batches_done));
                     }
-                    let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
-                    let vehicles = params
-                        .iter()
-                        .map(Vehicle::<f32>::from_params)
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let done_before = range.start * plan.steps as u64;
-                    let started = backend
-                        .start(&vehicles, &plan.run, &mut |p| {
-                            progress(crate::engine::Progress {
-                                done: done_before + p.done,
-                                total: total_steps,
+                    let job = if plan.sweep.scenario.kind.time_domain() {
+                        let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
+                        let vehicles = params
+                            .iter()
+                            .map(Vehicle::<f32>::from_params)
+                            .collect::<Result<Vec<_>, _>>()?;
+                        let done_before = range.start * plan.steps as u64;
+                        let started = backend
+                            .start(&vehicles, &plan.run, &mut |p| {
+                                progress(crate::engine::Progress {
+                                    done: done_before + p.done,
+                                    total: total_steps,
+                                })
                             })
-                        })
-                        .map_err(|e| kept(e, prog.batches_done))?;
+                            .map_err(|e| kept(e, prog.batches_done))?;
+                        Job::Engine {
+                            params,
+                            vehicles,
+                            started,
+                        }
+                    } else {
+                        Job::Ready(
+                            cpu_rows(plan, range, progress)
+                                .map_err(|e| kept(e, prog.batches_done))?,
+                        )
+                    };
                     Some(Open {
                         k,
                         range: range.clone(),
-                        params,
-                        vehicles,
-                        started,
+                        job,
                     })
                 }
                 None => None,
             };
-            if let Some(Open {
-                k,
-                range,
-                params,
-                vehicles,
-                started,
-            }) = std::mem::replace(&mut pending, started)
-            {
-                let done_before = range.start * plan.steps as u64;
-                let res = backend
-                    .finish(started, &mut |p| {
-                        progress(crate::engine::Progress {
-                            done: done_before + p.done,
-                            total: total_steps,
-                        })
-                    })
-                    .map_err(|e| kept(e, prog.batches_done))?;
-                let text = rows(plan, &range, &res, &vehicles, &params, &mut prog);
+            if let Some(Open { k, range, job }) = std::mem::replace(&mut pending, started) {
+                let cells = match job {
+                    Job::Engine {
+                        params,
+                        vehicles,
+                        started,
+                    } => {
+                        let done_before = range.start * plan.steps as u64;
+                        let res = backend
+                            .finish(started, &mut |p| {
+                                progress(crate::engine::Progress {
+                                    done: done_before + p.done,
+                                    total: total_steps,
+                                })
+                            })
+                            .map_err(|e| kept(e, prog.batches_done))?;
+                        engine_rows(plan, &range, &res, &vehicles, &params)
+                    }
+                    Job::Ready(cells) => cells,
+                };
+                let text = rows(plan, &range, &cells, &mut prog);
                 csv.write_all(text.as_bytes())?;
                 csv.flush()?;
                 csv.get_ref().sync_data()?;
@@ -560,6 +503,7 @@ pub fn run_sweep(
     let scan = scan_csv(plan, &csv_path)?;
     prog.counts = scan.counts;
     prog.unstable = scan.unstable;
+    npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
     render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
     prog.finished = Some(manifest::now());
     checkpoint(plan, &staging, &prog)?;
@@ -590,6 +534,8 @@ struct Scan {
     unstable: u64,
     map: Vec<f64>,
     flags: Vec<u8>,
+    /// Longest text of each metric column (for the `.npy` string arrays).
+    widths: Vec<usize>,
 }
 
 fn map_dims(plan: &RunPlan) -> (usize, usize) {
@@ -601,44 +547,42 @@ fn map_dims(plan: &RunPlan) -> (usize, usize) {
     }
 }
 
-/// Reads `variants.csv` back: the status counts and the map slice (first two axes,
-/// the others at their first value).
+/// Reads `variants.csv` back: the status counts, the map slice (the scenario's map
+/// metric over the first two axes, the others at their first value) and the width of
+/// each text column; checks that row k is variant k, for every variant.
 fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
-    use std::io::BufRead;
+    let kind = plan.sweep.scenario.kind;
     let (nx, ny) = map_dims(plan);
+    let n_cols = kind.columns().len();
     let mut scan = Scan {
         counts: HashMap::new(),
         unstable: 0,
         map: vec![f64::NAN; nx * ny],
         flags: vec![0; nx * ny],
+        widths: vec![0; n_cols],
     };
-    let n_axes = plan.sweep.axes.len();
-    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut rows = 0u64;
-    for (line_no, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
-        let line = line?;
-        let cols: Vec<&str> = line.split(',').collect();
-        let bad = || anyhow::anyhow!("{}:{}: malformed row", path.display(), line_no + 1);
-        let index: u64 = cols.first().and_then(|c| c.parse().ok()).ok_or_else(bad)?;
-        let status = cols
-            .get(n_axes + 1 + STATUS_COL)
-            .and_then(|s| Status::from_name(s))
-            .ok_or_else(bad)?;
+    let metric = kind.map();
+    let map_col = kind
+        .column(metric.column)
+        .expect("the map metric is a column");
+    let rows = for_each_row(plan, path, |index, cells| {
+        let status = Status::from_name(cells[STATUS_COL]).ok_or("an unknown status")?;
         *scan.counts.entry(status).or_insert(0) += 1;
         scan.unstable += status.unstable().unwrap_or(false) as u64;
-        rows += 1;
+        for (w, c) in scan.widths.iter_mut().zip(cells) {
+            *w = (*w).max(c.chars().count());
+        }
         let coords = plan.sweep.coords(index);
         if coords.iter().skip(2).all(|&c| c == 0) {
             let ix = coords.first().copied().unwrap_or(0);
             let iy = coords.get(1).copied().unwrap_or(0);
-            let peak = cols
-                .get(n_axes + 1 + PEAK_COL)
-                .and_then(|s| s.parse::<f64>().ok())
-                .unwrap_or(f64::NAN);
-            scan.map[iy * nx + ix] = peak * 1e3;
-            scan.flags[iy * nx + ix] = (status == Status::Diverged) as u8;
+            let v = cells[map_col].parse::<f64>().unwrap_or(f64::NAN);
+            scan.map[iy * nx + ix] = v * metric.scale;
+            scan.flags[iy * nx + ix] =
+                matches!(status, Status::Diverged | Status::LinearFailed) as u8;
         }
-    }
+        Ok(())
+    })?;
     anyhow::ensure!(
         rows == plan.sweep.len(),
         "{}: {rows} rows for {} variants",
@@ -646,6 +590,44 @@ fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
         plan.sweep.len()
     );
     Ok(scan)
+}
+
+/// Calls `f` with the index and the metric cells (as text) of every row of
+/// `variants.csv` in file order, checking that row k is variant k and that each row
+/// has every column; returns the number of rows.
+fn for_each_row(
+    plan: &RunPlan,
+    path: &Path,
+    mut f: impl FnMut(u64, &[&str]) -> Result<(), &'static str>,
+) -> Result<u64> {
+    use std::io::BufRead;
+    let n_axes = plan.sweep.axes.len();
+    let n_cols = plan.sweep.scenario.kind.columns().len();
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rows = 0u64;
+    for (line_no, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
+        let line = line?;
+        let cols: Vec<&str> = line.split(',').collect();
+        let bad =
+            |why: &str| anyhow::anyhow!("{}:{}: malformed row: {why}", path.display(), line_no + 1);
+        let index: u64 = cols
+            .first()
+            .and_then(|c| c.parse().ok())
+            .ok_or_else(|| bad("no index"))?;
+        if index != rows {
+            return Err(bad(&format!("row {rows} holds variant {index}")));
+        }
+        if cols.len() != 1 + n_axes + n_cols {
+            return Err(bad(&format!(
+                "{} cells where the header has {}",
+                cols.len(),
+                1 + n_axes + n_cols
+            )));
+        }
+        f(index, &cols[1 + n_axes..]).map_err(bad)?;
+        rows += 1;
+    }
+    Ok(rows)
 }
 
 fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> Result<()> {
@@ -664,18 +646,29 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
             },
         }
     };
+    let metric = sweep.scenario.kind.map();
     let heat = Heatmap {
-        title: format!(
-            "{}: window peak |y| at {:.1} km/h ({} steps)",
-            sweep.name,
-            sweep.scenario.speed * 3.6,
-            plan.steps
-        ),
+        title: match sweep.scenario.kind {
+            ScenarioKind::StabilityAtSpeed => format!(
+                "{}: {} at {:.1} km/h ({} steps)",
+                sweep.name,
+                metric.title,
+                sweep.scenario.speed * 3.6,
+                plan.steps
+            ),
+            ScenarioKind::LinearStability => format!(
+                "{}: {} ({:.0} to {:.0} km/h)",
+                sweep.name,
+                metric.title,
+                sweep.scenario.search.from * 3.6,
+                sweep.scenario.search.to * 3.6
+            ),
+        },
         x: axis(0),
         y: axis(1),
         values,
         flags,
-        colorbar_label: "peak |y| [mm]".into(),
+        colorbar_label: metric.label.into(),
         range: None,
         colormap: Colormap::Viridis,
         width: 900,
@@ -683,96 +676,4 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
     };
     heat.save_png(path)?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::physics::accumulators::N_ACCUM;
-
-    /// A two-wheelset result with known accumulators: every cell by hand.
-    #[test]
-    fn cells_from_known_accumulators() {
-        let mut accum = [0.0f32; N_ACCUM];
-        accum[flat::PEAK_Y] = 0.002;
-        accum[flat::PEAK_Y + 1] = 0.003;
-        accum[flat::PEAK_Y + 2] = 9.0; // a wheelset slot the vehicle does not have
-        accum[flat::SUMSQ_Y] = 4e-6 * 100.0;
-        accum[flat::SUMSQ_Y + 1] = 1e-6 * 100.0;
-        accum[flat::N_WINDOW] = 100.0;
-        accum[flat::MAX_Q] = 1000.0;
-        accum[flat::MAX_Q + 1] = 3000.0;
-        accum[flat::MAX_QP] = 0.25;
-        accum[flat::MAX_UNLOAD + 1] = 0.375;
-        accum[flat::ENERGY_L] = 10.0;
-        accum[flat::ENERGY_R] = 20.0;
-        accum[flat::ENERGY_L + 1] = 30.0;
-        accum[flat::ENERGY_R + 1] = 40.0;
-        accum[flat::MAX_DW + 1] = 0.5;
-        accum[flat::T_CROSS] = 1.5;
-        let r = VariantResult {
-            state: [0.0; crate::physics::vehicle::N_STATE],
-            modes: [0.0; 4],
-            accum,
-            diverged: false,
-            diverged_step: 0,
-        };
-        let run = Run::new(4000, 0.003, 0.005);
-        let j = Judgement {
-            status: Status::Decaying,
-            growth_rate: Some(-0.5),
-            amplitude: Some(1e-3),
-            frequency: None,
-            reason: None,
-        };
-        let c = cells(&r, &j, &run, 2, 5e-4, &Params::default());
-        let f = |x: f32| Cell::Num(x as f64);
-        assert_eq!(c[0], Cell::Text("decaying"));
-        assert_eq!(c[1], Cell::Empty);
-        assert_eq!(c[2], Cell::Bool(false));
-        assert_eq!(c[3], Cell::Num(-0.5));
-        assert_eq!(c[4], Cell::Num(1e-3));
-        assert_eq!(c[5], Cell::Empty);
-        assert_eq!(c[6], Cell::Empty, "not diverged");
-        assert_eq!(c[7], f(0.003), "peak over the two wheelsets only");
-        let rms = ((4e-6f32 * 100.0) as f64 / 100.0).sqrt();
-        assert_eq!(c[8], Cell::Num(rms));
-        assert_eq!(c[9], f(3000.0));
-        assert_eq!(c[10], f(0.25));
-        assert_eq!(
-            c[11],
-            Cell::Num(100.0 / (4000.0 * 5e-4)),
-            "energy over the run time"
-        );
-        assert_eq!(c[12], f(0.5));
-        assert_eq!(c[13], f(1.5));
-        assert_eq!(c[14], f(0.375), "max_unloading over the wheelsets");
-        assert_eq!(
-            c[15],
-            Cell::Num(Params::default().get(P::Conicity)),
-            "the cone's λ"
-        );
-        let mut d = r;
-        d.diverged = true;
-        d.diverged_step = 1234;
-        let c = cells(
-            &d,
-            &Judgement::bare(Status::Diverged),
-            &run,
-            2,
-            5e-4,
-            &Params::default(),
-        );
-        assert_eq!(c[6], Cell::Num(1234.0 * 5e-4));
-        assert_eq!(c[2], Cell::Bool(true));
-        let filled: Vec<usize> = (0..c.len()).filter(|&k| c[k] != Cell::Empty).collect();
-        assert_eq!(
-            filled,
-            [0, 2, 6, CONICITY_COL],
-            "a diverged variant: status, unstable, diverged_at (and the parameters' λ)"
-        );
-        let c = invalid_cells("time_step_above_rk4_limit");
-        assert_eq!(c.iter().filter(|x| **x != Cell::Empty).count(), 2);
-        assert_eq!(c.len(), COLUMNS.len());
-    }
 }

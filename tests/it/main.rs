@@ -7,4 +7,5 @@ mod geometry;
 mod physics;
 mod profiles;
 mod reliability;
+mod scenarios;
 mod shaders;

@@ -115,6 +115,25 @@ fn folder_with_a_foreign_file_is_refused_and_the_file_survives() {
     assert!(!dir.join(".mydata.partial").exists(), "no work folder left");
 }
 
+/// A file the user put into a result's `npy/` folder (a notebook beside the arrays)
+/// is not railsweep's: a rerun, even with `--force`, refuses to replace the result.
+#[test]
+fn user_file_inside_the_npy_folder_is_never_replaced() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    ok_in(&dir, &run_args("OUT", &[]));
+    assert!(dir.join("OUT/npy/status.npy").is_file());
+    dir.write("OUT/npy/analysis.ipynb", "{}");
+    for extra in [&[][..], &["--force"][..]] {
+        let o = dir.railsweep(&run_args("OUT", extra));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("npy/analysis.ipynb"), "{}", stderr(&o));
+        assert_eq!(dir.read("OUT/npy/analysis.ipynb"), "{}");
+    }
+    std::fs::remove_file(dir.join("OUT/npy/analysis.ipynb")).unwrap();
+    ok_in(&dir, &run_args("OUT", &["--force"]));
+}
+
 #[test]
 fn dot_dotdot_root_home_and_results_are_refused() {
     // Each by its own rule (an empty working folder, so that "not empty" cannot be why).
@@ -481,7 +500,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
             p.get(railsweep::params::P::TimeStep),
             sweep.scenario.growth_tolerance,
         );
-        let cells: Vec<String> = railsweep::results::cells(
+        let cells: Vec<String> = railsweep::scenario::stability_at_speed::cells(
             &r,
             &j,
             &run,

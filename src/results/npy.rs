@@ -1,0 +1,139 @@
+//! The result as NumPy arrays: `npy/<column>.npy` for every metric column of the
+//! scenario, shaped as the grid (one dimension per axis, in the sweep file's order, the
+//! last varying fastest: C order, as `variants.csv` numbers the variants), and
+//! `npy/axes.json` with the dimension names, the axis values and the metrics.
+//!
+//! Numbers and booleans are `float64` with NaN where the cell is empty (a metric that
+//! does not exist for the variant: see `status`); booleans are 0/1. Text columns
+//! (`status`, `reason`, mode names) are fixed-width Unicode (`<Uk`, k the longest value)
+//! with `""` where empty. A sweep without axes gives 0-d arrays. The arrays are written
+//! from `variants.csv` at the end of a run (fresh or resumed alike), through
+//! [`npyz`](https://docs.rs/npyz) (the NPY format, NEP 1).
+//!
+//! Loading in Python (the README shows it):
+//! ```text
+//! ax = json.load(open("results/NAME/npy/axes.json"))
+//! ds = xr.Dataset({m: (ax["dims"], np.load(f"results/NAME/npy/{m}.npy")) for m in ax["metrics"]},
+//!                 coords={a["dim"]: a["values"] for a in ax["axes"]})
+//! ```
+
+use super::for_each_row;
+use crate::params::{format_value, Kind};
+use crate::plan::RunPlan;
+use anyhow::{Context, Result};
+use npyz::WriterBuilder;
+use serde_json::json;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// The folder inside a result that holds the arrays.
+pub const FOLDER: &str = "npy";
+
+/// A dimension name for Python: the parameter key with `.` as `_`
+/// (`wheel.conicity` → `wheel_conicity`), so that `ds.wheel_conicity` works.
+pub fn dim_name(key: &str) -> String {
+    key.replace('.', "_")
+}
+
+/// One open array.
+enum Array {
+    Num(npyz::NpyWriter<f64, BufWriter<std::fs::File>>),
+    Text(npyz::NpyWriter<str, BufWriter<std::fs::File>>),
+}
+
+/// Writes `dir/<column>.npy` for every metric column and `dir/axes.json`, from the
+/// finished `variants.csv` at `csv` (text column k at most `widths[k]` characters).
+pub fn write(plan: &RunPlan, csv: &Path, widths: &[usize], dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let sweep = &plan.sweep;
+    let columns = sweep.scenario.kind.columns();
+    let shape: Vec<u64> = sweep.axes.iter().map(|a| a.values.len() as u64).collect();
+    let mut arrays = Vec::with_capacity(columns.len());
+    for (c, &w) in columns.iter().zip(widths) {
+        let path = dir.join(format!("{}.npy", c.name));
+        let file = BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let a = if c.unit == "-" {
+            let dtype = npyz::DType::Plain(
+                format!("<U{}", w.max(1))
+                    .parse::<npyz::TypeStr>()
+                    .expect("a valid type string"),
+            );
+            Array::Text(
+                npyz::WriteOptions::new()
+                    .dtype(dtype)
+                    .shape(&shape)
+                    .writer(file)
+                    .begin_nd()?,
+            )
+        } else {
+            Array::Num(
+                npyz::WriteOptions::new()
+                    .default_dtype()
+                    .shape(&shape)
+                    .writer(file)
+                    .begin_nd()?,
+            )
+        };
+        arrays.push(a);
+    }
+    for_each_row(plan, csv, |_, cells| {
+        for (a, cell) in arrays.iter_mut().zip(cells) {
+            let r = match a {
+                Array::Text(w) => w.push(*cell),
+                Array::Num(w) => w.push(&match *cell {
+                    "" => f64::NAN,
+                    "true" => 1.0,
+                    "false" => 0.0,
+                    x => x.parse::<f64>().map_err(|_| "a number column holds text")?,
+                }),
+            };
+            r.map_err(|_| "writing an .npy array failed")?;
+        }
+        Ok(())
+    })?;
+    for a in arrays {
+        match a {
+            Array::Text(w) => w.finish()?,
+            Array::Num(w) => w.finish()?,
+        }
+    }
+    let axes: Vec<_> = sweep
+        .axes
+        .iter()
+        .map(|a| {
+            let (unit, values) = match a.key.spec().kind {
+                Kind::Real { unit, .. } => (unit, json!(a.values)),
+                Kind::Bool => (
+                    "bool",
+                    json!(a.values.iter().map(|&v| v != 0.0).collect::<Vec<_>>()),
+                ),
+                Kind::Choice(_) => (
+                    "choice",
+                    json!(a
+                        .values
+                        .iter()
+                        .map(|&v| format_value(a.key, v))
+                        .collect::<Vec<_>>()),
+                ),
+            };
+            json!({"dim": dim_name(a.key.key()), "key": a.key.key(), "unit": unit, "values": values})
+        })
+        .collect();
+    let doc = json!({
+        "dims": sweep.axes.iter().map(|a| dim_name(a.key.key())).collect::<Vec<_>>(),
+        "shape": shape,
+        "order": "C: the last dimension varies fastest; element [i0, i1, ...] is variants.csv's row with those axis indices",
+        "axes": axes,
+        "metrics": columns.iter().map(|c| c.name).collect::<Vec<_>>(),
+        "units": columns
+            .iter()
+            .map(|c| (c.name.to_string(), json!(c.unit)))
+            .collect::<serde_json::Map<_, _>>(),
+        "empty": "NaN in float64 arrays, \"\" in string arrays: the metric does not exist for the variant (see status)",
+    });
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    super::write_atomic(&dir.join("axes.json"), text.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,171 @@
+//! `linear_stability`: the eigenvalues of the linear model of every variant, on the
+//! CPU in `f64` (rayon over the variants): its growth rate and least damped mode at the
+//! sweep's speed, and its linear critical speed V_A with the hunting frequency there.
+//!
+//! The linear model is [`crate::stability`]'s: the Jacobian of the very right-hand side
+//! the engine integrates, about the centred equilibrium on tangent, smooth track with
+//! the linear Kalker law (Cho & Kwak 2012 §3, Wu et al. 2014 §3 compute their critical
+//! speeds the same way, from the eigenvalues); V_A comes from
+//! [`crate::stability::critical_speed_scan`] (a coarse scan refined to 1 mm/s), which
+//! answers what `railsweep linear`'s finer scan answers (the tests hold them to 2 mm/s
+//! of each other).
+
+use super::STATUS_COL;
+use crate::params::{Params, P};
+use crate::results::{Cell, Column};
+use crate::stability::{self, LinearError, SearchStatus};
+use crate::sweep::LinearSearch;
+use crate::verdict::Status;
+
+/// The metric columns of `linear_stability`.
+pub const COLUMNS: &[Column] = &[
+    Column {
+        name: "status",
+        unit: "-",
+        meaning: "stable | unstable | linear_failed | invalid: whether some eigenvalue of the linear model at the variant's speed has a real part above the neutral tolerance 1e-9 x max(1, spectral radius) (unstable), none has (stable), or the eigenvalue problem had no answer",
+    },
+    Column {
+        name: "reason",
+        unit: "-",
+        meaning: "why a variant is invalid or linear_failed (a code); empty otherwise",
+    },
+    Column {
+        name: "unstable",
+        unit: "bool",
+        meaning: "status is unstable; empty when linear_failed or invalid",
+    },
+    Column {
+        name: "growth_rate",
+        unit: "1/s",
+        meaning: "largest real part of the linear model's eigenvalues at the speed (the growth rate of its least stable motion; about +-1e-12 for a structurally neutral mode); empty when linear_failed",
+    },
+    Column {
+        name: "damping_ratio",
+        unit: "1",
+        meaning: "least damping ratio -Re(lambda)/|lambda| at the speed over the eigenvalues with |lambda| above the neutral tolerance (a real eigenvalue counts -1 or +1; negative: growing); empty when linear_failed or when every eigenvalue is neutral",
+    },
+    Column {
+        name: "damping_frequency",
+        unit: "Hz",
+        meaning: "damped frequency |Im(lambda)|/(2 pi) of the least damped mode at the speed (0 for a real eigenvalue); empty with damping_ratio",
+    },
+    Column {
+        name: "damping_mode",
+        unit: "-",
+        meaning: "what the least damped mode moves most, from its eigenvector (bogie_hunting, wheelset_hunting, car_body_hunting, clutch_oscillation, spin_oscillation, divergence, spin_mode); empty with damping_ratio",
+    },
+    Column {
+        name: "critical_speed",
+        unit: "m/s",
+        meaning: "linear critical speed V_A: the lowest speed of scenario.search_from..search_to where a stable band of the linear model ends in an instability, to 1 mm/s (coarse scan every scenario.scan_step refined by regula falsi); empty unless search is found",
+    },
+    Column {
+        name: "hunting_frequency",
+        unit: "Hz",
+        meaning: "frequency |Im(lambda)|/(2 pi) of the mode that turns unstable at V_A, just above it (0 for a divergence); empty with critical_speed",
+    },
+    Column {
+        name: "critical_mode",
+        unit: "-",
+        meaning: "what the mode that turns unstable at V_A moves most (as damping_mode); empty with critical_speed",
+    },
+    Column {
+        name: "search",
+        unit: "-",
+        meaning: "how the V_A search ended: found | stable_to_limit (stable from some speed to search_to) | unstable_at_lowest_speed (unstable at every speed scanned) | linear_failed (an eigenvalue problem of the search had no answer); empty when invalid",
+    },
+    Column {
+        name: "eigen_solves",
+        unit: "1",
+        meaning: "eigenvalue problems solved for the variant (at the speed and in the V_A search): the solver statistic of the scan; empty when invalid",
+    },
+    Column {
+        name: "equivalent_conicity",
+        unit: "1",
+        meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+    },
+];
+
+/// The reason code of an eigenvalue problem without an answer.
+fn failure_code(e: &crate::eigen::EigenError) -> &'static str {
+    match e {
+        crate::eigen::EigenError::NonFinite { .. } => "jacobian_not_finite",
+        crate::eigen::EigenError::NoConvergence { .. } => "eigenvalues_did_not_converge",
+    }
+}
+
+/// The metric cells of the variant `p` (its speed `speed`), in [`COLUMNS`] order, with
+/// the V_A search `search`. Parameters that are not a valid variant give an invalid row
+/// with `reason` `parameters` (the sweep's checks refuse such variants before a run).
+pub fn cells(p: &Params, search: LinearSearch) -> Vec<Cell> {
+    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
+    let mut c = vec![Cell::Empty; COLUMNS.len()];
+    c[12] = conicity;
+    let speed = p.get(P::Speed);
+    let onset = match stability::critical_speed_scan(p, search) {
+        Ok(o) => o,
+        Err(_) => return super::invalid_cells(super::ScenarioKind::LinearStability, "parameters"),
+    };
+    let mut solves = onset.evaluations;
+    match stability::at_speed(p, speed) {
+        Ok(at) => {
+            solves += 1;
+            let status = if at.unstable {
+                Status::Unstable
+            } else {
+                Status::Stable
+            };
+            c[STATUS_COL] = Cell::Text(status.name());
+            c[2] = Cell::Bool(at.unstable);
+            c[3] = Cell::Num(at.growth_rate);
+            if let Some(m) = at.least_damped {
+                c[4] = Cell::Num(m.damping_ratio);
+                c[5] = Cell::Num(m.frequency_hz);
+                c[6] = Cell::Text(m.kind.name());
+            }
+        }
+        Err(LinearError::Param(_)) => {
+            return super::invalid_cells(super::ScenarioKind::LinearStability, "parameters")
+        }
+        Err(LinearError::Eigen { source, .. }) => {
+            solves += 1;
+            c[STATUS_COL] = Cell::Text(Status::LinearFailed.name());
+            c[1] = Cell::Text(failure_code(&source));
+        }
+    }
+    if onset.status == SearchStatus::Found {
+        c[7] = Cell::opt(onset.speed_m_s);
+        c[8] = Cell::opt(onset.frequency_hz);
+        c[9] = onset.mode.map_or(Cell::Empty, |m| Cell::Text(m.name()));
+    }
+    c[10] = Cell::Text(onset.status.name());
+    c[11] = Cell::Num(solves as f64);
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The positions `cells` writes are the columns they claim to be.
+    #[test]
+    fn cell_positions_match_the_column_names() {
+        let k = super::super::ScenarioKind::LinearStability;
+        for (i, name) in [
+            (2, "unstable"),
+            (3, "growth_rate"),
+            (4, "damping_ratio"),
+            (5, "damping_frequency"),
+            (6, "damping_mode"),
+            (7, "critical_speed"),
+            (8, "hunting_frequency"),
+            (9, "critical_mode"),
+            (10, "search"),
+            (11, "eigen_solves"),
+            (12, "equivalent_conicity"),
+        ] {
+            assert_eq!(k.column(name), Some(i));
+        }
+        assert_eq!(COLUMNS.len(), 13);
+    }
+}

@@ -1,0 +1,125 @@
+//! Scenarios: what a sweep computes for every variant, as a table. Each kind
+//! ([`ScenarioKind`], `[scenario] kind = ...` in a sweep file) has its module here with
+//! its metric columns and the function that fills them; the result files
+//! (`variants.csv`, `manifest.json`, the `.npy` arrays, the map) read the table, so
+//! adding a scenario is one module, its entry in the `match`es below and its test.
+//!
+//! Every kind's first two columns are `status` and `reason`: the status names come from
+//! [`crate::verdict::Status`] (the kind's own subset, [`ScenarioKind::statuses`]) and an
+//! empty cell is a metric that does not exist for the variant, never a number.
+//! docs/scenarios.md describes each scenario, its settings and each column.
+
+pub mod linear_stability;
+pub mod stability_at_speed;
+
+use crate::results::{Cell, Column};
+pub use crate::sweep::ScenarioKind;
+use crate::verdict::Status;
+
+/// The metric a scenario's map shows by default (`map.png`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapMetric {
+    /// The column shown.
+    pub column: &'static str,
+    /// The colour bar's label, with the unit shown.
+    pub label: &'static str,
+    /// The factor from the column's unit to the unit shown.
+    pub scale: f64,
+    /// What the title says the map is.
+    pub title: &'static str,
+}
+
+/// Position of `status` in every scenario's columns.
+pub const STATUS_COL: usize = 0;
+/// Position of `reason` in every scenario's columns.
+pub const REASON_COL: usize = 1;
+
+impl ScenarioKind {
+    /// The metric columns of `variants.csv`, after `index` and the axis columns.
+    pub fn columns(self) -> &'static [Column] {
+        match self {
+            ScenarioKind::StabilityAtSpeed => stability_at_speed::COLUMNS,
+            ScenarioKind::LinearStability => linear_stability::COLUMNS,
+        }
+    }
+
+    /// The statuses a variant of this kind can have, in the order results list them.
+    pub fn statuses(self) -> &'static [Status] {
+        match self {
+            ScenarioKind::StabilityAtSpeed => &[
+                Status::Decaying,
+                Status::LimitCycle,
+                Status::Growing,
+                Status::Diverged,
+                Status::Undetermined,
+                Status::Invalid,
+            ],
+            ScenarioKind::LinearStability => &[
+                Status::Stable,
+                Status::Unstable,
+                Status::LinearFailed,
+                Status::Invalid,
+            ],
+        }
+    }
+
+    /// The map drawn by `run` (`map.png`).
+    pub fn map(self) -> MapMetric {
+        match self {
+            ScenarioKind::StabilityAtSpeed => MapMetric {
+                column: "peak_y",
+                label: "peak |y| [mm]",
+                scale: 1e3,
+                title: "window peak |y|",
+            },
+            ScenarioKind::LinearStability => MapMetric {
+                column: "critical_speed",
+                label: "linear critical speed V_A [km/h]",
+                scale: 3.6,
+                title: "linear critical speed",
+            },
+        }
+    }
+
+    /// Position of the column `name` among [`ScenarioKind::columns`].
+    pub fn column(self, name: &str) -> Option<usize> {
+        self.columns().iter().position(|c| c.name == name)
+    }
+}
+
+/// The cells of an invalid variant of `kind`: its status and reason, nothing else.
+pub fn invalid_cells(kind: ScenarioKind, reason: &'static str) -> Vec<Cell> {
+    let mut cells = vec![Cell::Empty; kind.columns().len()];
+    cells[STATUS_COL] = Cell::Text(Status::Invalid.name());
+    cells[REASON_COL] = Cell::Text(reason);
+    cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every kind's table is well formed: `status` and `reason` first, unique column
+    /// names, its map column among its columns, `invalid` among its statuses.
+    #[test]
+    fn every_scenario_table_is_well_formed() {
+        for &k in ScenarioKind::ALL {
+            let cols = k.columns();
+            assert_eq!(cols[STATUS_COL].name, "status", "{}", k.name());
+            assert_eq!(cols[REASON_COL].name, "reason", "{}", k.name());
+            for (i, c) in cols.iter().enumerate() {
+                assert_eq!(k.column(c.name), Some(i), "{}: {} twice", k.name(), c.name);
+                assert!(!c.meaning.is_empty() && !c.unit.is_empty());
+            }
+            assert!(k.column(k.map().column).is_some(), "{}", k.name());
+            assert!(k.statuses().contains(&Status::Invalid));
+            let inv = invalid_cells(k, "x");
+            assert_eq!(inv.len(), cols.len());
+            assert_eq!(inv.iter().filter(|c| **c != Cell::Empty).count(), 2);
+        }
+        // Every status belongs to some kind.
+        for s in Status::ALL {
+            assert!(ScenarioKind::ALL.iter().any(|k| k.statuses().contains(&s)));
+        }
+    }
+}

@@ -1,0 +1,245 @@
+//! `stability_at_speed`: a fixed speed, every wheelset displaced laterally at the
+//! start, integrated on the engine (GPU or CPU, bit-identical); the verdict is the
+//! growth of the oscillation amplitude ([`crate::verdict`], docs/reliability.md), and
+//! the columns are the verdict's numbers and the accumulators' maxima.
+
+use super::STATUS_COL;
+use crate::engine::{Run, VariantResult};
+use crate::params::Params;
+use crate::physics::accumulators::flat;
+use crate::results::{Cell, Column};
+use crate::verdict::Judgement;
+
+/// The metric columns, after `index` and the axis columns.
+pub const COLUMNS: &[Column] = &[
+    Column {
+        name: "status",
+        unit: "-",
+        meaning: "decaying | limit_cycle | growing | diverged | undetermined | invalid: the verdict from the growth of the oscillation amplitude over the verdict windows (docs/reliability.md)",
+    },
+    Column {
+        name: "reason",
+        unit: "-",
+        meaning: "why a variant is invalid or undetermined (a code); empty otherwise",
+    },
+    Column {
+        name: "unstable",
+        unit: "bool",
+        meaning: "growing, limit_cycle or diverged; empty when undetermined or invalid",
+    },
+    Column {
+        name: "growth_rate",
+        unit: "1/s",
+        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is 0",
+    },
+    Column {
+        name: "amplitude",
+        unit: "m",
+        meaning: "oscillation amplitude in the last verdict window: half the peak-to-peak lateral displacement, largest over the wheelsets (a limit cycle's amplitude); empty when diverged",
+    },
+    Column {
+        name: "frequency",
+        unit: "Hz",
+        meaning: "frequency of wheelset 1's lateral motion in the last verdict window, from the sign changes of its velocity; empty when diverged or without oscillation",
+    },
+    Column {
+        name: "diverged_at",
+        unit: "s",
+        meaning: "time at which the run left solver.max_lateral or became non-finite; empty when it did not",
+    },
+    Column {
+        name: "peak_y",
+        unit: "m",
+        meaning: "largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged",
+    },
+    Column {
+        name: "rms_y",
+        unit: "m",
+        meaning: "largest RMS y over the metrics window, over the wheelsets; empty when diverged",
+    },
+    Column {
+        name: "max_q",
+        unit: "N",
+        meaning: "largest lateral rail force on any wheel (creep + flange); empty when diverged",
+    },
+    Column {
+        name: "max_qp",
+        unit: "1",
+        meaning: "largest derailment quotient Y/Q of any wheel: its lateral rail force over its vertical load, the static W/2 shifted by the quasi-static load transfer of curves (vehicle.cg_height; none when 0); empty when diverged",
+    },
+    Column {
+        name: "frictional_power",
+        unit: "W",
+        meaning: "mean frictional power of all wheels over the run; empty when diverged",
+    },
+    Column {
+        name: "max_dw",
+        unit: "rad/s",
+        meaning: "largest |omega_L - omega_R| of any wheelset (0 for solid axles); empty when diverged",
+    },
+    Column {
+        name: "t_cross",
+        unit: "s",
+        meaning: "time of the last crossing of the threshold by max |y| (-1: never crossed); empty when diverged",
+    },
+    Column {
+        name: "max_unloading",
+        unit: "1",
+        meaning: "largest quasi-static wheel-load reduction dQ/Q0 = 1 - Q/(W/2) of any wheel in curves (cant deficiency and body roll: vehicle.cg_height, vehicle.roll_flexibility; 0 without load transfer); empty when diverged",
+    },
+    Column {
+        name: "equivalent_conicity",
+        unit: "1",
+        meaning: "the variant's equivalent conicity: on the cone the conicity it runs with (wheel.conicity, or EN 15302 from the profiles at wheel.conicity_amplitude); with contact.geometry = profiles the profile pair's EN 15302 value at wheel.conicity_amplitude, 3 mm when that is 0; a property of the parameters, given for diverged variants too; empty where the profiles give none",
+    },
+];
+
+/// Position of the `equivalent_conicity` column among [`COLUMNS`].
+const CONICITY_COL: usize = 15;
+const _: () = assert!(COLUMNS.len() == 16);
+
+/// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
+/// (`n_ws` wheelsets, time step `dt`), its verdict `j` and its parameters `p` (the
+/// columns that are properties of the parameters).
+pub fn cells(
+    r: &VariantResult,
+    j: &Judgement,
+    run: &Run,
+    n_ws: usize,
+    dt: f64,
+    p: &Params,
+) -> Vec<Cell> {
+    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
+    let status = Cell::Text(j.status.name());
+    let reason = j.reason.map_or(Cell::Empty, Cell::Text);
+    let unstable = j.status.unstable().map_or(Cell::Empty, Cell::Bool);
+    if r.diverged {
+        let mut c = vec![Cell::Empty; COLUMNS.len()];
+        c[STATUS_COL] = status;
+        c[2] = unstable;
+        c[6] = Cell::Num(r.diverged_step as f64 * dt);
+        c[CONICITY_COL] = conicity;
+        return c;
+    }
+    let a = |k: usize| r.accum[k] as f64;
+    let over = |base: usize| (0..n_ws).map(|i| a(base + i)).fold(0.0, f64::max);
+    let n_window = a(flat::N_WINDOW);
+    let rms = (n_window > 0.0).then(|| {
+        (0..n_ws)
+            .map(|i| (a(flat::SUMSQ_Y + i) / n_window).sqrt())
+            .fold(0.0, f64::max)
+    });
+    let energy: f64 = (0..n_ws)
+        .map(|i| a(flat::ENERGY_L + i) + a(flat::ENERGY_R + i))
+        .sum();
+    let seconds = run.steps as f64 * dt;
+    vec![
+        status,
+        reason,
+        unstable,
+        Cell::opt(j.growth_rate),
+        Cell::opt(j.amplitude),
+        Cell::opt(j.frequency),
+        Cell::Empty,
+        Cell::Num(over(flat::PEAK_Y)),
+        Cell::opt(rms),
+        Cell::Num(over(flat::MAX_Q)),
+        Cell::Num(over(flat::MAX_QP)),
+        Cell::opt((seconds > 0.0).then(|| energy / seconds)),
+        Cell::Num(over(flat::MAX_DW)),
+        Cell::Num(a(flat::T_CROSS)),
+        Cell::Num(over(flat::MAX_UNLOAD)),
+        conicity,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::P;
+    use crate::physics::accumulators::N_ACCUM;
+    use crate::verdict::Status;
+
+    /// A two-wheelset result with known accumulators: every cell by hand.
+    #[test]
+    fn cells_from_known_accumulators() {
+        let mut accum = [0.0f32; N_ACCUM];
+        accum[flat::PEAK_Y] = 0.002;
+        accum[flat::PEAK_Y + 1] = 0.003;
+        accum[flat::PEAK_Y + 2] = 9.0; // a wheelset slot the vehicle does not have
+        accum[flat::SUMSQ_Y] = 4e-6 * 100.0;
+        accum[flat::SUMSQ_Y + 1] = 1e-6 * 100.0;
+        accum[flat::N_WINDOW] = 100.0;
+        accum[flat::MAX_Q] = 1000.0;
+        accum[flat::MAX_Q + 1] = 3000.0;
+        accum[flat::MAX_QP] = 0.25;
+        accum[flat::MAX_UNLOAD + 1] = 0.375;
+        accum[flat::ENERGY_L] = 10.0;
+        accum[flat::ENERGY_R] = 20.0;
+        accum[flat::ENERGY_L + 1] = 30.0;
+        accum[flat::ENERGY_R + 1] = 40.0;
+        accum[flat::MAX_DW + 1] = 0.5;
+        accum[flat::T_CROSS] = 1.5;
+        let r = VariantResult {
+            state: [0.0; crate::physics::vehicle::N_STATE],
+            modes: [0.0; 4],
+            accum,
+            diverged: false,
+            diverged_step: 0,
+        };
+        let run = Run::new(4000, 0.003, 0.005);
+        let j = Judgement {
+            status: Status::Decaying,
+            growth_rate: Some(-0.5),
+            amplitude: Some(1e-3),
+            frequency: None,
+            reason: None,
+        };
+        let c = cells(&r, &j, &run, 2, 5e-4, &Params::default());
+        let f = |x: f32| Cell::Num(x as f64);
+        assert_eq!(c[0], Cell::Text("decaying"));
+        assert_eq!(c[1], Cell::Empty);
+        assert_eq!(c[2], Cell::Bool(false));
+        assert_eq!(c[3], Cell::Num(-0.5));
+        assert_eq!(c[4], Cell::Num(1e-3));
+        assert_eq!(c[5], Cell::Empty);
+        assert_eq!(c[6], Cell::Empty, "not diverged");
+        assert_eq!(c[7], f(0.003), "peak over the two wheelsets only");
+        let rms = ((4e-6f32 * 100.0) as f64 / 100.0).sqrt();
+        assert_eq!(c[8], Cell::Num(rms));
+        assert_eq!(c[9], f(3000.0));
+        assert_eq!(c[10], f(0.25));
+        assert_eq!(
+            c[11],
+            Cell::Num(100.0 / (4000.0 * 5e-4)),
+            "energy over the run time"
+        );
+        assert_eq!(c[12], f(0.5));
+        assert_eq!(c[13], f(1.5));
+        assert_eq!(c[14], f(0.375), "max_unloading over the wheelsets");
+        assert_eq!(
+            c[15],
+            Cell::Num(Params::default().get(P::Conicity)),
+            "the cone's λ"
+        );
+        let mut d = r;
+        d.diverged = true;
+        d.diverged_step = 1234;
+        let c = cells(
+            &d,
+            &Judgement::bare(Status::Diverged),
+            &run,
+            2,
+            5e-4,
+            &Params::default(),
+        );
+        assert_eq!(c[6], Cell::Num(1234.0 * 5e-4));
+        assert_eq!(c[2], Cell::Bool(true));
+        let filled: Vec<usize> = (0..c.len()).filter(|&k| c[k] != Cell::Empty).collect();
+        assert_eq!(
+            filled,
+            [0, 2, 6, CONICITY_COL],
+            "a diverged variant: status, unstable, diverged_at (and the parameters' λ)"
+        );
+    }
+}

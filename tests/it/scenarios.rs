@@ -1,0 +1,416 @@
+//! Scenarios other than `stability_at_speed`, run through the CLI, and the `.npy`
+//! arrays of a result, each column checked against an independent computation.
+
+use crate::cli::{ok_in, Dir};
+use railsweep::consistency::{fresh_seed, SplitMix64};
+use railsweep::params::{Params, P};
+use railsweep::stability;
+use railsweep::sweep::{LinearSearch, Sweep};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// `variants.csv` as rows of cells by column name (units stripped from the header).
+fn csv_by_name(path: &Path) -> Vec<HashMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| h.split(" [").next().unwrap().to_string())
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), header.len(), "row width: {l}");
+            header
+                .iter()
+                .cloned()
+                .zip(cells.iter().map(|c| c.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// V² = 4 b r0 (f22 I + f11 b² m)(f11 b² ky + f22 kψ) / [4λ(f22 I + f11 b² m)² − b r0 (m kψ − I ky)²]
+/// for the Wickens wheelset (as `physics::closed_form_critical_speed`).
+fn closed_form_critical_speed(p: &Params) -> Option<f64> {
+    let b = p.get(P::HalfGauge);
+    let r0 = p.get(P::WheelRadius);
+    let lam = p.get(P::Conicity);
+    let m = p.get(P::WheelsetMass);
+    let i = p.get(P::WheelsetYawInertia);
+    let f11 = p.get(P::CreepLongitudinal);
+    let f22 = p.get(P::CreepLateral);
+    let ky = 2.0 * p.get(P::PrimaryKy);
+    let kpsi = 2.0 * p.get(P::PrimaryKx) * p.get(P::PrimaryHalfSpan).powi(2);
+    let q = f22 * i + f11 * b * b * m;
+    let num = 4.0 * b * r0 * q * (f11 * b * b * ky + f22 * kpsi);
+    let den = 4.0 * lam * q * q - b * r0 * (m * kpsi - i * ky).powi(2);
+    (den > 0.0).then(|| (num / den).sqrt())
+}
+
+/// The Wickens wheelset (no gravitational stiffness, gyroscopic, spin or roll-rate
+/// terms, no damping) over conicity x primary.kx: 6 x 4 = 24 variants.
+const WICKENS_LINEAR: &str = r#"name = "wickens-linear"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "wheelset"
+"wheelset.kind" = "solid"
+"contact.gravitational_stiffness" = false
+"contact.roll_creepage" = false
+"wheelset.gyroscopic" = false
+"creep.lateral_spin" = 0
+"creep.spin" = 0
+"primary.cx" = 0
+"primary.cy" = 0
+"primary.ky" = "1 MN/m"
+
+[scenario]
+kind = "linear_stability"
+speed = "100 km/h"
+search_from = "1 m/s"
+search_to = "300 m/s"
+
+[[axis]]
+key = "wheel.conicity"
+from = 0.15
+to = 0.4
+steps = 6
+
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "2 MN/m", "3 MN/m", "5 MN/m"]
+"#;
+
+/// Every `linear_stability` column of every variant against an independent value: the
+/// critical speed against the closed form (0.5 %) and against the fine scan of
+/// `railsweep linear` (2 mm/s), the hunting frequency against the fine scan's, the
+/// growth rate and the least damping ratio against the full mode table at the speed;
+/// and every `.npy` array against the CSV.
+#[test]
+fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", WICKENS_LINEAR);
+    let out = ok_in(&dir, &["run", "sweep.toml", "--out", "res"]);
+    assert!(out.contains("24 variants"), "{out}");
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_eq!(rows.len(), 24);
+    let num = |r: &HashMap<String, String>, k: &str| -> Option<f64> {
+        let c = &r[k];
+        (!c.is_empty()).then(|| c.parse().unwrap_or_else(|_| panic!("{k} = {c}")))
+    };
+    let mut found = 0;
+    for (i, r) in rows.iter().enumerate() {
+        let p = sweep.variant(i as u64);
+        assert_eq!(num(r, "index"), Some(i as f64));
+        assert_eq!(num(r, "wheel.conicity"), Some(p.get(P::Conicity)));
+        // V_A: the closed form, and the fine scan.
+        let fine = stability::critical_speed(&p, 1.0, 300.0).unwrap();
+        match closed_form_critical_speed(&p).filter(|&v| v < 300.0) {
+            Some(expect) => {
+                let v = num(r, "critical_speed").unwrap_or_else(|| panic!("row {i}: {r:?}"));
+                println!(
+                    "variant {i} (lambda {:.3}, kx {:.0e}): closed form {expect:.3} m/s, sweep {v:.3} m/s",
+                    p.get(P::Conicity),
+                    p.get(P::PrimaryKx)
+                );
+                assert!(rel(v, expect) < 0.005, "row {i}: {v} vs {expect}");
+                let vf = fine.critical_speed_m_s.unwrap();
+                assert!((v - vf).abs() <= 2e-3, "row {i}: {v} vs fine {vf}");
+                let ff = fine.hunting_frequency_hz.unwrap();
+                let f = num(r, "hunting_frequency").unwrap();
+                assert!(rel(f, ff) < 1e-3, "row {i}: {f} Hz vs fine {ff} Hz");
+                assert_eq!(r["critical_mode"], fine.critical_mode.unwrap().name());
+                assert_eq!(r["search"], "found");
+                found += 1;
+            }
+            None => {
+                assert_eq!(r["critical_speed"], "", "row {i}");
+                assert_eq!(r["hunting_frequency"], "", "row {i}");
+                assert_eq!(fine.critical_speed_m_s, None);
+                assert_eq!(r["search"], "stable_to_limit");
+            }
+        }
+        // At the speed: the full mode table.
+        let speed = p.get(P::Speed);
+        let modes = stability::modes(&p, speed).unwrap();
+        let growth = modes.iter().map(|m| m.real).fold(f64::MIN, f64::max);
+        assert_eq!(num(r, "growth_rate"), Some(growth), "row {i}");
+        let least = modes
+            .iter()
+            .filter(|m| m.real.hypot(m.imag) > 1e-6)
+            .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio))
+            .unwrap();
+        assert_eq!(
+            num(r, "damping_ratio"),
+            Some(least.damping_ratio),
+            "row {i}"
+        );
+        assert_eq!(
+            num(r, "damping_frequency"),
+            Some(least.frequency_hz),
+            "row {i}"
+        );
+        assert_eq!(r["damping_mode"], least.kind.name());
+        let tol = 1e-9
+            * modes
+                .iter()
+                .map(|m| m.real.hypot(m.imag))
+                .fold(1.0, f64::max);
+        let unstable = growth > tol;
+        assert_eq!(r["unstable"], unstable.to_string());
+        assert_eq!(r["status"], if unstable { "unstable" } else { "stable" });
+        assert_eq!(r["reason"], "");
+        assert!(num(r, "eigen_solves").unwrap() >= 2.0);
+    }
+    assert!(
+        found >= 12,
+        "only {found} of 24 variants have a V_A in range"
+    );
+    // The arrays hold the CSV's values, shaped as the grid.
+    let axes = dir.json("res/npy/axes.json");
+    assert_eq!(
+        axes["dims"],
+        serde_json::json!(["wheel_conicity", "primary_kx"])
+    );
+    assert_eq!(axes["shape"], serde_json::json!([6, 4]));
+    assert_eq!(
+        axes["axes"][1]["values"],
+        serde_json::json!([1e6, 2e6, 3e6, 5e6])
+    );
+    let manifest = dir.json("res/manifest.json");
+    assert_eq!(manifest["scenario"]["kind"], "linear_stability");
+    assert_eq!(manifest["scenario"]["search_to_m_s"], 300.0);
+    assert!(manifest["backend"]
+        .as_str()
+        .unwrap()
+        .contains("f64 eigenvalues"));
+    assert_npy_matches_csv(&dir.join("res"), &rows, &[6, 4]);
+}
+
+/// Every `npy/<column>.npy` of the result in `res` against the CSV `rows`: the shape,
+/// numbers bit for bit (NaN where empty, booleans 0/1), text as written.
+pub(crate) fn assert_npy_matches_csv(res: &Path, rows: &[HashMap<String, String>], shape: &[u64]) {
+    let axes: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("npy/axes.json")).unwrap()).unwrap();
+    let metrics = axes["metrics"].as_array().unwrap();
+    assert!(metrics.len() >= 10);
+    for m in metrics {
+        let m = m.as_str().unwrap();
+        let bytes = std::fs::read(res.join(format!("npy/{m}.npy"))).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        assert_eq!(npy.shape(), shape, "{m}");
+        assert_eq!(npy.order(), npyz::Order::C, "{m}");
+        let unit = axes["units"][m].as_str().unwrap();
+        if unit == "-" {
+            let v: Vec<String> = npy.into_vec().unwrap();
+            for (k, r) in rows.iter().enumerate() {
+                assert_eq!(v[k], r[m], "{m}[{k}]");
+            }
+        } else {
+            let v: Vec<f64> = npy.into_vec().unwrap();
+            for (k, r) in rows.iter().enumerate() {
+                let want = match r[m].as_str() {
+                    "" => f64::NAN,
+                    "true" => 1.0,
+                    "false" => 0.0,
+                    x => x.parse().unwrap(),
+                };
+                assert!(
+                    v[k].to_bits() == want.to_bits() || (v[k].is_nan() && want.is_nan()),
+                    "{m}[{k}]: npy {} vs csv {:?}",
+                    v[k],
+                    r[m]
+                );
+            }
+        }
+    }
+}
+
+/// The sweep's V_A search against the fine scan of `railsweep linear` on random
+/// variants of every vehicle and wheelset kind: the same critical speed within 2 mm/s
+/// (both are refined to 1 mm/s), or a documented miss — the fine scan's first unstable
+/// band narrower than the coarse scan step.
+#[test]
+fn critical_speed_scan_agrees_with_the_fine_scan_on_random_variants() {
+    let seed = fresh_seed();
+    println!("seed {seed} (RAILSWEEP_SEED={seed} repeats this draw)");
+    let mut rng = SplitMix64(seed);
+    let search = LinearSearch {
+        from: 1.0,
+        to: 120.0,
+        step: 5.0,
+    };
+    let base = railsweep::presets::params("cho-kwak-2012").unwrap();
+    let (mut agree, mut narrow, mut solves_scan) = (0, 0, 0u32);
+    let n = 24;
+    for k in 0..n {
+        let mut p = base.clone();
+        let vehicle = ["wheelset", "two_axle", "bogie", "half_car"][k % 4];
+        let kind = ["solid", "irw", "dcw"][(k / 4) % 3];
+        p.set_text("vehicle", vehicle).unwrap();
+        p.set_text("wheelset.kind", kind).unwrap();
+        p.set(P::Conicity, rng.uniform(0.03, 0.4)).unwrap();
+        p.set(P::PrimaryKx, rng.log_uniform(1e5, 2e7)).unwrap();
+        p.set(P::SecondaryCx, rng.uniform(0.0, 2e5)).unwrap();
+        p.set(P::SecondaryCy, rng.uniform(0.0, 2e5)).unwrap();
+        if kind == "dcw" {
+            p.set(P::ClutchStickTorque, rng.uniform(400.0, 2000.0))
+                .unwrap();
+        }
+        let fast = stability::critical_speed_scan(&p, search).unwrap();
+        let fine = stability::critical_speed(&p, search.from, search.to).unwrap();
+        solves_scan += fast.evaluations;
+        println!(
+            "{k}: {vehicle} {kind}: scan {:?} {:?} ({} solves), fine {:?} {:?}",
+            fast.status, fast.speed_m_s, fast.evaluations, fine.status, fine.critical_speed_m_s
+        );
+        match (fast.speed_m_s, fine.critical_speed_m_s) {
+            (Some(a), Some(b)) if (a - b).abs() <= 2e-3 => {
+                assert_eq!(fast.mode, fine.critical_mode, "variant {k}");
+                agree += 1
+            }
+            (None, None) => {
+                assert_eq!(fast.status, fine.status, "variant {k}");
+                agree += 1
+            }
+            _ => {
+                // The only allowed difference: the scan stepped over a band narrower
+                // than its step (the fine scan's first stable-to-unstable crossing is
+                // followed by a return to stability within one step), or found a later one.
+                let c = fine
+                    .crossings
+                    .iter()
+                    .position(|c| c.becomes_unstable)
+                    .expect("the fine scan found a crossing the coarse one did not");
+                let back = fine.crossings.get(c + 1).map(|b| b.speed_m_s);
+                let width = back.unwrap_or(f64::INFINITY) - fine.crossings[c].speed_m_s;
+                assert!(
+                    width < search.step,
+                    "variant {k}: scan {fast:?} vs fine {fine:?}: band {width} m/s wide"
+                );
+                assert!(fast
+                    .speed_m_s
+                    .is_none_or(|a| a > fine.crossings[c].speed_m_s));
+                narrow += 1;
+            }
+        }
+    }
+    println!(
+        "{agree} of {n} agree, {narrow} narrow bands stepped over; {:.1} eigenvalue problems per variant (the fine scan: about {})",
+        solves_scan as f64 / n as f64,
+        ((search.to - search.from) / stability::SCAN_STEP) as u32
+    );
+    assert!(agree >= n - 3, "{agree} of {n}");
+}
+
+/// A sweep over the linear model's settings that does not fit its kind is refused
+/// before anything is written, naming the key and the fix.
+#[test]
+fn linear_stability_settings_are_checked() {
+    let dir = Dir::new();
+    let with = |extra: &str| WICKENS_LINEAR.replace("search_to = \"300 m/s\"\n", extra);
+    for (text, needles) in [
+        (
+            with("search_to = \"300 m/s\"\nduration = \"2 s\"\n"),
+            vec![
+                "scenario.duration",
+                "not a setting of scenario kind \"linear_stability\"",
+                "remove it",
+            ],
+        ),
+        (
+            with("search_to = \"0.5 m/s\"\n"),
+            vec!["scenario.search_to", "search range is empty"],
+        ),
+        (
+            with("search_to = \"400 m/s\"\n"),
+            vec!["scenario.search_to"],
+        ),
+        (
+            with("search_to = \"300 m/s\"\nscan_step = \"500 m/s\"\n"),
+            vec!["scenario.scan_step"],
+        ),
+        (
+            WICKENS_LINEAR
+                .replace(
+                    "kind = \"linear_stability\"",
+                    "kind = \"stability_at_speed\"",
+                )
+                .replace("search_from = \"1 m/s\"\n", ""),
+            vec!["scenario.search_to", "belongs to linear_stability"],
+        ),
+    ] {
+        dir.write("bad.toml", &text);
+        dir.assert_usage_error(&["run", "bad.toml", "--out", "res"], "res", &needles);
+        let _ = std::fs::remove_file(dir.join("bad.toml"));
+    }
+    dir.write("good.toml", WICKENS_LINEAR);
+    for (args, needle) in [
+        (
+            vec!["run", "good.toml", "--out", "res", "--backend", "gpu"],
+            "drop --backend gpu",
+        ),
+        (
+            vec!["run", "good.toml", "--out", "res", "--steps", "100"],
+            "drop --steps",
+        ),
+        (vec!["check", "good.toml"], "runs on the CPU only"),
+    ] {
+        dir.assert_usage_error(&args, "res", &["good.toml", needle]);
+    }
+}
+
+/// The arrays of a `stability_at_speed` result hold its CSV's values, shaped as the
+/// grid (3 conicities x 2 stiffnesses), with text columns as text.
+#[test]
+fn stability_at_speed_arrays_match_the_csv() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        r#"name = "arrays"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "bogie"
+
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+
+[[axis]]
+key = "wheel.conicity"
+from = 0.05
+to = 0.3
+steps = 3
+
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "10 MN/m"]
+"#,
+    );
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_eq!(rows.len(), 6);
+    let axes = dir.json("res/npy/axes.json");
+    assert_eq!(axes["metrics"].as_array().unwrap().len(), 16);
+    assert_eq!(
+        axes["axes"][0]["values"],
+        serde_json::json!([0.05, 0.175, 0.3])
+    );
+    assert_npy_matches_csv(&dir.join("res"), &rows, &[3, 2]);
+    // Row-major: element [i, j] is the row with conicity i and stiffness j.
+    let bytes = std::fs::read(dir.join("res/npy/equivalent_conicity.npy")).unwrap();
+    let v: Vec<f64> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
+    assert_eq!(v, [0.05, 0.05, 0.175, 0.175, 0.3, 0.3]);
+}
