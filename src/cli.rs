@@ -63,18 +63,29 @@ pub enum Command {
         /// Parameters.
         #[command(flatten)]
         params: ParamArgs,
-        /// Forward speed, e.g. `300kmh`.
+        /// Forward speed, e.g. `300kmh` (required unless --from gives it).
         #[arg(long, allow_hyphen_values = true)]
-        speed: String,
-        /// Simulated time, e.g. `3`, `3 s`.
+        speed: Option<String>,
+        /// Simulated time, e.g. `3`, `3 s` (required unless --from gives it).
         #[arg(long, allow_hyphen_values = true)]
-        duration: String,
-        /// Initial lateral displacement of every wheelset.
-        #[arg(long, default_value = "5mm", allow_hyphen_values = true)]
-        disturbance: String,
-        /// Output folder (created if missing).
-        #[arg(long, default_value = "results/simulate")]
-        out: PathBuf,
+        duration: Option<String>,
+        /// Initial lateral displacement of every wheelset [default: 5mm, or the sweep's].
+        #[arg(long, allow_hyphen_values = true)]
+        disturbance: Option<String>,
+        /// Output folder (created if missing) [default: results/simulate, or
+        /// results/NAME.variant-I with --from].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Re-run one variant of a finished sweep result with exactly its parameters
+        /// (speed, run length and disturbance from its scenario); with --variant or --at.
+        #[arg(long, value_name = "RESULT_DIR")]
+        from: Option<PathBuf>,
+        /// With --from: the variant's index (the `index` column of variants.csv).
+        #[arg(long, requires = "from", conflicts_with = "at")]
+        variant: Option<u64>,
+        /// With --from: the variant by its axis values, `key=value,key=value` (every axis).
+        #[arg(long, requires = "from", value_name = "KEY=VALUE,...")]
+        at: Option<String>,
     },
     /// List every parameter key with unit, value, meaning and source.
     Params {
@@ -112,6 +123,24 @@ pub enum Command {
         /// Variants per batch: the checkpoint granularity (an interrupted run keeps its finished batches). Default: the back end's (65,536 on the CPU and CPU Vulkan devices; up to 1,048,576 on a hardware GPU, to fill it). A resume must use the same size.
         #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=(1 << 24)))]
         batch: Option<usize>,
+        /// Run only the K-th of N disjoint slices of the grid (K from 0; `auto`: the Slurm
+        /// job array's SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT), into its own folder
+        /// [default: results/NAME.shard-K-of-N]; `railsweep merge` puts the N together.
+        #[arg(long, value_name = "K/N|auto")]
+        shard: Option<String>,
+    },
+    /// Merge the results of `run --shard K/N` (all N, complete, of one sweep) into the
+    /// result a single run of the sweep gives.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Result folder [default: results/NAME]: new, empty, or an earlier result of this sweep.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace another sweep's result (or a partial one) in --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Run a sweep (or a random batch) on the CPU and the GPU back ends and compare
     /// every state and metric; exits 1 when a consistency requirement is not met.
@@ -191,6 +220,157 @@ pub fn build_params(args: &ParamArgs) -> Result<Params, UsageError> {
     }
     p.validate()?;
     Ok(p)
+}
+
+/// One variant of a finished sweep result (`simulate --from`).
+struct FromResult {
+    dir: PathBuf,
+    name: String,
+    index: u64,
+    params: Params,
+    /// The sweep's run length [s] (time-domain scenarios).
+    duration: Option<f64>,
+    /// The sweep's disturbance [m].
+    disturbance: f64,
+    /// The variant's axis values, `key = value` each.
+    axes: Vec<String>,
+    label: String,
+}
+
+/// Finds variant `variant` (or the one `at` names by its axis values) of the result in
+/// `dir`, with the parameters its sweep gave it: the sweep file is read from where the
+/// run read it and must be the text the run recorded.
+fn variant_of_result(
+    dir: &std::path::Path,
+    variant: Option<u64>,
+    at: Option<&str>,
+    params: &ParamArgs,
+) -> Result<FromResult, UsageError> {
+    if !params.set.is_empty() || params.preset != "cho-kwak-2012" {
+        return Err(UsageError(
+            "--from re-runs a variant with exactly its sweep's parameters: drop --preset and --set (or simulate without --from)".into(),
+        ));
+    }
+    let mpath = dir.join("manifest.json");
+    let m: serde_json::Value = std::fs::read_to_string(&mpath)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or_else(|| {
+            UsageError(format!(
+                "--from {}: no readable manifest.json there; give a folder `railsweep run` wrote",
+                dir.display()
+            ))
+        })?;
+    let sweep_path = PathBuf::from(m["sweep_file_canonical"].as_str().unwrap_or_default());
+    let sweep = Sweep::load(&sweep_path).map_err(|e| {
+        UsageError(format!(
+            "--from {}: its sweep file cannot be read back: {e}",
+            dir.display()
+        ))
+    })?;
+    if Some(crate::results::manifest::sha256_hex(sweep.text.as_bytes()).as_str())
+        != m["sweep_sha256"].as_str()
+    {
+        return Err(UsageError(format!(
+            "--from {}: the sweep file {} has changed since the run (its SHA-256 differs from the manifest's); restore it to re-run a variant with its parameters",
+            dir.display(),
+            sweep_path.display()
+        )));
+    }
+    let index =
+        match (variant, at) {
+            (Some(i), _) => {
+                if i >= sweep.len() {
+                    return Err(UsageError(format!(
+                        "--variant {i}: the sweep has {} variants (0 to {})",
+                        sweep.len(),
+                        sweep.len() - 1
+                    )));
+                }
+                i
+            }
+            (None, Some(at)) => index_at(&sweep, at)?,
+            (None, None) => return Err(UsageError(
+                "--from needs --variant I (the index column of variants.csv) or --at key=value,..."
+                    .into(),
+            )),
+        };
+    let p = sweep.variant(index);
+    let sc = &m["scenario"];
+    Ok(FromResult {
+        dir: dir.to_path_buf(),
+        name: sweep.name.clone(),
+        index,
+        duration: sc["duration_s"].as_f64(),
+        disturbance: sc["disturbance_m"]
+            .as_f64()
+            .unwrap_or(sweep.scenario.disturbance),
+        axes: sweep
+            .axes
+            .iter()
+            .map(|a| {
+                format!(
+                    "{} = {}",
+                    a.key.key(),
+                    params::format_value(a.key, p.get(a.key))
+                )
+            })
+            .collect(),
+        label: format!("{} variant {index}", sweep.name),
+        params: p,
+    })
+}
+
+/// The index of the variant whose axis values `at` (`key=value,...`, every axis) gives.
+fn index_at(sweep: &Sweep, at: &str) -> Result<u64, UsageError> {
+    let mut coords: Vec<Option<usize>> = vec![None; sweep.axes.len()];
+    for part in at.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (key, value) = part
+            .split_once('=')
+            .ok_or_else(|| UsageError(format!("--at {at}: `{part}` is not key=value")))?;
+        let (key, value) = (key.trim(), value.trim());
+        let k = sweep
+            .axes
+            .iter()
+            .position(|a| a.key.key() == key)
+            .ok_or_else(|| {
+                let keys: Vec<_> = sweep.axes.iter().map(|a| a.key.key()).collect();
+                UsageError(format!(
+                    "--at {at}: `{key}` is not an axis of the sweep; its axes are {}",
+                    keys.join(", ")
+                ))
+            })?;
+        let ax = &sweep.axes[k];
+        let x = params::parse_value(ax.key, value)
+            .map_err(|e| UsageError(format!("--at {part}: {e}")))?;
+        let c = ax
+            .values
+            .iter()
+            .position(|&v| v == x || (v - x).abs() <= 1e-9 * v.abs().max(x.abs()))
+            .ok_or_else(|| {
+                let vals: Vec<_> = ax
+                    .values
+                    .iter()
+                    .map(|&v| params::format_value(ax.key, v))
+                    .collect();
+                UsageError(format!(
+                    "--at {part}: {key} takes the values {}",
+                    vals.join(", ")
+                ))
+            })?;
+        coords[k] = Some(c);
+    }
+    let mut index = 0u64;
+    for (a, c) in sweep.axes.iter().zip(&coords) {
+        let c = c.ok_or_else(|| {
+            UsageError(format!(
+                "--at {at}: give every axis; `{}` is missing",
+                a.key.key()
+            ))
+        })?;
+        index = index * a.values.len() as u64 + c as u64;
+    }
+    Ok(index)
 }
 
 /// The settings of `p` that the linear model leaves out (it is linearised about the
@@ -375,11 +555,44 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             duration,
             disturbance,
             out,
+            from,
+            variant,
+            at,
         } => {
-            let mut p = build_params(&params)?;
-            let v = quantity("--speed", &speed, "m/s")?;
+            let origin = match &from {
+                Some(dir) => Some(variant_of_result(dir, variant, at.as_deref(), &params)?),
+                None => None,
+            };
+            let (mut p, label) = match &origin {
+                Some(o) => (o.params.clone(), o.label.clone()),
+                None => (build_params(&params)?, params.preset.clone()),
+            };
+            let need = |x: &Option<String>, flag: &str| {
+                x.clone().ok_or_else(|| {
+                    UsageError(format!(
+                        "simulate needs {flag} (or --from RESULT --variant I, which takes it from the sweep)"
+                    ))
+                })
+            };
+            let v = match (&speed, &origin) {
+                (Some(s), _) => quantity("--speed", s, "m/s")?,
+                (None, Some(o)) => o.params.get(P::Speed),
+                (None, None) => quantity("--speed", &need(&speed, "--speed")?, "m/s")?,
+            };
             p.set(P::Speed, v).map_err(UsageError::from)?;
-            let t = quantity("--duration", &duration, "s")?;
+            let t = match (&duration, origin.as_ref().and_then(|o| o.duration)) {
+                (Some(d), _) => quantity("--duration", d, "s")?,
+                (None, Some(d)) => d,
+                (None, None) => quantity("--duration", &need(&duration, "--duration")?, "s")?,
+            };
+            let disturbance = disturbance.unwrap_or_else(|| match &origin {
+                Some(o) => format!("{} m", o.disturbance),
+                None => "5mm".to_string(),
+            });
+            let out = out.unwrap_or_else(|| match &origin {
+                Some(o) => PathBuf::from("results").join(format!("{}.variant-{}", o.name, o.index)),
+                None => PathBuf::from("results/simulate"),
+            });
             let y0 = units::parse_value_as(&disturbance, "m")
                 .map_err(|e| UsageError(format!("--disturbance {disturbance}: {e}")))?;
             if y0.abs() >= p.get(P::MaxLateral) {
@@ -391,7 +604,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             if t / p.get(P::TimeStep) > 2.0e7 {
                 return Err(UsageError(format!(
-                    "--duration {duration}: more than 2e7 steps of {} s; shorten it or raise solver.time_step",
+                    "--duration {t} s: more than 2e7 steps of {} s; shorten it or raise solver.time_step",
                     p.get(P::TimeStep)
                 ))
                 .into());
@@ -406,7 +619,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             let png = out.join("history.png");
             let title = format!(
                 "{} {} {} at {:.1} km/h, {} mm disturbance",
-                params.preset,
+                label,
                 params::format_value(P::Vehicle, p.get(P::Vehicle)),
                 params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
                 v * 3.6,
@@ -415,8 +628,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             hist.figure(&title).save_png(&png)?;
             let run = serde_json::json!({
                 "command": "simulate",
-                "preset": params.preset,
+                "preset": if origin.is_some() { serde_json::Value::Null } else { serde_json::json!(params.preset) },
                 "set": params.set,
+                "from": origin.as_ref().map(|o| serde_json::json!({
+                    "result": o.dir.display().to_string(),
+                    "variant": o.index,
+                    "axes": o.axes,
+                })),
                 "backend": "cpu-f64",
                 "speed_m_s": v,
                 "duration_s": t,
@@ -495,6 +713,23 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             print!("{}", k.source);
             Ok(ExitCode::SUCCESS)
         }
+        Command::Merge { shards, out, force } => {
+            let m = crate::results::merge::merge(crate::results::merge::MergeRequest {
+                shards,
+                out,
+                force,
+                command_line: std::env::args().collect(),
+            })?;
+            println!(
+                "merged {} shards: {} variants, {} unstable",
+                m.shards, m.variants, m.unstable
+            );
+            println!(
+                "wrote {}/manifest.json, variants.csv, npy/, map.png",
+                m.dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Presets => {
             for p in presets::PRESETS {
                 println!("{:<22} {}", p.name, p.description);
@@ -511,7 +746,12 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             force,
             skip_invalid,
             batch,
+            shard,
         } => {
+            let shard = shard
+                .as_deref()
+                .map(crate::plan::Shard::parse)
+                .transpose()?;
             let request = crate::plan::RunRequest {
                 sweep,
                 out,
@@ -521,6 +761,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 force,
                 skip_invalid,
                 command_line: std::env::args().collect(),
+                shard,
             };
             let mut plan = crate::plan::plan(request)?;
             let kind = plan.sweep.scenario.kind;
@@ -604,6 +845,17 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     be.name()
                 ),
             }
+            if let Some(sh) = plan.request.shard {
+                let r = plan.range();
+                println!(
+                    "shard {} of {} (from 0): variants {} to {} ({} of them)",
+                    sh.index,
+                    sh.count,
+                    r.start,
+                    r.end - 1,
+                    r.end - r.start
+                );
+            }
             if !plan.invalid.is_empty() {
                 println!(
                     "{} variants are invalid (--skip-invalid): recorded with status `invalid`, not run",
@@ -668,10 +920,18 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     "note: undetermined variants moved too slowly for the verdict windows (see the `reason` column); a longer scenario.duration judges them"
                 );
             }
-            println!(
-                "wrote {}/manifest.json, variants.csv, npy/, map.png",
-                s.dir.display()
-            );
+            match plan.request.shard {
+                Some(sh) => println!(
+                    "wrote {}/manifest.json, variants.csv (shard {} of {}; `railsweep merge` writes the arrays and the map of the whole grid)",
+                    s.dir.display(),
+                    sh.index,
+                    sh.count
+                ),
+                None => println!(
+                    "wrote {}/manifest.json, variants.csv, npy/, map.png",
+                    s.dir.display()
+                ),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Check {

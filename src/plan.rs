@@ -45,6 +45,62 @@ pub struct RunRequest {
     pub skip_invalid: bool,
     /// The command line, for the manifest.
     pub command_line: Vec<String>,
+    /// `--shard K/N`: run only the K-th of N slices of the grid.
+    pub shard: Option<Shard>,
+}
+
+/// One of N disjoint, deterministic slices of a sweep's grid (`--shard K/N`, K from 0):
+/// the variants `K·n/N .. (K+1)·n/N` (integer division) of the n in grid order, so
+/// that the slices in order are the whole grid, rows in the same order as one run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Shard {
+    /// K, from 0.
+    pub index: u64,
+    /// N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// Parses `K/N` or `auto` (`SLURM_ARRAY_TASK_ID` and `SLURM_ARRAY_TASK_COUNT`, as a
+    /// Slurm job array `--array=0-(N-1)` sets them).
+    pub fn parse(text: &str) -> Result<Shard, UsageError> {
+        let (k, n, what) = if text == "auto" {
+            let var = |name: &str| {
+                std::env::var(name).map_err(|_| {
+                    UsageError(format!(
+                        "--shard auto: {name} is not set; auto reads the Slurm job array's task id and count (run it as a task of sbatch --array=0-(N-1)), or give --shard K/N"
+                    ))
+                })
+            };
+            (
+                var("SLURM_ARRAY_TASK_ID")?,
+                var("SLURM_ARRAY_TASK_COUNT")?,
+                "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT",
+            )
+        } else {
+            let (k, n) = text.split_once('/').ok_or_else(|| {
+                UsageError(format!(
+                    "--shard {text}: expected K/N (the K-th of N slices, K from 0), e.g. --shard 0/4, or auto"
+                ))
+            })?;
+            (k.to_string(), n.to_string(), "--shard K/N")
+        };
+        let num = |x: &str| x.trim().parse::<u64>().ok();
+        match (num(&k), num(&n)) {
+            (Some(index), Some(count)) if count >= 1 && index < count => {
+                Ok(Shard { index, count })
+            }
+            _ => Err(UsageError(format!(
+                "--shard {text}: {what} = {k}/{n} is not a slice: give K/N with N >= 1 and 0 <= K < N (K counts from 0), e.g. --shard 0/4"
+            ))),
+        }
+    }
+
+    /// The variant indices of this slice of `n` variants.
+    pub fn range(&self, n: u64) -> std::ops::Range<u64> {
+        let at = |k: u64| ((k as u128 * n as u128) / self.count as u128) as u64;
+        at(self.index)..at(self.index + 1)
+    }
 }
 
 /// Where the run length came from.
@@ -239,6 +295,18 @@ impl Scan {
 pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     let sweep = Sweep::load(&request.sweep).map_err(|e| UsageError(e.to_string()))?;
     let file = request.sweep.display().to_string();
+    if let Some(sh) = request.shard {
+        if sh.count > sweep.len() {
+            return Err(UsageError(format!(
+                "{file}: --shard {}/{}: {} shards for {} variants would leave some empty; use at most {} shards",
+                sh.index,
+                sh.count,
+                sh.count,
+                sweep.len(),
+                sweep.len()
+            )));
+        }
+    }
     if request.batch == Some(0) {
         return Err(UsageError(
             "--batch 0: give at least 1 variant per batch".into(),
@@ -340,10 +408,12 @@ fn finish_plan(
     invalid: HashMap<u64, Invalid>,
 ) -> Result<RunPlan, UsageError> {
     let sweep_identity = crate::results::folder::sweep_identity(&request.sweep);
-    let out_path = request
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("results").join(&sweep.name));
+    let out_path = request.out.clone().unwrap_or_else(|| match request.shard {
+        Some(sh) => {
+            Path::new("results").join(format!("{}.shard-{}-of-{}", sweep.name, sh.index, sh.count))
+        }
+        None => Path::new("results").join(&sweep.name),
+    });
     let out = OutDir::resolve(&out_path, &request.sweep)?;
     let occupant = out.occupant(&sweep_identity, request.force)?;
     let batch = request.batch.unwrap_or(DEFAULT_BATCH);
@@ -438,9 +508,26 @@ impl RunPlan {
         }
     }
 
-    /// Number of batches.
+    /// The variants this run computes: the whole grid, or its shard's slice.
+    pub fn range(&self) -> std::ops::Range<u64> {
+        match self.request.shard {
+            Some(sh) => sh.range(self.sweep.len()),
+            None => 0..self.sweep.len(),
+        }
+    }
+
+    /// The batches of [`RunPlan::range`], in order: `batch` variants each, counted from
+    /// the start of the range.
+    pub fn batch_ranges(&self) -> impl Iterator<Item = std::ops::Range<u64>> + '_ {
+        let r = self.range();
+        let b = self.batch.max(1) as u64;
+        (0..self.batches()).map(move |i| r.start + i * b..(r.start + (i + 1) * b).min(r.end))
+    }
+
+    /// Number of batches (of the shard's slice when sharded).
     pub fn batches(&self) -> u64 {
-        self.sweep.len().div_ceil(self.batch as u64)
+        let r = self.range();
+        (r.end - r.start).div_ceil(self.batch as u64)
     }
 
     /// The fingerprint of what this run computes (same fingerprint: same bytes).

@@ -369,14 +369,20 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
         ));
     }
     let text = |k: &str| m.get(k).and_then(Value::as_str).unwrap_or("").to_string();
+    // Where the writing run read the sweep file from (under "run" since the manifest
+    // kept the process's fields apart; top-level before).
+    let sweep_file = m["run"]["sweep_file"]
+        .as_str()
+        .map(String::from)
+        .unwrap_or_else(|| text("sweep_file"));
     let recorded = m
         .get("sweep_file_canonical")
         .and_then(Value::as_str)
         .map(PathBuf::from)
-        .unwrap_or_else(|| sweep_identity(Path::new(&text("sweep_file"))));
+        .unwrap_or_else(|| sweep_identity(Path::new(&sweep_file)));
     Ok(Occupant::Result(ResultInfo {
         name: text("name"),
-        sweep_file: text("sweep_file"),
+        sweep_file,
         same_sweep: recorded == sweep_identity(sweep),
         fingerprint: m
             .get("fingerprint")
@@ -427,14 +433,15 @@ impl OutDir {
         })?;
         let n = |k: &str| m.get(k).and_then(Value::as_u64).unwrap_or(0);
         let s = |k: &str| m.get(k).and_then(Value::as_str).unwrap_or("").to_string();
+        let run = |k: &str| m["run"].get(k).cloned().unwrap_or(Value::Null);
         Ok(Some(Partial {
             complete: m.get("complete").and_then(Value::as_bool).unwrap_or(false),
             batches_done: n("batches_done"),
             batches: n("batches"),
             csv_bytes: n("csv_bytes"),
             fingerprint: s("fingerprint"),
-            pid: n("pid"),
-            started: s("started"),
+            pid: run("pid").as_u64().unwrap_or(0),
+            started: run("started").as_str().unwrap_or("").to_string(),
             manifest: m,
         }))
     }

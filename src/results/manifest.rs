@@ -3,6 +3,10 @@
 //! every resolved parameter of the base variant in SI, the scenario as run, the axes,
 //! the back end and adapter, start and end times, how many batches are in the folder
 //! and whether the result is complete, the files and their columns with units.
+//!
+//! What belongs to the process that wrote the result rather than to the result — its
+//! PID, command line, back end, start and end times — is kept apart under `"run"`, so
+//! that a merged result's manifest equals a single run's once `"run"` is left out.
 
 use super::Progress;
 use crate::params::{self, Kind};
@@ -31,7 +35,19 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// partial result is continued only under the same fingerprint, and `--resume` finds
 /// a complete result with it already done.
 pub fn fingerprint(plan: &RunPlan) -> String {
+    fingerprint_of(plan, plan.request.shard)
+}
+
+/// The fingerprint of the whole sweep that `plan` computes a slice of (its own
+/// fingerprint when it is not sharded): what `merge` requires every shard to share,
+/// and the fingerprint of the merged result.
+pub fn sweep_fingerprint(plan: &RunPlan) -> String {
+    fingerprint_of(plan, None)
+}
+
+fn fingerprint_of(plan: &RunPlan, shard: Option<crate::plan::Shard>) -> String {
     let key = json!({
+        "shard": shard,
         "railsweep": VERSION,
         "commit": COMMIT,
         "dirty": DIRTY,
@@ -123,11 +139,22 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "batch_size": plan.batch,
         "csv_bytes": progress.csv_bytes,
         "fingerprint": plan.fingerprint(),
+        "sweep_fingerprint": sweep_fingerprint(plan),
+        "shard": plan.request.shard.map(|sh| {
+            let r = sh.range(sweep.len());
+            json!({"index": sh.index, "count": sh.count, "variants_from": r.start, "variants_to": r.end})
+        }),
         "profile_files": profile_files(),
-        "pid": std::process::id(),
-        "command_line": plan.request.command_line,
+        "run": {
+            "pid": std::process::id(),
+            "command_line": plan.request.command_line,
+            "sweep_file": plan.request.sweep.display().to_string(),
+            "backend": progress.backends.join("; "),
+            "started": progress.started,
+            "finished": progress.finished,
+            "integration_seconds": progress.seconds,
+        },
         "name": sweep.name,
-        "sweep_file": plan.request.sweep.display().to_string(),
         "sweep_file_canonical": plan.sweep_identity.display().to_string(),
         "sweep_sha256": sha256_hex(sweep.text.as_bytes()),
         "sweep_text": sweep.text,
@@ -145,21 +172,26 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "status_counts": status_counts,
         "unstable": progress.unstable,
         "skip_invalid": plan.request.skip_invalid,
-        "backend": progress.backends.join("; "),
-        "started": progress.started,
-        "finished": progress.finished,
-        "integration_seconds": progress.seconds,
-        "files": {
-            "variants.csv": "one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)",
-            "npy": "one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values",
-            "map.png": format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
-                ScenarioKind::StabilityAtSpeed => "diverged",
-                ScenarioKind::LinearStability => "linear_failed",
-            }),
-        },
+        "files": files(plan),
         "columns": kind.columns().iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning})).collect::<Vec<_>>(),
         "statuses": kind.statuses().iter().map(|s| s.name()).collect::<Vec<_>>(),
     })
+}
+
+/// The files of the result (a shard has its rows only: the arrays and the map are the
+/// merged grid's).
+fn files(plan: &RunPlan) -> Value {
+    let kind = plan.sweep.scenario.kind;
+    let mut f = serde_json::Map::new();
+    f.insert("variants.csv".into(), json!("one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)"));
+    if plan.request.shard.is_none() {
+        f.insert("npy".into(), json!("one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values"));
+        f.insert("map.png".into(), json!(format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
+            ScenarioKind::StabilityAtSpeed => "diverged",
+            ScenarioKind::LinearStability => "linear_failed",
+        })));
+    }
+    Value::Object(f)
 }
 
 /// The scenario as run: its kind and its settings as resolved.

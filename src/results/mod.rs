@@ -14,6 +14,7 @@
 
 pub mod folder;
 pub mod manifest;
+pub mod merge;
 pub mod npy;
 
 use crate::engine::{Backend, Started, VariantResult};
@@ -185,7 +186,7 @@ fn progress_of(p: &folder::Partial) -> Progress {
             }
         }
     }
-    let backends = m
+    let backends = m["run"]
         .get("backend")
         .and_then(|b| b.as_str())
         .map(|b| b.split("; ").map(String::from).collect())
@@ -199,7 +200,7 @@ fn progress_of(p: &folder::Partial) -> Progress {
         backends,
         started: p.started.clone(),
         finished: None,
-        seconds: m
+        seconds: m["run"]
             .get("integration_seconds")
             .and_then(|v| v.as_f64())
             .unwrap_or(0.0),
@@ -270,8 +271,8 @@ fn cpu_rows(
         out.extend(chunk);
         at = end;
         progress(crate::engine::Progress {
-            done: at,
-            total: plan.sweep.len(),
+            done: at - plan.range().start,
+            total: plan.range().end - plan.range().start,
         });
     }
     Ok(out)
@@ -408,8 +409,9 @@ pub fn run_sweep(
     let integrated_before = prog.variants_done;
     let seconds_before = prog.seconds;
     let start = std::time::Instant::now();
-    let total_steps = plan.sweep.len() * plan.steps as u64;
-    let batch_ranges: Vec<_> = plan.sweep.batches(plan.batch).collect();
+    let first = plan.range().start;
+    let total_steps = (plan.range().end - first) * plan.steps as u64;
+    let batch_ranges: Vec<_> = plan.batch_ranges().collect();
     {
         let mut csv = std::io::BufWriter::new(
             std::fs::OpenOptions::new()
@@ -435,7 +437,7 @@ pub fn run_sweep(
                             .iter()
                             .map(Vehicle::<f32>::from_params)
                             .collect::<Result<Vec<_>, _>>()?;
-                        let done_before = range.start * plan.steps as u64;
+                        let done_before = (range.start - first) * plan.steps as u64;
                         let started = backend
                             .start(&vehicles, &plan.run, &mut |p| {
                                 progress(crate::engine::Progress {
@@ -470,7 +472,7 @@ pub fn run_sweep(
                         vehicles,
                         started,
                     } => {
-                        let done_before = range.start * plan.steps as u64;
+                        let done_before = (range.start - first) * plan.steps as u64;
                         let res = backend
                             .finish(started, &mut |p| {
                                 progress(crate::engine::Progress {
@@ -499,24 +501,36 @@ pub fn run_sweep(
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    // The map and the counts from the file itself (fresh and resumed runs alike).
-    let scan = scan_csv(plan, &csv_path)?;
-    prog.counts = scan.counts;
-    prog.unstable = scan.unstable;
-    npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
-    render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
-    prog.finished = Some(manifest::now());
-    checkpoint(plan, &staging, &prog)?;
-    plan.out.publish(lock, &plan.sweep_identity)?;
+    finish(plan, &mut prog, lock)?;
     Ok(Summary {
         dir: plan.out.given.clone(),
-        variants: plan.sweep.len(),
+        variants: plan.range().end - plan.range().start,
         counts: prog.counts.clone(),
         unstable: prog.unstable,
         integrated: prog.variants_done - integrated_before,
         seconds,
         first_batch,
     })
+}
+
+/// Completes the result in the work folder whose `variants.csv` holds every row: the
+/// counts from the file itself (fresh, resumed and merged runs alike), the arrays and
+/// the map (not for a shard: they are the whole grid's), the final manifest, and the
+/// atomic publication.
+pub(crate) fn finish(plan: &RunPlan, prog: &mut Progress, lock: folder::Lock) -> Result<()> {
+    let staging = plan.out.staging();
+    let csv_path = staging.join("variants.csv");
+    let scan = scan_csv(plan, &csv_path)?;
+    prog.counts = scan.counts;
+    prog.unstable = scan.unstable;
+    if plan.request.shard.is_none() {
+        npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
+        render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
+    }
+    prog.finished = Some(manifest::now());
+    checkpoint(plan, &staging, prog)?;
+    plan.out.publish(lock, &plan.sweep_identity)?;
+    Ok(())
 }
 
 /// Publishes a finished partial result that missed its publication (`--resume` after a
@@ -583,11 +597,11 @@ fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
         }
         Ok(())
     })?;
+    let want = plan.range().end - plan.range().start;
     anyhow::ensure!(
-        rows == plan.sweep.len(),
-        "{}: {rows} rows for {} variants",
+        rows == want,
+        "{}: {rows} rows for {want} variants",
         path.display(),
-        plan.sweep.len()
     );
     Ok(scan)
 }
@@ -604,6 +618,7 @@ fn for_each_row(
     let n_axes = plan.sweep.axes.len();
     let n_cols = plan.sweep.scenario.kind.columns().len();
     let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let first = plan.range().start;
     let mut rows = 0u64;
     for (line_no, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
         let line = line?;
@@ -614,8 +629,11 @@ fn for_each_row(
             .first()
             .and_then(|c| c.parse().ok())
             .ok_or_else(|| bad("no index"))?;
-        if index != rows {
-            return Err(bad(&format!("row {rows} holds variant {index}")));
+        if index != first + rows {
+            return Err(bad(&format!(
+                "row {rows} holds variant {index}, not {}",
+                first + rows
+            )));
         }
         if cols.len() != 1 + n_axes + n_cols {
             return Err(bad(&format!(

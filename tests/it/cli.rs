@@ -731,7 +731,7 @@ fn run_tiny_sweep_writes_manifest_csv_and_map() {
     assert_eq!(m["name"], "tiny");
     assert_eq!(m["scenario"]["length"]["source"], "derived", "{m}");
     assert_eq!(m["complete"], true, "{m}");
-    let backend = m["backend"].as_str().expect("backend is a string");
+    let backend = m["run"]["backend"].as_str().expect("backend is a string");
     assert!(backend.starts_with("cpu"), "backend {backend}");
 
     let csv = dir.read("OUT/variants.csv");
@@ -789,11 +789,11 @@ fn sweep_file_missing_exits_2() {
 fn rerun_into_existing_out_replaces_it() {
     let dir = Dir::new();
     run_tiny_sweep(&dir, "OUT");
-    let first = dir.json("OUT/manifest.json")["started"].clone();
+    let first = dir.json("OUT/manifest.json")["run"]["started"].clone();
     std::thread::sleep(std::time::Duration::from_millis(1100));
     run_tiny_sweep(&dir, "OUT");
     let m = dir.json("OUT/manifest.json");
-    assert_ne!(m["started"], first, "OUT was not replaced");
+    assert_ne!(m["run"]["started"], first, "OUT was not replaced");
     assert_eq!(m["variants"].as_u64(), Some(6));
     assert_eq!(
         dir.entries("."),
@@ -884,8 +884,8 @@ fn quickstart_results_are_byte_identical_on_cpu_and_gpu() {
             assert_eq!(read("CPU/variants.csv"), read("GPU/variants.csv"));
             assert_eq!(read("CPU/map.png"), read("GPU/map.png"));
             let (c, g) = (dir.json("CPU/manifest.json"), dir.json("GPU/manifest.json"));
-            assert!(c["backend"].as_str().unwrap().starts_with("cpu"));
-            assert!(g["backend"].as_str().unwrap().starts_with("gpu"));
+            assert!(c["run"]["backend"].as_str().unwrap().starts_with("cpu"));
+            assert!(g["run"]["backend"].as_str().unwrap().starts_with("gpu"));
         },
     );
 }
@@ -981,7 +981,7 @@ fn backend_auto_takes_no_cpu_rasteriser() {
         &dir,
         &["run", "sweep.toml", "--backend", "auto", "--out", "OUT"],
     );
-    let b = dir.json("OUT/manifest.json")["backend"]
+    let b = dir.json("OUT/manifest.json")["run"]["backend"]
         .as_str()
         .unwrap()
         .to_string();

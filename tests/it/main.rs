@@ -9,3 +9,4 @@ mod profiles;
 mod reliability;
 mod scenarios;
 mod shaders;
+mod shards;

@@ -107,7 +107,7 @@ fn klingel_wavelength_from_eigenvalues_and_time_history() {
 }
 
 /// V² = 4 b r0 (f22 I + f11 b² m)(f11 b² ky + f22 kψ) / [4λ(f22 I + f11 b² m)² − b r0 (m kψ − I ky)²]
-fn closed_form_critical_speed(p: &Params) -> Option<f64> {
+pub(crate) fn closed_form_critical_speed(p: &Params) -> Option<f64> {
     let b = p.get(P::HalfGauge);
     let r0 = p.get(P::WheelRadius);
     let lam = p.get(P::Conicity);

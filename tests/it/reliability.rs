@@ -620,7 +620,7 @@ fn manifest_reproduces_the_run() {
         .map(|b| format!("{b:02x}"))
         .collect();
     assert_eq!(m["sweep_sha256"], sha);
-    let cl: Vec<&str> = m["command_line"]
+    let cl: Vec<&str> = m["run"]["command_line"]
         .as_array()
         .unwrap()
         .iter()
@@ -635,8 +635,12 @@ fn manifest_reproduces_the_run() {
         (Some(2), Some(2))
     );
     assert_eq!(m["complete"], true);
-    for k in ["started", "finished", "backend"] {
-        assert!(m[k].as_str().is_some_and(|s| !s.is_empty()), "{k}: {m}");
+    for k in ["started", "finished", "backend", "sweep_file"] {
+        assert!(
+            m["run"][k].as_str().is_some_and(|s| !s.is_empty()),
+            "{k}: {m}"
+        );
     }
+    assert!(m["run"]["pid"].is_u64() && m["run"]["integration_seconds"].is_f64());
     assert!(stdout(&dir.railsweep(&["presets"])).contains("cho-kwak-2012"));
 }

@@ -2,8 +2,9 @@
 //! arrays of a result, each column checked against an independent computation.
 
 use crate::cli::{ok_in, Dir};
+use crate::physics::closed_form_critical_speed;
 use railsweep::consistency::{fresh_seed, SplitMix64};
-use railsweep::params::{Params, P};
+use railsweep::params::P;
 use railsweep::stability;
 use railsweep::sweep::{LinearSearch, Sweep};
 use std::collections::HashMap;
@@ -34,24 +35,6 @@ fn csv_by_name(path: &Path) -> Vec<HashMap<String, String>> {
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
-}
-
-/// V² = 4 b r0 (f22 I + f11 b² m)(f11 b² ky + f22 kψ) / [4λ(f22 I + f11 b² m)² − b r0 (m kψ − I ky)²]
-/// for the Wickens wheelset (as `physics::closed_form_critical_speed`).
-fn closed_form_critical_speed(p: &Params) -> Option<f64> {
-    let b = p.get(P::HalfGauge);
-    let r0 = p.get(P::WheelRadius);
-    let lam = p.get(P::Conicity);
-    let m = p.get(P::WheelsetMass);
-    let i = p.get(P::WheelsetYawInertia);
-    let f11 = p.get(P::CreepLongitudinal);
-    let f22 = p.get(P::CreepLateral);
-    let ky = 2.0 * p.get(P::PrimaryKy);
-    let kpsi = 2.0 * p.get(P::PrimaryKx) * p.get(P::PrimaryHalfSpan).powi(2);
-    let q = f22 * i + f11 * b * b * m;
-    let num = 4.0 * b * r0 * q * (f11 * b * b * ky + f22 * kpsi);
-    let den = 4.0 * lam * q * q - b * r0 * (m * kpsi - i * ky).powi(2);
-    (den > 0.0).then(|| (num / den).sqrt())
 }
 
 /// The Wickens wheelset (no gravitational stiffness, gyroscopic, spin or roll-rate
@@ -188,7 +171,7 @@ fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
     let manifest = dir.json("res/manifest.json");
     assert_eq!(manifest["scenario"]["kind"], "linear_stability");
     assert_eq!(manifest["scenario"]["search_to_m_s"], 300.0);
-    assert!(manifest["backend"]
+    assert!(manifest["run"]["backend"]
         .as_str()
         .unwrap()
         .contains("f64 eigenvalues"));
@@ -413,4 +396,131 @@ values = ["1 MN/m", "10 MN/m"]
     let bytes = std::fs::read(dir.join("res/npy/equivalent_conicity.npy")).unwrap();
     let v: Vec<f64> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
     assert_eq!(v, [0.05, 0.05, 0.175, 0.175, 0.3, 0.3]);
+}
+
+/// `simulate --from RESULT --variant I` (or `--at`) re-runs one variant of a finished
+/// sweep with exactly its parameters, speed, run length and disturbance; a variant that
+/// is not in the sweep, or parameters given beside --from, are refused.
+#[test]
+fn simulate_from_a_result_reruns_the_variant_with_its_parameters() {
+    let dir = Dir::new();
+    let sweep_text = r#"name = "again"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "bogie"
+"primary.ky" = "3 MN/m"
+
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+disturbance = "4 mm"
+duration = "20 s"
+
+[[axis]]
+key = "wheel.conicity"
+from = 0.05
+to = 0.3
+steps = 3
+
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "10 MN/m"]
+"#;
+    dir.write("sweep.toml", sweep_text);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let manifest = dir.json("res/manifest.json");
+    for (args, index) in [
+        (vec!["simulate", "--from", "res", "--variant", "4"], 4u64),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--at",
+                "primary.kx=10MN/m, wheel.conicity=0.175",
+            ],
+            3,
+        ),
+    ] {
+        let out = ok_in(&dir, &args);
+        assert!(out.contains(&format!("again.variant-{index}")), "{out}");
+        let run = dir.json(&format!("results/again.variant-{index}/run.json"));
+        assert_eq!(run["from"]["variant"], index);
+        let p = sweep.variant(index);
+        for &k in railsweep::params::ALL {
+            assert_eq!(
+                run["parameters"][k.key()],
+                railsweep::params::format_value(k, p.get(k)),
+                "variant {index}: {}",
+                k.key()
+            );
+        }
+        assert_eq!(run["speed_m_s"], p.get(P::Speed));
+        assert_eq!(run["duration_s"], manifest["scenario"]["duration_s"]);
+        assert_eq!(run["disturbance_m"], 0.004);
+        assert!(dir
+            .join(&format!("results/again.variant-{index}/history.csv"))
+            .is_file());
+    }
+    for (args, needle) in [
+        (
+            vec!["simulate", "--from", "res", "--variant", "6"],
+            "the sweep has 6 variants",
+        ),
+        (
+            vec!["simulate", "--from", "res", "--at", "wheel.conicity=0.3"],
+            "`primary.kx` is missing",
+        ),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--at",
+                "wheel.conicity=0.2,primary.kx=1e6",
+            ],
+            "takes the values",
+        ),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--at",
+                "speed=1,primary.kx=1e6",
+            ],
+            "not an axis",
+        ),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                "1",
+                "--set",
+                "wheel.conicity=0.1",
+            ],
+            "drop --preset and --set",
+        ),
+        (vec!["simulate", "--from", "res"], "--variant I"),
+        (
+            vec!["simulate", "--from", "nowhere", "--variant", "1"],
+            "no readable manifest.json",
+        ),
+    ] {
+        dir.assert_usage_error(&args, "results/x", &[needle]);
+    }
+    // The sweep file edited after the run: its variants are no longer the result's.
+    dir.write("sweep.toml", &sweep_text.replace("3 MN/m", "4 MN/m"));
+    dir.assert_usage_error(
+        &["simulate", "--from", "res", "--variant", "1"],
+        "results/x",
+        &["has changed since the run"],
+    );
 }
