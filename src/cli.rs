@@ -128,6 +128,9 @@ pub enum Command {
         /// [default: results/NAME.shard-K-of-N]; `railsweep merge` puts the N together.
         #[arg(long, value_name = "K/N|auto")]
         shard: Option<String>,
+        /// No progress on stderr (a bar on a terminal, a line every 5 s otherwise).
+        #[arg(long, short = 'q')]
+        quiet: bool,
     },
     /// Merge the results of `run --shard K/N` (all N, complete, of one sweep) into the
     /// result a single run of the sweep gives.
@@ -747,6 +750,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             skip_invalid,
             batch,
             shard,
+            quiet,
         } => {
             let shard = shard
                 .as_deref()
@@ -863,11 +867,14 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             let steps_per_variant = plan.steps;
-            let mut bar = ProgressLine::new(if time_domain {
-                "variant-steps"
-            } else {
-                "variants"
-            });
+            let mut bar = ProgressLine::new(
+                if time_domain {
+                    "variant-steps"
+                } else {
+                    "variants"
+                },
+                quiet,
+            );
             let result = crate::results::run_sweep(&mut plan, be.as_mut(), &mut |p| bar.show(p));
             bar.done();
             let s = match result {
@@ -1126,36 +1133,95 @@ fn arith(fast: bool) -> Arithmetic {
     }
 }
 
-/// Progress on stderr, at most once a second.
+/// Progress of a `run` on stderr, never in result files: a bar with the rate and the
+/// time left (indicatif) when stderr is a terminal; otherwise (a log file, a Slurm
+/// job's output) a line every [`PROGRESS_LINE_SECONDS`]; nothing with `--quiet`.
+/// Progress arrives as variant-steps done (time-domain scenarios) or variants done
+/// (`unit`), counted over this run's part of the grid.
 struct ProgressLine {
-    last: std::time::Instant,
-    shown: bool,
+    mode: ProgressMode,
     unit: &'static str,
+    start: std::time::Instant,
+    last: std::time::Instant,
+}
+
+enum ProgressMode {
+    Quiet,
+    Bar(indicatif::ProgressBar),
+    Lines,
+}
+
+/// Seconds between two progress lines when stderr is not a terminal (the environment
+/// variable `RAILSWEEP_PROGRESS_SECONDS` overrides it, e.g. 0 in tests).
+const PROGRESS_LINE_SECONDS: f64 = 5.0;
+
+fn progress_line_seconds() -> f64 {
+    std::env::var("RAILSWEEP_PROGRESS_SECONDS")
+        .ok()
+        .and_then(|s| s.trim().parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s >= 0.0)
+        .unwrap_or(PROGRESS_LINE_SECONDS)
 }
 
 impl ProgressLine {
-    fn new(unit: &'static str) -> Self {
-        ProgressLine {
-            last: std::time::Instant::now(),
-            shown: false,
-            unit,
-        }
-    }
-    fn show(&mut self, p: Progress) {
-        if self.last.elapsed().as_secs_f64() >= 1.0 && p.total > 0 {
-            eprint!(
-                "\r{:5.1} % of {:.3e} {}",
-                100.0 * p.done as f64 / p.total as f64,
-                p.total as f64,
-                self.unit
+    fn new(unit: &'static str, quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        let mode = if quiet {
+            ProgressMode::Quiet
+        } else if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(0);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{percent:>3}} % of {{human_len}} {unit}, {{per_sec}}, {{eta}} left"
+                ))
+                .expect("a valid template"),
             );
-            self.last = std::time::Instant::now();
-            self.shown = true;
+            ProgressMode::Bar(bar)
+        } else {
+            ProgressMode::Lines
+        };
+        let now = std::time::Instant::now();
+        ProgressLine {
+            mode,
+            unit,
+            start: now,
+            last: now,
         }
     }
+
+    fn show(&mut self, p: Progress) {
+        if p.total == 0 {
+            return;
+        }
+        match &mut self.mode {
+            ProgressMode::Quiet => {}
+            ProgressMode::Bar(bar) => {
+                bar.set_length(p.total);
+                bar.set_position(p.done);
+            }
+            ProgressMode::Lines => {
+                if self.last.elapsed().as_secs_f64() < progress_line_seconds() {
+                    return;
+                }
+                let secs = self.start.elapsed().as_secs_f64();
+                let rate = p.done as f64 / secs.max(1e-9);
+                let left = (p.total - p.done.min(p.total)) as f64 / rate.max(1e-300);
+                eprintln!(
+                    "progress: {:5.1} % of {:.3e} {} ({:.3e}/s, {:.0} s left)",
+                    100.0 * p.done as f64 / p.total as f64,
+                    p.total as f64,
+                    self.unit,
+                    rate,
+                    left
+                );
+                self.last = std::time::Instant::now();
+            }
+        }
+    }
+
     fn done(&self) {
-        if self.shown {
-            eprintln!();
+        if let ProgressMode::Bar(bar) = &self.mode {
+            bar.finish_and_clear();
         }
     }
 }

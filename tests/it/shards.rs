@@ -313,3 +313,44 @@ fn shard_arguments_are_checked_and_auto_reads_slurm() {
     );
     assert_eq!(m["shard"]["variants_from"], 10);
 }
+
+/// Progress goes to stderr as lines when stderr is not a terminal (here every batch,
+/// with `RAILSWEEP_PROGRESS_SECONDS=0`), never into the result; `--quiet` silences it.
+#[test]
+fn progress_lines_on_stderr_and_quiet_silences_them() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", SWEEP);
+    let run = |extra: &[&str], out: &str| {
+        Command::new(env!("CARGO_BIN_EXE_railsweep"))
+            .args([
+                "run",
+                "sweep.toml",
+                "--backend",
+                "cpu",
+                "--batch",
+                "4",
+                "--out",
+                out,
+            ])
+            .args(extra)
+            .current_dir(&dir.path)
+            .env("RAILSWEEP_PROGRESS_SECONDS", "0")
+            .output()
+            .unwrap()
+    };
+    let o = run(&[], "loud");
+    assert!(o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("progress: 100.0 % of"), "{err}");
+    assert!(
+        err.lines().filter(|l| l.starts_with("progress:")).count() >= 3,
+        "{err}"
+    );
+    let o = run(&["--quiet"], "quiet");
+    assert!(o.status.success());
+    assert!(!stderr(&o).contains("progress"), "{}", stderr(&o));
+    assert_eq!(
+        dir.read("loud/variants.csv"),
+        dir.read("quiet/variants.csv")
+    );
+}
