@@ -131,6 +131,49 @@ pub enum Command {
         /// No progress on stderr (a bar on a terminal, a line every 5 s otherwise).
         #[arg(long, short = 'q')]
         quiet: bool,
+        /// Write nothing: print the variants, the time the run will take on the chosen
+        /// back end (measured on a sample of its variants) and the disk space of the result.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Write (and with --submit, submit) a Slurm job array that runs the sweep in N
+    /// shards and a merge job after it (docs/cluster.md).
+    Slurm {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// Tasks of the job array, or `auto`: about 10 minutes of computation each, from
+        /// the estimate measured here (as `run --dry-run`).
+        #[arg(long, default_value = "auto", value_name = "N|auto")]
+        shards: String,
+        /// The cluster folder [default: results/NAME.cluster]: slurm/ (scripts, logs),
+        /// shards/K/ (each task's result), result/ (the merged result).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition (#SBATCH --partition).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit of each task and of the merge (#SBATCH --time), e.g. `30`, `01:00:00`.
+        #[arg(long)]
+        time: Option<String>,
+        /// GPUs per task (#SBATCH --gpus-per-task); the tasks then run `--backend gpu`.
+        #[arg(long, default_value_t = 0)]
+        gpus_per_task: u32,
+        /// CPUs per task (#SBATCH --cpus-per-task), also the tasks' rayon threads.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        cpus_per_task: Option<u32>,
+        /// The tasks' back end [default: gpu with --gpus-per-task, else cpu].
+        #[arg(long, value_enum)]
+        backend: Option<BackendChoice>,
+        /// Variants per batch in each task [default: 65,536; 4,096 for linear_stability].
+        #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=(1 << 24)))]
+        batch: Option<usize>,
+        /// Record invalid variants with status `invalid` instead of refusing the sweep.
+        #[arg(long)]
+        skip_invalid: bool,
+        /// Submit both scripts with sbatch (the merge with --dependency=afterok on the
+        /// array) and print the job ids.
+        #[arg(long)]
+        submit: bool,
     },
     /// Merge the results of `run --shard K/N` (all N, complete, of one sweep) into the
     /// result a single run of the sweep gives.
@@ -751,6 +794,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             batch,
             shard,
             quiet,
+            dry_run,
         } => {
             let shard = shard
                 .as_deref()
@@ -795,8 +839,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             plan.set_batch(if time_domain {
                 be.preferred_batch()
             } else {
-                CPU_SCENARIO_BATCH
+                crate::plan::CPU_SCENARIO_BATCH
             });
+            if dry_run {
+                return dry_run_report(&plan, be.as_mut());
+            }
             plan.take_folder()?;
             for note in &plan.notes {
                 eprintln!("note: {note}");
@@ -940,6 +987,42 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 ),
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Slurm {
+            sweep,
+            shards,
+            out,
+            partition,
+            time,
+            gpus_per_task,
+            cpus_per_task,
+            backend,
+            batch,
+            skip_invalid,
+            submit,
+        } => {
+            let shards = match shards.trim() {
+                "auto" => None,
+                t => Some(t.parse::<u64>().map_err(|_| {
+                    UsageError(format!(
+                        "--shards {t}: give a number of tasks (1 or more) or `auto`"
+                    ))
+                })?),
+            };
+            let req = crate::cluster::SlurmRequest {
+                sweep,
+                shards,
+                out,
+                partition,
+                time,
+                gpus_per_task,
+                cpus_per_task,
+                backend,
+                batch,
+                skip_invalid,
+                command_line: std::env::args().collect(),
+            };
+            slurm(&req, submit)
         }
         Command::Check {
             sweep,
@@ -1108,11 +1191,131 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
+/// `run --dry-run`: the estimate of `plan` on `be`, printed; nothing is written.
+fn dry_run_report(
+    plan: &crate::plan::RunPlan,
+    be: &mut dyn crate::engine::Backend,
+) -> Result<ExitCode> {
+    use crate::estimate::{human_bytes, human_seconds};
+    let e = crate::estimate::estimate(plan, be)?;
+    let sweep = &plan.sweep;
+    println!("{}: dry run, nothing is written", sweep.name);
+    let of = match plan.request.shard {
+        Some(sh) => format!(
+            " (shard {} of {} of the sweep's {})",
+            sh.index,
+            sh.count,
+            sweep.len()
+        ),
+        None => String::new(),
+    };
+    println!(
+        "  variants:  {}{of}, {} computed, {} invalid",
+        e.variants,
+        e.computed,
+        e.variants - e.computed
+    );
+    if e.steps > 0 {
+        println!(
+            "  run:       {} steps ({:.2} s) per variant, {:.3e} variant-steps",
+            e.steps,
+            e.steps as f64 * sweep.base.get(P::TimeStep),
+            e.computed as f64 * e.steps as f64
+        );
+        println!(
+            "  time:      about {} on {} ({:.3e} variant-steps/s measured: {} sample variants x {} steps in {:.2} s)",
+            human_seconds(e.seconds),
+            e.backend,
+            e.rate,
+            e.sample,
+            e.sample_steps,
+            e.sample_seconds
+        );
+    } else {
+        println!(
+            "  time:      about {} on {} ({:.0} variants/s measured on {} sample variants)",
+            human_seconds(e.seconds),
+            e.backend,
+            e.rate,
+            e.sample
+        );
+    }
+    println!(
+        "  disk:      about {} in {} (variants.csv {}{})",
+        human_bytes(e.total_bytes()),
+        plan.out.given.display(),
+        human_bytes(e.csv_bytes),
+        if e.npy_bytes > 0 {
+            format!(", npy/ {}", human_bytes(e.npy_bytes))
+        } else {
+            String::new()
+        }
+    );
+    println!(
+        "  batches:   {} of {} variants (the checkpoints)",
+        plan.batches(),
+        plan.batch
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `railsweep slurm`: the scripts written (and submitted with `submit`).
+fn slurm(req: &crate::cluster::SlurmRequest, submit: bool) -> Result<ExitCode> {
+    use crate::cluster::{self, SHORT_TASK_SECONDS};
+    let plan = cluster::plan(req)?;
+    let here = match cluster::task_backend(req) {
+        BackendChoice::Cpu => BackendChoice::Cpu,
+        _ if !plan.sweep.scenario.kind.time_domain() => BackendChoice::Cpu,
+        _ => BackendChoice::Auto,
+    };
+    let mut be = crate::engine::select(here, Arithmetic::Exact)?;
+    let est = crate::estimate::estimate(&plan, be.as_mut())?;
+    let n = cluster::shard_count(req, &plan, &est);
+    let s = cluster::write_scripts(req, &plan, n)?;
+    println!(
+        "{}: {} variants in {}",
+        plan.sweep.name,
+        s.variants,
+        cluster::describe(&est, n)
+    );
+    if n > 1 && est.seconds / (n as f64) < SHORT_TASK_SECONDS {
+        let auto = cluster::shard_count(
+            &cluster::SlurmRequest {
+                shards: None,
+                ..req.clone()
+            },
+            &plan,
+            &est,
+        );
+        println!(
+            "note: tasks this short spend more time being scheduled and started than computing; --shards {auto} gives about {} each",
+            crate::estimate::human_seconds(est.seconds / auto as f64)
+        );
+    }
+    println!(
+        "wrote {} (job array 0-{}) and {}",
+        s.sweep.display(),
+        n - 1,
+        s.merge.display()
+    );
+    println!("merged result: {}", s.result.display());
+    if submit {
+        let j = cluster::submit(&s)?;
+        println!(
+            "submitted the array job {} ({n} tasks) and the merge job {} (after {})",
+            j.array, j.merge, j.array
+        );
+        println!("follow with: squeue -j {},{}", j.array, j.merge);
+    } else {
+        println!("submit with:");
+        println!("  array=$(sbatch --parsable {})", s.sweep.display());
+        println!("  sbatch --dependency=afterok:$array {}", s.merge.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Most variants `check` compares in one go.
 const CHECK_MAX_VARIANTS: u64 = 200_000;
-/// Variants per batch (between checkpoints) of a scenario computed on the CPU from the
-/// parameters alone: about 2–4 s of `linear_stability` on 2 cores.
-const CPU_SCENARIO_BATCH: usize = 4096;
 
 fn check_steps(path: &std::path::Path, steps: u32) -> Result<(), UsageError> {
     if steps > crate::engine::MAX_STEPS {

@@ -3,10 +3,12 @@
 
 pub mod bench;
 pub mod cli;
+pub mod cluster;
 pub mod consistency;
 pub mod eigen;
 pub mod engine;
 pub mod error;
+pub mod estimate;
 pub mod geometry;
 pub mod interrupt;
 pub mod params;

@@ -20,6 +20,9 @@ use std::path::{Path, PathBuf};
 
 /// Default variants per batch (the checkpoint granularity of `run`).
 pub const DEFAULT_BATCH: usize = 1 << 16;
+/// Variants per batch (between checkpoints) of a scenario computed on the CPU from the
+/// parameters alone: about 1 s of `linear_stability` on 2 cores.
+pub const CPU_SCENARIO_BATCH: usize = 4096;
 /// Shortest derived run [s]: enough for the transient of a fast-decaying variant.
 pub const MIN_DERIVED_DURATION: f64 = 1.0;
 /// Longest derived run [s]; beyond it the sweep must say `scenario.duration` itself.

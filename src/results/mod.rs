@@ -279,7 +279,7 @@ fn cpu_rows(
 }
 
 /// The rows of an engine batch: the verdict and the accumulators' metrics of each
-/// variant ([`stability_at_speed::cells`]).
+/// variant ([`engine_cells`]).
 fn engine_rows(
     plan: &RunPlan,
     range: &std::ops::Range<u64>,
@@ -287,22 +287,34 @@ fn engine_rows(
     vehicles: &[Vehicle<f32>],
     params: &[Params],
 ) -> Vec<Vec<Cell>> {
-    let kind = plan.sweep.scenario.kind;
     range
         .clone()
         .zip(res)
         .zip(vehicles.iter().zip(params))
-        .map(|((i, r), (v, p))| {
-            let dt = p.get(P::TimeStep);
-            match plan.invalid.get(&i) {
-                Some(why) => invalid_cells(kind, why.code()),
-                None => {
-                    let j = verdict::judge(r, &plan.run, dt, plan.sweep.scenario.growth_tolerance);
-                    stability_at_speed::cells(r, &j, &plan.run, v.config.n_ws(), dt, p)
-                }
-            }
-        })
+        .map(|((i, r), (v, p))| engine_cells(plan, &plan.run, i, r, v, p))
         .collect()
+}
+
+/// The cells of variant `i` of `plan` (vehicle `v`, parameters `p`) from its result `r`
+/// of `run`: the verdict and the accumulators' metrics ([`stability_at_speed::cells`]),
+/// or an invalid row.
+pub(crate) fn engine_cells(
+    plan: &RunPlan,
+    run: &crate::engine::Run,
+    i: u64,
+    r: &VariantResult,
+    v: &Vehicle<f32>,
+    p: &Params,
+) -> Vec<Cell> {
+    let kind = plan.sweep.scenario.kind;
+    let dt = p.get(P::TimeStep);
+    match plan.invalid.get(&i) {
+        Some(why) => invalid_cells(kind, why.code()),
+        None => {
+            let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
+            stability_at_speed::cells(r, &j, run, v.config.n_ws(), dt, p)
+        }
+    }
 }
 
 /// The CSV text of one finished batch (the variants `range`, their `cells`), counting
@@ -315,19 +327,7 @@ fn rows(
 ) -> String {
     let mut text = String::new();
     for (i, row) in range.clone().zip(cells) {
-        text.push_str(&i.to_string());
-        for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
-            text.push(',');
-            text.push_str(&match ax.key.spec().kind {
-                Kind::Real { .. } => format!("{}", ax.values[c]),
-                _ => format_value(ax.key, ax.values[c]),
-            });
-        }
-        for c in row {
-            text.push(',');
-            text.push_str(&c.csv());
-        }
-        text.push('\n');
+        push_row(&mut text, plan, i, row);
         if let Cell::Text(s) = row[STATUS_COL] {
             let s = Status::from_name(s).expect("a status name");
             *prog.counts.entry(s).or_insert(0) += 1;
@@ -335,6 +335,28 @@ fn rows(
         }
     }
     text
+}
+
+/// Appends variant `i`'s line of `variants.csv` (index, axis values, `row`) to `text`.
+pub(crate) fn push_row(text: &mut String, plan: &RunPlan, i: u64, row: &[Cell]) {
+    text.push_str(&i.to_string());
+    for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
+        text.push(',');
+        text.push_str(&match ax.key.spec().kind {
+            Kind::Real { .. } => format!("{}", ax.values[c]),
+            _ => format_value(ax.key, ax.values[c]),
+        });
+    }
+    for c in row {
+        text.push(',');
+        text.push_str(&c.csv());
+    }
+    text.push('\n');
+}
+
+/// The header line of `variants.csv` for `plan`.
+pub(crate) fn header_line(plan: &RunPlan) -> String {
+    header(plan)
 }
 
 /// Runs `plan` (its folder taken, [`RunPlan::take_folder`]) on `backend`: every batch

@@ -2,6 +2,7 @@
 
 mod backends;
 mod cli;
+mod cluster;
 mod conformance;
 mod geometry;
 mod physics;

@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::process::Command;
 
 /// A 5 x 3 = 15-variant stability sweep (15 does not divide by 4: uneven shards).
-const SWEEP: &str = r#"name = "sharded"
+pub(crate) const SWEEP: &str = r#"name = "sharded"
 preset = "cho-kwak-2012"
 
 [set]
@@ -47,7 +47,7 @@ fn files(dir: &std::path::Path) -> BTreeSet<String> {
 
 /// The result in `a` and the one in `b` are the same bytes, file for file, except the
 /// manifest's `"run"` object (the writing process: PID, command line, times).
-fn assert_same_result(dir: &Dir, a: &str, b: &str) {
+pub(crate) fn assert_same_result(dir: &Dir, a: &str, b: &str) {
     let (fa, fb) = (files(&dir.join(a)), files(&dir.join(b)));
     assert_eq!(fa, fb, "the two results hold different files");
     for f in &fa {
