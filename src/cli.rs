@@ -10,7 +10,7 @@ use crate::physics::Vehicle;
 use crate::presets;
 use crate::simulate;
 use crate::stability;
-use crate::sweep::Sweep;
+use crate::sweep::{ScenarioKind, Sweep};
 use crate::units;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -887,6 +887,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     kind.name(),
                     crate::results::cpu_scenario_backend()
                 ),
+                crate::plan::Start::Fresh if kind == ScenarioKind::CriticalSpeed => {
+                    let sc = &plan.sweep.scenario;
+                    println!(
+                        "{}: {} variants, critical_speed by bisection from {:.1} to {:.1} km/h to {:.2} km/h ({} rounds after the two end runs; runs of up to {} steps) on {}",
+                        plan.sweep.name,
+                        plan.sweep.len(),
+                        sc.search.from * 3.6,
+                        sc.search.to * 3.6,
+                        sc.speed_tolerance * 3.6,
+                        crate::scenario::critical_speed::rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
+                        plan.steps,
+                        be.name()
+                    )
+                }
                 crate::plan::Start::Fresh => println!(
                     "{}: {} variants x {} steps ({:.2} s) on {}",
                     plan.sweep.name,
@@ -915,7 +929,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             let steps_per_variant = plan.steps;
             let mut bar = ProgressLine::new(
-                if time_domain {
+                if kind == ScenarioKind::StabilityAtSpeed {
                     "variant-steps"
                 } else {
                     "variants"
@@ -943,7 +957,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 }
             };
             use crate::verdict::Status;
-            if time_domain {
+            if kind == ScenarioKind::StabilityAtSpeed {
                 println!(
                     "{} variants integrated in {:.3} s ({:.3e} variant-steps/s)",
                     s.integrated,
@@ -963,12 +977,16 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 .iter()
                 .map(|&st| format!("{} {}", s.count(st), st.name().replace('_', " ")))
                 .collect();
-            println!(
-                "{} variants: {}; {} unstable",
-                s.variants,
-                counts.join(", "),
-                s.unstable
-            );
+            if kind.statuses().iter().any(|st| st.unstable().is_some()) {
+                println!(
+                    "{} variants: {}; {} unstable",
+                    s.variants,
+                    counts.join(", "),
+                    s.unstable
+                );
+            } else {
+                println!("{} variants: {}", s.variants, counts.join(", "));
+            }
             if s.count(Status::Undetermined) > 0 {
                 println!(
                     "note: undetermined variants moved too slowly for the verdict windows (see the `reason` column); a longer scenario.duration judges them"

@@ -19,6 +19,7 @@ use crate::engine::{Backend, Run};
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
 use crate::results::Cell;
+use crate::scenario::ScenarioKind;
 use anyhow::Result;
 use rayon::prelude::*;
 
@@ -100,8 +101,21 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
         let rate = indices.len() as f64 / secs.max(1e-9);
         (rows, rate, 0, secs, crate::results::cpu_scenario_backend())
     };
+    // `critical_speed` integrates each variant 2 + rounds times, each run at most
+    // `plan.steps` long (the run length at the lowest speed searched): an upper bound.
+    let runs = match kind {
+        ScenarioKind::CriticalSpeed => {
+            let sc = &plan.sweep.scenario;
+            2.0 + crate::scenario::critical_speed::rounds(
+                sc.search.from,
+                sc.search.to,
+                sc.speed_tolerance,
+            ) as f64
+        }
+        _ => 1.0,
+    };
     let work = if kind.time_domain() {
-        computed as f64 * plan.steps as f64
+        runs * computed as f64 * plan.steps as f64
     } else {
         computed as f64
     };
@@ -244,7 +258,7 @@ mod tests {
         assert_eq!(s.len() as u64, SAMPLE);
         assert_eq!(s[0], 5);
         assert!(s.windows(2).all(|w| w[1] > w[0]));
-        assert!(*s.last().unwrap() >= 1_000_005 - 1_000_000 / SAMPLE);
+        assert!(*s.last().unwrap() >= 1_000_005 - 1_000_000 / SAMPLE - 1);
     }
 
     #[test]

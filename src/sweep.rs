@@ -63,6 +63,7 @@ const SCENARIO_KEYS: &[&str] = &[
     "search_from",
     "search_to",
     "scan_step",
+    "speed_tolerance",
 ];
 /// The `[scenario]` keys of the time-domain scenarios only.
 const TIME_KEYS: &[&str] = &[
@@ -72,8 +73,10 @@ const TIME_KEYS: &[&str] = &[
     "threshold",
     "growth_tolerance",
 ];
-/// The `[scenario]` keys of `linear_stability` only.
+/// The `[scenario]` keys of the speed searches (`linear_stability`, `critical_speed`).
 const LINEAR_KEYS: &[&str] = &["search_from", "search_to", "scan_step"];
+/// The `[scenario]` keys of `critical_speed` only.
+const BISECTION_KEYS: &[&str] = &["speed_tolerance"];
 const AXIS_KEYS: &[&str] = &["key", "from", "to", "steps", "scale", "values"];
 
 /// Spacing of a `from`/`to`/`steps` axis.
@@ -123,6 +126,9 @@ pub enum ScenarioKind {
     /// The linear model's eigenvalues (CPU, `f64`): its damping at the speed and its
     /// linear critical speed V_A ([`crate::scenario::linear_stability`]).
     LinearStability,
+    /// The nonlinear critical speed V_B by bisection over speed with fixed-speed runs
+    /// on the engine, beside V_A ([`crate::scenario::critical_speed`]).
+    CriticalSpeed,
 }
 
 impl ScenarioKind {
@@ -130,6 +136,7 @@ impl ScenarioKind {
     pub const ALL: &'static [ScenarioKind] = &[
         ScenarioKind::StabilityAtSpeed,
         ScenarioKind::LinearStability,
+        ScenarioKind::CriticalSpeed,
     ];
 
     /// The name used in sweep files.
@@ -137,6 +144,7 @@ impl ScenarioKind {
         match self {
             ScenarioKind::StabilityAtSpeed => "stability_at_speed",
             ScenarioKind::LinearStability => "linear_stability",
+            ScenarioKind::CriticalSpeed => "critical_speed",
         }
     }
 
@@ -144,7 +152,7 @@ impl ScenarioKind {
     /// run); otherwise it is computed on the CPU from the parameters alone.
     pub fn time_domain(self) -> bool {
         match self {
-            ScenarioKind::StabilityAtSpeed => true,
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed => true,
             ScenarioKind::LinearStability => false,
         }
     }
@@ -158,7 +166,29 @@ impl ScenarioKind {
     fn required_speed(self) -> bool {
         match self {
             ScenarioKind::StabilityAtSpeed | ScenarioKind::LinearStability => true,
+            ScenarioKind::CriticalSpeed => false,
         }
+    }
+
+    /// The `[scenario]` keys of this kind besides `kind`.
+    pub fn keys(self) -> Vec<&'static str> {
+        let mut k: Vec<&'static str> = Vec::new();
+        match self {
+            ScenarioKind::StabilityAtSpeed => {
+                k.push("speed");
+                k.extend(TIME_KEYS);
+            }
+            ScenarioKind::LinearStability => {
+                k.push("speed");
+                k.extend(LINEAR_KEYS);
+            }
+            ScenarioKind::CriticalSpeed => {
+                k.extend(TIME_KEYS);
+                k.extend(LINEAR_KEYS);
+                k.extend(BISECTION_KEYS);
+            }
+        }
+        k
     }
 }
 
@@ -206,8 +236,12 @@ pub struct Scenario {
     /// Growth rates within ± this (1/s) are neither growing nor decaying
     /// ([`crate::verdict::judge`]).
     pub growth_tolerance: f64,
-    /// The linear critical-speed search (`linear_stability`; defaults otherwise).
+    /// The speed range searched (`linear_stability`, `critical_speed`; defaults
+    /// otherwise).
     pub search: LinearSearch,
+    /// `critical_speed`: the bracket width at which the bisection stops [m/s]
+    /// (`scenario.speed_tolerance`, default 0.5 km/h).
+    pub speed_tolerance: f64,
 }
 
 impl Scenario {
@@ -926,32 +960,36 @@ impl Sweep {
                 })?
             }
         };
-        let (theirs, other) = if kind.time_domain() {
-            (TIME_KEYS, LINEAR_KEYS)
-        } else {
-            (LINEAR_KEYS, TIME_KEYS)
-        };
-        for key in other {
+        let theirs = kind.keys();
+        for key in SCENARIO_KEYS
+            .iter()
+            .filter(|k| **k != "kind" && !theirs.contains(k))
+        {
             if let Some(v) = st.get(*key) {
+                let owners: Vec<&str> = ScenarioKind::ALL
+                    .iter()
+                    .filter(|o| o.keys().contains(key))
+                    .map(|o| o.name())
+                    .collect();
+                let why = if *key == "speed" {
+                    format!(
+                        " ({} searches the speed: its range is search_from .. search_to)",
+                        kind.name()
+                    )
+                } else {
+                    format!(" (it belongs to {})", owners.join(", "))
+                };
                 return Err(cx.err(
                     Some(v.span()),
                     &format!("scenario.{key}"),
                     format!(
-                        "`{key}` is not a setting of scenario kind \"{}\"{}",
-                        kind.name(),
-                        if kind.time_domain() {
-                            " (it belongs to linear_stability's critical-speed search)"
-                        } else {
-                            " (linear_stability solves eigenvalues: there is no time run)"
-                        }
+                        "`{key}` is not a setting of scenario kind \"{}\"{why}",
+                        kind.name()
                     ),
                     format!(
                         "remove it; the settings of {} are {}",
                         kind.name(),
-                        std::iter::once("speed")
-                            .chain(theirs.iter().copied())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        theirs.join(", ")
                     ),
                 ));
             }
@@ -961,6 +999,11 @@ impl Sweep {
             _ => unreachable!("speed is a real parameter"),
         };
         let mut search = LinearSearch::default();
+        if kind == ScenarioKind::CriticalSpeed {
+            // A fixed-speed run is judged over 16 periods of the kinematic motion, whose
+            // period grows as 1/V: 1 m/s would take minutes of simulated time per run.
+            search.from = crate::scenario::critical_speed::DEFAULT_SEARCH_FROM;
+        }
         for (key, slot, example) in [
             ("search_from", &mut search.from, "10 km/h"),
             ("search_to", &mut search.to, "540 km/h"),
@@ -1002,6 +1045,29 @@ impl Sweep {
                     search.step, search.from, search.to
                 ),
                 "use a scan step a fraction of the range, e.g. scan_step = \"18 km/h\"",
+            ));
+        }
+        let speed_tolerance = match st.get("speed_tolerance") {
+            Some(v) => cx.quantity(
+                v,
+                "scenario.speed_tolerance",
+                "m/s",
+                0.0,
+                speed_max,
+                true,
+                "0.5 km/h",
+            )?,
+            None => crate::scenario::critical_speed::DEFAULT_SPEED_TOLERANCE,
+        };
+        if kind == ScenarioKind::CriticalSpeed && speed_tolerance >= search.to - search.from {
+            return Err(cx.err(
+                st.get("speed_tolerance").map(|v| v.span()).or(Some(sv.span())),
+                "scenario.speed_tolerance",
+                format!(
+                    "speed_tolerance = {speed_tolerance} m/s is as wide as the search range {} to {} m/s: the bisection would not run",
+                    search.from, search.to
+                ),
+                "use a tolerance a small fraction of the range, e.g. speed_tolerance = \"0.5 km/h\"",
             ));
         }
         let speed = match st.get("speed") {
@@ -1115,6 +1181,14 @@ impl Sweep {
                 put(&mut base, P::Speed, v);
                 v
             }
+            (None, Some(a)) if kind == ScenarioKind::CriticalSpeed => {
+                return Err(cx.err(
+                    Some(a.key_span.clone()),
+                    "axis.key",
+                    "scenario kind \"critical_speed\" searches the speed: `speed` cannot be an axis",
+                    "drop the speed axis; scenario.search_from and search_to give the range searched",
+                ))
+            }
             (None, Some(a)) => match &a.shape {
                 Shape::Values(v) => v[0],
                 Shape::Range { from, .. } => *from,
@@ -1126,6 +1200,12 @@ impl Sweep {
                     format!("scenario kind \"{}\" needs a speed", kind.name()),
                     "add speed = \"120 km/h\" to [scenario] (numbers are m/s), or sweep `speed` with an axis",
                 ))
+            }
+            (None, None) if kind == ScenarioKind::CriticalSpeed => {
+                // Every check of a variant (time step, run length) is made at the lowest
+                // speed searched, the most demanding one.
+                put(&mut base, P::Speed, search.from);
+                search.from
             }
             (None, None) => base.get(P::Speed),
         };
@@ -1214,6 +1294,7 @@ impl Sweep {
                 threshold,
                 growth_tolerance,
                 search,
+                speed_tolerance,
             },
             axes,
         };

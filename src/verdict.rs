@@ -72,11 +72,17 @@ pub enum Status {
     Unstable,
     /// `linear_stability`: the eigenvalue problem at the speed had no answer.
     LinearFailed,
+    /// `critical_speed`: the critical speed was bracketed to the tolerance.
+    Found,
+    /// `critical_speed`: no hunting up to the highest speed searched.
+    StableToLimit,
+    /// `critical_speed`: hunting already at the lowest speed searched.
+    UnstableAtLowestSpeed,
 }
 
 impl Status {
     /// Every status.
-    pub const ALL: [Status; 9] = [
+    pub const ALL: [Status; 12] = [
         Status::Decaying,
         Status::LimitCycle,
         Status::Growing,
@@ -86,6 +92,9 @@ impl Status {
         Status::Stable,
         Status::Unstable,
         Status::LinearFailed,
+        Status::Found,
+        Status::StableToLimit,
+        Status::UnstableAtLowestSpeed,
     ];
 
     /// The name in results (`decaying`, `limit_cycle`, …).
@@ -100,6 +109,9 @@ impl Status {
             Status::Stable => "stable",
             Status::Unstable => "unstable",
             Status::LinearFailed => "linear_failed",
+            Status::Found => "found",
+            Status::StableToLimit => "stable_to_limit",
+            Status::UnstableAtLowestSpeed => "unstable_at_lowest_speed",
         }
     }
 
@@ -115,7 +127,12 @@ impl Status {
             Status::LimitCycle | Status::Growing | Status::Diverged | Status::Unstable => {
                 Some(true)
             }
-            Status::Undetermined | Status::Invalid | Status::LinearFailed => None,
+            Status::Undetermined
+            | Status::Invalid
+            | Status::LinearFailed
+            | Status::Found
+            | Status::StableToLimit
+            | Status::UnstableAtLowestSpeed => None,
         }
     }
 }
@@ -355,6 +372,10 @@ mod tests {
                 None,
                 Some(false),
                 Some(true),
+                None,
+                // critical_speed's outcomes of a search over speed: no verdict at a speed.
+                None,
+                None,
                 None
             ]
         );

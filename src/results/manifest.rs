@@ -189,6 +189,7 @@ fn files(plan: &RunPlan) -> Value {
         f.insert("map.png".into(), json!(format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
             ScenarioKind::StabilityAtSpeed => "diverged",
             ScenarioKind::LinearStability => "linear_failed",
+            ScenarioKind::CriticalSpeed => "undetermined",
         })));
     }
     Value::Object(f)
@@ -223,6 +224,23 @@ fn scenario(plan: &RunPlan, length: Value) -> Value {
             "speed_tolerance_m_s": crate::stability::SPEED_TOLERANCE,
             "linear_model": "the Jacobian of the equations of motion by central differences (f64) about the centred equilibrium on tangent, smooth track, linear Kalker creep, a DCW clutch stuck when clutch.stick_torque > 0; eigenvalues by nalgebra's Schur QR with an EISPACK-style fallback (docs/scenarios.md)",
             "neutral_tolerance": "1e-9 x max(1, spectral radius) [1/s]",
+        }),
+        ScenarioKind::CriticalSpeed => json!({
+            "kind": sc.kind.name(),
+            "method": "bisection over speed with fixed-speed runs judged by the growth verdict (docs/scenarios.md)",
+            "search_from_m_s": sc.search.from,
+            "search_to_m_s": sc.search.to,
+            "speed_tolerance_m_s": sc.speed_tolerance,
+            "bisection_rounds": crate::scenario::critical_speed::rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
+            "scan_step_m_s": sc.search.step,
+            "max_steps_per_run": plan.steps,
+            "time_step_s": dt,
+            "length": length,
+            "run_length": if sc.explicit_steps(dt).is_some() { "the file's, every run" } else { "derived per round for its slowest variant at its own speed" },
+            "disturbance_m": sc.disturbance,
+            "threshold_m": sc.threshold,
+            "growth_tolerance_per_s": sc.growth_tolerance,
+            "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
         }),
     }
 }

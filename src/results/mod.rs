@@ -262,7 +262,7 @@ fn cpu_rows(
                     ScenarioKind::LinearStability => {
                         crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
                     }
-                    ScenarioKind::StabilityAtSpeed => {
+                    ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed => {
                         unreachable!("a time-domain scenario runs on the engine")
                     }
                 },
@@ -453,7 +453,20 @@ pub fn run_sweep(
                     if let Err(e) = crate::interrupt::check() {
                         return Err(kept(e.into(), prog.batches_done));
                     }
-                    let job = if plan.sweep.scenario.kind.time_domain() {
+                    let kind = plan.sweep.scenario.kind;
+                    let job = if kind == ScenarioKind::CriticalSpeed {
+                        let done_before = range.start - first;
+                        let total = plan.range().end - first;
+                        Job::Ready(
+                            crate::scenario::critical_speed::rows(plan, range, backend, &mut |p| {
+                                progress(crate::engine::Progress {
+                                    done: done_before + p.done.min(range.end - range.start),
+                                    total,
+                                })
+                            })
+                            .map_err(|e| kept(e, prog.batches_done))?,
+                        )
+                    } else if kind.time_domain() {
                         let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
                         let vehicles = params
                             .iter()
@@ -696,7 +709,7 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
                 sweep.scenario.speed * 3.6,
                 plan.steps
             ),
-            ScenarioKind::LinearStability => format!(
+            ScenarioKind::LinearStability | ScenarioKind::CriticalSpeed => format!(
                 "{}: {} ({:.0} to {:.0} km/h)",
                 sweep.name,
                 metric.title,

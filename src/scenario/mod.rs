@@ -9,6 +9,7 @@
 //! empty cell is a metric that does not exist for the variant, never a number.
 //! docs/scenarios.md describes each scenario, its settings and each column.
 
+pub mod critical_speed;
 pub mod linear_stability;
 pub mod stability_at_speed;
 
@@ -40,6 +41,7 @@ impl ScenarioKind {
         match self {
             ScenarioKind::StabilityAtSpeed => stability_at_speed::COLUMNS,
             ScenarioKind::LinearStability => linear_stability::COLUMNS,
+            ScenarioKind::CriticalSpeed => critical_speed::COLUMNS,
         }
     }
 
@@ -60,6 +62,13 @@ impl ScenarioKind {
                 Status::LinearFailed,
                 Status::Invalid,
             ],
+            ScenarioKind::CriticalSpeed => &[
+                Status::Found,
+                Status::StableToLimit,
+                Status::UnstableAtLowestSpeed,
+                Status::Undetermined,
+                Status::Invalid,
+            ],
         }
     }
 
@@ -77,6 +86,12 @@ impl ScenarioKind {
                 label: "linear critical speed V_A [km/h]",
                 scale: 3.6,
                 title: "linear critical speed",
+            },
+            ScenarioKind::CriticalSpeed => MapMetric {
+                column: "critical_speed",
+                label: "nonlinear critical speed V_B [km/h]",
+                scale: 3.6,
+                title: "nonlinear critical speed",
             },
         }
     }

@@ -524,3 +524,225 @@ values = ["1 MN/m", "10 MN/m"]
         &["has changed since the run"],
     );
 }
+
+/// The Wickens wheelset of [`WICKENS_LINEAR`] (linear creep, no flange: a linear model)
+/// as a `critical_speed` sweep.
+fn wickens_critical() -> String {
+    WICKENS_LINEAR
+        .replace("name = \"wickens-linear\"", "name = \"wickens-critical\"")
+        .replace("kind = \"linear_stability\"", "kind = \"critical_speed\"")
+        .replace("speed = \"100 km/h\"\n", "")
+        .replace("search_from = \"1 m/s\"", "search_from = \"5 m/s\"")
+}
+
+/// On a linear model the nonlinear critical speed V_B of the bisection over fixed-speed
+/// runs is the linear critical speed V_A of the closed form, within 2 %, for each of
+/// the 24 variants whose V_A is in the range; V_A from the eigenvalues within 0.5 %; the
+/// loss of stability soft (supercritical), the bracket as narrow as the tolerance; the
+/// variants without V_A in range stable to the limit. Both back ends give the same bytes.
+#[test]
+fn critical_speed_bisection_finds_the_linear_critical_speed_on_a_linear_model() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &wickens_critical());
+    let out = ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "cpu",
+            "-q",
+        ],
+    );
+    assert!(
+        out.contains("24 variants, critical_speed by bisection"),
+        "{out}"
+    );
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let tol = sweep.scenario.speed_tolerance;
+    assert!((tol - 0.5 / 3.6).abs() < 1e-12, "default tolerance {tol}");
+    let rows = csv_by_name(&dir.join("cpu/variants.csv"));
+    assert_eq!(rows.len(), 24);
+    let num = |r: &HashMap<String, String>, k: &str| -> Option<f64> {
+        let c = &r[k];
+        (!c.is_empty()).then(|| c.parse().unwrap_or_else(|_| panic!("{k} = {c}")))
+    };
+    let mut found = 0;
+    let mut worst: f64 = 0.0;
+    for (i, r) in rows.iter().enumerate() {
+        let p = sweep.variant(i as u64);
+        match closed_form_critical_speed(&p).filter(|&v| v < 300.0 && v > 5.0) {
+            Some(va) => {
+                assert_eq!(r["status"], "found", "row {i}: {r:?}");
+                let vb = num(r, "critical_speed").unwrap();
+                let (lo, hi) = (
+                    num(r, "speed_stable").unwrap(),
+                    num(r, "speed_hunting").unwrap(),
+                );
+                assert!(
+                    lo < hi && hi - lo <= tol + 1e-12,
+                    "row {i}: bracket {lo}..{hi}"
+                );
+                assert!((vb - 0.5 * (lo + hi)).abs() < 1e-9, "row {i}");
+                println!(
+                    "variant {i} (lambda {:.3}, kx {:.0e}): V_A closed form {va:.3} m/s, V_B {vb:.3} m/s ({:+.2} %)",
+                    p.get(P::Conicity),
+                    p.get(P::PrimaryKx),
+                    100.0 * (vb - va) / va
+                );
+                worst = worst.max(rel(vb, va));
+                assert!(rel(vb, va) < 0.02, "row {i}: V_B {vb} vs V_A {va}");
+                let va_lin = num(r, "linear_critical_speed").unwrap();
+                assert!(rel(va_lin, va) < 0.005, "row {i}: {va_lin} vs {va}");
+                assert!((num(r, "hysteresis").unwrap() - (va_lin - vb)).abs() < 1e-9);
+                assert_eq!(r["loss"], "supercritical", "row {i}");
+                assert!(
+                    num(r, "hunting_frequency").is_some_and(|f| f > 0.0),
+                    "row {i}"
+                );
+                found += 1;
+            }
+            None => {
+                assert_eq!(r["status"], "stable_to_limit", "row {i}: {r:?}");
+                for k in [
+                    "critical_speed",
+                    "speed_stable",
+                    "speed_hunting",
+                    "hysteresis",
+                    "loss",
+                ] {
+                    assert_eq!(r[k], "", "row {i}: {k}");
+                }
+            }
+        }
+        let rounds = railsweep::scenario::critical_speed::rounds(5.0, 300.0, tol) as f64;
+        let runs = num(r, "runs").unwrap();
+        assert!(runs == 2.0 || runs == 2.0 + rounds, "row {i}: {runs} runs");
+    }
+    println!(
+        "{found} of 24 variants with V_A in range; worst |V_B - V_A| / V_A = {:.3} %",
+        100.0 * worst
+    );
+    assert!(
+        found >= 12,
+        "only {found} of 24 variants have a V_A in range"
+    );
+    ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "gpu",
+            "--out",
+            "gpu",
+            "-q",
+        ],
+    );
+    assert!(
+        dir.read("cpu/variants.csv") == dir.read("gpu/variants.csv"),
+        "the GPU back end's critical speeds differ from the CPU's"
+    );
+}
+
+/// `critical_speed` refuses a fixed speed, a speed axis, a tolerance as wide as the
+/// range; `speed_tolerance` belongs to no other kind.
+#[test]
+fn critical_speed_settings_are_checked() {
+    let dir = Dir::new();
+    let base = wickens_critical();
+    for (name, text, needles) in [
+        (
+            "speed",
+            base.replace("[scenario]\n", "[scenario]\nspeed = \"100 km/h\"\n"),
+            vec!["scenario.speed", "searches the speed"],
+        ),
+        (
+            "axis",
+            format!("{base}\n[[axis]]\nkey = \"speed\"\nvalues = [10, 20]\n"),
+            vec!["`speed` cannot be an axis"],
+        ),
+        (
+            "tolerance",
+            base.replace(
+                "[scenario]\n",
+                "[scenario]\nspeed_tolerance = \"296 m/s\"\n",
+            ),
+            vec!["scenario.speed_tolerance", "as wide as the search range"],
+        ),
+        (
+            "other-kind",
+            WICKENS_LINEAR.replace("[scenario]\n", "[scenario]\nspeed_tolerance = \"1 km/h\"\n"),
+            vec!["scenario.speed_tolerance", "critical_speed"],
+        ),
+    ] {
+        let file = format!("{name}.toml");
+        dir.write(&file, &text);
+        dir.assert_usage_error(&["run", &file, "--out", "res"], "res", &needles);
+    }
+}
+
+/// A hard (subcritical) loss of stability, checked independently of the bisection: on
+/// the cho-kwak bogie with saturated creep and flange contact at conicity 0.3 and
+/// k_x = 20 MN/m, `critical_speed` reports V_B more than 2 % below V_A. Halfway between
+/// them the linear model is stable (`linear_stability`: negative growth rate), a run from
+/// a 0.5 mm disturbance decays, and a run from the 6 mm disturbance keeps hunting
+/// (`stability_at_speed`): two motions at one speed, which is what subcritical means.
+#[test]
+fn critical_speed_flags_a_subcritical_loss_where_hunting_persists_below_v_a() {
+    let dir = Dir::new();
+    let body = |kind: &str, extra: &str| {
+        format!(
+            r#"name = "subcritical-{kind}"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "bogie"
+"contact.model" = "saturated"
+"flange.enabled" = true
+"wheel.conicity" = 0.3
+"primary.kx" = "20 MN/m"
+
+[scenario]
+kind = "{kind}"
+{extra}
+"#
+        )
+    };
+    dir.write(
+        "critical.toml",
+        &body(
+            "critical_speed",
+            "disturbance = \"6 mm\"\nsearch_from = \"18 km/h\"\nsearch_to = \"360 km/h\"\n",
+        ),
+    );
+    ok_in(&dir, &["run", "critical.toml", "--out", "c", "-q"]);
+    let r = &csv_by_name(&dir.join("c/variants.csv"))[0];
+    assert_eq!(r["status"], "found", "{r:?}");
+    assert_eq!(r["loss"], "subcritical", "{r:?}");
+    let vb: f64 = r["critical_speed"].parse().unwrap();
+    let va: f64 = r["linear_critical_speed"].parse().unwrap();
+    assert!(va - vb > 0.02 * va, "V_B {vb} V_A {va}");
+    let mid = format!("speed = \"{} m/s\"", 0.5 * (va + vb));
+    dir.write("linear.toml", &body("linear_stability", &mid));
+    ok_in(&dir, &["run", "linear.toml", "--out", "l", "-q"]);
+    let l = &csv_by_name(&dir.join("l/variants.csv"))[0];
+    assert_eq!(l["status"], "stable", "{l:?}");
+    assert!(l["growth_rate"].parse::<f64>().unwrap() < 0.0);
+    for (disturbance, expect) in [("0.5 mm", "decaying"), ("6 mm", "limit_cycle")] {
+        let extra = format!("{mid}\ndisturbance = \"{disturbance}\"\nduration = \"120 s\"");
+        dir.write("at.toml", &body("stability_at_speed", &extra));
+        let out = format!("at-{}", disturbance.replace(' ', ""));
+        ok_in(&dir, &["run", "at.toml", "--out", &out, "-q"]);
+        let a = &csv_by_name(&dir.join(&format!("{out}/variants.csv")))[0];
+        println!(
+            "{disturbance} at {:.2} m/s: {} (amplitude {} m)",
+            0.5 * (va + vb),
+            a["status"],
+            a["amplitude"]
+        );
+        assert_eq!(a["status"], expect, "from {disturbance}: {a:?}");
+    }
+}

@@ -1,0 +1,385 @@
+//! `critical_speed`: the nonlinear critical speed V_B of every variant, by bisection over
+//! speed with fixed-speed runs on the engine (either back end, bit-identical), as
+//! SIMPACK users find it; beside it the linear critical speed V_A from the eigenvalues,
+//! the hysteresis width V_A − V_B and whether the loss of stability is hard or soft.
+//!
+//! A run at speed V starts from the scenario's lateral disturbance of every wheelset and
+//! is judged by the growth of the oscillation over eight windows ([`crate::verdict`]):
+//! `decaying` counts as stable at V, `limit_cycle`, `growing` and `diverged` as hunting.
+//! V_B is the lowest speed at which the disturbed vehicle keeps hunting (seed 002,
+//! Polach's "nonlinear critical speed"): where hunting from a large disturbance persists
+//! below V_A, the bifurcation is subcritical (a hard loss of stability); where V_B
+//! is V_A, it is supercritical (soft). The search:
+//!
+//! 1. one batch of every variant at `search_from` and one at `search_to` (both in one
+//!    engine run): hunting at `search_from` ends the search (`unstable_at_lowest_speed`),
+//!    stable at `search_to` too (`stable_to_limit`);
+//! 2. bisection rounds, each one engine run of all variants still searching at their own
+//!    midpoints, until the bracket is `speed_tolerance` wide (default 0.5 km/h);
+//!    [`rounds`] of them (log2 of the range over the tolerance), the same for every
+//!    variant, so that the search is deterministic and its cost known in advance.
+//!
+//! Each round's run length is the file's `duration`/`steps` when given, otherwise
+//! derived as `stability_at_speed` derives it (eight windows of two periods of the
+//! slowest motion, [`crate::verdict::min_duration`]) for the round's slowest variant at
+//! its own speed: low speeds need longer runs. A run judged `undetermined` ends that
+//! variant's search (status `undetermined`, its reason).
+//!
+//! V_A comes from [`crate::stability::critical_speed_scan`] over the same speed range
+//! (scan step `scan_step`), as in `linear_stability`.
+
+use crate::engine::{Backend, Run, VariantResult};
+use crate::params::{Params, P};
+use crate::physics::Vehicle;
+use crate::plan::RunPlan;
+use crate::results::{Cell, Column};
+use crate::stability::SearchStatus;
+use crate::verdict::{self, Judgement, Status};
+use anyhow::Result;
+
+/// The metric columns of `critical_speed`.
+pub const COLUMNS: &[Column] = &[
+    Column {
+        name: "status",
+        unit: "-",
+        meaning: "found | stable_to_limit (no hunting up to scenario.search_to) | unstable_at_lowest_speed (hunting at scenario.search_from) | undetermined (a run too short to judge; see reason) | invalid",
+    },
+    Column {
+        name: "reason",
+        unit: "-",
+        meaning: "why a variant is undetermined or invalid (a code); empty otherwise",
+    },
+    Column {
+        name: "critical_speed",
+        unit: "m/s",
+        meaning: "nonlinear critical speed V_B: the middle of the final bracket [speed_stable, speed_hunting], the lowest speed at which the disturbed vehicle keeps hunting; empty unless found",
+    },
+    Column {
+        name: "speed_stable",
+        unit: "m/s",
+        meaning: "the highest speed of the bisection whose run decayed (the bracket's lower end); empty unless found",
+    },
+    Column {
+        name: "speed_hunting",
+        unit: "m/s",
+        meaning: "the lowest speed of the bisection whose run kept hunting (limit cycle, growing or diverged; the bracket's upper end); empty unless found",
+    },
+    Column {
+        name: "linear_critical_speed",
+        unit: "m/s",
+        meaning: "linear critical speed V_A from the eigenvalues of the linear model (as linear_stability's critical_speed) over the same range; empty unless its search found one",
+    },
+    Column {
+        name: "hysteresis",
+        unit: "m/s",
+        meaning: "V_A - V_B: how far below the linear critical speed hunting from the disturbance persists; empty unless both exist",
+    },
+    Column {
+        name: "loss",
+        unit: "-",
+        meaning: "subcritical (hard: hunting below V_A, V_B under V_A by more than 2 % and the bracket width) | supercritical (soft: V_B at V_A within them) | above_linear (V_B above V_A by more than them: runs from the disturbance decayed where the centred motion is unstable, whose slow growth the runs were too short to see; a longer scenario.duration settles it); empty unless both exist",
+    },
+    Column {
+        name: "hunting_amplitude",
+        unit: "m",
+        meaning: "oscillation amplitude of the leading wheelset in the last verdict window of the run at speed_hunting; empty unless found or when that run diverged",
+    },
+    Column {
+        name: "hunting_frequency",
+        unit: "Hz",
+        meaning: "frequency of that oscillation; empty with hunting_amplitude",
+    },
+    Column {
+        name: "runs",
+        unit: "1",
+        meaning: "fixed-speed runs integrated for the variant (the solver statistic of the search); empty when invalid",
+    },
+    Column {
+        name: "variant_steps",
+        unit: "1",
+        meaning: "solver steps integrated for the variant over all its runs; empty when invalid",
+    },
+    Column {
+        name: "equivalent_conicity",
+        unit: "1",
+        meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+    },
+];
+
+/// Default lowest speed searched [m/s] (18 km/h): a run is judged over 16 periods of
+/// the kinematic motion, whose period grows as 1/V.
+pub const DEFAULT_SEARCH_FROM: f64 = 5.0;
+
+/// Default bracket width at which the bisection stops [m/s]: 0.5 km/h.
+pub const DEFAULT_SPEED_TOLERANCE: f64 = 0.5 / 3.6;
+
+/// V_B below V_A by more than this fraction (and the bracket width) is a subcritical,
+/// hard loss of stability.
+pub const SUBCRITICAL_MARGIN: f64 = 0.02;
+
+/// Bisection rounds after the two end runs: the least k with (to − from)/2^k ≤ tol.
+pub fn rounds(from: f64, to: f64, tol: f64) -> u32 {
+    let mut k = 0;
+    let mut w = to - from;
+    while w > tol && k < 64 {
+        w *= 0.5;
+        k += 1;
+    }
+    k
+}
+
+/// How a run at one speed was judged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Seen {
+    Stable,
+    Hunting(Judgement),
+    Undetermined(&'static str),
+}
+
+fn seen(j: Judgement) -> Seen {
+    match j.status {
+        Status::Decaying => Seen::Stable,
+        Status::LimitCycle | Status::Growing | Status::Diverged => Seen::Hunting(j),
+        _ => Seen::Undetermined(j.reason.unwrap_or("undetermined")),
+    }
+}
+
+/// One variant's search.
+#[derive(Clone, Debug)]
+struct Search {
+    params: Params,
+    lo: f64,
+    hi: f64,
+    /// The judgement of the run at `hi` (hunting).
+    at_hi: Option<Judgement>,
+    /// `Some(status, reason)` once the search has ended otherwise than by the bracket.
+    ended: Option<(Status, Option<&'static str>)>,
+    runs: u64,
+    steps: u64,
+}
+
+/// Steps of a run of the variants `ps` (each at its own speed): the file's, or derived
+/// as `stability_at_speed` derives them, for the slowest of them.
+fn round_steps(plan: &RunPlan, ps: &[Params]) -> u32 {
+    if let Some(s) = plan
+        .sweep
+        .scenario
+        .explicit_steps(plan.sweep.base.get(P::TimeStep))
+    {
+        return s;
+    }
+    ps.iter()
+        .filter_map(|p| {
+            verdict::min_duration(p).map(|d| {
+                let d = d.max(crate::plan::MIN_DERIVED_DURATION);
+                (d / p.get(P::TimeStep))
+                    .ceil()
+                    .min(crate::engine::MAX_STEPS as f64) as u32
+            })
+        })
+        .max()
+        .unwrap_or(plan.steps)
+        .clamp(1, plan.steps.max(1))
+}
+
+fn at_speed(p: &Params, v: f64) -> Params {
+    let mut q = p.clone();
+    q.set(P::Speed, v).expect("a speed inside the search range");
+    q
+}
+
+/// Runs the variants `ps` on `backend`, each at its own speed, with a run of `steps`;
+/// their judgements.
+fn judge_all(
+    plan: &RunPlan,
+    backend: &mut dyn Backend,
+    ps: &[Params],
+    steps: u32,
+) -> Result<Vec<Judgement>> {
+    let vehicles = ps
+        .iter()
+        .map(Vehicle::<f32>::from_params)
+        .collect::<Result<Vec<_>, _>>()?;
+    let sc = &plan.sweep.scenario;
+    let run = Run::new(steps, sc.threshold, sc.disturbance);
+    let res: Vec<VariantResult> = backend.run(&vehicles, &run, &mut |_| {})?;
+    Ok(res
+        .iter()
+        .zip(ps)
+        .map(|(r, p)| verdict::judge(r, &run, p.get(P::TimeStep), sc.growth_tolerance))
+        .collect())
+}
+
+/// The rows of the variants `range` of `plan`: every search run on `backend`, batch by
+/// batch of the searches still going, reporting the share of the rounds done (in
+/// variants of the batch).
+pub fn rows(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    backend: &mut dyn Backend,
+    progress: &mut dyn FnMut(crate::engine::Progress),
+) -> Result<Vec<Vec<Cell>>> {
+    let sc = &plan.sweep.scenario;
+    let (from, to, tol) = (sc.search.from, sc.search.to, sc.speed_tolerance);
+    let n_rounds = rounds(from, to, tol);
+    let mut searches: Vec<Option<Search>> = range
+        .clone()
+        .map(|i| {
+            (!plan.invalid.contains_key(&i)).then(|| Search {
+                params: plan.sweep.variant(i),
+                lo: from,
+                hi: to,
+                at_hi: None,
+                ended: None,
+                runs: 0,
+                steps: 0,
+            })
+        })
+        .collect();
+    let n = searches.len() as u64;
+    // Progress in variants of this batch: the share of the rounds done.
+    let mut report = |round: u64| {
+        progress(crate::engine::Progress {
+            done: round * n / (n_rounds as u64 + 1),
+            total: n,
+        })
+    };
+    // 1. Both ends in one run.
+    let live: Vec<usize> = (0..searches.len())
+        .filter(|&k| searches[k].is_some())
+        .collect();
+    let mut ps = Vec::with_capacity(2 * live.len());
+    for &k in &live {
+        let s = searches[k].as_ref().expect("live");
+        ps.push(at_speed(&s.params, from));
+        ps.push(at_speed(&s.params, to));
+    }
+    if !ps.is_empty() {
+        let steps = round_steps(plan, &ps);
+        let js = judge_all(plan, backend, &ps, steps)?;
+        for (m, &k) in live.iter().enumerate() {
+            let s = searches[k].as_mut().expect("live");
+            s.runs += 2;
+            s.steps += 2 * steps as u64;
+            s.ended = match (seen(js[2 * m]), seen(js[2 * m + 1])) {
+                (Seen::Undetermined(why), _) | (_, Seen::Undetermined(why)) => {
+                    Some((Status::Undetermined, Some(why)))
+                }
+                (Seen::Hunting(_), _) => Some((Status::UnstableAtLowestSpeed, None)),
+                (Seen::Stable, Seen::Stable) => Some((Status::StableToLimit, None)),
+                (Seen::Stable, Seen::Hunting(j)) => {
+                    s.at_hi = Some(j);
+                    None
+                }
+            };
+        }
+    }
+    report(1);
+    // 2. Bisection.
+    for round in 0..n_rounds {
+        let live: Vec<usize> = (0..searches.len())
+            .filter(|&k| searches[k].as_ref().is_some_and(|s| s.ended.is_none()))
+            .collect();
+        if live.is_empty() {
+            break;
+        }
+        let ps: Vec<Params> = live
+            .iter()
+            .map(|&k| {
+                let s = searches[k].as_ref().expect("live");
+                at_speed(&s.params, 0.5 * (s.lo + s.hi))
+            })
+            .collect();
+        let steps = round_steps(plan, &ps);
+        let js = judge_all(plan, backend, &ps, steps)?;
+        for (&k, j) in live.iter().zip(js) {
+            let s = searches[k].as_mut().expect("live");
+            let mid = 0.5 * (s.lo + s.hi);
+            s.runs += 1;
+            s.steps += steps as u64;
+            match seen(j) {
+                Seen::Stable => s.lo = mid,
+                Seen::Hunting(j) => {
+                    s.hi = mid;
+                    s.at_hi = Some(j);
+                }
+                Seen::Undetermined(why) => s.ended = Some((Status::Undetermined, Some(why))),
+            }
+        }
+        report(round as u64 + 2);
+    }
+    Ok(range
+        .clone()
+        .zip(searches)
+        .map(|(i, s)| match (plan.invalid.get(&i), s) {
+            (Some(why), _) => super::invalid_cells(plan.sweep.scenario.kind, why.code()),
+            (None, Some(s)) => cells(&s, plan),
+            (None, None) => unreachable!("a valid variant has a search"),
+        })
+        .collect())
+}
+
+/// The row of a finished search.
+fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
+    let search = plan.sweep.scenario.search;
+    let (status, reason) = s.ended.unwrap_or((Status::Found, None));
+    let found = status == Status::Found;
+    let vb = found.then_some(0.5 * (s.lo + s.hi));
+    let va = match crate::stability::critical_speed_scan(&s.params, search) {
+        Ok(o) if o.status == SearchStatus::Found => o.speed_m_s,
+        _ => None,
+    };
+    let both = vb.zip(va);
+    let loss = both.map(|(vb, va)| {
+        let margin = (SUBCRITICAL_MARGIN * va).max(s.hi - s.lo);
+        if va - vb > margin {
+            "subcritical"
+        } else if vb - va > margin {
+            "above_linear"
+        } else {
+            "supercritical"
+        }
+    });
+    let at_hi = s.at_hi.filter(|_| found);
+    vec![
+        Cell::Text(status.name()),
+        reason.map_or(Cell::Empty, Cell::Text),
+        Cell::opt(vb),
+        Cell::opt(found.then_some(s.lo)),
+        Cell::opt(found.then_some(s.hi)),
+        Cell::opt(va),
+        Cell::opt(both.map(|(vb, va)| va - vb)),
+        loss.map_or(Cell::Empty, Cell::Text),
+        Cell::opt(at_hi.and_then(|j| j.amplitude)),
+        Cell::opt(at_hi.and_then(|j| j.amplitude.and(j.frequency))),
+        Cell::Num(s.runs as f64),
+        Cell::Num(s.steps as f64),
+        Cell::opt(crate::physics::vehicle::equivalent_conicity(&s.params)),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounds_halve_the_range_down_to_the_tolerance() {
+        assert_eq!(rounds(1.0, 150.0, DEFAULT_SPEED_TOLERANCE), 11); // 149/2^11 = 0.073
+        assert_eq!(rounds(0.0, 1.0, 1.0), 0);
+        assert_eq!(rounds(0.0, 1.0, 0.5), 1);
+        assert_eq!(rounds(0.0, 1.0, 0.49), 2);
+    }
+
+    #[test]
+    fn a_run_counts_as_hunting_unless_it_decays() {
+        let j = |s| Judgement::bare(s);
+        assert_eq!(seen(j(Status::Decaying)), Seen::Stable);
+        for s in [Status::LimitCycle, Status::Growing, Status::Diverged] {
+            assert!(matches!(seen(j(s)), Seen::Hunting(_)), "{s:?}");
+        }
+        assert!(matches!(
+            seen(j(Status::Undetermined)),
+            Seen::Undetermined(_)
+        ));
+    }
+}
