@@ -929,7 +929,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             let steps_per_variant = plan.steps;
             let mut bar = ProgressLine::new(
-                if kind == ScenarioKind::StabilityAtSpeed {
+                if kind.one_run() {
                     "variant-steps"
                 } else {
                     "variants"
@@ -957,7 +957,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 }
             };
             use crate::verdict::Status;
-            if kind == ScenarioKind::StabilityAtSpeed {
+            if kind.one_run() {
                 println!(
                     "{} variants integrated in {:.3} s ({:.3e} variant-steps/s)",
                     s.integrated,

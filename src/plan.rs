@@ -346,7 +346,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         Some((s, how)) => {
             if let Some((i, d, dt, _)) = scan.need {
                 let have = s as f64 * dt;
-                if scan.short > 0 {
+                if scan.short > 0 && sweep.scenario.kind.judged_by_windows() {
                     let dmin = (d * 10.0).ceil() / 10.0;
                     let steps_min = (d / dt).ceil();
                     let (given, fix) = match how {

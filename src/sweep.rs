@@ -129,6 +129,9 @@ pub enum ScenarioKind {
     /// The nonlinear critical speed V_B by bisection over speed with fixed-speed runs
     /// on the engine, beside V_A ([`crate::scenario::critical_speed`]).
     CriticalSpeed,
+    /// Return to the track centre after a lateral displacement at low speed on tangent
+    /// track ([`crate::scenario::self_centering`]).
+    SelfCentering,
 }
 
 impl ScenarioKind {
@@ -137,6 +140,7 @@ impl ScenarioKind {
         ScenarioKind::StabilityAtSpeed,
         ScenarioKind::LinearStability,
         ScenarioKind::CriticalSpeed,
+        ScenarioKind::SelfCentering,
     ];
 
     /// The name used in sweep files.
@@ -145,6 +149,7 @@ impl ScenarioKind {
             ScenarioKind::StabilityAtSpeed => "stability_at_speed",
             ScenarioKind::LinearStability => "linear_stability",
             ScenarioKind::CriticalSpeed => "critical_speed",
+            ScenarioKind::SelfCentering => "self_centering",
         }
     }
 
@@ -152,9 +157,29 @@ impl ScenarioKind {
     /// run); otherwise it is computed on the CPU from the parameters alone.
     pub fn time_domain(self) -> bool {
         match self {
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed => true,
+            ScenarioKind::StabilityAtSpeed
+            | ScenarioKind::CriticalSpeed
+            | ScenarioKind::SelfCentering => true,
             ScenarioKind::LinearStability => false,
         }
+    }
+
+    /// Whether the kind's runs are judged by the stability verdict's windows
+    /// (`stability_at_speed`, `critical_speed`): their length is derived from, or
+    /// checked against, the variants' slowest motion.
+    pub fn judged_by_windows(self) -> bool {
+        matches!(
+            self,
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed
+        )
+    }
+
+    /// Whether each variant is one run on the engine (progress in variant-steps).
+    pub fn one_run(self) -> bool {
+        matches!(
+            self,
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering
+        )
     }
 
     /// Looks a kind up by its file name.
@@ -166,7 +191,7 @@ impl ScenarioKind {
     fn required_speed(self) -> bool {
         match self {
             ScenarioKind::StabilityAtSpeed | ScenarioKind::LinearStability => true,
-            ScenarioKind::CriticalSpeed => false,
+            ScenarioKind::CriticalSpeed | ScenarioKind::SelfCentering => false,
         }
     }
 
@@ -186,6 +211,9 @@ impl ScenarioKind {
                 k.extend(TIME_KEYS);
                 k.extend(LINEAR_KEYS);
                 k.extend(BISECTION_KEYS);
+            }
+            ScenarioKind::SelfCentering => {
+                k.extend(["speed", "duration", "steps", "disturbance", "threshold"]);
             }
         }
         k
@@ -1076,6 +1104,9 @@ impl Sweep {
         };
         let duration = match st.get("duration") {
             Some(v) => Some(cx.quantity(v, "scenario.duration", "s", 0.0, 1.0e6, true, "1 s")?),
+            None if kind == ScenarioKind::SelfCentering && st.get("steps").is_none() => {
+                Some(crate::scenario::self_centering::DEFAULT_DURATION)
+            }
             None => None,
         };
         let steps = match st.get("steps") {
@@ -1096,8 +1127,21 @@ impl Sweep {
         };
         let threshold = match st.get("threshold") {
             Some(v) => cx.quantity(v, "scenario.threshold", "m", 0.0, 1.0, true, "3 mm")?,
+            None if kind == ScenarioKind::SelfCentering => {
+                crate::scenario::self_centering::DEFAULT_THRESHOLD
+            }
             None => DEFAULT_THRESHOLD,
         };
+        if kind == ScenarioKind::SelfCentering && disturbance.abs() <= threshold {
+            return Err(cx.err(
+                st.get("disturbance").or(st.get("threshold")).map(|v| v.span()).or(Some(sv.span())),
+                "scenario.disturbance",
+                format!(
+                    "the disturbance {disturbance} m is inside the centre band +-threshold = {threshold} m: the vehicle would start centred"
+                ),
+                "give a disturbance above the threshold, e.g. disturbance = \"5 mm\" with threshold = \"0.5 mm\"",
+            ));
+        }
         let growth_tolerance = match st.get("growth_tolerance") {
             Some(v) => cx.quantity(
                 v,
@@ -1201,6 +1245,11 @@ impl Sweep {
                     "add speed = \"120 km/h\" to [scenario] (numbers are m/s), or sweep `speed` with an axis",
                 ))
             }
+            (None, None) if kind == ScenarioKind::SelfCentering => {
+                let v = crate::scenario::self_centering::DEFAULT_SPEED;
+                put(&mut base, P::Speed, v);
+                v
+            }
             (None, None) if kind == ScenarioKind::CriticalSpeed => {
                 // Every check of a variant (time step, run length) is made at the lowest
                 // speed searched, the most demanding one.
@@ -1232,6 +1281,38 @@ impl Sweep {
             .map(|s| (s.header.clone(), s.key_span.clone()))
             .collect();
         let axes: Vec<Axis> = specs.into_iter().map(AxisSpec::build).collect();
+
+        // self_centering is a return to the centre on tangent, smooth track (Wu et al.
+        // 2014 Fig. 6): a preset's curve or irregularity is switched off, and asking for
+        // one in the file is refused.
+        if kind == ScenarioKind::SelfCentering {
+            for key in [P::TrackRadius, P::IrregularityAmplitude] {
+                let given = set_keys
+                    .iter()
+                    .find(|(p, _)| *p == key)
+                    .map(|(_, s)| (s.clone(), format!("set.{}", quote_key(key.key()))))
+                    .filter(|_| base.get(key) != 0.0)
+                    .or_else(|| {
+                        spans
+                            .iter()
+                            .zip(&axes)
+                            .find(|(_, a)| a.key == key)
+                            .map(|((_, k), _)| (k.clone(), "axis.key".to_string()))
+                    });
+                if let Some((span, at)) = given {
+                    return Err(cx.err(
+                        Some(span),
+                        &at,
+                        format!(
+                            "scenario kind \"self_centering\" runs on tangent, smooth track: `{}` cannot be set or swept",
+                            key.key()
+                        ),
+                        format!("remove `{}` (self_centering sets it to 0)", key.key()),
+                    ));
+                }
+                put(&mut base, key, 0.0);
+            }
+        }
 
         // base consistency. A failure that names a swept key is left to the grid scan
         // below: every variant overrides the base's value of that key.

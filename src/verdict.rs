@@ -78,11 +78,15 @@ pub enum Status {
     StableToLimit,
     /// `critical_speed`: hunting already at the lowest speed searched.
     UnstableAtLowestSpeed,
+    /// `self_centering`: back inside the centre band at the end of the run.
+    Centred,
+    /// `self_centering`: outside the centre band at the end of the run.
+    NotCentred,
 }
 
 impl Status {
     /// Every status.
-    pub const ALL: [Status; 12] = [
+    pub const ALL: [Status; 14] = [
         Status::Decaying,
         Status::LimitCycle,
         Status::Growing,
@@ -95,6 +99,8 @@ impl Status {
         Status::Found,
         Status::StableToLimit,
         Status::UnstableAtLowestSpeed,
+        Status::Centred,
+        Status::NotCentred,
     ];
 
     /// The name in results (`decaying`, `limit_cycle`, …).
@@ -112,6 +118,8 @@ impl Status {
             Status::Found => "found",
             Status::StableToLimit => "stable_to_limit",
             Status::UnstableAtLowestSpeed => "unstable_at_lowest_speed",
+            Status::Centred => "centred",
+            Status::NotCentred => "not_centred",
         }
     }
 
@@ -132,7 +140,9 @@ impl Status {
             | Status::LinearFailed
             | Status::Found
             | Status::StableToLimit
-            | Status::UnstableAtLowestSpeed => None,
+            | Status::UnstableAtLowestSpeed
+            | Status::Centred
+            | Status::NotCentred => None,
         }
     }
 }
@@ -375,6 +385,9 @@ mod tests {
                 None,
                 // critical_speed's outcomes of a search over speed: no verdict at a speed.
                 None,
+                None,
+                None,
+                // self_centering's: a return to the centre, not a stability verdict.
                 None,
                 None
             ]

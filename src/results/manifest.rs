@@ -190,6 +190,7 @@ fn files(plan: &RunPlan) -> Value {
             ScenarioKind::StabilityAtSpeed => "diverged",
             ScenarioKind::LinearStability => "linear_failed",
             ScenarioKind::CriticalSpeed => "undetermined",
+            ScenarioKind::SelfCentering => "diverged",
         })));
     }
     Value::Object(f)
@@ -241,6 +242,17 @@ fn scenario(plan: &RunPlan, length: Value) -> Value {
             "threshold_m": sc.threshold,
             "growth_tolerance_per_s": sc.growth_tolerance,
             "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
+        }),
+        ScenarioKind::SelfCentering => json!({
+            "kind": sc.kind.name(),
+            "speed_m_s": sc.speed,
+            "steps": plan.steps,
+            "time_step_s": dt,
+            "duration_s": plan.steps as f64 * dt,
+            "length": length,
+            "disturbance_m": sc.disturbance,
+            "centre_band_m": sc.threshold,
+            "metrics_window_start_step": plan.run.window_start,
         }),
     }
 }

@@ -262,7 +262,9 @@ fn cpu_rows(
                     ScenarioKind::LinearStability => {
                         crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
                     }
-                    ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed => {
+                    ScenarioKind::StabilityAtSpeed
+                    | ScenarioKind::CriticalSpeed
+                    | ScenarioKind::SelfCentering => {
                         unreachable!("a time-domain scenario runs on the engine")
                     }
                 },
@@ -310,6 +312,9 @@ pub(crate) fn engine_cells(
     let dt = p.get(P::TimeStep);
     match plan.invalid.get(&i) {
         Some(why) => invalid_cells(kind, why.code()),
+        None if kind == ScenarioKind::SelfCentering => {
+            crate::scenario::self_centering::cells(r, v.config.n_ws(), dt, p)
+        }
         None => {
             let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
             stability_at_speed::cells(r, &j, run, v.config.n_ws(), dt, p)
@@ -702,7 +707,7 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
     let metric = sweep.scenario.kind.map();
     let heat = Heatmap {
         title: match sweep.scenario.kind {
-            ScenarioKind::StabilityAtSpeed => format!(
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering => format!(
                 "{}: {} at {:.1} km/h ({} steps)",
                 sweep.name,
                 metric.title,

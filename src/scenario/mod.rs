@@ -11,6 +11,7 @@
 
 pub mod critical_speed;
 pub mod linear_stability;
+pub mod self_centering;
 pub mod stability_at_speed;
 
 use crate::results::{Cell, Column};
@@ -42,6 +43,7 @@ impl ScenarioKind {
             ScenarioKind::StabilityAtSpeed => stability_at_speed::COLUMNS,
             ScenarioKind::LinearStability => linear_stability::COLUMNS,
             ScenarioKind::CriticalSpeed => critical_speed::COLUMNS,
+            ScenarioKind::SelfCentering => self_centering::COLUMNS,
         }
     }
 
@@ -69,6 +71,12 @@ impl ScenarioKind {
                 Status::Undetermined,
                 Status::Invalid,
             ],
+            ScenarioKind::SelfCentering => &[
+                Status::Centred,
+                Status::NotCentred,
+                Status::Diverged,
+                Status::Invalid,
+            ],
         }
     }
 
@@ -92,6 +100,12 @@ impl ScenarioKind {
                 label: "nonlinear critical speed V_B [km/h]",
                 scale: 3.6,
                 title: "nonlinear critical speed",
+            },
+            ScenarioKind::SelfCentering => MapMetric {
+                column: "residual_offset",
+                label: "residual offset |y| [mm]",
+                scale: 1e3,
+                title: "residual lateral offset",
             },
         }
     }

@@ -266,8 +266,11 @@ fn critical_speed_scan_agrees_with_the_fine_scan_on_random_variants() {
             }
             _ => {
                 // The only allowed difference: the scan stepped over a band narrower
-                // than its step (the fine scan's first stable-to-unstable crossing is
-                // followed by a return to stability within one step), or found a later one.
+                // than its step: the unstable band after the fine scan's first
+                // stable-to-unstable crossing (a return to stability within one step),
+                // or the stable band before it (unstable on both sides of a band the
+                // scan's points miss: regression `4.27-5.29 m/s stable band of a car`,
+                // seen 2026-12-18); the scan then reports a later crossing or none.
                 let c = fine
                     .crossings
                     .iter()
@@ -275,9 +278,14 @@ fn critical_speed_scan_agrees_with_the_fine_scan_on_random_variants() {
                     .expect("the fine scan found a crossing the coarse one did not");
                 let back = fine.crossings.get(c + 1).map(|b| b.speed_m_s);
                 let width = back.unwrap_or(f64::INFINITY) - fine.crossings[c].speed_m_s;
+                let stable_from = match c {
+                    0 => search.from,
+                    _ => fine.crossings[c - 1].speed_m_s,
+                };
+                let stable_width = fine.crossings[c].speed_m_s - stable_from;
                 assert!(
-                    width < search.step,
-                    "variant {k}: scan {fast:?} vs fine {fine:?}: band {width} m/s wide"
+                    width < search.step || stable_width < search.step,
+                    "variant {k}: scan {fast:?} vs fine {fine:?}: unstable band {width} m/s, stable band before it {stable_width} m/s wide"
                 );
                 assert!(fast
                     .speed_m_s
@@ -744,5 +752,195 @@ kind = "{kind}"
             a["amplitude"]
         );
         assert_eq!(a["status"], expect, "from {disturbance}: {a:?}");
+    }
+}
+
+/// `self_centering` against independent answers. A solid wheelset (linear creep, no
+/// flange: a linear model) re-centres, and its centring time and residual offset are
+/// those of the free response of the linear model (its Jacobian from
+/// `stability::linearise`, propagated exactly in f64 by the matrix exponential, started
+/// from the same displacement) after 1 s: the time within 2 steps and 0.5 %, the offset
+/// within 1 % and 10 nm. The defaults (20 km/h, 5 mm, band 0.5 mm, 30 s) are checked. An IRW wheelset without gravitational stiffness or lateral spring has no force
+/// that pulls it back: it stays off-centre (Wu et al. Fig. 6). Both back ends agree.
+#[test]
+fn self_centering_matches_the_free_response_of_the_linear_model() {
+    let dir = Dir::new();
+    let sweep = r#"name = "centring"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "wheelset"
+"primary.ky" = "1 MN/m"
+
+[scenario]
+kind = "self_centering"
+duration = "1 s"
+
+[[axis]]
+key = "wheel.conicity"
+values = [0.1, 0.2, 0.4]
+
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "5 MN/m"]
+"#;
+    dir.write("sweep.toml", sweep);
+    let out = ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "cpu",
+            "-q",
+        ],
+    );
+    assert!(out.contains("6 variants: 6 centred"), "{out}");
+    let sw = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    assert!(
+        (sw.scenario.speed - 20.0 / 3.6).abs() < 1e-12,
+        "default 20 km/h"
+    );
+    let (y0, band) = (sw.scenario.disturbance, sw.scenario.threshold);
+    assert_eq!((y0, band), (0.005, 0.0005), "defaults 5 mm, 0.5 mm");
+    let no_duration = sweep.replace("duration = \"1 s\"\n", "");
+    let default = Sweep::parse(&no_duration, &dir.join("sweep.toml")).unwrap();
+    assert_eq!(default.scenario.duration, Some(30.0), "default 30 s");
+    let rows = csv_by_name(&dir.join("cpu/variants.csv"));
+    for (i, r) in rows.iter().enumerate() {
+        let p = sw.variant(i as u64);
+        let dt = p.get(P::TimeStep);
+        let steps = (1.0 / dt).round() as usize;
+        let lin = stability::linearise(&p, sw.scenario.speed).unwrap();
+        let y_at = lin
+            .states
+            .iter()
+            .position(|&s| s == railsweep::physics::vehicle::ws::Y)
+            .expect("y is a state");
+        let phi = (&lin.jacobian * dt).exp();
+        let mut x = nalgebra::DVector::<f64>::zeros(lin.states.len());
+        x[y_at] = y0;
+        let (mut above, mut t_last) = (false, -1.0);
+        for n in 0..steps {
+            x = &phi * &x;
+            let now = x[y_at].abs() > band;
+            if now != above {
+                t_last = (n + 1) as f64 * dt;
+                above = now;
+            }
+        }
+        assert!(
+            !above,
+            "row {i}: the linear model does not re-centre in 1 s"
+        );
+        let t: f64 = r["centring_time"].parse().unwrap();
+        let res: f64 = r["residual_offset"].parse().unwrap();
+        println!(
+            "variant {i} (lambda {}, kx {:.0e}): centring time {t:.4} s, linear model {t_last:.4} s; residual {res:.3e} m vs {:.3e} m",
+            p.get(P::Conicity),
+            p.get(P::PrimaryKx),
+            x[y_at].abs()
+        );
+        assert_eq!(r["status"], "centred", "row {i}");
+        assert!(
+            (t - t_last).abs() <= 2.0 * dt + 0.005 * t_last,
+            "row {i}: {t} vs {t_last}"
+        );
+        assert!(
+            (res - x[y_at].abs()).abs() <= 1e-8 + 0.01 * x[y_at].abs(),
+            "row {i}: {res} vs {}",
+            x[y_at]
+        );
+    }
+    ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "gpu",
+            "--out",
+            "gpu",
+            "-q",
+        ],
+    );
+    assert!(
+        dir.read("cpu/variants.csv") == dir.read("gpu/variants.csv"),
+        "GPU differs from CPU"
+    );
+
+    let irw = sweep
+        .replace("name = \"centring\"", "name = \"centring-irw\"")
+        .replace("duration = \"1 s\"\n", "")
+        .replace(
+            "\"primary.ky\" = \"1 MN/m\"",
+            "\"primary.ky\" = 0\n\"wheelset.kind\" = \"irw\"\n\"contact.gravitational_stiffness\" = false",
+        );
+    dir.write("irw.toml", &irw);
+    ok_in(&dir, &["run", "irw.toml", "--out", "irw", "-q"]);
+    for (i, r) in csv_by_name(&dir.join("irw/variants.csv"))
+        .iter()
+        .enumerate()
+    {
+        let res: f64 = r["residual_offset"].parse().unwrap();
+        println!("irw variant {i}: {} residual {res:.4e} m", r["status"]);
+        assert_eq!(r["status"], "not_centred", "irw row {i}: {r:?}");
+        assert_eq!(r["centring_time"], "", "irw row {i}");
+        assert!(res > 0.5 * y0, "irw row {i}: residual {res}");
+    }
+}
+
+/// `self_centering` runs on tangent track: a curve or irregularity asked for in the
+/// file is refused (a preset's is switched off); a disturbance inside the centre band
+/// is refused; `growth_tolerance` and the search settings belong to other kinds.
+#[test]
+fn self_centering_settings_are_checked() {
+    let dir = Dir::new();
+    let base = "name = \"c\"\npreset = \"wu-dcw-2014\"\n\n[scenario]\nkind = \"self_centering\"\n";
+    dir.write("ok.toml", base);
+    let s = Sweep::load(&dir.join("ok.toml")).unwrap();
+    assert_eq!(
+        s.base.get(P::TrackRadius),
+        0.0,
+        "the preset's 30 m curve is switched off"
+    );
+    for (name, text, needles) in [
+        (
+            "radius",
+            base.replace(
+                "[scenario]",
+                "[set]\n\"track.radius\" = \"300 m\"\n\n[scenario]",
+            ),
+            vec!["set.\"track.radius\"", "tangent"],
+        ),
+        (
+            "radius-axis",
+            format!("{base}\n[[axis]]\nkey = \"track.radius\"\nvalues = [0, 300]\n"),
+            vec!["track.radius", "tangent"],
+        ),
+        (
+            "band",
+            format!("{base}disturbance = \"0.4 mm\"\n"),
+            vec!["scenario.disturbance", "inside the centre band"],
+        ),
+        (
+            "growth",
+            format!("{base}growth_tolerance = 0.1\n"),
+            vec![
+                "scenario.growth_tolerance",
+                "not a setting of scenario kind \"self_centering\"",
+            ],
+        ),
+        (
+            "search",
+            format!("{base}search_to = \"100 km/h\"\n"),
+            vec!["scenario.search_to"],
+        ),
+    ] {
+        let file = format!("{name}.toml");
+        dir.write(&file, &text);
+        dir.assert_usage_error(&["run", &file, "--out", "res"], "res", &needles);
     }
 }

@@ -1,0 +1,161 @@
+//! `self_centering`: does a displaced vehicle return to the track centre on tangent
+//! track at low speed, how long does it take, and what offset remains (Wu et al. 2014,
+//! §3.2 and Fig. 6: at 20 km/h the solid wheelset and the DCW with its limited-slip
+//! clutch return to the centre, the IRW and the DCW without the clutch do not).
+//!
+//! One run per variant on the engine (either back end, bit-identical), every wheelset
+//! displaced laterally by `disturbance` at t = 0 (default 5 mm), at `speed` (default
+//! 20 km/h), for `duration` (default 30 s). The vehicle has re-centred when, at the end
+//! of the run, the largest |y| of its wheelsets is inside the band ±`threshold`
+//! (default 0.5 mm); the centring time is the last time it entered that band (the
+//! accumulators' `t_cross`, the last change of "above the threshold").
+
+use super::STATUS_COL;
+use crate::engine::VariantResult;
+use crate::params::Params;
+use crate::physics::accumulators::flat;
+use crate::physics::vehicle::{ws, WS_STRIDE};
+use crate::results::{Cell, Column};
+use crate::verdict::Status;
+
+/// Default speed of the run [m/s]: 20 km/h, as Wu et al. Fig. 6.
+pub const DEFAULT_SPEED: f64 = 20.0 / 3.6;
+/// Default run length [s].
+pub const DEFAULT_DURATION: f64 = 30.0;
+/// Default half width of the centre band [m].
+pub const DEFAULT_THRESHOLD: f64 = 0.0005;
+
+/// The metric columns of `self_centering`.
+pub const COLUMNS: &[Column] = &[
+    Column {
+        name: "status",
+        unit: "-",
+        meaning: "centred (max |y| of the wheelsets inside +-scenario.threshold at the end of the run) | not_centred | diverged | invalid",
+    },
+    Column {
+        name: "reason",
+        unit: "-",
+        meaning: "why a variant is invalid (a code); empty otherwise",
+    },
+    Column {
+        name: "centred",
+        unit: "bool",
+        meaning: "status is centred; empty when diverged or invalid",
+    },
+    Column {
+        name: "centring_time",
+        unit: "s",
+        meaning: "the last time max |y| entered the band +-threshold (the time to re-centre); empty unless centred",
+    },
+    Column {
+        name: "residual_offset",
+        unit: "m",
+        meaning: "largest |y| of the wheelsets at the end of the run (the offset that remains); empty when diverged",
+    },
+    Column {
+        name: "residual_yaw",
+        unit: "rad",
+        meaning: "largest |psi| of the wheelsets at the end of the run; empty when diverged",
+    },
+    Column {
+        name: "max_dw",
+        unit: "rad/s",
+        meaning: "largest |omega_L - omega_R| of any wheelset over the metrics window (0 for solid axles); empty when diverged",
+    },
+    Column {
+        name: "diverged_at",
+        unit: "s",
+        meaning: "time the variant left solver.max_lateral or became non-finite; empty unless diverged",
+    },
+    Column {
+        name: "equivalent_conicity",
+        unit: "1",
+        meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+    },
+];
+
+/// The metric cells of one variant from its result (`n_ws` wheelsets, time step `dt`),
+/// in [`COLUMNS`] order.
+pub fn cells(r: &VariantResult, n_ws: usize, dt: f64, p: &Params) -> Vec<Cell> {
+    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
+    if r.diverged {
+        let mut c = vec![Cell::Empty; COLUMNS.len()];
+        c[STATUS_COL] = Cell::Text(Status::Diverged.name());
+        c[7] = Cell::Num(r.diverged_step as f64 * dt);
+        c[8] = conicity;
+        return c;
+    }
+    let largest = |k: usize| {
+        (0..n_ws)
+            .map(|i| (r.state[i * WS_STRIDE + k] as f64).abs())
+            .fold(0.0, f64::max)
+    };
+    let centred = r.accum[flat::ABOVE] == 0.0;
+    let t_cross = r.accum[flat::T_CROSS] as f64;
+    let status = if centred {
+        Status::Centred
+    } else {
+        Status::NotCentred
+    };
+    let max_dw = (0..n_ws)
+        .map(|i| r.accum[flat::MAX_DW + i] as f64)
+        .fold(0.0, f64::max);
+    vec![
+        Cell::Text(status.name()),
+        Cell::Empty,
+        Cell::Bool(centred),
+        // Started inside the band and never left it: centred from the start.
+        Cell::opt(centred.then_some(t_cross.max(0.0))),
+        Cell::Num(largest(ws::Y)),
+        Cell::Num(largest(ws::PSI)),
+        Cell::Num(max_dw),
+        Cell::Empty,
+        conicity,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::accumulators::N_ACCUM;
+
+    fn result(y: [f32; 2], above: f32, t_cross: f32) -> VariantResult {
+        let mut state = [0.0; crate::physics::vehicle::N_STATE];
+        state[ws::Y] = y[0];
+        state[WS_STRIDE + ws::Y] = y[1];
+        state[WS_STRIDE + ws::PSI] = -2e-4;
+        let mut accum = [0.0; N_ACCUM];
+        accum[flat::ABOVE] = above;
+        accum[flat::T_CROSS] = t_cross;
+        accum[flat::MAX_DW + 1] = 0.25;
+        VariantResult {
+            state,
+            modes: [0.0; 4],
+            accum,
+            diverged: false,
+            diverged_step: 0,
+        }
+    }
+
+    /// Every cell by hand from known accumulators and state.
+    #[test]
+    fn cells_from_a_known_end_state() {
+        let p = crate::presets::params("cho-kwak-2012").unwrap();
+        let c = cells(&result([1e-4, -3e-4], 0.0, 7.5), 2, 1e-3, &p);
+        assert_eq!(c[STATUS_COL], Cell::Text("centred"));
+        assert_eq!(c[2], Cell::Bool(true));
+        assert_eq!(c[3], Cell::Num(7.5));
+        assert_eq!(c[4], Cell::Num((3e-4f32) as f64));
+        assert_eq!(c[5], Cell::Num((2e-4f32) as f64));
+        assert_eq!(c[6], Cell::Num(0.25));
+        assert_eq!(c[7], Cell::Empty);
+        let c = cells(&result([4e-3, 1e-3], 1.0, 0.001), 2, 1e-3, &p);
+        assert_eq!(c[STATUS_COL], Cell::Text("not_centred"));
+        assert_eq!((c[2], c[3]), (Cell::Bool(false), Cell::Empty));
+        assert_eq!(c[4], Cell::Num((4e-3f32) as f64));
+        // Never above the band: centred at 0.
+        let c = cells(&result([1e-5, 0.0], 0.0, -1.0), 1, 1e-3, &p);
+        assert_eq!(c[3], Cell::Num(0.0));
+        assert_eq!(c.len(), COLUMNS.len());
+    }
+}
