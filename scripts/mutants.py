@@ -137,7 +137,15 @@ ISSUE9_LOADS = [
     ("roll-flexibility-dropped", "src/physics/vehicle.rs", "p.get(P::CgHeight) * (1.0 + p.get(P::RollFlexibility)) / (b * GRAVITY)", "p.get(P::CgHeight) / (b * GRAVITY)", LOADS),
 ]
 
-LISTS = {"issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 10's scenarios: the critical-speed bisection and the self-centring metrics.
+ISSUE10 = [
+    ("cs-loss-sign", "src/scenario/critical_speed.rs", "if va - vb > margin {\n            \"subcritical\"", "if vb - va > margin {\n            \"subcritical\"", ["critical_speed_flags_a_subcritical"]),
+    ("cs-bisect-swap", "src/scenario/critical_speed.rs", "Seen::Stable => s.lo = mid,", "Seen::Stable => s.hi = mid,", ["critical_speed_bisection"]),
+    ("sc-above-inverted", "src/scenario/self_centering.rs", "let centred = r.accum[flat::ABOVE] == 0.0;", "let centred = r.accum[flat::ABOVE] != 0.0;", ["self_centering"]),
+    ("sc-residual-is-yaw", "src/scenario/self_centering.rs", "        Cell::Num(largest(ws::Y)),", "        Cell::Num(largest(ws::PSI)),", ["self_centering_matches"]),
+]
+
+LISTS = {"issue10": ISSUE10, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
