@@ -158,15 +158,16 @@ struct Search {
     steps: u64,
 }
 
-/// Steps of a run of the variants `ps` (each at its own speed): the file's, or derived
-/// as `stability_at_speed` derives them, for the slowest of them.
+/// Steps of a run of the variants `ps` (each at its own speed): `--steps` or the file's,
+/// or derived as `stability_at_speed` derives them, for the slowest of them.
 fn round_steps(plan: &RunPlan, ps: &[Params]) -> u32 {
-    if let Some(s) = plan
-        .sweep
-        .scenario
-        .explicit_steps(plan.sweep.base.get(P::TimeStep))
-    {
-        return s;
+    // `--steps` or the file's `duration`/`steps`: the plan holds them (regression: the
+    // rounds read the file only and ignored `run --steps`).
+    if matches!(
+        plan.length,
+        crate::plan::Length::Cli | crate::plan::Length::Scenario
+    ) {
+        return plan.steps;
     }
     ps.iter()
         .filter_map(|p| {
