@@ -145,7 +145,18 @@ ISSUE10 = [
     ("sc-residual-is-yaw", "src/scenario/self_centering.rs", "        Cell::Num(largest(ws::Y)),", "        Cell::Num(largest(ws::PSI)),", ["self_centering_matches"]),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 10's per-column tests: each stability_at_speed column against the f64 history.
+COLUMNS = ["metrics::"]
+ISSUE10_COLUMNS = [
+    ("csv-max-q-reads-qp", "src/scenario/stability_at_speed.rs", "        Cell::Num(over(flat::MAX_Q)),\n", "        Cell::Num(over(flat::MAX_QP)),\n", COLUMNS),
+    ("peak-outside-window", "src/physics/accumulators.rs", "a.peak_y[i] = crate::choose!(R, in_window, a.peak_y[i].max(ay), a.peak_y[i]);", "a.peak_y[i] = a.peak_y[i].max(ay);", COLUMNS),
+    ("power-per-step", "src/scenario/stability_at_speed.rs", "Cell::opt((seconds > 0.0).then(|| energy / seconds)),", "Cell::opt((seconds > 0.0).then(|| energy / run.steps as f64)),", COLUMNS),
+    ("unload-heavier-wheel", "src/physics/accumulators.rs", "a.max_unload[i].max(one - p.load_l[i].min(p.load_r[i])),", "a.max_unload[i].max(one - p.load_l[i].max(p.load_r[i])),", COLUMNS),
+    ("dw-left-wheel-only", "src/physics/accumulators.rs", "let dw = (x[base + ws::WL] - x[base + ws::WR]).abs();", "let dw = x[base + ws::WL].abs();", COLUMNS),
+    ("tcross-first-crossing", "src/physics/accumulators.rs", "a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, t);", "a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, R::select_lt(a.t_cross, R::c(0.0), t, a.t_cross));", COLUMNS),
+]
+
+LISTS = {"issue10": ISSUE10, "issue10-columns": ISSUE10_COLUMNS, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -86,6 +86,10 @@ pub enum Command {
         /// With --from: the variant by its axis values, `key=value,key=value` (every axis).
         #[arg(long, requires = "from", value_name = "KEY=VALUE,...")]
         at: Option<String>,
+        /// Time between recorded rows, e.g. `10 ms`, rounded to whole steps; `step`
+        /// records every step (the rows the engine's metrics are taken from).
+        #[arg(long, default_value = "1 ms", value_name = "DURATION|step")]
+        record_every: String,
     },
     /// List every parameter key with unit, value, meaning and source.
     Params {
@@ -604,6 +608,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             from,
             variant,
             at,
+            record_every,
         } => {
             let origin = match &from {
                 Some(dir) => Some(variant_of_result(dir, variant, at.as_deref(), &params)?),
@@ -655,8 +660,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 ))
                 .into());
             }
+            let every = match record_every.trim() {
+                "step" => 0.0,
+                text => quantity("--record-every", text, "s")?,
+            };
+            let rows = t / every.max(p.get(P::TimeStep));
+            if rows > 5.0e6 {
+                return Err(UsageError(format!(
+                    "--record-every {record_every}: {rows:.0} rows over {t} s; record less often (e.g. `--record-every {:.3} s`)",
+                    t / 1.0e6
+                ))
+                .into());
+            }
             simulate::check_time_step(&p)?;
-            let hist = simulate::run(&p, t, y0, 1e-3)?;
+            let hist = simulate::run(&p, t, y0, every)?;
             std::fs::create_dir_all(&out)
                 .with_context(|| format!("creating output folder {}", out.display()))?;
             let csv = out.join("history.csv");

@@ -1,11 +1,17 @@
 //! Single-variant time histories (the `simulate` command): RK4 in `f64` from an initial
-//! lateral disturbance of every wheelset, recorded to CSV (one column per state, units
-//! in the header) and plotted to PNG (wheelset lateral displacements and yaw angles, as
+//! lateral disturbance of every wheelset, recorded to CSV (one column per state, then
+//! each wheel's lateral rail force, frictional power and load ratio, units in the
+//! header) and plotted to PNG (wheelset lateral displacements and yaw angles, as
 //! Cho & Kwak 2012 Figs 5–12, plus frame displacements when there are frames).
+//!
+//! The wheel quantities of a row are those the engine's accumulators see at the start
+//! of the step from that row's state ([`crate::physics::dynamics::Probe`]), so a history
+//! recorded at every step recomputes every metric of `stability_at_speed` from rows
+//! 0 .. steps − 1 (the row at `steps` is the final state, which no step starts from).
 
 use crate::params::{ParamError, Params, P};
-use crate::physics::dynamics::{integrate, Divergence, State, StepConsts};
-use crate::physics::vehicle::{ws, Config, BODY_STRIDE, FR_BASE, WS_STRIDE};
+use crate::physics::dynamics::{integrate, rhs_probe, Divergence, Probe, State, StepConsts};
+use crate::physics::vehicle::{ws, Config, BODY_STRIDE, FR_BASE, N_STATE, WS_STRIDE};
 use crate::physics::Vehicle;
 use crate::render::{Figure, Panel, Series};
 use crate::stability;
@@ -109,12 +115,66 @@ pub struct History {
     pub t: Vec<f64>,
     /// One row per recorded time, values of `states`.
     pub rows: Vec<Vec<f64>>,
+    /// One row per recorded time: for each wheelset, the [`WHEEL_COLUMNS`] of its left
+    /// then its right wheel, from the state of the same row of `rows`.
+    pub wheels: Vec<Vec<f64>>,
     /// Set when the run stopped early.
     pub diverged: Option<Divergence>,
 }
 
+/// The per-wheel quantities of a history row: name suffix, unit, meaning.
+pub const WHEEL_COLUMNS: [(&str, &str, &str); 3] = [
+    (
+        "q",
+        "N",
+        "lateral rail force on the wheel, creep plus flange (the Y of Y/Q)",
+    ),
+    (
+        "power",
+        "W",
+        "frictional power in the wheel's contact, creep force x creep velocity",
+    ),
+    (
+        "load",
+        "1",
+        "the wheel's vertical load over the static wheel load W/2 (1 without load transfer)",
+    ),
+];
+
+/// The wheel quantities at time `t` from state `s`: the probe of the right-hand side,
+/// as the first RK4 stage of a step from `s` computes it. Per wheelset: q, power, load
+/// of the left wheel, then of the right ([`WHEEL_COLUMNS`]).
+fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
+    let mut dx = [0.0; N_STATE];
+    let mut probe = Probe::zero();
+    let u = [0.0; crate::physics::vehicle::MAX_WS];
+    rhs_probe::<f64, Config, true>(
+        veh,
+        veh.config,
+        t,
+        &s.x,
+        &s.modes,
+        Some(&u),
+        &mut dx,
+        &mut probe,
+    );
+    (0..veh.config.n_ws())
+        .flat_map(|i| {
+            [
+                probe.q_l[i],
+                probe.p_l[i],
+                probe.load_l[i],
+                probe.q_r[i],
+                probe.p_r[i],
+                probe.load_r[i],
+            ]
+        })
+        .collect()
+}
+
 /// Integrates `duration` seconds from every wheelset displaced by `disturbance` [m],
-/// recording every `record_every` seconds (rounded to whole steps, at least one).
+/// recording every `record_every` seconds (rounded to whole steps, at least one; 0
+/// records every step).
 pub fn run(
     p: &Params,
     duration: f64,
@@ -135,10 +195,14 @@ pub fn run(
     }
     let mut t = vec![0.0];
     let mut rows = vec![states.iter().map(|&i| s.x[i]).collect::<Vec<_>>()];
+    let mut wheels = vec![wheel_values(&veh, 0.0, &s)];
     let r = integrate(&veh, &h, &mut s, 0, steps, |n, st| {
         if n % every == 0 || n == steps {
-            t.push(n as f64 * dt);
+            // The time as the engine forms it, from the step index.
+            let time = n as f64 * dt;
+            t.push(time);
             rows.push(states.iter().map(|&i| st.x[i]).collect());
+            wheels.push(wheel_values(&veh, time, st));
         }
     });
     Ok(History {
@@ -146,6 +210,7 @@ pub fn run(
         states,
         t,
         rows,
+        wheels,
         diverged: r.err(),
     })
 }
@@ -175,17 +240,25 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 impl History {
-    /// CSV text: a header `t [s],ws1.y [m],...` then one row per record.
+    /// CSV text: a header `t [s],ws1.y [m],...,ws1.q_l [N],...` (the states, then
+    /// every wheel's [`WHEEL_COLUMNS`]) then one row per record.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t [s]");
         for &i in &self.states {
             let (n, u) = Config::state_name(i);
             out.push_str(&format!(",{n} [{u}]"));
         }
+        for i in 0..self.config.n_ws() {
+            for side in ["l", "r"] {
+                for (name, unit, _) in WHEEL_COLUMNS {
+                    out.push_str(&format!(",ws{}.{name}_{side} [{unit}]", i + 1));
+                }
+            }
+        }
         out.push('\n');
-        for (t, row) in self.t.iter().zip(&self.rows) {
+        for ((t, row), wheels) in self.t.iter().zip(&self.rows).zip(&self.wheels) {
             out.push_str(&format!("{t}"));
-            for v in row {
+            for v in row.iter().chain(wheels) {
                 out.push_str(&format!(",{v:e}"));
             }
             out.push('\n');

@@ -5,6 +5,7 @@ mod cli;
 mod cluster;
 mod conformance;
 mod geometry;
+mod metrics;
 mod physics;
 mod profiles;
 mod reliability;

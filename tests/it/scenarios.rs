@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 /// `variants.csv` as rows of cells by column name (units stripped from the header).
-fn csv_by_name(path: &Path) -> Vec<HashMap<String, String>> {
+pub(crate) fn csv_by_name(path: &Path) -> Vec<HashMap<String, String>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header: Vec<String> = lines
@@ -517,6 +517,32 @@ values = ["1 MN/m", "10 MN/m"]
             "drop --preset and --set",
         ),
         (vec!["simulate", "--from", "res"], "--variant I"),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                "1",
+                "--record-every",
+                "0 s",
+            ],
+            "--record-every 0 s: must be positive",
+        ),
+        (
+            vec![
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                "1",
+                "--duration",
+                "9000 s",
+                "--record-every",
+                "step",
+            ],
+            "record less often",
+        ),
         (
             vec!["simulate", "--from", "nowhere", "--variant", "1"],
             "no readable manifest.json",

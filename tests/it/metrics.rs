@@ -1,0 +1,365 @@
+//! Every metric column of `stability_at_speed` against an independent computation: the
+//! same variant integrated in `f64` by `simulate --from RESULT --variant I --record-every
+//! step`, and the metric recomputed from that history in this file, then compared with
+//! the CSV (and the `.npy` arrays with the CSV). The engine runs in `f32`, so the
+//! comparison has tolerances, stated per column; the columns differ from one another by
+//! far more than them (a column that reads another column's accumulator fails).
+
+use crate::cli::{ok_in, Dir};
+use crate::scenarios::{assert_npy_matches_csv, csv_by_name};
+use railsweep::params::P;
+use railsweep::sweep::Sweep;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A bogie entering a 400 m curve with cant and a 1.2 m centre of gravity (so wheel
+/// loads shift: Y/Q and the unloading are not the static ones), flange contact and
+/// saturated creep, for the three wheelset kinds (max_dw is 0 only for the solid axle)
+/// at two conicities; 100 km/h, below every variant's critical speed.
+const CURVE_SWEEP: &str = r#"name = "columns"
+preset = "cho-kwak-2012"
+
+[set]
+"vehicle" = "bogie"
+"contact.model" = "saturated"
+"flange.enabled" = true
+"track.radius" = "400 m"
+"track.cant" = "0.06 m"
+"track.lead_in" = "5 m"
+"track.entry_transition" = "20 m"
+"track.curve_length" = "200 m"
+"vehicle.cg_height" = "1.2 m"
+
+[scenario]
+kind = "stability_at_speed"
+speed = "100 km/h"
+threshold = "1 mm"
+
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw", "dcw"]
+
+[[axis]]
+key = "wheel.conicity"
+values = [0.2, 0.4]
+"#;
+
+/// A `simulate` history: column name (unit stripped) -> values, one per row.
+struct History {
+    columns: HashMap<String, Vec<f64>>,
+    rows: usize,
+}
+
+impl History {
+    fn read(path: &Path) -> History {
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut lines = text.lines();
+        let names: Vec<String> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|h| h.split(" [").next().unwrap().to_string())
+            .collect();
+        let mut cols = vec![Vec::new(); names.len()];
+        for l in lines {
+            for (k, c) in l.split(',').enumerate() {
+                cols[k].push(c.parse::<f64>().unwrap());
+            }
+        }
+        let rows = cols[0].len();
+        History {
+            columns: names.into_iter().zip(cols).collect(),
+            rows,
+        }
+    }
+
+    fn col(&self, name: &str) -> &[f64] {
+        self.columns
+            .get(name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    }
+
+    fn n_ws(&self) -> usize {
+        (1..=4)
+            .take_while(|i| self.columns.contains_key(&format!("ws{i}.y")))
+            .count()
+    }
+}
+
+/// The metrics of one variant from its history, rows `0 .. steps` (each step's start,
+/// where the engine's accumulators look), with the engine's window definitions
+/// (docs/reliability.md): the metrics window is the last quarter, the verdict windows
+/// are eight of `steps / 8` steps ending at `steps`.
+fn metrics_from_history(
+    h: &History,
+    steps: usize,
+    dt: f64,
+    threshold: f64,
+    wheel_load: f64,
+) -> HashMap<&'static str, Option<f64>> {
+    assert_eq!(h.rows, steps + 1, "one row per step plus the final state");
+    let n_ws = h.n_ws();
+    let t = h.col("t");
+    let ys: Vec<&[f64]> = (1..=n_ws).map(|i| h.col(&format!("ws{i}.y"))).collect();
+    let window = steps - steps / 4..steps;
+    let peak_y = ys
+        .iter()
+        .flat_map(|y| y[window.clone()].iter().map(|v| v.abs()))
+        .fold(0.0, f64::max);
+    let rms_y = ys
+        .iter()
+        .map(|y| {
+            (y[window.clone()].iter().map(|v| v * v).sum::<f64>() / window.len() as f64).sqrt()
+        })
+        .fold(0.0, f64::max);
+    let (mut max_q, mut max_qp, mut max_unload, mut power) = (0.0f64, 0.0f64, 0.0f64, 0.0);
+    let mut max_dw = 0.0f64;
+    for i in 1..=n_ws {
+        for side in ["l", "r"] {
+            let q = h.col(&format!("ws{i}.q_{side}"));
+            let load = h.col(&format!("ws{i}.load_{side}"));
+            let p = h.col(&format!("ws{i}.power_{side}"));
+            for n in 0..steps {
+                assert!(
+                    load[n] > 0.1,
+                    "a wheel nearly lifts: the load floor would matter"
+                );
+                max_q = max_q.max(q[n].abs());
+                max_qp = max_qp.max(q[n].abs() / (load[n] * wheel_load));
+                max_unload = max_unload.max(1.0 - load[n]);
+                power += p[n];
+            }
+        }
+        if let (Some(l), Some(r)) = (
+            h.columns.get(&format!("ws{i}.spin_l")),
+            h.columns.get(&format!("ws{i}.spin_r")),
+        ) {
+            for n in 0..steps {
+                max_dw = max_dw.max((l[n] - r[n]).abs());
+            }
+        }
+    }
+    // The last crossing of the threshold by the largest |y| (from "below" at t = 0).
+    let mut above = false;
+    let mut t_cross = -1.0;
+    for n in 0..steps {
+        let now = ys.iter().map(|y| y[n].abs()).fold(0.0, f64::max) > threshold;
+        if now != above {
+            t_cross = t[n];
+        }
+        above = now;
+    }
+    // The verdict windows: amplitude (half the peak-to-peak y, largest over the
+    // wheelsets) of the last two, the sign changes of ws1's lateral velocity in the last.
+    let len = steps / 8;
+    let amp = |r: std::ops::Range<usize>| {
+        ys.iter()
+            .map(|y| {
+                let w = &y[r.clone()];
+                w.iter().copied().fold(f64::MIN, f64::max)
+                    - w.iter().copied().fold(f64::MAX, f64::min)
+            })
+            .fold(0.0, f64::max)
+            / 2.0
+    };
+    let (a6, a7) = (amp(steps - 2 * len..steps - len), amp(steps - len..steps));
+    let vy = h.col("ws1.vy");
+    let turns: Vec<f64> = (steps - len..steps)
+        .filter(|&n| (vy[n] < 0.0) != (vy[n - 1] < 0.0))
+        .map(|n| t[n])
+        .collect();
+    let frequency = (turns.len() >= 2)
+        .then(|| (turns.len() - 1) as f64 / (2.0 * (turns[turns.len() - 1] - turns[0])));
+    HashMap::from([
+        ("peak_y", Some(peak_y)),
+        ("rms_y", Some(rms_y)),
+        ("max_q", Some(max_q)),
+        ("max_qp", Some(max_qp)),
+        ("max_unloading", Some(max_unload)),
+        ("frictional_power", Some(power / steps as f64)),
+        ("max_dw", Some(max_dw)),
+        ("t_cross", Some(t_cross)),
+        ("amplitude", Some(a7)),
+        ("growth_rate", Some((a7 / a6).ln() / (len as f64 * dt))),
+        ("frequency", frequency),
+    ])
+}
+
+/// Every metric column of a `stability_at_speed` result against the `f64` history of
+/// the same variant, recomputed here (tolerances: relative `rel` plus absolute `abs`,
+/// chosen from the f32-vs-f64 differences of a run, see each entry). Regression test
+/// for the finding that swapping the max_q and max_qp accumulators, or a column reading
+/// another column's accumulator, passed the whole suite.
+#[test]
+fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", CURVE_SWEEP);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_eq!(rows.len(), 6);
+    assert_npy_matches_csv(&dir.join("res"), &rows, &[3, 2]);
+    let manifest = dir.json("res/manifest.json");
+    let steps = manifest["scenario"]["steps"].as_u64().unwrap() as usize;
+    let threshold = manifest["scenario"]["threshold_m"].as_f64().unwrap();
+    assert_eq!(threshold, 1e-3);
+    // (column, rel, abs): lengths to 1e-3 + 0.1 um (f32 rounding of a 5 mm state over
+    // ~24,000 steps), forces and powers to 1e-4 of their size, the crossing time and the
+    // frequency to a few steps, the growth rate from two amplitudes to 1 %.
+    let tolerances: [(&str, f64, f64); 11] = [
+        ("peak_y", 1e-3, 1e-7),
+        ("rms_y", 1e-3, 1e-7),
+        ("amplitude", 1e-3, 1e-7),
+        ("growth_rate", 1e-2, 1e-3),
+        ("frequency", 1e-2, 0.0),
+        ("max_q", 1e-4, 1e-3),
+        ("max_qp", 1e-4, 1e-8),
+        ("max_unloading", 1e-4, 1e-8),
+        // The engine sums ~24,000 increments P dt into an f32 energy (ulp 1e-3 J at
+        // 1e4 J against increments of ~0.6 J): measured 1.6e-4.
+        ("frictional_power", 1e-3, 1e-3),
+        ("max_dw", 1e-3, 1e-6),
+        ("t_cross", 0.0, 3e-3),
+    ];
+    let mut worst: HashMap<&str, f64> = HashMap::new();
+    let mut failures = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        let p = sweep.variant(i as u64);
+        let dt = p.get(P::TimeStep);
+        let var = format!(
+            "variant {i} ({} wheelsets, conicity {})",
+            r["wheelset.kind"], r["wheel.conicity"]
+        );
+        let out = format!("h{i}");
+        ok_in(
+            &dir,
+            &[
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                &i.to_string(),
+                "--record-every",
+                "step",
+                "--out",
+                &out,
+            ],
+        );
+        let hist = History::read(&dir.join(&format!("{out}/history.csv")));
+        std::fs::remove_dir_all(dir.join(&out)).unwrap();
+        let want = metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0);
+        for (col, rel, abs) in tolerances {
+            let cell = &r[col];
+            let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
+            match (got, want[col]) {
+                (Some(g), Some(w)) => {
+                    let err = (g - w).abs();
+                    if err > rel * w.abs() + abs {
+                        failures.push(format!(
+                            "{var}: {col} = {g} in the CSV, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
+                        ));
+                    }
+                    let e = worst.entry(col).or_insert(0.0);
+                    *e = e.max(err / w.abs().max(1e-300));
+                }
+                (g, w) => assert_eq!(g, w, "{var}: {col} is empty in one of the two"),
+            }
+        }
+        // The columns that are not accumulators.
+        assert_eq!(r["status"], "decaying", "{var}: below the critical speed");
+        assert_eq!(r["unstable"], "false", "{var}");
+        assert_eq!(r["reason"], "", "{var}");
+        assert_eq!(r["diverged_at"], "", "{var}");
+        assert_eq!(
+            r["equivalent_conicity"], r["wheel.conicity"],
+            "{var}: a cone"
+        );
+        if r["wheelset.kind"] == "solid" {
+            assert_eq!(
+                r["max_dw"], "0",
+                "{var}: a solid axle has no spin difference"
+            );
+        }
+    }
+    let mut worst: Vec<_> = worst.into_iter().collect();
+    worst.sort_by(|a, b| a.0.cmp(b.0));
+    println!("worst relative differences, CSV (f32 engine) vs f64 history: {worst:?}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// `diverged_at` is the time at which the `f64` history of the same variant leaves
+/// `solver.max_lateral` (within two steps), and a diverged variant's measured metrics
+/// are empty: two hunting variants of the quickstart's bogie (conicity 0.4, soft
+/// primary.kx) that grow to the bound.
+#[test]
+fn diverged_at_is_where_an_f64_history_of_the_variant_leaves_the_bound() {
+    let dir = Dir::new();
+    let quick = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml"),
+    )
+    .unwrap();
+    let head = &quick[..quick.find("[[axis]]").unwrap()];
+    dir.write(
+        "sweep.toml",
+        &format!(
+            "{}[[axis]]\nkey = \"wheel.conicity\"\nvalues = [0.4]\n\n[[axis]]\nkey = \"primary.kx\"\nvalues = [\"0.16 MN/m\", \"0.4 MN/m\"]\n",
+            head.replace("name = \"quickstart\"", "name = \"diverging\"")
+        ),
+    );
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["status"], "diverged", "variant {i}: {r:?}");
+        let out = format!("h{i}");
+        ok_in(
+            &dir,
+            &[
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                &i.to_string(),
+                "--out",
+                &out,
+            ],
+        );
+        let run = dir.json(&format!("{out}/run.json"));
+        let text = run["diverged"]
+            .as_str()
+            .expect("the f64 history diverges too");
+        let t: f64 = text
+            .split("at t = ")
+            .nth(1)
+            .and_then(|x| x.trim_end_matches(" s").parse().ok())
+            .unwrap_or_else(|| panic!("no time in {text:?}"));
+        let dt = sweep.variant(i as u64).get(P::TimeStep);
+        let got: f64 = r["diverged_at"].parse().unwrap();
+        println!("variant {i}: diverged at {got} s (engine, f32), {t} s (f64 history)");
+        assert!(
+            (got - t).abs() <= 2.0 * dt + 1e-9,
+            "variant {i}: {got} vs {t}"
+        );
+        for col in [
+            "peak_y",
+            "rms_y",
+            "max_q",
+            "max_qp",
+            "frictional_power",
+            "max_dw",
+            "t_cross",
+            "amplitude",
+            "growth_rate",
+            "frequency",
+            "max_unloading",
+        ] {
+            assert_eq!(r[col], "", "variant {i}: {col} of a diverged run");
+        }
+    }
+}
