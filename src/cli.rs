@@ -371,8 +371,24 @@ fn variant_of_result(
     })
 }
 
+/// What a finished result folder holds, for the closing line of `run` and `merge`:
+/// `DIR/manifest.json, variants.csv, npy/, map.png` (no map for a sampled sweep).
+fn written(dir: &std::path::Path) -> String {
+    let map = if dir.join("map.png").is_file() {
+        ", map.png"
+    } else {
+        " (a sampled sweep: no grid, no map.png)"
+    };
+    format!("{}/manifest.json, variants.csv, npy/{map}", dir.display())
+}
+
 /// The index of the variant whose axis values `at` (`key=value,...`, every axis) gives.
 fn index_at(sweep: &Sweep, at: &str) -> Result<u64, UsageError> {
+    if !sweep.is_grid() {
+        return Err(UsageError(format!(
+            "--at {at}: a sampled sweep ([sampling]) has no grid to look values up in; use --variant I (the index column of variants.csv)"
+        )));
+    }
     let mut coords: Vec<Option<usize>> = vec![None; sweep.axes.len()];
     for part in at.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (key, value) = part
@@ -787,10 +803,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 "merged {} shards: {} variants, {} unstable",
                 m.shards, m.variants, m.unstable
             );
-            println!(
-                "wrote {}/manifest.json, variants.csv, npy/, map.png",
-                m.dir.display()
-            );
+            println!("wrote {}", written(&m.dir));
             Ok(ExitCode::SUCCESS)
         }
         Command::Presets => {
@@ -1016,10 +1029,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     sh.index,
                     sh.count
                 ),
-                None => println!(
-                    "wrote {}/manifest.json, variants.csv, npy/, map.png",
-                    s.dir.display()
-                ),
+                None => println!("wrote {}", written(&s.dir)),
             }
             Ok(ExitCode::SUCCESS)
         }

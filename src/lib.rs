@@ -17,6 +17,7 @@ pub mod plan;
 pub mod presets;
 pub mod render;
 pub mod results;
+pub mod sampling;
 pub mod scenario;
 pub mod simulate;
 pub mod stability;

@@ -25,6 +25,17 @@
 //! scale = "lin"                     # or "log"; or `values = [...]` instead of from/to/steps
 //! ```
 //!
+//! A `[sampling]` table replaces the grid by `n` points drawn over the axes' ranges
+//! ([`crate::sampling`]): `from`/`to` axes take no `steps`, `values` axes are drawn
+//! from their list, and variant i is the i-th point.
+//!
+//! ```toml
+//! [sampling]
+//! kind = "sobol"                    # or "random"
+//! n = 1024
+//! seed = 1                          # default 0 (the plain Sobol sequence)
+//! ```
+//!
 //! Every error ([`SweepError`]) names the file, the line and column, the key path
 //! (`set."wheel.conicity"`, `axis[1].steps`, `scenario.speed`; axes count from 0) and a
 //! concrete fix.
@@ -51,7 +62,8 @@ pub const DEFAULT_THRESHOLD: f64 = 0.003;
 /// Longest sweep name (it names the result folder `results/NAME`).
 pub const MAX_NAME_LEN: usize = 100;
 
-const TOP_KEYS: &[&str] = &["name", "preset", "set", "scenario", "axis"];
+const TOP_KEYS: &[&str] = &["name", "preset", "set", "scenario", "sampling", "axis"];
+const SAMPLING_KEYS: &[&str] = &["kind", "n", "seed"];
 const SCENARIO_KEYS: &[&str] = &[
     "kind",
     "speed",
@@ -111,10 +123,14 @@ impl Scale {
 pub struct Axis {
     /// The parameter.
     pub key: P,
-    /// Its values in SI (booleans as 0/1, choices as the index), in grid order.
+    /// Its values in SI (booleans as 0/1, choices as the index), in grid order. For a
+    /// `from`/`to` axis of a sampled sweep (`continuous`), the range `[from, to]`.
     pub values: Vec<f64>,
     /// The spacing for `from`/`to`/`steps` axes; `None` for explicit `values`.
     pub scale: Option<Scale>,
+    /// A `from`/`to` axis of a sampled sweep: its points are drawn over the range
+    /// `values[0] .. values[1]` with `scale`, not taken from a list.
+    pub continuous: bool,
 }
 
 /// What a scenario simulates.
@@ -317,6 +333,9 @@ pub struct Sweep {
     pub scenario: Scenario,
     /// The swept parameters, in file order (the last one varies fastest).
     pub axes: Vec<Axis>,
+    /// `[sampling]`: the variants are `n` points drawn over the axes instead of their
+    /// grid (`None`: the grid).
+    pub sampling: Option<crate::sampling::Sampling>,
 }
 
 /// A problem in a sweep file, with where it is and how to fix it.
@@ -705,6 +724,12 @@ enum Shape {
         steps: u64,
         scale: Scale,
     },
+    /// A sampled sweep's `from`/`to` axis: no steps.
+    Span {
+        from: f64,
+        to: f64,
+        scale: Scale,
+    },
 }
 
 impl AxisSpec {
@@ -712,6 +737,7 @@ impl AxisSpec {
         match &self.shape {
             Shape::Values(v) => v.len() as u64,
             Shape::Range { steps, .. } => *steps,
+            Shape::Span { .. } => 1,
         }
     }
 
@@ -721,6 +747,13 @@ impl AxisSpec {
                 key: self.key,
                 values,
                 scale: None,
+                continuous: false,
+            },
+            Shape::Span { from, to, scale } => Axis {
+                key: self.key,
+                values: vec![from, to],
+                scale: Some(scale),
+                continuous: true,
             },
             Shape::Range {
                 from,
@@ -748,6 +781,7 @@ impl AxisSpec {
                     key: self.key,
                     values,
                     scale: Some(scale),
+                    continuous: false,
                 }
             }
         }
@@ -1155,6 +1189,12 @@ impl Sweep {
             None => crate::verdict::DEFAULT_GROWTH_TOLERANCE,
         };
 
+        // [sampling]
+        let sampling = match doc.get("sampling") {
+            None => None,
+            Some(v) => Some(parse_sampling(&cx, v, doc.get("axis").is_some())?),
+        };
+
         // [[axis]]
         let mut specs: Vec<AxisSpec> = Vec::new();
         if let Some(av) = doc.get("axis") {
@@ -1177,7 +1217,7 @@ impl Sweep {
             for (i, item) in items.iter().enumerate() {
                 let prefix = format!("axis[{i}]");
                 let t = cx.table(item, &prefix, axis_fix)?;
-                let spec = parse_axis(&cx, t, item.span(), &prefix)?;
+                let spec = parse_axis(&cx, t, item.span(), &prefix, sampling.is_some())?;
                 if let Some((j, first)) = specs.iter().enumerate().find(|(_, s)| s.key == spec.key)
                 {
                     return Err(cx.err(
@@ -1235,7 +1275,7 @@ impl Sweep {
             }
             (None, Some(a)) => match &a.shape {
                 Shape::Values(v) => v[0],
-                Shape::Range { from, .. } => *from,
+                Shape::Range { from, .. } | Shape::Span { from, .. } => *from,
             },
             (None, None) if kind.required_speed() => {
                 return Err(cx.err(
@@ -1263,7 +1303,22 @@ impl Sweep {
         let total = specs
             .iter()
             .fold(1u128, |acc, s| acc.saturating_mul(s.len() as u128));
-        if total > MAX_VARIANTS as u128 {
+        if let Some(sm) = &sampling {
+            if specs.len() > crate::sampling::SOBOL_MAX_DIMS
+                && sm.kind == crate::sampling::SamplingKind::Sobol
+            {
+                return Err(cx.err(
+                    specs.get(crate::sampling::SOBOL_MAX_DIMS).map(|s| s.header.clone()),
+                    "axis",
+                    format!(
+                        "{} axes, more than the {} dimensions railsweep has Sobol direction numbers for",
+                        specs.len(),
+                        crate::sampling::SOBOL_MAX_DIMS
+                    ),
+                    "sweep fewer keys, or use [sampling] kind = \"random\"",
+                ));
+            }
+        } else if total > MAX_VARIANTS as u128 {
             let dims = specs
                 .iter()
                 .map(|s| s.len().to_string())
@@ -1378,6 +1433,7 @@ impl Sweep {
                 speed_tolerance,
             },
             axes,
+            sampling,
         };
 
         // every grid point
@@ -1389,12 +1445,22 @@ impl Sweep {
                 .position(|a| msg.contains(&format!("`{}`", a.key.key())))
                 .unwrap_or(0);
             let at = sweep.describe(index);
+            let (which, fix) = match sweep.sampling {
+                None => (
+                    format!("variant {index} at coordinates {coords:?}"),
+                    "so that every grid point is consistent (the grid is the full product of the axes)",
+                ),
+                Some(_) => (
+                    format!("sampled variant {index}"),
+                    "so that every point of the ranges is consistent (points are drawn over all of them)",
+                ),
+            };
             return Err(cx.err(
                 Some(spans[k].0.clone()),
                 &format!("axis[{k}]"),
-                format!("variant {index} at coordinates {coords:?} ({at}) is inconsistent: {msg}"),
+                format!("{which} ({at}) is inconsistent: {msg}"),
                 format!(
-                    "narrow axis[{k}] (`{}`) or change [set] so that every grid point is consistent (the grid is the full product of the axes)",
+                    "narrow axis[{k}] (`{}`) or change [set] {fix}",
                     sweep.axes[k].key.key()
                 ),
             ));
@@ -1419,6 +1485,11 @@ impl Sweep {
     /// [`Sweep::first_inconsistent`] within `range`, stepping the coordinates like an
     /// odometer (last axis fastest) and changing only the parameters that move.
     fn first_inconsistent_in(&self, range: Range<u64>) -> Option<(u64, Vec<usize>, ParamError)> {
+        if self.sampling.is_some() {
+            return range
+                .into_iter()
+                .find_map(|i| self.variant(i).validate().err().map(|e| (i, Vec::new(), e)));
+        }
         let mut coords = self.coords(range.start);
         let mut p = self.variant(range.start);
         for index in range.clone() {
@@ -1453,21 +1524,59 @@ impl Sweep {
         }
         self.axes
             .iter()
-            .zip(self.coords(index))
-            .map(|(a, c)| {
-                format!(
-                    "{} = {}",
-                    a.key.key(),
-                    params::format_value(a.key, a.values[c])
-                )
-            })
+            .zip(self.point(index))
+            .map(|(a, v)| format!("{} = {}", a.key.key(), params::format_value(a.key, v)))
             .collect::<Vec<_>>()
             .join(", ")
     }
 
-    /// The number of variants: the product of the axis lengths (1 with no axes).
+    /// The number of variants: the product of the axis lengths (1 with no axes), or
+    /// `sampling.n`.
     pub fn len(&self) -> u64 {
-        self.axes.iter().map(|a| a.values.len() as u64).product()
+        match &self.sampling {
+            Some(s) => s.n,
+            None => self.axes.iter().map(|a| a.values.len() as u64).product(),
+        }
+    }
+
+    /// Whether the variants are the grid of the axes (not a sampled design).
+    pub fn is_grid(&self) -> bool {
+        self.sampling.is_none()
+    }
+
+    /// The value of axis `k` in variant `index` (SI; booleans 0/1, choices as index):
+    /// on a grid the axis value at the variant's coordinate; in a sampled sweep the
+    /// point's unit coordinate `u` in dimension `k` mapped onto the axis
+    /// ([`crate::sampling`]): `from + (to − from) u`, `from (to/from)^u`, or the
+    /// `⌊u m⌋`-th of `m` listed values.
+    pub fn value(&self, index: u64, k: usize) -> f64 {
+        let a = &self.axes[k];
+        let Some(s) = &self.sampling else {
+            return a.values[self.coords(index)[k]];
+        };
+        let u = s.unit(index, k);
+        if !a.continuous {
+            let m = a.values.len();
+            return a.values[((u * m as f64) as usize).min(m - 1)];
+        }
+        let (from, to) = (a.values[0], a.values[1]);
+        match a.scale {
+            Some(Scale::Log) => from * (to / from).powf(u),
+            _ => from + (to - from) * u,
+        }
+    }
+
+    /// Every axis's value in variant `index` ([`Sweep::value`]), in axis order.
+    pub fn point(&self, index: u64) -> Vec<f64> {
+        if self.is_grid() {
+            return self
+                .axes
+                .iter()
+                .zip(self.coords(index))
+                .map(|(a, c)| a.values[c])
+                .collect();
+        }
+        (0..self.axes.len()).map(|k| self.value(index, k)).collect()
     }
 
     /// Whether the sweep has no variants (never, for a loaded sweep).
@@ -1475,8 +1584,10 @@ impl Sweep {
         self.len() == 0
     }
 
-    /// The axis coordinates of variant `index`: row-major, the last axis fastest.
+    /// The axis coordinates of variant `index` on the grid: row-major, the last axis
+    /// fastest. A sampled sweep has no grid: use [`Sweep::point`].
     pub fn coords(&self, index: u64) -> Vec<usize> {
+        debug_assert!(self.is_grid(), "a sampled sweep has no grid coordinates");
         let mut rest = index;
         let mut c = vec![0usize; self.axes.len()];
         for (k, a) in self.axes.iter().enumerate().rev() {
@@ -1500,8 +1611,8 @@ impl Sweep {
             self.len()
         );
         let mut p = self.base.clone();
-        for (a, c) in self.axes.iter().zip(self.coords(index)) {
-            put(&mut p, a.key, a.values[c]);
+        for (a, v) in self.axes.iter().zip(self.point(index)) {
+            put(&mut p, a.key, v);
         }
         p
     }
@@ -1545,11 +1656,94 @@ fn sanitize(s: &str) -> String {
 }
 
 /// Reads one `[[axis]]` table.
+/// `[sampling]`: kind (`sobol` | `random`), n (1 .. [`MAX_VARIANTS`]), seed (default 0).
+fn parse_sampling(
+    cx: &Ctx<'_>,
+    v: &Val<'_>,
+    has_axes: bool,
+) -> Result<crate::sampling::Sampling, SweepError> {
+    use crate::sampling::{Sampling, SamplingKind};
+    let fix = "write [sampling] with kind = \"sobol\" and n = 1024";
+    let t = cx.table(v, "sampling", fix)?;
+    cx.check_keys(t, SAMPLING_KEYS, "sampling.", "in [sampling]")?;
+    let names = SamplingKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let kind = match t.get("kind") {
+        None => {
+            return Err(cx.err(
+                Some(v.span()),
+                "sampling.kind",
+                format!("[sampling] has no `kind` (one of {names})"),
+                "add kind = \"sobol\" (a low-discrepancy sequence) or kind = \"random\"",
+            ))
+        }
+        Some(kv) => {
+            let name = cx.string(kv, "sampling.kind", "write kind = \"sobol\"")?;
+            SamplingKind::from_name(name).ok_or_else(|| {
+                cx.err(
+                    Some(kv.span()),
+                    "sampling.kind",
+                    format!("unknown sampling kind \"{name}\"; kinds: {names}"),
+                    "write kind = \"sobol\" or kind = \"random\"",
+                )
+            })?
+        }
+    };
+    let n = match t.get("n") {
+        None => {
+            return Err(cx.err(
+                Some(v.span()),
+                "sampling.n",
+                "[sampling] has no `n`, the number of points (variants)",
+                "add n = 1024 (Sobol points are best balanced at a power of two)",
+            ))
+        }
+        Some(nv) => cx.count(nv, "sampling.n", MAX_VARIANTS)?,
+    };
+    let seed = match t.get("seed") {
+        None => 0,
+        Some(sv) => match sv.get_ref() {
+            DeValue::Integer(i) => u64::from_str_radix(i.as_str(), i.radix())
+                .ok()
+                .filter(|&s| s <= u32::MAX as u64)
+                .ok_or_else(|| {
+                    cx.err(
+                        Some(sv.span()),
+                        "sampling.seed",
+                        format!("{i} is not a whole number from 0 to {}", u32::MAX),
+                        "write seed = 1 (0, the default, is the plain Sobol sequence)",
+                    )
+                })?,
+            other => {
+                return Err(cx.err(
+                    Some(sv.span()),
+                    "sampling.seed",
+                    format!("expected a whole number, not {}", article(other.type_str())),
+                    "write seed = 1",
+                ))
+            }
+        },
+    };
+    if !has_axes {
+        return Err(cx.err(
+            Some(v.span()),
+            "sampling",
+            "[sampling] draws points over the axes, but the sweep has no [[axis]]",
+            "add [[axis]] tables with key, from and to, or remove [sampling]",
+        ));
+    }
+    Ok(Sampling { kind, n, seed })
+}
+
 fn parse_axis(
     cx: &Ctx<'_>,
     t: &DeTable<'_>,
     header: Range<usize>,
     prefix: &str,
+    sampled: bool,
 ) -> Result<AxisSpec, SweepError> {
     cx.check_keys(t, AXIS_KEYS, &format!("{prefix}."), "in [[axis]]")?;
     let path = |k: &str| format!("{prefix}.{k}");
@@ -1655,8 +1849,22 @@ fn parse_axis(
             format!("write values = [{listing}] instead of from/to/steps"),
         ));
     }
+    if let (true, Some(sv)) = (sampled, steps) {
+        return Err(cx.err(
+            Some(sv.span()),
+            &path("steps"),
+            "a sampled sweep ([sampling]) draws its points over from..to: an axis has no steps",
+            "remove `steps` (sampling.n sets the number of variants), or remove [sampling] for a grid",
+        ));
+    }
+    let needed: &[&str] = if sampled {
+        &["from", "to"]
+    } else {
+        &["from", "to", "steps"]
+    };
     let missing: Vec<&str> = [("from", from), ("to", to), ("steps", steps)]
         .iter()
+        .filter(|(k, _)| needed.contains(k))
         .filter(|(_, v)| v.is_none())
         .map(|(k, _)| *k)
         .collect();
@@ -1668,10 +1876,13 @@ fn parse_axis(
             "give from, to and steps (e.g. from = 0.05, to = 0.4, steps = 16), or values = [...]",
         ));
     }
-    let (fv, tv, sv) = (from.unwrap(), to.unwrap(), steps.unwrap());
+    let (fv, tv) = (from.unwrap(), to.unwrap());
     let from = cx.param_value(key, fv, &path("from"))?;
     let to = cx.param_value(key, tv, &path("to"))?;
-    let steps = cx.count(sv, &path("steps"), MAX_VARIANTS)?;
+    let steps = match steps {
+        Some(sv) => cx.count(sv, &path("steps"), MAX_VARIANTS)?,
+        None => 0,
+    };
     let scale = match scale {
         None => Scale::Lin,
         Some(v) => {
@@ -1716,6 +1927,25 @@ fn parse_axis(
             ),
             "use steps = 1, or different from and to",
         ));
+    }
+    if sampled {
+        if from == to {
+            return Err(cx.err(
+                Some(tv.span()),
+                &path("to"),
+                format!(
+                    "from and to are equal ({}): there is no range to draw from",
+                    params::format_value(key, from)
+                ),
+                "give different from and to, or fix the key in [set] instead",
+            ));
+        }
+        return Ok(AxisSpec {
+            key,
+            key_span: kv.span(),
+            header,
+            shape: Shape::Span { from, to, scale },
+        });
     }
     Ok(AxisSpec {
         key,

@@ -349,6 +349,17 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
             .filter_map(|c| c["name"].as_str())
             .map(|n| format!("{n}.npy"))
             .chain(std::iter::once("axes.json".to_string()))
+            // A sampled sweep's axis values per point.
+            .chain(
+                m["sampling"]
+                    .is_object()
+                    .then(|| m["axes"].as_array())
+                    .flatten()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|a| a["key"].as_str())
+                    .map(super::npy::axis_file),
+            )
             .collect();
         let mut inside: Vec<String> = std::fs::read_dir(&npy)
             .map_err(|e| format!("cannot list {}: {e}", npy.display()))?

@@ -162,11 +162,26 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "set": sweep.set,
         "parameters": parameters,
         "scenario": scenario(plan, length),
-        "axes": sweep.axes.iter().map(|a| json!({
-            "key": a.key.key(),
-            "unit": unit(a.key),
-            "values": a.values.iter().map(|&v| params::format_value(a.key, v)).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
+        "axes": sweep.axes.iter().map(|a| if a.continuous {
+            json!({
+                "key": a.key.key(),
+                "unit": unit(a.key),
+                "from": params::format_value(a.key, a.values[0]),
+                "to": params::format_value(a.key, a.values[1]),
+                "scale": a.scale.map(|s| s.name()),
+            })
+        } else {
+            json!({
+                "key": a.key.key(),
+                "unit": unit(a.key),
+                "values": a.values.iter().map(|&v| params::format_value(a.key, v)).collect::<Vec<_>>(),
+            })
+        }).collect::<Vec<_>>(),
+        "sampling": sweep.sampling.map(|s| json!({
+            "kind": s.kind.name(),
+            "n": s.n,
+            "seed": s.seed,
+        })),
         "variants": sweep.len(),
         "variants_done": progress.variants_done,
         "status_counts": status_counts,
@@ -184,7 +199,9 @@ fn files(plan: &RunPlan) -> Value {
     let kind = plan.sweep.scenario.kind;
     let mut f = serde_json::Map::new();
     f.insert("variants.csv".into(), json!("one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)"));
-    if plan.request.shard.is_none() {
+    if plan.request.shard.is_none() && !plan.sweep.is_grid() {
+        f.insert("npy".into(), json!("one 1-d array per metric column (npy/<column>.npy), element i the variant i; NaN (\"\" for text) where a cell is empty; npy/axis_<dim>.npy the axis values of every point; npy/axes.json names them"));
+    } else if plan.request.shard.is_none() {
         f.insert("npy".into(), json!("one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values"));
         f.insert("map.png".into(), json!(format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
             ScenarioKind::StabilityAtSpeed => "diverged",

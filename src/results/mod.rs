@@ -345,11 +345,11 @@ fn rows(
 /// Appends variant `i`'s line of `variants.csv` (index, axis values, `row`) to `text`.
 pub(crate) fn push_row(text: &mut String, plan: &RunPlan, i: u64, row: &[Cell]) {
     text.push_str(&i.to_string());
-    for (ax, &c) in plan.sweep.axes.iter().zip(&plan.sweep.coords(i)) {
+    for (ax, v) in plan.sweep.axes.iter().zip(plan.sweep.point(i)) {
         text.push(',');
         text.push_str(&match ax.key.spec().kind {
-            Kind::Real { .. } => format!("{}", ax.values[c]),
-            _ => format_value(ax.key, ax.values[c]),
+            Kind::Real { .. } => format!("{v}"),
+            _ => format_value(ax.key, v),
         });
     }
     for c in row {
@@ -565,7 +565,11 @@ pub(crate) fn finish(plan: &RunPlan, prog: &mut Progress, lock: folder::Lock) ->
     prog.unstable = scan.unstable;
     if plan.request.shard.is_none() {
         npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
-        render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
+        // A sampled sweep has no grid to draw cells on (scattered-point maps: the maps
+        // issue); its arrays and CSV hold every point.
+        if plan.sweep.is_grid() {
+            render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
+        }
     }
     prog.finished = Some(manifest::now());
     checkpoint(plan, &staging, prog)?;
@@ -625,6 +629,9 @@ fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
         scan.unstable += status.unstable().unwrap_or(false) as u64;
         for (w, c) in scan.widths.iter_mut().zip(cells) {
             *w = (*w).max(c.chars().count());
+        }
+        if !plan.sweep.is_grid() {
+            return Ok(());
         }
         let coords = plan.sweep.coords(index);
         if coords.iter().skip(2).all(|&c| c == 0) {

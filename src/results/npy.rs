@@ -35,6 +35,80 @@ pub fn dim_name(key: &str) -> String {
     key.replace('.', "_")
 }
 
+/// The file of a sampled sweep's axis values, one per point: `axis_<dim>.npy`.
+pub fn axis_file(key: &str) -> String {
+    format!("axis_{}.npy", dim_name(key))
+}
+
+/// The dimension of a sampled sweep's arrays: one element per point (variant).
+pub const SAMPLE_DIM: &str = "sample";
+
+/// Writes a sampled sweep's axis values of every point, `dir/axis_<dim>.npy` (float64,
+/// booleans 0/1; text for choices), and returns their entries for `axes.json`.
+fn write_points(sweep: &crate::sweep::Sweep, dir: &Path) -> Result<Vec<serde_json::Value>> {
+    let n = sweep.len();
+    let mut out = Vec::new();
+    for (k, a) in sweep.axes.iter().enumerate() {
+        let file = axis_file(a.key.key());
+        let path = dir.join(&file);
+        let w = BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let unit = match a.key.spec().kind {
+            Kind::Real { unit, .. } => unit,
+            Kind::Bool => "bool",
+            Kind::Choice(_) => "choice",
+        };
+        if let Kind::Choice(_) = a.key.spec().kind {
+            let width = a
+                .values
+                .iter()
+                .map(|&v| format_value(a.key, v).chars().count())
+                .max()
+                .unwrap_or(1);
+            let dtype = npyz::DType::Plain(
+                format!("<U{}", width.max(1))
+                    .parse::<npyz::TypeStr>()
+                    .expect("a valid type string"),
+            );
+            let mut arr = npyz::WriteOptions::new()
+                .dtype(dtype)
+                .shape(&[n])
+                .writer(w)
+                .begin_nd()?;
+            for i in 0..n {
+                arr.push(&format_value(a.key, sweep.value(i, k))[..])?;
+            }
+            arr.finish()?;
+        } else {
+            let mut arr = npyz::WriteOptions::new()
+                .default_dtype()
+                .shape(&[n])
+                .writer(w)
+                .begin_nd()?;
+            for i in 0..n {
+                arr.push(&sweep.value(i, k))?;
+            }
+            arr.finish()?;
+        }
+        let mut entry =
+            json!({"dim": dim_name(a.key.key()), "key": a.key.key(), "unit": unit, "file": file});
+        if a.continuous {
+            entry["from"] = json!(a.values[0]);
+            entry["to"] = json!(a.values[1]);
+            entry["scale"] = json!(a.scale.map(|s| s.name()));
+        } else {
+            entry["choices"] = json!(a
+                .values
+                .iter()
+                .map(|&v| format_value(a.key, v))
+                .collect::<Vec<_>>());
+        }
+        out.push(entry);
+    }
+    Ok(out)
+}
+
 /// One open array.
 enum Array {
     Num(npyz::NpyWriter<f64, BufWriter<std::fs::File>>),
@@ -47,7 +121,11 @@ pub fn write(plan: &RunPlan, csv: &Path, widths: &[usize], dir: &Path) -> Result
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let sweep = &plan.sweep;
     let columns = sweep.scenario.kind.columns();
-    let shape: Vec<u64> = sweep.axes.iter().map(|a| a.values.len() as u64).collect();
+    let shape: Vec<u64> = if sweep.is_grid() {
+        sweep.axes.iter().map(|a| a.values.len() as u64).collect()
+    } else {
+        vec![sweep.len()]
+    };
     let mut arrays = Vec::with_capacity(columns.len());
     for (c, &w) in columns.iter().zip(widths) {
         let path = dir.join(format!("{}.npy", c.name));
@@ -98,6 +176,25 @@ pub fn write(plan: &RunPlan, csv: &Path, widths: &[usize], dir: &Path) -> Result
             Array::Text(w) => w.finish()?,
             Array::Num(w) => w.finish()?,
         }
+    }
+    if let Some(s) = &sweep.sampling {
+        let axes = write_points(sweep, dir)?;
+        let doc = json!({
+            "dims": [SAMPLE_DIM],
+            "shape": shape,
+            "order": "element i is variants.csv's row i (variant i); npy/axis_<dim>.npy holds each axis's value at every point",
+            "sampling": {"kind": s.kind.name(), "n": s.n, "seed": s.seed},
+            "axes": axes,
+            "metrics": columns.iter().map(|c| c.name).collect::<Vec<_>>(),
+            "units": columns
+                .iter()
+                .map(|c| (c.name.to_string(), json!(c.unit)))
+                .collect::<serde_json::Map<_, _>>(),
+            "empty": "NaN in float64 arrays, \"\" in string arrays: the metric does not exist for the variant (see status)",
+        });
+        let text = serde_json::to_string_pretty(&doc)? + "\n";
+        super::write_atomic(&dir.join("axes.json"), text.as_bytes())?;
+        return Ok(());
     }
     let axes: Vec<_> = sweep
         .axes

@@ -1359,3 +1359,21 @@ values = ["60E1", "profiles/60e1.csv"]
         &["contact.rail_profile", "cn60.csv", "60E1"],
     );
 }
+
+/// Every sweep file shipped in `sweeps/` loads and validates (the README and the docs
+/// point users at them).
+#[test]
+fn every_shipped_sweep_loads() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "toml") {
+            let s = railsweep::sweep::Sweep::load(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(!s.is_empty(), "{}", path.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "only {n} sweep files in {}", dir.display());
+}

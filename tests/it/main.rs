@@ -9,6 +9,7 @@ mod metrics;
 mod physics;
 mod profiles;
 mod reliability;
+mod sampling;
 mod scenarios;
 mod shaders;
 mod shards;
