@@ -82,7 +82,7 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "hunting_amplitude",
         unit: "m",
-        meaning: "oscillation amplitude of the leading wheelset in the last verdict window of the run at speed_hunting; empty unless found or when that run diverged",
+        meaning: "oscillation amplitude in the last verdict window of the run at speed_hunting: half the peak-to-peak lateral displacement, largest over the wheelsets (as stability_at_speed's amplitude); empty unless found or when that run diverged",
     },
     Column {
         name: "hunting_frequency",

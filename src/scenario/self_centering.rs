@@ -60,7 +60,7 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "max_dw",
         unit: "rad/s",
-        meaning: "largest |omega_L - omega_R| of any wheelset over the metrics window (0 for solid axles); empty when diverged",
+        meaning: "largest |omega_L - omega_R| of any wheelset over the run (0 for solid axles); empty when diverged",
     },
     Column {
         name: "diverged_at",

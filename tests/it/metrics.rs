@@ -73,6 +73,29 @@ impl History {
         }
     }
 
+    /// Variant `i` of the result `res` in `dir`, re-run in f64 by `simulate --from
+    /// --record-every step` (the history file is read, then removed).
+    fn of_variant(dir: &Dir, res: &str, i: usize) -> History {
+        let out = format!("h{i}");
+        ok_in(
+            dir,
+            &[
+                "simulate",
+                "--from",
+                res,
+                "--variant",
+                &i.to_string(),
+                "--record-every",
+                "step",
+                "--out",
+                &out,
+            ],
+        );
+        let h = History::read(&dir.join(&format!("{out}/history.csv")));
+        std::fs::remove_dir_all(dir.join(&out)).unwrap();
+        h
+    }
+
     fn col(&self, name: &str) -> &[f64] {
         self.columns
             .get(name)
@@ -233,23 +256,7 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
             "variant {i} ({} wheelsets, conicity {})",
             r["wheelset.kind"], r["wheel.conicity"]
         );
-        let out = format!("h{i}");
-        ok_in(
-            &dir,
-            &[
-                "simulate",
-                "--from",
-                "res",
-                "--variant",
-                &i.to_string(),
-                "--record-every",
-                "step",
-                "--out",
-                &out,
-            ],
-        );
-        let hist = History::read(&dir.join(&format!("{out}/history.csv")));
-        std::fs::remove_dir_all(dir.join(&out)).unwrap();
+        let hist = History::of_variant(&dir, "res", i);
         let want = metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0);
         for (col, rel, abs) in tolerances {
             let cell = &r[col];
@@ -360,6 +367,181 @@ fn diverged_at_is_where_an_f64_history_of_the_variant_leaves_the_bound() {
             "max_unloading",
         ] {
             assert_eq!(r[col], "", "variant {i}: {col} of a diverged run");
+        }
+    }
+}
+
+/// Every `self_centering` column against the `f64` history of the same variant (Wu et
+/// al.'s bogie at 20 km/h from 5 mm; a solid axle and a DCW with a 60 kN·m·s/rad
+/// clutch that re-centre, an IRW that does not; 8 s): `centred` from the last step's
+/// largest |y| against the band, `centring_time` as the last time it changed sides,
+/// `residual_offset` and `residual_yaw` from the final state, `max_dw` over the run.
+#[test]
+fn self_centering_columns_match_an_f64_history_of_each_variant() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        r#"name = "centring-columns"
+preset = "wu-dcw-2014"
+
+[set]
+"clutch.damping" = "60 kN*m*s/rad"
+
+[scenario]
+kind = "self_centering"
+duration = "8 s"
+
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw", "dcw"]
+"#,
+    );
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    let m = dir.json("res/manifest.json");
+    let steps = m["scenario"]["steps"].as_u64().unwrap() as usize;
+    let band = m["scenario"]["centre_band_m"].as_f64().unwrap();
+    let dt = m["scenario"]["time_step_s"].as_f64().unwrap();
+    assert_npy_matches_csv(&dir.join("res"), &rows, &[3]);
+    let mut statuses = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        let kind = r["wheelset.kind"].clone();
+        let h = History::of_variant(&dir, "res", i);
+        assert_eq!(h.rows, steps + 1);
+        let n_ws = h.n_ws();
+        let t = h.col("t");
+        let largest = |name: &str, n: usize| {
+            (1..=n_ws)
+                .map(|k| h.col(&format!("ws{k}.{name}"))[n].abs())
+                .fold(0.0, f64::max)
+        };
+        // The accumulators see rows 0 .. steps - 1; the final state is row `steps`.
+        let mut above = false;
+        let mut last_change = -1.0;
+        for (n, &tn) in t.iter().enumerate().take(steps) {
+            let now = largest("y", n) > band;
+            if now != above {
+                last_change = tn;
+            }
+            above = now;
+        }
+        let mut max_dw = 0.0f64;
+        for k in 1..=n_ws {
+            if let (Some(l), Some(rr)) = (
+                h.columns.get(&format!("ws{k}.spin_l")),
+                h.columns.get(&format!("ws{k}.spin_r")),
+            ) {
+                for n in 0..steps {
+                    max_dw = max_dw.max((l[n] - rr[n]).abs());
+                }
+            }
+        }
+        let close = |col: &str, want: f64, rel: f64, abs: f64| {
+            let got: f64 = r[col]
+                .parse()
+                .unwrap_or_else(|_| panic!("{kind}: {col} = {:?}", r[col]));
+            println!("{kind}: {col} = {got:e} (engine), {want:e} (f64 history)");
+            assert!(
+                (got - want).abs() <= rel * want.abs() + abs,
+                "{kind}: {col} = {got} in the CSV, {want} from the f64 history"
+            );
+        };
+        assert_eq!(r["centred"], (!above).to_string(), "{kind}");
+        assert_eq!(
+            r["status"],
+            if above { "not_centred" } else { "centred" },
+            "{kind}"
+        );
+        if above {
+            assert_eq!(r["centring_time"], "", "{kind}");
+        } else {
+            // A crossing may move by a step or two between f32 and f64.
+            close("centring_time", last_change.max(0.0), 0.0, 3.0 * dt);
+        }
+        // Lengths to 1e-3 and f32's resolution of a 5 mm start (1e-9 m, 1e-9 rad).
+        close("residual_offset", largest("y", steps), 1e-3, 1e-9);
+        close("residual_yaw", largest("yaw", steps), 1e-3, 1e-9);
+        close("max_dw", max_dw, 1e-3, 1e-6);
+        assert_eq!(r["diverged_at"], "", "{kind}");
+        statuses.push(r["status"].clone());
+    }
+    assert_eq!(
+        statuses,
+        ["centred", "not_centred", "centred"],
+        "Wu et al. Fig. 6"
+    );
+}
+
+/// `critical_speed`'s `hunting_amplitude` and `hunting_frequency` against the `f64`
+/// history of the variant at its `speed_hunting` (the Wickens wheelset, a linear model,
+/// at two conicities; every run 26 s): the amplitude of the last of the eight verdict
+/// windows and the frequency of the sign changes of the lateral velocity in it.
+#[test]
+fn critical_speed_hunting_columns_match_an_f64_history_at_speed_hunting() {
+    let dir = Dir::new();
+    let text = crate::scenarios::wickens_critical()
+        .replace(
+            "search_from = \"5 m/s\"",
+            "search_from = \"5 m/s\"\nduration = \"26 s\"",
+        )
+        .replace("steps = 6", "steps = 2")
+        .replace(
+            "values = [\"1 MN/m\", \"2 MN/m\", \"3 MN/m\", \"5 MN/m\"]",
+            "values = [\"2 MN/m\"]",
+        );
+    dir.write("sweep.toml", &text);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_eq!(rows.len(), 2);
+    let m = dir.json("res/manifest.json");
+    let steps = m["scenario"]["max_steps_per_run"].as_u64().unwrap() as usize;
+    let dt = m["scenario"]["time_step_s"].as_f64().unwrap();
+    assert_eq!(steps, 52_000);
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["status"], "found", "variant {i}: {r:?}");
+        let out = format!("h{i}");
+        ok_in(
+            &dir,
+            &[
+                "simulate",
+                "--from",
+                "res",
+                "--variant",
+                &i.to_string(),
+                "--speed",
+                &r["speed_hunting"],
+                "--duration",
+                "26 s",
+                "--record-every",
+                "step",
+                "--out",
+                &out,
+            ],
+        );
+        let h = History::read(&dir.join(&format!("{out}/history.csv")));
+        let p = sweep.variant(i as u64);
+        let want = metrics_from_history(&h, steps, dt, 1.0, p.get(P::AxleLoad) / 2.0);
+        for (col, metric) in [
+            ("hunting_amplitude", "amplitude"),
+            ("hunting_frequency", "frequency"),
+        ] {
+            let got: f64 = r[col].parse().unwrap();
+            let w = want[metric].unwrap();
+            println!(
+                "variant {i}: {col} = {got:e} (engine), {w:e} (f64 history at {} m/s)",
+                r["speed_hunting"]
+            );
+            assert!(
+                (got - w).abs() <= 1e-3 * w.abs() + 1e-7,
+                "variant {i}: {col} = {got}, f64 history {w}"
+            );
         }
     }
 }

@@ -184,7 +184,9 @@ pub(crate) fn assert_npy_matches_csv(res: &Path, rows: &[HashMap<String, String>
     let axes: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(res.join("npy/axes.json")).unwrap()).unwrap();
     let metrics = axes["metrics"].as_array().unwrap();
-    assert!(metrics.len() >= 10);
+    // Every CSV column but the index and the axis columns is an array.
+    let n_axes = axes["axes"].as_array().unwrap().len();
+    assert_eq!(metrics.len(), rows[0].len() - 1 - n_axes);
     for m in metrics {
         let m = m.as_str().unwrap();
         let bytes = std::fs::read(res.join(format!("npy/{m}.npy"))).unwrap();
@@ -561,7 +563,7 @@ values = ["1 MN/m", "10 MN/m"]
 
 /// The Wickens wheelset of [`WICKENS_LINEAR`] (linear creep, no flange: a linear model)
 /// as a `critical_speed` sweep.
-fn wickens_critical() -> String {
+pub(crate) fn wickens_critical() -> String {
     WICKENS_LINEAR
         .replace("name = \"wickens-linear\"", "name = \"wickens-critical\"")
         .replace("kind = \"linear_stability\"", "kind = \"critical_speed\"")
