@@ -156,7 +156,14 @@ ISSUE10_COLUMNS = [
     ("tcross-first-crossing", "src/physics/accumulators.rs", "a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, t);", "a.t_cross = R::select_lt(change * change, R::c(0.5), a.t_cross, R::select_lt(a.t_cross, R::c(0.0), t, a.t_cross));", COLUMNS),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue10-columns": ISSUE10_COLUMNS, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 10's sampled designs and the self_centering / critical_speed columns.
+ISSUE10_SAMPLING = [
+    ("sobol-no-gray-code", "src/sampling.rs", "let g = i ^ (i >> 1);", "let g = i;", ["sampling"]),
+    ("sampled-log-as-lin", "src/sweep.rs", "Some(Scale::Log) => from * (to / from).powf(u),", "Some(Scale::Log) => from + (to - from) * u,", ["sampling"]),
+    ("sc-residual-is-yaw", "src/scenario/self_centering.rs", "        Cell::Num(largest(ws::Y)),", "        Cell::Num(largest(ws::PSI)),", ["self_centering"]),
+]
+
+LISTS = {"issue10": ISSUE10, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
