@@ -254,7 +254,11 @@ fn scenario(plan: &RunPlan, length: Value) -> Value {
             "max_steps_per_run": plan.steps,
             "time_step_s": dt,
             "length": length,
-            "run_length": if sc.explicit_steps(dt).is_some() { "the file's, every run" } else { "derived per round for its slowest variant at its own speed" },
+            "run_length": match plan.length {
+                crate::plan::Length::Cli => "run --steps, every run",
+                crate::plan::Length::Scenario => "the file's, every run",
+                _ => "derived per round for its slowest variant at its own speed",
+            },
             "disturbance_m": sc.disturbance,
             "threshold_m": sc.threshold,
             "growth_tolerance_per_s": sc.growth_tolerance,

@@ -972,3 +972,73 @@ fn self_centering_settings_are_checked() {
         dir.assert_usage_error(&["run", &file, "--out", "res"], "res", &needles);
     }
 }
+
+/// `run --steps N` sets the length of every bisection round of `critical_speed`
+/// (regression: the rounds read only the file's `duration`/`steps`, so `--steps` was
+/// silently ignored), and the manifest says so.
+#[test]
+fn critical_speed_rounds_honour_run_steps() {
+    let dir = Dir::new();
+    let text = wickens_critical()
+        .replace("steps = 6", "steps = 2")
+        .replace(
+            "values = [\"1 MN/m\", \"2 MN/m\", \"3 MN/m\", \"5 MN/m\"]",
+            "values = [\"2 MN/m\"]",
+        );
+    dir.write("sweep.toml", &text);
+    ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "derived",
+            "-q",
+        ],
+    );
+    ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "fixed",
+            "--steps",
+            "60000",
+            "-q",
+        ],
+    );
+    let m = dir.json("fixed/manifest.json");
+    assert_eq!(m["scenario"]["max_steps_per_run"], 60000);
+    assert_eq!(m["scenario"]["run_length"], "run --steps, every run");
+    let (derived, fixed) = (
+        csv_by_name(&dir.join("derived/variants.csv")),
+        csv_by_name(&dir.join("fixed/variants.csv")),
+    );
+    for (i, (d, f)) in derived.iter().zip(&fixed).enumerate() {
+        assert_eq!(f["status"], "found", "variant {i}: {f:?}");
+        let runs: u64 = f["runs"].parse().unwrap();
+        assert_eq!(
+            f["variant_steps"],
+            (runs * 60000).to_string(),
+            "variant {i}"
+        );
+        assert_ne!(
+            f["variant_steps"], d["variant_steps"],
+            "variant {i}: --steps had no effect"
+        );
+        // Both lengths judge the same bracket to the speed tolerance (0.5 km/h).
+        let (vd, vf): (f64, f64) = (
+            d["critical_speed"].parse().unwrap(),
+            f["critical_speed"].parse().unwrap(),
+        );
+        assert!(
+            (vd - vf).abs() <= 0.5 / 3.6 + 1e-9,
+            "variant {i}: {vd} vs {vf}"
+        );
+    }
+}
