@@ -342,21 +342,30 @@ fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
         }
     });
     let at_hi = s.at_hi.filter(|_| found);
-    vec![
-        Cell::Text(status.name()),
-        reason.map_or(Cell::Empty, Cell::Text),
-        Cell::opt(vb),
-        Cell::opt(found.then_some(s.lo)),
-        Cell::opt(found.then_some(s.hi)),
-        Cell::opt(va),
-        Cell::opt(both.map(|(vb, va)| va - vb)),
-        loss.map_or(Cell::Empty, Cell::Text),
-        Cell::opt(at_hi.and_then(|j| j.amplitude)),
-        Cell::opt(at_hi.and_then(|j| j.amplitude.and(j.frequency))),
-        Cell::Num(s.runs as f64),
-        Cell::Num(s.steps as f64),
-        Cell::opt(crate::physics::vehicle::equivalent_conicity(&s.params)),
-    ]
+    let mut row = super::Row::new(COLUMNS);
+    row.set("status", Cell::Text(status.name()))
+        .set("reason", reason.map_or(Cell::Empty, Cell::Text))
+        .set("critical_speed", Cell::opt(vb))
+        .set("speed_stable", Cell::opt(found.then_some(s.lo)))
+        .set("speed_hunting", Cell::opt(found.then_some(s.hi)))
+        .set("linear_critical_speed", Cell::opt(va))
+        .set("hysteresis", Cell::opt(both.map(|(vb, va)| va - vb)))
+        .set("loss", loss.map_or(Cell::Empty, Cell::Text))
+        .set(
+            "hunting_amplitude",
+            Cell::opt(at_hi.and_then(|j| j.amplitude)),
+        )
+        .set(
+            "hunting_frequency",
+            Cell::opt(at_hi.and_then(|j| j.amplitude.and(j.frequency))),
+        )
+        .set("runs", Cell::Num(s.runs as f64))
+        .set("variant_steps", Cell::Num(s.steps as f64))
+        .set(
+            "equivalent_conicity",
+            Cell::opt(crate::physics::vehicle::equivalent_conicity(&s.params)),
+        );
+    row.cells()
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 //! answers what `railsweep linear`'s finer scan answers (the tests hold them to 2 mm/s
 //! of each other).
 
-use super::STATUS_COL;
+use super::Row;
 use crate::params::{Params, P};
 use crate::results::{Cell, Column};
 use crate::stability::{self, LinearError, SearchStatus};
@@ -98,9 +98,11 @@ fn failure_code(e: &crate::eigen::EigenError) -> &'static str {
 /// the V_A search `search`. Parameters that are not a valid variant give an invalid row
 /// with `reason` `parameters` (the sweep's checks refuse such variants before a run).
 pub fn cells(p: &Params, search: LinearSearch) -> Vec<Cell> {
-    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
-    let mut c = vec![Cell::Empty; COLUMNS.len()];
-    c[12] = conicity;
+    let mut c = Row::new(COLUMNS);
+    c.set(
+        "equivalent_conicity",
+        Cell::opt(crate::physics::vehicle::equivalent_conicity(p)),
+    );
     let speed = p.get(P::Speed);
     let onset = match stability::critical_speed_scan(p, search) {
         Ok(o) => o,
@@ -115,13 +117,13 @@ pub fn cells(p: &Params, search: LinearSearch) -> Vec<Cell> {
             } else {
                 Status::Stable
             };
-            c[STATUS_COL] = Cell::Text(status.name());
-            c[2] = Cell::Bool(at.unstable);
-            c[3] = Cell::Num(at.growth_rate);
+            c.set("status", Cell::Text(status.name()))
+                .set("unstable", Cell::Bool(at.unstable))
+                .set("growth_rate", Cell::Num(at.growth_rate));
             if let Some(m) = at.least_damped {
-                c[4] = Cell::Num(m.damping_ratio);
-                c[5] = Cell::Num(m.frequency_hz);
-                c[6] = Cell::Text(m.kind.name());
+                c.set("damping_ratio", Cell::Num(m.damping_ratio))
+                    .set("damping_frequency", Cell::Num(m.frequency_hz))
+                    .set("damping_mode", Cell::Text(m.kind.name()));
             }
         }
         Err(LinearError::Param(_)) => {
@@ -129,18 +131,21 @@ pub fn cells(p: &Params, search: LinearSearch) -> Vec<Cell> {
         }
         Err(LinearError::Eigen { source, .. }) => {
             solves += 1;
-            c[STATUS_COL] = Cell::Text(Status::LinearFailed.name());
-            c[1] = Cell::Text(failure_code(&source));
+            c.set("status", Cell::Text(Status::LinearFailed.name()))
+                .set("reason", Cell::Text(failure_code(&source)));
         }
     }
     if onset.status == SearchStatus::Found {
-        c[7] = Cell::opt(onset.speed_m_s);
-        c[8] = Cell::opt(onset.frequency_hz);
-        c[9] = onset.mode.map_or(Cell::Empty, |m| Cell::Text(m.name()));
+        c.set("critical_speed", Cell::opt(onset.speed_m_s))
+            .set("hunting_frequency", Cell::opt(onset.frequency_hz))
+            .set(
+                "critical_mode",
+                onset.mode.map_or(Cell::Empty, |m| Cell::Text(m.name())),
+            );
     }
-    c[10] = Cell::Text(onset.status.name());
-    c[11] = Cell::Num(solves as f64);
-    c
+    c.set("search", Cell::Text(onset.status.name()))
+        .set("eigen_solves", Cell::Num(solves as f64));
+    c.cells()
 }
 
 #[cfg(test)]

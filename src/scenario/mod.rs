@@ -116,6 +116,42 @@ impl ScenarioKind {
     }
 }
 
+/// One variant's metric cells, filled by column name (every cell starts empty), so a
+/// cell cannot land in another column's place when columns are added or reordered.
+pub struct Row {
+    columns: &'static [Column],
+    cells: Vec<Cell>,
+}
+
+impl Row {
+    /// An all-empty row of `columns`.
+    pub fn new(columns: &'static [Column]) -> Row {
+        Row {
+            columns,
+            cells: vec![Cell::Empty; columns.len()],
+        }
+    }
+
+    /// Sets the cell of column `name`.
+    ///
+    /// # Panics
+    /// If there is no such column (a programming error every scenario's tests reach).
+    pub fn set(&mut self, name: &str, cell: Cell) -> &mut Row {
+        let k = self
+            .columns
+            .iter()
+            .position(|c| c.name == name)
+            .unwrap_or_else(|| panic!("no metric column `{name}`"));
+        self.cells[k] = cell;
+        self
+    }
+
+    /// The cells, in column order.
+    pub fn cells(self) -> Vec<Cell> {
+        self.cells
+    }
+}
+
 /// The cells of an invalid variant of `kind`: its status and reason, nothing else.
 pub fn invalid_cells(kind: ScenarioKind, reason: &'static str) -> Vec<Cell> {
     let mut cells = vec![Cell::Empty; kind.columns().len()];

@@ -10,7 +10,7 @@
 //! (default 0.5 mm); the centring time is the last time it entered that band (the
 //! accumulators' `t_cross`, the last change of "above the threshold").
 
-use super::STATUS_COL;
+use super::Row;
 use crate::engine::VariantResult;
 use crate::params::Params;
 use crate::physics::accumulators::flat;
@@ -77,13 +77,15 @@ pub const COLUMNS: &[Column] = &[
 /// The metric cells of one variant from its result (`n_ws` wheelsets, time step `dt`),
 /// in [`COLUMNS`] order.
 pub fn cells(r: &VariantResult, n_ws: usize, dt: f64, p: &Params) -> Vec<Cell> {
-    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
+    let mut row = Row::new(COLUMNS);
+    row.set(
+        "equivalent_conicity",
+        Cell::opt(crate::physics::vehicle::equivalent_conicity(p)),
+    );
     if r.diverged {
-        let mut c = vec![Cell::Empty; COLUMNS.len()];
-        c[STATUS_COL] = Cell::Text(Status::Diverged.name());
-        c[7] = Cell::Num(r.diverged_step as f64 * dt);
-        c[8] = conicity;
-        return c;
+        row.set("status", Cell::Text(Status::Diverged.name()))
+            .set("diverged_at", Cell::Num(r.diverged_step as f64 * dt));
+        return row.cells();
     }
     let largest = |k: usize| {
         (0..n_ws)
@@ -100,24 +102,24 @@ pub fn cells(r: &VariantResult, n_ws: usize, dt: f64, p: &Params) -> Vec<Cell> {
     let max_dw = (0..n_ws)
         .map(|i| r.accum[flat::MAX_DW + i] as f64)
         .fold(0.0, f64::max);
-    vec![
-        Cell::Text(status.name()),
-        Cell::Empty,
-        Cell::Bool(centred),
+    row.set("status", Cell::Text(status.name()))
+        .set("centred", Cell::Bool(centred))
         // Started inside the band and never left it: centred from the start.
-        Cell::opt(centred.then_some(t_cross.max(0.0))),
-        Cell::Num(largest(ws::Y)),
-        Cell::Num(largest(ws::PSI)),
-        Cell::Num(max_dw),
-        Cell::Empty,
-        conicity,
-    ]
+        .set(
+            "centring_time",
+            Cell::opt(centred.then_some(t_cross.max(0.0))),
+        )
+        .set("residual_offset", Cell::Num(largest(ws::Y)))
+        .set("residual_yaw", Cell::Num(largest(ws::PSI)))
+        .set("max_dw", Cell::Num(max_dw));
+    row.cells()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::physics::accumulators::N_ACCUM;
+    use crate::scenario::STATUS_COL;
 
     fn result(y: [f32; 2], above: f32, t_cross: f32) -> VariantResult {
         let mut state = [0.0; crate::physics::vehicle::N_STATE];

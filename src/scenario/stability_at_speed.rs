@@ -3,7 +3,7 @@
 //! growth of the oscillation amplitude ([`crate::verdict`], docs/reliability.md), and
 //! the columns are the verdict's numbers and the accumulators' maxima.
 
-use super::STATUS_COL;
+use super::Row;
 use crate::engine::{Run, VariantResult};
 use crate::params::Params;
 use crate::physics::accumulators::flat;
@@ -94,10 +94,6 @@ pub const COLUMNS: &[Column] = &[
     },
 ];
 
-/// Position of the `equivalent_conicity` column among [`COLUMNS`].
-const CONICITY_COL: usize = 15;
-const _: () = assert!(COLUMNS.len() == 16);
-
 /// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
 /// (`n_ws` wheelsets, time step `dt`), its verdict `j` and its parameters `p` (the
 /// columns that are properties of the parameters).
@@ -109,17 +105,20 @@ pub fn cells(
     dt: f64,
     p: &Params,
 ) -> Vec<Cell> {
-    let conicity = Cell::opt(crate::physics::vehicle::equivalent_conicity(p));
-    let status = Cell::Text(j.status.name());
-    let reason = j.reason.map_or(Cell::Empty, Cell::Text);
-    let unstable = j.status.unstable().map_or(Cell::Empty, Cell::Bool);
+    let mut row = Row::new(COLUMNS);
+    row.set("status", Cell::Text(j.status.name()))
+        .set("reason", j.reason.map_or(Cell::Empty, Cell::Text))
+        .set(
+            "unstable",
+            j.status.unstable().map_or(Cell::Empty, Cell::Bool),
+        )
+        .set(
+            "equivalent_conicity",
+            Cell::opt(crate::physics::vehicle::equivalent_conicity(p)),
+        );
     if r.diverged {
-        let mut c = vec![Cell::Empty; COLUMNS.len()];
-        c[STATUS_COL] = status;
-        c[2] = unstable;
-        c[6] = Cell::Num(r.diverged_step as f64 * dt);
-        c[CONICITY_COL] = conicity;
-        return c;
+        row.set("diverged_at", Cell::Num(r.diverged_step as f64 * dt));
+        return row.cells();
     }
     let a = |k: usize| r.accum[k] as f64;
     let over = |base: usize| (0..n_ws).map(|i| a(base + i)).fold(0.0, f64::max);
@@ -133,24 +132,21 @@ pub fn cells(
         .map(|i| a(flat::ENERGY_L + i) + a(flat::ENERGY_R + i))
         .sum();
     let seconds = run.steps as f64 * dt;
-    vec![
-        status,
-        reason,
-        unstable,
-        Cell::opt(j.growth_rate),
-        Cell::opt(j.amplitude),
-        Cell::opt(j.frequency),
-        Cell::Empty,
-        Cell::Num(over(flat::PEAK_Y)),
-        Cell::opt(rms),
-        Cell::Num(over(flat::MAX_Q)),
-        Cell::Num(over(flat::MAX_QP)),
-        Cell::opt((seconds > 0.0).then(|| energy / seconds)),
-        Cell::Num(over(flat::MAX_DW)),
-        Cell::Num(a(flat::T_CROSS)),
-        Cell::Num(over(flat::MAX_UNLOAD)),
-        conicity,
-    ]
+    row.set("growth_rate", Cell::opt(j.growth_rate))
+        .set("amplitude", Cell::opt(j.amplitude))
+        .set("frequency", Cell::opt(j.frequency))
+        .set("peak_y", Cell::Num(over(flat::PEAK_Y)))
+        .set("rms_y", Cell::opt(rms))
+        .set("max_q", Cell::Num(over(flat::MAX_Q)))
+        .set("max_qp", Cell::Num(over(flat::MAX_QP)))
+        .set(
+            "frictional_power",
+            Cell::opt((seconds > 0.0).then(|| energy / seconds)),
+        )
+        .set("max_dw", Cell::Num(over(flat::MAX_DW)))
+        .set("t_cross", Cell::Num(a(flat::T_CROSS)))
+        .set("max_unloading", Cell::Num(over(flat::MAX_UNLOAD)));
+    row.cells()
 }
 
 #[cfg(test)]
@@ -233,12 +229,18 @@ mod tests {
             5e-4,
             &Params::default(),
         );
-        assert_eq!(c[6], Cell::Num(1234.0 * 5e-4));
-        assert_eq!(c[2], Cell::Bool(true));
+        let col = |n: &str| COLUMNS.iter().position(|c| c.name == n).unwrap();
+        assert_eq!(c[col("diverged_at")], Cell::Num(1234.0 * 5e-4));
+        assert_eq!(c[col("unstable")], Cell::Bool(true));
         let filled: Vec<usize> = (0..c.len()).filter(|&k| c[k] != Cell::Empty).collect();
         assert_eq!(
             filled,
-            [0, 2, 6, CONICITY_COL],
+            [
+                col("status"),
+                col("unstable"),
+                col("diverged_at"),
+                col("equivalent_conicity")
+            ],
             "a diverged variant: status, unstable, diverged_at (and the parameters' λ)"
         );
     }
