@@ -644,3 +644,38 @@ fn manifest_reproduces_the_run() {
     assert!(m["run"]["pid"].is_u64() && m["run"]["integration_seconds"].is_f64());
     assert!(stdout(&dir.railsweep(&["presets"])).contains("cho-kwak-2012"));
 }
+
+/// A `linear_stability` run (the CPU eigenvalue path, not the engine) over a sampled
+/// design, killed with SIGKILL after 3 of its 64 checkpoints and resumed, gives the
+/// uninterrupted run's files byte for byte (the arrays and the axis values per point
+/// included; the manifest outside `"run"`).
+#[test]
+fn kill_9_mid_sampled_linear_stability_run_then_resume_gives_the_same_bytes() {
+    let dir = Dir::new();
+    let sweep = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/sobol-bogie-design.toml"),
+    )
+    .unwrap()
+    .replace("n = 1024 ", "n = 16384 ");
+    assert!(sweep.contains("n = 16384"));
+    dir.write("sweep.toml", &sweep);
+    ok_in(&dir, &run_args("REF", &["--batch", "256", "-q"]));
+    let mut child = spawn(&dir, &run_args("OUT", &["--batch", "256", "-q"]));
+    wait_until(Duration::from_secs(120), "3 finished batches", || {
+        batches_done(&dir, "OUT") >= 3
+    });
+    kill(&child, libc::SIGKILL);
+    let _ = child.wait();
+    let done = batches_done(&dir, "OUT");
+    assert!((3..64).contains(&done), "{done} batches: kill it earlier");
+    assert!(
+        !dir.join("OUT").exists(),
+        "nothing published by the killed run"
+    );
+    let out = ok_in(&dir, &run_args("OUT", &["--batch", "256", "--resume"]));
+    assert!(
+        out.contains(&format!("resuming at batch {}", done + 1)),
+        "{out}"
+    );
+    crate::shards::assert_same_result(&dir, "REF", "OUT");
+}
