@@ -776,6 +776,39 @@ mod tests {
     use super::*;
     use crate::physics::vehicle::{ws, CB_BASE, FR_BASE};
 
+    /// An IRW wheelset with no lateral spring and no gravitational stiffness drifts
+    /// freely sideways: a zero eigenvalue, which has no damping ratio. The least damped
+    /// mode of `at_speed` is the least damped of the other eigenvalues (from the full
+    /// mode table), never the zero one (whose ζ = ∓1 would otherwise win or tie).
+    #[test]
+    fn least_damped_mode_skips_the_zero_eigenvalue_of_a_free_drift() {
+        let mut p = Params::default();
+        p.set_text("vehicle", "wheelset").unwrap();
+        p.set_text("wheelset.kind", "irw").unwrap();
+        p.set(P::PrimaryKy, 0.0).unwrap();
+        p.set_text("contact.gravitational_stiffness", "false")
+            .unwrap();
+        let speed = 20.0;
+        let modes = modes(&p, speed).unwrap();
+        let ev: Vec<(f64, f64)> = modes.iter().map(|m| (m.real, m.imag)).collect();
+        let tol = neutral_tolerance(&ev);
+        let size = |m: &Mode| m.real.hypot(m.imag);
+        assert!(
+            modes.iter().any(|m| size(m) <= tol),
+            "the free drift gives a zero eigenvalue: {ev:?}"
+        );
+        let want = modes
+            .iter()
+            .filter(|m| m.imag >= 0.0 && size(m) > tol)
+            .map(|m| m.damping_ratio)
+            .fold(f64::INFINITY, f64::min);
+        let at = at_speed(&p, speed).unwrap();
+        let least = at.least_damped.expect("non-zero modes exist");
+        assert!(size(&least) > tol, "{least:?}");
+        assert_eq!(least.damping_ratio, want);
+        assert!(least.damping_ratio.abs() < 1.0, "an oscillation: {least:?}");
+    }
+
     /// The hump test finds the vertex of a parabola that peaks above zero between
     /// three stable scan points, and nothing for one that stays below zero or bends up.
     #[test]
