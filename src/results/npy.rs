@@ -177,59 +177,51 @@ pub fn write(plan: &RunPlan, csv: &Path, widths: &[usize], dir: &Path) -> Result
             Array::Num(w) => w.finish()?,
         }
     }
-    if let Some(s) = &sweep.sampling {
-        let axes = write_points(sweep, dir)?;
-        let doc = json!({
-            "dims": [SAMPLE_DIM],
-            "shape": shape,
-            "order": "element i is variants.csv's row i (variant i); npy/axis_<dim>.npy holds each axis's value at every point",
-            "sampling": {"kind": s.kind.name(), "n": s.n, "seed": s.seed},
-            "axes": axes,
-            "metrics": columns.iter().map(|c| c.name).collect::<Vec<_>>(),
-            "units": columns
-                .iter()
-                .map(|c| (c.name.to_string(), json!(c.unit)))
-                .collect::<serde_json::Map<_, _>>(),
-            "empty": "NaN in float64 arrays, \"\" in string arrays: the metric does not exist for the variant (see status)",
-        });
-        let text = serde_json::to_string_pretty(&doc)? + "\n";
-        super::write_atomic(&dir.join("axes.json"), text.as_bytes())?;
-        return Ok(());
-    }
-    let axes: Vec<_> = sweep
-        .axes
-        .iter()
-        .map(|a| {
-            let (unit, values) = match a.key.spec().kind {
-                Kind::Real { unit, .. } => (unit, json!(a.values)),
-                Kind::Bool => (
-                    "bool",
-                    json!(a.values.iter().map(|&v| v != 0.0).collect::<Vec<_>>()),
-                ),
-                Kind::Choice(_) => (
-                    "choice",
-                    json!(a
-                        .values
-                        .iter()
-                        .map(|&v| format_value(a.key, v))
-                        .collect::<Vec<_>>()),
-                ),
-            };
-            json!({"dim": dim_name(a.key.key()), "key": a.key.key(), "unit": unit, "values": values})
-        })
-        .collect();
-    let doc = json!({
-        "dims": sweep.axes.iter().map(|a| dim_name(a.key.key())).collect::<Vec<_>>(),
-        "shape": shape,
-        "order": "C: the last dimension varies fastest; element [i0, i1, ...] is variants.csv's row with those axis indices",
-        "axes": axes,
+    let mut doc = json!({
         "metrics": columns.iter().map(|c| c.name).collect::<Vec<_>>(),
         "units": columns
             .iter()
             .map(|c| (c.name.to_string(), json!(c.unit)))
             .collect::<serde_json::Map<_, _>>(),
         "empty": "NaN in float64 arrays, \"\" in string arrays: the metric does not exist for the variant (see status)",
+        "shape": shape,
     });
+    if let Some(s) = &sweep.sampling {
+        doc["dims"] = json!([SAMPLE_DIM]);
+        doc["order"] = json!("element i is variants.csv's row i (variant i); npy/axis_<dim>.npy holds each axis's value at every point");
+        doc["sampling"] = json!({"kind": s.kind.name(), "n": s.n, "seed": s.seed});
+        doc["axes"] = json!(write_points(sweep, dir)?);
+    } else {
+        let axes: Vec<_> = sweep
+            .axes
+            .iter()
+            .map(|a| {
+                let (unit, values) = match a.key.spec().kind {
+                    Kind::Real { unit, .. } => (unit, json!(a.values)),
+                    Kind::Bool => (
+                        "bool",
+                        json!(a.values.iter().map(|&v| v != 0.0).collect::<Vec<_>>()),
+                    ),
+                    Kind::Choice(_) => (
+                        "choice",
+                        json!(a
+                            .values
+                            .iter()
+                            .map(|&v| format_value(a.key, v))
+                            .collect::<Vec<_>>()),
+                    ),
+                };
+                json!({"dim": dim_name(a.key.key()), "key": a.key.key(), "unit": unit, "values": values})
+            })
+            .collect();
+        doc["dims"] = json!(sweep
+            .axes
+            .iter()
+            .map(|a| dim_name(a.key.key()))
+            .collect::<Vec<_>>());
+        doc["order"] = json!("C: the last dimension varies fastest; element [i0, i1, ...] is variants.csv's row with those axis indices");
+        doc["axes"] = json!(axes);
+    }
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     super::write_atomic(&dir.join("axes.json"), text.as_bytes())?;
     Ok(())

@@ -74,23 +74,24 @@ impl History {
     }
 
     /// Variant `i` of the result `res` in `dir`, re-run in f64 by `simulate --from
-    /// --record-every step` (the history file is read, then removed).
-    fn of_variant(dir: &Dir, res: &str, i: usize) -> History {
+    /// --record-every step` with the further arguments `extra` (the history file is
+    /// read, then removed).
+    fn of_variant(dir: &Dir, res: &str, i: usize, extra: &[&str]) -> History {
         let out = format!("h{i}");
-        ok_in(
-            dir,
-            &[
-                "simulate",
-                "--from",
-                res,
-                "--variant",
-                &i.to_string(),
-                "--record-every",
-                "step",
-                "--out",
-                &out,
-            ],
-        );
+        let index = i.to_string();
+        let mut args = vec![
+            "simulate",
+            "--from",
+            res,
+            "--variant",
+            &index,
+            "--record-every",
+            "step",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        ok_in(dir, &args);
         let h = History::read(&dir.join(&format!("{out}/history.csv")));
         std::fs::remove_dir_all(dir.join(&out)).unwrap();
         h
@@ -256,7 +257,7 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
             "variant {i} ({} wheelsets, conicity {})",
             r["wheelset.kind"], r["wheel.conicity"]
         );
-        let hist = History::of_variant(&dir, "res", i);
+        let hist = History::of_variant(&dir, "res", i, &[]);
         let want = metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0);
         for (col, rel, abs) in tolerances {
             let cell = &r[col];
@@ -409,7 +410,7 @@ values = ["solid", "irw", "dcw"]
     let mut statuses = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         let kind = r["wheelset.kind"].clone();
-        let h = History::of_variant(&dir, "res", i);
+        let h = History::of_variant(&dir, "res", i, &[]);
         assert_eq!(h.rows, steps + 1);
         let n_ws = h.n_ws();
         let t = h.col("t");
@@ -506,26 +507,12 @@ fn critical_speed_hunting_columns_match_an_f64_history_at_speed_hunting() {
     let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r["status"], "found", "variant {i}: {r:?}");
-        let out = format!("h{i}");
-        ok_in(
+        let h = History::of_variant(
             &dir,
-            &[
-                "simulate",
-                "--from",
-                "res",
-                "--variant",
-                &i.to_string(),
-                "--speed",
-                &r["speed_hunting"],
-                "--duration",
-                "26 s",
-                "--record-every",
-                "step",
-                "--out",
-                &out,
-            ],
+            "res",
+            i,
+            &["--speed", &r["speed_hunting"], "--duration", "26 s"],
         );
-        let h = History::read(&dir.join(&format!("{out}/history.csv")));
         let p = sweep.variant(i as u64);
         let want = metrics_from_history(&h, steps, dt, 1.0, p.get(P::AxleLoad) / 2.0);
         for (col, metric) in [
