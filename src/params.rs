@@ -171,6 +171,18 @@ registry! {
         "lateral flange clearance delta", CK;
     FlangeRailStiffness = "flange.rail_stiffness", real("N/m", 0.0, 1.0e10), 1.617e7,
         "lateral rail stiffness K_r acting beyond the clearance", CK;
+    FlangeAngle = "flange.angle", real("rad", 0.2, 1.5), 1.221_730_476_396_030_7,
+        "flange angle beta to the horizontal, for Nadal's limit and the flange-climb coefficient K_s (curving); write e.g. \"70 deg\"", "70 deg: EN 13715 S1002, EN 14363's Y/Q limit";
+    FlangeHeight = "flange.height", pos("m", 0.1), 0.028,
+        "flange height h_f above the tape circle, for the flange-climb coefficient K_s (curving)", "28 mm: EN 13715 S1002 nominal";
+    FlangeRotationRatio = "flange.rotation_ratio", real("1", 0.0, 10.0), 1.021,
+        "K_w: angular speed of the tread over that of a separately rotating flange, for the rotating-flange (PWD) K_s column of curving", "Mikhailov et al. 2022 (seed 003) Fig. 2";
+    RcfOnset = "wear.rcf_onset", real("N", 0.0, 1.0e4), 15.0,
+        "Tgamma below which the Whole Life Rail Model RCF damage is 0", "Burstow 2003 (RSSB WLRM); 20 N in some later work";
+    RcfPeak = "wear.rcf_peak", real("N", 0.0, 1.0e4), 65.0,
+        "Tgamma at which the WLRM RCF damage peaks (1e-5 per N above the onset)", "Burstow 2003 (RSSB WLRM)";
+    RcfWearOut = "wear.rcf_wear_out", real("N", 0.0, 1.0e4), 175.0,
+        "Tgamma above which wear removes cracks: the WLRM RCF damage falls linearly from the peak to 0 here", "Burstow 2003 (RSSB WLRM)";
     PrimaryKx = "primary.kx", real("N/m", 0.0, 1.0e10), 1.2e7,
         "primary longitudinal stiffness per axle box (each side)", CK;
     PrimaryKy = "primary.ky", real("N/m", 0.0, 1.0e10), 4.182e6,
@@ -521,6 +533,16 @@ impl Params {
     pub fn validate(&self) -> Result<(), ParamError> {
         for &p in ALL {
             check_range(p, self.get(p))?;
+        }
+        if !(self.get(P::RcfOnset) < self.get(P::RcfPeak)
+            && self.get(P::RcfPeak) < self.get(P::RcfWearOut))
+        {
+            return Err(ParamError::Inconsistent(format!(
+                "the RCF thresholds must rise: `wear.rcf_onset` = {} N < `wear.rcf_peak` = {} N < `wear.rcf_wear_out` = {} N",
+                self.get(P::RcfOnset),
+                self.get(P::RcfPeak),
+                self.get(P::RcfWearOut)
+            )));
         }
         if self.get(P::ClutchSlipTorque) > self.get(P::ClutchStickTorque) {
             return Err(ParamError::Inconsistent(format!(

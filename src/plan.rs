@@ -12,7 +12,7 @@ use crate::engine::{Run, MAX_STEPS};
 use crate::error::UsageError;
 use crate::params::P;
 use crate::results::folder::{Lock, Occupant, OutDir, Partial};
-use crate::sweep::Sweep;
+use crate::sweep::{ScenarioKind, Sweep};
 use crate::verdict;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -225,7 +225,10 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
     };
     VariantCheck {
         invalid,
-        min_duration: verdict::min_duration(&p),
+        min_duration: match sc.kind {
+            ScenarioKind::Curving => crate::scenario::curving::passage_time(&p),
+            _ => verdict::min_duration(&p),
+        },
         dt,
     }
 }
@@ -370,6 +373,26 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
                         p = verdict::PERIODS_PER_WINDOW,
                     )));
                 }
+            }
+            if let (Some((i, d, dt, _)), true) = (
+                scan.need,
+                scan.short > 0 && sweep.scenario.kind == ScenarioKind::Curving,
+            ) {
+                let given = match how {
+                    Length::Cli => format!("--steps {s}"),
+                    _ => match sweep.scenario.duration {
+                        Some(dur) => format!("scenario.duration = {dur} s"),
+                        None => format!("scenario.steps = {s}"),
+                    },
+                };
+                return Err(UsageError(format!(
+                    "{file}: {given} ({:.3} s) ends before the vehicle has left the curve for {} of {n} variants: variant {i} ({}) needs {d:.2} s for its last wheelset to run {} m past the exit transition; fix: remove `duration`/`steps` (railsweep then derives the length) or give at least {:.1} s",
+                    s as f64 * dt,
+                    scan.short,
+                    sweep.describe(i),
+                    crate::scenario::curving::RUN_OUT,
+                    (d * 10.0).ceil() / 10.0,
+                )));
             }
             (s, how)
         }

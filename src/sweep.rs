@@ -148,6 +148,9 @@ pub enum ScenarioKind {
     /// Return to the track centre after a lateral displacement at low speed on tangent
     /// track ([`crate::scenario::self_centering`]).
     SelfCentering,
+    /// A run through a curve with transitions: steady-curve wear and the safety maxima
+    /// ([`crate::scenario::curving`]).
+    Curving,
 }
 
 impl ScenarioKind {
@@ -157,6 +160,7 @@ impl ScenarioKind {
         ScenarioKind::LinearStability,
         ScenarioKind::CriticalSpeed,
         ScenarioKind::SelfCentering,
+        ScenarioKind::Curving,
     ];
 
     /// The name used in sweep files.
@@ -166,6 +170,7 @@ impl ScenarioKind {
             ScenarioKind::LinearStability => "linear_stability",
             ScenarioKind::CriticalSpeed => "critical_speed",
             ScenarioKind::SelfCentering => "self_centering",
+            ScenarioKind::Curving => "curving",
         }
     }
 
@@ -175,7 +180,8 @@ impl ScenarioKind {
         match self {
             ScenarioKind::StabilityAtSpeed
             | ScenarioKind::CriticalSpeed
-            | ScenarioKind::SelfCentering => true,
+            | ScenarioKind::SelfCentering
+            | ScenarioKind::Curving => true,
             ScenarioKind::LinearStability => false,
         }
     }
@@ -194,7 +200,7 @@ impl ScenarioKind {
     pub fn one_run(self) -> bool {
         matches!(
             self,
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering
+            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering | ScenarioKind::Curving
         )
     }
 
@@ -206,7 +212,9 @@ impl ScenarioKind {
     /// Whether this kind needs `scenario.speed` (or a `speed` axis).
     fn required_speed(self) -> bool {
         match self {
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::LinearStability => true,
+            ScenarioKind::StabilityAtSpeed
+            | ScenarioKind::LinearStability
+            | ScenarioKind::Curving => true,
             ScenarioKind::CriticalSpeed | ScenarioKind::SelfCentering => false,
         }
     }
@@ -230,6 +238,9 @@ impl ScenarioKind {
             }
             ScenarioKind::SelfCentering => {
                 k.extend(["speed", "duration", "steps", "disturbance", "threshold"]);
+            }
+            ScenarioKind::Curving => {
+                k.extend(["speed", "duration", "steps", "disturbance"]);
             }
         }
         k
@@ -1157,6 +1168,8 @@ impl Sweep {
         }
         let disturbance = match st.get("disturbance") {
             Some(v) => cx.quantity(v, "scenario.disturbance", "m", 0.0, 0.1, false, "5 mm")?,
+            // A curving run starts centred: the curve is the excitation.
+            None if kind == ScenarioKind::Curving => 0.0,
             None => DEFAULT_DISTURBANCE,
         };
         let threshold = match st.get("threshold") {
@@ -1367,6 +1380,19 @@ impl Sweep {
                 }
                 put(&mut base, key, 0.0);
             }
+        }
+
+        // curving needs a curve: a radius in [set] (or the preset) or on an axis.
+        if kind == ScenarioKind::Curving
+            && base.get(P::TrackRadius) == 0.0
+            && !axes.iter().any(|a| a.key == P::TrackRadius)
+        {
+            return Err(cx.err(
+                Some(sv.span()),
+                "set.\"track.radius\"",
+                "scenario kind \"curving\" runs through a curve, but the track is tangent (track.radius = 0)",
+                "add to [set]: \"track.radius\" = \"300 m\", \"track.curve_length\" = \"100 m\", \"track.entry_transition\" = \"50 m\", \"track.exit_transition\" = \"50 m\" (and \"track.cant\"), or sweep track.radius",
+            ));
         }
 
         // base consistency. A failure that names a swept key is left to the grid scan

@@ -82,11 +82,16 @@ pub enum Status {
     Centred,
     /// `self_centering`: outside the centre band at the end of the run.
     NotCentred,
+    /// `curving`: every safety criterion met (Y/Q below Nadal's limit, ΣY below
+    /// Prud'homme's, K_s ≥ 1).
+    WithinLimits,
+    /// `curving`: some safety criterion exceeded (`reason` names the first).
+    LimitExceeded,
 }
 
 impl Status {
     /// Every status.
-    pub const ALL: [Status; 14] = [
+    pub const ALL: [Status; 16] = [
         Status::Decaying,
         Status::LimitCycle,
         Status::Growing,
@@ -101,6 +106,8 @@ impl Status {
         Status::UnstableAtLowestSpeed,
         Status::Centred,
         Status::NotCentred,
+        Status::WithinLimits,
+        Status::LimitExceeded,
     ];
 
     /// The name in results (`decaying`, `limit_cycle`, …).
@@ -120,6 +127,8 @@ impl Status {
             Status::UnstableAtLowestSpeed => "unstable_at_lowest_speed",
             Status::Centred => "centred",
             Status::NotCentred => "not_centred",
+            Status::WithinLimits => "within_limits",
+            Status::LimitExceeded => "limit_exceeded",
         }
     }
 
@@ -142,7 +151,9 @@ impl Status {
             | Status::StableToLimit
             | Status::UnstableAtLowestSpeed
             | Status::Centred
-            | Status::NotCentred => None,
+            | Status::NotCentred
+            | Status::WithinLimits
+            | Status::LimitExceeded => None,
         }
     }
 }

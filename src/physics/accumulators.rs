@@ -66,7 +66,47 @@ pub struct Accum<R> {
     /// Largest wheel-load reduction ΔQ/P = 1 − Q/P of either wheel of each wheelset [1]
     /// (0 without load transfer).
     pub max_unload: [R; MAX_WS],
+    /// Steps with each wheelset on the circular arc of the curve (its own station
+    /// between `s_arc` and `s_exit`): the steady-curve window of `curving` [1].
+    pub arc_n: [R; MAX_WS],
+    /// Σ frictional power of each left wheel over its arc steps [W].
+    pub arc_power_l: [R; MAX_WS],
+    /// The same for each right wheel [W].
+    pub arc_power_r: [R; MAX_WS],
+    /// Σ load ratio Q/P of each left wheel over its arc steps [1].
+    pub arc_load_l: [R; MAX_WS],
+    /// The same for each right wheel [1].
+    pub arc_load_r: [R; MAX_WS],
+    /// Σ wheelset lateral force on the rails H = Y_L + Y_R over its arc steps [N].
+    pub arc_h: [R; MAX_WS],
+    /// Σ wheelset yaw angle relative to the track (the attack angle) over its arc
+    /// steps [rad].
+    pub arc_psi: [R; MAX_WS],
+    /// Largest track-shifting force |ΣY| = |Y_L + Y_R| of each wheelset [N].
+    pub max_sum_y: [R; MAX_WS],
+    /// Largest |attack angle| of each wheelset [rad].
+    pub max_psi: [R; MAX_WS],
+    /// |Attack angle| of each wheelset at the step of its largest Y/Q (`max_qp`), for
+    /// the flange-climb coefficient K_s evaluated there [rad].
+    pub psi_at_qp: [R; MAX_WS],
+    /// Steps with each wheelset's clutch slipping (DCW; 0 otherwise) [1].
+    pub slip_n: [R; MAX_WS],
 }
+
+/// The per-wheelset groups after `max_unload`, in flat order (name, unit).
+const CURVE_GROUPS: [(&str, &str); 11] = [
+    ("arc_n", "1"),
+    ("arc_power_l", "W"),
+    ("arc_power_r", "W"),
+    ("arc_load_l", "1"),
+    ("arc_load_r", "1"),
+    ("arc_h", "N"),
+    ("arc_psi", "rad"),
+    ("max_sum_y", "N"),
+    ("max_psi", "rad"),
+    ("psi_at_qp", "rad"),
+    ("slip_n", "1"),
+];
 
 /// Where a step lies among the verdict windows (the same for every variant of a run).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -137,7 +177,35 @@ impl<R: Real> Accum<R> {
             t_last_turn: R::c(0.0),
             turn_span: R::c(0.0),
             max_unload: z,
+            arc_n: z,
+            arc_power_l: z,
+            arc_power_r: z,
+            arc_load_l: z,
+            arc_load_r: z,
+            arc_h: z,
+            arc_psi: z,
+            max_sum_y: z,
+            max_psi: z,
+            psi_at_qp: z,
+            slip_n: z,
         }
+    }
+
+    /// The per-wheelset groups after `max_unload`, in flat order ([`CURVE_GROUPS`]).
+    fn curve_groups(&self) -> [&[R; MAX_WS]; 11] {
+        [
+            &self.arc_n,
+            &self.arc_power_l,
+            &self.arc_power_r,
+            &self.arc_load_l,
+            &self.arc_load_r,
+            &self.arc_h,
+            &self.arc_psi,
+            &self.max_sum_y,
+            &self.max_psi,
+            &self.psi_at_qp,
+            &self.slip_n,
+        ]
     }
 }
 
@@ -148,7 +216,7 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 10 * MAX_WS + 3 + 11;
+pub const N_ACCUM: usize = 21 * MAX_WS + 3 + 11;
 
 /// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
 /// where the group has [`MAX_WS`] entries).
@@ -194,13 +262,35 @@ pub mod flat {
     pub const TURN_SPAN: usize = 9 * MAX_WS + 13;
     /// Largest wheel-load reduction ΔQ/P.
     pub const MAX_UNLOAD: usize = 9 * MAX_WS + 14;
+    /// Steps on the arc.
+    pub const ARC_N: usize = 10 * MAX_WS + 14;
+    /// Σ frictional power on the arc, left wheels.
+    pub const ARC_POWER_L: usize = 11 * MAX_WS + 14;
+    /// Σ frictional power on the arc, right wheels.
+    pub const ARC_POWER_R: usize = 12 * MAX_WS + 14;
+    /// Σ load ratio on the arc, left wheels.
+    pub const ARC_LOAD_L: usize = 13 * MAX_WS + 14;
+    /// Σ load ratio on the arc, right wheels.
+    pub const ARC_LOAD_R: usize = 14 * MAX_WS + 14;
+    /// Σ wheelset lateral force on the arc.
+    pub const ARC_H: usize = 15 * MAX_WS + 14;
+    /// Σ attack angle on the arc.
+    pub const ARC_PSI: usize = 16 * MAX_WS + 14;
+    /// Largest track-shifting force.
+    pub const MAX_SUM_Y: usize = 17 * MAX_WS + 14;
+    /// Largest |attack angle|.
+    pub const MAX_PSI: usize = 18 * MAX_WS + 14;
+    /// |Attack angle| at the largest Y/Q.
+    pub const PSI_AT_QP: usize = 19 * MAX_WS + 14;
+    /// Steps with the clutch slipping.
+    pub const SLIP_N: usize = 20 * MAX_WS + 14;
 }
 
 impl<R: Real> Accum<R> {
     /// Flat layout: peak_y, sumsq_y, max_dw, max_q, max_qp, energy_l, energy_r (4 each),
     /// then t_cross, above, n_window, then osc_max, osc_min (4 each), amp (3), turns (3),
-    /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span, then max_unload (4)
-    /// (offsets in [`flat`]).
+    /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span, then max_unload and
+    /// the curving groups arc_n … slip_n (4 each, [`CURVE_GROUPS`]) (offsets in [`flat`]).
     /// The GPU buffers use the same order.
     pub fn to_flat(&self) -> [R; N_ACCUM] {
         let mut out = [R::c(0.0); N_ACCUM];
@@ -229,6 +319,10 @@ impl<R: Real> Accum<R> {
         out[flat::T_LAST_TURN] = self.t_last_turn;
         out[flat::TURN_SPAN] = self.turn_span;
         out[flat::MAX_UNLOAD..flat::MAX_UNLOAD + MAX_WS].copy_from_slice(&self.max_unload);
+        for (g, arr) in self.curve_groups().iter().enumerate() {
+            let at = flat::ARC_N + g * MAX_WS;
+            out[at..at + MAX_WS].copy_from_slice(&arr[..]);
+        }
         out
     }
 }
@@ -262,6 +356,17 @@ impl<R: Real> Accum<R> {
             t_last_turn: f[flat::T_LAST_TURN],
             turn_span: f[flat::TURN_SPAN],
             max_unload: g(flat::MAX_UNLOAD),
+            arc_n: g(flat::ARC_N),
+            arc_power_l: g(flat::ARC_POWER_L),
+            arc_power_r: g(flat::ARC_POWER_R),
+            arc_load_l: g(flat::ARC_LOAD_L),
+            arc_load_r: g(flat::ARC_LOAD_R),
+            arc_h: g(flat::ARC_H),
+            arc_psi: g(flat::ARC_PSI),
+            max_sum_y: g(flat::MAX_SUM_Y),
+            max_psi: g(flat::MAX_PSI),
+            psi_at_qp: g(flat::PSI_AT_QP),
+            slip_n: g(flat::SLIP_N),
         }
     }
 }
@@ -303,6 +408,11 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
     out.push(("turn_span".into(), "s"));
     for i in 0..MAX_WS {
         out.push((format!("ws{}.max_unload", i + 1), "1"));
+    }
+    for (name, unit) in CURVE_GROUPS {
+        for i in 0..MAX_WS {
+            out.push((format!("ws{}.{name}", i + 1), unit));
+        }
     }
     debug_assert_eq!(out.len(), N_ACCUM);
     out
@@ -351,6 +461,28 @@ pub fn accumulate<R: Real, S: Shape>(
         }
         let q = p.q_l[i].abs().max(p.q_r[i].abs());
         a.max_q[i] = a.max_q[i].max(q);
+        // Attack angle: the yaw relative to the track (the curvilinear frame's tangent).
+        let psi = x[base + ws::PSI];
+        let apsi = psi.abs();
+        let h = p.q_l[i] + p.q_r[i];
+        a.max_sum_y[i] = a.max_sum_y[i].max(h.abs());
+        a.max_psi[i] = a.max_psi[i].max(apsi);
+        // On the arc: the wheelset's own station between s_arc and s_exit.
+        let s_ws = veh.v * t + veh.x_ws[i];
+        let on_arc = R::select_lt(
+            s_ws,
+            veh.track.s_arc,
+            zero,
+            R::select_lt(s_ws, veh.track.s_exit, one, zero),
+        );
+        a.arc_n[i] = a.arc_n[i] + on_arc;
+        a.arc_power_l[i] = a.arc_power_l[i] + on_arc * p.p_l[i];
+        a.arc_power_r[i] = a.arc_power_r[i] + on_arc * p.p_r[i];
+        a.arc_load_l[i] = a.arc_load_l[i] + on_arc * p.load_l[i];
+        a.arc_load_r[i] = a.arc_load_r[i] + on_arc * p.load_r[i];
+        a.arc_h[i] = a.arc_h[i] + on_arc * h;
+        a.arc_psi[i] = a.arc_psi[i] + on_arc * psi;
+        a.slip_n[i] = a.slip_n[i] + p.slip[i];
         // Y/Q per wheel at its own load (floored as in the contact forces).
         let qp = crate::choose_with!(
             R,
@@ -362,7 +494,9 @@ pub fn accumulate<R: Real, S: Shape>(
             },
             q
         );
-        a.max_qp[i] = a.max_qp[i].max(qp * veh.inv_wheel_load);
+        let qp = qp * veh.inv_wheel_load;
+        a.psi_at_qp[i] = R::select_lt(a.max_qp[i], qp, apsi, a.psi_at_qp[i]);
+        a.max_qp[i] = a.max_qp[i].max(qp);
         a.max_unload[i] = crate::choose!(
             R,
             lt,

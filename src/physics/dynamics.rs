@@ -66,6 +66,8 @@ pub struct Probe<R> {
     pub load_l: [R; MAX_WS],
     /// The same for the right wheel [1].
     pub load_r: [R; MAX_WS],
+    /// 1 while the wheelset's clutch slips (DCW), else 0 [1].
+    pub slip: [R; MAX_WS],
 }
 
 impl<R: Real> Probe<R> {
@@ -79,6 +81,7 @@ impl<R: Real> Probe<R> {
             p_r: z,
             load_l: z,
             load_r: z,
+            slip: z,
         }
     }
 }
@@ -271,6 +274,9 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
                 dx[base + ws::WR] = c.torque_r * veh.inv_i_wheel;
             }
             WheelsetKind::Dcw => {
+                if PROBE {
+                    probe.slip[i] = modes[i] * modes[i];
+                }
                 let (m, e_dot) = clutch_torque(&veh.clutch, modes[i], x[base + ws::E], w_l - w_r);
                 dx[base + ws::WL] = (c.torque_l - m) * veh.inv_i_wheel;
                 dx[base + ws::WR] = (c.torque_r + m) * veh.inv_i_wheel;

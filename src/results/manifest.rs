@@ -207,7 +207,7 @@ fn files(plan: &RunPlan) -> Value {
             ScenarioKind::StabilityAtSpeed => "diverged",
             ScenarioKind::LinearStability => "linear_failed",
             ScenarioKind::CriticalSpeed => "undetermined",
-            ScenarioKind::SelfCentering => "diverged",
+            ScenarioKind::SelfCentering | ScenarioKind::Curving => "diverged",
         })));
     }
     Value::Object(f)
@@ -274,6 +274,24 @@ fn scenario(plan: &RunPlan, length: Value) -> Value {
             "disturbance_m": sc.disturbance,
             "centre_band_m": sc.threshold,
             "metrics_window_start_step": plan.run.window_start,
+        }),
+        ScenarioKind::Curving => json!({
+            "kind": sc.kind.name(),
+            "speed_m_s": sc.speed,
+            "steps": plan.steps,
+            "time_step_s": dt,
+            "duration_s": plan.steps as f64 * dt,
+            "length": length,
+            "run_length": match plan.length {
+                crate::plan::Length::Cli => "run --steps".to_string(),
+                crate::plan::Length::Scenario => "the file's".to_string(),
+                _ => format!("derived: the last wheelset {} m past the end of the exit transition at the slowest variant's speed", crate::scenario::curving::RUN_OUT),
+            },
+            "disturbance_m": sc.disturbance,
+            "steady_curve": "each wheelset while its own station is on the circular arc (track.lead_in + entry_transition to + curve_length)",
+            "wear_function": "USFD (Braghin et al. 2006) at the steady-curve mean T-gamma and the Hertz area at the mean load",
+            "rcf_function": "Whole Life Rail Model (Burstow 2003), wear.rcf_onset / rcf_peak / rcf_wear_out",
+            "limits": "Nadal (flange.angle, contact.friction), Prud'homme 10 kN + P/3, flange-climb K_s >= 1 (Mikhailov et al. 2022)",
         }),
     }
 }

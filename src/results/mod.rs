@@ -264,7 +264,8 @@ fn cpu_rows(
                     }
                     ScenarioKind::StabilityAtSpeed
                     | ScenarioKind::CriticalSpeed
-                    | ScenarioKind::SelfCentering => {
+                    | ScenarioKind::SelfCentering
+                    | ScenarioKind::Curving => {
                         unreachable!("a time-domain scenario runs on the engine")
                     }
                 },
@@ -314,6 +315,9 @@ pub(crate) fn engine_cells(
         Some(why) => invalid_cells(kind, why.code()),
         None if kind == ScenarioKind::SelfCentering => {
             crate::scenario::self_centering::cells(r, v.config.n_ws(), dt, p)
+        }
+        None if kind == ScenarioKind::Curving => {
+            crate::scenario::curving::cells(r, v.config, dt, run.steps, p)
         }
         None => {
             let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
@@ -714,7 +718,9 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
     let metric = sweep.scenario.kind.map();
     let heat = Heatmap {
         title: match sweep.scenario.kind {
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering => format!(
+            ScenarioKind::StabilityAtSpeed
+            | ScenarioKind::SelfCentering
+            | ScenarioKind::Curving => format!(
                 "{}: {} at {:.1} km/h ({} steps)",
                 sweep.name,
                 metric.title,

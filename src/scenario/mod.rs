@@ -10,6 +10,7 @@
 //! docs/scenarios.md describes each scenario, its settings and each column.
 
 pub mod critical_speed;
+pub mod curving;
 pub mod linear_stability;
 pub mod self_centering;
 pub mod stability_at_speed;
@@ -44,6 +45,7 @@ impl ScenarioKind {
             ScenarioKind::LinearStability => linear_stability::COLUMNS,
             ScenarioKind::CriticalSpeed => critical_speed::COLUMNS,
             ScenarioKind::SelfCentering => self_centering::COLUMNS,
+            ScenarioKind::Curving => curving::COLUMNS,
         }
     }
 
@@ -77,6 +79,12 @@ impl ScenarioKind {
                 Status::Diverged,
                 Status::Invalid,
             ],
+            ScenarioKind::Curving => &[
+                Status::WithinLimits,
+                Status::LimitExceeded,
+                Status::Diverged,
+                Status::Invalid,
+            ],
         }
     }
 
@@ -106,6 +114,12 @@ impl ScenarioKind {
                 label: "residual offset |y| [mm]",
                 scale: 1e3,
                 title: "residual lateral offset",
+            },
+            ScenarioKind::Curving => MapMetric {
+                column: "tgamma",
+                label: "steady-curve T-gamma of the worst wheel [N]",
+                scale: 1.0,
+                title: "steady-curve T-gamma (energy per metre) of the worst wheel",
             },
         }
     }

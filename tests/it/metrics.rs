@@ -532,3 +532,270 @@ fn critical_speed_hunting_columns_match_an_f64_history_at_speed_hunting() {
         }
     }
 }
+
+/// Wu et al.'s DCW bogie through a short 30 m curve with transitions at 20 km/h, flange
+/// contact, saturated creep and its 1.2 m centre of gravity (the loads shift), for the
+/// three wheelset kinds (the DCW's clutch slips in the curve), and the same through a
+/// 150 m curve, where T-gamma is low enough for RCF damage (not wear) to dominate.
+const CURVING_SWEEP: &str = r#"name = "curving-columns"
+preset = "wu-dcw-2014"
+
+[scenario]
+kind = "curving"
+speed = "20 km/h"
+
+[set]
+"contact.model" = "saturated"
+"flange.enabled" = true
+"track.lead_in" = "2 m"
+"track.entry_transition" = "5 m"
+"track.curve_length" = "15 m"
+"track.exit_transition" = "5 m"
+"solver.time_step" = "0.15 ms"
+
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw", "dcw"]
+
+[[axis]]
+key = "track.radius"
+values = ["30 m", "150 m"]
+"#;
+
+/// Every metric column of a `curving` result against the `f64` history of the same
+/// variant, recomputed here from the definitions in docs/scenarios.md §curving: the
+/// steady-curve means over the steps where each wheelset's own station is on the arc,
+/// the maxima over the run, the wear, RCF and safety functions applied to them
+/// (those functions have unit tests against hand values; this test checks what is fed
+/// to them and that each column reads its own quantity).
+#[test]
+fn curving_columns_match_an_f64_history_of_each_variant() {
+    use railsweep::physics::vehicle::Vehicle;
+    use railsweep::safety::{self, FlangeWheel};
+    let dir = Dir::new();
+    dir.write("sweep.toml", CURVING_SWEEP);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_eq!(rows.len(), 6);
+    assert_npy_matches_csv(&dir.join("res"), &rows, &[3, 2]);
+    let manifest = dir.json("res/manifest.json");
+    let steps = manifest["scenario"]["steps"].as_u64().unwrap() as usize;
+    // (column, rel, abs). Means over ~15,000 arc steps of quasi-static quantities: the
+    // f32 sums round at ~1e-7 per step; a wheelset entering or leaving the arc one step
+    // apart in f32 and f64 moves a mean by ~1/15,000 of the entry transient: 1e-3.
+    // Maxima: 1e-4 of their size, as stability_at_speed's. K_s from Y/Q and the attack
+    // angle at the same step: 1e-3.
+    let tolerances: [(&str, f64, f64); 22] = [
+        ("arc_time", 0.0, 3e-4),
+        ("frictional_power", 1e-3, 1e-3),
+        ("tgamma", 1e-3, 1e-4),
+        ("wear_rate", 1e-3, 1e-3),
+        ("rcf_damage", 1e-3, 1e-9),
+        ("attack_angle", 1e-3, 1e-7),
+        ("lateral_force", 1e-3, 1e-2),
+        ("wear_index", 1e-3, 1e-4),
+        ("energy_per_metre", 1e-3, 1e-3),
+        ("max_y", 1e-4, 1e-2),
+        ("max_track_shift", 1e-4, 1e-2),
+        ("prudhomme_limit", 0.0, 0.0),
+        ("prudhomme_ratio", 1e-4, 1e-8),
+        ("max_y_q", 1e-4, 1e-8),
+        ("nadal_limit", 0.0, 0.0),
+        ("nadal_ratio", 1e-4, 1e-8),
+        ("flange_climb_ks", 1e-3, 1e-6),
+        ("flange_climb_ks_rotating", 1e-3, 1e-6),
+        ("max_unloading", 1e-4, 1e-8),
+        ("max_attack_angle", 1e-4, 1e-8),
+        ("max_dw", 1e-3, 1e-6),
+        ("clutch_slip_time", 1e-3, 3e-4),
+    ];
+    let mut worst: HashMap<&str, f64> = HashMap::new();
+    let mut failures = Vec::new();
+    let mut rcf_seen = false;
+    for (i, r) in rows.iter().enumerate() {
+        let p = sweep.variant(i as u64);
+        let veh = Vehicle::<f64>::from_params(&p).unwrap();
+        let n_ws = veh.config.n_ws();
+        let (dt, v) = (p.get(P::TimeStep), p.get(P::Speed));
+        let var = format!(
+            "variant {i} ({} wheelsets, R = {} m)",
+            r["wheelset.kind"], r["track.radius"]
+        );
+        let h = History::of_variant(&dir, "res", i, &[]);
+        assert_eq!(h.rows, steps + 1);
+        let t = h.col("t");
+        let wheel_load = p.get(P::AxleLoad) / 2.0;
+        let area0 = {
+            let e = railsweep::physics::hertz::ellipse(
+                wheel_load,
+                p.get(P::WheelRadius),
+                p.get(P::RailHeadRadius),
+                p.get(P::YoungModulus),
+            );
+            std::f64::consts::PI * e.ax * e.ay * 1e6
+        };
+        let rcf = railsweep::wear::RcfThresholds {
+            onset: p.get(P::RcfOnset),
+            peak: p.get(P::RcfPeak),
+            wear_out: p.get(P::RcfWearOut),
+        };
+        let (beta, mu) = (p.get(P::FlangeAngle), p.get(P::Friction));
+        let (r_w, h_f) = (p.get(P::WheelRadius), p.get(P::FlangeHeight));
+        let s_arc = p.get(P::TrackLeadIn) + p.get(P::TrackEntryTransition);
+        let s_exit = s_arc + p.get(P::TrackCurveLength);
+        let mut want: HashMap<&str, Option<f64>> = HashMap::new();
+        let (mut power_w, mut wear_w, mut rcf_w) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut psi_w, mut h_w, mut index_w) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut max_y, mut max_sy, mut max_yq, mut max_unload) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut max_psi, mut max_dw, mut slip_w, mut energy) = (0.0f64, 0.0f64, 0.0f64, 0.0);
+        let (mut ks, mut ks_rot) = (f64::INFINITY, f64::INFINITY);
+        let mut arc_time_ws1 = 0.0;
+        for k in 1..=n_ws {
+            let col = |n: &str| h.col(&format!("ws{k}.{n}"));
+            let (ql, qr) = (col("q_l"), col("q_r"));
+            let (pl, pr) = (col("power_l"), col("power_r"));
+            let (ll, lr) = (col("load_l"), col("load_r"));
+            let psi = col("yaw");
+            let slip = col("clutch_slip");
+            let on_arc: Vec<usize> = (0..steps)
+                .filter(|&n| {
+                    let s = v * t[n] + veh.x_ws[k - 1];
+                    s >= s_arc && s < s_exit
+                })
+                .collect();
+            let m = on_arc.len() as f64;
+            if k == 1 {
+                arc_time_ws1 = m * dt;
+            }
+            let mean = |x: &[f64]| on_arc.iter().map(|&n| x[n]).sum::<f64>() / m;
+            for (pw, ld) in [(pl, ll), (pr, lr)] {
+                let (pm, lm) = (mean(pw), mean(ld));
+                let tg = pm / v;
+                let area = area0 * lm.powf(2.0 / 3.0);
+                power_w = power_w.max(pm);
+                wear_w = wear_w.max(railsweep::wear::usfd_wear_rate(tg, area));
+                rcf_w = rcf_w.max(railsweep::wear::wlrm_rcf_damage(tg, &rcf));
+            }
+            let psi_m = mean(psi);
+            let hm = on_arc.iter().map(|&n| ql[n] + qr[n]).sum::<f64>() / m;
+            if psi_m.abs() > psi_w.abs() {
+                psi_w = psi_m;
+            }
+            if hm.abs() > h_w.abs() {
+                h_w = hm;
+            }
+            index_w = index_w.max(hm.abs() * psi_m.abs());
+            let (mut yq_ws, mut psi_at) = (0.0f64, 0.0f64);
+            let mut slip_steps = 0.0;
+            for n in 0..steps {
+                max_y = max_y.max(ql[n].abs()).max(qr[n].abs());
+                max_sy = max_sy.max((ql[n] + qr[n]).abs());
+                let yq =
+                    (ql[n].abs() / (ll[n] * wheel_load)).max(qr[n].abs() / (lr[n] * wheel_load));
+                if yq > yq_ws {
+                    yq_ws = yq;
+                    psi_at = psi[n].abs();
+                }
+                max_unload = max_unload.max(1.0 - ll[n].min(lr[n]));
+                max_psi = max_psi.max(psi[n].abs());
+                energy += (pl[n] + pr[n]) * dt;
+                slip_steps += slip[n];
+                if let (Some(a), Some(b)) = (
+                    h.columns.get(&format!("ws{k}.spin_l")),
+                    h.columns.get(&format!("ws{k}.spin_r")),
+                ) {
+                    max_dw = max_dw.max((a[n] - b[n]).abs());
+                }
+            }
+            max_yq = max_yq.max(yq_ws);
+            slip_w = slip_w.max(slip_steps * dt);
+            ks = ks.min(safety::flange_climb_ks(
+                1.0 / yq_ws,
+                psi_at,
+                beta,
+                mu,
+                r_w,
+                h_f,
+                FlangeWheel::Traditional,
+            ));
+            ks_rot = ks_rot.min(safety::flange_climb_ks(
+                1.0 / yq_ws,
+                psi_at,
+                beta,
+                mu,
+                r_w,
+                h_f,
+                FlangeWheel::Rotating {
+                    k_w: p.get(P::FlangeRotationRatio),
+                },
+            ));
+        }
+        let prud = 10e3 + p.get(P::AxleLoad) / 3.0;
+        let nadal = (beta.tan() - mu) / (1.0 + mu * beta.tan());
+        want.insert("arc_time", Some(arc_time_ws1));
+        want.insert("frictional_power", Some(power_w));
+        want.insert("tgamma", Some(power_w / v));
+        want.insert("wear_rate", Some(wear_w));
+        want.insert("rcf_damage", Some(rcf_w));
+        want.insert("attack_angle", Some(psi_w));
+        want.insert("lateral_force", Some(h_w));
+        want.insert("wear_index", Some(index_w));
+        want.insert("energy_per_metre", Some(energy / (v * steps as f64 * dt)));
+        want.insert("max_y", Some(max_y));
+        want.insert("max_track_shift", Some(max_sy));
+        want.insert("prudhomme_limit", Some(prud));
+        want.insert("prudhomme_ratio", Some(max_sy / prud));
+        want.insert("max_y_q", Some(max_yq));
+        want.insert("nadal_limit", Some(nadal));
+        want.insert("nadal_ratio", Some(max_yq / nadal));
+        want.insert("flange_climb_ks", Some(ks));
+        want.insert("flange_climb_ks_rotating", Some(ks_rot));
+        want.insert("max_unloading", Some(max_unload));
+        want.insert("max_attack_angle", Some(max_psi));
+        want.insert("max_dw", Some(max_dw));
+        want.insert(
+            "clutch_slip_time",
+            (r["wheelset.kind"] == "dcw").then_some(slip_w),
+        );
+        for (col, rel, abs) in tolerances {
+            let cell = &r[col];
+            let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
+            match (got, want[col]) {
+                (Some(g), Some(w)) => {
+                    let err = (g - w).abs();
+                    if err > rel * w.abs() + abs {
+                        failures.push(format!(
+                            "{var}: {col} = {g} in the CSV, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
+                        ));
+                    }
+                    let e = worst.entry(col).or_insert(0.0);
+                    *e = e.max(err / w.abs().max(1e-300));
+                }
+                (g, w) => assert_eq!(g, w, "{var}: {col} is empty in one of the two"),
+            }
+        }
+        assert_eq!(r["diverged_at"], "", "{var}");
+        // Every limit met on this curve at 20 km/h (Wu et al.: the bogie passes R = 30 m).
+        assert_eq!(r["status"], "within_limits", "{var}");
+        rcf_seen |= r["rcf_damage"].parse::<f64>().unwrap() > 0.0;
+        if r["wheelset.kind"] == "dcw" {
+            let slip: f64 = r["clutch_slip_time"].parse().unwrap();
+            assert!(
+                slip > 0.1,
+                "{var}: the clutch slips in a 30 m curve ({slip} s)"
+            );
+        }
+    }
+    let mut worst: Vec<_> = worst.into_iter().collect();
+    worst.sort_by(|a, b| a.0.cmp(b.0));
+    println!("worst relative differences, CSV (f32 engine) vs f64 history: {worst:?}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        rcf_seen,
+        "some variant has RCF damage (T-gamma between the thresholds)"
+    );
+}

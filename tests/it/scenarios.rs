@@ -1042,3 +1042,161 @@ fn critical_speed_rounds_honour_run_steps() {
         );
     }
 }
+
+/// `curving` needs a curve and a run that takes the vehicle out of it: a tangent track,
+/// a `duration` or `--steps` that ends before the last wheelset has left the exit
+/// transition, and the other kinds' settings are refused with the fix (exit 2, nothing
+/// written); the derived length is the passage time of the slowest variant.
+#[test]
+fn curving_settings_are_checked() {
+    let dir = Dir::new();
+    let base = "name = \"c\"\npreset = \"wu-dcw-2014\"\n\n[scenario]\nkind = \"curving\"\nspeed = \"20 km/h\"\n";
+    dir.write("ok.toml", base);
+    ok_in(&dir, &["run", "ok.toml", "--out", "ok", "-q"]);
+    // The preset's curve: lead-in 150 m, transitions 20 m, arc 50 m; the last wheelset
+    // 0.9 m behind the centre, 10 m of run-out: (240 + 0.9 + 10) m at 20 km/h.
+    let m = dir.json("ok/manifest.json");
+    let want = (150.0 + 20.0 + 50.0 + 20.0 + 0.9 + 10.0) / (20.0 / 3.6);
+    let have = m["scenario"]["duration_s"].as_f64().unwrap();
+    assert!(
+        (have - want).abs() < 2e-4,
+        "derived length {have} s, want {want} s"
+    );
+    for (name, text, args, needles) in [
+        (
+            "tangent",
+            base.replace("[scenario]", "[set]\n\"track.radius\" = 0\n\n[scenario]"),
+            vec![],
+            vec!["set.\"track.radius\"", "tangent", "fix"],
+        ),
+        (
+            "short",
+            format!("{base}duration = \"10 s\"\n"),
+            vec![],
+            vec![
+                "scenario.duration = 10 s",
+                "before the vehicle has left the curve",
+                "45.2 s",
+            ],
+        ),
+        (
+            "short-cli",
+            base.to_string(),
+            vec!["--steps", "1000"],
+            vec!["--steps 1000", "before the vehicle has left the curve"],
+        ),
+        (
+            "threshold",
+            format!("{base}threshold = \"1 mm\"\n"),
+            vec![],
+            vec![
+                "scenario.threshold",
+                "not a setting of scenario kind \"curving\"",
+            ],
+        ),
+        (
+            "no-speed",
+            base.replace("speed = \"20 km/h\"\n", ""),
+            vec![],
+            vec!["scenario.speed", "needs a speed"],
+        ),
+    ] {
+        let file = format!("{name}.toml");
+        dir.write(&file, &text);
+        let mut a = vec!["run", file.as_str(), "--out", "res"];
+        a.extend(args);
+        dir.assert_usage_error(&a, "res", &needles);
+    }
+}
+
+/// Both back ends give the same bytes for `curving` (every accumulator it reads goes
+/// through the generated kernel), and a variant through a sharp curve at speed exceeds
+/// a limit and says which.
+#[test]
+fn curving_gpu_gives_the_cpu_bytes_and_names_the_exceeded_limit() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        r#"name = "curving-backends"
+preset = "wu-dcw-2014"
+
+[scenario]
+kind = "curving"
+
+[set]
+"contact.model" = "saturated"
+"flange.enabled" = true
+"track.lead_in" = "2 m"
+"track.entry_transition" = "5 m"
+"track.curve_length" = "10 m"
+"track.exit_transition" = "5 m"
+
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "dcw"]
+
+[[axis]]
+key = "speed"
+values = ["20 km/h", "45 km/h"]
+"#,
+    );
+    ok_in(
+        &dir,
+        &[
+            "run",
+            "sweep.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "cpu",
+            "-q",
+        ],
+    );
+    let rows = csv_by_name(&dir.join("cpu/variants.csv"));
+    for r in &rows {
+        println!(
+            "{} at {} m/s: {} {} Y/Q {} K_s {}",
+            r["wheelset.kind"],
+            r["speed"],
+            r["status"],
+            r["reason"],
+            r["max_y_q"],
+            r["flange_climb_ks"]
+        );
+    }
+    assert!(rows.iter().any(|r| r["status"] == "within_limits"));
+    let over: Vec<_> = rows
+        .iter()
+        .filter(|r| r["status"] == "limit_exceeded")
+        .collect();
+    assert!(
+        !over.is_empty(),
+        "45 km/h through 30 m with no cant exceeds a limit"
+    );
+    for r in over {
+        assert!(["nadal", "prudhomme", "flange_climb"].contains(&r["reason"].as_str()));
+        let speed: f64 = r["speed"].parse().unwrap();
+        assert!(speed > 10.0, "only the faster runs: {r:?}");
+    }
+    crate::backends::with_gpu("curving_gpu_gives_the_cpu_bytes", |_| {
+        ok_in(
+            &dir,
+            &[
+                "run",
+                "sweep.toml",
+                "--backend",
+                "gpu",
+                "--out",
+                "gpu",
+                "-q",
+            ],
+        );
+        for f in ["variants.csv", "npy/tgamma.npy", "npy/status.npy"] {
+            assert!(
+                std::fs::read(dir.join(&format!("cpu/{f}"))).unwrap()
+                    == std::fs::read(dir.join(&format!("gpu/{f}"))).unwrap(),
+                "{f}: GPU differs from CPU"
+            );
+        }
+    });
+}

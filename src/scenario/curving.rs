@@ -1,0 +1,494 @@
+//! `curving`: the vehicle runs through a curve with transitions (the track's
+//! `track.*` parameters: lead-in, entry transition, arc of `track.radius` with
+//! `track.cant`, exit transition) at `speed`, and each variant gets the wear and safety
+//! numbers a curving study reports (Wu et al. 2014 Figs 10–21; seed 002 Fig. 9 and
+//! Table 3; seed 003's flange-climb coefficient):
+//!
+//! - over the **steady curve** (each wheelset while its own station is on the circular
+//!   arc, the accumulators' `arc_*` sums): frictional power, Tγ = P / V, the USFD wear
+//!   rate and the WLRM RCF damage of each wheel ([`crate::wear`]), the attack angle,
+//!   the wheelset lateral force H and seed 002's wear index H × attack angle;
+//! - **maxima over the run**: lateral wheel force Y, track-shifting force ΣY against
+//!   Prud'homme's limit, Y/Q against Nadal's limit, the flange-climb coefficient K_s at
+//!   the instant of each wheelset's largest Y/Q ([`crate::safety`]), wheel-load
+//!   reduction, wheel rotation-speed difference (IRW, DCW) and the time a DCW's clutch
+//!   slips.
+//!
+//! The CSV gives the worst wheel (or wheelset) of each quantity. One run per variant on
+//! the engine (either back end, bit-identical), centred at t = 0 unless
+//! `scenario.disturbance` is given; the default length takes the last wheelset 10 m past
+//! the end of the exit transition at the variant's speed. docs/scenarios.md §curving.
+
+use super::Row;
+use crate::engine::VariantResult;
+use crate::params::{Params, P};
+use crate::physics::accumulators::flat;
+use crate::physics::vehicle::{Config, WheelsetKind};
+use crate::results::{Cell, Column};
+use crate::safety::{self, FlangeWheel};
+use crate::verdict::Status;
+use crate::wear::{self, RcfThresholds};
+
+/// Distance the last wheelset runs past the end of the exit transition in the default
+/// run length [m] (the exit's maxima are in the run).
+pub const RUN_OUT: f64 = 10.0;
+
+/// The time for the last wheelset of a variant to run [`RUN_OUT`] past the end of the
+/// exit transition from the start [s] (the default run length); `None` at zero speed.
+pub fn passage_time(p: &Params) -> Option<f64> {
+    let v = p.get(P::Speed);
+    let veh = crate::physics::vehicle::Vehicle::<f64>::from_params(p).ok()?;
+    let last = (0..veh.config.n_ws())
+        .map(|i| veh.x_ws[i])
+        .fold(f64::INFINITY, f64::min);
+    (v > 0.0).then(|| (veh.track.s_end - last + RUN_OUT) / v)
+}
+
+/// The metric columns of `curving`.
+pub const COLUMNS: &[Column] = &[
+    Column {
+        name: "status",
+        unit: "-",
+        meaning: "within_limits (max Y/Q below Nadal's limit, max track-shifting force below Prud'homme's, K_s >= 1) | limit_exceeded | diverged | invalid",
+    },
+    Column {
+        name: "reason",
+        unit: "-",
+        meaning: "limit_exceeded: the first criterion exceeded (nadal, prudhomme, flange_climb); invalid: why (a code); empty otherwise",
+    },
+    Column {
+        name: "diverged_at",
+        unit: "s",
+        meaning: "time the variant left solver.max_lateral or became non-finite; empty unless diverged",
+    },
+    Column {
+        name: "arc_time",
+        unit: "s",
+        meaning: "time the leading wheelset spent on the circular arc (the steady-curve window); the steady-curve columns are empty when 0",
+    },
+    Column {
+        name: "frictional_power",
+        unit: "W",
+        meaning: "steady-curve mean frictional power of the worst wheel (creep force x creep velocity)",
+    },
+    Column {
+        name: "tgamma",
+        unit: "N",
+        meaning: "steady-curve T-gamma of the worst wheel: its mean frictional power / V (the energy dissipated per metre rolled)",
+    },
+    Column {
+        name: "wear_rate",
+        unit: "ug/m",
+        meaning: "steady-curve wheel wear of the worst wheel: USFD wear coefficient K(Tgamma/A) x A, A the Hertz contact area at its mean load (Braghin et al. 2006)",
+    },
+    Column {
+        name: "rcf_damage",
+        unit: "1",
+        meaning: "steady-curve Whole Life Rail Model RCF damage per wheel passage of the worst wheel, from its T-gamma (wear.rcf_onset, wear.rcf_peak, wear.rcf_wear_out; Burstow 2003)",
+    },
+    Column {
+        name: "attack_angle",
+        unit: "rad",
+        meaning: "steady-curve mean yaw angle of the wheelset to the track (the attack angle), largest |value| over the wheelsets, with its sign (positive: steering toward the curve's inside)",
+    },
+    Column {
+        name: "lateral_force",
+        unit: "N",
+        meaning: "steady-curve mean wheelset lateral force on the rails H = Y_L + Y_R, largest |value| over the wheelsets, with its sign",
+    },
+    Column {
+        name: "wear_index",
+        unit: "N*rad",
+        meaning: "seed 002's wear index: |H| x |attack angle| of the steady-curve means, largest over the wheelsets",
+    },
+    Column {
+        name: "energy_per_metre",
+        unit: "J/m",
+        meaning: "frictional energy of all wheels over the whole run per metre run",
+    },
+    Column {
+        name: "max_y",
+        unit: "N",
+        meaning: "largest lateral force |Y| of any wheel on its rail over the run (creep + flange)",
+    },
+    Column {
+        name: "max_track_shift",
+        unit: "N",
+        meaning: "largest track-shifting force |Y_L + Y_R| of any wheelset over the run",
+    },
+    Column {
+        name: "prudhomme_limit",
+        unit: "N",
+        meaning: "Prud'homme's limit of the track-shifting force, 10 kN + axle_load/3 (EN 14363)",
+    },
+    Column {
+        name: "prudhomme_ratio",
+        unit: "1",
+        meaning: "max_track_shift / prudhomme_limit (below 1: within the limit)",
+    },
+    Column {
+        name: "max_y_q",
+        unit: "1",
+        meaning: "largest derailment quotient Y/Q of any wheel over the run (at its own load)",
+    },
+    Column {
+        name: "nadal_limit",
+        unit: "1",
+        meaning: "Nadal's Y/Q limit (tan beta - mu) / (1 + mu tan beta) for flange.angle beta and contact.friction mu",
+    },
+    Column {
+        name: "nadal_ratio",
+        unit: "1",
+        meaning: "max_y_q / nadal_limit (below 1: within the limit)",
+    },
+    Column {
+        name: "flange_climb_ks",
+        unit: "1",
+        meaning: "Mikhailov et al.'s flange-climb coefficient K_s (seed 003 eq 16) of the wheel design here (tread and flange one body), at each wheelset's largest Y/Q with its attack angle there, smallest over the wheelsets (below 1: climbs); empty without lateral force",
+    },
+    Column {
+        name: "flange_climb_ks_rotating",
+        unit: "1",
+        meaning: "the same for a wheel whose flange rotates on its own (PWD, K_w = flange.rotation_ratio; seed 003 eq 12), for comparison",
+    },
+    Column {
+        name: "max_unloading",
+        unit: "1",
+        meaning: "largest quasi-static wheel-load reduction 1 - Q/(W/2) of any wheel (vehicle.cg_height; 0 without load transfer)",
+    },
+    Column {
+        name: "max_attack_angle",
+        unit: "rad",
+        meaning: "largest |attack angle| of any wheelset over the run",
+    },
+    Column {
+        name: "max_dw",
+        unit: "rad/s",
+        meaning: "largest |omega_L - omega_R| of any wheelset over the run (0 for solid axles)",
+    },
+    Column {
+        name: "clutch_slip_time",
+        unit: "s",
+        meaning: "DCW: longest time any wheelset's clutch slipped during the run; empty for other wheelset kinds",
+    },
+];
+
+/// The metric cells of one variant from its result (vehicle configuration `cfg`, time
+/// step `dt`, `steps` steps) and parameters, in [`COLUMNS`] order. Empty where diverged
+/// or where the steady curve was not reached.
+pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) -> Vec<Cell> {
+    let mut row = Row::new(COLUMNS);
+    let n_ws = cfg.n_ws();
+    let axle_load = p.get(P::AxleLoad);
+    let prud = safety::prudhomme_limit(axle_load);
+    let (beta, mu) = (p.get(P::FlangeAngle), p.get(P::Friction));
+    let nadal = safety::nadal_limit(beta, mu);
+    row.set("prudhomme_limit", Cell::Num(prud))
+        .set("nadal_limit", Cell::Num(nadal));
+    if r.diverged {
+        row.set("status", Cell::Text(Status::Diverged.name()))
+            .set("diverged_at", Cell::Num(r.diverged_step as f64 * dt));
+        return row.cells();
+    }
+    let a = |k: usize| r.accum[k] as f64;
+    let over = |base: usize| (0..n_ws).map(|i| a(base + i)).fold(0.0, f64::max);
+    let v = p.get(P::Speed);
+
+    // Steady curve, per wheel: mean power, Tγ, wear, RCF.
+    let static_area = {
+        let e = crate::physics::hertz::ellipse(
+            axle_load / 2.0,
+            p.get(P::WheelRadius),
+            p.get(P::RailHeadRadius),
+            p.get(P::YoungModulus),
+        );
+        std::f64::consts::PI * e.ax * e.ay * 1e6 // mm²
+    };
+    let rcf = RcfThresholds {
+        onset: p.get(P::RcfOnset),
+        peak: p.get(P::RcfPeak),
+        wear_out: p.get(P::RcfWearOut),
+    };
+    let mut worst_power = None::<f64>;
+    let mut worst_wear = None::<f64>;
+    let mut worst_rcf = None::<f64>;
+    let mut worst_psi = None::<f64>;
+    let mut worst_h = None::<f64>;
+    let mut worst_index = None::<f64>;
+    let larger = |m: Option<f64>, x: f64| Some(m.map_or(x, |m| m.max(x)));
+    let larger_abs = |m: Option<f64>, x: f64| match m {
+        Some(m) if m.abs() >= x.abs() => Some(m),
+        _ => Some(x),
+    };
+    for i in 0..n_ws {
+        let n = a(flat::ARC_N + i);
+        if n == 0.0 {
+            continue;
+        }
+        for (power, load) in [
+            (flat::ARC_POWER_L, flat::ARC_LOAD_L),
+            (flat::ARC_POWER_R, flat::ARC_LOAD_R),
+        ] {
+            let power = a(power + i) / n;
+            let load = (a(load + i) / n).max(0.0);
+            let tgamma = power / v;
+            // Hertz: the area grows as the load to the 2/3.
+            let area = static_area * load.powf(2.0 / 3.0);
+            worst_power = larger(worst_power, power);
+            worst_wear = larger(worst_wear, wear::usfd_wear_rate(tgamma, area));
+            worst_rcf = larger(worst_rcf, wear::wlrm_rcf_damage(tgamma, &rcf));
+        }
+        let psi = a(flat::ARC_PSI + i) / n;
+        let h = a(flat::ARC_H + i) / n;
+        worst_psi = larger_abs(worst_psi, psi);
+        worst_h = larger_abs(worst_h, h);
+        worst_index = larger(worst_index, h.abs() * psi.abs());
+    }
+    row.set("arc_time", Cell::Num(a(flat::ARC_N) * dt))
+        .set("frictional_power", Cell::opt(worst_power))
+        .set("tgamma", Cell::opt(worst_power.map(|pw| pw / v)))
+        .set("wear_rate", Cell::opt(worst_wear))
+        .set("rcf_damage", Cell::opt(worst_rcf))
+        .set("attack_angle", Cell::opt(worst_psi))
+        .set("lateral_force", Cell::opt(worst_h))
+        .set("wear_index", Cell::opt(worst_index));
+
+    // Over the run.
+    let energy: f64 = (0..n_ws)
+        .map(|i| a(flat::ENERGY_L + i) + a(flat::ENERGY_R + i))
+        .sum();
+    let distance = v * steps as f64 * dt;
+    let max_track_shift = over(flat::MAX_SUM_Y);
+    let max_y_q = over(flat::MAX_QP);
+    let (r_w, h_f) = (p.get(P::WheelRadius), p.get(P::FlangeHeight));
+    let ks = |wheel: FlangeWheel| {
+        (0..n_ws)
+            .filter(|&i| a(flat::MAX_QP + i) > 0.0)
+            .map(|i| {
+                let d = 1.0 / a(flat::MAX_QP + i);
+                safety::flange_climb_ks(d, a(flat::PSI_AT_QP + i), beta, mu, r_w, h_f, wheel)
+            })
+            .reduce(f64::min)
+    };
+    let ks_here = ks(FlangeWheel::Traditional);
+    let ks_rotating = ks(FlangeWheel::Rotating {
+        k_w: p.get(P::FlangeRotationRatio),
+    });
+    let dcw = cfg.wheelset == WheelsetKind::Dcw;
+    row.set(
+        "energy_per_metre",
+        Cell::opt((distance > 0.0).then(|| energy / distance)),
+    )
+    .set("max_y", Cell::Num(over(flat::MAX_Q)))
+    .set("max_track_shift", Cell::Num(max_track_shift))
+    .set("prudhomme_ratio", Cell::Num(max_track_shift / prud))
+    .set("max_y_q", Cell::Num(max_y_q))
+    .set("nadal_ratio", Cell::Num(max_y_q / nadal))
+    .set("flange_climb_ks", Cell::opt(ks_here))
+    .set("flange_climb_ks_rotating", Cell::opt(ks_rotating))
+    .set("max_unloading", Cell::Num(over(flat::MAX_UNLOAD)))
+    .set("max_attack_angle", Cell::Num(over(flat::MAX_PSI)))
+    .set("max_dw", Cell::Num(over(flat::MAX_DW)))
+    .set(
+        "clutch_slip_time",
+        Cell::opt(dcw.then(|| over(flat::SLIP_N) * dt)),
+    );
+    let exceeded = if max_y_q > nadal {
+        Some("nadal")
+    } else if max_track_shift > prud {
+        Some("prudhomme")
+    } else if ks_here.is_some_and(|k| k < 1.0) {
+        Some("flange_climb")
+    } else {
+        None
+    };
+    match exceeded {
+        Some(why) => row
+            .set("status", Cell::Text(Status::LimitExceeded.name()))
+            .set("reason", Cell::Text(why)),
+        None => row.set("status", Cell::Text(Status::WithinLimits.name())),
+    };
+    row.cells()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::accumulators::N_ACCUM;
+
+    fn result(accum: [f32; N_ACCUM]) -> VariantResult {
+        VariantResult {
+            state: [0.0; crate::physics::vehicle::N_STATE],
+            modes: [0.0; 4],
+            accum,
+            diverged: false,
+            diverged_step: 0,
+        }
+    }
+
+    /// A two-wheelset DCW result with known accumulators: every cell by hand.
+    #[test]
+    fn cells_from_known_accumulators() {
+        let mut p = Params::default();
+        p.set_text("wheelset.kind", "dcw").unwrap();
+        p.set(P::Speed, 10.0).unwrap();
+        let (dt, steps) = (1e-3, 10_000u32);
+        let mut acc = [0.0f32; N_ACCUM];
+        // Wheelset 1 on the arc for 2000 steps, wheelset 2 for 1000.
+        acc[flat::ARC_N] = 2000.0;
+        acc[flat::ARC_N + 1] = 1000.0;
+        acc[flat::ARC_POWER_L] = 2000.0 * 300.0; // 300 W: Tγ = 30 N
+        acc[flat::ARC_POWER_R] = 2000.0 * 500.0; // 500 W: Tγ = 50 N
+        acc[flat::ARC_LOAD_L] = 2000.0 * 0.8;
+        acc[flat::ARC_LOAD_R] = 2000.0 * 1.25;
+        acc[flat::ARC_POWER_L + 1] = 1000.0 * 100.0;
+        acc[flat::ARC_POWER_R + 1] = 1000.0 * 200.0;
+        acc[flat::ARC_LOAD_L + 1] = 1000.0;
+        acc[flat::ARC_LOAD_R + 1] = 1000.0;
+        acc[flat::ARC_PSI] = 2000.0 * 0.004;
+        acc[flat::ARC_PSI + 1] = 1000.0 * -0.005;
+        acc[flat::ARC_H] = 2000.0 * 10_000.0;
+        acc[flat::ARC_H + 1] = 1000.0 * 2_000.0;
+        acc[flat::ENERGY_L] = 1000.0;
+        acc[flat::ENERGY_R + 1] = 2000.0;
+        acc[flat::MAX_Q] = 30_000.0;
+        acc[flat::MAX_Q + 1] = 20_000.0;
+        acc[flat::MAX_SUM_Y + 1] = 25_000.0;
+        acc[flat::MAX_QP] = 0.5;
+        acc[flat::MAX_QP + 1] = 0.25;
+        acc[flat::PSI_AT_QP] = 0.01;
+        acc[flat::PSI_AT_QP + 1] = 0.002;
+        acc[flat::MAX_UNLOAD + 1] = 0.3;
+        acc[flat::MAX_PSI] = 0.006;
+        acc[flat::MAX_DW + 1] = 0.7;
+        acc[flat::SLIP_N] = 100.0;
+        acc[flat::SLIP_N + 1] = 300.0;
+        acc[flat::SLIP_N + 2] = 9000.0; // a slot the vehicle does not have
+        let cfg = |p: &Params| {
+            crate::physics::vehicle::Vehicle::<f64>::from_params(p)
+                .unwrap()
+                .config
+        };
+        let c = cells(&result(acc), cfg(&p), dt, steps, &p);
+        let col = |n: &str| c[COLUMNS.iter().position(|k| k.name == n).unwrap()];
+        let num = |n: &str| match col(n) {
+            Cell::Num(x) => x,
+            other => panic!("{n}: {other:?}"),
+        };
+        let close = |n: &str, want: f64| {
+            let got = num(n);
+            assert!(
+                (got - want).abs() <= 1e-6 * want.abs(),
+                "{n}: {got} vs {want}"
+            );
+        };
+        assert_eq!(col("status"), Cell::Text("within_limits"));
+        assert_eq!(col("reason"), Cell::Empty);
+        assert_eq!(col("diverged_at"), Cell::Empty);
+        close("arc_time", 2.0);
+        close("frictional_power", 500.0);
+        close("tgamma", 50.0);
+        // The right wheel of wheelset 1 at 1.25 times the static load: Hertz area.
+        let e = crate::physics::hertz::ellipse(
+            p.get(P::AxleLoad) / 2.0,
+            p.get(P::WheelRadius),
+            p.get(P::RailHeadRadius),
+            p.get(P::YoungModulus),
+        );
+        let area = std::f64::consts::PI * e.ax * e.ay * 1e6 * 1.25f64.powf(2.0 / 3.0);
+        let k = crate::wear::usfd_wear_coefficient(50.0 / area);
+        let wear_r1 = k * area;
+        // The other wheels dissipate less; with a lower Tγ/A their wear is lower too.
+        close("wear_rate", wear_r1);
+        close("rcf_damage", 1e-5 * (50.0 - 15.0));
+        close("attack_angle", -0.005);
+        close("lateral_force", 10_000.0);
+        close("wear_index", 40.0);
+        close("energy_per_metre", 3000.0 / (10.0 * 10.0));
+        close("max_y", 30_000.0);
+        close("max_track_shift", 25_000.0);
+        let prud = 10e3 + p.get(P::AxleLoad) / 3.0;
+        close("prudhomme_limit", prud);
+        close("prudhomme_ratio", 25_000.0 / prud);
+        close("max_y_q", 0.5);
+        let nadal = crate::safety::nadal_limit(p.get(P::FlangeAngle), p.get(P::Friction));
+        close("nadal_limit", nadal);
+        close("nadal_ratio", 0.5 / nadal);
+        let ks = |d: f64, psi: f64, w| {
+            crate::safety::flange_climb_ks(
+                d,
+                psi,
+                p.get(P::FlangeAngle),
+                p.get(P::Friction),
+                p.get(P::WheelRadius),
+                p.get(P::FlangeHeight),
+                w,
+            )
+        };
+        let t = FlangeWheel::Traditional;
+        close("flange_climb_ks", ks(2.0, 0.01, t).min(ks(4.0, 0.002, t)));
+        let rot = FlangeWheel::Rotating { k_w: 1.021 };
+        close(
+            "flange_climb_ks_rotating",
+            ks(2.0, 0.01, rot).min(ks(4.0, 0.002, rot)),
+        );
+        close("max_unloading", 0.3);
+        close("max_attack_angle", 0.006);
+        close("max_dw", 0.7);
+        close("clutch_slip_time", 0.3);
+
+        // A solid axle has no clutch; a variant that never reached the arc has no
+        // steady-curve values; Y/Q above Nadal's limit is a limit exceeded.
+        p.set_text("wheelset.kind", "solid").unwrap();
+        let mut b = acc;
+        b[flat::ARC_N] = 0.0;
+        b[flat::ARC_N + 1] = 0.0;
+        b[flat::MAX_QP] = 1.5;
+        let c = cells(&result(b), cfg(&p), dt, steps, &p);
+        let col = |n: &str| c[COLUMNS.iter().position(|k| k.name == n).unwrap()];
+        assert_eq!(col("clutch_slip_time"), Cell::Empty);
+        for n in [
+            "frictional_power",
+            "tgamma",
+            "wear_rate",
+            "rcf_damage",
+            "attack_angle",
+            "lateral_force",
+            "wear_index",
+        ] {
+            assert_eq!(col(n), Cell::Empty, "{n}");
+        }
+        assert_eq!(col("arc_time"), Cell::Num(0.0));
+        assert_eq!(col("status"), Cell::Text("limit_exceeded"));
+        assert_eq!(col("reason"), Cell::Text("nadal"));
+        // Track shift over Prud'homme's limit.
+        let mut b = acc;
+        b[flat::MAX_SUM_Y] = 2.0 * prud as f32;
+        let c = cells(&result(b), cfg(&p), dt, steps, &p);
+        assert_eq!(c[1], Cell::Text("prudhomme"));
+    }
+
+    #[test]
+    fn diverged_variant_has_only_its_time_and_the_limits() {
+        let mut r = result([0.0; N_ACCUM]);
+        r.diverged = true;
+        r.diverged_step = 500;
+        let p = Params::default();
+        let cfg = crate::physics::vehicle::Vehicle::<f64>::from_params(&p)
+            .unwrap()
+            .config;
+        let c = cells(&r, cfg, 1e-3, 1000, &p);
+        let filled: Vec<&str> = COLUMNS
+            .iter()
+            .zip(&c)
+            .filter(|(_, c)| **c != Cell::Empty)
+            .map(|(k, _)| k.name)
+            .collect();
+        assert_eq!(
+            filled,
+            ["status", "diverged_at", "prudhomme_limit", "nadal_limit"]
+        );
+        assert_eq!(c[0], Cell::Text("diverged"));
+        assert_eq!(c[2], Cell::Num(0.5));
+    }
+}
