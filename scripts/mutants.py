@@ -163,7 +163,20 @@ ISSUE10_SAMPLING = [
     ("sc-residual-is-yaw", "src/scenario/self_centering.rs", "        Cell::Num(largest(ws::Y)),", "        Cell::Num(largest(ws::PSI)),", ["self_centering"]),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 10's curving scenario: the steady-curve window, the new accumulators, the wear
+# and safety functions and the status rule.
+CURVING_TESTS = ["metrics::curving", "scenario::curving", "scenarios::curving", "safety::", "wear::"]
+ISSUE10_CURVING = [
+    ("curve-arc-from-entry", "src/physics/accumulators.rs", "veh.track.s_arc,\n            zero,", "veh.track.s_entry,\n            zero,", CURVING_TESTS),
+    ("curve-track-shift-difference", "src/physics/accumulators.rs", "let h = p.q_l[i] + p.q_r[i];", "let h = p.q_l[i] - p.q_r[i];", CURVING_TESTS),
+    ("curve-psi-at-last-step", "src/physics/accumulators.rs", "a.psi_at_qp[i] = R::select_lt(a.max_qp[i], qp, apsi, a.psi_at_qp[i]);", "a.psi_at_qp[i] = apsi;", CURVING_TESTS),
+    ("curve-slip-not-counted", "src/physics/accumulators.rs", "a.slip_n[i] = a.slip_n[i] + p.slip[i];", "a.slip_n[i] = a.slip_n[i] + p.slip[i] * R::c(0.0);", CURVING_TESTS),
+    ("curve-area-cube-root", "src/scenario/curving.rs", "let area = static_area * load.powf(2.0 / 3.0);", "let area = static_area * load.powf(1.0 / 3.0);", CURVING_TESTS),
+    ("ks-friction-sign", "src/safety.rs", "(d - mu * normal * delta.cos() * chi.sin()) * beta.tan()", "(d + mu * normal * delta.cos() * chi.sin()) * beta.tan()", CURVING_TESTS),
+    ("curving-prudhomme-ignored", "src/scenario/curving.rs", "} else if max_track_shift > prud {", "} else if false && max_track_shift > prud {", CURVING_TESTS),
+]
+
+LISTS = {"issue10": ISSUE10, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

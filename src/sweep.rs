@@ -2294,7 +2294,7 @@ mod tests {
         assert_eq!(e.key.as_deref(), Some("scenario.speed"));
         assert_eq!(e.line, Some(2), "{e}");
         assert!(e.fix.as_deref().unwrap().contains("speed = "), "{e}");
-        let e = err(&HEAD.replace("stability_at_speed", "curving"));
+        let e = err(&HEAD.replace("stability_at_speed", "ride_comfort"));
         assert_eq!(e.key.as_deref(), Some("scenario.kind"));
         assert_eq!((e.line, e.column), (Some(3), Some(8)), "{e}");
         assert!(e.message.contains("\"stability_at_speed\""), "{e}");

@@ -400,6 +400,9 @@ mod tests {
                 None,
                 // self_centering's: a return to the centre, not a stability verdict.
                 None,
+                None,
+                // curving's: limits met or exceeded, not a stability verdict.
+                None,
                 None
             ]
         );
