@@ -5,6 +5,7 @@ pub mod bench;
 pub mod cli;
 pub mod cluster;
 pub mod consistency;
+pub mod control;
 pub mod eigen;
 pub mod engine;
 pub mod error;

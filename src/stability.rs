@@ -143,6 +143,36 @@ pub fn linearise(p: &Params, speed: f64) -> Result<Linearisation, ParamError> {
     })
 }
 
+/// The input matrix B of the linear model for a yaw torque on each wheelset (N·m,
+/// acting between the wheelset and its parent, as the engine's `Inputs`): column i is
+/// ∂f/∂u_i at the centred equilibrium, restricted to `lin.states` (the right-hand side
+/// is linear in u, so one difference is exact). n × (wheelsets).
+pub fn input_matrix(
+    p: &Params,
+    speed: f64,
+    lin: &Linearisation,
+) -> Result<DMatrix<f64>, ParamError> {
+    let q = linear_params(p, speed)?;
+    let veh = Vehicle::<f64>::from_params(&q)?;
+    let n_ws = veh.config.n_ws();
+    let stuck = clutch_stuck(&q);
+    let modes = [if stuck { 0.0 } else { 1.0 }; MAX_WS];
+    let x = [0.0; N_STATE];
+    let mut f0 = [0.0; N_STATE];
+    rhs(&veh, 0.0, &x, &modes, &[0.0; MAX_WS], &mut f0);
+    let mut b = DMatrix::<f64>::zeros(lin.states.len(), n_ws);
+    for i in 0..n_ws {
+        let mut u = [0.0; MAX_WS];
+        u[i] = 1.0;
+        let mut f = [0.0; N_STATE];
+        rhs(&veh, 0.0, &x, &modes, &u, &mut f);
+        for (row, &k) in lin.states.iter().enumerate() {
+            b[(row, i)] = f[k] - f0[k];
+        }
+    }
+    Ok(b)
+}
+
 /// Why the linear analysis of a variant gave no answer.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LinearError {
