@@ -1007,7 +1007,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 .iter()
                 .map(|&st| format!("{} {}", s.count(st), st.name().replace('_', " ")))
                 .collect();
-            if kind.statuses().iter().any(|st| st.unstable().is_some()) {
+            // "unstable" is a stability verdict: not for kinds whose only unstable status
+            // is `diverged` (self_centering, curving).
+            if kind
+                .statuses()
+                .iter()
+                .any(|&st| st.unstable().is_some() && st != Status::Diverged)
+            {
                 println!(
                     "{} variants: {}; {} unstable",
                     s.variants,
