@@ -89,7 +89,7 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "attack_angle",
         unit: "rad",
-        meaning: "steady-curve mean yaw angle of the wheelset to the track (the attack angle), largest |value| over the wheelsets, with its sign (positive: steering toward the curve's inside)",
+        meaning: "steady-curve mean yaw angle of the wheelset to the track (the attack angle), largest |value| over the wheelsets, with its sign (the yaw's: positive turns the wheelset's front to the left, toward the inside of a left-hand curve)",
     },
     Column {
         name: "lateral_force",
