@@ -209,6 +209,37 @@ fn metrics_from_history(
     ])
 }
 
+/// Compares the CSV row `r` with the values `want` recomputed from a history, column by
+/// column within (rel, abs) tolerances: a difference is pushed onto `failures`, the
+/// worst relative difference of each column kept in `worst`; a cell empty in one of the
+/// two and not the other fails at once.
+fn compare_columns(
+    r: &HashMap<String, String>,
+    want: &HashMap<&'static str, Option<f64>>,
+    tolerances: &[(&'static str, f64, f64)],
+    var: &str,
+    failures: &mut Vec<String>,
+    worst: &mut HashMap<&'static str, f64>,
+) {
+    for &(col, rel, abs) in tolerances {
+        let cell = &r[col];
+        let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
+        match (got, want[col]) {
+            (Some(g), Some(w)) => {
+                let err = (g - w).abs();
+                if err > rel * w.abs() + abs {
+                    failures.push(format!(
+                        "{var}: {col} = {g} in the CSV, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
+                    ));
+                }
+                let e = worst.entry(col).or_insert(0.0);
+                *e = e.max(err / w.abs().max(1e-300));
+            }
+            (g, w) => assert_eq!(g, w, "{var}: {col} is empty in one of the two"),
+        }
+    }
+}
+
 /// Every metric column of a `stability_at_speed` result against the `f64` history of
 /// the same variant, recomputed here (tolerances: relative `rel` plus absolute `abs`,
 /// chosen from the f32-vs-f64 differences of a run, see each entry). Regression test
@@ -259,23 +290,7 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
         );
         let hist = History::of_variant(&dir, "res", i, &[]);
         let want = metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0);
-        for (col, rel, abs) in tolerances {
-            let cell = &r[col];
-            let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
-            match (got, want[col]) {
-                (Some(g), Some(w)) => {
-                    let err = (g - w).abs();
-                    if err > rel * w.abs() + abs {
-                        failures.push(format!(
-                            "{var}: {col} = {g} in the CSV, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
-                        ));
-                    }
-                    let e = worst.entry(col).or_insert(0.0);
-                    *e = e.max(err / w.abs().max(1e-300));
-                }
-                (g, w) => assert_eq!(g, w, "{var}: {col} is empty in one of the two"),
-            }
-        }
+        compare_columns(r, &want, &tolerances, &var, &mut failures, &mut worst);
         // The columns that are not accumulators.
         assert_eq!(r["status"], "decaying", "{var}: below the critical speed");
         assert_eq!(r["unstable"], "false", "{var}");
@@ -761,23 +776,7 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
             "clutch_slip_time",
             (r["wheelset.kind"] == "dcw").then_some(slip_w),
         );
-        for (col, rel, abs) in tolerances {
-            let cell = &r[col];
-            let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
-            match (got, want[col]) {
-                (Some(g), Some(w)) => {
-                    let err = (g - w).abs();
-                    if err > rel * w.abs() + abs {
-                        failures.push(format!(
-                            "{var}: {col} = {g} in the CSV, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
-                        ));
-                    }
-                    let e = worst.entry(col).or_insert(0.0);
-                    *e = e.max(err / w.abs().max(1e-300));
-                }
-                (g, w) => assert_eq!(g, w, "{var}: {col} is empty in one of the two"),
-            }
-        }
+        compare_columns(r, &want, &tolerances, &var, &mut failures, &mut worst);
         assert_eq!(r["diverged_at"], "", "{var}");
         // Every limit met on this curve at 20 km/h (Wu et al.: the bogie passes R = 30 m).
         assert_eq!(r["status"], "within_limits", "{var}");
