@@ -142,7 +142,8 @@ fn sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), ControlError> {
             return Err(ControlError::Singular);
         }
         let inv = lu.try_inverse().ok_or(ControlError::Singular)?;
-        // Scale only while far from convergence (the scaling is 1 at the solution).
+        // The scaling speeds up the first iterations and tends to 1 at the solution
+        // (|det sign(H)| = 1).
         let c = (-log_det / size).exp();
         let next = (&z * c + inv / c) * 0.5;
         let change = (&next - &z).norm() / next.norm();
@@ -210,15 +211,12 @@ mod tests {
     fn refuses_what_has_no_solution() {
         let a = m(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         let b = m(2, 1, &[0.0, 1.0]); // the unstable state is not reachable
+                                      // The Hamiltonian has no imaginary-axis eigenvalue here, so the sign iteration
+                                      // converges; the P it yields does not solve the equation for the unreachable
+                                      // mode (measured relative residual 0.414) or would leave it unstable.
         let e = lqr(&a, &b, &DMatrix::identity(2, 2), &m(1, 1, &[1.0])).unwrap_err();
         assert!(
-            matches!(
-                e,
-                ControlError::Singular
-                    | ControlError::Unstable(_)
-                    | ControlError::Residual(_)
-                    | ControlError::NotConverged(_)
-            ),
+            matches!(e, ControlError::Residual(_) | ControlError::Unstable(_)),
             "{e:?}"
         );
         let e = lqr(

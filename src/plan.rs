@@ -374,10 +374,8 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
                     )));
                 }
             }
-            if let (Some((i, d, dt, _)), true) = (
-                scan.need,
-                scan.short > 0 && sweep.scenario.kind == ScenarioKind::Curving,
-            ) {
+            let curving = sweep.scenario.kind == ScenarioKind::Curving;
+            if let Some((i, d, dt, _)) = scan.need.filter(|_| curving && scan.short > 0) {
                 let given = match how {
                     Length::Cli => format!("--steps {s}"),
                     _ => match sweep.scenario.duration {

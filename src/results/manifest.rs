@@ -288,7 +288,7 @@ fn scenario(plan: &RunPlan, length: Value) -> Value {
                 _ => format!("derived: the last wheelset {} m past the end of the exit transition at the slowest variant's speed", crate::scenario::curving::RUN_OUT),
             },
             "disturbance_m": sc.disturbance,
-            "steady_curve": "each wheelset while its own station is on the circular arc (track.lead_in + entry_transition to + curve_length)",
+            "steady_curve": "each wheelset while its own station is on the circular arc: from track.lead_in + track.entry_transition for track.curve_length",
             "wear_function": "USFD (Braghin et al. 2006) at the steady-curve mean T-gamma and the Hertz area at the mean load",
             "rcf_function": "Whole Life Rail Model (Burstow 2003), wear.rcf_onset / rcf_peak / rcf_wear_out",
             "limits": "Nadal (flange.angle, contact.friction), Prud'homme 10 kN + P/3, flange-climb K_s >= 1 (Mikhailov et al. 2022)",

@@ -169,7 +169,7 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "clutch_slip_time",
         unit: "s",
-        meaning: "DCW: longest time any wheelset's clutch slipped during the run; empty for other wheelset kinds",
+        meaning: "DCW: the total time a wheelset's clutch slipped during the run, largest over the wheelsets; empty for other wheelset kinds",
     },
 ];
 

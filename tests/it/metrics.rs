@@ -209,6 +209,24 @@ fn metrics_from_history(
     ])
 }
 
+/// Runs the sweep `text` on the CPU into `dir/res` and returns the sweep, its CSV rows
+/// (after checking that the `.npy` arrays of grid `shape` equal them) and its manifest.
+fn run_on_cpu(
+    dir: &Dir,
+    text: &str,
+    shape: &[u64],
+) -> (Sweep, Vec<HashMap<String, String>>, serde_json::Value) {
+    dir.write("sweep.toml", text);
+    ok_in(
+        dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
+    );
+    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    assert_npy_matches_csv(&dir.join("res"), &rows, shape);
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    (sweep, rows, dir.json("res/manifest.json"))
+}
+
 /// Compares the CSV row `r` with the values `want` recomputed from a history, column by
 /// column within (rel, abs) tolerances: a difference is pushed onto `failures`, the
 /// worst relative difference of each column kept in `worst`; a cell empty in one of the
@@ -248,16 +266,8 @@ fn compare_columns(
 #[test]
 fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
     let dir = Dir::new();
-    dir.write("sweep.toml", CURVE_SWEEP);
-    ok_in(
-        &dir,
-        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
-    );
-    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
-    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    let (sweep, rows, manifest) = run_on_cpu(&dir, CURVE_SWEEP, &[3, 2]);
     assert_eq!(rows.len(), 6);
-    assert_npy_matches_csv(&dir.join("res"), &rows, &[3, 2]);
-    let manifest = dir.json("res/manifest.json");
     let steps = manifest["scenario"]["steps"].as_u64().unwrap() as usize;
     let threshold = manifest["scenario"]["threshold_m"].as_f64().unwrap();
     assert_eq!(threshold, 1e-3);
@@ -395,8 +405,8 @@ fn diverged_at_is_where_an_f64_history_of_the_variant_leaves_the_bound() {
 #[test]
 fn self_centering_columns_match_an_f64_history_of_each_variant() {
     let dir = Dir::new();
-    dir.write(
-        "sweep.toml",
+    let (_, rows, m) = run_on_cpu(
+        &dir,
         r#"name = "centring-columns"
 preset = "wu-dcw-2014"
 
@@ -411,17 +421,11 @@ duration = "8 s"
 key = "wheelset.kind"
 values = ["solid", "irw", "dcw"]
 "#,
+        &[3],
     );
-    ok_in(
-        &dir,
-        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
-    );
-    let rows = csv_by_name(&dir.join("res/variants.csv"));
-    let m = dir.json("res/manifest.json");
     let steps = m["scenario"]["steps"].as_u64().unwrap() as usize;
     let band = m["scenario"]["centre_band_m"].as_f64().unwrap();
     let dt = m["scenario"]["time_step_s"].as_f64().unwrap();
-    assert_npy_matches_csv(&dir.join("res"), &rows, &[3]);
     let mut statuses = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         let kind = r["wheelset.kind"].clone();
@@ -588,16 +592,8 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
     use railsweep::physics::vehicle::Vehicle;
     use railsweep::safety::{self, FlangeWheel};
     let dir = Dir::new();
-    dir.write("sweep.toml", CURVING_SWEEP);
-    ok_in(
-        &dir,
-        &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
-    );
-    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
-    let rows = csv_by_name(&dir.join("res/variants.csv"));
+    let (sweep, rows, manifest) = run_on_cpu(&dir, CURVING_SWEEP, &[3, 2]);
     assert_eq!(rows.len(), 6);
-    assert_npy_matches_csv(&dir.join("res"), &rows, &[3, 2]);
-    let manifest = dir.json("res/manifest.json");
     let steps = manifest["scenario"]["steps"].as_u64().unwrap() as usize;
     // (column, rel, abs). Means over ~15,000 arc steps of quasi-static quantities: the
     // f32 sums round at ~1e-7 per step; a wheelset entering or leaving the arc one step
