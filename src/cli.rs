@@ -90,6 +90,10 @@ pub enum Command {
         /// records every step (the rows the engine's metrics are taken from).
         #[arg(long, default_value = "1 ms", value_name = "DURATION|step")]
         record_every: String,
+        /// With --from a `critical_speed` result of `method = "ramp"`: replay the run at
+        /// half the ramp rate (the variant's second run) instead of the one at the rate.
+        #[arg(long, requires = "from")]
+        half_rate: bool,
     },
     /// List every parameter key with unit, value, meaning and source.
     Params {
@@ -285,6 +289,8 @@ struct FromResult {
     /// The variant's axis values, `key = value` each.
     axes: Vec<String>,
     label: String,
+    /// The sweep's speed ramp (`critical_speed` with `method = "ramp"`).
+    ramp: Option<crate::sweep::RampSettings>,
 }
 
 /// Finds variant `variant` (or the one `at` names by its axis values) of the result in
@@ -368,6 +374,9 @@ fn variant_of_result(
             .collect(),
         label: format!("{} variant {index}", sweep.name),
         params: p,
+        ramp: (sweep.scenario.kind == ScenarioKind::CriticalSpeed
+            && sweep.scenario.method == crate::sweep::Method::Ramp)
+            .then_some(sweep.scenario.ramp),
     })
 }
 
@@ -625,9 +634,30 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             variant,
             at,
             record_every,
+            half_rate,
         } => {
             let origin = match &from {
                 Some(dir) => Some(variant_of_result(dir, variant, at.as_deref(), &params)?),
+                None => None,
+            };
+            // A ramp result replays its ramp (at the rate, or at half of it).
+            let ramp = match origin.as_ref().and_then(|o| o.ramp) {
+                Some(r) => {
+                    if speed.is_some() {
+                        return Err(UsageError(
+                            "--speed: the result ran critical_speed's ramp, whose speed falls from its from_speed; drop --speed".into(),
+                        )
+                        .into());
+                    }
+                    let rate = if half_rate { 0.5 * r.rate } else { r.rate };
+                    Some(simulate::RampRun { settings: r, rate })
+                }
+                None if half_rate => {
+                    return Err(UsageError(
+                        "--half-rate: the result did not run critical_speed's ramp (method = \"ramp\"); drop --half-rate".into(),
+                    )
+                    .into())
+                }
                 None => None,
             };
             let (mut p, label) = match &origin {
@@ -643,12 +673,17 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             };
             let v = match (&speed, &origin) {
                 (Some(s), _) => quantity("--speed", s, "m/s")?,
+                (None, Some(_)) if ramp.is_some() => ramp.as_ref().unwrap().settings.from_speed,
                 (None, Some(o)) => o.params.get(P::Speed),
                 (None, None) => quantity("--speed", &need(&speed, "--speed")?, "m/s")?,
             };
             p.set(P::Speed, v).map_err(UsageError::from)?;
             let t = match (&duration, origin.as_ref().and_then(|o| o.duration)) {
                 (Some(d), _) => quantity("--duration", d, "s")?,
+                (None, _) if ramp.is_some() => {
+                    let r = ramp.as_ref().unwrap();
+                    r.settings.duration(r.rate)
+                }
                 (None, Some(d)) => d,
                 (None, None) => quantity("--duration", &need(&duration, "--duration")?, "s")?,
             };
@@ -689,21 +724,32 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 .into());
             }
             simulate::check_time_step(&p)?;
-            let hist = simulate::run(&p, t, y0, every)?;
+            let hist = simulate::run(&p, t, y0, every, ramp.as_ref())?;
             std::fs::create_dir_all(&out)
                 .with_context(|| format!("creating output folder {}", out.display()))?;
             let csv = out.join("history.csv");
             simulate::write_atomic(&csv, hist.to_csv().as_bytes())
                 .with_context(|| format!("writing {}", csv.display()))?;
             let png = out.join("history.png");
-            let title = format!(
-                "{} {} {} at {:.1} km/h, {} mm disturbance",
-                label,
-                params::format_value(P::Vehicle, p.get(P::Vehicle)),
-                params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
-                v * 3.6,
-                y0 * 1e3
-            );
+            let title = match &ramp {
+                Some(r) => format!(
+                    "{} {} {}, ramp from {:.1} km/h at {:.2} km/h per s, {} mm disturbance of the leading wheelset",
+                    label,
+                    params::format_value(P::Vehicle, p.get(P::Vehicle)),
+                    params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
+                    v * 3.6,
+                    r.rate * 3.6,
+                    y0 * 1e3
+                ),
+                None => format!(
+                    "{} {} {} at {:.1} km/h, {} mm disturbance",
+                    label,
+                    params::format_value(P::Vehicle, p.get(P::Vehicle)),
+                    params::format_value(P::WheelsetKind, p.get(P::WheelsetKind)),
+                    v * 3.6,
+                    y0 * 1e3
+                ),
+            };
             hist.figure(&title).save_png(&png)?;
             let run = serde_json::json!({
                 "command": "simulate",
@@ -716,6 +762,12 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 })),
                 "backend": "cpu-f64",
                 "speed_m_s": v,
+                "ramp": ramp.as_ref().map(|r| serde_json::json!({
+                    "rate_m_s2": r.rate,
+                    "hold_s": r.settings.hold,
+                    "to_speed_m_s": r.settings.to_speed,
+                    "disturbed": "the leading wheelset only",
+                })),
                 "duration_s": t,
                 "disturbance_m": y0,
                 "time_step_s": p.get(P::TimeStep),
@@ -917,6 +969,24 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     kind.name(),
                     crate::results::cpu_scenario_backend()
                 ),
+                crate::plan::Start::Fresh
+                    if kind == ScenarioKind::CriticalSpeed
+                        && plan.sweep.scenario.method == crate::sweep::Method::Ramp =>
+                {
+                    let r = &plan.sweep.scenario.ramp;
+                    println!(
+                        "{}: {} variants, critical_speed by the ramp from {:.1} to {:.1} km/h at {:.2} and {:.2} km/h per s after {:.1} s ({} steps per run, two runs per variant) on {}",
+                        plan.sweep.name,
+                        plan.sweep.len(),
+                        r.from_speed * 3.6,
+                        r.to_speed * 3.6,
+                        r.rate * 3.6,
+                        0.5 * r.rate * 3.6,
+                        r.hold,
+                        plan.steps,
+                        be.name()
+                    )
+                }
                 crate::plan::Start::Fresh if kind == ScenarioKind::CriticalSpeed => {
                     let sc = &plan.sweep.scenario;
                     println!(

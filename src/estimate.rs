@@ -104,6 +104,9 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     // `critical_speed` integrates each variant 2 + rounds times, each run at most
     // `plan.steps` long (the run length at the lowest speed searched): an upper bound.
     let runs = match kind {
+        ScenarioKind::CriticalSpeed if plan.sweep.scenario.method == crate::sweep::Method::Ramp => {
+            2.0
+        }
         ScenarioKind::CriticalSpeed => {
             let sc = &plan.sweep.scenario;
             2.0 + crate::scenario::critical_speed::rounds(

@@ -201,6 +201,7 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
     let dt = p.get(P::TimeStep);
     let bound = p.get(P::MaxLateral);
     let sc = &sweep.scenario;
+    let ramp = sc.kind == ScenarioKind::CriticalSpeed && sc.method == crate::sweep::Method::Ramp;
     let invalid = if sc.disturbance.abs() >= bound {
         Some((
             Invalid::Disturbance,
@@ -218,7 +219,13 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
             ),
         ))
     } else {
-        match crate::simulate::check_time_step(&p) {
+        // A ramp's stiffest creep damping (∝ 1/V) is at its lowest speed.
+        let q = if ramp {
+            crate::scenario::critical_speed::at_speed(&p, sc.ramp.to_speed)
+        } else {
+            p.clone()
+        };
+        match crate::simulate::check_time_step(&q) {
             Ok(()) => None,
             Err(e) => Some((Invalid::TimeStep, e.to_string())),
         }
@@ -227,6 +234,8 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
         invalid,
         min_duration: match sc.kind {
             ScenarioKind::Curving => crate::scenario::curving::passage_time(&p),
+            // The ramp's length: the run at half the rate.
+            _ if ramp => Some(sc.ramp.duration(0.5 * sc.ramp.rate)),
             _ => verdict::min_duration(&p),
         },
         dt,
@@ -322,6 +331,16 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         return plan_without_time_run(request, sweep);
     }
     let dt_base = sweep.base.get(P::TimeStep);
+    let ramp = &sweep.scenario.ramp;
+    if let (crate::sweep::Method::Ramp, Some(s)) = (sweep.scenario.method, request.steps) {
+        return Err(UsageError(format!(
+            "--steps {s}: {} runs critical_speed's ramp, whose length is its hold and its fall from {:.1} to {:.1} km/h at half the rate ({:.1} s); drop --steps (to shorten the runs, raise scenario.ramp_rate or scenario.to_speed)",
+            request.sweep.display(),
+            ramp.from_speed * 3.6,
+            ramp.to_speed * 3.6,
+            ramp.duration(0.5 * ramp.rate)
+        )));
+    }
     let explicit = match request.steps {
         Some(s) => Some((s, Length::Cli)),
         None => sweep

@@ -175,17 +175,32 @@ fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
         .collect()
 }
 
-/// Integrates `duration` seconds from every wheelset displaced by `disturbance` [m],
-/// recording every `record_every` seconds (rounded to whole steps, at least one; 0
-/// records every step).
+/// A speed ramp to replay (`critical_speed` with `method = "ramp"`): the sweep's
+/// settings and the rate of the run (the sweep's, or half of it).
+#[derive(Clone, Copy, Debug)]
+pub struct RampRun {
+    /// The sweep's ramp.
+    pub settings: crate::sweep::RampSettings,
+    /// Deceleration of this run [m/s²].
+    pub rate: f64,
+}
+
+/// Integrates `duration` seconds from every wheelset displaced by `disturbance` [m]
+/// (with a `ramp`, the leading wheelset only, and the speed falling from the speed of
+/// `p` as the engine's ramp runs do), recording every `record_every` seconds (rounded
+/// to whole steps, at least one; 0 records every step).
 pub fn run(
     p: &Params,
     duration: f64,
     disturbance: f64,
     record_every: f64,
+    ramp: Option<&RampRun>,
 ) -> Result<History, ParamError> {
     check_time_step(p)?;
-    let veh = Vehicle::<f64>::from_params(p)?;
+    let mut veh = Vehicle::<f64>::from_params(p)?;
+    if let Some(r) = ramp {
+        veh = veh.with_ramp(r.rate, r.settings.hold, r.settings.to_speed);
+    }
     let cfg = veh.config;
     let dt = p.get(P::TimeStep);
     let h = StepConsts::new(dt);
@@ -193,19 +208,26 @@ pub fn run(
     let every = ((record_every / dt).round() as u32).max(1);
     let states = cfg.active_states(true);
     let mut s = State::zero();
-    for i in 0..cfg.n_ws() {
+    let disturbed = if ramp.is_some() { 1 } else { cfg.n_ws() };
+    for i in 0..disturbed {
         s.x[i * WS_STRIDE + ws::Y] = disturbance;
     }
+    // The wheel quantities of a step from a row: with a ramp, the step's constants are
+    // those at the speed of its middle (as in `rk4_step_probe`).
+    let step_veh = |time: f64| match ramp {
+        Some(_) => veh.at_time(true, time + 0.5 * dt),
+        None => veh,
+    };
     let mut t = vec![0.0];
     let mut rows = vec![states.iter().map(|&i| s.x[i]).collect::<Vec<_>>()];
-    let mut wheels = vec![wheel_values(&veh, 0.0, &s)];
+    let mut wheels = vec![wheel_values(&step_veh(0.0), 0.0, &s)];
     let r = integrate(&veh, &h, &mut s, 0, steps, |n, st| {
         if n % every == 0 || n == steps {
             // The time as the engine forms it, from the step index.
             let time = n as f64 * dt;
             t.push(time);
             rows.push(states.iter().map(|&i| st.x[i]).collect());
-            wheels.push(wheel_values(&veh, time, st));
+            wheels.push(wheel_values(&step_veh(time), time, st));
         }
     });
     Ok(History {

@@ -36,6 +36,21 @@
 //! seed = 1                          # default 0 (the plain Sobol sequence)
 //! ```
 //!
+//! `critical_speed` finds V_B by bisection over fixed-speed runs (`search_from`,
+//! `search_to`, `speed_tolerance`) or, with `method = "ramp"`, by seed 002's ramp:
+//!
+//! ```toml
+//! [scenario]
+//! kind = "critical_speed"
+//! method = "ramp"
+//! from_speed = "250 km/h"           # default 250 km/h: held for `hold`, then falling
+//! to_speed = "18 km/h"              # default 18 km/h
+//! ramp_rate = "5 km/h/s"            # default 5 km/h per s; a second run at half of it
+//! hold = "2 s"                      # default 2 s
+//! disturbance = "4.5 mm"            # default 4.5 mm, the leading wheelset only
+//! threshold = "2 mm"                # default 2 mm: hunting has stopped below it
+//! ```
+//!
 //! Every error ([`SweepError`]) names the file, the line and column, the key path
 //! (`set."wheel.conicity"`, `axis[1].steps`, `scenario.speed`; axes count from 0) and a
 //! concrete fix.
@@ -76,6 +91,11 @@ const SCENARIO_KEYS: &[&str] = &[
     "search_to",
     "scan_step",
     "speed_tolerance",
+    "method",
+    "from_speed",
+    "to_speed",
+    "ramp_rate",
+    "hold",
 ];
 /// The `[scenario]` keys of the time-domain scenarios only.
 const TIME_KEYS: &[&str] = &[
@@ -88,7 +108,21 @@ const TIME_KEYS: &[&str] = &[
 /// The `[scenario]` keys of the speed searches (`linear_stability`, `critical_speed`).
 const LINEAR_KEYS: &[&str] = &["search_from", "search_to", "scan_step"];
 /// The `[scenario]` keys of `critical_speed` only.
-const BISECTION_KEYS: &[&str] = &["speed_tolerance"];
+const BISECTION_KEYS: &[&str] = &["speed_tolerance", "method"];
+/// The `[scenario]` keys of `critical_speed` with `method = "ramp"` only.
+const RAMP_KEYS: &[&str] = &["from_speed", "to_speed", "ramp_rate", "hold"];
+/// The keys `critical_speed`'s ramp method does not take (its range is
+/// `from_speed` .. `to_speed`).
+const BISECTION_ONLY_KEYS: &[&str] = &["search_from", "search_to", "speed_tolerance"];
+/// The keys `critical_speed`'s ramp method refuses: the bisection's, and the run
+/// length (the ramp's is its hold and its fall).
+const RAMP_FOREIGN_KEYS: &[&str] = &[
+    "search_from",
+    "search_to",
+    "speed_tolerance",
+    "duration",
+    "steps",
+];
 const AXIS_KEYS: &[&str] = &["key", "from", "to", "steps", "scale", "values"];
 
 /// Spacing of a `from`/`to`/`steps` axis.
@@ -235,6 +269,7 @@ impl ScenarioKind {
                 k.extend(TIME_KEYS);
                 k.extend(LINEAR_KEYS);
                 k.extend(BISECTION_KEYS);
+                k.extend(RAMP_KEYS);
             }
             ScenarioKind::SelfCentering => {
                 k.extend(["speed", "duration", "steps", "disturbance", "threshold"]);
@@ -272,6 +307,60 @@ impl Default for LinearSearch {
     }
 }
 
+/// How `critical_speed` finds V_B (`scenario.method`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Bisection over speed with fixed-speed runs (the default).
+    Bisection,
+    /// One run per variant with the speed falling from `from_speed` (seed 002's ramp
+    /// method), and one at half the rate.
+    Ramp,
+}
+
+impl Method {
+    /// The name used in sweep files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bisection => "bisection",
+            Method::Ramp => "ramp",
+        }
+    }
+}
+
+/// The settings of `critical_speed`'s ramp method (`method = "ramp"`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RampSettings {
+    /// Starting speed [m/s] (`scenario.from_speed`, default 250 km/h, seed 002).
+    pub from_speed: f64,
+    /// Lowest speed, where the ramp ends [m/s] (`scenario.to_speed`, default 18 km/h).
+    pub to_speed: f64,
+    /// Deceleration [m/s²] (`scenario.ramp_rate`, default 5 km/h per s); the second
+    /// run of each variant falls at half of it.
+    pub rate: f64,
+    /// Time at `from_speed` before the speed falls [s] (`scenario.hold`, default 2 s):
+    /// the hunting settles on its limit cycle, and a vehicle not hunting at
+    /// `from_speed` is seen as such.
+    pub hold: f64,
+}
+
+impl Default for RampSettings {
+    fn default() -> Self {
+        RampSettings {
+            from_speed: 250.0 / 3.6,
+            to_speed: 18.0 / 3.6,
+            rate: 5.0 / 3.6,
+            hold: 2.0,
+        }
+    }
+}
+
+impl RampSettings {
+    /// Duration of the ramp at `rate` [s]: the hold, then the fall to `to_speed`.
+    pub fn duration(&self, rate: f64) -> f64 {
+        self.hold + (self.from_speed - self.to_speed) / rate
+    }
+}
+
 /// The `[scenario]` table: what to simulate for every variant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -297,6 +386,10 @@ pub struct Scenario {
     /// `critical_speed`: the bracket width at which the bisection stops [m/s]
     /// (`scenario.speed_tolerance`, default 0.5 km/h).
     pub speed_tolerance: f64,
+    /// `critical_speed`: how V_B is found (`scenario.method`, default bisection).
+    pub method: Method,
+    /// `critical_speed` with `method = "ramp"`: the ramp (defaults otherwise).
+    pub ramp: RampSettings,
 }
 
 impl Scenario {
@@ -1071,6 +1164,84 @@ impl Sweep {
             Kind::Real { max, .. } => max,
             _ => unreachable!("speed is a real parameter"),
         };
+        let method = match st.get("method") {
+            None => Method::Bisection,
+            Some(v) => match cx.string(v, "scenario.method", "write method = \"bisection\" or \"ramp\"")? {
+                "bisection" => Method::Bisection,
+                "ramp" => Method::Ramp,
+                other => {
+                    return Err(cx.err(
+                        Some(v.span()),
+                        "scenario.method",
+                        format!("unknown critical-speed method \"{other}\"; known methods: bisection, ramp"),
+                        "write method = \"bisection\" (fixed-speed runs) or \"ramp\" (the speed falls within one run)",
+                    ))
+                }
+            },
+        };
+        let (own, foreign, why) = match method {
+            Method::Bisection => (
+                BISECTION_ONLY_KEYS,
+                RAMP_KEYS,
+                "a setting of method = \"ramp\" only",
+            ),
+            Method::Ramp => (
+                RAMP_KEYS,
+                RAMP_FOREIGN_KEYS,
+                "not a setting of method = \"ramp\": the ramp runs from from_speed down to to_speed, for its hold and its fall at half of ramp_rate",
+            ),
+        };
+        if kind == ScenarioKind::CriticalSpeed {
+            if let Some((key, v)) = foreign.iter().find_map(|k| st.get(*k).map(|v| (k, v))) {
+                return Err(cx.err(
+                    Some(v.span()),
+                    &format!("scenario.{key}"),
+                    format!("`{key}` is {why}"),
+                    format!(
+                        "remove it, or set method = \"{}\"; with method = \"{}\" the settings are {}",
+                        if method == Method::Ramp { "bisection" } else { "ramp" },
+                        method.name(),
+                        own.join(", ")
+                    ),
+                ));
+            }
+        }
+        let mut ramp = RampSettings::default();
+        for (key, slot, unit, example) in [
+            ("from_speed", &mut ramp.from_speed, "m/s", "250 km/h"),
+            ("to_speed", &mut ramp.to_speed, "m/s", "18 km/h"),
+            ("ramp_rate", &mut ramp.rate, "m/s^2", "5 km/h/s"),
+        ] {
+            if let Some(v) = st.get(key) {
+                *slot = cx.quantity(
+                    v,
+                    &format!("scenario.{key}"),
+                    unit,
+                    0.0,
+                    speed_max,
+                    true,
+                    example,
+                )?;
+            }
+        }
+        if let Some(v) = st.get("hold") {
+            ramp.hold = cx.quantity(v, "scenario.hold", "s", 0.0, 1.0e4, false, "2 s")?;
+        }
+        if ramp.to_speed >= ramp.from_speed {
+            let v = st
+                .get("to_speed")
+                .or(st.get("from_speed"))
+                .map(|v| v.span());
+            return Err(cx.err(
+                v.or(Some(sv.span())),
+                "scenario.to_speed",
+                format!(
+                    "the ramp does not fall: to_speed = {} m/s is not below from_speed = {} m/s",
+                    ramp.to_speed, ramp.from_speed
+                ),
+                "give to_speed below from_speed, e.g. from_speed = \"250 km/h\", to_speed = \"18 km/h\"",
+            ));
+        }
         let mut search = LinearSearch::default();
         if kind == ScenarioKind::CriticalSpeed {
             // A fixed-speed run is judged over 16 periods of the kinematic motion, whose
@@ -1093,6 +1264,11 @@ impl Sweep {
                     example,
                 )?;
             }
+        }
+        if method == Method::Ramp {
+            // V_A is searched over the ramp's range.
+            search.from = ramp.to_speed;
+            search.to = ramp.from_speed;
         }
         if search.to <= search.from {
             let v = st
@@ -1132,7 +1308,10 @@ impl Sweep {
             )?,
             None => crate::scenario::critical_speed::DEFAULT_SPEED_TOLERANCE,
         };
-        if kind == ScenarioKind::CriticalSpeed && speed_tolerance >= search.to - search.from {
+        if kind == ScenarioKind::CriticalSpeed
+            && method == Method::Bisection
+            && speed_tolerance >= search.to - search.from
+        {
             return Err(cx.err(
                 st.get("speed_tolerance").map(|v| v.span()).or(Some(sv.span())),
                 "scenario.speed_tolerance",
@@ -1170,6 +1349,8 @@ impl Sweep {
             Some(v) => cx.quantity(v, "scenario.disturbance", "m", 0.0, 0.1, false, "5 mm")?,
             // A curving run starts centred: the curve is the excitation.
             None if kind == ScenarioKind::Curving => 0.0,
+            // Seed 002's ramp: 4.5 mm of the leading wheelset.
+            None if method == Method::Ramp => crate::scenario::critical_speed::RAMP_DISTURBANCE,
             None => DEFAULT_DISTURBANCE,
         };
         let threshold = match st.get("threshold") {
@@ -1177,6 +1358,8 @@ impl Sweep {
             None if kind == ScenarioKind::SelfCentering => {
                 crate::scenario::self_centering::DEFAULT_THRESHOLD
             }
+            // Seed 002: hunting has stopped once the amplitude stays below 2 mm.
+            None if method == Method::Ramp => crate::scenario::critical_speed::RAMP_THRESHOLD,
             None => DEFAULT_THRESHOLD,
         };
         if kind == ScenarioKind::SelfCentering && disturbance.abs() <= threshold {
@@ -1457,6 +1640,8 @@ impl Sweep {
                 growth_tolerance,
                 search,
                 speed_tolerance,
+                method,
+                ramp,
             },
             axes,
             sampling,

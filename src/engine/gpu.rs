@@ -541,7 +541,7 @@ impl GpuBackend {
             let (base, len) = (packed.len(), idx.len());
             packed.extend(idx.iter().map(|&i| GpuVehicle::pack(&vehicles[i])));
             index.extend_from_slice(idx);
-            let s0: crate::physics::State<f32> = initial_state(*cfg, run.disturbance);
+            let s0: crate::physics::State<f32> = initial_state(*cfg, run);
             for (k, &x) in s0.x.iter().enumerate() {
                 let at = base * N_STATE + k * len;
                 state[at..at + len].fill(x);

@@ -128,6 +128,7 @@ impl Shape {
                 gyro: on,
                 damping: on,
                 load_transfer: on,
+                ramp: on,
             },
         }
     }

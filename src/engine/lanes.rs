@@ -330,7 +330,7 @@ fn integrate_lanes_impl<L: LaneReal, S: Shape>(
     // Neither the state nor the stepper may be touched through a run-time index or
     // escape into a call that is not inlined, or the optimiser keeps them in memory
     // instead of registers.
-    let mut s: State<L> = initial_state(shape, run.disturbance);
+    let mut s: State<L> = initial_state(shape, run);
     let mut st = Stepper::<L>::new();
     let threshold = L::c(run.threshold as f64);
     let mut out: Vec<Option<VariantResult>> = vec![None; vs.len()];

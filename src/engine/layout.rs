@@ -13,7 +13,7 @@ use crate::physics::dynamics::StepConsts;
 use crate::physics::real::Real;
 use crate::physics::suspension::{Mount, Stage};
 use crate::physics::track::TrackConsts;
-use crate::physics::vehicle::{Config, Inertia, Vehicle};
+use crate::physics::vehicle::{Config, Inertia, Ramp, Vehicle};
 use bytemuck::{Pod, Zeroable};
 
 /// Defines [`Flat`] and [`FLAT_FIELDS`] from one list of (name: length) pairs: the
@@ -129,6 +129,12 @@ flat_layout! {
     dt: T,
     half_dt: T,
     dt6: T,
+    ramp_rate: T,
+    ramp_hold: T,
+    ramp_v_end: T,
+    gyro_per_v: T,
+    gyro_spin_per_v: T,
+    lt_per_v2: T,
 }
 
 /// The shader's view: [`Flat`] over `f32`.
@@ -250,6 +256,12 @@ impl<R: Real> Flat<R> {
             dt: v.step.dt,
             half_dt: v.step.half_dt,
             dt6: v.step.dt6,
+            ramp_rate: v.ramp.rate,
+            ramp_hold: v.ramp.hold,
+            ramp_v_end: v.ramp.v_end,
+            gyro_per_v: v.ramp.gyro_per_v,
+            gyro_spin_per_v: v.ramp.gyro_spin_per_v,
+            lt_per_v2: v.ramp.lt_per_v2,
         }
     }
 
@@ -341,6 +353,14 @@ impl<R: Real> Flat<R> {
                 dt: f.dt,
                 half_dt: f.half_dt,
                 dt6: f.dt6,
+            },
+            ramp: Ramp {
+                rate: f.ramp_rate,
+                hold: f.ramp_hold,
+                v_end: f.ramp_v_end,
+                gyro_per_v: f.gyro_per_v,
+                gyro_spin_per_v: f.gyro_spin_per_v,
+                lt_per_v2: f.lt_per_v2,
             },
         }
     }

@@ -35,8 +35,12 @@ pub struct Run {
     pub window_start: u32,
     /// Lateral displacement threshold for the crossing time and the stability verdict [m].
     pub threshold: f32,
-    /// Initial lateral displacement of every wheelset [m].
+    /// Initial lateral displacement of every wheelset [m] (of the leading one only
+    /// with `leading_only`).
     pub disturbance: f32,
+    /// Only the leading wheelset (slot 0) starts displaced (`critical_speed`'s ramp,
+    /// seed 002); otherwise every wheelset.
+    pub leading_only: bool,
     /// First step of the second verdict window: the run is cut into
     /// [`crate::verdict::WINDOWS`] windows of `verdict_len` steps ending at `steps`, the
     /// first one longer by the remainder (docs/reliability.md).
@@ -56,6 +60,7 @@ impl Run {
             window_start: steps - steps / 4,
             threshold: threshold as f32,
             disturbance: disturbance as f32,
+            leading_only: false,
             verdict_start: steps - w * verdict_len,
             verdict_len,
         }
@@ -78,15 +83,18 @@ impl Run {
     }
 }
 
-/// The initial state every variant starts from: every wheelset displaced by `y0`.
-/// Written with constant indices only (`unrolled!`), so that in the CPU lanes the state
-/// can live in registers from the start.
+/// The initial state every variant of `run` starts from: every wheelset displaced by
+/// `run.disturbance` (only the leading one with `run.leading_only`). Written with
+/// constant indices only (`unrolled!`), so that in the CPU lanes the state can live in
+/// registers from the start.
 #[inline(always)]
-pub fn initial_state<R: Real, S: Shape>(shape: S, y0: f32) -> State<R> {
+pub fn initial_state<R: Real, S: Shape>(shape: S, run: &Run) -> State<R> {
     let cfg = shape.config();
     let mut s = State::zero();
     crate::physics::unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
-        s.x[i * WS_STRIDE + ws::Y] = R::c(y0 as f64);
+        if i == 0 || !run.leading_only {
+            s.x[i * WS_STRIDE + ws::Y] = R::c(run.disturbance as f64);
+        }
     });
     s
 }
@@ -274,7 +282,7 @@ impl<R: Real> Default for Stepper<R> {
 /// The reference per-variant loop both back ends implement: `run.steps` RK4 steps with
 /// accumulators, clutch switching and the divergence check, in `f32`.
 pub fn integrate_variant(veh: &Vehicle<f32>, run: &Run) -> VariantResult {
-    let mut s = initial_state(veh.config, run.disturbance);
+    let mut s = initial_state(veh.config, run);
     let mut st = Stepper::<f32>::new();
     let mut diverged_step = 0;
     for n in 0..run.steps {

@@ -381,6 +381,16 @@ pub fn rk4_step_probe<R: Real, S: Shape, const PROBE: bool>(
 ) {
     let two = R::c(2.0);
     let cfg = shape.config();
+    // Under a speed ramp the step runs with the constants at the speed of its middle
+    // (Vehicle::at_time); without one (known at compile time on the CPU) nothing changes.
+    let ramp = cfg.switches::<R>().ramp;
+    let ramped;
+    let veh = if R::known(ramp) == Some(false) {
+        veh
+    } else {
+        ramped = veh.at_time(ramp, t + h.half_dt);
+        &ramped
+    };
     let [kk, sum, xs] = k;
     rhs_probe::<R, S, PROBE>(veh, shape, t, &s.x, &s.modes, u, kk, probe);
     first_stage(&s.x, probe);

@@ -151,11 +151,13 @@ pub struct Switches<F> {
     pub damping: F,
     /// Contact geometry from profiles.
     pub profiles: F,
+    /// Forward speed decreasing within the run ([`Ramp`]).
+    pub ramp: F,
 }
 
 /// The names of the switches, in the order of their bits in the kernel's uniforms
 /// (`engine::layout::Uniforms::switches`).
-pub const SWITCHES: [&str; 10] = [
+pub const SWITCHES: [&str; 11] = [
     "saturated",
     "flange",
     "track",
@@ -166,6 +168,7 @@ pub const SWITCHES: [&str; 10] = [
     "damping",
     "profiles",
     "load_transfer",
+    "ramp",
 ];
 
 /// Optional terms of the equations, each present only when its coefficient is non-zero
@@ -186,6 +189,9 @@ pub struct Terms {
     pub damping: bool,
     /// Quasi-static wheel-load transfer: a curve and `vehicle.cg_height` > 0.
     pub load_transfer: bool,
+    /// The speed falls within the run ([`Vehicle::ramp`], `critical_speed`'s ramp
+    /// method): the speed-dependent constants are formed every step from the speed.
+    pub ramp: bool,
 }
 
 impl Terms {
@@ -197,6 +203,7 @@ impl Terms {
         gyro: true,
         damping: true,
         load_transfer: true,
+        ramp: true,
     };
 }
 
@@ -255,6 +262,7 @@ impl Config {
             damping: R::switch(SWITCHES[7], t.damping),
             profiles: R::switch(SWITCHES[8], self.profiles),
             load_transfer: R::switch(SWITCHES[9], t.load_transfer),
+            ramp: R::switch(SWITCHES[10], t.ramp),
         }
     }
 
@@ -272,6 +280,7 @@ impl Config {
             t.damping,
             self.profiles,
             t.load_transfer,
+            t.ramp,
         ]
         .iter()
         .enumerate()
@@ -446,6 +455,37 @@ pub struct Inertia<R> {
     pub inv_i: R,
 }
 
+/// A speed ramp (`critical_speed` with `method = "ramp"`, seed 002's ramp method):
+/// the forward speed held at V0 = [`Vehicle::v`] for `hold` seconds, then falling at
+/// `rate` down to `v_end`, where it stays:
+///
+/// V(t) = max(V0 − a·max(t − t_hold, 0), V_end).
+///
+/// With [`Terms::ramp`] the constants that depend on the speed (V, V², 1/V, r0/V, the
+/// gyroscopic coefficients ∝ V and the load transfer ∝ V²) are formed every step from
+/// the speed at the middle of the step ([`Vehicle::at_time`]), in the working
+/// precision, on both back ends (the kernel is generated from that code). The nominal
+/// wheel spin V(t)/r0 is imposed: the spin states stay perturbations about it (the
+/// braking torque that decelerates the wheels is not part of the perturbation
+/// equations). The distance run is not integrated, so a ramp runs on tangent track
+/// only (no curve, no irregularity; the scenario refuses them).
+#[derive(Clone, Copy, Debug)]
+pub struct Ramp<R> {
+    /// Deceleration a [m/s²]; 0 without a ramp.
+    pub rate: R,
+    /// Time at the starting speed before the speed falls, t_hold [s].
+    pub hold: R,
+    /// Lowest speed, where the ramp ends, V_end [m/s].
+    pub v_end: R,
+    /// Gyroscopic yaw coefficient per unit speed, I_wy (1/r0)(λ/b) [N·s²/rad]
+    /// ([`ContactConsts::gyro`] / V).
+    pub gyro_per_v: R,
+    /// [`ContactConsts::gyro_spin`] / V [kg·m].
+    pub gyro_spin_per_v: R,
+    /// [`ContactConsts::lt_v2`] / V² [s²/m].
+    pub lt_per_v2: R,
+}
+
 /// All per-variant constants of the equations of motion, in working precision.
 #[derive(Clone, Copy, Debug)]
 pub struct Vehicle<R: Real> {
@@ -494,6 +534,8 @@ pub struct Vehicle<R: Real> {
     pub inv_wheel_load: R,
     /// RK4 step constants (`solver.time_step`).
     pub step: StepConsts<R>,
+    /// The speed ramp (used only with [`Terms::ramp`]).
+    pub ramp: Ramp<R>,
 }
 
 fn inv_or_zero(x: f64) -> f64 {
@@ -534,6 +576,7 @@ pub fn config_of(p: &Params) -> Config {
             gyro: p.flag(P::Gyroscopic) && lam != 0.0 && p.get(P::WheelsetSpinInertia) != 0.0,
             damping,
             load_transfer: p.get(P::TrackRadius) != 0.0 && p.get(P::CgHeight) > 0.0,
+            ramp: false,
         },
     }
 }
@@ -897,13 +940,137 @@ impl<R: Real> Vehicle<R> {
             max_lateral: c(max_lateral),
             inv_wheel_load: c(2.0 / w),
             step: StepConsts::new(p.get(P::TimeStep)),
+            ramp: Ramp {
+                rate: c(0.0),
+                hold: c(0.0),
+                v_end: c(v),
+                gyro_per_v: c(on(
+                    p.flag(P::Gyroscopic),
+                    p.get(P::WheelsetSpinInertia) * (lam / b) / r0,
+                )),
+                gyro_spin_per_v: c(on(
+                    p.flag(P::Gyroscopic),
+                    p.get(P::WheelsetSpinInertia) / r0,
+                )),
+                lt_per_v2: c(k_load),
+            },
         })
+    }
+
+    /// These constants under a speed ramp from [`Vehicle::v`] ([`Ramp`]): deceleration
+    /// `rate` [m/s²] after `hold` seconds, down to `v_end` [m/s]. Switches
+    /// [`Terms::ramp`] on (a configuration of its own).
+    pub fn with_ramp(mut self, rate: f64, hold: f64, v_end: f64) -> Self {
+        self.config.terms.ramp = true;
+        self.ramp.rate = R::c(rate);
+        self.ramp.hold = R::c(hold);
+        self.ramp.v_end = R::c(v_end);
+        self
+    }
+
+    /// The ramp's speed at time `t` [m/s]: max(V0 − a·max(t − t_hold, 0), V_end).
+    #[inline(always)]
+    pub fn speed_at(&self, t: R) -> R {
+        let r = &self.ramp;
+        (self.v - r.rate * (t - r.hold).max(R::c(0.0))).max(r.v_end)
+    }
+
+    /// The constants of a step whose middle is at time `t` [s]: with the `ramp` switch
+    /// on, every speed-dependent constant formed from the speed [`Vehicle::speed_at`]
+    /// `t` (Cho & Kwak eqs 9-14: the creepages' 1/V and r0/V, the gyroscopic moment's
+    /// I_wy V/r0; the curve terms' V and V²); otherwise these constants. The caller
+    /// skips the call where the switch is known to be off.
+    #[inline(always)]
+    pub fn at_time(&self, ramp: R::Flag, t: R) -> Vehicle<R> {
+        let _scope = R::scope("vehicle::at_time (speed ramp)");
+        let v = self.speed_at(t);
+        let inv_v = R::c(1.0) / v;
+        let v2 = v * v;
+        let r = &self.ramp;
+        let mut out = *self;
+        out.v = crate::choose!(R, ramp, v, self.v);
+        out.v2 = crate::choose!(R, ramp, v2, self.v2);
+        let (c, o) = (&self.contact, &mut out.contact);
+        o.v = crate::choose!(R, ramp, v, c.v);
+        o.inv_v = crate::choose!(R, ramp, inv_v, c.inv_v);
+        o.r0_v = crate::choose!(R, ramp, c.r0 * inv_v, c.r0_v);
+        o.gyro = crate::choose!(R, ramp, r.gyro_per_v * v, c.gyro);
+        o.gyro_spin = crate::choose!(R, ramp, r.gyro_spin_per_v * v, c.gyro_spin);
+        o.lt_v2 = crate::choose!(R, ramp, r.lt_per_v2 * v2, c.lt_v2);
+        out
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Under a ramp, every speed-dependent constant at time t is the one of a fixed-speed
+    /// variant at V(t) (f64, to 1e-12 relative), every other constant unchanged; before
+    /// the hold ends the speed is V0, after the fall V_end; a curve with load transfer
+    /// and the gyroscopic terms on, so that each formed constant is non-zero.
+    #[test]
+    fn ramp_constants_at_a_time_are_the_fixed_speed_constants_at_its_speed() {
+        let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+        p.set_text("vehicle", "bogie").unwrap();
+        p.set_text("track.radius", "400").unwrap();
+        p.set_text("track.curve_length", "100").unwrap();
+        p.set_text("vehicle.cg_height", "1.2").unwrap();
+        p.set_text("wheelset.gyroscopic", "true").unwrap();
+        p.set(P::Speed, 60.0).unwrap();
+        let veh = Vehicle::<f64>::from_params(&p)
+            .unwrap()
+            .with_ramp(1.5, 2.0, 10.0);
+        assert!(veh.config.terms.ramp && veh.config.terms.gyro && veh.config.terms.load_transfer);
+        for (t, v) in [
+            (0.0, 60.0),
+            (1.9, 60.0),
+            (2.0, 60.0),
+            (12.0, 45.0),
+            (30.0, 18.0),
+            (40.0, 10.0),
+            (99.0, 10.0),
+        ] {
+            let at = veh.at_time(true, t);
+            let mut q = p.clone();
+            q.set(P::Speed, v).unwrap();
+            let want = Vehicle::<f64>::from_params(&q).unwrap();
+            let close = |a: f64, b: f64, what: &str| {
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1e-300),
+                    "t = {t} s (V = {v} m/s): {what} = {a}, fixed-speed {b}"
+                )
+            };
+            close(veh.speed_at(t), v, "V");
+            close(at.v, want.v, "v");
+            close(at.v2, want.v2, "v2");
+            close(at.contact.v, want.contact.v, "contact.v");
+            close(at.contact.inv_v, want.contact.inv_v, "inv_v");
+            close(at.contact.r0_v, want.contact.r0_v, "r0_v");
+            close(at.contact.gyro, want.contact.gyro, "gyro");
+            close(at.contact.gyro_spin, want.contact.gyro_spin, "gyro_spin");
+            close(at.contact.lt_v2, want.contact.lt_v2, "lt_v2");
+            assert!(want.contact.gyro != 0.0 && want.contact.lt_v2 != 0.0);
+            // Everything else as built (the Debug text of the rest equal).
+            let strip = |mut x: Vehicle<f64>| {
+                x.v = 0.0;
+                x.v2 = 0.0;
+                x.contact.v = 0.0;
+                x.contact.inv_v = 0.0;
+                x.contact.r0_v = 0.0;
+                x.contact.gyro = 0.0;
+                x.contact.gyro_spin = 0.0;
+                x.contact.lt_v2 = 0.0;
+                x.config.terms.ramp = false;
+                x.ramp = veh.ramp;
+                format!("{x:?}")
+            };
+            assert_eq!(strip(at), strip(want), "t = {t} s");
+        }
+        // The switch off: the constants as they are.
+        let off = veh.at_time(false, 30.0);
+        assert_eq!(format!("{off:?}"), format!("{veh:?}"));
+    }
 
     /// The two spin inertias have one role each (issue 9): the whole wheelset's,
     /// `wheelset.spin_inertia`, in the gyroscopic coefficient I_wy (V/r0)(λ/b) of Cho &

@@ -30,10 +30,12 @@
 
 use crate::engine::{Backend, Run, VariantResult};
 use crate::params::{Params, P};
+use crate::physics::accumulators::flat;
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
 use crate::results::{Cell, Column};
 use crate::stability::SearchStatus;
+use crate::sweep::{Method, RampSettings};
 use crate::verdict::{self, Judgement, Status};
 use anyhow::Result;
 
@@ -42,27 +44,42 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "status",
         unit: "-",
-        meaning: "found | stable_to_limit (no hunting up to scenario.search_to) | unstable_at_lowest_speed (hunting at scenario.search_from) | undetermined (a run too short to judge; see reason) | invalid",
+        meaning: "found | stable_to_limit (no hunting up to scenario.search_to; ramp: not hunting at from_speed, the amplitude below the threshold by the end of the hold) | unstable_at_lowest_speed (hunting at scenario.search_from; ramp: still hunting at to_speed) | undetermined (a run too short to judge; see reason) | diverged (ramp: a wheelset left solver.max_lateral, the hunting too violent to follow) | invalid",
     },
     Column {
         name: "reason",
         unit: "-",
-        meaning: "why a variant is undetermined or invalid (a code); empty otherwise",
+        meaning: "why a variant is undetermined or invalid (a code); ramp: half_rate_<status> when the run at half the rate ended otherwise than the run at the rate; empty otherwise",
     },
     Column {
         name: "critical_speed",
         unit: "m/s",
-        meaning: "nonlinear critical speed V_B: the middle of the final bracket [speed_stable, speed_hunting], the lowest speed at which the disturbed vehicle keeps hunting; empty unless found",
+        meaning: "nonlinear critical speed V_B: the middle of the final bracket [speed_stable, speed_hunting], the lowest speed at which the disturbed vehicle keeps hunting; ramp: the speed at which the amplitude fell below the threshold for good (the last crossing), at scenario.ramp_rate; empty unless found",
+    },
+    Column {
+        name: "critical_speed_half_rate",
+        unit: "m/s",
+        meaning: "ramp: V_B of the run at half of scenario.ramp_rate (the ramp's bias: hunting stops later on a faster ramp); empty unless that run found one, and for the bisection",
+    },
+    Column {
+        name: "rate_difference",
+        unit: "1",
+        meaning: "ramp: (critical_speed - critical_speed_half_rate) / critical_speed_half_rate; empty unless both are found",
+    },
+    Column {
+        name: "rate_sensitive",
+        unit: "1",
+        meaning: "ramp: 1 when |rate_difference| > 2 % or only one of the two runs found V_B (a slower ramp would move V_B: rerun with a lower scenario.ramp_rate), else 0; empty unless one of them is found, and for the bisection",
     },
     Column {
         name: "speed_stable",
         unit: "m/s",
-        meaning: "the highest speed of the bisection whose run decayed (the bracket's lower end); empty unless found",
+        meaning: "the highest speed of the bisection whose run decayed (the bracket's lower end); empty unless found, and for the ramp",
     },
     Column {
         name: "speed_hunting",
         unit: "m/s",
-        meaning: "the lowest speed of the bisection whose run kept hunting (limit cycle, growing or diverged; the bracket's upper end); empty unless found",
+        meaning: "the lowest speed of the bisection whose run kept hunting (limit cycle, growing or diverged; the bracket's upper end); empty unless found, and for the ramp",
     },
     Column {
         name: "linear_critical_speed",
@@ -77,12 +94,12 @@ pub const COLUMNS: &[Column] = &[
     Column {
         name: "loss",
         unit: "-",
-        meaning: "subcritical (hard: hunting below V_A, V_B under V_A by more than 2 % and the bracket width) | supercritical (soft: V_B at V_A within them) | above_linear (V_B above V_A by more than them: runs from the disturbance decayed where the centred motion is unstable, whose slow growth the runs were too short to see; a longer scenario.duration settles it); empty unless both exist",
+        meaning: "subcritical (hard: hunting below V_A, V_B under V_A by more than 2 % and the bracket width, for the ramp the difference between its two rates) | supercritical (soft: V_B at V_A within them) | above_linear (V_B above V_A by more than them: runs from the disturbance decayed where the centred motion is unstable, whose slow growth the runs were too short to see; a longer scenario.duration settles it); empty unless both exist",
     },
     Column {
         name: "hunting_amplitude",
         unit: "m",
-        meaning: "oscillation amplitude in the last verdict window of the run at speed_hunting: half the peak-to-peak lateral displacement, largest over the wheelsets (as stability_at_speed's amplitude); empty unless found or when that run diverged",
+        meaning: "oscillation amplitude in the last verdict window of the run at speed_hunting: half the peak-to-peak lateral displacement, largest over the wheelsets (as stability_at_speed's amplitude); empty unless found or when that run diverged, and for the ramp",
     },
     Column {
         name: "hunting_frequency",
@@ -109,6 +126,17 @@ pub const COLUMNS: &[Column] = &[
 /// Default lowest speed searched [m/s] (18 km/h): a run is judged over 16 periods of
 /// the kinematic motion, whose period grows as 1/V.
 pub const DEFAULT_SEARCH_FROM: f64 = 5.0;
+
+/// Default initial lateral displacement of the leading wheelset for the ramp method [m]
+/// (seed 002: 4.5 mm).
+pub const RAMP_DISTURBANCE: f64 = 0.0045;
+
+/// Default amplitude below which the ramp's hunting has stopped [m] (seed 002: 2 mm).
+pub const RAMP_THRESHOLD: f64 = 0.002;
+
+/// V_B at the rate and at half the rate differing by more than this fraction flags
+/// the variant (`rate_sensitive`): the ramp is too fast for it.
+pub const RATE_MARGIN: f64 = 0.02;
 
 /// Default bracket width at which the bisection stops [m/s]: 0.5 km/h.
 pub const DEFAULT_SPEED_TOLERANCE: f64 = 0.5 / 3.6;
@@ -183,7 +211,8 @@ fn round_steps(plan: &RunPlan, ps: &[Params]) -> u32 {
         .clamp(1, plan.steps.max(1))
 }
 
-fn at_speed(p: &Params, v: f64) -> Params {
+/// `p` at speed `v` [m/s].
+pub fn at_speed(p: &Params, v: f64) -> Params {
     let mut q = p.clone();
     q.set(P::Speed, v).expect("a speed inside the search range");
     q
@@ -221,6 +250,9 @@ pub fn rows(
     progress: &mut dyn FnMut(crate::engine::Progress),
 ) -> Result<Vec<Vec<Cell>>> {
     let sc = &plan.sweep.scenario;
+    if sc.method == Method::Ramp {
+        return ramp_rows(plan, range, backend, progress);
+    }
     let (from, to, tol) = (sc.search.from, sc.search.to, sc.speed_tolerance);
     let n_rounds = rounds(from, to, tol);
     let mut searches: Vec<Option<Search>> = range
@@ -320,19 +352,185 @@ pub fn rows(
         .collect())
 }
 
-/// The row of a finished search.
-fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
-    let search = plan.sweep.scenario.search;
-    let (status, reason) = s.ended.unwrap_or((Status::Found, None));
-    let found = status == Status::Found;
-    let vb = found.then_some(0.5 * (s.lo + s.hi));
-    let va = match crate::stability::critical_speed_scan(&s.params, search) {
+/// How one ramp run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RampEnd {
+    /// The amplitude fell below the threshold for good at this speed [m/s]: V_B.
+    Found(f64),
+    /// Below the threshold already by the end of the hold: not hunting at `from_speed`.
+    NotHuntingAtStart,
+    /// Above the threshold at the end of the ramp: hunting down to `to_speed`.
+    HuntingAtEnd,
+    /// A wheelset left `solver.max_lateral`.
+    Diverged,
+}
+
+impl RampEnd {
+    /// The status of a variant whose run at the rate ended so.
+    pub fn status(self) -> Status {
+        match self {
+            RampEnd::Found(_) => Status::Found,
+            RampEnd::NotHuntingAtStart => Status::StableToLimit,
+            RampEnd::HuntingAtEnd => Status::UnstableAtLowestSpeed,
+            RampEnd::Diverged => Status::Diverged,
+        }
+    }
+
+    fn speed(self) -> Option<f64> {
+        match self {
+            RampEnd::Found(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// How the ramp run `r` at deceleration `rate` ended, from its accumulators: the time
+/// t_c of the last crossing of the threshold by max |y| over the wheelsets and whether
+/// max |y| was above it at the last step. Hunting stopped at V(t_c) = V0 − a (t_c −
+/// t_hold) when it stopped during the fall; before the end of the hold it never
+/// started; after the end of the fall (a run with a larger time step than the batch's
+/// longest goes on at `to_speed`) or still above at the end, it did not stop.
+pub fn ramp_end(r: &VariantResult, ramp: &RampSettings, rate: f64) -> RampEnd {
+    if r.diverged {
+        return RampEnd::Diverged;
+    }
+    let t_cross = r.accum[flat::T_CROSS] as f64;
+    let fall_end = ramp.duration(rate);
+    if r.accum[flat::ABOVE] != 0.0 || t_cross > fall_end {
+        RampEnd::HuntingAtEnd
+    } else if t_cross <= ramp.hold {
+        RampEnd::NotHuntingAtStart
+    } else {
+        RampEnd::Found(ramp.from_speed - rate * (t_cross - ramp.hold))
+    }
+}
+
+/// The reason code of a half-rate run that ended otherwise than the run at the rate.
+fn half_rate_reason(end: RampEnd) -> &'static str {
+    match end {
+        RampEnd::Found(_) => "half_rate_found",
+        RampEnd::NotHuntingAtStart => "half_rate_stable_to_limit",
+        RampEnd::HuntingAtEnd => "half_rate_unstable_at_lowest_speed",
+        RampEnd::Diverged => "half_rate_diverged",
+    }
+}
+
+/// The rows of the variants `range` with `method = "ramp"`: every valid variant twice
+/// in one engine run, at `ramp_rate` and at half of it (the run as long as the slower
+/// one needs; the faster one stays at `to_speed` after its fall), from the leading
+/// wheelset displaced by the disturbance.
+fn ramp_rows(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    backend: &mut dyn Backend,
+    progress: &mut dyn FnMut(crate::engine::Progress),
+) -> Result<Vec<Vec<Cell>>> {
+    let sc = &plan.sweep.scenario;
+    let ramp = sc.ramp;
+    let rates = [ramp.rate, 0.5 * ramp.rate];
+    let live: Vec<u64> = range
+        .clone()
+        .filter(|i| !plan.invalid.contains_key(i))
+        .collect();
+    let mut vehicles = Vec::with_capacity(2 * live.len());
+    for &i in &live {
+        let p = at_speed(&plan.sweep.variant(i), ramp.from_speed);
+        let v = Vehicle::<f32>::from_params(&p)?;
+        for rate in rates {
+            vehicles.push(v.with_ramp(rate, ramp.hold, ramp.to_speed));
+        }
+    }
+    let mut run = Run::new(plan.steps, sc.threshold, sc.disturbance);
+    run.leading_only = true;
+    let n = range.end - range.start;
+    let res = if vehicles.is_empty() {
+        Vec::new()
+    } else {
+        let total = (vehicles.len() as u64 * plan.steps as u64).max(1);
+        backend.run(&vehicles, &run, &mut |p| {
+            progress(crate::engine::Progress {
+                done: p.done * n / total,
+                total: n,
+            })
+        })?
+    };
+    let mut ends = live.iter().zip(res.chunks(2)).map(|(&i, r)| {
+        (
+            i,
+            ramp_end(&r[0], &ramp, rates[0]),
+            ramp_end(&r[1], &ramp, rates[1]),
+        )
+    });
+    let mut next = ends.next();
+    Ok(range
+        .clone()
+        .map(|i| match plan.invalid.get(&i) {
+            Some(why) => super::invalid_cells(plan.sweep.scenario.kind, why.code()),
+            None => {
+                let (k, at_rate, at_half) = next.expect("a valid variant has its runs");
+                debug_assert_eq!(k, i);
+                next = ends.next();
+                ramp_cells(&plan.sweep.variant(i), plan, at_rate, at_half)
+            }
+        })
+        .collect())
+}
+
+/// The row of a variant from its two ramp runs.
+pub fn ramp_cells(p: &Params, plan: &RunPlan, at_rate: RampEnd, at_half: RampEnd) -> Vec<Cell> {
+    let sc = &plan.sweep.scenario;
+    let va = linear_critical_speed(p, sc.search);
+    let (vb, vb2) = (at_rate.speed(), at_half.speed());
+    let diff = vb.zip(vb2).map(|(a, b)| (a - b) / b);
+    let sensitive = match (vb, vb2) {
+        (Some(_), Some(_)) => Some(diff.is_some_and(|d| d.abs() > RATE_MARGIN)),
+        (Some(_), None) | (None, Some(_)) => Some(true),
+        (None, None) => None,
+    };
+    let bias = vb.zip(vb2).map_or(0.0, |(a, b)| (a - b).abs());
+    let same_end = std::mem::discriminant(&at_rate) == std::mem::discriminant(&at_half);
+    let steps = plan.steps as f64;
+    let mut row = super::Row::new(COLUMNS);
+    row.set("status", Cell::Text(at_rate.status().name()))
+        .set(
+            "reason",
+            if same_end {
+                Cell::Empty
+            } else {
+                Cell::Text(half_rate_reason(at_half))
+            },
+        )
+        .set("critical_speed", Cell::opt(vb))
+        .set("critical_speed_half_rate", Cell::opt(vb2))
+        .set("rate_difference", Cell::opt(diff))
+        .set(
+            "rate_sensitive",
+            Cell::opt(sensitive.map(|s| if s { 1.0 } else { 0.0 })),
+        )
+        .set("runs", Cell::Num(2.0))
+        .set("variant_steps", Cell::Num(2.0 * steps))
+        .set(
+            "equivalent_conicity",
+            Cell::opt(crate::physics::vehicle::equivalent_conicity(p)),
+        );
+    set_linear(&mut row, vb, va, bias);
+    row.cells()
+}
+
+/// V_A of `p` over the range `search`, when its search found one.
+fn linear_critical_speed(p: &Params, search: crate::sweep::LinearSearch) -> Option<f64> {
+    match crate::stability::critical_speed_scan(p, search) {
         Ok(o) if o.status == SearchStatus::Found => o.speed_m_s,
         _ => None,
-    };
+    }
+}
+
+/// The columns comparing V_B with V_A: `linear_critical_speed`, `hysteresis` and `loss`
+/// (the margin of "at V_A": 2 % of V_A or `width`, the uncertainty of V_B).
+fn set_linear(row: &mut super::Row, vb: Option<f64>, va: Option<f64>, width: f64) {
     let both = vb.zip(va);
     let loss = both.map(|(vb, va)| {
-        let margin = (SUBCRITICAL_MARGIN * va).max(s.hi - s.lo);
+        let margin = (SUBCRITICAL_MARGIN * va).max(width);
         if va - vb > margin {
             "subcritical"
         } else if vb - va > margin {
@@ -341,6 +539,18 @@ fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
             "supercritical"
         }
     });
+    row.set("linear_critical_speed", Cell::opt(va))
+        .set("hysteresis", Cell::opt(both.map(|(vb, va)| va - vb)))
+        .set("loss", loss.map_or(Cell::Empty, Cell::Text));
+}
+
+/// The row of a finished search.
+fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
+    let search = plan.sweep.scenario.search;
+    let (status, reason) = s.ended.unwrap_or((Status::Found, None));
+    let found = status == Status::Found;
+    let vb = found.then_some(0.5 * (s.lo + s.hi));
+    let va = linear_critical_speed(&s.params, search);
     let at_hi = s.at_hi.filter(|_| found);
     let mut row = super::Row::new(COLUMNS);
     row.set("status", Cell::Text(status.name()))
@@ -348,9 +558,6 @@ fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
         .set("critical_speed", Cell::opt(vb))
         .set("speed_stable", Cell::opt(found.then_some(s.lo)))
         .set("speed_hunting", Cell::opt(found.then_some(s.hi)))
-        .set("linear_critical_speed", Cell::opt(va))
-        .set("hysteresis", Cell::opt(both.map(|(vb, va)| va - vb)))
-        .set("loss", loss.map_or(Cell::Empty, Cell::Text))
         .set(
             "hunting_amplitude",
             Cell::opt(at_hi.and_then(|j| j.amplitude)),
@@ -365,6 +572,7 @@ fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
             "equivalent_conicity",
             Cell::opt(crate::physics::vehicle::equivalent_conicity(&s.params)),
         );
+    set_linear(&mut row, vb, va, s.hi - s.lo);
     row.cells()
 }
 

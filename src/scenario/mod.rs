@@ -71,6 +71,7 @@ impl ScenarioKind {
                 Status::StableToLimit,
                 Status::UnstableAtLowestSpeed,
                 Status::Undetermined,
+                Status::Diverged,
                 Status::Invalid,
             ],
             ScenarioKind::SelfCentering => &[

@@ -714,8 +714,8 @@ fn verdict_windows_match_the_time_history() {
         let a = crate::conformance::oracle_accum(&p, &run);
         let veh = Vehicle::<f64>::from_params(&p).unwrap();
         // The same from the history: window k >= 1 is steps s0 + (k-1) len .. s0 + k len.
-        let h =
-            railsweep::simulate::run(&p, steps as f64 * dt, run.disturbance as f64, dt).unwrap();
+        let h = railsweep::simulate::run(&p, steps as f64 * dt, run.disturbance as f64, dt, None)
+            .unwrap();
         assert!(h.diverged.is_none());
         let n_ws = veh.config.n_ws();
         let col = |i: usize, off: usize| {
@@ -868,7 +868,7 @@ fn parallel_coupling_damping_cuts_the_wheels_relative_speed_in_wu_s_curve() {
                 ("contact.model", "saturated"),
             ],
         );
-        let h = railsweep::simulate::run(&p, 16.0, 0.0, 1e-2).unwrap();
+        let h = railsweep::simulate::run(&p, 16.0, 0.0, 1e-2, None).unwrap();
         assert!(h.diverged.is_none());
         let col = |slot: usize| h.states.iter().position(|&s| s == slot).unwrap();
         let (il, ir) = (col(ws::WL), col(ws::WR));
