@@ -1536,7 +1536,15 @@ impl Sweep {
         // self_centering is a return to the centre on tangent, smooth track (Wu et al.
         // 2014 Fig. 6): a preset's curve or irregularity is switched off, and asking for
         // one in the file is refused.
-        if kind == ScenarioKind::SelfCentering {
+        // So does critical_speed's ramp (its speed falls, and the distance run is not
+        // integrated: physics::vehicle::Ramp).
+        let ramp_run = kind == ScenarioKind::CriticalSpeed && method == Method::Ramp;
+        if kind == ScenarioKind::SelfCentering || ramp_run {
+            let what = if ramp_run {
+                "critical_speed's ramp (method = \"ramp\")"
+            } else {
+                "scenario kind \"self_centering\""
+            };
             for key in [P::TrackRadius, P::IrregularityAmplitude] {
                 let given = set_keys
                     .iter()
@@ -1555,10 +1563,18 @@ impl Sweep {
                         Some(span),
                         &at,
                         format!(
-                            "scenario kind \"self_centering\" runs on tangent, smooth track: `{}` cannot be set or swept",
+                            "{what} runs on tangent, smooth track: `{}` cannot be set or swept",
                             key.key()
                         ),
-                        format!("remove `{}` (self_centering sets it to 0)", key.key()),
+                        format!(
+                            "remove `{}` ({what} sets it to 0{})",
+                            key.key(),
+                            if ramp_run {
+                                "; the bisection, method = \"bisection\", runs on any track"
+                            } else {
+                                ""
+                            }
+                        ),
                     ));
                 }
                 put(&mut base, key, 0.0);

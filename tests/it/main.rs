@@ -8,6 +8,7 @@ mod geometry;
 mod metrics;
 mod physics;
 mod profiles;
+mod ramp;
 mod reliability;
 mod sampling;
 mod scenarios;
