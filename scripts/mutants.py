@@ -176,7 +176,17 @@ ISSUE10_CURVING = [
     ("curving-prudhomme-ignored", "src/scenario/curving.rs", "} else if max_track_shift > prud {", "} else if false && max_track_shift > prud {", CURVING_TESTS),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+RAMP_TESTS = ["ramp", "ramp_constants"]
+ISSUE10_RAMP = [
+    ("ramp-hold-ignored", "src/physics/vehicle.rs", "(self.v - r.rate * (t - r.hold).max(R::c(0.0))).max(r.v_end)", "(self.v - r.rate * t.max(R::c(0.0))).max(r.v_end)", RAMP_TESTS),
+    ("ramp-gyro-fixed", "src/physics/vehicle.rs", "o.gyro = crate::choose!(R, ramp, r.gyro_per_v * v, c.gyro);", "o.gyro = c.gyro;", RAMP_TESTS),
+    ("ramp-inv-v-fixed", "src/physics/vehicle.rs", "o.inv_v = crate::choose!(R, ramp, inv_v, c.inv_v);", "o.inv_v = c.inv_v;", RAMP_TESTS),
+    ("ramp-every-wheelset-disturbed", "src/engine/mod.rs", "if i == 0 || !run.leading_only {", "if i == 0 || run.leading_only || true {", RAMP_TESTS),
+    ("ramp-rates-swapped", "src/scenario/critical_speed.rs", "let rates = [ramp.rate, 0.5 * ramp.rate];", "let rates = [0.5 * ramp.rate, ramp.rate];", RAMP_TESTS),
+    ("ramp-speed-from-start", "src/scenario/critical_speed.rs", "RampEnd::Found(ramp.from_speed - rate * (t_cross - ramp.hold))", "RampEnd::Found(ramp.from_speed - rate * t_cross)", RAMP_TESTS),
+]
+
+LISTS = {"issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -195,7 +195,8 @@ pub struct Terms {
 }
 
 impl Terms {
-    /// Every optional term present (what a configuration with all coefficients set has).
+    /// Every optional term present (what a configuration with all coefficients set has),
+    /// without the speed ramp (a way of running, not a term).
     pub const ALL: Terms = Terms {
         gravity: true,
         spin_creep: true,
@@ -203,7 +204,8 @@ impl Terms {
         gyro: true,
         damping: true,
         load_transfer: true,
-        ramp: true,
+        // The ramp is a way of running, not a term with a coefficient: off.
+        ramp: false,
     };
 }
 

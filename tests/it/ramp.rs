@@ -370,3 +370,107 @@ fn critical_speed_ramp_settings_are_checked() {
         dir.assert_usage_error(&a, name, &needles);
     }
 }
+
+/// On a linear model (the Wickens wheelset: linear creep, no flange) the ramp has no
+/// limit cycle to follow: the amplitude grows while V > V_A and decays below it, at the
+/// rate σ(V) of the least-damped eigenvalue (an independent computation, the linear
+/// model's eigenvalues). For a slow ramp the envelope follows σ adiabatically:
+/// ln A(t) − ln A(t_hold) = (1/a) ∫_{V(t)}^{V0} σ(u) du. Both runs leave the hold with
+/// the same amplitude and end at the threshold, so with I(V) = ∫_V^{V0} σ(u) du,
+/// I(V_B(a)) = 2 I(V_B(a/2)): from V_B at the rate and the eigenvalues, V_B at half the
+/// rate is predicted, and compared with the engine's. Each variant starts 3 m/s above
+/// its closed-form V_A (a linear model started far above V_A grows without bound).
+/// Tolerance: the last threshold crossing lies up to half a period after the envelope's
+/// (the peaks are discrete), i.e. |σ(V_B)| T/2 in ln A.
+#[test]
+fn on_a_linear_model_the_ramp_follows_the_growth_rate_of_the_eigenvalues() {
+    use railsweep::params::P;
+    let base = crate::scenarios::wickens_ramp_base();
+    let mut checked = 0;
+    let mut worst: f64 = 0.0;
+    for (lam, kx) in [(0.2, 1.0e6), (0.3, 1.0e6), (0.4, 1.0e6), (0.4, 2.0e6)] {
+        let dir = Dir::new();
+        let with_set = base.replace(
+            "[scenario]",
+            &format!("\"wheel.conicity\" = {lam}\n\"primary.kx\" = {kx}\n\n[scenario]"),
+        );
+        let p = railsweep::sweep::Sweep::parse(&with_set, std::path::Path::new("base.toml"))
+            .unwrap()
+            .base;
+        assert_eq!((p.get(P::Conicity), p.get(P::PrimaryKx)), (lam, kx));
+        let va = crate::physics::closed_form_critical_speed(&p).expect("a critical speed");
+        let (v0, v_end) = (va + 2.0, va - 25.0);
+        let text = with_set.replace(
+            "[scenario]",
+            &format!("[scenario]\nfrom_speed = {v0}\nto_speed = {v_end}\nhold = \"1 s\"\nramp_rate = \"5 km/h/s\"\ndisturbance = \"0.2 mm\"\nthreshold = \"0.05 mm\""),
+        );
+        dir.write("sweep.toml", &text);
+        ok_in(
+            &dir,
+            &["run", "sweep.toml", "--backend", "cpu", "--out", "r", "-q"],
+        );
+        let rows = csv_by_name(&dir.join("r/variants.csv"));
+        let r = &rows[0];
+        assert_eq!(r["status"], "found", "conicity {lam}, kx {kx}: {r:?}");
+        let (vb1, vb2) = (
+            num(r, "critical_speed").unwrap(),
+            num(r, "critical_speed_half_rate").unwrap(),
+        );
+        // σ(u) and I(V) = ∫_V^{V0} σ(u) du by Simpson's rule on 64 intervals.
+        let sigma = |u: f64| railsweep::stability::at_speed(&p, u).unwrap().growth_rate;
+        let integral = |v: f64| {
+            let n = 64;
+            let h = (v0 - v) / n as f64;
+            let s: f64 = (0..=n)
+                .map(|k| {
+                    let w = if k == 0 || k == n {
+                        1.0
+                    } else if k % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * sigma(v + k as f64 * h)
+                })
+                .sum();
+            s * h / 3.0
+        };
+        let target = 0.5 * integral(vb1);
+        // Below V_A, σ < 0 and I rises with V (it peaks at V_A): V_B(a/2) is the root of
+        // I(V) = target in [v_end, V_A], by bisection.
+        let (mut lo, mut hi) = (v_end, va);
+        assert!(integral(lo) < target && integral(hi) > target);
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if integral(mid) > target {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let predicted = 0.5 * (lo + hi);
+        let freq = railsweep::stability::at_speed(&p, vb2)
+            .unwrap()
+            .least_damped
+            .map(|m| m.frequency_hz)
+            .unwrap();
+        // Half a period of lag in the crossing, in speed at each rate: up to a T/2.
+        let a = 5.0 / 3.6;
+        let allowed = 0.5 / freq * a;
+        println!(
+            "conicity {lam}, kx {kx:.0e}: V_A {va:.3} m/s, V_B {vb1:.3} / {vb2:.3} m/s at a / a/2, predicted from the eigenvalues {predicted:.3} m/s (error {:+.3} m/s, allowed {allowed:.3})",
+            vb2 - predicted
+        );
+        worst = worst.max((vb2 - predicted).abs() / allowed);
+        assert!(
+            (vb2 - predicted).abs() <= allowed,
+            "conicity {lam}, kx {kx}: V_B(a/2) {vb2} m/s, predicted {predicted} m/s"
+        );
+        assert!(vb1 < vb2 && vb2 < va, "the faster ramp stops hunting later");
+        checked += 1;
+    }
+    println!(
+        "{checked} variants; worst error {:.2} of the allowed half period",
+        worst
+    );
+}

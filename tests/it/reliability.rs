@@ -679,3 +679,36 @@ fn kill_9_mid_sampled_linear_stability_run_then_resume_gives_the_same_bytes() {
     );
     crate::shards::assert_same_result(&dir, "REF", "OUT");
 }
+
+/// A `critical_speed` ramp run (two runs per variant in one engine batch), killed with
+/// SIGKILL after 3 of its 16 checkpoints and resumed, gives the uninterrupted run's
+/// files byte for byte (the manifest outside `"run"`).
+#[test]
+fn kill_9_mid_critical_speed_ramp_run_then_resume_gives_the_same_bytes() {
+    let dir = Dir::new();
+    let sweep = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("sweeps/critical-speed-ramp-dcw.toml"),
+    )
+    .unwrap();
+    dir.write("sweep.toml", &sweep);
+    ok_in(&dir, &run_args("REF", &["--batch", "1", "-q"]));
+    let mut child = spawn(&dir, &run_args("OUT", &["--batch", "1", "-q"]));
+    wait_until(Duration::from_secs(120), "3 finished batches", || {
+        batches_done(&dir, "OUT") >= 3
+    });
+    kill(&child, libc::SIGKILL);
+    let _ = child.wait();
+    let done = batches_done(&dir, "OUT");
+    assert!((3..16).contains(&done), "{done} batches: kill it earlier");
+    assert!(
+        !dir.join("OUT").exists(),
+        "nothing published by the killed run"
+    );
+    let out = ok_in(&dir, &run_args("OUT", &["--batch", "1", "--resume"]));
+    assert!(
+        out.contains(&format!("resuming at batch {}", done + 1)),
+        "{out}"
+    );
+    crate::shards::assert_same_result(&dir, "REF", "OUT");
+}

@@ -563,6 +563,20 @@ values = ["1 MN/m", "10 MN/m"]
 
 /// The Wickens wheelset of [`WICKENS_LINEAR`] (linear creep, no flange: a linear model)
 /// as a `critical_speed` sweep.
+/// The Wickens wheelset of [`WICKENS_LINEAR`] as a `critical_speed` ramp without axes.
+pub(crate) fn wickens_ramp_base() -> String {
+    let text = WICKENS_LINEAR
+        .replace("name = \"wickens-linear\"", "name = \"wickens-ramp\"")
+        .replace(
+            "kind = \"linear_stability\"",
+            "kind = \"critical_speed\"\nmethod = \"ramp\"",
+        )
+        .replace("speed = \"100 km/h\"\n", "")
+        .replace("search_from = \"1 m/s\"\n", "")
+        .replace("search_to = \"300 m/s\"\n", "");
+    text.split("[[axis]]").next().unwrap().to_string()
+}
+
 pub(crate) fn wickens_critical() -> String {
     WICKENS_LINEAR
         .replace("name = \"wickens-linear\"", "name = \"wickens-critical\"")
