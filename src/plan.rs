@@ -416,8 +416,13 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         None => derive(&sweep, &scan)?,
     };
     if steps > MAX_STEPS {
+        let shorten = if sweep.scenario.method == crate::sweep::Method::Ramp {
+            "raise `scenario.ramp_rate` or `scenario.to_speed` (the ramp's runs last its hold and its fall at half the rate)"
+        } else {
+            "shorten `scenario.duration`"
+        };
         return Err(UsageError(format!(
-            "{file}: {steps} steps per variant exceed {MAX_STEPS} (time is f32(step) x h, exact only below 2^24 steps); shorten `scenario.duration`, raise `solver.time_step`, or split the run"
+            "{file}: {steps} steps per variant exceed {MAX_STEPS} (time is f32(step) x h, exact only below 2^24 steps); {shorten}, raise `solver.time_step`, or split the run"
         )));
     }
     let run = Run::new(steps, sweep.scenario.threshold, sweep.scenario.disturbance);
@@ -521,7 +526,10 @@ fn derive(sweep: &Sweep, scan: &Scan) -> Result<(u32, Length), UsageError> {
         )));
     };
     let t = s as f64 * dt;
-    if t > MAX_DERIVED_DURATION {
+    // A ramp's length is what its settings ask for (the step count is checked later).
+    let ramp = sweep.scenario.kind == ScenarioKind::CriticalSpeed
+        && sweep.scenario.method == crate::sweep::Method::Ramp;
+    if t > MAX_DERIVED_DURATION && !ramp {
         return Err(UsageError(format!(
             "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",
             sweep.describe(i)

@@ -108,7 +108,7 @@ const TIME_KEYS: &[&str] = &[
 /// The `[scenario]` keys of the speed searches (`linear_stability`, `critical_speed`).
 const LINEAR_KEYS: &[&str] = &["search_from", "search_to", "scan_step"];
 /// The `[scenario]` keys of `critical_speed` only.
-const BISECTION_KEYS: &[&str] = &["speed_tolerance", "method"];
+const CRITICAL_SPEED_KEYS: &[&str] = &["speed_tolerance", "method"];
 /// The `[scenario]` keys of `critical_speed` with `method = "ramp"` only.
 const RAMP_KEYS: &[&str] = &["from_speed", "to_speed", "ramp_rate", "hold"];
 /// The keys `critical_speed`'s ramp method does not take (its range is
@@ -268,7 +268,7 @@ impl ScenarioKind {
             ScenarioKind::CriticalSpeed => {
                 k.extend(TIME_KEYS);
                 k.extend(LINEAR_KEYS);
-                k.extend(BISECTION_KEYS);
+                k.extend(CRITICAL_SPEED_KEYS);
                 k.extend(RAMP_KEYS);
             }
             ScenarioKind::SelfCentering => {

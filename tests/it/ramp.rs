@@ -269,7 +269,7 @@ fn critical_speed_ramp_columns_match_an_f64_history_of_each_variant() {
     });
 }
 
-/// The ramp's settings: each bad one refused with the key, the reason and a fix (exit
+/// The ramp's settings: each bad one (and a ramp too slow for 2^24 steps) refused with the key, the reason and a fix (exit
 /// 2, nothing written); the defaults are seed 002's.
 #[test]
 fn critical_speed_ramp_settings_are_checked() {
@@ -355,6 +355,12 @@ fn critical_speed_ramp_settings_are_checked() {
                 "runs on tangent, smooth track",
                 "method = \"bisection\"",
             ],
+        ),
+        (
+            "too-slow",
+            format!("{base}ramp_rate = \"0.01 km/h/s\"\n"),
+            vec![],
+            vec!["steps per variant exceed", "raise `scenario.ramp_rate`"],
         ),
         (
             "steps",
