@@ -671,21 +671,18 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     ))
                 })
             };
-            let v = match (&speed, &origin) {
-                (Some(s), _) => quantity("--speed", s, "m/s")?,
-                (None, Some(_)) if ramp.is_some() => ramp.as_ref().unwrap().settings.from_speed,
-                (None, Some(o)) => o.params.get(P::Speed),
-                (None, None) => quantity("--speed", &need(&speed, "--speed")?, "m/s")?,
+            let v = match (&speed, &origin, &ramp) {
+                (Some(s), _, _) => quantity("--speed", s, "m/s")?,
+                (None, _, Some(r)) => r.settings.from_speed,
+                (None, Some(o), None) => o.params.get(P::Speed),
+                (None, None, None) => quantity("--speed", &need(&speed, "--speed")?, "m/s")?,
             };
             p.set(P::Speed, v).map_err(UsageError::from)?;
-            let t = match (&duration, origin.as_ref().and_then(|o| o.duration)) {
-                (Some(d), _) => quantity("--duration", d, "s")?,
-                (None, _) if ramp.is_some() => {
-                    let r = ramp.as_ref().unwrap();
-                    r.settings.duration(r.rate)
-                }
-                (None, Some(d)) => d,
-                (None, None) => quantity("--duration", &need(&duration, "--duration")?, "s")?,
+            let t = match (&duration, &ramp, origin.as_ref().and_then(|o| o.duration)) {
+                (Some(d), _, _) => quantity("--duration", d, "s")?,
+                (None, Some(r), _) => r.settings.duration(r.rate),
+                (None, None, Some(d)) => d,
+                (None, None, None) => quantity("--duration", &need(&duration, "--duration")?, "s")?,
             };
             let disturbance = disturbance.unwrap_or_else(|| match &origin {
                 Some(o) => format!("{} m", o.disturbance),

@@ -177,7 +177,7 @@ pub enum ScenarioKind {
     /// linear critical speed V_A ([`crate::scenario::linear_stability`]).
     LinearStability,
     /// The nonlinear critical speed V_B by bisection over speed with fixed-speed runs
-    /// on the engine, beside V_A ([`crate::scenario::critical_speed`]).
+    /// on the engine (or by a speed ramp, [`Method::Ramp`]), beside V_A ([`crate::scenario::critical_speed`]).
     CriticalSpeed,
     /// Return to the track centre after a lateral displacement at low speed on tangent
     /// track ([`crate::scenario::self_centering`]).

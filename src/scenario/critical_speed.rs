@@ -1,6 +1,7 @@
 //! `critical_speed`: the nonlinear critical speed V_B of every variant, by bisection over
 //! speed with fixed-speed runs on the engine (either back end, bit-identical), as
-//! SIMPACK users find it; beside it the linear critical speed V_A from the eigenvalues,
+//! SIMPACK users find it, or with `method = "ramp"` by seed 002's ramp ([`ramp_end`]:
+//! the speed falls within one run, at the rate and at half of it); beside it the linear critical speed V_A from the eigenvalues,
 //! the hysteresis width V_A − V_B and whether the loss of stability is hard or soft.
 //!
 //! A run at speed V starts from the scenario's lateral disturbance of every wheelset and
@@ -454,22 +455,19 @@ fn ramp_rows(
             })
         })?
     };
-    let mut ends = live.iter().zip(res.chunks(2)).map(|(&i, r)| {
+    // The valid variants' runs, in range order (as `live`).
+    let mut ends = res.chunks(2).map(|r| {
         (
-            i,
             ramp_end(&r[0], &ramp, rates[0]),
             ramp_end(&r[1], &ramp, rates[1]),
         )
     });
-    let mut next = ends.next();
     Ok(range
         .clone()
         .map(|i| match plan.invalid.get(&i) {
             Some(why) => super::invalid_cells(plan.sweep.scenario.kind, why.code()),
             None => {
-                let (k, at_rate, at_half) = next.expect("a valid variant has its runs");
-                debug_assert_eq!(k, i);
-                next = ends.next();
+                let (at_rate, at_half) = ends.next().expect("a valid variant has its runs");
                 ramp_cells(&plan.sweep.variant(i), plan, at_rate, at_half)
             }
         })

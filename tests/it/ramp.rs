@@ -159,15 +159,12 @@ fn critical_speed_ramp_columns_match_an_f64_history_of_each_variant() {
             format!("half_rate_{status2}")
         };
         assert_eq!(r["reason"], reason, "variant {i}");
-        // The crossing in f32 and in f64 within two steps of each other (measured: the
-        // same step).
+        // The crossing in f32 and in f64 within one step, a·h, of each other (measured:
+        // the same step; the difference is the f32 rounding of the crossing time).
         let close = |csv: Option<f64>, hist: Option<f64>, rate: f64, what: &str| match (csv, hist) {
             (Some(c), Some(h)) => {
                 let d = (c - h).abs();
-                assert!(
-                    d <= 2.0 * rate * dt + 1e-9,
-                    "variant {i}: {what} {c} vs history {h} m/s"
-                );
+                assert!(d <= rate * dt, "variant {i}: {what} {c} vs history {h} m/s");
                 d
             }
             (None, None) => 0.0,
