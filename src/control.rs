@@ -12,9 +12,17 @@
 //! [W₁₂; W₂₂ + I] P = −[W₁₁ + I; W₂₁], solved by least squares. The solution is
 //! checked by its residual and by the closed loop's eigenvalues.
 //!
-//! The gain is computed and tested here; applying it in the engine (a torque per
-//! wheelset in the generated kernel) is not built yet (issue 10).
+//! [`design`] makes the regulator of a variant (`control.kind = lqr`): A and B of the
+//! linear model at the variant's speed ([`crate::stability::linearise`],
+//! [`crate::stability::input_matrix`]: tangent track, linear creep, the passive
+//! vehicle), the state weight Q = Cᵀ diag(q_y, q_ψ) C on each wheelset's lateral
+//! displacement and yaw angle (seed 001's Table 3 outputs, its Table 4 weights as
+//! defaults) and R = r I. The engine applies u = −K x as a torque on each wheelset
+//! against the body it hangs from, within every RK4 stage, on both back ends
+//! ([`crate::physics::dynamics::rhs_probe`]; the kernel is generated from it).
 
+use crate::params::{Params, P};
+use crate::physics::vehicle::{ws, MAX_WS, N_STATE, WS_STRIDE};
 use nalgebra::DMatrix;
 
 /// Most sign-function iterations (they converge quadratically: ~10 for well-posed
@@ -43,6 +51,113 @@ pub enum ControlError {
     /// The closed loop is not stable.
     #[error("the closed loop A - B K has an eigenvalue with real part {0:.3e} >= 0")]
     Unstable(f64),
+    /// The linear model of the variant could not be formed.
+    #[error("the linear model for the control design: {0}")]
+    Linear(String),
+    /// The closed loop is too fast for the fixed RK4 step.
+    #[error("the closed loop's fastest eigenvalue, |lambda| = {rate:.4e} 1/s, needs a time step below {limit:.3e} s for RK4 (solver.time_step = {dt:.3e} s)")]
+    TooStiff {
+        /// Largest |λ| of A − B K [1/s].
+        rate: f64,
+        /// The step, `solver.time_step` [s].
+        dt: f64,
+        /// The largest step RK4 integrates it with, [`RK4_STABLE`] / |λ| [s].
+        limit: f64,
+    },
+}
+
+impl ControlError {
+    /// The message with what to change, for a variant refused with `control.kind = lqr`.
+    pub fn fix_text(&self) -> String {
+        let fix = match self {
+            ControlError::TooStiff { .. } => {
+                "lower `solver.time_step`, or weaken the control (raise `control.r`)"
+            }
+            ControlError::InputWeight => "set `control.r` > 0",
+            ControlError::Linear(_) => "check the vehicle's parameters",
+            _ => "change `control.q_lateral`, `control.q_yaw` or `control.r`, or set `control.kind = none`",
+        };
+        format!("`control.kind` = lqr: {self}; {fix}")
+    }
+}
+
+/// |λ h| below which the classical RK4 integrates every mode of a stable linear
+/// system stably: its stability region contains the left half of the disc of radius
+/// 2.5 (it reaches 2.785 on the negative real axis and 2√2 on the imaginary axis).
+pub const RK4_STABLE: f64 = 2.5;
+
+/// A variant's regulator ([`design`]).
+#[derive(Clone, Debug)]
+pub struct Design {
+    /// The gain over the fixed state layout: u_i = −Σ_n gain[i][n] x[n] [N·m per unit
+    /// of state n]; zero for the slots the configuration does not integrate.
+    pub gain: [[f64; N_STATE]; MAX_WS],
+    /// The regulator over the linear model's states.
+    pub lqr: Lqr,
+    /// The linear model's states (indices into the fixed layout), in the order of
+    /// `lqr.k`'s columns.
+    pub states: Vec<usize>,
+    /// A, the open loop's Jacobian over `states`.
+    pub a: DMatrix<f64>,
+    /// B, one column per wheelset.
+    pub b: DMatrix<f64>,
+    /// The closed loop's largest |λ| [1/s] (what the RK4 step must resolve).
+    pub fastest: f64,
+}
+
+/// The LQR regulator of a variant: the linear model of the passive vehicle at the
+/// variant's speed, Q on each wheelset's y (`control.q_lateral`) and ψ
+/// (`control.q_yaw`), R = `control.r` I; refused when the closed loop is faster than
+/// RK4 integrates at `solver.time_step` ([`RK4_STABLE`]).
+pub fn design(p: &Params) -> Result<Design, ControlError> {
+    let mut open = p.clone();
+    let linear = |e: crate::params::ParamError| ControlError::Linear(e.to_string());
+    open.set(P::ControlKind, 0.0).map_err(linear)?;
+    let speed = p.get(P::Speed);
+    let lin = crate::stability::linearise(&open, speed).map_err(linear)?;
+    let b = crate::stability::input_matrix(&open, speed, &lin).map_err(linear)?;
+    let n = lin.states.len();
+    let mut q = DMatrix::<f64>::zeros(n, n);
+    for (row, &k) in lin.states.iter().enumerate() {
+        if k < MAX_WS * WS_STRIDE {
+            q[(row, row)] = match k % WS_STRIDE {
+                ws::Y => p.get(P::ControlQLateral),
+                ws::PSI => p.get(P::ControlQYaw),
+                _ => 0.0,
+            };
+        }
+    }
+    let m = b.ncols();
+    let r = DMatrix::<f64>::identity(m, m) * p.get(P::ControlR);
+    let l = lqr(&lin.jacobian, &b, &q, &r)?;
+    let closed = &lin.jacobian - &b * &l.k;
+    let fastest = closed
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| e.norm())
+        .fold(0.0, f64::max);
+    let dt = p.get(P::TimeStep);
+    if fastest * dt > RK4_STABLE {
+        return Err(ControlError::TooStiff {
+            rate: fastest,
+            dt,
+            limit: RK4_STABLE / fastest,
+        });
+    }
+    let mut gain = [[0.0; N_STATE]; MAX_WS];
+    for (i, row) in gain.iter_mut().enumerate().take(m) {
+        for (col, &k) in lin.states.iter().enumerate() {
+            row[k] = l.k[(i, col)];
+        }
+    }
+    Ok(Design {
+        gain,
+        lqr: l,
+        states: lin.states,
+        a: lin.jacobian,
+        b,
+        fastest,
+    })
 }
 
 /// A regulator: the Riccati solution and the gain.
@@ -275,5 +390,179 @@ mod tests {
             "open loop max Re {open:.3} 1/s, closed loop {:.3} 1/s, {} iterations",
             l.closed_loop_max_re, l.iterations
         );
+    }
+
+    /// The engine's control term is u = −K x on each wheelset with its reaction on the
+    /// parent: the Jacobian of the controlled equations of motion
+    /// ([`crate::stability::linearise`] with `control.kind = lqr` differentiates the
+    /// right-hand side with its control term) is A − B K formed from the design's
+    /// open-loop A, its B and its K, entry by entry; the closed loop is stable at seed
+    /// 001's weights, where the passive vehicles (no primary yaw stiffness) hunt.
+    #[test]
+    fn the_controlled_equations_linearise_to_a_minus_b_k() {
+        use crate::params::P;
+        for (preset, kind) in [
+            ("active-two-axle", "solid"),
+            ("active-two-axle", "irw"),
+            ("active-bogie-vehicle", "solid"),
+        ] {
+            let mut p = crate::presets::params(preset).unwrap();
+            p.set_text("wheelset.kind", kind).unwrap();
+            p.set_text("control.kind", "lqr").unwrap();
+            let speed = p.get(P::Speed);
+            let d = design(&p).unwrap();
+            let open_max =
+                d.a.complex_eigenvalues()
+                    .iter()
+                    .map(|e| e.re)
+                    .fold(f64::NEG_INFINITY, f64::max);
+            let closed = crate::stability::linearise(&p, speed).unwrap();
+            assert_eq!(closed.states, d.states);
+            let want = &d.a - &d.b * &d.lqr.k;
+            let scale = want.amax();
+            let err = (&closed.jacobian - &want).amax() / scale;
+            let max_re = closed
+                .jacobian
+                .complex_eigenvalues()
+                .iter()
+                .map(|e| e.re)
+                .fold(f64::NEG_INFINITY, f64::max);
+            println!(
+                "{preset} {kind}: open loop max Re {open_max:.4} 1/s, closed {max_re:.4} 1/s \
+                 (design {:.4}), fastest |lambda| {:.1} 1/s, |J - (A - B K)| / max = {err:.2e}, \
+                 largest gain {:.3e}",
+                d.lqr.closed_loop_max_re,
+                d.fastest,
+                d.lqr.k.amax()
+            );
+            assert!(err < 1e-6, "{preset} {kind}: {err:e}");
+            assert!(
+                max_re < 0.0 && (max_re - d.lqr.closed_loop_max_re).abs() < 1e-3 * max_re.abs()
+            );
+            // Only wheelset slots carry torque; no gain outside the integrated states.
+            for (i, row) in d.gain.iter().enumerate() {
+                for (n, g) in row.iter().enumerate() {
+                    if i >= d.b.ncols() || !d.states.contains(&n) {
+                        assert_eq!(*g, 0.0);
+                    }
+                }
+            }
+        }
+    }
+
+    /// A regulator faster than the fixed RK4 step can integrate is refused, naming the
+    /// step it needs and what to change; the step it names is enough.
+    #[test]
+    fn a_controller_too_fast_for_the_time_step_is_refused() {
+        let mut p = crate::presets::params("active-two-axle").unwrap();
+        p.set_text("control.kind", "lqr").unwrap();
+        // Seed 001's weights give a fastest closed-loop |λ| of 278 1/s (measured): a
+        // 20 ms step is far beyond it.
+        p.set_text("solver.time_step", "20 ms").unwrap();
+        let e = design(&p).unwrap_err();
+        let ControlError::TooStiff { rate, dt, limit } = e else {
+            panic!("{e:?}")
+        };
+        assert!(rate * dt > RK4_STABLE && (limit * rate - RK4_STABLE).abs() < 1e-9);
+        let text = e.fix_text();
+        assert!(
+            text.contains("control.r") && text.contains("solver.time_step"),
+            "{text}"
+        );
+        p.set(crate::params::P::TimeStep, 0.5 * limit).unwrap();
+        assert!(design(&p).is_ok(), "the step it names is enough");
+    }
+
+    /// The controlled equations in the time domain: RK4 on the full right-hand side
+    /// (f64, [`crate::physics::dynamics::integrate`], the code both back ends run) from
+    /// a lateral offset of the leading wheelset follows the exact solution of the
+    /// linear closed loop, x(t) = exp((A − B K) t) x0 (nalgebra's matrix exponential),
+    /// on seed 001's two-axle vehicles (linear creep, no flange: the model is linear),
+    /// which without control hunt at 60 m/s; and the cost along that trajectory is the
+    /// LQR value x0ᵀ P x0 (which holds only for the weights and the gain of the design).
+    #[test]
+    fn the_controlled_time_history_is_the_closed_loop_exponential() {
+        use crate::physics::dynamics::{integrate, State};
+        use crate::physics::vehicle::Vehicle;
+        for kind in ["solid", "irw"] {
+            let mut p = crate::presets::params("active-two-axle").unwrap();
+            p.set_text("wheelset.kind", kind).unwrap();
+            p.set_text("control.kind", "lqr").unwrap();
+            p.set_text("track.radius", "0").unwrap();
+            p.set_text("track.cant", "0").unwrap();
+            p.set_text("solver.time_step", "0.1 ms").unwrap();
+            let d = design(&p).unwrap();
+            let veh = Vehicle::<f64>::from_params(&p).unwrap();
+            assert!(veh.config.terms.control);
+            let closed = &d.a - &d.b * &d.lqr.k;
+            let mut s = State::<f64>::zero();
+            s.x[ws::Y] = 1e-3;
+            let x0 = DMatrix::from_iterator(d.states.len(), 1, d.states.iter().map(|&k| s.x[k]));
+            let dt = p.get(P::TimeStep);
+            let checks = [2000u32, 5000, 10000];
+            let mut worst: f64 = 0.0;
+            let mut n_done = 0;
+            for &n in &checks {
+                integrate(&veh, &veh.step, &mut s, n_done, n - n_done, |_, _| {}).unwrap();
+                n_done = n;
+                let want = (&closed * (n as f64 * dt)).exp() * &x0;
+                for (row, &k) in d.states.iter().enumerate() {
+                    if k % WS_STRIDE == ws::Y && k < MAX_WS * WS_STRIDE {
+                        worst = worst.max((s.x[k] - want[(row, 0)]).abs() / 1e-3);
+                    }
+                }
+            }
+            println!(
+                "{kind}: closed loop max Re {:.4} 1/s; wheelset y after 0.2, 0.5, 1 s vs exp((A - B K) t) x0: worst {worst:.2e} of the 1 mm start",
+                d.lqr.closed_loop_max_re
+            );
+            // RK4 at h = 0.1 ms on modes up to 570 1/s (|λh| ≤ 0.06): measured 3e-12.
+            assert!(worst < 1e-9, "{kind}: {worst:e}");
+            // The LQR value identity: along the closed loop from x0 the cost
+            // ∫ (q_y Σ y_i² + q_ψ Σ ψ_i² + r Σ u_i²) dt equals x0ᵀ P x0; the integral by
+            // the trapezoidal rule over the RK4 trajectory to 10 s (decayed by e^-37).
+            let (qy, qpsi, r) = (
+                p.get(P::ControlQLateral),
+                p.get(P::ControlQYaw),
+                p.get(P::ControlR),
+            );
+            let n_ws = veh.config.n_ws();
+            let cost_rate = |x: &[f64; N_STATE]| {
+                (0..n_ws)
+                    .map(|i| {
+                        let b = i * WS_STRIDE;
+                        let u: f64 = -(0..N_STATE).map(|n| d.gain[i][n] * x[n]).sum::<f64>();
+                        qy * x[b + ws::Y].powi(2) + qpsi * x[b + ws::PSI].powi(2) + r * u * u
+                    })
+                    .sum::<f64>()
+            };
+            let mut s = State::<f64>::zero();
+            s.x[ws::Y] = 1e-3;
+            let mut prev = cost_rate(&s.x);
+            let mut cost = 0.0;
+            integrate(&veh, &veh.step, &mut s, 0, 100_000, |_, st| {
+                let now = cost_rate(&st.x);
+                cost += 0.5 * (prev + now) * dt;
+                prev = now;
+            })
+            .unwrap();
+            let value = (x0.transpose() * &d.lqr.p * &x0)[(0, 0)];
+            println!("{kind}: cost along the trajectory {cost:.6e}, x0' P x0 = {value:.6e}");
+            assert!(
+                (cost - value).abs() < 1e-4 * value,
+                "{kind}: {cost:e} vs {value:e}"
+            );
+            // The passive vehicle hunts: without the torque the same start grows.
+            let mut q = p.clone();
+            q.set_text("control.kind", "none").unwrap();
+            let passive = Vehicle::<f64>::from_params(&q).unwrap();
+            let mut s = State::<f64>::zero();
+            s.x[ws::Y] = 1e-3;
+            let r = integrate(&passive, &passive.step, &mut s, 0, 10000, |_, _| {});
+            assert!(
+                r.is_err() || s.x[ws::Y].abs() > 1e-3,
+                "{kind}: the passive vehicle hunts"
+            );
+        }
     }
 }

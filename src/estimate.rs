@@ -145,7 +145,7 @@ fn time_sample(
     backend: &mut dyn Backend,
     indices: &[u64],
 ) -> Result<(Vec<Vec<Cell>>, u32, f64)> {
-    let params: Vec<_> = indices.iter().map(|&i| plan.sweep.variant(i)).collect();
+    let params: Vec<_> = indices.iter().map(|&i| plan.variant(i)).collect();
     let vehicles = params
         .iter()
         .map(Vehicle::<f32>::from_params)

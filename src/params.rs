@@ -82,6 +82,8 @@ pub const WHEEL_PROFILES: &[&str] = &["S1002"];
 pub const RAIL_PROFILES: &[&str] = &["60E1"];
 /// Contact models (`contact.model`).
 pub const CONTACT_MODELS: &[&str] = &["linear", "saturated"];
+/// Active yaw control (`control.kind`).
+pub const CONTROL_KINDS: &[&str] = &["none", "lqr"];
 
 macro_rules! registry {
     ($( $id:ident = $key:literal, $kind:expr, $default:expr, $meaning:literal, $source:expr; )*) => {
@@ -251,6 +253,14 @@ registry! {
         "fixed RK4 step", "issue 3 bench workload (0.5 ms)";
     MaxLateral = "solver.max_lateral", pos("m", 10.0), 0.05,
         "a variant whose wheelset leaves the track centre by more than this is stopped and flagged diverged", "docs/model.md";
+    ControlKind = "control.kind", Kind::Choice(CONTROL_KINDS), 0.0,
+        "active yaw control: none | lqr (a yaw torque on each wheelset against the body it hangs from, u = -K x with K the LQR gain of the linear model at the variant's speed: src/control.rs, docs/model.md 8)", "seed 001 section 3";
+    ControlQLateral = "control.q_lateral", real("1/m^2", 0.0, 1.0e12), 0.5,
+        "LQR state weight on each wheelset's lateral displacement y (cost term q y^2)", "seed 001 Table 4, bogie vehicle (two-axle: 0.1; IRW: 100)";
+    ControlQYaw = "control.q_yaw", real("1", 0.0, 1.0e12), 0.01,
+        "LQR state weight on each wheelset's yaw angle, per rad^2 (cost term q psi^2)", "seed 001 Table 4, bogie and two-axle vehicles (IRW: 10)";
+    ControlR = "control.r", pos("1", 1.0e6), 1.0e-12,
+        "LQR input weight on each wheelset's yaw torque, per (N*m)^2 (cost term r u^2); smaller = stronger control", "seed 001 Table 4 (all vehicles)";
 }
 
 impl P {

@@ -10,7 +10,7 @@
 
 use crate::engine::{Run, MAX_STEPS};
 use crate::error::UsageError;
-use crate::params::P;
+use crate::params::{Params, P};
 use crate::results::folder::{Lock, Occupant, OutDir, Partial};
 use crate::sweep::{ScenarioKind, Sweep};
 use crate::verdict;
@@ -134,6 +134,9 @@ pub enum Invalid {
     Disturbance,
     /// The threshold at or beyond `solver.max_lateral`.
     Threshold,
+    /// `control.kind = lqr` and the regulator cannot be designed or integrated
+    /// ([`crate::control::design`]).
+    Control,
 }
 
 impl Invalid {
@@ -143,6 +146,7 @@ impl Invalid {
             Invalid::TimeStep => "time_step_above_rk4_limit",
             Invalid::Disturbance => "disturbance_beyond_max_lateral",
             Invalid::Threshold => "threshold_beyond_max_lateral",
+            Invalid::Control => "control_design_failed",
         }
     }
 }
@@ -225,9 +229,24 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
         } else {
             p.clone()
         };
-        match crate::simulate::check_time_step(&q) {
-            Ok(()) => None,
-            Err(e) => Some((Invalid::TimeStep, e.to_string())),
+        // The regulator first (designed at the speed the run starts at: a ramp keeps
+        // the gain of its first speed): the step check linearises the controlled
+        // vehicle, which needs it.
+        let control = if p.choice(P::ControlKind) == 1 {
+            let at = if ramp {
+                crate::scenario::critical_speed::at_speed(&p, sc.ramp.from_speed)
+            } else {
+                p.clone()
+            };
+            crate::control::design(&at).err()
+        } else {
+            None
+        };
+        match control {
+            Some(e) => Some((Invalid::Control, e.fix_text())),
+            None => crate::simulate::check_time_step(&q)
+                .err()
+                .map(|e| (Invalid::TimeStep, e.to_string())),
         }
     };
     VariantCheck {
@@ -550,6 +569,18 @@ pub fn derived_steps(sweep: &Sweep) -> Result<u32, UsageError> {
 }
 
 impl RunPlan {
+    /// The parameters of variant `index` as the engine runs them: the sweep's, except
+    /// that a variant refused for its control design ([`Invalid::Control`]) runs
+    /// uncontrolled as the placeholder of its batch slot (its row is `invalid`).
+    pub fn variant(&self, index: u64) -> Params {
+        let mut p = self.sweep.variant(index);
+        if self.invalid.get(&index) == Some(&Invalid::Control) {
+            p.set(P::ControlKind, 0.0)
+                .expect("control.kind = none is always valid");
+        }
+        p
+    }
+
     /// The batch size when `--batch` was not given: the back end's preferred one. Call
     /// before [`RunPlan::take_folder`] (the batch size is part of what a resume must
     /// match).

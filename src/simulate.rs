@@ -144,7 +144,8 @@ pub const WHEEL_COLUMNS: [(&str, &str, &str); 3] = [
 /// The wheel quantities at time `t` from state `s`: the probe of the right-hand side,
 /// as the first RK4 stage of a step from `s` computes it. Per wheelset: q, power, load
 /// of the left wheel, then of the right ([`WHEEL_COLUMNS`]); after every wheelset's,
-/// each wheelset's clutch slip flag (1 while a DCW's clutch slips, else 0).
+/// each wheelset's clutch slip flag (1 while a DCW's clutch slips, else 0), then with
+/// active control each wheelset's control torque u = −K x [N·m].
 fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
     let mut dx = [0.0; N_STATE];
     let mut probe = Probe::zero();
@@ -172,6 +173,12 @@ fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
             ]
         })
         .chain(probe.slip[..n_ws].iter().copied())
+        .chain(
+            probe.control[..n_ws]
+                .iter()
+                .copied()
+                .filter(|_| veh.config.terms.control),
+        )
         .collect()
 }
 
@@ -266,8 +273,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 impl History {
     /// CSV text: a header `t [s],ws1.y [m],...,ws1.q_l [N],...` (the states, then
-    /// every wheel's [`WHEEL_COLUMNS`], then every wheelset's `clutch_slip` flag) then
-    /// one row per record.
+    /// every wheel's [`WHEEL_COLUMNS`], then every wheelset's `clutch_slip` flag, then
+    /// with active control every wheelset's `control_torque`) then one row per record.
     pub fn to_csv(&self) -> String {
         let mut out = String::from("t [s]");
         for &i in &self.states {
@@ -283,6 +290,11 @@ impl History {
         }
         for i in 0..self.config.n_ws() {
             out.push_str(&format!(",ws{}.clutch_slip [1]", i + 1));
+        }
+        if self.config.terms.control {
+            for i in 0..self.config.n_ws() {
+                out.push_str(&format!(",ws{}.control_torque [N*m]", i + 1));
+            }
         }
         out.push('\n');
         for ((t, row), wheels) in self.t.iter().zip(&self.rows).zip(&self.wheels) {

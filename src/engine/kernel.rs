@@ -129,6 +129,7 @@ impl Shape {
                 damping: on,
                 load_transfer: on,
                 ramp: on,
+                control: on,
             },
         }
     }

@@ -13,7 +13,7 @@ use crate::physics::dynamics::StepConsts;
 use crate::physics::real::Real;
 use crate::physics::suspension::{Mount, Stage};
 use crate::physics::track::TrackConsts;
-use crate::physics::vehicle::{Config, Inertia, Ramp, Vehicle};
+use crate::physics::vehicle::{Config, Inertia, Ramp, Vehicle, MAX_WS, N_STATE};
 use bytemuck::{Pod, Zeroable};
 
 /// Defines [`Flat`] and [`FLAT_FIELDS`] from one list of (name: length) pairs: the
@@ -135,7 +135,12 @@ flat_layout! {
     gyro_per_v: T,
     gyro_spin_per_v: T,
     lt_per_v2: T,
+    gain: [T; GAIN_LEN],
 }
+
+/// Scalars of the control gain in [`Flat`]: [`Vehicle::gain`] row by row (wheelset
+/// slot i, then state slot n).
+pub const GAIN_LEN: usize = MAX_WS * N_STATE;
 
 /// The shader's view: [`Flat`] over `f32`.
 pub type GpuVehicle = Flat<f32>;
@@ -262,6 +267,7 @@ impl<R: Real> Flat<R> {
             gyro_per_v: v.ramp.gyro_per_v,
             gyro_spin_per_v: v.ramp.gyro_spin_per_v,
             lt_per_v2: v.ramp.lt_per_v2,
+            gain: std::array::from_fn(|k| v.gain[k / N_STATE][k % N_STATE]),
         }
     }
 
@@ -362,6 +368,7 @@ impl<R: Real> Flat<R> {
                 gyro_spin_per_v: f.gyro_spin_per_v,
                 lt_per_v2: f.lt_per_v2,
             },
+            gain: std::array::from_fn(|i| std::array::from_fn(|n| f.gain[i * N_STATE + n])),
         }
     }
 }

@@ -91,10 +91,15 @@ pub struct Accum<R> {
     pub psi_at_qp: [R; MAX_WS],
     /// Steps with each wheelset's clutch slipping (DCW; 0 otherwise) [1].
     pub slip_n: [R; MAX_WS],
+    /// Largest |active yaw control torque| on each wheelset (0 without control) [N·m].
+    pub max_control: [R; MAX_WS],
+    /// Σ control torque² of each wheelset over every step [N²·m²] (RMS = sqrt(Σ / steps)).
+    pub sumsq_control: [R; MAX_WS],
 }
 
-/// The per-wheelset groups after `max_unload`, in flat order (name, unit).
-const CURVE_GROUPS: [(&str, &str); 11] = [
+/// The per-wheelset groups after `max_unload` (curving, then control), in flat order
+/// (name, unit).
+const CURVE_GROUPS: [(&str, &str); 13] = [
     ("arc_n", "1"),
     ("arc_power_l", "W"),
     ("arc_power_r", "W"),
@@ -106,6 +111,8 @@ const CURVE_GROUPS: [(&str, &str); 11] = [
     ("max_psi", "rad"),
     ("psi_at_qp", "rad"),
     ("slip_n", "1"),
+    ("max_control", "N*m"),
+    ("sumsq_control", "N^2*m^2"),
 ];
 
 /// Where a step lies among the verdict windows (the same for every variant of a run).
@@ -188,11 +195,13 @@ impl<R: Real> Accum<R> {
             max_psi: z,
             psi_at_qp: z,
             slip_n: z,
+            max_control: z,
+            sumsq_control: z,
         }
     }
 
     /// The per-wheelset groups after `max_unload`, in flat order ([`CURVE_GROUPS`]).
-    fn curve_groups(&self) -> [&[R; MAX_WS]; 11] {
+    fn curve_groups(&self) -> [&[R; MAX_WS]; 13] {
         [
             &self.arc_n,
             &self.arc_power_l,
@@ -205,6 +214,8 @@ impl<R: Real> Accum<R> {
             &self.max_psi,
             &self.psi_at_qp,
             &self.slip_n,
+            &self.max_control,
+            &self.sumsq_control,
         ]
     }
 }
@@ -216,7 +227,7 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 21 * MAX_WS + 3 + 11;
+pub const N_ACCUM: usize = 23 * MAX_WS + 3 + 11;
 
 /// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
 /// where the group has [`MAX_WS`] entries).
@@ -284,6 +295,10 @@ pub mod flat {
     pub const PSI_AT_QP: usize = 19 * MAX_WS + 14;
     /// Steps with the clutch slipping.
     pub const SLIP_N: usize = 20 * MAX_WS + 14;
+    /// Largest |control torque|.
+    pub const MAX_CONTROL: usize = 21 * MAX_WS + 14;
+    /// Σ control torque².
+    pub const SUMSQ_CONTROL: usize = 22 * MAX_WS + 14;
 }
 
 impl<R: Real> Accum<R> {
@@ -367,6 +382,8 @@ impl<R: Real> Accum<R> {
             max_psi: g(flat::MAX_PSI),
             psi_at_qp: g(flat::PSI_AT_QP),
             slip_n: g(flat::SLIP_N),
+            max_control: g(flat::MAX_CONTROL),
+            sumsq_control: g(flat::SUMSQ_CONTROL),
         }
     }
 }
@@ -438,7 +455,8 @@ pub fn accumulate<R: Real, S: Shape>(
     let one = R::c(1.0);
     let dt = veh.step.dt;
     let cfg = shape.config();
-    let lt = cfg.switches::<R>().load_transfer;
+    let sw = cfg.switches::<R>();
+    let (lt, control) = (sw.load_transfer, sw.control);
     let StepFlags {
         in_window,
         first,
@@ -483,6 +501,13 @@ pub fn accumulate<R: Real, S: Shape>(
         a.arc_h[i] = a.arc_h[i] + on_arc * h;
         a.arc_psi[i] = a.arc_psi[i] + on_arc * psi;
         a.slip_n[i] = a.slip_n[i] + p.slip[i];
+        if R::known(control) != Some(false) {
+            let u = p.control[i];
+            a.max_control[i] =
+                crate::choose!(R, control, a.max_control[i].max(u.abs()), a.max_control[i]);
+            a.sumsq_control[i] =
+                crate::choose!(R, control, a.sumsq_control[i] + u * u, a.sumsq_control[i]);
+        }
         // Y/Q per wheel at its own load (floored as in the contact forces).
         let qp = crate::choose_with!(
             R,

@@ -68,6 +68,8 @@ pub struct Probe<R> {
     pub load_r: [R; MAX_WS],
     /// 1 while the wheelset's clutch slips (DCW), else 0 [1].
     pub slip: [R; MAX_WS],
+    /// Active yaw control torque on the wheelset, u = −K x (0 without control) [N·m].
+    pub control: [R; MAX_WS],
 }
 
 impl<R: Real> Probe<R> {
@@ -82,6 +84,7 @@ impl<R: Real> Probe<R> {
             load_l: z,
             load_r: z,
             slip: z,
+            control: z,
         }
     }
 }
@@ -133,7 +136,7 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
     let zero = R::c(0.0);
     let cfg = shape.config();
     let sw = cfg.switches::<R>();
-    let (damping, track) = (sw.damping, sw.track);
+    let (damping, track, control) = (sw.damping, sw.track, sw.control);
     let s0 = veh.v * t;
     let ground = Planar {
         y: zero,
@@ -191,7 +194,11 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         }
     });
 
-    // Wheelsets: contact, clutch, primary suspension, curve inertia terms.
+    // Active yaw control (seed 001, crate::control): u_i = −(K x)_i on wheelset i, its
+    // reaction +(K x)_i on the parent.
+    let with_control = R::known(control) != Some(false);
+
+    // Wheelsets: contact, clutch, primary suspension, control, curve inertia terms.
     unrolled!(S, i in [0, 1, 2, 3] < cfg.n_ws() => {
         let base = i * WS_STRIDE;
         let st = planar(x, base);
@@ -235,6 +242,18 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
             probe.load_l[i] = c.load_l;
             probe.load_r[i] = c.load_r;
         }
+        // (K x)_i over the integrated slots, in slot order.
+        let kx = if with_control {
+            let _scope = R::scope("dynamics::rhs_probe (active yaw control: K x)");
+            let gain = &veh.gain[i];
+            let mut sum = zero;
+            each_active_slot::<S>(&cfg, |n| {
+                sum = sum + gain[n] * x[n];
+            });
+            sum
+        } else {
+            zero
+        };
         let parent = cfg.ws_parent(i);
         let upper = match parent {
             Parent::Ground => None,
@@ -250,6 +269,9 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
             if let Some(u) = u {
                 *m = *m - u[i];
             }
+            if with_control {
+                *m = crate::choose!(R, control, *m + kx, *m);
+            }
         };
         match parent {
             Parent::Ground => {}
@@ -260,6 +282,12 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
         let mut mz = c.mz + ml;
         if let Some(u) = u {
             mz = mz + u[i];
+        }
+        if with_control {
+            mz = crate::choose!(R, control, mz - kx, mz);
+            if PROBE {
+                probe.control[i] = crate::choose!(R, control, -kx, zero);
+            }
         }
         fy = crate::choose!(R, track, fy + curve_force(veh.ws.m, &tp), fy);
         mz = crate::choose!(R, track, mz - curve_moment(veh.ws.i, &tp), mz);

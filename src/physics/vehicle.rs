@@ -153,11 +153,13 @@ pub struct Switches<F> {
     pub profiles: F,
     /// Forward speed decreasing within the run ([`Ramp`]).
     pub ramp: F,
+    /// Active yaw control u = −K x ([`Vehicle::gain`]).
+    pub control: F,
 }
 
 /// The names of the switches, in the order of their bits in the kernel's uniforms
 /// (`engine::layout::Uniforms::switches`).
-pub const SWITCHES: [&str; 11] = [
+pub const SWITCHES: [&str; 12] = [
     "saturated",
     "flange",
     "track",
@@ -169,6 +171,7 @@ pub const SWITCHES: [&str; 11] = [
     "profiles",
     "load_transfer",
     "ramp",
+    "control",
 ];
 
 /// Optional terms of the equations, each present only when its coefficient is non-zero
@@ -192,6 +195,9 @@ pub struct Terms {
     /// The speed falls within the run ([`Vehicle::ramp`], `critical_speed`'s ramp
     /// method): the speed-dependent constants are formed every step from the speed.
     pub ramp: bool,
+    /// Active yaw control (`control.kind = lqr`): a yaw torque u = −K x on each
+    /// wheelset against its parent ([`Vehicle::gain`], seed 001).
+    pub control: bool,
 }
 
 impl Terms {
@@ -206,6 +212,8 @@ impl Terms {
         load_transfer: true,
         // The ramp is a way of running, not a term with a coefficient: off.
         ramp: false,
+        // Control is a design choice whose gain comes from the linear model: off.
+        control: false,
     };
 }
 
@@ -265,6 +273,7 @@ impl Config {
             profiles: R::switch(SWITCHES[8], self.profiles),
             load_transfer: R::switch(SWITCHES[9], t.load_transfer),
             ramp: R::switch(SWITCHES[10], t.ramp),
+            control: R::switch(SWITCHES[11], t.control),
         }
     }
 
@@ -283,6 +292,7 @@ impl Config {
             self.profiles,
             t.load_transfer,
             t.ramp,
+            t.control,
         ]
         .iter()
         .enumerate()
@@ -538,6 +548,11 @@ pub struct Vehicle<R: Real> {
     pub step: StepConsts<R>,
     /// The speed ramp (used only with [`Terms::ramp`]).
     pub ramp: Ramp<R>,
+    /// Active yaw control gain K [N·m per state unit] (used only with
+    /// [`Terms::control`]): the torque on wheelset i is u_i = −Σ_n K[i][n] x[n] over
+    /// the state slots the configuration integrates (zero elsewhere), the LQR gain of
+    /// the linear model at the variant's speed ([`crate::control::design`], seed 001).
+    pub gain: [[R; N_STATE]; MAX_WS],
 }
 
 fn inv_or_zero(x: f64) -> f64 {
@@ -579,6 +594,7 @@ pub fn config_of(p: &Params) -> Config {
             damping,
             load_transfer: p.get(P::TrackRadius) != 0.0 && p.get(P::CgHeight) > 0.0,
             ramp: false,
+            control: p.choice(P::ControlKind) == 1,
         },
     }
 }
@@ -955,6 +971,14 @@ impl<R: Real> Vehicle<R> {
                     p.get(P::WheelsetSpinInertia) / r0,
                 )),
                 lt_per_v2: c(k_load),
+            },
+            gain: if config.terms.control {
+                crate::control::design(p)
+                    .map_err(|e| ParamError::Inconsistent(e.fix_text()))?
+                    .gain
+                    .map(|row| row.map(c))
+            } else {
+                [[c(0.0); N_STATE]; MAX_WS]
             },
         })
     }

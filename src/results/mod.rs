@@ -314,14 +314,14 @@ pub(crate) fn engine_cells(
     match plan.invalid.get(&i) {
         Some(why) => invalid_cells(kind, why.code()),
         None if kind == ScenarioKind::SelfCentering => {
-            crate::scenario::self_centering::cells(r, v.config.n_ws(), dt, p)
+            crate::scenario::self_centering::cells(r, v.config, dt, run.steps, p)
         }
         None if kind == ScenarioKind::Curving => {
             crate::scenario::curving::cells(r, v.config, dt, run.steps, p)
         }
         None => {
             let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
-            stability_at_speed::cells(r, &j, run, v.config.n_ws(), dt, p)
+            stability_at_speed::cells(r, &j, run, v.config, dt, p)
         }
     }
 }
@@ -476,7 +476,7 @@ pub fn run_sweep(
                             .map_err(|e| kept(e, prog.batches_done))?,
                         )
                     } else if kind.time_domain() {
-                        let params: Vec<_> = range.clone().map(|i| plan.sweep.variant(i)).collect();
+                        let params: Vec<_> = range.clone().map(|i| plan.variant(i)).collect();
                         let vehicles = params
                             .iter()
                             .map(Vehicle::<f32>::from_params)

@@ -260,7 +260,7 @@ pub fn rows(
         .clone()
         .map(|i| {
             (!plan.invalid.contains_key(&i)).then(|| Search {
-                params: plan.sweep.variant(i),
+                params: plan.variant(i),
                 lo: from,
                 hi: to,
                 at_hi: None,
@@ -435,7 +435,7 @@ fn ramp_rows(
         .collect();
     let mut vehicles = Vec::with_capacity(2 * live.len());
     for &i in &live {
-        let p = at_speed(&plan.sweep.variant(i), ramp.from_speed);
+        let p = at_speed(&plan.variant(i), ramp.from_speed);
         let v = Vehicle::<f32>::from_params(&p)?;
         for rate in rates {
             vehicles.push(v.with_ramp(rate, ramp.hold, ramp.to_speed));

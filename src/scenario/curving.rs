@@ -171,6 +171,8 @@ pub const COLUMNS: &[Column] = &[
         unit: "s",
         meaning: "DCW: the total time a wheelset's clutch slipped during the run, largest over the wheelsets; empty for other wheelset kinds",
     },
+    super::MAX_CONTROL_TORQUE,
+    super::RMS_CONTROL_TORQUE,
 ];
 
 /// The metric cells of one variant from its result (vehicle configuration `cfg`, time
@@ -308,6 +310,7 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
             .set("reason", Cell::Text(why)),
         None => row.set("status", Cell::Text(Status::WithinLimits.name())),
     };
+    super::set_control(&mut row, r, cfg, steps);
     row.cells()
 }
 

@@ -15,6 +15,7 @@ pub mod linear_stability;
 pub mod self_centering;
 pub mod stability_at_speed;
 
+use crate::physics::vehicle::Config;
 use crate::results::{Cell, Column};
 pub use crate::sweep::ScenarioKind;
 use crate::verdict::Status;
@@ -30,6 +31,36 @@ pub struct MapMetric {
     pub scale: f64,
     /// What the title says the map is.
     pub title: &'static str,
+}
+
+/// Column of every time-domain scenario but `critical_speed`: the largest control torque.
+pub const MAX_CONTROL_TORQUE: Column = Column {
+    name: "max_control_torque",
+    unit: "N*m",
+    meaning: "largest |active yaw control torque| u = -K x on any wheelset over the run (control.kind = lqr, seed 001); empty without control or when diverged",
+};
+
+/// Column of every time-domain scenario but `critical_speed`: the RMS control torque.
+pub const RMS_CONTROL_TORQUE: Column = Column {
+    name: "rms_control_torque",
+    unit: "N*m",
+    meaning: "largest RMS active yaw control torque over the wheelsets, over every step of the run (control.kind = lqr); empty without control or when diverged",
+};
+
+/// Sets [`MAX_CONTROL_TORQUE`] and [`RMS_CONTROL_TORQUE`] of a variant of configuration
+/// `cfg` that ran `steps` steps (left empty without control or when it diverged).
+pub fn set_control(row: &mut Row, r: &crate::engine::VariantResult, cfg: Config, steps: u32) {
+    use crate::physics::accumulators::flat;
+    if !cfg.terms.control || r.diverged || steps == 0 {
+        return;
+    }
+    let (mut max, mut rms) = (0.0f64, 0.0f64);
+    for i in 0..cfg.n_ws() {
+        max = max.max(r.accum[flat::MAX_CONTROL + i] as f64);
+        rms = rms.max((r.accum[flat::SUMSQ_CONTROL + i] as f64 / steps as f64).sqrt());
+    }
+    row.set(MAX_CONTROL_TORQUE.name, Cell::Num(max))
+        .set(RMS_CONTROL_TORQUE.name, Cell::Num(rms));
 }
 
 /// Position of `status` in every scenario's columns.

@@ -14,7 +14,7 @@ use super::Row;
 use crate::engine::VariantResult;
 use crate::params::Params;
 use crate::physics::accumulators::flat;
-use crate::physics::vehicle::{ws, WS_STRIDE};
+use crate::physics::vehicle::{ws, Config, WS_STRIDE};
 use crate::results::{Cell, Column};
 use crate::verdict::Status;
 
@@ -72,12 +72,15 @@ pub const COLUMNS: &[Column] = &[
         unit: "1",
         meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
     },
+    super::MAX_CONTROL_TORQUE,
+    super::RMS_CONTROL_TORQUE,
 ];
 
-/// The metric cells of one variant from its result (`n_ws` wheelsets, time step `dt`),
-/// in [`COLUMNS`] order.
-pub fn cells(r: &VariantResult, n_ws: usize, dt: f64, p: &Params) -> Vec<Cell> {
+/// The metric cells of one variant of configuration `cfg` from its result (time step
+/// `dt`, `steps` steps), in [`COLUMNS`] order.
+pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) -> Vec<Cell> {
     let mut row = Row::new(COLUMNS);
+    let n_ws = cfg.n_ws();
     row.set(
         "equivalent_conicity",
         Cell::opt(crate::physics::vehicle::equivalent_conicity(p)),
@@ -112,6 +115,7 @@ pub fn cells(r: &VariantResult, n_ws: usize, dt: f64, p: &Params) -> Vec<Cell> {
         .set("residual_offset", Cell::Num(largest(ws::Y)))
         .set("residual_yaw", Cell::Num(largest(ws::PSI)))
         .set("max_dw", Cell::Num(max_dw));
+    super::set_control(&mut row, r, cfg, steps);
     row.cells()
 }
 
@@ -139,11 +143,19 @@ mod tests {
         }
     }
 
+    /// A configuration with `n` wheelsets (a bogie's two, or a single wheelset).
+    fn cfg(n: usize) -> Config {
+        let mut p = crate::params::Params::default();
+        p.set_text("vehicle", if n == 1 { "wheelset" } else { "bogie" })
+            .unwrap();
+        crate::physics::vehicle::config_of(&p)
+    }
+
     /// Every cell by hand from known accumulators and state.
     #[test]
     fn cells_from_a_known_end_state() {
         let p = crate::presets::params("cho-kwak-2012").unwrap();
-        let c = cells(&result([1e-4, -3e-4], 0.0, 7.5), 2, 1e-3, &p);
+        let c = cells(&result([1e-4, -3e-4], 0.0, 7.5), cfg(2), 1e-3, 1000, &p);
         assert_eq!(c[STATUS_COL], Cell::Text("centred"));
         assert_eq!(c[2], Cell::Bool(true));
         assert_eq!(c[3], Cell::Num(7.5));
@@ -151,12 +163,12 @@ mod tests {
         assert_eq!(c[5], Cell::Num((2e-4f32) as f64));
         assert_eq!(c[6], Cell::Num(0.25));
         assert_eq!(c[7], Cell::Empty);
-        let c = cells(&result([4e-3, 1e-3], 1.0, 0.001), 2, 1e-3, &p);
+        let c = cells(&result([4e-3, 1e-3], 1.0, 0.001), cfg(2), 1e-3, 1000, &p);
         assert_eq!(c[STATUS_COL], Cell::Text("not_centred"));
         assert_eq!((c[2], c[3]), (Cell::Bool(false), Cell::Empty));
         assert_eq!(c[4], Cell::Num((4e-3f32) as f64));
         // Never above the band: centred at 0.
-        let c = cells(&result([1e-5, 0.0], 0.0, -1.0), 1, 1e-3, &p);
+        let c = cells(&result([1e-5, 0.0], 0.0, -1.0), cfg(1), 1e-3, 1000, &p);
         assert_eq!(c[3], Cell::Num(0.0));
         assert_eq!(c.len(), COLUMNS.len());
     }

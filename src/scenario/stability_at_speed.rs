@@ -7,6 +7,7 @@ use super::Row;
 use crate::engine::{Run, VariantResult};
 use crate::params::Params;
 use crate::physics::accumulators::flat;
+use crate::physics::vehicle::Config;
 use crate::results::{Cell, Column};
 use crate::verdict::Judgement;
 
@@ -92,6 +93,8 @@ pub const COLUMNS: &[Column] = &[
         unit: "1",
         meaning: "the variant's equivalent conicity: on the cone the conicity it runs with (wheel.conicity, or EN 15302 from the profiles at wheel.conicity_amplitude); with contact.geometry = profiles the profile pair's EN 15302 value at wheel.conicity_amplitude, 3 mm when that is 0; a property of the parameters, given for diverged variants too; empty where the profiles give none",
     },
+    super::MAX_CONTROL_TORQUE,
+    super::RMS_CONTROL_TORQUE,
 ];
 
 /// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
@@ -101,11 +104,12 @@ pub fn cells(
     r: &VariantResult,
     j: &Judgement,
     run: &Run,
-    n_ws: usize,
+    cfg: Config,
     dt: f64,
     p: &Params,
 ) -> Vec<Cell> {
     let mut row = Row::new(COLUMNS);
+    let n_ws = cfg.n_ws();
     row.set("status", Cell::Text(j.status.name()))
         .set("reason", j.reason.map_or(Cell::Empty, Cell::Text))
         .set(
@@ -146,6 +150,7 @@ pub fn cells(
         .set("max_dw", Cell::Num(over(flat::MAX_DW)))
         .set("t_cross", Cell::Num(a(flat::T_CROSS)))
         .set("max_unloading", Cell::Num(over(flat::MAX_UNLOAD)));
+    super::set_control(&mut row, r, cfg, run.steps);
     row.cells()
 }
 
@@ -176,6 +181,11 @@ mod tests {
         accum[flat::ENERGY_R + 1] = 40.0;
         accum[flat::MAX_DW + 1] = 0.5;
         accum[flat::T_CROSS] = 1.5;
+        accum[flat::MAX_CONTROL] = 800.0;
+        accum[flat::MAX_CONTROL + 1] = 1200.0;
+        accum[flat::MAX_CONTROL + 2] = 9e9; // a slot the vehicle does not have
+        accum[flat::SUMSQ_CONTROL] = 4000.0 * 300.0f32.powi(2);
+        accum[flat::SUMSQ_CONTROL + 1] = 4000.0 * 500.0f32.powi(2);
         let r = VariantResult {
             state: [0.0; crate::physics::vehicle::N_STATE],
             modes: [0.0; 4],
@@ -191,7 +201,9 @@ mod tests {
             frequency: None,
             reason: None,
         };
-        let c = cells(&r, &j, &run, 2, 5e-4, &Params::default());
+        let mut cfg = crate::physics::vehicle::config_of(&Params::default());
+        assert_eq!(cfg.n_ws(), 2);
+        let c = cells(&r, &j, &run, cfg, 5e-4, &Params::default());
         let f = |x: f32| Cell::Num(x as f64);
         assert_eq!(c[0], Cell::Text("decaying"));
         assert_eq!(c[1], Cell::Empty);
@@ -218,6 +230,16 @@ mod tests {
             Cell::Num(Params::default().get(P::Conicity)),
             "the cone's λ"
         );
+        assert_eq!((c[16], c[17]), (Cell::Empty, Cell::Empty), "no control");
+        // With control: the largest |u| and the largest RMS over the two wheelsets,
+        // over the run's 4000 steps.
+        cfg.terms.control = true;
+        let c = cells(&r, &j, &run, cfg, 5e-4, &Params::default());
+        assert_eq!(c[16], f(1200.0));
+        let rms = ((4000.0 * 500.0f32.powi(2)) as f64 / 4000.0).sqrt();
+        assert_eq!(c[17], Cell::Num(rms));
+        assert!((rms - 500.0).abs() < 1e-9);
+        assert_eq!(c.len(), 18);
         let mut d = r;
         d.diverged = true;
         d.diverged_step = 1234;
@@ -225,7 +247,7 @@ mod tests {
             &d,
             &Judgement::bare(Status::Diverged),
             &run,
-            2,
+            cfg,
             5e-4,
             &Params::default(),
         );

@@ -4,6 +4,7 @@ mod backends;
 mod cli;
 mod cluster;
 mod conformance;
+mod control;
 mod geometry;
 mod metrics;
 mod physics;

@@ -45,9 +45,9 @@ values = [0.2, 0.4]
 "#;
 
 /// A `simulate` history: column name (unit stripped) -> values, one per row.
-struct History {
-    columns: HashMap<String, Vec<f64>>,
-    rows: usize,
+pub(crate) struct History {
+    pub(crate) columns: HashMap<String, Vec<f64>>,
+    pub(crate) rows: usize,
 }
 
 impl History {
@@ -76,7 +76,7 @@ impl History {
     /// Variant `i` of the result `res` in `dir`, re-run in f64 by `simulate --from
     /// --record-every step` with the further arguments `extra` (the history file is
     /// read, then removed).
-    fn of_variant(dir: &Dir, res: &str, i: usize, extra: &[&str]) -> History {
+    pub(crate) fn of_variant(dir: &Dir, res: &str, i: usize, extra: &[&str]) -> History {
         let out = format!("h{i}");
         let index = i.to_string();
         let mut args = vec![
@@ -97,7 +97,7 @@ impl History {
         h
     }
 
-    fn col(&self, name: &str) -> &[f64] {
+    pub(crate) fn col(&self, name: &str) -> &[f64] {
         self.columns
             .get(name)
             .unwrap_or_else(|| panic!("no column {name}"))
@@ -211,7 +211,7 @@ fn metrics_from_history(
 
 /// Runs the sweep `text` on the CPU into `dir/res` and returns the sweep, its CSV rows
 /// (after checking that the `.npy` arrays of grid `shape` equal them) and its manifest.
-fn run_on_cpu(
+pub(crate) fn run_on_cpu(
     dir: &Dir,
     text: &str,
     shape: &[u64],
@@ -231,7 +231,7 @@ fn run_on_cpu(
 /// column within (rel, abs) tolerances: a difference is pushed onto `failures`, the
 /// worst relative difference of each column kept in `worst`; a cell empty in one of the
 /// two and not the other fails at once.
-fn compare_columns(
+pub(crate) fn compare_columns(
     r: &HashMap<String, String>,
     want: &HashMap<&'static str, Option<f64>>,
     tolerances: &[(&'static str, f64, f64)],

@@ -504,7 +504,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
             &r,
             &j,
             &run,
-            v.config.n_ws(),
+            v.config,
             p.get(railsweep::params::P::TimeStep),
             &p,
         )

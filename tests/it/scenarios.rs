@@ -396,7 +396,7 @@ values = ["1 MN/m", "10 MN/m"]
     let rows = csv_by_name(&dir.join("res/variants.csv"));
     assert_eq!(rows.len(), 6);
     let axes = dir.json("res/npy/axes.json");
-    assert_eq!(axes["metrics"].as_array().unwrap().len(), 16);
+    assert_eq!(axes["metrics"].as_array().unwrap().len(), 18);
     assert_eq!(
         axes["axes"][0]["values"],
         serde_json::json!([0.05, 0.175, 0.3])
