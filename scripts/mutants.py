@@ -186,7 +186,17 @@ ISSUE10_RAMP = [
     ("ramp-speed-from-start", "src/scenario/critical_speed.rs", "RampEnd::Found(ramp.from_speed - rate * (t_cross - ramp.hold))", "RampEnd::Found(ramp.from_speed - rate * t_cross)", RAMP_TESTS),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+CONTROL_TESTS = ["control::", "stability_at_speed::tests::cells_from_known_accumulators"]
+ISSUE10_CONTROL = [
+    ("control-torque-sign", "src/physics/dynamics.rs", "mz = crate::choose!(R, control, mz - kx, mz);", "mz = crate::choose!(R, control, mz + kx, mz);", CONTROL_TESTS),
+    ("control-no-reaction", "src/physics/dynamics.rs", "*m = crate::choose!(R, control, *m + kx, *m);", "*m = *m;", CONTROL_TESTS),
+    ("control-yaw-weight-on-vy", "src/control.rs", "ws::PSI => p.get(P::ControlQYaw),", "ws::VY => p.get(P::ControlQYaw),", CONTROL_TESTS),
+    ("control-max-reads-rms", "src/scenario/mod.rs", "max = max.max(r.accum[flat::MAX_CONTROL + i] as f64);", "max = max.max(r.accum[flat::SUMSQ_CONTROL + i] as f64);", CONTROL_TESTS),
+    ("control-rms-over-window", "src/scenario/mod.rs", "rms = rms.max((r.accum[flat::SUMSQ_CONTROL + i] as f64 / steps as f64).sqrt());", "rms = rms.max((r.accum[flat::SUMSQ_CONTROL + i] as f64 / (steps / 4) as f64).sqrt());", CONTROL_TESTS),
+    ("control-probe-first-stage-dropped", "src/physics/accumulators.rs", "let u = p.control[i];", "let u = p.control[i] * R::c(0.5);", CONTROL_TESTS),
+]
+
+LISTS = {"issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
