@@ -54,25 +54,12 @@ pub enum ControlError {
     /// The linear model of the variant could not be formed.
     #[error("the linear model for the control design: {0}")]
     Linear(String),
-    /// The closed loop is too fast for the fixed RK4 step.
-    #[error("the closed loop's fastest eigenvalue, |lambda| = {rate:.4e} 1/s, needs a time step below {limit:.3e} s for RK4 (solver.time_step = {dt:.3e} s)")]
-    TooStiff {
-        /// Largest |λ| of A − B K [1/s].
-        rate: f64,
-        /// The step, `solver.time_step` [s].
-        dt: f64,
-        /// The largest step RK4 integrates it with, [`RK4_STABLE`] / |λ| [s].
-        limit: f64,
-    },
 }
 
 impl ControlError {
     /// The message with what to change, for a variant refused with `control.kind = lqr`.
     pub fn fix_text(&self) -> String {
         let fix = match self {
-            ControlError::TooStiff { .. } => {
-                "lower `solver.time_step`, or weaken the control (raise `control.r`)"
-            }
             ControlError::InputWeight => "set `control.r` > 0",
             ControlError::Linear(_) => "check the vehicle's parameters",
             _ => "change `control.q_lateral`, `control.q_yaw` or `control.r`, or set `control.kind = none`",
@@ -80,11 +67,6 @@ impl ControlError {
         format!("`control.kind` = lqr: {self}; {fix}")
     }
 }
-
-/// |λ h| below which the classical RK4 integrates every mode of a stable linear
-/// system stably: its stability region contains the left half of the disc of radius
-/// 2.5 (it reaches 2.785 on the negative real axis and 2√2 on the imaginary axis).
-pub const RK4_STABLE: f64 = 2.5;
 
 /// A variant's regulator ([`design`]).
 #[derive(Clone, Debug)]
@@ -107,8 +89,9 @@ pub struct Design {
 
 /// The LQR regulator of a variant: the linear model of the passive vehicle at the
 /// variant's speed, Q on each wheelset's y (`control.q_lateral`) and ψ
-/// (`control.q_yaw`), R = `control.r` I; refused when the closed loop is faster than
-/// RK4 integrates at `solver.time_step` ([`RK4_STABLE`]).
+/// (`control.q_yaw`), R = `control.r` I. Whether RK4 integrates the closed loop at
+/// `solver.time_step` is not checked here: [`crate::simulate::check_time_step`]
+/// linearises the controlled variant (its gain included), as it does every variant.
 pub fn design(p: &Params) -> Result<Design, ControlError> {
     let mut open = p.clone();
     let linear = |e: crate::params::ParamError| ControlError::Linear(e.to_string());
@@ -136,14 +119,6 @@ pub fn design(p: &Params) -> Result<Design, ControlError> {
         .iter()
         .map(|e| e.norm())
         .fold(0.0, f64::max);
-    let dt = p.get(P::TimeStep);
-    if fastest * dt > RK4_STABLE {
-        return Err(ControlError::TooStiff {
-            rate: fastest,
-            dt,
-            limit: RK4_STABLE / fastest,
-        });
-    }
     let mut gain = [[0.0; N_STATE]; MAX_WS];
     for (i, row) in gain.iter_mut().enumerate().take(m) {
         for (col, &k) in lin.states.iter().enumerate() {
@@ -450,27 +425,46 @@ mod tests {
         }
     }
 
-    /// A regulator faster than the fixed RK4 step can integrate is refused, naming the
-    /// step it needs and what to change; the step it names is enough.
+    /// A regulator faster than the fixed RK4 step can integrate is refused by the one
+    /// step check every variant passes ([`crate::simulate::check_time_step`]), which
+    /// sees the closed loop: its rate is the closed loop's fastest eigenvalue, not the
+    /// open loop's; the step it names is enough.
     #[test]
     fn a_controller_too_fast_for_the_time_step_is_refused() {
+        use crate::simulate::{check_time_step, rk4_step_limit, RK4_LIMIT};
         let mut p = crate::presets::params("active-two-axle").unwrap();
+        // Without the flange's rail spring, the fastest rate is the linear model's.
+        p.set_text("flange.enabled", "off").unwrap();
+        let open = rk4_step_limit(&p).unwrap();
         p.set_text("control.kind", "lqr").unwrap();
-        // Seed 001's weights give a fastest closed-loop |λ| of 278 1/s (measured): a
-        // 20 ms step is far beyond it.
-        p.set_text("solver.time_step", "20 ms").unwrap();
-        let e = design(&p).unwrap_err();
-        let ControlError::TooStiff { rate, dt, limit } = e else {
-            panic!("{e:?}")
-        };
-        assert!(rate * dt > RK4_STABLE && (limit * rate - RK4_STABLE).abs() < 1e-9);
-        let text = e.fix_text();
+        // A cheap torque (r = 1e-16): the regulator then moves the fastest mode (at
+        // seed 001's r = 1e-12 it stays the open loop's 277.7 1/s, measured).
+        p.set_text("control.r", "1e-16").unwrap();
+        let d = design(&p).unwrap();
+        let closed = rk4_step_limit(&p).unwrap();
+        eprintln!(
+            "open-loop |lambda|max {:.1} 1/s, closed loop {:.1} 1/s (design {:.1})",
+            open.radius, closed.radius, d.fastest
+        );
         assert!(
-            text.contains("control.r") && text.contains("solver.time_step"),
+            (closed.radius - d.fastest).abs() < 1e-6 * d.fastest,
+            "the step check sees the closed loop"
+        );
+        assert!((closed.radius - open.radius).abs() > 1e-3 * open.radius);
+        // A step far beyond it.
+        p.set_text("solver.time_step", "20 ms").unwrap();
+        assert!(
+            design(&p).is_ok(),
+            "the design itself does not check the step"
+        );
+        let text = check_time_step(&p).unwrap_err().to_string();
+        assert!(
+            text.contains("solver.time_step") && text.contains("controlled"),
             "{text}"
         );
-        p.set(crate::params::P::TimeStep, 0.5 * limit).unwrap();
-        assert!(design(&p).is_ok(), "the step it names is enough");
+        p.set(crate::params::P::TimeStep, 0.99 * RK4_LIMIT / closed.radius)
+            .unwrap();
+        assert!(check_time_step(&p).is_ok(), "the step it names is enough");
     }
 
     /// The controlled equations in the time domain: RK4 on the full right-hand side

@@ -93,8 +93,15 @@ pub fn check_time_step(p: &Params) -> Result<(), ParamError> {
                 " (a conservative bound: the eigenvalue iteration did not converge)"
             }
         };
+        // A controlled variant's linear model is its closed loop (the gain is part of
+        // the vehicle), whose fastest mode no weight of the design moves much.
+        let whose = if p.choice(P::ControlKind) == 1 {
+            " of the controlled vehicle (`control.kind` = lqr)"
+        } else {
+            ""
+        };
         return Err(ParamError::Inconsistent(format!(
-            "`solver.time_step` = {:.4} ms is above the RK4 stability limit {:.4} ms of this variant{how} (its fastest linear mode, {:.0} 1/s, would blow up numerically); set `--set solver.time_step={:.3}ms` or smaller",
+            "`solver.time_step` = {:.4} ms is above the RK4 stability limit {:.4} ms of this variant{how} (its fastest linear mode{whose}, {:.0} 1/s, would blow up numerically); set `--set solver.time_step={:.3}ms` or smaller",
             h * 1e3,
             limit * 1e3,
             RK4_LIMIT / limit,

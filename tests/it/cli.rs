@@ -880,9 +880,7 @@ fn quickstart_results_are_byte_identical_on_cpu_and_gpu() {
                     ],
                 );
             }
-            let read = |p: &str| std::fs::read(dir.join(p)).unwrap();
-            assert_eq!(read("CPU/variants.csv"), read("GPU/variants.csv"));
-            assert_eq!(read("CPU/map.png"), read("GPU/map.png"));
+            crate::shards::assert_same_result(&dir, "CPU", "GPU");
             let (c, g) = (dir.json("CPU/manifest.json"), dir.json("GPU/manifest.json"));
             assert!(c["run"]["backend"].as_str().unwrap().starts_with("cpu"));
             assert!(g["run"]["backend"].as_str().unwrap().starts_with("gpu"));

@@ -76,37 +76,21 @@ fn control_torque_columns_match_an_f64_history_of_each_variant() {
     }
     println!("worst relative differences CSV vs history: {worst:?}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    crate::backends::with_gpu("control_torque_gpu_gives_the_cpu_bytes", |_| {
-        ok_in(
-            &dir,
-            &[
-                "run",
-                "sweep.toml",
-                "--backend",
-                "gpu",
-                "--out",
-                "gpu",
-                "-q",
-            ],
-        );
-        for f in [
-            "variants.csv",
-            "npy/max_control_torque.npy",
-            "npy/rms_control_torque.npy",
-        ] {
-            assert!(
-                std::fs::read(dir.join(&format!("res/{f}"))).unwrap()
-                    == std::fs::read(dir.join(&format!("gpu/{f}"))).unwrap(),
-                "{f}: GPU differs from CPU"
-            );
-        }
-    });
+    crate::shards::assert_gpu_gives_the_cpu_result(
+        "control_torque_gpu_gives_the_cpu_bytes",
+        &dir,
+        "sweep.toml",
+        "res",
+        "gpu",
+        &[],
+    );
 }
 
 /// A regulator faster than `solver.time_step` can integrate: refused before any work
 /// (exit 2, the variant, the step it needs and what to change), or with
-/// `--skip-invalid` an `invalid` row with the code `control_design_failed` while the
-/// other variants run.
+/// `--skip-invalid` an `invalid` row with the code `time_step_above_rk4_limit` while the other variants
+/// run. The one step check every variant passes sees the closed loop (regression: the
+/// control design had a second, stricter step check of its own).
 #[test]
 fn a_controller_too_fast_for_the_step_is_refused_with_its_fix() {
     let dir = Dir::new();
@@ -135,9 +119,9 @@ values = ["0.5 ms", "20 ms"]
         "res",
         &[
             "variant 1",
-            "control.kind",
-            "needs a time step below",
-            "control.r",
+            "controlled vehicle",
+            "above the RK4 stability limit",
+            "solver.time_step=",
         ],
     );
     ok_in(
@@ -155,7 +139,7 @@ values = ["0.5 ms", "20 ms"]
     );
     let rows = crate::scenarios::csv_by_name(&dir.join("res/variants.csv"));
     assert_eq!(rows[1]["status"], "invalid");
-    assert_eq!(rows[1]["reason"], "control_design_failed");
+    assert_eq!(rows[1]["reason"], "time_step_above_rk4_limit");
     assert_eq!(rows[0]["status"], "decaying", "{:?}", rows[0]);
     assert_ne!(rows[0]["max_control_torque"], "");
 }

@@ -238,32 +238,14 @@ fn critical_speed_ramp_columns_match_an_f64_history_of_each_variant() {
         statuses.iter().any(|s| s == "stable_to_limit"),
         "{statuses:?}"
     );
-    crate::backends::with_gpu("critical_speed_ramp_gpu_gives_the_cpu_bytes", |_| {
-        ok_in(
-            &dir,
-            &[
-                "run",
-                "sweep.toml",
-                "--backend",
-                "gpu",
-                "--out",
-                "gpu",
-                "-q",
-            ],
-        );
-        for f in [
-            "variants.csv",
-            "npy/critical_speed.npy",
-            "npy/critical_speed_half_rate.npy",
-            "npy/status.npy",
-        ] {
-            assert!(
-                std::fs::read(dir.join(&format!("cpu/{f}"))).unwrap()
-                    == std::fs::read(dir.join(&format!("gpu/{f}"))).unwrap(),
-                "{f}: GPU differs from CPU"
-            );
-        }
-    });
+    crate::shards::assert_gpu_gives_the_cpu_result(
+        "critical_speed_ramp_gpu_gives_the_cpu_bytes",
+        &dir,
+        "sweep.toml",
+        "cpu",
+        "gpu",
+        &[],
+    );
 }
 
 /// The ramp's settings: each bad one (and a ramp too slow for 2^24 steps) refused with the key, the reason and a fix (exit

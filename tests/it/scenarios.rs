@@ -679,21 +679,13 @@ fn critical_speed_bisection_finds_the_linear_critical_speed_on_a_linear_model() 
         found >= 12,
         "only {found} of 24 variants have a V_A in range"
     );
-    ok_in(
+    crate::shards::assert_gpu_gives_the_cpu_result(
+        "critical_speed_bisection_gpu_gives_the_cpu_bytes",
         &dir,
-        &[
-            "run",
-            "sweep.toml",
-            "--backend",
-            "gpu",
-            "--out",
-            "gpu",
-            "-q",
-        ],
-    );
-    assert!(
-        dir.read("cpu/variants.csv") == dir.read("gpu/variants.csv"),
-        "the GPU back end's critical speeds differ from the CPU's"
+        "sweep.toml",
+        "cpu",
+        "gpu",
+        &[],
     );
 }
 
@@ -896,21 +888,13 @@ values = ["1 MN/m", "5 MN/m"]
             x[y_at]
         );
     }
-    ok_in(
+    crate::shards::assert_gpu_gives_the_cpu_result(
+        "self_centering_gpu_gives_the_cpu_bytes",
         &dir,
-        &[
-            "run",
-            "sweep.toml",
-            "--backend",
-            "gpu",
-            "--out",
-            "gpu",
-            "-q",
-        ],
-    );
-    assert!(
-        dir.read("cpu/variants.csv") == dir.read("gpu/variants.csv"),
-        "GPU differs from CPU"
+        "sweep.toml",
+        "cpu",
+        "gpu",
+        &[],
     );
 
     let irw = sweep
@@ -1192,25 +1176,12 @@ values = ["20 km/h", "45 km/h"]
         let speed: f64 = r["speed"].parse().unwrap();
         assert!(speed > 10.0, "only the faster runs: {r:?}");
     }
-    crate::backends::with_gpu("curving_gpu_gives_the_cpu_bytes", |_| {
-        ok_in(
-            &dir,
-            &[
-                "run",
-                "sweep.toml",
-                "--backend",
-                "gpu",
-                "--out",
-                "gpu",
-                "-q",
-            ],
-        );
-        for f in ["variants.csv", "npy/tgamma.npy", "npy/status.npy"] {
-            assert!(
-                std::fs::read(dir.join(&format!("cpu/{f}"))).unwrap()
-                    == std::fs::read(dir.join(&format!("gpu/{f}"))).unwrap(),
-                "{f}: GPU differs from CPU"
-            );
-        }
-    });
+    crate::shards::assert_gpu_gives_the_cpu_result(
+        "curving_gpu_gives_the_cpu_bytes",
+        &dir,
+        "sweep.toml",
+        "cpu",
+        "gpu",
+        &[],
+    );
 }

@@ -68,6 +68,26 @@ pub(crate) fn assert_same_result(dir: &Dir, a: &str, b: &str) {
     }
 }
 
+/// Runs `sweep` (a file in `dir`) on the GPU into `gpu_out`, with `extra` arguments,
+/// and requires the CPU's result in `cpu_out` byte for byte ([`assert_same_result`]:
+/// every file, the manifest outside `"run"`, where the back end is named). Skips (or
+/// fails with `RAILSWEEP_REQUIRE_GPU`) without an adapter.
+pub(crate) fn assert_gpu_gives_the_cpu_result(
+    test: &str,
+    dir: &Dir,
+    sweep: &str,
+    cpu_out: &str,
+    gpu_out: &str,
+    extra: &[&str],
+) {
+    crate::backends::with_gpu(test, |_| {
+        let mut args = vec!["run", sweep, "--backend", "gpu", "--out", gpu_out, "-q"];
+        args.extend_from_slice(extra);
+        ok_in(dir, &args);
+        assert_same_result(dir, cpu_out, gpu_out);
+    });
+}
+
 /// Four uneven shards, run in a scrambled order and merged, give the single run's
 /// bytes: `variants.csv`, every array, the map and the manifest (outside `"run"`); so
 /// do three shards of a `linear_stability` sweep.
