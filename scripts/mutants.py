@@ -196,7 +196,19 @@ ISSUE10_CONTROL = [
     ("control-probe-first-stage-dropped", "src/physics/accumulators.rs", "let u = p.control[i];", "let u = p.control[i] * R::c(0.5);", CONTROL_TESTS),
 ]
 
-LISTS = {"issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Every wheel's values (curving's wheels.csv, npy/wheels/) and the contact position.
+WHEEL_TESTS = ["curving::", "scenario::tests", "metrics::curving", "profiles::", "shards::shards_merged", "kill_9_mid_curving", "wheels_folder"]
+ISSUE10_WHEELS = [
+    ("wheels-sides-swapped", "src/scenario/curving.rs", "            let k = 2 * i + side;\n", "            let k = 2 * i + 1 - side;\n", WHEEL_TESTS),
+    ("wheels-contact-worst-is-largest", "src/scenario/curving.rs", "worst_pos = smaller(worst_pos, pos);", "worst_pos = larger(worst_pos, pos);", WHEEL_TESTS),
+    ("wheels-arc-pos-reads-right", "src/physics/accumulators.rs", "a.arc_pos_l[i] = a.arc_pos_l[i] + on_arc * p.pos_l[i];", "a.arc_pos_l[i] = a.arc_pos_l[i] + on_arc * p.pos_r[i];", WHEEL_TESTS),
+    ("wheels-cone-position-sign", "src/physics/contact.rs", "        pos_l: -k.y_r,\n        pos_r: k.y_r,\n", "        pos_l: k.y_r,\n        pos_r: -k.y_r,\n", WHEEL_TESTS),
+    ("wheels-table-not-mirrored", "src/physics/contact_table.rs", "                (col::POS_L, col::POS_R),\n", "", WHEEL_TESTS),
+    ("wheels-resume-not-truncated", "src/results/mod.rs", "                f.set_len(p.wheels_bytes)?;", "                let _ = p.wheels_bytes;", WHEEL_TESTS),
+    ("wheels-merge-drops-shard", "src/results/merge.rs", "            wheels.extend_from_slice(body.as_bytes());", "            wheels.extend_from_slice(&body.as_bytes()[..0]);", WHEEL_TESTS),
+]
+
+LISTS = {"issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

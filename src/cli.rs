@@ -388,7 +388,15 @@ fn written(dir: &std::path::Path) -> String {
     } else {
         " (a sampled sweep: no grid, no map.png)"
     };
-    format!("{}/manifest.json, variants.csv, npy/{map}", dir.display())
+    let wheels = if dir.join(crate::results::WHEELS_CSV).is_file() {
+        ", wheels.csv"
+    } else {
+        ""
+    };
+    format!(
+        "{}/manifest.json, variants.csv{wheels}, npy/{map}",
+        dir.display()
+    )
 }
 
 /// The index of the variant whose axis values `at` (`key=value,...`, every axis) gives.

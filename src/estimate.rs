@@ -18,7 +18,7 @@
 use crate::engine::{Backend, Run};
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
-use crate::results::Cell;
+use crate::results::{Cell, VariantCells};
 use crate::scenario::ScenarioKind;
 use anyhow::Result;
 use rayon::prelude::*;
@@ -90,11 +90,16 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     } else {
         let search = plan.sweep.scenario.search;
         let t = std::time::Instant::now();
-        let rows: Vec<Vec<Cell>> = indices
+        let rows: Vec<VariantCells> = indices
             .par_iter()
-            .map(|&i| match plan.invalid.get(&i) {
-                Some(why) => crate::scenario::invalid_cells(kind, why.code()),
-                None => crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search),
+            .map(|&i| {
+                let row = match plan.invalid.get(&i) {
+                    Some(why) => crate::scenario::invalid_cells(kind, why.code()),
+                    None => {
+                        crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
+                    }
+                };
+                (row, Vec::new())
             })
             .collect();
         let secs = t.elapsed().as_secs_f64();
@@ -144,7 +149,7 @@ fn time_sample(
     plan: &RunPlan,
     backend: &mut dyn Backend,
     indices: &[u64],
-) -> Result<(Vec<Vec<Cell>>, u32, f64)> {
+) -> Result<(Vec<VariantCells>, u32, f64)> {
     let params: Vec<_> = indices.iter().map(|&i| plan.variant(i)).collect();
     let vehicles = params
         .iter()
@@ -179,20 +184,35 @@ fn time_sample(
     unreachable!("the last round returns")
 }
 
-/// Estimated bytes of `variants.csv` and `npy/` for `variants` variants from the
-/// sample's `rows`.
-fn disk(plan: &RunPlan, indices: &[u64], rows: &[Vec<Cell>], variants: u64) -> (u64, u64) {
+/// An .npy header is padded to a multiple of 64 bytes; 128 covers these shapes.
+const NPY_HEADER: u64 = 128;
+
+/// Estimated bytes of the CSV files (`variants.csv`, `wheels.csv`) and of `npy/` for
+/// `variants` variants from the sample's `rows`.
+fn disk(plan: &RunPlan, indices: &[u64], rows: &[VariantCells], variants: u64) -> (u64, u64) {
     let mut text = String::new();
-    for (&i, row) in indices.iter().zip(rows) {
+    let wheels_header = crate::results::wheels_header(plan);
+    let mut wheels = String::new();
+    for (&i, (row, wheel_row)) in indices.iter().zip(rows) {
         crate::results::push_row(&mut text, plan, i, row);
+        if wheels_header.is_some() {
+            crate::results::push_row(&mut wheels, plan, i, wheel_row);
+        }
     }
-    let per_row = text.len() as f64 / indices.len().max(1) as f64;
-    let csv = crate::results::header_line(plan).len() as u64 + (per_row * variants as f64) as u64;
+    let per_row = (text.len() + wheels.len()) as f64 / indices.len().max(1) as f64;
+    let headers = crate::results::header_line(plan).len() + wheels_header.map_or(0, |h| h.len());
+    let csv = headers as u64 + (per_row * variants as f64) as u64;
     if plan.request.shard.is_some() {
         return (csv, 0);
     }
-    // An .npy header is padded to a multiple of 64 bytes; 128 covers these shapes.
-    const NPY_HEADER: u64 = 128;
+    let wheel_values: u64 = plan
+        .sweep
+        .scenario
+        .kind
+        .wheel_columns()
+        .iter()
+        .map(|c| NPY_HEADER + 8 * c.per.slots() as u64 * variants)
+        .sum();
     let npy = plan
         .sweep
         .scenario
@@ -204,7 +224,7 @@ fn disk(plan: &RunPlan, indices: &[u64], rows: &[Vec<Cell>], variants: u64) -> (
             let per_value = if c.unit == "-" {
                 let w = rows
                     .iter()
-                    .map(|r| match &r[k] {
+                    .map(|(r, _)| match &r[k] {
                         Cell::Text(s) => s.chars().count(),
                         other => other.csv().len(),
                     })
@@ -218,7 +238,7 @@ fn disk(plan: &RunPlan, indices: &[u64], rows: &[Vec<Cell>], variants: u64) -> (
             NPY_HEADER + per_value * variants
         })
         .sum::<u64>();
-    (csv, npy)
+    (csv, npy + wheel_values)
 }
 
 /// `bytes` for a person: `812 B`, `4.2 kB`, `1.3 GB` (powers of 1000).

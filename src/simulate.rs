@@ -130,7 +130,7 @@ pub struct History {
 }
 
 /// The per-wheel quantities of a history row: name suffix, unit, meaning.
-pub const WHEEL_COLUMNS: [(&str, &str, &str); 3] = [
+pub const WHEEL_COLUMNS: [(&str, &str, &str); 4] = [
     (
         "q",
         "N",
@@ -146,11 +146,16 @@ pub const WHEEL_COLUMNS: [(&str, &str, &str); 3] = [
         "1",
         "the wheel's vertical load over the static wheel load W/2 (1 without load transfer)",
     ),
+    (
+        "contact_pos",
+        "m",
+        "the contact point on the wheel's profile from its taping line, positive toward the field side (cone model: the tread point, -y on the left wheel, +y on the right)",
+    ),
 ];
 
 /// The wheel quantities at time `t` from state `s`: the probe of the right-hand side,
-/// as the first RK4 stage of a step from `s` computes it. Per wheelset: q, power, load
-/// of the left wheel, then of the right ([`WHEEL_COLUMNS`]); after every wheelset's,
+/// as the first RK4 stage of a step from `s` computes it. Per wheelset: q, power, load,
+/// contact position of the left wheel, then of the right ([`WHEEL_COLUMNS`]); after every wheelset's,
 /// each wheelset's clutch slip flag (1 while a DCW's clutch slips, else 0), then with
 /// active control each wheelset's control torque u = −K x [N·m].
 fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
@@ -174,9 +179,11 @@ fn wheel_values(veh: &Vehicle<f64>, t: f64, s: &State<f64>) -> Vec<f64> {
                 probe.q_l[i],
                 probe.p_l[i],
                 probe.load_l[i],
+                probe.pos_l[i],
                 probe.q_r[i],
                 probe.p_r[i],
                 probe.load_r[i],
+                probe.pos_r[i],
             ]
         })
         .chain(probe.slip[..n_ws].iter().copied())

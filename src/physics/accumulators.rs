@@ -95,11 +95,16 @@ pub struct Accum<R> {
     pub max_control: [R; MAX_WS],
     /// Σ control torque² of each wheelset over every step [N²·m²] (RMS = sqrt(Σ / steps)).
     pub sumsq_control: [R; MAX_WS],
+    /// Σ contact point position on each left wheel over its arc steps (from the taping
+    /// line, positive toward the field side, [`super::contact::WheelsetContact::pos_l`]) [m].
+    pub arc_pos_l: [R; MAX_WS],
+    /// The same for each right wheel [m].
+    pub arc_pos_r: [R; MAX_WS],
 }
 
 /// The per-wheelset groups after `max_unload` (curving, then control), in flat order
 /// (name, unit).
-const CURVE_GROUPS: [(&str, &str); 13] = [
+const CURVE_GROUPS: [(&str, &str); 15] = [
     ("arc_n", "1"),
     ("arc_power_l", "W"),
     ("arc_power_r", "W"),
@@ -113,6 +118,8 @@ const CURVE_GROUPS: [(&str, &str); 13] = [
     ("slip_n", "1"),
     ("max_control", "N*m"),
     ("sumsq_control", "N^2*m^2"),
+    ("arc_pos_l", "m"),
+    ("arc_pos_r", "m"),
 ];
 
 /// Where a step lies among the verdict windows (the same for every variant of a run).
@@ -197,11 +204,13 @@ impl<R: Real> Accum<R> {
             slip_n: z,
             max_control: z,
             sumsq_control: z,
+            arc_pos_l: z,
+            arc_pos_r: z,
         }
     }
 
     /// The per-wheelset groups after `max_unload`, in flat order ([`CURVE_GROUPS`]).
-    fn curve_groups(&self) -> [&[R; MAX_WS]; 13] {
+    fn curve_groups(&self) -> [&[R; MAX_WS]; 15] {
         [
             &self.arc_n,
             &self.arc_power_l,
@@ -216,6 +225,8 @@ impl<R: Real> Accum<R> {
             &self.slip_n,
             &self.max_control,
             &self.sumsq_control,
+            &self.arc_pos_l,
+            &self.arc_pos_r,
         ]
     }
 }
@@ -227,7 +238,7 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 23 * MAX_WS + 3 + 11;
+pub const N_ACCUM: usize = 25 * MAX_WS + 3 + 11;
 
 /// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
 /// where the group has [`MAX_WS`] entries).
@@ -299,6 +310,10 @@ pub mod flat {
     pub const MAX_CONTROL: usize = 21 * MAX_WS + 14;
     /// Σ control torque².
     pub const SUMSQ_CONTROL: usize = 22 * MAX_WS + 14;
+    /// Σ contact point position on the arc, left wheels.
+    pub const ARC_POS_L: usize = 23 * MAX_WS + 14;
+    /// Σ contact point position on the arc, right wheels.
+    pub const ARC_POS_R: usize = 24 * MAX_WS + 14;
 }
 
 impl<R: Real> Accum<R> {
@@ -384,6 +399,8 @@ impl<R: Real> Accum<R> {
             slip_n: g(flat::SLIP_N),
             max_control: g(flat::MAX_CONTROL),
             sumsq_control: g(flat::SUMSQ_CONTROL),
+            arc_pos_l: g(flat::ARC_POS_L),
+            arc_pos_r: g(flat::ARC_POS_R),
         }
     }
 }
@@ -500,6 +517,8 @@ pub fn accumulate<R: Real, S: Shape>(
         a.arc_load_r[i] = a.arc_load_r[i] + on_arc * p.load_r[i];
         a.arc_h[i] = a.arc_h[i] + on_arc * h;
         a.arc_psi[i] = a.arc_psi[i] + on_arc * psi;
+        a.arc_pos_l[i] = a.arc_pos_l[i] + on_arc * p.pos_l[i];
+        a.arc_pos_r[i] = a.arc_pos_r[i] + on_arc * p.pos_r[i];
         a.slip_n[i] = a.slip_n[i] + p.slip[i];
         if R::known(control) != Some(false) {
             let u = p.control[i];

@@ -172,6 +172,13 @@ pub struct WheelsetContact<R> {
     pub load_l: R,
     /// The same for the right wheel, Q_R / P.
     pub load_r: R,
+    /// Contact point on the left wheel's profile from its taping line, positive toward
+    /// the field side [m]: −y_r on the cone (the tread point; a flange contact of the
+    /// cone model is a spring, not a point), the table's s_L with profiles. For the
+    /// results only (`curving`'s contact position).
+    pub pos_l: R,
+    /// The same on the right wheel: +y_r on the cone, the table's s_R [m].
+    pub pos_r: R,
 }
 
 impl<R: Real> crate::physics::real::Blend<R> for WheelsetContact<R> {
@@ -191,6 +198,8 @@ impl<R: Real> crate::physics::real::Blend<R> for WheelsetContact<R> {
             creep_r: Blend::blend(f, a.creep_r, b.creep_r),
             load_l: R::select_flag(f, a.load_l, b.load_l),
             load_r: R::select_flag(f, a.load_r, b.load_r),
+            pos_l: R::select_flag(f, a.pos_l, b.pos_l),
+            pos_r: R::select_flag(f, a.pos_r, b.pos_r),
         }
     }
 }
@@ -587,6 +596,8 @@ pub fn cone_contact_at<R: Real>(
         },
         load_l: wl.load,
         load_r: wr.load,
+        pos_l: -k.y_r,
+        pos_r: k.y_r,
     }
 }
 
@@ -727,6 +738,8 @@ pub fn profile_contact_at<R: Real>(
         creep_r,
         load_l: wl.load,
         load_r: wr.load,
+        pos_l: g[col::POS_L],
+        pos_r: g[col::POS_R],
     }
 }
 

@@ -31,6 +31,7 @@
 //! | 7–10 | f11, f22, f23, f33 of the left wheel relative to the centred wheelset's | 1 |
 //! | 11–14 | the same for the right wheel | 1 |
 //! | 15, 16 | cos γ_L, cos γ_R | 1 (small angles) |
+//! | 17, 18 | s_L, s_R: the contact point on each wheel's profile from its taping line, positive toward the field side [m] (for the results, not the forces) | −y, +y |
 //!
 //! The cone column is Cho & Kwak's linearised cone: small contact angles (cos γ = 1,
 //! tan γ = λ ± λy/b, their gravitational stiffnesses W λ/b and W λ b), no spin from
@@ -53,7 +54,7 @@ use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
 
 /// Functions per table row.
-pub const N_FN: usize = 17;
+pub const N_FN: usize = 19;
 /// Scalars per row: y_k, then (value, slope) per function.
 pub const STRIDE: usize = 1 + 2 * N_FN;
 /// Function indices (columns of [`Geometry`]).
@@ -80,10 +81,15 @@ pub mod col {
     pub const COS_L: usize = 15;
     /// cos γ_R.
     pub const COS_R: usize = 16;
+    /// s_L: the left contact point on the wheel profile from the taping line, positive
+    /// toward the field side [m] ([`crate::geometry::search::ContactPoint::s`]).
+    pub const POS_L: usize = 17;
+    /// s_R, the same on the right wheel [m].
+    pub const POS_R: usize = 18;
 }
 
-/// Most distinct tables one process keeps (each 481 rows × 35 × (8 + 4) B ≈ 200 KB, so
-/// at most about 205 MB): a sweep over more geometries than this (e.g. 10 gauges × 10
+/// Most distinct tables one process keeps (each 481 rows × 39 × (8 + 4) B ≈ 225 KB, so
+/// at most about 230 MB): a sweep over more geometries than this (e.g. 10 gauges × 10
 /// inclinations × 10 flange-back distances is 1,000) is refused with a message, not
 /// allowed to grow without bound.
 pub const MAX_TABLES: usize = 1024;
@@ -280,6 +286,8 @@ pub fn from_pair(key: String, pair: &Pair, y_max: f64, dy: f64) -> Result<TableD
             v[col::SPIN_R] = s.right.angle.sin() / s.right.radius;
             v[col::COS_L] = s.left.angle.cos();
             v[col::COS_R] = s.right.angle.cos();
+            v[col::POS_L] = s.left.s;
+            v[col::POS_R] = s.right.s;
             for j in 0..4 {
                 v[col::CREEP_L + j] = cl[j] / c0[0][j];
                 v[col::CREEP_R + j] = cr[j] / c0[1][j];
@@ -312,6 +320,7 @@ fn mirrored(v: &[[f64; N_FN]]) -> Vec<[f64; N_FN]> {
                 (col::TAN_L, col::TAN_R),
                 (col::SPIN_L, col::SPIN_R),
                 (col::COS_L, col::COS_R),
+                (col::POS_L, col::POS_R),
             ] {
                 out[r] = mirror[l];
             }
@@ -353,6 +362,10 @@ pub fn cone_coefficients(lam: f64, r0: f64, b: f64) -> ([f64; N_FN], [f64; N_FN]
     }
     a[col::COS_L] = 1.0;
     a[col::COS_R] = 1.0;
+    // The wheelset moved by y moves each contact point by y over its wheel: toward the
+    // flange (negative) on the left wheel, toward the field side on the right.
+    s[col::POS_L] = -1.0;
+    s[col::POS_R] = 1.0;
     (a, s)
 }
 

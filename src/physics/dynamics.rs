@@ -70,6 +70,11 @@ pub struct Probe<R> {
     pub slip: [R; MAX_WS],
     /// Active yaw control torque on the wheelset, u = −K x (0 without control) [N·m].
     pub control: [R; MAX_WS],
+    /// Contact point on the left wheel's profile, from the taping line, positive toward
+    /// the field side [m] ([`super::contact::WheelsetContact::pos_l`]).
+    pub pos_l: [R; MAX_WS],
+    /// The same on the right wheel [m].
+    pub pos_r: [R; MAX_WS],
 }
 
 impl<R: Real> Probe<R> {
@@ -85,6 +90,8 @@ impl<R: Real> Probe<R> {
             load_r: z,
             slip: z,
             control: z,
+            pos_l: z,
+            pos_r: z,
         }
     }
 }
@@ -241,6 +248,8 @@ pub fn rhs_probe<R: Real, S: Shape, const PROBE: bool>(
             probe.p_r[i] = frictional_power(&veh.contact, &c.right, &c.creep_r, &cfg);
             probe.load_l[i] = c.load_l;
             probe.load_r[i] = c.load_r;
+            probe.pos_l[i] = c.pos_l;
+            probe.pos_r[i] = c.pos_r;
         }
         // (K x)_i over the integrated slots, in slot order.
         let kx = if with_control {

@@ -361,15 +361,40 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
                     .map(super::npy::axis_file),
             )
             .collect();
+        // The per-wheel arrays' folder, when the manifest lists it.
+        let wheels = format!("{}/{}", super::npy::FOLDER, super::npy::WHEELS);
+        let own_wheels = files.contains_key(&wheels);
         let mut inside: Vec<String> = std::fs::read_dir(&npy)
             .map_err(|e| format!("cannot list {}: {e}", npy.display()))?
             .filter_map(|e| e.ok())
             .filter(|e| {
-                !(e.file_type().is_ok_and(|t| t.is_file())
-                    && own.contains(&*e.file_name().to_string_lossy()))
+                let name = e.file_name().to_string_lossy().into_owned();
+                let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+                let file = e.file_type().is_ok_and(|t| t.is_file());
+                !(file && own.contains(&name) || is_dir && own_wheels && name == super::npy::WHEELS)
             })
             .map(|e| format!("{}/{}", super::npy::FOLDER, e.file_name().to_string_lossy()))
             .collect();
+        let wheels_dir = path.join(&wheels);
+        if own_wheels && wheels_dir.is_dir() {
+            let own: std::collections::HashSet<String> = m["wheel_columns"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|c| c["name"].as_str())
+                .map(|n| format!("{n}.npy"))
+                .collect();
+            inside.extend(
+                std::fs::read_dir(&wheels_dir)
+                    .map_err(|e| format!("cannot list {}: {e}", wheels_dir.display()))?
+                    .filter_map(|e| e.ok())
+                    .filter(|e| {
+                        !(e.file_type().is_ok_and(|t| t.is_file())
+                            && own.contains(&*e.file_name().to_string_lossy()))
+                    })
+                    .map(|e| format!("{wheels}/{}", e.file_name().to_string_lossy())),
+            );
+        }
         inside.sort();
         foreign.extend(inside);
     }
@@ -417,6 +442,8 @@ pub struct Partial {
     pub batches: u64,
     /// Length of `variants.csv` after the last finished batch [bytes].
     pub csv_bytes: u64,
+    /// Length of `wheels.csv` after it [bytes] (0 without per-wheel columns).
+    pub wheels_bytes: u64,
     /// The run's fingerprint.
     pub fingerprint: String,
     /// The process that wrote it.
@@ -450,6 +477,7 @@ impl OutDir {
             batches_done: n("batches_done"),
             batches: n("batches"),
             csv_bytes: n("csv_bytes"),
+            wheels_bytes: n("wheels_bytes"),
             fingerprint: s("fingerprint"),
             pid: run("pid").as_u64().unwrap_or(0),
             started: run("started").as_str().unwrap_or("").to_string(),

@@ -138,6 +138,7 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "batches_done": progress.batches_done,
         "batch_size": plan.batch,
         "csv_bytes": progress.csv_bytes,
+        "wheels_bytes": progress.wheels_bytes,
         "fingerprint": plan.fingerprint(),
         "sweep_fingerprint": sweep_fingerprint(plan),
         "shard": plan.request.shard.map(|sh| {
@@ -189,6 +190,10 @@ pub fn build(plan: &RunPlan, progress: &Progress) -> Value {
         "skip_invalid": plan.request.skip_invalid,
         "files": files(plan),
         "columns": kind.columns().iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning})).collect::<Vec<_>>(),
+        "wheel_columns": kind.wheel_columns().iter().map(|c| json!({"name": c.name, "unit": c.unit, "meaning": c.meaning, "per": match c.per {
+            crate::scenario::Per::Wheel => "wheel",
+            crate::scenario::Per::Wheelset => "wheelset",
+        }})).collect::<Vec<_>>(),
         "statuses": kind.statuses().iter().map(|s| s.name()).collect::<Vec<_>>(),
     })
 }
@@ -199,6 +204,12 @@ fn files(plan: &RunPlan) -> Value {
     let kind = plan.sweep.scenario.kind;
     let mut f = serde_json::Map::new();
     f.insert("variants.csv".into(), json!("one row per variant: index, axis values, then the metric columns; an empty cell is a metric that does not exist for the variant (see status)"));
+    if !kind.wheel_columns().is_empty() {
+        f.insert(super::WHEELS_CSV.into(), json!("one row per variant, as variants.csv: index, axis values, then every wheel's (<column>.ws<k>.left|right) or wheelset's (<column>.ws<k>) value of each per-wheel column, of which variants.csv holds the worst; empty for wheelsets the vehicle does not have"));
+        if plan.request.shard.is_none() {
+            f.insert("npy/wheels".into(), json!("one array per per-wheel column (npy/wheels/<column>.npy): the grid's dimensions, then wheelset (4) and, per wheel, side (left, right); NaN where empty; npy/axes.json[\"wheels\"] names them"));
+        }
+    }
     if plan.request.shard.is_none() && !plan.sweep.is_grid() {
         f.insert("npy".into(), json!("one 1-d array per metric column (npy/<column>.npy), element i the variant i; NaN (\"\" for text) where a cell is empty; npy/axis_<dim>.npy the axis values of every point; npy/axes.json names them"));
     } else if plan.request.shard.is_none() {

@@ -204,6 +204,8 @@ pub fn merge(req: MergeRequest) -> Result<Merged> {
     std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
     let h = header(&plan);
     let mut csv = h.clone().into_bytes();
+    let wh = super::wheels_header(&plan);
+    let mut wheels = wh.clone().unwrap_or_default().into_bytes();
     let mut backends: Vec<String> = Vec::new();
     let mut started: Option<String> = None;
     let mut seconds = 0.0;
@@ -218,6 +220,18 @@ pub fn merge(req: MergeRequest) -> Result<Merged> {
             ))
         })?;
         csv.extend_from_slice(body.as_bytes());
+        if let Some(wh) = &wh {
+            let path = s.dir.join(super::WHEELS_CSV);
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let body = text.strip_prefix(wh.as_str()).ok_or_else(|| {
+                UsageError(format!(
+                    "{}: its header is not this sweep's: the shard's files were changed after it ran",
+                    path.display()
+                ))
+            })?;
+            wheels.extend_from_slice(body.as_bytes());
+        }
         let run = &s.manifest["run"];
         for b in run["backend"].as_str().unwrap_or("").split("; ") {
             if !b.is_empty() && !backends.iter().any(|x| x == b) {
@@ -233,10 +247,14 @@ pub fn merge(req: MergeRequest) -> Result<Merged> {
     }
     let csv_path = staging.join("variants.csv");
     super::write_atomic(&csv_path, &csv)?;
+    if wh.is_some() {
+        super::write_atomic(&staging.join(super::WHEELS_CSV), &wheels)?;
+    }
     folder::sync_dir(&staging);
     let mut prog = Progress {
         batches_done: plan.batches(),
         csv_bytes: csv.len() as u64,
+        wheels_bytes: if wh.is_some() { wheels.len() as u64 } else { 0 },
         variants_done: plan.sweep.len(),
         backends,
         started: started.unwrap_or_else(super::manifest::now),

@@ -88,6 +88,9 @@ pub struct Progress {
     pub batches_done: u64,
     /// Length of `variants.csv` after them [bytes].
     pub csv_bytes: u64,
+    /// Length of `wheels.csv` after them [bytes] (0 for a scenario without per-wheel
+    /// columns, which writes no such file).
+    pub wheels_bytes: u64,
     /// Variants in it.
     pub variants_done: u64,
     /// Variants per status among them.
@@ -144,7 +147,12 @@ pub struct SweepInterrupted {
     pub work: PathBuf,
 }
 
-fn header(plan: &RunPlan) -> String {
+/// The file of the per-wheel columns ([`crate::scenario::WheelColumn`]), beside
+/// `variants.csv`, row for row.
+pub const WHEELS_CSV: &str = "wheels.csv";
+
+/// `index` and the axis columns of both CSV files' headers.
+fn header_start(plan: &RunPlan) -> Vec<String> {
     let mut h = vec!["index".to_string()];
     for ax in &plan.sweep.axes {
         let unit = match ax.key.spec().kind {
@@ -154,6 +162,27 @@ fn header(plan: &RunPlan) -> String {
         };
         h.push(format!("{} [{unit}]", ax.key.key()));
     }
+    h
+}
+
+/// The header of `wheels.csv`: `index`, the axes, then each per-wheel column's slots,
+/// `tgamma.ws1.left [N]`, … (`None` for a scenario without per-wheel columns).
+pub(crate) fn wheels_header(plan: &RunPlan) -> Option<String> {
+    let cols = plan.sweep.scenario.kind.wheel_columns();
+    if cols.is_empty() {
+        return None;
+    }
+    let mut h = header_start(plan);
+    for c in cols {
+        for k in 0..c.per.slots() {
+            h.push(format!("{}.{} [{}]", c.name, c.per.slot_name(k), c.unit));
+        }
+    }
+    Some(h.join(",") + "\n")
+}
+
+fn header(plan: &RunPlan) -> String {
+    let mut h = header_start(plan);
     for c in plan.sweep.scenario.kind.columns() {
         h.push(format!("{} [{}]", c.name, c.unit));
     }
@@ -194,6 +223,7 @@ fn progress_of(p: &folder::Partial) -> Progress {
     Progress {
         batches_done: p.batches_done,
         csv_bytes: p.csv_bytes,
+        wheels_bytes: p.wheels_bytes,
         variants_done: m.get("variants_done").and_then(|v| v.as_u64()).unwrap_or(0),
         unstable: m.get("unstable").and_then(|v| v.as_u64()).unwrap_or(0),
         counts,
@@ -215,6 +245,10 @@ struct Open {
     job: Job,
 }
 
+/// One variant's cells: its `variants.csv` row and its `wheels.csv` row (empty for a
+/// scenario without per-wheel columns).
+pub type VariantCells = (Vec<Cell>, Vec<Cell>);
+
 /// The computation of a batch's rows.
 enum Job {
     /// On the engine: the variants' parameters and vehicles, and the started batch.
@@ -223,7 +257,8 @@ enum Job {
         vehicles: Vec<Vehicle<f32>>,
         started: Started,
     },
-    /// Computed already (scenarios that run on the CPU from the parameters alone).
+    /// Computed already (scenarios that run on the CPU from the parameters alone, and
+    /// `critical_speed`'s searches; none has per-wheel columns).
     Ready(Vec<Vec<Cell>>),
 }
 
@@ -289,7 +324,7 @@ fn engine_rows(
     res: &[VariantResult],
     vehicles: &[Vehicle<f32>],
     params: &[Params],
-) -> Vec<Vec<Cell>> {
+) -> Vec<VariantCells> {
     range
         .clone()
         .zip(res)
@@ -300,7 +335,7 @@ fn engine_rows(
 
 /// The cells of variant `i` of `plan` (vehicle `v`, parameters `p`) from its result `r`
 /// of `run`: the verdict and the accumulators' metrics ([`stability_at_speed::cells`]),
-/// or an invalid row.
+/// or an invalid row; and its per-wheel cells (all empty when invalid).
 pub(crate) fn engine_cells(
     plan: &RunPlan,
     run: &crate::engine::Run,
@@ -308,42 +343,53 @@ pub(crate) fn engine_cells(
     r: &VariantResult,
     v: &Vehicle<f32>,
     p: &Params,
-) -> Vec<Cell> {
+) -> VariantCells {
     let kind = plan.sweep.scenario.kind;
     let dt = p.get(P::TimeStep);
+    let no_wheels = || vec![Cell::Empty; kind.wheel_cells()];
     match plan.invalid.get(&i) {
-        Some(why) => invalid_cells(kind, why.code()),
-        None if kind == ScenarioKind::SelfCentering => {
-            crate::scenario::self_centering::cells(r, v.config, dt, run.steps, p)
-        }
+        Some(why) => (invalid_cells(kind, why.code()), no_wheels()),
+        None if kind == ScenarioKind::SelfCentering => (
+            crate::scenario::self_centering::cells(r, v.config, dt, run.steps, p),
+            no_wheels(),
+        ),
         None if kind == ScenarioKind::Curving => {
-            crate::scenario::curving::cells(r, v.config, dt, run.steps, p)
+            crate::scenario::curving::evaluate(r, v.config, dt, run.steps, p)
         }
         None => {
             let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
-            stability_at_speed::cells(r, &j, run, v.config, dt, p)
+            (
+                stability_at_speed::cells(r, &j, run, v.config, dt, p),
+                no_wheels(),
+            )
         }
     }
 }
 
-/// The CSV text of one finished batch (the variants `range`, their `cells`), counting
-/// each row's status into `prog`.
+/// The CSV text of one finished batch (the variants `range`, their `cells`) for
+/// `variants.csv` and for `wheels.csv` (empty without per-wheel columns), counting each
+/// row's status into `prog`.
 fn rows(
     plan: &RunPlan,
     range: &std::ops::Range<u64>,
-    cells: &[Vec<Cell>],
+    cells: &[VariantCells],
     prog: &mut Progress,
-) -> String {
+) -> (String, String) {
     let mut text = String::new();
-    for (i, row) in range.clone().zip(cells) {
+    let mut wheels = String::new();
+    let with_wheels = !plan.sweep.scenario.kind.wheel_columns().is_empty();
+    for (i, (row, wheel_row)) in range.clone().zip(cells) {
         push_row(&mut text, plan, i, row);
+        if with_wheels {
+            push_row(&mut wheels, plan, i, wheel_row);
+        }
         if let Cell::Text(s) = row[STATUS_COL] {
             let s = Status::from_name(s).expect("a status name");
             *prog.counts.entry(s).or_insert(0) += 1;
             prog.unstable += s.unstable().unwrap_or(false) as u64;
         }
     }
-    text
+    (text, wheels)
 }
 
 /// Appends variant `i`'s line of `variants.csv` (index, axis values, `row`) to `text`.
@@ -383,6 +429,8 @@ pub fn run_sweep(
         .context("run_sweep needs the output folder locked (RunPlan::take_folder)")?;
     let staging = plan.out.staging();
     let csv_path = staging.join("variants.csv");
+    let wheels_path = staging.join(WHEELS_CSV);
+    let with_wheels = wheels_header(plan).is_some();
     let name = if plan.sweep.scenario.kind.time_domain() {
         backend.name()
     } else {
@@ -396,8 +444,14 @@ pub fn run_sweep(
             let h = header(plan);
             std::fs::write(&csv_path, &h)
                 .with_context(|| format!("creating {}", csv_path.display()))?;
+            let wh = wheels_header(plan).unwrap_or_default();
+            if !wh.is_empty() {
+                std::fs::write(&wheels_path, &wh)
+                    .with_context(|| format!("creating {}", wheels_path.display()))?;
+            }
             let prog = Progress {
                 csv_bytes: h.len() as u64,
+                wheels_bytes: wh.len() as u64,
                 backends: vec![name.clone()],
                 started: manifest::now(),
                 ..Default::default()
@@ -417,6 +471,14 @@ pub fn run_sweep(
             // Drop whatever part of the interrupted batch reached the file.
             f.set_len(p.csv_bytes)?;
             f.sync_all()?;
+            if with_wheels {
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&wheels_path)
+                    .with_context(|| format!("opening {}", wheels_path.display()))?;
+                f.set_len(p.wheels_bytes)?;
+                f.sync_all()?;
+            }
             (prog, p.batches_done)
         }
     };
@@ -444,12 +506,20 @@ pub fn run_sweep(
     let total_steps = (plan.range().end - first) * plan.steps as u64;
     let batch_ranges: Vec<_> = plan.batch_ranges().collect();
     {
-        let mut csv = std::io::BufWriter::new(
-            std::fs::OpenOptions::new()
-                .append(true)
-                .open(&csv_path)
-                .with_context(|| format!("opening {}", csv_path.display()))?,
-        );
+        let append = |path: &Path| -> Result<_> {
+            Ok(std::io::BufWriter::new(
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .with_context(|| format!("opening {}", path.display()))?,
+            ))
+        };
+        let mut csv = append(&csv_path)?;
+        let mut wheels_csv = if with_wheels {
+            Some(append(&wheels_path)?)
+        } else {
+            None
+        };
         // Batch k + 1 is started (uploaded and queued on a GPU) before batch k's rows
         // are written, so that the device computes while the host writes; a batch's
         // rows reach the file and the checkpoint only once it is finished, in order.
@@ -527,9 +597,16 @@ pub fn run_sweep(
                             .map_err(|e| kept(e, prog.batches_done))?;
                         engine_rows(plan, &range, &res, &vehicles, &params)
                     }
-                    Job::Ready(cells) => cells,
+                    Job::Ready(cells) => cells.into_iter().map(|c| (c, Vec::new())).collect(),
                 };
-                let text = rows(plan, &range, &cells, &mut prog);
+                let (text, wheels_text) = rows(plan, &range, &cells, &mut prog);
+                // Both files reach the disk before the checkpoint that counts them.
+                if let Some(w) = wheels_csv.as_mut() {
+                    w.write_all(wheels_text.as_bytes())?;
+                    w.flush()?;
+                    w.get_ref().sync_data()?;
+                    prog.wheels_bytes += wheels_text.len() as u64;
+                }
                 csv.write_all(text.as_bytes())?;
                 csv.flush()?;
                 csv.get_ref().sync_data()?;
@@ -567,6 +644,17 @@ pub(crate) fn finish(plan: &RunPlan, prog: &mut Progress, lock: folder::Lock) ->
     let scan = scan_csv(plan, &csv_path)?;
     prog.counts = scan.counts;
     prog.unstable = scan.unstable;
+    let wheels = staging.join(WHEELS_CSV);
+    let kind = plan.sweep.scenario.kind;
+    if wheels_header(plan).is_some() {
+        let rows = for_each_row_of(plan, &wheels, kind.wheel_cells(), |_, _| Ok(()))?;
+        let want = plan.range().end - plan.range().start;
+        anyhow::ensure!(
+            rows == want,
+            "{}: {rows} rows for {want} variants",
+            wheels.display(),
+        );
+    }
     if plan.request.shard.is_none() {
         npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
         // A sampled sweep has no grid to draw cells on (scattered-point maps: the maps
@@ -663,11 +751,21 @@ fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
 fn for_each_row(
     plan: &RunPlan,
     path: &Path,
+    f: impl FnMut(u64, &[&str]) -> Result<(), &'static str>,
+) -> Result<u64> {
+    for_each_row_of(plan, path, plan.sweep.scenario.kind.columns().len(), f)
+}
+
+/// [`for_each_row`] over a CSV file of the result with `n_cols` cells after the index
+/// and the axes (`wheels.csv`: [`ScenarioKind::wheel_cells`]).
+fn for_each_row_of(
+    plan: &RunPlan,
+    path: &Path,
+    n_cols: usize,
     mut f: impl FnMut(u64, &[&str]) -> Result<(), &'static str>,
 ) -> Result<u64> {
     use std::io::BufRead;
     let n_axes = plan.sweep.axes.len();
-    let n_cols = plan.sweep.scenario.kind.columns().len();
     let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
     let first = plan.range().start;
     let mut rows = 0u64;

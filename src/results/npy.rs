@@ -6,7 +6,11 @@
 //! Numbers and booleans are `float64` with NaN where the cell is empty (a metric that
 //! does not exist for the variant: see `status`); booleans are 0/1. Text columns
 //! (`status`, `reason`, mode names) are fixed-width Unicode (`<Uk`, k the longest value)
-//! with `""` where empty. A sweep without axes gives 0-d arrays. The arrays are written
+//! with `""` where empty. A sweep without axes gives 0-d arrays. A scenario with
+//! per-wheel columns ([`crate::scenario::WheelColumn`], `curving`) also gets
+//! `npy/wheels/<column>.npy` from `wheels.csv`: the grid's dimensions then `wheelset`
+//! (4) and, for a per-wheel quantity, `side` (left, right), NaN for the wheelsets the
+//! vehicle does not have. The arrays are written
 //! from `variants.csv` at the end of a run (fresh or resumed alike), through
 //! [`npyz`](https://docs.rs/npyz) (the NPY format, NEP 1).
 //!
@@ -17,7 +21,7 @@
 //!                 coords={a["dim"]: a["values"] for a in ax["axes"]})
 //! ```
 
-use super::for_each_row;
+use super::{for_each_row, for_each_row_of};
 use crate::params::{format_value, Kind};
 use crate::plan::RunPlan;
 use anyhow::{Context, Result};
@@ -28,6 +32,9 @@ use std::path::Path;
 
 /// The folder inside a result that holds the arrays.
 pub const FOLDER: &str = "npy";
+
+/// The folder inside [`FOLDER`] that holds the per-wheel arrays.
+pub const WHEELS: &str = "wheels";
 
 /// A dimension name for Python: the parameter key with `.` as `_`
 /// (`wheel.conicity` → `wheel_conicity`), so that `ds.wheel_conicity` works.
@@ -222,7 +229,80 @@ pub fn write(plan: &RunPlan, csv: &Path, widths: &[usize], dir: &Path) -> Result
         doc["order"] = json!("C: the last dimension varies fastest; element [i0, i1, ...] is variants.csv's row with those axis indices");
         doc["axes"] = json!(axes);
     }
+    if let Some(parent) = csv.parent() {
+        let wheels = parent.join(super::WHEELS_CSV);
+        if super::wheels_header(plan).is_some() {
+            doc["wheels"] = write_wheels(plan, &wheels, &dir.join(WHEELS), &shape, &doc["dims"])?;
+        }
+    }
     let text = serde_json::to_string_pretty(&doc)? + "\n";
     super::write_atomic(&dir.join("axes.json"), text.as_bytes())?;
     Ok(())
+}
+
+/// Writes `dir/<column>.npy` for every per-wheel column of the scenario from the
+/// finished `wheels.csv` at `csv` (the grid's `shape` and `dims`, then the column's
+/// own dimensions), and returns their entry of `axes.json`.
+fn write_wheels(
+    plan: &RunPlan,
+    csv: &Path,
+    dir: &Path,
+    shape: &[u64],
+    dims: &serde_json::Value,
+) -> Result<serde_json::Value> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let kind = plan.sweep.scenario.kind;
+    let columns = kind.wheel_columns();
+    let mut arrays = Vec::with_capacity(columns.len());
+    let mut all_dims = serde_json::Map::new();
+    for c in columns {
+        let mut full = shape.to_vec();
+        let mut d: Vec<serde_json::Value> = dims.as_array().cloned().unwrap_or_default();
+        for &(name, n) in c.per.dims() {
+            full.push(n as u64);
+            d.push(json!(name));
+        }
+        all_dims.insert(c.name.to_string(), json!(d));
+        let path = dir.join(format!("{}.npy", c.name));
+        let file = BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let w: npyz::NpyWriter<f64, _> = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(&full)
+            .writer(file)
+            .begin_nd()?;
+        arrays.push((c.per.slots(), w));
+    }
+    for_each_row_of(plan, csv, kind.wheel_cells(), |_, cells| {
+        let mut at = 0;
+        for (slots, w) in arrays.iter_mut() {
+            for cell in &cells[at..at + *slots] {
+                let x = match *cell {
+                    "" => f64::NAN,
+                    x => x.parse::<f64>().map_err(|_| "a number column holds text")?,
+                };
+                w.push(&x).map_err(|_| "writing an .npy array failed")?;
+            }
+            at += *slots;
+        }
+        Ok(())
+    })?;
+    for (_, w) in arrays {
+        w.finish()?;
+    }
+    Ok(json!({
+        "folder": format!("{FOLDER}/{WHEELS}"),
+        "csv": super::WHEELS_CSV,
+        "metrics": columns.iter().map(|c| c.name).collect::<Vec<_>>(),
+        "units": columns
+            .iter()
+            .map(|c| (c.name.to_string(), json!(c.unit)))
+            .collect::<serde_json::Map<_, _>>(),
+        "dims": all_dims,
+        "wheelset": (1..=crate::physics::vehicle::MAX_WS).collect::<Vec<_>>(),
+        "side": ["left", "right"],
+        "order": "wheelset 1 is the leading one; left is the wheel at +b (the inside of a left-hand curve); variants.csv holds the worst over the wheels (the sum for energy_per_metre)",
+        "empty": "NaN: the value does not exist for the variant (see status in variants.csv), or the vehicle has no such wheelset",
+    }))
 }

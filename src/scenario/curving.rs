@@ -7,19 +7,22 @@
 //! - over the **steady curve** (each wheelset while its own station is on the circular
 //!   arc, the accumulators' `arc_*` sums): frictional power, Tγ = P / V, the USFD wear
 //!   rate and the WLRM RCF damage of each wheel ([`crate::wear`]), the attack angle,
-//!   the wheelset lateral force H and seed 002's wear index H × attack angle;
+//!   the wheelset lateral force H, seed 002's wear index H × attack angle and the
+//!   contact point's lateral position on each wheel's profile;
 //! - **maxima over the run**: lateral wheel force Y, track-shifting force ΣY against
 //!   Prud'homme's limit, Y/Q against Nadal's limit, the flange-climb coefficient K_s at
 //!   the instant of each wheelset's largest Y/Q ([`crate::safety`]), wheel-load
 //!   reduction, wheel rotation-speed difference (IRW, DCW) and the time a DCW's clutch
 //!   slips.
 //!
-//! The CSV gives the worst wheel (or wheelset) of each quantity. One run per variant on
+//! The CSV gives the worst wheel (or wheelset) of each quantity; `wheels.csv` and
+//! `npy/wheels/` give every wheel's and wheelset's ([`WHEEL_COLUMNS`]), from the same
+//! numbers, so the CSV's value is the reduction of them. One run per variant on
 //! the engine (either back end, bit-identical), centred at t = 0 unless
 //! `scenario.disturbance` is given; the default length takes the last wheelset 10 m past
 //! the end of the exit transition at the variant's speed. docs/scenarios.md §curving.
 
-use super::Row;
+use super::{Per, Row, WheelColumn, WheelRow};
 use crate::engine::VariantResult;
 use crate::params::{Params, P};
 use crate::physics::accumulators::flat;
@@ -102,6 +105,11 @@ pub const COLUMNS: &[Column] = &[
         meaning: "seed 002's wear index: |H| x |attack angle| of the steady-curve means, largest over the wheelsets",
     },
     Column {
+        name: "contact_position",
+        unit: "m",
+        meaning: "steady-curve mean position of the contact point on the wheel profile, from the taping line, positive toward the field side, of the wheel whose contact lies furthest toward its flange (the smallest; cone model: the tread point, -y on the left wheel, +y on the right)",
+    },
+    Column {
         name: "energy_per_metre",
         unit: "J/m",
         meaning: "frictional energy of all wheels over the whole run per metre run",
@@ -175,11 +183,145 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
+/// The per-wheel columns of `curving` (`wheels.csv`, `npy/wheels/`): each wheel's or
+/// wheelset's value of the quantities of which [`COLUMNS`] holds the worst (the sum for
+/// the energy). Empty for the slots the vehicle does not have, and as the CSV's column
+/// where that is empty (diverged, not on the arc, no lateral force).
+pub const WHEEL_COLUMNS: &[WheelColumn] = &[
+    WheelColumn {
+        name: "frictional_power",
+        unit: "W",
+        meaning: "steady-curve mean frictional power of the wheel",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "tgamma",
+        unit: "N",
+        meaning: "steady-curve T-gamma of the wheel (its mean frictional power / V)",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "wear_rate",
+        unit: "ug/m",
+        meaning: "steady-curve USFD wear rate of the wheel at its mean load",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "rcf_damage",
+        unit: "1",
+        meaning: "steady-curve WLRM RCF damage per passage of the wheel",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "contact_position",
+        unit: "m",
+        meaning: "steady-curve mean contact point on the wheel's profile from its taping line, positive toward the field side",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "energy_per_metre",
+        unit: "J/m",
+        meaning: "frictional energy of the wheel over the whole run per metre run (variants.csv: the sum over the wheels)",
+        per: Per::Wheel,
+    },
+    WheelColumn {
+        name: "arc_time",
+        unit: "s",
+        meaning: "time the wheelset spent on the circular arc (its steady-curve window; variants.csv: the leading wheelset's)",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "attack_angle",
+        unit: "rad",
+        meaning: "steady-curve mean attack angle of the wheelset",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "lateral_force",
+        unit: "N",
+        meaning: "steady-curve mean wheelset lateral force H = Y_L + Y_R",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "wear_index",
+        unit: "N*rad",
+        meaning: "seed 002's wear index |H| x |attack angle| of the wheelset's steady-curve means",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_y",
+        unit: "N",
+        meaning: "largest |Y| of either wheel of the wheelset over the run",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_track_shift",
+        unit: "N",
+        meaning: "largest track-shifting force |Y_L + Y_R| of the wheelset over the run",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_y_q",
+        unit: "1",
+        meaning: "largest Y/Q of either wheel of the wheelset (the flanging one) over the run",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "flange_climb_ks",
+        unit: "1",
+        meaning: "K_s (seed 003 eq 16) at the wheelset's largest Y/Q; empty without lateral force",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "flange_climb_ks_rotating",
+        unit: "1",
+        meaning: "K_s of a rotating-flange wheel (seed 003 eq 12) at the same instant",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_unloading",
+        unit: "1",
+        meaning: "largest wheel-load reduction of either wheel of the wheelset",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_attack_angle",
+        unit: "rad",
+        meaning: "largest |attack angle| of the wheelset over the run",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "max_dw",
+        unit: "rad/s",
+        meaning: "largest |omega_L - omega_R| of the wheelset (0 for solid axles)",
+        per: Per::Wheelset,
+    },
+    WheelColumn {
+        name: "clutch_slip_time",
+        unit: "s",
+        meaning: "DCW: the time the wheelset's clutch slipped; empty for other kinds",
+        per: Per::Wheelset,
+    },
+];
+
 /// The metric cells of one variant from its result (vehicle configuration `cfg`, time
 /// step `dt`, `steps` steps) and parameters, in [`COLUMNS`] order. Empty where diverged
 /// or where the steady curve was not reached.
 pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) -> Vec<Cell> {
+    evaluate(r, cfg, dt, steps, p).0
+}
+
+/// [`cells`] and the per-wheel cells ([`WHEEL_COLUMNS`], through [`WheelRow`]) of one
+/// variant: every wheel's values first, the CSV's worst (or sum) reduced from them.
+pub fn evaluate(
+    r: &VariantResult,
+    cfg: Config,
+    dt: f64,
+    steps: u32,
+    p: &Params,
+) -> (Vec<Cell>, Vec<Cell>) {
     let mut row = Row::new(COLUMNS);
+    let mut wheels = WheelRow::new(WHEEL_COLUMNS);
     let n_ws = cfg.n_ws();
     let axle_load = p.get(P::AxleLoad);
     let prud = safety::prudhomme_limit(axle_load);
@@ -190,7 +332,7 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
     if r.diverged {
         row.set("status", Cell::Text(Status::Diverged.name()))
             .set("diverged_at", Cell::Num(r.diverged_step as f64 * dt));
-        return row.cells();
+        return (row.cells(), wheels.cells());
     }
     let a = |k: usize| r.accum[k] as f64;
     let over = |base: usize| (0..n_ws).map(|i| a(base + i)).fold(0.0, f64::max);
@@ -214,37 +356,64 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
     let mut worst_power = None::<f64>;
     let mut worst_wear = None::<f64>;
     let mut worst_rcf = None::<f64>;
+    let mut worst_pos = None::<f64>;
     let mut worst_psi = None::<f64>;
     let mut worst_h = None::<f64>;
     let mut worst_index = None::<f64>;
     let larger = |m: Option<f64>, x: f64| Some(m.map_or(x, |m| m.max(x)));
+    let smaller = |m: Option<f64>, x: f64| Some(m.map_or(x, |m| m.min(x)));
     let larger_abs = |m: Option<f64>, x: f64| match m {
         Some(m) if m.abs() >= x.abs() => Some(m),
         _ => Some(x),
     };
+    let distance = v * steps as f64 * dt;
     for i in 0..n_ws {
         let n = a(flat::ARC_N + i);
+        wheels.set("arc_time", i, Cell::Num(n * dt));
+        for (side, energy) in [(0, flat::ENERGY_L), (1, flat::ENERGY_R)] {
+            wheels.set(
+                "energy_per_metre",
+                2 * i + side,
+                Cell::opt((distance > 0.0).then(|| a(energy + i) / distance)),
+            );
+        }
         if n == 0.0 {
             continue;
         }
-        for (power, load) in [
-            (flat::ARC_POWER_L, flat::ARC_LOAD_L),
-            (flat::ARC_POWER_R, flat::ARC_LOAD_R),
+        for (side, power, load, pos) in [
+            (0, flat::ARC_POWER_L, flat::ARC_LOAD_L, flat::ARC_POS_L),
+            (1, flat::ARC_POWER_R, flat::ARC_LOAD_R, flat::ARC_POS_R),
         ] {
             let power = a(power + i) / n;
             let load = (a(load + i) / n).max(0.0);
+            let pos = a(pos + i) / n;
             let tgamma = power / v;
             // Hertz: the area grows as the load to the 2/3.
             let area = static_area * load.powf(2.0 / 3.0);
+            let wear = wear::usfd_wear_rate(tgamma, area);
+            let damage = wear::wlrm_rcf_damage(tgamma, &rcf);
+            let k = 2 * i + side;
+            wheels
+                .set("frictional_power", k, Cell::Num(power))
+                .set("tgamma", k, Cell::Num(tgamma))
+                .set("wear_rate", k, Cell::Num(wear))
+                .set("rcf_damage", k, Cell::Num(damage))
+                .set("contact_position", k, Cell::Num(pos));
             worst_power = larger(worst_power, power);
-            worst_wear = larger(worst_wear, wear::usfd_wear_rate(tgamma, area));
-            worst_rcf = larger(worst_rcf, wear::wlrm_rcf_damage(tgamma, &rcf));
+            worst_wear = larger(worst_wear, wear);
+            worst_rcf = larger(worst_rcf, damage);
+            worst_pos = smaller(worst_pos, pos);
         }
         let psi = a(flat::ARC_PSI + i) / n;
         let h = a(flat::ARC_H + i) / n;
+        let index = h.abs() * psi.abs();
+        wheels
+            .set("attack_angle", i, Cell::Num(psi))
+            .set("lateral_force", i, Cell::Num(h))
+            .set("wear_index", i, Cell::Num(index));
         worst_psi = larger_abs(worst_psi, psi);
         worst_h = larger_abs(worst_h, h);
-        worst_index = larger(worst_index, h.abs() * psi.abs());
+        worst_index = larger(worst_index, index);
     }
     row.set("arc_time", Cell::Num(a(flat::ARC_N) * dt))
         .set("frictional_power", Cell::opt(worst_power))
@@ -253,30 +422,49 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
         .set("rcf_damage", Cell::opt(worst_rcf))
         .set("attack_angle", Cell::opt(worst_psi))
         .set("lateral_force", Cell::opt(worst_h))
-        .set("wear_index", Cell::opt(worst_index));
+        .set("wear_index", Cell::opt(worst_index))
+        .set("contact_position", Cell::opt(worst_pos));
 
     // Over the run.
     let energy: f64 = (0..n_ws)
         .map(|i| a(flat::ENERGY_L + i) + a(flat::ENERGY_R + i))
         .sum();
-    let distance = v * steps as f64 * dt;
     let max_track_shift = over(flat::MAX_SUM_Y);
     let max_y_q = over(flat::MAX_QP);
     let (r_w, h_f) = (p.get(P::WheelRadius), p.get(P::FlangeHeight));
-    let ks = |wheel: FlangeWheel| {
-        (0..n_ws)
-            .filter(|&i| a(flat::MAX_QP + i) > 0.0)
-            .map(|i| {
-                let d = 1.0 / a(flat::MAX_QP + i);
-                safety::flange_climb_ks(d, a(flat::PSI_AT_QP + i), beta, mu, r_w, h_f, wheel)
-            })
-            .reduce(f64::min)
+    let ks_of = |i: usize, wheel: FlangeWheel| {
+        (a(flat::MAX_QP + i) > 0.0).then(|| {
+            let d = 1.0 / a(flat::MAX_QP + i);
+            safety::flange_climb_ks(d, a(flat::PSI_AT_QP + i), beta, mu, r_w, h_f, wheel)
+        })
     };
-    let ks_here = ks(FlangeWheel::Traditional);
-    let ks_rotating = ks(FlangeWheel::Rotating {
+    let rotating = FlangeWheel::Rotating {
         k_w: p.get(P::FlangeRotationRatio),
-    });
+    };
+    let ks = |wheel: FlangeWheel| (0..n_ws).filter_map(|i| ks_of(i, wheel)).reduce(f64::min);
+    let ks_here = ks(FlangeWheel::Traditional);
+    let ks_rotating = ks(rotating);
     let dcw = cfg.wheelset == WheelsetKind::Dcw;
+    for i in 0..n_ws {
+        wheels
+            .set("max_y", i, Cell::Num(a(flat::MAX_Q + i)))
+            .set("max_track_shift", i, Cell::Num(a(flat::MAX_SUM_Y + i)))
+            .set("max_y_q", i, Cell::Num(a(flat::MAX_QP + i)))
+            .set(
+                "flange_climb_ks",
+                i,
+                Cell::opt(ks_of(i, FlangeWheel::Traditional)),
+            )
+            .set("flange_climb_ks_rotating", i, Cell::opt(ks_of(i, rotating)))
+            .set("max_unloading", i, Cell::Num(a(flat::MAX_UNLOAD + i)))
+            .set("max_attack_angle", i, Cell::Num(a(flat::MAX_PSI + i)))
+            .set("max_dw", i, Cell::Num(a(flat::MAX_DW + i)))
+            .set(
+                "clutch_slip_time",
+                i,
+                Cell::opt(dcw.then(|| a(flat::SLIP_N + i) * dt)),
+            );
+    }
     row.set(
         "energy_per_metre",
         Cell::opt((distance > 0.0).then(|| energy / distance)),
@@ -311,7 +499,7 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
         None => row.set("status", Cell::Text(Status::WithinLimits.name())),
     };
     super::set_control(&mut row, r, cfg, steps);
-    row.cells()
+    (row.cells(), wheels.cells())
 }
 
 #[cfg(test)]
@@ -367,12 +555,18 @@ mod tests {
         acc[flat::SLIP_N] = 100.0;
         acc[flat::SLIP_N + 1] = 300.0;
         acc[flat::SLIP_N + 2] = 9000.0; // a slot the vehicle does not have
+        acc[flat::ARC_POS_L] = 2000.0 * 0.003; // the inner wheel toward its field side
+        acc[flat::ARC_POS_R] = 2000.0 * -0.004; // the outer one toward its flange
+        acc[flat::ARC_POS_L + 1] = 1000.0 * 0.001;
+        acc[flat::ARC_POS_R + 1] = 1000.0 * -0.002;
+        acc[flat::ARC_POS_L + 2] = -9000.0; // a slot the vehicle does not have
         let cfg = |p: &Params| {
             crate::physics::vehicle::Vehicle::<f64>::from_params(p)
                 .unwrap()
                 .config
         };
-        let c = cells(&result(acc), cfg(&p), dt, steps, &p);
+        let (c, w) = evaluate(&result(acc), cfg(&p), dt, steps, &p);
+        assert_eq!(c, cells(&result(acc), cfg(&p), dt, steps, &p));
         let col = |n: &str| c[COLUMNS.iter().position(|k| k.name == n).unwrap()];
         let num = |n: &str| match col(n) {
             Cell::Num(x) => x,
@@ -439,6 +633,97 @@ mod tests {
         close("max_attack_angle", 0.006);
         close("max_dw", 0.7);
         close("clutch_slip_time", 0.3);
+        close("contact_position", -0.004);
+
+        // Every wheel's and wheelset's values, by hand: slot k of a per-wheel column is
+        // wheelset k / 2, left for even k; the slots of wheelsets 3 and 4 are empty.
+        let wheel = |n: &str| -> Vec<Cell> {
+            let mut at = 0;
+            for c in WHEEL_COLUMNS {
+                if c.name == n {
+                    return w[at..at + c.per.slots()].to_vec();
+                }
+                at += c.per.slots();
+            }
+            panic!("no per-wheel column {n}")
+        };
+        let nums = |n: &str| -> Vec<Option<f64>> {
+            wheel(n)
+                .iter()
+                .map(|c| match c {
+                    Cell::Num(x) => Some(*x),
+                    Cell::Empty => None,
+                    other => panic!("{n}: {other:?}"),
+                })
+                .collect()
+        };
+        let same = |n: &str, want: &[Option<f64>]| {
+            let got = nums(n);
+            assert_eq!(got.len(), want.len(), "{n}");
+            for (k, (g, e)) in got.iter().zip(want).enumerate() {
+                match (g, e) {
+                    (Some(g), Some(e)) => {
+                        assert!((g - e).abs() <= 1e-6 * e.abs(), "{n}[{k}]: {g} vs {e}")
+                    }
+                    (None, None) => {}
+                    _ => panic!("{n}[{k}]: {g:?} vs {e:?}"),
+                }
+            }
+        };
+        let four = |a: f64, b: f64, c: f64, d: f64| {
+            [Some(a), Some(b), Some(c), Some(d), None, None, None, None]
+        };
+        same("frictional_power", &four(300.0, 500.0, 100.0, 200.0));
+        same("tgamma", &four(30.0, 50.0, 10.0, 20.0));
+        same("contact_position", &four(0.003, -0.004, 0.001, -0.002));
+        same("energy_per_metre", &four(10.0, 0.0, 0.0, 20.0));
+        let area_at = |load: f64| std::f64::consts::PI * e.ax * e.ay * 1e6 * load.powf(2.0 / 3.0);
+        let wear = |tg: f64, load: f64| crate::wear::usfd_wear_rate(tg, area_at(load));
+        same(
+            "wear_rate",
+            &four(
+                wear(30.0, 0.8),
+                wear(50.0, 1.25),
+                wear(10.0, 1.0),
+                wear(20.0, 1.0),
+            ),
+        );
+        let rcf = |tg: f64| {
+            crate::wear::wlrm_rcf_damage(
+                tg,
+                &crate::wear::RcfThresholds {
+                    onset: p.get(P::RcfOnset),
+                    peak: p.get(P::RcfPeak),
+                    wear_out: p.get(P::RcfWearOut),
+                },
+            )
+        };
+        same(
+            "rcf_damage",
+            &four(rcf(30.0), rcf(50.0), rcf(10.0), rcf(20.0)),
+        );
+        let two = |a: f64, b: f64| [Some(a), Some(b), None, None];
+        same("arc_time", &two(2.0, 1.0));
+        same("attack_angle", &two(0.004, -0.005));
+        same("lateral_force", &two(10_000.0, 2_000.0));
+        same("wear_index", &two(40.0, 10.0));
+        same("max_y", &two(30_000.0, 20_000.0));
+        same("max_track_shift", &two(0.0, 25_000.0));
+        same("max_y_q", &two(0.5, 0.25));
+        same("flange_climb_ks", &two(ks(2.0, 0.01, t), ks(4.0, 0.002, t)));
+        same(
+            "flange_climb_ks_rotating",
+            &two(ks(2.0, 0.01, rot), ks(4.0, 0.002, rot)),
+        );
+        same("max_unloading", &two(0.0, 0.3));
+        same("max_attack_angle", &two(0.006, 0.0));
+        same("max_dw", &two(0.0, 0.7));
+        same("clutch_slip_time", &two(0.1, 0.3));
+        // One cell per slot of every column.
+        assert_eq!(
+            w.len(),
+            WHEEL_COLUMNS.iter().map(|c| c.per.slots()).sum::<usize>()
+        );
 
         // A solid axle has no clutch; a variant that never reached the arc has no
         // steady-curve values; Y/Q above Nadal's limit is a limit exceeded.
@@ -447,9 +732,33 @@ mod tests {
         b[flat::ARC_N] = 0.0;
         b[flat::ARC_N + 1] = 0.0;
         b[flat::MAX_QP] = 1.5;
-        let c = cells(&result(b), cfg(&p), dt, steps, &p);
+        let (c, w) = evaluate(&result(b), cfg(&p), dt, steps, &p);
         let col = |n: &str| c[COLUMNS.iter().position(|k| k.name == n).unwrap()];
         assert_eq!(col("clutch_slip_time"), Cell::Empty);
+        // Per wheel: nothing of the steady curve, no clutch, the rest as before.
+        let mut at = 0;
+        for wc in WHEEL_COLUMNS {
+            let slots = &w[at..at + wc.per.slots()];
+            at += wc.per.slots();
+            let steady = [
+                "frictional_power",
+                "tgamma",
+                "wear_rate",
+                "rcf_damage",
+                "contact_position",
+                "attack_angle",
+                "lateral_force",
+                "wear_index",
+                "clutch_slip_time",
+            ];
+            let filled = slots.iter().filter(|c| **c != Cell::Empty).count();
+            let want = if steady.contains(&wc.name) {
+                0
+            } else {
+                wc.per.slots() / 2
+            };
+            assert_eq!(filled, want, "{}: {slots:?}", wc.name);
+        }
         for n in [
             "frictional_power",
             "tgamma",
@@ -493,5 +802,7 @@ mod tests {
         );
         assert_eq!(c[0], Cell::Text("diverged"));
         assert_eq!(c[2], Cell::Num(0.5));
+        let (_, w) = evaluate(&r, cfg, 1e-3, 1000, &p);
+        assert!(w.iter().all(|c| *c == Cell::Empty), "{w:?}");
     }
 }

@@ -15,7 +15,7 @@ pub mod linear_stability;
 pub mod self_centering;
 pub mod stability_at_speed;
 
-use crate::physics::vehicle::Config;
+use crate::physics::vehicle::{Config, MAX_WS};
 use crate::results::{Cell, Column};
 pub use crate::sweep::ScenarioKind;
 use crate::verdict::Status;
@@ -63,6 +63,99 @@ pub fn set_control(row: &mut Row, r: &crate::engine::VariantResult, cfg: Config,
         .set(RMS_CONTROL_TORQUE.name, Cell::Num(rms));
 }
 
+/// What the values of a per-wheel column ([`WheelColumn`]) belong to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Per {
+    /// One value per wheel: [`MAX_WS`] × 2 slots, wheelset 1 left, wheelset 1 right,
+    /// wheelset 2 left, … (the left wheel at +b, on the inside of a left-hand curve).
+    Wheel,
+    /// One value per wheelset: [`MAX_WS`] slots.
+    Wheelset,
+}
+
+impl Per {
+    /// The number of slots.
+    pub fn slots(self) -> usize {
+        match self {
+            Per::Wheel => 2 * MAX_WS,
+            Per::Wheelset => MAX_WS,
+        }
+    }
+
+    /// The name of slot `k` in `wheels.csv`'s header: `ws1.left`, `ws1.right`, … or
+    /// `ws1`, `ws2`, …
+    pub fn slot_name(self, k: usize) -> String {
+        match self {
+            Per::Wheel => format!("ws{}.{}", k / 2 + 1, ["left", "right"][k % 2]),
+            Per::Wheelset => format!("ws{}", k + 1),
+        }
+    }
+
+    /// The trailing dimensions of the column's `.npy` array after the grid's, with
+    /// their sizes.
+    pub fn dims(self) -> &'static [(&'static str, usize)] {
+        match self {
+            Per::Wheel => &[("wheelset", MAX_WS), ("side", 2)],
+            Per::Wheelset => &[("wheelset", MAX_WS)],
+        }
+    }
+}
+
+/// A column of `wheels.csv` (and of `npy/wheels/`): one quantity for every wheel or
+/// wheelset slot of the variant, of which `variants.csv` carries the worst.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelColumn {
+    /// Name (the `.npy` file's; the header's before the slot).
+    pub name: &'static str,
+    /// Unit.
+    pub unit: &'static str,
+    /// What it is, and when it is empty.
+    pub meaning: &'static str,
+    /// Per wheel or per wheelset.
+    pub per: Per,
+}
+
+/// One variant's per-wheel cells, filled by column name and slot (every cell starts
+/// empty: slots the vehicle does not have stay empty), in [`WheelColumn`] order, each
+/// column's slots in order.
+pub struct WheelRow {
+    columns: &'static [WheelColumn],
+    cells: Vec<Cell>,
+}
+
+impl WheelRow {
+    /// An all-empty row of `columns`.
+    pub fn new(columns: &'static [WheelColumn]) -> WheelRow {
+        let n = columns.iter().map(|c| c.per.slots()).sum();
+        WheelRow {
+            columns,
+            cells: vec![Cell::Empty; n],
+        }
+    }
+
+    /// Sets slot `slot` of column `name`.
+    ///
+    /// # Panics
+    /// If there is no such column or slot (a programming error the tests reach).
+    pub fn set(&mut self, name: &str, slot: usize, cell: Cell) -> &mut WheelRow {
+        let mut at = 0;
+        for c in self.columns {
+            if c.name == name {
+                assert!(slot < c.per.slots(), "`{name}` has no slot {slot}");
+                self.cells[at + slot] = cell;
+                return self;
+            }
+            at += c.per.slots();
+        }
+        panic!("no per-wheel column `{name}`")
+    }
+
+    /// The cells.
+    pub fn cells(self) -> Vec<Cell> {
+        self.cells
+    }
+}
+
 /// Position of `status` in every scenario's columns.
 pub const STATUS_COL: usize = 0;
 /// Position of `reason` in every scenario's columns.
@@ -78,6 +171,22 @@ impl ScenarioKind {
             ScenarioKind::SelfCentering => self_centering::COLUMNS,
             ScenarioKind::Curving => curving::COLUMNS,
         }
+    }
+
+    /// The per-wheel columns of `wheels.csv` and `npy/wheels/` (none for most kinds).
+    pub fn wheel_columns(self) -> &'static [WheelColumn] {
+        match self {
+            ScenarioKind::Curving => curving::WHEEL_COLUMNS,
+            ScenarioKind::StabilityAtSpeed
+            | ScenarioKind::LinearStability
+            | ScenarioKind::CriticalSpeed
+            | ScenarioKind::SelfCentering => &[],
+        }
+    }
+
+    /// The number of cells of a `wheels.csv` row after `index` and the axes.
+    pub fn wheel_cells(self) -> usize {
+        self.wheel_columns().iter().map(|c| c.per.slots()).sum()
     }
 
     /// The statuses a variant of this kind can have, in the order results list them.
@@ -210,6 +319,39 @@ pub fn invalid_cells(kind: ScenarioKind, reason: &'static str) -> Vec<Cell> {
 mod tests {
     use super::*;
 
+    /// A per-wheel row puts slot k of a column after every slot of the columns before
+    /// it, wheel slots as wheelset k / 2 and left for even k (the order of the `.npy`
+    /// array's trailing `wheelset, side` dimensions in C order).
+    #[test]
+    fn wheel_row_slots_are_in_array_order() {
+        const COLS: &[WheelColumn] = &[
+            WheelColumn {
+                name: "a",
+                unit: "1",
+                meaning: "x",
+                per: Per::Wheel,
+            },
+            WheelColumn {
+                name: "b",
+                unit: "1",
+                meaning: "y",
+                per: Per::Wheelset,
+            },
+        ];
+        let mut r = WheelRow::new(COLS);
+        r.set("a", 3, Cell::Num(1.0)).set("b", 2, Cell::Num(2.0));
+        let c = r.cells();
+        assert_eq!(c.len(), 2 * MAX_WS + MAX_WS);
+        assert_eq!(c[3], Cell::Num(1.0));
+        assert_eq!(c[2 * MAX_WS + 2], Cell::Num(2.0));
+        assert_eq!(c.iter().filter(|c| **c != Cell::Empty).count(), 2);
+        assert_eq!(Per::Wheel.slot_name(3), "ws2.right");
+        assert_eq!(Per::Wheel.slot_name(4), "ws3.left");
+        assert_eq!(Per::Wheelset.slot_name(2), "ws3");
+        let n: usize = Per::Wheel.dims().iter().map(|d| d.1).product();
+        assert_eq!(n, Per::Wheel.slots());
+    }
+
     /// Every kind's table is well formed: `status` and `reason` first, unique column
     /// names, its map column among its columns, `invalid` among its statuses.
     #[test]
@@ -227,6 +369,15 @@ mod tests {
             let inv = invalid_cells(k, "x");
             assert_eq!(inv.len(), cols.len());
             assert_eq!(inv.iter().filter(|c| **c != Cell::Empty).count(), 2);
+            for (i, w) in k.wheel_columns().iter().enumerate() {
+                assert!(
+                    k.wheel_columns()[..i].iter().all(|o| o.name != w.name),
+                    "{}: per-wheel {} twice",
+                    k.name(),
+                    w.name
+                );
+                assert!(!w.meaning.is_empty() && !w.unit.is_empty() && w.unit != "-");
+            }
         }
         // Every status belongs to some kind.
         for s in Status::ALL {

@@ -600,7 +600,7 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
     // apart in f32 and f64 moves a mean by ~1/15,000 of the entry transient: 1e-3.
     // Maxima: 1e-4 of their size, as stability_at_speed's. K_s from Y/Q and the attack
     // angle at the same step: 1e-3.
-    let tolerances: [(&str, f64, f64); 22] = [
+    let tolerances: [(&str, f64, f64); 23] = [
         ("arc_time", 0.0, 3e-4),
         ("frictional_power", 1e-3, 1e-3),
         ("tgamma", 1e-3, 1e-4),
@@ -609,6 +609,8 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
         ("attack_angle", 1e-3, 1e-7),
         ("lateral_force", 1e-3, 1e-2),
         ("wear_index", 1e-3, 1e-4),
+        // A mean lateral position over the arc (f32 sums of ~1e-2 m): 1 um.
+        ("contact_position", 1e-3, 1e-6),
         ("energy_per_metre", 1e-3, 1e-3),
         ("max_y", 1e-4, 1e-2),
         ("max_track_shift", 1e-4, 1e-2),
@@ -627,7 +629,14 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
     let mut worst: HashMap<&str, f64> = HashMap::new();
     let mut failures = Vec::new();
     let mut rcf_seen = false;
+    // Every wheel's and wheelset's values (wheels.csv, whose npy/wheels/ arrays equal it).
+    let wheel_rows = crate::scenarios::csv_by_name(&dir.join("res/wheels.csv"));
+    assert_wheel_npy_matches_csv(&dir.join("res"), &wheel_rows, &[3, 2]);
+    let mut worst_w: HashMap<String, f64> = HashMap::new();
     for (i, r) in rows.iter().enumerate() {
+        let rw = &wheel_rows[i];
+        // (header name, value from the history) of every slot.
+        let mut want_w: Vec<(String, Option<f64>)> = Vec::new();
         let p = sweep.variant(i as u64);
         let veh = Vehicle::<f64>::from_params(&p).unwrap();
         let n_ws = veh.config.n_ws();
@@ -665,13 +674,35 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
         let (mut max_psi, mut max_dw, mut slip_w, mut energy) = (0.0f64, 0.0f64, 0.0f64, 0.0);
         let (mut ks, mut ks_rot) = (f64::INFINITY, f64::INFINITY);
         let mut arc_time_ws1 = 0.0;
-        for k in 1..=n_ws {
+        let mut pos_w = f64::INFINITY;
+        let distance = v * steps as f64 * dt;
+        for k in 1..=4 {
+            if k > n_ws {
+                // Slots of wheelsets the vehicle does not have are empty.
+                for (name, _, _) in &tolerances {
+                    for slot in [
+                        format!("{name}.ws{k}.left"),
+                        format!("{name}.ws{k}.right"),
+                        format!("{name}.ws{k}"),
+                    ] {
+                        if rw.contains_key(&slot) {
+                            want_w.push((slot, None));
+                        }
+                    }
+                }
+                continue;
+            }
+            let slot = |name: &str, side: Option<&str>| match side {
+                Some(side) => format!("{name}.ws{k}.{side}"),
+                None => format!("{name}.ws{k}"),
+            };
             let col = |n: &str| h.col(&format!("ws{k}.{n}"));
             let (ql, qr) = (col("q_l"), col("q_r"));
             let (pl, pr) = (col("power_l"), col("power_r"));
             let (ll, lr) = (col("load_l"), col("load_r"));
             let psi = col("yaw");
             let slip = col("clutch_slip");
+            let (cl, cr) = (col("contact_pos_l"), col("contact_pos_r"));
             let on_arc: Vec<usize> = (0..steps)
                 .filter(|&n| {
                     let s = v * t[n] + veh.x_ws[k - 1];
@@ -683,13 +714,28 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                 arc_time_ws1 = m * dt;
             }
             let mean = |x: &[f64]| on_arc.iter().map(|&n| x[n]).sum::<f64>() / m;
-            for (pw, ld) in [(pl, ll), (pr, lr)] {
-                let (pm, lm) = (mean(pw), mean(ld));
+            want_w.push((slot("arc_time", None), Some(m * dt)));
+            for (side, pw, ld, cp) in [("left", pl, ll, cl), ("right", pr, lr, cr)] {
+                let (pm, lm, cm) = (mean(pw), mean(ld), mean(cp));
                 let tg = pm / v;
                 let area = area0 * lm.powf(2.0 / 3.0);
+                let wear = railsweep::wear::usfd_wear_rate(tg, area);
+                let damage = railsweep::wear::wlrm_rcf_damage(tg, &rcf);
                 power_w = power_w.max(pm);
-                wear_w = wear_w.max(railsweep::wear::usfd_wear_rate(tg, area));
-                rcf_w = rcf_w.max(railsweep::wear::wlrm_rcf_damage(tg, &rcf));
+                wear_w = wear_w.max(wear);
+                rcf_w = rcf_w.max(damage);
+                pos_w = pos_w.min(cm);
+                let e = (0..steps).map(|n| pw[n] * dt).sum::<f64>() / distance;
+                for (name, x) in [
+                    ("frictional_power", pm),
+                    ("tgamma", tg),
+                    ("wear_rate", wear),
+                    ("rcf_damage", damage),
+                    ("contact_position", cm),
+                    ("energy_per_metre", e),
+                ] {
+                    want_w.push((slot(name, Some(side)), Some(x)));
+                }
             }
             let psi_m = mean(psi);
             let hm = on_arc.iter().map(|&n| ql[n] + qr[n]).sum::<f64>() / m;
@@ -700,9 +746,16 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                 h_w = hm;
             }
             index_w = index_w.max(hm.abs() * psi_m.abs());
+            want_w.push((slot("attack_angle", None), Some(psi_m)));
+            want_w.push((slot("lateral_force", None), Some(hm)));
+            want_w.push((slot("wear_index", None), Some(hm.abs() * psi_m.abs())));
             let (mut yq_ws, mut psi_at) = (0.0f64, 0.0f64);
             let mut slip_steps = 0.0;
+            let (mut y_ws, mut sy_ws, mut unload_ws, mut psi_ws, mut dw_ws) =
+                (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
             for n in 0..steps {
+                y_ws = y_ws.max(ql[n].abs()).max(qr[n].abs());
+                sy_ws = sy_ws.max((ql[n] + qr[n]).abs());
                 max_y = max_y.max(ql[n].abs()).max(qr[n].abs());
                 max_sy = max_sy.max((ql[n] + qr[n]).abs());
                 let yq =
@@ -712,7 +765,9 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                     psi_at = psi[n].abs();
                 }
                 max_unload = max_unload.max(1.0 - ll[n].min(lr[n]));
+                unload_ws = unload_ws.max(1.0 - ll[n].min(lr[n]));
                 max_psi = max_psi.max(psi[n].abs());
+                psi_ws = psi_ws.max(psi[n].abs());
                 energy += (pl[n] + pr[n]) * dt;
                 slip_steps += slip[n];
                 if let (Some(a), Some(b)) = (
@@ -720,11 +775,12 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                     h.columns.get(&format!("ws{k}.spin_r")),
                 ) {
                     max_dw = max_dw.max((a[n] - b[n]).abs());
+                    dw_ws = dw_ws.max((a[n] - b[n]).abs());
                 }
             }
             max_yq = max_yq.max(yq_ws);
             slip_w = slip_w.max(slip_steps * dt);
-            ks = ks.min(safety::flange_climb_ks(
+            let ks_ws = safety::flange_climb_ks(
                 1.0 / yq_ws,
                 psi_at,
                 beta,
@@ -732,8 +788,8 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                 r_w,
                 h_f,
                 FlangeWheel::Traditional,
-            ));
-            ks_rot = ks_rot.min(safety::flange_climb_ks(
+            );
+            let ks_rot_ws = safety::flange_climb_ks(
                 1.0 / yq_ws,
                 psi_at,
                 beta,
@@ -743,8 +799,26 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
                 FlangeWheel::Rotating {
                     k_w: p.get(P::FlangeRotationRatio),
                 },
-            ));
+            );
+            ks = ks.min(ks_ws);
+            ks_rot = ks_rot.min(ks_rot_ws);
+            let dcw = r["wheelset.kind"] == "dcw";
+            for (name, x) in [
+                ("max_y", Some(y_ws)),
+                ("max_track_shift", Some(sy_ws)),
+                ("max_y_q", Some(yq_ws)),
+                ("flange_climb_ks", Some(ks_ws)),
+                ("flange_climb_ks_rotating", Some(ks_rot_ws)),
+                ("max_unloading", Some(unload_ws)),
+                ("max_attack_angle", Some(psi_ws)),
+                ("max_dw", Some(dw_ws)),
+                ("clutch_slip_time", dcw.then_some(slip_steps * dt)),
+            ] {
+                want_w.push((slot(name, None), x));
+            }
         }
+        want.insert("contact_position", Some(pos_w));
+        compare_wheels(rw, &want_w, &tolerances, &var, &mut failures, &mut worst_w);
         let prud = 10e3 + p.get(P::AxleLoad) / 3.0;
         let nadal = (beta.tan() - mu) / (1.0 + mu * beta.tan());
         want.insert("arc_time", Some(arc_time_ws1));
@@ -788,9 +862,104 @@ fn curving_columns_match_an_f64_history_of_each_variant() {
     let mut worst: Vec<_> = worst.into_iter().collect();
     worst.sort_by(|a, b| a.0.cmp(b.0));
     println!("worst relative differences, CSV (f32 engine) vs f64 history: {worst:?}");
+    let mut worst_w: Vec<_> = worst_w.into_iter().collect();
+    worst_w.sort_by(|a, b| a.0.cmp(&b.0));
+    println!("worst relative differences, wheels.csv vs f64 history: {worst_w:?}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(
         rcf_seen,
         "some variant has RCF damage (T-gamma between the thresholds)"
     );
+}
+
+/// Compares a `wheels.csv` row `rw` with the values `want` (header name, value) from
+/// the history, each within the tolerance of its quantity (the name before the slot)
+/// in `tolerances`; every header cell must be among `want`. As [`compare_columns`].
+fn compare_wheels(
+    rw: &HashMap<String, String>,
+    want: &[(String, Option<f64>)],
+    tolerances: &[(&str, f64, f64)],
+    var: &str,
+    failures: &mut Vec<String>,
+    worst: &mut HashMap<String, f64>,
+) {
+    let names: std::collections::HashSet<&str> = want.iter().map(|(n, _)| n.as_str()).collect();
+    for k in rw.keys() {
+        let axis = k == "index" || k.contains('.') && !k.contains(".ws");
+        assert!(axis || names.contains(k.as_str()), "{var}: {k} not checked");
+    }
+    for (name, w) in want {
+        let base = name.split(".ws").next().unwrap();
+        let &(_, rel, abs) = tolerances
+            .iter()
+            .find(|t| t.0 == base)
+            .unwrap_or_else(|| panic!("no tolerance for {base}"));
+        let cell = rw
+            .get(name)
+            .unwrap_or_else(|| panic!("{var}: wheels.csv has no {name}"));
+        let got = (!cell.is_empty()).then(|| cell.parse::<f64>().unwrap());
+        match (got, *w) {
+            (Some(g), Some(w)) => {
+                let err = (g - w).abs();
+                if err > rel * w.abs() + abs {
+                    failures.push(format!(
+                        "{var}: {name} = {g} in wheels.csv, {w} from the f64 history (error {err:.3e}, allowed {rel} x |value| + {abs})"
+                    ));
+                }
+                let e = worst.entry(base.to_string()).or_insert(0.0);
+                *e = e.max(err / w.abs().max(1e-300));
+            }
+            (g, w) => assert_eq!(g, w, "{var}: {name} is empty in one of the two"),
+        }
+    }
+}
+
+/// The `npy/wheels/` arrays of the result `res` (grid `shape`, then wheelset and side)
+/// hold `wheels.csv`'s values (`rows`), NaN where a cell is empty.
+fn assert_wheel_npy_matches_csv(res: &Path, rows: &[HashMap<String, String>], shape: &[u64]) {
+    let axes: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("npy/axes.json")).unwrap()).unwrap();
+    let w = &axes["wheels"];
+    let metrics = w["metrics"].as_array().unwrap();
+    assert!(!metrics.is_empty());
+    for m in metrics {
+        let m = m.as_str().unwrap();
+        let bytes = std::fs::read(res.join(format!("npy/wheels/{m}.npy"))).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        let dims: Vec<&str> = w["dims"][m]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d.as_str().unwrap())
+            .collect();
+        let per_wheel = dims.last() == Some(&"side");
+        let mut want_shape = shape.to_vec();
+        want_shape.push(4);
+        if per_wheel {
+            want_shape.push(2);
+        }
+        assert_eq!(npy.shape(), &want_shape[..], "{m}");
+        assert_eq!(dims.len(), want_shape.len(), "{m}: {dims:?}");
+        let v: Vec<f64> = npy.into_vec().unwrap();
+        let slots = if per_wheel { 8 } else { 4 };
+        for (i, r) in rows.iter().enumerate() {
+            for k in 0..slots {
+                let name = if per_wheel {
+                    format!("{m}.ws{}.{}", k / 2 + 1, ["left", "right"][k % 2])
+                } else {
+                    format!("{m}.ws{}", k + 1)
+                };
+                let want = match r[&name].as_str() {
+                    "" => f64::NAN,
+                    x => x.parse().unwrap(),
+                };
+                let got = v[i * slots + k];
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "{m}[{i}, {k}]: npy {got} vs wheels.csv {:?}",
+                    r[&name]
+                );
+            }
+        }
+    }
 }

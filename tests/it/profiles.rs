@@ -5,7 +5,7 @@
 use railsweep::params::{Params, P};
 use railsweep::physics::contact::{profile_contact, ContactConsts, WheelsetKinematics};
 use railsweep::physics::contact_table::{self, col, TableData, TableRef, N_FN};
-use railsweep::physics::dynamics::rhs;
+use railsweep::physics::dynamics::{rhs, rhs_probe, Probe};
 use railsweep::physics::vehicle::{Config, Terms, VehicleKind, WheelsetKind, MAX_WS, N_STATE};
 use railsweep::physics::Vehicle;
 
@@ -93,8 +93,40 @@ fn cone_table_through_the_profile_path_is_the_cone_model() {
                     let modes = [1.0; MAX_WS];
                     let u = [0.0; MAX_WS];
                     let (mut fa, mut fb) = ([0.0; N_STATE], [0.0; N_STATE]);
-                    rhs(&cone, t, &x, &modes, &u, &mut fa);
-                    rhs(&prof, t, &x, &modes, &u, &mut fb);
+                    // With the probe: the contact point's position too (results only).
+                    let (mut pa, mut pb) = (Probe::zero(), Probe::zero());
+                    rhs_probe::<f64, Config, true>(
+                        &cone,
+                        cone.config,
+                        t,
+                        &x,
+                        &modes,
+                        Some(&u),
+                        &mut fa,
+                        &mut pa,
+                    );
+                    rhs_probe::<f64, Config, true>(
+                        &prof,
+                        prof.config,
+                        t,
+                        &x,
+                        &modes,
+                        Some(&u),
+                        &mut fb,
+                        &mut pb,
+                    );
+                    let mut fc = [0.0; N_STATE];
+                    rhs(&cone, t, &x, &modes, &u, &mut fc);
+                    assert_eq!(fa, fc, "the probe changes no derivative");
+                    for i in 0..cone.config.n_ws() {
+                        let y = x[i * railsweep::physics::vehicle::WS_STRIDE];
+                        assert!(pa.pos_l[i] == -y && pa.pos_r[i] == y, "cone: ∓y");
+                        assert!(
+                            pb.pos_l[i] == pa.pos_l[i] && pb.pos_r[i] == pa.pos_r[i],
+                            "{vehicle} {kind} {model} curved {curved}: ws{}: the table's contact position",
+                            i + 1
+                        );
+                    }
                     let scale = fa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     for k in 0..N_STATE {
                         let d = (fa[k] - fb[k]).abs() / scale;
@@ -366,6 +398,7 @@ fn profile_tables_are_mirror_symmetric_and_reach_the_flange() {
             (col::CREEP_L + 2, col::CREEP_R + 2),
             (col::CREEP_L + 3, col::CREEP_R + 3),
             (col::ROLL_Y, col::ROLL_Y),
+            (col::POS_L, col::POS_R),
         ];
         for k in 0..n {
             let (a, b) = (t.node(k), t.node(n - 1 - k));
@@ -377,7 +410,21 @@ fn profile_tables_are_mirror_symmetric_and_reach_the_flange() {
             let r_c = raw.centre().left.radius;
             assert!((a[col::RHO_L] - (s.left.radius - r_c) / r_c).abs() < 1e-12);
             assert!((a[col::TAN_L] - s.left.angle.tan()).abs() < 1e-12);
+            assert!((a[col::POS_L] - s.left.s).abs() < 1e-15);
         }
+        // The contact point runs toward the left wheel's flange as the wheelset moves
+        // left (the cone's −y has the search's sign), onto the flange at the end.
+        let (left_end, right_end) = (t.node(n - 1)[col::POS_L], t.node(0)[col::POS_L]);
+        println!(
+            "1:{:.0}: left contact point at y = +12 mm: {:.1} mm, at -12 mm: {:.1} mm",
+            1.0 / incl,
+            left_end * 1e3,
+            right_end * 1e3
+        );
+        assert!(
+            left_end < -0.01 && right_end > 0.005,
+            "{left_end} {right_end}"
+        );
         let c = t.node(n / 2);
         assert!(c[col::RHO_L] == 0.0 && c[col::RHO_R] == 0.0);
         let flange = 60f64.to_radians().tan();

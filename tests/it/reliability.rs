@@ -134,6 +134,30 @@ fn user_file_inside_the_npy_folder_is_never_replaced() {
     ok_in(&dir, &run_args("OUT", &["--force"]));
 }
 
+/// The same inside `npy/wheels/` (a `curving` result's per-wheel arrays): railsweep's
+/// own folder, so `--force` replaces the result, until a file of the user's is in it.
+#[test]
+fn user_file_inside_the_wheels_folder_is_never_replaced() {
+    let dir = Dir::new();
+    dir.write(
+        "sweep.toml",
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/curving-dcw-clutch.toml"),
+        )
+        .unwrap(),
+    );
+    ok_in(&dir, &run_args("OUT", &["-q"]));
+    assert!(dir.join("OUT/wheels.csv").is_file());
+    ok_in(&dir, &run_args("OUT", &["--force", "-q"]));
+    dir.write("OUT/npy/wheels/mine.npy", "x");
+    for extra in [&[][..], &["--force"][..]] {
+        let o = dir.railsweep(&run_args("OUT", extra));
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("npy/wheels/mine.npy"), "{}", stderr(&o));
+        assert_eq!(dir.read("OUT/npy/wheels/mine.npy"), "x");
+    }
+}
+
 #[test]
 fn dot_dotdot_root_home_and_results_are_refused() {
     // Each by its own rule (an empty working folder, so that "not empty" cannot be why).
@@ -645,70 +669,97 @@ fn manifest_reproduces_the_run() {
     assert!(stdout(&dir.railsweep(&["presets"])).contains("cho-kwak-2012"));
 }
 
+/// The sweep file in `dir` run on the CPU with `--batch batch` into `REF`, then again
+/// into `OUT` killed with SIGKILL after at least 3 checkpoints (of `total`), nothing
+/// published; a torn row appended to each of the partial result's files `torn` (a kill
+/// can land while a batch's rows are written: resume truncates each to the checkpoint's
+/// length); resumed from the next batch, it gives `REF`'s files byte for byte (the
+/// manifest outside `"run"`).
+fn kill_9_then_resume_gives_the_same_bytes(dir: &Dir, batch: &str, total: u64, torn: &[&str]) {
+    ok_in(dir, &run_args("REF", &["--batch", batch, "-q"]));
+    let mut child = spawn(dir, &run_args("OUT", &["--batch", batch, "-q"]));
+    wait_until(Duration::from_secs(120), "3 finished batches", || {
+        batches_done(dir, "OUT") >= 3
+    });
+    kill(&child, libc::SIGKILL);
+    let _ = child.wait();
+    let done = batches_done(dir, "OUT");
+    assert!(
+        (3..total).contains(&done),
+        "{done} batches: kill it earlier"
+    );
+    assert!(
+        !dir.join("OUT").exists(),
+        "nothing published by the killed run"
+    );
+    for f in torn {
+        use std::io::Write;
+        let mut w = std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(&format!(".OUT.partial/result/{f}")))
+            .unwrap();
+        w.write_all(b"999999,0.123,4567,torn").unwrap();
+    }
+    let out = ok_in(dir, &run_args("OUT", &["--batch", batch, "--resume"]));
+    assert!(
+        out.contains(&format!("resuming at batch {}", done + 1)),
+        "{out}"
+    );
+    crate::shards::assert_same_result(dir, "REF", "OUT");
+}
+
+/// The text of the shipped sweep `name` (in `sweeps/`).
+fn shipped(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("sweeps")
+            .join(name),
+    )
+    .unwrap()
+}
+
 /// A `linear_stability` run (the CPU eigenvalue path, not the engine) over a sampled
-/// design, killed with SIGKILL after 3 of its 64 checkpoints and resumed, gives the
-/// uninterrupted run's files byte for byte (the arrays and the axis values per point
-/// included; the manifest outside `"run"`).
+/// design of 64 checkpoints, killed and resumed, gives the uninterrupted run's files
+/// (the arrays and the axis values per point included).
 #[test]
 fn kill_9_mid_sampled_linear_stability_run_then_resume_gives_the_same_bytes() {
     let dir = Dir::new();
-    let sweep = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/sobol-bogie-design.toml"),
-    )
-    .unwrap()
-    .replace("n = 1024 ", "n = 16384 ");
+    let sweep = shipped("sobol-bogie-design.toml").replace("n = 1024 ", "n = 16384 ");
     assert!(sweep.contains("n = 16384"));
     dir.write("sweep.toml", &sweep);
-    ok_in(&dir, &run_args("REF", &["--batch", "256", "-q"]));
-    let mut child = spawn(&dir, &run_args("OUT", &["--batch", "256", "-q"]));
-    wait_until(Duration::from_secs(120), "3 finished batches", || {
-        batches_done(&dir, "OUT") >= 3
-    });
-    kill(&child, libc::SIGKILL);
-    let _ = child.wait();
-    let done = batches_done(&dir, "OUT");
-    assert!((3..64).contains(&done), "{done} batches: kill it earlier");
-    assert!(
-        !dir.join("OUT").exists(),
-        "nothing published by the killed run"
-    );
-    let out = ok_in(&dir, &run_args("OUT", &["--batch", "256", "--resume"]));
-    assert!(
-        out.contains(&format!("resuming at batch {}", done + 1)),
-        "{out}"
-    );
-    crate::shards::assert_same_result(&dir, "REF", "OUT");
+    kill_9_then_resume_gives_the_same_bytes(&dir, "256", 64, &["variants.csv"]);
 }
 
-/// A `critical_speed` ramp run (two runs per variant in one engine batch), killed with
-/// SIGKILL after 3 of its 16 checkpoints and resumed, gives the uninterrupted run's
-/// files byte for byte (the manifest outside `"run"`).
+/// A `critical_speed` ramp run (two runs per variant in one engine batch) of 16
+/// checkpoints, killed and resumed.
 #[test]
 fn kill_9_mid_critical_speed_ramp_run_then_resume_gives_the_same_bytes() {
     let dir = Dir::new();
-    let sweep = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("sweeps/critical-speed-ramp-dcw.toml"),
-    )
-    .unwrap();
+    dir.write("sweep.toml", &shipped("critical-speed-ramp-dcw.toml"));
+    kill_9_then_resume_gives_the_same_bytes(&dir, "1", 16, &["variants.csv"]);
+}
+
+/// A `critical_speed` bisection run (each batch its rounds of fixed-speed runs, the
+/// growth verdict at each speed) of 15 checkpoints, killed and resumed.
+#[test]
+fn kill_9_mid_critical_speed_bisection_run_then_resume_gives_the_same_bytes() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &shipped("critical-speed-bogie.toml"));
+    kill_9_then_resume_gives_the_same_bytes(&dir, "1", 15, &["variants.csv"]);
+}
+
+/// A `curving` run of 25 checkpoints, killed and resumed: `wheels.csv`, written beside
+/// `variants.csv` batch by batch, is continued from its own checkpointed length (a
+/// torn row in each file dropped) and its arrays are the uninterrupted run's.
+#[test]
+fn kill_9_mid_curving_run_then_resume_gives_the_same_bytes_of_both_csv_files() {
+    let dir = Dir::new();
+    let sweep = shipped("curving-dcw-clutch.toml").replace(
+        "speed = \"20 km/h\"\n",
+        "speed = \"20 km/h\"\nduration = \"150 s\"\n",
+    );
+    assert!(sweep.contains("duration = \"150 s\""));
     dir.write("sweep.toml", &sweep);
-    ok_in(&dir, &run_args("REF", &["--batch", "1", "-q"]));
-    let mut child = spawn(&dir, &run_args("OUT", &["--batch", "1", "-q"]));
-    wait_until(Duration::from_secs(120), "3 finished batches", || {
-        batches_done(&dir, "OUT") >= 3
-    });
-    kill(&child, libc::SIGKILL);
-    let _ = child.wait();
-    let done = batches_done(&dir, "OUT");
-    assert!((3..16).contains(&done), "{done} batches: kill it earlier");
-    assert!(
-        !dir.join("OUT").exists(),
-        "nothing published by the killed run"
-    );
-    let out = ok_in(&dir, &run_args("OUT", &["--batch", "1", "--resume"]));
-    assert!(
-        out.contains(&format!("resuming at batch {}", done + 1)),
-        "{out}"
-    );
-    crate::shards::assert_same_result(&dir, "REF", "OUT");
+    kill_9_then_resume_gives_the_same_bytes(&dir, "1", 25, &["variants.csv", "wheels.csv"]);
+    assert!(dir.join("OUT/npy/wheels/tgamma.npy").is_file());
 }

@@ -167,6 +167,54 @@ fn shards_merged_give_the_bytes_of_a_single_run() {
         ],
     );
     assert_same_result(&dir, "lsingle", "lmerged");
+
+    // A curving sweep: each shard writes its rows of wheels.csv too; the merge joins
+    // them and writes the per-wheel arrays.
+    let curving = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/curving-dcw-clutch.toml"),
+    )
+    .unwrap();
+    dir.write("curving.toml", &curving);
+    ok_in(&dir, &["run", "curving.toml", "--out", "csingle", "-q"]);
+    for k in 0..3 {
+        let (shard, out) = (format!("{k}/3"), format!("cshards/{k}"));
+        ok_in(
+            &dir,
+            &[
+                "run",
+                "curving.toml",
+                "--shard",
+                &shard,
+                "--out",
+                &out,
+                "-q",
+            ],
+        );
+        let rows = dir.read(&format!("{out}/wheels.csv")).lines().count() - 1;
+        assert_eq!(
+            rows,
+            dir.read(&format!("{out}/variants.csv")).lines().count() - 1
+        );
+        assert!(
+            !dir.join(&format!("{out}/npy")).exists(),
+            "a shard has no arrays"
+        );
+    }
+    ok_in(
+        &dir,
+        &[
+            "merge",
+            "cshards/2",
+            "cshards/0",
+            "cshards/1",
+            "--out",
+            "cmerged",
+        ],
+    );
+    assert!(dir
+        .join("cmerged/npy/wheels/contact_position.npy")
+        .is_file());
+    assert_same_result(&dir, "csingle", "cmerged");
 }
 
 fn exit_2_naming(dir: &Dir, args: &[&str], needles: &[&str]) {
