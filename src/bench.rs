@@ -11,6 +11,9 @@
 //! * `curving-bogie`: the same bogie with every term on (saturated and flange contact,
 //!   all optional terms, damping, the wheel-load transfer) entering a 600 m curve at 60 km/h,
 //!   `sweeps/bench-curving-bogie.toml`;
+//! * `curving-bogie-lqr`: `curving-bogie` with active yaw control (`control.kind =
+//!   lqr`, seed 001's weights; each variant's gain designed at its speed before the
+//!   timing), the cost of u = −K x in every RK4 stage ([`CONTROLLED`]);
 //! * `linear-stability`: the `linear_stability` scenario (eigenvalues on the CPU in
 //!   `f64`, no time run) on the preset's damped bogie, 32 × 32 variants,
 //!   `sweeps/bench-linear-stability.toml`; reported in variants per second
@@ -37,6 +40,36 @@ pub const WORKLOADS: &[(&str, &str, &str)] = &[
         include_str!("../sweeps/bench-curving-bogie.toml"),
     ),
 ];
+
+/// A workload that is another workload with parameters set on top: not a copy of its
+/// sweep file, so that the two differ in exactly these settings.
+pub struct Derived {
+    /// Its name.
+    pub name: &'static str,
+    /// The workload it starts from ([`WORKLOADS`]).
+    pub base: &'static str,
+    /// The `key = value` settings applied to every variant.
+    pub settings: &'static [(&'static str, &'static str)],
+}
+
+/// The derived workloads.
+pub const DERIVED: &[Derived] = &[Derived {
+    name: "curving-bogie-lqr",
+    base: "curving-bogie",
+    settings: CONTROLLED,
+}];
+
+/// The settings of the `curving-bogie-lqr` workload.
+pub const CONTROLLED: &[(&str, &str)] = &[("control.kind", "lqr")];
+
+/// The names of every time-domain workload, [`WORKLOADS`] then [`DERIVED`].
+pub fn workload_names() -> Vec<&'static str> {
+    WORKLOADS
+        .iter()
+        .map(|w| w.0)
+        .chain(DERIVED.iter().map(|d| d.name))
+        .collect()
+}
 
 /// The `linear_stability` bench workload (not a time run: [`linear_stability`]).
 pub const LINEAR_STABILITY: (&str, &str, &str) = (
@@ -242,12 +275,24 @@ pub const MAX_RUNS: u32 = 200;
 
 /// The variants and run of the workload `name` (one of [`WORKLOADS`]).
 pub fn workload(name: &str, steps: Option<u32>) -> anyhow::Result<(Vec<Vehicle<f32>>, Run, u64)> {
-    let (_, file, text) = WORKLOADS
-        .iter()
-        .find(|w| w.0 == name)
-        .ok_or_else(|| anyhow::anyhow!("no bench workload {name}"))?;
-    let sweep =
+    let (base, extra) = match DERIVED.iter().find(|d| d.name == name) {
+        Some(d) => (d.base, d.settings),
+        None => (name, &[][..]),
+    };
+    let (_, file, text) = WORKLOADS.iter().find(|w| w.0 == base).ok_or_else(|| {
+        anyhow::anyhow!(
+            "no bench workload {name} (one of {})",
+            workload_names().join(", ")
+        )
+    })?;
+    let mut sweep =
         Sweep::parse(text, std::path::Path::new(file)).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (key, value) in extra {
+        sweep
+            .base
+            .set_text(key, value)
+            .map_err(|e| anyhow::anyhow!("{name}: {key} = {value}: {e}"))?;
+    }
     let dt = sweep.base.get(crate::params::P::TimeStep);
     let steps = steps.unwrap_or_else(|| sweep.scenario.explicit_steps(dt).unwrap_or(2000));
     let vehicles = (0..sweep.len())

@@ -246,9 +246,10 @@ pub enum Command {
         #[arg(long)]
         json: bool,
         /// The workload: `linear-bogie` (every optional term off), `curving-bogie`
-        /// (every term on, on a curve) or `linear-stability` (the eigenvalue scenario,
-        /// CPU only, in variants per second).
-        #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie", "linear-stability"]))]
+        /// (every term on, on a curve), `curving-bogie-lqr` (the same with active yaw
+        /// control) or `linear-stability` (the eigenvalue scenario, CPU only, in
+        /// variants per second).
+        #[arg(long, default_value = "linear-bogie", value_parser = clap::builder::PossibleValuesParser::new(["linear-bogie", "curving-bogie", "curving-bogie-lqr", "linear-stability"]))]
         workload: String,
         /// When the GPU back end compiles a kernel of a configuration's own (its
         /// switches baked in) instead of running its shape's kernel.

@@ -23,7 +23,7 @@
 
 use crate::params::{Params, P};
 use crate::physics::vehicle::{ws, MAX_WS, N_STATE, WS_STRIDE};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// Most sign-function iterations (they converge quadratically: ~10 for well-posed
 /// problems; more means eigenvalues of H near the imaginary axis).
@@ -170,10 +170,18 @@ pub fn lqr(
     let chol = r.clone().cholesky().ok_or(ControlError::InputWeight)?;
     let r_inv_bt = chol.solve(&b.transpose()); // m × n
     let g = b * &r_inv_bt; // B R⁻¹ Bᵀ
+                           // Balanced: P = s P̂ turns the equation into Aᵀ P̂ + P̂ A − P̂ (s G) P̂ + Q / s = 0;
+                           // s = √(‖Q‖ / ‖G‖) gives the Hamiltonian's off-diagonal blocks one size. (Seed
+                           // 001's R = 1e-12 makes ‖G‖ / ‖Q‖ about 1e12, and the unbalanced sign iteration
+                           // left residuals of 2e-3 on some bogie variants: `lqr_of_a_badly_scaled_bogie`.)
+    let s_bal = match (q.norm(), g.norm()) {
+        (nq, ng) if nq > 0.0 && ng > 0.0 => (nq / ng).sqrt(),
+        _ => 1.0,
+    };
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((0, n), (n, n)).copy_from(&(-&g * s_bal));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q / s_bal));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
 
     let (w, iterations) = sign(h)?;
@@ -192,14 +200,37 @@ pub fn lqr(
     let p = svd
         .solve(&(-rhs), 1e-13)
         .map_err(|_| ControlError::Singular)?;
-    let p = (&p + p.transpose()) * 0.5;
+    let mut p = (&p + p.transpose()) * (0.5 * s_bal);
 
     // Residual, relative to the size of the terms.
-    let at_p = a.transpose() * &p;
-    let pgp = &p * &g * &p;
-    let res = &at_p + at_p.transpose() - &pgp + q;
-    let scale = at_p.norm() * 2.0 + pgp.norm() + q.norm();
-    let rel = res.norm() / scale.max(f64::MIN_POSITIVE);
+    let residual = |p: &DMatrix<f64>| {
+        let at_p = a.transpose() * p;
+        let pgp = p * &g * p;
+        let res = &at_p + at_p.transpose() - &pgp + q;
+        let scale = at_p.norm() * 2.0 + pgp.norm() + q.norm();
+        res.norm() / scale.max(f64::MIN_POSITIVE)
+    };
+    let mut rel = residual(&p);
+    // Where the sign iteration's answer is not accurate (an ill-conditioned
+    // Hamiltonian: seed 001's R with a stiff and a slow mode), Newton–Kleinman steps
+    // from it (Kleinman 1968): with K = R⁻¹ Bᵀ P, solve the Lyapunov equation
+    // (A − B K)ᵀ P' + P' (A − B K) + Q + Kᵀ R K = 0 for the next P; quadratic from a
+    // stabilising start.
+    for _ in 0..NEWTON_STEPS {
+        if rel.is_finite() && rel <= 1e-10 {
+            break;
+        }
+        let Some(next) = newton_step(a, b, q, r, &r_inv_bt, &p) else {
+            break;
+        };
+        let next_rel = residual(&next);
+        let better = next_rel < rel || (!rel.is_finite() && next_rel.is_finite());
+        if !better {
+            break;
+        }
+        p = next;
+        rel = next_rel;
+    }
     if !rel.is_finite() || rel > 1e-8 {
         return Err(ControlError::Residual(rel));
     }
@@ -219,6 +250,41 @@ pub fn lqr(
         closed_loop_max_re: max_re,
         iterations,
     })
+}
+
+/// Most Newton–Kleinman steps after the sign iteration ([`lqr`]).
+pub const NEWTON_STEPS: usize = 8;
+
+/// One Newton–Kleinman step: the solution of (A − B K)ᵀ X + X (A − B K) + Q + Kᵀ R K = 0
+/// with K = R⁻¹ Bᵀ P, by the Kronecker form (I ⊗ A_Kᵀ + A_Kᵀ ⊗ I) vec X = −vec C (n² unknowns:
+/// for the largest vehicle, 40 states, a 1600 × 1600 LU); `None` when it is singular.
+fn newton_step(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    r_inv_bt: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let k = r_inv_bt * p;
+    let akt = (a - b * &k).transpose();
+    let c = q + k.transpose() * r * &k;
+    let mut m = DMatrix::<f64>::zeros(n * n, n * n);
+    for j in 0..n {
+        for i in 0..n {
+            for l in 0..n {
+                // vec(A_Kᵀ X)[i + j n] takes A_Kᵀ[i, l] X[l, j]; vec(X A_K) takes
+                // A_Kᵀ[j, l] X[i, l] (column-major vec).
+                m[(i + j * n, l + j * n)] += akt[(i, l)];
+                m[(i + j * n, i + l * n)] += akt[(j, l)];
+            }
+        }
+    }
+    let rhs = -DVector::<f64>::from_column_slice(c.as_slice());
+    let x = m.lu().solve(&rhs)?;
+    let x = DMatrix::<f64>::from_column_slice(n, n, x.as_slice());
+    Some((&x + x.transpose()) * 0.5)
 }
 
 /// sign(H) by Newton's iteration Z ← (c Z + (c Z)⁻¹) / 2 with the determinant scaling
@@ -465,6 +531,59 @@ mod tests {
         p.set(crate::params::P::TimeStep, 0.99 * RK4_LIMIT / closed.radius)
             .unwrap();
         assert!(check_time_step(&p).is_ok(), "the step it names is enough");
+    }
+
+    /// A Newton–Kleinman step is the Lyapunov solve it claims: on ẋ = x + u with
+    /// q = r = 1 (P = 1 + √2), from P₀ = 3 the steps are 5/2, 29/12, … → 1 + √2
+    /// (by hand: P' = (q + K² r) / (2 (K − a)) with K = P), and on a 3-state system
+    /// the step's answer satisfies its Lyapunov equation.
+    #[test]
+    fn newton_steps_solve_their_lyapunov_equation() {
+        let one = |x: f64| DMatrix::<f64>::from_element(1, 1, x);
+        let mut p = one(3.0);
+        let mut seen = Vec::new();
+        for _ in 0..6 {
+            p = newton_step(&one(1.0), &one(1.0), &one(1.0), &one(1.0), &one(1.0), &p).unwrap();
+            seen.push(p[(0, 0)]);
+        }
+        assert!((seen[0] - 2.5).abs() < 1e-15 && (seen[1] - 29.0 / 12.0).abs() < 1e-15);
+        assert!((seen[5] - (1.0 + 2f64.sqrt())).abs() < 1e-14, "{seen:?}");
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -2.0, -0.3, 1.0, 0.5, 0.0, -1.0]);
+        let b = DMatrix::from_row_slice(3, 1, &[0.0, 1.0, 0.5]);
+        let q = DMatrix::<f64>::identity(3, 3);
+        let r = one(0.1);
+        let rb = &b.transpose() * 10.0;
+        let p0 = DMatrix::<f64>::identity(3, 3) * 5.0;
+        let x = newton_step(&a, &b, &q, &r, &rb, &p0).unwrap();
+        let k = &rb * &p0;
+        let ak = &a - &b * &k;
+        let res = ak.transpose() * &x + &x * &ak + &q + k.transpose() * &r * &k;
+        assert!(res.norm() < 1e-12 * x.norm(), "{res}");
+    }
+
+    /// Regression: the Cho & Kwak bogie at 60 km/h with seed 001's weights (R = 1e-12)
+    /// on a curve of the bench's grid; the unbalanced sign iteration stopped at a
+    /// Riccati residual of 2e-3 on 8 of 64 such variants and refused them.
+    #[test]
+    fn lqr_of_a_badly_scaled_bogie() {
+        let mut worst = 0.0f64;
+        for (lam, kx) in [
+            (0.02, 268269.57952797256),
+            (0.237, 1e5),
+            (0.2914, 1930697.7288832),
+            (0.3457, 1e5),
+        ] {
+            let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+            p.set_text("vehicle", "bogie").unwrap();
+            p.set_text("speed", "60 km/h").unwrap();
+            p.set(P::Conicity, lam).unwrap();
+            p.set(P::PrimaryKx, kx).unwrap();
+            p.set_text("control.kind", "lqr").unwrap();
+            let d = design(&p).unwrap_or_else(|e| panic!("lambda {lam}, kx {kx}: {e}"));
+            worst = worst.max(d.lqr.closed_loop_max_re);
+            assert!(d.lqr.closed_loop_max_re < 0.0);
+        }
+        eprintln!("largest closed-loop Re {worst:.3e}");
     }
 
     /// The controlled equations in the time domain: RK4 on the full right-hand side

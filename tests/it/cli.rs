@@ -963,6 +963,17 @@ fn bench_json_reports_a_measurement() {
     };
     let linear = ok(&["bench", "--backend", "cpu", "--steps", "5"]);
     assert!(flops(&text) > 2 * flops(&linear), "{text}\n{linear}");
+    // With active yaw control: the same workload plus u = -K x in every stage.
+    let lqr = ok(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--steps",
+        "5",
+        "--workload",
+        "curving-bogie-lqr",
+    ]);
+    assert!(flops(&lqr) > flops(&text), "{lqr}\n{text}");
     assert_usage_error(
         &["bench", "--workload", "nonesuch"],
         "X",
