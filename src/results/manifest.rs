@@ -11,7 +11,6 @@
 use super::Progress;
 use crate::params::{self, Kind};
 use crate::plan::{Length, RunPlan};
-use crate::scenario::ScenarioKind;
 use serde_json::{json, Value};
 use sha2::{Digest, Sha256};
 
@@ -214,114 +213,21 @@ fn files(plan: &RunPlan) -> Value {
         f.insert("npy".into(), json!("one 1-d array per metric column (npy/<column>.npy), element i the variant i; NaN (\"\" for text) where a cell is empty; npy/axis_<dim>.npy the axis values of every point; npy/axes.json names them"));
     } else if plan.request.shard.is_none() {
         f.insert("npy".into(), json!("one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values"));
-        f.insert("map.png".into(), json!(format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, match kind {
-            ScenarioKind::StabilityAtSpeed => "diverged",
-            ScenarioKind::LinearStability => "linear_failed",
-            ScenarioKind::CriticalSpeed => "undetermined",
-            ScenarioKind::SelfCentering | ScenarioKind::Curving => "diverged",
-        })));
+        f.insert("map.png".into(), json!(format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, kind.map().hatched.iter().map(|s| s.name()).collect::<Vec<_>>().join(" or "))));
     }
     Value::Object(f)
 }
 
-/// The scenario as run: its kind and its settings as resolved.
+/// The scenario as run: its kind and its settings as resolved (each scenario's module).
 fn scenario(plan: &RunPlan, length: Value) -> Value {
-    let sc = &plan.sweep.scenario;
-    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
-    match sc.kind {
-        ScenarioKind::StabilityAtSpeed => json!({
-            "kind": sc.kind.name(),
-            "speed_m_s": sc.speed,
-            "steps": plan.steps,
-            "time_step_s": dt,
-            "duration_s": plan.steps as f64 * dt,
-            "length": length,
-            "disturbance_m": sc.disturbance,
-            "threshold_m": sc.threshold,
-            "growth_tolerance_per_s": sc.growth_tolerance,
-            "metrics_window_start_step": plan.run.window_start,
-            "verdict_windows": crate::verdict::WINDOWS,
-            "verdict_window_steps": plan.run.verdict_len,
-            "verdict_start_step": plan.run.verdict_start,
-        }),
-        ScenarioKind::LinearStability => json!({
-            "kind": sc.kind.name(),
-            "speed_m_s": sc.speed,
-            "search_from_m_s": sc.search.from,
-            "search_to_m_s": sc.search.to,
-            "scan_step_m_s": sc.search.step,
-            "speed_tolerance_m_s": crate::stability::SPEED_TOLERANCE,
-            "linear_model": "the Jacobian of the equations of motion by central differences (f64) about the centred equilibrium on tangent, smooth track, linear Kalker creep, a DCW clutch stuck when clutch.stick_torque > 0; eigenvalues by nalgebra's Schur QR with an EISPACK-style fallback (docs/scenarios.md)",
-            "neutral_tolerance": "1e-9 x max(1, spectral radius) [1/s]",
-        }),
-        ScenarioKind::CriticalSpeed if sc.method == crate::sweep::Method::Ramp => json!({
-            "kind": sc.kind.name(),
-            "method": "ramp: one run per variant with the speed held at from_speed for the hold, then falling at ramp_rate to to_speed, and one at half the rate; V_B where max |y| over the wheelsets last crossed the threshold (seed 002; docs/scenarios.md)",
-            "from_speed_m_s": sc.ramp.from_speed,
-            "to_speed_m_s": sc.ramp.to_speed,
-            "ramp_rate_m_s2": sc.ramp.rate,
-            "half_rate_m_s2": 0.5 * sc.ramp.rate,
-            "hold_s": sc.ramp.hold,
-            "steps_per_run": plan.steps,
-            "time_step_s": dt,
-            "length": length,
-            "speed_in_a_step": "the speed at the middle of the step; the speed-dependent constants formed from it every step (physics::vehicle::Ramp)",
-            "disturbance_m": sc.disturbance,
-            "disturbed": "the leading wheelset only",
-            "threshold_m": sc.threshold,
-            "rate_margin": crate::scenario::critical_speed::RATE_MARGIN,
-            "linear_scan": {"from_m_s": sc.search.from, "to_m_s": sc.search.to, "scan_step_m_s": sc.search.step},
-            "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
-        }),
-        ScenarioKind::CriticalSpeed => json!({
-            "kind": sc.kind.name(),
-            "method": "bisection over speed with fixed-speed runs judged by the growth verdict (docs/scenarios.md)",
-            "search_from_m_s": sc.search.from,
-            "search_to_m_s": sc.search.to,
-            "speed_tolerance_m_s": sc.speed_tolerance,
-            "bisection_rounds": crate::scenario::critical_speed::rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
-            "scan_step_m_s": sc.search.step,
-            "max_steps_per_run": plan.steps,
-            "time_step_s": dt,
-            "length": length,
-            "run_length": match plan.length {
-                crate::plan::Length::Cli => "run --steps, every run",
-                crate::plan::Length::Scenario => "the file's, every run",
-                _ => "derived per round for its slowest variant at its own speed",
-            },
-            "disturbance_m": sc.disturbance,
-            "threshold_m": sc.threshold,
-            "growth_tolerance_per_s": sc.growth_tolerance,
-            "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
-        }),
-        ScenarioKind::SelfCentering => json!({
-            "kind": sc.kind.name(),
-            "speed_m_s": sc.speed,
-            "steps": plan.steps,
-            "time_step_s": dt,
-            "duration_s": plan.steps as f64 * dt,
-            "length": length,
-            "disturbance_m": sc.disturbance,
-            "centre_band_m": sc.threshold,
-            "metrics_window_start_step": plan.run.window_start,
-        }),
-        ScenarioKind::Curving => json!({
-            "kind": sc.kind.name(),
-            "speed_m_s": sc.speed,
-            "steps": plan.steps,
-            "time_step_s": dt,
-            "duration_s": plan.steps as f64 * dt,
-            "length": length,
-            "run_length": match plan.length {
-                crate::plan::Length::Cli => "run --steps".to_string(),
-                crate::plan::Length::Scenario => "the file's".to_string(),
-                _ => format!("derived: the last wheelset {} m past the end of the exit transition at the slowest variant's speed", crate::scenario::curving::RUN_OUT),
-            },
-            "disturbance_m": sc.disturbance,
-            "steady_curve": "each wheelset while its own station is on the circular arc: from track.lead_in + track.entry_transition for track.curve_length",
-            "wear_function": "USFD (Braghin et al. 2006) at the steady-curve mean T-gamma and the Hertz area at the mean load",
-            "rcf_function": "Whole Life Rail Model (Burstow 2003), wear.rcf_onset / rcf_peak / rcf_wear_out",
-            "limits": "Nadal (flange.angle, contact.friction), Prud'homme 10 kN + P/3, flange-climb K_s >= 1 (Mikhailov et al. 2022)",
-        }),
+    use crate::scenario::{
+        critical_speed, curving, linear_stability, self_centering, stability_at_speed, ScenarioKind,
+    };
+    match plan.sweep.scenario.kind {
+        ScenarioKind::StabilityAtSpeed => stability_at_speed::settings(plan, length),
+        ScenarioKind::LinearStability => linear_stability::settings(plan, length),
+        ScenarioKind::CriticalSpeed => critical_speed::settings(plan, length),
+        ScenarioKind::SelfCentering => self_centering::settings(plan, length),
+        ScenarioKind::Curving => curving::settings(plan, length),
     }
 }

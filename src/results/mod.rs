@@ -731,8 +731,7 @@ fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
             let iy = coords.get(1).copied().unwrap_or(0);
             let v = cells[map_col].parse::<f64>().unwrap_or(f64::NAN);
             scan.map[iy * nx + ix] = v * metric.scale;
-            scan.flags[iy * nx + ix] =
-                matches!(status, Status::Diverged | Status::LinearFailed) as u8;
+            scan.flags[iy * nx + ix] = metric.hatched.contains(&status) as u8;
         }
         Ok(())
     })?;

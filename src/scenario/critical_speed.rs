@@ -574,6 +574,66 @@ fn cells(s: &Search, plan: &RunPlan) -> Vec<Cell> {
     row.cells()
 }
 
+/// The `scenario` object of `manifest.json`: the kind and its settings as resolved (`length`: how the run length was set).
+pub fn settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
+    match plan.sweep.scenario.method {
+        crate::sweep::Method::Ramp => ramp_settings(plan, length),
+        crate::sweep::Method::Bisection => bisection_settings(plan, length),
+    }
+}
+
+/// [`settings`] of the ramp method.
+fn ramp_settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
+    let sc = &plan.sweep.scenario;
+    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
+    serde_json::json!({
+        "kind": sc.kind.name(),
+        "method": "ramp: one run per variant with the speed held at from_speed for the hold, then falling at ramp_rate to to_speed, and one at half the rate; V_B where max |y| over the wheelsets last crossed the threshold (seed 002; docs/scenarios.md)",
+        "from_speed_m_s": sc.ramp.from_speed,
+        "to_speed_m_s": sc.ramp.to_speed,
+        "ramp_rate_m_s2": sc.ramp.rate,
+        "half_rate_m_s2": 0.5 * sc.ramp.rate,
+        "hold_s": sc.ramp.hold,
+        "steps_per_run": plan.steps,
+        "time_step_s": dt,
+        "length": length,
+        "speed_in_a_step": "the speed at the middle of the step; the speed-dependent constants formed from it every step (physics::vehicle::Ramp)",
+        "disturbance_m": sc.disturbance,
+        "disturbed": "the leading wheelset only",
+        "threshold_m": sc.threshold,
+        "rate_margin": crate::scenario::critical_speed::RATE_MARGIN,
+        "linear_scan": {"from_m_s": sc.search.from, "to_m_s": sc.search.to, "scan_step_m_s": sc.search.step},
+        "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
+    })
+}
+
+/// [`settings`] of the bisection.
+fn bisection_settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
+    let sc = &plan.sweep.scenario;
+    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
+    serde_json::json!({
+        "kind": sc.kind.name(),
+        "method": "bisection over speed with fixed-speed runs judged by the growth verdict (docs/scenarios.md)",
+        "search_from_m_s": sc.search.from,
+        "search_to_m_s": sc.search.to,
+        "speed_tolerance_m_s": sc.speed_tolerance,
+        "bisection_rounds": crate::scenario::critical_speed::rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
+        "scan_step_m_s": sc.search.step,
+        "max_steps_per_run": plan.steps,
+        "time_step_s": dt,
+        "length": length,
+        "run_length": match plan.length {
+            crate::plan::Length::Cli => "run --steps, every run",
+            crate::plan::Length::Scenario => "the file's, every run",
+            _ => "derived per round for its slowest variant at its own speed",
+        },
+        "disturbance_m": sc.disturbance,
+        "threshold_m": sc.threshold,
+        "growth_tolerance_per_s": sc.growth_tolerance,
+        "subcritical_margin": crate::scenario::critical_speed::SUBCRITICAL_MARGIN,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

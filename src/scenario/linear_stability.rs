@@ -148,6 +148,21 @@ pub fn cells(p: &Params, search: LinearSearch) -> Vec<Cell> {
     c.cells()
 }
 
+/// The `scenario` object of `manifest.json`: the kind and its settings as resolved (`length`: how the run length was set).
+pub fn settings(plan: &crate::plan::RunPlan, _length: serde_json::Value) -> serde_json::Value {
+    let sc = &plan.sweep.scenario;
+    serde_json::json!({
+        "kind": sc.kind.name(),
+        "speed_m_s": sc.speed,
+        "search_from_m_s": sc.search.from,
+        "search_to_m_s": sc.search.to,
+        "scan_step_m_s": sc.search.step,
+        "speed_tolerance_m_s": crate::stability::SPEED_TOLERANCE,
+        "linear_model": "the Jacobian of the equations of motion by central differences (f64) about the centred equilibrium on tangent, smooth track, linear Kalker creep, a DCW clutch stuck when clutch.stick_torque > 0; eigenvalues by nalgebra's Schur QR with an EISPACK-style fallback (docs/scenarios.md)",
+        "neutral_tolerance": "1e-9 x max(1, spectral radius) [1/s]",
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

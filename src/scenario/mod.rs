@@ -31,6 +31,9 @@ pub struct MapMetric {
     pub scale: f64,
     /// What the title says the map is.
     pub title: &'static str,
+    /// The statuses whose cells the map hatches (a run that left its bounds or a
+    /// linearisation that failed: no value, and not for want of one).
+    pub hatched: &'static [Status],
 }
 
 /// Column of every time-domain scenario but `critical_speed`: the largest control torque.
@@ -237,30 +240,35 @@ impl ScenarioKind {
                 label: "peak |y| [mm]",
                 scale: 1e3,
                 title: "window peak |y|",
+                hatched: &[Status::Diverged],
             },
             ScenarioKind::LinearStability => MapMetric {
                 column: "critical_speed",
                 label: "linear critical speed V_A [km/h]",
                 scale: 3.6,
                 title: "linear critical speed",
+                hatched: &[Status::LinearFailed],
             },
             ScenarioKind::CriticalSpeed => MapMetric {
                 column: "critical_speed",
                 label: "nonlinear critical speed V_B [km/h]",
                 scale: 3.6,
                 title: "nonlinear critical speed",
+                hatched: &[Status::Diverged],
             },
             ScenarioKind::SelfCentering => MapMetric {
                 column: "residual_offset",
                 label: "residual offset |y| [mm]",
                 scale: 1e3,
                 title: "residual lateral offset",
+                hatched: &[Status::Diverged],
             },
             ScenarioKind::Curving => MapMetric {
                 column: "tgamma",
                 label: "steady-curve T-gamma of the worst wheel [N]",
                 scale: 1.0,
                 title: "steady-curve T-gamma (energy per metre) of the worst wheel",
+                hatched: &[Status::Diverged],
             },
         }
     }
@@ -365,6 +373,11 @@ mod tests {
                 assert!(!c.meaning.is_empty() && !c.unit.is_empty());
             }
             assert!(k.column(k.map().column).is_some(), "{}", k.name());
+            assert!(
+                k.map().hatched.iter().all(|s| k.statuses().contains(s)),
+                "{}: hatches a status it does not have",
+                k.name()
+            );
             assert!(k.statuses().contains(&Status::Invalid));
             let inv = invalid_cells(k, "x");
             assert_eq!(inv.len(), cols.len());
