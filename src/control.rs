@@ -561,9 +561,9 @@ mod tests {
         assert!(res.norm() < 1e-12 * x.norm(), "{res}");
     }
 
-    /// Regression: the Cho & Kwak bogie at 60 km/h with seed 001's weights (R = 1e-12)
-    /// on a curve of the bench's grid; the unbalanced sign iteration stopped at a
-    /// Riccati residual of 2e-3 on 8 of 64 such variants and refused them.
+    /// Regression: the Cho & Kwak bogie at 60 km/h with seed 001's weights (R = 1e-12),
+    /// four variants of the bench's conicity × `primary.kx` grid; the unbalanced sign
+    /// iteration left a Riccati residual of 6.6e-3 on the first and refused them.
     #[test]
     fn lqr_of_a_badly_scaled_bogie() {
         let mut worst = 0.0f64;

@@ -505,25 +505,25 @@ pub fn evaluate(
 /// The `scenario` object of `manifest.json`: the kind and its settings as resolved (`length`: how the run length was set).
 pub fn settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
     let sc = &plan.sweep.scenario;
-    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
-    serde_json::json!({
-        "kind": sc.kind.name(),
-        "speed_m_s": sc.speed,
-        "steps": plan.steps,
-        "time_step_s": dt,
-        "duration_s": plan.steps as f64 * dt,
-        "length": length,
-        "run_length": match plan.length {
-            crate::plan::Length::Cli => "run --steps".to_string(),
-            crate::plan::Length::Scenario => "the file's".to_string(),
-            _ => format!("derived: the last wheelset {} m past the end of the exit transition at the slowest variant's speed", crate::scenario::curving::RUN_OUT),
-        },
-        "disturbance_m": sc.disturbance,
-        "steady_curve": "each wheelset while its own station is on the circular arc: from track.lead_in + track.entry_transition for track.curve_length",
-        "wear_function": "USFD (Braghin et al. 2006) at the steady-curve mean T-gamma and the Hertz area at the mean load",
-        "rcf_function": "Whole Life Rail Model (Burstow 2003), wear.rcf_onset / rcf_peak / rcf_wear_out",
-        "limits": "Nadal (flange.angle, contact.friction), Prud'homme 10 kN + P/3, flange-climb K_s >= 1 (Mikhailov et al. 2022)",
-    })
+    let mut m = super::fixed_speed_settings(plan, length);
+    m.extend(
+        serde_json::json!({
+            "run_length": match plan.length {
+                crate::plan::Length::Cli => "run --steps".to_string(),
+                crate::plan::Length::Scenario => "the file's".to_string(),
+                _ => format!("derived: the last wheelset {} m past the end of the exit transition at the slowest variant's speed", crate::scenario::curving::RUN_OUT),
+            },
+            "disturbance_m": sc.disturbance,
+            "steady_curve": "each wheelset while its own station is on the circular arc: from track.lead_in + track.entry_transition for track.curve_length",
+            "wear_function": "USFD (Braghin et al. 2006) at the steady-curve mean T-gamma and the Hertz area at the mean load",
+            "rcf_function": "Whole Life Rail Model (Burstow 2003), wear.rcf_onset / rcf_peak / rcf_wear_out",
+            "limits": "Nadal (flange.angle, contact.friction), Prud'homme 10 kN + P/3, flange-climb K_s >= 1 (Mikhailov et al. 2022)",
+        })
+        .as_object()
+        .expect("an object")
+        .clone(),
+    );
+    serde_json::Value::Object(m)
 }
 
 #[cfg(test)]

@@ -159,6 +159,26 @@ impl WheelRow {
     }
 }
 
+/// The settings every fixed-speed run reports in `manifest.json` (`stability_at_speed`,
+/// `self_centering`, `curving`): the kind, the speed, the run's steps, step and length
+/// (`length`: how it was set); each kind adds its own.
+pub fn fixed_speed_settings(
+    plan: &crate::plan::RunPlan,
+    length: serde_json::Value,
+) -> serde_json::Map<String, serde_json::Value> {
+    let sc = &plan.sweep.scenario;
+    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
+    let v = serde_json::json!({
+        "kind": sc.kind.name(),
+        "speed_m_s": sc.speed,
+        "steps": plan.steps,
+        "time_step_s": dt,
+        "duration_s": plan.steps as f64 * dt,
+        "length": length,
+    });
+    v.as_object().expect("an object").clone()
+}
+
 /// Position of `status` in every scenario's columns.
 pub const STATUS_COL: usize = 0;
 /// Position of `reason` in every scenario's columns.

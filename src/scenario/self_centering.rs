@@ -122,18 +122,18 @@ pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) ->
 /// The `scenario` object of `manifest.json`: the kind and its settings as resolved (`length`: how the run length was set).
 pub fn settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
     let sc = &plan.sweep.scenario;
-    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
-    serde_json::json!({
-        "kind": sc.kind.name(),
-        "speed_m_s": sc.speed,
-        "steps": plan.steps,
-        "time_step_s": dt,
-        "duration_s": plan.steps as f64 * dt,
-        "length": length,
-        "disturbance_m": sc.disturbance,
-        "centre_band_m": sc.threshold,
-        "metrics_window_start_step": plan.run.window_start,
-    })
+    let mut m = super::fixed_speed_settings(plan, length);
+    m.extend(
+        serde_json::json!({
+            "disturbance_m": sc.disturbance,
+            "centre_band_m": sc.threshold,
+            "metrics_window_start_step": plan.run.window_start,
+        })
+        .as_object()
+        .expect("an object")
+        .clone(),
+    );
+    serde_json::Value::Object(m)
 }
 
 #[cfg(test)]

@@ -157,22 +157,22 @@ pub fn cells(
 /// The `scenario` object of `manifest.json`: the kind and its settings as resolved (`length`: how the run length was set).
 pub fn settings(plan: &crate::plan::RunPlan, length: serde_json::Value) -> serde_json::Value {
     let sc = &plan.sweep.scenario;
-    let dt = plan.sweep.base.get(crate::params::P::TimeStep);
-    serde_json::json!({
-        "kind": sc.kind.name(),
-        "speed_m_s": sc.speed,
-        "steps": plan.steps,
-        "time_step_s": dt,
-        "duration_s": plan.steps as f64 * dt,
-        "length": length,
-        "disturbance_m": sc.disturbance,
-        "threshold_m": sc.threshold,
-        "growth_tolerance_per_s": sc.growth_tolerance,
-        "metrics_window_start_step": plan.run.window_start,
-        "verdict_windows": crate::verdict::WINDOWS,
-        "verdict_window_steps": plan.run.verdict_len,
-        "verdict_start_step": plan.run.verdict_start,
-    })
+    let mut m = super::fixed_speed_settings(plan, length);
+    m.extend(
+        serde_json::json!({
+            "disturbance_m": sc.disturbance,
+            "threshold_m": sc.threshold,
+            "growth_tolerance_per_s": sc.growth_tolerance,
+            "metrics_window_start_step": plan.run.window_start,
+            "verdict_windows": crate::verdict::WINDOWS,
+            "verdict_window_steps": plan.run.verdict_len,
+            "verdict_start_step": plan.run.verdict_start,
+        })
+        .as_object()
+        .expect("an object")
+        .clone(),
+    );
+    serde_json::Value::Object(m)
 }
 
 #[cfg(test)]
