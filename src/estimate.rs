@@ -12,14 +12,15 @@
 //!
 //! The disk space is the CSV's header plus the mean length of the sample's rows times
 //! the variants (for a time-domain sample the rows come from its shortened runs: the
-//! same columns, close in length), and the `.npy` arrays' exact sizes for the numeric
+//! same columns, close in length; a search's rows, which take all its runs, are
+//! represented by a typical row of its columns), and the `.npy` arrays' exact sizes for the numeric
 //! columns (8 bytes a value) and the sample's longest text for the text columns.
 
 use crate::engine::{Backend, Run};
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
 use crate::results::{Cell, VariantCells};
-use crate::scenario::ScenarioKind;
+use crate::scenario::{Compute, ScenarioKind};
 use anyhow::Result;
 use rayon::prelude::*;
 
@@ -83,43 +84,43 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     let computed = variants - plan.invalid.keys().filter(|i| range.contains(i)).count() as u64;
     let indices = sample_indices(&range);
     let kind = plan.sweep.scenario.kind;
-    let (rows, rate, sample_steps, sample_seconds, name) = if kind.time_domain() {
-        let (rows, steps, secs) = time_sample(plan, backend, &indices)?;
-        let rate = indices.len() as f64 * steps as f64 / secs.max(1e-9);
-        (rows, rate, steps, secs, backend.name())
-    } else {
-        let search = plan.sweep.scenario.search;
-        let t = std::time::Instant::now();
-        let rows: Vec<VariantCells> = indices
-            .par_iter()
-            .map(|&i| {
-                let row = match plan.invalid.get(&i) {
-                    Some(why) => crate::scenario::invalid_cells(kind, why.code()),
-                    None => {
-                        crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
-                    }
-                };
-                (row, Vec::new())
-            })
-            .collect();
-        let secs = t.elapsed().as_secs_f64();
-        let rate = indices.len() as f64 / secs.max(1e-9);
-        (rows, rate, 0, secs, crate::results::cpu_scenario_backend())
-    };
-    // `critical_speed` integrates each variant 2 + rounds times, each run at most
-    // `plan.steps` long (the run length at the lowest speed searched): an upper bound.
-    let runs = match kind {
-        ScenarioKind::CriticalSpeed if plan.sweep.scenario.method == crate::sweep::Method::Ramp => {
-            2.0
+    let compute = kind.spec().compute;
+    let (rows, rate, sample_steps, sample_seconds, name) = match compute {
+        Compute::OneRun(_) | Compute::Search { .. } => {
+            let (rows, steps, secs) = time_sample(plan, backend, &indices)?;
+            let rate = indices.len() as f64 * steps as f64 / secs.max(1e-9);
+            // A search's rows take all its runs: a row of its columns with a typical
+            // number in each stands in for them.
+            let rows = match compute {
+                Compute::Search { .. } => vec![typical_row(kind); indices.len()],
+                _ => rows,
+            };
+            (rows, rate, steps, secs, backend.name())
         }
-        ScenarioKind::CriticalSpeed => {
+        Compute::Parameters(cells) => {
             let sc = &plan.sweep.scenario;
-            2.0 + crate::scenario::critical_speed::rounds(
-                sc.search.from,
-                sc.search.to,
-                sc.speed_tolerance,
-            ) as f64
+            let t = std::time::Instant::now();
+            let rows: Vec<VariantCells> = indices
+                .par_iter()
+                .map(|&i| {
+                    let row = match plan.invalid.get(&i) {
+                        Some(why) => crate::scenario::invalid_cells(kind, why.code()),
+                        None => cells(&plan.sweep.variant(i), sc),
+                    };
+                    (row, Vec::new())
+                })
+                .collect();
+            let secs = t.elapsed().as_secs_f64();
+            let rate = indices.len() as f64 / secs.max(1e-9);
+            (rows, rate, 0, secs, crate::results::cpu_scenario_backend())
         }
+    };
+    // A search integrates each variant several times, each run at most `plan.steps`
+    // long (the run length at the lowest speed searched): an upper bound.
+    let runs = match compute {
+        Compute::Search {
+            runs_per_variant, ..
+        } => runs_per_variant(&plan.sweep.scenario),
         _ => 1.0,
     };
     let work = if kind.time_domain() {
@@ -143,8 +144,8 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     })
 }
 
-/// Times the sample `indices` on the engine; its rows, the steps and seconds of the
-/// timed run.
+/// Times the sample `indices` on the engine; its rows (none for a search: one run is
+/// not its row), the steps and seconds of the timed run.
 fn time_sample(
     plan: &RunPlan,
     backend: &mut dyn Backend,
@@ -171,10 +172,13 @@ fn time_sample(
         let res = backend.run(&vehicles, &run, &mut |_| {})?;
         let secs = t.elapsed().as_secs_f64();
         if secs >= MIN_TIMED || steps == plan.steps || round == MAX_ROUNDS {
+            // The rows of a one-run scenario (a search's stand-in is made by the caller).
+            let one_run = matches!(plan.sweep.scenario.kind.spec().compute, Compute::OneRun(_));
             let rows = indices
                 .iter()
                 .zip(&res)
                 .zip(vehicles.iter().zip(&params))
+                .filter(|_| one_run)
                 .map(|((&i, r), (v, p))| crate::results::engine_cells(plan, &run, i, r, v, p))
                 .collect();
             return Ok((rows, steps, secs));
@@ -182,6 +186,29 @@ fn time_sample(
         steps = steps.saturating_mul(2).min(plan.steps);
     }
     unreachable!("the last round returns")
+}
+
+/// A row of `kind`'s columns as a search's row typically is: its status the longest
+/// status name, no reason, a 17-digit number in every other column
+/// ([`Cell::csv`] of π × 10).
+fn typical_row(kind: ScenarioKind) -> VariantCells {
+    let status = kind
+        .statuses()
+        .iter()
+        .map(|s| s.name())
+        .max_by_key(|n| n.len())
+        .unwrap_or("");
+    let row = kind
+        .columns()
+        .iter()
+        .enumerate()
+        .map(|(k, _)| match k {
+            crate::scenario::STATUS_COL => Cell::Text(status),
+            crate::scenario::REASON_COL => Cell::Empty,
+            _ => Cell::Num(10.0 * std::f64::consts::PI),
+        })
+        .collect();
+    (row, vec![Cell::Empty; kind.wheel_cells()])
 }
 
 /// An .npy header is padded to a multiple of 64 bytes; 128 covers these shapes.

@@ -12,7 +12,8 @@ use crate::engine::{Run, MAX_STEPS};
 use crate::error::UsageError;
 use crate::params::{Params, P};
 use crate::results::folder::{Lock, Occupant, OutDir, Partial};
-use crate::sweep::{ScenarioKind, Sweep};
+use crate::scenario::LengthRule;
+use crate::sweep::Sweep;
 use crate::verdict;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -205,7 +206,8 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
     let dt = p.get(P::TimeStep);
     let bound = p.get(P::MaxLateral);
     let sc = &sweep.scenario;
-    let ramp = sc.kind == ScenarioKind::CriticalSpeed && sc.method == crate::sweep::Method::Ramp;
+    let length = sc.length();
+    let ramp = length == LengthRule::Ramp;
     let invalid = if sc.disturbance.abs() >= bound {
         Some((
             Invalid::Disturbance,
@@ -251,12 +253,7 @@ fn check_variant(sweep: &Sweep, index: u64) -> VariantCheck {
     };
     VariantCheck {
         invalid,
-        min_duration: match sc.kind {
-            ScenarioKind::Curving => crate::scenario::curving::passage_time(&p),
-            // The ramp's length: the run at half the rate.
-            _ if ramp => Some(sc.ramp.duration(0.5 * sc.ramp.rate)),
-            _ => verdict::min_duration(&p),
-        },
+        min_duration: length.min_duration(&p, sc),
         dt,
     }
 }
@@ -351,7 +348,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
     }
     let dt_base = sweep.base.get(P::TimeStep);
     let ramp = &sweep.scenario.ramp;
-    if let (crate::sweep::Method::Ramp, Some(s)) = (sweep.scenario.method, request.steps) {
+    if let (LengthRule::Ramp, Some(s)) = (sweep.scenario.length(), request.steps) {
         return Err(UsageError(format!(
             "--steps {s}: {} runs critical_speed's ramp, whose length is its hold and its fall from {:.1} to {:.1} km/h at half the rate ({:.1} s); drop --steps (to shorten the runs, raise scenario.ramp_rate or scenario.to_speed)",
             request.sweep.display(),
@@ -387,7 +384,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
         Some((s, how)) => {
             if let Some((i, d, dt, _)) = scan.need {
                 let have = s as f64 * dt;
-                if scan.short > 0 && sweep.scenario.kind.judged_by_windows() {
+                if scan.short > 0 && sweep.scenario.length() == LengthRule::Windows {
                     let dmin = (d * 10.0).ceil() / 10.0;
                     let steps_min = (d / dt).ceil();
                     let (given, fix) = match how {
@@ -412,7 +409,7 @@ pub fn plan(request: RunRequest) -> Result<RunPlan, UsageError> {
                     )));
                 }
             }
-            let curving = sweep.scenario.kind == ScenarioKind::Curving;
+            let curving = sweep.scenario.length() == LengthRule::CurvePassage;
             if let Some((i, d, dt, _)) = scan.need.filter(|_| curving && scan.short > 0) {
                 let given = match how {
                     Length::Cli => format!("--steps {s}"),
@@ -546,8 +543,7 @@ fn derive(sweep: &Sweep, scan: &Scan) -> Result<(u32, Length), UsageError> {
     };
     let t = s as f64 * dt;
     // A ramp's length is what its settings ask for (the step count is checked later).
-    let ramp = sweep.scenario.kind == ScenarioKind::CriticalSpeed
-        && sweep.scenario.method == crate::sweep::Method::Ramp;
+    let ramp = sweep.scenario.length() == LengthRule::Ramp;
     if t > MAX_DERIVED_DURATION && !ramp {
         return Err(UsageError(format!(
             "{file}: the derived run length is {t:.0} s (variant {i}, {}, moves that slowly), more than {MAX_DERIVED_DURATION:.0} s; give `scenario.duration` explicitly if you mean it, or narrow the axes",

@@ -19,12 +19,12 @@ pub mod npy;
 
 use crate::engine::{Backend, Started, VariantResult};
 use crate::interrupt::Interrupted;
-use crate::params::{format_value, Kind, Params, P};
+use crate::params::{format_value, Kind, Params};
 use crate::physics::Vehicle;
 use crate::plan::{RunPlan, Start};
 use crate::render::{Colormap, HeatAxis, Heatmap};
-use crate::scenario::{invalid_cells, stability_at_speed, ScenarioKind, STATUS_COL};
-use crate::verdict::{self, Status};
+use crate::scenario::{invalid_cells, TitleSpeed, STATUS_COL};
+use crate::verdict::Status;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -178,7 +178,7 @@ pub(crate) fn wheels_header(plan: &RunPlan) -> Option<String> {
             h.push(format!("{}.{} [{}]", c.name, c.per.slot_name(k), c.unit));
         }
     }
-    Some(h.join(",") + "\n")
+    Some(csv_text([h]))
 }
 
 fn header(plan: &RunPlan) -> String {
@@ -186,7 +186,24 @@ fn header(plan: &RunPlan) -> String {
     for c in plan.sweep.scenario.kind.columns() {
         h.push(format!("{} [{}]", c.name, c.unit));
     }
-    h.join(",") + "\n"
+    csv_text([h])
+}
+
+/// `records` as CSV text, one line each, as the `csv` crate writes them: a field with
+/// a comma, a quote or a line break is quoted, any other (every number, code and
+/// header railsweep writes today) is written as it is.
+fn csv_text<R, F>(records: impl IntoIterator<Item = R>) -> String
+where
+    R: IntoIterator<Item = F>,
+    F: AsRef<[u8]>,
+{
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    for r in records {
+        w.write_record(r).expect("writing to memory");
+    }
+    String::from_utf8(w.into_inner().expect("writing to memory")).expect("UTF-8 fields")
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder (see
@@ -282,8 +299,11 @@ fn cpu_rows(
     range: &std::ops::Range<u64>,
     progress: &mut dyn FnMut(crate::engine::Progress),
 ) -> Result<Vec<Vec<Cell>>> {
-    let kind = plan.sweep.scenario.kind;
-    let search = plan.sweep.scenario.search;
+    let sc = &plan.sweep.scenario;
+    let kind = sc.kind;
+    let crate::scenario::Compute::Parameters(cells) = kind.spec().compute else {
+        anyhow::bail!("{} is not computed from the parameters alone", kind.name());
+    };
     let mut out = Vec::with_capacity((range.end - range.start) as usize);
     let mut at = range.start;
     while at < range.end {
@@ -293,17 +313,7 @@ fn cpu_rows(
             .into_par_iter()
             .map(|i| match plan.invalid.get(&i) {
                 Some(why) => invalid_cells(kind, why.code()),
-                None => match kind {
-                    ScenarioKind::LinearStability => {
-                        crate::scenario::linear_stability::cells(&plan.sweep.variant(i), search)
-                    }
-                    ScenarioKind::StabilityAtSpeed
-                    | ScenarioKind::CriticalSpeed
-                    | ScenarioKind::SelfCentering
-                    | ScenarioKind::Curving => {
-                        unreachable!("a time-domain scenario runs on the engine")
-                    }
-                },
+                None => cells(&plan.sweep.variant(i), sc),
             })
             .collect();
         out.extend(chunk);
@@ -334,8 +344,8 @@ fn engine_rows(
 }
 
 /// The cells of variant `i` of `plan` (vehicle `v`, parameters `p`) from its result `r`
-/// of `run`: the verdict and the accumulators' metrics ([`stability_at_speed::cells`]),
-/// or an invalid row; and its per-wheel cells (all empty when invalid).
+/// of `run`: the scenario's cells of one run ([`crate::scenario::Compute::OneRun`]), or
+/// an invalid row; and its per-wheel cells (all empty when invalid).
 pub(crate) fn engine_cells(
     plan: &RunPlan,
     run: &crate::engine::Run,
@@ -344,25 +354,14 @@ pub(crate) fn engine_cells(
     v: &Vehicle<f32>,
     p: &Params,
 ) -> VariantCells {
-    let kind = plan.sweep.scenario.kind;
-    let dt = p.get(P::TimeStep);
-    let no_wheels = || vec![Cell::Empty; kind.wheel_cells()];
-    match plan.invalid.get(&i) {
-        Some(why) => (invalid_cells(kind, why.code()), no_wheels()),
-        None if kind == ScenarioKind::SelfCentering => (
-            crate::scenario::self_centering::cells(r, v.config, dt, run.steps, p),
-            no_wheels(),
+    let sc = &plan.sweep.scenario;
+    match (plan.invalid.get(&i), sc.kind.spec().compute) {
+        (Some(why), _) => (
+            invalid_cells(sc.kind, why.code()),
+            vec![Cell::Empty; sc.kind.wheel_cells()],
         ),
-        None if kind == ScenarioKind::Curving => {
-            crate::scenario::curving::evaluate(r, v.config, dt, run.steps, p)
-        }
-        None => {
-            let j = verdict::judge(r, run, dt, plan.sweep.scenario.growth_tolerance);
-            (
-                stability_at_speed::cells(r, &j, run, v.config, dt, p),
-                no_wheels(),
-            )
-        }
+        (None, crate::scenario::Compute::OneRun(cells)) => cells(sc, run, r, v.config, p),
+        (None, _) => unreachable!("{} is not one engine run per variant", sc.kind.name()),
     }
 }
 
@@ -375,13 +374,13 @@ fn rows(
     cells: &[VariantCells],
     prog: &mut Progress,
 ) -> (String, String) {
-    let mut text = String::new();
-    let mut wheels = String::new();
     let with_wheels = !plan.sweep.scenario.kind.wheel_columns().is_empty();
+    let mut records = Vec::with_capacity(cells.len());
+    let mut wheel_records = Vec::new();
     for (i, (row, wheel_row)) in range.clone().zip(cells) {
-        push_row(&mut text, plan, i, row);
+        records.push(record(plan, i, row));
         if with_wheels {
-            push_row(&mut wheels, plan, i, wheel_row);
+            wheel_records.push(record(plan, i, wheel_row));
         }
         if let Cell::Text(s) = row[STATUS_COL] {
             let s = Status::from_name(s).expect("a status name");
@@ -389,24 +388,31 @@ fn rows(
             prog.unstable += s.unstable().unwrap_or(false) as u64;
         }
     }
-    (text, wheels)
+    let wheels = if with_wheels {
+        csv_text(wheel_records)
+    } else {
+        String::new()
+    };
+    (csv_text(records), wheels)
 }
 
 /// Appends variant `i`'s line of `variants.csv` (index, axis values, `row`) to `text`.
 pub(crate) fn push_row(text: &mut String, plan: &RunPlan, i: u64, row: &[Cell]) {
-    text.push_str(&i.to_string());
+    text.push_str(&csv_text([record(plan, i, row)]));
+}
+
+/// Variant `i`'s record of a result CSV file: its index, its axis values, `row`.
+fn record(plan: &RunPlan, i: u64, row: &[Cell]) -> Vec<String> {
+    let mut r = Vec::with_capacity(1 + plan.sweep.axes.len() + row.len());
+    r.push(i.to_string());
     for (ax, v) in plan.sweep.axes.iter().zip(plan.sweep.point(i)) {
-        text.push(',');
-        text.push_str(&match ax.key.spec().kind {
+        r.push(match ax.key.spec().kind {
             Kind::Real { .. } => format!("{v}"),
             _ => format_value(ax.key, v),
         });
     }
-    for c in row {
-        text.push(',');
-        text.push_str(&c.csv());
-    }
-    text.push('\n');
+    r.extend(row.iter().map(Cell::csv));
+    r
 }
 
 /// The header line of `variants.csv` for `plan`.
@@ -427,61 +433,12 @@ pub fn run_sweep(
         .lock
         .take()
         .context("run_sweep needs the output folder locked (RunPlan::take_folder)")?;
-    let staging = plan.out.staging();
-    let csv_path = staging.join("variants.csv");
-    let wheels_path = staging.join(WHEELS_CSV);
-    let with_wheels = wheels_header(plan).is_some();
     let name = if plan.sweep.scenario.kind.time_domain() {
         backend.name()
     } else {
         cpu_scenario_backend()
     };
-    let (mut prog, first_batch) = match &plan.start {
-        Start::AlreadyComplete => anyhow::bail!("nothing to run: the result is complete"),
-        Start::Fresh => {
-            std::fs::create_dir_all(&staging)
-                .with_context(|| format!("creating {}", staging.display()))?;
-            let h = header(plan);
-            std::fs::write(&csv_path, &h)
-                .with_context(|| format!("creating {}", csv_path.display()))?;
-            let wh = wheels_header(plan).unwrap_or_default();
-            if !wh.is_empty() {
-                std::fs::write(&wheels_path, &wh)
-                    .with_context(|| format!("creating {}", wheels_path.display()))?;
-            }
-            let prog = Progress {
-                csv_bytes: h.len() as u64,
-                wheels_bytes: wh.len() as u64,
-                backends: vec![name.clone()],
-                started: manifest::now(),
-                ..Default::default()
-            };
-            checkpoint(plan, &staging, &prog)?;
-            (prog, 0)
-        }
-        Start::Resume(p) => {
-            let mut prog = progress_of(p);
-            if !prog.backends.contains(&name) {
-                prog.backends.push(name.clone());
-            }
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&csv_path)
-                .with_context(|| format!("opening {}", csv_path.display()))?;
-            // Drop whatever part of the interrupted batch reached the file.
-            f.set_len(p.csv_bytes)?;
-            f.sync_all()?;
-            if with_wheels {
-                let f = std::fs::OpenOptions::new()
-                    .write(true)
-                    .open(&wheels_path)
-                    .with_context(|| format!("opening {}", wheels_path.display()))?;
-                f.set_len(p.wheels_bytes)?;
-                f.sync_all()?;
-            }
-            (prog, p.batches_done)
-        }
-    };
+    let (mut files, mut prog, first_batch) = BatchFiles::open(plan, name)?;
     let work = plan.out.work.clone();
     let batches_total = plan.batches();
     let kept = |e: anyhow::Error, done: u64| -> anyhow::Error {
@@ -502,125 +459,42 @@ pub fn run_sweep(
     let integrated_before = prog.variants_done;
     let seconds_before = prog.seconds;
     let start = std::time::Instant::now();
-    let first = plan.range().start;
-    let total_steps = (plan.range().end - first) * plan.steps as u64;
     let batch_ranges: Vec<_> = plan.batch_ranges().collect();
-    {
-        let append = |path: &Path| -> Result<_> {
-            Ok(std::io::BufWriter::new(
-                std::fs::OpenOptions::new()
-                    .append(true)
-                    .open(path)
-                    .with_context(|| format!("opening {}", path.display()))?,
-            ))
-        };
-        let mut csv = append(&csv_path)?;
-        let mut wheels_csv = if with_wheels {
-            Some(append(&wheels_path)?)
-        } else {
-            None
-        };
-        // Batch k + 1 is started (uploaded and queued on a GPU) before batch k's rows
-        // are written, so that the device computes while the host writes; a batch's
-        // rows reach the file and the checkpoint only once it is finished, in order.
-        let mut pending: Option<Open> = None;
-        let mut todo = batch_ranges.iter().enumerate().skip(first_batch as usize);
-        loop {
-            let next = todo.next();
-            let started = match next {
-                Some((k, range)) => {
-                    if let Err(e) = crate::interrupt::check() {
-                        return Err(kept(e.into(), prog.batches_done));
-                    }
-                    let kind = plan.sweep.scenario.kind;
-                    let job = if kind == ScenarioKind::CriticalSpeed {
-                        let done_before = range.start - first;
-                        let total = plan.range().end - first;
-                        Job::Ready(
-                            crate::scenario::critical_speed::rows(plan, range, backend, &mut |p| {
-                                progress(crate::engine::Progress {
-                                    done: done_before + p.done.min(range.end - range.start),
-                                    total,
-                                })
-                            })
-                            .map_err(|e| kept(e, prog.batches_done))?,
-                        )
-                    } else if kind.time_domain() {
-                        let params: Vec<_> = range.clone().map(|i| plan.variant(i)).collect();
-                        let vehicles = params
-                            .iter()
-                            .map(Vehicle::<f32>::from_params)
-                            .collect::<Result<Vec<_>, _>>()?;
-                        let done_before = (range.start - first) * plan.steps as u64;
-                        let started = backend
-                            .start(&vehicles, &plan.run, &mut |p| {
-                                progress(crate::engine::Progress {
-                                    done: done_before + p.done,
-                                    total: total_steps,
-                                })
-                            })
-                            .map_err(|e| kept(e, prog.batches_done))?;
-                        Job::Engine {
-                            params,
-                            vehicles,
-                            started,
-                        }
-                    } else {
-                        Job::Ready(
-                            cpu_rows(plan, range, progress)
-                                .map_err(|e| kept(e, prog.batches_done))?,
-                        )
-                    };
-                    Some(Open {
-                        k,
-                        range: range.clone(),
-                        job,
-                    })
-                }
-                None => None,
-            };
-            if let Some(Open { k, range, job }) = std::mem::replace(&mut pending, started) {
-                let cells = match job {
-                    Job::Engine {
-                        params,
-                        vehicles,
-                        started,
-                    } => {
-                        let done_before = (range.start - first) * plan.steps as u64;
-                        let res = backend
-                            .finish(started, &mut |p| {
-                                progress(crate::engine::Progress {
-                                    done: done_before + p.done,
-                                    total: total_steps,
-                                })
-                            })
-                            .map_err(|e| kept(e, prog.batches_done))?;
-                        engine_rows(plan, &range, &res, &vehicles, &params)
-                    }
-                    Job::Ready(cells) => cells.into_iter().map(|c| (c, Vec::new())).collect(),
-                };
-                let (text, wheels_text) = rows(plan, &range, &cells, &mut prog);
-                // Both files reach the disk before the checkpoint that counts them.
-                if let Some(w) = wheels_csv.as_mut() {
-                    w.write_all(wheels_text.as_bytes())?;
-                    w.flush()?;
-                    w.get_ref().sync_data()?;
-                    prog.wheels_bytes += wheels_text.len() as u64;
-                }
-                csv.write_all(text.as_bytes())?;
-                csv.flush()?;
-                csv.get_ref().sync_data()?;
-                prog.csv_bytes += text.len() as u64;
-                prog.batches_done = k as u64 + 1;
-                prog.variants_done += range.end - range.start;
-                prog.seconds = seconds_before + start.elapsed().as_secs_f64();
-                checkpoint(plan, &staging, &prog)?;
+    // Batch k + 1 is started (uploaded and queued on a GPU) before batch k's rows are
+    // written, so that the device computes while the host writes; a batch's rows reach
+    // the files and the checkpoint only once it is finished, in order.
+    let mut pending: Option<Open> = None;
+    let mut todo = batch_ranges.iter().enumerate().skip(first_batch as usize);
+    loop {
+        let started = match todo.next() {
+            Some((k, range)) => {
+                let job = crate::interrupt::check()
+                    .map_err(anyhow::Error::from)
+                    .and_then(|()| start_batch(plan, range, backend, progress))
+                    .map_err(|e| kept(e, prog.batches_done))?;
+                Some(Open {
+                    k,
+                    range: range.clone(),
+                    job,
+                })
             }
-            if pending.is_none() {
-                break;
-            }
+            None => None,
+        };
+        if let Some(open) = std::mem::replace(&mut pending, started) {
+            let range = open.range.clone();
+            let cells = finish_batch(plan, open.job, &range, backend, progress)
+                .map_err(|e| kept(e, prog.batches_done))?;
+            files.append(plan, &range, &cells, &mut prog)?;
+            prog.batches_done = open.k as u64 + 1;
+            prog.variants_done += range.end - range.start;
+            prog.seconds = seconds_before + start.elapsed().as_secs_f64();
+            checkpoint(plan, &files.staging, &prog)?;
+        }
+        if pending.is_none() {
+            break;
         }
     }
+    drop(files);
     let seconds = start.elapsed().as_secs_f64();
     finish(plan, &mut prog, lock)?;
     Ok(Summary {
@@ -632,6 +506,197 @@ pub fn run_sweep(
         seconds,
         first_batch,
     })
+}
+
+/// The result's CSV files in the work folder, open for appending finished batches.
+struct BatchFiles {
+    staging: PathBuf,
+    csv: std::io::BufWriter<std::fs::File>,
+    /// `wheels.csv`, for a scenario with per-wheel columns.
+    wheels: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl BatchFiles {
+    /// Creates the files with their headers (a fresh run) or cuts them back to the
+    /// last checkpoint's lengths (a resumed one: whatever part of the interrupted batch
+    /// reached them is dropped); the progress so far and the first batch to run. `name`
+    /// is the back end computing this part.
+    fn open(plan: &RunPlan, name: String) -> Result<(BatchFiles, Progress, u64)> {
+        let staging = plan.out.staging();
+        let csv_path = staging.join("variants.csv");
+        let wheels_path = staging.join(WHEELS_CSV);
+        let wheels_header = wheels_header(plan);
+        let (prog, first_batch) = match &plan.start {
+            Start::AlreadyComplete => anyhow::bail!("nothing to run: the result is complete"),
+            Start::Fresh => {
+                std::fs::create_dir_all(&staging)
+                    .with_context(|| format!("creating {}", staging.display()))?;
+                let h = header(plan);
+                std::fs::write(&csv_path, &h)
+                    .with_context(|| format!("creating {}", csv_path.display()))?;
+                let wh = wheels_header.clone().unwrap_or_default();
+                if !wh.is_empty() {
+                    std::fs::write(&wheels_path, &wh)
+                        .with_context(|| format!("creating {}", wheels_path.display()))?;
+                }
+                let prog = Progress {
+                    csv_bytes: h.len() as u64,
+                    wheels_bytes: wh.len() as u64,
+                    backends: vec![name],
+                    started: manifest::now(),
+                    ..Default::default()
+                };
+                checkpoint(plan, &staging, &prog)?;
+                (prog, 0)
+            }
+            Start::Resume(p) => {
+                let mut prog = progress_of(p);
+                if !prog.backends.contains(&name) {
+                    prog.backends.push(name);
+                }
+                cut_back(&csv_path, p.csv_bytes)?;
+                if wheels_header.is_some() {
+                    cut_back(&wheels_path, p.wheels_bytes)?;
+                }
+                (prog, p.batches_done)
+            }
+        };
+        let append = |path: &Path| -> Result<_> {
+            Ok(std::io::BufWriter::new(
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .with_context(|| format!("opening {}", path.display()))?,
+            ))
+        };
+        let files = BatchFiles {
+            csv: append(&csv_path)?,
+            wheels: match wheels_header {
+                Some(_) => Some(append(&wheels_path)?),
+                None => None,
+            },
+            staging,
+        };
+        Ok((files, prog, first_batch))
+    }
+
+    /// Appends a finished batch's rows (the variants `range`, their `cells`), both files
+    /// on the disk before the checkpoint that counts them; counts the rows into `prog`.
+    fn append(
+        &mut self,
+        plan: &RunPlan,
+        range: &std::ops::Range<u64>,
+        cells: &[VariantCells],
+        prog: &mut Progress,
+    ) -> Result<()> {
+        let (text, wheels_text) = rows(plan, range, cells, prog);
+        if let Some(w) = self.wheels.as_mut() {
+            w.write_all(wheels_text.as_bytes())?;
+            w.flush()?;
+            w.get_ref().sync_data()?;
+            prog.wheels_bytes += wheels_text.len() as u64;
+        }
+        self.csv.write_all(text.as_bytes())?;
+        self.csv.flush()?;
+        self.csv.get_ref().sync_data()?;
+        prog.csv_bytes += text.len() as u64;
+        Ok(())
+    }
+}
+
+/// Cuts the file at `path` back to `len` bytes, on the disk.
+fn cut_back(path: &Path, len: u64) -> Result<()> {
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    f.set_len(len)?;
+    f.sync_all()?;
+    Ok(())
+}
+
+/// Starts the batch of the variants `range` the way the scenario computes
+/// ([`crate::scenario::Compute`]): queued on the engine (one run per variant), or
+/// computed to its rows here (a search over speed on the engine, or the parameters
+/// alone on the CPU), reporting progress over this run's part of the grid.
+fn start_batch(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    backend: &mut dyn Backend,
+    progress: &mut dyn FnMut(crate::engine::Progress),
+) -> Result<Job> {
+    use crate::scenario::Compute;
+    let first = plan.range().start;
+    Ok(match plan.sweep.scenario.kind.spec().compute {
+        Compute::Search { rows, .. } => {
+            let done_before = range.start - first;
+            let total = plan.range().end - first;
+            Job::Ready(rows(plan, range, backend, &mut |p| {
+                progress(crate::engine::Progress {
+                    done: done_before + p.done.min(range.end - range.start),
+                    total,
+                })
+            })?)
+        }
+        Compute::OneRun(_) => {
+            let params: Vec<_> = range.clone().map(|i| plan.variant(i)).collect();
+            let vehicles = params
+                .iter()
+                .map(Vehicle::<f32>::from_params)
+                .collect::<Result<Vec<_>, _>>()?;
+            let started = backend.start(
+                &vehicles,
+                &plan.run,
+                &mut engine_progress(plan, range, progress),
+            )?;
+            Job::Engine {
+                params,
+                vehicles,
+                started,
+            }
+        }
+        Compute::Parameters(_) => Job::Ready(cpu_rows(plan, range, progress)?),
+    })
+}
+
+/// The cells of a started batch (the variants `range`), waiting for the engine where it
+/// computes them.
+fn finish_batch(
+    plan: &RunPlan,
+    job: Job,
+    range: &std::ops::Range<u64>,
+    backend: &mut dyn Backend,
+    progress: &mut dyn FnMut(crate::engine::Progress),
+) -> Result<Vec<VariantCells>> {
+    Ok(match job {
+        Job::Engine {
+            params,
+            vehicles,
+            started,
+        } => {
+            let res = backend.finish(started, &mut engine_progress(plan, range, progress))?;
+            engine_rows(plan, range, &res, &vehicles, &params)
+        }
+        Job::Ready(cells) => cells.into_iter().map(|c| (c, Vec::new())).collect(),
+    })
+}
+
+/// The engine's progress within the batch `range` (its variant-steps) as progress over
+/// this run's part of the grid.
+fn engine_progress<'a>(
+    plan: &RunPlan,
+    range: &std::ops::Range<u64>,
+    progress: &'a mut dyn FnMut(crate::engine::Progress),
+) -> impl FnMut(crate::engine::Progress) + 'a {
+    let first = plan.range().start;
+    let done_before = (range.start - first) * plan.steps as u64;
+    let total = (plan.range().end - first) * plan.steps as u64;
+    move |p| {
+        progress(crate::engine::Progress {
+            done: done_before + p.done,
+            total,
+        })
+    }
 }
 
 /// Completes the result in the work folder whose `variants.csv` holds every row: the
@@ -756,23 +821,31 @@ fn for_each_row(
 }
 
 /// [`for_each_row`] over a CSV file of the result with `n_cols` cells after the index
-/// and the axes (`wheels.csv`: [`ScenarioKind::wheel_cells`]).
+/// and the axes (`wheels.csv`: [`crate::scenario::ScenarioKind::wheel_cells`]).
 fn for_each_row_of(
     plan: &RunPlan,
     path: &Path,
     n_cols: usize,
     mut f: impl FnMut(u64, &[&str]) -> Result<(), &'static str>,
 ) -> Result<u64> {
-    use std::io::BufRead;
     let n_axes = plan.sweep.axes.len();
     let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(file));
     let first = plan.range().start;
     let mut rows = 0u64;
-    for (line_no, line) in std::io::BufReader::new(file).lines().enumerate().skip(1) {
-        let line = line?;
-        let cols: Vec<&str> = line.split(',').collect();
-        let bad =
-            |why: &str| anyhow::anyhow!("{}:{}: malformed row: {why}", path.display(), line_no + 1);
+    let mut rec = csv::StringRecord::new();
+    loop {
+        match reader.read_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => anyhow::bail!("{}: malformed row: {e}", path.display()),
+        }
+        let line = rec.position().map_or(0, |p| p.line());
+        let bad = |why: &str| anyhow::anyhow!("{}:{line}: malformed row: {why}", path.display());
+        let cols: Vec<&str> = rec.iter().collect();
         let index: u64 = cols
             .first()
             .and_then(|c| c.parse().ok())
@@ -814,17 +887,15 @@ fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> 
     };
     let metric = sweep.scenario.kind.map();
     let heat = Heatmap {
-        title: match sweep.scenario.kind {
-            ScenarioKind::StabilityAtSpeed
-            | ScenarioKind::SelfCentering
-            | ScenarioKind::Curving => format!(
+        title: match metric.title_speed {
+            TitleSpeed::AtSpeed => format!(
                 "{}: {} at {:.1} km/h ({} steps)",
                 sweep.name,
                 metric.title,
                 sweep.scenario.speed * 3.6,
                 plan.steps
             ),
-            ScenarioKind::LinearStability | ScenarioKind::CriticalSpeed => format!(
+            TitleSpeed::SearchRange => format!(
                 "{}: {} ({:.0} to {:.0} km/h)",
                 sweep.name,
                 metric.title,

@@ -124,6 +124,74 @@ pub const COLUMNS: &[Column] = &[
     },
 ];
 
+/// The scenario's table row.
+pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
+    columns: COLUMNS,
+    wheel_columns: &[],
+    statuses: &[
+        Status::Found,
+        Status::StableToLimit,
+        Status::UnstableAtLowestSpeed,
+        Status::Undetermined,
+        Status::Diverged,
+        Status::Invalid,
+    ],
+    map: super::MapMetric {
+        column: "critical_speed",
+        label: "nonlinear critical speed V_B [km/h]",
+        scale: 3.6,
+        title: "nonlinear critical speed",
+        hatched: &[Status::Diverged],
+        title_speed: super::TitleSpeed::SearchRange,
+    },
+    compute: super::Compute::Search {
+        rows,
+        runs_per_variant,
+    },
+    length: |sc| match sc.method {
+        Method::Ramp => super::LengthRule::Ramp,
+        Method::Bisection => super::LengthRule::Windows,
+    },
+    settings,
+    describe,
+};
+
+/// [`super::ScenarioSpec::describe`]: the method and its range.
+fn describe(plan: &RunPlan) -> String {
+    let sc = &plan.sweep.scenario;
+    match sc.method {
+        Method::Ramp => {
+            let r = &sc.ramp;
+            format!(
+                ", critical_speed by the ramp from {:.1} to {:.1} km/h at {:.2} and {:.2} km/h per s after {:.1} s ({} steps per run, two runs per variant)",
+                r.from_speed * 3.6,
+                r.to_speed * 3.6,
+                r.rate * 3.6,
+                0.5 * r.rate * 3.6,
+                r.hold,
+                plan.steps,
+            )
+        }
+        Method::Bisection => format!(
+            ", critical_speed by bisection from {:.1} to {:.1} km/h to {:.2} km/h ({} rounds after the two end runs; runs of up to {} steps)",
+            sc.search.from * 3.6,
+            sc.search.to * 3.6,
+            sc.speed_tolerance * 3.6,
+            rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
+            plan.steps,
+        ),
+    }
+}
+
+/// An upper bound of the engine runs per variant: the ramp's two (at the rate and at
+/// half of it); the bisection's two ends and its [`rounds`].
+fn runs_per_variant(sc: &crate::sweep::Scenario) -> f64 {
+    match sc.method {
+        Method::Ramp => 2.0,
+        Method::Bisection => 2.0 + rounds(sc.search.from, sc.search.to, sc.speed_tolerance) as f64,
+    }
+}
+
 /// Default lowest speed searched [m/s] (18 km/h): a run is judged over 16 periods of
 /// the kinematic motion, whose period grows as 1/V.
 pub const DEFAULT_SEARCH_FROM: f64 = 5.0;

@@ -183,6 +183,32 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
+/// The scenario's table row.
+pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
+    columns: COLUMNS,
+    wheel_columns: WHEEL_COLUMNS,
+    statuses: &[
+        Status::WithinLimits,
+        Status::LimitExceeded,
+        Status::Diverged,
+        Status::Invalid,
+    ],
+    map: super::MapMetric {
+        column: "tgamma",
+        label: "steady-curve T-gamma of the worst wheel [N]",
+        scale: 1.0,
+        title: "steady-curve T-gamma (energy per metre) of the worst wheel",
+        hatched: &[Status::Diverged],
+        title_speed: super::TitleSpeed::AtSpeed,
+    },
+    compute: super::Compute::OneRun(|_, run, r, cfg, p| {
+        evaluate(r, cfg, p.get(P::TimeStep), run.steps, p)
+    }),
+    length: |_| super::LengthRule::CurvePassage,
+    settings,
+    describe: super::describe_fixed_speed,
+};
+
 /// The per-wheel columns of `curving` (`wheels.csv`, `npy/wheels/`): each wheel's or
 /// wheelset's value of the quantities of which [`COLUMNS`] holds the worst (the sum for
 /// the energy). Empty for the slots the vehicle does not have, and as the CSV's column

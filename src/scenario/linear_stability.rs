@@ -86,6 +86,30 @@ pub const COLUMNS: &[Column] = &[
     },
 ];
 
+/// The scenario's table row.
+pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
+    columns: COLUMNS,
+    wheel_columns: &[],
+    statuses: &[
+        Status::Stable,
+        Status::Unstable,
+        Status::LinearFailed,
+        Status::Invalid,
+    ],
+    map: super::MapMetric {
+        column: "critical_speed",
+        label: "linear critical speed V_A [km/h]",
+        scale: 3.6,
+        title: "linear critical speed",
+        hatched: &[Status::LinearFailed],
+        title_speed: super::TitleSpeed::SearchRange,
+    },
+    compute: super::Compute::Parameters(|p, sc| cells(p, sc.search)),
+    length: |_| super::LengthRule::None,
+    settings,
+    describe: |_| ", linear_stability".into(),
+};
+
 /// The reason code of an eigenvalue problem without an answer.
 fn failure_code(e: &crate::eigen::EigenError) -> &'static str {
     match e {

@@ -2,7 +2,9 @@
 //! ([`ScenarioKind`], `[scenario] kind = ...` in a sweep file) has its module here with
 //! its metric columns and the function that fills them; the result files
 //! (`variants.csv`, `manifest.json`, the `.npy` arrays, the map) read the table, so
-//! adding a scenario is one module, its entry in the `match`es below and its test.
+//! adding a scenario is one module with its [`ScenarioSpec`], its entry in
+//! [`ScenarioKind`] (the sweep file's parser: its name and `[scenario]` keys) and
+//! [`ScenarioKind::spec`], and its test.
 //!
 //! Every kind's first two columns are `status` and `reason`: the status names come from
 //! [`crate::verdict::Status`] (the kind's own subset, [`ScenarioKind::statuses`]) and an
@@ -15,9 +17,13 @@ pub mod linear_stability;
 pub mod self_centering;
 pub mod stability_at_speed;
 
+use crate::engine::{Backend, Run, VariantResult};
+use crate::params::Params;
 use crate::physics::vehicle::{Config, MAX_WS};
-use crate::results::{Cell, Column};
+use crate::plan::RunPlan;
+use crate::results::{Cell, Column, VariantCells};
 pub use crate::sweep::ScenarioKind;
+use crate::sweep::{RampSettings, Scenario};
 use crate::verdict::Status;
 
 /// The metric a scenario's map shows by default (`map.png`).
@@ -34,6 +40,8 @@ pub struct MapMetric {
     /// The statuses whose cells the map hatches (a run that left its bounds or a
     /// linearisation that failed: no value, and not for want of one).
     pub hatched: &'static [Status],
+    /// What the title gives besides the metric.
+    pub title_speed: TitleSpeed,
 }
 
 /// Column of every time-domain scenario but `critical_speed`: the largest control torque.
@@ -184,27 +192,135 @@ pub const STATUS_COL: usize = 0;
 /// Position of `reason` in every scenario's columns.
 pub const REASON_COL: usize = 1;
 
+/// How a scenario computes the cells of its variants ([`ScenarioSpec::compute`]).
+#[derive(Clone, Copy)]
+pub enum Compute {
+    /// From the parameters alone, on the CPU (rayon, `f64`): the metric cells of one
+    /// variant from its parameters and the scenario.
+    Parameters(fn(&Params, &Scenario) -> Vec<Cell>),
+    /// One run on the engine per variant ([`crate::engine::Backend`], both back ends):
+    /// the metric cells and the per-wheel cells of a variant from its result.
+    OneRun(OneRunCells),
+    /// Several engine runs per variant (a search over speed), batch by batch.
+    Search {
+        /// The metric rows of the variants `range` of the plan, run on the back end.
+        rows: SearchRows,
+        /// An upper bound of the engine runs per variant, each at most the plan's steps
+        /// long (for the estimate of `run --dry-run`).
+        runs_per_variant: fn(&Scenario) -> f64,
+    },
+}
+
+/// [`Compute::OneRun`]: the cells of a variant (its parameters) from its result of the
+/// run (its vehicle's configuration); the per-wheel cells are empty for a scenario
+/// without [`ScenarioSpec::wheel_columns`].
+pub type OneRunCells = fn(&Scenario, &Run, &VariantResult, Config, &Params) -> VariantCells;
+
+/// [`Compute::Search`]: the metric rows of the variants `range` of a plan.
+pub type SearchRows = fn(
+    &RunPlan,
+    &std::ops::Range<u64>,
+    &mut dyn Backend,
+    &mut dyn FnMut(crate::engine::Progress),
+) -> anyhow::Result<Vec<Vec<Cell>>>;
+
+/// How a scenario's run length is set and checked ([`ScenarioSpec::length`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LengthRule {
+    /// Judged by the stability verdict's windows: derived from the variants' slowest
+    /// motion ([`crate::verdict::min_duration`]); a length given in the file or by
+    /// `--steps` that is too short for a variant is refused.
+    Windows,
+    /// Derived like [`LengthRule::Windows`] when not given; a given length is taken as
+    /// it is (`self_centering`: the time to re-centre is measured within it).
+    Reference,
+    /// At least the time for the last wheelset to leave the curve
+    /// ([`curving::passage_time`]); a given length that is shorter is refused.
+    CurvePassage,
+    /// The speed ramp's own length (its hold and its fall at half the rate); `--steps`
+    /// is refused and the derived-length bound does not apply.
+    Ramp,
+    /// No time run.
+    None,
+}
+
+impl LengthRule {
+    /// The shortest run variant `p` of scenario `sc` needs [s] (`None`: no bound).
+    pub fn min_duration(self, p: &Params, sc: &Scenario) -> Option<f64> {
+        match self {
+            LengthRule::Windows | LengthRule::Reference => crate::verdict::min_duration(p),
+            LengthRule::CurvePassage => curving::passage_time(p),
+            LengthRule::Ramp => Some(sc.ramp.duration(0.5 * sc.ramp.rate)),
+            LengthRule::None => None,
+        }
+    }
+}
+
+/// What the default map's title gives besides the metric (`map.png`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TitleSpeed {
+    /// The scenario's speed and the run's steps: a fixed-speed run.
+    AtSpeed,
+    /// The speed range searched.
+    SearchRange,
+}
+
+/// One scenario kind as a table row: everything the plan, the engine loop, the result
+/// files (`variants.csv`, `wheels.csv`, `manifest.json`, `npy/`) and the map read about
+/// it. Each kind's module defines its `SPEC`; [`ScenarioKind::spec`] finds it.
+pub struct ScenarioSpec {
+    /// The metric columns of `variants.csv`, after `index` and the axis columns
+    /// (`status` and `reason` first).
+    pub columns: &'static [Column],
+    /// The per-wheel columns of `wheels.csv` and `npy/wheels/` (none for most kinds).
+    pub wheel_columns: &'static [WheelColumn],
+    /// The statuses a variant can have, in the order results list them.
+    pub statuses: &'static [Status],
+    /// The default map (`map.png`).
+    pub map: MapMetric,
+    /// How the cells are computed.
+    pub compute: Compute,
+    /// How the run length is set and checked, for the resolved scenario (it may depend
+    /// on the scenario's settings: `critical_speed`'s method).
+    pub length: fn(&Scenario) -> LengthRule,
+    /// The `scenario` object of `manifest.json`: the kind and its settings as resolved
+    /// (`length`: how the run length was set).
+    pub settings: fn(&RunPlan, serde_json::Value) -> serde_json::Value,
+    /// What `run` says it computes, after "NAME: N variants" (e.g. " x 4000 steps
+    /// (4.00 s)").
+    pub describe: fn(&RunPlan) -> String,
+}
+
+/// [`ScenarioSpec::describe`] of a fixed-speed run: its steps and their time.
+pub fn describe_fixed_speed(plan: &RunPlan) -> String {
+    format!(
+        " x {} steps ({:.2} s)",
+        plan.steps,
+        plan.steps as f64 * plan.sweep.base.get(crate::params::P::TimeStep)
+    )
+}
+
 impl ScenarioKind {
+    /// This kind's table row (the one `match` over the kinds outside the sweep file's
+    /// parser).
+    pub fn spec(self) -> &'static ScenarioSpec {
+        match self {
+            ScenarioKind::StabilityAtSpeed => &stability_at_speed::SPEC,
+            ScenarioKind::LinearStability => &linear_stability::SPEC,
+            ScenarioKind::CriticalSpeed => &critical_speed::SPEC,
+            ScenarioKind::SelfCentering => &self_centering::SPEC,
+            ScenarioKind::Curving => &curving::SPEC,
+        }
+    }
+
     /// The metric columns of `variants.csv`, after `index` and the axis columns.
     pub fn columns(self) -> &'static [Column] {
-        match self {
-            ScenarioKind::StabilityAtSpeed => stability_at_speed::COLUMNS,
-            ScenarioKind::LinearStability => linear_stability::COLUMNS,
-            ScenarioKind::CriticalSpeed => critical_speed::COLUMNS,
-            ScenarioKind::SelfCentering => self_centering::COLUMNS,
-            ScenarioKind::Curving => curving::COLUMNS,
-        }
+        self.spec().columns
     }
 
     /// The per-wheel columns of `wheels.csv` and `npy/wheels/` (none for most kinds).
     pub fn wheel_columns(self) -> &'static [WheelColumn] {
-        match self {
-            ScenarioKind::Curving => curving::WHEEL_COLUMNS,
-            ScenarioKind::StabilityAtSpeed
-            | ScenarioKind::LinearStability
-            | ScenarioKind::CriticalSpeed
-            | ScenarioKind::SelfCentering => &[],
-        }
+        self.spec().wheel_columns
     }
 
     /// The number of cells of a `wheels.csv` row after `index` and the axes.
@@ -214,88 +330,30 @@ impl ScenarioKind {
 
     /// The statuses a variant of this kind can have, in the order results list them.
     pub fn statuses(self) -> &'static [Status] {
-        match self {
-            ScenarioKind::StabilityAtSpeed => &[
-                Status::Decaying,
-                Status::LimitCycle,
-                Status::Growing,
-                Status::Diverged,
-                Status::Undetermined,
-                Status::Invalid,
-            ],
-            ScenarioKind::LinearStability => &[
-                Status::Stable,
-                Status::Unstable,
-                Status::LinearFailed,
-                Status::Invalid,
-            ],
-            ScenarioKind::CriticalSpeed => &[
-                Status::Found,
-                Status::StableToLimit,
-                Status::UnstableAtLowestSpeed,
-                Status::Undetermined,
-                Status::Diverged,
-                Status::Invalid,
-            ],
-            ScenarioKind::SelfCentering => &[
-                Status::Centred,
-                Status::NotCentred,
-                Status::Diverged,
-                Status::Invalid,
-            ],
-            ScenarioKind::Curving => &[
-                Status::WithinLimits,
-                Status::LimitExceeded,
-                Status::Diverged,
-                Status::Invalid,
-            ],
-        }
+        self.spec().statuses
     }
 
     /// The map drawn by `run` (`map.png`).
     pub fn map(self) -> MapMetric {
-        match self {
-            ScenarioKind::StabilityAtSpeed => MapMetric {
-                column: "peak_y",
-                label: "peak |y| [mm]",
-                scale: 1e3,
-                title: "window peak |y|",
-                hatched: &[Status::Diverged],
-            },
-            ScenarioKind::LinearStability => MapMetric {
-                column: "critical_speed",
-                label: "linear critical speed V_A [km/h]",
-                scale: 3.6,
-                title: "linear critical speed",
-                hatched: &[Status::LinearFailed],
-            },
-            ScenarioKind::CriticalSpeed => MapMetric {
-                column: "critical_speed",
-                label: "nonlinear critical speed V_B [km/h]",
-                scale: 3.6,
-                title: "nonlinear critical speed",
-                hatched: &[Status::Diverged],
-            },
-            ScenarioKind::SelfCentering => MapMetric {
-                column: "residual_offset",
-                label: "residual offset |y| [mm]",
-                scale: 1e3,
-                title: "residual lateral offset",
-                hatched: &[Status::Diverged],
-            },
-            ScenarioKind::Curving => MapMetric {
-                column: "tgamma",
-                label: "steady-curve T-gamma of the worst wheel [N]",
-                scale: 1.0,
-                title: "steady-curve T-gamma (energy per metre) of the worst wheel",
-                hatched: &[Status::Diverged],
-            },
-        }
+        self.spec().map
     }
 
     /// Position of the column `name` among [`ScenarioKind::columns`].
     pub fn column(self, name: &str) -> Option<usize> {
         self.columns().iter().position(|c| c.name == name)
+    }
+}
+
+impl Scenario {
+    /// How this scenario's run length is set and checked.
+    pub fn length(&self) -> LengthRule {
+        (self.kind.spec().length)(self)
+    }
+
+    /// The speed ramp, when the scenario runs one (`critical_speed` with
+    /// `method = "ramp"`).
+    pub fn ramp_run(&self) -> Option<&RampSettings> {
+        (self.length() == LengthRule::Ramp).then_some(&self.ramp)
     }
 }
 

@@ -76,6 +76,35 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
+/// The scenario's table row.
+pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
+    columns: COLUMNS,
+    wheel_columns: &[],
+    statuses: &[
+        Status::Centred,
+        Status::NotCentred,
+        Status::Diverged,
+        Status::Invalid,
+    ],
+    map: super::MapMetric {
+        column: "residual_offset",
+        label: "residual offset |y| [mm]",
+        scale: 1e3,
+        title: "residual lateral offset",
+        hatched: &[Status::Diverged],
+        title_speed: super::TitleSpeed::AtSpeed,
+    },
+    compute: super::Compute::OneRun(|_, run, r, cfg, p| {
+        (
+            cells(r, cfg, p.get(crate::params::P::TimeStep), run.steps, p),
+            Vec::new(),
+        )
+    }),
+    length: |_| super::LengthRule::Reference,
+    settings,
+    describe: super::describe_fixed_speed,
+};
+
 /// The metric cells of one variant of configuration `cfg` from its result (time step
 /// `dt`, `steps` steps), in [`COLUMNS`] order.
 pub fn cells(r: &VariantResult, cfg: Config, dt: f64, steps: u32, p: &Params) -> Vec<Cell> {

@@ -5,11 +5,12 @@
 
 use super::Row;
 use crate::engine::{Run, VariantResult};
-use crate::params::Params;
+use crate::params::{Params, P};
 use crate::physics::accumulators::flat;
 use crate::physics::vehicle::Config;
 use crate::results::{Cell, Column};
-use crate::verdict::Judgement;
+use crate::sweep::Scenario;
+use crate::verdict::{self, Judgement, Status};
 
 /// The metric columns, after `index` and the axis columns.
 pub const COLUMNS: &[Column] = &[
@@ -96,6 +97,46 @@ pub const COLUMNS: &[Column] = &[
     super::MAX_CONTROL_TORQUE,
     super::RMS_CONTROL_TORQUE,
 ];
+
+/// The scenario's table row.
+pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
+    columns: COLUMNS,
+    wheel_columns: &[],
+    statuses: &[
+        Status::Decaying,
+        Status::LimitCycle,
+        Status::Growing,
+        Status::Diverged,
+        Status::Undetermined,
+        Status::Invalid,
+    ],
+    map: super::MapMetric {
+        column: "peak_y",
+        label: "peak |y| [mm]",
+        scale: 1e3,
+        title: "window peak |y|",
+        hatched: &[Status::Diverged],
+        title_speed: super::TitleSpeed::AtSpeed,
+    },
+    compute: super::Compute::OneRun(one_run),
+    length: |_| super::LengthRule::Windows,
+    settings,
+    describe: super::describe_fixed_speed,
+};
+
+/// [`super::Compute::OneRun`]: the verdict of the run ([`verdict::judge`] with the
+/// scenario's growth tolerance) and [`cells`].
+fn one_run(
+    sc: &Scenario,
+    run: &Run,
+    r: &VariantResult,
+    cfg: Config,
+    p: &Params,
+) -> crate::results::VariantCells {
+    let dt = p.get(P::TimeStep);
+    let j = verdict::judge(r, run, dt, sc.growth_tolerance);
+    (cells(r, &j, run, cfg, dt, p), Vec::new())
+}
 
 /// The metric cells of one variant, in [`COLUMNS`] order, from its result of `run`
 /// (`n_ws` wheelsets, time step `dt`), its verdict `j` and its parameters `p` (the

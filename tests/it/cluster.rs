@@ -264,3 +264,43 @@ fn dry_run_writes_nothing_and_estimates_the_result_size() {
         "{text}"
     );
 }
+
+/// Regression: `run --dry-run` of a `critical_speed` sweep estimated `variants.csv` from
+/// rows of `stability_at_speed`'s columns (the sample's single runs), twice as many as a
+/// search's. The estimate now stands in a typical row of the scenario's own columns: it
+/// is within 25 % of the file the run writes (2 variants of the Wickens wheelset, found).
+#[test]
+fn dry_run_of_a_critical_speed_sweep_estimates_its_own_columns() {
+    let dir = Dir::new();
+    let text = crate::scenarios::wickens_critical()
+        .replace("steps = 6", "steps = 2")
+        .replace(
+            "values = [\"1 MN/m\", \"2 MN/m\", \"3 MN/m\", \"5 MN/m\"]",
+            "values = [\"2 MN/m\"]",
+        );
+    dir.write("sweep.toml", &text);
+    let est = ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--dry-run"],
+    );
+    assert!(est.contains("variants:  2, 2 computed"), "{est}");
+    let disk = est.lines().find(|l| l.contains("disk:")).unwrap();
+    let at = disk.find("variants.csv ").unwrap() + "variants.csv ".len();
+    let t: Vec<&str> = disk[at..].split_whitespace().take(2).collect();
+    let bytes = t[0].parse::<f64>().unwrap()
+        * match t[1].trim_end_matches([',', ')']) {
+            "B" => 1.0,
+            "kB" => 1e3,
+            u => panic!("unit {u} in {disk}"),
+        };
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "r", "-q"],
+    );
+    let real = std::fs::metadata(dir.join("r/variants.csv")).unwrap().len() as f64;
+    println!("estimated {bytes} B, wrote {real} B");
+    assert!(
+        (bytes - real).abs() <= 0.25 * real,
+        "estimated {bytes} B, wrote {real} B"
+    );
+}
