@@ -204,11 +204,19 @@ ISSUE10_WHEELS = [
     ("wheels-arc-pos-reads-right", "src/physics/accumulators.rs", "a.arc_pos_l[i] = a.arc_pos_l[i] + on_arc * p.pos_l[i];", "a.arc_pos_l[i] = a.arc_pos_l[i] + on_arc * p.pos_r[i];", WHEEL_TESTS),
     ("wheels-cone-position-sign", "src/physics/contact.rs", "        pos_l: -k.y_r,\n        pos_r: k.y_r,\n", "        pos_l: k.y_r,\n        pos_r: -k.y_r,\n", WHEEL_TESTS),
     ("wheels-table-not-mirrored", "src/physics/contact_table.rs", "                (col::POS_L, col::POS_R),\n", "", WHEEL_TESTS),
-    ("wheels-resume-not-truncated", "src/results/mod.rs", "                f.set_len(p.wheels_bytes)?;", "                let _ = p.wheels_bytes;", WHEEL_TESTS),
+    ("wheels-resume-not-truncated", "src/results/mod.rs", "                    cut_back(&wheels_path, p.wheels_bytes)?;", "                    let _ = p.wheels_bytes;", WHEEL_TESTS),
     ("wheels-merge-drops-shard", "src/results/merge.rs", "            wheels.extend_from_slice(body.as_bytes());", "            wheels.extend_from_slice(&body.as_bytes()[..0]);", WHEEL_TESTS),
 ]
 
-LISTS = {"issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# The scenario table (scenario::ScenarioSpec): a row that says the wrong thing.
+TABLE_TESTS = ["too_short_a_run_is_refused", "curving_settings_are_checked", "scenario::", "estimates_its_own_columns"]
+ISSUE10_TABLE = [
+    ("spec-stability-length-not-checked", "src/scenario/stability_at_speed.rs", "    length: |_| super::LengthRule::Windows,", "    length: |_| super::LengthRule::Reference,", TABLE_TESTS),
+    ("spec-curving-length-not-checked", "src/scenario/curving.rs", "    length: |_| super::LengthRule::CurvePassage,", "    length: |_| super::LengthRule::Reference,", TABLE_TESTS),
+    ("spec-search-rows-of-one-run", "src/estimate.rs", "                Compute::Search { .. } => vec![typical_row(kind); indices.len()],", "                Compute::Search { .. } => vec![typical_row(ScenarioKind::StabilityAtSpeed); indices.len()],", TABLE_TESTS),
+]
+
+LISTS = {"issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

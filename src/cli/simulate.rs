@@ -4,7 +4,7 @@
 use super::{build_params, quantity, ParamArgs, UsageError};
 use crate::params::{self, Params, P};
 use crate::simulate;
-use crate::sweep::{ScenarioKind, Sweep};
+use crate::sweep::Sweep;
 use crate::units;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
@@ -370,9 +370,7 @@ fn variant_of_result(
             .collect(),
         label: format!("{} variant {index}", sweep.name),
         params: p,
-        ramp: (sweep.scenario.kind == ScenarioKind::CriticalSpeed
-            && sweep.scenario.method == crate::sweep::Method::Ramp)
-            .then_some(sweep.scenario.ramp),
+        ramp: sweep.scenario.ramp_run().copied(),
     })
 }
 

@@ -5,7 +5,6 @@ use super::{arith, UsageError};
 use crate::engine::{Backend, BackendChoice, Progress};
 use crate::params::P;
 use crate::plan::RunPlan;
-use crate::sweep::ScenarioKind;
 use anyhow::Result;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -163,52 +162,16 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 crate::results::cpu_scenario_backend()
             }
         ),
-        crate::plan::Start::Fresh if !time_domain => println!(
-            "{}: {} variants, {} on {}",
-            plan.sweep.name,
-            plan.sweep.len(),
-            kind.name(),
-            crate::results::cpu_scenario_backend()
-        ),
-        crate::plan::Start::Fresh
-            if kind == ScenarioKind::CriticalSpeed
-                && plan.sweep.scenario.method == crate::sweep::Method::Ramp =>
-        {
-            let r = &plan.sweep.scenario.ramp;
-            println!(
-                "{}: {} variants, critical_speed by the ramp from {:.1} to {:.1} km/h at {:.2} and {:.2} km/h per s after {:.1} s ({} steps per run, two runs per variant) on {}",
-                plan.sweep.name,
-                plan.sweep.len(),
-                r.from_speed * 3.6,
-                r.to_speed * 3.6,
-                r.rate * 3.6,
-                0.5 * r.rate * 3.6,
-                r.hold,
-                plan.steps,
-                be.name()
-            )
-        }
-        crate::plan::Start::Fresh if kind == ScenarioKind::CriticalSpeed => {
-            let sc = &plan.sweep.scenario;
-            println!(
-                "{}: {} variants, critical_speed by bisection from {:.1} to {:.1} km/h to {:.2} km/h ({} rounds after the two end runs; runs of up to {} steps) on {}",
-                plan.sweep.name,
-                plan.sweep.len(),
-                sc.search.from * 3.6,
-                sc.search.to * 3.6,
-                sc.speed_tolerance * 3.6,
-                crate::scenario::critical_speed::rounds(sc.search.from, sc.search.to, sc.speed_tolerance),
-                plan.steps,
-                be.name()
-            )
-        }
         crate::plan::Start::Fresh => println!(
-            "{}: {} variants x {} steps ({:.2} s) on {}",
+            "{}: {} variants{} on {}",
             plan.sweep.name,
             plan.sweep.len(),
-            plan.steps,
-            plan.steps as f64 * plan.sweep.base.get(P::TimeStep),
-            be.name()
+            (kind.spec().describe)(&plan),
+            if time_domain {
+                be.name()
+            } else {
+                crate::results::cpu_scenario_backend()
+            }
         ),
     }
     if let Some(sh) = plan.request.shard {

@@ -175,7 +175,7 @@ fn simulate_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
 
 /// A 3 x 2 sweep of the Cho & Kwak bogie, its run length derived. Line 6 is blank (see
 /// [`tiny_sweep_with_line_6`]).
-const TINY_SWEEP: &str = r#"name = "tiny"
+pub(crate) const TINY_SWEEP: &str = r#"name = "tiny"
 preset = "cho-kwak-2012"
 
 [set]

@@ -366,29 +366,7 @@ fn linear_stability_settings_are_checked() {
 #[test]
 fn stability_at_speed_arrays_match_the_csv() {
     let dir = Dir::new();
-    dir.write(
-        "sweep.toml",
-        r#"name = "arrays"
-preset = "cho-kwak-2012"
-
-[set]
-"vehicle" = "bogie"
-
-[scenario]
-kind = "stability_at_speed"
-speed = "120 km/h"
-
-[[axis]]
-key = "wheel.conicity"
-from = 0.05
-to = 0.3
-steps = 3
-
-[[axis]]
-key = "primary.kx"
-values = ["1 MN/m", "10 MN/m"]
-"#,
-    );
+    dir.write("sweep.toml", crate::cli::TINY_SWEEP);
     ok_in(
         &dir,
         &["run", "sweep.toml", "--backend", "cpu", "--out", "res"],
