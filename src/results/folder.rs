@@ -23,6 +23,7 @@
 //! root, the home folder, the working folder and its parents, a folder holding the
 //! sweep file, and `results/` itself are always refused.
 
+use super::manifest::{Manifest, ReadError};
 use crate::error::UsageError;
 use serde_json::Value;
 use std::fs::File;
@@ -76,7 +77,8 @@ pub struct ResultInfo {
     pub fingerprint: Option<String>,
     /// `"complete"` in the manifest (results of older versions: true).
     pub complete: bool,
-    /// The manifest itself.
+    /// The manifest itself, untyped: it may be any railsweep version's (see
+    /// [`Manifest`] for the typed form of the manifests railsweep writes now).
     pub manifest: Value,
 }
 
@@ -312,14 +314,18 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
             shown.join(", ")
         }
     };
-    let manifest = std::fs::read_to_string(path.join("manifest.json"))
+    // Untyped on purpose: a result of any railsweep version is recognised, and the
+    // oldest ones lack much of what [`Manifest`] holds (units, `complete`,
+    // `fingerprint`, `sweep_file_canonical`; `sweep_file` was top-level). A foreign or
+    // unreadable manifest is no result (refused by the callers, exit 2).
+    let manifest = std::fs::read_to_string(path.join(super::manifest::FILE))
         .ok()
         .and_then(|t| serde_json::from_str::<Value>(&t).ok())
         .filter(|m| m.get("railsweep").is_some() && m.get("files").is_some_and(Value::is_object));
     let Some(m) = manifest else {
         let results: Vec<String> = entries
             .iter()
-            .filter(|e| path.join(e).join("manifest.json").is_file())
+            .filter(|e| path.join(e).join(super::manifest::FILE).is_file())
             .cloned()
             .collect();
         if !results.is_empty() {
@@ -336,7 +342,7 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
     let files = m["files"].as_object().expect("checked above");
     let mut foreign: Vec<String> = entries
         .iter()
-        .filter(|e| e.as_str() != "manifest.json" && !files.contains_key(e.as_str()))
+        .filter(|e| e.as_str() != super::manifest::FILE && !files.contains_key(e.as_str()))
         .cloned()
         .collect();
     // The array folder: railsweep wrote one `.npy` per column it lists, and axes.json.
@@ -433,7 +439,7 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
 #[derive(Clone, Debug)]
 pub struct Partial {
     /// Its manifest (`"complete": false` unless only the publication was missed).
-    pub manifest: Value,
+    pub manifest: Box<Manifest>,
     /// Whether all batches are in it.
     pub complete: bool,
     /// Batches finished.
@@ -457,31 +463,28 @@ impl OutDir {
     /// writer is then known to be gone). `Err` when the work folder holds a result
     /// whose manifest cannot be read.
     pub fn partial(&self) -> Result<Option<Partial>, UsageError> {
-        let path = self.staging().join("manifest.json");
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(_) => return Ok(None),
+        let staging = self.staging();
+        let m = match Manifest::read(&staging) {
+            Ok(m) => m,
+            Err(ReadError::Io { .. }) => return Ok(None),
+            Err(ReadError::Parse { path, error }) => {
+                return Err(UsageError(format!(
+                    "{}: the partial result of an earlier run has an unreadable manifest ({error}); remove {} yourself or pass --force",
+                    path.display(),
+                    self.work.display()
+                )))
+            }
         };
-        let m: Value = serde_json::from_str(&text).map_err(|e| {
-            UsageError(format!(
-                "{}: the partial result of an earlier run has an unreadable manifest ({e}); remove {} yourself or pass --force",
-                path.display(),
-                self.work.display()
-            ))
-        })?;
-        let n = |k: &str| m.get(k).and_then(Value::as_u64).unwrap_or(0);
-        let s = |k: &str| m.get(k).and_then(Value::as_str).unwrap_or("").to_string();
-        let run = |k: &str| m["run"].get(k).cloned().unwrap_or(Value::Null);
         Ok(Some(Partial {
-            complete: m.get("complete").and_then(Value::as_bool).unwrap_or(false),
-            batches_done: n("batches_done"),
-            batches: n("batches"),
-            csv_bytes: n("csv_bytes"),
-            wheels_bytes: n("wheels_bytes"),
-            fingerprint: s("fingerprint"),
-            pid: run("pid").as_u64().unwrap_or(0),
-            started: run("started").as_str().unwrap_or("").to_string(),
-            manifest: m,
+            complete: m.complete,
+            batches_done: m.batches_done,
+            batches: m.batches,
+            csv_bytes: m.csv_bytes,
+            wheels_bytes: m.wheels_bytes,
+            fingerprint: m.fingerprint.clone(),
+            pid: m.run.pid.into(),
+            started: m.run.started.clone(),
+            manifest: Box::new(m),
         }))
     }
 

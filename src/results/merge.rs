@@ -11,6 +11,7 @@
 //! manifest's `"run"` object (PID, command line, back ends, times) differs from a
 //! single run's.
 
+use super::manifest::{Manifest, ReadError, ShardInfo};
 use super::{finish, folder, header, Progress};
 use crate::error::UsageError;
 use crate::plan::{self, RunPlan, RunRequest, Start};
@@ -37,34 +38,31 @@ struct ShardResult {
     dir: PathBuf,
     index: u64,
     count: u64,
-    manifest: Value,
+    manifest: Manifest,
 }
 
 fn read_shard(dir: &Path) -> Result<ShardResult, UsageError> {
-    let path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        UsageError(format!(
-            "{}: not a railsweep result ({}: {e}); give the folders `railsweep run SWEEP --shard K/N --out DIR` wrote",
+    let m = Manifest::read(dir).map_err(|e| match e {
+        ReadError::Io { path, error } => UsageError(format!(
+            "{}: not a railsweep result ({}: {error}); give the folders `railsweep run SWEEP --shard K/N --out DIR` wrote",
             dir.display(),
             path.display()
-        ))
+        )),
+        e @ ReadError::Parse { .. } => UsageError(e.to_string()),
     })?;
-    let m: Value = serde_json::from_str(&text)
-        .map_err(|e| UsageError(format!("{}: unreadable manifest: {e}", path.display())))?;
-    let shard = &m["shard"];
-    let (Some(index), Some(count)) = (shard["index"].as_u64(), shard["count"].as_u64()) else {
+    let Some(ShardInfo { index, count, .. }) = m.shard else {
         return Err(UsageError(format!(
             "{}: the result of a whole sweep, not a shard; merge takes the folders of `railsweep run SWEEP --shard K/N`",
             dir.display()
         )));
     };
-    if m["complete"].as_bool() != Some(true) {
+    if !m.complete {
         return Err(UsageError(format!(
             "{}: shard {index} of {count} is not complete ({} of {} batches); finish it with `railsweep run {} --shard {index}/{count} --out {} --resume`",
             dir.display(),
-            m["batches_done"],
-            m["batches"],
-            m["sweep_file_canonical"].as_str().unwrap_or("SWEEP"),
+            m.batches_done,
+            m.batches,
+            m.sweep_file_canonical,
             dir.display()
         )));
     }
@@ -89,17 +87,22 @@ fn check_shards(dirs: &[PathBuf]) -> Result<Vec<ShardResult>, UsageError> {
         .collect::<Result<Vec<_>, _>>()?;
     let first = &shards[0];
     for s in &shards[1..] {
-        for (key, what) in [
-            ("sweep_fingerprint", "sweep, railsweep build or settings (steps, batch size, --skip-invalid, profile files)"),
-            ("name", "sweep name"),
+        for (key, what, a, b) in [
+            (
+                "sweep_fingerprint",
+                "sweep, railsweep build or settings (steps, batch size, --skip-invalid, profile files)",
+                &first.manifest.sweep_fingerprint,
+                &s.manifest.sweep_fingerprint,
+            ),
+            ("name", "sweep name", &first.manifest.name, &s.manifest.name),
         ] {
-            if s.manifest[key] != first.manifest[key] {
+            if a != b {
+                // As JSON (quoted), as the manifests hold them.
+                let (a, b) = (Value::from(a.as_str()), Value::from(b.as_str()));
                 return Err(UsageError(format!(
-                    "{} and {} are shards of different runs: their {what} differ ({key} {} vs {}); merge the shards of one sweep, run with the same railsweep and settings",
+                    "{} and {} are shards of different runs: their {what} differ ({key} {a} vs {b}); merge the shards of one sweep, run with the same railsweep and settings",
                     first.dir.display(),
                     s.dir.display(),
-                    first.manifest[key],
-                    s.manifest[key]
                 )));
             }
         }
@@ -164,24 +167,24 @@ pub struct Merged {
 pub fn merge(req: MergeRequest) -> Result<Merged> {
     let shards = check_shards(&req.shards)?;
     let m0 = &shards[0].manifest;
-    let sweep_file = PathBuf::from(m0["sweep_file_canonical"].as_str().unwrap_or_default());
-    let steps = (m0["scenario"]["length"]["source"] == "--steps")
-        .then(|| m0["scenario"]["steps"].as_u64().map(|s| s as u32))
+    let sweep_file = PathBuf::from(&m0.sweep_file_canonical);
+    // The scenario's settings are untyped (they differ by scenario kind).
+    let steps = (m0.scenario["length"]["source"] == "--steps")
+        .then(|| m0.scenario["steps"].as_u64().map(|s| s as u32))
         .flatten();
     let request = RunRequest {
         sweep: sweep_file.clone(),
         out: req.out.clone(),
         steps,
-        batch: m0["batch_size"].as_u64().map(|b| b as usize),
+        batch: Some(m0.batch_size as usize),
         resume: false,
         force: req.force,
-        skip_invalid: m0["skip_invalid"].as_bool().unwrap_or(false),
+        skip_invalid: m0.skip_invalid,
         command_line: req.command_line.clone(),
         shard: None,
     };
     let mut plan: RunPlan = plan::plan(request)?;
-    let want = m0["sweep_fingerprint"].as_str().unwrap_or_default();
-    if super::manifest::sweep_fingerprint(&plan) != want {
+    if super::manifest::sweep_fingerprint(&plan) != m0.sweep_fingerprint {
         return Err(UsageError(format!(
             "{}: the sweep file (or a profile file it names, or the railsweep build) is not what the shards ran: its fingerprint differs from theirs; merge with the railsweep that ran the shards and the unchanged sweep file",
             sweep_file.display()
@@ -232,18 +235,17 @@ pub fn merge(req: MergeRequest) -> Result<Merged> {
             })?;
             wheels.extend_from_slice(body.as_bytes());
         }
-        let run = &s.manifest["run"];
-        for b in run["backend"].as_str().unwrap_or("").split("; ") {
+        let run = &s.manifest.run;
+        for b in run.backend.split("; ") {
             if !b.is_empty() && !backends.iter().any(|x| x == b) {
                 backends.push(b.to_string());
             }
         }
-        if let Some(t) = run["started"].as_str() {
-            if started.as_deref().is_none_or(|s0| t < s0) {
-                started = Some(t.to_string());
-            }
+        let t = run.started.as_str();
+        if !t.is_empty() && started.as_deref().is_none_or(|s0| t < s0) {
+            started = Some(t.to_string());
         }
-        seconds += run["integration_seconds"].as_f64().unwrap_or(0.0);
+        seconds += run.integration_seconds;
     }
     let csv_path = staging.join("variants.csv");
     super::write_atomic(&csv_path, &csv)?;

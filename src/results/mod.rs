@@ -207,33 +207,29 @@ fn checkpoint(plan: &RunPlan, staging: &Path, prog: &Progress) -> Result<()> {
 /// Progress recorded in a partial result's manifest.
 fn progress_of(p: &folder::Partial) -> Progress {
     let m = &p.manifest;
-    let mut counts = HashMap::new();
-    if let Some(c) = m.get("status_counts").and_then(|c| c.as_object()) {
-        for (k, v) in c {
-            if let (Some(s), Some(n)) = (Status::from_name(k), v.as_u64()) {
-                counts.insert(s, n);
-            }
-        }
-    }
-    let backends = m["run"]
-        .get("backend")
-        .and_then(|b| b.as_str())
-        .map(|b| b.split("; ").map(String::from).collect())
-        .unwrap_or_default();
+    let counts = m
+        .status_counts
+        .iter()
+        .filter_map(|(k, &n)| Some((Status::from_name(k)?, n)))
+        .collect();
+    let backends = m
+        .run
+        .backend
+        .split("; ")
+        .filter(|b| !b.is_empty())
+        .map(String::from)
+        .collect();
     Progress {
         batches_done: p.batches_done,
         csv_bytes: p.csv_bytes,
         wheels_bytes: p.wheels_bytes,
-        variants_done: m.get("variants_done").and_then(|v| v.as_u64()).unwrap_or(0),
-        unstable: m.get("unstable").and_then(|v| v.as_u64()).unwrap_or(0),
+        variants_done: m.variants_done,
+        unstable: m.unstable,
         counts,
         backends,
         started: p.started.clone(),
         finished: None,
-        seconds: m["run"]
-            .get("integration_seconds")
-            .and_then(|v| v.as_f64())
-            .unwrap_or(0.0),
+        seconds: m.run.integration_seconds,
     }
 }
 
