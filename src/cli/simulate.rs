@@ -303,26 +303,20 @@ fn variant_of_result(
             "--from re-runs a variant with exactly its sweep's parameters: drop --preset and --set (or simulate without --from)".into(),
         ));
     }
-    let mpath = dir.join("manifest.json");
-    let m: serde_json::Value = std::fs::read_to_string(&mpath)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .ok_or_else(|| {
-            UsageError(format!(
-                "--from {}: no readable manifest.json there; give a folder `railsweep run` wrote",
-                dir.display()
-            ))
-        })?;
-    let sweep_path = PathBuf::from(m["sweep_file_canonical"].as_str().unwrap_or_default());
+    let m = crate::results::manifest::Manifest::read(dir).map_err(|e| {
+        UsageError(format!(
+            "--from {}: no readable manifest.json there ({e}); give a folder `railsweep run` wrote",
+            dir.display()
+        ))
+    })?;
+    let sweep_path = PathBuf::from(&m.sweep_file_canonical);
     let sweep = Sweep::load(&sweep_path).map_err(|e| {
         UsageError(format!(
             "--from {}: its sweep file cannot be read back: {e}",
             dir.display()
         ))
     })?;
-    if Some(crate::results::manifest::sha256_hex(sweep.text.as_bytes()).as_str())
-        != m["sweep_sha256"].as_str()
-    {
+    if crate::results::manifest::sha256_hex(sweep.text.as_bytes()) != m.sweep_sha256 {
         return Err(UsageError(format!(
             "--from {}: the sweep file {} has changed since the run (its SHA-256 differs from the manifest's); restore it to re-run a variant with its parameters",
             dir.display(),
@@ -348,7 +342,7 @@ fn variant_of_result(
             )),
         };
     let p = sweep.variant(index);
-    let sc = &m["scenario"];
+    let sc = &m.scenario;
     Ok(FromResult {
         dir: dir.to_path_buf(),
         name: sweep.name.clone(),

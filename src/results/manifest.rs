@@ -320,43 +320,27 @@ pub enum Per {
 }
 
 /// Why a result folder's manifest could not be read ([`Manifest::read`]).
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     /// The file could not be read (missing, not a file, no permission).
+    #[error("{}: {error}", path.display())]
     Io {
         /// The manifest's path.
         path: PathBuf,
         /// What the OS said.
+        #[source]
         error: std::io::Error,
     },
     /// It is not JSON, or not a manifest railsweep writes (a key missing or of another
     /// type).
+    #[error("{}: unreadable manifest: {error}", path.display())]
     Parse {
         /// The manifest's path.
         path: PathBuf,
         /// What serde_json said (with line and column).
+        #[source]
         error: serde_json::Error,
     },
-}
-
-impl std::fmt::Display for ReadError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ReadError::Io { path, error } => write!(f, "{}: {error}", path.display()),
-            ReadError::Parse { path, error } => {
-                write!(f, "{}: unreadable manifest: {error}", path.display())
-            }
-        }
-    }
-}
-
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            ReadError::Io { error, .. } => Some(error),
-            ReadError::Parse { error, .. } => Some(error),
-        }
-    }
 }
 
 impl Manifest {
@@ -615,14 +599,5 @@ fn files(plan: &RunPlan) -> BTreeMap<String, String> {
 
 /// The scenario as run: its kind and its settings as resolved (each scenario's module).
 fn scenario(plan: &RunPlan, length: Value) -> Value {
-    use crate::scenario::{
-        critical_speed, curving, linear_stability, self_centering, stability_at_speed, ScenarioKind,
-    };
-    match plan.sweep.scenario.kind {
-        ScenarioKind::StabilityAtSpeed => stability_at_speed::settings(plan, length),
-        ScenarioKind::LinearStability => linear_stability::settings(plan, length),
-        ScenarioKind::CriticalSpeed => critical_speed::settings(plan, length),
-        ScenarioKind::SelfCentering => self_centering::settings(plan, length),
-        ScenarioKind::Curving => curving::settings(plan, length),
-    }
+    (plan.sweep.scenario.kind.spec().settings)(plan, length)
 }
