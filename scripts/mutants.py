@@ -213,7 +213,7 @@ TABLE_TESTS = ["too_short_a_run_is_refused", "curving_settings_are_checked", "sc
 ISSUE10_TABLE = [
     ("spec-stability-length-not-checked", "src/scenario/stability_at_speed.rs", "    length: |_| super::LengthRule::Windows,", "    length: |_| super::LengthRule::Reference,", TABLE_TESTS),
     ("spec-curving-length-not-checked", "src/scenario/curving.rs", "    length: |_| super::LengthRule::CurvePassage,", "    length: |_| super::LengthRule::Reference,", TABLE_TESTS),
-    ("spec-search-rows-of-one-run", "src/estimate.rs", "                Compute::Search { .. } => vec![typical_row(kind); indices.len()],", "                Compute::Search { .. } => vec![typical_row(ScenarioKind::StabilityAtSpeed); indices.len()],", TABLE_TESTS),
+    ("spec-search-rows-of-one-run", "src/estimate.rs", "                Compute::Search { rows: search, .. } => {", "                Compute::Search { rows: search, .. } if false => {", TABLE_TESTS),
 ]
 
 LISTS = {"issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}

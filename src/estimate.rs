@@ -12,15 +12,16 @@
 //!
 //! The disk space is the CSV's header plus the mean length of the sample's rows times
 //! the variants (for a time-domain sample the rows come from its shortened runs: the
-//! same columns, close in length; a search's rows, which take all its runs, are
-//! represented by a typical row of its columns), and the `.npy` arrays' exact sizes for the numeric
-//! columns (8 bytes a value) and the sample's longest text for the text columns.
+//! same columns, close in length; a search's rows are those of its first
+//! [`SEARCH_SAMPLE`] variants' searches, run to the end), and the `.npy` arrays' exact
+//! sizes for the numeric columns (8 bytes a value) and the sample's longest text for
+//! the text columns.
 
 use crate::engine::{Backend, Run};
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
 use crate::results::{Cell, VariantCells};
-use crate::scenario::{Compute, ScenarioKind};
+use crate::scenario::Compute;
 use anyhow::Result;
 use rayon::prelude::*;
 
@@ -32,6 +33,10 @@ pub const MIN_TIMED: f64 = 0.3;
 
 /// Most timed rounds (the steps double each round, from 32).
 pub const MAX_ROUNDS: u32 = 16;
+
+/// Variants whose searches are run to the end for a search's rows
+/// ([`crate::scenario::Compute::Search`]): its runs are many, its rows alike in length.
+pub const SEARCH_SAMPLE: u64 = 2;
 
 /// Steps of the first timed round.
 const FIRST_STEPS: u32 = 32;
@@ -85,14 +90,23 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     let indices = sample_indices(&range);
     let kind = plan.sweep.scenario.kind;
     let compute = kind.spec().compute;
+    // The rows the disk estimate is taken from, and their variants.
+    let mut row_indices = indices.clone();
     let (rows, rate, sample_steps, sample_seconds, name) = match compute {
         Compute::OneRun(_) | Compute::Search { .. } => {
             let (rows, steps, secs) = time_sample(plan, backend, &indices)?;
             let rate = indices.len() as f64 * steps as f64 / secs.max(1e-9);
-            // A search's rows take all its runs: a row of its columns with a typical
-            // number in each stands in for them.
+            // A search's row takes all its runs: its rows are those of the searches of
+            // the range's first SEARCH_SAMPLE variants, run to the end.
             let rows = match compute {
-                Compute::Search { .. } => vec![typical_row(kind); indices.len()],
+                Compute::Search { rows: search, .. } => {
+                    let first = range.start..range.end.min(range.start + SEARCH_SAMPLE);
+                    row_indices = first.clone().collect();
+                    search(plan, &first, backend, &mut |_| {})?
+                        .into_iter()
+                        .map(|r| (r, vec![Cell::Empty; kind.wheel_cells()]))
+                        .collect()
+                }
                 _ => rows,
             };
             (rows, rate, steps, secs, backend.name())
@@ -128,7 +142,7 @@ pub fn estimate(plan: &RunPlan, backend: &mut dyn Backend) -> Result<Estimate> {
     } else {
         computed as f64
     };
-    let (csv_bytes, npy_bytes) = disk(plan, &indices, &rows, variants);
+    let (csv_bytes, npy_bytes) = disk(plan, &row_indices, &rows, variants);
     Ok(Estimate {
         variants,
         computed,
@@ -186,29 +200,6 @@ fn time_sample(
         steps = steps.saturating_mul(2).min(plan.steps);
     }
     unreachable!("the last round returns")
-}
-
-/// A row of `kind`'s columns as a search's row typically is: its status the longest
-/// status name, no reason, a 17-digit number in every other column
-/// ([`Cell::csv`] of π × 10).
-fn typical_row(kind: ScenarioKind) -> VariantCells {
-    let status = kind
-        .statuses()
-        .iter()
-        .map(|s| s.name())
-        .max_by_key(|n| n.len())
-        .unwrap_or("");
-    let row = kind
-        .columns()
-        .iter()
-        .enumerate()
-        .map(|(k, _)| match k {
-            crate::scenario::STATUS_COL => Cell::Text(status),
-            crate::scenario::REASON_COL => Cell::Empty,
-            _ => Cell::Num(10.0 * std::f64::consts::PI),
-        })
-        .collect();
-    (row, vec![Cell::Empty; kind.wheel_cells()])
 }
 
 /// An .npy header is padded to a multiple of 64 bytes; 128 covers these shapes.

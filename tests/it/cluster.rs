@@ -267,8 +267,9 @@ fn dry_run_writes_nothing_and_estimates_the_result_size() {
 
 /// Regression: `run --dry-run` of a `critical_speed` sweep estimated `variants.csv` from
 /// rows of `stability_at_speed`'s columns (the sample's single runs), twice as many as a
-/// search's. The estimate now stands in a typical row of the scenario's own columns: it
-/// is within 25 % of the file the run writes (2 variants of the Wickens wheelset, found).
+/// search's. The estimate now takes the rows of the first variants' searches run to the
+/// end: it is within 25 % of the file the run writes (2 variants of the Wickens
+/// wheelset, found).
 #[test]
 fn dry_run_of_a_critical_speed_sweep_estimates_its_own_columns() {
     let dir = Dir::new();
