@@ -199,33 +199,15 @@ impl ScenarioKind {
     }
 
     /// Whether the kind integrates the equations of motion on the engine (a time
-    /// run); otherwise it is computed on the CPU from the parameters alone.
+    /// run); otherwise it is computed on the CPU from the parameters alone (its
+    /// [`crate::scenario::Compute`]).
     pub fn time_domain(self) -> bool {
-        match self {
-            ScenarioKind::StabilityAtSpeed
-            | ScenarioKind::CriticalSpeed
-            | ScenarioKind::SelfCentering
-            | ScenarioKind::Curving => true,
-            ScenarioKind::LinearStability => false,
-        }
-    }
-
-    /// Whether the kind's runs are judged by the stability verdict's windows
-    /// (`stability_at_speed`, `critical_speed`): their length is derived from, or
-    /// checked against, the variants' slowest motion.
-    pub fn judged_by_windows(self) -> bool {
-        matches!(
-            self,
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::CriticalSpeed
-        )
+        !matches!(self.spec().compute, crate::scenario::Compute::Parameters(_))
     }
 
     /// Whether each variant is one run on the engine (progress in variant-steps).
     pub fn one_run(self) -> bool {
-        matches!(
-            self,
-            ScenarioKind::StabilityAtSpeed | ScenarioKind::SelfCentering | ScenarioKind::Curving
-        )
+        matches!(self.spec().compute, crate::scenario::Compute::OneRun(_))
     }
 
     /// Looks a kind up by its file name.
