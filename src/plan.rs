@@ -636,13 +636,24 @@ impl RunPlan {
         let (resume, force) = (self.request.resume, self.request.force);
         let work = self.out.work.display().to_string();
         let cmd = format!("railsweep run {}", self.request.sweep.display());
-        let partial = self.out.partial()?;
         let discard = |plan: &mut RunPlan, note: String| -> Result<(), UsageError> {
             plan.out.discard_partial().map_err(|e| {
                 UsageError(format!("cannot remove the partial result in {work}: {e}"))
             })?;
             plan.notes.push(note);
             Ok(())
+        };
+        // A partial result whose manifest cannot be read is refused, or with --force
+        // discarded (the work folder is railsweep's own).
+        let partial = match self.out.partial() {
+            Err(e) if force => {
+                discard(
+                    self,
+                    format!("--force: removed the partial result in {work}: {e}"),
+                )?;
+                None
+            }
+            other => other?,
         };
         match partial {
             None => {

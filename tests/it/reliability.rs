@@ -368,6 +368,27 @@ fn force_discards_a_partial_result_and_starts_afresh() {
     assert_eq!(dir.json("OUT/manifest.json")["batches_done"], 32);
 }
 
+/// Regression: a partial result whose manifest cannot be read was refused with "remove
+/// it yourself or pass --force", and --force was refused the same way. It is refused
+/// without --force (exit 2, its files untouched) and discarded with it.
+#[test]
+fn force_discards_a_partial_result_whose_manifest_cannot_be_read() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", &grid("g", 3, 2, "120 km/h"));
+    std::fs::create_dir_all(dir.join(".OUT.partial/result")).unwrap();
+    dir.write(".OUT.partial/result/manifest.json", "{}");
+    dir.write(".OUT.partial/result/variants.csv", "index\n");
+    let o = dir.railsweep(&run_args("OUT", &[]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("unreadable manifest"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(dir.read(".OUT.partial/result/manifest.json"), "{}");
+    let o = dir.railsweep(&run_args("OUT", &["--force"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force: removed"), "{}", stderr(&o));
+    assert_eq!(dir.json("OUT/manifest.json")["complete"], true);
+}
+
 #[test]
 fn concurrent_runs_into_one_folder_one_refused_the_other_complete() {
     let dir = Dir::new();
