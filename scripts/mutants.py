@@ -216,7 +216,23 @@ ISSUE10_TABLE = [
     ("spec-search-rows-of-one-run", "src/estimate.rs", "                Compute::Search { rows: search, .. } => {", "                Compute::Search { rows: search, .. } if false => {", TABLE_TESTS),
 ]
 
-LISTS = {"issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 11: the maps. Each with the tests that should notice it.
+MAP_LIB = ["map::", "render::heatmap::"]
+MAP_GPU = ["maps::"]
+ISSUE11_MAPS = [
+    ("map-cell-transposed", "src/map/mod.rs", "let a = &mut acc[ip * cells + iy * nx + ix];", "let a = &mut acc[ip * cells + ix * ny + iy];", MAP_LIB),
+    ("map-mean-not-divided", "src/map/mod.rs", "a.v / a.n as f64", "a.v", MAP_LIB),
+    ("map-empty-contributor-ignored", "src/map/mod.rs", "if a.empty || a.n == 0 {", "if a.n == 0 {", MAP_LIB),
+    ("map-at-ignored", "src/map/mod.rs", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key) {", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key && false) {", MAP_LIB),
+    ("contour-y-not-flipped", "src/render/heatmap.rs", "let py = plot.y as f64 + plot.h as f64 - (gy + 0.5) * plot.h as f64 / ny as f64;", "let py = plot.y as f64 + (gy + 0.5) * plot.h as f64 / ny as f64;", MAP_LIB),
+    ("diverging-not-centred", "src/render/heatmap.rs", "if self.colormap.is_diverging() {", "if false {", MAP_LIB),
+    ("gpu-rows-not-flipped", "shaders/map_cells.wgsl", "let iy = p.ny - 1u - (py * p.ny) / p.h;", "let iy = (py * p.ny) / p.h;", MAP_GPU),
+    ("gpu-hatch-phase", "shaders/map_cells.wgsl", "c = select(table[257], table[258], r < 2);", "c = select(table[257], table[258], r < 3);", MAP_GPU),
+    ("folder-maps-unchecked", "src/results/folder.rs", "if files.contains_key(crate::map::FOLDER) && maps.is_dir() {", "if false && maps.is_dir() {", ["reliability::user_file_inside_the_maps_folder"]),
+    ("parse-map-shape-unchecked", "src/sweep/map.rs", "if let Err(why) = crate::map::shape(&keys, &lens, sampled, &spec) {", "if let Err(why) = Ok::<(), String>(()) {", ["maps::map_tables_are_checked"]),
+]
+
+LISTS = {"issue11-maps": ISSUE11_MAPS, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -119,7 +119,8 @@ wait_jobs() {
 }
 # The states of job $1's records (one per array task), sorted, e.g. "COMPLETED COMPLETED".
 states() { scontrol -o show job "$1" | grep -o 'JobState=[A-Z_]*' | cut -d= -f2 | sort | tr '\n' ' ' | sed 's/ $//'; }
-# The files of result $1 and $2 are byte-identical, the manifests equal outside "run".
+# The files of result $1 and $2 are byte-identical, the manifests equal outside "run", the
+# maps and index.html but for the back end they name.
 same_result() {
     python3 - "$1" "$2" <<'EOF'
 import json, os, sys
@@ -129,14 +130,30 @@ def files(d):
 fa, fb = files(a), files(b)
 if fa != fb:
     sys.exit(f"different files: {sorted(set(fa) ^ set(fb))}")
+def png_without_source(data):
+    # The PNG's chunks but its `Source` text chunk (the back end, which names the
+    # process's thread count): the pixels (IDAT) and every other chunk compared.
+    out, i = [], 8
+    while i < len(data):
+        n = int.from_bytes(data[i:i + 4], "big")
+        kind, body = data[i + 4:i + 8], data[i + 8:i + 8 + n]
+        if not (kind == b"iTXt" and body.split(b"\0", 1)[0] == b"Source"):
+            out.append((kind, body))
+        i += 12 + n
+    return out
 for f in fa:
     x, y = open(os.path.join(a, f), "rb").read(), open(os.path.join(b, f), "rb").read()
     if f == "manifest.json":
         x, y = json.loads(x), json.loads(y)
         x.pop("run"), y.pop("run")
+    elif f.startswith("maps/") and f.endswith(".png"):
+        x, y = png_without_source(x), png_without_source(y)
+    elif f == "index.html":
+        drop = lambda t: [l for l in t.split(b"\n") if b"<td>back end</td>" not in l]
+        x, y = drop(x), drop(y)
     if x != y:
         sys.exit(f"{f} differs between {a} and {b}")
-print(f"{len(fa)} files identical (manifest.json outside \"run\")")
+print(f"{len(fa)} files identical (manifest.json outside \"run\", the maps and index.html but the back end they name)")
 EOF
 }
 

@@ -12,6 +12,7 @@ pub mod error;
 pub mod estimate;
 pub mod geometry;
 pub mod interrupt;
+pub mod map;
 pub mod params;
 pub mod physics;
 pub mod plan;

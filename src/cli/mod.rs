@@ -10,6 +10,7 @@ mod check;
 mod linear;
 mod listing;
 mod merge;
+mod render;
 mod shader;
 mod simulate;
 mod slurm;
@@ -28,6 +29,7 @@ pub use self::check::CheckArgs;
 pub use self::linear::{outside_linear_model, LinearArgs};
 pub use self::listing::ParamsArgs;
 pub use self::merge::MergeArgs;
+pub use self::render::RenderArgs;
 pub use self::shader::ShaderArgs;
 pub use self::simulate::SimulateArgs;
 pub use self::slurm::SlurmArgs;
@@ -66,7 +68,7 @@ pub enum Command {
     Params(ParamsArgs),
     /// List the presets.
     Presets,
-    /// Run every variant of a sweep file; results (manifest.json, variants.csv, map.png) to results/NAME/.
+    /// Run every variant of a sweep file; results (manifest.json, variants.csv, npy/, maps/, index.html) to results/NAME/.
     Run(RunArgs),
     /// Write (and with --submit, submit) a Slurm job array that runs the sweep in N
     /// shards and a merge job after it (docs/cluster.md).
@@ -74,6 +76,8 @@ pub enum Command {
     /// Merge the results of `run --shard K/N` (all N, complete, of one sweep) into the
     /// result a single run of the sweep gives.
     Merge(MergeArgs),
+    /// Redraw the maps of a finished result (maps/, index.html) without recomputing it.
+    Render(RenderArgs),
     /// Run a sweep (or a random batch) on the CPU and the GPU back ends and compare
     /// every state and metric; exits 1 when a consistency requirement is not met.
     Check(CheckArgs),
@@ -127,6 +131,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Params(args) => listing::params(args),
         Command::Shader(args) => shader::shader(args),
         Command::Merge(args) => merge::merge(args),
+        Command::Render(args) => render::render(args),
         Command::Presets => listing::presets(),
         Command::Run(args) => sweep_run::run(args),
         Command::Slurm(args) => slurm::slurm(args),

@@ -343,12 +343,16 @@ fn dry_run_report(
 }
 
 /// What a finished result folder holds, for the closing line of `run` and `merge`:
-/// `DIR/manifest.json, variants.csv, npy/, map.png` (no map for a sampled sweep).
+/// `DIR/manifest.json, variants.csv, npy/, maps/ (N maps), index.html`.
 pub(super) fn written(dir: &std::path::Path) -> String {
-    let map = if dir.join("map.png").is_file() {
-        ", map.png"
-    } else {
-        " (a sampled sweep: no grid, no map.png)"
+    let n = crate::map::map_files(dir).len();
+    let maps = match n {
+        0 if crate::map::maps_of_result(dir) => String::from(
+            " (the maps were not drawn: see the message above; `railsweep render` draws them)",
+        ),
+        0 => String::from(" (no maps: no axes to draw them over)"),
+        1 => String::from(", maps/ (1 map), index.html"),
+        n => format!(", maps/ ({n} maps), index.html"),
     };
     let wheels = if dir.join(crate::results::WHEELS_CSV).is_file() {
         ", wheels.csv"
@@ -356,7 +360,7 @@ pub(super) fn written(dir: &std::path::Path) -> String {
         ""
     };
     format!(
-        "{}/manifest.json, variants.csv{wheels}, npy/{map}",
+        "{}/manifest.json, variants.csv{wheels}, npy/{maps}",
         dir.display()
     )
 }

@@ -9,8 +9,8 @@
 //!    [`Heatmap::value_range`].
 //! 2. A value `v` becomes `t = (v - lo) / (hi - lo)`, computed in `f64`, with
 //!    `t = 0.5` when `hi == lo` ([`normalize`]).
-//! 3. `t` is clamped to `[0, 1]` and looked up in a 256-entry table at index
-//!    `floor(t * 255 + 0.5)` ([`Colormap::lookup`]).
+//! 3. `t` is looked up in a 256-entry table at index `floor(256 t)`, clamped to
+//!    0..=255 (matplotlib's lookup for N = 256; [`cell_index`]).
 //!
 //! Cells flagged as diverged are drawn in [`DIVERGED_COLOR`] (hatched in the
 //! full picture) and cells without a value (`NaN`) in [`NO_VALUE_COLOR`].
@@ -27,6 +27,8 @@
 
 use std::path::Path;
 
+pub use super::colormap::Colormap;
+use super::contour::{contour_lines, label_anchor};
 use super::plot::{draw_centered, fit_text, nice_ticks};
 use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
 
@@ -39,7 +41,7 @@ pub const NO_VALUE_COLOR: [u8; 4] = [205, 205, 205, 255];
 pub const DIVERGED_COLOR: [u8; 4] = [150, 0, 24, 255];
 
 /// The light stripes of the diverged-cell hatching.
-const DIVERGED_LIGHT: [u8; 4] = [240, 170, 170, 255];
+pub const DIVERGED_LIGHT: [u8; 4] = [240, 170, 170, 255];
 
 /// Value of [`Heatmap::flags`] marking a diverged cell.
 pub const FLAG_DIVERGED: u8 = 1;
@@ -53,75 +55,20 @@ const TICK_LEN: i32 = 4;
 const TICK_GAP: i32 = 3;
 const BAR_GAP: i32 = 14;
 const BAR_WIDTH: i32 = 16;
-const LEGEND_ROW: i32 = 14;
+const LEGEND_ROW: i32 = GLYPH_SIZE + 2;
 const SWATCH_W: i32 = 16;
-
-// ---------------------------------------------------------------------------
-// Colour maps
-// ---------------------------------------------------------------------------
-
-/// A perceptually uniform colour map with an embedded 256-entry sRGB table.
-///
-/// The tables are built at compile time from control points taken from
-/// matplotlib's 256-entry float tables (`lib/matplotlib/_cm_listed.py`):
-/// every 8th entry (0, 8, ..., 248) and entry 255, plus a few entries where
-/// the curves bend sharply (viridis 244; cividis 20, 23, 28, 251, 252).
-/// Between control points the channels are interpolated linearly in sRGB and
-/// rounded to the nearest 8-bit value; the result matches matplotlib's tables
-/// within 2/255 per channel.
-///
-/// * Viridis: S. van der Walt and N. Smith, 2015 (CC0).
-/// * Cividis: J. R. Nuñez, C. R. Anderton and R. S. Renslow, "Optimizing
-///   colormaps with consideration for color vision deficiency to enable
-///   accurate interpretation of scientific data", PLoS ONE 13(7), 2018.
-///
-/// Both run from dark (low values) to light (high values) with
-/// lightness (CIE L*) increasing monotonically, up to 8-bit rounding (a
-/// step may dip by less than 0.1 L*; every 4 steps gain at least 0.5 L*).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Colormap {
-    /// Blue-green-yellow (matplotlib's default).
-    #[default]
-    Viridis,
-    /// Blue-grey-yellow, designed for colour-vision deficiencies.
-    Cividis,
-}
-
-impl Colormap {
-    /// All colour maps, in declaration order.
-    pub const ALL: [Colormap; 2] = [Colormap::Viridis, Colormap::Cividis];
-
-    /// The 256-entry sRGB table, index 0 for `t = 0` and 255 for `t = 1`.
-    pub fn table(&self) -> &'static [[u8; 3]; 256] {
-        match self {
-            Colormap::Viridis => &VIRIDIS,
-            Colormap::Cividis => &CIVIDIS,
-        }
-    }
-
-    /// Lower-case name (`"viridis"`, `"cividis"`).
-    pub fn name(&self) -> &'static str {
-        match self {
-            Colormap::Viridis => "viridis",
-            Colormap::Cividis => "cividis",
-        }
-    }
-
-    /// Table index for `t`: `t` clamped to `[0, 1]`, then
-    /// `floor(t * 255 + 0.5)`. `NaN` gives index 0.
-    pub fn index(t: f64) -> usize {
-        if t.is_nan() {
-            return 0;
-        }
-        let t = t.clamp(0.0, 1.0);
-        ((t * 255.0 + 0.5).floor() as usize).min(255)
-    }
-
-    /// The colour for `t` in `[0, 1]` (clamped): `table()[Colormap::index(t)]`.
-    pub fn lookup(&self, t: f64) -> [u8; 3] {
-        self.table()[Colormap::index(t)]
-    }
-}
+/// Horizontal gap between panels [px].
+const PANEL_GAP: i32 = 14;
+/// Colour of contour lines and their labels.
+const CONTOUR: [u8; 4] = [20, 20, 20, 255];
+/// Width of contour lines [px] (matplotlib's default 1.5 pt at 100 dpi is 2.1 px).
+const CONTOUR_WIDTH: f64 = 1.5;
+/// Background of a scatter plot's box.
+const SCATTER_BG: [u8; 4] = [248, 248, 248, 255];
+/// Radius of a scattered point [px].
+const POINT_RADIUS: f64 = 3.5;
+/// Background behind a contour label (white, mostly opaque, as matplotlib's inline labels).
+const LABEL_BG: [u8; 4] = [255, 255, 255, 215];
 
 /// Maps a value to the unit interval of the colour range `lo..hi`:
 /// `t = (v - lo) / (hi - lo)` in `f64`, or `0.5` when `hi == lo`.
@@ -134,125 +81,6 @@ pub fn normalize(v: f64, lo: f64, hi: f64) -> f64 {
     }
     (v - lo) / (hi - lo)
 }
-
-/// Control points `(table index, [r, g, b])`, indices increasing from 0 to 255.
-type ControlPoint = (usize, [f64; 3]);
-
-/// Builds a 256-entry table by linear interpolation (in sRGB) between the
-/// control points, rounding each channel to the nearest 8-bit value.
-const fn build_table<const N: usize>(p: &[ControlPoint; N]) -> [[u8; 3]; 256] {
-    let mut out = [[0u8; 3]; 256];
-    let mut seg = 0;
-    let mut i = 0;
-    while i < 256 {
-        while seg + 2 < N && i >= p[seg + 1].0 {
-            seg += 1;
-        }
-        let (i0, a) = p[seg];
-        let (i1, b) = p[seg + 1];
-        let f = (i as f64 - i0 as f64) / (i1 as f64 - i0 as f64);
-        let mut c = 0;
-        while c < 3 {
-            out[i][c] = unit_to_u8(a[c] + (b[c] - a[c]) * f);
-            c += 1;
-        }
-        i += 1;
-    }
-    out
-}
-
-/// `round(v * 255)` clamped to `0..=255`.
-const fn unit_to_u8(v: f64) -> u8 {
-    let x = v * 255.0 + 0.5;
-    if x <= 0.0 {
-        0
-    } else if x >= 255.0 {
-        255
-    } else {
-        x as u8
-    }
-}
-
-const VIRIDIS_POINTS: [ControlPoint; 34] = [
-    (0, [0.267004, 0.004874, 0.329415]),
-    (8, [0.277018, 0.050344, 0.375715]),
-    (16, [0.282327, 0.094955, 0.417331]),
-    (24, [0.282884, 0.135920, 0.453427]),
-    (32, [0.278826, 0.175490, 0.483397]),
-    (40, [0.270595, 0.214069, 0.507052]),
-    (48, [0.258965, 0.251537, 0.524736]),
-    (56, [0.244972, 0.287675, 0.537260]),
-    (64, [0.229739, 0.322361, 0.545706]),
-    (72, [0.214298, 0.355619, 0.551184]),
-    (80, [0.199430, 0.387607, 0.554642]),
-    (88, [0.185556, 0.418570, 0.556753]),
-    (96, [0.172719, 0.448791, 0.557885]),
-    (104, [0.160665, 0.478540, 0.558115]),
-    (112, [0.149039, 0.508051, 0.557250]),
-    (120, [0.137770, 0.537492, 0.554906]),
-    (128, [0.127568, 0.566949, 0.550556]),
-    (136, [0.120565, 0.596422, 0.543611]),
-    (144, [0.120638, 0.625828, 0.533488]),
-    (152, [0.132268, 0.655014, 0.519661]),
-    (160, [0.157851, 0.683765, 0.501686]),
-    (168, [0.196571, 0.711827, 0.479221]),
-    (176, [0.246070, 0.738910, 0.452024]),
-    (184, [0.304148, 0.764704, 0.419943]),
-    (192, [0.369214, 0.788888, 0.382914]),
-    (200, [0.440137, 0.811138, 0.340967]),
-    (208, [0.515992, 0.831158, 0.294279]),
-    (216, [0.595839, 0.848717, 0.243329]),
-    (224, [0.678489, 0.863742, 0.189503]),
-    (232, [0.762373, 0.876424, 0.137064]),
-    (240, [0.845561, 0.887322, 0.099702]),
-    (244, [0.886271, 0.892374, 0.095374]),
-    (248, [0.926106, 0.897330, 0.104071]),
-    (255, [0.993248, 0.906157, 0.143936]),
-];
-
-const CIVIDIS_POINTS: [ControlPoint; 38] = [
-    (0, [0.000000, 0.135112, 0.304751]),
-    (8, [0.000000, 0.157932, 0.357521]),
-    (16, [0.000000, 0.178802, 0.414764]),
-    (20, [0.000000, 0.188769, 0.439563]),
-    (23, [0.003602, 0.195911, 0.441564]),
-    (24, [0.017852, 0.198528, 0.441248]),
-    (28, [0.068968, 0.209372, 0.438863]),
-    (32, [0.103401, 0.220406, 0.435790]),
-    (40, [0.154261, 0.242475, 0.430120]),
-    (48, [0.195057, 0.264372, 0.425924]),
-    (56, [0.230871, 0.286134, 0.423498]),
-    (64, [0.263738, 0.307831, 0.422789]),
-    (72, [0.294669, 0.329531, 0.423716]),
-    (80, [0.324250, 0.351289, 0.426250]),
-    (88, [0.352892, 0.373153, 0.430226]),
-    (96, [0.380830, 0.395164, 0.435653]),
-    (104, [0.408226, 0.417357, 0.442570]),
-    (112, [0.435168, 0.439763, 0.451134]),
-    (120, [0.461616, 0.462405, 0.461969]),
-    (128, [0.488697, 0.485318, 0.471008]),
-    (136, [0.517920, 0.508454, 0.472707]),
-    (144, [0.547840, 0.531895, 0.471704]),
-    (152, [0.578236, 0.555673, 0.468724]),
-    (160, [0.609105, 0.579816, 0.463638]),
-    (168, [0.640352, 0.604354, 0.456791]),
-    (176, [0.671991, 0.629316, 0.448018]),
-    (184, [0.704037, 0.654731, 0.437147]),
-    (192, [0.736488, 0.680629, 0.424028]),
-    (200, [0.769353, 0.707035, 0.408516]),
-    (208, [0.802667, 0.733978, 0.390153]),
-    (216, [0.836429, 0.761483, 0.368747]),
-    (224, [0.870717, 0.789572, 0.343333]),
-    (232, [0.905589, 0.818257, 0.312889]),
-    (240, [0.941147, 0.847530, 0.275815]),
-    (248, [0.977780, 0.877281, 0.227954]),
-    (251, [0.992218, 0.888385, 0.205468]),
-    (252, [0.994847, 0.892954, 0.203445]),
-    (255, [0.995737, 0.909344, 0.217772]),
-];
-
-static VIRIDIS: [[u8; 3]; 256] = build_table(&VIRIDIS_POINTS);
-static CIVIDIS: [[u8; 3]; 256] = build_table(&CIVIDIS_POINTS);
 
 // ---------------------------------------------------------------------------
 // Data model
@@ -273,6 +101,9 @@ pub struct HeatAxis {
     /// Logarithmic axis: cells are spaced evenly in `log10(value)` between
     /// neighbouring grid points, and ticks sit at decades or 1-2-5 values.
     pub log: bool,
+    /// Names of the grid points of a categorical axis (e.g. `solid`, `irw`, `dcw`),
+    /// one per value: ticks at the cells, labelled by name. Empty for a numeric axis.
+    pub categories: Vec<String>,
 }
 
 impl HeatAxis {
@@ -282,6 +113,7 @@ impl HeatAxis {
             label: label.into(),
             values,
             log: false,
+            categories: Vec::new(),
         }
     }
 
@@ -290,6 +122,15 @@ impl HeatAxis {
         HeatAxis {
             log: true,
             ..HeatAxis::new(label, values)
+        }
+    }
+
+    /// A categorical axis: one grid point per name.
+    pub fn categorical(label: impl Into<String>, names: Vec<String>) -> Self {
+        HeatAxis {
+            values: (0..names.len()).map(|i| i as f64).collect(),
+            categories: names,
+            ..HeatAxis::new(label, Vec::new())
         }
     }
 
@@ -312,8 +153,10 @@ impl HeatAxis {
 /// documentation](self) for the colour mapping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Heatmap {
-    /// Title drawn (at double size when it fits) across the top; empty for none.
+    /// Title drawn (at title size when it fits) across the top; empty for none.
     pub title: String,
+    /// A line under the title (the fixed parameter values); empty for none.
+    pub subtitle: String,
     /// The horizontal axis: one grid point per column, left to right.
     pub x: HeatAxis,
     /// The vertical axis: one grid point per row, row 0 at the bottom.
@@ -326,6 +169,17 @@ pub struct Heatmap {
     /// [`FLAG_DIVERGED`] (1) marks a diverged cell, anything else is normal.
     /// Flags override values. A missing entry counts as normal.
     pub flags: Vec<u8>,
+    /// Panels drawn side by side on one colour scale, each with its own cells (same
+    /// grid); when empty, one panel of `values` and `flags`.
+    pub panels: Vec<HeatPanel>,
+    /// Iso-lines drawn over the cells, each labelled.
+    pub contours: Vec<ContourLevel>,
+    /// What the legend calls hatched cells (default, when empty: "diverged").
+    pub hatched_label: String,
+    /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
+    /// in axis units; the axes' values then only span the range. Drawn as discs
+    /// coloured by value, hollow grey without a value, dark red where hatched.
+    pub points: Vec<(f64, f64, f64, bool)>,
     /// Label of the colour bar, e.g. `"linear critical speed [km/h]"`.
     pub colorbar_label: String,
     /// Colour range `(lo, hi)`; `None` (or a non-finite pair) uses the
@@ -345,10 +199,15 @@ impl Heatmap {
     pub fn new(x: HeatAxis, y: HeatAxis, values: Vec<f64>) -> Self {
         Heatmap {
             title: String::new(),
+            subtitle: String::new(),
             x,
             y,
             values,
             flags: Vec::new(),
+            panels: Vec::new(),
+            contours: Vec::new(),
+            hatched_label: String::new(),
+            points: Vec::new(),
             colorbar_label: String::new(),
             range: None,
             colormap: Colormap::Viridis,
@@ -389,13 +248,26 @@ impl Heatmap {
         }
         let n = self.cell_count();
         let mut r: Option<(f64, f64)> = None;
-        for &v in self.values.iter().take(n) {
+        let all = self
+            .values
+            .iter()
+            .take(n)
+            .chain(self.panels.iter().flat_map(|p| p.values.iter().take(n)))
+            .chain(self.points.iter().map(|p| &p.2));
+        for &v in all {
             if v.is_finite() {
                 r = Some(match r {
                     None => (v, v),
                     Some((lo, hi)) => (lo.min(v), hi.max(v)),
                 });
             }
+        }
+        // A diverging map is centred on zero: its middle (white) is the sign change.
+        if self.colormap.is_diverging() {
+            r = r.map(|(lo, hi)| {
+                let m = lo.abs().max(hi.abs());
+                (-m, m)
+            });
         }
         r
     }
@@ -409,7 +281,10 @@ impl Heatmap {
         if v.is_nan() {
             return NO_VALUE_COLOR;
         }
-        let [r, g, b] = self.colormap.lookup(normalize(v, lo, hi));
+        let [r, g, b] = self
+            .colormap
+            .lookup(normalize(v, lo, hi))
+            .unwrap_or([0, 0, 0]);
         [r, g, b, 255]
     }
 
@@ -444,7 +319,15 @@ impl Heatmap {
     /// there are any. Never panics on odd data or tiny sizes; parts that do
     /// not fit are left out.
     pub fn render(&self) -> Canvas {
-        self.render_layout().0
+        self.render_layout(&Painter::Cpu)
+            .expect("the CPU painter cannot fail")
+            .0
+    }
+
+    /// [`Heatmap::render`] with the data layer (the cells) drawn by `painter`: the CPU,
+    /// or the GPU kernel ([`super::gpu::MapRenderer`]); the frame is the same.
+    pub fn render_on(&self, painter: &Painter<'_>) -> anyhow::Result<Canvas> {
+        Ok(self.render_layout(painter)?.0)
     }
 
     /// Renders the heatmap and writes it as PNG to `path` (atomically, see
@@ -453,14 +336,31 @@ impl Heatmap {
         self.render().write_png(path)
     }
 
-    /// Renders and also returns the plot box (where the cells are), if drawn.
-    fn render_layout(&self) -> (Canvas, Option<Rect>) {
+    /// The panels drawn: [`Heatmap::panels`], or one untitled panel of
+    /// [`Heatmap::values`] and [`Heatmap::flags`].
+    fn panel_list(&self) -> Vec<HeatPanel> {
+        if self.panels.is_empty() {
+            vec![HeatPanel {
+                title: String::new(),
+                values: self.values.clone(),
+                flags: self.flags.clone(),
+            }]
+        } else {
+            self.panels.clone()
+        }
+    }
+
+    /// Renders and also returns the first panel's plot box (where the cells are), if
+    /// drawn.
+    fn render_layout(&self, painter: &Painter<'_>) -> anyhow::Result<(Canvas, Option<Rect>)> {
         let mut canvas = Canvas::new(self.width, self.height, BACKGROUND);
         let bounds = canvas.bounds();
         let (nx, ny) = self.dims();
         let n = self.cell_count();
+        let panels = self.panel_list();
+        let titled = panels.iter().any(|p| !p.title.is_empty());
 
-        // Title.
+        // Title and subtitle (the fixed values).
         let mut top = PAD + GLYPH_SIZE / 2;
         if !self.title.is_empty() {
             let scale = if Canvas::text_width(&self.title, 2) <= bounds.w - 2 * PAD {
@@ -468,16 +368,35 @@ impl Heatmap {
             } else {
                 1
             };
-            let t = fit_text(&self.title, bounds.w - 2 * PAD);
+            let t = super::plot::fit_text_at(&self.title, bounds.w - 2 * PAD, scale);
             let tw = Canvas::text_width(&t, scale);
             let x = ((bounds.w - tw) / 2).max(PAD);
-            canvas.draw_text(x, PAD + 2, &t, scale, TEXT);
-            top = PAD + 2 + GLYPH_SIZE * scale as i32 + PAD + 2;
+            canvas.draw_text(x, PAD, &t, scale, TEXT);
+            top = PAD + super::font::line_height(scale) + PAD;
+        }
+        if !self.subtitle.is_empty() {
+            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);
+            draw_centered(&mut canvas, bounds.w / 2, top - 2, &t, NOTE);
+            top += GLYPH_SIZE + PAD;
+        }
+        if titled {
+            top += GLYPH_SIZE + 4;
         }
 
         // Legend entries.
-        let has_nan = (0..n).any(|i| !self.is_diverged(i) && self.value(i).is_nan());
-        let has_div = (0..n).any(|i| self.is_diverged(i));
+        let stats =
+            |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
+        let scatter = !self.points.is_empty();
+        let has_nan = if scatter {
+            self.points.iter().any(|p| p.2.is_nan() && !p.3)
+        } else {
+            stats(&|p, i| !p.is_hatched(i) && p.value(i).is_nan())
+        };
+        let has_div = if scatter {
+            self.points.iter().any(|p| p.3)
+        } else {
+            stats(&|p, i| p.is_hatched(i))
+        };
 
         // Vertical layout.
         let mut bottom = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
@@ -490,7 +409,7 @@ impl Heatmap {
         let plot_y = top;
         let plot_h = bounds.h - bottom - plot_y;
         if plot_h < 4 {
-            return (canvas, None);
+            return Ok((canvas, None));
         }
 
         let range = self.value_range();
@@ -507,7 +426,7 @@ impl Heatmap {
                 .unwrap_or(0)
         };
 
-        // Horizontal layout.
+        // Horizontal layout: the y axis, the panels side by side, the colour bar.
         let mut left = PAD;
         if !self.y.label.is_empty() {
             left += GLYPH_SIZE + 5;
@@ -518,69 +437,94 @@ impl Heatmap {
         if !self.colorbar_label.is_empty() {
             right += 6 + GLYPH_SIZE;
         }
-        let plot_x = left;
-        let plot_w = bounds.w - right - plot_x;
+        let np = panels.len() as i32;
+        let gaps = PANEL_GAP * (np - 1);
+        let plot_w = (bounds.w - right - left - gaps) / np;
         if plot_w < 4 {
-            return (canvas, None);
+            return Ok((canvas, None));
         }
-        let plot = Rect::new(plot_x, plot_y, plot_w, plot_h);
+        let boxes: Vec<Rect> = (0..np)
+            .map(|k| Rect::new(left + k * (plot_w + PANEL_GAP), plot_y, plot_w, plot_h))
+            .collect();
 
-        // Cells.
-        if n > 0 {
-            let cells = self.cells_rgba();
-            for py in 0..plot.h as usize {
-                let row = py * ny / plot.h as usize;
-                let iy = ny - 1 - row;
-                for px in 0..plot.w as usize {
-                    let ix = px * nx / plot.w as usize;
-                    let (cx, cy) = (plot.x as i64 + px as i64, plot.y as i64 + py as i64);
-                    let color = if self.is_diverged(iy * nx + ix) {
-                        hatch(cx, cy)
-                    } else {
-                        let k = (row * nx + ix) * 4;
-                        [cells[k], cells[k + 1], cells[k + 2], cells[k + 3]]
-                    };
-                    canvas.set_pixel(cx, cy, color);
-                }
-            }
-        } else {
-            let note = fit_text("no data", plot.w - 4);
-            draw_centered(
-                &mut canvas,
-                plot.x + plot.w / 2,
-                plot.y + plot.h / 2 - GLYPH_SIZE / 2,
-                &note,
-                NOTE,
-            );
-        }
-        let frame = plot.inflate(1);
-        canvas.stroke_rect(frame, FRAME);
-
-        // X axis: ticks, labels (as many as fit without colliding), label.
+        let (lo, hi) = range.unwrap_or((0.0, 1.0));
         let fits_x = |ticks: &[Tick]| {
-            spacing_ok(ticks, plot.w, |a, b| {
+            spacing_ok(ticks, plot_w, |a, b| {
                 (Canvas::text_width(&a.label, 1) + Canvas::text_width(&b.label, 1)) / 2 + 8
             })
         };
         let x_ticks = x_map.ticks(fits_x);
-        let frame_bottom = (frame.y + frame.h - 1) as i64;
-        for t in &x_ticks {
-            let c = pixel_at(t.frac, plot.x, plot.w) as i64;
-            canvas.vline(c, frame_bottom + 1, frame_bottom + TICK_LEN as i64, FRAME);
-            let y = frame.y + frame.h + TICK_LEN + TICK_GAP - 1;
-            draw_centered(&mut canvas, c as i32 + 1, y, &t.label, TEXT);
+        for (panel, plot) in panels.iter().zip(&boxes) {
+            let plot = *plot;
+            if scatter {
+                canvas.fill_rect(plot, SCATTER_BG);
+                self.draw_points(&mut canvas, plot, &x_map, &y_map, (lo, hi));
+            } else if n > 0 {
+                let size = (plot.w as u32, plot.h as u32);
+                let origin = (plot.x as i64, plot.y as i64);
+                let layer = match painter {
+                    Painter::Cpu => {
+                        panel.data_layer((nx, ny), (lo, hi), self.colormap, size, origin)
+                    }
+                    Painter::Gpu { renderer, ctx } => renderer.data_layer(
+                        ctx,
+                        panel,
+                        (nx, ny),
+                        (lo, hi),
+                        self.colormap,
+                        size,
+                        origin,
+                    )?,
+                };
+                canvas.blit(plot.x, plot.y, plot.w as u32, plot.h as u32, &layer);
+                self.draw_contours(&mut canvas, panel, plot);
+            } else {
+                let note = fit_text("no data", plot.w - 4);
+                draw_centered(
+                    &mut canvas,
+                    plot.x + plot.w / 2,
+                    plot.y + plot.h / 2 - GLYPH_SIZE / 2,
+                    &note,
+                    NOTE,
+                );
+            }
+            let frame = plot.inflate(1);
+            canvas.stroke_rect(frame, FRAME);
+            if !panel.title.is_empty() {
+                let t = fit_text(&panel.title, plot.w);
+                draw_centered(
+                    &mut canvas,
+                    plot.x + plot.w / 2,
+                    plot.y - GLYPH_SIZE - 3,
+                    &t,
+                    TEXT,
+                );
+            }
+            // X axis: ticks and their labels under every panel.
+            let frame_bottom = (frame.y + frame.h - 1) as i64;
+            for t in &x_ticks {
+                let c = pixel_at(t.frac, plot.x, plot.w) as i64;
+                canvas.vline(c, frame_bottom + 1, frame_bottom + TICK_LEN as i64, FRAME);
+                let y = frame.y + frame.h + TICK_LEN + TICK_GAP - 1;
+                draw_centered(&mut canvas, c as i32 + 1, y, &t.label, TEXT);
+            }
         }
+        let first = boxes[0];
+        let last = boxes[boxes.len() - 1];
+        let frame = first.inflate(1);
+        let span_x = first.x;
+        let span_w = last.x + last.w - first.x;
         let mut y_below = frame.y + frame.h + TICK_LEN + TICK_GAP + GLYPH_SIZE + 4;
         if !self.x.label.is_empty() {
             let t = fit_text(&self.x.label, bounds.w - 2 * PAD);
-            draw_centered(&mut canvas, plot.x + plot.w / 2, y_below, &t, TEXT);
+            draw_centered(&mut canvas, span_x + span_w / 2, y_below, &t, TEXT);
             y_below += GLYPH_SIZE + 5;
         }
 
-        // Y axis.
+        // Y axis, left of the first panel.
         for t in &y_ticks {
             // frac runs bottom to top.
-            let r = pixel_at(1.0 - t.frac, plot.y, plot.h) as i64;
+            let r = pixel_at(1.0 - t.frac, first.y, first.h) as i64;
             canvas.hline(
                 frame.x as i64 - TICK_LEN as i64,
                 frame.x as i64 - 1,
@@ -589,20 +533,26 @@ impl Heatmap {
             );
             let tw = Canvas::text_width(&t.label, 1);
             let x = frame.x - TICK_LEN - TICK_GAP - tw;
-            let y = (r as i32 - GLYPH_SIZE / 2 + 1).clamp(0, (bounds.h - GLYPH_SIZE).max(0));
+            let y = (r as i32 - GLYPH_SIZE / 2).clamp(0, (bounds.h - GLYPH_SIZE).max(0));
             canvas.draw_text(x, y, &t.label, 1, TEXT);
         }
         if !self.y.label.is_empty() {
-            let t = fit_text(&self.y.label, plot.h);
+            let t = fit_text(&self.y.label, first.h);
             let tw = Canvas::text_width(&t, 1);
-            canvas.draw_text_vertical(PAD, plot.y + plot.h / 2 + tw / 2, &t, TEXT);
+            canvas.draw_text_vertical(PAD, first.y + first.h / 2 + tw / 2, &t, TEXT);
         }
 
         // Colour bar: top = hi, bottom = lo.
-        let bar = Rect::new(frame.x + frame.w + BAR_GAP, plot.y, BAR_WIDTH, plot.h);
+        let last_frame = last.inflate(1);
+        let bar = Rect::new(
+            last_frame.x + last_frame.w + BAR_GAP,
+            plot_y,
+            BAR_WIDTH,
+            plot_h,
+        );
         for py in 0..bar.h {
             let t = 1.0 - (py as f64 + 0.5) / bar.h as f64;
-            let [r, g, b] = self.colormap.lookup(t);
+            let [r, g, b] = self.colormap.lookup(t).unwrap_or([0, 0, 0]);
             canvas.hline(
                 bar.x as i64,
                 (bar.x + bar.w - 1) as i64,
@@ -618,27 +568,42 @@ impl Heatmap {
             let r = pixel_at(1.0 - t.frac, bar.y, bar.h) as i64;
             canvas.hline(bar_right, bar_right + TICK_LEN as i64 - 1, r, FRAME);
             let x = bar_frame.x + bar_frame.w + TICK_LEN + TICK_GAP;
-            let y = (r as i32 - GLYPH_SIZE / 2 + 1).clamp(0, (bounds.h - GLYPH_SIZE).max(0));
+            let y = (r as i32 - GLYPH_SIZE / 2).clamp(0, (bounds.h - GLYPH_SIZE).max(0));
             canvas.draw_text(x, y, &t.label, 1, TEXT);
             label_right = label_right.max(x + Canvas::text_width(&t.label, 1));
         }
+        // Contour levels marked on the colour bar, as matplotlib's colorbar.add_lines.
+        if let Some((lo, hi)) = range {
+            for c in &self.contours {
+                let f = normalize(c.value, lo, hi);
+                if (0.0..=1.0).contains(&f) && hi > lo {
+                    let r = pixel_at(1.0 - f, bar.y, bar.h) as i64;
+                    canvas.hline(bar.x as i64, (bar.x + bar.w - 1) as i64, r, CONTOUR);
+                }
+            }
+        }
         if !self.colorbar_label.is_empty() {
-            let t = fit_text(&self.colorbar_label, plot.h);
+            let t = fit_text(&self.colorbar_label, plot_h);
             let tw = Canvas::text_width(&t, 1);
             let x = (label_right + 6).min(bounds.w - GLYPH_SIZE - 1);
-            canvas.draw_text_vertical(x, plot.y + plot.h / 2 + tw / 2, &t, TEXT);
+            canvas.draw_text_vertical(x, plot_y + plot_h / 2 + tw / 2, &t, TEXT);
         }
 
         // Legend row.
         if has_nan || has_div {
             let y = y_below.min(bounds.h - LEGEND_ROW);
-            let mut x = plot.x;
-            let entries = [(has_nan, "no value", false), (has_div, "diverged", true)];
+            let mut x = first.x;
+            let hatched_label = if self.hatched_label.is_empty() {
+                "diverged"
+            } else {
+                self.hatched_label.as_str()
+            };
+            let entries = [(has_nan, "no value", false), (has_div, hatched_label, true)];
             for &(present, label, hatched) in &entries {
                 if !present {
                     continue;
                 }
-                let sw = Rect::new(x, y + 1, SWATCH_W, GLYPH_SIZE + 2);
+                let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
                 if hatched {
                     for sy in sw.y..sw.y + sw.h {
                         for sx in sw.x..sw.x + sw.w {
@@ -649,13 +614,258 @@ impl Heatmap {
                     canvas.fill_rect(sw, NO_VALUE_COLOR);
                 }
                 canvas.stroke_rect(sw.inflate(1), FRAME);
-                canvas.draw_text(x + SWATCH_W + 6, y + 2, label, 1, TEXT);
+                canvas.draw_text(x + SWATCH_W + 6, y, label, 1, TEXT);
                 x += SWATCH_W + 6 + Canvas::text_width(label, 1) + 18;
             }
         }
 
-        (canvas, Some(plot))
+        Ok((canvas, Some(first)))
     }
+
+    /// Draws [`Heatmap::points`] in plot box `plot`: discs of radius
+    /// [`POINT_RADIUS`] coloured over `(lo, hi)`, anti-aliased by their edge coverage.
+    fn draw_points(
+        &self,
+        canvas: &mut Canvas,
+        plot: Rect,
+        xm: &AxisMap,
+        ym: &AxisMap,
+        (lo, hi): (f64, f64),
+    ) {
+        let tr = |m: &AxisMap, v: f64| if m.log { v.log10() } else { v };
+        for &(x, y, v, hatched) in &self.points {
+            if !x.is_finite() || !y.is_finite() {
+                continue;
+            }
+            let px = plot.x as f64 + xm.frac(tr(xm, x)) * plot.w as f64;
+            let py = plot.y as f64 + (1.0 - ym.frac(tr(ym, y))) * plot.h as f64;
+            let color = if hatched {
+                DIVERGED_COLOR
+            } else if v.is_nan() {
+                NO_VALUE_COLOR
+            } else {
+                let [r, g, b] = self
+                    .colormap
+                    .lookup(normalize(v, lo, hi))
+                    .unwrap_or([0, 0, 0]);
+                [r, g, b, 255]
+            };
+            let r = POINT_RADIUS;
+            let (x0, x1) = ((px - r - 1.0).floor() as i64, (px + r + 1.0).ceil() as i64);
+            let (y0, y1) = ((py - r - 1.0).floor() as i64, (py + r + 1.0).ceil() as i64);
+            for cy in y0.max(plot.y as i64)..=y1.min((plot.y + plot.h - 1) as i64) {
+                for cx in x0.max(plot.x as i64)..=x1.min((plot.x + plot.w - 1) as i64) {
+                    let d =
+                        ((cx as f64 + 0.5 - px).powi(2) + (cy as f64 + 0.5 - py).powi(2)).sqrt();
+                    // Outline (dark), then fill, each by its coverage of the pixel.
+                    let outline = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
+                    let fill = (r - 0.5 - d).clamp(0.0, 1.0) as f32;
+                    canvas.blend_pixel(cx, cy, FRAME, outline);
+                    canvas.blend_pixel(cx, cy, color, fill);
+                }
+            }
+        }
+    }
+
+    /// Pixel position of grid coordinate `(gx, gy)` (cell centres at whole numbers, row
+    /// 0 at the bottom) in plot box `plot`, for an `nx` x `ny` grid drawn with
+    /// [`HeatPanel::data_layer`]'s nearest-cell rule.
+    fn grid_to_pixel(&self, plot: Rect, gx: f64, gy: f64) -> (f64, f64) {
+        let (nx, ny) = self.dims();
+        let px = plot.x as f64 + (gx + 0.5) * plot.w as f64 / nx as f64;
+        let py = plot.y as f64 + plot.h as f64 - (gy + 0.5) * plot.h as f64 / ny as f64;
+        (px, py)
+    }
+
+    /// Draws the iso-lines of [`Heatmap::contours`] over a panel (marching squares on
+    /// its cell grid, [`super::contour`]), anti-aliased, each labelled with its level
+    /// where the line is long enough to carry the label.
+    fn draw_contours(&self, canvas: &mut Canvas, panel: &HeatPanel, plot: Rect) {
+        let (nx, ny) = self.dims();
+        let n = self.cell_count();
+        // No iso-line between categories (solid and irw have nothing between them).
+        let categorical = !self.x.categories.is_empty() || !self.y.categories.is_empty();
+        if self.contours.is_empty() || nx < 2 || ny < 2 || categorical {
+            return;
+        }
+        // Hatched cells are holes: the line stops at their edge.
+        let vals: Vec<f64> = (0..n)
+            .map(|i| {
+                if panel.is_hatched(i) {
+                    f64::NAN
+                } else {
+                    panel.value(i)
+                }
+            })
+            .collect();
+        let cell_w = plot.w as f64 / nx as f64;
+        for c in &self.contours {
+            for line in contour_lines(&vals, nx, ny, c.value) {
+                let mut pts: Vec<(f64, f64)> = line
+                    .points
+                    .iter()
+                    .map(|&(gx, gy)| self.grid_to_pixel(plot, gx, gy))
+                    .collect();
+                if line.closed {
+                    if let Some(&p0) = pts.first() {
+                        pts.push(p0);
+                    }
+                }
+                canvas.draw_polyline(&pts, CONTOUR_WIDTH, CONTOUR, plot);
+                let tw = Canvas::text_width(&c.label, 1);
+                let min_len = 2.0 * (tw as f64 + 8.0) / cell_w.max(1e-9);
+                if let Some(((gx, gy), _)) = label_anchor(&line, min_len) {
+                    let (px, py) = self.grid_to_pixel(plot, gx, gy);
+                    let r = Rect::new(
+                        px as i32 - tw / 2 - 2,
+                        py as i32 - GLYPH_SIZE / 2,
+                        tw + 4,
+                        GLYPH_SIZE,
+                    );
+                    if r.x >= plot.x
+                        && r.y >= plot.y
+                        && r.x + r.w <= plot.x + plot.w
+                        && r.y + r.h <= plot.y + plot.h
+                    {
+                        canvas.fill_rect(r, LABEL_BG);
+                        canvas.draw_text(r.x + 2, r.y, &c.label, 1, CONTOUR);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Who draws the data layer of a [`Heatmap`] ([`Heatmap::render_on`]).
+pub enum Painter<'a> {
+    /// The CPU ([`HeatPanel::data_layer`]).
+    Cpu,
+    /// The GPU kernel on a device.
+    Gpu {
+        /// The pipeline.
+        renderer: &'a super::gpu::MapRenderer,
+        /// The device it was built on.
+        ctx: &'a crate::engine::gpu::GpuContext,
+    },
+}
+
+/// One panel of a [`Heatmap`]: its title and its cells.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HeatPanel {
+    /// Drawn above the panel, e.g. `"wheelset.kind = irw"`; empty for none.
+    pub title: String,
+    /// Cell values, row-major `values[iy * nx + ix]` (as [`Heatmap::values`]).
+    pub values: Vec<f64>,
+    /// Per-cell flags (as [`Heatmap::flags`]).
+    pub flags: Vec<u8>,
+}
+
+impl HeatPanel {
+    /// Value of cell `i`, `NaN` when missing.
+    fn value(&self, i: usize) -> f64 {
+        self.values.get(i).copied().unwrap_or(f64::NAN)
+    }
+
+    /// True when cell `i` is flagged [`FLAG_DIVERGED`] (hatched).
+    fn is_hatched(&self, i: usize) -> bool {
+        self.flags.get(i) == Some(&FLAG_DIVERGED)
+    }
+
+    /// The data layer of the panel: an RGBA8 image `size = (w, h)` pixels of the
+    /// `dims = (nx, ny)` cell grid scaled to it, nearest cell (pixel column `px` shows
+    /// cell column `px * nx / w`, pixel row `py` cell row `ny - 1 - py * ny / h`: row
+    /// 0 at the bottom), each cell through the colormap over `(lo, hi)`
+    /// ([`normalize`], [`Colormap::lookup`]), `NaN` cells [`NO_VALUE_COLOR`], hatched
+    /// cells striped ([`hatch`], in canvas coordinates: the layer's top-left pixel is
+    /// at `origin` on the canvas, so that neighbouring cells and panels join
+    /// seamlessly). Integer arithmetic on [`HeatPanel::cell_codes`]: what any other
+    /// renderer of the cells (the GPU kernel) must reproduce exactly.
+    pub fn data_layer(
+        &self,
+        dims: (usize, usize),
+        (lo, hi): (f64, f64),
+        colormap: Colormap,
+        (w, h): (u32, u32),
+        origin: (i64, i64),
+    ) -> Vec<u8> {
+        let (nx, ny) = dims;
+        let (w, h) = (w as usize, h as usize);
+        let mut out = vec![0u8; w * h * 4];
+        if nx == 0 || ny == 0 {
+            return out;
+        }
+        // One code per cell (what the GPU kernel reads), then nearest-cell scaling.
+        let codes = self.cell_codes(nx * ny, (lo, hi));
+        let table = colormap.table();
+        let colors: Vec<[u8; 4]> = codes
+            .iter()
+            .map(|&c| match c {
+                CODE_EMPTY | CODE_HATCHED => NO_VALUE_COLOR,
+                k => {
+                    let [r, g, b] = table[k as usize];
+                    [r, g, b, 255]
+                }
+            })
+            .collect();
+        let cols: Vec<usize> = (0..w).map(|px| px * nx / w).collect();
+        for py in 0..h {
+            let iy = ny - 1 - py * ny / h;
+            let row = &mut out[py * w * 4..(py + 1) * w * 4];
+            for (px, &ix) in cols.iter().enumerate() {
+                let i = iy * nx + ix;
+                let c = if codes[i] == CODE_HATCHED {
+                    hatch(origin.0 + px as i64, origin.1 + py as i64)
+                } else {
+                    colors[i]
+                };
+                row[px * 4..px * 4 + 4].copy_from_slice(&c);
+            }
+        }
+        out
+    }
+}
+
+/// [`HeatPanel::cell_codes`] of a cell without a value.
+pub const CODE_EMPTY: u32 = 256;
+/// [`HeatPanel::cell_codes`] of a hatched cell.
+pub const CODE_HATCHED: u32 = 257;
+
+/// The colormap entry of value `v` over the colour range `(lo, hi)`: matplotlib's
+/// lookup for N = 256, `floor(256 t)` of `t = (v - lo) / (hi - lo)` in `f64`, clamped
+/// to 0..=255 (`t = 0.5` for a single-valued range, [`normalize`]).
+pub fn cell_index(v: f64, lo: f64, hi: f64) -> u32 {
+    Colormap::index(normalize(v, lo, hi)).unwrap_or(0) as u32
+}
+
+impl HeatPanel {
+    /// The first `n` cells as both data-layer renderers take them: the colormap entry
+    /// of each value ([`cell_index`], 0..=255), [`CODE_EMPTY`] or [`CODE_HATCHED`].
+    /// The normalisation is done here, once, in `f64`, so that the CPU and the GPU
+    /// kernel draw from the same integers (no floating point on the device).
+    pub fn cell_codes(&self, n: usize, (lo, hi): (f64, f64)) -> Vec<u32> {
+        (0..n)
+            .map(|i| {
+                let v = self.value(i);
+                if self.is_hatched(i) {
+                    CODE_HATCHED
+                } else if v.is_nan() {
+                    CODE_EMPTY
+                } else {
+                    cell_index(v, lo, hi)
+                }
+            })
+            .collect()
+    }
+}
+
+/// One contour level of a [`Heatmap`]: the value (in the units of the cells) and the
+/// label written on its lines (e.g. `"120"`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContourLevel {
+    /// The level, in the units of [`Heatmap::values`].
+    pub value: f64,
+    /// The text written on the line.
+    pub label: String,
 }
 
 /// Diverged-cell hatching: dark red with light diagonal stripes, in canvas
@@ -706,10 +916,20 @@ struct AxisMap {
     log: bool,
     /// The coordinates were unusable: `u` holds cell indices.
     index: bool,
+    /// Category names (a categorical axis): one tick per cell, by name.
+    names: Vec<String>,
 }
 
 impl AxisMap {
     fn new(axis: &HeatAxis) -> Self {
+        if !axis.categories.is_empty() {
+            return AxisMap {
+                u: (0..axis.categories.len()).map(|i| i as f64).collect(),
+                log: false,
+                index: true,
+                names: axis.categories.clone(),
+            };
+        }
         let u: Vec<f64> = if axis.log {
             axis.values.iter().map(|v| v.log10()).collect()
         } else {
@@ -723,12 +943,14 @@ impl AxisMap {
                 u,
                 log: axis.log,
                 index: false,
+                names: Vec::new(),
             }
         } else {
             AxisMap {
                 u: (0..axis.values.len()).map(|i| i as f64).collect(),
                 log: false,
                 index: true,
+                names: Vec::new(),
             }
         }
     }
@@ -774,6 +996,23 @@ impl AxisMap {
         let n = self.n();
         if n == 0 {
             return Vec::new();
+        }
+        if !self.names.is_empty() {
+            // Every category by name at its cell, else every 2nd, 3rd, ... that fits.
+            let mut last = Vec::new();
+            for stride in 1..=n {
+                last = (0..n)
+                    .step_by(stride)
+                    .map(|i| Tick {
+                        frac: (i as f64 + 0.5) / n as f64,
+                        label: self.names[i].clone(),
+                    })
+                    .collect();
+                if fits(&last) {
+                    break;
+                }
+            }
+            return last;
         }
         if n == 1 {
             let v = if self.log {
@@ -1041,22 +1280,21 @@ mod tests {
     fn mapping_is_pure_and_documented() {
         assert_eq!(normalize(3.0, 1.0, 5.0), 0.5);
         assert_eq!(normalize(7.0, 2.0, 2.0), 0.5);
-        assert_eq!(Colormap::index(0.0), 0);
-        assert_eq!(Colormap::index(1.0), 255);
-        assert_eq!(Colormap::index(-3.0), 0);
-        assert_eq!(Colormap::index(9.0), 255);
-        assert_eq!(Colormap::index(f64::NAN), 0);
-        assert_eq!(Colormap::index(0.5), 128); // 127.5 + 0.5
-        assert_eq!(Colormap::index(1.49 / 255.0), 1);
-        assert_eq!(Colormap::index(1.51 / 255.0), 2);
+        // matplotlib's lookup for N = 256: floor(t * 256), clamped.
+        assert_eq!(Colormap::index(0.5), Some(128));
+        assert_eq!(Colormap::index(1.01 / 256.0), Some(1));
+        assert_eq!(Colormap::index(0.99 / 256.0), Some(0));
         for cm in Colormap::ALL {
-            assert_eq!(cm.lookup(0.25), cm.table()[64]);
+            assert_eq!(cm.lookup(0.25), Some(cm.table()[64]));
         }
         // Constant grid: every cell is the middle colour.
         let h = grid(2, 2, |_, _| 7.0);
         let c = h.cells_rgba();
         for k in 0..4 {
-            assert_eq!(px(&c, 2, k % 2, k / 2), rgba(VIRIDIS[128]));
+            assert_eq!(
+                px(&c, 2, k % 2, k / 2),
+                rgba(Colormap::Viridis.table()[128])
+            );
         }
         // Infinities saturate; they do not widen the automatic range.
         let h = grid(4, 1, |ix, _| {
@@ -1064,8 +1302,8 @@ mod tests {
         });
         assert_eq!(h.value_range(), Some((1.0, 2.0)));
         let c = h.cells_rgba();
-        assert_eq!(px(&c, 4, 0, 0), rgba(VIRIDIS[0]));
-        assert_eq!(px(&c, 4, 3, 0), rgba(VIRIDIS[255]));
+        assert_eq!(px(&c, 4, 0, 0), rgba(Colormap::Viridis.table()[0]));
+        assert_eq!(px(&c, 4, 3, 0), rgba(Colormap::Viridis.table()[255]));
     }
 
     #[test]
@@ -1080,7 +1318,7 @@ mod tests {
         assert_eq!(px(&c, 3, 2, 0), DIVERGED_COLOR);
         // Range comes from the finite values 0, 2, 3, 4.
         assert_eq!(h.value_range(), Some((0.0, 4.0)));
-        assert_eq!(px(&c, 3, 2, 1), rgba(VIRIDIS[128]));
+        assert_eq!(px(&c, 3, 2, 1), rgba(Colormap::Viridis.table()[128]));
         // No table entry is mistaken for the special colours.
         for cm in Colormap::ALL {
             for e in cm.table() {
@@ -1098,7 +1336,7 @@ mod tests {
         let mut h = grid(2, 1, |ix, _| ix as f64);
         h.values[0] = f64::NAN;
         h.flags = vec![0, 1];
-        let (canvas, plot) = h.render_layout();
+        let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
         let mid_y = (plot.y + plot.h / 2) as u32;
         let left = canvas.pixel((plot.x + plot.w / 4) as u32, mid_y);
@@ -1122,7 +1360,7 @@ mod tests {
     #[test]
     fn render_places_cells_row0_at_bottom() {
         let h = grid(2, 2, |ix, iy| (iy * 2 + ix) as f64);
-        let (c, plot) = h.render_layout();
+        let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
         let cells = h.cells_rgba();
         let at = |fx: f64, fy: f64| {
@@ -1136,8 +1374,8 @@ mod tests {
         assert_eq!(at(0.75, 0.25), px(&cells, 2, 1, 0));
         assert_eq!(at(0.25, 0.75), px(&cells, 2, 0, 1));
         assert_eq!(at(0.75, 0.75), px(&cells, 2, 1, 1));
-        assert_eq!(at(0.25, 0.75), rgba(VIRIDIS[0]));
-        assert_eq!(at(0.75, 0.25), rgba(VIRIDIS[255]));
+        assert_eq!(at(0.25, 0.75), rgba(Colormap::Viridis.table()[0]));
+        assert_eq!(at(0.75, 0.25), rgba(Colormap::Viridis.table()[255]));
         // The cell block fills the plot box exactly, framed outside.
         assert_eq!(at(0.0, 0.0), px(&cells, 2, 0, 0));
         assert_eq!(
@@ -1145,73 +1383,6 @@ mod tests {
             px(&cells, 2, 1, 1)
         );
         assert_eq!(c.pixel((plot.x - 1) as u32, plot.y as u32), FRAME);
-    }
-
-    /// CIE L* of an sRGB colour.
-    fn lightness(c: [u8; 3]) -> f64 {
-        let lin = |v: u8| {
-            let v = v as f64 / 255.0;
-            if v <= 0.04045 {
-                v / 12.92
-            } else {
-                ((v + 0.055) / 1.055).powf(2.4)
-            }
-        };
-        let y = 0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2]);
-        if y > 216.0 / 24389.0 {
-            116.0 * y.cbrt() - 16.0
-        } else {
-            y * 24389.0 / 27.0
-        }
-    }
-
-    #[test]
-    fn colormaps_monotone_in_lightness_and_close_to_reference() {
-        for cm in Colormap::ALL {
-            let l: Vec<f64> = cm.table().iter().map(|&c| lightness(c)).collect();
-            // Monotone up to 8-bit rounding noise from step to step, and
-            // strictly increasing over every 4 entries.
-            for (i, w) in l.windows(2).enumerate() {
-                assert!(w[1] > w[0] - 0.1, "{} L* drops at {i}: {w:?}", cm.name());
-            }
-            for (i, w) in l.windows(5).enumerate() {
-                assert!(w[4] > w[0] + 0.5, "{} L* flat at {i}: {w:?}", cm.name());
-            }
-            assert!(l[255] - l[0] > 60.0, "{}: {l:?}", cm.name());
-        }
-        // Entries between control points, against matplotlib's tables.
-        let check = |cm: Colormap, i: usize, f: [f64; 3]| {
-            let got = cm.table()[i];
-            for c in 0..3 {
-                let want = f[c] * 255.0;
-                assert!(
-                    (got[c] as f64 - want).abs() <= 2.0,
-                    "{} [{i}] = {got:?}, want {f:?}",
-                    cm.name()
-                );
-            }
-        };
-        check(Colormap::Viridis, 4, [0.272594, 0.025563, 0.353093]);
-        check(Colormap::Viridis, 100, [0.166617, 0.463708, 0.558119]);
-        check(Colormap::Viridis, 144, [0.120638, 0.625828, 0.533488]);
-        check(Colormap::Viridis, 236, [0.804182, 0.882046, 0.114965]);
-        check(Colormap::Viridis, 242, [0.866013, 0.889868, 0.095953]);
-        check(Colormap::Viridis, 250, [0.945636, 0.899815, 0.112838]);
-        check(Colormap::Cividis, 18, [0.000000, 0.184550, 0.428802]);
-        check(Colormap::Cividis, 21, [0.000000, 0.190950, 0.441085]);
-        check(Colormap::Cividis, 26, [0.046205, 0.203903, 0.440196]);
-        check(Colormap::Cividis, 30, [0.087465, 0.214879, 0.437342]);
-        check(Colormap::Cividis, 124, [0.474812, 0.473832, 0.467681]);
-        check(Colormap::Cividis, 253, [0.995249, 0.898384, 0.207561]);
-        check(Colormap::Viridis, 140, [0.119423, 0.611141, 0.538982]);
-        check(Colormap::Viridis, 148, [0.124780, 0.640461, 0.527068]);
-        check(Colormap::Viridis, 164, [0.175707, 0.697900, 0.491033]);
-        check(Colormap::Viridis, 212, [0.555484, 0.840254, 0.269281]);
-        check(Colormap::Cividis, 4, [0.000000, 0.146877, 0.330479]);
-        check(Colormap::Cividis, 12, [0.000000, 0.168204, 0.385902]);
-        check(Colormap::Cividis, 212, [0.819499, 0.747659, 0.379785]);
-        assert_eq!(Colormap::Cividis.table()[0], [0, 34, 78]);
-        assert_eq!(Colormap::Cividis.table()[255], [254, 232, 56]);
     }
 
     fn sample() -> Heatmap {
@@ -1333,7 +1504,9 @@ mod tests {
             }
         }
         // The all-NaN grid still draws the cells (grey) and the legend.
-        let (c, plot) = grid(4, 3, |_, _| f64::NAN).render_layout();
+        let (c, plot) = grid(4, 3, |_, _| f64::NAN)
+            .render_layout(&Painter::Cpu)
+            .unwrap();
         let plot = plot.unwrap();
         assert_eq!(
             c.pixel((plot.x + 3) as u32, (plot.y + 3) as u32),
@@ -1384,5 +1557,250 @@ mod tests {
         assert_eq!(fmt_compact(1.5e-7), "1.5e-7");
         assert_eq!(fmt_125(2.0, -3), "0.002");
         assert_eq!(fmt_decade(6), "1e6");
+    }
+
+    /// Pixels dark enough to be a contour line (no colormap entry is this dark).
+    fn is_line(c: [u8; 4]) -> bool {
+        c[0] < 60 && c[1] < 60 && c[2] < 60
+    }
+
+    #[test]
+    fn a_known_field_has_its_colours_where_they_belong() {
+        // Ramp along x (t = ix / 9) on a 10 x 6 grid: each cell's centre pixel is the
+        // colormap's entry of its own column, whatever its row.
+        let mut h = grid(10, 6, |ix, _| ix as f64);
+        h.width = 600;
+        h.height = 400;
+        let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let centre = |ix: usize, iy: usize, nx: usize, ny: usize| {
+            let px = plot.x as f64 + (ix as f64 + 0.5) * plot.w as f64 / nx as f64;
+            let py = plot.y as f64 + plot.h as f64 - (iy as f64 + 0.5) * plot.h as f64 / ny as f64;
+            c.pixel(px as u32, py as u32)
+        };
+        let table = Colormap::Viridis.table();
+        for iy in 0..6 {
+            for ix in 0..10 {
+                let k = Colormap::index(ix as f64 / 9.0).unwrap();
+                assert_eq!(centre(ix, iy, 10, 6), rgba(table[k]), "cell ({ix}, {iy})");
+            }
+        }
+        // Ramp along y on the same grid: the colour follows the row, bottom to top.
+        let h = grid(10, 6, |_, iy| iy as f64);
+        let mut h2 = h.clone();
+        h2.width = 600;
+        h2.height = 400;
+        let (c2, plot2) = h2.render_layout(&Painter::Cpu).unwrap();
+        let plot2 = plot2.unwrap();
+        for iy in 0..6 {
+            let k = Colormap::index(iy as f64 / 5.0).unwrap();
+            let py = plot2.y as f64 + plot2.h as f64 - (iy as f64 + 0.5) * plot2.h as f64 / 6.0;
+            let px = plot2.x + plot2.w / 3;
+            assert_eq!(c2.pixel(px as u32, py as u32), rgba(table[k]), "row {iy}");
+        }
+    }
+
+    #[test]
+    fn a_circle_s_contour_is_drawn_where_the_circle_is() {
+        // v = distance from (14, 25) on a 41 x 41 grid (off-centre, so that a flipped or
+        // transposed line lands elsewhere): the contour at r = 10 cells is a ring of
+        // dark pixels at 10 cells from that point, and nowhere else.
+        let n = 41;
+        let (gx, gy, radius) = (14.0, 25.0, 10.0);
+        let mut h = grid(n, n, |ix, iy| {
+            ((ix as f64 - gx).powi(2) + (iy as f64 - gy).powi(2)).sqrt()
+        });
+        h.width = 520;
+        h.height = 520;
+        h.contours = vec![ContourLevel {
+            value: radius,
+            label: String::new(),
+        }];
+        let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let (cw, ch) = (plot.w as f64 / n as f64, plot.h as f64 / n as f64);
+        let (cx, cy) = (
+            plot.x as f64 + (gx + 0.5) * cw,
+            plot.y as f64 + plot.h as f64 - (gy + 0.5) * ch,
+        );
+        let mut angles = [false; 36];
+        let mut on_line = 0;
+        for y in plot.y..plot.y + plot.h {
+            for x in plot.x..plot.x + plot.w {
+                if is_line(c.pixel(x as u32, y as u32)) {
+                    let (dx, dy) = ((x as f64 + 0.5 - cx) / cw, (y as f64 + 0.5 - cy) / ch);
+                    let r = (dx * dx + dy * dy).sqrt();
+                    assert!(
+                        (r - radius).abs() < 0.3,
+                        "line pixel ({x}, {y}) at {r:.2} cells from the centre"
+                    );
+                    let a = (dy.atan2(dx).to_degrees() + 180.0) as usize / 10;
+                    angles[a.min(35)] = true;
+                    on_line += 1;
+                }
+            }
+        }
+        assert!(on_line > 150, "only {on_line} line pixels");
+        assert!(
+            angles.iter().all(|&a| a),
+            "the ring is not closed: {angles:?}"
+        );
+    }
+
+    #[test]
+    fn panels_share_one_colour_scale() {
+        let mut h = grid(4, 3, |_, _| 0.0);
+        h.width = 700;
+        h.height = 300;
+        h.panels = vec![
+            HeatPanel {
+                title: "wheelset.kind = solid".into(),
+                values: vec![0.0; 12],
+                flags: Vec::new(),
+            },
+            HeatPanel {
+                title: "wheelset.kind = irw".into(),
+                values: vec![10.0; 12],
+                flags: vec![FLAG_DIVERGED; 12],
+            },
+        ];
+        assert_eq!(h.value_range(), Some((0.0, 10.0)));
+        let (c, first) = h.render_layout(&Painter::Cpu).unwrap();
+        let first = first.unwrap();
+        // The first panel is the scale's bottom colour; the second lies right of it,
+        // hatched over its whole box.
+        let table = Colormap::Viridis.table();
+        assert_eq!(
+            c.pixel((first.x + 5) as u32, (first.y + 5) as u32),
+            rgba(table[0])
+        );
+        let second_x = first.x + first.w + PANEL_GAP + first.w / 2;
+        let p = c.pixel(second_x as u32, (first.y + first.h / 2) as u32);
+        assert!(p == DIVERGED_COLOR || p == DIVERGED_LIGHT, "{p:?}");
+        // A diverging map is centred on zero.
+        let mut d = grid(2, 1, |ix, _| [-1.0, 3.0][ix]);
+        d.colormap = Colormap::Diverging;
+        assert_eq!(d.value_range(), Some((-3.0, 3.0)));
+    }
+
+    #[test]
+    fn categorical_axes_are_labelled_by_name() {
+        let names: Vec<String> = ["solid", "irw", "dcw"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let m = AxisMap::new(&HeatAxis::categorical("wheelset.kind", names));
+        let t = m.ticks(|_| true);
+        let labels: Vec<&str> = t.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["solid", "irw", "dcw"]);
+        assert!((t[1].frac - 0.5).abs() < 1e-12);
+        // Crowded: every other name.
+        let t = m.ticks(|s| s.len() <= 2);
+        assert_eq!(t.len(), 2);
+        assert_eq!(t[1].label, "dcw");
+    }
+
+    /// The golden image of a small synthetic map (panels, contours with labels, hatched
+    /// and empty cells, a log axis), `tests/golden/heatmap-small.png`: the
+    /// rendering must match it up to a layout tolerance (each pixel within 1 px of a
+    /// pixel of the same colour, to 24 levels per channel, for all but 0.2 % of the
+    /// pixels). `RAILSWEEP_UPDATE_GOLDEN=1` rewrites it (look at it before committing).
+    #[test]
+    fn golden_image_of_a_small_map() {
+        let nx = 12;
+        let xs: Vec<f64> = (0..nx).map(|i| 1e6 * 2f64.powf(i as f64 / 2.0)).collect();
+        let ny = 6;
+        let mut h = Heatmap::new(
+            HeatAxis::new_log("primary.kx [MN/m]", xs.iter().map(|x| x * 1e-6).collect()),
+            HeatAxis::new(
+                "wheel.conicity",
+                (0..ny).map(|i| 0.05 + 0.05 * i as f64).collect(),
+            ),
+            Vec::new(),
+        );
+        let field = |k: f64| -> Vec<f64> {
+            (0..ny * nx)
+                .map(|i| {
+                    let (ix, iy) = ((i % nx) as f64, (i / nx) as f64);
+                    if i == 7 {
+                        f64::NAN
+                    } else {
+                        100.0 + 12.0 * ix - 20.0 * iy + k
+                    }
+                })
+                .collect()
+        };
+        let mut flags = vec![0u8; ny * nx];
+        flags[5 * nx] = FLAG_DIVERGED;
+        flags[5 * nx + 1] = FLAG_DIVERGED;
+        h.panels = vec![
+            HeatPanel {
+                title: "vehicle.mass = 20 t".into(),
+                values: field(0.0),
+                flags: flags.clone(),
+            },
+            HeatPanel {
+                title: "vehicle.mass = 30 t".into(),
+                values: field(30.0),
+                flags,
+            },
+        ];
+        h.title = "golden: nonlinear critical speed (36 to 540 km/h)".into();
+        h.subtitle = "preset cho-kwak-2012, wheel.conicity = 0.2".into();
+        h.colorbar_label = "critical speed V_B [km/h]".into();
+        h.contours = [80.0, 160.0]
+            .iter()
+            .map(|&v| ContourLevel {
+                value: v,
+                label: format!("{v}"),
+            })
+            .collect();
+        h.width = 720;
+        h.height = 360;
+        let got = h.render();
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/heatmap-small.png");
+        if std::env::var_os("RAILSWEEP_UPDATE_GOLDEN").is_some() {
+            got.write_png(&path).unwrap();
+        }
+        let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (RAILSWEEP_UPDATE_GOLDEN=1 writes it)",
+                path.display()
+            )
+        }));
+        let mut reader = png::Decoder::new(file).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (got.width, got.height));
+        let want = &buf[..info.buffer_size()];
+        let (w, hgt) = (got.width as i64, got.height as i64);
+        let at = |img: &[u8], x: i64, y: i64| -> [u8; 4] {
+            let i = ((y * w + x) * 4) as usize;
+            [img[i], img[i + 1], img[i + 2], img[i + 3]]
+        };
+        let close = |a: [u8; 4], b: [u8; 4]| a.iter().zip(&b).all(|(p, q)| p.abs_diff(*q) <= 24);
+        let mut bad = 0usize;
+        let mut first_bad = None;
+        for y in 0..hgt {
+            for x in 0..w {
+                let g = at(&got.rgba, x, y);
+                let near = (-1..=1).any(|dy: i64| {
+                    (-1..=1).any(|dx: i64| {
+                        let (xx, yy) = (x + dx, y + dy);
+                        (0..w).contains(&xx) && (0..hgt).contains(&yy) && close(g, at(want, xx, yy))
+                    })
+                });
+                if !near {
+                    bad += 1;
+                    first_bad.get_or_insert((x, y, g, at(want, x, y)));
+                }
+            }
+        }
+        let limit = (w * hgt) as usize / 500;
+        assert!(
+            bad <= limit,
+            "{bad} pixels (limit {limit}) differ from {} beyond the layout tolerance; first: {first_bad:?}",
+            path.display()
+        );
     }
 }

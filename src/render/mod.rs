@@ -1,7 +1,11 @@
 //! Offscreen rendering of plots and maps to PNG.
 //!
-//! * [`raster`]: the RGBA8 [`Canvas`], anti-aliased polylines, bitmap text
-//!   and atomic PNG output.
+//! * [`raster`]: the RGBA8 [`Canvas`], anti-aliased polylines, text, and atomic
+//!   PNG output with text chunks.
+//! * [`font`]: text in DejaVu Sans through the `ab_glyph` rasteriser.
+//! * [`colormap`]: matplotlib's viridis and cividis tables and ColorBrewer's RdBu.
+//! * [`contour`]: iso-lines by marching squares.
+//! * [`heatmap`]: maps over two axes (panels, contours, hatched cells, colour bar).
 //! * [`plot`]: line plots ([`Figure`] of stacked [`Panel`]s of [`Series`])
 //!   with nice 1-2-5 ticks, grid, labels and legends.
 //!
@@ -23,10 +27,15 @@
 //! fig.save_png(std::path::Path::new("plot.png")).unwrap();
 //! ```
 
+pub mod colormap;
+pub mod contour;
+pub mod font;
+pub mod gpu;
 pub mod heatmap;
 pub mod plot;
 pub mod raster;
 
-pub use heatmap::{Colormap, HeatAxis, Heatmap};
+pub use colormap::Colormap;
+pub use heatmap::{ContourLevel, HeatAxis, HeatPanel, Heatmap};
 pub use plot::{nice_ticks, Figure, Panel, Series, Ticks, PALETTE};
 pub use raster::{Canvas, Rect, RenderError};

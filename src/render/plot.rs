@@ -108,10 +108,11 @@ impl Figure {
             } else {
                 1
             };
-            let tw = Canvas::text_width(&self.title, scale);
+            let title = fit_text_at(&self.title, bounds.w - 2 * PAD, scale);
+            let tw = Canvas::text_width(&title, scale);
             let x = ((bounds.w - tw) / 2).max(PAD);
-            canvas.draw_text(x, PAD + 2, &self.title, scale, TEXT);
-            top = PAD + 2 + GLYPH_SIZE * scale as i32 + 2;
+            canvas.draw_text(x, PAD + 2, &title, scale, TEXT);
+            top = PAD + 2 + super::font::line_height(scale) + 2;
         }
         let n = self.panels.len() as i64;
         if n == 0 {
@@ -308,17 +309,26 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
 
 /// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
 pub(crate) fn fit_text(text: &str, max_px: i32) -> String {
-    let max_chars = (max_px / GLYPH_SIZE).max(0) as usize;
-    let n = text.chars().count();
-    if n <= max_chars {
+    fit_text_at(text, max_px, 1)
+}
+
+/// `text` as it fits in `max_px` pixels at size step `scale` (body text 1, titles 2):
+/// whole, or cut with an ellipsis ("…"), or empty when not even that fits.
+pub(crate) fn fit_text_at(text: &str, max_px: i32, scale: u32) -> String {
+    if Canvas::text_width(text, scale) <= max_px {
         return text.to_string();
     }
-    if max_chars <= 2 {
-        return String::new();
+    let chars: Vec<char> = text.chars().collect();
+    // The longest prefix that fits with the ellipsis (bounded by the text's length).
+    let mut n = chars.len();
+    while n > 0 {
+        n -= 1;
+        let s: String = chars[..n].iter().collect::<String>().trim_end().to_string() + "\u{2026}";
+        if Canvas::text_width(&s, scale) <= max_px {
+            return s;
+        }
     }
-    let mut s: String = text.chars().take(max_chars - 2).collect();
-    s.push_str("..");
-    s
+    String::new()
 }
 
 /// Draws `text` centred on column `cx`, kept inside the canvas.
@@ -486,7 +496,7 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
     if n == 0 {
         return;
     }
-    const ROW: i32 = 12;
+    const ROW: i32 = GLYPH_SIZE + 2;
     const SWATCH: i32 = 18;
     let max_label_px = plot.w - 8 - (PAD + SWATCH + PAD + PAD);
     if max_label_px < 3 * GLYPH_SIZE {
@@ -538,11 +548,11 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
             series_color(i),
             rect.inflate(-1),
         );
-        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 2, label, 1, TEXT);
+        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 1, label, 1, TEXT);
     }
     if let Some(t) = more_text {
         let row_y = by + 3 + shown as i32 * ROW;
-        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 2, &t, 1, NOTE);
+        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 1, &t, 1, NOTE);
     }
 }
 

@@ -96,8 +96,8 @@ impl Rect {
     }
 }
 
-/// Width in pixels of one glyph of the 8x8 font at scale 1.
-pub const GLYPH_SIZE: i32 = 8;
+/// Height of a line of body text [px] ([`super::font::BODY_LINE`]).
+pub const GLYPH_SIZE: i32 = super::font::BODY_LINE;
 
 /// An RGBA8 image buffer, row-major with no padding between rows.
 #[derive(Clone, PartialEq, Eq)]
@@ -256,61 +256,24 @@ impl Canvas {
         }
     }
 
-    /// Width in pixels of `text` drawn with [`Canvas::draw_text`] at `scale`.
+    /// Width in pixels of `text` drawn with [`Canvas::draw_text`] at size step
+    /// `scale` (1 = body text, 2 or more = title; [`super::font`]).
     pub fn text_width(text: &str, scale: u32) -> i32 {
-        let n = text.chars().count().min(i32::MAX as usize / 64) as i32;
-        n.saturating_mul(GLYPH_SIZE)
-            .saturating_mul(scale.min(64) as i32)
+        super::font::text_width(text, scale)
     }
 
-    /// Draws `text` with the 8x8 bitmap font, top-left corner at (`x`, `y`),
-    /// each font pixel enlarged to `scale` x `scale` canvas pixels. Characters
-    /// outside ASCII are drawn as `?`. Pixels outside the canvas are clipped.
+    /// Draws `text` in DejaVu Sans ([`super::font`]), the top-left corner of its line
+    /// box (height [`super::font::line_height`]) at (`x`, `y`), size step `scale` (1 =
+    /// body text, 2 or more = title). Pixels outside the canvas are clipped.
     pub fn draw_text(&mut self, x: i32, y: i32, text: &str, scale: u32, color: [u8; 4]) {
-        let s = scale.clamp(1, 64) as i64;
-        let mut ox = x as i64;
-        for ch in text.chars() {
-            let glyph = glyph(ch);
-            if ox >= self.width as i64 {
-                break;
-            }
-            for (gy, row) in glyph.iter().enumerate() {
-                for gx in 0..8 {
-                    if row & (1 << gx) != 0 {
-                        let px = ox + gx as i64 * s;
-                        let py = y as i64 + gy as i64 * s;
-                        for dy in 0..s {
-                            for dx in 0..s {
-                                self.blend_pixel(px + dx, py + dy, color, 1.0);
-                            }
-                        }
-                    }
-                }
-            }
-            ox += 8 * s;
-        }
+        super::font::draw_text(self, x, y, text, scale, color);
     }
 
-    /// Draws `text` rotated 90 degrees counter-clockwise (reading bottom to
-    /// top), with the bottom-left corner of the first glyph at (`x`, `y`).
-    /// The text occupies columns `x .. x + 8` and rows up to `y`.
+    /// Draws body text rotated 90 degrees counter-clockwise (reading bottom to top),
+    /// starting at row `y` and running upwards; its line box occupies columns
+    /// `x .. x + GLYPH_SIZE`.
     pub fn draw_text_vertical(&mut self, x: i32, y: i32, text: &str, color: [u8; 4]) {
-        let mut oy = y as i64;
-        for ch in text.chars() {
-            if oy < 0 {
-                break;
-            }
-            let glyph = glyph(ch);
-            for (gy, row) in glyph.iter().enumerate() {
-                for gx in 0..8 {
-                    if row & (1 << gx) != 0 {
-                        // Glyph right (+gx) maps to canvas up, glyph down (+gy) to canvas right.
-                        self.blend_pixel(x as i64 + gy as i64, oy - gx as i64, color, 1.0);
-                    }
-                }
-            }
-            oy -= 8;
-        }
+        super::font::draw_text_vertical(self, x, y, text, 1, color);
     }
 
     /// Draws an anti-aliased polyline of the given stroke `width` (pixels)
@@ -361,6 +324,14 @@ impl Canvas {
     ///
     /// The encoder settings are fixed, so identical canvases give identical bytes.
     pub fn encode_png(&self) -> Result<Vec<u8>, RenderError> {
+        self.encode_png_with_text(&[])
+    }
+
+    /// [`Canvas::encode_png`] with text chunks: each `(keyword, text)` as an
+    /// international text chunk (`iTXt`, UTF-8, uncompressed) before the image data,
+    /// so that an image found later names what made it (`png` crate; read back with
+    /// any PNG reader, e.g. `identify -verbose` or Pillow's `Image.text`).
+    pub fn encode_png_with_text(&self, text: &[(String, String)]) -> Result<Vec<u8>, RenderError> {
         if self.width == 0 || self.height == 0 {
             return Err(RenderError::EmptyImage {
                 width: self.width,
@@ -382,6 +353,9 @@ impl Canvas {
             enc.set_color(png::ColorType::Rgba);
             enc.set_depth(png::BitDepth::Eight);
             enc.set_compression(png::Compression::Balanced);
+            for (k, v) in text {
+                enc.add_itxt_chunk(k.clone(), v.clone())?;
+            }
             let mut writer = enc.write_header()?;
             writer.write_image_data(&self.rgba)?;
             writer.finish()?;
@@ -397,6 +371,40 @@ impl Canvas {
     pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
         let bytes = self.encode_png()?;
         write_atomic(path, &bytes)
+    }
+
+    /// [`Canvas::write_png`] with text chunks ([`Canvas::encode_png_with_text`]).
+    pub fn write_png_with_text(
+        &self,
+        path: &Path,
+        text: &[(String, String)],
+    ) -> Result<(), RenderError> {
+        let bytes = self.encode_png_with_text(text)?;
+        write_atomic(path, &bytes)
+    }
+
+    /// Copies an RGBA8 image `w` x `h` (`rgba`, rows top to bottom) onto the canvas
+    /// with its top-left pixel at (`x`, `y`), replacing the pixels (no blending),
+    /// clipped to the canvas.
+    pub fn blit(&mut self, x: i32, y: i32, w: u32, h: u32, rgba: &[u8]) {
+        let (w, h) = (w as i64, h as i64);
+        if rgba.len() < (w * h * 4) as usize {
+            return;
+        }
+        for sy in 0..h {
+            let cy = y as i64 + sy;
+            if cy < 0 || cy >= self.height as i64 {
+                continue;
+            }
+            let sx0 = (-(x as i64)).clamp(0, w);
+            let sx1 = (self.width as i64 - x as i64).clamp(0, w);
+            if sx1 <= sx0 {
+                continue;
+            }
+            let src = &rgba[((sy * w + sx0) * 4) as usize..((sy * w + sx1) * 4) as usize];
+            let d0 = ((cy * self.width as i64 + x as i64 + sx0) * 4) as usize;
+            self.rgba[d0..d0 + src.len()].copy_from_slice(src);
+        }
     }
 }
 
@@ -434,12 +442,6 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
         let _ = fs::remove_file(&tmp);
     }
     result
-}
-
-fn glyph(ch: char) -> [u8; 8] {
-    let c = ch as u32;
-    let idx = if c < 128 { c as usize } else { b'?' as usize };
-    font8x8::legacy::BASIC_LEGACY[idx]
 }
 
 fn intersect(a: Rect, b: Rect) -> Rect {
@@ -723,19 +725,24 @@ mod tests {
 
     #[test]
     fn text_draws_inside_its_box() {
-        let mut c = Canvas::new(40, 12, WHITE);
+        let mut c = Canvas::new(60, 24, WHITE);
         c.draw_text(2, 2, "Ab", 1, RED);
+        let w = Canvas::text_width("Ab", 1);
         let mut inked = 0;
-        for y in 0..12 {
-            for x in 0..40 {
+        for y in 0..24 {
+            for x in 0..60 {
                 if c.pixel(x, y) != WHITE {
-                    assert!((2..18).contains(&x) && (2..10).contains(&y));
+                    assert!(
+                        (2..2 + w as u32 + 1).contains(&x)
+                            && (2..2 + GLYPH_SIZE as u32).contains(&y),
+                        "ink at ({x}, {y}) outside the {w} x {GLYPH_SIZE} box"
+                    );
                     inked += 1;
                 }
             }
         }
         assert!(inked > 10);
-        assert_eq!(Canvas::text_width("Ab", 2), 32);
+        assert!(Canvas::text_width("Ab", 2) > w);
         // Off-canvas and non-ASCII text must not panic.
         c.draw_text(-100, -100, "zz\u{e9}\u{1F600}", 3, RED);
         c.draw_text_vertical(35, 5, "vertical text", RED);

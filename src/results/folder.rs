@@ -404,6 +404,22 @@ fn inspect_result(path: &Path, sweep: &Path) -> Result<Occupant, String> {
         inside.sort();
         foreign.extend(inside);
     }
+    // The maps' folder: railsweep draws `NN-<metric>-....png` there (`render` adds
+    // more of them); anything else in it is not railsweep's.
+    let maps = path.join(crate::map::FOLDER);
+    if files.contains_key(crate::map::FOLDER) && maps.is_dir() {
+        let mut inside: Vec<String> = std::fs::read_dir(&maps)
+            .map_err(|e| format!("cannot list {}: {e}", maps.display()))?
+            .filter_map(|e| e.ok())
+            .filter(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                !(e.file_type().is_ok_and(|t| t.is_file()) && crate::map::is_map_name(&name))
+            })
+            .map(|e| format!("{}/{}", crate::map::FOLDER, e.file_name().to_string_lossy()))
+            .collect();
+        inside.sort();
+        foreign.extend(inside);
+    }
     if !foreign.is_empty() {
         return Err(format!(
             "it holds a railsweep result and files railsweep did not write ({})",

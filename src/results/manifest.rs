@@ -588,11 +588,17 @@ fn files(plan: &RunPlan) -> BTreeMap<String, String> {
             f.insert("npy/wheels".into(), "one array per per-wheel column (npy/wheels/<column>.npy): the grid's dimensions, then wheelset (4) and, per wheel, side (left, right); NaN where empty; npy/axes.json[\"wheels\"] names them".into());
         }
     }
+    if plan.request.shard.is_none() && !crate::map::maps_of(&plan.sweep).is_empty() {
+        f.insert("maps".into(), "the maps (maps/NN-<metric>-<x>[-<y>].png): the sweep's [[map]] tables, else the scenario's default maps; over two axes cells (hatched where a status left them empty, grey without a value) with contours, over one axis a line plot, for a sampled sweep scattered points; each PNG's text chunks name the sweep, its SHA-256, the run's fingerprint, railsweep's version and commit, the back end, the metric and the fixed values; `railsweep render` redraws them".into());
+        f.insert(
+            "index.html".into(),
+            "every map with its caption and a summary of this manifest (a static page)".into(),
+        );
+    }
     if plan.request.shard.is_none() && !plan.sweep.is_grid() {
         f.insert("npy".into(), "one 1-d array per metric column (npy/<column>.npy), element i the variant i; NaN (\"\" for text) where a cell is empty; npy/axis_<dim>.npy the axis values of every point; npy/axes.json names them".into());
     } else if plan.request.shard.is_none() {
         f.insert("npy".into(), "one array per metric column (npy/<column>.npy) shaped as the grid, axes in file order, the last fastest; NaN (\"\" for text) where a cell is empty; npy/axes.json names the dimensions and gives the axis values".into());
-        f.insert("map.png".into(), format!("{} across the first two axes (other axes at their first value); hatched cells {}, grey cells have no value", kind.map().title, kind.map().hatched.iter().map(|s| s.name()).collect::<Vec<_>>().join(" or ")));
     }
     f
 }

@@ -1,7 +1,7 @@
 //! What a sweep produces: the result folder — `manifest.json` (what was run and how to
 //! reproduce it, [`manifest`]), `variants.csv` (one row per variant: axis values, then
 //! the scenario's metric columns, [`crate::scenario`]), one `.npy` array per column
-//! shaped as the grid with `axes.json` ([`npy`]) and `map.png` (the first two axes).
+//! shaped as the grid with `axes.json` ([`npy`]) and the maps (`maps/`, `index.html`; [`crate::map`]).
 //!
 //! A metric that does not exist for a variant is an empty cell, never a number: all
 //! metrics of a diverged variant (its run left the physical bounds, what it recorded
@@ -22,8 +22,7 @@ use crate::interrupt::Interrupted;
 use crate::params::{format_value, Kind, Params};
 use crate::physics::Vehicle;
 use crate::plan::{RunPlan, Start};
-use crate::render::{Colormap, HeatAxis, Heatmap};
-use crate::scenario::{invalid_cells, TitleSpeed, STATUS_COL};
+use crate::scenario::{invalid_cells, STATUS_COL};
 use crate::verdict::Status;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
@@ -718,10 +717,21 @@ pub(crate) fn finish(plan: &RunPlan, prog: &mut Progress, lock: folder::Lock) ->
     }
     if plan.request.shard.is_none() {
         npy::write(plan, &csv_path, &scan.widths, &staging.join(npy::FOLDER))?;
-        // A sampled sweep has no grid to draw cells on (scattered-point maps: the maps
-        // issue); its arrays and CSV hold every point.
-        if plan.sweep.is_grid() {
-            render_map(plan, scan.map, scan.flags, &staging.join("map.png"))?;
+        // The maps (`maps/`, `index.html`). A map that cannot be drawn is reported,
+        // not fatal: the results are complete, and `railsweep render` redraws them.
+        let m = manifest::build(plan, prog);
+        let specs = crate::map::maps_of(&plan.sweep);
+        if let Err(e) = crate::map::write_all(
+            &staging,
+            &plan.sweep,
+            &specs,
+            None,
+            crate::map::DEFAULT_SIZE,
+            &crate::map::Provenance::of(&m),
+            &crate::map::summary_of(&m),
+            &crate::render::heatmap::Painter::Cpu,
+        ) {
+            eprintln!("railsweep: the maps were not all drawn: {e:#} (the results are complete; redraw with `railsweep render {}`)", plan.out.path.display());
         }
     }
     prog.finished = Some(manifest::now());
@@ -743,56 +753,25 @@ pub fn publish_finished(plan: &mut RunPlan) -> Result<()> {
 struct Scan {
     counts: HashMap<Status, u64>,
     unstable: u64,
-    map: Vec<f64>,
-    flags: Vec<u8>,
     /// Longest text of each metric column (for the `.npy` string arrays).
     widths: Vec<usize>,
 }
 
-fn map_dims(plan: &RunPlan) -> (usize, usize) {
-    let axes = &plan.sweep.axes;
-    match axes.len() {
-        0 => (1, 1),
-        1 => (axes[0].values.len(), 1),
-        _ => (axes[0].values.len(), axes[1].values.len()),
-    }
-}
-
-/// Reads `variants.csv` back: the status counts, the map slice (the scenario's map
-/// metric over the first two axes, the others at their first value) and the width of
-/// each text column; checks that row k is variant k, for every variant.
+/// Reads `variants.csv` back: the status counts and the width of each text column; checks that row k is variant k, for every variant.
 fn scan_csv(plan: &RunPlan, path: &Path) -> Result<Scan> {
     let kind = plan.sweep.scenario.kind;
-    let (nx, ny) = map_dims(plan);
     let n_cols = kind.columns().len();
     let mut scan = Scan {
         counts: HashMap::new(),
         unstable: 0,
-        map: vec![f64::NAN; nx * ny],
-        flags: vec![0; nx * ny],
         widths: vec![0; n_cols],
     };
-    let metric = kind.map();
-    let map_col = kind
-        .column(metric.column)
-        .expect("the map metric is a column");
-    let rows = for_each_row(plan, path, |index, cells| {
+    let rows = for_each_row(plan, path, |_, cells| {
         let status = Status::from_name(cells[STATUS_COL]).ok_or("an unknown status")?;
         *scan.counts.entry(status).or_insert(0) += 1;
         scan.unstable += status.unstable().unwrap_or(false) as u64;
         for (w, c) in scan.widths.iter_mut().zip(cells) {
             *w = (*w).max(c.chars().count());
-        }
-        if !plan.sweep.is_grid() {
-            return Ok(());
-        }
-        let coords = plan.sweep.coords(index);
-        if coords.iter().skip(2).all(|&c| c == 0) {
-            let ix = coords.first().copied().unwrap_or(0);
-            let iy = coords.get(1).copied().unwrap_or(0);
-            let v = cells[map_col].parse::<f64>().unwrap_or(f64::NAN);
-            scan.map[iy * nx + ix] = v * metric.scale;
-            scan.flags[iy * nx + ix] = metric.hatched.contains(&status) as u8;
         }
         Ok(())
     })?;
@@ -863,52 +842,4 @@ fn for_each_row_of(
         rows += 1;
     }
     Ok(rows)
-}
-
-fn render_map(plan: &RunPlan, values: Vec<f64>, flags: Vec<u8>, path: &Path) -> Result<()> {
-    let sweep = &plan.sweep;
-    let axis = |k: usize| -> HeatAxis {
-        match sweep.axes.get(k) {
-            Some(ax) => HeatAxis {
-                label: ax.key.key().to_string(),
-                values: ax.values.clone(),
-                log: matches!(ax.scale, Some(crate::sweep::Scale::Log)),
-            },
-            None => HeatAxis {
-                label: String::new(),
-                values: vec![0.0],
-                log: false,
-            },
-        }
-    };
-    let metric = sweep.scenario.kind.map();
-    let heat = Heatmap {
-        title: match metric.title_speed {
-            TitleSpeed::AtSpeed => format!(
-                "{}: {} at {:.1} km/h ({} steps)",
-                sweep.name,
-                metric.title,
-                sweep.scenario.speed * 3.6,
-                plan.steps
-            ),
-            TitleSpeed::SearchRange => format!(
-                "{}: {} ({:.0} to {:.0} km/h)",
-                sweep.name,
-                metric.title,
-                sweep.scenario.search.from * 3.6,
-                sweep.scenario.search.to * 3.6
-            ),
-        },
-        x: axis(0),
-        y: axis(1),
-        values,
-        flags,
-        colorbar_label: metric.label.into(),
-        range: None,
-        colormap: Colormap::Viridis,
-        width: 900,
-        height: 700,
-    };
-    heat.save_png(path)?;
-    Ok(())
 }

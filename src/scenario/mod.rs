@@ -26,7 +26,7 @@ pub use crate::sweep::ScenarioKind;
 use crate::sweep::{RampSettings, Scenario};
 use crate::verdict::Status;
 
-/// The metric a scenario's map shows by default (`map.png`).
+/// A metric a scenario's maps show by default (`maps/`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapMetric {
     /// The column shown.
@@ -42,6 +42,11 @@ pub struct MapMetric {
     pub hatched: &'static [Status],
     /// What the title gives besides the metric.
     pub title_speed: TitleSpeed,
+    /// The metric's stability boundary, in the column's unit (growth rate, damping
+    /// ratio: 0): drawn as a contour by default.
+    pub boundary: Option<f64>,
+    /// A signed metric: drawn with the diverging colormap, centred on zero.
+    pub diverging: bool,
 }
 
 /// Column of every time-domain scenario but `critical_speed`: the largest control torque.
@@ -256,7 +261,7 @@ impl LengthRule {
     }
 }
 
-/// What the default map's title gives besides the metric (`map.png`).
+/// What a default map's title gives besides the metric (`maps/`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TitleSpeed {
     /// The scenario's speed and the run's steps: a fixed-speed run.
@@ -276,8 +281,8 @@ pub struct ScenarioSpec {
     pub wheel_columns: &'static [WheelColumn],
     /// The statuses a variant can have, in the order results list them.
     pub statuses: &'static [Status],
-    /// The default map (`map.png`).
-    pub map: MapMetric,
+    /// The default maps (`maps/`), the first the main one.
+    pub maps: &'static [MapMetric],
     /// How the cells are computed.
     pub compute: Compute,
     /// How the run length is set and checked, for the resolved scenario (it may depend
@@ -333,9 +338,14 @@ impl ScenarioKind {
         self.spec().statuses
     }
 
-    /// The map drawn by `run` (`map.png`).
+    /// The main map drawn by `run` (the first of [`ScenarioSpec::maps`]).
     pub fn map(self) -> MapMetric {
-        self.spec().map
+        self.spec().maps[0]
+    }
+
+    /// Every default map drawn by `run` into `maps/`.
+    pub fn maps(self) -> &'static [MapMetric] {
+        self.spec().maps
     }
 
     /// Position of the column `name` among [`ScenarioKind::columns`].

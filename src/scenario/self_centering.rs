@@ -86,14 +86,28 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         Status::Diverged,
         Status::Invalid,
     ],
-    map: super::MapMetric {
-        column: "residual_offset",
-        label: "residual offset |y| [mm]",
-        scale: 1e3,
-        title: "residual lateral offset",
-        hatched: &[Status::Diverged],
-        title_speed: super::TitleSpeed::AtSpeed,
-    },
+    maps: &[
+        super::MapMetric {
+            column: "residual_offset",
+            label: "residual offset |y| [mm]",
+            scale: 1e3,
+            title: "residual lateral offset",
+            hatched: &[Status::Diverged],
+            title_speed: super::TitleSpeed::AtSpeed,
+            boundary: None,
+            diverging: false,
+        },
+        super::MapMetric {
+            column: "centring_time",
+            label: "centring time [s]",
+            scale: 1.0,
+            title: "centring time",
+            hatched: &[Status::Diverged],
+            title_speed: super::TitleSpeed::AtSpeed,
+            boundary: None,
+            diverging: false,
+        },
+    ],
     compute: super::Compute::OneRun(|_, run, r, cfg, p| {
         (
             cells(r, cfg, p.get(crate::params::P::TimeStep), run.steps, p),

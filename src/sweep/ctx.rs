@@ -256,7 +256,7 @@ fn sorted<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Val<'i>)> {
 }
 
 /// A TOML integer or float as `f64`.
-fn number(v: &DeValue<'_>) -> Option<f64> {
+pub(super) fn number(v: &DeValue<'_>) -> Option<f64> {
     match v {
         DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix())
             .map(|x| x as f64)

@@ -87,6 +87,7 @@ use std::path::{Path, PathBuf};
 
 mod axis;
 mod ctx;
+mod map;
 mod parse;
 
 /// The largest number of variants one sweep file may describe.
@@ -412,6 +413,9 @@ pub struct Sweep {
     /// `[sampling]`: the variants are `n` points drawn over the axes instead of their
     /// grid (`None`: the grid).
     pub sampling: Option<crate::sampling::Sampling>,
+    /// `[[map]]`: the maps to draw, in file order (empty: the scenario's default maps,
+    /// [`crate::map::maps_of`]).
+    pub maps: Vec<crate::map::MapSpec>,
 }
 
 /// A problem in a sweep file, with where it is and how to fix it.

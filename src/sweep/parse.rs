@@ -9,7 +9,8 @@
 //! the run length, `disturbance` and `threshold`, `growth_tolerance`), `[sampling]`,
 //! `[[axis]]`, then the checks across parts: the speed (scenario or axis), the size, the
 //! tangent track of `self_centering` and of the ramp, the curve of `curving`, the base
-//! parameters, the divergence bound, and every grid point.
+//! parameters, the divergence bound, `[[map]]` (against the axes and the scenario's
+//! columns), and every grid point.
 
 use super::axis::{parse_axes, parse_sampling, AxisSpec, Shape};
 use super::ctx::{closest, quote_key, Ctx, Val};
@@ -25,7 +26,9 @@ use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
 /// The top-level keys.
-const TOP_KEYS: &[&str] = &["name", "preset", "set", "scenario", "sampling", "axis"];
+const TOP_KEYS: &[&str] = &[
+    "name", "preset", "set", "scenario", "sampling", "axis", "map",
+];
 /// The `[scenario]` keys of every kind, in the order the foreign-key check tries them.
 const SCENARIO_KEYS: &[&str] = &[
     "kind",
@@ -94,6 +97,13 @@ impl Sweep {
         st.check_curve(scenario.kind, &base, &axes)?;
         cx.check_base(doc, &preset, &base, &set_keys, &axes)?;
         st.check_divergence_bound(&scenario, &base, &axes)?;
+        let maps = super::map::parse_maps(
+            &cx,
+            doc.get("map"),
+            scenario.kind,
+            &axes,
+            sampling.is_some(),
+        )?;
 
         let sweep = Sweep {
             path: path.to_path_buf(),
@@ -105,6 +115,7 @@ impl Sweep {
             scenario,
             axes,
             sampling,
+            maps,
         };
         cx.check_grid(&sweep, &spans)?;
         Ok(sweep)

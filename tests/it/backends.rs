@@ -26,7 +26,7 @@ extern "C" fn skip_summary() {
 
 /// Records a skipped GPU test: a line on the real stderr (not the captured test output,
 /// so it shows in the test log) and a count printed at exit after the summary.
-fn skipped(test: &str) {
+pub(crate) fn skipped(test: &str) {
     SKIPPED.fetch_add(1, Ordering::SeqCst);
     SUMMARY.call_once(|| {
         // SAFETY: registering a plain extern "C" function with no preconditions.

@@ -144,6 +144,24 @@ fn ok(args: &[&str]) -> String {
     success(args, &railsweep(args))
 }
 
+/// The maps of the result in `dir` (`maps/NN-*.png`), each a PNG, and its
+/// `index.html` showing every one of them; returns their paths.
+pub(crate) fn assert_maps(dir: &Path) -> Vec<std::path::PathBuf> {
+    let maps = railsweep::map::map_files(dir);
+    assert!(!maps.is_empty(), "no maps in {}/maps", dir.display());
+    let index = std::fs::read_to_string(dir.join("index.html"))
+        .unwrap_or_else(|e| panic!("reading {}/index.html: {e}", dir.display()));
+    for m in &maps {
+        assert_png(m);
+        let name = m.file_name().unwrap().to_str().unwrap();
+        assert!(
+            index.contains(&format!("src=\"maps/{name}\"")),
+            "index.html does not show {name}"
+        );
+    }
+    maps
+}
+
 pub(crate) fn assert_png(path: &Path) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     assert!(
@@ -751,7 +769,7 @@ fn run_tiny_sweep_writes_manifest_csv_and_map() {
     }
     assert_eq!(points.len(), 6, "every grid point once:\n{csv}");
 
-    assert_png(&dir.join("OUT/map.png"));
+    assert_maps(&dir.join("OUT"));
     assert_eq!(
         dir.entries("."),
         ["OUT", "sweep.toml"]
@@ -854,7 +872,7 @@ fn run_quickstart_on_cpu() {
     let m = dir.json("OUT/manifest.json");
     assert_eq!(m["variants"].as_u64(), Some(256), "{m}");
     assert_eq!(dir.read("OUT/variants.csv").lines().count(), 257);
-    assert_png(&dir.join("OUT/map.png"));
+    assert_maps(&dir.join("OUT"));
 }
 
 #[test]

@@ -6,6 +6,7 @@ mod cluster;
 mod conformance;
 mod control;
 mod geometry;
+mod maps;
 mod metrics;
 mod physics;
 mod profiles;

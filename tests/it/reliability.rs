@@ -4,7 +4,7 @@
 //! resumes to the same bytes, bad variants are refused before work starts, and no
 //! metric is invented.
 
-use crate::cli::{assert_png, ok_in, stderr, stdout, Dir};
+use crate::cli::{ok_in, stderr, stdout, Dir};
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -81,7 +81,16 @@ fn reference(dir: &Dir) {
 }
 
 fn same_bytes(dir: &Dir, a: &str, b: &str) {
-    for f in ["variants.csv", "map.png"] {
+    let maps: Vec<String> = railsweep::map::map_files(&dir.join(a))
+        .iter()
+        .map(|p| format!("maps/{}", p.file_name().unwrap().to_str().unwrap()))
+        .collect();
+    assert!(!maps.is_empty(), "{a} has no maps");
+    let files = ["variants.csv", "index.html"]
+        .into_iter()
+        .map(String::from)
+        .chain(maps);
+    for f in files {
         let x = std::fs::read(dir.join(&format!("{a}/{f}"))).unwrap();
         let y = std::fs::read(dir.join(&format!("{b}/{f}"))).unwrap();
         assert!(x == y, "{a}/{f} and {b}/{f} differ");
@@ -155,6 +164,30 @@ fn user_file_inside_the_wheels_folder_is_never_replaced() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("npy/wheels/mine.npy"), "{}", stderr(&o));
         assert_eq!(dir.read("OUT/npy/wheels/mine.npy"), "x");
+    }
+}
+
+/// A user's file in `maps/` (say a hand-edited copy of a map) blocks a rerun, `--force`
+/// included; railsweep's own maps, `render`'s new ones among them, do not.
+#[test]
+fn user_file_inside_the_maps_folder_is_never_replaced() {
+    let dir = Dir::new();
+    dir.write("sweep.toml", crate::cli::TINY_SWEEP);
+    ok_in(&dir, &run_args("OUT", &["-q"]));
+    ok_in(
+        &dir,
+        &["render", "OUT", "--metric", "rms_y", "--backend", "cpu"],
+    );
+    ok_in(&dir, &run_args("OUT", &["--force", "-q"]));
+    for mine in ["maps/mine.png", "maps/01-peak_y-edited.pdf"] {
+        dir.write(&format!("OUT/{mine}"), "x");
+        for extra in [&[][..], &["--force"][..]] {
+            let o = dir.railsweep(&run_args("OUT", extra));
+            assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+            assert!(stderr(&o).contains(mine), "{}", stderr(&o));
+            assert_eq!(dir.read(&format!("OUT/{mine}")), "x");
+        }
+        std::fs::remove_file(dir.join(&format!("OUT/{mine}"))).unwrap();
     }
 }
 
@@ -593,11 +626,21 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
 }
 
 #[test]
-fn map_png_draws_the_csv_values() {
+fn maps_draw_the_csv_values() {
     use railsweep::render::heatmap::DIVERGED_COLOR;
     use railsweep::render::{HeatAxis, Heatmap};
     let (dir, _) = quickstart_on_cpu();
-    assert_png(&dir.join("OUT/map.png"));
+    let maps = crate::cli::assert_maps(&dir.join("OUT"));
+    let first = maps
+        .iter()
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("01-peak_y")
+        })
+        .expect("the first map is peak_y");
     let (header, rows) = csv(&dir, "OUT");
     let peak = header.iter().position(|h| h.starts_with("peak_y")).unwrap();
     let status = header.iter().position(|h| h.starts_with("status")).unwrap();
@@ -617,13 +660,11 @@ fn map_png_draws_the_csv_values() {
     expect.flags = flags;
     let cells = expect.cells_rgba();
     // Decode the PNG and collect its colours.
-    let decoder = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(dir.join("OUT/map.png")).unwrap(),
-    ));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(first).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), (900, 700));
+    assert_eq!((info.width, info.height), railsweep::map::DEFAULT_SIZE);
     let px = info.color_type.samples();
     let colours: std::collections::HashSet<[u8; 3]> = buf[..info.buffer_size()]
         .chunks(px)
@@ -632,7 +673,8 @@ fn map_png_draws_the_csv_values() {
     for (k, c) in cells.chunks(4).enumerate() {
         assert!(
             colours.contains(&[c[0], c[1], c[2]]),
-            "cell {k}'s colour {c:?} is not in map.png"
+            "cell {k}'s colour {c:?} is not in {}",
+            first.display()
         );
     }
     let d = DIVERGED_COLOR;
@@ -640,6 +682,31 @@ fn map_png_draws_the_csv_values() {
         colours.contains(&[d[0], d[1], d[2]]),
         "diverged cells drawn"
     );
+    // The text chunks name the run.
+    let text = railsweep::map::png_text(first).unwrap();
+    let get = |k: &str| {
+        text.iter()
+            .find(|(key, _)| key == k)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| panic!("no {k} chunk in {text:?}"))
+    };
+    let m = dir.json("OUT/manifest.json");
+    assert_eq!(get("railsweep.sweep"), "quickstart");
+    assert_eq!(
+        get("railsweep.sweep_sha256"),
+        m["sweep_sha256"].as_str().unwrap()
+    );
+    assert_eq!(
+        get("railsweep.fingerprint"),
+        m["fingerprint"].as_str().unwrap()
+    );
+    assert_eq!(get("railsweep.metric"), "peak_y [m]");
+    assert!(get("Software").contains(m["commit"].as_str().unwrap()));
+    assert!(
+        get("Source").starts_with("railsweep back end cpu"),
+        "{text:?}"
+    );
+    assert!(get("railsweep.fixed").starts_with("preset "), "{text:?}");
 }
 
 // ------------------------------------------------------------ the manifest

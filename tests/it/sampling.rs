@@ -56,7 +56,7 @@ fn sobol_sweep_places_variant_i_at_the_ith_point_of_the_sequence() {
     dir.write("sweep.toml", SOBOL);
     let out = ok_in(&dir, &["run", "sweep.toml", "--out", "res"]);
     assert!(out.contains("16 variants"), "{out}");
-    assert!(out.contains("no map.png"), "{out}");
+    assert!(out.contains("maps/ (2 maps), index.html"), "{out}");
     let rows = csv_by_name(&dir.join("res/variants.csv"));
     assert_eq!(rows.len(), 16);
     let d0 = [0.0, 0.5, 0.75, 0.25, 0.375, 0.875, 0.625, 0.125];
@@ -111,7 +111,12 @@ fn sobol_sweep_places_variant_i_at_the_ith_point_of_the_sequence() {
         railsweep::params::format_value(P::Conicity, num(&rows[5], "wheel.conicity"))
     );
     // Files: 1-d arrays, each point's axis values, the sampling in the manifest.
-    assert!(!dir.join("res/map.png").exists());
+    // Scattered points coloured by the metric, over the first two axes.
+    let maps = crate::cli::assert_maps(&dir.join("res"));
+    assert!(
+        maps[0].ends_with("01-critical_speed-wheel.conicity-primary.kx.png"),
+        "{maps:?}"
+    );
     assert_npy_matches_csv(&dir.join("res"), &rows, &[16]);
     let axes = dir.json("res/npy/axes.json");
     assert_eq!(axes["dims"], serde_json::json!(["sample"]));
@@ -135,7 +140,7 @@ fn sobol_sweep_places_variant_i_at_the_ith_point_of_the_sequence() {
         serde_json::json!({"kind": "sobol", "n": 16, "seed": 0})
     );
     assert_eq!(m["axes"][1]["scale"], "log");
-    assert!(m["files"].get("map.png").is_none());
+    assert!(m["files"].get("maps").is_some());
     // A rerun over the result is allowed: the axis arrays are railsweep's own.
     ok_in(&dir, &["run", "sweep.toml", "--out", "res", "--force"]);
 }

@@ -35,7 +35,8 @@ fn the_generated_kernel_of_every_shape_validates() {
         "{} shapes validated; longest kernel {lines} lines",
         Shape::all().count()
     );
-    // Every file in shaders/ is part of a kernel: the frame and the two fences.
+    // Every file in shaders/ is part of a kernel (the frame and the two fences) or the
+    // map kernel (validated below).
     let mut on_disk: Vec<String> =
         std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders"))
             .unwrap()
@@ -45,8 +46,28 @@ fn the_generated_kernel_of_every_shape_validates() {
     on_disk.sort();
     assert_eq!(
         on_disk,
-        ["fence_exact.wgsl", "fence_fast.wgsl", "kernel.wgsl"]
+        [
+            "fence_exact.wgsl",
+            "fence_fast.wgsl",
+            "kernel.wgsl",
+            "map_cells.wgsl"
+        ]
     );
+}
+
+/// The map kernel validates, and its `Params` lays out as the Rust struct it is
+/// filled from (12 words).
+#[test]
+fn the_map_kernel_validates() {
+    let m = validate(railsweep::render::gpu::SOURCE, "map_cells.wgsl");
+    let (size, members) = struct_layout(&m, "Params");
+    assert_eq!(size, 48, "{members:?}");
+    let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        ["nx", "ny", "w", "h", "ox", "oy", "tx", "ty", "tw", "th", "pad0", "pad1"]
+    );
+    assert_eq!(std::mem::size_of::<railsweep::render::gpu::Params>(), 48);
 }
 
 /// The kernels baked for one configuration (`kernel::Target::Config`) validate too: for

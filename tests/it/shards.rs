@@ -59,6 +59,16 @@ pub(crate) fn assert_same_result(dir: &Dir, a: &str, b: &str) {
             mx.as_object_mut().unwrap().remove("run");
             my.as_object_mut().unwrap().remove("run");
             assert_eq!(mx, my, "the manifests differ outside \"run\"");
+        } else if f.starts_with("maps/") || f == "index.html" {
+            // They name the back end (the PNG's `Source` chunk, the page's "back end"
+            // row), as the manifest's "run" does; everything else is the same.
+            let (px, tx) = map_without_back_end(&x);
+            let (py, ty) = map_without_back_end(&y);
+            assert!(px == py, "{f}: the pictures differ between {a} and {b}");
+            assert_eq!(
+                tx, ty,
+                "{f}: the text differs between {a} and {b} (outside the back end)"
+            );
         } else {
             assert!(
                 std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap(),
@@ -66,6 +76,31 @@ pub(crate) fn assert_same_result(dir: &Dir, a: &str, b: &str) {
             );
         }
     }
+}
+
+/// A map's pixels and its text chunks but `Source` (the back end), or `index.html`'s
+/// text without its "back end" row.
+fn map_without_back_end(path: &std::path::Path) -> (Vec<u8>, Vec<(String, String)>) {
+    if path.extension().is_some_and(|e| e == "html") {
+        let text: String = std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.contains("<td>back end</td>"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        return (Vec::new(), vec![(String::new(), text)]);
+    }
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    let text = railsweep::map::png_text(path)
+        .unwrap()
+        .into_iter()
+        .filter(|(k, _)| k != "Source")
+        .collect();
+    (buf, text)
 }
 
 /// Runs `sweep` (a file in `dir`) on the GPU into `gpu_out`, with `extra` arguments,
@@ -128,8 +163,8 @@ fn shards_merged_give_the_bytes_of_a_single_run() {
         let rows = dir.read(&format!("{out}/variants.csv")).lines().count() - 1;
         assert_eq!(rows as u64, to - from);
         assert!(
-            !dir.join(&format!("{out}/map.png")).exists(),
-            "a shard has no map"
+            !dir.join(&format!("{out}/maps")).exists(),
+            "a shard has no maps"
         );
         sizes.push(rows);
     }

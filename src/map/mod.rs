@@ -1,0 +1,1473 @@
+//! Maps of a result: what each map shows ([`MapSpec`], from the sweep file's `[[map]]`
+//! tables or the scenario's default maps), its data (one pass over `variants.csv`,
+//! holding one value and one flag per cell), and its picture (a [`Heatmap`] over two
+//! axes, a line plot over one, scattered points for a sampled sweep), written with PNG
+//! text chunks that name the run into `results/NAME/maps/`, with `index.html`.
+//!
+//! The data flows one way: `variants.csv` -> [`MapData`] (cells, reduced over the
+//! axes the map does not show) -> [`Heatmap`] / [`Figure`] -> PNG. The same function
+//! draws the maps of `run` and of `railsweep render`.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use crate::params::{self, Kind, P};
+use crate::render::contour::round_levels;
+use crate::render::heatmap::{Painter, FLAG_DIVERGED};
+use crate::render::{
+    Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
+};
+use crate::results::Column;
+use crate::scenario::{MapMetric, TitleSpeed};
+use crate::sweep::Sweep;
+use crate::verdict::Status;
+
+/// The folder of the maps in a result.
+pub const FOLDER: &str = "maps";
+
+/// The page that shows every map of a result.
+pub const INDEX: &str = "index.html";
+
+/// How a map reduces the axes it does not show (`others` in `[[map]]`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Reduce {
+    /// One value of each other axis (`at`, else its first value).
+    #[default]
+    Slice,
+    /// The smallest value over the other axes.
+    Min,
+    /// The largest value over the other axes.
+    Max,
+    /// The mean over the other axes.
+    Mean,
+}
+
+impl Reduce {
+    /// Every reduction, in the order the sweep file lists them.
+    pub const ALL: [Reduce; 4] = [Reduce::Slice, Reduce::Min, Reduce::Max, Reduce::Mean];
+
+    /// The name in the sweep file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reduce::Slice => "slice",
+            Reduce::Min => "min",
+            Reduce::Max => "max",
+            Reduce::Mean => "mean",
+        }
+    }
+
+    /// The reduction named `s`.
+    pub fn from_name(s: &str) -> Option<Reduce> {
+        Reduce::ALL.into_iter().find(|r| r.name() == s)
+    }
+}
+
+/// The contour levels of a map.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum Levels {
+    /// The metric's stability boundary where it has one (growth rate, damping ratio:
+    /// 0), else up to [`AUTO_LEVELS`] round values inside the range.
+    #[default]
+    Default,
+    /// These levels, in the column's SI unit (`contour = []`: none).
+    Values(Vec<f64>),
+}
+
+/// The most contour levels drawn by default.
+pub const AUTO_LEVELS: usize = 5;
+
+/// What one map shows: a `[[map]]` table of the sweep file as validated, or a default
+/// map of the scenario.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct MapSpec {
+    /// The metric: a column of `variants.csv`.
+    pub metric: String,
+    /// The horizontal axis (`None`: the sweep's first axis).
+    pub x: Option<P>,
+    /// The vertical axis (`None` with `x` given: a line plot over `x`; with neither
+    /// given: the sweep's second axis when it has one).
+    pub y: Option<P>,
+    /// One panel (a line plot: one line) per value of this axis, on one colour scale.
+    pub panels: Option<P>,
+    /// How the other axes are reduced.
+    pub others: Reduce,
+    /// The values of other axes a slice takes (SI); an axis not named takes its first.
+    pub at: Vec<(P, f64)>,
+    /// The contour levels.
+    pub contour: Levels,
+    /// The colormap (`None`: viridis, or the diverging map for a signed metric).
+    pub colormap: Option<Colormap>,
+}
+
+impl MapSpec {
+    /// A map of `metric` with every other choice the default.
+    pub fn of(metric: &str) -> MapSpec {
+        MapSpec {
+            metric: metric.to_string(),
+            ..MapSpec::default()
+        }
+    }
+}
+
+/// The size of the maps `run` draws [px]: width, height.
+pub const DEFAULT_SIZE: (u32, u32) = (1000, 720);
+
+/// The maps `run` draws for `sweep`: its `[[map]]` tables, else each default map of
+/// its scenario (none for a sweep without axes, or a sampled one over one axis).
+pub fn maps_of(sweep: &Sweep) -> Vec<MapSpec> {
+    if !sweep.maps.is_empty() {
+        return sweep.maps.clone();
+    }
+    if sweep.axes.is_empty() || (!sweep.is_grid() && sweep.axes.len() < 2) {
+        return Vec::new();
+    }
+    sweep
+        .scenario
+        .kind
+        .maps()
+        .iter()
+        .map(|m| MapSpec::of(m.column))
+        .collect()
+}
+
+/// How a quantity in SI unit `unit` is shown: the unit on the axis and the factor
+/// from SI (speeds in km/h, lengths in mm, angles in mrad, stiffnesses in MN/m, ...).
+pub fn display_unit(unit: &str) -> (&str, f64) {
+    match unit {
+        "m/s" => ("km/h", 3.6),
+        "m" => ("mm", 1e3),
+        "rad" => ("mrad", 1e3),
+        "N/m" => ("MN/m", 1e-6),
+        "N*m/rad" => ("kN*m/rad", 1e-3),
+        "N*s/m" => ("kN*s/m", 1e-3),
+        "kg" => ("t", 1e-3),
+        "1" => ("-", 1.0),
+        u => (u, 1.0),
+    }
+}
+
+/// The metric of a map as shown: the scenario's [`MapMetric`] when it is one of its
+/// default maps, else its column's name, with the unit shown ([`display_unit`]).
+fn metric_of(sweep: &Sweep, column: &Column) -> MapMetric {
+    let kind = sweep.scenario.kind;
+    if let Some(m) = kind.maps().iter().find(|m| m.column == column.name) {
+        return *m;
+    }
+    let (unit, scale) = display_unit(column.unit);
+    let main = kind.map();
+    MapMetric {
+        column: column.name,
+        label: Box::leak(format!("{} [{unit}]", column.name).into_boxed_str()),
+        scale,
+        title: column.name,
+        hatched: main.hatched,
+        title_speed: main.title_speed,
+        boundary: ["growth_rate", "damping_ratio"]
+            .contains(&column.name)
+            .then_some(0.0),
+        diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
+    }
+}
+
+/// An axis of the sweep as a map shows it.
+#[derive(Clone, Debug)]
+struct ShownAxis {
+    /// Position among the sweep's axes.
+    k: usize,
+    key: P,
+    /// Values shown (display units; choices and booleans as their index).
+    values: Vec<f64>,
+    /// The names of a choice or boolean axis.
+    names: Vec<String>,
+    label: String,
+    log: bool,
+    /// The factor from SI to the values shown.
+    scale: f64,
+}
+
+fn shown_axis(sweep: &Sweep, k: usize) -> ShownAxis {
+    let a = &sweep.axes[k];
+    let spec = a.key.spec();
+    let (unit, scale, names) = match spec.kind {
+        Kind::Real { unit, .. } => {
+            let (u, s) = display_unit(unit);
+            (u.to_string(), s, Vec::new())
+        }
+        Kind::Bool => (String::new(), 1.0, vec!["false".into(), "true".into()]),
+        Kind::Choice(names) => (
+            String::new(),
+            1.0,
+            names.iter().map(|s| s.to_string()).collect(),
+        ),
+    };
+    let names: Vec<String> = if names.is_empty() {
+        Vec::new()
+    } else {
+        a.values
+            .iter()
+            .map(|&v| params::format_value(a.key, v))
+            .collect()
+    };
+    let label = if unit.is_empty() || unit == "-" {
+        a.key.key().to_string()
+    } else {
+        format!("{} [{unit}]", a.key.key())
+    };
+    ShownAxis {
+        k,
+        key: a.key,
+        values: a.values.iter().map(|v| v * scale).collect(),
+        names,
+        label,
+        log: matches!(a.scale, Some(crate::sweep::Scale::Log)),
+        scale,
+    }
+}
+
+impl ShownAxis {
+    fn heat_axis(&self) -> HeatAxis {
+        if self.names.is_empty() {
+            HeatAxis {
+                label: self.label.clone(),
+                values: self.values.clone(),
+                log: self.log,
+                categories: Vec::new(),
+            }
+        } else {
+            HeatAxis::categorical(self.label.clone(), self.names.clone())
+        }
+    }
+}
+
+/// What identifies the run a map comes from, written into every PNG's text chunks.
+#[derive(Clone, Debug, Default)]
+pub struct Provenance {
+    /// railsweep's version and commit (`0.1.0 (abc123…)`).
+    pub software: String,
+    /// The back end that computed the values (`cpu`, `gpu: NAME`).
+    pub backend: String,
+    /// The sweep file's SHA-256.
+    pub sweep_sha256: String,
+    /// The run's fingerprint.
+    pub fingerprint: String,
+}
+
+impl Provenance {
+    /// The provenance of the result whose manifest is `m`.
+    pub fn of(m: &crate::results::manifest::Manifest) -> Provenance {
+        Provenance {
+            software: format!("{} ({})", m.railsweep, m.commit),
+            backend: m.run.backend.clone(),
+            sweep_sha256: m.sweep_sha256.clone(),
+            fingerprint: m.fingerprint.clone(),
+        }
+    }
+}
+
+/// The manifest summary shown on `index.html`: (what, value) rows.
+pub fn summary_of(m: &crate::results::manifest::Manifest) -> Vec<(String, String)> {
+    let counts = m
+        .status_counts
+        .iter()
+        .filter(|(_, &n)| n > 0)
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let kind = m
+        .scenario
+        .get("kind")
+        .and_then(|k| k.as_str())
+        .unwrap_or("?")
+        .to_string();
+    vec![
+        (
+            "sweep".into(),
+            format!("{} ({})", m.name, m.sweep_file_canonical),
+        ),
+        ("sweep SHA-256".into(), m.sweep_sha256.clone()),
+        ("preset".into(), m.preset.clone()),
+        ("scenario".into(), kind),
+        (
+            "axes".into(),
+            m.axes
+                .iter()
+                .map(|a| a.key().to_string())
+                .collect::<Vec<_>>()
+                .join(" x "),
+        ),
+        ("variants".into(), format!("{} ({counts})", m.variants_done)),
+        ("back end".into(), m.run.backend.clone()),
+        (
+            "railsweep".into(),
+            format!("{} ({})", m.railsweep, m.commit),
+        ),
+    ]
+}
+
+/// A map ready to be written: the picture, what it shows, and its text chunks.
+pub struct Drawn {
+    /// The picture.
+    pub canvas: Canvas,
+    /// The file name in `maps/`.
+    pub file: String,
+    /// One sentence: what the map shows.
+    pub caption: String,
+    /// The PNG text chunks.
+    pub text: Vec<(String, String)>,
+}
+
+/// A map's axes resolved against the sweep.
+struct Layout {
+    metric_col: usize,
+    metric: MapMetric,
+    x: ShownAxis,
+    y: Option<ShownAxis>,
+    panels: Option<ShownAxis>,
+    /// The other axes and, for a slice, the index each takes.
+    others: Vec<(ShownAxis, usize)>,
+}
+
+/// The most panels a map draws side by side.
+pub const MAX_PANELS: usize = 12;
+
+/// The axes a map shows, as positions among the sweep's `keys` (its axes' keys in
+/// order): x, y (none: a line plot), panels; with the defaults filled in (x the first
+/// axis, y the second unless x alone is given). `Err`: what is wrong with the map's
+/// shape, checked the same way by the sweep file's parser (before the run) and by
+/// `render`.
+pub fn shape(
+    keys: &[P],
+    lens: &[usize],
+    sampled: bool,
+    spec: &MapSpec,
+) -> std::result::Result<(usize, Option<usize>, Option<usize>), String> {
+    let pos = |p: P, what: &str| {
+        keys.iter().position(|k| *k == p).ok_or_else(|| {
+            format!(
+                "{what} `{}` is not swept; swept keys: {}",
+                p.key(),
+                keys.iter().map(|k| k.key()).collect::<Vec<_>>().join(", ")
+            )
+        })
+    };
+    if keys.is_empty() {
+        return Err("the sweep has no axes: nothing to map".into());
+    }
+    let panels = match spec.panels {
+        Some(p) => Some(pos(p, "panels")?),
+        None => None,
+    };
+    // x: the first axis the panels do not take.
+    let x = match spec.x {
+        Some(p) => pos(p, "x")?,
+        None => (0..keys.len())
+            .find(|&k| Some(k) != panels)
+            .ok_or("the panels take the only axis: give x")?,
+    };
+    let y = match (spec.x, spec.y) {
+        (_, Some(p)) => Some(pos(p, "y")?),
+        (Some(_), None) => None,
+        // The first axis that neither x nor the panels take.
+        (None, None) => (0..keys.len()).find(|&k| k != x && Some(k) != panels),
+    };
+    let shown = [Some(x), y, panels];
+    for (i, a) in shown.iter().enumerate() {
+        if let Some(a) = a {
+            if shown[i + 1..].contains(&Some(*a)) {
+                return Err(format!(
+                    "`{}` is shown twice (x, y and panels take different axes)",
+                    keys[*a].key()
+                ));
+            }
+        }
+    }
+    for (p, _) in &spec.at {
+        if shown.contains(&keys.iter().position(|k| k == p)) {
+            return Err(format!(
+                "`at` fixes `{}`, which the map shows; `at` is for the axes it does not show",
+                p.key()
+            ));
+        }
+    }
+    if sampled {
+        if y.is_none() {
+            return Err("a sampled sweep's map shows its points over two axes: give y (or a second [[axis]])".into());
+        }
+        if panels.is_some() || !spec.at.is_empty() || spec.others != Reduce::Slice {
+            return Err(
+                "a sampled sweep's map shows every point: panels, at and others are for grids"
+                    .into(),
+            );
+        }
+    }
+    if let Some(p) = panels {
+        if lens[p] > MAX_PANELS {
+            return Err(format!(
+                "`{}` has {} values; a map draws at most {MAX_PANELS} panels",
+                keys[p].key(),
+                lens[p]
+            ));
+        }
+    }
+    Ok((x, y, panels))
+}
+
+fn resolve(sweep: &Sweep, spec: &MapSpec) -> Result<Layout> {
+    let kind = sweep.scenario.kind;
+    let metric_col = kind.column(&spec.metric).with_context(|| {
+        format!(
+            "no metric `{}` in a {} result; metrics: {}",
+            spec.metric,
+            kind.name(),
+            kind.columns()
+                .iter()
+                .filter(|c| c.unit != "-")
+                .map(|c| c.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let column = &kind.columns()[metric_col];
+    let keys: Vec<P> = sweep.axes.iter().map(|a| a.key).collect();
+    let lens: Vec<usize> = sweep.axes.iter().map(|a| a.values.len()).collect();
+    let (xk, yk, pk) =
+        shape(&keys, &lens, !sweep.is_grid(), spec).map_err(|e| anyhow::anyhow!(e))?;
+    let shown = [Some(xk), yk, pk];
+    let mut others = Vec::new();
+    for k in 0..sweep.axes.len() {
+        if shown.contains(&Some(k)) {
+            continue;
+        }
+        let ax = shown_axis(sweep, k);
+        let index = match spec.at.iter().find(|(p, _)| *p == ax.key) {
+            Some((_, v)) => sweep.axes[k]
+                .values
+                .iter()
+                .position(|w| (w - v).abs() <= 1e-9 * v.abs().max(w.abs()).max(1e-300))
+                .with_context(|| {
+                    format!(
+                        "at: {} = {} is not one of the axis's values",
+                        ax.key.key(),
+                        params::format_value(ax.key, *v)
+                    )
+                })?,
+            None => 0,
+        };
+        others.push((ax, index));
+    }
+    Ok(Layout {
+        metric_col,
+        metric: metric_of(sweep, column),
+        x: shown_axis(sweep, xk),
+        y: yk.map(|k| shown_axis(sweep, k)),
+        panels: pk.map(|k| shown_axis(sweep, k)),
+        others,
+    })
+}
+
+/// The cells of a map: for each panel and cell, the metric (display units) reduced
+/// over the other axes, and whether it is hatched. One `f64` and one flag per cell,
+/// whatever the number of variants.
+pub struct MapData {
+    /// Cells per panel row: `nx * ny`.
+    pub nx: usize,
+    /// Rows.
+    pub ny: usize,
+    /// Per panel, row-major values (`NaN`: empty).
+    pub values: Vec<Vec<f64>>,
+    /// Per panel, [`FLAG_DIVERGED`] where a hatched status left the cell empty.
+    pub flags: Vec<Vec<u8>>,
+    /// Variants per status among those read.
+    pub counts: HashMap<Status, u64>,
+}
+
+/// Running reduction of one cell.
+#[derive(Clone, Copy)]
+struct Acc {
+    v: f64,
+    n: u32,
+    empty: bool,
+    hatched: bool,
+}
+
+/// Reads the cells of `lay` from `variants.csv` (a grid sweep) in one pass.
+fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<MapData> {
+    let nx = lay.x.values.len();
+    let ny = lay.y.as_ref().map_or(1, |a| a.values.len());
+    let np = lay.panels.as_ref().map_or(1, |a| a.values.len());
+    let cells = nx * ny;
+    let mut acc = vec![
+        Acc {
+            v: f64::NAN,
+            n: 0,
+            empty: false,
+            hatched: false
+        };
+        cells * np
+    ];
+    let mut counts = HashMap::new();
+    let n_axes = sweep.axes.len();
+    let scale = lay.metric.scale;
+    for_each_row(csv, n_axes, sweep.len(), |index, cols| {
+        let status = Status::from_name(cols[0]);
+        if let Some(s) = status {
+            *counts.entry(s).or_insert(0) += 1;
+        }
+        let c = sweep.coords(index);
+        for (ax, at) in &lay.others {
+            if reduce == Reduce::Slice && c[ax.k] != *at {
+                return Ok(());
+            }
+        }
+        let ix = c[lay.x.k];
+        let iy = lay.y.as_ref().map_or(0, |a| c[a.k]);
+        let ip = lay.panels.as_ref().map_or(0, |a| c[a.k]);
+        let a = &mut acc[ip * cells + iy * nx + ix];
+        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
+        match cols.get(lay.metric_col).and_then(|t| t.parse::<f64>().ok()) {
+            Some(v) if v.is_finite() => {
+                let v = v * scale;
+                a.v = match (reduce, a.n) {
+                    (_, 0) => v,
+                    (Reduce::Slice, _) => v,
+                    (Reduce::Min, _) => a.v.min(v),
+                    (Reduce::Max, _) => a.v.max(v),
+                    (Reduce::Mean, _) => a.v + v,
+                };
+                a.n += 1;
+            }
+            _ => {
+                a.empty = true;
+                a.hatched |= hatched;
+            }
+        }
+        Ok(())
+    })?;
+    let mut values = Vec::with_capacity(np);
+    let mut flags = Vec::with_capacity(np);
+    for p in 0..np {
+        let part = &acc[p * cells..(p + 1) * cells];
+        // A cell with any empty contributor is empty: a minimum, maximum or mean over
+        // part of the variants is not the map's value.
+        values.push(
+            part.iter()
+                .map(|a| {
+                    if a.empty || a.n == 0 {
+                        f64::NAN
+                    } else if reduce == Reduce::Mean {
+                        a.v / a.n as f64
+                    } else {
+                        a.v
+                    }
+                })
+                .collect(),
+        );
+        flags.push(
+            part.iter()
+                .map(|a| u8::from(a.hatched) * FLAG_DIVERGED)
+                .collect(),
+        );
+    }
+    Ok(MapData {
+        nx,
+        ny,
+        values,
+        flags,
+        counts,
+    })
+}
+
+/// Calls `f` with the index and the metric cells (as text, from `status` on) of every
+/// row of `variants.csv`.
+fn for_each_row(
+    csv: &Path,
+    n_axes: usize,
+    n_variants: u64,
+    mut f: impl FnMut(u64, &[&str]) -> Result<()>,
+) -> Result<u64> {
+    let file = std::fs::File::open(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(file));
+    let mut rec = csv::StringRecord::new();
+    let mut rows = 0u64;
+    // Bounded by the file: one record per iteration.
+    while reader
+        .read_record(&mut rec)
+        .with_context(|| format!("{}: malformed row", csv.display()))?
+    {
+        let cols: Vec<&str> = rec.iter().collect();
+        let line = rec.position().map_or(0, |p| p.line());
+        let index: u64 = cols
+            .first()
+            .and_then(|c| c.parse().ok())
+            .with_context(|| format!("{}:{line}: no index", csv.display()))?;
+        if index >= n_variants {
+            bail!(
+                "{}:{line}: variant {index}, but the sweep has {n_variants}",
+                csv.display()
+            );
+        }
+        if cols.len() < 1 + n_axes + 1 {
+            bail!("{}:{line}: a row without its cells", csv.display());
+        }
+        f(index, &cols[1 + n_axes..])?;
+        rows += 1;
+    }
+    Ok(rows)
+}
+
+/// The title: the sweep's name, the metric, and the speed where the scenario has one
+/// speed (not when speed is swept: then its value is among the fixed ones).
+fn title(sweep: &Sweep, m: &MapMetric) -> String {
+    let speed_swept = sweep.axes.iter().any(|a| a.key == P::Speed);
+    match m.title_speed {
+        TitleSpeed::AtSpeed if !speed_swept => format!(
+            "{}: {} at {} km/h",
+            sweep.name,
+            m.title,
+            fmt_num(sweep.scenario.speed * 3.6)
+        ),
+        TitleSpeed::SearchRange => format!(
+            "{}: {} ({} to {} km/h)",
+            sweep.name,
+            m.title,
+            fmt_num(sweep.scenario.search.from * 3.6),
+            fmt_num(sweep.scenario.search.to * 3.6)
+        ),
+        _ => format!("{}: {}", sweep.name, m.title),
+    }
+}
+
+/// A number as a label: up to 4 significant digits, no trailing zeros.
+fn fmt_num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let d = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.d$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Value `v` (SI) of axis `k` as the map shows it: in the unit shown (`1 MN/m`,
+/// `120 km/h`), choices and booleans by name.
+fn shown_value(sweep: &Sweep, k: usize, v: f64) -> String {
+    format_axis_value(sweep.axes[k].key, v)
+}
+
+/// Value `v` (SI) of parameter `key` in the unit a map shows it in ([`display_unit`]):
+/// `1 MN/m`, `120 km/h`; choices and booleans by name.
+pub fn format_axis_value(key: P, v: f64) -> String {
+    match key.spec().kind {
+        Kind::Real { unit, .. } => {
+            let (u, scale) = display_unit(unit);
+            if u == "-" {
+                fmt_num(v * scale)
+            } else {
+                format!("{} {u}", fmt_num(v * scale))
+            }
+        }
+        _ => params::format_value(key, v),
+    }
+}
+
+/// The subtitle: the preset and the values the other axes take (or how they are
+/// reduced).
+fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce) -> String {
+    let mut parts = vec![format!("preset {}", sweep.preset)];
+    if !sweep.is_grid() {
+        parts.push(format!("all {} points", sweep.len()));
+    } else if reduce == Reduce::Slice {
+        for (ax, i) in &lay.others {
+            let v = sweep.axes[ax.k].values[*i];
+            parts.push(format!(
+                "{} = {}",
+                ax.key.key(),
+                shown_value(sweep, ax.k, v)
+            ));
+        }
+    } else if !lay.others.is_empty() {
+        parts.push(format!(
+            "{} over {}",
+            reduce.name(),
+            lay.others
+                .iter()
+                .map(|(a, _)| a.key.key())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    parts.join(", ")
+}
+
+/// The contour levels of a map (display units) for cells in `range`.
+fn levels(spec: &MapSpec, m: &MapMetric, range: Option<(f64, f64)>) -> Vec<ContourLevel> {
+    let vals: Vec<f64> = match &spec.contour {
+        Levels::Values(v) => v.iter().map(|x| x * m.scale).collect(),
+        Levels::Default => match (m.boundary, range) {
+            (Some(b), _) => vec![b * m.scale],
+            (None, Some((lo, hi))) => round_levels(lo, hi, AUTO_LEVELS),
+            (None, None) => Vec::new(),
+        },
+    };
+    vals.into_iter()
+        .map(|v| ContourLevel {
+            value: v,
+            label: fmt_num(v),
+        })
+        .collect()
+}
+
+/// Draws map `spec` (the `number`-th of the result, from 1) of the finished result
+/// whose `variants.csv` is `csv`, at `size` pixels.
+pub fn draw(
+    sweep: &Sweep,
+    csv: &Path,
+    spec: &MapSpec,
+    number: usize,
+    size: (u32, u32),
+    prov: &Provenance,
+    painter: &Painter<'_>,
+) -> Result<Drawn> {
+    let lay = resolve(sweep, spec)?;
+    let m = lay.metric;
+    let colormap = spec.colormap.unwrap_or(if m.diverging {
+        Colormap::Diverging
+    } else {
+        Colormap::Viridis
+    });
+    let title = title(sweep, &m);
+    let fixed = fixed_values(sweep, &lay, spec.others);
+    let shown = match (&lay.y, sweep.is_grid()) {
+        (_, false) => format!("{} at the sampled points", m.title),
+        (Some(y), true) => format!("{} over {} and {}", m.title, lay.x.key.key(), y.key.key()),
+        (None, true) => format!("{} against {}", m.title, lay.x.key.key()),
+    };
+    let mut hatched_label = m
+        .hatched
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(" or ");
+    if hatched_label.is_empty() {
+        hatched_label = "diverged".into();
+    }
+    let caption = format!(
+        "{shown}{}; {fixed}. Hatched cells: {hatched_label}; grey cells: no value.",
+        lay.panels
+            .as_ref()
+            .map(|p| {
+                let what = if lay.y.is_some() { "panel" } else { "line" };
+                format!(", one {what} per {}", p.key.key())
+            })
+            .unwrap_or_default()
+    );
+    let canvas = if !sweep.is_grid() {
+        draw_points(sweep, csv, &lay, spec, colormap, &title, &fixed, size)?
+    } else if lay.y.is_none() {
+        let data = read_grid(sweep, csv, &lay, spec.others)?;
+        let mut series = Vec::new();
+        for (p, vals) in data.values.iter().enumerate() {
+            let label = match &lay.panels {
+                Some(a) => format!(
+                    "{} = {}",
+                    a.key.key(),
+                    shown_value(sweep, a.k, sweep.axes[a.k].values[p])
+                ),
+                None => m.title.to_string(),
+            };
+            series.push(Series::new(label, lay.x.values.clone(), vals.clone()));
+        }
+        Figure {
+            width: size.0,
+            height: size.1,
+            title: format!("{title} ({fixed})"),
+            panels: vec![Panel {
+                title: String::new(),
+                x_label: lay.x.label.clone(),
+                y_label: m.label.to_string(),
+                series,
+            }],
+        }
+        .render()
+    } else {
+        let data = read_grid(sweep, csv, &lay, spec.others)?;
+        let y = lay.y.as_ref().expect("a 2-d map has y");
+        let mut heat = Heatmap::new(lay.x.heat_axis(), y.heat_axis(), Vec::new());
+        heat.panels = data
+            .values
+            .into_iter()
+            .zip(data.flags)
+            .enumerate()
+            .map(|(p, (values, flags))| HeatPanel {
+                title: lay
+                    .panels
+                    .as_ref()
+                    .map(|a| {
+                        format!(
+                            "{} = {}",
+                            a.key.key(),
+                            shown_value(sweep, a.k, sweep.axes[a.k].values[p])
+                        )
+                    })
+                    .unwrap_or_default(),
+                values,
+                flags,
+            })
+            .collect();
+        heat.title = title.clone();
+        heat.subtitle = fixed.clone();
+        heat.colorbar_label = m.label.to_string();
+        heat.colormap = colormap;
+        heat.hatched_label = hatched_label.clone();
+        heat.width = size.0;
+        heat.height = size.1;
+        heat.contours = levels(spec, &m, heat.value_range());
+        heat.render_on(painter)?
+    };
+    let mut file = format!("{number:02}-{}", m.column);
+    if let Some(y) = &lay.y {
+        write!(file, "-{}-{}", lay.x.key.key(), y.key.key()).ok();
+    } else {
+        write!(file, "-{}", lay.x.key.key()).ok();
+    }
+    file.push_str(".png");
+    let text = vec![
+        ("Title".to_string(), title),
+        ("Description".to_string(), caption.clone()),
+        (
+            "Software".to_string(),
+            format!("railsweep {}", prov.software),
+        ),
+        (
+            "Source".to_string(),
+            format!("railsweep back end {}", prov.backend),
+        ),
+        ("railsweep.sweep".to_string(), sweep.name.clone()),
+        (
+            "railsweep.sweep_sha256".to_string(),
+            prov.sweep_sha256.clone(),
+        ),
+        (
+            "railsweep.fingerprint".to_string(),
+            prov.fingerprint.clone(),
+        ),
+        (
+            "railsweep.metric".to_string(),
+            format!(
+                "{} [{}]",
+                m.column,
+                sweep.scenario.kind.columns()[lay.metric_col].unit
+            ),
+        ),
+        ("railsweep.fixed".to_string(), fixed),
+    ];
+    Ok(Drawn {
+        canvas,
+        file,
+        caption,
+        text,
+    })
+}
+
+/// A sampled sweep's map: each point at its axis values, coloured by the metric.
+#[allow(clippy::too_many_arguments)]
+fn draw_points(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    spec: &MapSpec,
+    colormap: Colormap,
+    title: &str,
+    fixed: &str,
+    size: (u32, u32),
+) -> Result<Canvas> {
+    let y = lay
+        .y
+        .as_ref()
+        .context("a map of sampled points needs two axes (x and y)")?;
+    let mut pts: Vec<(f64, f64, f64, bool)> = Vec::new();
+    let n_axes = sweep.axes.len();
+    for_each_row(csv, n_axes, sweep.len(), |index, cols| {
+        let p = sweep.point(index);
+        let status = Status::from_name(cols[0]);
+        let v = cols
+            .get(lay.metric_col)
+            .and_then(|t| t.parse::<f64>().ok())
+            .map_or(f64::NAN, |v| v * lay.metric.scale);
+        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
+        pts.push((
+            p[lay.x.k] * lay.x.scale,
+            p[y.k] * y.scale,
+            v,
+            hatched && v.is_nan(),
+        ));
+        Ok(())
+    })?;
+    let axis = |a: &ShownAxis| -> HeatAxis {
+        let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        // A single value: a range around it, so that the points sit in the middle.
+        let (lo, hi) = if hi > lo {
+            (lo, hi)
+        } else if a.log && lo > 0.0 {
+            (lo / 2.0, lo * 2.0)
+        } else {
+            (lo - 0.5 * lo.abs().max(1.0), lo + 0.5 * lo.abs().max(1.0))
+        };
+        // A fine virtual grid over the range: the points land where their value is.
+        let n = 200;
+        let vals: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 / (n - 1) as f64;
+                if a.log {
+                    lo * (hi / lo).powf(t)
+                } else {
+                    lo + (hi - lo) * t
+                }
+            })
+            .collect();
+        HeatAxis {
+            label: a.label.clone(),
+            values: vals,
+            log: a.log,
+            categories: Vec::new(),
+        }
+    };
+    let mut heat = Heatmap::new(axis(&lay.x), axis(y), Vec::new());
+    heat.points = pts;
+    heat.title = title.to_string();
+    heat.subtitle = fixed.to_string();
+    heat.colorbar_label = lay.metric.label.to_string();
+    heat.colormap = colormap;
+    heat.width = size.0;
+    heat.height = size.1;
+    heat.contours = Vec::new();
+    let _ = spec;
+    Ok(heat.render())
+}
+
+/// Draws every map of the finished result in `dir` (`variants.csv` there) into
+/// `dir/maps/` and writes `dir/index.html`; returns the files written. `specs`: the
+/// maps to draw (e.g. [`maps_of`]); `only`: draw only the `only`-th of them (from 1,
+/// numbered as in the list).
+#[allow(clippy::too_many_arguments)]
+pub fn write_all(
+    dir: &Path,
+    sweep: &Sweep,
+    specs: &[MapSpec],
+    only: Option<usize>,
+    size: (u32, u32),
+    prov: &Provenance,
+    summary: &[(String, String)],
+    painter: &Painter<'_>,
+) -> Result<Vec<PathBuf>> {
+    if specs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let csv = dir.join("variants.csv");
+    let maps = dir.join(FOLDER);
+    std::fs::create_dir_all(&maps).with_context(|| format!("creating {}", maps.display()))?;
+    let mut written = Vec::new();
+    let mut entries = Vec::new();
+    for (i, spec) in specs.iter().enumerate() {
+        if only.is_some_and(|k| k != i + 1) {
+            continue;
+        }
+        let d = draw(sweep, &csv, spec, i + 1, size, prov, painter)
+            .with_context(|| format!("map {} ({})", i + 1, spec.metric))?;
+        let path = maps.join(&d.file);
+        d.canvas
+            .write_png_with_text(&path, &d.text)
+            .with_context(|| format!("writing {}", path.display()))?;
+        entries.push((d.file.clone(), d.caption.clone()));
+        written.push(path);
+    }
+    let _ = entries;
+    let index = dir.join(INDEX);
+    write_index(&index, &sweep.name, &maps_with_captions(dir), summary)?;
+    written.push(index);
+    Ok(written)
+}
+
+/// Escapes text for HTML.
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Whether the result in `dir` should have maps: its manifest lists `maps`.
+pub fn maps_of_result(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("manifest.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|m| m["files"].get(FOLDER).is_some())
+}
+
+/// Whether `name` is the name of a map railsweep draws: `NN-*.png`.
+pub fn is_map_name(name: &str) -> bool {
+    let b = name.as_bytes();
+    name.ends_with(".png") && b.len() > 7 && b[..2].iter().all(u8::is_ascii_digit) && b[2] == b'-'
+}
+
+/// The maps in `dir/maps/` railsweep drew: `NN-*.png`, in order.
+pub fn map_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir.join(FOLDER))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(is_map_name)
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// The PNG text chunks of the image at `path` (keyword, text).
+pub fn png_text(path: &Path) -> Result<Vec<(String, String)>> {
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.set_ignore_text_chunk(false);
+    let reader = decoder
+        .read_info()
+        .with_context(|| format!("{}: not a PNG image", path.display()))?;
+    let info = reader.info();
+    let mut out: Vec<(String, String)> = info
+        .uncompressed_latin1_text
+        .iter()
+        .map(|t| (t.keyword.clone(), t.text.clone()))
+        .collect();
+    for t in &info.utf8_text {
+        out.push((t.keyword.clone(), t.get_text().unwrap_or_default()));
+    }
+    Ok(out)
+}
+
+/// Every map of `dir/maps/` ([`map_files`]) with its caption (its `Description` chunk).
+fn maps_with_captions(dir: &Path) -> Vec<(String, String)> {
+    map_files(dir)
+        .iter()
+        .map(|p| {
+            let caption = png_text(p)
+                .ok()
+                .and_then(|t| t.into_iter().find(|(k, _)| k == "Description"))
+                .map(|(_, v)| v)
+                .unwrap_or_default();
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            (name, caption)
+        })
+        .collect()
+}
+
+/// `index.html`: every map with its caption and the manifest summary; static, relative
+/// links (opens from the file system).
+fn write_index(
+    path: &Path,
+    sweep_name: &str,
+    maps: &[(String, String)],
+    summary: &[(String, String)],
+) -> Result<()> {
+    let mut h = String::new();
+    let name = esc(sweep_name);
+    writeln!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">"
+    )
+    .ok();
+    writeln!(h, "<title>railsweep: {name}</title>").ok();
+    h.push_str(
+        "<style>body{font-family:'DejaVu Sans',sans-serif;max-width:1000px;margin:2em auto;color:#191919}\
+         figure{margin:2em 0}img{max-width:100%;border:1px solid #ccc}\
+         table{border-collapse:collapse}td{padding:2px 10px;border-bottom:1px solid #eee;vertical-align:top}\
+         figcaption{color:#444}</style>\n</head>\n<body>\n",
+    );
+    writeln!(h, "<h1>{name}</h1>").ok();
+    h.push_str("<table>\n");
+    for (k, v) in summary {
+        writeln!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(v)).ok();
+    }
+    h.push_str("</table>\n<p>Files: <a href=\"manifest.json\">manifest.json</a>, <a href=\"variants.csv\">variants.csv</a>, <a href=\"npy/axes.json\">npy/</a>.</p>\n");
+    for (file, caption) in maps {
+        // The map's number is its file's (`render --map N`).
+        let n = file
+            .get(..2)
+            .and_then(|n| n.parse::<u32>().ok())
+            .unwrap_or(0);
+        writeln!(
+            h,
+            "<figure><img src=\"{FOLDER}/{f}\" alt=\"{c}\"><figcaption>Map {n}: {c}</figcaption></figure>",
+            f = esc(file),
+            c = esc(caption),
+        )
+        .ok();
+    }
+    h.push_str("</body>\n</html>\n");
+    crate::simulate::write_atomic(path, h.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A linear_stability sweep over 3 conicities x 4 stiffnesses x 2 wheelset kinds.
+    const SWEEP: &str = r#"name = "maptest"
+[scenario]
+kind = "linear_stability"
+speed = "100 km/h"
+[[axis]]
+key = "wheel.conicity"
+values = [0.1, 0.2, 0.3]
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "2 MN/m", "4 MN/m", "8 MN/m"]
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw"]
+"#;
+
+    fn sweep() -> Sweep {
+        Sweep::parse(SWEEP, Path::new("maptest.toml")).unwrap()
+    }
+
+    /// Writes a `variants.csv` of `sweep` whose `critical_speed` of the variant at
+    /// coordinates `c` is `f(c)` (m/s; `None`: empty, status `linear_failed`).
+    fn write_csv(sweep: &Sweep, f: impl Fn(&[usize]) -> Option<f64>) -> tempdir::Dir {
+        let kind = sweep.scenario.kind;
+        let col = kind.column("critical_speed").unwrap();
+        let n_cols = kind.columns().len();
+        let mut text = String::from("index");
+        for a in &sweep.axes {
+            text.push_str(&format!(",{}", a.key.key()));
+        }
+        for c in kind.columns() {
+            text.push_str(&format!(",{} [{}]", c.name, c.unit));
+        }
+        text.push('\n');
+        for i in 0..sweep.len() {
+            let c = sweep.coords(i);
+            let mut cells = vec![String::new(); n_cols];
+            match f(&c) {
+                Some(v) => {
+                    cells[0] = "decaying".into();
+                    cells[col] = format!("{v}");
+                }
+                None => cells[0] = "linear_failed".into(),
+            }
+            let axes: Vec<String> = sweep.point(i).iter().map(|v| format!("{v}")).collect();
+            text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
+        }
+        let dir = tempdir::Dir::new();
+        std::fs::write(dir.path().join("variants.csv"), text).unwrap();
+        dir
+    }
+
+    mod tempdir {
+        /// A temporary folder, removed on drop.
+        pub struct Dir(std::path::PathBuf);
+        impl Dir {
+            pub fn new() -> Dir {
+                static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+                let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let p =
+                    std::env::temp_dir().join(format!("railsweep-map-{}-{n}", std::process::id()));
+                std::fs::create_dir_all(&p).unwrap();
+                Dir(p)
+            }
+            pub fn path(&self) -> &std::path::Path {
+                &self.0
+            }
+        }
+        impl Drop for Dir {
+            fn drop(&mut self) {
+                let _ = std::fs::remove_dir_all(&self.0);
+            }
+        }
+    }
+
+    fn spec(reduce: Reduce) -> MapSpec {
+        MapSpec {
+            metric: "critical_speed".into(),
+            x: Some(P::Conicity),
+            y: Some(P::PrimaryKx),
+            others: reduce,
+            ..MapSpec::default()
+        }
+    }
+
+    #[test]
+    fn cells_are_read_where_their_variant_is() {
+        // The value encodes the coordinates: a transposed or shifted index changes it.
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some((100 * c[0] + 10 * c[1] + c[2]) as f64));
+        let mut sp = spec(Reduce::Slice);
+        sp.panels = Some(P::WheelsetKind);
+        let lay = resolve(&s, &sp).unwrap();
+        let d = read_grid(&s, &dir.path().join("variants.csv"), &lay, sp.others).unwrap();
+        assert_eq!((d.nx, d.ny, d.values.len()), (3, 4, 2));
+        for p in 0..2 {
+            for iy in 0..4 {
+                for ix in 0..3 {
+                    let want = (100 * ix + 10 * iy + p) as f64 * 3.6;
+                    assert_eq!(
+                        d.values[p][iy * 3 + ix],
+                        want,
+                        "panel {p} cell ({ix}, {iy})"
+                    );
+                }
+            }
+        }
+        // x and y swapped: the map is the transpose.
+        let mut sw = spec(Reduce::Slice);
+        (sw.x, sw.y) = (Some(P::PrimaryKx), Some(P::Conicity));
+        let lay = resolve(&s, &sw).unwrap();
+        let d = read_grid(&s, &dir.path().join("variants.csv"), &lay, sw.others).unwrap();
+        assert_eq!((d.nx, d.ny), (4, 3));
+        assert_eq!(d.values[0][2 * 4 + 1], (100 * 2 + 10) as f64 * 3.6);
+    }
+
+    #[test]
+    fn other_axes_are_sliced_or_reduced() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some((10 * c[0] + c[1]) as f64 + 0.5 * c[2] as f64));
+        let csv = dir.path().join("variants.csv");
+        let cell = |sp: &MapSpec| {
+            let lay = resolve(&s, sp).unwrap();
+            read_grid(&s, &csv, &lay, sp.others).unwrap().values[0][3 + 2]
+        };
+        // Cell (ix 2, iy 1): 21 m/s for solid, 21.5 for irw, shown in km/h.
+        let kmh = |v: f64| v * 3.6;
+        assert_eq!(cell(&spec(Reduce::Slice)), kmh(21.0));
+        let mut at = spec(Reduce::Slice);
+        at.at = vec![(P::WheelsetKind, 1.0)];
+        assert_eq!(cell(&at), kmh(21.5));
+        assert_eq!(cell(&spec(Reduce::Min)), kmh(21.0));
+        assert_eq!(cell(&spec(Reduce::Max)), kmh(21.5));
+        assert_eq!(cell(&spec(Reduce::Mean)), (kmh(21.0) + kmh(21.5)) / 2.0);
+        // The subtitle names the values used, not the first of a swept key.
+        let lay = resolve(&s, &at).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice),
+            "preset cho-kwak-2012, wheelset.kind = irw"
+        );
+        let lay = resolve(&s, &spec(Reduce::Mean)).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Mean),
+            "preset cho-kwak-2012, mean over wheelset.kind"
+        );
+    }
+
+    #[test]
+    fn a_cell_with_an_empty_variant_is_empty_and_hatched_by_its_status() {
+        let s = sweep();
+        // Variant (ix 1, iy 2, irw) failed: no value.
+        let dir = write_csv(&s, |c| (c != [1, 2, 1]).then_some(50.0));
+        let csv = dir.path().join("variants.csv");
+        for (reduce, empty) in [
+            (Reduce::Slice, false),
+            (Reduce::Min, true),
+            (Reduce::Mean, true),
+        ] {
+            let lay = resolve(&s, &spec(reduce)).unwrap();
+            let d = read_grid(&s, &csv, &lay, reduce).unwrap();
+            let k = 2 * 3 + 1;
+            assert_eq!(d.values[0][k].is_nan(), empty, "{reduce:?}");
+            assert_eq!(d.flags[0][k] == FLAG_DIVERGED, empty, "{reduce:?}");
+            assert_eq!(
+                d.values[0].iter().filter(|v| v.is_nan()).count(),
+                empty as usize
+            );
+        }
+    }
+
+    #[test]
+    fn a_map_of_each_shape_is_drawn_with_its_text() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some(20.0 + c[0] as f64 + 2.0 * c[1] as f64));
+        let csv = dir.path().join("variants.csv");
+        let prov = Provenance {
+            software: "0.1.0 (abc)".into(),
+            backend: "cpu".into(),
+            sweep_sha256: "00ff".into(),
+            fingerprint: "ee".into(),
+        };
+        let d = draw(
+            &s,
+            &csv,
+            &spec(Reduce::Slice),
+            1,
+            (640, 480),
+            &prov,
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert_eq!((d.canvas.width, d.canvas.height), (640, 480));
+        assert_eq!(d.file, "01-critical_speed-wheel.conicity-primary.kx.png");
+        let text: HashMap<_, _> = d.text.iter().cloned().collect();
+        assert_eq!(text["railsweep.metric"], "critical_speed [m/s]");
+        assert_eq!(
+            text["railsweep.fixed"],
+            "preset cho-kwak-2012, wheelset.kind = solid"
+        );
+        assert_eq!(text["railsweep.sweep_sha256"], "00ff");
+        assert_eq!(
+            text["Title"],
+            "maptest: linear critical speed (3.6 to 540 km/h)"
+        );
+        // A line plot over x, one line per wheelset kind.
+        let mut line = MapSpec::of("critical_speed");
+        line.x = Some(P::Conicity);
+        line.panels = Some(P::WheelsetKind);
+        let d = draw(&s, &csv, &line, 2, (640, 480), &prov, &Painter::Cpu).unwrap();
+        assert_eq!(d.file, "02-critical_speed-wheel.conicity.png");
+        assert!(
+            d.caption.contains("against wheel.conicity"),
+            "{}",
+            d.caption
+        );
+        // The default maps of the scenario, then a written set with its index page.
+        let specs = maps_of(&s);
+        assert_eq!(specs.len(), s.scenario.kind.maps().len());
+        let written = write_all(
+            dir.path(),
+            &s,
+            &specs,
+            None,
+            (400, 300),
+            &prov,
+            &[],
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert_eq!(written.len(), specs.len() + 1);
+        let index = std::fs::read_to_string(dir.path().join(INDEX)).unwrap();
+        for f in map_files(dir.path()) {
+            let name = f.file_name().unwrap().to_str().unwrap().to_string();
+            assert!(index.contains(&name), "{name} not on the page");
+            let t = png_text(&f).unwrap();
+            assert!(
+                t.iter()
+                    .any(|(k, v)| k == "railsweep.sweep" && v == "maptest"),
+                "{t:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn display_units_are_the_engineers() {
+        assert_eq!(display_unit("m/s"), ("km/h", 3.6));
+        assert_eq!(display_unit("m"), ("mm", 1e3));
+        assert_eq!(display_unit("N/m"), ("MN/m", 1e-6));
+        assert_eq!(display_unit("W"), ("W", 1.0));
+        assert_eq!(fmt_num(120.0), "120");
+        assert_eq!(fmt_num(0.125), "0.125");
+        assert_eq!(fmt_num(33.333333), "33.33");
+    }
+
+    /// Every shipped sweep (`sweeps/*.toml`) draws its maps (its `[[map]]` tables or
+    /// its scenario's defaults) from a `variants.csv` of its own columns, filled with
+    /// a synthetic field and some empty, hatched variants: every scenario's default
+    /// maps, a sampled sweep's points, panels and line plots.
+    #[test]
+    fn every_shipped_sweep_draws_its_maps() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        let mut kinds = std::collections::HashSet::new();
+        for f in &files {
+            let text = std::fs::read_to_string(f).unwrap();
+            let s = Sweep::parse(&text, f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let kind = s.scenario.kind;
+            kinds.insert(kind.name());
+            let statuses = kind.statuses();
+            let mut csv = String::from("index");
+            for a in &s.axes {
+                csv.push_str(&format!(",{}", a.key.key()));
+            }
+            for c in kind.columns() {
+                csv.push_str(&format!(",{} [{}]", c.name, c.unit));
+            }
+            csv.push('\n');
+            for i in 0..s.len() {
+                let status = statuses[(i as usize) % statuses.len()];
+                let empty = i % 11 == 3;
+                let mut row = vec![i.to_string()];
+                row.extend(s.point(i).iter().map(|v| v.to_string()));
+                for (j, c) in kind.columns().iter().enumerate() {
+                    row.push(if j == 0 {
+                        status.name().to_string()
+                    } else if c.unit == "-" || empty {
+                        String::new()
+                    } else {
+                        (((i as usize) * 7 + j * 13) % 17 + 1).to_string()
+                    });
+                }
+                csv.push_str(&row.join(","));
+                csv.push('\n');
+            }
+            let dir = tempdir::Dir::new();
+            std::fs::write(dir.path().join("variants.csv"), csv).unwrap();
+            let specs = maps_of(&s);
+            let written = write_all(
+                dir.path(),
+                &s,
+                &specs,
+                None,
+                (360, 240),
+                &Provenance::default(),
+                &[],
+                &Painter::Cpu,
+            )
+            .unwrap_or_else(|e| panic!("{}: {e:#}", f.display()));
+            let maps = map_files(dir.path());
+            assert_eq!(maps.len(), specs.len(), "{}", f.display());
+            assert_eq!(written.len(), specs.len() + 1);
+            if s.maps.is_empty() && !s.axes.is_empty() && (s.is_grid() || s.axes.len() > 1) {
+                assert_eq!(specs.len(), kind.maps().len(), "{}", f.display());
+            }
+            for m in &maps {
+                let t = png_text(m).unwrap();
+                assert!(
+                    t.iter()
+                        .any(|(k, v)| k == "railsweep.sweep" && *v == s.name),
+                    "{}",
+                    m.display()
+                );
+            }
+        }
+        let mut kinds: Vec<_> = kinds.into_iter().collect();
+        kinds.sort();
+        assert_eq!(
+            kinds,
+            [
+                "critical_speed",
+                "curving",
+                "linear_stability",
+                "self_centering",
+                "stability_at_speed"
+            ],
+            "the shipped sweeps cover every scenario"
+        );
+    }
+}

@@ -1,0 +1,218 @@
+//! Text through a real font rasteriser: DejaVu Sans, embedded, drawn by `ab_glyph`.
+//!
+//! DejaVu Sans (version 2.37, `assets/fonts/DejaVuSans.ttf`, from Debian's
+//! `fonts-dejavu-core`) is the Bitstream Vera derivative matplotlib also ships as its
+//! default font; its licence (`assets/fonts/LICENSE-DejaVu.txt`: the Bitstream Vera
+//! licence, DejaVu changes public domain) allows embedding and redistribution.
+//!
+//! Text is laid out in *line boxes*: a line at size step `s` is [`line_height`]`(s)`
+//! pixels high, from the font's ascender to its descender, so that layout code can
+//! stack lines without knowing the font. Glyphs are placed at whole-pixel pen
+//! positions along the baseline (advance widths and kerning rounded per glyph), which
+//! keeps text crisp and makes [`text_width`] exact: the pixels drawn never extend past
+//! it by more than a glyph's overhang. Coverage from the rasteriser (0 to 1, by
+//! exact area) is blended with [`Canvas::blend_pixel`]: the same pixels on every
+//! machine (the rasteriser is plain `f32` arithmetic).
+
+use std::sync::OnceLock;
+
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
+
+use super::raster::Canvas;
+
+/// The embedded font file.
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Line-box height of body text (size step 1) [px]: ascender to descender. 16 px is
+/// an em of 13.7 px, matplotlib's default 10 pt at 100 dpi.
+pub const BODY_LINE: i32 = 16;
+
+/// Line-box height of titles (size step 2 and above) [px]: 1.3 x body text, as
+/// matplotlib's `large` title size.
+pub const TITLE_LINE: i32 = 21;
+
+fn font() -> &'static FontRef<'static> {
+    static FONT: OnceLock<FontRef<'static>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        FontRef::try_from_slice(FONT_BYTES).expect("the embedded DejaVu Sans parses")
+    })
+}
+
+/// Height of a line box at size step `scale` (1 = body text, 2 or more = title) [px].
+pub fn line_height(scale: u32) -> i32 {
+    if scale <= 1 {
+        BODY_LINE
+    } else {
+        TITLE_LINE
+    }
+}
+
+/// The font scale whose ascender-to-descender height is `line` pixels (ab_glyph's
+/// `PxScale` is exactly that height).
+fn px_scale(scale: u32) -> PxScale {
+    PxScale::from(line_height(scale) as f32)
+}
+
+/// Pen positions of the glyphs of `text` (whole pixels from the start of the line) and
+/// the total advance [px].
+fn layout(text: &str, scale: u32) -> (Vec<(ab_glyph::GlyphId, i32)>, i32) {
+    let f = font().as_scaled(px_scale(scale));
+    let mut out = Vec::with_capacity(text.len());
+    let mut pen = 0.0f32;
+    let mut prev: Option<ab_glyph::GlyphId> = None;
+    for ch in text.chars() {
+        let ch = if ch.is_control() { ' ' } else { ch };
+        let id = f.glyph_id(ch);
+        if let Some(p) = prev {
+            pen += f.kern(p, id);
+        }
+        out.push((id, pen.round() as i32));
+        pen += f.h_advance(id);
+        prev = Some(id);
+    }
+    (out, pen.round() as i32)
+}
+
+/// Width of `text` at size step `scale` [px]: its advance along the baseline.
+pub fn text_width(text: &str, scale: u32) -> i32 {
+    layout(text, scale).1
+}
+
+/// Calls `plot(dx, dy, coverage)` for every covered pixel of `text` drawn with the top
+/// of its line box at `dy = 0` and its pen starting at `dx = 0`.
+fn rasterise(text: &str, scale: u32, mut plot: impl FnMut(i32, i32, f32)) {
+    let s = px_scale(scale);
+    let f = font().as_scaled(s);
+    let ascent = f.ascent().round();
+    let (glyphs, _) = layout(text, scale);
+    for (id, pen) in glyphs {
+        let g = id.with_scale_and_position(s, ab_glyph::point(pen as f32, ascent));
+        if let Some(outline) = font().outline_glyph(g) {
+            let b = outline.px_bounds();
+            let (x0, y0) = (b.min.x as i32, b.min.y as i32);
+            outline.draw(|x, y, c| {
+                if c > 0.0 {
+                    plot(x0 + x as i32, y0 + y as i32, c.min(1.0));
+                }
+            });
+        }
+    }
+}
+
+/// Draws `text` horizontally, the top-left corner of its line box at (`x`, `y`).
+pub fn draw_text(canvas: &mut Canvas, x: i32, y: i32, text: &str, scale: u32, color: [u8; 4]) {
+    rasterise(text, scale, |dx, dy, c| {
+        canvas.blend_pixel(x as i64 + dx as i64, y as i64 + dy as i64, color, c)
+    });
+}
+
+/// Draws `text` rotated 90 degrees counter-clockwise (reading bottom to top): the line
+/// box occupies columns `x .. x + line_height(scale)`, and the text starts at row `y`
+/// and runs upwards.
+pub fn draw_text_vertical(
+    canvas: &mut Canvas,
+    x: i32,
+    y: i32,
+    text: &str,
+    scale: u32,
+    color: [u8; 4],
+) {
+    // Text right (+dx) is canvas up, text down (+dy) is canvas right.
+    rasterise(text, scale, |dx, dy, c| {
+        canvas.blend_pixel(x as i64 + dy as i64, y as i64 - dx as i64, color, c)
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WHITE: [u8; 4] = [255, 255, 255, 255];
+    const BLACK: [u8; 4] = [0, 0, 0, 255];
+
+    /// Bounding box (x0, y0, x1, y1), inclusive, of the non-white pixels.
+    fn ink(c: &Canvas) -> Option<(u32, u32, u32, u32)> {
+        let mut b: Option<(u32, u32, u32, u32)> = None;
+        for y in 0..c.height {
+            for x in 0..c.width {
+                if c.pixel(x, y) != WHITE {
+                    b = Some(match b {
+                        None => (x, y, x, y),
+                        Some((a, b0, c0, d)) => (a.min(x), b0.min(y), c0.max(x), d.max(y)),
+                    });
+                }
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn capital_h_has_the_font_metrics() {
+        // DejaVu Sans: cap height 1493 / 2048 em, ascender 1901, descender -483; a
+        // 16 px line box is 16 / (1901 + 483) * 2048 = 13.74 px per em, so the cap
+        // height is 10.0 px, its top 1901 - 1493 = 408 units (2.7 px) below the top.
+        let mut c = Canvas::new(40, 20, WHITE);
+        draw_text(&mut c, 5, 0, "H", 1, BLACK);
+        let (x0, y0, x1, y1) = ink(&c).unwrap();
+        let h = y1 - y0 + 1;
+        assert!((10..=11).contains(&h), "cap height {h} px");
+        assert!((2..=3).contains(&y0), "cap top at row {y0}");
+        // H is 1540 units wide (advance 1540, side bearings 201): stems 9.0 px apart.
+        let w = x1 - x0 + 1;
+        assert!((7..=9).contains(&w), "H ink width {w} px");
+        assert!(x0 >= 5, "ink starts at the pen");
+    }
+
+    #[test]
+    fn width_is_the_advance_and_grows_with_the_text() {
+        // DejaVu Sans advances: 'i' 569, 'W' 2025 units: W is the wider glyph.
+        assert!(text_width("W", 1) > 2 * text_width("i", 1));
+        assert_eq!(text_width("", 1), 0);
+        let ab = text_width("ab", 1);
+        assert_eq!(ab, text_width("a", 1) + text_width("b", 1));
+        // A title is wider than body text.
+        assert!(text_width("Critical speed", 2) > text_width("Critical speed", 1));
+        // The ink of a string stays within its advance (plus a pixel of overhang).
+        let mut c = Canvas::new(200, 20, WHITE);
+        draw_text(&mut c, 0, 0, "critical speed [km/h]", 1, BLACK);
+        let (_, _, x1, y1) = ink(&c).unwrap();
+        assert!(x1 as i32 <= text_width("critical speed [km/h]", 1));
+        assert!((y1 as i32) < BODY_LINE, "descenders inside the line box");
+    }
+
+    #[test]
+    fn glyphs_are_anti_aliased() {
+        let mut c = Canvas::new(40, 20, WHITE);
+        draw_text(&mut c, 2, 0, "O", 1, BLACK);
+        let grey = (0..20)
+            .flat_map(|y| (0..40).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let p = c.pixel(x, y);
+                p[0] > 20 && p[0] < 235
+            })
+            .count();
+        assert!(grey > 10, "only {grey} partly covered pixels");
+    }
+
+    #[test]
+    fn vertical_text_is_the_horizontal_text_turned() {
+        let mut h = Canvas::new(60, 20, WHITE);
+        draw_text(&mut h, 0, 0, "Ty", 1, BLACK);
+        let mut v = Canvas::new(20, 60, WHITE);
+        draw_text_vertical(&mut v, 0, 59, "Ty", 1, BLACK);
+        for y in 0..20u32 {
+            for x in 0..60u32 {
+                assert_eq!(h.pixel(x, y), v.pixel(y, 59 - x), "({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
+    fn non_ascii_text_is_drawn() {
+        // The old bitmap font drew '?' for these; DejaVu has them.
+        let mut c = Canvas::new(60, 20, WHITE);
+        draw_text(&mut c, 0, 0, "T\u{3b3} \u{b5}m", 1, BLACK);
+        assert!(ink(&c).is_some());
+        assert!(text_width("\u{3b3}", 1) > 3);
+    }
+}

@@ -1,0 +1,341 @@
+//! The data layer of a map on the GPU: `shaders/map_cells.wgsl`, a compute pipeline
+//! that writes each pixel of a panel's plot box (its nearest cell through the colormap,
+//! grey without a value, striped where hatched) into an offscreen `rgba8uint` storage
+//! texture (no window, no surface), copied into a buffer with rows padded to wgpu's
+//! 256-byte `bytes_per_row` alignment and read back without the padding. The frame
+//! (axes, ticks, text, colour bar, contours) is composited on the CPU as for the CPU
+//! path, so a map drawn on either is the same picture: both draw from the same integer
+//! cell codes ([`HeatPanel::cell_codes`]: the colormap entry, computed once on the host
+//! in `f64`), with integer arithmetic only, and the test
+//! `maps::gpu_and_cpu_draw_the_same_pixels` requires identical pixels.
+//!
+//! As wgpu's `hello_compute` / `repeated_compute`: the device comes from outside
+//! ([`crate::engine::gpu::acquire`]); the pipeline, its layout and the colormap
+//! buffers are built once in [`MapRenderer`] and reused for every panel.
+
+use anyhow::{ensure, Context, Result};
+use wgpu::util::DeviceExt;
+
+use super::heatmap::{HeatPanel, DIVERGED_COLOR, DIVERGED_LIGHT, NO_VALUE_COLOR};
+use super::Colormap;
+use crate::engine::gpu::GpuContext;
+
+/// The kernel's source.
+pub const SOURCE: &str = include_str!("../../shaders/map_cells.wgsl");
+
+/// The workgroup's side (8 x 8 pixels), as in the kernel.
+const GROUP: u32 = 8;
+
+/// Packs an RGBA colour as the kernel reads it (r in the low byte).
+fn pack(c: [u8; 4]) -> u32 {
+    u32::from_le_bytes(c)
+}
+
+/// The GPU renderer of map data layers: one compute pipeline, its bind group layout,
+/// and each colormap's table on the device.
+pub struct MapRenderer {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    /// One table per [`Colormap::ALL`], in that order: its 256 entries, then no value,
+    /// hatch dark, hatch light.
+    tables: Vec<wgpu::Buffer>,
+    /// The largest texture side of the device [px].
+    max_side: u32,
+    /// A smaller tile side [px] (tests of the tiling); `None`: the device's limit.
+    pub tile_side: Option<u32>,
+}
+
+/// The kernel's uniforms, as `Params` in the WGSL.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Params {
+    nx: u32,
+    ny: u32,
+    w: u32,
+    h: u32,
+    ox: i32,
+    oy: i32,
+    tx: u32,
+    ty: u32,
+    tw: u32,
+    th: u32,
+    pad: [u32; 2],
+}
+
+impl MapRenderer {
+    /// Builds the pipeline on `ctx`'s device.
+    pub fn new(ctx: &GpuContext) -> MapRenderer {
+        let device = &ctx.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("map_cells"),
+            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("map_cells"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba8Uint,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("map_cells"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("map_cells"),
+            layout: Some(&pl),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let tables = Colormap::ALL
+            .iter()
+            .map(|cm| {
+                let mut t: Vec<u32> = cm
+                    .table()
+                    .iter()
+                    .map(|&[r, g, b]| pack([r, g, b, 255]))
+                    .collect();
+                t.extend([NO_VALUE_COLOR, DIVERGED_COLOR, DIVERGED_LIGHT].map(pack));
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(cm.name()),
+                    contents: bytemuck::cast_slice(&t),
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+            })
+            .collect();
+        MapRenderer {
+            pipeline,
+            layout,
+            tables,
+            max_side: ctx.limits.max_texture_dimension_2d,
+            tile_side: None,
+        }
+    }
+
+    /// [`HeatPanel::data_layer`] on the GPU: the same arguments, the same pixels. A box
+    /// wider or taller than the device's texture limit is drawn in tiles.
+    #[allow(clippy::too_many_arguments)]
+    pub fn data_layer(
+        &self,
+        ctx: &GpuContext,
+        panel: &HeatPanel,
+        dims: (usize, usize),
+        range: (f64, f64),
+        colormap: Colormap,
+        size: (u32, u32),
+        origin: (i64, i64),
+    ) -> Result<Vec<u8>> {
+        let (nx, ny) = dims;
+        let (w, h) = size;
+        let mut out = vec![0u8; w as usize * h as usize * 4];
+        if nx == 0 || ny == 0 || w == 0 || h == 0 {
+            return Ok(out);
+        }
+        // The kernel's cell index is a 32-bit product: px * nx < 2^32.
+        ensure!(
+            (w as u64) * (nx as u64) < 1 << 32 && (h as u64) * (ny as u64) < 1 << 32,
+            "a {w} x {h} px box of {nx} x {ny} cells is beyond the GPU renderer's 32-bit cell index"
+        );
+        let codes = panel.cell_codes(nx * ny, range);
+        let device = &ctx.device;
+        // Errors of the device (a buffer beyond its limits, out of memory) come back
+        // as errors, not as wgpu's default panic.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let codes = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("map cell codes"),
+            contents: bytemuck::cast_slice(&codes),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            anyhow::bail!("uploading {nx} x {ny} cells to the GPU: {e}");
+        }
+        let cm = Colormap::ALL
+            .iter()
+            .position(|c| *c == colormap)
+            .context("a colormap without a table")?;
+        // Tiles of at most the texture limit (`max_side`, or `tile_side` when set):
+        // each dispatch draws pixels `tx .. tx + tw` of the box with the box's cell
+        // mapping.
+        let side = self.tile_side.unwrap_or(self.max_side).max(GROUP);
+        let mut ty = 0;
+        while ty < h {
+            let th = side.min(h - ty);
+            let mut tx = 0;
+            while tx < w {
+                let tw = side.min(w - tx);
+                let tile = self.tile(ctx, &codes, cm, dims, (w, h), (tx, ty), (tw, th), origin)?;
+                for row in 0..th as usize {
+                    let src = &tile[row * tw as usize * 4..(row + 1) * tw as usize * 4];
+                    let d0 = ((ty as usize + row) * w as usize + tx as usize) * 4;
+                    out[d0..d0 + src.len()].copy_from_slice(src);
+                }
+                tx += tw;
+            }
+            ty += th;
+        }
+        Ok(out)
+    }
+
+    /// One tile: pixels `offset .. offset + tile` of a `size` box.
+    #[allow(clippy::too_many_arguments)]
+    fn tile(
+        &self,
+        ctx: &GpuContext,
+        codes: &wgpu::Buffer,
+        cm: usize,
+        (nx, ny): (usize, usize),
+        (w, h): (u32, u32),
+        (tx, ty): (u32, u32),
+        (tw, th): (u32, u32),
+        origin: (i64, i64),
+    ) -> Result<Vec<u8>> {
+        let device = &ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let params = Params {
+            nx: nx as u32,
+            ny: ny as u32,
+            w,
+            h,
+            ox: origin.0 as i32,
+            oy: origin.1 as i32,
+            tx,
+            ty,
+            tw,
+            th,
+            pad: [0; 2],
+        };
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("map params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("map tile"),
+            size: wgpu::Extent3d {
+                width: tw,
+                height: th,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Uint,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("map_cells"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: codes.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: self.tables[cm].as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+            ],
+        });
+        // Rows padded to the copy alignment (256 bytes).
+        let row = tw * 4;
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = row.div_ceil(align) * align;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("map readback"),
+            size: padded as u64 * th as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(tw.div_ceil(GROUP), th.div_ceil(GROUP), 1);
+        }
+        enc.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(th),
+                },
+            },
+            wgpu::Extent3d {
+                width: tw,
+                height: th,
+                depth_or_array_layers: 1,
+            },
+        );
+        ctx.queue.submit([enc.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            anyhow::bail!("drawing a {tw} x {th} px tile of a map on the GPU: {e}");
+        }
+        let slice = readback.slice(..);
+        let (tx_s, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx_s.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("waiting for the map kernel")?;
+        rx.recv()
+            .context("the map readback was dropped")?
+            .context("mapping the map readback")?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| anyhow::anyhow!("reading the map readback: {e}"))?;
+        let mut out = Vec::with_capacity((row * th) as usize);
+        for r in 0..th as usize {
+            out.extend_from_slice(&data[r * padded as usize..r * padded as usize + row as usize]);
+        }
+        drop(data);
+        readback.unmap();
+        Ok(out)
+    }
+}

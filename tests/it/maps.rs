@@ -1,0 +1,359 @@
+//! The maps of a result: `railsweep render` (its maps again, a new one, bad input), and
+//! the GPU data layer against the CPU's, pixel for pixel.
+
+use crate::cli::{assert_maps, ok_in, Dir, TINY_SWEEP};
+use railsweep::engine::gpu::{acquire, AdapterChoice};
+use railsweep::render::gpu::MapRenderer;
+use railsweep::render::heatmap::{HeatPanel, Painter, FLAG_DIVERGED};
+use railsweep::render::{Colormap, ContourLevel, HeatAxis, Heatmap};
+
+fn tiny_result() -> Dir {
+    let dir = Dir::new();
+    dir.write("sweep.toml", TINY_SWEEP);
+    ok_in(
+        &dir,
+        &["run", "sweep.toml", "--backend", "cpu", "--out", "OUT"],
+    );
+    dir
+}
+
+fn names(dir: &Dir) -> Vec<String> {
+    railsweep::map::map_files(&dir.join("OUT"))
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect()
+}
+
+#[test]
+fn render_redraws_a_result_and_draws_new_maps() {
+    let dir = tiny_result();
+    let maps = assert_maps(&dir.join("OUT"));
+    assert_eq!(
+        names(&dir),
+        [
+            "01-peak_y-wheel.conicity-primary.kx.png",
+            "02-growth_rate-wheel.conicity-primary.kx.png"
+        ]
+    );
+    let before: Vec<Vec<u8>> = maps.iter().map(|p| std::fs::read(p).unwrap()).collect();
+    // Every map again, on the CPU: the same bytes as `run` drew.
+    let out = ok_in(&dir, &["render", "OUT", "--backend", "cpu"]);
+    assert!(out.contains("cells drawn by the CPU"), "{out}");
+    for (p, b) in maps.iter().zip(&before) {
+        assert!(std::fs::read(p).unwrap() == *b, "{} changed", p.display());
+    }
+    // One map, another colormap and size: only it changes.
+    ok_in(
+        &dir,
+        &[
+            "render",
+            "OUT",
+            "--map",
+            "2",
+            "--colormap",
+            "cividis",
+            "--size",
+            "640x480",
+            "--backend",
+            "cpu",
+        ],
+    );
+    assert!(std::fs::read(&maps[0]).unwrap() == before[0]);
+    assert!(std::fs::read(&maps[1]).unwrap() != before[1]);
+    // A new map of another metric, as a line plot over conicity, one line per stiffness.
+    ok_in(
+        &dir,
+        &[
+            "render",
+            "OUT",
+            "--metric",
+            "rms_y",
+            "--x",
+            "wheel.conicity",
+            "--panels",
+            "primary.kx",
+            "--backend",
+            "cpu",
+        ],
+    );
+    assert_eq!(names(&dir).len(), 3);
+    assert_eq!(names(&dir)[2], "03-rms_y-wheel.conicity.png");
+    let index = dir.read("OUT/index.html");
+    assert!(index.contains("03-rms_y-wheel.conicity.png"), "{index}");
+    assert!(index.contains("rms_y"), "{index}");
+    assert_maps(&dir.join("OUT"));
+}
+
+#[test]
+fn render_refuses_bad_input_with_exit_2() {
+    let dir = tiny_result();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["render", "OUT", "--metric", "peak"],
+            &["--metric peak", "peak_y"],
+        ),
+        (
+            &["render", "OUT", "--metric", "rms_y", "--x", "wheel.radius"],
+            &["--x wheel.radius", "wheel.conicity"],
+        ),
+        (
+            &["render", "OUT", "--size", "10x10"],
+            &["--size 10x10", "64"],
+        ),
+        (&["render", "OUT", "--map", "3"], &["--map 3", "2 maps"]),
+        (
+            &["render", "OUT", "--x", "wheel.conicity"],
+            &["--x", "--metric"],
+        ),
+        (&["render", "OUT", "--colormap", "jet"], &["jet", "viridis"]),
+        (
+            &[
+                "render",
+                "OUT",
+                "--metric",
+                "rms_y",
+                "--at",
+                "primary.kx=3 MN/m",
+            ],
+            &["--at", "1 MN/m"],
+        ),
+        (
+            &[
+                "render",
+                "OUT",
+                "--metric",
+                "rms_y",
+                "--contour",
+                "120 km/h",
+            ],
+            &["--contour 120 km/h"],
+        ),
+        (
+            &["render", "nowhere"],
+            &["nowhere", "not a finished railsweep result"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let before = std::fs::read(dir.join("OUT/index.html")).unwrap();
+        let o = dir.railsweep(args);
+        let err = crate::cli::stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        for n in *needles {
+            assert!(
+                err.contains(n),
+                "{args:?}: stderr does not mention {n:?}: {err}"
+            );
+        }
+        assert_eq!(
+            std::fs::read(dir.join("OUT/index.html")).unwrap(),
+            before,
+            "{args:?} wrote"
+        );
+        assert_eq!(names(&dir).len(), 2, "{args:?} drew a map");
+    }
+}
+
+/// Maps whose cells exercise every branch of the data layer: a fresh random field
+/// (seed printed), empty and hatched cells, a single-valued panel, the diverging map,
+/// widths that are no multiple of 64 pixels (the readback's 256-byte row padding), and
+/// tiles smaller than the box.
+#[test]
+fn gpu_and_cpu_draw_the_same_pixels() {
+    let test = "maps::gpu_and_cpu_draw_the_same_pixels";
+    let Some(ctx) = acquire(AdapterChoice::Any).expect("querying adapters") else {
+        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
+            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
+        }
+        crate::backends::skipped(test);
+        return;
+    };
+    let seed = railsweep::consistency::fresh_seed();
+    println!("seed {seed}, adapter {}", ctx.info.name);
+    let mut state = seed | 1;
+    let mut rnd = move || {
+        // xorshift64*
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut renderer = MapRenderer::new(&ctx);
+    let mut compared = 0u64;
+    for (k, (nx, ny, w, h)) in [
+        (7, 5, 333, 217),
+        (40, 33, 501, 377),
+        (3, 1, 90, 70),
+        (64, 64, 260, 260),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let field = |rnd: &mut dyn FnMut() -> f64, scale: f64| -> (Vec<f64>, Vec<u8>) {
+            let mut v = Vec::new();
+            let mut f = Vec::new();
+            for _ in 0..nx * ny {
+                let u = rnd();
+                v.push(if u < 0.05 {
+                    f64::NAN
+                } else {
+                    (rnd() - 0.3) * scale
+                });
+                f.push(if (0.05..0.1).contains(&u) {
+                    FLAG_DIVERGED
+                } else {
+                    0
+                });
+            }
+            (v, f)
+        };
+        let (v1, f1) = field(&mut rnd, 100.0);
+        let (v2, f2) = field(&mut rnd, 1e-3);
+        let mut heat = Heatmap::new(
+            HeatAxis::new("x", (0..nx).map(|i| i as f64).collect()),
+            HeatAxis::new("y", (0..ny).map(|i| i as f64).collect()),
+            Vec::new(),
+        );
+        heat.panels = vec![
+            HeatPanel {
+                title: "a".into(),
+                values: v1,
+                flags: f1,
+            },
+            HeatPanel {
+                title: "b".into(),
+                values: v2,
+                flags: f2,
+            },
+            HeatPanel {
+                title: "c".into(),
+                values: vec![4.0; nx * ny],
+                flags: Vec::new(),
+            },
+        ];
+        heat.colormap = Colormap::ALL[k % 3];
+        heat.contours = vec![ContourLevel {
+            value: 10.0,
+            label: "10".into(),
+        }];
+        heat.width = 3 * w + 200;
+        heat.height = h + 150;
+        renderer.tile_side = if k == 1 { Some(64) } else { None };
+        let cpu = heat.render_on(&Painter::Cpu).unwrap();
+        let gpu = heat
+            .render_on(&Painter::Gpu {
+                renderer: &renderer,
+                ctx: &ctx,
+            })
+            .unwrap();
+        assert_eq!(cpu.rgba.len(), gpu.rgba.len());
+        let differ: Vec<usize> = (0..cpu.rgba.len() / 4)
+            .filter(|&i| cpu.rgba[i * 4..i * 4 + 4] != gpu.rgba[i * 4..i * 4 + 4])
+            .collect();
+        if let Some(&i) = differ.first() {
+            let (x, y) = (i % cpu.width as usize, i / cpu.width as usize);
+            panic!(
+                "seed {seed}, map {k} ({nx} x {ny} cells, {}): {} pixels differ; first at ({x}, {y}): cpu {:?}, gpu {:?}",
+                heat.colormap.name(),
+                differ.len(),
+                &cpu.rgba[i * 4..i * 4 + 4],
+                &gpu.rgba[i * 4..i * 4 + 4]
+            );
+        }
+        compared += (cpu.rgba.len() / 4) as u64;
+    }
+    println!("{compared} pixels identical");
+}
+
+/// `render --backend gpu` draws the bytes `--backend cpu` draws.
+#[test]
+fn render_on_the_gpu_writes_the_cpu_bytes() {
+    let test = "maps::render_on_the_gpu_writes_the_cpu_bytes";
+    if acquire(AdapterChoice::Any)
+        .expect("querying adapters")
+        .is_none()
+    {
+        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
+            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found");
+        }
+        crate::backends::skipped(test);
+        return;
+    }
+    let dir = tiny_result();
+    let cpu: Vec<Vec<u8>> = railsweep::map::map_files(&dir.join("OUT"))
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    let out = ok_in(&dir, &["render", "OUT", "--backend", "gpu"]);
+    assert!(out.contains("cells drawn by the GPU"), "{out}");
+    let gpu: Vec<Vec<u8>> = railsweep::map::map_files(&dir.join("OUT"))
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    assert_eq!(cpu.len(), gpu.len());
+    for (k, (a, b)) in cpu.iter().zip(&gpu).enumerate() {
+        assert!(a == b, "map {} differs between the CPU and the GPU", k + 1);
+    }
+}
+
+/// `[[map]]` tables are checked before the run: exit 2, nothing written, the error names
+/// the file, its line, the key and a fix.
+#[test]
+fn map_tables_are_checked_before_the_run() {
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "metric = \"peak\"",
+            &[
+                "sweep.toml:",
+                "map[0].metric",
+                "`peak` is not a metric",
+                "did you mean `peak_y`?",
+            ],
+        ),
+        (
+            "metric = \"rms_y\"\nx = \"wheel.radius\"",
+            &["map[0].x", "not swept", "wheel.conicity"],
+        ),
+        (
+            "metric = \"rms_y\"\nothers = \"median\"",
+            &["map[0].others", "median", "slice"],
+        ),
+        (
+            "metric = \"rms_y\"\ncolormap = \"jet\"",
+            &["map[0].colormap", "jet", "viridis"],
+        ),
+        (
+            "metric = \"rms_y\"\ncontour = [\"120 km/h\"]",
+            &["map[0].contour[0]", "km/h"],
+        ),
+        (
+            "metric = \"rms_y\"\nat = { \"primary.kx\" = \"3 MN/m\" }",
+            &["map[0].at", "3 MN/m", "not one of the axis's values"],
+        ),
+        // The defaults filled in: x is wheel.conicity, so panels may not take it.
+        (
+            "metric = \"rms_y\"\npanels = \"wheel.conicity\"\ny = \"primary.kx\"",
+            &["map[0]", "y but no x"],
+        ),
+        (
+            "metric = \"rms_y\"\nx = \"primary.kx\"\npanels = \"primary.kx\"",
+            &["map[0]", "`primary.kx` is both x and panels"],
+        ),
+        (
+            "metric = \"rms_y\"\nat = { \"wheel.conicity\" = 0.05 }",
+            &["map[0]", "`at` fixes `wheel.conicity`, which the map shows"],
+        ),
+        (
+            "metric = \"rms_y\"\nshade = 1",
+            &["map[0].shade", "unknown key"],
+        ),
+    ];
+    for (body, needles) in cases {
+        let dir = Dir::new();
+        let mut lines: Vec<&str> = TINY_SWEEP.lines().collect();
+        assert_eq!(lines[5], "");
+        let table = format!("[[map]]\n{body}");
+        lines[5] = &table;
+        dir.write("sweep.toml", &(lines.join("\n") + "\n"));
+        dir.assert_usage_error(&["run", "sweep.toml", "--out", "OUT"], "OUT", needles);
+    }
+}
