@@ -977,7 +977,6 @@ pub fn write_all(
     let maps = dir.join(FOLDER);
     std::fs::create_dir_all(&maps).with_context(|| format!("creating {}", maps.display()))?;
     let mut written = Vec::new();
-    let mut entries = Vec::new();
     for (i, spec) in specs.iter().enumerate() {
         if only.is_some_and(|k| k != i + 1) {
             continue;
@@ -988,10 +987,8 @@ pub fn write_all(
         d.canvas
             .write_png_with_text(&path, &d.text)
             .with_context(|| format!("writing {}", path.display()))?;
-        entries.push((d.file.clone(), d.caption.clone()));
         written.push(path);
     }
-    let _ = entries;
     let index = dir.join(INDEX);
     write_index(&index, &sweep.name, &maps_with_captions(dir), summary)?;
     written.push(index);
