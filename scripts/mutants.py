@@ -221,8 +221,8 @@ MAP_LIB = ["map::", "render::heatmap::"]
 MAP_GPU = ["maps::"]
 ISSUE11_MAPS = [
     ("map-cell-transposed", "src/map/mod.rs", "let a = &mut acc[ip * cells + iy * nx + ix];", "let a = &mut acc[ip * cells + ix * ny + iy];", MAP_LIB),
-    ("map-mean-not-divided", "src/map/mod.rs", "a.v / a.n as f64", "a.v", MAP_LIB),
-    ("map-empty-contributor-ignored", "src/map/mod.rs", "if a.empty || a.n == 0 {", "if a.n == 0 {", MAP_LIB),
+    ("map-mean-not-divided", "src/map/mod.rs", "values[p][cell] /= n[cell] as f64;", "values[p][cell] /= 1.0;", MAP_LIB),
+    ("map-empty-contributor-ignored", "src/map/mod.rs", "if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 {", "if *f & CELL_SEEN == 0 {", MAP_LIB),
     ("map-at-ignored", "src/map/mod.rs", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key) {", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key && false) {", MAP_LIB),
     ("contour-y-not-flipped", "src/render/heatmap.rs", "let py = plot.y as f64 + plot.h as f64 - (gy + 0.5) * plot.h as f64 / ny as f64;", "let py = plot.y as f64 + (gy + 0.5) * plot.h as f64 / ny as f64;", MAP_LIB),
     ("diverging-not-centred", "src/render/heatmap.rs", "if self.colormap.is_diverging() {", "if false {", MAP_LIB),

@@ -343,12 +343,14 @@ impl History {
             x_label: "time [s]".into(),
             y_label: "y [mm]".into(),
             series: ws_series(ws::Y, 1e3, "y"),
+            x_log: false,
         });
         panels.push(Panel {
             title: "Wheelset yaw angles".into(),
             x_label: "time [s]".into(),
             y_label: "yaw [mrad]".into(),
             series: ws_series(ws::PSI, 1e3, "yaw"),
+            x_log: false,
         });
         if self.config.n_fr() > 0 {
             panels.push(Panel {
@@ -361,6 +363,7 @@ impl History {
                             .map(|y| Series::new(format!("frame {} y", j + 1), self.t.clone(), y))
                     })
                     .collect(),
+                x_log: false,
             });
         }
         Figure {

@@ -1,14 +1,17 @@
 //! `railsweep check`: a sweep (or a random batch) on the CPU and the GPU back ends,
-//! every state and metric compared.
+//! every state and metric compared; then the maps' data layer drawn by both
+//! ([`crate::render::compare`]), every pixel compared.
 
 use super::{arith, check_steps, UsageError};
 use crate::consistency;
-use crate::engine::gpu::Arithmetic;
+use crate::engine::gpu::{acquire, AdapterChoice, Arithmetic};
 use crate::engine::{BackendChoice, Run};
 use crate::params::{Params, P};
 use crate::physics::Vehicle;
+use crate::render::compare;
+use crate::render::gpu::MapRenderer;
 use crate::sweep::Sweep;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,7 +26,8 @@ pub struct CheckArgs {
     /// Instead of a sweep: this many random variants covering every configuration.
     #[arg(long)]
     pub random: Option<usize>,
-    /// Seed for --random [default: fresh, printed].
+    /// Seed for --random and for the random fields of the maps compared [default:
+    /// fresh, printed].
     #[arg(long)]
     pub seed: Option<u64>,
     /// Compare the unfenced (fast) shader instead of the exact one.
@@ -146,9 +150,24 @@ pub fn check(args: CheckArgs) -> Result<ExitCode> {
         consistency::Tolerances::default(),
     );
     println!("{report}");
-    Ok(if report.passed() {
+    let maps = compare_maps(args.seed)?;
+    println!("{maps}");
+    Ok(if report.passed() && maps.passed() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
+}
+
+/// The maps' data layer drawn on the CPU and on the GPU ([`compare::compare_painters`])
+/// on the adapter the GPU back end uses; fresh fields unless `--seed` is given.
+fn compare_maps(seed: Option<u64>) -> Result<compare::MapComparison> {
+    let ctx = acquire(AdapterChoice::Any)?
+        .context("no GPU adapter for the maps' comparison (the GPU back end found one)")?;
+    let mut renderer = MapRenderer::new(&ctx);
+    compare::compare_painters(
+        &ctx,
+        &mut renderer,
+        seed.unwrap_or_else(consistency::fresh_seed),
+    )
 }

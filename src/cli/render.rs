@@ -253,21 +253,11 @@ fn parse_size(text: &str) -> Result<(u32, u32), UsageError> {
 /// The map `--metric` asks for, checked against the result's sweep.
 fn adhoc(args: &RenderArgs, sweep: &Sweep, metric: &str) -> Result<MapSpec, UsageError> {
     let kind = sweep.scenario.kind;
-    let metrics: Vec<&str> = kind
-        .columns()
-        .iter()
-        .filter(|c| c.unit != "-")
-        .map(|c| c.name)
-        .collect();
-    let Some(column) = kind
-        .columns()
-        .iter()
-        .find(|c| c.name == metric && c.unit != "-")
-    else {
+    let Some(column) = kind.metrics().find(|c| c.name == metric) else {
         return Err(UsageError(format!(
             "--metric {metric}: not a metric of this {} result; metrics: {}",
             kind.name(),
-            metrics.join(", ")
+            kind.metric_names()
         )));
     };
     let swept: Vec<&str> = sweep.axes.iter().map(|a| a.key.key()).collect();
@@ -315,11 +305,7 @@ fn adhoc(args: &RenderArgs, sweep: &Sweep, metric: &str) -> Result<MapSpec, Usag
         };
         let value = crate::params::parse_value_in(axis.key, v, None)
             .map_err(|e| UsageError(format!("--at {a}: {e}")))?;
-        if !axis
-            .values
-            .iter()
-            .any(|&w| (w - value).abs() <= 1e-9 * w.abs().max(value.abs()).max(1e-300))
-        {
+        if axis.position(value).is_none() {
             return Err(UsageError(format!(
                 "--at {a}: not one of the axis's values ({})",
                 axis.values

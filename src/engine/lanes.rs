@@ -13,7 +13,7 @@ use crate::physics::accumulators::Accum;
 use crate::physics::contact_table::TableRef;
 use crate::physics::dynamics::State;
 use crate::physics::real::Real;
-use crate::physics::vehicle::{each_active_slot, ws, Config, Fixed, Shape, N_STATE, WS_STRIDE};
+use crate::physics::vehicle::{each_active_slot, ws, Config, Shape, N_STATE, WS_STRIDE};
 use crate::physics::Vehicle;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -188,7 +188,8 @@ pub fn lane_width() -> usize {
 /// portable [`Lanes`] at the baseline. Wider vectors change how many lanes one
 /// instruction processes, not the IEEE `f32` result of any lane (rustc never contracts
 /// to FMA), so all give identical bits. Under AVX-512 and AVX2 the vehicle configuration,
-/// wheelset kind and track switch are also compile-time constants ([`Fixed`]): one
+/// wheelset kind and track switch are also compile-time constants
+/// ([`Fixed`](crate::physics::vehicle::Fixed)): one
 /// instantiation per triple, so that the compiler unrolls the loops over bodies and
 /// state slots and keeps the states in use in registers (the other switches stay
 /// run-time, uniform branches).
@@ -234,37 +235,104 @@ pub fn integrate_lanes_with(
     }
 }
 
-/// Calls `$f::<VEH, WS, TRACK>` for the configuration of the lane group.
-#[cfg(target_arch = "x86_64")]
+// Build cost. Each `Fixed` instantiation below is one function of 30-170 kB of machine
+// code (the whole RK4 step inlined, every loop over bodies and slots written out): 60 of
+// them, LLVM's largest work in the crate. Two rules keep that affordable:
+//
+// * Each (vehicle, wheelset kind) pair's instantiations are defined in a module of
+//   their own (`shape_modules!`). rustc places a generic function's instantiations in
+//   the codegen unit of the module that defines it; with one module for all 60, one
+//   codegen unit held 5 MB of code and LLVM compiled it on one thread for 15-20 minutes
+//   while the other cores idled. Fifteen modules let it spread them over the cores.
+// * The library's own unit-test build (`cfg(test)`) does not instantiate them: there
+//   the AVX-512 and AVX2 lanes run the configuration as a run-time value (the path the
+//   `baseline` lanes take), the same equations and the same bits (every lane path is
+//   bit-identical with the scalar path). The library every other target links (the
+//   binary, the integration tests, benches) has them, and the integration tests check
+//   each of them against the scalar path on every configuration
+//   (`conformance::every_lane_instruction_set_reproduces_the_scalar_path`). Without this
+//   rule `cargo test` compiles the 60 functions twice.
+
+/// One module per (vehicle, wheelset kind) pair holding its `Fixed` instantiations for
+/// both instruction sets and both track switches; `shaped!` calls them.
+#[cfg(all(target_arch = "x86_64", not(test)))]
+macro_rules! shape_modules {
+    ($($m:ident = ($veh:literal, $ws:literal);)*) => {$(
+        mod $m {
+            use super::*;
+            use crate::physics::vehicle::Fixed;
+
+            /// [`integrate_lanes_impl`] over `F32x16` with the pair and `TRACK` fixed.
+            #[target_feature(enable = "avx512f")]
+            pub(super) unsafe fn avx512<const TRACK: bool>(
+                vs: &[&Vehicle<f32>],
+                run: &Run,
+            ) -> Vec<VariantResult> {
+                integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<$veh, $ws, TRACK>(vs[0].config))
+            }
+
+            /// [`integrate_lanes_impl`] over `F32x8` with the pair and `TRACK` fixed.
+            #[target_feature(enable = "avx2")]
+            pub(super) unsafe fn avx2<const TRACK: bool>(
+                vs: &[&Vehicle<f32>],
+                run: &Run,
+            ) -> Vec<VariantResult> {
+                integrate_lanes_impl::<F32x8, _>(vs, run, Fixed::<$veh, $ws, TRACK>(vs[0].config))
+            }
+        }
+    )*};
+}
+
+#[cfg(all(target_arch = "x86_64", not(test)))]
+shape_modules! {
+    wheelset_solid = (0, 0);
+    wheelset_irw = (0, 1);
+    wheelset_dcw = (0, 2);
+    bogie_solid = (1, 0);
+    bogie_irw = (1, 1);
+    bogie_dcw = (1, 2);
+    half_car_solid = (2, 0);
+    half_car_irw = (2, 1);
+    half_car_dcw = (2, 2);
+    full_car_solid = (3, 0);
+    full_car_irw = (3, 1);
+    full_car_dcw = (3, 2);
+    two_axle_solid = (4, 0);
+    two_axle_irw = (4, 1);
+    two_axle_dcw = (4, 2);
+}
+
+/// Calls `$m::$f::<TRACK>` of the shape module `$m` of the lane group's configuration.
+#[cfg(all(target_arch = "x86_64", not(test)))]
 macro_rules! shaped {
     ($vs:expr, $run:expr, $f:ident) => {{
         use crate::physics::vehicle::{VehicleKind as V, WheelsetKind as W};
         let c = $vs[0].config;
         macro_rules! by_track {
-            ($veh:literal, $ws:literal) => {
+            ($m:ident) => {
                 if c.track {
-                    $f::<$veh, $ws, true>($vs, $run)
+                    $m::$f::<true>($vs, $run)
                 } else {
-                    $f::<$veh, $ws, false>($vs, $run)
+                    $m::$f::<false>($vs, $run)
                 }
             };
         }
         match (c.vehicle, c.wheelset) {
-            (V::Wheelset, W::Solid) => by_track!(0, 0),
-            (V::Wheelset, W::Irw) => by_track!(0, 1),
-            (V::Wheelset, W::Dcw) => by_track!(0, 2),
-            (V::Bogie, W::Solid) => by_track!(1, 0),
-            (V::Bogie, W::Irw) => by_track!(1, 1),
-            (V::Bogie, W::Dcw) => by_track!(1, 2),
-            (V::HalfCar, W::Solid) => by_track!(2, 0),
-            (V::HalfCar, W::Irw) => by_track!(2, 1),
-            (V::HalfCar, W::Dcw) => by_track!(2, 2),
-            (V::FullCar, W::Solid) => by_track!(3, 0),
-            (V::FullCar, W::Irw) => by_track!(3, 1),
-            (V::FullCar, W::Dcw) => by_track!(3, 2),
-            (V::TwoAxle, W::Solid) => by_track!(4, 0),
-            (V::TwoAxle, W::Irw) => by_track!(4, 1),
-            (V::TwoAxle, W::Dcw) => by_track!(4, 2),
+            (V::Wheelset, W::Solid) => by_track!(wheelset_solid),
+            (V::Wheelset, W::Irw) => by_track!(wheelset_irw),
+            (V::Wheelset, W::Dcw) => by_track!(wheelset_dcw),
+            (V::Bogie, W::Solid) => by_track!(bogie_solid),
+            (V::Bogie, W::Irw) => by_track!(bogie_irw),
+            (V::Bogie, W::Dcw) => by_track!(bogie_dcw),
+            (V::HalfCar, W::Solid) => by_track!(half_car_solid),
+            (V::HalfCar, W::Irw) => by_track!(half_car_irw),
+            (V::HalfCar, W::Dcw) => by_track!(half_car_dcw),
+            (V::FullCar, W::Solid) => by_track!(full_car_solid),
+            (V::FullCar, W::Irw) => by_track!(full_car_irw),
+            (V::FullCar, W::Dcw) => by_track!(full_car_dcw),
+            (V::TwoAxle, W::Solid) => by_track!(two_axle_solid),
+            (V::TwoAxle, W::Irw) => by_track!(two_axle_irw),
+            (V::TwoAxle, W::Dcw) => by_track!(two_axle_dcw),
         }
     }};
 }
@@ -272,33 +340,19 @@ macro_rules! shaped {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn integrate_lanes_avx512(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    shaped!(vs, run, fixed_avx512)
+    #[cfg(not(test))]
+    return shaped!(vs, run, avx512);
+    #[cfg(test)]
+    return integrate_lanes_impl::<F32x16, _>(vs, run, vs[0].config);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn integrate_lanes_avx2(vs: &[&Vehicle<f32>], run: &Run) -> Vec<VariantResult> {
-    shaped!(vs, run, fixed_avx2)
-}
-
-/// [`integrate_lanes_impl`] over `F32x16` for one (vehicle, wheelset kind, track) triple.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn fixed_avx512<const VEH: u8, const WS: u8, const TRACK: bool>(
-    vs: &[&Vehicle<f32>],
-    run: &Run,
-) -> Vec<VariantResult> {
-    integrate_lanes_impl::<F32x16, _>(vs, run, Fixed::<VEH, WS, TRACK>(vs[0].config))
-}
-
-/// [`integrate_lanes_impl`] over `F32x8` for one (vehicle, wheelset kind, track) triple.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn fixed_avx2<const VEH: u8, const WS: u8, const TRACK: bool>(
-    vs: &[&Vehicle<f32>],
-    run: &Run,
-) -> Vec<VariantResult> {
-    integrate_lanes_impl::<F32x8, _>(vs, run, Fixed::<VEH, WS, TRACK>(vs[0].config))
+    #[cfg(not(test))]
+    return shaped!(vs, run, avx2);
+    #[cfg(test)]
+    return integrate_lanes_impl::<F32x8, _>(vs, run, vs[0].config);
 }
 
 /// Bit `l` set where lane `l` is still within bounds: the test of

@@ -8,7 +8,6 @@
 //! axes the map does not show) -> [`Heatmap`] / [`Figure`] -> PNG. The same function
 //! draws the maps of `run` and of `railsweep render`.
 
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -150,17 +149,19 @@ pub fn display_unit(unit: &str) -> (&str, f64) {
 }
 
 /// The metric of a map as shown: the scenario's [`MapMetric`] when it is one of its
-/// default maps, else its column's name, with the unit shown ([`display_unit`]).
-fn metric_of(sweep: &Sweep, column: &Column) -> MapMetric {
+/// default maps, else its column's name, with the unit shown ([`display_unit`]); and the
+/// colour bar's label.
+fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, String) {
     let kind = sweep.scenario.kind;
     if let Some(m) = kind.maps().iter().find(|m| m.column == column.name) {
-        return *m;
+        return (*m, m.label.to_string());
     }
     let (unit, scale) = display_unit(column.unit);
     let main = kind.map();
-    MapMetric {
+    let metric = MapMetric {
         column: column.name,
-        label: Box::leak(format!("{} [{unit}]", column.name).into_boxed_str()),
+        // Not a static label: the map's own (`Layout::label`) is returned beside it.
+        label: "",
         scale,
         title: column.name,
         hatched: main.hatched,
@@ -169,7 +170,8 @@ fn metric_of(sweep: &Sweep, column: &Column) -> MapMetric {
             .contains(&column.name)
             .then_some(0.0),
         diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
-    }
+    };
+    (metric, format!("{} [{unit}]", column.name))
 }
 
 /// An axis of the sweep as a map shows it.
@@ -323,6 +325,8 @@ pub struct Drawn {
 struct Layout {
     metric_col: usize,
     metric: MapMetric,
+    /// The colour bar's (or the line plot's y axis's) label: the metric and its unit.
+    label: String,
     x: ShownAxis,
     y: Option<ShownAxis>,
     panels: Option<ShownAxis>,
@@ -422,12 +426,7 @@ fn resolve(sweep: &Sweep, spec: &MapSpec) -> Result<Layout> {
             "no metric `{}` in a {} result; metrics: {}",
             spec.metric,
             kind.name(),
-            kind.columns()
-                .iter()
-                .filter(|c| c.unit != "-")
-                .map(|c| c.name)
-                .collect::<Vec<_>>()
-                .join(", ")
+            kind.metric_names()
         )
     })?;
     let column = &kind.columns()[metric_col];
@@ -443,24 +442,22 @@ fn resolve(sweep: &Sweep, spec: &MapSpec) -> Result<Layout> {
         }
         let ax = shown_axis(sweep, k);
         let index = match spec.at.iter().find(|(p, _)| *p == ax.key) {
-            Some((_, v)) => sweep.axes[k]
-                .values
-                .iter()
-                .position(|w| (w - v).abs() <= 1e-9 * v.abs().max(w.abs()).max(1e-300))
-                .with_context(|| {
-                    format!(
-                        "at: {} = {} is not one of the axis's values",
-                        ax.key.key(),
-                        params::format_value(ax.key, *v)
-                    )
-                })?,
+            Some((_, v)) => sweep.axes[k].position(*v).with_context(|| {
+                format!(
+                    "at: {} = {} is not one of the axis's values",
+                    ax.key.key(),
+                    params::format_value(ax.key, *v)
+                )
+            })?,
             None => 0,
         };
         others.push((ax, index));
     }
+    let (metric, label) = metric_of(sweep, column);
     Ok(Layout {
         metric_col,
-        metric: metric_of(sweep, column),
+        metric,
+        label,
         x: shown_axis(sweep, xk),
         y: yk.map(|k| shown_axis(sweep, k)),
         panels: pk.map(|k| shown_axis(sweep, k)),
@@ -480,18 +477,12 @@ pub struct MapData {
     pub values: Vec<Vec<f64>>,
     /// Per panel, [`FLAG_DIVERGED`] where a hatched status left the cell empty.
     pub flags: Vec<Vec<u8>>,
-    /// Variants per status among those read.
-    pub counts: HashMap<Status, u64>,
 }
 
-/// Running reduction of one cell.
-#[derive(Clone, Copy)]
-struct Acc {
-    v: f64,
-    n: u32,
-    empty: bool,
-    hatched: bool,
-}
+/// [`read_grid`]'s working bits in a cell's flag byte (beside [`FLAG_DIVERGED`], the
+/// only bit left when it returns): a contributor had no value; some contributor had one.
+const CELL_EMPTY: u8 = 0x40;
+const CELL_SEEN: u8 = 0x80;
 
 /// Reads the cells of `lay` from `variants.csv` (a grid sweep) in one pass.
 fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<MapData> {
@@ -499,23 +490,19 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
     let ny = lay.y.as_ref().map_or(1, |a| a.values.len());
     let np = lay.panels.as_ref().map_or(1, |a| a.values.len());
     let cells = nx * ny;
-    let mut acc = vec![
-        Acc {
-            v: f64::NAN,
-            n: 0,
-            empty: false,
-            hatched: false
-        };
-        cells * np
-    ];
-    let mut counts = HashMap::new();
+    // The map's memory: one f64 and one flag byte per cell, reduced in place (and a
+    // count per cell for a mean), moved into the panels without a copy.
+    let mut values = vec![vec![f64::NAN; cells]; np];
+    let mut flags = vec![vec![0u8; cells]; np];
+    let mut counts = if reduce == Reduce::Mean {
+        vec![vec![0u32; cells]; np]
+    } else {
+        Vec::new()
+    };
     let n_axes = sweep.axes.len();
     let scale = lay.metric.scale;
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
         let status = Status::from_name(cols[0]);
-        if let Some(s) = status {
-            *counts.entry(s).or_insert(0) += 1;
-        }
         let c = sweep.coords(index);
         for (ax, at) in &lay.others {
             if reduce == Reduce::Slice && c[ax.k] != *at {
@@ -525,58 +512,53 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
         let ix = c[lay.x.k];
         let iy = lay.y.as_ref().map_or(0, |a| c[a.k]);
         let ip = lay.panels.as_ref().map_or(0, |a| c[a.k]);
-        let a = &mut acc[ip * cells + iy * nx + ix];
-        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
+        let cell = iy * nx + ix;
+        let (v, f) = (&mut values[ip][cell], &mut flags[ip][cell]);
         match cols.get(lay.metric_col).and_then(|t| t.parse::<f64>().ok()) {
-            Some(v) if v.is_finite() => {
-                let v = v * scale;
-                a.v = match (reduce, a.n) {
-                    (_, 0) => v,
-                    (Reduce::Slice, _) => v,
-                    (Reduce::Min, _) => a.v.min(v),
-                    (Reduce::Max, _) => a.v.max(v),
-                    (Reduce::Mean, _) => a.v + v,
+            Some(x) if x.is_finite() => {
+                let x = x * scale;
+                *v = if *f & CELL_SEEN == 0 {
+                    x
+                } else {
+                    match reduce {
+                        Reduce::Slice => x,
+                        Reduce::Min => v.min(x),
+                        Reduce::Max => v.max(x),
+                        Reduce::Mean => *v + x,
+                    }
                 };
-                a.n += 1;
+                *f |= CELL_SEEN;
+                if let Some(n) = counts.get_mut(ip) {
+                    n[cell] += 1;
+                }
             }
             _ => {
-                a.empty = true;
-                a.hatched |= hatched;
+                *f |= CELL_EMPTY;
+                if status.is_some_and(|s| lay.metric.hatched.contains(&s)) {
+                    *f |= FLAG_DIVERGED;
+                }
             }
         }
         Ok(())
     })?;
-    let mut values = Vec::with_capacity(np);
-    let mut flags = Vec::with_capacity(np);
     for p in 0..np {
-        let part = &acc[p * cells..(p + 1) * cells];
-        // A cell with any empty contributor is empty: a minimum, maximum or mean over
-        // part of the variants is not the map's value.
-        values.push(
-            part.iter()
-                .map(|a| {
-                    if a.empty || a.n == 0 {
-                        f64::NAN
-                    } else if reduce == Reduce::Mean {
-                        a.v / a.n as f64
-                    } else {
-                        a.v
-                    }
-                })
-                .collect(),
-        );
-        flags.push(
-            part.iter()
-                .map(|a| u8::from(a.hatched) * FLAG_DIVERGED)
-                .collect(),
-        );
+        for cell in 0..cells {
+            let f = &mut flags[p][cell];
+            // A cell with any empty contributor is empty: a minimum, maximum or mean
+            // over part of the variants is not the map's value.
+            if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 {
+                values[p][cell] = f64::NAN;
+            } else if let Some(n) = counts.get(p) {
+                values[p][cell] /= n[cell] as f64;
+            }
+            *f &= FLAG_DIVERGED;
+        }
     }
     Ok(MapData {
         nx,
         ny,
         values,
         flags,
-        counts,
     })
 }
 
@@ -771,7 +753,7 @@ pub fn draw(
             .unwrap_or_default()
     );
     let canvas = if !sweep.is_grid() {
-        draw_points(sweep, csv, &lay, spec, colormap, &title, &fixed, size)?
+        draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let mut series = Vec::new();
@@ -793,8 +775,9 @@ pub fn draw(
             panels: vec![Panel {
                 title: String::new(),
                 x_label: lay.x.label.clone(),
-                y_label: m.label.to_string(),
+                y_label: lay.label.clone(),
                 series,
+                x_log: lay.x.log,
             }],
         }
         .render()
@@ -825,7 +808,7 @@ pub fn draw(
             .collect();
         heat.title = title.clone();
         heat.subtitle = fixed.clone();
-        heat.colorbar_label = m.label.to_string();
+        heat.colorbar_label = lay.label.clone();
         heat.colormap = colormap;
         heat.hatched_label = hatched_label.clone();
         heat.width = size.0;
@@ -884,7 +867,6 @@ fn draw_points(
     sweep: &Sweep,
     csv: &Path,
     lay: &Layout,
-    spec: &MapSpec,
     colormap: Colormap,
     title: &str,
     fixed: &str,
@@ -946,12 +928,11 @@ fn draw_points(
     heat.points = pts;
     heat.title = title.to_string();
     heat.subtitle = fixed.to_string();
-    heat.colorbar_label = lay.metric.label.to_string();
+    heat.colorbar_label = lay.label.clone();
     heat.colormap = colormap;
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
-    let _ = spec;
     Ok(heat.render())
 }
 
@@ -1317,7 +1298,7 @@ values = ["solid", "irw"]
         .unwrap();
         assert_eq!((d.canvas.width, d.canvas.height), (640, 480));
         assert_eq!(d.file, "01-critical_speed-wheel.conicity-primary.kx.png");
-        let text: HashMap<_, _> = d.text.iter().cloned().collect();
+        let text: std::collections::HashMap<_, _> = d.text.iter().cloned().collect();
         assert_eq!(text["railsweep.metric"], "critical_speed [m/s]");
         assert_eq!(
             text["railsweep.fixed"],

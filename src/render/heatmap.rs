@@ -688,16 +688,24 @@ impl Heatmap {
         if self.contours.is_empty() || nx < 2 || ny < 2 || categorical {
             return;
         }
-        // Hatched cells are holes: the line stops at their edge.
-        let vals: Vec<f64> = (0..n)
-            .map(|i| {
-                if panel.is_hatched(i) {
-                    f64::NAN
-                } else {
-                    panel.value(i)
-                }
-            })
-            .collect();
+        // Hatched cells are holes: the line stops at their edge. Their values are
+        // usually empty already (a map's are), and then the cells are read in place,
+        // not copied (a 4096 x 4096 map's values are 134 MB).
+        let in_place = panel.values.len() == n
+            && (0..n).all(|i| !panel.is_hatched(i) || panel.values[i].is_nan());
+        let vals: std::borrow::Cow<[f64]> = if in_place {
+            std::borrow::Cow::Borrowed(&panel.values)
+        } else {
+            (0..n)
+                .map(|i| {
+                    if panel.is_hatched(i) {
+                        f64::NAN
+                    } else {
+                        panel.value(i)
+                    }
+                })
+                .collect()
+        };
         let cell_w = plot.w as f64 / nx as f64;
         for c in &self.contours {
             for line in contour_lines(&vals, nx, ny, c.value) {
@@ -1625,11 +1633,13 @@ mod tests {
         );
         let mut angles = [false; 36];
         let mut on_line = 0;
+        let mut worst = 0.0f64;
         for y in plot.y..plot.y + plot.h {
             for x in plot.x..plot.x + plot.w {
                 if is_line(c.pixel(x as u32, y as u32)) {
                     let (dx, dy) = ((x as f64 + 0.5 - cx) / cw, (y as f64 + 0.5 - cy) / ch);
                     let r = (dx * dx + dy * dy).sqrt();
+                    worst = worst.max((r - radius).abs());
                     assert!(
                         (r - radius).abs() < 0.3,
                         "line pixel ({x}, {y}) at {r:.2} cells from the centre"
@@ -1640,10 +1650,57 @@ mod tests {
                 }
             }
         }
+        // The bounds were chosen, not fitted; the run's own numbers are printed (and
+        // recorded in docs/testing.md) so that the margin they leave is stated.
+        println!("{on_line} line pixels, the farthest {worst:.3} cells from the circle");
         assert!(on_line > 150, "only {on_line} line pixels");
         assert!(
             angles.iter().all(|&a| a),
             "the ring is not closed: {angles:?}"
+        );
+    }
+
+    /// The large map: 4096 x 4096 cells (16.7 M variants) drawn into 1000 x 720
+    /// pixels, a ramp along x with a contour through its middle. Every pixel column
+    /// away from the line shows the colour of the cell the documented nearest-cell rule
+    /// gives it (column `px` shows cell `px * nx / w`), and the line is where the level
+    /// is.
+    #[test]
+    fn a_4096_by_4096_cell_map_has_its_colours_and_its_contour_where_they_belong() {
+        let n = 4096;
+        let mut h = grid(n, n, |ix, _| ix as f64);
+        h.width = 1000;
+        h.height = 720;
+        h.contours = vec![ContourLevel {
+            value: 2047.5,
+            label: String::new(),
+        }];
+        let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let table = Colormap::Viridis.table();
+        // The level lies between cell centres 2047 and 2048: at the middle of the plot.
+        let line_x = plot.x as f64 + plot.w as f64 / 2.0;
+        let mut dark = 0;
+        for row in [plot.y + 5, plot.y + plot.h / 2 + 3, plot.y + plot.h - 5] {
+            for px in 0..plot.w {
+                let x = plot.x + px;
+                let got = c.pixel(x as u32, row as u32);
+                if (x as f64 + 0.5 - line_x).abs() < 3.0 {
+                    dark += usize::from(is_line(got));
+                    continue;
+                }
+                let ix = px as usize * n / plot.w as usize;
+                let k = Colormap::index(ix as f64 / (n - 1) as f64).unwrap();
+                assert_eq!(
+                    got,
+                    rgba(table[k]),
+                    "pixel column {px} (cell {ix}), row {row}"
+                );
+            }
+        }
+        assert!(
+            dark >= 3,
+            "no contour line at the middle ({dark} dark pixels)"
         );
     }
 

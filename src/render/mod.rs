@@ -4,6 +4,7 @@
 //!   PNG output with text chunks.
 //! * [`font`]: text in DejaVu Sans through the `ab_glyph` rasteriser.
 //! * [`colormap`]: matplotlib's viridis and cividis tables and ColorBrewer's RdBu.
+//! * [`compare`]: the GPU-drawn maps against the CPU's, pixel for pixel.
 //! * [`contour`]: iso-lines by marching squares.
 //! * [`heatmap`]: maps over two axes (panels, contours, hatched cells, colour bar).
 //! * [`plot`]: line plots ([`Figure`] of stacked [`Panel`]s of [`Series`])
@@ -22,12 +23,14 @@
 //!         x_label: "t [s]".into(),
 //!         y_label: "y [m]".into(),
 //!         series: vec![Series::new("y1", t, y)],
+//!         x_log: false,
 //!     }],
 //! };
 //! fig.save_png(std::path::Path::new("plot.png")).unwrap();
 //! ```
 
 pub mod colormap;
+pub mod compare;
 pub mod contour;
 pub mod font;
 pub mod gpu;

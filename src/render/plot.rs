@@ -79,6 +79,10 @@ pub struct Panel {
     pub y_label: String,
     /// The lines to draw, coloured from [`PALETTE`] in order.
     pub series: Vec<Series>,
+    /// A logarithmic horizontal axis (a swept key with `scale = "log"`): ticks at
+    /// decades, or at 1-2-5 within less than two decades ([`log_ticks`]); points at
+    /// x ≤ 0 are breaks in the line. Linear when no finite x is positive.
+    pub x_log: bool,
 }
 
 /// A whole image: an optional title and panels stacked vertically, each
@@ -282,6 +286,53 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
     }
 }
 
+/// Ticks of a logarithmic axis over `lo..=hi` (both > 0): the axis ends are the data's
+/// (not rounded out), the ticks the decades inside, or 1, 2 and 5 times the decades
+/// where fewer than two decades fall inside, or both ends (to three digits) where even
+/// those are fewer than two.
+pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
+    let (lo, hi) = if lo < hi { (lo, hi) } else { (hi, lo) };
+    let inside = |mults: &[f64]| -> Vec<f64> {
+        let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        let mut v = Vec::new();
+        for e in e0..=e1.min(e0 + 400) {
+            for &m in mults {
+                let t = tick_value(1.0, m, e);
+                // 1e-9 relative: an end that is a tick value up to rounding counts.
+                if t >= lo * (1.0 - 1e-9) && t <= hi * (1.0 + 1e-9) {
+                    v.push(t);
+                }
+            }
+        }
+        v
+    };
+    let mut values = inside(&[1.0]);
+    if values.len() < 2 {
+        values = inside(&[1.0, 2.0, 5.0]);
+    }
+    // Ticks are one significant digit (m * 10^e); the ends of a narrow range three.
+    let digits = if values.len() < 2 {
+        values = vec![lo, hi];
+        3
+    } else {
+        1
+    };
+    let e = values[0].log10().floor() as i32;
+    let lead = values[values.len() - 1].log10().floor() as i32;
+    let format = if (-4..=5).contains(&e) && lead <= 5 {
+        TickFormat::Fixed((digits - 1 - e).max(0) as usize)
+    } else {
+        TickFormat::Sci(digits as usize - 1)
+    };
+    Ticks {
+        lo,
+        hi,
+        step: f64::NAN,
+        values,
+        format,
+    }
+}
+
 /// Finite `(x, y)` pairs of a series, with `None` marking breaks.
 fn series_points(s: &Series) -> impl Iterator<Item = Option<(f64, f64)>> + '_ {
     s.x.iter().zip(s.y.iter()).map(|(&x, &y)| {
@@ -366,7 +417,25 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
     let plot_y = top;
     let plot_h = bottom_edge - bottom_reserved - plot_y;
 
-    let bounds = data_bounds(panel);
+    let mut bounds = data_bounds(panel);
+    // A log x axis over the positive x (linear when there are none).
+    let x_log = panel.x_log && {
+        let pos = panel
+            .series
+            .iter()
+            .flat_map(|s| series_points(s).flatten())
+            .filter(|&(x, _)| x > 0.0)
+            .fold(None, |b: Option<(f64, f64)>, (x, _)| {
+                Some(b.map_or((x, x), |(lo, hi)| (lo.min(x), hi.max(x))))
+            });
+        match (pos, &mut bounds) {
+            (Some(p), Some((bx, _))) => {
+                *bx = p;
+                true
+            }
+            _ => false,
+        }
+    };
     let y_ticks = bounds.map(|(_, (y0, y1))| {
         let target = (plot_h / 40).clamp(2, 10) as usize;
         nice_ticks(y0, y1, target)
@@ -419,11 +488,27 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
         );
         return;
     };
+    // One positive x on a log axis: a factor of 2 either side.
+    let (x0, x1) = if x_log && x1 <= x0 {
+        (x0 / 2.0, x1 * 2.0)
+    } else {
+        (x0, x1)
+    };
 
     // X ticks: as many as fit without the labels colliding.
     let mut target = (plot.w / 90).clamp(2, 10) as usize;
     let (x_ticks, x_labels) = loop {
-        let t = nice_ticks(x0, x1, target);
+        let t = if x_log {
+            let mut t = log_ticks(x0, x1);
+            // Thin crowded decades to every k-th.
+            let k = t.values.len().div_ceil(target.max(1)).max(1);
+            if k > 1 {
+                t.values = t.values.into_iter().step_by(k).collect();
+            }
+            t
+        } else {
+            nice_ticks(x0, x1, target)
+        };
         let labels = t.labels();
         let widest = labels
             .iter()
@@ -437,7 +522,15 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
         target -= 1;
     };
 
-    let px = |x: f64| map(x, x_ticks.lo, x_ticks.hi, plot.x, plot.w);
+    let px = |x: f64| {
+        if x_log {
+            // x <= 0 has no place on a log axis: NaN, a break in the line.
+            let u = if x > 0.0 { x.log10() } else { f64::NAN };
+            map(u, x_ticks.lo.log10(), x_ticks.hi.log10(), plot.x, plot.w)
+        } else {
+            map(x, x_ticks.lo, x_ticks.hi, plot.x, plot.w)
+        }
+    };
     let py = |y: f64| {
         // y grows upwards: flip around the plot's vertical centre.
         let up = map(y, y_ticks.lo, y_ticks.hi, 0, plot.h);
@@ -682,6 +775,7 @@ mod tests {
                 x_label: String::new(),
                 y_label: String::new(),
                 series: vec![Series::new("", x, y)],
+                x_log: false,
             }],
         }
     }
@@ -728,6 +822,54 @@ mod tests {
     }
 
     #[test]
+    fn a_log_x_axis_puts_decades_at_equal_distances() {
+        // y = 10 log10(x) + 10 on x = 0.1 .. 100: on a log x axis a diagonal, as
+        // `diagonal_line_hits_expected_pixels`; on a linear one the line would hug the
+        // left edge.
+        let x: Vec<f64> = (0..=30)
+            .map(|i| 10f64.powf(i as f64 / 10.0 - 1.0))
+            .collect();
+        let y: Vec<f64> = (0..=30).map(|i| i as f64).collect();
+        let mut fig = diag_figure(y);
+        fig.panels[0].series[0].x = x;
+        fig.panels[0].x_log = true;
+        let c = fig.render();
+        let f = frame(&c);
+        let col = series_color(0);
+        for i in 1..9 {
+            let t = i as f64 / 10.0;
+            let x = f.x as f64 + 0.5 + t * (f.w - 1) as f64;
+            let y = f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64;
+            assert!(
+                close_to_color(&c, x as i32, y as i32, col, 1),
+                "no series colour near ({x}, {y}), frame {f:?}"
+            );
+        }
+        // The same series on a linear axis is not there.
+        fig.panels[0].x_log = false;
+        let c = fig.render();
+        let f = frame(&c);
+        let (x, y) = (f.x + 3 * f.w / 10, f.y + f.h - 3 * f.h / 10);
+        assert!(!close_to_color(&c, x, y, col, 3));
+    }
+
+    #[test]
+    fn log_ticks_at_decades_then_1_2_5_then_the_ends() {
+        let t = log_ticks(0.01, 10.0);
+        assert_eq!(t.values, [0.01, 0.1, 1.0, 10.0]);
+        assert_eq!(t.labels(), ["0.01", "0.1", "1", "10"]);
+        assert_eq!((t.lo, t.hi), (0.01, 10.0));
+        let t = log_ticks(0.03, 0.45);
+        assert_eq!(t.labels(), ["0.05", "0.1", "0.2"]);
+        let t = log_ticks(1.1, 1.3);
+        assert_eq!(t.labels(), ["1.10", "1.30"]);
+        let t = log_ticks(3e-8, 2e-4);
+        assert_eq!(t.labels(), ["1e-7", "1e-6", "1e-5", "1e-4"]);
+        // Ends that are decades up to rounding are ticks.
+        assert_eq!(log_ticks(0.1 + 1e-17, 1e3).values.len(), 5);
+    }
+
+    #[test]
     fn nan_breaks_the_line_without_panicking() {
         let mut y: Vec<f64> = (0..=10).map(|i| i as f64).collect();
         y[5] = f64::NAN;
@@ -767,6 +909,7 @@ mod tests {
                     x_label: "t [s]".into(),
                     y_label: "y [m]".into(),
                     series: vec![Series::new("nothing", vec![], vec![])],
+                    x_log: false,
                 },
                 Panel {
                     title: "all NaN".into(),
@@ -833,6 +976,7 @@ mod tests {
                     x_label: "time [s]".into(),
                     y_label: "y [m]".into(),
                     series,
+                    x_log: false,
                 },
                 Panel {
                     title: "Yaw".into(),
@@ -843,6 +987,7 @@ mod tests {
                         t.clone(),
                         t.iter().map(|&t| 2e-6 * (t * 3.0).cos()).collect(),
                     )],
+                    x_log: false,
                 },
             ],
         }

@@ -348,6 +348,20 @@ impl ScenarioKind {
         self.spec().maps
     }
 
+    /// The columns a map can show: those with a unit (not the status and its
+    /// explanations, whose unit is `-`).
+    pub fn metrics(self) -> impl Iterator<Item = &'static Column> {
+        self.columns().iter().filter(|c| c.unit != "-")
+    }
+
+    /// The names of [`ScenarioKind::metrics`], comma-separated (for error messages).
+    pub fn metric_names(self) -> String {
+        self.metrics()
+            .map(|c| c.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Position of the column `name` among [`ScenarioKind::columns`].
     pub fn column(self, name: &str) -> Option<usize> {
         self.columns().iter().position(|c| c.name == name)

@@ -68,12 +68,7 @@ pub(super) fn parse_maps(
         let prefix = format!("map[{i}]");
         let t = cx.table(item, &prefix, fix)?;
         cx.check_keys(t, MAP_KEYS, &format!("{prefix}."), "in [[map]]")?;
-        let metrics: Vec<&str> = kind
-            .columns()
-            .iter()
-            .filter(|c| c.unit != "-")
-            .map(|c| c.name)
-            .collect();
+        let metrics: Vec<&str> = kind.metrics().map(|c| c.name).collect();
         let metric = match t.get("metric") {
             None => {
                 return Err(cx.err(
@@ -228,11 +223,7 @@ pub(super) fn parse_maps(
                     .iter()
                     .map(|&w| crate::map::format_axis_value(ax.key, w))
                     .collect();
-                if !ax
-                    .values
-                    .iter()
-                    .any(|&w| (w - value).abs() <= 1e-9 * w.abs().max(value.abs()).max(1e-300))
-                {
+                if ax.position(value).is_none() {
                     return Err(cx.err(
                         Some(val.span()),
                         &kpath,

@@ -158,6 +158,17 @@ pub struct Axis {
     pub continuous: bool,
 }
 
+impl Axis {
+    /// The position of `value` among the axis's values, equal within a relative 1e-9
+    /// (a value typed in display units, e.g. `120 km/h`, is converted to SI and need not
+    /// round-trip exactly). Used by a map's `at` (`[[map]]` and `render --at`).
+    pub fn position(&self, value: f64) -> Option<usize> {
+        self.values
+            .iter()
+            .position(|&w| (w - value).abs() <= 1e-9 * w.abs().max(value.abs()).max(1e-300))
+    }
+}
+
 /// What a scenario simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScenarioKind {

@@ -953,6 +953,11 @@ fn check_exit_codes_and_the_consistency_sweep() {
         let out = ok(&["check", sweep.to_str().unwrap()]);
         assert!(out.contains("360 variants x 2000 steps"), "{out}");
         assert!(out.contains("states bit-identical in"), "{out}");
+        // The maps' data layer, drawn by both: identical (integer-only kernel).
+        assert!(
+            out.contains("maps (seed ") && out.contains(": identical"),
+            "{out}"
+        );
     });
 }
 

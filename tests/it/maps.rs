@@ -3,9 +3,10 @@
 
 use crate::cli::{assert_maps, ok_in, Dir, TINY_SWEEP};
 use railsweep::engine::gpu::{acquire, AdapterChoice};
+use railsweep::render::compare::compare_painters;
 use railsweep::render::gpu::MapRenderer;
 use railsweep::render::heatmap::{HeatPanel, Painter, FLAG_DIVERGED};
-use railsweep::render::{Colormap, ContourLevel, HeatAxis, Heatmap};
+use railsweep::render::{ContourLevel, HeatAxis, Heatmap};
 
 fn tiny_result() -> Dir {
     let dir = Dir::new();
@@ -169,99 +170,79 @@ fn gpu_and_cpu_draw_the_same_pixels() {
     };
     let seed = railsweep::consistency::fresh_seed();
     println!("seed {seed}, adapter {}", ctx.info.name);
-    let mut state = seed | 1;
-    let mut rnd = move || {
-        // xorshift64*
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    };
     let mut renderer = MapRenderer::new(&ctx);
-    let mut compared = 0u64;
-    for (k, (nx, ny, w, h)) in [
-        (7, 5, 333, 217),
-        (40, 33, 501, 377),
-        (3, 1, 90, 70),
-        (64, 64, 260, 260),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let field = |rnd: &mut dyn FnMut() -> f64, scale: f64| -> (Vec<f64>, Vec<u8>) {
-            let mut v = Vec::new();
-            let mut f = Vec::new();
-            for _ in 0..nx * ny {
-                let u = rnd();
-                v.push(if u < 0.05 {
-                    f64::NAN
-                } else {
-                    (rnd() - 0.3) * scale
-                });
-                f.push(if (0.05..0.1).contains(&u) {
-                    FLAG_DIVERGED
-                } else {
-                    0
-                });
-            }
-            (v, f)
-        };
-        let (v1, f1) = field(&mut rnd, 100.0);
-        let (v2, f2) = field(&mut rnd, 1e-3);
-        let mut heat = Heatmap::new(
-            HeatAxis::new("x", (0..nx).map(|i| i as f64).collect()),
-            HeatAxis::new("y", (0..ny).map(|i| i as f64).collect()),
-            Vec::new(),
-        );
-        heat.panels = vec![
-            HeatPanel {
-                title: "a".into(),
-                values: v1,
-                flags: f1,
-            },
-            HeatPanel {
-                title: "b".into(),
-                values: v2,
-                flags: f2,
-            },
-            HeatPanel {
-                title: "c".into(),
-                values: vec![4.0; nx * ny],
-                flags: Vec::new(),
-            },
-        ];
-        heat.colormap = Colormap::ALL[k % 3];
-        heat.contours = vec![ContourLevel {
-            value: 10.0,
-            label: "10".into(),
-        }];
-        heat.width = 3 * w + 200;
-        heat.height = h + 150;
-        renderer.tile_side = if k == 1 { Some(64) } else { None };
-        let cpu = heat.render_on(&Painter::Cpu).unwrap();
-        let gpu = heat
-            .render_on(&Painter::Gpu {
-                renderer: &renderer,
-                ctx: &ctx,
-            })
-            .unwrap();
-        assert_eq!(cpu.rgba.len(), gpu.rgba.len());
-        let differ: Vec<usize> = (0..cpu.rgba.len() / 4)
-            .filter(|&i| cpu.rgba[i * 4..i * 4 + 4] != gpu.rgba[i * 4..i * 4 + 4])
-            .collect();
-        if let Some(&i) = differ.first() {
-            let (x, y) = (i % cpu.width as usize, i / cpu.width as usize);
-            panic!(
-                "seed {seed}, map {k} ({nx} x {ny} cells, {}): {} pixels differ; first at ({x}, {y}): cpu {:?}, gpu {:?}",
-                heat.colormap.name(),
-                differ.len(),
-                &cpu.rgba[i * 4..i * 4 + 4],
-                &gpu.rgba[i * 4..i * 4 + 4]
-            );
+    let report = compare_painters(&ctx, &mut renderer, seed).unwrap();
+    println!("{report}");
+    // Integer-only kernel arithmetic: identical on any device, not merely within the
+    // one level per channel `railsweep check` allows a hardware GPU.
+    assert!(report.identical(), "seed {seed}: {report}");
+    assert_eq!(report.maps, 4);
+}
+
+/// The large map through both painters: 4096 x 4096 cells (16.7 M variants, a
+/// random field with empty and hatched cells and a contour) into a 1200 x 900 picture,
+/// pixel for pixel; the cell codes (4 bytes a cell, 67 MB) go to the device in one
+/// storage buffer.
+#[test]
+fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
+    let test = "maps::a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu";
+    let Some(ctx) = acquire(AdapterChoice::Any).expect("querying adapters") else {
+        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
+            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
         }
-        compared += (cpu.rgba.len() / 4) as u64;
+        crate::backends::skipped(test);
+        return;
+    };
+    let seed = railsweep::consistency::fresh_seed();
+    println!("seed {seed}");
+    let n = 4096;
+    let mut rng = railsweep::consistency::SplitMix64(seed);
+    let mut values = Vec::with_capacity(n * n);
+    let mut flags = vec![0u8; n * n];
+    for iy in 0..n {
+        for ix in 0..n {
+            let r = rng.unit();
+            values.push(if r < 0.01 {
+                f64::NAN
+            } else {
+                (ix as f64 - 2048.0).hypot(iy as f64 - 1500.0) + 50.0 * r
+            });
+            if r < 0.005 {
+                flags[iy * n + ix] = FLAG_DIVERGED;
+            }
+        }
     }
-    println!("{compared} pixels identical");
+    let mut heat = Heatmap::new(
+        HeatAxis::new("x", (0..n).map(|i| i as f64).collect()),
+        HeatAxis::new("y", (0..n).map(|i| i as f64).collect()),
+        Vec::new(),
+    );
+    heat.panels = vec![HeatPanel {
+        title: String::new(),
+        values,
+        flags,
+    }];
+    heat.contours = vec![ContourLevel {
+        value: 1000.0,
+        label: "1000".into(),
+    }];
+    heat.width = 1200;
+    heat.height = 900;
+    let renderer = MapRenderer::new(&ctx);
+    let cpu = heat.render_on(&Painter::Cpu).unwrap();
+    let gpu = heat
+        .render_on(&Painter::Gpu {
+            renderer: &renderer,
+            ctx: &ctx,
+        })
+        .unwrap();
+    let differ = cpu
+        .rgba
+        .chunks_exact(4)
+        .zip(gpu.rgba.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differ, 0, "seed {seed}: {differ} pixels differ");
 }
 
 /// `render --backend gpu` draws the bytes `--backend cpu` draws.
