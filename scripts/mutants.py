@@ -243,8 +243,8 @@ def run(cmd, timeout):
         return 124, "timeout"
 
 
-def tests(filters, timeout):
-    cmd = ["cargo", "test", "--release", "--"] + filters
+def tests(filters, timeout, targets=()):
+    cmd = ["cargo", "test", "--release", *targets, "--"] + filters
     return run(cmd, timeout)
 
 
@@ -253,6 +253,9 @@ def main():
     ap.add_argument("--list", default="issue7")
     ap.add_argument("--only", nargs="*")
     ap.add_argument("--timeout", type=int, default=1500)
+    ap.add_argument("--lib", action="store_true",
+                    help="run the targeted tests of the library's unit-test build only (cargo test --lib: "
+                         "no build of the CPU lanes' specialised instantiations); a survivor still meets the full suite")
     args = ap.parse_args()
     env_ok = os.environ.get("RAILSWEEP_REQUIRE_GPU")
     if not env_ok:
@@ -270,7 +273,7 @@ def main():
         open(full, "w").write(text.replace(old, new))
         t0 = time.time()
         try:
-            rc, out = tests(filters, args.timeout)
+            rc, out = tests(filters, args.timeout, ["--lib"] if args.lib else [])
             how = "targeted"
             if rc == 0:
                 rc, out = tests([], args.timeout)

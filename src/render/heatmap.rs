@@ -338,15 +338,17 @@ impl Heatmap {
 
     /// The panels drawn: [`Heatmap::panels`], or one untitled panel of
     /// [`Heatmap::values`] and [`Heatmap::flags`].
-    fn panel_list(&self) -> Vec<HeatPanel> {
+    /// [`Heatmap::panels`] is borrowed, not copied (a 4096 x 4096 map's cells are
+    /// 134 MB); the single-panel form copies its cells into the one panel.
+    fn panel_list(&self) -> std::borrow::Cow<'_, [HeatPanel]> {
         if self.panels.is_empty() {
-            vec![HeatPanel {
+            std::borrow::Cow::Owned(vec![HeatPanel {
                 title: String::new(),
                 values: self.values.clone(),
                 flags: self.flags.clone(),
-            }]
+            }])
         } else {
-            self.panels.clone()
+            std::borrow::Cow::Borrowed(&self.panels)
         }
     }
 
@@ -720,6 +722,10 @@ impl Heatmap {
                     }
                 }
                 canvas.draw_polyline(&pts, CONTOUR_WIDTH, CONTOUR, plot);
+                // An unlabelled level gets no (empty) label box over its line.
+                if c.label.is_empty() {
+                    continue;
+                }
                 let tw = Canvas::text_width(&c.label, 1);
                 let min_len = 2.0 * (tw as f64 + 8.0) / cell_w.max(1e-9);
                 if let Some(((gx, gy), _)) = label_anchor(&line, min_len) {
@@ -1669,6 +1675,12 @@ mod tests {
     fn a_4096_by_4096_cell_map_has_its_colours_and_its_contour_where_they_belong() {
         let n = 4096;
         let mut h = grid(n, n, |ix, _| ix as f64);
+        // As a map draws it: one panel, cells moved in (the single-panel form copies).
+        h.panels = vec![HeatPanel {
+            title: String::new(),
+            values: std::mem::take(&mut h.values),
+            flags: Vec::new(),
+        }];
         h.width = 1000;
         h.height = 720;
         h.contours = vec![ContourLevel {
@@ -1680,13 +1692,13 @@ mod tests {
         let table = Colormap::Viridis.table();
         // The level lies between cell centres 2047 and 2048: at the middle of the plot.
         let line_x = plot.x as f64 + plot.w as f64 / 2.0;
-        let mut dark = 0;
         for row in [plot.y + 5, plot.y + plot.h / 2 + 3, plot.y + plot.h - 5] {
+            let mut near = Vec::new();
             for px in 0..plot.w {
                 let x = plot.x + px;
                 let got = c.pixel(x as u32, row as u32);
                 if (x as f64 + 0.5 - line_x).abs() < 3.0 {
-                    dark += usize::from(is_line(got));
+                    near.push(got);
                     continue;
                 }
                 let ix = px as usize * n / plot.w as usize;
@@ -1697,11 +1709,11 @@ mod tests {
                     "pixel column {px} (cell {ix}), row {row}"
                 );
             }
+            assert!(
+                near.iter().any(|&p| is_line(p)),
+                "row {row}: no contour line at the middle, line_x {line_x}: {near:?}"
+            );
         }
-        assert!(
-            dark >= 3,
-            "no contour line at the middle ({dark} dark pixels)"
-        );
     }
 
     #[test]

@@ -146,6 +146,14 @@ enum TickFormat {
     Fixed(usize),
     /// Scientific (`1.5e-6`) with this many mantissa decimals.
     Sci(usize),
+    /// Each value to `digits` significant digits, scientific (`1e-7`) or fixed point
+    /// (`0.01`, `0.1`, `1`, `10`): a log axis's ticks.
+    Significant {
+        /// Significant digits.
+        digits: usize,
+        /// Scientific notation (for the whole axis).
+        sci: bool,
+    },
 }
 
 /// Tick positions for one axis, as produced by [`nice_ticks`].
@@ -175,6 +183,16 @@ impl Ticks {
             TickFormat::Fixed(d) => format!("{v:.d$}"),
             TickFormat::Sci(_) if v == 0.0 => "0".to_string(),
             TickFormat::Sci(d) => format!("{v:.d$e}"),
+            TickFormat::Significant { digits, sci } => {
+                if sci {
+                    let d = digits.saturating_sub(1);
+                    format!("{v:.d$e}")
+                } else {
+                    let e = v.abs().log10().floor() as i32;
+                    let d = (digits as i32 - 1 - e).max(0) as usize;
+                    format!("{v:.d$}")
+                }
+            }
         }
     }
 }
@@ -317,19 +335,16 @@ pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
     } else {
         1
     };
-    let e = values[0].log10().floor() as i32;
-    let lead = values[values.len() - 1].log10().floor() as i32;
-    let format = if (-4..=5).contains(&e) && lead <= 5 {
-        TickFormat::Fixed((digits - 1 - e).max(0) as usize)
-    } else {
-        TickFormat::Sci(digits as usize - 1)
-    };
     Ticks {
         lo,
         hi,
         step: f64::NAN,
+        // Fixed point when every tick is between 1e-4 and 1e6, as the linear ticks.
+        format: TickFormat::Significant {
+            digits,
+            sci: values.iter().any(|v| !(1e-4..1e6).contains(v)),
+        },
         values,
-        format,
     }
 }
 

@@ -291,6 +291,32 @@ impl Canvas {
         } else {
             1.0
         };
+        // The coverage mask spans the line's bounding box (its stroke reaches at most
+        // hw + 0.5 px beyond its points), not the whole clip: a map's contour can be
+        // thousands of small loops, and a canvas-sized mask each cost a minute at
+        // 4096 x 4096 cells.
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for &(px, py) in points {
+            if px.is_finite() && py.is_finite() {
+                (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
+            }
+        }
+        if x0 > x1 {
+            return;
+        }
+        let reach = hw + 3.0;
+        let lo = |v: f64| (v - reach).floor().clamp(-1e9, 1e9) as i32;
+        let hi = |v: f64| (v + reach).ceil().clamp(-1e9, 1e9) as i32;
+        let bbox = Rect::new(lo(x0), lo(y0), hi(x1) - lo(x0), hi(y1) - lo(y0));
+        let clip = intersect(clip, bbox);
+        if clip.is_empty() {
+            return;
+        }
         let mut mask = Mask::new(clip);
         let mut prev: Option<(f64, f64)> = None;
         let mut run_len = 0usize;
