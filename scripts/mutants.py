@@ -229,6 +229,12 @@ ISSUE11_MAPS = [
     ("gpu-rows-not-flipped", "shaders/map_cells.wgsl", "let iy = p.ny - 1u - (py * p.ny) / p.h;", "let iy = (py * p.ny) / p.h;", MAP_GPU),
     ("gpu-hatch-phase", "shaders/map_cells.wgsl", "c = select(table[257], table[258], r < 2);", "c = select(table[257], table[258], r < 3);", MAP_GPU),
     ("folder-maps-unchecked", "src/results/folder.rs", "if files.contains_key(crate::map::FOLDER) && maps.is_dir() {", "if false && maps.is_dir() {", ["reliability::user_file_inside_the_maps_folder"]),
+    ("compare-allowance-strict", "src/render/compare.rs", "self.worst_channel <= MAX_CHANNEL_DIFFERENCE", "self.worst_channel < MAX_CHANNEL_DIFFERENCE", ["render::compare::"]),
+    ("plot-log-x-linear", "src/render/plot.rs", "let u = if x > 0.0 { x.log10() } else { f64::NAN };", "let u = if x > 0.0 { x } else { f64::NAN };", ["render::plot::"]),
+    ("plot-log-ticks-no-125", "src/render/plot.rs", "values = inside(&[1.0, 2.0, 5.0]);", "values = inside(&[1.0]);", ["render::plot::"]),
+    ("polyline-mask-too-small", "src/render/raster.rs", "let reach = hw + 3.0;", "let reach = hw - 0.5;", ["render::"]),
+    ("map-flags-not-masked", "src/map/mod.rs", "            *f &= FLAG_DIVERGED;", "            *f &= FLAG_DIVERGED | CELL_SEEN;", MAP_LIB),
+    ("contour-empty-label-boxed", "src/render/heatmap.rs", "                if c.label.is_empty() {", "                if c.label.is_empty() && false {", ["render::heatmap::"]),
     ("parse-map-shape-unchecked", "src/sweep/map.rs", "if let Err(why) = crate::map::shape(&keys, &lens, sampled, &spec) {", "if let Err(why) = Ok::<(), String>(()) {", ["maps::map_tables_are_checked"]),
 ]
 

@@ -317,7 +317,14 @@ impl Canvas {
         if clip.is_empty() {
             return;
         }
-        let mut mask = Mask::new(clip);
+        self.stroke_in(points, hw, color, clip);
+    }
+
+    /// [`Canvas::draw_polyline`]'s stroke of half-width `hw` with its coverage mask
+    /// over `mask` (inside the canvas): any box holding the whole stroke draws the same
+    /// pixels.
+    fn stroke_in(&mut self, points: &[(f64, f64)], hw: f64, color: [u8; 4], mask: Rect) {
+        let mut mask = Mask::new(mask);
         let mut prev: Option<(f64, f64)> = None;
         let mut run_len = 0usize;
         for &(px, py) in points {
@@ -638,6 +645,44 @@ mod tests {
         let _ = fs::remove_dir_all(&d);
         fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    /// Regression (the 68 s map): the stroke's mask spans the line's bounding box, not
+    /// the canvas. Lines of every width, dots, breaks, lines leaving the canvas and a
+    /// clip box draw exactly the pixels of a canvas-sized mask; fresh random lines,
+    /// seed printed.
+    #[test]
+    fn a_line_s_bounding_box_mask_draws_the_pixels_of_a_canvas_sized_one() {
+        let seed = crate::consistency::fresh_seed();
+        println!("seed {seed}");
+        let mut rng = crate::consistency::SplitMix64(seed);
+        for case in 0..200 {
+            let width = [0.5, 1.0, 1.5, 2.1, 5.0, 17.0][case % 6];
+            let n = 1 + (rng.next_u64() % 6) as usize;
+            let points: Vec<(f64, f64)> = (0..n)
+                .map(|_| {
+                    if rng.unit() < 0.1 {
+                        (f64::NAN, 0.0)
+                    } else {
+                        (rng.uniform(-20.0, 140.0), rng.uniform(-20.0, 110.0))
+                    }
+                })
+                .collect();
+            let clip = if case % 3 == 0 {
+                Rect::new(10, 5, 90, 70)
+            } else {
+                Rect::new(0, 0, 120, 90)
+            };
+            let mut a = Canvas::new(120, 90, WHITE);
+            a.draw_polyline(&points, width, RED, clip);
+            let mut b = Canvas::new(120, 90, WHITE);
+            let hw = (width / 2.0).min(64.0);
+            b.stroke_in(&points, hw, RED, intersect(clip, b.bounds()));
+            assert!(
+                a.rgba == b.rgba,
+                "seed {seed}, case {case}: width {width}, points {points:?}"
+            );
+        }
     }
 
     #[test]
