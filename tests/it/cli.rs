@@ -929,7 +929,9 @@ fn non_utf8_sweep_file_names_the_byte() {
 fn gpu_probe_prints_no_xdg_runtime_dir_lines() {
     crate::backends::with_gpu("gpu_probe_prints_no_xdg_runtime_dir_lines", |_| {
         let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
-            .args(["check", "--random", "5", "--steps", "10"])
+            // One variant: the probe is what is tested, not the kernels (each of
+            // `--random 5`'s five configurations compiled its own on lavapipe: 42 s).
+            .args(["check", "--random", "1", "--steps", "10"])
             .env_remove("XDG_RUNTIME_DIR")
             .env_remove("WAYLAND_DISPLAY")
             .output()
