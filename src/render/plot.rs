@@ -163,7 +163,8 @@ pub struct Ticks {
     pub lo: f64,
     /// Upper end of the axis (equal to the last tick).
     pub hi: f64,
-    /// Distance between ticks: 1, 2 or 5 times a power of ten.
+    /// Distance between ticks: 1, 2 or 5 times a power of ten; `NaN` on a log axis
+    /// ([`log_ticks`]), whose ticks are not evenly spaced.
     pub step: f64,
     /// Tick values in increasing order, `lo` and `hi` included.
     pub values: Vec<f64>,
@@ -812,6 +813,20 @@ mod tests {
         false
     }
 
+    /// The series colour is near 8 points of the frame's rising diagonal (short of the
+    /// top-right corner, where the legend sits).
+    fn assert_on_diagonal(c: &Canvas, f: Rect, col: [u8; 4]) {
+        for i in 1..9 {
+            let t = i as f64 / 10.0;
+            let x = f.x as f64 + 0.5 + t * (f.w - 1) as f64;
+            let y = f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64;
+            assert!(
+                close_to_color(c, x as i32, y as i32, col, 1),
+                "no series colour near ({x}, {y}), frame {f:?}"
+            );
+        }
+    }
+
     #[test]
     fn diagonal_line_hits_expected_pixels() {
         // y = x on 0..=10: axes become exactly 0..10 on both sides.
@@ -821,15 +836,7 @@ mod tests {
         let col = series_color(0);
         // Frame is 1 px; interior spans the data range centre-to-centre.
         // Stop short of the top-right corner, where the legend sits.
-        for i in 1..9 {
-            let t = i as f64 / 10.0;
-            let x = f.x as f64 + 0.5 + t * (f.w - 1) as f64;
-            let y = f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64;
-            assert!(
-                close_to_color(&c, x as i32, y as i32, col, 1),
-                "no series colour near ({x}, {y}), frame {f:?}"
-            );
-        }
+        assert_on_diagonal(&c, f, col);
         // And nowhere near the opposite diagonal (away from the legend, top-right).
         let x = f.x + f.w / 4;
         let y = f.y + f.h / 4;
@@ -851,15 +858,7 @@ mod tests {
         let c = fig.render();
         let f = frame(&c);
         let col = series_color(0);
-        for i in 1..9 {
-            let t = i as f64 / 10.0;
-            let x = f.x as f64 + 0.5 + t * (f.w - 1) as f64;
-            let y = f.y as f64 + f.h as f64 - 0.5 - t * (f.h - 1) as f64;
-            assert!(
-                close_to_color(&c, x as i32, y as i32, col, 1),
-                "no series colour near ({x}, {y}), frame {f:?}"
-            );
-        }
+        assert_on_diagonal(&c, f, col);
         // The same series on a linear axis is not there.
         fig.panels[0].x_log = false;
         let c = fig.render();

@@ -18,6 +18,19 @@ fn tiny_result() -> Dir {
     dir
 }
 
+/// A GPU adapter (lavapipe counts); `None` after saying the test is skipped, which is
+/// allowed only when `RAILSWEEP_REQUIRE_GPU` is unset.
+fn gpu_or_skip(test: &str) -> Option<railsweep::engine::gpu::GpuContext> {
+    let ctx = acquire(AdapterChoice::Any).expect("querying adapters");
+    if ctx.is_none() {
+        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
+            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
+        }
+        crate::backends::skipped(test);
+    }
+    ctx
+}
+
 fn names(dir: &Dir) -> Vec<String> {
     railsweep::map::map_files(&dir.join("OUT"))
         .iter()
@@ -161,11 +174,7 @@ fn render_refuses_bad_input_with_exit_2() {
 #[test]
 fn gpu_and_cpu_draw_the_same_pixels() {
     let test = "maps::gpu_and_cpu_draw_the_same_pixels";
-    let Some(ctx) = acquire(AdapterChoice::Any).expect("querying adapters") else {
-        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
-            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
-        }
-        crate::backends::skipped(test);
+    let Some(ctx) = gpu_or_skip(test) else {
         return;
     };
     let seed = railsweep::consistency::fresh_seed();
@@ -186,11 +195,7 @@ fn gpu_and_cpu_draw_the_same_pixels() {
 #[test]
 fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
     let test = "maps::a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu";
-    let Some(ctx) = acquire(AdapterChoice::Any).expect("querying adapters") else {
-        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
-            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found (install mesa-vulkan-drivers)");
-        }
-        crate::backends::skipped(test);
+    let Some(ctx) = gpu_or_skip(test) else {
         return;
     };
     let seed = railsweep::consistency::fresh_seed();
@@ -249,14 +254,7 @@ fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
 #[test]
 fn render_on_the_gpu_writes_the_cpu_bytes() {
     let test = "maps::render_on_the_gpu_writes_the_cpu_bytes";
-    if acquire(AdapterChoice::Any)
-        .expect("querying adapters")
-        .is_none()
-    {
-        if std::env::var_os("RAILSWEEP_REQUIRE_GPU").is_some() {
-            panic!("{test}: RAILSWEEP_REQUIRE_GPU is set but no GPU adapter was found");
-        }
-        crate::backends::skipped(test);
+    if gpu_or_skip(test).is_none() {
         return;
     }
     let dir = tiny_result();
