@@ -438,28 +438,35 @@ pub fn rk4_step_probe<R: Real, S: Shape, const PROBE: bool>(
             xs[n] = s.x[n] + h.half_dt * kk[n];
         });
     }
-    rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
-    {
-        let _scope = R::scope("dynamics::rk4_step_probe (RK4: sum + 2 k2, x + h/2 k2)");
-        each_active_slot::<S>(&cfg, |n| {
-            sum[n] = sum[n] + two * kk[n];
-            xs[n] = s.x[n] + h.half_dt * kk[n];
-        });
-    }
-    rhs_probe::<R, S, false>(veh, shape, t + h.half_dt, xs, &s.modes, u, kk, probe);
-    {
-        let _scope = R::scope("dynamics::rk4_step_probe (RK4: sum + 2 k3, x + h k3)");
-        each_active_slot::<S>(&cfg, |n| {
-            sum[n] = sum[n] + two * kk[n];
-            xs[n] = s.x[n] + h.dt * kk[n];
-        });
-    }
-    rhs_probe::<R, S, false>(veh, shape, t + h.dt, xs, &s.modes, u, kk, probe);
-    {
-        let _scope = R::scope("dynamics::rk4_step_probe (RK4: x + h/6 (sum + k4))");
-        each_active_slot::<S>(&cfg, |n| {
-            s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
-        });
+    // Stages 2 to 4 are one loop (the time offset and the combination chosen by the
+    // stage number, a plain integer), so that the derivative is compiled once for them,
+    // not three times: each CPU lane instantiation inlines the whole step, and three
+    // copies of the derivative made it the crate's largest build cost. The operations,
+    // their order and so every bit are those of the textbook sequence; the shader
+    // generator traces the loop as that sequence.
+    for stage in 2..=4 {
+        let c = if stage == 4 { h.dt } else { h.half_dt };
+        rhs_probe::<R, S, false>(veh, shape, t + c, xs, &s.modes, u, kk, probe);
+        if stage < 4 {
+            let (label, a) = if stage == 2 {
+                (
+                    "dynamics::rk4_step_probe (RK4: sum + 2 k2, x + h/2 k2)",
+                    h.half_dt,
+                )
+            } else {
+                ("dynamics::rk4_step_probe (RK4: sum + 2 k3, x + h k3)", h.dt)
+            };
+            let _scope = R::scope(label);
+            each_active_slot::<S>(&cfg, |n| {
+                sum[n] = sum[n] + two * kk[n];
+                xs[n] = s.x[n] + a * kk[n];
+            });
+        } else {
+            let _scope = R::scope("dynamics::rk4_step_probe (RK4: x + h/6 (sum + k4))");
+            each_active_slot::<S>(&cfg, |n| {
+                s.x[n] = s.x[n] + h.dt6 * (sum[n] + kk[n]);
+            });
+        }
     }
 }
 
