@@ -238,7 +238,19 @@ ISSUE11_MAPS = [
     ("parse-map-shape-unchecked", "src/sweep/map.rs", "if let Err(why) = crate::map::shape(&keys, &lens, sampled, &spec) {", "if let Err(why) = Ok::<(), String>(()) {", ["maps::map_tables_are_checked"]),
 ]
 
-LISTS = {"issue11-maps": ISSUE11_MAPS, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LINES_LIB = ["render::lines::", "render::heatmap::"]
+LINES_GPU = ["maps::gpu_and_cpu_draw_the_same_pixels", "maps::a_4096"]
+ISSUE11_LINES = [
+    ("lines-blend-truncated", "src/render/lines.rs", "color[k] as u32 * c + 128) >> 8", "color[k] as u32 * c) >> 8", LINES_LIB),
+    ("lines-perpendicular-scale", "src/render/lines.rs", "((cx * ey - cy * ex).unsigned_abs() * 16) / s.len16", "((cx * ey - cy * ex).unsigned_abs() * 15) / s.len16", LINES_LIB),
+    ("lines-last-not-max", "src/render/lines.rs", "cov[i] = cov[i].max(c);", "cov[i] = c;", LINES_LIB),
+    ("lines-not-cut", "src/render/lines.rs", "let k = (len / MAX_PIECE).ceil().clamp(1.0, 1e6) as usize;", "let k = 1usize;", LINES_LIB),
+    ("lines-not-blended", "src/render/heatmap.rs", "c = super::lines::blend(c, lines.color, cov[py * w + px]);", "c = super::lines::blend(c, lines.color, 0 * cov[py * w + px]);", LINES_LIB),
+    ("gpu-lines-tile-offset", "shaders/map_cells.wgsl", "atomicMax(&cov[(py - p.ty) * p.tw + (px - p.tx)], c);", "atomicMax(&cov[(py - p.ty) * p.tw + px], c);", LINES_GPU),
+    ("gpu-lines-reach", "shaders/map_cells.wgsl", "    let r = p.reach;", "    let r = p.reach - 64;", LINES_GPU),
+]
+
+LISTS = {"issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -1,9 +1,15 @@
 // The data layer of a map (railsweep::render::gpu): every pixel of a panel's plot box
 // shows its nearest cell through the colormap, grey without a value, striped where
-// hatched. Integer arithmetic only, step for step the CPU's
-// (render::heatmap::HeatPanel::data_layer): the host has turned each cell into a code
-// (its colormap entry 0..255, 256 no value, 257 hatched; HeatPanel::cell_codes), so no
-// floating point runs on the device.
+// hatched, with the contour lines over it. Integer arithmetic only, step for step the
+// CPU's (render::heatmap::HeatPanel::data_layer, render::lines): the host has turned
+// each cell into a code (its colormap entry 0..255, 256 no value, 257 hatched;
+// HeatPanel::cell_codes) and each contour line into segments of at most 7.5 px with
+// ends in 1/256 px (render::lines::segments), so no floating point runs on the device.
+//
+// Two entry points over one bind group: `lines` (one invocation per segment) writes
+// each pixel's largest coverage by any segment into `cov` (atomicMax: the order of the
+// segments does not matter); `main` (one invocation per pixel, dispatched after it)
+// writes the cell's colour with the line colour blended over it by that coverage.
 
 struct Params {
     nx: u32,
@@ -19,8 +25,26 @@ struct Params {
     ty: u32,
     tw: u32,
     th: u32,
+    // The contour segments of this dispatch of `lines`, and its invocations per row
+    // (the dispatch is two-dimensional past the workgroup count limit).
+    n_segments: u32,
+    stride: u32,
+    // The stroke's reach from its centre line [1/256 px] (render::lines::reach).
+    reach: i32,
+    // The line colour, RGBA packed as the table.
+    line: u32,
     pad0: u32,
     pad1: u32,
+}
+
+// A contour line's piece in the box's coordinates [1/256 px] (render::lines::Segment).
+struct Segment {
+    ax: i32,
+    ay: i32,
+    bx: i32,
+    by: i32,
+    // isqrt(256 |b - a|^2), 0 for a dot.
+    len16: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -30,9 +54,78 @@ struct Params {
 // little-endian (r in the low byte).
 @group(0) @binding(2) var<storage, read> table: array<u32, 259>;
 @group(0) @binding(3) var out: texture_storage_2d<rgba8uint, write>;
+@group(0) @binding(4) var<storage, read> segs: array<Segment>;
+// Per pixel of the tile, row-major: the coverage by the lines in 1/256 (0..=256),
+// zeroed by the host before `lines`.
+@group(0) @binding(5) var<storage, read_write> cov: array<atomic<u32>>;
 
 fn unpack(c: u32) -> vec4<u32> {
     return vec4<u32>(c & 255u, (c >> 8u) & 255u, (c >> 16u) & 255u, c >> 24u);
+}
+
+// floor(sqrt(n)), digit by digit (render::lines::isqrt): at most 16 rounds each loop.
+fn isqrt(n: u32) -> u32 {
+    var rem = n;
+    var root = 0u;
+    var bit = 1u << 30u;
+    while (bit > rem) {
+        bit = bit >> 2u;
+    }
+    while (bit != 0u) {
+        if (rem >= root + bit) {
+            rem = rem - (root + bit);
+            root = (root >> 1u) + bit;
+        } else {
+            root = root >> 1u;
+        }
+        bit = bit >> 2u;
+    }
+    return root;
+}
+
+// The coverage of pixel (px, py) by s in 1/256 (render::lines::coverage): the reach
+// less the distance from the pixel's centre to the segment (round ends), clamped.
+fn coverage(s: Segment, px: i32, py: i32, r: i32) -> u32 {
+    let cx = px * 256 + 128 - s.ax;
+    let cy = py * 256 + 128 - s.ay;
+    let ex = s.bx - s.ax;
+    let ey = s.by - s.ay;
+    let dot = cx * ex + cy * ey;
+    let len2 = ex * ex + ey * ey;
+    var d: i32;
+    if (s.len16 == 0u || dot <= 0) {
+        d = i32(isqrt(u32(cx * cx + cy * cy)));
+    } else if (dot >= len2) {
+        let fx = cx - ex;
+        let fy = cy - ey;
+        d = i32(isqrt(u32(fx * fx + fy * fy)));
+    } else {
+        d = i32((u32(abs(cx * ey - cy * ex)) * 16u) / s.len16);
+    }
+    return u32(clamp(r - d, 0, 256));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn lines(@builtin(global_invocation_id) g: vec3<u32>) {
+    let i = g.y * p.stride + g.x;
+    if (i >= p.n_segments) {
+        return;
+    }
+    let s = segs[i];
+    let r = p.reach;
+    // The pixels the segment can reach (render::lines::pixel_box), within this tile.
+    let x0 = max(u32(max(min(s.ax, s.bx) - r, 0) / 256), p.tx);
+    let y0 = max(u32(max(min(s.ay, s.by) - r, 0) / 256), p.ty);
+    let x1 = min(min(u32(max(max(s.ax, s.bx) + r, 0) / 256), p.w - 1u), p.tx + p.tw - 1u);
+    let y1 = min(min(u32(max(max(s.ay, s.by) + r, 0) / 256), p.h - 1u), p.ty + p.th - 1u);
+    for (var py = y0; py <= y1; py = py + 1u) {
+        for (var px = x0; px <= x1; px = px + 1u) {
+            let c = coverage(s, i32(px), i32(py), r);
+            if (c > 0u) {
+                atomicMax(&cov[(py - p.ty) * p.tw + (px - p.tx)], c);
+            }
+        }
+    }
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -55,5 +148,9 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
     } else {
         c = table[min(code, 256u)];
     }
-    textureStore(out, vec2<i32>(i32(g.x), i32(g.y)), unpack(c));
+    // The lines over the cell: (cell (256 - k) + line k + 128) / 256 per channel
+    // (render::lines::blend).
+    let k = min(atomicLoad(&cov[g.y * p.tw + g.x]), 256u);
+    let v = (unpack(c) * (256u - k) + unpack(p.line) * k + vec4<u32>(128u)) >> vec4<u32>(8u);
+    textureStore(out, vec2<i32>(i32(g.x), i32(g.y)), v);
 }

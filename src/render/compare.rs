@@ -3,7 +3,8 @@
 //! the report of where they differ.
 //!
 //! The GPU kernel (`shaders/map_cells.wgsl`) does integer arithmetic only on cell codes
-//! the host computed in `f64` ([`super::HeatPanel::cell_codes`]), so on any conforming
+//! the host computed in `f64` ([`super::HeatPanel::cell_codes`]) and on the contour
+//! lines' pieces in 1/256 px ([`super::lines`]), so on any conforming
 //! device the two images are expected to be identical; the allowance for a
 //! hardware GPU is one level per channel, and [`MapComparison::passed`] applies it.
 
@@ -72,7 +73,7 @@ fn uniform(state: &mut u64) -> f64 {
 
 /// The `k`-th map of the set for `seed`: three panels on one scale (random values of
 /// very different magnitudes, 5 % empty and 5 % hatched cells, a constant panel), the
-/// `k`-th colormap in turn, a contour.
+/// `k`-th colormap in turn, two contour levels.
 fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
     let Case { nx, ny, .. } = case;
     let mut field = |scale: f64| -> (Vec<f64>, Vec<u8>) {
@@ -118,10 +119,17 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
         },
     ];
     heat.colormap = Colormap::ALL[k % Colormap::ALL.len()];
-    heat.contours = vec![ContourLevel {
-        value: 10.0,
-        label: "10".into(),
-    }];
+    // A labelled level through panel a, an unlabelled one through a and b.
+    heat.contours = vec![
+        ContourLevel {
+            value: 10.0,
+            label: "10".into(),
+        },
+        ContourLevel {
+            value: 1e-4,
+            label: String::new(),
+        },
+    ];
     heat.width = 3 * case.panel_w + 200;
     heat.height = case.panel_h + 150;
     heat
@@ -206,15 +214,16 @@ impl fmt::Display for MapComparison {
 }
 
 /// Draws the comparison set for `seed` through the CPU painter and through `renderer`
-/// on `ctx`, and compares every pixel. `renderer.tile_side` is set and restored for
-/// the tiled map.
+/// on `ctx`, and compares every pixel. `renderer.tile_side` and
+/// `renderer.segments_per_dispatch` are set and restored for the tiled map (tiles of
+/// 64 px, the contour in dispatches of 50 segments).
 pub fn compare_painters(
     ctx: &GpuContext,
     renderer: &mut MapRenderer,
     seed: u64,
 ) -> Result<MapComparison> {
     let mut state = seed | 1;
-    let saved_tile = renderer.tile_side;
+    let saved = (renderer.tile_side, renderer.segments_per_dispatch);
     let mut out = MapComparison {
         seed,
         adapter: ctx.info.name.clone(),
@@ -226,13 +235,17 @@ pub fn compare_painters(
     };
     for (k, case) in CASES.into_iter().enumerate() {
         let heat = map_of(case, k, &mut state);
-        renderer.tile_side = if case.tiled { Some(64) } else { saved_tile };
+        (renderer.tile_side, renderer.segments_per_dispatch) = if case.tiled {
+            (Some(64), Some(50))
+        } else {
+            saved
+        };
         let cpu = heat.render_on(&Painter::Cpu);
         let gpu = heat.render_on(&Painter::Gpu {
             renderer: &*renderer,
             ctx,
         });
-        renderer.tile_side = saved_tile;
+        (renderer.tile_side, renderer.segments_per_dispatch) = saved;
         let (cpu, gpu) = (cpu?, gpu?);
         anyhow::ensure!(
             (cpu.width, cpu.height) == (gpu.width, gpu.height),

@@ -1,13 +1,14 @@
-//! The data layer of a map on the GPU: `shaders/map_cells.wgsl`, a compute pipeline
-//! that writes each pixel of a panel's plot box (its nearest cell through the colormap,
-//! grey without a value, striped where hatched) into an offscreen `rgba8uint` storage
-//! texture (no window, no surface), copied into a buffer with rows padded to wgpu's
-//! 256-byte `bytes_per_row` alignment and read back without the padding. The frame
-//! (axes, ticks, text, colour bar, contours) is composited on the CPU as for the CPU
-//! path, so a map drawn on either is the same picture: both draw from the same integer
-//! cell codes ([`HeatPanel::cell_codes`]: the colormap entry, computed once on the host
-//! in `f64`), with integer arithmetic only, and the test
-//! `maps::gpu_and_cpu_draw_the_same_pixels` requires identical pixels.
+//! The data layer of a map on the GPU: `shaders/map_cells.wgsl`, two compute pipelines
+//! that write each pixel of a panel's plot box (its nearest cell through the colormap,
+//! grey without a value, striped where hatched, the contour lines over it) into an
+//! offscreen `rgba8uint` storage texture (no window, no surface), copied into a buffer
+//! with rows padded to wgpu's 256-byte `bytes_per_row` alignment and read back without
+//! the padding. The frame (axes, ticks, text, colour bar, contour labels) is composited
+//! on the CPU as for the CPU path, so a map drawn on either is the same picture: both
+//! draw from the same integers (the cell codes, [`HeatPanel::cell_codes`], computed
+//! once on the host in `f64`, and the lines' pieces in 1/256 px, [`super::lines`]) with
+//! integer arithmetic only, and the test `maps::gpu_and_cpu_draw_the_same_pixels`
+//! requires identical pixels.
 //!
 //! As wgpu's `hello_compute` / `repeated_compute`: the device comes from outside
 //! ([`crate::engine::gpu::acquire`]); the pipeline, its layout and the colormap
@@ -17,6 +18,7 @@ use anyhow::{ensure, Context, Result};
 use wgpu::util::DeviceExt;
 
 use super::heatmap::{HeatPanel, DIVERGED_COLOR, DIVERGED_LIGHT, NO_VALUE_COLOR};
+use super::lines::{Lines, Segment};
 use super::Colormap;
 use crate::engine::gpu::GpuContext;
 
@@ -26,40 +28,91 @@ pub const SOURCE: &str = include_str!("../../shaders/map_cells.wgsl");
 /// The workgroup's side (8 x 8 pixels), as in the kernel.
 const GROUP: u32 = 8;
 
+/// Invocations per workgroup of the `lines` entry point, as in the kernel.
+const LINE_GROUP: u32 = 64;
+
 /// Packs an RGBA colour as the kernel reads it (r in the low byte).
 fn pack(c: [u8; 4]) -> u32 {
     u32::from_le_bytes(c)
 }
 
-/// The GPU renderer of map data layers: one compute pipeline, its bind group layout,
-/// and each colormap's table on the device.
+/// The GPU renderer of map data layers: the two compute pipelines (the cells, the
+/// contour lines), their bind group layout, and each colormap's table on the device.
 pub struct MapRenderer {
     pipeline: wgpu::ComputePipeline,
+    lines: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     /// One table per [`Colormap::ALL`], in that order: its 256 entries, then no value,
     /// hatch dark, hatch light.
     tables: Vec<wgpu::Buffer>,
-    /// The largest texture side of the device [px].
+    /// The largest tile side [px]: the device's texture limit, and a tile's coverage
+    /// buffer (4 bytes a pixel) within its storage binding limit.
     max_side: u32,
+    /// The most segments one dispatch of `lines` binds (the storage binding limit).
+    max_segments: usize,
+    /// The most workgroups of a dispatch's dimension.
+    max_groups: u32,
     /// A smaller tile side [px] (tests of the tiling); `None`: the device's limit.
     pub tile_side: Option<u32>,
+    /// Fewer segments per dispatch of `lines` [segments] (tests of the chunking);
+    /// `None`: as many as one storage binding holds.
+    pub segments_per_dispatch: Option<usize>,
 }
 
-/// The kernel's uniforms, as `Params` in the WGSL.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct Params {
+/// Defines [`Params`] and [`PARAMS_FIELDS`] from one list; the test
+/// `shaders::the_map_kernel_validates` requires the WGSL struct's members (names and
+/// offsets by naga's layouter) and size to be these.
+macro_rules! params_layout {
+    ($( $( #[doc = $doc:literal] )* $name:ident : $ty:ty ),* $(,)?) => {
+        /// The kernel's uniforms, as `Params` in the WGSL.
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct Params {
+            $( $( #[doc = $doc] )* pub $name: $ty, )*
+        }
+
+        /// Every field of [`Params`]: (name, byte offset).
+        pub const PARAMS_FIELDS: &[(&str, usize)] = &[
+            $( (stringify!($name), std::mem::offset_of!(Params, $name)), )*
+        ];
+    };
+}
+
+params_layout! {
+    /// Cells per row.
     nx: u32,
+    /// Cell rows.
     ny: u32,
+    /// The box's width [px].
     w: u32,
+    /// The box's height [px].
     h: u32,
+    /// Canvas position of the box's top-left pixel (the hatching is in canvas
+    /// coordinates).
     ox: i32,
+    /// Canvas position of the box's top-left pixel.
     oy: i32,
+    /// This dispatch's tile: its first pixel in the box.
     tx: u32,
+    /// This dispatch's tile: its first pixel in the box.
     ty: u32,
+    /// The tile's width [px].
     tw: u32,
+    /// The tile's height [px].
     th: u32,
-    pad: [u32; 2],
+    /// The segments of this dispatch of `lines`.
+    n_segments: u32,
+    /// Invocations per row of the `lines` dispatch (two-dimensional past the
+    /// workgroup count limit).
+    stride: u32,
+    /// The stroke's reach [1/256 px] ([`super::lines::reach`]).
+    reach: i32,
+    /// The line colour, RGBA packed as the tables.
+    line: u32,
+    /// Padding to 16 bytes.
+    pad0: u32,
+    /// Padding to 16 bytes.
+    pad1: u32,
 }
 
 impl MapRenderer {
@@ -70,11 +123,11 @@ impl MapRenderer {
             label: Some("map_cells"),
             source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
         });
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                ty: wgpu::BufferBindingType::Storage { read_only },
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
@@ -93,8 +146,8 @@ impl MapRenderer {
                     },
                     count: None,
                 },
-                storage(1),
-                storage(2),
+                storage(1, true),
+                storage(2, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,
                     visibility: wgpu::ShaderStages::COMPUTE,
@@ -105,6 +158,8 @@ impl MapRenderer {
                     },
                     count: None,
                 },
+                storage(4, true),
+                storage(5, false),
             ],
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -112,14 +167,17 @@ impl MapRenderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("map_cells"),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let entry = |name| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&pl),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let (pipeline, lines) = (entry("main"), entry("lines"));
         let tables = Colormap::ALL
             .iter()
             .map(|cm| {
@@ -136,17 +194,28 @@ impl MapRenderer {
                 })
             })
             .collect();
+        let binding = ctx
+            .limits
+            .max_storage_buffer_binding_size
+            .min(ctx.limits.max_buffer_size)
+            .max(4 * 64 * 64);
+        let cov_side = ((binding / 4) as f64).sqrt() as u32 / GROUP * GROUP;
         MapRenderer {
             pipeline,
+            lines,
             layout,
             tables,
-            max_side: ctx.limits.max_texture_dimension_2d,
+            max_side: ctx.limits.max_texture_dimension_2d.min(cov_side),
+            max_segments: (binding / std::mem::size_of::<Segment>() as u64) as usize,
+            max_groups: ctx.limits.max_compute_workgroups_per_dimension.max(1),
             tile_side: None,
+            segments_per_dispatch: None,
         }
     }
 
     /// [`HeatPanel::data_layer`] on the GPU: the same arguments, the same pixels. A box
-    /// wider or taller than the device's texture limit is drawn in tiles.
+    /// wider or taller than the device's texture limit is drawn in tiles; more
+    /// segments than one binding holds, in several dispatches of `lines`.
     #[allow(clippy::too_many_arguments)]
     pub fn data_layer(
         &self,
@@ -157,6 +226,7 @@ impl MapRenderer {
         colormap: Colormap,
         size: (u32, u32),
         origin: (i64, i64),
+        lines: &Lines,
     ) -> Result<Vec<u8>> {
         let (nx, ny) = dims;
         let (w, h) = size;
@@ -179,8 +249,39 @@ impl MapRenderer {
             contents: bytemuck::cast_slice(&codes),
             usage: wgpu::BufferUsages::STORAGE,
         });
+        // The segments in chunks of at most one binding (one placeholder when there are
+        // none: a binding cannot be empty; `lines` is not dispatched for it).
+        let placeholder = [Segment::default()];
+        let segs: Vec<&[Segment]> = if lines.segments.is_empty() {
+            vec![&placeholder[..]]
+        } else {
+            let chunk = self.segments_per_dispatch.unwrap_or(self.max_segments);
+            lines
+                .segments
+                .chunks(chunk.clamp(1, self.max_segments.max(1)))
+                .collect()
+        };
+        let seg_buffers: Vec<(wgpu::Buffer, u32)> = segs
+            .iter()
+            .map(|c| {
+                let n = if lines.segments.is_empty() {
+                    0
+                } else {
+                    c.len() as u32
+                };
+                let b = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("map contour segments"),
+                    contents: bytemuck::cast_slice(c),
+                    usage: wgpu::BufferUsages::STORAGE,
+                });
+                (b, n)
+            })
+            .collect();
         if let Some(e) = pollster::block_on(scope.pop()) {
-            anyhow::bail!("uploading {nx} x {ny} cells to the GPU: {e}");
+            anyhow::bail!(
+                "uploading {nx} x {ny} cells and {} contour segments to the GPU: {e}",
+                lines.segments.len()
+            );
         }
         let cm = Colormap::ALL
             .iter()
@@ -196,7 +297,17 @@ impl MapRenderer {
             let mut tx = 0;
             while tx < w {
                 let tw = side.min(w - tx);
-                let tile = self.tile(ctx, &codes, cm, dims, (w, h), (tx, ty), (tw, th), origin)?;
+                let tile = self.tile(
+                    ctx,
+                    (&codes, &seg_buffers),
+                    cm,
+                    dims,
+                    (w, h),
+                    (tx, ty),
+                    (tw, th),
+                    origin,
+                    lines,
+                )?;
                 for row in 0..th as usize {
                     let src = &tile[row * tw as usize * 4..(row + 1) * tw as usize * 4];
                     let d0 = ((ty as usize + row) * w as usize + tx as usize) * 4;
@@ -209,22 +320,24 @@ impl MapRenderer {
         Ok(out)
     }
 
-    /// One tile: pixels `offset .. offset + tile` of a `size` box.
+    /// One tile: pixels `offset .. offset + tile` of a `size` box: the coverage buffer
+    /// zeroed, `lines` once per segment buffer, then the cells.
     #[allow(clippy::too_many_arguments)]
     fn tile(
         &self,
         ctx: &GpuContext,
-        codes: &wgpu::Buffer,
+        (codes, seg_buffers): (&wgpu::Buffer, &[(wgpu::Buffer, u32)]),
         cm: usize,
         (nx, ny): (usize, usize),
         (w, h): (u32, u32),
         (tx, ty): (u32, u32),
         (tw, th): (u32, u32),
         origin: (i64, i64),
+        lines: &Lines,
     ) -> Result<Vec<u8>> {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let params = Params {
+        let tile_params = Params {
             nx: nx as u32,
             ny: ny as u32,
             w,
@@ -235,12 +348,18 @@ impl MapRenderer {
             ty,
             tw,
             th,
-            pad: [0; 2],
+            n_segments: 0,
+            stride: 0,
+            reach: lines.reach,
+            line: pack(lines.color),
+            pad0: 0,
+            pad1: 0,
         };
-        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("map params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
+        let cov = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("map line coverage"),
+            size: tw as u64 * th as u64 * 4,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("map tile"),
@@ -257,28 +376,57 @@ impl MapRenderer {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("map_cells"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: codes.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: self.tables[cm].as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
-            ],
-        });
+        // One bind group per segment buffer, each with its own count; the cells pass
+        // takes the last.
+        let binds: Vec<(wgpu::BindGroup, u32, (u32, u32))> = seg_buffers
+            .iter()
+            .map(|(segs, n)| {
+                let groups = n.div_ceil(LINE_GROUP);
+                let gx = groups.clamp(1, self.max_groups);
+                let gy = groups.div_ceil(gx);
+                let params = Params {
+                    n_segments: *n,
+                    stride: gx * LINE_GROUP,
+                    ..tile_params
+                };
+                let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("map params"),
+                    contents: bytemuck::bytes_of(&params),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("map_cells"),
+                    layout: &self.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: uniforms.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: codes.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: self.tables[cm].as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: wgpu::BindingResource::TextureView(&view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 4,
+                            resource: segs.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 5,
+                            resource: cov.as_entire_binding(),
+                        },
+                    ],
+                });
+                (bind, *n, (gx, gy))
+            })
+            .collect();
         // Rows padded to the copy alignment (256 bytes).
         let row = tw * 4;
         let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -290,10 +438,19 @@ impl MapRenderer {
             mapped_at_creation: false,
         });
         let mut enc = device.create_command_encoder(&Default::default());
-        {
+        enc.clear_buffer(&cov, 0, None);
+        for (bind, n, (gx, gy)) in &binds {
+            if *n > 0 {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.lines);
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(*gx, *gy, 1);
+            }
+        }
+        if let Some((bind, _, _)) = binds.last() {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
+            pass.set_bind_group(0, bind, &[]);
             pass.dispatch_workgroups(tw.div_ceil(GROUP), th.div_ceil(GROUP), 1);
         }
         enc.copy_texture_to_buffer(

@@ -29,6 +29,7 @@ use std::path::Path;
 
 pub use super::colormap::Colormap;
 use super::contour::{contour_lines, label_anchor};
+use super::lines::Lines;
 use super::plot::{draw_centered, fit_text, nice_ticks};
 use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
 
@@ -464,9 +465,10 @@ impl Heatmap {
             } else if n > 0 {
                 let size = (plot.w as u32, plot.h as u32);
                 let origin = (plot.x as i64, plot.y as i64);
+                let (lines, labels) = self.contours_of(panel, plot);
                 let layer = match painter {
                     Painter::Cpu => {
-                        panel.data_layer((nx, ny), (lo, hi), self.colormap, size, origin)
+                        panel.data_layer((nx, ny), (lo, hi), self.colormap, size, origin, &lines)
                     }
                     Painter::Gpu { renderer, ctx } => renderer.data_layer(
                         ctx,
@@ -476,10 +478,14 @@ impl Heatmap {
                         self.colormap,
                         size,
                         origin,
+                        &lines,
                     )?,
                 };
                 canvas.blit(plot.x, plot.y, plot.w as u32, plot.h as u32, &layer);
-                self.draw_contours(&mut canvas, panel, plot);
+                for (r, label) in labels {
+                    canvas.fill_rect(r, LABEL_BG);
+                    canvas.draw_text(r.x + 2, r.y, label, 1, CONTOUR);
+                }
             } else {
                 let note = fit_text("no data", plot.w - 4);
                 draw_centered(
@@ -679,16 +685,23 @@ impl Heatmap {
         (px, py)
     }
 
-    /// Draws the iso-lines of [`Heatmap::contours`] over a panel (marching squares on
-    /// its cell grid, [`super::contour`]), anti-aliased, each labelled with its level
-    /// where the line is long enough to carry the label.
-    fn draw_contours(&self, canvas: &mut Canvas, panel: &HeatPanel, plot: Rect) {
+    /// The iso-lines of [`Heatmap::contours`] over a panel (marching squares on its
+    /// cell grid, [`super::contour`]) as the pieces the data layer draws anti-aliased
+    /// ([`super::lines`], in the plot box's coordinates), and the boxes of their labels
+    /// on the canvas with the level, where a line is long enough to carry its label.
+    fn contours_of<'s>(&'s self, panel: &HeatPanel, plot: Rect) -> (Lines, Vec<(Rect, &'s str)>) {
         let (nx, ny) = self.dims();
         let n = self.cell_count();
+        let mut lines = Lines {
+            segments: Vec::new(),
+            reach: super::lines::reach(CONTOUR_WIDTH / 2.0),
+            color: CONTOUR,
+        };
+        let mut labels = Vec::new();
         // No iso-line between categories (solid and irw have nothing between them).
         let categorical = !self.x.categories.is_empty() || !self.y.categories.is_empty();
         if self.contours.is_empty() || nx < 2 || ny < 2 || categorical {
-            return;
+            return (lines, labels);
         }
         // Hatched cells are holes: the line stops at their edge. Their values are
         // usually empty already (a map's are), and then the cells are read in place,
@@ -711,17 +724,23 @@ impl Heatmap {
         let cell_w = plot.w as f64 / nx as f64;
         for c in &self.contours {
             for line in contour_lines(&vals, nx, ny, c.value) {
+                let (x0, y0) = (plot.x as f64, plot.y as f64);
                 let mut pts: Vec<(f64, f64)> = line
                     .points
                     .iter()
-                    .map(|&(gx, gy)| self.grid_to_pixel(plot, gx, gy))
+                    .map(|&(gx, gy)| {
+                        let (px, py) = self.grid_to_pixel(plot, gx, gy);
+                        (px - x0, py - y0)
+                    })
                     .collect();
                 if line.closed {
                     if let Some(&p0) = pts.first() {
                         pts.push(p0);
                     }
                 }
-                canvas.draw_polyline(&pts, CONTOUR_WIDTH, CONTOUR, plot);
+                lines
+                    .segments
+                    .extend(super::lines::segments([pts.as_slice()]));
                 // An unlabelled level gets no (empty) label box over its line.
                 if c.label.is_empty() {
                     continue;
@@ -741,12 +760,12 @@ impl Heatmap {
                         && r.x + r.w <= plot.x + plot.w
                         && r.y + r.h <= plot.y + plot.h
                     {
-                        canvas.fill_rect(r, LABEL_BG);
-                        canvas.draw_text(r.x + 2, r.y, &c.label, 1, CONTOUR);
+                        labels.push((r, c.label.as_str()));
                     }
                 }
             }
         }
+        (lines, labels)
     }
 }
 
@@ -792,8 +811,10 @@ impl HeatPanel {
     /// ([`normalize`], [`Colormap::lookup`]), `NaN` cells [`NO_VALUE_COLOR`], hatched
     /// cells striped ([`hatch`], in canvas coordinates: the layer's top-left pixel is
     /// at `origin` on the canvas, so that neighbouring cells and panels join
-    /// seamlessly). Integer arithmetic on [`HeatPanel::cell_codes`]: what any other
-    /// renderer of the cells (the GPU kernel) must reproduce exactly.
+    /// seamlessly), and `lines` over them ([`super::lines::draw`] and
+    /// [`super::lines::blend`]). Integer arithmetic on [`HeatPanel::cell_codes`] and
+    /// the lines' pieces: what any other renderer of the layer (the GPU kernel) must
+    /// reproduce exactly.
     pub fn data_layer(
         &self,
         dims: (usize, usize),
@@ -801,8 +822,11 @@ impl HeatPanel {
         colormap: Colormap,
         (w, h): (u32, u32),
         origin: (i64, i64),
+        lines: &Lines,
     ) -> Vec<u8> {
         let (nx, ny) = dims;
+        let cov = (!lines.segments.is_empty())
+            .then(|| super::lines::draw(&lines.segments, lines.reach, (w, h), (0, 0, w, h)));
         let (w, h) = (w as usize, h as usize);
         let mut out = vec![0u8; w * h * 4];
         if nx == 0 || ny == 0 {
@@ -827,11 +851,14 @@ impl HeatPanel {
             let row = &mut out[py * w * 4..(py + 1) * w * 4];
             for (px, &ix) in cols.iter().enumerate() {
                 let i = iy * nx + ix;
-                let c = if codes[i] == CODE_HATCHED {
+                let mut c = if codes[i] == CODE_HATCHED {
                     hatch(origin.0 + px as i64, origin.1 + py as i64)
                 } else {
                     colors[i]
                 };
+                if let Some(cov) = &cov {
+                    c = super::lines::blend(c, lines.color, cov[py * w + px]);
+                }
                 row[px * 4..px * 4 + 4].copy_from_slice(&c);
             }
         }

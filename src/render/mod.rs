@@ -7,6 +7,7 @@
 //! * [`compare`]: the GPU-drawn maps against the CPU's, pixel for pixel.
 //! * [`contour`]: iso-lines by marching squares.
 //! * [`heatmap`]: maps over two axes (panels, contours, hatched cells, colour bar).
+//! * [`lines`]: contour lines in integer arithmetic, the same on the CPU and the GPU.
 //! * [`plot`]: line plots ([`Figure`] of stacked [`Panel`]s of [`Series`])
 //!   with nice 1-2-5 ticks, grid, labels and legends.
 //!
@@ -35,6 +36,7 @@ pub mod contour;
 pub mod font;
 pub mod gpu;
 pub mod heatmap;
+pub mod lines;
 pub mod plot;
 pub mod raster;
 

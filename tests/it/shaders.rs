@@ -61,13 +61,23 @@ fn the_generated_kernel_of_every_shape_validates() {
 fn the_map_kernel_validates() {
     let m = validate(railsweep::render::gpu::SOURCE, "map_cells.wgsl");
     let (size, members) = struct_layout(&m, "Params");
-    assert_eq!(size, 48, "{members:?}");
-    let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+    let rust: Vec<(String, u32)> = railsweep::render::gpu::PARAMS_FIELDS
+        .iter()
+        .map(|(n, off)| (n.to_string(), *off as u32))
+        .collect();
+    assert_eq!(members, rust);
     assert_eq!(
-        names,
-        ["nx", "ny", "w", "h", "ox", "oy", "tx", "ty", "tw", "th", "pad0", "pad1"]
+        size as usize,
+        std::mem::size_of::<railsweep::render::gpu::Params>()
     );
-    assert_eq!(std::mem::size_of::<railsweep::render::gpu::Params>(), 48);
+    assert_eq!(size % 16, 0, "a uniform struct of whole 16-byte rows");
+    let (size, members) = struct_layout(&m, "Segment");
+    let names: Vec<&str> = members.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["ax", "ay", "bx", "by", "len16"]);
+    assert_eq!(
+        size as usize,
+        std::mem::size_of::<railsweep::render::lines::Segment>()
+    );
 }
 
 /// The kernels baked for one configuration (`kernel::Target::Config`) validate too: for
