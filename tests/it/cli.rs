@@ -928,10 +928,24 @@ fn non_utf8_sweep_file_names_the_byte() {
 #[test]
 fn gpu_probe_prints_no_xdg_runtime_dir_lines() {
     crate::backends::with_gpu("gpu_probe_prints_no_xdg_runtime_dir_lines", |_| {
+        // The probe is what is tested, not a kernel: `render --backend gpu` opens the
+        // device as `check` and `run` do (engine::gpu::acquire) and compiles only the
+        // small map kernel (`check --random 1` compiled an engine kernel: 24 s).
+        let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
+        let dir = Dir::new();
+        let run = [
+            "run",
+            sweep.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            "OUT",
+            "-q",
+        ];
+        ok_in(&dir, &run);
         let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
-            // One variant: the probe is what is tested, not the kernels (each of
-            // `--random 5`'s five configurations compiled its own on lavapipe: 42 s).
-            .args(["check", "--random", "1", "--steps", "10"])
+            .args(["render", "OUT", "--backend", "gpu"])
+            .current_dir(&dir.path)
             .env_remove("XDG_RUNTIME_DIR")
             .env_remove("WAYLAND_DISPLAY")
             .output()

@@ -838,15 +838,18 @@ fn kill_9_mid_critical_speed_bisection_run_then_resume_gives_the_same_bytes() {
 
 /// A `curving` run of 25 checkpoints, killed and resumed: `wheels.csv`, written beside
 /// `variants.csv` batch by batch, is continued from its own checkpointed length (a
-/// torn row in each file dropped) and its arrays are the uninterrupted run's.
+/// torn row in each file dropped) and its arrays are the uninterrupted run's. 40 s a
+/// variant (the 110 m of curve and transitions at 20 km/h take 20 s; 150 s made this
+/// the suite's longest test, 81 s): the killer, polling the checkpoint, still has 22
+/// batches of margin.
 #[test]
 fn kill_9_mid_curving_run_then_resume_gives_the_same_bytes_of_both_csv_files() {
     let dir = Dir::new();
     let sweep = shipped("curving-dcw-clutch.toml").replace(
         "speed = \"20 km/h\"\n",
-        "speed = \"20 km/h\"\nduration = \"150 s\"\n",
+        "speed = \"20 km/h\"\nduration = \"40 s\"\n",
     );
-    assert!(sweep.contains("duration = \"150 s\""));
+    assert!(sweep.contains("duration = \"40 s\""));
     dir.write("sweep.toml", &sweep);
     kill_9_then_resume_gives_the_same_bytes(&dir, "1", 25, &["variants.csv", "wheels.csv"]);
     assert!(dir.join("OUT/npy/wheels/tgamma.npy").is_file());
