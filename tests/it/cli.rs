@@ -856,19 +856,7 @@ fn run_with_zero_steps_exits_2() {
 
 #[test]
 fn run_quickstart_on_cpu() {
-    let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
-    let dir = Dir::new();
-    ok_in(
-        &dir,
-        &[
-            "run",
-            sweep.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            "OUT",
-        ],
-    );
+    let (dir, _) = crate::reliability::quickstart_on_cpu();
     let m = dir.json("OUT/manifest.json");
     assert_eq!(m["variants"].as_u64(), Some(256), "{m}");
     assert_eq!(dir.read("OUT/variants.csv").lines().count(), 257);
@@ -931,18 +919,7 @@ fn gpu_probe_prints_no_xdg_runtime_dir_lines() {
         // The probe is what is tested, not a kernel: `render --backend gpu` opens the
         // device as `check` and `run` do (engine::gpu::acquire) and compiles only the
         // small map kernel (`check --random 1` compiled an engine kernel: 24 s).
-        let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
-        let dir = Dir::new();
-        let run = [
-            "run",
-            sweep.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--out",
-            "OUT",
-            "-q",
-        ];
-        ok_in(&dir, &run);
+        let (dir, _) = crate::reliability::quickstart_on_cpu();
         let o = Command::new(env!("CARGO_BIN_EXE_railsweep"))
             .args(["render", "OUT", "--backend", "gpu"])
             .current_dir(&dir.path)

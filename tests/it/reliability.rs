@@ -544,7 +544,7 @@ fn csv(dir: &Dir, out: &str) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 /// `sweeps/quickstart.toml` run on the CPU back end into `OUT` of a fresh folder.
-fn quickstart_on_cpu() -> (Dir, std::path::PathBuf) {
+pub(crate) fn quickstart_on_cpu() -> (Dir, std::path::PathBuf) {
     let sweep = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/quickstart.toml");
     let dir = Dir::new();
     let s = sweep.to_str().unwrap();
