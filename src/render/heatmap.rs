@@ -1893,6 +1893,16 @@ mod tests {
             }
         }
         let limit = (w * hgt) as usize / 500;
+        // The measured margin, printed (`--nocapture`): the count of pixels beyond the
+        // tolerance and the largest channel difference of any pixel from the file's.
+        let worst = got
+            .rgba
+            .iter()
+            .zip(want)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap_or(0);
+        eprintln!("golden: {bad} pixels beyond the layout tolerance (limit {limit}); largest channel difference {worst}");
         assert!(
             bad <= limit,
             "{bad} pixels (limit {limit}) differ from {} beyond the layout tolerance; first: {first_bad:?}",
