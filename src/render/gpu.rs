@@ -252,23 +252,18 @@ impl MapRenderer {
         // The segments in chunks of at most one binding (one placeholder when there are
         // none: a binding cannot be empty; `lines` is not dispatched for it).
         let placeholder = [Segment::default()];
-        let segs: Vec<&[Segment]> = if lines.segments.is_empty() {
-            vec![&placeholder[..]]
+        let chunk = self.segments_per_dispatch.unwrap_or(self.max_segments);
+        let chunks: Vec<(&[Segment], u32)> = if lines.segments.is_empty() {
+            vec![(&placeholder[..], 0)]
         } else {
-            let chunk = self.segments_per_dispatch.unwrap_or(self.max_segments);
-            lines
+            let chunks = lines
                 .segments
-                .chunks(chunk.clamp(1, self.max_segments.max(1)))
-                .collect()
+                .chunks(chunk.clamp(1, self.max_segments.max(1)));
+            chunks.map(|c| (c, c.len() as u32)).collect()
         };
-        let seg_buffers: Vec<(wgpu::Buffer, u32)> = segs
-            .iter()
-            .map(|c| {
-                let n = if lines.segments.is_empty() {
-                    0
-                } else {
-                    c.len() as u32
-                };
+        let seg_buffers: Vec<(wgpu::Buffer, u32)> = chunks
+            .into_iter()
+            .map(|(c, n)| {
                 let b = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("map contour segments"),
                     contents: bytemuck::cast_slice(c),

@@ -722,9 +722,9 @@ impl Heatmap {
                 .collect()
         };
         let cell_w = plot.w as f64 / nx as f64;
+        let (x0, y0) = (plot.x as f64, plot.y as f64);
         for c in &self.contours {
             for line in contour_lines(&vals, nx, ny, c.value) {
-                let (x0, y0) = (plot.x as f64, plot.y as f64);
                 let mut pts: Vec<(f64, f64)> = line
                     .points
                     .iter()
