@@ -263,7 +263,15 @@ ISSUE11_LABELS = [
     ("label-line-not-broken", "src/render/heatmap.rs", "lab.pieces.iter().map(|p| p.as_slice()),", "[pts.as_slice()],", LABELS_LIB),
 ]
 
-LISTS = {"issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+ISSUE11_CLEAR = [
+    ("clear-ignored", "src/render/heatmap.rs", "&& clear.clear(id as u32, at, angle, tw, th)", "&& (clear.clear(id as u32, at, angle, tw, th) || true)", LABELS_LIB),
+    ("clear-no-margin", "src/render/clabel.rs", "if u.abs() <= 0.5 * w + m && v.abs() <= 0.5 * h + m {", "if u.abs() <= 0.5 * w && v.abs() <= 0.5 * h {", LABELS_LIB),
+    ("clear-sparse-samples", "src/render/clabel.rs", "(len / (0.5 * self.side))", "(len / (4.0 * self.side))", LABELS_LIB),
+    ("clear-label-not-taken", "src/render/clabel.rs", "            self.cells[i] = TAKEN;", "            let _ = i;", LABELS_LIB),
+    ("clear-last-line-wins", "src/render/clabel.rs", "                        _ => TAKEN,", "                        _ => mark,", LABELS_LIB),
+]
+
+LISTS = {"issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

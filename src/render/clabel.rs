@@ -303,6 +303,142 @@ pub fn place(
     Some(Inline { at, angle, pieces })
 }
 
+/// Side of a [`Clearance`] bucket [px] on a plot box of up to [`MAX_BUCKETS`] buckets;
+/// a larger box gets larger buckets.
+pub const BUCKET: f64 = 2.0;
+
+/// The most buckets a [`Clearance`] holds (16 MiB of `u32`): a 16,384 px square box
+/// gets 8 px buckets.
+pub const MAX_BUCKETS: usize = 1 << 22;
+
+/// A bucket that holds two lines or more, or a label.
+const TAKEN: u32 = u32::MAX;
+
+/// Where the contour lines of a plot box run and where labels were placed, in square
+/// buckets: what a label must keep clear of. Unlike matplotlib, whose labels are drawn
+/// over any other line they meet (on a map whose levels crowd, a level's digits are
+/// struck through by the next levels' lines), a label goes only where its box crosses
+/// no other line and no other label; a line with no such place stays unlabelled (its
+/// level is still marked on the colour bar).
+///
+/// Each bucket holds nothing, one line, or [`TAKEN`]. A line marks the bucket of every
+/// point along it, sampled at most half a bucket apart; a box is taken to meet every
+/// bucket whose centre lies within one bucket of it. So any line that passes through
+/// a box is seen (a point of the line inside the box has a sample within a quarter
+/// bucket, whose bucket's centre lies within `(1/4 + √2/2)` of a bucket of the box),
+/// and a line seen lies at most about `1 + √2/2` buckets (3.4 px at 2 px buckets) outside
+/// the box.
+pub struct Clearance {
+    /// Bucket side [px].
+    side: f64,
+    /// Buckets across and down.
+    nx: usize,
+    ny: usize,
+    /// Per bucket: 0 = nothing, `id + 1` = line `id` alone, [`TAKEN`].
+    cells: Vec<u32>,
+}
+
+impl Clearance {
+    /// No line and no label over a box of `width` × `height` px.
+    pub fn new(width: f64, height: f64) -> Clearance {
+        let (w, h) = (width.max(1.0), height.max(1.0));
+        let side = BUCKET.max((w * h / MAX_BUCKETS as f64).sqrt());
+        // At most MAX_BUCKETS and a row and a column (each side rounded up).
+        let nx = ((w / side).ceil() as usize).max(1);
+        let ny = ((h / side).ceil() as usize).max(1);
+        Clearance {
+            side,
+            nx,
+            ny,
+            cells: vec![0; nx * ny],
+        }
+    }
+
+    /// The bucket side [px].
+    pub fn side(&self) -> f64 {
+        self.side
+    }
+
+    /// The bucket of point `p`, if it lies in the buckets (their far edges included).
+    fn bucket(&self, p: (f64, f64)) -> Option<usize> {
+        let (bx, by) = (p.0 / self.side, p.1 / self.side);
+        (bx >= 0.0 && by >= 0.0 && bx <= self.nx as f64 && by <= self.ny as f64)
+            .then(|| (by as usize).min(self.ny - 1) * self.nx + (bx as usize).min(self.nx - 1))
+    }
+
+    /// Marks line `id` (`id < u32::MAX - 1`) over `points` (`closed`: the last point
+    /// joins the first) in the buckets it passes through; points outside the box and
+    /// points that are not finite mark nothing.
+    pub fn add_line(&mut self, id: u32, points: &[(f64, f64)], closed: bool) {
+        let mark = id + 1;
+        let close = closed.then(|| (points.last(), points.first()));
+        let pairs = points
+            .windows(2)
+            .map(|s| (s[0], s[1]))
+            .chain(close.and_then(|(a, b)| Some((*a?, *b?))))
+            .chain((points.len() == 1).then(|| (points[0], points[0])));
+        // A segment inside the box is at most its diagonal long: this many samples.
+        let bound = 2 * (self.nx + self.ny) + 2;
+        for (a, b) in pairs {
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            if !len.is_finite() {
+                continue;
+            }
+            let n = ((len / (0.5 * self.side)).ceil() as usize).clamp(1, bound);
+            for k in 0..=n {
+                let f = k as f64 / n as f64;
+                let p = (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+                if let Some(i) = self.bucket(p) {
+                    let c = &mut self.cells[i];
+                    *c = match *c {
+                        0 => mark,
+                        v if v == mark => v,
+                        _ => TAKEN,
+                    };
+                }
+            }
+        }
+    }
+
+    /// The buckets a `w` × `h` box centred at `at`, turned by `angle`, meets: those
+    /// whose centre lies within one bucket of it.
+    fn meets(&self, at: (f64, f64), angle: f64, w: f64, h: f64) -> Vec<usize> {
+        let (hx, hy) = half_extents(w, h, angle);
+        let m = self.side;
+        let lo = |c: f64, r: f64| (((c - r - m) / m).floor().max(0.0)) as usize;
+        let hi = |c: f64, r: f64, n: usize| ((((c + r + m) / m).ceil()).max(0.0) as usize).min(n);
+        let (s, co) = angle.sin_cos();
+        let mut out = Vec::new();
+        for by in lo(at.1, hy)..hi(at.1, hy, self.ny) {
+            for bx in lo(at.0, hx)..hi(at.0, hx, self.nx) {
+                let (dx, dy) = ((bx as f64 + 0.5) * m - at.0, (by as f64 + 0.5) * m - at.1);
+                // In the box's own frame (turned back by `angle`).
+                let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
+                if u.abs() <= 0.5 * w + m && v.abs() <= 0.5 * h + m {
+                    out.push(by * self.nx + bx);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether a `w` × `h` box centred at `at`, turned by `angle`, for a label of line
+    /// `id` meets no other line and no label.
+    pub fn clear(&self, id: u32, at: (f64, f64), angle: f64, w: f64, h: f64) -> bool {
+        self.meets(at, angle, w, h)
+            .iter()
+            .all(|&i| self.cells[i] == 0 || self.cells[i] == id + 1)
+    }
+
+    /// Marks a label's `w` × `h` box centred at `at`, turned by `angle`: no later
+    /// label's box may meet it.
+    pub fn add_label(&mut self, at: (f64, f64), angle: f64, w: f64, h: f64) {
+        for i in self.meets(at, angle, w, h) {
+            self.cells[i] = TAKEN;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,5 +727,157 @@ mod tests {
         let (hx, hy) = half_extents(20.0, 10.0, PI / 4.0);
         let e = 15.0 / 2f64.sqrt();
         assert!((hx - e).abs() < 1e-12 && (hy - e).abs() < 1e-12);
+    }
+    /// The distance [px] from segment `a`-`b` to a `w` × `h` box centred at `at` and
+    /// turned by `angle` (0 when they meet): exact, in the box's frame.
+    fn box_distance(
+        a: (f64, f64),
+        b: (f64, f64),
+        at: (f64, f64),
+        angle: f64,
+        w: f64,
+        h: f64,
+    ) -> f64 {
+        let (s, c) = angle.sin_cos();
+        let to = |p: (f64, f64)| {
+            let (dx, dy) = (p.0 - at.0, p.1 - at.1);
+            (c * dx + s * dy, -s * dx + c * dy)
+        };
+        let (a, b) = (to(a), to(b));
+        let (hw, hh) = (0.5 * w, 0.5 * h);
+        // Liang-Barsky: does the segment enter the box?
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let d = (b.0 - a.0, b.1 - a.1);
+        let mut meets = true;
+        for (p, q) in [
+            (-d.0, a.0 + hw),
+            (d.0, hw - a.0),
+            (-d.1, a.1 + hh),
+            (d.1, hh - a.1),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    meets = false;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+        if meets && t0 <= t1 {
+            return 0.0;
+        }
+        // Apart: the nearest points are an end of the segment or a corner of the box.
+        let to_box = |p: (f64, f64)| {
+            let (ex, ey) = ((p.0.abs() - hw).max(0.0), (p.1.abs() - hh).max(0.0));
+            ex.hypot(ey)
+        };
+        let to_seg = |p: (f64, f64)| {
+            let l2 = d.0 * d.0 + d.1 * d.1;
+            let t = if l2 > 0.0 {
+                (((p.0 - a.0) * d.0 + (p.1 - a.1) * d.1) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p.0 - a.0 - t * d.0).hypot(p.1 - a.1 - t * d.1)
+        };
+        let corners = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)];
+        corners
+            .iter()
+            .map(|&p| to_seg(p))
+            .chain([to_box(a), to_box(b)])
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// [`Clearance`] sees every line that passes through a label's box, and none
+    /// farther from it than its stated reach (one bucket and a half diagonal), on
+    /// fresh random segments and boxes (seed printed); a line's own box is clear to
+    /// it, and a label placed takes its box from every later one.
+    #[test]
+    fn clearance_sees_every_line_through_a_box_and_none_beyond_its_reach() {
+        let seed = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64
+            | 1;
+        println!("seed {seed}");
+        let mut x = seed;
+        let mut r = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (bw, bh) = (400.0, 300.0);
+        let (mut met, mut far) = (0, 0);
+        for case in 0..4000 {
+            let mut c = Clearance::new(bw, bh);
+            assert_eq!(c.side(), BUCKET);
+            let a = (r() * bw, r() * bh);
+            // Short and long segments, some of them a single point.
+            let len = if case % 10 == 0 { 0.0 } else { r() * 150.0 };
+            let dir = r() * 2.0 * PI;
+            let b = (
+                (a.0 + len * dir.cos()).clamp(0.0, bw),
+                (a.1 + len * dir.sin()).clamp(0.0, bh),
+            );
+            c.add_line(0, &[a, b], false);
+            // Near the segment: as often met as missed.
+            let f = r();
+            let at = (
+                (a.0 + f * (b.0 - a.0) + (r() - 0.5) * 80.0).clamp(0.0, bw),
+                (a.1 + f * (b.1 - a.1) + (r() - 0.5) * 80.0).clamp(0.0, bh),
+            );
+            let angle = (r() - 0.5) * PI;
+            let (w, h) = (5.0 + r() * 60.0, 16.0);
+            let dist = box_distance(a, b, at, angle, w, h);
+            let free = c.clear(1, at, angle, w, h);
+            let reach = BUCKET * (1.0 + 0.5 * 2f64.sqrt());
+            // The same line drawn first as another line's: a bucket that two lines
+            // pass through is neither one's alone.
+            let mut twice = Clearance::new(bw, bh);
+            twice.add_line(0, &[a, b], false);
+            twice.add_line(1, &[a, b], false);
+            if dist == 0.0 {
+                met += 1;
+                assert!(
+                    !free,
+                    "seed {seed}, case {case}: a line through the box unseen"
+                );
+                assert!(
+                    !twice.clear(1, at, angle, w, h),
+                    "seed {seed}, case {case}: the first line unseen under the second"
+                );
+            } else if dist > reach + 1e-9 {
+                far += 1;
+                assert!(
+                    free,
+                    "seed {seed}, case {case}: a line {dist:.3} px off blocks"
+                );
+            }
+            assert!(
+                c.clear(0, at, angle, w, h),
+                "seed {seed}, case {case}: own line"
+            );
+            c.add_label(at, angle, w, h);
+            assert!(
+                !c.clear(0, at, angle, w, h),
+                "seed {seed}, case {case}: label"
+            );
+            // Its whole box: a point near its end (inside the buckets) is taken too.
+            let end = (at.0 + 0.4 * w * angle.cos(), at.1 + 0.4 * w * angle.sin());
+            if end.0 >= 0.0 && end.1 >= 0.0 && end.0 <= bw && end.1 <= bh {
+                assert!(!c.clear(7, end, 0.0, 1.0, 1.0), "seed {seed}, case {case}");
+            }
+        }
+        // Both sides of the rule were exercised.
+        assert!(met > 200 && far > 200, "met {met}, far {far}");
+        // A large box gets larger buckets, within the bound.
+        let big = Clearance::new(16384.0, 16384.0);
+        assert!(big.side() > BUCKET && big.cells.len() <= MAX_BUCKETS + 2 * 2049);
     }
 }

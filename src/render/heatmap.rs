@@ -724,17 +724,17 @@ impl Heatmap {
         };
         let (x0, y0) = (plot.x as f64, plot.y as f64);
         let (w, h) = (plot.w as f64, plot.h as f64);
-        // Label centres placed so far on this panel, in its plot box (matplotlib's
-        // `too_close` looks at every label of its axes).
-        let mut taken: Vec<(f64, f64)> = Vec::new();
-        for c in &self.contours {
-            let tw = Canvas::text_width(&c.label, 1) as f64;
-            let fits = |at: (f64, f64), angle: f64| {
-                let (hx, hy) = super::clabel::half_extents(tw, GLYPH_SIZE as f64, angle);
-                at.0 - hx >= 0.0 && at.1 - hy >= 0.0 && at.0 + hx <= w && at.1 + hy <= h
-            };
+        // Every level's lines first: a label keeps clear of all of them.
+        /// A line of level `k`, in the plot box's pixels.
+        struct PixelLine {
+            k: usize,
+            closed: bool,
+            pts: Vec<(f64, f64)>,
+        }
+        let mut all: Vec<PixelLine> = Vec::new();
+        for (k, c) in self.contours.iter().enumerate() {
             for line in contour_lines(&vals, nx, ny, c.value) {
-                let mut pts: Vec<(f64, f64)> = line
+                let pts = line
                     .points
                     .iter()
                     .map(|&(gx, gy)| {
@@ -742,32 +742,61 @@ impl Heatmap {
                         (px - x0, py - y0)
                     })
                     .collect();
-                // An unlabelled level keeps its lines whole.
-                let inline = (!c.label.is_empty())
-                    .then(|| super::clabel::place(&pts, line.closed, tw, fits, &taken))
-                    .flatten();
-                match inline {
-                    Some(lab) => {
-                        lines.segments.extend(super::lines::segments(
-                            lab.pieces.iter().map(|p| p.as_slice()),
-                        ));
-                        taken.push(lab.at);
-                        labels.push(Label {
-                            at: (lab.at.0 + x0, lab.at.1 + y0),
-                            angle: lab.angle,
-                            text: c.label.as_str(),
-                        });
-                    }
-                    None => {
-                        if line.closed {
-                            if let Some(&p0) = pts.first() {
-                                pts.push(p0);
-                            }
+                all.push(PixelLine {
+                    k,
+                    closed: line.closed,
+                    pts,
+                });
+            }
+        }
+        let labelled = self.contours.iter().any(|c| !c.label.is_empty());
+        let mut clear = super::clabel::Clearance::new(if labelled { w } else { 1.0 }, h);
+        if labelled {
+            for (id, l) in all.iter().enumerate() {
+                clear.add_line(id as u32, &l.pts, l.closed);
+            }
+        }
+        // Label centres placed so far on this panel, in its plot box (matplotlib's
+        // `too_close` looks at every label of its axes).
+        let mut taken: Vec<(f64, f64)> = Vec::new();
+        let th = GLYPH_SIZE as f64;
+        for (id, PixelLine { k, closed, mut pts }) in all.into_iter().enumerate() {
+            let c = &self.contours[k];
+            let tw = Canvas::text_width(&c.label, 1) as f64;
+            let fits = |at: (f64, f64), angle: f64| {
+                let (hx, hy) = super::clabel::half_extents(tw, th, angle);
+                at.0 - hx >= 0.0
+                    && at.1 - hy >= 0.0
+                    && at.0 + hx <= w
+                    && at.1 + hy <= h
+                    && clear.clear(id as u32, at, angle, tw, th)
+            };
+            // An unlabelled level keeps its lines whole.
+            let inline = (!c.label.is_empty())
+                .then(|| super::clabel::place(&pts, closed, tw, fits, &taken))
+                .flatten();
+            match inline {
+                Some(lab) => {
+                    clear.add_label(lab.at, lab.angle, tw, th);
+                    lines.segments.extend(super::lines::segments(
+                        lab.pieces.iter().map(|p| p.as_slice()),
+                    ));
+                    taken.push(lab.at);
+                    labels.push(Label {
+                        at: (lab.at.0 + x0, lab.at.1 + y0),
+                        angle: lab.angle,
+                        text: c.label.as_str(),
+                    });
+                }
+                None => {
+                    if closed {
+                        if let Some(&p0) = pts.first() {
+                            pts.push(p0);
                         }
-                        lines
-                            .segments
-                            .extend(super::lines::segments([pts.as_slice()]));
                     }
+                    lines
+                        .segments
+                        .extend(super::lines::segments([pts.as_slice()]));
                 }
             }
         }
@@ -1796,6 +1825,60 @@ mod tests {
             .map(|s| distance_to(inside, s))
             .fold(f64::INFINITY, f64::min);
         assert!(nearest < 0.5, "{nearest}");
+    }
+
+    /// Regression (the quickstart's peak |y| map, whose five levels crowd round two
+    /// cells: each level's digits were struck through by the next levels' lines): a
+    /// label goes only where its box meets no other line. Two levels a tenth of a cell
+    /// apart (2 px) leave both lines unlabelled, and drawn; a cell apart (about 20 px),
+    /// both are labelled, and no piece of any line passes through either label's box.
+    #[test]
+    fn crowded_levels_leave_their_labels_off_rather_than_strike_them_through() {
+        let mut h = grid(20, 12, |ix, _| ix as f64);
+        h.width = 600;
+        h.height = 400;
+        let level = |v: f64| ContourLevel {
+            value: v,
+            label: format!("{v}"),
+        };
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let panel = h.panel_list()[0].clone();
+        h.contours = vec![level(9.5), level(9.6)];
+        let (lines, labels) = h.contours_of(&panel, plot);
+        assert!(labels.is_empty(), "{labels:?}");
+        let k = super::super::lines::SUBPIXEL as f64;
+        let xs: Vec<f64> = lines.segments.iter().map(|s| s.ax as f64 / k).collect();
+        let cell = plot.w as f64 / 20.0;
+        for v in [9.5, 9.6] {
+            let x = (v + 0.5) * cell;
+            assert!(xs.iter().any(|&sx| (sx - x).abs() < 0.5), "line {v} drawn");
+        }
+        for (a, b) in [(9.5, 10.5), (5.5, 14.5)] {
+            h.contours = vec![level(a), level(b)];
+            let (lines, labels) = h.contours_of(&panel, plot);
+            assert_eq!(labels.len(), 2, "levels {a} and {b}: {labels:?}");
+            for l in &labels {
+                let tw = Canvas::text_width(l.text, 1) as f64;
+                let (hw, hh) = (tw / 2.0, GLYPH_SIZE as f64 / 2.0);
+                let at = (l.at.0 - plot.x as f64, l.at.1 - plot.y as f64);
+                let (sn, cs) = l.angle.sin_cos();
+                for s in &lines.segments {
+                    let (ax, ay) = (s.ax as f64 / k, s.ay as f64 / k);
+                    let (bx, by) = (s.bx as f64 / k, s.by as f64 / k);
+                    for i in 0..=200 {
+                        let f = i as f64 / 200.0;
+                        let (dx, dy) = (ax + f * (bx - ax) - at.0, ay + f * (by - ay) - at.1);
+                        let (u, v) = (cs * dx + sn * dy, -sn * dx + cs * dy);
+                        assert!(
+                            u.abs() > hw || v.abs() > hh,
+                            "levels {a}, {b}: a piece through label {:?}",
+                            l.text
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// The large map: 4096 x 4096 cells (16.7 M variants) drawn into 1000 x 720
