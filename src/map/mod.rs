@@ -142,10 +142,18 @@ pub fn display_unit(unit: &str) -> (&str, f64) {
         "N/m" => ("MN/m", 1e-6),
         "N*m/rad" => ("kN*m/rad", 1e-3),
         "N*s/m" => ("kN*s/m", 1e-3),
+        "N*m*s/rad" => ("kN*m*s/rad", 1e-3),
         "kg" => ("t", 1e-3),
         "1" => ("-", 1.0),
         u => (u, 1.0),
     }
+}
+
+/// Unit `u` as a picture writes it: products with a middle dot, as the SI brochure
+/// writes them (`kN·m/rad`, not `kN*m/rad`); the unit parser reads it back
+/// ([`crate::units::parse_unit`]), so a value copied from a map's text is valid input.
+pub fn typeset_unit(u: &str) -> String {
+    u.replace('*', "·")
 }
 
 /// The metric of a map as shown: the scenario's [`MapMetric`] when it is one of its
@@ -171,7 +179,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, String) {
             .then_some(0.0),
         diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
     };
-    (metric, format!("{} [{unit}]", column.name))
+    (metric, format!("{} [{}]", column.name, typeset_unit(unit)))
 }
 
 /// An axis of the sweep as a map shows it.
@@ -216,7 +224,7 @@ fn shown_axis(sweep: &Sweep, k: usize) -> ShownAxis {
     let label = if unit.is_empty() || unit == "-" {
         a.key.key().to_string()
     } else {
-        format!("{} [{unit}]", a.key.key())
+        format!("{} [{}]", a.key.key(), typeset_unit(&unit))
     };
     ShownAxis {
         k,
@@ -640,9 +648,9 @@ fn fmt_num(v: f64) -> String {
 }
 
 /// Value `v` (SI) of axis `k` as the map shows it: in the unit shown (`1 MN/m`,
-/// `120 km/h`), choices and booleans by name.
+/// `120 km/h`, `1 kN·m·s/rad`: [`typeset_unit`]), choices and booleans by name.
 fn shown_value(sweep: &Sweep, k: usize, v: f64) -> String {
-    format_axis_value(sweep.axes[k].key, v)
+    typeset_unit(&format_axis_value(sweep.axes[k].key, v))
 }
 
 /// Value `v` (SI) of parameter `key` in the unit a map shows it in ([`display_unit`]):
@@ -1413,6 +1421,46 @@ values = ["solid", "irw"]
         assert_eq!(fmt_num(120.0), "120");
         assert_eq!(fmt_num(0.125), "0.125");
         assert_eq!(fmt_num(33.333333), "33.33");
+    }
+
+    /// Every parameter's unit as a map shows it, typeset (`kN·m·s/rad`), reads back
+    /// through the unit parser as the quantity it stands for: one shown unit is
+    /// `1 / scale` SI units, of the parameter's own dimension (a wrong display factor or
+    /// a typeset unit the parser refuses fails here). Every metric column's too.
+    #[test]
+    fn every_shown_unit_reads_back_as_its_quantity() {
+        let mut units: Vec<&str> = params::ALL
+            .iter()
+            .filter_map(|p| match p.spec().kind {
+                Kind::Real { unit, .. } => Some(unit),
+                _ => None,
+            })
+            .collect();
+        for kind in crate::sweep::ScenarioKind::ALL {
+            units.extend(kind.columns().iter().map(|c| c.unit));
+        }
+        let mut seen = 0;
+        for si in units {
+            let (shown, scale) = display_unit(si);
+            // Pure numbers, and flags (`unstable`: a boolean column).
+            if shown == "-" || ["", "-", "1", "bool"].contains(&si) {
+                continue;
+            }
+            let text = format!("1 {}", typeset_unit(shown));
+            assert!(!text.contains('*'), "{text}");
+            let v = crate::units::parse_value_as(&text, si)
+                .unwrap_or_else(|e| panic!("{si}: {text:?} does not read back: {e}"));
+            // In SI: a column may keep its own unit (`ug/m`), which is not SI itself.
+            let one = crate::units::parse_value_as(&format!("1 {si}"), si).unwrap();
+            assert!(
+                (v * scale / one - 1.0).abs() < 1e-12,
+                "{si}: {text:?} reads as {} {si}, the map scales by {scale}",
+                v / one
+            );
+            seen += 1;
+        }
+        assert!(seen > 40, "{seen}");
+        assert_eq!(typeset_unit("N*m*s/rad"), "N·m·s/rad");
     }
 
     /// Every shipped sweep (`sweeps/*.toml`) draws its maps (its `[[map]]` tables or

@@ -992,6 +992,20 @@ fn spacing_ok(ticks: &[Tick], len: i32, gap: impl Fn(&Tick, &Tick) -> i32) -> bo
             .all(|w| ((w[1].frac - w[0].frac).abs() * len as f64) >= gap(&w[0], &w[1]) as f64)
 }
 
+/// Whether grid coordinates `u` (finite, monotone) step evenly: every step within
+/// 1e-6 of the whole span of the mean step (a range's values, computed in `f64`, do;
+/// hand-picked values such as `[0.05, 0.1, 0.2, 0.3, 0.4]` do not).
+fn evenly_spaced(u: &[f64]) -> bool {
+    let n = u.len();
+    if n < 3 {
+        return true;
+    }
+    let span = u[n - 1] - u[0];
+    let step = span / (n - 1) as f64;
+    u.windows(2)
+        .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-6 * span.abs())
+}
+
 /// Maps axis coordinates to fractional positions across the cells: grid
 /// point `i` sits at the centre of cell `i`, `(i + 0.5) / n`, with linear
 /// interpolation in `u` (the coordinate, or its `log10` on a log axis)
@@ -1003,7 +1017,8 @@ struct AxisMap {
     log: bool,
     /// The coordinates were unusable: `u` holds cell indices.
     index: bool,
-    /// Category names (a categorical axis): one tick per cell, by name.
+    /// Category names (a categorical axis), or the values of an unevenly spaced
+    /// axis's grid points: one tick per cell (every k-th where they crowd).
     names: Vec<String>,
 }
 
@@ -1026,11 +1041,22 @@ impl AxisMap {
         let inc = u.windows(2).all(|w| w[1] > w[0]);
         let dec = u.windows(2).all(|w| w[1] < w[0]);
         if finite && (inc || dec) {
+            // Unevenly spaced grid points (a sweep's `values = [0, 1, 10, 30, 60]`): the
+            // cells are evenly spaced, so ticks at round values between them would sit
+            // unevenly and read as a linear (or log) scale the picture does not have.
+            // Each tick names a grid point at its cell instead, every k-th where they
+            // crowd (a careful matplotlib user's `imshow` with
+            // `set_xticks(range(n), values)`).
+            let names = if evenly_spaced(&u) {
+                Vec::new()
+            } else {
+                axis.values.iter().map(|&v| fmt_compact(v)).collect()
+            };
             AxisMap {
                 u,
                 log: axis.log,
                 index: false,
-                names: Vec::new(),
+                names,
             }
         } else {
             AxisMap {
@@ -1635,6 +1661,32 @@ mod tests {
         let m = AxisMap::new(&HeatAxis::new_log("", vec![1.0, -1.0, 3.0, 4.0]));
         let t = m.ticks(|_| true);
         assert!(t.iter().all(|t| t.label.parse::<i64>().is_ok()), "{t:?}");
+        // Unevenly spaced values (a sweep's hand-picked list): each tick names a grid
+        // point at its cell, every second where all do not fit; round values between
+        // them would read as a scale the cells do not have. Evenly spaced in the log,
+        // a log axis keeps its decades.
+        let m = AxisMap::new(&HeatAxis::new("", vec![0.0, 1.0, 10.0, 30.0, 60.0]));
+        let t = m.ticks(|_| true);
+        let labels: Vec<&str> = t.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["0", "1", "10", "30", "60"]);
+        for (i, t) in t.iter().enumerate() {
+            assert!((t.frac - (i as f64 + 0.5) / 5.0).abs() < 1e-12, "{t:?}");
+        }
+        let t = m.ticks(|s| s.len() <= 3);
+        let labels: Vec<&str> = t.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["0", "10", "60"]);
+        let m = AxisMap::new(&HeatAxis::new("", vec![0.05, 0.1, 0.2, 0.3, 0.4]));
+        assert_eq!(m.ticks(|_| true)[0].label, "0.05");
+        let m = AxisMap::new(&HeatAxis::new_log("", vec![1.0, 10.0, 100.0, 1000.0]));
+        let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
+        assert_eq!(labels, ["1", "10", "100", "1000"]);
+        // Evenly spaced (a range's values, rounding included): round values.
+        let v: Vec<f64> = (0..7)
+            .map(|i| 0.13 + i as f64 * (0.55 - 0.13) / 6.0)
+            .collect();
+        let t = AxisMap::new(&HeatAxis::new("", v)).ticks(|_| true);
+        assert!(t.iter().any(|t| t.label == "0.3"), "{t:?}");
+        assert!(t.iter().all(|t| t.label != "0.13"), "{t:?}");
         // Colour bar.
         let t = colorbar_ticks(0.0, 1.0, 300);
         assert_eq!(t.first().unwrap().frac, 0.0);

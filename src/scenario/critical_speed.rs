@@ -159,7 +159,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "hysteresis",
-            label: "hysteresis V_A - V_B [km/h]",
+            label: "hysteresis V_A − V_B [km/h]",
             scale: 3.6,
             title: "hysteresis width",
             hatched: &[Status::Diverged],

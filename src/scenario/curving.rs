@@ -196,9 +196,9 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "tgamma",
-            label: "steady-curve T-gamma of the worst wheel [N]",
+            label: "steady-curve Tγ of the worst wheel [N]",
             scale: 1.0,
-            title: "steady-curve T-gamma (energy per metre) of the worst wheel",
+            title: "steady-curve Tγ (energy per metre) of the worst wheel",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
