@@ -210,15 +210,22 @@ pub fn half_extents(w: f64, h: f64, angle: f64) -> (f64, f64) {
     )
 }
 
-/// Places a label `width` × `height` px on the line over `points` (in pixels; `closed`:
-/// the last point joins the first), as the module's rules say. `fits(centre, angle)`:
-/// whether the label box there lies inside the plot; `taken`: the centres of the
-/// labels already placed. `None` when the line carries no label ([`carries`]) or no
-/// block's label fits, or the points are not finite.
+/// Places a label `width` px wide on the line over `points` (in pixels; `closed`: the
+/// last point joins the first), as the module's rules say. `fits(centre, angle)`:
+/// whether the label box there lies inside the plot (and, for a caller that keeps
+/// them, clear of the other lines: [`Clearance`]); `taken`: the centres of the labels
+/// already placed. Unlike matplotlib, a block qualifies only when what is left of the
+/// line itself stays out of the label's `width` × `height` box (a hairpin or a thin
+/// loop would otherwise strike its own label through). `None` when the line carries
+/// no label ([`carries`]), no block qualifies, or the points are not finite.
+///
+/// The blocks are tried lazily in their order, first those not within `too_close` of
+/// a label, then those within it: the work stops at the first that qualifies.
 pub fn place(
     points: &[(f64, f64)],
     closed: bool,
     width: f64,
+    height: f64,
     fits: impl Fn((f64, f64), f64) -> bool,
     taken: &[(f64, f64)],
 ) -> Option<Inline> {
@@ -275,32 +282,84 @@ pub fn place(
         let (a, b) = (arc.at(mid - 0.5 * width), arc.at(mid + 0.5 * width));
         upright(b.0 - a.0, b.1 - a.1)
     };
-    let fitting: Vec<(f64, (f64, f64), f64)> = order
-        .iter()
-        .map(|&(_, _, _, mid)| (mid, arc.at(mid), angle_at(mid)))
-        .filter(|&(_, at, angle)| fits(at, angle))
-        .collect();
     let near = |p: (f64, f64)| {
         taken
             .iter()
             .any(|q| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2) < (1.2 * width).powi(2))
     };
-    let &(mid, at, angle) = fitting.iter().find(|c| !near(c.1)).or(fitting.first())?;
-    // The gap: half a label width and the spacing on either side of the centre.
-    let (u, v) = (mid - 0.5 * width - SPACING, mid + 0.5 * width + SPACING);
-    let mut pieces = Vec::new();
-    if closed {
-        // Never empty: the line is at least twice the gap long ([`carries`]).
-        pieces.push(arc.between(v, u + l));
-    } else {
-        if u > 0.0 {
-            pieces.push(arc.between(0.0, u));
+    // The line without its gap: half a label width and the spacing on either side of
+    // the centre.
+    let kept = |mid: f64| {
+        let (u, v) = (mid - 0.5 * width - SPACING, mid + 0.5 * width + SPACING);
+        let mut pieces = Vec::new();
+        if closed {
+            // Never empty: the line is at least twice the gap long ([`carries`]).
+            pieces.push(arc.between(v, u + l));
+        } else {
+            if u > 0.0 {
+                pieces.push(arc.between(0.0, u));
+            }
+            if v < l {
+                pieces.push(arc.between(v, l));
+            }
         }
-        if v < l {
-            pieces.push(arc.between(v, l));
+        pieces
+    };
+    for close_to_a_label in [false, true] {
+        for &(_, _, _, mid) in &order {
+            let at = arc.at(mid);
+            if near(at) != close_to_a_label {
+                continue;
+            }
+            let angle = angle_at(mid);
+            if !fits(at, angle) {
+                continue;
+            }
+            let pieces = kept(mid);
+            if pieces.iter().any(|p| {
+                p.windows(2)
+                    .any(|s| meets_box(s[0], s[1], at, angle, width, height))
+            }) {
+                continue;
+            }
+            return Some(Inline { at, angle, pieces });
         }
     }
-    Some(Inline { at, angle, pieces })
+    None
+}
+
+/// Whether segment `a`-`b` meets the `w` × `h` box centred at `at` and turned by
+/// `angle` (its edge included): Liang-Barsky clipping in the box's own frame.
+pub fn meets_box(a: (f64, f64), b: (f64, f64), at: (f64, f64), angle: f64, w: f64, h: f64) -> bool {
+    let (s, c) = angle.sin_cos();
+    let to = |p: (f64, f64)| {
+        let (dx, dy) = (p.0 - at.0, p.1 - at.1);
+        (c * dx + s * dy, -s * dx + c * dy)
+    };
+    let (a, b) = (to(a), to(b));
+    let (hw, hh) = (0.5 * w, 0.5 * h);
+    let d = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-d.0, a.0 + hw),
+        (d.0, hw - a.0),
+        (-d.1, a.1 + hh),
+        (d.1, hh - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    t0 <= t1
 }
 
 /// Side of a [`Clearance`] bucket [px] on a plot box of up to [`MAX_BUCKETS`] buckets;
@@ -322,12 +381,13 @@ const TAKEN: u32 = u32::MAX;
 /// level is still marked on the colour bar).
 ///
 /// Each bucket holds nothing, one line, or [`TAKEN`]. A line marks the bucket of every
-/// point along it, sampled at most half a bucket apart; a box is taken to meet every
-/// bucket whose centre lies within one bucket of it. So any line that passes through
-/// a box is seen (a point of the line inside the box has a sample within a quarter
-/// bucket, whose bucket's centre lies within `(1/4 + √2/2)` of a bucket of the box),
-/// and a line seen lies at most about `1 + √2/2` buckets (3.4 px at 2 px buckets) outside
-/// the box.
+/// point along it, sampled at most half a bucket apart; a box meets every bucket whose
+/// centre lies within one bucket side of it. So any line that passes through a box is
+/// seen: a point of the line inside the box has a sample within a quarter bucket,
+/// whose bucket's centre lies within `1/4 + √2/2` (< 1) buckets of it. And a line seen
+/// lies at most `1 + √2/2` buckets (3.4 px at 2 px buckets) outside the box: its
+/// bucket's centre within one bucket of the box, the line anywhere in that bucket, up
+/// to half its diagonal further.
 pub struct Clearance {
     /// Bucket side [px].
     side: f64,
@@ -401,10 +461,12 @@ impl Clearance {
     }
 
     /// The buckets a `w` × `h` box centred at `at`, turned by `angle`, meets: those
-    /// whose centre lies within one bucket of it.
+    /// whose centre lies within one bucket side of it (Euclidean, from its edge).
     fn meets(&self, at: (f64, f64), angle: f64, w: f64, h: f64) -> Vec<usize> {
-        let (hx, hy) = half_extents(w, h, angle);
         let m = self.side;
+        // The buckets to test: the box grown by a bucket along its own axes, whose
+        // axis-aligned extent this is (and a bucket's slack below).
+        let (hx, hy) = half_extents(w + 2.0 * m, h + 2.0 * m, angle);
         let lo = |c: f64, r: f64| (((c - r - m) / m).floor().max(0.0)) as usize;
         let hi = |c: f64, r: f64, n: usize| ((((c + r + m) / m).ceil()).max(0.0) as usize).min(n);
         let (s, co) = angle.sin_cos();
@@ -414,7 +476,10 @@ impl Clearance {
                 let (dx, dy) = ((bx as f64 + 0.5) * m - at.0, (by as f64 + 0.5) * m - at.1);
                 // In the box's own frame (turned back by `angle`).
                 let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
-                if u.abs() <= 0.5 * w + m && v.abs() <= 0.5 * h + m {
+                let off = (u.abs() - 0.5 * w)
+                    .max(0.0)
+                    .hypot((v.abs() - 0.5 * h).max(0.0));
+                if off <= m {
                     out.push(by * self.nx + bx);
                 }
             }
@@ -450,6 +515,10 @@ mod tests {
             .sum()
     }
 
+    /// The label height of the tests that are not about the label's own line: a thin
+    /// box, which no other part of their lines reaches.
+    const H: f64 = 1.0;
+
     fn anywhere(_: (f64, f64), _: f64) -> bool {
         true
     }
@@ -483,7 +552,7 @@ mod tests {
             .map(|k| (10.0 + 10.0 * k as f64 * dx, 30.0 + 10.0 * k as f64 * dy))
             .collect();
         let width = 24.0;
-        let lab = place(&pts, false, width, anywhere, &[]).unwrap();
+        let lab = place(&pts, false, width, H, anywhere, &[]).unwrap();
         assert!((lab.angle - a).abs() < 1e-12, "angle {}", lab.angle);
         let mid = (10.0 + 100.0 * dx, 30.0 + 100.0 * dy);
         let d = (lab.at.0 - mid.0).hypot(lab.at.1 - mid.1);
@@ -503,7 +572,7 @@ mod tests {
         }
         // The reversed line gives the same label (upright), not one turned over.
         let rev: Vec<_> = pts.iter().rev().copied().collect();
-        let back = place(&rev, false, width, anywhere, &[]).unwrap();
+        let back = place(&rev, false, width, H, anywhere, &[]).unwrap();
         assert!((back.angle - a).abs() < 1e-12, "{}", back.angle);
     }
 
@@ -515,16 +584,16 @@ mod tests {
             .map(|k| (k as f64 * 3.0, if k % 2 == 0 { 0.0 } else { 3.0 }))
             .collect();
         pts.extend((1..=12).map(|k| (120.0 + k as f64 * 5.0, 0.0)));
-        let lab = place(&pts, false, 20.0, anywhere, &[]).unwrap();
+        let lab = place(&pts, false, 20.0, H, anywhere, &[]).unwrap();
         assert!(lab.at.0 > 120.0 && lab.angle == 0.0, "{:?}", lab);
         // Nothing beyond x = 150 fits: the straight part is not used past it.
-        let lab = place(&pts, false, 20.0, |p, _| p.0 + 10.0 < 150.0, &[]).unwrap();
+        let lab = place(&pts, false, 20.0, H, |p, _| p.0 + 10.0 < 150.0, &[]).unwrap();
         assert!(lab.at.0 + 10.0 < 150.0, "{:?}", lab.at);
         // Nothing fits: no label, and the caller keeps the line whole.
-        assert!(place(&pts, false, 20.0, |_, _| false, &[]).is_none());
+        assert!(place(&pts, false, 20.0, H, |_, _| false, &[]).is_none());
         // A label already there: the next least bent block at least 1.2 widths away.
-        let first = place(&pts, false, 20.0, anywhere, &[]).unwrap();
-        let second = place(&pts, false, 20.0, anywhere, &[first.at]).unwrap();
+        let first = place(&pts, false, 20.0, H, anywhere, &[]).unwrap();
+        let second = place(&pts, false, 20.0, H, anywhere, &[first.at]).unwrap();
         let d = (second.at.0 - first.at.0).hypot(second.at.1 - first.at.1);
         assert!(d >= 24.0, "{d}");
     }
@@ -542,10 +611,10 @@ mod tests {
             })
             .collect();
         pts.push((100.0, 120.0));
-        let lab = place(&pts, false, 20.0, anywhere, &[]).unwrap();
+        let lab = place(&pts, false, 20.0, H, anywhere, &[]).unwrap();
         assert_eq!(lab.pieces.len(), 2, "a gap inside the line: {:?}", lab.at);
         assert!(lab.at.1 < 100.0, "on the arc, not the tail: {:?}", lab.at);
-        let tail = place(&pts, false, 20.0, |p, _| p.1 > 100.0, &[]).unwrap();
+        let tail = place(&pts, false, 20.0, H, |p, _| p.1 > 100.0, &[]).unwrap();
         assert!(tail.at.1 > 100.0 && tail.pieces.len() == 1, "{:?}", tail.at);
     }
 
@@ -562,7 +631,7 @@ mod tests {
             })
             .collect();
         let width = 20.0;
-        let lab = place(&pts, true, width, anywhere, &[]).unwrap();
+        let lab = place(&pts, true, width, H, anywhere, &[]).unwrap();
         let rad = (lab.at.0 - 100.0).hypot(lab.at.1 - 100.0);
         assert!((rad - r).abs() < 0.1, "centre on the circle: {rad}");
         // The tangent at the centre: perpendicular to the radius.
@@ -581,10 +650,10 @@ mod tests {
         // A loop shorter than twice the gap (15 px round, a 5 px label: 2 x (5 + 2 x
         // 5) = 30 px) carries none, however wide it is (7 px > 1.2 x 5).
         let tiny: Vec<(f64, f64)> = vec![(0.0, 0.0), (7.0, 0.0), (7.0, 0.5), (0.0, 0.5)];
-        assert!(place(&tiny, true, 5.0, anywhere, &[]).is_none());
+        assert!(place(&tiny, true, 5.0, H, anywhere, &[]).is_none());
         let ring: Vec<(f64, f64)> = vec![(0.0, 0.0), (8.0, 0.0), (8.0, 7.0), (0.0, 7.0)];
         assert!(
-            place(&ring, true, 5.0, anywhere, &[]).is_some(),
+            place(&ring, true, 5.0, H, anywhere, &[]).is_some(),
             "30 px round"
         );
     }
@@ -604,7 +673,7 @@ mod tests {
             .collect();
         // Only the left half fits: the label is far from pts[0] = (140, 100).
         let left = |p: (f64, f64), _: f64| p.0 < 80.0;
-        let lab = place(&pts, true, 20.0, left, &[]).unwrap();
+        let lab = place(&pts, true, 20.0, H, left, &[]).unwrap();
         assert!(lab.at.0 < 80.0, "{:?}", lab.at);
         assert_eq!(lab.pieces.len(), 1);
         let piece = &lab.pieces[0];
@@ -620,7 +689,7 @@ mod tests {
         assert!((len(piece) - (around - 20.0 - 2.0 * SPACING)).abs() < 1e-9);
         let mut repeated = pts.clone();
         repeated.push(pts[0]);
-        assert_eq!(place(&repeated, true, 20.0, left, &[]), Some(lab));
+        assert_eq!(place(&repeated, true, 20.0, H, left, &[]), Some(lab));
     }
 
     /// `Arc::between` by bisection is the plain filter over every vertex (both turns of
@@ -685,11 +754,11 @@ mod tests {
     fn short_or_degenerate_lines_carry_no_label() {
         // A 20 px label needs an extent over 24 px (or a length over 200 px) and a
         // length of 2 x 30 px.
-        assert!(place(&[(0.0, 0.0), (59.9, 0.0)], false, 20.0, anywhere, &[]).is_none());
-        assert!(place(&[(0.0, 0.0), (60.0, 0.0)], false, 20.0, anywhere, &[]).is_some());
+        assert!(place(&[(0.0, 0.0), (59.9, 0.0)], false, 20.0, H, anywhere, &[]).is_none());
+        assert!(place(&[(0.0, 0.0), (60.0, 0.0)], false, 20.0, H, anywhere, &[]).is_some());
         let hook = [(0.0, 0.0), (24.0, 0.0), (24.0, 40.0)];
         assert!(
-            place(&hook, false, 20.0, anywhere, &[]).is_some(),
+            place(&hook, false, 20.0, H, anywhere, &[]).is_some(),
             "extent in y"
         );
         let zigzag = |n: usize| -> Vec<(f64, f64)> {
@@ -700,17 +769,17 @@ mod tests {
             carries(&zigzag(10), false, 20.0),
             "216 px long: over 10 widths"
         );
-        assert!(place(&[(0.0, 0.0)], false, 1.0, anywhere, &[]).is_none());
+        assert!(place(&[(0.0, 0.0)], false, 1.0, H, anywhere, &[]).is_none());
         let bad = [(0.0, 0.0), (f64::INFINITY, 50.0), (100.0, 0.0)];
-        assert!(place(&bad, false, 1.0, anywhere, &[]).is_none());
+        assert!(place(&bad, false, 1.0, H, anywhere, &[]).is_none());
         let line = [(0.0, 0.0), (50.0, 0.0)];
-        assert!(place(&line, false, f64::INFINITY, anywhere, &[]).is_none());
+        assert!(place(&line, false, f64::INFINITY, H, anywhere, &[]).is_none());
         // Finite points, an infinite length.
         let far = [(0.0, 0.0), (1e308, 0.0), (-1e308, 0.0)];
-        assert!(place(&far, false, 10.0, anywhere, &[]).is_none());
+        assert!(place(&far, false, 10.0, H, anywhere, &[]).is_none());
         // A line of 1e12 px: at most MAX_BLOCKS blocks, a label in its middle.
         let long = [(0.0, 0.0), (1e12, 0.0)];
-        let lab = place(&long, false, 10.0, anywhere, &[]).unwrap();
+        let lab = place(&long, false, 10.0, H, anywhere, &[]).unwrap();
         assert!(
             (lab.at.0 - 5e11).abs() < 1e12 / MAX_BLOCKS as f64,
             "{:?}",
@@ -794,7 +863,7 @@ mod tests {
     }
 
     /// [`Clearance`] sees every line that passes through a label's box, and none
-    /// farther from it than its stated reach (one bucket and a half diagonal), on
+    /// farther from it than its stated reach (1 + √2/2 buckets), on
     /// fresh random segments and boxes (seed printed); a line's own box is clear to
     /// it, and a label placed takes its box from every later one.
     #[test]
@@ -835,6 +904,11 @@ mod tests {
             let angle = (r() - 0.5) * PI;
             let (w, h) = (5.0 + r() * 60.0, 16.0);
             let dist = box_distance(a, b, at, angle, w, h);
+            assert_eq!(
+                meets_box(a, b, at, angle, w, h),
+                dist == 0.0,
+                "seed {seed}, case {case}: meets_box against the distance {dist}"
+            );
             let free = c.clear(1, at, angle, w, h);
             let reach = BUCKET * (1.0 + 0.5 * 2f64.sqrt());
             // The same line drawn first as another line's: a bucket that two lines
@@ -879,5 +953,41 @@ mod tests {
         // A large box gets larger buckets, within the bound.
         let big = Clearance::new(16384.0, 16384.0);
         assert!(big.side() > BUCKET && big.cells.len() <= MAX_BUCKETS + 2 * 2049);
+    }
+    /// A label is not struck through by its own line: on a hairpin whose legs run
+    /// 6 px apart, every block's box (16 px high) holds the other leg, so the line
+    /// carries no label; 40 px apart, it carries one, and no kept piece meets its box.
+    #[test]
+    fn a_label_is_not_struck_through_by_its_own_line() {
+        let hairpin = |gap: f64| -> Vec<(f64, f64)> {
+            let mut p: Vec<(f64, f64)> = (0..=20).map(|k| (k as f64 * 10.0, 0.0)).collect();
+            p.extend((0..=20).rev().map(|k| (k as f64 * 10.0, gap)));
+            p
+        };
+        assert!(place(&hairpin(6.0), false, 20.0, 16.0, anywhere, &[]).is_none());
+        // A thin box (the other tests' H) is not reached by the other leg.
+        assert!(place(&hairpin(6.0), false, 20.0, H, anywhere, &[]).is_some());
+        let lab = place(&hairpin(40.0), false, 20.0, 16.0, anywhere, &[]).unwrap();
+        for p in &lab.pieces {
+            for s in p.windows(2) {
+                assert!(
+                    !meets_box(s[0], s[1], lab.at, lab.angle, 20.0, 16.0),
+                    "{s:?}"
+                );
+            }
+        }
+    }
+
+    /// Regression (the first reach was stated per axis: a line 4.24 px off a box's
+    /// corner blocked it, and the random test below failed on some seeds): a point
+    /// 3 px off both edges at a corner of an upright box is 4.24 px away, beyond the
+    /// reach of 1 + √2/2 buckets, and does not block; one inside the box does.
+    #[test]
+    fn a_line_off_a_box_corner_beyond_the_reach_does_not_block() {
+        let mut c = Clearance::new(400.0, 300.0);
+        c.add_line(0, &[(101.999, 101.999)], false);
+        assert!(c.clear(1, (89.0, 91.0), 0.0, 20.0, 16.0));
+        c.add_line(2, &[(98.5, 98.5)], false);
+        assert!(!c.clear(1, (89.0, 91.0), 0.0, 20.0, 16.0));
     }
 }

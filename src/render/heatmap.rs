@@ -724,17 +724,36 @@ impl Heatmap {
         };
         let (x0, y0) = (plot.x as f64, plot.y as f64);
         let (w, h) = (plot.w as f64, plot.h as f64);
-        // Every level's lines first: a label keeps clear of all of them.
-        /// A line of level `k`, in the plot box's pixels.
-        struct PixelLine {
+        // A label keeps clear of every line (of every level): the lines that may carry
+        // one wait until all are marked; the rest become pieces at once, so that only
+        // lines long enough to carry a label are held (a noisy field's many small
+        // loops are not), and nothing is held when no level is labelled.
+        /// A line of level `k` that may carry its label, in the plot box's pixels.
+        struct Waiting {
             k: usize,
+            id: u32,
             closed: bool,
             pts: Vec<(f64, f64)>,
         }
-        let mut all: Vec<PixelLine> = Vec::new();
+        fn whole(lines: &mut Lines, mut pts: Vec<(f64, f64)>, closed: bool) {
+            if closed {
+                if let Some(&p0) = pts.first() {
+                    pts.push(p0);
+                }
+            }
+            lines
+                .segments
+                .extend(super::lines::segments([pts.as_slice()]));
+        }
+        let labelled = self.contours.iter().any(|c| !c.label.is_empty());
+        let mut clear = labelled.then(|| super::clabel::Clearance::new(w, h));
+        let mut waiting: Vec<Waiting> = Vec::new();
+        // Line ids for the clearance (the last ids would alias only past 4e9 lines).
+        let mut id: u32 = 0;
         for (k, c) in self.contours.iter().enumerate() {
+            let tw = Canvas::text_width(&c.label, 1) as f64;
             for line in contour_lines(&vals, nx, ny, c.value) {
-                let pts = line
+                let pts: Vec<(f64, f64)> = line
                     .points
                     .iter()
                     .map(|&(gx, gy)| {
@@ -742,42 +761,46 @@ impl Heatmap {
                         (px - x0, py - y0)
                     })
                     .collect();
-                all.push(PixelLine {
-                    k,
-                    closed: line.closed,
-                    pts,
-                });
-            }
-        }
-        let labelled = self.contours.iter().any(|c| !c.label.is_empty());
-        let mut clear = super::clabel::Clearance::new(if labelled { w } else { 1.0 }, h);
-        if labelled {
-            for (id, l) in all.iter().enumerate() {
-                clear.add_line(id as u32, &l.pts, l.closed);
+                if let Some(cl) = clear.as_mut() {
+                    cl.add_line(id, &pts, line.closed);
+                }
+                // An unlabelled level keeps its lines whole.
+                if !c.label.is_empty() && super::clabel::carries(&pts, line.closed, tw) {
+                    waiting.push(Waiting {
+                        k,
+                        id,
+                        closed: line.closed,
+                        pts,
+                    });
+                } else {
+                    whole(&mut lines, pts, line.closed);
+                }
+                id = id.saturating_add(1).min(u32::MAX - 2);
             }
         }
         // Label centres placed so far on this panel, in its plot box (matplotlib's
         // `too_close` looks at every label of its axes).
         let mut taken: Vec<(f64, f64)> = Vec::new();
-        let th = GLYPH_SIZE as f64;
-        for (id, PixelLine { k, closed, mut pts }) in all.into_iter().enumerate() {
+        // The box kept clear: the text's line box, grown by the lines' stroke.
+        let th = GLYPH_SIZE as f64 + CONTOUR_WIDTH;
+        for Waiting { k, id, closed, pts } in waiting {
+            let Some(cl) = clear.as_mut() else {
+                whole(&mut lines, pts, closed);
+                continue;
+            };
             let c = &self.contours[k];
             let tw = Canvas::text_width(&c.label, 1) as f64;
             let fits = |at: (f64, f64), angle: f64| {
-                let (hx, hy) = super::clabel::half_extents(tw, th, angle);
+                let (hx, hy) = super::clabel::half_extents(tw, GLYPH_SIZE as f64, angle);
                 at.0 - hx >= 0.0
                     && at.1 - hy >= 0.0
                     && at.0 + hx <= w
                     && at.1 + hy <= h
-                    && clear.clear(id as u32, at, angle, tw, th)
+                    && cl.clear(id, at, angle, tw + CONTOUR_WIDTH, th)
             };
-            // An unlabelled level keeps its lines whole.
-            let inline = (!c.label.is_empty())
-                .then(|| super::clabel::place(&pts, closed, tw, fits, &taken))
-                .flatten();
-            match inline {
+            match super::clabel::place(&pts, closed, tw, th, fits, &taken) {
                 Some(lab) => {
-                    clear.add_label(lab.at, lab.angle, tw, th);
+                    cl.add_label(lab.at, lab.angle, tw + CONTOUR_WIDTH, th);
                     lines.segments.extend(super::lines::segments(
                         lab.pieces.iter().map(|p| p.as_slice()),
                     ));
@@ -788,16 +811,7 @@ impl Heatmap {
                         text: c.label.as_str(),
                     });
                 }
-                None => {
-                    if closed {
-                        if let Some(&p0) = pts.first() {
-                            pts.push(p0);
-                        }
-                    }
-                    lines
-                        .segments
-                        .extend(super::lines::segments([pts.as_slice()]));
-                }
+                None => whole(&mut lines, pts, closed),
             }
         }
         (lines, labels)
@@ -1929,6 +1943,58 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// A label moves to where its line is clear: level 10 runs straight down the
+    /// middle column boundary, and level 11 runs a cell to its right except in the
+    /// middle rows, where the field is ten times steeper and the line comes within a
+    /// tenth of a cell (2.5 px). The straightest block nearest the middle of level 10's
+    /// line lies there; its label goes elsewhere on the line, and no piece of either
+    /// line meets either label's box.
+    #[test]
+    fn a_label_moves_off_where_another_level_crowds_its_line() {
+        let steep = |iy: usize| if (4..8).contains(&iy) { 10.0 } else { 1.0 };
+        let mut h = grid(20, 12, |ix, iy| (ix as f64 - 9.5) * steep(iy) + 10.0);
+        h.width = 600;
+        h.height = 400;
+        h.contours = [10.0, 11.0]
+            .iter()
+            .map(|&v| ContourLevel {
+                value: v,
+                label: format!("{v}"),
+            })
+            .collect();
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let panel = h.panel_list()[0].clone();
+        let (lines, labels) = h.contours_of(&panel, plot);
+        let ten = labels
+            .iter()
+            .find(|l| l.text == "10")
+            .expect("level 10 labelled");
+        // Rows 4..8 span the middle third of the plot's height.
+        let y = ten.at.1 - plot.y as f64;
+        let row = plot.h as f64 / 12.0;
+        assert!(
+            y < 4.0 * row || y > 8.0 * row,
+            "label 10 at {y:.1} px, in the crowded rows"
+        );
+        let k = super::super::lines::SUBPIXEL as f64;
+        for l in &labels {
+            let tw = Canvas::text_width(l.text, 1) as f64;
+            let at = (l.at.0 - plot.x as f64, l.at.1 - plot.y as f64);
+            for s in &lines.segments {
+                let (a, b) = (
+                    (s.ax as f64 / k, s.ay as f64 / k),
+                    (s.bx as f64 / k, s.by as f64 / k),
+                );
+                assert!(
+                    !super::super::clabel::meets_box(a, b, at, l.angle, tw, GLYPH_SIZE as f64),
+                    "a piece {a:?}-{b:?} through label {}",
+                    l.text
+                );
             }
         }
     }
