@@ -282,7 +282,7 @@ fn adhoc(args: &RenderArgs, sweep: &Sweep, metric: &str) -> Result<MapSpec, Usag
         };
         let value = crate::params::parse_value_in(axis.key, v, None)
             .map_err(|e| UsageError(format!("--at {a}: {e}")))?;
-        if axis.position(value).is_none() {
+        let Some(i) = map::grid_point(axis, value) else {
             return Err(UsageError(format!(
                 "--at {a}: not one of the axis's values ({})",
                 axis.values
@@ -291,8 +291,8 @@ fn adhoc(args: &RenderArgs, sweep: &Sweep, metric: &str) -> Result<MapSpec, Usag
                     .collect::<Vec<_>>()
                     .join(", ")
             )));
-        }
-        at.push((axis.key, value));
+        };
+        at.push((axis.key, axis.values[i]));
     }
     if others != Reduce::Slice && !at.is_empty() {
         return Err(UsageError(format!(

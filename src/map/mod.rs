@@ -151,7 +151,7 @@ pub fn display_unit(unit: &str) -> (&str, f64) {
 
 /// Unit `u` as a picture writes it: products with a middle dot, as the SI brochure
 /// writes them (`kN·m/rad`, not `kN*m/rad`); the unit parser reads it back
-/// ([`crate::units::parse_unit`]), so a value copied from a map's text is valid input.
+/// ([`crate::units::parse_unit`]), so a unit copied from a map's text is valid input.
 pub fn typeset_unit(u: &str) -> String {
     u.replace('*', "·")
 }
@@ -667,6 +667,21 @@ pub fn format_axis_value(key: P, v: f64) -> String {
         }
         _ => params::format_value(key, v),
     }
+}
+
+/// The grid point of axis `ax` that value `v` (SI) names: the value itself (within
+/// [`crate::sweep::Axis::position`]'s 1e-9), else the one grid point a map shows as it
+/// shows `v` (to four significant figures: `1.778 MN/m` names 1,778,279 N/m, a log
+/// range's point, as the map's subtitle and the error lists write it); `None` when no
+/// grid point, or more than one, is shown so.
+pub fn grid_point(ax: &crate::sweep::Axis, v: f64) -> Option<usize> {
+    ax.position(v).or_else(|| {
+        let shown = format_axis_value(ax.key, v);
+        let mut hits =
+            (0..ax.values.len()).filter(|&i| format_axis_value(ax.key, ax.values[i]) == shown);
+        let first = hits.next()?;
+        hits.next().is_none().then_some(first)
+    })
 }
 
 /// The subtitle: the preset and the values the other axes take (or how they are
@@ -1421,6 +1436,38 @@ values = ["solid", "irw"]
         assert_eq!(fmt_num(120.0), "120");
         assert_eq!(fmt_num(0.125), "0.125");
         assert_eq!(fmt_num(33.333333), "33.33");
+    }
+
+    /// A value as a map (or an error's list of the axis's values) writes it names its
+    /// grid point: every point of a 16-step log range of stiffness, written to four
+    /// figures (`1.778 MN/m`) and read back, is found; a value between points, or one
+    /// that two points are both shown as, names none.
+    #[test]
+    fn a_value_as_a_map_shows_it_names_its_grid_point() {
+        let values: Vec<f64> = (0..16)
+            .map(|i| 1e5 * (1e8f64 / 1e5).powf(i as f64 / 15.0))
+            .collect();
+        let ax = crate::sweep::Axis {
+            key: P::PrimaryKx,
+            values: values.clone(),
+            scale: Some(crate::sweep::Scale::Log),
+            continuous: false,
+        };
+        let mut rounded = 0;
+        for (i, &w) in values.iter().enumerate() {
+            let text = format_axis_value(ax.key, w);
+            let v = params::parse_value_in(ax.key, &text, None).unwrap();
+            rounded += usize::from(ax.position(v).is_none());
+            assert_eq!(grid_point(&ax, v), Some(i), "{text}");
+        }
+        assert!(rounded > 8, "the shown values are rounded: {rounded}");
+        assert_eq!(grid_point(&ax, 0.5 * (values[3] + values[4])), None);
+        let twin = crate::sweep::Axis {
+            values: vec![1.0e6, 1.00001e6],
+            ..ax
+        };
+        assert_eq!(grid_point(&twin, 1.000004e6), None, "both shown as 1 MN/m");
+        assert_eq!(grid_point(&twin, 1.00001e6), Some(1), "exact");
     }
 
     /// Every parameter's unit as a map shows it, typeset (`kN·m·s/rad`), reads back

@@ -223,7 +223,7 @@ pub(super) fn parse_maps(
                     .iter()
                     .map(|&w| crate::map::format_axis_value(ax.key, w))
                     .collect();
-                if ax.position(value).is_none() {
+                let Some(i) = crate::map::grid_point(ax, value) else {
                     return Err(cx.err(
                         Some(val.span()),
                         &kpath,
@@ -234,8 +234,8 @@ pub(super) fn parse_maps(
                         ),
                         "use one of the listed values",
                     ));
-                }
-                at.push((ax.key, value));
+                };
+                at.push((ax.key, ax.values[i]));
             }
         }
         let unit = kind
