@@ -265,13 +265,27 @@ ISSUE11_LABELS = [
 
 ISSUE11_CLEAR = [
     ("clear-ignored", "src/render/heatmap.rs", "&& clear.clear(id as u32, at, angle, tw, th)", "&& (clear.clear(id as u32, at, angle, tw, th) || true)", LABELS_LIB),
-    ("clear-no-margin", "src/render/clabel.rs", "if u.abs() <= 0.5 * w + m && v.abs() <= 0.5 * h + m {", "if u.abs() <= 0.5 * w && v.abs() <= 0.5 * h {", LABELS_LIB),
+    ("clear-no-margin", "src/render/clabel.rs", "if off <= m {", "if off <= 0.0 {", LABELS_LIB),
+    ("clear-margin-per-axis", "src/render/clabel.rs", "if off <= m {", "if (u.abs() - 0.5 * w).max(v.abs() - 0.5 * h) <= m {", LABELS_LIB),
+    ("label-own-line-ignored", "src/render/clabel.rs", ".any(|s| meets_box(s[0], s[1], at, angle, width, height))", ".any(|s| false && meets_box(s[0], s[1], at, angle, width, height))", LABELS_LIB),
     ("clear-sparse-samples", "src/render/clabel.rs", "(len / (0.5 * self.side))", "(len / (4.0 * self.side))", LABELS_LIB),
     ("clear-label-not-taken", "src/render/clabel.rs", "            self.cells[i] = TAKEN;", "            let _ = i;", LABELS_LIB),
     ("clear-last-line-wins", "src/render/clabel.rs", "                        _ => TAKEN,", "                        _ => mark,", LABELS_LIB),
 ]
 
-LISTS = {"issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+AXES_LIB = ["render::heatmap::", "map::"]
+ISSUE11_AXES = [
+    ("ticks-uneven-as-even", "src/render/heatmap.rs", "            let names = if evenly_spaced(&u) {", "            let names = if true || evenly_spaced(&u) {", AXES_LIB),
+    ("ticks-even-as-uneven", "src/render/heatmap.rs", "            let names = if evenly_spaced(&u) {", "            let names = if false && evenly_spaced(&u) {", AXES_LIB),
+    ("ticks-even-tolerance-too-tight", "src/render/heatmap.rs", "<= 1e-6 * span.abs())", "<= 0.0 * span.abs())", AXES_LIB),
+    ("unit-not-typeset", "src/map/mod.rs", "    u.replace('*', \"·\")", "    u.to_string()", AXES_LIB),
+    ("grid-point-exact-only", "src/map/mod.rs", "        let first = hits.next()?;", "        let first = hits.next().filter(|_| false)?;", AXES_LIB),
+    ("grid-point-ambiguous-taken", "src/map/mod.rs", "        hits.next().is_none().then_some(first)", "        Some(first)", AXES_LIB),
+    ("tick-labels-not-distinct", "src/render/heatmap.rs", "    if short.windows(2).all(|w| w[0] != w[1]) {", "    if true {", AXES_LIB),
+    ("unit-damping-factor-wrong", "src/map/mod.rs", "\"N*m*s/rad\" => (\"kN*m*s/rad\", 1e-3),", "\"N*m*s/rad\" => (\"kN*m*s/rad\", 1e-2),", AXES_LIB),
+]
+
+LISTS = {"issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -1006,6 +1006,18 @@ fn spacing_ok(ticks: &[Tick], len: i32, gap: impl Fn(&Tick, &Tick) -> i32) -> bo
             .all(|w| ((w[1].frac - w[0].frac).abs() * len as f64) >= gap(&w[0], &w[1]) as f64)
 }
 
+/// Tick labels naming grid points `values`: four significant figures
+/// ([`fmt_compact`]), or, where two neighbours would read alike (`100` and `100.05`),
+/// every value in full (the shortest text that reads back as the `f64`).
+fn point_labels(values: &[f64]) -> Vec<String> {
+    let short: Vec<String> = values.iter().map(|&v| fmt_compact(v)).collect();
+    if short.windows(2).all(|w| w[0] != w[1]) {
+        short
+    } else {
+        values.iter().map(|v| format!("{v}")).collect()
+    }
+}
+
 /// Whether grid coordinates `u` (finite, monotone) step evenly: every step within
 /// 1e-6 of the whole span of the mean step (a range's values, computed in `f64`, do;
 /// hand-picked values such as `[0.05, 0.1, 0.2, 0.3, 0.4]` do not).
@@ -1064,7 +1076,7 @@ impl AxisMap {
             let names = if evenly_spaced(&u) {
                 Vec::new()
             } else {
-                axis.values.iter().map(|&v| fmt_compact(v)).collect()
+                point_labels(&axis.values)
             };
             AxisMap {
                 u,
@@ -1073,11 +1085,18 @@ impl AxisMap {
                 names,
             }
         } else {
+            // Not monotone (a sweep's `values` in the order given): its cells in that
+            // order, each named by its value where the values are finite, else by index.
+            let names = if axis.values.iter().all(|v| v.is_finite()) {
+                point_labels(&axis.values)
+            } else {
+                Vec::new()
+            };
             AxisMap {
                 u: (0..axis.values.len()).map(|i| i as f64).collect(),
                 log: false,
                 index: true,
-                names: Vec::new(),
+                names,
             }
         }
     }
@@ -1671,10 +1690,14 @@ mod tests {
         let t = m.ticks(|_| true);
         assert!(t.len() >= 3, "{t:?}");
         assert!(t.iter().all(|t| t.label.parse::<f64>().is_ok()), "{t:?}");
-        // Invalid coordinates: cell indices.
-        let m = AxisMap::new(&HeatAxis::new_log("", vec![1.0, -1.0, 3.0, 4.0]));
-        let t = m.ticks(|_| true);
-        assert!(t.iter().all(|t| t.label.parse::<i64>().is_ok()), "{t:?}");
+        // Coordinates a log axis cannot place: the cells in order, by value; values
+        // that are not finite: by cell index.
+        let m = AxisMap::new(&HeatAxis::new_log("", vec![1.5, -1.0, 3.0, 4.0]));
+        let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
+        assert_eq!(labels, ["1.5", "-1", "3", "4"]);
+        let m = AxisMap::new(&HeatAxis::new("", vec![1.5, f64::NAN, 3.0]));
+        let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
+        assert_eq!(labels, ["0", "1", "2"]);
         // Unevenly spaced values (a sweep's hand-picked list): each tick names a grid
         // point at its cell, every second where all do not fit; round values between
         // them would read as a scale the cells do not have. Evenly spaced in the log,
@@ -1691,6 +1714,14 @@ mod tests {
         assert_eq!(labels, ["0", "10", "60"]);
         let m = AxisMap::new(&HeatAxis::new("", vec![0.05, 0.1, 0.2, 0.3, 0.4]));
         assert_eq!(m.ticks(|_| true)[0].label, "0.05");
+        // Neighbours that four figures would not tell apart: in full.
+        let m = AxisMap::new(&HeatAxis::new("", vec![100.0, 100.05, 100.1, 120.0]));
+        let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
+        assert_eq!(labels, ["100", "100.05", "100.1", "120"]);
+        // Not monotone: the cells in the order given, by value.
+        let m = AxisMap::new(&HeatAxis::new("", vec![0.3, 0.1, 0.2]));
+        let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
+        assert_eq!(labels, ["0.3", "0.1", "0.2"]);
         let m = AxisMap::new(&HeatAxis::new_log("", vec![1.0, 10.0, 100.0, 1000.0]));
         let labels: Vec<String> = m.ticks(|_| true).into_iter().map(|t| t.label).collect();
         assert_eq!(labels, ["1", "10", "100", "1000"]);
