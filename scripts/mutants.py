@@ -264,7 +264,7 @@ ISSUE11_LABELS = [
 ]
 
 ISSUE11_CLEAR = [
-    ("clear-ignored", "src/render/heatmap.rs", "&& clear.clear(id as u32, at, angle, tw, th)", "&& (clear.clear(id as u32, at, angle, tw, th) || true)", LABELS_LIB),
+    ("clear-ignored", "src/render/heatmap.rs", "&& cl.clear(id, at, angle, tw + CONTOUR_WIDTH, th)", "&& (cl.clear(id, at, angle, tw + CONTOUR_WIDTH, th) || true)", LABELS_LIB),
     ("clear-no-margin", "src/render/clabel.rs", "if off <= m {", "if off <= 0.0 {", LABELS_LIB),
     ("clear-margin-per-axis", "src/render/clabel.rs", "if off <= m {", "if (u.abs() - 0.5 * w).max(v.abs() - 0.5 * h) <= m {", LABELS_LIB),
     ("label-own-line-ignored", "src/render/clabel.rs", ".any(|s| meets_box(s[0], s[1], at, angle, width, height))", ".any(|s| false && meets_box(s[0], s[1], at, angle, width, height))", LABELS_LIB),
