@@ -696,19 +696,10 @@ mod tests {
     /// a closed line), on fresh random lines and arc ranges (seed printed).
     #[test]
     fn between_is_the_vertices_inside_the_range() {
-        let seed = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-            | 1;
-        println!("seed {seed}");
-        let mut x = seed;
-        let mut rnd = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let seed = crate::consistency::fresh_seed();
+        println!("seed {seed} (RAILSWEEP_SEED={seed} repeats it)");
+        let mut rng = crate::consistency::SplitMix64(seed);
+        let mut rnd = move || rng.unit();
         for case in 0..300 {
             let n = 2 + (rnd() * 30.0) as usize;
             let mut pts: Vec<(f64, f64)> = (0..n)
@@ -868,19 +859,10 @@ mod tests {
     /// it, and a label placed takes its box from every later one.
     #[test]
     fn clearance_sees_every_line_through_a_box_and_none_beyond_its_reach() {
-        let seed = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos() as u64
-            | 1;
-        println!("seed {seed}");
-        let mut x = seed;
-        let mut r = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let seed = crate::consistency::fresh_seed();
+        println!("seed {seed} (RAILSWEEP_SEED={seed} repeats it)");
+        let mut rng = crate::consistency::SplitMix64(seed);
+        let mut r = move || rng.unit();
         let (bw, bh) = (400.0, 300.0);
         let (mut met, mut far) = (0, 0);
         for case in 0..4000 {
