@@ -1440,7 +1440,7 @@ values = ["solid", "irw"]
 
     /// A value as a map (or an error's list of the axis's values) writes it names its
     /// grid point: every point of a 16-step log range of stiffness, written to four
-    /// figures (`1.778 MN/m`) and read back, is found; a value between points, or one
+    /// figures (`1.585 MN/m`) and read back, is found; a value between points, or one
     /// that two points are both shown as, names none.
     #[test]
     fn a_value_as_a_map_shows_it_names_its_grid_point() {
