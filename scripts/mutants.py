@@ -265,8 +265,8 @@ ISSUE11_LABELS = [
 
 ISSUE11_CLEAR = [
     ("clear-ignored", "src/render/heatmap.rs", "&& cl.clear(id, at, angle, tw + CONTOUR_WIDTH, th)", "&& (cl.clear(id, at, angle, tw + CONTOUR_WIDTH, th) || true)", LABELS_LIB),
-    ("clear-no-margin", "src/render/clabel.rs", "if off <= m {", "if off <= 0.0 {", LABELS_LIB),
-    ("clear-margin-per-axis", "src/render/clabel.rs", "if off <= m {", "if (u.abs() - 0.5 * w).max(v.abs() - 0.5 * h) <= m {", LABELS_LIB),
+    ("clear-no-margin", "src/render/clabel.rs", "if off <= m && !visit(", "if off <= 0.0 && !visit(", LABELS_LIB),
+    ("clear-margin-per-axis", "src/render/clabel.rs", "if off <= m && !visit(", "if (u.abs() - 0.5 * w).max(v.abs() - 0.5 * h) <= m && !visit(", LABELS_LIB),
     ("label-own-line-ignored", "src/render/clabel.rs", ".any(|s| meets_box(s[0], s[1], at, angle, width, height))", ".any(|s| false && meets_box(s[0], s[1], at, angle, width, height))", LABELS_LIB),
     ("clear-sparse-samples", "src/render/clabel.rs", "(len / (0.5 * self.side))", "(len / (4.0 * self.side))", LABELS_LIB),
     ("clear-label-not-taken", "src/render/clabel.rs", "            self.cells[i] = TAKEN;", "            let _ = i;", LABELS_LIB),

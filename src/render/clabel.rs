@@ -460,9 +460,17 @@ impl Clearance {
         }
     }
 
-    /// The buckets a `w` × `h` box centred at `at`, turned by `angle`, meets: those
-    /// whose centre lies within one bucket side of it (Euclidean, from its edge).
-    fn meets(&self, at: (f64, f64), angle: f64, w: f64, h: f64) -> Vec<usize> {
+    /// Visits the buckets a `w` × `h` box centred at `at`, turned by `angle`, meets:
+    /// those whose centre lies within one bucket side of it (Euclidean, from its edge).
+    /// `visit` returns whether to go on; `false` when it stopped the visit.
+    fn meets(
+        &self,
+        at: (f64, f64),
+        angle: f64,
+        w: f64,
+        h: f64,
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
         let m = self.side;
         // The buckets to test: the box grown by a bucket along its own axes, whose
         // axis-aligned extent this is (and a bucket's slack below).
@@ -470,7 +478,6 @@ impl Clearance {
         let lo = |c: f64, r: f64| (((c - r - m) / m).floor().max(0.0)) as usize;
         let hi = |c: f64, r: f64, n: usize| ((((c + r + m) / m).ceil()).max(0.0) as usize).min(n);
         let (s, co) = angle.sin_cos();
-        let mut out = Vec::new();
         for by in lo(at.1, hy)..hi(at.1, hy, self.ny) {
             for bx in lo(at.0, hx)..hi(at.0, hx, self.nx) {
                 let (dx, dy) = ((bx as f64 + 0.5) * m - at.0, (by as f64 + 0.5) * m - at.1);
@@ -479,26 +486,31 @@ impl Clearance {
                 let off = (u.abs() - 0.5 * w)
                     .max(0.0)
                     .hypot((v.abs() - 0.5 * h).max(0.0));
-                if off <= m {
-                    out.push(by * self.nx + bx);
+                if off <= m && !visit(by * self.nx + bx) {
+                    return false;
                 }
             }
         }
-        out
+        true
     }
 
     /// Whether a `w` × `h` box centred at `at`, turned by `angle`, for a label of line
     /// `id` meets no other line and no label.
     pub fn clear(&self, id: u32, at: (f64, f64), angle: f64, w: f64, h: f64) -> bool {
-        self.meets(at, angle, w, h)
-            .iter()
-            .all(|&i| self.cells[i] == 0 || self.cells[i] == id + 1)
+        self.meets(at, angle, w, h, |i| {
+            self.cells[i] == 0 || self.cells[i] == id + 1
+        })
     }
 
     /// Marks a label's `w` × `h` box centred at `at`, turned by `angle`: no later
     /// label's box may meet it.
     pub fn add_label(&mut self, at: (f64, f64), angle: f64, w: f64, h: f64) {
-        for i in self.meets(at, angle, w, h) {
+        let mut met = Vec::new();
+        self.meets(at, angle, w, h, |i| {
+            met.push(i);
+            true
+        });
+        for i in met {
             self.cells[i] = TAKEN;
         }
     }
@@ -805,30 +817,18 @@ mod tests {
         };
         let (a, b) = (to(a), to(b));
         let (hw, hh) = (0.5 * w, 0.5 * h);
-        // Liang-Barsky: does the segment enter the box?
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
         let d = (b.0 - a.0, b.1 - a.1);
-        let mut meets = true;
-        for (p, q) in [
-            (-d.0, a.0 + hw),
-            (d.0, hw - a.0),
-            (-d.1, a.1 + hh),
-            (d.1, hh - a.1),
-        ] {
-            if p == 0.0 {
-                if q < 0.0 {
-                    meets = false;
-                }
-            } else {
-                let r = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(r);
-                } else {
-                    t1 = t1.min(r);
-                }
-            }
-        }
-        if meets && t0 <= t1 {
+        let corners = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)];
+        // They meet when an end lies in the box or the segment crosses an edge (by the
+        // signs of cross products: a method apart from `meets_box`'s clipping).
+        let inside = |p: (f64, f64)| p.0.abs() <= hw && p.1.abs() <= hh;
+        let side = |o: (f64, f64), p: (f64, f64), q: (f64, f64)| {
+            (p.0 - o.0) * (q.1 - o.1) - (p.1 - o.1) * (q.0 - o.0)
+        };
+        let crosses = |e0: (f64, f64), e1: (f64, f64)| {
+            side(a, b, e0) * side(a, b, e1) <= 0.0 && side(e0, e1, a) * side(e0, e1, b) <= 0.0
+        };
+        if inside(a) || inside(b) || (0..4).any(|i| crosses(corners[i], corners[(i + 1) % 4])) {
             return 0.0;
         }
         // Apart: the nearest points are an end of the segment or a corner of the box.
@@ -845,7 +845,6 @@ mod tests {
             };
             (p.0 - a.0 - t * d.0).hypot(p.1 - a.1 - t * d.1)
         };
-        let corners = [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)];
         corners
             .iter()
             .map(|&p| to_seg(p))

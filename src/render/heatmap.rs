@@ -783,11 +783,11 @@ impl Heatmap {
         let mut taken: Vec<(f64, f64)> = Vec::new();
         // The box kept clear: the text's line box, grown by the lines' stroke.
         let th = GLYPH_SIZE as f64 + CONTOUR_WIDTH;
+        // (Lines wait only when a level is labelled, and then there is a clearance.)
+        let Some(cl) = clear.as_mut() else {
+            return (lines, labels);
+        };
         for Waiting { k, id, closed, pts } in waiting {
-            let Some(cl) = clear.as_mut() else {
-                whole(&mut lines, pts, closed);
-                continue;
-            };
             let c = &self.contours[k];
             let tw = Canvas::text_width(&c.label, 1) as f64;
             let fits = |at: (f64, f64), angle: f64| {
@@ -1365,6 +1365,17 @@ fn fmt_compact(v: f64) -> String {
 mod tests {
     use super::*;
 
+    /// Contour levels, each labelled with its value.
+    fn labelled(levels: &[f64]) -> Vec<ContourLevel> {
+        levels
+            .iter()
+            .map(|&v| ContourLevel {
+                value: v,
+                label: format!("{v}"),
+            })
+            .collect()
+    }
+
     fn grid(nx: usize, ny: usize, f: impl Fn(usize, usize) -> f64) -> Heatmap {
         let x = HeatAxis::new("x", (0..nx).map(|i| i as f64).collect());
         let y = HeatAxis::new("y", (0..ny).map(|i| i as f64 * 10.0).collect());
@@ -1934,14 +1945,10 @@ mod tests {
         let mut h = grid(20, 12, |ix, _| ix as f64);
         h.width = 600;
         h.height = 400;
-        let level = |v: f64| ContourLevel {
-            value: v,
-            label: format!("{v}"),
-        };
         let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
         let panel = h.panel_list()[0].clone();
-        h.contours = vec![level(9.5), level(9.6)];
+        h.contours = labelled(&[9.5, 9.6]);
         let (lines, labels) = h.contours_of(&panel, plot);
         assert!(labels.is_empty(), "{labels:?}");
         let k = super::super::lines::SUBPIXEL as f64;
@@ -1952,7 +1959,7 @@ mod tests {
             assert!(xs.iter().any(|&sx| (sx - x).abs() < 0.5), "line {v} drawn");
         }
         for (a, b) in [(9.5, 10.5), (5.5, 14.5)] {
-            h.contours = vec![level(a), level(b)];
+            h.contours = labelled(&[a, b]);
             let (lines, labels) = h.contours_of(&panel, plot);
             assert_eq!(labels.len(), 2, "levels {a} and {b}: {labels:?}");
             for l in &labels {
@@ -1990,13 +1997,7 @@ mod tests {
         let mut h = grid(20, 12, |ix, iy| (ix as f64 - 9.5) * steep(iy) + 10.0);
         h.width = 600;
         h.height = 400;
-        h.contours = [10.0, 11.0]
-            .iter()
-            .map(|&v| ContourLevel {
-                value: v,
-                label: format!("{v}"),
-            })
-            .collect();
+        h.contours = labelled(&[10.0, 11.0]);
         let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
         let panel = h.panel_list()[0].clone();
@@ -2181,13 +2182,7 @@ mod tests {
         h.title = "golden: nonlinear critical speed (36 to 540 km/h)".into();
         h.subtitle = "preset cho-kwak-2012, wheel.conicity = 0.2".into();
         h.colorbar_label = "critical speed V_B [km/h]".into();
-        h.contours = [80.0, 160.0]
-            .iter()
-            .map(|&v| ContourLevel {
-                value: v,
-                label: format!("{v}"),
-            })
-            .collect();
+        h.contours = labelled(&[80.0, 160.0]);
         h.width = 720;
         h.height = 360;
         let got = h.render();
