@@ -370,6 +370,7 @@ impl History {
             width: 1000,
             height: 300 * panels.len() as u32 + 40,
             title: title.to_string(),
+            subtitle: String::new(),
             panels,
         }
     }

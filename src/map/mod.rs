@@ -204,27 +204,19 @@ fn shown_axis(sweep: &Sweep, k: usize) -> ShownAxis {
     let (unit, scale, names) = match spec.kind {
         Kind::Real { unit, .. } => {
             let (u, s) = display_unit(unit);
-            (u.to_string(), s, Vec::new())
+            (u.to_string(), s, false)
         }
-        Kind::Bool => (String::new(), 1.0, vec!["false".into(), "true".into()]),
-        Kind::Choice(names) => (
-            String::new(),
-            1.0,
-            names.iter().map(|s| s.to_string()).collect(),
-        ),
+        Kind::Bool | Kind::Choice(_) => (String::new(), 1.0, true),
     };
-    let names: Vec<String> = if names.is_empty() {
-        Vec::new()
+    let names: Vec<String> = if names {
+        a.values.iter().map(|&v| shown_name(a.key, v)).collect()
     } else {
-        a.values
-            .iter()
-            .map(|&v| params::format_value(a.key, v))
-            .collect()
+        Vec::new()
     };
     let label = if unit.is_empty() || unit == "-" {
-        a.key.key().to_string()
+        spec.label.to_string()
     } else {
-        format!("{} [{}]", a.key.key(), typeset_unit(&unit))
+        format!("{} [{}]", spec.label, typeset_unit(&unit))
     };
     ShownAxis {
         k,
@@ -648,9 +640,33 @@ fn fmt_num(v: f64) -> String {
 }
 
 /// Value `v` (SI) of axis `k` as the map shows it: in the unit shown (`1 MN/m`,
-/// `120 km/h`, `1 kN·m·s/rad`: [`typeset_unit`]), choices and booleans by name.
+/// `120 km/h`, `1 kN·m·s/rad`: [`typeset_unit`]), choices and booleans by name
+/// ([`shown_name`]).
 fn shown_value(sweep: &Sweep, k: usize, v: f64) -> String {
-    typeset_unit(&format_axis_value(sweep.axes[k].key, v))
+    let key = sweep.axes[k].key;
+    match key.spec().kind {
+        Kind::Real { .. } => input_value(key, v),
+        _ => shown_name(key, v),
+    }
+}
+
+/// A choice or boolean value as a figure writes it: the choice's shown name
+/// ([`params::shown_choice`]: `IRW`), `on` or `off`. Both read back as input.
+fn shown_name(key: P, v: f64) -> String {
+    match key.spec().kind {
+        Kind::Bool => (if v != 0.0 { "on" } else { "off" }).to_string(),
+        _ => params::shown_choice(&params::format_value(key, v)).to_string(),
+    }
+}
+
+/// `quantity = value` for axis `k` at `v`, as a figure writes it (panel titles,
+/// legends, fixed values): the quantity by its label ([`params::Spec::label`]).
+fn shown_setting(sweep: &Sweep, k: usize, v: f64) -> String {
+    format!(
+        "{} = {}",
+        sweep.axes[k].key.spec().label,
+        shown_value(sweep, k, v)
+    )
 }
 
 /// Value `v` (SI) of parameter `key` in the unit a map shows it in ([`display_unit`]):
@@ -684,20 +700,34 @@ pub fn grid_point(ax: &crate::sweep::Axis, v: f64) -> Option<usize> {
     })
 }
 
-/// The subtitle: the preset and the values the other axes take (or how they are
-/// reduced).
-fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce) -> String {
+/// How [`fixed_values`] names the parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Naming {
+    /// By quantity, as the figure shows them: `wheelset kind = IRW`.
+    Labels,
+    /// By key, values as input reads them: `wheelset.kind = irw` (the PNG text chunk
+    /// and the caption, which name the run's parameters for a reader with the sweep
+    /// file).
+    Keys,
+}
+
+/// The subtitle (or, by key, the text chunk `railsweep.fixed`): the preset and the
+/// values the other axes take (or how they are reduced).
+fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> String {
+    let name = |k: usize| match naming {
+        Naming::Labels => sweep.axes[k].key.spec().label,
+        Naming::Keys => sweep.axes[k].key.key(),
+    };
     let mut parts = vec![format!("preset {}", sweep.preset)];
     if !sweep.is_grid() {
         parts.push(format!("all {} points", sweep.len()));
     } else if reduce == Reduce::Slice {
         for (ax, i) in &lay.others {
             let v = sweep.axes[ax.k].values[*i];
-            parts.push(format!(
-                "{} = {}",
-                ax.key.key(),
-                shown_value(sweep, ax.k, v)
-            ));
+            parts.push(match naming {
+                Naming::Labels => shown_setting(sweep, ax.k, v),
+                Naming::Keys => format!("{} = {}", name(ax.k), input_value(ax.key, v)),
+            });
         }
     } else if !lay.others.is_empty() {
         parts.push(format!(
@@ -705,12 +735,18 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce) -> String {
             reduce.name(),
             lay.others
                 .iter()
-                .map(|(a, _)| a.key.key())
+                .map(|(a, _)| name(a.k))
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
     }
     parts.join(", ")
+}
+
+/// Value `v` (SI) of `key` as input reads it back, in the unit a map shows
+/// (`1 MN/m`, `1 kN·m·s/rad`), choices by their names (`irw`).
+fn input_value(key: P, v: f64) -> String {
+    typeset_unit(&format_axis_value(key, v))
 }
 
 /// The contour levels of a map (display units) for cells in `range`.
@@ -750,11 +786,14 @@ pub fn draw(
         Colormap::Viridis
     });
     let title = title(sweep, &m);
-    let fixed = fixed_values(sweep, &lay, spec.others);
+    let fixed = fixed_values(sweep, &lay, spec.others, Naming::Labels);
+    let fixed_keys = fixed_values(sweep, &lay, spec.others, Naming::Keys);
+    // The caption names each axis by quantity and by key.
+    let named = |a: &ShownAxis| format!("{} ({})", a.key.spec().label, a.key.key());
     let shown = match (&lay.y, sweep.is_grid()) {
         (_, false) => format!("{} at the sampled points", m.title),
-        (Some(y), true) => format!("{} over {} and {}", m.title, lay.x.key.key(), y.key.key()),
-        (None, true) => format!("{} against {}", m.title, lay.x.key.key()),
+        (Some(y), true) => format!("{} over {} and {}", m.title, named(&lay.x), named(y)),
+        (None, true) => format!("{} against {}", m.title, named(&lay.x)),
     };
     let mut hatched_label = m
         .hatched
@@ -766,12 +805,12 @@ pub fn draw(
         hatched_label = "diverged".into();
     }
     let caption = format!(
-        "{shown}{}; {fixed}. Hatched cells: {hatched_label}; grey cells: no value.",
+        "{shown}{}; {fixed_keys}. Hatched cells: {hatched_label}; grey cells: no value.",
         lay.panels
             .as_ref()
             .map(|p| {
                 let what = if lay.y.is_some() { "panel" } else { "line" };
-                format!(", one {what} per {}", p.key.key())
+                format!(", one {what} per {}", named(p))
             })
             .unwrap_or_default()
     );
@@ -782,11 +821,7 @@ pub fn draw(
         let mut series = Vec::new();
         for (p, vals) in data.values.iter().enumerate() {
             let label = match &lay.panels {
-                Some(a) => format!(
-                    "{} = {}",
-                    a.key.key(),
-                    shown_value(sweep, a.k, sweep.axes[a.k].values[p])
-                ),
+                Some(a) => shown_setting(sweep, a.k, sweep.axes[a.k].values[p]),
                 None => m.title.to_string(),
             };
             series.push(Series::new(label, lay.x.values.clone(), vals.clone()));
@@ -794,7 +829,8 @@ pub fn draw(
         Figure {
             width: size.0,
             height: size.1,
-            title: format!("{title} ({fixed})"),
+            title: title.clone(),
+            subtitle: fixed.clone(),
             panels: vec![Panel {
                 title: String::new(),
                 x_label: lay.x.label.clone(),
@@ -817,13 +853,7 @@ pub fn draw(
                 title: lay
                     .panels
                     .as_ref()
-                    .map(|a| {
-                        format!(
-                            "{} = {}",
-                            a.key.key(),
-                            shown_value(sweep, a.k, sweep.axes[a.k].values[p])
-                        )
-                    })
+                    .map(|a| shown_setting(sweep, a.k, sweep.axes[a.k].values[p]))
                     .unwrap_or_default(),
                 values,
                 flags,
@@ -874,7 +904,7 @@ pub fn draw(
                 sweep.scenario.kind.columns()[lay.metric_col].unit
             ),
         ),
-        ("railsweep.fixed".to_string(), fixed),
+        ("railsweep.fixed".to_string(), fixed_keys),
     ];
     Ok(Drawn {
         canvas,
@@ -1320,14 +1350,24 @@ values = ["solid", "irw"]
         assert_eq!(cell(&spec(Reduce::Max)), kmh(21.5));
         assert_eq!(cell(&spec(Reduce::Mean)), (kmh(21.0) + kmh(21.5)) / 2.0);
         // The subtitle names the values used, not the first of a swept key.
+        // The figure names quantities (the registry's labels, the choice as shown);
+        // the text chunk names keys and values as input reads them.
         let lay = resolve(&s, &at).unwrap();
         assert_eq!(
-            fixed_values(&s, &lay, Reduce::Slice),
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
+            "preset cho-kwak-2012, wheelset kind = IRW"
+        );
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
             "preset cho-kwak-2012, wheelset.kind = irw"
         );
         let lay = resolve(&s, &spec(Reduce::Mean)).unwrap();
         assert_eq!(
-            fixed_values(&s, &lay, Reduce::Mean),
+            fixed_values(&s, &lay, Reduce::Mean, Naming::Labels),
+            "preset cho-kwak-2012, mean over wheelset kind"
+        );
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Mean, Naming::Keys),
             "preset cho-kwak-2012, mean over wheelset.kind"
         );
     }
@@ -1352,6 +1392,44 @@ values = ["solid", "irw"]
                 d.values[0].iter().filter(|v| v.is_nan()).count(),
                 empty as usize
             );
+        }
+    }
+
+    /// The figure names each quantity as the registry labels it, with the unit it
+    /// shows, and each choice as shown (regression: the maps were labelled
+    /// `wheel.conicity` and `primary.kx [MN/m]`, railsweep's keys).
+    #[test]
+    fn axes_panels_and_legends_name_quantities_not_keys() {
+        let s = sweep();
+        let mut sp = spec(Reduce::Slice);
+        sp.panels = Some(P::WheelsetKind);
+        let lay = resolve(&s, &sp).unwrap();
+        assert_eq!(lay.x.label, "equivalent conicity λ");
+        assert_eq!(
+            lay.y.as_ref().unwrap().label,
+            "primary longitudinal stiffness [MN/m]"
+        );
+        let p = lay.panels.as_ref().unwrap();
+        assert_eq!(p.names, ["solid", "IRW"]);
+        assert_eq!(shown_setting(&s, p.k, 1.0), "wheelset kind = IRW");
+        // A boolean shows on and off; both, and every shown choice, read back.
+        assert_eq!(shown_name(P::FlangeEnabled, 1.0), "on");
+        assert_eq!(shown_name(P::FlangeEnabled, 0.0), "off");
+        for &key in params::ALL {
+            let n = match key.spec().kind {
+                Kind::Bool => 2,
+                Kind::Choice(names) => names.len(),
+                Kind::Real { .. } => continue,
+            };
+            for i in 0..n {
+                let shown = shown_name(key, i as f64);
+                assert_eq!(
+                    params::parse_value(key, &shown),
+                    Ok(i as f64),
+                    "{}: `{shown}`",
+                    key.key()
+                );
+            }
         }
     }
 
@@ -1396,7 +1474,11 @@ values = ["solid", "irw"]
         let d = draw(&s, &csv, &line, 2, (640, 480), &prov, &Painter::Cpu).unwrap();
         assert_eq!(d.file, "02-critical_speed-wheel.conicity.png");
         assert!(
-            d.caption.contains("against wheel.conicity"),
+            d.caption.contains(
+                "against equivalent conicity λ (wheel.conicity), \
+                 one line per wheelset kind (wheelset.kind); \
+                 preset cho-kwak-2012, primary.kx = 1 MN/m."
+            ),
             "{}",
             d.caption
         );
@@ -1508,6 +1590,24 @@ values = ["solid", "irw"]
         }
         assert!(seen > 40, "{seen}");
         assert_eq!(typeset_unit("N*m*s/rad"), "N·m·s/rad");
+    }
+
+    /// Every text a figure takes from a table (each scenario's map labels and titles,
+    /// each shown unit) has its glyphs in the embedded font; the registry's labels and
+    /// choices are checked beside the registry.
+    #[test]
+    fn every_figure_text_from_a_table_is_in_the_font() {
+        for kind in crate::sweep::ScenarioKind::ALL {
+            for m in kind.maps() {
+                for t in [m.label, m.title] {
+                    assert!(crate::render::font::covers(t), "{}: `{t}`", kind.name());
+                }
+            }
+            for c in kind.columns() {
+                let u = typeset_unit(display_unit(c.unit).0);
+                assert!(crate::render::font::covers(&u), "{}: `{u}`", c.name);
+            }
+        }
     }
 
     /// Every shipped sweep (`sweeps/*.toml`) draws its maps (its `[[map]]` tables or

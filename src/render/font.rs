@@ -73,6 +73,13 @@ fn layout(text: &str, scale: u32) -> (Vec<(ab_glyph::GlyphId, i32)>, i32) {
     (out, pen.round() as i32)
 }
 
+/// Whether the embedded font has a glyph for every character of `text` (a missing one
+/// would be drawn as the font's empty box).
+pub fn covers(text: &str) -> bool {
+    text.chars()
+        .all(|ch| ch.is_control() || font().glyph_id(ch).0 != 0)
+}
+
 /// Width of `text` at size step `scale` [px]: its advance along the baseline.
 pub fn text_width(text: &str, scale: u32) -> i32 {
     layout(text, scale).1
@@ -280,6 +287,16 @@ mod tests {
                 assert_eq!(h.pixel(x, y), v.pixel(y, 59 - x), "({x}, {y})");
             }
         }
+    }
+
+    #[test]
+    fn covers_finds_the_glyphs_the_font_has_and_no_others() {
+        assert!(covers(
+            "T\u{3b3} \u{b5}m kN\u{b7}m \u{2212}1 f\u{2081}\u{2081} \u{3bb}"
+        ));
+        // Han and Devanagari are not in DejaVu Sans.
+        assert!(!covers("\u{6f22}"));
+        assert!(!covers("a\u{915}"));
     }
 
     #[test]

@@ -20,6 +20,7 @@
 //!     width: 800,
 //!     height: 400,
 //!     title: "Lateral displacement".into(),
+//!     subtitle: String::new(),
 //!     panels: vec![Panel {
 //!         title: "wheelset 1".into(),
 //!         x_label: "t [s]".into(),

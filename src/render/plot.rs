@@ -95,6 +95,9 @@ pub struct Figure {
     pub height: u32,
     /// Title drawn (at double size) across the top; empty for none.
     pub title: String,
+    /// A grey line under the title (a map's preset and fixed values, as a heat map's
+    /// subtitle); empty for none.
+    pub subtitle: String,
     /// Panels from top to bottom.
     pub panels: Vec<Panel>,
 }
@@ -117,6 +120,11 @@ impl Figure {
             let x = ((bounds.w - tw) / 2).max(PAD);
             canvas.draw_text(x, PAD + 2, &title, scale, TEXT);
             top = PAD + 2 + super::font::line_height(scale) + 2;
+        }
+        if !self.subtitle.is_empty() {
+            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);
+            draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);
+            top += super::font::line_height(1) + 2;
         }
         let n = self.panels.len() as i64;
         if n == 0 {
@@ -786,6 +794,7 @@ mod tests {
             width: 400,
             height: 300,
             title: String::new(),
+            subtitle: String::new(),
             panels: vec![Panel {
                 title: String::new(),
                 x_label: String::new(),
@@ -917,6 +926,7 @@ mod tests {
             width: 500,
             height: 600,
             title: "Degenerate cases".into(),
+            subtitle: String::new(),
             panels: vec![
                 Panel {
                     title: "empty".into(),
@@ -967,6 +977,38 @@ mod tests {
         }
     }
 
+    /// A subtitle is a grey line between the title and the panels, which move down by
+    /// its line (a line plot of a map names its fixed values there, as a heat map).
+    #[test]
+    fn a_subtitle_is_a_grey_line_under_the_title() {
+        let mut fig = sample_figure();
+        let plain = fig.render();
+        fig.subtitle = "preset cho-kwak-2012, speed V = 120 km/h".into();
+        let sub = fig.render();
+        let top = PAD + 2 + super::super::font::line_height(2) + 2;
+        let band = top..top + super::super::font::line_height(1);
+        let row = |c: &Canvas, y: i32| -> Vec<[u8; 4]> {
+            (0..c.width).map(|x| c.pixel(x, y as u32)).collect()
+        };
+        let inked: Vec<[u8; 4]> = band.clone().flat_map(|y| row(&sub, y)).collect();
+        assert!(inked.iter().any(|p| p[0] < 200), "no subtitle drawn");
+        // Grey text over white: nothing darker than its colour, unlike the title's.
+        assert!(
+            inked.iter().all(|p| p[0] >= NOTE[0]),
+            "the subtitle is not grey"
+        );
+        // The panels below start one line lower: the subtitle's rows pushed them.
+        let first_ink = |c: &Canvas, from: i32| {
+            (from..c.height as i32)
+                .find(|&y| row(c, y).iter().any(|p| *p != BACKGROUND))
+                .unwrap()
+        };
+        assert_eq!(
+            first_ink(&sub, band.end) - first_ink(&plain, top),
+            super::super::font::line_height(1) + 2
+        );
+    }
+
     fn sample_figure() -> Figure {
         let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.02).collect();
         let series = (0..12)
@@ -984,6 +1026,7 @@ mod tests {
             width: 800,
             height: 600,
             title: "Lateral displacement".into(),
+            subtitle: String::new(),
             panels: vec![
                 Panel {
                     title: "Front wheelset".into(),
