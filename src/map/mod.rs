@@ -15,12 +15,12 @@ use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
 use crate::render::contour::round_levels;
-use crate::render::heatmap::{Painter, FLAG_DIVERGED};
+use crate::render::heatmap::{BoundaryLine, Painter, FLAG_DIVERGED};
 use crate::render::{
     Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
 use crate::results::Column;
-use crate::scenario::{MapMetric, TitleSpeed};
+use crate::scenario::{Boundary, MapMetric, TitleSpeed};
 use crate::sweep::Sweep;
 use crate::verdict::Status;
 
@@ -176,7 +176,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, String) {
         title_speed: main.title_speed,
         boundary: ["growth_rate", "damping_ratio"]
             .contains(&column.name)
-            .then_some(0.0),
+            .then_some(crate::scenario::Boundary::Level(0.0)),
         diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
     };
     (metric, format!("{} [{}]", column.name, typeset_unit(unit)))
@@ -486,6 +486,59 @@ const CELL_SEEN: u8 = 0x80;
 
 /// Reads the cells of `lay` from `variants.csv` (a grid sweep) in one pass.
 fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<MapData> {
+    let number = |t: &str| t.parse::<f64>().ok().filter(|x| x.is_finite());
+    let read = Read {
+        col: lay.metric_col,
+        scale: lay.metric.scale,
+        hatched: lay.metric.hatched,
+    };
+    read_cells(sweep, csv, lay, reduce, &read, number)
+}
+
+/// Reads the boolean column `col` (among the scenario's columns) over the cells of
+/// `lay` as 1 (true) and 0 (false), reduced as the metric is (a slice's value; the
+/// minimum: true for every variant of the cell; the maximum: for some; the mean: the
+/// share); `NaN` where a variant has none. One pass over `variants.csv`.
+fn read_flags(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    reduce: Reduce,
+    col: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let flag = |t: &str| match t {
+        "true" => Some(1.0),
+        "false" => Some(0.0),
+        _ => None,
+    };
+    let read = Read {
+        col,
+        scale: 1.0,
+        hatched: &[],
+    };
+    Ok(read_cells(sweep, csv, lay, reduce, &read, flag)?.values)
+}
+
+/// What [`read_cells`] reads.
+struct Read {
+    /// The column, among the scenario's.
+    col: usize,
+    /// The factor to the values shown.
+    scale: f64,
+    /// The statuses whose empty cells are hatched.
+    hatched: &'static [Status],
+}
+
+/// Reads column `read.col` over the cells of `lay`, each text through `parse`
+/// (`None`: no value), reduced by `reduce`.
+fn read_cells(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    reduce: Reduce,
+    read: &Read,
+    parse: impl Fn(&str) -> Option<f64>,
+) -> Result<MapData> {
     let nx = lay.x.values.len();
     let ny = lay.y.as_ref().map_or(1, |a| a.values.len());
     let np = lay.panels.as_ref().map_or(1, |a| a.values.len());
@@ -500,7 +553,7 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
         Vec::new()
     };
     let n_axes = sweep.axes.len();
-    let scale = lay.metric.scale;
+    let scale = read.scale;
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
         let status = Status::from_name(cols[0]);
         let c = sweep.coords(index);
@@ -514,8 +567,8 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
         let ip = lay.panels.as_ref().map_or(0, |a| c[a.k]);
         let cell = iy * nx + ix;
         let (v, f) = (&mut values[ip][cell], &mut flags[ip][cell]);
-        match cols.get(lay.metric_col).and_then(|t| t.parse::<f64>().ok()) {
-            Some(x) if x.is_finite() => {
+        match cols.get(read.col).and_then(|t| parse(t)) {
+            Some(x) => {
                 let x = x * scale;
                 *v = if *f & CELL_SEEN == 0 {
                     x
@@ -534,7 +587,7 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
             }
             _ => {
                 *f |= CELL_EMPTY;
-                if status.is_some_and(|s| lay.metric.hatched.contains(&s)) {
+                if status.is_some_and(|s| read.hatched.contains(&s)) {
                     *f |= FLAG_DIVERGED;
                 }
             }
@@ -749,12 +802,24 @@ fn input_value(key: P, v: f64) -> String {
     typeset_unit(&format_axis_value(key, v))
 }
 
+/// The boolean column whose edge a map draws as its stability boundary, and what the
+/// legend calls it: the metric's [`Boundary::Flag`] when the map asks for no levels of
+/// its own.
+fn flag_boundary(spec: &MapSpec, m: &MapMetric) -> Option<(&'static str, &'static str)> {
+    match (&spec.contour, m.boundary) {
+        (Levels::Default, Some(Boundary::Flag { column, legend })) => Some((column, legend)),
+        _ => None,
+    }
+}
+
 /// The contour levels of a map (display units) for cells in `range`.
 fn levels(spec: &MapSpec, m: &MapMetric, range: Option<(f64, f64)>) -> Vec<ContourLevel> {
     let vals: Vec<f64> = match &spec.contour {
         Levels::Values(v) => v.iter().map(|x| x * m.scale).collect(),
         Levels::Default => match (m.boundary, range) {
-            (Some(b), _) => vec![b * m.scale],
+            (Some(Boundary::Level(b)), _) => vec![b * m.scale],
+            // Drawn from its own column ([`read_flags`]), not as a level of the metric.
+            (Some(Boundary::Flag { .. }), _) => Vec::new(),
             (None, Some((lo, hi))) => round_levels(lo, hi, AUTO_LEVELS),
             (None, None) => Vec::new(),
         },
@@ -844,6 +909,23 @@ pub fn draw(
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let y = lay.y.as_ref().expect("a 2-d map has y");
         let mut heat = Heatmap::new(lay.x.heat_axis(), y.heat_axis(), Vec::new());
+        // The stability boundary from its own column, where the map asks for no
+        // levels of its own: a second pass over the file, one f64 a cell.
+        let mut fields = match flag_boundary(spec, &m) {
+            Some((column, legend)) => {
+                let col =
+                    sweep.scenario.kind.column(column).with_context(|| {
+                        format!("no column `{column}` for the stability boundary")
+                    })?;
+                heat.boundary = Some(BoundaryLine {
+                    level: 0.5,
+                    legend: legend.to_string(),
+                });
+                read_flags(sweep, csv, &lay, spec.others, col)?
+            }
+            None => Vec::new(),
+        }
+        .into_iter();
         heat.panels = data
             .values
             .into_iter()
@@ -857,6 +939,7 @@ pub fn draw(
                     .unwrap_or_default(),
                 values,
                 flags,
+                boundary: fields.next().unwrap_or_default(),
             })
             .collect();
         heat.title = title.clone();
@@ -1393,6 +1476,118 @@ values = ["solid", "irw"]
                 empty as usize
             );
         }
+    }
+
+    /// Regression (`dcw-conicity-vs-clutch`'s growth-rate map: a field of limit cycles,
+    /// growth rate 0 give or take the noise, drew its zero level as dozens of loops over
+    /// the whole map): a `stability_at_speed` map's default boundary is the edge of its
+    /// `unstable` verdicts, read per cell as 0/1 and reduced as the metric, not a level
+    /// of the growth rate; asked-for levels replace it.
+    #[test]
+    fn the_stability_boundary_is_the_verdicts_edge_not_the_growth_rates_zero() {
+        let s = Sweep::parse(
+            r#"name = "b"
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+[[axis]]
+key = "wheel.conicity"
+values = [0.1, 0.2, 0.3, 0.4]
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "2 MN/m", "4 MN/m"]
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw"]
+"#,
+            Path::new("b.toml"),
+        )
+        .unwrap();
+        let kind = s.scenario.kind;
+        let (status, unstable, growth) = (
+            0,
+            kind.column("unstable").unwrap(),
+            kind.column("growth_rate").unwrap(),
+        );
+        // Unstable from conicity index 2 for solid, 3 for irw; the growth rate is
+        // noise of either sign; (conicity 0.4, 4 MN/m, irw) is undetermined.
+        let mut text = String::from("index,wheel.conicity,primary.kx,wheelset.kind");
+        for c in kind.columns() {
+            text.push_str(&format!(",{} [{}]", c.name, c.unit));
+        }
+        text.push('\n');
+        for i in 0..s.len() {
+            let c = s.coords(i);
+            let mut cells = vec![String::new(); kind.columns().len()];
+            if c == [3, 2, 1] {
+                cells[status] = "undetermined".into();
+            } else {
+                let u = c[0] >= 2 + c[2];
+                cells[status] = (if u { "limit_cycle" } else { "decaying" }).into();
+                cells[unstable] = format!("{u}");
+                cells[growth] = format!("{}", if i % 2 == 0 { 1e-3 } else { -1e-3 });
+            }
+            let axes: Vec<String> = s.point(i).iter().map(|v| format!("{v}")).collect();
+            text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
+        }
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, text).unwrap();
+        let mut sp = MapSpec::of("growth_rate");
+        sp.x = Some(P::Conicity);
+        sp.y = Some(P::PrimaryKx);
+        let lay = resolve(&s, &sp).unwrap();
+        assert_eq!(
+            lay.metric.boundary,
+            Some(Boundary::Flag {
+                column: "unstable",
+                legend: "stability boundary (verdict)"
+            })
+        );
+        // No level of the growth rate by default: the verdict's edge.
+        assert!(levels(&sp, &lay.metric, Some((-1e-3, 1e-3))).is_empty());
+        assert_eq!(
+            flag_boundary(&sp, &lay.metric),
+            Some(("unstable", "stability boundary (verdict)"))
+        );
+        let cells = |reduce: Reduce| {
+            let mut sp = sp.clone();
+            sp.others = reduce;
+            let lay = resolve(&s, &sp).unwrap();
+            let f = read_flags(&s, &csv, &lay, reduce, unstable).unwrap();
+            assert_eq!(f.len(), 1);
+            f[0].iter()
+                .map(|v| if v.is_nan() { 9.0 } else { *v })
+                .collect::<Vec<_>>()
+        };
+        let rows = |r: [f64; 4]| [r, r, r].concat();
+        // The solid slice; irw's slice with its undetermined variant (9: no value).
+        assert_eq!(cells(Reduce::Slice), rows([0.0, 0.0, 1.0, 1.0]));
+        let mut irw = sp.clone();
+        irw.at = vec![(P::WheelsetKind, 1.0)];
+        let lay = resolve(&s, &irw).unwrap();
+        let f = &read_flags(&s, &csv, &lay, Reduce::Slice, unstable).unwrap()[0];
+        assert_eq!(
+            f[..11],
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        );
+        assert!(f[11].is_nan());
+        // Over both kinds: unstable for some (max), for all (min), the share (mean).
+        let mut max = rows([0.0, 0.0, 1.0, 1.0]);
+        max[11] = 9.0;
+        assert_eq!(cells(Reduce::Max), max);
+        let mut min = rows([0.0, 0.0, 0.0, 1.0]);
+        min[11] = 9.0;
+        assert_eq!(cells(Reduce::Min), min);
+        let mut mean = rows([0.0, 0.0, 0.5, 1.0]);
+        mean[11] = 9.0;
+        assert_eq!(cells(Reduce::Mean), mean);
+        // Levels asked for replace the boundary; the peak |y| map has none.
+        sp.contour = Levels::Values(vec![0.0]);
+        assert_eq!(levels(&sp, &lay.metric, Some((-1e-3, 1e-3))).len(), 1);
+        assert_eq!(flag_boundary(&sp, &lay.metric), None);
+        let peak = resolve(&s, &MapSpec::of("peak_y")).unwrap();
+        assert_eq!(flag_boundary(&MapSpec::of("peak_y"), &peak.metric), None);
     }
 
     /// The figure names each quantity as the registry labels it, with the unit it

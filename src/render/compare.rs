@@ -73,7 +73,8 @@ fn uniform(state: &mut u64) -> f64 {
 
 /// The `k`-th map of the set for `seed`: three panels on one scale (random values of
 /// very different magnitudes, 5 % empty and 5 % hatched cells, a constant panel), the
-/// `k`-th colormap in turn, two contour levels.
+/// `k`-th colormap in turn, two contour levels, and a boundary line in panel b (the
+/// edge of a random 0/1 field, as a map's stability boundary).
 fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
     let Case { nx, ny, .. } = case;
     let mut field = |scale: f64| -> (Vec<f64>, Vec<u8>) {
@@ -96,6 +97,16 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
     };
     let (v1, f1) = field(100.0);
     let (v2, f2) = field(1e-3);
+    let edge: Vec<f64> = (0..nx * ny)
+        .map(|_| {
+            let u = uniform(state);
+            if u < 0.05 {
+                f64::NAN
+            } else {
+                (u < 0.5) as u8 as f64
+            }
+        })
+        .collect();
     let mut heat = Heatmap::new(
         HeatAxis::new("x", (0..nx).map(|i| i as f64).collect()),
         HeatAxis::new("y", (0..ny).map(|i| i as f64).collect()),
@@ -106,16 +117,19 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
             title: "a".into(),
             values: v1,
             flags: f1,
+            boundary: Vec::new(),
         },
         HeatPanel {
             title: "b".into(),
             values: v2,
             flags: f2,
+            boundary: edge,
         },
         HeatPanel {
             title: "c".into(),
             values: vec![4.0; nx * ny],
             flags: Vec::new(),
+            boundary: Vec::new(),
         },
     ];
     heat.colormap = Colormap::ALL[k % Colormap::ALL.len()];
@@ -130,6 +144,10 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
             label: String::new(),
         },
     ];
+    heat.boundary = Some(super::heatmap::BoundaryLine {
+        level: 0.5,
+        legend: "stability boundary".into(),
+    });
     heat.width = 3 * case.panel_w + 200;
     heat.height = case.panel_h + 150;
     heat

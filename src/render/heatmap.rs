@@ -173,6 +173,10 @@ pub struct Heatmap {
     pub panels: Vec<HeatPanel>,
     /// Iso-lines drawn over the cells, each labelled.
     pub contours: Vec<ContourLevel>,
+    /// A line drawn over the cells from each panel's [`HeatPanel::boundary`] field, at
+    /// its level, unlabelled and named in the legend (a map's stability boundary);
+    /// `None` for none.
+    pub boundary: Option<BoundaryLine>,
     /// What the legend calls hatched cells (default, when empty: "diverged").
     pub hatched_label: String,
     /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
@@ -205,6 +209,7 @@ impl Heatmap {
             flags: Vec::new(),
             panels: Vec::new(),
             contours: Vec::new(),
+            boundary: None,
             hatched_label: String::new(),
             points: Vec::new(),
             colorbar_label: String::new(),
@@ -345,6 +350,7 @@ impl Heatmap {
                 title: String::new(),
                 values: self.values.clone(),
                 flags: self.flags.clone(),
+                boundary: Vec::new(),
             }])
         } else {
             std::borrow::Cow::Borrowed(&self.panels)
@@ -399,12 +405,14 @@ impl Heatmap {
             stats(&|p, i| p.is_hatched(i))
         };
 
+        let has_boundary = !scatter && n > 0 && self.shows_boundary(&panels);
+
         // Vertical layout.
         let mut bottom = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
         if !self.x.label.is_empty() {
             bottom += GLYPH_SIZE + 5;
         }
-        if has_nan || has_div {
+        if has_nan || has_div || has_boundary {
             bottom += LEGEND_ROW + 2;
         }
         let plot_y = top;
@@ -597,7 +605,7 @@ impl Heatmap {
         }
 
         // Legend row.
-        if has_nan || has_div {
+        if has_nan || has_div || has_boundary {
             let y = y_below.min(bounds.h - LEGEND_ROW);
             let mut x = first.x;
             let hatched_label = if self.hatched_label.is_empty() {
@@ -605,13 +613,29 @@ impl Heatmap {
             } else {
                 self.hatched_label.as_str()
             };
-            let entries = [(has_nan, "no value", false), (has_div, hatched_label, true)];
-            for &(present, label, hatched) in &entries {
+            let boundary_label = self.boundary.as_ref().map_or("", |b| b.legend.as_str());
+            let entries = [
+                (has_nan, "no value", Swatch::NoValue),
+                (has_div, hatched_label, Swatch::Hatched),
+                (has_boundary, boundary_label, Swatch::Line),
+            ];
+            for &(present, label, swatch) in &entries {
                 if !present {
                     continue;
                 }
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
-                if hatched {
+                if swatch == Swatch::Line {
+                    // The line as the data layer strokes it: 1.5 px, centred.
+                    let cy = sw.y + sw.h / 2;
+                    for sx in sw.x..sw.x + sw.w {
+                        canvas.blend_pixel(sx as i64, cy as i64, CONTOUR, 1.0);
+                        canvas.blend_pixel(sx as i64, cy as i64 + 1, CONTOUR, 0.5);
+                    }
+                    canvas.draw_text(x + SWATCH_W + 6, y, label, 1, TEXT);
+                    x += SWATCH_W + 6 + Canvas::text_width(label, 1) + 18;
+                    continue;
+                }
+                if swatch == Swatch::Hatched {
                     for sy in sw.y..sw.y + sw.h {
                         for sx in sw.x..sw.x + sw.w {
                             canvas.set_pixel(sx as i64, sy as i64, hatch(sx as i64, sy as i64));
@@ -674,6 +698,23 @@ impl Heatmap {
         }
     }
 
+    /// The boundary field of `panel` and its level, when the map draws a boundary and
+    /// the panel has a field of the grid's size.
+    fn boundary_of<'p>(&self, panel: &'p HeatPanel) -> Option<(&'p [f64], f64)> {
+        let b = self.boundary.as_ref()?;
+        (panel.boundary.len() == self.cell_count()).then_some((&panel.boundary[..], b.level))
+    }
+
+    /// Whether some panel's boundary field has cells on both sides of its level (a
+    /// boundary line to draw, and so to name in the legend).
+    fn shows_boundary(&self, panels: &[HeatPanel]) -> bool {
+        panels.iter().any(|p| {
+            self.boundary_of(p).is_some_and(|(f, level)| {
+                f.iter().any(|&v| v < level) && f.iter().any(|&v| v > level)
+            })
+        })
+    }
+
     /// Pixel position of grid coordinate `(gx, gy)` (cell centres at whole numbers, row
     /// 0 at the bottom) in plot box `plot`, for an `nx` x `ny` grid drawn with
     /// [`HeatPanel::data_layer`]'s nearest-cell rule.
@@ -701,7 +742,11 @@ impl Heatmap {
         let mut labels = Vec::new();
         // No iso-line between categories (solid and irw have nothing between them).
         let categorical = !self.x.categories.is_empty() || !self.y.categories.is_empty();
-        if self.contours.is_empty() || nx < 2 || ny < 2 || categorical {
+        if (self.contours.is_empty() && self.boundary_of(panel).is_none())
+            || nx < 2
+            || ny < 2
+            || categorical
+        {
             return (lines, labels);
         }
         // Hatched cells are holes: the line stops at their edge. Their values are
@@ -750,17 +795,20 @@ impl Heatmap {
         let mut waiting: Vec<Waiting> = Vec::new();
         // Line ids for the clearance (the last ids would alias only past 4e9 lines).
         let mut id: u32 = 0;
+        // A line's grid points in the plot box's pixels.
+        let in_box = |points: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            points
+                .iter()
+                .map(|&(gx, gy)| {
+                    let (px, py) = self.grid_to_pixel(plot, gx, gy);
+                    (px - x0, py - y0)
+                })
+                .collect()
+        };
         for (k, c) in self.contours.iter().enumerate() {
             let tw = Canvas::text_width(&c.label, 1) as f64;
             for line in contour_lines(&vals, nx, ny, c.value) {
-                let pts: Vec<(f64, f64)> = line
-                    .points
-                    .iter()
-                    .map(|&(gx, gy)| {
-                        let (px, py) = self.grid_to_pixel(plot, gx, gy);
-                        (px - x0, py - y0)
-                    })
-                    .collect();
+                let pts = in_box(&line.points);
                 if let Some(cl) = clear.as_mut() {
                     cl.add_line(id, &pts, line.closed);
                 }
@@ -775,6 +823,17 @@ impl Heatmap {
                 } else {
                     whole(&mut lines, pts, line.closed);
                 }
+                id = id.saturating_add(1).min(u32::MAX - 2);
+            }
+        }
+        // The boundary: whole lines, which labels keep clear of as of any line.
+        if let Some((field, level)) = self.boundary_of(panel) {
+            for line in contour_lines(field, nx, ny, level) {
+                let pts = in_box(&line.points);
+                if let Some(cl) = clear.as_mut() {
+                    cl.add_line(id, &pts, line.closed);
+                }
+                whole(&mut lines, pts, line.closed);
                 id = id.saturating_add(1).min(u32::MAX - 2);
             }
         }
@@ -818,6 +877,17 @@ impl Heatmap {
     }
 }
 
+/// What a legend entry shows beside its text.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Swatch {
+    /// A box of the no-value grey.
+    NoValue,
+    /// A box of the hatching.
+    Hatched,
+    /// A stretch of contour line.
+    Line,
+}
+
 /// A contour label on the canvas ([`super::clabel`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Label<'s> {
@@ -851,6 +921,9 @@ pub struct HeatPanel {
     pub values: Vec<f64>,
     /// Per-cell flags (as [`Heatmap::flags`]).
     pub flags: Vec<u8>,
+    /// The field [`Heatmap::boundary`] is drawn from, row-major as `values` (`NaN`: a
+    /// hole); empty for none.
+    pub boundary: Vec<f64>,
 }
 
 impl HeatPanel {
@@ -967,6 +1040,18 @@ pub struct ContourLevel {
     pub value: f64,
     /// The text written on the line.
     pub label: String,
+}
+
+/// [`Heatmap::boundary`]: the iso-line at `level` of each panel's
+/// [`HeatPanel::boundary`] field, drawn as a contour line but unlabelled, and named in
+/// the legend by `legend` (a map's stability boundary: the edge between the cells a
+/// verdict calls stable, 0, and unstable, 1, at level 0.5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryLine {
+    /// The level, in the units of the boundary field.
+    pub level: f64,
+    /// What the legend calls the line.
+    pub legend: String,
 }
 
 /// Diverged-cell hatching: dark red with light diagonal stripes, in canvas
@@ -1935,6 +2020,85 @@ mod tests {
         assert!(nearest < 0.5, "{nearest}");
     }
 
+    /// A boundary line runs where its own field crosses its level, not the values':
+    /// a 0/1 field that changes between columns 11 and 12 gives one vertical line at
+    /// grid x 11.5 over values that cross their own levels everywhere; unlabelled, it
+    /// keeps other levels' labels off it, and the legend names it only when some panel
+    /// has cells on both sides (a field of one side, or of holes, draws nothing).
+    #[test]
+    fn a_boundary_line_runs_where_its_field_crosses_its_level() {
+        // Values: a checkerboard of +-1 (noise about 0); the field: 1 from column 12.
+        let mut h = grid(20, 12, |ix, iy| if (ix + iy) % 2 == 0 { 1.0 } else { -1.0 });
+        h.width = 600;
+        h.height = 400;
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let mut panel = h.panel_list()[0].clone();
+        let field = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+            (0..12)
+                .flat_map(|iy| (0..20).map(move |ix| (ix, iy)))
+                .map(|(ix, iy)| f(ix, iy))
+                .collect()
+        };
+        panel.boundary = field(&|ix, _| if ix >= 12 { 1.0 } else { 0.0 });
+        // Without a boundary line asked for, the field draws nothing.
+        let (none, _) = h.contours_of(&panel, plot);
+        assert!(none.segments.is_empty());
+        h.boundary = Some(BoundaryLine {
+            level: 0.5,
+            legend: "stability boundary".into(),
+        });
+        let (lines, labels) = h.contours_of(&panel, plot);
+        assert!(labels.is_empty(), "{labels:?}");
+        assert!(!lines.segments.is_empty());
+        let k = super::super::lines::SUBPIXEL as f64;
+        let x = (11.5 + 0.5) * plot.w as f64 / 20.0;
+        for s in &lines.segments {
+            for sx in [s.ax as f64 / k, s.bx as f64 / k] {
+                assert!(
+                    (sx - x).abs() < 0.5,
+                    "a piece at x = {sx}, the boundary at {x}"
+                );
+            }
+        }
+        // It spans the plot: from the first row's centre to the last's.
+        let ys: Vec<f64> = lines
+            .segments
+            .iter()
+            .flat_map(|s| [s.ay as f64 / k, s.by as f64 / k])
+            .collect();
+        let span = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - ys.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((span - 11.0 * plot.h as f64 / 12.0).abs() < 1.0, "{span}");
+        // A labelled level keeps off it: level 0.5 of a ramp along x on the boundary.
+        let mut ramp = grid(20, 12, |ix, _| ix as f64 - 11.0);
+        ramp.width = 600;
+        ramp.height = 400;
+        ramp.boundary = h.boundary.clone();
+        let mut on_it = ramp.panel_list()[0].clone();
+        on_it.boundary = panel.boundary.clone();
+        ramp.contours = labelled(&[0.5]);
+        let (_, labels) = ramp.contours_of(&on_it, plot);
+        assert!(
+            labels.is_empty(),
+            "a label on the boundary line: {labels:?}"
+        );
+        ramp.boundary = None;
+        let (_, labels) = ramp.contours_of(&on_it, plot);
+        assert_eq!(labels.len(), 1, "the level alone is labelled");
+        // The legend: only with cells on both sides.
+        assert!(h.shows_boundary(std::slice::from_ref(&panel)));
+        for one_side in [field(&|_, _| 0.0), field(&|_, _| f64::NAN), Vec::new()] {
+            let p = HeatPanel {
+                boundary: one_side,
+                ..panel.clone()
+            };
+            assert!(!h.shows_boundary(std::slice::from_ref(&p)));
+            let (l, _) = h.contours_of(&p, plot);
+            assert!(l.segments.is_empty());
+        }
+    }
+
     /// Regression (the quickstart's peak |y| map, whose five levels crowd round two
     /// cells: each level's digits were struck through by the next levels' lines): a
     /// label goes only where its box meets no other line. Two levels a tenth of a cell
@@ -2045,6 +2209,7 @@ mod tests {
             title: String::new(),
             values: std::mem::take(&mut h.values),
             flags: Vec::new(),
+            boundary: Vec::new(),
         }];
         h.width = 1000;
         h.height = 720;
@@ -2091,11 +2256,13 @@ mod tests {
                 title: "wheelset.kind = solid".into(),
                 values: vec![0.0; 12],
                 flags: Vec::new(),
+                boundary: Vec::new(),
             },
             HeatPanel {
                 title: "wheelset.kind = irw".into(),
                 values: vec![10.0; 12],
                 flags: vec![FLAG_DIVERGED; 12],
+                boundary: Vec::new(),
             },
         ];
         assert_eq!(h.value_range(), Some((0.0, 10.0)));
@@ -2172,11 +2339,13 @@ mod tests {
                 title: "vehicle.mass = 20 t".into(),
                 values: field(0.0),
                 flags: flags.clone(),
+                boundary: Vec::new(),
             },
             HeatPanel {
                 title: "vehicle.mass = 30 t".into(),
                 values: field(30.0),
                 flags,
+                boundary: Vec::new(),
             },
         ];
         h.title = "golden: nonlinear critical speed (36 to 540 km/h)".into();

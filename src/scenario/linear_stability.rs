@@ -114,7 +114,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "damping ratio",
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(0.0),
+            boundary: Some(super::Boundary::Level(0.0)),
             diverging: true,
         },
     ],

@@ -42,11 +42,31 @@ pub struct MapMetric {
     pub hatched: &'static [Status],
     /// What the title gives besides the metric.
     pub title_speed: TitleSpeed,
-    /// The metric's stability boundary, in the column's unit (growth rate, damping
-    /// ratio: 0): drawn as a contour by default.
-    pub boundary: Option<f64>,
+    /// The map's stability boundary, drawn by default (when the map asks for no
+    /// contour levels of its own).
+    pub boundary: Option<Boundary>,
     /// A signed metric: drawn with the diverging colormap, centred on zero.
     pub diverging: bool,
+}
+
+/// Where a map's stability boundary runs ([`MapMetric::boundary`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Boundary {
+    /// Where the metric crosses this value, in the column's unit: a labelled contour
+    /// (the damping ratio of the least damped eigenvalue: 0, where the linear verdict
+    /// changes).
+    Level(f64),
+    /// The edge between the cells whose boolean column `column` is false and those
+    /// where it is true, named `legend` in the legend (`stability_at_speed`'s
+    /// `unstable`: the verdict's boundary, not the growth rate's zero, which a field of
+    /// limit cycles, growth rate 0 give or take the noise, crosses everywhere; and
+    /// which runs along diverged cells too, where the growth rate has no value).
+    Flag {
+        /// The boolean column.
+        column: &'static str,
+        /// What the legend calls the line.
+        legend: &'static str,
+    },
 }
 
 /// Column of every time-domain scenario but `critical_speed`: the largest control torque.

@@ -128,7 +128,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "growth rate",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(0.0),
+            boundary: Some(super::Boundary::Flag {
+                column: "unstable",
+                legend: "stability boundary (verdict)",
+            }),
             diverging: true,
         },
     ],

@@ -226,6 +226,7 @@ fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
         title: String::new(),
         values,
         flags,
+        boundary: Vec::new(),
     }];
     heat.contours = vec![ContourLevel {
         value: 1000.0,
