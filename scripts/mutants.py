@@ -285,7 +285,26 @@ ISSUE11_AXES = [
     ("unit-damping-factor-wrong", "src/map/mod.rs", "\"N*m*s/rad\" => (\"kN*m*s/rad\", 1e-3),", "\"N*m*s/rad\" => (\"kN*m*s/rad\", 1e-2),", AXES_LIB),
 ]
 
-LISTS = {"issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+# Issue 11, quantities named on the figure and the verdict's stability boundary.
+NAMES_LIB = ["map::", "params::", "render::plot::", "render::heatmap::"]
+ISSUE11_NAMES = [
+    ("axis-label-is-key", "src/map/mod.rs", "        spec.label.to_string()\n", "        a.key.key().to_string()\n", NAMES_LIB),
+    ("axis-label-with-unit-is-key", "src/map/mod.rs", "format!(\"{} [{}]\", spec.label, typeset_unit(&unit))", "format!(\"{} [{}]\", a.key.key(), typeset_unit(&unit))", NAMES_LIB),
+    ("choice-not-shown", "src/map/mod.rs", "_ => params::shown_choice(&params::format_value(key, v)).to_string(),", "_ => params::format_value(key, v),", NAMES_LIB),
+    ("shown-choice-not-read", "src/params.rs", "*n == t || shown_choice(n) == t", "*n == t", NAMES_LIB),
+    ("bool-shown-as-true-false", "src/map/mod.rs", "(if v != 0.0 { \"on\" } else { \"off\" }).to_string()", "(if v != 0.0 { \"true\" } else { \"false\" }).to_string()", NAMES_LIB),
+    ("chunk-names-labels", "src/map/mod.rs", "        Naming::Keys => sweep.axes[k].key.key(),", "        Naming::Keys => sweep.axes[k].key.spec().label,", NAMES_LIB),
+    ("caption-without-key", "src/map/mod.rs", "let named = |a: &ShownAxis| format!(\"{} ({})\", a.key.spec().label, a.key.key());", "let named = |a: &ShownAxis| a.key.spec().label.to_string();", NAMES_LIB),
+    ("plot-subtitle-not-drawn", "src/render/plot.rs", "        if !self.subtitle.is_empty() {\n            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);\n            draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);", "        if false && !self.subtitle.is_empty() {\n            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);\n            draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);", NAMES_LIB),
+    ("boundary-lines-dropped", "src/render/heatmap.rs", "for line in contour_lines(field, nx, ny, level) {", "for line in contour_lines(field, nx, ny, level).into_iter().take(0) {", NAMES_LIB),
+    ("boundary-not-kept-clear", "src/render/heatmap.rs", "                    cl.add_line(id, &pts, line.closed);\n                }\n                whole(&mut lines, pts, line.closed);", "                    let _ = cl;\n                }\n                whole(&mut lines, pts, line.closed);", NAMES_LIB),
+    ("boundary-legend-one-side", "src/render/heatmap.rs", "f.iter().any(|&v| v < level) && f.iter().any(|&v| v > level)", "f.iter().any(|&v| v < level) || f.iter().any(|&v| v > level)", NAMES_LIB),
+    ("verdict-read-inverted", "src/map/mod.rs", "        \"true\" => Some(1.0),\n        \"false\" => Some(0.0),", "        \"true\" => Some(0.0),\n        \"false\" => Some(1.0),", NAMES_LIB),
+    ("boundary-over-asked-levels", "src/map/mod.rs", "        (Levels::Default, Some(Boundary::Flag { column, legend })) => Some((column, legend)),", "        (_, Some(Boundary::Flag { column, legend })) => Some((column, legend)),", NAMES_LIB),
+    ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
+]
+
+LISTS = {"issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
