@@ -235,8 +235,13 @@ mod tests {
 
     /// The integer coverage against the same rule in `f64` (distance from the pixel's
     /// centre to the capsule): within 2/256 of a pixel (the rounding of the ends to
-    /// 1/256 px, of the length to 1/16 unit and the floors; measured: 1.58 to 1.64/256
-    /// over three seeds).
+    /// 1/256 px, at most 0.71/256 on the distance, and the floors; measured: 1.58 to
+    /// 1.64/256 over three seeds), plus `r / len16` for the length's floor to 1/16 unit
+    /// (`16 |e| / len16 < 1 + 1/len16`, times a distance below the reach `r` where a
+    /// pixel is covered at all). That term is below 0.16/256 for a piece of at least
+    /// [`MIN_STEP`] (len16 ≥ 2047), so it shows only on a line's last piece, the one
+    /// piece that may be shorter: regression, seed 1798094061841990055 drew a
+    /// 0.0098 px piece (len16 = 50) 2.07/256 off, against the 2/256 first stated.
     #[test]
     fn coverage_is_the_capsule_distance_rule() {
         let seed = std::time::SystemTime::now()
@@ -249,10 +254,20 @@ mod tests {
         let mut u = || (next(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
         let r = reach(0.75);
         let mut worst = 0.0f64;
-        for _ in 0..2000 {
-            let a = (5.0 + 20.0 * u(), 5.0 + 20.0 * u());
-            let (ang, len) = (u() * std::f64::consts::TAU, u() * MAX_PIECE);
-            let b = (a.0 + len * ang.cos(), a.1 + len * ang.sin());
+        // The regression's piece first, then fresh ones.
+        let regression = (
+            (17.78755574360039, 21.64450348089933),
+            (17.77808591637048, 21.641868029333086),
+        );
+        for k in 0..2001 {
+            let (a, b) = if k == 0 {
+                regression
+            } else {
+                let a = (5.0 + 20.0 * u(), 5.0 + 20.0 * u());
+                let (ang, len) = (u() * std::f64::consts::TAU, u() * MAX_PIECE);
+                (a, (a.0 + len * ang.cos(), a.1 + len * ang.sin()))
+            };
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
             let segs = segments([&[a, b][..]]);
             assert_eq!(segs.len(), 1);
             for py in 0..35 {
@@ -268,9 +283,16 @@ mod tests {
                     let d = (a.0 + t * dx - c.0).hypot(a.1 + t * dy - c.1);
                     let want = ((r as f64 / 256.0 - d).clamp(0.0, 1.0)) * 256.0;
                     let got = coverage(&segs[0], px, py, r) as f64;
-                    worst = worst.max((got - want).abs());
+                    // A dot's distance has no length to divide by.
+                    let tol = match segs[0].len16 {
+                        0 => 2.0,
+                        l => 2.0 + r as f64 / l as f64,
+                    };
+                    if len >= MIN_STEP {
+                        worst = worst.max((got - want).abs());
+                    }
                     assert!(
-                        (got - want).abs() <= 2.0,
+                        (got - want).abs() <= tol,
                         "seed {seed}: {a:?}-{b:?} at ({px}, {py}): {got} vs {want:.2}"
                     );
                     if got > 0.0 {
@@ -282,7 +304,8 @@ mod tests {
                 }
             }
         }
-        eprintln!("worst coverage difference {worst:.2}/256");
+        eprintln!("worst coverage difference {worst:.2}/256 (pieces of MIN_STEP or more)");
+        assert!(worst <= 2.0 + r as f64 / 2047.0, "{worst}");
     }
 
     #[test]
