@@ -98,6 +98,16 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
+/// Both default maps' stability boundary: the edge of the `unstable` verdicts. On the
+/// peak |y| map too: its field is near 0 where the oscillation decays and a limit
+/// cycle's amplitude where it does not, so round levels crowd at that edge (the
+/// quickstart's five levels, 5 to 25 mm, between two cells), and the edge is what the
+/// map is read for.
+const VERDICT_EDGE: super::Boundary = super::Boundary::Flag {
+    column: "unstable",
+    legend: "stability boundary (verdict)",
+};
+
 /// The scenario's table row.
 pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     columns: COLUMNS,
@@ -118,7 +128,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "window peak |y|",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: None,
+            boundary: Some(VERDICT_EDGE),
             diverging: false,
         },
         super::MapMetric {
@@ -128,10 +138,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "growth rate",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(super::Boundary::Flag {
-                column: "unstable",
-                legend: "stability boundary (verdict)",
-            }),
+            boundary: Some(VERDICT_EDGE),
             diverging: true,
         },
     ],
