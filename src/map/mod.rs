@@ -1582,23 +1582,12 @@ values = ["solid", "irw"]
         let mut mean = rows([0.0, 0.0, 0.5, 1.0]);
         mean[11] = 9.0;
         assert_eq!(cells(Reduce::Mean), mean);
-        // Levels asked for replace the boundary; the peak |y| map has it too, a map of
-        // another column none.
+        // Levels asked for replace the boundary; the peak |y| map has none.
         sp.contour = Levels::Values(vec![0.0]);
         assert_eq!(levels(&sp, &lay.metric, Some((-1e-3, 1e-3))).len(), 1);
         assert_eq!(flag_boundary(&sp, &lay.metric), None);
-        for (column, edge) in [("peak_y", true), ("rms_y", false)] {
-            let m = resolve(&s, &MapSpec::of(column)).unwrap().metric;
-            assert_eq!(
-                flag_boundary(&MapSpec::of(column), &m).is_some(),
-                edge,
-                "{column}"
-            );
-            assert_eq!(
-                levels(&MapSpec::of(column), &m, Some((0.0, 1.0))).is_empty(),
-                edge
-            );
-        }
+        let peak = resolve(&s, &MapSpec::of("peak_y")).unwrap();
+        assert_eq!(flag_boundary(&MapSpec::of("peak_y"), &peak.metric), None);
     }
 
     /// The figure names each quantity as the registry labels it, with the unit it

@@ -98,16 +98,6 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
-/// Both default maps' stability boundary: the edge of the `unstable` verdicts. On the
-/// peak |y| map too: its field is near 0 where the oscillation decays and a limit
-/// cycle's amplitude where it does not, so round levels crowd at that edge (the
-/// quickstart's five levels, 5 to 25 mm, between two cells), and the edge is what the
-/// map is read for.
-const VERDICT_EDGE: super::Boundary = super::Boundary::Flag {
-    column: "unstable",
-    legend: "stability boundary (verdict)",
-};
-
 /// The scenario's table row.
 pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     columns: COLUMNS,
@@ -128,7 +118,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "window peak |y|",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(VERDICT_EDGE),
+            boundary: None,
             diverging: false,
         },
         super::MapMetric {
@@ -138,7 +128,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title: "growth rate",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(VERDICT_EDGE),
+            boundary: Some(super::Boundary::Flag {
+                column: "unstable",
+                legend: "stability boundary (verdict)",
+            }),
             diverging: true,
         },
     ],
