@@ -139,7 +139,7 @@ registry! {
         "forward speed", "issue 3 bench workload (30 m/s)";
     Conicity = "wheel.conicity", "equivalent conicity λ", real("1", 0.0, 1.0), 0.05,
         "equivalent conicity lambda of the wheel tread", CK;
-    ConicityAmplitude = "wheel.conicity_amplitude", "EN 15302 conicity amplitude", real("m", 0.0, 0.006), 0.0,
+    ConicityAmplitude = "wheel.conicity_amplitude", "wheelset amplitude for EN 15302", real("m", 0.0, 0.006), 0.0,
         "when > 0: wheel.conicity is the equivalent conicity (EN 15302) of contact.wheel_profile on contact.rail_profile (track.gauge, wheelset.flange_back, track.rail_inclination, wheel.radius) at this amplitude; 0 = wheel.conicity as given", "EN 15302 Annex B; issue 9";
     WheelRadius = "wheel.radius", "rolling radius r₀", pos("m", 2.0), 0.33,
         "nominal rolling radius r0", CK;
@@ -159,13 +159,13 @@ registry! {
         "height above the rails of the centre of gravity of what a wheelset carries (its axle load W), for the quasi-static wheel-load transfer in curves: outer minus inner wheel load 2 dQ = W h (1 + s) (V^2/R - g phi) / (g b); 0 = equal wheel loads W/2", "Cho & Kwak 2012: equal wheel loads (0); docs/model.md 13.6";
     RollFlexibility = "vehicle.roll_flexibility", "roll flexibility coefficient s", real("1", 0.0, 1.0), 0.0,
         "flexibility coefficient s of the body in roll (EN 15273-1: body roll / cant): the centre of gravity moves outward by s h a_q/g in curves, the load transfer grows by (1 + s)", "rigid (0); seed 002 Table 1 for its metro";
-    CreepLongitudinal = "creep.longitudinal", "longitudinal creep coefficient f₁₁", real("N", 0.0, 1.0e9), 2.536e6,
+    CreepLongitudinal = "creep.longitudinal", "longitudinal creep coefficient", real("N", 0.0, 1.0e9), 2.536e6,
         "Kalker longitudinal creep coefficient f11 per wheel", "Cho & Kwak 2012 Table 1 (their f33)";
-    CreepLateral = "creep.lateral", "lateral creep coefficient f₂₂", real("N", 0.0, 1.0e9), 2.212e6,
+    CreepLateral = "creep.lateral", "lateral creep coefficient", real("N", 0.0, 1.0e9), 2.212e6,
         "Kalker lateral creep coefficient f22 per wheel", "Cho & Kwak 2012 Table 1 (their f11)";
-    CreepLateralSpin = "creep.lateral_spin", "lateral/spin creep coefficient f₂₃", real("N*m", 0.0, 1.0e8), 3120.0,
+    CreepLateralSpin = "creep.lateral_spin", "lateral/spin creep coefficient", real("N*m", 0.0, 1.0e8), 3120.0,
         "Kalker lateral/spin creep coefficient f23 per wheel", "Cho & Kwak 2012 Table 1 (their f12)";
-    CreepSpin = "creep.spin", "spin creep coefficient f₃₃", real("N*m^2", 0.0, 1.0e7), 16.0,
+    CreepSpin = "creep.spin", "spin creep coefficient", real("N*m^2", 0.0, 1.0e7), 16.0,
         "Kalker spin creep coefficient f33 per wheel", "Cho & Kwak 2012 Table 1 (their f22)";
     CreepFromHertz = "creep.from_hertz", "creep coefficients from Hertz", BOOL, 0.0,
         "compute the four creep coefficients from Hertz contact and Kalker's table instead", "Kalker 1967; docs/model.md";
@@ -654,6 +654,17 @@ mod tests {
                     names.iter().map(|n| shown_choice(n)).collect();
                 assert_eq!(shown.len(), names.len(), "{}", s.key);
                 assert!(shown.iter().all(|n| crate::render::font::covers(n)));
+                // Input reads a shown name as its own choice only: never another's
+                // name (the parser takes the first match).
+                for (i, a) in names.iter().enumerate() {
+                    for (j, b) in names.iter().enumerate() {
+                        assert!(
+                            i == j || shown_choice(a) != *b,
+                            "{}: {a} is shown as {b}",
+                            s.key
+                        );
+                    }
+                }
             }
         }
     }

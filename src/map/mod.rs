@@ -67,8 +67,9 @@ impl Reduce {
 /// The contour levels of a map.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub enum Levels {
-    /// The metric's stability boundary where it has one (growth rate, damping ratio:
-    /// 0), else up to [`AUTO_LEVELS`] round values inside the range.
+    /// The metric's stability boundary where it has one ([`Boundary`]: the damping
+    /// ratio's 0, `stability_at_speed`'s verdict edge on its growth-rate map), else up
+    /// to [`AUTO_LEVELS`] round values inside the range.
     #[default]
     Default,
     /// These levels, in the column's SI unit (`contour = []`: none).
@@ -860,10 +861,11 @@ pub fn draw(
         (Some(y), true) => format!("{} over {} and {}", m.title, named(&lay.x), named(y)),
         (None, true) => format!("{} against {}", m.title, named(&lay.x)),
     };
+    // The statuses as words (`linear failed`), not column values.
     let mut hatched_label = m
         .hatched
         .iter()
-        .map(|s| s.name())
+        .map(|s| s.name().replace('_', " "))
         .collect::<Vec<_>>()
         .join(" or ");
     if hatched_label.is_empty() {
@@ -1588,6 +1590,47 @@ values = ["solid", "irw"]
         assert_eq!(flag_boundary(&sp, &lay.metric), None);
         let peak = resolve(&s, &MapSpec::of("peak_y")).unwrap();
         assert_eq!(flag_boundary(&MapSpec::of("peak_y"), &peak.metric), None);
+        // Drawn: the line and its legend entry are in the picture (dark pixels), and
+        // not when the verdicts are gone (the same file, `unstable` emptied).
+        let mut growth_map = MapSpec::of("growth_rate");
+        (growth_map.x, growth_map.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let dark = |csv: &Path| {
+            let d = draw(
+                &s,
+                csv,
+                &growth_map,
+                1,
+                (500, 400),
+                &Provenance::default(),
+                &Painter::Cpu,
+            )
+            .unwrap();
+            d.canvas
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p[..3].iter().all(|&c| c < 60))
+                .count()
+        };
+        let with = dark(&csv);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let without = dir.path().join("without.csv");
+        let emptied: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(k, l)| {
+                let mut c: Vec<&str> = l.split(',').collect();
+                if k > 0 {
+                    c[4 + unstable] = "";
+                }
+                c.join(",")
+            })
+            .collect();
+        std::fs::write(&without, emptied.join("\n") + "\n").unwrap();
+        let bare = dark(&without);
+        assert!(
+            with > bare + 100,
+            "with the verdicts {with} dark pixels, without {bare}"
+        );
     }
 
     /// The figure names each quantity as the registry labels it, with the unit it
@@ -1843,6 +1886,9 @@ values = ["solid", "irw"]
                         status.name().to_string()
                     } else if c.unit == "-" || empty {
                         String::new()
+                    } else if c.unit == "bool" {
+                        // A verdict field with both sides: a stability boundary to draw.
+                        (((i as usize) * 7 + j * 13) % 17 < 8).to_string()
                     } else {
                         (((i as usize) * 7 + j * 13) % 17 + 1).to_string()
                     });

@@ -623,6 +623,12 @@ impl Heatmap {
                 if !present {
                     continue;
                 }
+                // An entry that does not fit the width is cut with an ellipsis, or left
+                // out when not even that fits.
+                let label = &fit_text(label, bounds.w - PAD - (x + SWATCH_W + 6));
+                if label.is_empty() {
+                    break;
+                }
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
                 if swatch == Swatch::Line {
                     // The line as the data layer strokes it: 1.5 px, centred.
@@ -705,14 +711,34 @@ impl Heatmap {
         (panel.boundary.len() == self.cell_count()).then_some((&panel.boundary[..], b.level))
     }
 
-    /// Whether some panel's boundary field has cells on both sides of its level (a
-    /// boundary line to draw, and so to name in the legend).
+    /// Whether iso-lines are drawn at all: not between categories (solid and irw have
+    /// nothing between them), and only on a grid of at least 2 x 2 cells.
+    fn draws_lines(&self) -> bool {
+        let (nx, ny) = self.dims();
+        let categorical = !self.x.categories.is_empty() || !self.y.categories.is_empty();
+        nx >= 2 && ny >= 2 && !categorical
+    }
+
+    /// Whether some panel draws a boundary line, and so the legend names it: exactly
+    /// when one of its squares (four neighbouring cells, all with a value) has corners
+    /// on both sides of the level, with [`super::contour`]'s rules (a corner equal to
+    /// the level counts as above; a square with an empty corner is a hole).
     fn shows_boundary(&self, panels: &[HeatPanel]) -> bool {
-        panels.iter().any(|p| {
-            self.boundary_of(p).is_some_and(|(f, level)| {
-                f.iter().any(|&v| v < level) && f.iter().any(|&v| v > level)
+        let (nx, _) = self.dims();
+        self.draws_lines()
+            && panels.iter().any(|p| {
+                self.boundary_of(p).is_some_and(|(f, level)| {
+                    // Bounded by the cells: one square per cell not in the last row or column.
+                    (0..f.len().saturating_sub(nx))
+                        .filter(|i| (i + 1) % nx != 0)
+                        .any(|i| {
+                            let c = [f[i], f[i + 1], f[i + nx], f[i + nx + 1]];
+                            c.iter().all(|v| v.is_finite())
+                                && c.iter().any(|&v| v >= level)
+                                && c.iter().any(|&v| v < level)
+                        })
+                })
             })
-        })
     }
 
     /// Pixel position of grid coordinate `(gx, gy)` (cell centres at whole numbers, row
@@ -740,13 +766,7 @@ impl Heatmap {
             color: CONTOUR,
         };
         let mut labels = Vec::new();
-        // No iso-line between categories (solid and irw have nothing between them).
-        let categorical = !self.x.categories.is_empty() || !self.y.categories.is_empty();
-        if (self.contours.is_empty() && self.boundary_of(panel).is_none())
-            || nx < 2
-            || ny < 2
-            || categorical
-        {
+        if (self.contours.is_empty() && self.boundary_of(panel).is_none()) || !self.draws_lines() {
             return (lines, labels);
         }
         // Hatched cells are holes: the line stops at their edge. Their values are
@@ -915,7 +935,7 @@ pub enum Painter<'a> {
 /// One panel of a [`Heatmap`]: its title and its cells.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct HeatPanel {
-    /// Drawn above the panel, e.g. `"wheelset.kind = irw"`; empty for none.
+    /// Drawn above the panel, e.g. `"wheelset kind = IRW"`; empty for none.
     pub title: String,
     /// Cell values, row-major `values[iy * nx + ix]` (as [`Heatmap::values`]).
     pub values: Vec<f64>,
@@ -2086,9 +2106,31 @@ mod tests {
         ramp.boundary = None;
         let (_, labels) = ramp.contours_of(&on_it, plot);
         assert_eq!(labels.len(), 1, "the level alone is labelled");
-        // The legend: only with cells on both sides.
+        // The legend: exactly when a line is drawn. Cells on both sides; a share of
+        // one half counts as above (the contour's tie rule); sides parted by a hole, or
+        // categories, draw none.
         assert!(h.shows_boundary(std::slice::from_ref(&panel)));
-        for one_side in [field(&|_, _| 0.0), field(&|_, _| f64::NAN), Vec::new()] {
+        let half = HeatPanel {
+            boundary: field(&|ix, _| if ix >= 12 { 0.5 } else { 0.0 }),
+            ..panel.clone()
+        };
+        assert!(h.shows_boundary(std::slice::from_ref(&half)));
+        assert!(!h.contours_of(&half, plot).0.segments.is_empty());
+        let mut categories = h.clone();
+        categories.x = HeatAxis::categorical("x", (0..20).map(|i| format!("c{i}")).collect());
+        assert!(!categories.shows_boundary(std::slice::from_ref(&panel)));
+        assert!(categories.contours_of(&panel, plot).0.segments.is_empty());
+        let parted = field(&|ix, _| match ix {
+            12 => f64::NAN,
+            0..12 => 0.0,
+            _ => 1.0,
+        });
+        for one_side in [
+            field(&|_, _| 0.0),
+            field(&|_, _| f64::NAN),
+            Vec::new(),
+            parted,
+        ] {
             let p = HeatPanel {
                 boundary: one_side,
                 ..panel.clone()

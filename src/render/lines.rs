@@ -239,9 +239,10 @@ mod tests {
     /// 1.64/256 over three seeds), plus `r / len16` for the length's floor to 1/16 unit
     /// (`16 |e| / len16 < 1 + 1/len16`, times a distance below the reach `r` where a
     /// pixel is covered at all). That term is below 0.16/256 for a piece of at least
-    /// [`MIN_STEP`] (len16 ≥ 2047), so it shows only on a line's last piece, the one
-    /// piece that may be shorter: regression, seed 1798094061841990055 drew a
-    /// 0.0098 px piece (len16 = 50) 2.07/256 off, against the 2/256 first stated.
+    /// [`MIN_STEP`] (len16 ≥ 2047), and such pieces are held to 2/256; it shows on a
+    /// line's last piece, the one piece that may be shorter: regression, seed
+    /// 1798094061841990055 drew a 0.0098 px piece (len16 = 50) 2.07/256 off, against
+    /// the 2/256 first stated for every piece.
     #[test]
     fn coverage_is_the_capsule_distance_rule() {
         let seed = std::time::SystemTime::now()
@@ -283,9 +284,10 @@ mod tests {
                     let d = (a.0 + t * dx - c.0).hypot(a.1 + t * dy - c.1);
                     let want = ((r as f64 / 256.0 - d).clamp(0.0, 1.0)) * 256.0;
                     let got = coverage(&segs[0], px, py, r) as f64;
-                    // A dot's distance has no length to divide by.
+                    // A dot's distance has no length to divide by; a piece of MIN_STEP
+                    // or more keeps 2/256.
                     let tol = match segs[0].len16 {
-                        0 => 2.0,
+                        l if l == 0 || len >= MIN_STEP => 2.0,
                         l => 2.0 + r as f64 / l as f64,
                     };
                     if len >= MIN_STEP {
@@ -305,7 +307,6 @@ mod tests {
             }
         }
         eprintln!("worst coverage difference {worst:.2}/256 (pieces of MIN_STEP or more)");
-        assert!(worst <= 2.0 + r as f64 / 2047.0, "{worst}");
     }
 
     #[test]
