@@ -298,9 +298,14 @@ ISSUE11_NAMES = [
     ("plot-subtitle-not-drawn", "src/render/plot.rs", "        if !self.subtitle.is_empty() {\n            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);\n            draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);", "        if false && !self.subtitle.is_empty() {\n            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);\n            draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);", NAMES_LIB),
     ("boundary-lines-dropped", "src/render/heatmap.rs", "for line in contour_lines(field, nx, ny, level) {", "for line in contour_lines(field, nx, ny, level).into_iter().take(0) {", NAMES_LIB),
     ("boundary-not-kept-clear", "src/render/heatmap.rs", "                    cl.add_line(id, &pts, line.closed);\n                }\n                whole(&mut lines, pts, line.closed);", "                    let _ = cl;\n                }\n                whole(&mut lines, pts, line.closed);", NAMES_LIB),
-    ("boundary-legend-one-side", "src/render/heatmap.rs", "f.iter().any(|&v| v < level) && f.iter().any(|&v| v > level)", "f.iter().any(|&v| v < level) || f.iter().any(|&v| v > level)", NAMES_LIB),
+    ("boundary-legend-one-side", "src/render/heatmap.rs", "                            && c.iter().any(|&v| v < level)", "                            || c.iter().any(|&v| v < level)", NAMES_LIB),
     ("verdict-read-inverted", "src/map/mod.rs", "        \"true\" => Some(1.0),\n        \"false\" => Some(0.0),", "        \"true\" => Some(0.0),\n        \"false\" => Some(1.0),", NAMES_LIB),
     ("boundary-over-asked-levels", "src/map/mod.rs", "        (Levels::Default, Some(Boundary::Flag { column, legend })) => Some((column, legend)),", "        (_, Some(Boundary::Flag { column, legend })) => Some((column, legend)),", NAMES_LIB),
+    ("boundary-not-set-on-the-map", "src/map/mod.rs", "                heat.boundary = Some(BoundaryLine {", "                let _ = Some(BoundaryLine {", NAMES_LIB),
+    ("boundary-field-not-passed", "src/map/mod.rs", "                boundary: fields.next().unwrap_or_default(),", "                boundary: fields.next().map(|_| Vec::new()).unwrap_or_default(),", NAMES_LIB),
+    ("legend-tie-rule-differs", "src/render/heatmap.rs", "                            && c.iter().any(|&v| v >= level)", "                            && c.iter().any(|&v| v > level)", NAMES_LIB),
+    ("legend-ignores-categories", "src/render/heatmap.rs", "        self.draws_lines()\n            && panels.iter()", "        true\n            && panels.iter()", NAMES_LIB),
+    ("legend-ignores-holes", "src/render/heatmap.rs", "                        c.iter().all(|v| v.is_finite())\n", "                        c.iter().any(|v| v.is_finite())\n", NAMES_LIB),
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 

@@ -2120,10 +2120,11 @@ mod tests {
         categories.x = HeatAxis::categorical("x", (0..20).map(|i| format!("c{i}")).collect());
         assert!(!categories.shows_boundary(std::slice::from_ref(&panel)));
         assert!(categories.contours_of(&panel, plot).0.segments.is_empty());
-        let parted = field(&|ix, _| match ix {
-            12 => f64::NAN,
-            0..12 => 0.0,
-            _ => 1.0,
+        // Column 12 unstable, its every square holed by an empty cell on odd rows.
+        let parted = field(&|ix, iy| match (ix, iy % 2) {
+            (11 | 12, 1) => f64::NAN,
+            (12, _) => 1.0,
+            _ => 0.0,
         });
         for one_side in [
             field(&|_, _| 0.0),
