@@ -1627,6 +1627,10 @@ values = ["solid", "irw"]
             .collect();
         std::fs::write(&without, emptied.join("\n") + "\n").unwrap();
         let bare = dark(&without);
+        eprintln!("dark pixels: {with} with the verdicts, {bare} without");
+        // The legend's line and its 28 characters, and the line over the cells: 539
+        // more dark pixels when measured (2,562 against 2,023); 100 is a margin well
+        // below that.
         assert!(
             with > bare + 100,
             "with the verdicts {with} dark pixels, without {bare}"

@@ -630,27 +630,28 @@ impl Heatmap {
                     break;
                 }
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
-                if swatch == Swatch::Line {
-                    // The line as the data layer strokes it: 1.5 px, centred.
-                    let cy = sw.y + sw.h / 2;
-                    for sx in sw.x..sw.x + sw.w {
-                        canvas.blend_pixel(sx as i64, cy as i64, CONTOUR, 1.0);
-                        canvas.blend_pixel(sx as i64, cy as i64 + 1, CONTOUR, 0.5);
-                    }
-                    canvas.draw_text(x + SWATCH_W + 6, y, label, 1, TEXT);
-                    x += SWATCH_W + 6 + Canvas::text_width(label, 1) + 18;
-                    continue;
-                }
-                if swatch == Swatch::Hatched {
-                    for sy in sw.y..sw.y + sw.h {
+                match swatch {
+                    Swatch::Line => {
+                        // The line as the data layer strokes it: 1.5 px, centred.
+                        let cy = sw.y + sw.h / 2;
                         for sx in sw.x..sw.x + sw.w {
-                            canvas.set_pixel(sx as i64, sy as i64, hatch(sx as i64, sy as i64));
+                            canvas.blend_pixel(sx as i64, cy as i64, CONTOUR, 1.0);
+                            canvas.blend_pixel(sx as i64, cy as i64 + 1, CONTOUR, 0.5);
                         }
                     }
-                } else {
-                    canvas.fill_rect(sw, NO_VALUE_COLOR);
+                    Swatch::Hatched => {
+                        for sy in sw.y..sw.y + sw.h {
+                            for sx in sw.x..sw.x + sw.w {
+                                canvas.set_pixel(sx as i64, sy as i64, hatch(sx as i64, sy as i64));
+                            }
+                        }
+                        canvas.stroke_rect(sw.inflate(1), FRAME);
+                    }
+                    Swatch::NoValue => {
+                        canvas.fill_rect(sw, NO_VALUE_COLOR);
+                        canvas.stroke_rect(sw.inflate(1), FRAME);
+                    }
                 }
-                canvas.stroke_rect(sw.inflate(1), FRAME);
                 canvas.draw_text(x + SWATCH_W + 6, y, label, 1, TEXT);
                 x += SWATCH_W + 6 + Canvas::text_width(label, 1) + 18;
             }
