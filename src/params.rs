@@ -72,6 +72,10 @@ const fn pos(unit: &'static str, max: f64) -> Kind {
 const BOOL: Kind = Kind::Bool;
 const CK: &str = "Cho & Kwak 2012 (seeds/000) Table 1";
 
+/// The most characters of a parameter's figure label ([`Spec::label`]): an axis
+/// title, a panel title or a title's fixed value.
+pub const MAX_LABEL: usize = 36;
+
 /// Vehicle configurations (`vehicle`).
 pub const VEHICLES: &[&str] = &["wheelset", "bogie", "half_car", "full_car", "two_axle"];
 /// Wheelset kinds (`wheelset.kind`).
@@ -636,7 +640,11 @@ mod tests {
         let mut seen = std::collections::HashSet::new();
         for s in REGISTRY {
             let l = s.label;
-            assert!(!l.is_empty() && l.chars().count() <= 36, "{}: `{l}`", s.key);
+            assert!(
+                !l.is_empty() && l.chars().count() <= MAX_LABEL,
+                "{}: `{l}`",
+                s.key
+            );
             assert!(
                 !l.contains('.') && !l.contains('_'),
                 "{}: `{l}` reads as a key",

@@ -158,21 +158,23 @@ pub fn typeset_unit(u: &str) -> String {
 }
 
 /// The metric of a map as shown: the scenario's [`MapMetric`] when it is one of its
-/// default maps, else its column's name, with the unit shown ([`display_unit`]); and the
-/// colour bar's label.
-fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, String) {
+/// default maps, else one drawn the way its scenario's first map is (hatching, title);
+/// named by its column's figure label ([`Column::label`]) in the unit a map shows it in
+/// ([`display_unit`]), for the colour bar, the title and the caption alike.
+fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
     let kind = sweep.scenario.kind;
-    if let Some(m) = kind.maps().iter().find(|m| m.column == column.name) {
-        return (*m, m.label.to_string());
-    }
     let (unit, scale) = display_unit(column.unit);
+    let shown = Shown {
+        quantity: column.label,
+        label: format!("{} [{}]", column.label, typeset_unit(unit)),
+        scale,
+    };
+    if let Some(m) = kind.maps().iter().find(|m| m.column == column.name) {
+        return (*m, shown);
+    }
     let main = kind.map();
     let metric = MapMetric {
         column: column.name,
-        // Not a static label: the map's own (`Layout::label`) is returned beside it.
-        label: "",
-        scale,
-        title: column.name,
         hatched: main.hatched,
         title_speed: main.title_speed,
         boundary: ["growth_rate", "damping_ratio"]
@@ -180,7 +182,18 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, String) {
             .then_some(crate::scenario::Boundary::Level(0.0)),
         diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
     };
-    (metric, format!("{} [{}]", column.name, typeset_unit(unit)))
+    (metric, shown)
+}
+
+/// How a map names and scales its metric ([`metric_of`]).
+#[derive(Clone, Debug)]
+struct Shown {
+    /// The quantity, for the title and the caption: the column's figure label.
+    quantity: &'static str,
+    /// The colour bar's (or the line plot's y axis's) label: the quantity and its unit.
+    label: String,
+    /// The factor from the column's SI unit to the values shown.
+    scale: f64,
 }
 
 /// An axis of the sweep as a map shows it.
@@ -326,8 +339,8 @@ pub struct Drawn {
 struct Layout {
     metric_col: usize,
     metric: MapMetric,
-    /// The colour bar's (or the line plot's y axis's) label: the metric and its unit.
-    label: String,
+    /// Its name, label and scale as shown.
+    shown: Shown,
     x: ShownAxis,
     y: Option<ShownAxis>,
     panels: Option<ShownAxis>,
@@ -454,11 +467,11 @@ fn resolve(sweep: &Sweep, spec: &MapSpec) -> Result<Layout> {
         };
         others.push((ax, index));
     }
-    let (metric, label) = metric_of(sweep, column);
+    let (metric, shown) = metric_of(sweep, column);
     Ok(Layout {
         metric_col,
         metric,
-        label,
+        shown,
         x: shown_axis(sweep, xk),
         y: yk.map(|k| shown_axis(sweep, k)),
         panels: pk.map(|k| shown_axis(sweep, k)),
@@ -490,7 +503,7 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
     let number = |t: &str| t.parse::<f64>().ok().filter(|x| x.is_finite());
     let read = Read {
         col: lay.metric_col,
-        scale: lay.metric.scale,
+        scale: lay.shown.scale,
         hatched: lay.metric.hatched,
     };
     read_cells(sweep, csv, lay, reduce, &read, number)
@@ -659,23 +672,24 @@ fn for_each_row(
 
 /// The title: the sweep's name, the metric, and the speed where the scenario has one
 /// speed (not when speed is swept: then its value is among the fixed ones).
-fn title(sweep: &Sweep, m: &MapMetric) -> String {
+fn title(sweep: &Sweep, lay: &Layout) -> String {
+    let (m, quantity) = (&lay.metric, lay.shown.quantity);
     let speed_swept = sweep.axes.iter().any(|a| a.key == P::Speed);
     match m.title_speed {
         TitleSpeed::AtSpeed if !speed_swept => format!(
             "{}: {} at {} km/h",
             sweep.name,
-            m.title,
+            quantity,
             fmt_num(sweep.scenario.speed * 3.6)
         ),
         TitleSpeed::SearchRange => format!(
             "{}: {} ({} to {} km/h)",
             sweep.name,
-            m.title,
+            quantity,
             fmt_num(sweep.scenario.search.from * 3.6),
             fmt_num(sweep.scenario.search.to * 3.6)
         ),
-        _ => format!("{}: {}", sweep.name, m.title),
+        _ => format!("{}: {}", sweep.name, quantity),
     }
 }
 
@@ -814,11 +828,12 @@ fn flag_boundary(spec: &MapSpec, m: &MapMetric) -> Option<(&'static str, &'stati
 }
 
 /// The contour levels of a map (display units) for cells in `range`.
-fn levels(spec: &MapSpec, m: &MapMetric, range: Option<(f64, f64)>) -> Vec<ContourLevel> {
+fn levels(spec: &MapSpec, lay: &Layout, range: Option<(f64, f64)>) -> Vec<ContourLevel> {
+    let (m, scale) = (&lay.metric, lay.shown.scale);
     let vals: Vec<f64> = match &spec.contour {
-        Levels::Values(v) => v.iter().map(|x| x * m.scale).collect(),
+        Levels::Values(v) => v.iter().map(|x| x * scale).collect(),
         Levels::Default => match (m.boundary, range) {
-            (Some(Boundary::Level(b)), _) => vec![b * m.scale],
+            (Some(Boundary::Level(b)), _) => vec![b * scale],
             // Drawn from its own column ([`read_flags`]), not as a level of the metric.
             (Some(Boundary::Flag { .. }), _) => Vec::new(),
             (None, Some((lo, hi))) => round_levels(lo, hi, AUTO_LEVELS),
@@ -851,15 +866,16 @@ pub fn draw(
     } else {
         Colormap::Viridis
     });
-    let title = title(sweep, &m);
+    let title = title(sweep, &lay);
+    let quantity = lay.shown.quantity;
     let fixed = fixed_values(sweep, &lay, spec.others, Naming::Labels);
     let fixed_keys = fixed_values(sweep, &lay, spec.others, Naming::Keys);
     // The caption names each axis by quantity and by key.
     let named = |a: &ShownAxis| format!("{} ({})", a.key.spec().label, a.key.key());
     let shown = match (&lay.y, sweep.is_grid()) {
-        (_, false) => format!("{} at the sampled points", m.title),
-        (Some(y), true) => format!("{} over {} and {}", m.title, named(&lay.x), named(y)),
-        (None, true) => format!("{} against {}", m.title, named(&lay.x)),
+        (_, false) => format!("{quantity} at the sampled points"),
+        (Some(y), true) => format!("{quantity} over {} and {}", named(&lay.x), named(y)),
+        (None, true) => format!("{quantity} against {}", named(&lay.x)),
     };
     // The statuses as words (`linear failed`), not column values.
     let mut hatched_label = m
@@ -889,7 +905,7 @@ pub fn draw(
         for (p, vals) in data.values.iter().enumerate() {
             let label = match &lay.panels {
                 Some(a) => shown_setting(sweep, a.k, sweep.axes[a.k].values[p]),
-                None => m.title.to_string(),
+                None => quantity.to_string(),
             };
             series.push(Series::new(label, lay.x.values.clone(), vals.clone()));
         }
@@ -901,7 +917,7 @@ pub fn draw(
             panels: vec![Panel {
                 title: String::new(),
                 x_label: lay.x.label.clone(),
-                y_label: lay.label.clone(),
+                y_label: lay.shown.label.clone(),
                 series,
                 x_log: lay.x.log,
             }],
@@ -946,12 +962,12 @@ pub fn draw(
             .collect();
         heat.title = title.clone();
         heat.subtitle = fixed.clone();
-        heat.colorbar_label = lay.label.clone();
+        heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
         heat.hatched_label = hatched_label.clone();
         heat.width = size.0;
         heat.height = size.1;
-        heat.contours = levels(spec, &m, heat.value_range());
+        heat.contours = levels(spec, &lay, heat.value_range());
         heat.render_on(painter)?
     };
     let mut file = format!("{number:02}-{}", m.column);
@@ -1022,7 +1038,7 @@ fn draw_points(
         let v = cols
             .get(lay.metric_col)
             .and_then(|t| t.parse::<f64>().ok())
-            .map_or(f64::NAN, |v| v * lay.metric.scale);
+            .map_or(f64::NAN, |v| v * lay.shown.scale);
         let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
         pts.push((
             p[lay.x.k] * lay.x.scale,
@@ -1066,7 +1082,7 @@ fn draw_points(
     heat.points = pts;
     heat.title = title.to_string();
     heat.subtitle = fixed.to_string();
-    heat.colorbar_label = lay.label.clone();
+    heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
     heat.width = size.0;
     heat.height = size.1;
@@ -1547,7 +1563,7 @@ values = ["solid", "irw"]
             })
         );
         // No level of the growth rate by default: the verdict's edge.
-        assert!(levels(&sp, &lay.metric, Some((-1e-3, 1e-3))).is_empty());
+        assert!(levels(&sp, &lay, Some((-1e-3, 1e-3))).is_empty());
         assert_eq!(
             flag_boundary(&sp, &lay.metric),
             Some(("unstable", "stability boundary (verdict)"))
@@ -1586,7 +1602,7 @@ values = ["solid", "irw"]
         assert_eq!(cells(Reduce::Mean), mean);
         // Levels asked for replace the boundary; the peak |y| map has none.
         sp.contour = Levels::Values(vec![0.0]);
-        assert_eq!(levels(&sp, &lay.metric, Some((-1e-3, 1e-3))).len(), 1);
+        assert_eq!(levels(&sp, &lay, Some((-1e-3, 1e-3))).len(), 1);
         assert_eq!(flag_boundary(&sp, &lay.metric), None);
         let peak = resolve(&s, &MapSpec::of("peak_y")).unwrap();
         assert_eq!(flag_boundary(&MapSpec::of("peak_y"), &peak.metric), None);
@@ -1675,6 +1691,52 @@ values = ["solid", "irw"]
         }
     }
 
+    /// Regression: a `[[map]]` of a metric that is not one of its scenario's default
+    /// maps (the quickstart's `max_q`) was titled and colour-barred by the CSV key
+    /// (`max_q [N]`); it is named by its column's figure label, in the unit shown, in
+    /// the title, the colour bar and the caption, and only the text chunk keeps the key.
+    #[test]
+    fn regression_a_non_default_metric_is_named_by_its_label_not_its_key() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some(20.0 + c[0] as f64));
+        let csv = dir.path().join("variants.csv");
+        let prov = Provenance {
+            software: "0.1.0 (abc)".into(),
+            backend: "cpu".into(),
+            sweep_sha256: "00ff".into(),
+            fingerprint: "ee".into(),
+        };
+        let mut sp = spec(Reduce::Slice);
+        sp.metric = "damping_frequency".into();
+        let lay = resolve(&s, &sp).unwrap();
+        assert_eq!(lay.shown.label, "frequency of the least damped mode [Hz]");
+        let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        let text: std::collections::HashMap<_, _> = d.text.iter().cloned().collect();
+        assert_eq!(
+            text["Title"],
+            "maptest: frequency of the least damped mode (3.6 to 540 km/h)"
+        );
+        assert!(
+            d.caption
+                .starts_with("frequency of the least damped mode over "),
+            "{}",
+            d.caption
+        );
+        assert_eq!(text["railsweep.metric"], "damping_frequency [Hz]");
+        // The quickstart scenario's `max_q`, the map the bug was found on.
+        let at_speed = Sweep::parse(
+            &SWEEP.replace("linear_stability", "stability_at_speed"),
+            Path::new("q.toml"),
+        )
+        .unwrap();
+        let lay = resolve(&at_speed, &MapSpec::of("max_q")).unwrap();
+        assert_eq!(lay.shown.label, "largest lateral rail force Y [N]");
+        assert_eq!(
+            title(&at_speed, &lay),
+            "maptest: largest lateral rail force Y at 100 km/h"
+        );
+    }
+
     #[test]
     fn a_map_of_each_shape_is_drawn_with_its_text() {
         let s = sweep();
@@ -1707,7 +1769,7 @@ values = ["solid", "irw"]
         assert_eq!(text["railsweep.sweep_sha256"], "00ff");
         assert_eq!(
             text["Title"],
-            "maptest: linear critical speed (3.6 to 540 km/h)"
+            "maptest: linear critical speed V_A (3.6 to 540 km/h)"
         );
         // A line plot over x, one line per wheelset kind.
         let mut line = MapSpec::of("critical_speed");
@@ -1834,18 +1896,15 @@ values = ["solid", "irw"]
         assert_eq!(typeset_unit("N*m*s/rad"), "N·m·s/rad");
     }
 
-    /// Every text a figure takes from a table (each scenario's map labels and titles,
-    /// each shown unit) has its glyphs in the embedded font; the registry's labels and
+    /// Every text a figure takes from a table (each scenario's column labels, each
+    /// shown unit) has its glyphs in the embedded font; the registry's labels and
     /// choices are checked beside the registry.
     #[test]
     fn every_figure_text_from_a_table_is_in_the_font() {
         for kind in crate::sweep::ScenarioKind::ALL {
-            for m in kind.maps() {
-                for t in [m.label, m.title] {
-                    assert!(crate::render::font::covers(t), "{}: `{t}`", kind.name());
-                }
-            }
             for c in kind.columns() {
+                let t = c.label;
+                assert!(crate::render::font::covers(t), "{}: `{t}`", kind.name());
                 let u = typeset_unit(display_unit(c.unit).0);
                 assert!(crate::render::font::covers(&u), "{}: `{u}`", c.name);
             }

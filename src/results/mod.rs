@@ -30,11 +30,21 @@ use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// The most characters of a column's figure label ([`Column::label`]): it runs along
+/// a colour bar and stands in the title beside the sweep's name; four more than a
+/// parameter's ([`crate::params::MAX_LABEL`]), which shares an axis with tick labels.
+pub const MAX_COLUMN_LABEL: usize = 40;
+
 /// One metric column of `variants.csv`.
 #[derive(Clone, Copy, Debug)]
 pub struct Column {
     /// Header name.
     pub name: &'static str,
+    /// The quantity as a figure names it (a map's title and colour bar, a line plot's
+    /// y axis): lower case, with the papers' symbol where they give one, at most
+    /// [`MAX_COLUMN_LABEL`] characters (`nonlinear critical speed V_B`,
+    /// `largest derailment quotient Y/Q`).
+    pub label: &'static str,
     /// Unit (`1` dimensionless, `-` text).
     pub unit: &'static str,
     /// What it is, and when it is empty.

@@ -29,14 +29,9 @@ use crate::verdict::Status;
 /// A metric a scenario's maps show by default (`maps/`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MapMetric {
-    /// The column shown.
+    /// The column shown; the map names it by the column's [`Column::label`] and shows
+    /// it in the column's unit as a map shows it ([`crate::map::display_unit`]).
     pub column: &'static str,
-    /// The colour bar's label, with the unit shown.
-    pub label: &'static str,
-    /// The factor from the column's unit to the unit shown.
-    pub scale: f64,
-    /// What the title says the map is.
-    pub title: &'static str,
     /// The statuses whose cells the map hatches (a run that left its bounds or a
     /// linearisation that failed: no value, and not for want of one).
     pub hatched: &'static [Status],
@@ -72,6 +67,7 @@ pub enum Boundary {
 /// Column of every time-domain scenario but `critical_speed`: the largest control torque.
 pub const MAX_CONTROL_TORQUE: Column = Column {
     name: "max_control_torque",
+    label: "largest control torque",
     unit: "N*m",
     meaning: "largest |active yaw control torque| u = -K x on any wheelset over the run (control.kind = lqr, seed 001); empty without control or when diverged",
 };
@@ -79,6 +75,7 @@ pub const MAX_CONTROL_TORQUE: Column = Column {
 /// Column of every time-domain scenario but `critical_speed`: the RMS control torque.
 pub const RMS_CONTROL_TORQUE: Column = Column {
     name: "rms_control_torque",
+    label: "RMS control torque",
     unit: "N*m",
     meaning: "largest RMS active yaw control torque over the wheelsets, over every step of the run (control.kind = lqr); empty without control or when diverged",
 };
@@ -517,6 +514,43 @@ mod tests {
         // Every status belongs to some kind.
         for s in Status::ALL {
             assert!(ScenarioKind::ALL.iter().any(|k| k.statuses().contains(&s)));
+        }
+    }
+
+    /// Every metric column has a label a figure can show: not its key (the bug: a map
+    /// of `max_q` titled and colour-barred `max_q [N]`), trimmed, at most
+    /// [`MAX_COLUMN_LABEL`] characters, distinct among its scenario's columns (two
+    /// maps of one sweep never read alike), and drawn in the embedded font.
+    #[test]
+    fn every_metric_column_has_a_figure_label() {
+        use crate::results::MAX_COLUMN_LABEL;
+        for &k in ScenarioKind::ALL {
+            let cols = k.columns();
+            for (i, c) in cols.iter().enumerate() {
+                let (l, at) = (c.label, format!("{}.{}", k.name(), c.name));
+                assert!(
+                    !l.is_empty() && l.chars().count() <= MAX_COLUMN_LABEL,
+                    "{at}: `{l}`"
+                );
+                assert_eq!(l, l.trim(), "{at}");
+                // A key: a column's name, or lower-case words joined by `_` or `.`
+                // (`max_q`, `wheel.conicity`); a symbol's subscript (`V_B`) is not.
+                let words = l.split(|ch: char| !(ch.is_alphanumeric() || ch == '_' || ch == '.'));
+                let keylike =
+                    |w: &str| w.contains(['_', '.']) && w.chars().all(|ch| !ch.is_uppercase());
+                assert!(
+                    !words.clone().any(keylike) && cols.iter().all(|o| o.name != l),
+                    "{at}: `{l}` reads as a key"
+                );
+                assert!(
+                    cols[..i].iter().all(|o| o.label != l),
+                    "{at}: `{l}` labels two columns"
+                );
+                assert!(
+                    crate::render::font::covers(l),
+                    "{at}: `{l}` has a glyph the font lacks"
+                );
+            }
         }
     }
 }

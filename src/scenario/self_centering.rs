@@ -29,46 +29,55 @@ pub const DEFAULT_THRESHOLD: f64 = 0.0005;
 pub const COLUMNS: &[Column] = &[
     Column {
         name: "status",
+        label: "centring verdict",
         unit: "-",
         meaning: "centred (max |y| of the wheelsets inside +-scenario.threshold at the end of the run) | not_centred | diverged | invalid",
     },
     Column {
         name: "reason",
+        label: "reason code",
         unit: "-",
         meaning: "why a variant is invalid (a code); empty otherwise",
     },
     Column {
         name: "centred",
+        label: "returned to the centre",
         unit: "bool",
         meaning: "status is centred; empty when diverged or invalid",
     },
     Column {
         name: "centring_time",
+        label: "centring time",
         unit: "s",
         meaning: "the last time max |y| entered the band +-threshold (the time to re-centre); empty unless centred",
     },
     Column {
         name: "residual_offset",
+        label: "residual offset |y|",
         unit: "m",
         meaning: "largest |y| of the wheelsets at the end of the run (the offset that remains); empty when diverged",
     },
     Column {
         name: "residual_yaw",
+        label: "residual yaw |ψ|",
         unit: "rad",
         meaning: "largest |psi| of the wheelsets at the end of the run; empty when diverged",
     },
     Column {
         name: "max_dw",
+        label: "largest |ω_L − ω_R|",
         unit: "rad/s",
         meaning: "largest |omega_L - omega_R| of any wheelset over the run (0 for solid axles); empty when diverged",
     },
     Column {
         name: "diverged_at",
+        label: "time of divergence",
         unit: "s",
         meaning: "time the variant left solver.max_lateral or became non-finite; empty unless diverged",
     },
     Column {
         name: "equivalent_conicity",
+        label: "equivalent conicity as run",
         unit: "1",
         meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
     },
@@ -89,9 +98,6 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "residual_offset",
-            label: "residual offset |y| [mm]",
-            scale: 1e3,
-            title: "residual lateral offset",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
@@ -99,9 +105,6 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "centring_time",
-            label: "centring time [s]",
-            scale: 1.0,
-            title: "centring time",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
