@@ -7,9 +7,10 @@
 // ends in 1/256 px (render::lines::segments), so no floating point runs on the device.
 //
 // Two entry points over one bind group: `lines` (one invocation per segment) writes
-// each pixel's largest coverage by any segment into `cov` (atomicMax: the order of the
-// segments does not matter); `main` (one invocation per pixel, dispatched after it)
-// writes the cell's colour with the line colour blended over it by that coverage.
+// each pixel's largest closeness to any segment into `cov` (atomicMax: the order of
+// the segments does not matter); `main` (one invocation per pixel, dispatched after
+// it) writes the cell's colour with the halo's and then the line's colour blended over
+// it by the coverages that closeness gives (render::lines::shade).
 
 struct Params {
     nx: u32,
@@ -33,8 +34,9 @@ struct Params {
     reach: i32,
     // The line colour, RGBA packed as the table.
     line: u32,
-    pad0: u32,
-    pad1: u32,
+    // The halo's width beyond the reach [1/256 px] (0: none), and its colour.
+    halo: i32,
+    halo_color: u32,
 }
 
 // A contour line's piece in the box's coordinates [1/256 px] (render::lines::Segment).
@@ -55,8 +57,8 @@ struct Segment {
 @group(0) @binding(2) var<storage, read> table: array<u32, 259>;
 @group(0) @binding(3) var out: texture_storage_2d<rgba8uint, write>;
 @group(0) @binding(4) var<storage, read> segs: array<Segment>;
-// Per pixel of the tile, row-major: the coverage by the lines in 1/256 (0..=256),
-// zeroed by the host before `lines`.
+// Per pixel of the tile, row-major: the closeness to the lines (render::lines::closeness,
+// 0..=reach + halo), zeroed by the host before `lines`.
 @group(0) @binding(5) var<storage, read_write> cov: array<atomic<u32>>;
 
 fn unpack(c: u32) -> vec4<u32> {
@@ -83,9 +85,10 @@ fn isqrt(n: u32) -> u32 {
     return root;
 }
 
-// The coverage of pixel (px, py) by s in 1/256 (render::lines::coverage): the reach
-// less the distance from the pixel's centre to the segment (round ends), clamped.
-fn coverage(s: Segment, px: i32, py: i32, r: i32) -> u32 {
+// The closeness of pixel (px, py) to s (render::lines::closeness): the outer reach
+// less the distance from the pixel's centre to the segment (round ends), clamped to
+// 0..=r.
+fn closeness(s: Segment, px: i32, py: i32, r: i32) -> u32 {
     let cx = px * 256 + 128 - s.ax;
     let cy = py * 256 + 128 - s.ay;
     let ex = s.bx - s.ax;
@@ -102,7 +105,7 @@ fn coverage(s: Segment, px: i32, py: i32, r: i32) -> u32 {
     } else {
         d = i32((u32(abs(cx * ey - cy * ex)) * 16u) / s.len16);
     }
-    return u32(clamp(r - d, 0, 256));
+    return u32(clamp(r - d, 0, max(r, 0)));
 }
 
 @compute @workgroup_size(64, 1, 1)
@@ -112,7 +115,7 @@ fn lines(@builtin(global_invocation_id) g: vec3<u32>) {
         return;
     }
     let s = segs[i];
-    let r = p.reach;
+    let r = p.reach + p.halo;
     // The pixels the segment can reach (render::lines::pixel_box), within this tile.
     let x0 = max(u32(max(min(s.ax, s.bx) - r, 0) / 256), p.tx);
     let y0 = max(u32(max(min(s.ay, s.by) - r, 0) / 256), p.ty);
@@ -120,7 +123,7 @@ fn lines(@builtin(global_invocation_id) g: vec3<u32>) {
     let y1 = min(min(u32(max(max(s.ay, s.by) + r, 0) / 256), p.h - 1u), p.ty + p.th - 1u);
     for (var py = y0; py <= y1; py = py + 1u) {
         for (var px = x0; px <= x1; px = px + 1u) {
-            let c = coverage(s, i32(px), i32(py), r);
+            let c = closeness(s, i32(px), i32(py), r);
             if (c > 0u) {
                 atomicMax(&cov[(py - p.ty) * p.tw + (px - p.tx)], c);
             }
@@ -148,9 +151,16 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
     } else {
         c = table[min(code, 256u)];
     }
-    // The lines over the cell: (cell (256 - k) + line k + 128) / 256 per channel
-    // (render::lines::blend).
-    let k = min(atomicLoad(&cov[g.y * p.tw + g.x]), 256u);
-    let v = (unpack(c) * (256u - k) + unpack(p.line) * k + vec4<u32>(128u)) >> vec4<u32>(8u);
+    // The halo, then the line, over the cell: (under (256 - k) + colour k + 128) / 256
+    // per channel (render::lines::shade, render::lines::blend).
+    let m = atomicLoad(&cov[g.y * p.tw + g.x]);
+    let halo = u32(max(p.halo, 0));
+    var v = unpack(c);
+    if (halo > 0u) {
+        let kh = min(m, 256u);
+        v = (v * (256u - kh) + unpack(p.halo_color) * kh + vec4<u32>(128u)) >> vec4<u32>(8u);
+    }
+    let k = min(select(0u, m - halo, m > halo), 256u);
+    v = (v * (256u - k) + unpack(p.line) * k + vec4<u32>(128u)) >> vec4<u32>(8u);
     textureStore(out, vec2<i32>(i32(g.x), i32(g.y)), v);
 }

@@ -1600,12 +1600,18 @@ values = ["solid", "irw"]
         let mut mean = rows([0.0, 0.0, 0.5, 1.0]);
         mean[11] = 9.0;
         assert_eq!(cells(Reduce::Mean), mean);
-        // Levels asked for replace the boundary; the peak |y| map has none.
+        // Levels asked for replace the boundary; the peak |y| map draws the verdict's
+        // too, and a metric of no default map none.
         sp.contour = Levels::Values(vec![0.0]);
         assert_eq!(levels(&sp, &lay, Some((-1e-3, 1e-3))).len(), 1);
         assert_eq!(flag_boundary(&sp, &lay.metric), None);
         let peak = resolve(&s, &MapSpec::of("peak_y")).unwrap();
-        assert_eq!(flag_boundary(&MapSpec::of("peak_y"), &peak.metric), None);
+        assert_eq!(
+            flag_boundary(&MapSpec::of("peak_y"), &peak.metric),
+            Some(("unstable", "stability boundary (verdict)"))
+        );
+        let rms = resolve(&s, &MapSpec::of("rms_y")).unwrap();
+        assert_eq!(flag_boundary(&MapSpec::of("rms_y"), &rms.metric), None);
         // Drawn: the line and its legend entry are in the picture (dark pixels), and
         // not when the verdicts are gone (the same file, `unstable` emptied).
         let mut growth_map = MapSpec::of("growth_rate");

@@ -116,10 +116,10 @@ params_layout! {
     reach: i32,
     /// The line colour, RGBA packed as the tables.
     line: u32,
-    /// Padding to 16 bytes.
-    pad0: u32,
-    /// Padding to 16 bytes.
-    pad1: u32,
+    /// The halo's width beyond the reach [1/256 px] ([`super::lines::Lines::halo`]).
+    halo: i32,
+    /// The halo's colour, RGBA packed as the tables.
+    halo_color: u32,
 }
 
 impl MapRenderer {
@@ -354,8 +354,8 @@ impl MapRenderer {
             stride: 0,
             reach: lines.reach,
             line: pack(lines.color),
-            pad0: 0,
-            pad1: 0,
+            halo: lines.halo,
+            halo_color: pack(lines.halo_color),
         };
         let cov = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("map line coverage"),

@@ -64,6 +64,11 @@ const PANEL_GAP: i32 = 14;
 const CONTOUR: [u8; 4] = [20, 20, 20, 255];
 /// Width of contour lines [px] (matplotlib's default 1.5 pt at 100 dpi is 2.1 px).
 const CONTOUR_WIDTH: f64 = 1.5;
+/// Width of a contour line's light halo either side [px] ([`super::lines::Lines::halo`]):
+/// a dark line reads on a colormap's dark end (viridis's purple) as on its light one.
+const CONTOUR_HALO: f64 = 0.75;
+/// Colour of a contour line's halo.
+const CONTOUR_HALO_COLOR: [u8; 4] = [255, 255, 255, 255];
 /// Background of a scatter plot's box.
 const SCATTER_BG: [u8; 4] = [248, 248, 248, 255];
 /// Radius of a scattered point [px].
@@ -765,6 +770,8 @@ impl Heatmap {
             segments: Vec::new(),
             reach: super::lines::reach(CONTOUR_WIDTH / 2.0),
             color: CONTOUR,
+            halo: super::lines::halo(CONTOUR_HALO),
+            halo_color: CONTOUR_HALO_COLOR,
         };
         let mut labels = Vec::new();
         if (self.contours.is_empty() && self.boundary_of(panel).is_none()) || !self.draws_lines() {
@@ -966,7 +973,7 @@ impl HeatPanel {
     /// cells striped ([`hatch`], in canvas coordinates: the layer's top-left pixel is
     /// at `origin` on the canvas, so that neighbouring cells and panels join
     /// seamlessly), and `lines` over them ([`super::lines::draw`] and
-    /// [`super::lines::blend`]). Integer arithmetic on [`HeatPanel::cell_codes`] and
+    /// [`super::lines::shade`]: halo, then line). Integer arithmetic on [`HeatPanel::cell_codes`] and
     /// the lines' pieces: what any other renderer of the layer (the GPU kernel) must
     /// reproduce exactly.
     pub fn data_layer(
@@ -980,7 +987,7 @@ impl HeatPanel {
     ) -> Vec<u8> {
         let (nx, ny) = dims;
         let cov = (!lines.segments.is_empty())
-            .then(|| super::lines::draw(&lines.segments, lines.reach, (w, h), (0, 0, w, h)));
+            .then(|| super::lines::draw(&lines.segments, lines.outer(), (w, h), (0, 0, w, h)));
         let (w, h) = (w as usize, h as usize);
         let mut out = vec![0u8; w * h * 4];
         if nx == 0 || ny == 0 {
@@ -1011,7 +1018,7 @@ impl HeatPanel {
                     colors[i]
                 };
                 if let Some(cov) = &cov {
-                    c = super::lines::blend(c, lines.color, cov[py * w + px]);
+                    c = super::lines::shade(c, lines, cov[py * w + px]);
                 }
                 row[px * 4..px * 4 + 4].copy_from_slice(&c);
             }

@@ -13,6 +13,15 @@
 //! segment (order-independent: the GPU's `atomicMax`, so overlapping pieces and joints
 //! are not blended twice), then [`blend`] mixes the line colour over the cell's colour
 //! with that weight.
+//!
+//! A line has a halo ([`Lines::halo`]): a light edge either side, under the line, so
+//! that a dark line reads on the dark end of a colormap (viridis's purple), as
+//! matplotlib's `patheffects.withStroke` draws one. Both come from one number per
+//! pixel: [`draw`] keeps the largest *closeness* `R − d` (clamped to `0..=R`) with the
+//! outer reach `R = r + halo`; the halo's coverage is its clamp to one pixel and the
+//! line's is the same less the halo's width ([`shade`]). Both equal the coverage rule
+//! at their own reach, exactly (`d ≥ 0`, so `R − d` is clamped only where it is below
+//! zero, where both coverages are zero).
 
 /// Units per pixel of a [`Segment`]'s coordinates.
 pub const SUBPIXEL: i32 = 256;
@@ -21,7 +30,7 @@ pub const SUBPIXEL: i32 = 256;
 /// in [`coverage`] stays below 2^31 (see its bounds).
 pub const MAX_PIECE: f64 = 7.5;
 
-/// The contour lines of one panel's data layer: their pieces, reach and colour.
+/// The contour lines of one panel's data layer: their pieces, reach, halo and colours.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Lines {
     /// The pieces ([`segments`]).
@@ -30,6 +39,18 @@ pub struct Lines {
     pub reach: i32,
     /// The line colour (opaque).
     pub color: [u8; 4],
+    /// The halo's width beyond the stroke's reach, either side [1/256 px] ([`halo`];
+    /// 0: none).
+    pub halo: i32,
+    /// The halo's colour (opaque).
+    pub halo_color: [u8; 4],
+}
+
+impl Lines {
+    /// The outer reach [1/256 px]: the stroke's and the halo's.
+    pub fn outer(&self) -> i32 {
+        self.reach + self.halo
+    }
 }
 
 /// One straight piece of a contour line in the box's coordinates [1/256 px] (x to the
@@ -53,6 +74,11 @@ pub struct Segment {
 /// `hw + 0.5` px, rounded (`hw` is clamped to 0.25..3 px).
 pub fn reach(hw: f64) -> i32 {
     ((hw.clamp(0.25, 3.0) + 0.5) * SUBPIXEL as f64).round() as i32
+}
+
+/// A halo `px` wide beyond a stroke's reach [1/256 px] (`px` clamped to 0..1 px).
+pub fn halo(px: f64) -> i32 {
+    (px.clamp(0.0, 1.0) * SUBPIXEL as f64).round() as i32
 }
 
 /// `floor(sqrt(n))`, exactly, by the digit-by-digit method (16 rounds, as the kernel).
@@ -140,24 +166,36 @@ fn segment(a: (i32, i32), b: (i32, i32)) -> Segment {
 /// of reach `r` ([`reach`]).
 ///
 /// Bounds (pieces ≤ 7.5 px with rounded ends: |e| ≤ 1922; the pixels [`pixel_box`]
-/// tests are within r + 1/2 px of the piece's box, r ≤ 896, so each component of `c`
-/// is ≤ 1922 + 896 + 128 = 2946): |c|² ≤ 1.8e7, |dot| and |cross| ≤ 8.1e6 (16 |cross|
-/// ≤ 1.3e8), 256 |e|² ≤ 9.5e8: all below 2^31.
+/// tests are within r + 1/2 px of the piece's box, r ≤ 1152 (a reach of 3.5 px and a
+/// halo of 1 px), so each component of `c` is ≤ 1922 + 1152 + 128 = 3202): |c|² ≤
+/// 2.1e7, |dot| and |cross| ≤ 8.8e6 (16 |cross| ≤ 1.4e8), 256 |e|² ≤ 9.5e8: all below
+/// 2^31.
 pub fn coverage(s: &Segment, px: i32, py: i32, r: i32) -> u32 {
+    (r - distance(s, px, py)).clamp(0, SUBPIXEL) as u32
+}
+
+/// The closeness of pixel `(px, py)` to `s` at outer reach `r`: `r − d`, clamped to
+/// `0..=r` ([`coverage`] before its clamp to one pixel; the module's halo rule).
+pub fn closeness(s: &Segment, px: i32, py: i32, r: i32) -> u32 {
+    (r - distance(s, px, py)).clamp(0, r.max(0)) as u32
+}
+
+/// The distance [1/256 px] from the centre of pixel `(px, py)` to `s` (a capsule),
+/// floored as [`coverage`]'s bounds allow.
+fn distance(s: &Segment, px: i32, py: i32) -> i32 {
     let cx = px * SUBPIXEL + SUBPIXEL / 2 - s.ax;
     let cy = py * SUBPIXEL + SUBPIXEL / 2 - s.ay;
     let (ex, ey) = (s.bx - s.ax, s.by - s.ay);
     let dot = cx * ex + cy * ey;
     let len2 = ex * ex + ey * ey;
-    let d = if s.len16 == 0 || dot <= 0 {
+    (if s.len16 == 0 || dot <= 0 {
         isqrt((cx * cx + cy * cy) as u32)
     } else if dot >= len2 {
         let (fx, fy) = (cx - ex, cy - ey);
         isqrt((fx * fx + fy * fy) as u32)
     } else {
         ((cx * ey - cy * ex).unsigned_abs() * 16) / s.len16
-    } as i32;
-    (r - d).clamp(0, SUBPIXEL) as u32
+    }) as i32
 }
 
 /// The pixels a segment can cover: its box grown by `r`, as pixel ranges
@@ -174,8 +212,9 @@ pub fn pixel_box(s: &Segment, r: i32, w: u32, h: u32) -> Option<(u32, u32, u32, 
     (w > 0 && h > 0 && x0 <= x1 && y0 <= y1).then_some((x0, x1, y0, y1))
 }
 
-/// The coverage of every pixel of the tile `tile = (tx, ty, tw, th)` of a `w × h` box
-/// by `segs` (the largest of any segment), row-major over the tile.
+/// The closeness ([`closeness`]) of every pixel of the tile `tile = (tx, ty, tw, th)`
+/// of a `w × h` box to `segs` at outer reach `r` (the largest of any segment),
+/// row-major over the tile; [`shade`] turns it into the pixel.
 pub fn draw(segs: &[Segment], r: i32, (w, h): (u32, u32), tile: (u32, u32, u32, u32)) -> Vec<u32> {
     let (tx, ty, tw, th) = tile;
     let mut cov = vec![0u32; tw as usize * th as usize];
@@ -185,13 +224,30 @@ pub fn draw(segs: &[Segment], r: i32, (w, h): (u32, u32), tile: (u32, u32, u32, 
         };
         for py in y0.max(ty)..=y1.min((ty + th).saturating_sub(1)) {
             for px in x0.max(tx)..=x1.min((tx + tw).saturating_sub(1)) {
-                let c = coverage(s, px as i32, py as i32, r);
+                let c = closeness(s, px as i32, py as i32, r);
                 let i = (py - ty) as usize * tw as usize + (px - tx) as usize;
                 cov[i] = cov[i].max(c);
             }
         }
     }
     cov
+}
+
+/// Pixel `cell` under `lines` at closeness `m` ([`draw`] at [`Lines::outer`]): the
+/// halo's colour blended over it by `min(m, 256)` (none without a halo), then the
+/// line's by `clamp(m − halo, 0, 256)`.
+pub fn shade(cell: [u8; 4], lines: &Lines, m: u32) -> [u8; 4] {
+    let halo = lines.halo.max(0) as u32;
+    let under = if halo > 0 {
+        blend(cell, lines.halo_color, m.min(SUBPIXEL as u32))
+    } else {
+        cell
+    };
+    blend(
+        under,
+        lines.color,
+        m.saturating_sub(halo).min(SUBPIXEL as u32),
+    )
 }
 
 /// `color` over `dst` with weight `c / 256`, per channel `(dst (256 − c) + color c +
@@ -335,22 +391,48 @@ mod tests {
         assert_eq!(segments([&[(1.0, 1.0), (1.1, 1.0)][..]]).len(), 1);
     }
 
+    /// A pixel keeps its largest closeness, from which the halo and the line take the
+    /// coverage each has at its own reach (the module's rule), exactly.
     #[test]
     fn a_pixel_takes_the_largest_coverage_and_the_tiles_join() {
         let line = [(2.0, 3.0), (30.0, 17.0), (5.0, 28.0)];
         let segs = segments([&line[..]]);
         let r = reach(0.75);
-        let whole = draw(&segs, r, (32, 32), (0, 0, 32, 32));
+        let lines = Lines {
+            segments: segs.clone(),
+            reach: r,
+            color: [0, 0, 0, 255],
+            halo: halo(0.75),
+            halo_color: [255, 255, 255, 255],
+        };
+        let cell = [100, 150, 200, 255];
+        let whole = draw(&segs, lines.outer(), (32, 32), (0, 0, 32, 32));
+        let (mut in_halo, mut in_line) = (0, 0);
         for py in 0..32 {
             for px in 0..32 {
-                let want = segs.iter().map(|s| coverage(s, px, py, r)).max().unwrap();
-                assert_eq!(whole[(py * 32 + px) as usize], want);
+                let cov = |r| segs.iter().map(|s| coverage(s, px, py, r)).max().unwrap();
+                let (line_k, halo_k) = (cov(r), cov(lines.outer()));
+                let want = blend(blend(cell, lines.halo_color, halo_k), lines.color, line_k);
+                let m = whole[(py * 32 + px) as usize];
+                assert_eq!(shade(cell, &lines, m), want, "({px}, {py}): {m}");
+                in_halo += usize::from(halo_k > 0 && line_k == 0);
+                in_line += usize::from(line_k == 256);
+                // Without a halo the line alone, by its own coverage.
+                let bare = Lines {
+                    halo: 0,
+                    ..lines.clone()
+                };
+                let m0 = segs.iter().map(|s| closeness(s, px, py, r)).max().unwrap();
+                assert_eq!(shade(cell, &bare, m0), blend(cell, bare.color, line_k));
             }
         }
-        assert!(whole.iter().filter(|&&c| c == 256).count() > 40);
+        assert!(
+            in_line > 40 && in_halo > 40,
+            "{in_line} line, {in_halo} halo pixels"
+        );
         // Four tiles of 16 x 16 give the same coverage.
         for (tx, ty) in [(0, 0), (16, 0), (0, 16), (16, 16)] {
-            let t = draw(&segs, r, (32, 32), (tx, ty, 16, 16));
+            let t = draw(&segs, lines.outer(), (32, 32), (tx, ty, 16, 16));
             for y in 0..16 {
                 for x in 0..16 {
                     assert_eq!(

@@ -114,6 +114,13 @@ pub const COLUMNS: &[Column] = &[
     super::RMS_CONTROL_TORQUE,
 ];
 
+/// Where the verdict changes: the edge between the variants whose `unstable` is false
+/// and those where it is true, drawn over both default maps.
+const VERDICT_BOUNDARY: super::Boundary = super::Boundary::Flag {
+    column: "unstable",
+    legend: "stability boundary (verdict)",
+};
+
 /// The scenario's table row.
 pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     columns: COLUMNS,
@@ -131,17 +138,17 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             column: "peak_y",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: None,
+            // The verdict's boundary, as on the growth rate's map: round levels of the
+            // peak fall where a few limit cycles stand out (the quickstart's five
+            // crowded round two cells of 25 mm and said nothing of the rest).
+            boundary: Some(VERDICT_BOUNDARY),
             diverging: false,
         },
         super::MapMetric {
             column: "growth_rate",
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(super::Boundary::Flag {
-                column: "unstable",
-                legend: "stability boundary (verdict)",
-            }),
+            boundary: Some(VERDICT_BOUNDARY),
             diverging: true,
         },
     ],
