@@ -245,9 +245,24 @@ ISSUE11_LINES = [
     ("lines-perpendicular-scale", "src/render/lines.rs", "((cx * ey - cy * ex).unsigned_abs() * 16) / s.len16", "((cx * ey - cy * ex).unsigned_abs() * 15) / s.len16", LINES_LIB),
     ("lines-last-not-max", "src/render/lines.rs", "cov[i] = cov[i].max(c);", "cov[i] = c;", LINES_LIB),
     ("lines-not-cut", "src/render/lines.rs", "let k = (len / MAX_PIECE).ceil().clamp(1.0, 1e6) as usize;", "let k = 1usize;", LINES_LIB),
-    ("lines-not-blended", "src/render/heatmap.rs", "c = super::lines::blend(c, lines.color, cov[py * w + px]);", "c = super::lines::blend(c, lines.color, 0 * cov[py * w + px]);", LINES_LIB),
+    ("lines-not-blended", "src/render/heatmap.rs", "c = super::lines::shade(c, lines, cov[py * w + px]);", "c = super::lines::shade(c, lines, 0 * cov[py * w + px]);", LINES_LIB),
     ("gpu-lines-tile-offset", "shaders/map_cells.wgsl", "atomicMax(&cov[(py - p.ty) * p.tw + (px - p.tx)], c);", "atomicMax(&cov[(py - p.ty) * p.tw + px], c);", LINES_GPU),
-    ("gpu-lines-reach", "shaders/map_cells.wgsl", "    let r = p.reach;", "    let r = p.reach - 64;", LINES_GPU),
+    ("gpu-lines-reach", "shaders/map_cells.wgsl", "    let r = p.reach + p.halo;", "    let r = p.reach + p.halo - 64;", LINES_GPU),
+]
+
+# The column labels a map names its metric by, the lines' halo, the peak |y| map's boundary.
+HALO_LIB = ["render::lines::", "render::heatmap::", "map::", "scenario::"]
+ISSUE11_HALO = [
+    ("metric-named-by-key", "src/map/mod.rs", "label: format!(\"{} [{}]\", column.label, typeset_unit(unit)),", "label: format!(\"{} [{}]\", column.name, typeset_unit(unit)),", HALO_LIB),
+    ("title-names-key", "src/map/mod.rs", "        quantity: column.label,", "        quantity: column.name,", HALO_LIB),
+    ("metric-not-scaled", "src/map/mod.rs", "        label: format!(\"{} [{}]\", column.label, typeset_unit(unit)),\n        scale,", "        label: format!(\"{} [{}]\", column.label, typeset_unit(unit)),\n        scale: 1.0,", HALO_LIB),
+    ("halo-skipped", "src/render/lines.rs", "    let under = if halo > 0 {", "    let under = if halo > 1 << 20 {", HALO_LIB),
+    ("halo-closeness-clamped-to-a-pixel", "src/render/lines.rs", "(r - distance(s, px, py)).clamp(0, r.max(0)) as u32", "(r - distance(s, px, py)).clamp(0, SUBPIXEL) as u32", HALO_LIB),
+    ("halo-line-not-inset", "src/render/lines.rs", "m.saturating_sub(halo).min(SUBPIXEL as u32)", "m.min(SUBPIXEL as u32)", HALO_LIB),
+    ("halo-width-zero", "src/render/heatmap.rs", "const CONTOUR_HALO: f64 = 0.75;", "const CONTOUR_HALO: f64 = 0.0;", HALO_LIB),
+    ("peak-map-without-boundary", "src/scenario/stability_at_speed.rs", "            boundary: Some(VERDICT_BOUNDARY),\n            diverging: false,", "            boundary: None,\n            diverging: false,", HALO_LIB),
+    ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
+    ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]
 
 LABELS_LIB = ["render::clabel::", "render::font::", "render::heatmap::"]
@@ -309,7 +324,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
