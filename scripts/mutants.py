@@ -261,6 +261,7 @@ ISSUE11_HALO = [
     ("halo-line-not-inset", "src/render/lines.rs", "m.saturating_sub(halo).min(SUBPIXEL as u32)", "m.min(SUBPIXEL as u32)", HALO_LIB),
     ("halo-width-zero", "src/render/heatmap.rs", "const CONTOUR_HALO: f64 = 0.75;", "const CONTOUR_HALO: f64 = 0.0;", HALO_LIB),
     ("peak-map-without-boundary", "src/scenario/stability_at_speed.rs", "            boundary: Some(VERDICT_BOUNDARY),\n            diverging: false,", "            boundary: None,\n            diverging: false,", HALO_LIB),
+    ("label-halo-not-drawn", "src/render/heatmap.rs", "        for (dx, dy) in LABEL_HALO {", "        for (dx, dy) in LABEL_HALO.into_iter().take(0) {", HALO_LIB),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

@@ -496,7 +496,7 @@ impl Heatmap {
                 };
                 canvas.blit(plot.x, plot.y, plot.w as u32, plot.h as u32, &layer);
                 for l in &labels {
-                    canvas.draw_text_rotated(l.at, l.angle, l.text, CONTOUR);
+                    l.draw(&mut canvas);
                 }
             } else {
                 let note = fit_text("no data", plot.w - 4);
@@ -926,6 +926,31 @@ struct Label<'s> {
     /// The level's text.
     text: &'s str,
 }
+
+impl Label<'_> {
+    /// Draws the label: its text in the line's colour over a halo of the line's halo
+    /// colour 1 px all round (the text drawn first at the 8 neighbouring offsets), so
+    /// that it reads over a colormap's dark end as its line does.
+    fn draw(&self, canvas: &mut Canvas) {
+        for (dx, dy) in LABEL_HALO {
+            let at = (self.at.0 + dx, self.at.1 + dy);
+            canvas.draw_text_rotated(at, self.angle, self.text, CONTOUR_HALO_COLOR);
+        }
+        canvas.draw_text_rotated(self.at, self.angle, self.text, CONTOUR);
+    }
+}
+
+/// The offsets [px] a contour label's halo is drawn at ([`Label::draw`]).
+const LABEL_HALO: [(f64, f64); 8] = [
+    (-1.0, -1.0),
+    (0.0, -1.0),
+    (1.0, -1.0),
+    (-1.0, 0.0),
+    (1.0, 0.0),
+    (-1.0, 1.0),
+    (0.0, 1.0),
+    (1.0, 1.0),
+];
 
 /// Who draws the data layer of a [`Heatmap`] ([`Heatmap::render_on`]).
 pub enum Painter<'a> {
@@ -2148,6 +2173,46 @@ mod tests {
             let (l, _) = h.contours_of(&p, plot);
             assert!(l.segments.is_empty());
         }
+    }
+
+    /// A contour label over the dark end of viridis reads: its box holds the text's
+    /// dark pixels and its halo's light ones (regression: the curving map's `1000`
+    /// label, black on viridis's purple, was all but invisible). Pixels near white
+    /// cannot come from the cells there (viridis's entries below 0.3 have no channel
+    /// above 150) nor from the line, which breaks under the label.
+    #[test]
+    fn a_contour_label_on_dark_cells_has_a_light_halo() {
+        let mut h = grid(20, 12, |_, iy| iy as f64);
+        h.width = 600;
+        h.height = 400;
+        h.contours = labelled(&[2.5]);
+        let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let panel = h.panel_list()[0].clone();
+        let (_, labels) = h.contours_of(&panel, plot);
+        assert_eq!(labels.len(), 1, "{labels:?}");
+        let l = &labels[0];
+        assert!(
+            l.angle.abs() < 1e-9,
+            "a horizontal line's label: {}",
+            l.angle
+        );
+        let hw = Canvas::text_width(l.text, 1) as f64 / 2.0 + 1.0;
+        let hh = GLYPH_SIZE as f64 / 2.0;
+        let (mut light, mut dark) = (0, 0);
+        for y in (l.at.1 - hh) as i32..=(l.at.1 + hh) as i32 {
+            for x in (l.at.0 - hw) as i32..=(l.at.0 + hw) as i32 {
+                let i = (y as usize * canvas.width as usize + x as usize) * 4;
+                let p = &canvas.rgba[i..i + 3];
+                light += usize::from(p.iter().all(|&c| c >= 200));
+                dark += usize::from(p.iter().all(|&c| c < 60));
+            }
+        }
+        eprintln!("label `{}`: {light} light, {dark} dark pixels", l.text);
+        assert!(
+            light >= 20 && dark >= 10,
+            "{light} light, {dark} dark pixels"
+        );
     }
 
     /// Regression (the quickstart's peak |y| map, whose five levels crowd round two
