@@ -262,6 +262,10 @@ ISSUE11_HALO = [
     ("halo-width-zero", "src/render/heatmap.rs", "const CONTOUR_HALO: f64 = 0.75;", "const CONTOUR_HALO: f64 = 0.0;", HALO_LIB),
     ("peak-map-without-boundary", "src/scenario/stability_at_speed.rs", "            boundary: Some(VERDICT_BOUNDARY),\n            diverging: false,", "            boundary: None,\n            diverging: false,", HALO_LIB),
     ("label-halo-not-drawn", "src/render/heatmap.rs", "        for (dx, dy) in LABEL_HALO {", "        for (dx, dy) in LABEL_HALO.into_iter().take(0) {", HALO_LIB),
+    ("subscript-not-lowered", "src/render/font.rs", "        ascent + (SUB_DROP * line_height(scale) as f32).round()", "        ascent", HALO_LIB + ["render::font::"]),
+    ("subscript-full-size", "src/render/font.rs", "        PxScale::from(s.y * SUB_SIZE)", "        s", HALO_LIB + ["render::font::"]),
+    ("title-chunk-with-marks", "src/map/mod.rs", "(\"Title\".to_string(), crate::render::font::plain(&title)),", "(\"Title\".to_string(), title.clone()),", HALO_LIB),
+    ("plain-drops-the-underscore", "src/render/font.rs", "        if s && !sub {\n            out.push('_');", "        if s && !sub && false {\n            out.push('_');", HALO_LIB + ["render::font::"]),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

@@ -887,7 +887,8 @@ pub fn draw(
     if hatched_label.is_empty() {
         hatched_label = "diverged".into();
     }
-    let caption = format!(
+    // Text, not drawn: a subscript as `V_A` ([`crate::render::font::plain`]).
+    let caption = crate::render::font::plain(&format!(
         "{shown}{}; {fixed_keys}. Hatched cells: {hatched_label}; grey cells: no value.",
         lay.panels
             .as_ref()
@@ -896,7 +897,7 @@ pub fn draw(
                 format!(", one {what} per {}", named(p))
             })
             .unwrap_or_default()
-    );
+    ));
     let canvas = if !sweep.is_grid() {
         draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?
     } else if lay.y.is_none() {
@@ -978,7 +979,7 @@ pub fn draw(
     }
     file.push_str(".png");
     let text = vec![
-        ("Title".to_string(), title),
+        ("Title".to_string(), crate::render::font::plain(&title)),
         ("Description".to_string(), caption.clone()),
         (
             "Software".to_string(),

@@ -13,6 +13,13 @@
 //! it by more than a glyph's overhang. Coverage from the rasteriser (0 to 1, by
 //! exact area) is blended with [`Canvas::blend_pixel`]: the same pixels on every
 //! machine (the rasteriser is plain `f32` arithmetic).
+//!
+//! Subscripts: `_{…}` sets its contents as a subscript (`V_{A}` for V with A below:
+//! [`SUB_SIZE`] of the size, the baseline [`SUB_DROP`] of the line lower), as
+//! matplotlib's mathtext sets `$V_A$`; everywhere text is measured or drawn, so a
+//! label's width is its width as drawn. Only the braces mark one: a bare `_` is a
+//! character (sweep names have them, and no braces). [`plain`] gives the text for
+//! where no font draws it (PNG text chunks, HTML captions): `V_A`.
 
 use std::sync::OnceLock;
 
@@ -47,37 +54,120 @@ pub fn line_height(scale: u32) -> i32 {
     }
 }
 
+/// A subscript's size, as a fraction of its text's (mathtext's subscripts: 0.7).
+pub const SUB_SIZE: f32 = 0.7;
+
+/// How far a subscript's baseline sits below its text's, as a fraction of the line box
+/// (1.6 px, rounded to 2, in a 16 px line: within the descender, so a subscript never
+/// leaves its line box).
+pub const SUB_DROP: f32 = 0.1;
+
 /// The font scale whose ascender-to-descender height is `line` pixels (ab_glyph's
 /// `PxScale` is exactly that height).
 fn px_scale(scale: u32) -> PxScale {
     PxScale::from(line_height(scale) as f32)
 }
 
-/// Pen positions of the glyphs of `text` (whole pixels from the start of the line) and
-/// the total advance [px].
-fn layout(text: &str, scale: u32) -> (Vec<(ab_glyph::GlyphId, i32)>, i32) {
-    let f = font().as_scaled(px_scale(scale));
+/// The scale of a glyph, a subscript's smaller.
+fn glyph_scale(scale: u32, sub: bool) -> PxScale {
+    let s = px_scale(scale);
+    if sub {
+        PxScale::from(s.y * SUB_SIZE)
+    } else {
+        s
+    }
+}
+
+/// The characters of `text`, each with whether it is set as a subscript (`_{…}`: the
+/// marks themselves are not characters of the text; an unclosed `_{` is text).
+fn runs(text: &str) -> Vec<(char, bool)> {
+    let mut out = Vec::with_capacity(text.len());
+    let mut rest = text;
+    while !rest.is_empty() {
+        if let Some(after) = rest.strip_prefix("_{") {
+            if let Some(end) = after.find('}') {
+                out.extend(after[..end].chars().map(|c| (c, true)));
+                rest = &after[end + 1..];
+                continue;
+            }
+        }
+        let c = rest.chars().next().expect("not empty");
+        out.push((c, false));
+        rest = &rest[c.len_utf8()..];
+    }
+    out
+}
+
+/// `text` for where no font draws it: a subscript as `_` and its contents (`V_{A}` is
+/// `V_A`, `|ω_{L} − ω_{R}|` is `|ω_L − ω_R|`).
+pub fn plain(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut sub = false;
+    for (c, s) in runs(text) {
+        if s && !sub {
+            out.push('_');
+        }
+        sub = s;
+        out.push(c);
+    }
+    out
+}
+
+/// One glyph as laid out: its pen position (whole pixels from the start of the line)
+/// and whether it is a subscript.
+#[derive(Clone, Copy)]
+struct Placed {
+    id: ab_glyph::GlyphId,
+    pen: i32,
+    sub: bool,
+}
+
+/// The glyphs of `text` as placed, and the total advance [px]. Kerning applies
+/// between neighbours of one size.
+fn layout(text: &str, scale: u32) -> (Vec<Placed>, i32) {
+    let (f, fs) = (
+        font().as_scaled(glyph_scale(scale, false)),
+        font().as_scaled(glyph_scale(scale, true)),
+    );
     let mut out = Vec::with_capacity(text.len());
     let mut pen = 0.0f32;
-    let mut prev: Option<ab_glyph::GlyphId> = None;
-    for ch in text.chars() {
+    let mut prev: Option<(ab_glyph::GlyphId, bool)> = None;
+    for (ch, sub) in runs(text) {
         let ch = if ch.is_control() { ' ' } else { ch };
-        let id = f.glyph_id(ch);
-        if let Some(p) = prev {
-            pen += f.kern(p, id);
+        let g = if sub { &fs } else { &f };
+        let id = g.glyph_id(ch);
+        if let Some((p, psub)) = prev {
+            if psub == sub {
+                pen += g.kern(p, id);
+            }
         }
-        out.push((id, pen.round() as i32));
-        pen += f.h_advance(id);
-        prev = Some(id);
+        out.push(Placed {
+            id,
+            pen: pen.round() as i32,
+            sub,
+        });
+        pen += g.h_advance(id);
+        prev = Some((id, sub));
     }
     (out, pen.round() as i32)
 }
 
+/// The baseline of a glyph [px below the top of its line box].
+fn baseline(scale: u32, sub: bool) -> f32 {
+    let ascent = font().as_scaled(px_scale(scale)).ascent().round();
+    if sub {
+        ascent + (SUB_DROP * line_height(scale) as f32).round()
+    } else {
+        ascent
+    }
+}
+
 /// Whether the embedded font has a glyph for every character of `text` (a missing one
-/// would be drawn as the font's empty box).
+/// would be drawn as the font's empty box); a subscript's marks are not characters.
 pub fn covers(text: &str) -> bool {
-    text.chars()
-        .all(|ch| ch.is_control() || font().glyph_id(ch).0 != 0)
+    runs(text)
+        .into_iter()
+        .all(|(ch, _)| ch.is_control() || font().glyph_id(ch).0 != 0)
 }
 
 /// Width of `text` at size step `scale` [px]: its advance along the baseline.
@@ -88,12 +178,11 @@ pub fn text_width(text: &str, scale: u32) -> i32 {
 /// Calls `plot(dx, dy, coverage)` for every covered pixel of `text` drawn with the top
 /// of its line box at `dy = 0` and its pen starting at `dx = 0`.
 fn rasterise(text: &str, scale: u32, mut plot: impl FnMut(i32, i32, f32)) {
-    let s = px_scale(scale);
-    let f = font().as_scaled(s);
-    let ascent = f.ascent().round();
     let (glyphs, _) = layout(text, scale);
-    for (id, pen) in glyphs {
-        let g = id.with_scale_and_position(s, ab_glyph::point(pen as f32, ascent));
+    for Placed { id, pen, sub } in glyphs {
+        let s = glyph_scale(scale, sub);
+        let at = ab_glyph::point(pen as f32, baseline(scale, sub));
+        let g = id.with_scale_and_position(s, at);
         if let Some(outline) = font().outline_glyph(g) {
             let b = outline.px_bounds();
             let (x0, y0) = (b.min.x as i32, b.min.y as i32);
@@ -145,16 +234,16 @@ pub fn draw_text_rotated(
     color: [u8; 4],
 ) {
     use ab_glyph::OutlineCurve;
-    let f = font().as_scaled(px_scale(scale));
-    let (hs, vs) = (f.h_scale_factor() as f64, f.v_scale_factor() as f64);
-    let ascent = f.ascent().round() as f64;
     let (glyphs, width) = layout(text, scale);
     let (cx, cy) = (width as f64 / 2.0, line_height(scale) as f64 / 2.0);
     let (sin, cos) = angle.sin_cos();
-    for (id, pen) in glyphs {
+    for Placed { id, pen, sub } in glyphs {
         let Some(outline) = font().outline(id) else {
             continue;
         };
+        let f = font().as_scaled(glyph_scale(scale, sub));
+        let (hs, vs) = (f.h_scale_factor() as f64, f.v_scale_factor() as f64);
+        let ascent = baseline(scale, sub) as f64;
         // Font units (y up) -> the line box (y down, origin at its centre) -> canvas.
         let to_canvas = |p: &ab_glyph::Point| {
             let u = pen as f64 + p.x as f64 * hs - cx;
@@ -243,6 +332,58 @@ mod tests {
         let w = x1 - x0 + 1;
         assert!((7..=9).contains(&w), "H ink width {w} px");
         assert!(x0 >= 5, "ink starts at the pen");
+    }
+
+    /// `_{…}` sets a subscript: smaller, its ink lower than the text's baseline and
+    /// inside the line box, its width what [`text_width`] says; the marks are neither
+    /// drawn nor needed in the font; a bare `_` and an unclosed `_{` are text.
+    #[test]
+    fn subscripts_are_set_smaller_and_lower() {
+        assert_eq!(plain("V_{A}"), "V_A");
+        assert_eq!(plain("|ω_{L} − ω_{R}|"), "|ω_L − ω_R|");
+        assert_eq!(plain("run_1: V_{AB}x"), "run_1: V_ABx");
+        assert_eq!(plain("a_{b"), "a_{b");
+        assert_eq!(runs("V_{A}"), [('V', false), ('A', true)]);
+        assert!(covers("V_{A}"));
+        let (v, sub, base) = (
+            text_width("V", 1),
+            text_width("V_{A}", 1),
+            text_width("VA", 1),
+        );
+        assert!(sub > v && sub < base, "V {v}, V_A {sub}, VA {base} px");
+        assert_eq!(
+            text_width("x_{y}", 1),
+            text_width("x", 1) + text_width("_{y}", 1)
+        );
+        // The capital A alone and as a subscript: smaller, and its foot lower.
+        let mut a = Canvas::new(40, 20, WHITE);
+        draw_text(&mut a, 0, 0, "A", 1, BLACK);
+        let mut s = Canvas::new(40, 20, WHITE);
+        draw_text(&mut s, 0, 0, "_{A}", 1, BLACK);
+        let ((_, ay0, ax1, ay1), (_, sy0, sx1, sy1)) = (ink(&a).unwrap(), ink(&s).unwrap());
+        assert!(sy1 - sy0 < ay1 - ay0 && sx1 < ax1, "smaller");
+        assert!(
+            sy1 > ay1 && sy1 < BODY_LINE as u32,
+            "lower, in the line box: {sy1} vs {ay1}"
+        );
+        // Rotated text sets it the same: at angle 0 within a level of draw_text.
+        let mut r = Canvas::new(40, 20, WHITE);
+        let w = text_width("V_{A}", 1) as f64;
+        draw_text_rotated(&mut r, (5.0 + w / 2.0, 2.0 + 8.0), 0.0, "V_{A}", 1, BLACK);
+        let mut t = Canvas::new(40, 20, WHITE);
+        draw_text(&mut t, 5, 2, "V_{A}", 1, BLACK);
+        let worst = r
+            .rgba
+            .iter()
+            .zip(&t.rgba)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(worst <= 2, "rotated at 0 differs by {worst} levels");
+        // The marks are not drawn: `_{A}` has no underscore's ink below the A.
+        let mut u = Canvas::new(40, 20, WHITE);
+        draw_text(&mut u, 0, 0, "_A", 1, BLACK);
+        assert_ne!(ink(&u), ink(&s));
     }
 
     #[test]

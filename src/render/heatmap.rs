@@ -2466,7 +2466,7 @@ mod tests {
         ];
         h.title = "golden: nonlinear critical speed (36 to 540 km/h)".into();
         h.subtitle = "preset cho-kwak-2012, wheel.conicity = 0.2".into();
-        h.colorbar_label = "critical speed V_B [km/h]".into();
+        h.colorbar_label = "critical speed V_{B} [km/h]".into();
         h.contours = labelled(&[80.0, 160.0]);
         h.width = 720;
         h.height = 360;

@@ -44,7 +44,7 @@ use anyhow::Result;
 pub const COLUMNS: &[Column] = &[
     Column {
         name: "status",
-        label: "outcome of the V_B search",
+        label: "outcome of the V_{B} search",
         unit: "-",
         meaning: "found | stable_to_limit (no hunting up to scenario.search_to; ramp: not hunting at from_speed, the amplitude below the threshold by the end of the hold) | unstable_at_lowest_speed (hunting at scenario.search_from; ramp: still hunting at to_speed) | undetermined (a run too short to judge; see reason) | diverged (ramp: a wheelset left solver.max_lateral, the hunting too violent to follow) | invalid",
     },
@@ -56,19 +56,19 @@ pub const COLUMNS: &[Column] = &[
     },
     Column {
         name: "critical_speed",
-        label: "nonlinear critical speed V_B",
+        label: "nonlinear critical speed V_{B}",
         unit: "m/s",
         meaning: "nonlinear critical speed V_B: the middle of the final bracket [speed_stable, speed_hunting], the lowest speed at which the disturbed vehicle keeps hunting; ramp: the speed at which the amplitude fell below the threshold for good (the last crossing), at scenario.ramp_rate; empty unless found",
     },
     Column {
         name: "critical_speed_half_rate",
-        label: "V_B at half the ramp rate",
+        label: "V_{B} at half the ramp rate",
         unit: "m/s",
         meaning: "ramp: V_B of the run at half of scenario.ramp_rate (the ramp's bias: hunting stops later on a faster ramp); empty unless that run found one, and for the bisection",
     },
     Column {
         name: "rate_difference",
-        label: "ramp-rate bias of V_B",
+        label: "ramp-rate bias of V_{B}",
         unit: "1",
         meaning: "ramp: (critical_speed - critical_speed_half_rate) / critical_speed_half_rate; empty unless both are found",
     },
@@ -92,13 +92,13 @@ pub const COLUMNS: &[Column] = &[
     },
     Column {
         name: "linear_critical_speed",
-        label: "linear critical speed V_A",
+        label: "linear critical speed V_{A}",
         unit: "m/s",
         meaning: "linear critical speed V_A from the eigenvalues of the linear model (as linear_stability's critical_speed) over the same range; empty unless its search found one",
     },
     Column {
         name: "hysteresis",
-        label: "hysteresis V_A − V_B",
+        label: "hysteresis V_{A} − V_{B}",
         unit: "m/s",
         meaning: "V_A - V_B: how far below the linear critical speed hunting from the disturbance persists; empty unless both exist",
     },

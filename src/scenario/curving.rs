@@ -171,13 +171,13 @@ pub const COLUMNS: &[Column] = &[
     },
     Column {
         name: "flange_climb_ks",
-        label: "flange-climb coefficient K_s",
+        label: "flange-climb coefficient K_{s}",
         unit: "1",
         meaning: "Mikhailov et al.'s flange-climb coefficient K_s (seed 003 eq 16) of the wheel design here (tread and flange one body), at each wheelset's largest Y/Q with its attack angle there, smallest over the wheelsets (below 1: climbs); empty without lateral force",
     },
     Column {
         name: "flange_climb_ks_rotating",
-        label: "K_s with a rotating flange",
+        label: "K_{s} with a rotating flange",
         unit: "1",
         meaning: "the same for a wheel whose flange rotates on its own (PWD, K_w = flange.rotation_ratio; seed 003 eq 12), for comparison",
     },
@@ -195,7 +195,7 @@ pub const COLUMNS: &[Column] = &[
     },
     Column {
         name: "max_dw",
-        label: "largest |ω_L − ω_R|",
+        label: "largest |ω_{L} − ω_{R}|",
         unit: "rad/s",
         meaning: "largest |omega_L - omega_R| of any wheelset over the run (0 for solid axles)",
     },

@@ -527,15 +527,18 @@ mod tests {
         for &k in ScenarioKind::ALL {
             let cols = k.columns();
             for (i, c) in cols.iter().enumerate() {
+                // As drawn, its subscripts' marks (`V_{A}`) left out of the count.
                 let (l, at) = (c.label, format!("{}.{}", k.name(), c.name));
+                let text = crate::render::font::plain(l);
                 assert!(
-                    !l.is_empty() && l.chars().count() <= MAX_COLUMN_LABEL,
+                    !l.is_empty() && text.chars().count() <= MAX_COLUMN_LABEL,
                     "{at}: `{l}`"
                 );
                 assert_eq!(l, l.trim(), "{at}");
                 // A key: a column's name, or lower-case words joined by `_` or `.`
                 // (`max_q`, `wheel.conicity`); a symbol's subscript (`V_B`) is not.
-                let words = l.split(|ch: char| !(ch.is_alphanumeric() || ch == '_' || ch == '.'));
+                let words =
+                    text.split(|ch: char| !(ch.is_alphanumeric() || ch == '_' || ch == '.'));
                 let keylike =
                     |w: &str| w.contains(['_', '.']) && w.chars().all(|ch| !ch.is_uppercase());
                 assert!(

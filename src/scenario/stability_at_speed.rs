@@ -88,7 +88,7 @@ pub const COLUMNS: &[Column] = &[
     },
     Column {
         name: "max_dw",
-        label: "largest |ω_L − ω_R|",
+        label: "largest |ω_{L} − ω_{R}|",
         unit: "rad/s",
         meaning: "largest |omega_L - omega_R| of any wheelset (0 for solid axles); empty when diverged",
     },
