@@ -266,6 +266,7 @@ ISSUE11_HALO = [
     ("subscript-full-size", "src/render/font.rs", "        PxScale::from(s.y * SUB_SIZE)", "        s", HALO_LIB + ["render::font::"]),
     ("title-chunk-with-marks", "src/map/mod.rs", "(\"Title\".to_string(), crate::render::font::plain(&title)),", "(\"Title\".to_string(), title.clone()),", HALO_LIB),
     ("plain-drops-the-underscore", "src/render/font.rs", "        if s && !sub {\n            out.push('_');", "        if s && !sub && false {\n            out.push('_');", HALO_LIB + ["render::font::"]),
+    ("levels-marked-without-lines", "src/render/heatmap.rs", "if let Some((lo, hi)) = range.filter(|_| self.draws_lines()) {", "if let Some((lo, hi)) = range {", HALO_LIB),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

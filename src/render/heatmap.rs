@@ -592,8 +592,9 @@ impl Heatmap {
             canvas.draw_text(x, y, &t.label, 1, TEXT);
             label_right = label_right.max(x + Canvas::text_width(&t.label, 1));
         }
-        // Contour levels marked on the colour bar, as matplotlib's colorbar.add_lines.
-        if let Some((lo, hi)) = range {
+        // Contour levels marked on the colour bar, as matplotlib's colorbar.add_lines;
+        // not where no panel draws lines (a categorical axis).
+        if let Some((lo, hi)) = range.filter(|_| self.draws_lines()) {
             for c in &self.contours {
                 let f = normalize(c.value, lo, hi);
                 if (0.0..=1.0).contains(&f) && hi > lo {
@@ -2173,6 +2174,23 @@ mod tests {
             let (l, _) = h.contours_of(&p, plot);
             assert!(l.segments.is_empty());
         }
+    }
+
+    /// Regression (the self-centring map over the wheelset kinds marked its levels
+    /// 0.5 and 1 mm on the colour bar and drew no line, a categorical axis having
+    /// none): where no lines are drawn the colour bar marks no levels; the picture is
+    /// the one without levels. With numeric axes the marks are there.
+    #[test]
+    fn a_map_without_lines_marks_no_levels_on_its_colour_bar() {
+        let mut h = grid(3, 4, |ix, iy| (ix + iy) as f64);
+        h.x = HeatAxis::categorical("kind", vec!["a".into(), "b".into(), "c".into()]);
+        let bare = h.render();
+        h.contours = labelled(&[1.5, 3.5]);
+        assert_eq!(h.render().rgba, bare.rgba);
+        let mut numeric = grid(3, 4, |ix, iy| (ix + iy) as f64);
+        let plain = numeric.render();
+        numeric.contours = labelled(&[1.5, 3.5]);
+        assert_ne!(numeric.render().rgba, plain.rgba);
     }
 
     /// A contour label over the dark end of viridis reads: its box holds the text's
