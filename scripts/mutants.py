@@ -267,6 +267,13 @@ ISSUE11_HALO = [
     ("title-chunk-with-marks", "src/map/mod.rs", "(\"Title\".to_string(), crate::render::font::plain(&title)),", "(\"Title\".to_string(), title.clone()),", HALO_LIB),
     ("plain-drops-the-underscore", "src/render/font.rs", "        if s && !sub {\n            out.push('_');", "        if s && !sub && false {\n            out.push('_');", HALO_LIB + ["render::font::"]),
     ("levels-marked-without-lines", "src/render/heatmap.rs", "if let Some((lo, hi)) = range.filter(|_| self.draws_lines()) {", "if let Some((lo, hi)) = range {", HALO_LIB),
+    ("beyond-not-read", "src/map/mod.rs", "        match parsed.or_else(|| beyond_value(cols, read.beyond)) {", "        match parsed {", HALO_LIB),
+    ("beyond-above-below-swapped", "src/map/mod.rs", "        Some(t) if *t == b.above => Some(f64::INFINITY),", "        Some(t) if *t == b.above => Some(f64::NEG_INFINITY),", HALO_LIB),
+    ("beyond-mean-kept", "src/map/mod.rs", "values[p][cell] = if mean.is_finite() { mean } else { f64::NAN };", "values[p][cell] = mean;", HALO_LIB),
+    ("beyond-points-not-read", "src/map/mod.rs", "            .or_else(|| beyond_value(cols, beyond))\n", "\n", HALO_LIB),
+    ("beyond-legend-always", "src/render/heatmap.rs", "            !label.is_empty()\n                && if scatter {", "            !label.is_empty()\n                || if scatter {", HALO_LIB),
+    ("normalize-inf-flat-range-middle", "src/render/heatmap.rs", "    if v.is_infinite() {\n        return v;\n    }", "", HALO_LIB),
+    ("linear-map-without-beyond", "src/scenario/linear_stability.rs", "beyond: Some(super::SEARCH_BEYOND),", "beyond: None,", HALO_LIB),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

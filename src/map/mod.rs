@@ -181,6 +181,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
             .contains(&column.name)
             .then_some(crate::scenario::Boundary::Level(0.0)),
         diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
+        beyond: None,
     };
     (metric, shown)
 }
@@ -505,6 +506,7 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
         col: lay.metric_col,
         scale: lay.shown.scale,
         hatched: lay.metric.hatched,
+        beyond: beyond_of(sweep, &lay.metric),
     };
     read_cells(sweep, csv, lay, reduce, &read, number)
 }
@@ -529,6 +531,7 @@ fn read_flags(
         col,
         scale: 1.0,
         hatched: &[],
+        beyond: None,
     };
     Ok(read_cells(sweep, csv, lay, reduce, &read, flag)?.values)
 }
@@ -541,6 +544,26 @@ struct Read {
     scale: f64,
     /// The statuses whose empty cells are hatched.
     hatched: &'static [Status],
+    /// Where an empty metric lies beyond the range searched ([`beyond_of`]).
+    beyond: Option<(usize, crate::scenario::Beyond)>,
+}
+
+/// The outcome column (its position among the scenario's) and values that say where
+/// `m`'s metric lies beyond the range searched ([`crate::scenario::MapMetric::beyond`]).
+fn beyond_of(sweep: &Sweep, m: &MapMetric) -> Option<(usize, crate::scenario::Beyond)> {
+    let b = m.beyond?;
+    Some((sweep.scenario.kind.column(b.column)?, b))
+}
+
+/// The value a map shows for an empty metric beyond the range searched: `+inf` above
+/// (the colormap's top colour), `-inf` below; `None` for any other empty metric.
+fn beyond_value(cols: &[&str], beyond: Option<(usize, crate::scenario::Beyond)>) -> Option<f64> {
+    let (col, b) = beyond?;
+    match cols.get(col) {
+        Some(t) if *t == b.above => Some(f64::INFINITY),
+        Some(t) if *t == b.below => Some(f64::NEG_INFINITY),
+        _ => None,
+    }
 }
 
 /// Reads column `read.col` over the cells of `lay`, each text through `parse`
@@ -581,7 +604,8 @@ fn read_cells(
         let ip = lay.panels.as_ref().map_or(0, |a| c[a.k]);
         let cell = iy * nx + ix;
         let (v, f) = (&mut values[ip][cell], &mut flags[ip][cell]);
-        match cols.get(read.col).and_then(|t| parse(t)) {
+        let parsed = cols.get(read.col).and_then(|t| parse(t));
+        match parsed.or_else(|| beyond_value(cols, read.beyond)) {
             Some(x) => {
                 let x = x * scale;
                 *v = if *f & CELL_SEEN == 0 {
@@ -616,7 +640,10 @@ fn read_cells(
             if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 {
                 values[p][cell] = f64::NAN;
             } else if let Some(n) = counts.get(p) {
-                values[p][cell] /= n[cell] as f64;
+                // A mean over a variant known only to lie beyond the range searched
+                // (±inf) is not known to lie there too: empty.
+                let mean = values[p][cell] / n[cell] as f64;
+                values[p][cell] = if mean.is_finite() { mean } else { f64::NAN };
             }
             *f &= FLAG_DIVERGED;
         }
@@ -691,6 +718,22 @@ fn title(sweep: &Sweep, lay: &Layout) -> String {
         ),
         _ => format!("{}: {}", sweep.name, quantity),
     }
+}
+
+/// What the legend calls the cells beyond the range searched (above, below), in the
+/// title's speeds; empty for a metric without ([`crate::scenario::MapMetric::beyond`]).
+fn beyond_labels(sweep: &Sweep, m: &MapMetric) -> (String, String) {
+    if m.beyond.is_none() {
+        return (String::new(), String::new());
+    }
+    let s = &sweep.scenario.search;
+    (
+        format!("stable to {} km/h (above the range)", fmt_num(s.to * 3.6)),
+        format!(
+            "unstable at {} km/h (below the range)",
+            fmt_num(s.from * 3.6)
+        ),
+    )
 }
 
 /// A number as a label: up to 4 significant digits, no trailing zeros.
@@ -888,8 +931,16 @@ pub fn draw(
         hatched_label = "diverged".into();
     }
     // Text, not drawn: a subscript as `V_A` ([`crate::render::font::plain`]).
+    let (above, below) = beyond_labels(sweep, &m);
+    let beyond = if above.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " The colormap's top colour past the colour bar: {above}; its bottom colour: {below}."
+        )
+    };
     let caption = crate::render::font::plain(&format!(
-        "{shown}{}; {fixed_keys}. Hatched cells: {hatched_label}; grey cells: no value.",
+        "{shown}{}; {fixed_keys}. Hatched cells: {hatched_label}; grey cells: no value.{beyond}",
         lay.panels
             .as_ref()
             .map(|p| {
@@ -966,6 +1017,7 @@ pub fn draw(
         heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
         heat.hatched_label = hatched_label.clone();
+        (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
         heat.width = size.0;
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
@@ -1033,12 +1085,14 @@ fn draw_points(
         .context("a map of sampled points needs two axes (x and y)")?;
     let mut pts: Vec<(f64, f64, f64, bool)> = Vec::new();
     let n_axes = sweep.axes.len();
+    let beyond = beyond_of(sweep, &lay.metric);
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
         let p = sweep.point(index);
         let status = Status::from_name(cols[0]);
         let v = cols
             .get(lay.metric_col)
             .and_then(|t| t.parse::<f64>().ok())
+            .or_else(|| beyond_value(cols, beyond))
             .map_or(f64::NAN, |v| v * lay.shown.scale);
         let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
         pts.push((
@@ -1085,6 +1139,7 @@ fn draw_points(
     heat.subtitle = fixed.to_string();
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
+    (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
@@ -1400,6 +1455,148 @@ values = ["solid", "irw"]
             others: reduce,
             ..MapSpec::default()
         }
+    }
+
+    /// Regression (the Sobol sweep's V_A map showed 555 of its 1024 points, stable up
+    /// to the top speed searched, as grey "no value"): a critical speed beyond the
+    /// range searched is read as `+inf` above (`search = stable_to_limit`) and `-inf`
+    /// below (`unstable_at_lowest_speed`), drawn in the colormap's end colour and named
+    /// in the legend and the caption; a mean over such a variant is empty; the CSV's
+    /// cell stays empty; a metric without a search (the damping ratio) reads none.
+    #[test]
+    fn a_critical_speed_beyond_the_range_searched_is_shown_past_the_colour_bar() {
+        let s = sweep();
+        let kind = s.scenario.kind;
+        let (cs, search) = (
+            kind.column("critical_speed").unwrap(),
+            kind.column("search").unwrap(),
+        );
+        let mut text = String::from("index");
+        for a in &s.axes {
+            text.push_str(&format!(",{}", a.key.key()));
+        }
+        for c in kind.columns() {
+            text.push_str(&format!(",{} [{}]", c.name, c.unit));
+        }
+        text.push('\n');
+        // Conicity 0.1 (ix 0): stable to the limit; ix 2, kx 8 MN/m: unstable at the
+        // lowest speed; the rest found at 30 + ix m/s.
+        for i in 0..s.len() {
+            let c = s.coords(i);
+            let mut cells = vec![String::new(); kind.columns().len()];
+            cells[0] = "stable".into();
+            cells[search] = match (c[0], c[1]) {
+                (0, _) => "stable_to_limit".into(),
+                (2, 3) => "unstable_at_lowest_speed".into(),
+                _ => {
+                    cells[cs] = format!("{}", 30 + c[0]);
+                    "found".into()
+                }
+            };
+            let axes: Vec<String> = s.point(i).iter().map(|v| format!("{v}")).collect();
+            text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
+        }
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, &text).unwrap();
+        let sp = spec(Reduce::Slice);
+        let lay = resolve(&s, &sp).unwrap();
+        let d = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        for iy in 0..4 {
+            assert_eq!(d.values[0][iy * 3], f64::INFINITY, "row {iy}");
+            let want = if iy == 3 {
+                f64::NEG_INFINITY
+            } else {
+                32.0 * 3.6
+            };
+            assert_eq!(d.values[0][iy * 3 + 2], want, "row {iy}");
+            assert_eq!(d.values[0][iy * 3 + 1], 31.0 * 3.6);
+        }
+        // Over the wheelset kinds: a maximum of values beyond is beyond, a mean empty.
+        let max = read_grid(&s, &csv, &lay, Reduce::Max).unwrap();
+        assert_eq!(max.values[0][0], f64::INFINITY);
+        let mean = read_grid(&s, &csv, &lay, Reduce::Mean).unwrap();
+        assert!(mean.values[0][0].is_nan() && mean.values[0][1] == 31.0 * 3.6);
+        // Drawn: the legend names both, the caption too; the cells take the ends.
+        let prov = Provenance::default();
+        let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        assert!(
+            d.caption.contains("stable to 540 km/h (above the range)"),
+            "{}",
+            d.caption
+        );
+        assert!(d.caption.contains("unstable at 3.6 km/h (below the range)"));
+        let (top, bottom) = (
+            Colormap::Viridis.lookup(1.0).unwrap(),
+            Colormap::Viridis.lookup(0.0).unwrap(),
+        );
+        let count = |c: [u8; 3]| {
+            d.canvas
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p[..3] == c)
+                .count()
+        };
+        // The column of ix 0 fills a third of the box's width: many top pixels.
+        assert!(
+            count(top) > 10_000 && count(bottom) > 1_000,
+            "{} {}",
+            count(top),
+            count(bottom)
+        );
+        // The file is as written: no number was made up.
+        assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
+        // A sampled sweep's points likewise: every other point stable to the limit.
+        let sampled = Sweep::parse(
+            "name = \"pts\"\n[scenario]\nkind = \"linear_stability\"\nspeed = 30\n[sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
+            Path::new("pts.toml"),
+        )
+        .unwrap();
+        let mut pts = String::from("index,wheel.conicity,primary.kx");
+        for c in kind.columns() {
+            pts.push_str(&format!(",{} [{}]", c.name, c.unit));
+        }
+        pts.push('\n');
+        for i in 0..sampled.len() {
+            let mut cells = vec![String::new(); kind.columns().len()];
+            cells[0] = "stable".into();
+            cells[search] = if i % 2 == 0 {
+                "stable_to_limit".into()
+            } else {
+                cells[cs] = "40".into();
+                "found".into()
+            };
+            let p = sampled.point(i);
+            pts.push_str(&format!("{i},{},{},{}\n", p[0], p[1], cells.join(",")));
+        }
+        std::fs::write(&csv, &pts).unwrap();
+        let d = draw(
+            &sampled,
+            &csv,
+            &MapSpec::of("critical_speed"),
+            1,
+            (640, 480),
+            &prov,
+            &Painter::Cpu,
+        )
+        .unwrap();
+        let named = |c: [u8; 3]| {
+            d.canvas
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p[..3] == c)
+                .count()
+        };
+        // Four discs (about 38 px each) and the legend's swatch in the top colour.
+        assert!(named(top) > 100, "{} top pixels", named(top));
+        std::fs::write(&csv, &text).unwrap();
+        // The damping ratio has no search: its empty cells stay empty.
+        let damping = resolve(&s, &MapSpec::of("damping_ratio")).unwrap();
+        assert!(
+            read_grid(&s, &csv, &damping, Reduce::Slice).unwrap().values[0]
+                .iter()
+                .all(|v| v.is_nan())
+        );
     }
 
     #[test]

@@ -78,8 +78,12 @@ const POINT_RADIUS: f64 = 3.5;
 /// `t = (v - lo) / (hi - lo)` in `f64`, or `0.5` when `hi == lo`.
 ///
 /// The result is not clamped ([`Colormap::lookup`] clamps); `NaN` stays
-/// `NaN`, and infinities map beyond the ends.
+/// `NaN`, and infinities map beyond the ends (with `hi == lo` too: a cell past the
+/// colour bar is past it whatever its width).
 pub fn normalize(v: f64, lo: f64, hi: f64) -> f64 {
+    if v.is_infinite() {
+        return v;
+    }
     if hi == lo {
         return 0.5;
     }
@@ -184,6 +188,12 @@ pub struct Heatmap {
     pub boundary: Option<BoundaryLine>,
     /// What the legend calls hatched cells (default, when empty: "diverged").
     pub hatched_label: String,
+    /// What the legend calls cells (or points) of value `+inf`, drawn in the colormap's
+    /// top colour, beyond the colour bar (a critical speed above the range searched:
+    /// matplotlib's `extend = "max"`); empty: no entry.
+    pub above_label: String,
+    /// What the legend calls cells of value `-inf`, in the bottom colour; empty: none.
+    pub below_label: String,
     /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
     /// in axis units; the axes' values then only span the range. Drawn as discs
     /// coloured by value, hollow grey without a value, dark red where hatched.
@@ -216,6 +226,8 @@ impl Heatmap {
             contours: Vec::new(),
             boundary: None,
             hatched_label: String::new(),
+            above_label: String::new(),
+            below_label: String::new(),
             points: Vec::new(),
             colorbar_label: String::new(),
             range: None,
@@ -411,13 +423,29 @@ impl Heatmap {
         };
 
         let has_boundary = !scatter && n > 0 && self.shows_boundary(&panels);
+        // Cells past the colour bar's ends, where the legend names them.
+        let has_inf = |sign: f64, label: &str| {
+            !label.is_empty()
+                && if scatter {
+                    self.points
+                        .iter()
+                        .any(|p| p.2 == sign * f64::INFINITY && !p.3)
+                } else {
+                    stats(&|p, i| !p.is_hatched(i) && p.value(i) == sign * f64::INFINITY)
+                }
+        };
+        let (has_above, has_below) = (
+            has_inf(1.0, &self.above_label),
+            has_inf(-1.0, &self.below_label),
+        );
+        let has_legend = has_nan || has_div || has_boundary || has_above || has_below;
 
         // Vertical layout.
         let mut bottom = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
         if !self.x.label.is_empty() {
             bottom += GLYPH_SIZE + 5;
         }
-        if has_nan || has_div || has_boundary {
+        if has_legend {
             bottom += LEGEND_ROW + 2;
         }
         let plot_y = top;
@@ -611,7 +639,7 @@ impl Heatmap {
         }
 
         // Legend row.
-        if has_nan || has_div || has_boundary {
+        if has_legend {
             let y = y_below.min(bounds.h - LEGEND_ROW);
             let mut x = first.x;
             let hatched_label = if self.hatched_label.is_empty() {
@@ -620,9 +648,15 @@ impl Heatmap {
                 self.hatched_label.as_str()
             };
             let boundary_label = self.boundary.as_ref().map_or("", |b| b.legend.as_str());
+            let end = |t: f64| {
+                let [r, g, b] = self.colormap.lookup(t).unwrap_or([0, 0, 0]);
+                Swatch::Fill([r, g, b, 255])
+            };
             let entries = [
                 (has_nan, "no value", Swatch::NoValue),
                 (has_div, hatched_label, Swatch::Hatched),
+                (has_above, self.above_label.as_str(), end(1.0)),
+                (has_below, self.below_label.as_str(), end(0.0)),
                 (has_boundary, boundary_label, Swatch::Line),
             ];
             for &(present, label, swatch) in &entries {
@@ -655,6 +689,10 @@ impl Heatmap {
                     }
                     Swatch::NoValue => {
                         canvas.fill_rect(sw, NO_VALUE_COLOR);
+                        canvas.stroke_rect(sw.inflate(1), FRAME);
+                    }
+                    Swatch::Fill(c) => {
+                        canvas.fill_rect(sw, c);
                         canvas.stroke_rect(sw.inflate(1), FRAME);
                     }
                 }
@@ -911,6 +949,8 @@ impl Heatmap {
 enum Swatch {
     /// A box of the no-value grey.
     NoValue,
+    /// A box of one colour (the colormap's end, for the cells past it).
+    Fill([u8; 4]),
     /// A box of the hatching.
     Hatched,
     /// A stretch of contour line.
@@ -2191,6 +2231,35 @@ mod tests {
         let plain = numeric.render();
         numeric.contours = labelled(&[1.5, 3.5]);
         assert_ne!(numeric.render().rgba, plain.rgba);
+    }
+
+    /// Cells of value ±inf take the colormap's ends (with a colour range of no width
+    /// too) and the legend names them where it has their labels, and only where some
+    /// cell is one.
+    #[test]
+    fn cells_past_the_colour_bar_take_its_ends_and_are_named() {
+        assert_eq!(normalize(f64::INFINITY, 2.0, 2.0), f64::INFINITY);
+        assert_eq!(normalize(f64::NEG_INFINITY, 2.0, 2.0), f64::NEG_INFINITY);
+        assert_eq!(normalize(3.0, 2.0, 2.0), 0.5);
+        let mut h = grid(4, 3, |ix, _| if ix == 0 { f64::INFINITY } else { 5.0 });
+        let top = Colormap::Viridis.lookup(1.0).unwrap();
+        let cells = h.cells_rgba();
+        assert_eq!(&cells[..3], &top, "cell (0, 2)");
+        let bare = h.render();
+        h.above_label = "stable to 540 km/h (above the range)".into();
+        h.below_label = "unstable at 18 km/h (below the range)".into();
+        let named = h.render();
+        assert_ne!(named.rgba, bare.rgba, "a legend entry for the top colour");
+        // No -inf cell: the below entry is not drawn (the picture is the one with the
+        // above entry alone).
+        let mut above_only = h.clone();
+        above_only.below_label.clear();
+        assert_eq!(above_only.render().rgba, named.rgba);
+        // No infinite cell at all: no entry, whatever the labels.
+        let mut finite = grid(4, 3, |ix, _| ix as f64);
+        let plain = finite.render();
+        finite.above_label = h.above_label.clone();
+        assert_eq!(finite.render().rgba, plain.rgba);
     }
 
     /// A contour label over the dark end of viridis reads: its box holds the text's

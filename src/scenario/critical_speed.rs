@@ -159,6 +159,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
             diverging: false,
+            beyond: Some(super::Beyond {
+                column: "status",
+                ..super::SEARCH_BEYOND
+            }),
         },
         super::MapMetric {
             column: "linear_critical_speed",
@@ -166,6 +170,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
         super::MapMetric {
             column: "hysteresis",
@@ -173,6 +178,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
     ],
     compute: super::Compute::Search {

@@ -226,6 +226,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
         super::MapMetric {
             column: "max_y_q",
@@ -233,6 +234,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
         super::MapMetric {
             column: "frictional_power",
@@ -240,6 +242,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
     ],
     compute: super::Compute::OneRun(|_, run, r, cfg, p| {

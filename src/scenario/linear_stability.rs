@@ -116,6 +116,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
             diverging: false,
+            beyond: Some(super::SEARCH_BEYOND),
         },
         super::MapMetric {
             column: "damping_ratio",
@@ -123,6 +124,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(super::Boundary::Level(0.0)),
             diverging: true,
+            beyond: None,
         },
     ],
     compute: super::Compute::Parameters(|p, sc| cells(p, sc.search)),

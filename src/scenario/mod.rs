@@ -42,7 +42,35 @@ pub struct MapMetric {
     pub boundary: Option<Boundary>,
     /// A signed metric: drawn with the diverging colormap, centred on zero.
     pub diverging: bool,
+    /// Where the metric lies beyond the range searched (a critical speed above the
+    /// search's top speed or below its lowest): cells drawn in the colormap's end
+    /// colour, as matplotlib's `extend` draws values past the colour bar, and named
+    /// in the legend; `None`: such cells are empty (grey).
+    pub beyond: Option<Beyond>,
 }
+
+/// How a map tells that a variant's metric lies beyond the searched range
+/// ([`MapMetric::beyond`]): by the outcome column of its search. The metric column
+/// stays empty there (no number is made up); only the picture shows the bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Beyond {
+    /// The outcome column (`search`).
+    pub column: &'static str,
+    /// Its value where the metric is above the range (`stable_to_limit`: stable up
+    /// to the top speed searched).
+    pub above: &'static str,
+    /// Its value where the metric is below the range (`unstable_at_lowest_speed`).
+    pub below: &'static str,
+}
+
+/// The critical-speed searches' outcomes ([`Beyond`]): stable to the top speed, or
+/// unstable already at the lowest (`linear_stability`'s `search` column;
+/// `critical_speed` gives them in its `status`).
+pub const SEARCH_BEYOND: Beyond = Beyond {
+    column: "search",
+    above: "stable_to_limit",
+    below: "unstable_at_lowest_speed",
+};
 
 /// Where a map's stability boundary runs ([`MapMetric::boundary`]).
 #[derive(Clone, Copy, Debug, PartialEq)]

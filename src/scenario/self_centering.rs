@@ -102,6 +102,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
         super::MapMetric {
             column: "centring_time",
@@ -109,6 +110,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
             diverging: false,
+            beyond: None,
         },
     ],
     compute: super::Compute::OneRun(|_, run, r, cfg, p| {

@@ -143,6 +143,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             // crowded round two cells of 25 mm and said nothing of the rest).
             boundary: Some(VERDICT_BOUNDARY),
             diverging: false,
+            beyond: None,
         },
         super::MapMetric {
             column: "growth_rate",
@@ -150,6 +151,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(VERDICT_BOUNDARY),
             diverging: true,
+            beyond: None,
         },
     ],
     compute: super::Compute::OneRun(one_run),
