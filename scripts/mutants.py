@@ -274,6 +274,7 @@ ISSUE11_HALO = [
     ("beyond-legend-always", "src/render/heatmap.rs", "            !label.is_empty()\n                && if scatter {", "            !label.is_empty()\n                || if scatter {", HALO_LIB),
     ("normalize-inf-flat-range-middle", "src/render/heatmap.rs", "    if v.is_infinite() {\n        return v;\n    }", "", HALO_LIB),
     ("linear-map-without-beyond", "src/scenario/linear_stability.rs", "beyond: Some(super::SEARCH_BEYOND),", "beyond: None,", HALO_LIB),
+    ("beyond-range-not-reached", "src/map/mod.rs", "        hi = hi.max(s.to * lay.shown.scale);", "        hi = hi.max(s.to);", HALO_LIB),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

@@ -736,6 +736,37 @@ fn beyond_labels(sweep: &Sweep, m: &MapMetric) -> (String, String) {
     )
 }
 
+/// Where some cell (or point) lies beyond the range searched, the colour bar reaches
+/// the search's end on that side (display units), so that its end colour stands for
+/// that bound and no value found inside the range takes it (a V_B found at 329 km/h
+/// drawn as the cells stable to 360 km/h were).
+fn reach_the_range_searched(heat: &mut Heatmap, sweep: &Sweep, lay: &Layout) {
+    if lay.metric.beyond.is_none() {
+        return;
+    }
+    let Some((mut lo, mut hi)) = heat.value_range() else {
+        return;
+    };
+    let values = heat
+        .panels
+        .iter()
+        .flat_map(|p| p.values.iter())
+        .chain(heat.points.iter().map(|p| &p.2));
+    let (mut above, mut below) = (false, false);
+    for &v in values {
+        above |= v == f64::INFINITY;
+        below |= v == f64::NEG_INFINITY;
+    }
+    let s = &sweep.scenario.search;
+    if above {
+        hi = hi.max(s.to * lay.shown.scale);
+    }
+    if below {
+        lo = lo.min(s.from * lay.shown.scale);
+    }
+    heat.range = Some((lo, hi));
+}
+
 /// A number as a label: up to 4 significant digits, no trailing zeros.
 fn fmt_num(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
@@ -1018,6 +1049,7 @@ pub fn draw(
         heat.colormap = colormap;
         heat.hatched_label = hatched_label.clone();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
+        reach_the_range_searched(&mut heat, sweep, &lay);
         heat.width = size.0;
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
@@ -1140,6 +1172,7 @@ fn draw_points(
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
+    reach_the_range_searched(&mut heat, sweep, lay);
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
@@ -1512,6 +1545,37 @@ values = ["solid", "irw"]
             assert_eq!(d.values[0][iy * 3 + 2], want, "row {iy}");
             assert_eq!(d.values[0][iy * 3 + 1], 31.0 * 3.6);
         }
+        // The colour bar reaches the search's ends where cells lie beyond them, so the
+        // found values (108 to 115 km/h) keep their colours off its ends.
+        let mut heat = Heatmap::new(
+            HeatAxis::new("x", vec![0.0, 1.0]),
+            HeatAxis::new("y", vec![0.0]),
+            Vec::new(),
+        );
+        let panel = |values: Vec<f64>| HeatPanel {
+            title: String::new(),
+            flags: vec![0; values.len()],
+            values,
+            boundary: Vec::new(),
+        };
+        heat.panels = vec![panel(vec![108.0, f64::INFINITY])];
+        reach_the_range_searched(&mut heat, &s, &lay);
+        assert_eq!(heat.range, Some((108.0, 540.0)));
+        heat.panels = vec![
+            panel(vec![108.0, f64::NEG_INFINITY]),
+            panel(vec![115.0, 110.0]),
+        ];
+        heat.range = None;
+        reach_the_range_searched(&mut heat, &s, &lay);
+        assert_eq!(heat.range, Some((3.6, 115.0)));
+        heat.panels = vec![panel(vec![108.0, 115.0])];
+        heat.range = None;
+        reach_the_range_searched(&mut heat, &s, &lay);
+        assert_eq!(
+            heat.range,
+            Some((108.0, 115.0)),
+            "none beyond: the values' own range"
+        );
         // Over the wheelset kinds: a maximum of values beyond is beyond, a mean empty.
         let max = read_grid(&s, &csv, &lay, Reduce::Max).unwrap();
         assert_eq!(max.values[0][0], f64::INFINITY);
