@@ -275,6 +275,8 @@ ISSUE11_HALO = [
     ("normalize-inf-flat-range-middle", "src/render/heatmap.rs", "    if v.is_infinite() {\n        return v;\n    }", "", HALO_LIB),
     ("linear-map-without-beyond", "src/scenario/linear_stability.rs", "beyond: Some(super::SEARCH_BEYOND),", "beyond: None,", HALO_LIB),
     ("beyond-range-not-reached", "src/map/mod.rs", "        hi = hi.max(s.to * lay.shown.scale);", "        hi = hi.max(s.to);", HALO_LIB),
+    ("critical-va-map-without-beyond", "src/scenario/critical_speed.rs", "            beyond: Some(super::Beyond {\n                column: \"linear_search\",\n                ..super::SEARCH_BEYOND\n            }),", "            beyond: None,", HALO_LIB),
+    ("linear-search-not-written", "src/scenario/critical_speed.rs", "            linear.search.map_or(Cell::Empty, Cell::Text),\n        )", "            Cell::Empty,\n        )", ["scenarios::critical_speed_bisection"]),
     ("gpu-halo-not-drawn", "shaders/map_cells.wgsl", "    if (halo > 0u) {", "    if (halo > 100000u) {", LINES_GPU),
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]

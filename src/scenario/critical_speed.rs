@@ -97,6 +97,12 @@ pub const COLUMNS: &[Column] = &[
         meaning: "linear critical speed V_A from the eigenvalues of the linear model (as linear_stability's critical_speed) over the same range; empty unless its search found one",
     },
     Column {
+        name: "linear_search",
+        label: "outcome of the V_{A} search",
+        unit: "-",
+        meaning: "how the V_A search ended, as linear_stability's search: found | stable_to_limit | unstable_at_lowest_speed | linear_failed; empty when invalid",
+    },
+    Column {
         name: "hysteresis",
         label: "hysteresis V_{A} − V_{B}",
         unit: "m/s",
@@ -170,7 +176,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
             diverging: false,
-            beyond: None,
+            beyond: Some(super::Beyond {
+                column: "linear_search",
+                ..super::SEARCH_BEYOND
+            }),
         },
         super::MapMetric {
             column: "hysteresis",
@@ -620,17 +629,36 @@ pub fn ramp_cells(p: &Params, plan: &RunPlan, at_rate: RampEnd, at_half: RampEnd
     row.cells()
 }
 
-/// V_A of `p` over the range `search`, when its search found one.
-fn linear_critical_speed(p: &Params, search: crate::sweep::LinearSearch) -> Option<f64> {
+/// V_A of `p` over the range `search` (when its search found one) and how the search
+/// ended (none where the parameters have no linear model: as `linear_stability`'s
+/// invalid rows).
+fn linear_critical_speed(p: &Params, search: crate::sweep::LinearSearch) -> LinearOutcome {
     match crate::stability::critical_speed_scan(p, search) {
-        Ok(o) if o.status == SearchStatus::Found => o.speed_m_s,
-        _ => None,
+        Ok(o) => LinearOutcome {
+            speed: o.speed_m_s.filter(|_| o.status == SearchStatus::Found),
+            search: Some(o.status.name()),
+        },
+        Err(_) => LinearOutcome {
+            speed: None,
+            search: None,
+        },
     }
 }
 
-/// The columns comparing V_B with V_A: `linear_critical_speed`, `hysteresis` and `loss`
-/// (the margin of "at V_A": 2 % of V_A or `width`, the uncertainty of V_B).
-fn set_linear(row: &mut super::Row, vb: Option<f64>, va: Option<f64>, width: f64) {
+/// V_A and its search's outcome ([`linear_critical_speed`]).
+#[derive(Clone, Copy, Debug)]
+struct LinearOutcome {
+    /// V_A [m/s], when found.
+    speed: Option<f64>,
+    /// How the search ended (`linear_stability`'s `search` values).
+    search: Option<&'static str>,
+}
+
+/// The columns comparing V_B with V_A: `linear_critical_speed`, `linear_search`,
+/// `hysteresis` and `loss` (the margin of "at V_A": 2 % of V_A or `width`, the
+/// uncertainty of V_B).
+fn set_linear(row: &mut super::Row, vb: Option<f64>, linear: LinearOutcome, width: f64) {
+    let va = linear.speed;
     let both = vb.zip(va);
     let loss = both.map(|(vb, va)| {
         let margin = (SUBCRITICAL_MARGIN * va).max(width);
@@ -643,6 +671,10 @@ fn set_linear(row: &mut super::Row, vb: Option<f64>, va: Option<f64>, width: f64
         }
     });
     row.set("linear_critical_speed", Cell::opt(va))
+        .set(
+            "linear_search",
+            linear.search.map_or(Cell::Empty, Cell::Text),
+        )
         .set("hysteresis", Cell::opt(both.map(|(vb, va)| va - vb)))
         .set("loss", loss.map_or(Cell::Empty, Cell::Text));
 }

@@ -539,6 +539,20 @@ mod tests {
                 assert!(!w.meaning.is_empty() && !w.unit.is_empty() && w.unit != "-");
             }
         }
+        // Every critical-speed map reads where its search ended, from a column the
+        // scenario has (else a speed beyond the range would be drawn as no value).
+        for &k in ScenarioKind::ALL {
+            for m in k.maps() {
+                if m.column.ends_with("critical_speed") {
+                    let b = m
+                        .beyond
+                        .unwrap_or_else(|| panic!("{}: {}", k.name(), m.column));
+                    assert!(k.column(b.column).is_some(), "{}: {}", k.name(), b.column);
+                } else {
+                    assert_eq!(m.beyond, None, "{}: {}", k.name(), m.column);
+                }
+            }
+        }
         // Every status belongs to some kind.
         for s in Status::ALL {
             assert!(ScenarioKind::ALL.iter().any(|k| k.statuses().contains(&s)));

@@ -624,6 +624,7 @@ fn critical_speed_bisection_finds_the_linear_critical_speed_on_a_linear_model() 
                 assert!(rel(vb, va) < 0.02, "row {i}: V_B {vb} vs V_A {va}");
                 let va_lin = num(r, "linear_critical_speed").unwrap();
                 assert!(rel(va_lin, va) < 0.005, "row {i}: {va_lin} vs {va}");
+                assert_eq!(r["linear_search"], "found", "row {i}");
                 assert!((num(r, "hysteresis").unwrap() - (va_lin - vb)).abs() < 1e-9);
                 assert_eq!(r["loss"], "supercritical", "row {i}");
                 assert!(
@@ -634,8 +635,12 @@ fn critical_speed_bisection_finds_the_linear_critical_speed_on_a_linear_model() 
             }
             None => {
                 assert_eq!(r["status"], "stable_to_limit", "row {i}: {r:?}");
+                // The closed form's V_A is above the range too: the V_A search says so,
+                // and the V_A map draws the cell past its colour bar.
+                assert_eq!(r["linear_search"], "stable_to_limit", "row {i}: {r:?}");
                 for k in [
                     "critical_speed",
+                    "linear_critical_speed",
                     "speed_stable",
                     "speed_hunting",
                     "hysteresis",
