@@ -1425,20 +1425,27 @@ values = ["solid", "irw"]
         Sweep::parse(SWEEP, Path::new("maptest.toml")).unwrap()
     }
 
+    /// The header line of a test's `variants.csv` of `sweep`: `index`, its axes' keys,
+    /// its scenario's columns with their units (the reader skips the header).
+    fn csv_header(sweep: &Sweep) -> String {
+        let mut text = String::from("index");
+        for a in &sweep.axes {
+            text.push_str(&format!(",{}", a.key.key()));
+        }
+        for c in sweep.scenario.kind.columns() {
+            text.push_str(&format!(",{} [{}]", c.name, c.unit));
+        }
+        text.push('\n');
+        text
+    }
+
     /// Writes a `variants.csv` of `sweep` whose `critical_speed` of the variant at
     /// coordinates `c` is `f(c)` (m/s; `None`: empty, status `linear_failed`).
     fn write_csv(sweep: &Sweep, f: impl Fn(&[usize]) -> Option<f64>) -> tempdir::Dir {
         let kind = sweep.scenario.kind;
         let col = kind.column("critical_speed").unwrap();
         let n_cols = kind.columns().len();
-        let mut text = String::from("index");
-        for a in &sweep.axes {
-            text.push_str(&format!(",{}", a.key.key()));
-        }
-        for c in kind.columns() {
-            text.push_str(&format!(",{} [{}]", c.name, c.unit));
-        }
-        text.push('\n');
+        let mut text = csv_header(sweep);
         for i in 0..sweep.len() {
             let c = sweep.coords(i);
             let mut cells = vec![String::new(); n_cols];
@@ -1504,14 +1511,7 @@ values = ["solid", "irw"]
             kind.column("critical_speed").unwrap(),
             kind.column("search").unwrap(),
         );
-        let mut text = String::from("index");
-        for a in &s.axes {
-            text.push_str(&format!(",{}", a.key.key()));
-        }
-        for c in kind.columns() {
-            text.push_str(&format!(",{} [{}]", c.name, c.unit));
-        }
-        text.push('\n');
+        let mut text = csv_header(&s);
         // Conicity 0.1 (ix 0): stable to the limit; ix 2, kx 8 MN/m: unstable at the
         // lowest speed; the rest found at 30 + ix m/s.
         for i in 0..s.len() {
@@ -1616,11 +1616,7 @@ values = ["solid", "irw"]
             Path::new("pts.toml"),
         )
         .unwrap();
-        let mut pts = String::from("index,wheel.conicity,primary.kx");
-        for c in kind.columns() {
-            pts.push_str(&format!(",{} [{}]", c.name, c.unit));
-        }
-        pts.push('\n');
+        let mut pts = csv_header(&sampled);
         for i in 0..sampled.len() {
             let mut cells = vec![String::new(); kind.columns().len()];
             cells[0] = "stable".into();
@@ -1791,11 +1787,7 @@ values = ["solid", "irw"]
         );
         // Unstable from conicity index 2 for solid, 3 for irw; the growth rate is
         // noise of either sign; (conicity 0.4, 4 MN/m, irw) is undetermined.
-        let mut text = String::from("index,wheel.conicity,primary.kx,wheelset.kind");
-        for c in kind.columns() {
-            text.push_str(&format!(",{} [{}]", c.name, c.unit));
-        }
-        text.push('\n');
+        let mut text = csv_header(&s);
         for i in 0..s.len() {
             let c = s.coords(i);
             let mut cells = vec![String::new(); kind.columns().len()];
@@ -2199,14 +2191,7 @@ values = ["solid", "irw"]
             let kind = s.scenario.kind;
             kinds.insert(kind.name());
             let statuses = kind.statuses();
-            let mut csv = String::from("index");
-            for a in &s.axes {
-                csv.push_str(&format!(",{}", a.key.key()));
-            }
-            for c in kind.columns() {
-                csv.push_str(&format!(",{} [{}]", c.name, c.unit));
-            }
-            csv.push('\n');
+            let mut csv = csv_header(&s);
             for i in 0..s.len() {
                 let status = statuses[(i as usize) % statuses.len()];
                 let empty = i % 11 == 3;

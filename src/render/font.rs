@@ -317,6 +317,16 @@ mod tests {
         b
     }
 
+    /// The largest difference of any channel of any pixel of two same-size canvases.
+    fn worst_difference(a: &Canvas, b: &Canvas) -> u8 {
+        a.rgba
+            .iter()
+            .zip(&b.rgba)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0)
+    }
+
     #[test]
     fn capital_h_has_the_font_metrics() {
         // DejaVu Sans: cap height 1493 / 2048 em, ascender 1901, descender -483; a
@@ -369,17 +379,13 @@ mod tests {
         // Rotated text sets it the same: at angle 0 within a level of draw_text.
         let mut r = Canvas::new(40, 20, WHITE);
         let w = text_width("V_{A}", 1) as f64;
-        draw_text_rotated(&mut r, (5.0 + w / 2.0, 2.0 + 8.0), 0.0, "V_{A}", 1, BLACK);
+        let centre = (5.0 + w / 2.0, 2.0 + BODY_LINE as f64 / 2.0);
+        draw_text_rotated(&mut r, centre, 0.0, "V_{A}", 1, BLACK);
         let mut t = Canvas::new(40, 20, WHITE);
         draw_text(&mut t, 5, 2, "V_{A}", 1, BLACK);
-        let worst = r
-            .rgba
-            .iter()
-            .zip(&t.rgba)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap();
-        assert!(worst <= 2, "rotated at 0 differs by {worst} levels");
+        let worst = worst_difference(&r, &t);
+        eprintln!("V_A turned by 0 against straight: {worst} levels");
+        assert!(worst <= 1, "rotated at 0 differs by {worst} levels");
         // The marks are not drawn: `_{A}` has no underscore's ink below the A.
         let mut u = Canvas::new(40, 20, WHITE);
         draw_text(&mut u, 0, 0, "_A", 1, BLACK);
@@ -491,13 +497,7 @@ mod tests {
         let centre = (40.0 + tw as f64 / 2.0, 52.0 + BODY_LINE as f64 / 2.0);
         let mut zero = Canvas::new(120, 120, WHITE);
         draw_text_rotated(&mut zero, centre, 0.0, text, 1, BLACK);
-        let worst = straight
-            .rgba
-            .iter()
-            .zip(&zero.rgba)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap();
+        let worst = worst_difference(&straight, &zero);
         assert!(
             worst <= 1,
             "angle 0 differs from draw_text by {worst} levels"
