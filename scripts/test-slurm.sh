@@ -180,7 +180,11 @@ to = 1e8
 steps = 64
 scale = "log"
 EOF
-BATCH=256
+# 16 batches a task: the kill below must land between task 1's second checkpoint and
+# its end. With 256 (4 batches, the task done in 1.15 s on the 2-vCPU CI machine) that
+# window was about 0.6 s against a poll of about 0.15 s, and a CI run on 2026-12-24
+# saw the task finish first ("task 1 finished before it could be killed").
+BATCH=64
 "$RAILSWEEP" run sweep.toml --backend cpu --batch $BATCH --out single --quiet | tail -n 2
 
 # 1. The array and the merge through `railsweep slurm --submit`.
