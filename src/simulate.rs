@@ -344,6 +344,7 @@ impl History {
             y_label: "y [mm]".into(),
             series: ws_series(ws::Y, 1e3, "y"),
             x_log: false,
+            ..Panel::default()
         });
         panels.push(Panel {
             title: "Wheelset yaw angles".into(),
@@ -351,6 +352,7 @@ impl History {
             y_label: "yaw [mrad]".into(),
             series: ws_series(ws::PSI, 1e3, "yaw"),
             x_log: false,
+            ..Panel::default()
         });
         if self.config.n_fr() > 0 {
             panels.push(Panel {
@@ -364,6 +366,7 @@ impl History {
                     })
                     .collect(),
                 x_log: false,
+                ..Panel::default()
             });
         }
         Figure {

@@ -27,6 +27,7 @@
 //!         y_label: "y [m]".into(),
 //!         series: vec![Series::new("y1", t, y)],
 //!         x_log: false,
+//!         ..Panel::default()
 //!     }],
 //! };
 //! fig.save_png(std::path::Path::new("plot.png")).unwrap();
@@ -45,5 +46,5 @@ pub mod raster;
 
 pub use colormap::Colormap;
 pub use heatmap::{ContourLevel, HeatAxis, HeatPanel, Heatmap};
-pub use plot::{nice_ticks, Figure, Panel, Series, Ticks, PALETTE};
+pub use plot::{nice_ticks, Bound, Figure, Panel, Series, Ticks, PALETTE};
 pub use raster::{Canvas, Rect, RenderError};

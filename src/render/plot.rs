@@ -5,6 +5,13 @@
 //! numeric tick labels, axis labels, a title and a legend. Non-finite data
 //! points break the line instead of failing; a panel without any finite
 //! point shows an empty box with the note "no finite data".
+//!
+//! Points that have no value for a known reason are marked rather than left out
+//! (matplotlib's `^`, `v` and `x` markers): a value beyond the range searched
+//! (`y = ±inf` with [`Panel::above`] / [`Panel::below`] set: a critical speed stable to
+//! the top speed searched) is a triangle at that bound pointing past it, a flagged
+//! point ([`Series::flagged`]: a diverged variant) a cross on the bottom edge; the
+//! legend names each kind of mark present.
 
 use std::path::Path;
 
@@ -55,17 +62,34 @@ pub struct Series {
     pub x: Vec<f64>,
     /// Ordinates.
     pub y: Vec<f64>,
+    /// Points with no value for the panel's [`Panel::flagged_label`] (a diverged
+    /// variant), by index: a cross on the plot's bottom edge at their `x` in the
+    /// series' colour, their `y` not drawn. Shorter than `x` (empty by default): the
+    /// points past its end are not flagged.
+    pub flagged: Vec<bool>,
 }
 
 impl Series {
-    /// Creates a series from a label and its coordinates.
+    /// Creates a series from a label and its coordinates, no point flagged.
     pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
         Series {
             label: label.into(),
             x,
             y,
+            flagged: Vec::new(),
         }
     }
+}
+
+/// What a point at `y = +inf` (or `-inf`) of a [`Panel`] stands for: a value beyond
+/// `value`, the end of the range searched (a critical speed stable to 540 km/h).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Bound {
+    /// The bound, in the panel's y units: the triangle's centre, and the y axis reaches
+    /// it wherever such a point is drawn.
+    pub value: f64,
+    /// The legend's words for it ("stable to 540 km/h (above the range)").
+    pub label: String,
 }
 
 /// One set of axes with its series.
@@ -83,6 +107,13 @@ pub struct Panel {
     /// decades, or at 1-2-5 within less than two decades ([`log_ticks`]); points at
     /// x ≤ 0 are breaks in the line. Linear when no finite x is positive.
     pub x_log: bool,
+    /// Points at `y = +inf` lie above this bound: drawn as a triangle pointing up at it
+    /// in the series' colour. `None`: `+inf` is a break in the line, as `NaN`.
+    pub above: Option<Bound>,
+    /// Points at `y = -inf` lie below this bound: a triangle pointing down at it.
+    pub below: Option<Bound>,
+    /// The legend's words for the points of [`Series::flagged`] ("diverged" when empty).
+    pub flagged_label: String,
 }
 
 /// A whole image: an optional title and panels stacked vertically, each
@@ -368,18 +399,75 @@ fn series_points(s: &Series) -> impl Iterator<Item = Option<(f64, f64)>> + '_ {
     })
 }
 
-/// Data bounds of all finite points in a panel, if there are any.
+/// How a point of a series is marked instead of joined into its line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mark {
+    /// Beyond [`Panel::above`]: a triangle pointing up at that bound.
+    Above,
+    /// Beyond [`Panel::below`]: a triangle pointing down at that bound.
+    Below,
+    /// [`Series::flagged`]: a cross on the bottom edge.
+    Flagged,
+}
+
+/// The marked points of series `s` in `panel`: `(x, mark)`, `x` finite.
+fn marks<'a>(panel: &'a Panel, s: &'a Series) -> impl Iterator<Item = (f64, Mark)> + 'a {
+    s.x.iter().enumerate().filter_map(move |(i, &x)| {
+        let y = s.y.get(i).copied().unwrap_or(f64::NAN);
+        let mark = if s.flagged.get(i) == Some(&true) {
+            Mark::Flagged
+        } else if y == f64::INFINITY && panel.above.is_some() {
+            Mark::Above
+        } else if y == f64::NEG_INFINITY && panel.below.is_some() {
+            Mark::Below
+        } else {
+            return None;
+        };
+        x.is_finite().then_some((x, mark))
+    })
+}
+
+/// The marks present in `panel`, in the legend's order.
+fn marks_present(panel: &Panel) -> Vec<Mark> {
+    [Mark::Above, Mark::Below, Mark::Flagged]
+        .into_iter()
+        .filter(|&m| {
+            panel
+                .series
+                .iter()
+                .any(|s| marks(panel, s).any(|(_, k)| k == m))
+        })
+        .collect()
+}
+
+/// Data bounds of all finite points in a panel, and of the marked ones (their `x`;
+/// the bound of those beyond it as their `y`), if there are any.
 fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
-    let mut b: Option<((f64, f64), (f64, f64))> = None;
+    let bound = |b: &Option<Bound>| b.as_ref().map(|b| b.value).filter(|v| v.is_finite());
+    let mut xs: Option<(f64, f64)> = None;
+    let mut ys: Option<(f64, f64)> = None;
+    let grow = |r: &mut Option<(f64, f64)>, v: f64| {
+        *r = Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))));
+    };
     for s in &panel.series {
         for (x, y) in series_points(s).flatten() {
-            b = Some(match b {
-                None => ((x, x), (y, y)),
-                Some(((x0, x1), (y0, y1))) => ((x0.min(x), x1.max(x)), (y0.min(y), y1.max(y))),
-            });
+            grow(&mut xs, x);
+            grow(&mut ys, y);
+        }
+        for (x, m) in marks(panel, s) {
+            grow(&mut xs, x);
+            let y = match m {
+                Mark::Above => bound(&panel.above),
+                Mark::Below => bound(&panel.below),
+                Mark::Flagged => None,
+            };
+            if let Some(y) = y {
+                grow(&mut ys, y);
+            }
         }
     }
-    b
+    // Only flagged points: a unit range at 0 for the crosses on the bottom edge.
+    Some((xs?, ys.unwrap_or((0.0, 1.0))))
 }
 
 /// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
@@ -447,7 +535,11 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
         let pos = panel
             .series
             .iter()
-            .flat_map(|s| series_points(s).flatten())
+            .flat_map(|s| {
+                series_points(s)
+                    .flatten()
+                    .chain(marks(panel, s).map(|(x, _)| (x, 0.0)))
+            })
             .filter(|&(x, _)| x > 0.0)
             .fold(None, |b: Option<(f64, f64)>, (x, _)| {
                 Some(b.map_or((x, x), |(lo, hi)| (lo.min(x), hi.max(x))))
@@ -603,9 +695,72 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
             None => (f64::NAN, f64::NAN),
         }));
         canvas.draw_polyline(&pts, LINE_WIDTH, series_color(i), clip);
+        // A point with no neighbour to join (between breaks or marks) is a dot the
+        // size of a mark, not a speck of the line's width.
+        let finite = |k: usize| {
+            pts.get(k)
+                .is_some_and(|p: &(f64, f64)| p.0.is_finite() && p.1.is_finite())
+        };
+        for k in (0..pts.len()).filter(|&k| finite(k)) {
+            if (k == 0 || !finite(k - 1)) && !finite(k + 1) {
+                let (cx, cy) = pts[k];
+                let disc: Vec<(f64, f64)> = (0..24)
+                    .map(|j| {
+                        let a = j as f64 * std::f64::consts::TAU / 24.0;
+                        (cx + DOT_RADIUS * a.cos(), cy + DOT_RADIUS * a.sin())
+                    })
+                    .collect();
+                canvas.fill_polygon(&disc, series_color(i), clip);
+            }
+        }
+    }
+    // The marks over the lines, each at its x; those beyond a bound at the bound, the
+    // crosses on the bottom edge. Their clip leaves room for a triangle at the frame.
+    let mark_clip = plot.inflate(MARK_SIZE as i32 + 1);
+    let bottom = (plot.y + plot.h) as f64 - 1.0 - MARK_SIZE;
+    for (i, s) in panel.series.iter().enumerate() {
+        for (x, m) in marks(panel, s) {
+            let y = match m {
+                Mark::Above => panel.above.as_ref().map(|b| py(b.value)),
+                Mark::Below => panel.below.as_ref().map(|b| py(b.value)),
+                Mark::Flagged => Some(bottom),
+            };
+            if let Some(y) = y {
+                draw_mark(canvas, m, (px(x), y), series_color(i), mark_clip);
+            }
+        }
     }
 
     draw_legend(canvas, panel, plot);
+}
+
+/// Half the size of a mark [px]: a triangle's half-width, a cross's arm.
+const MARK_SIZE: f64 = 5.0;
+
+/// Radius of a lone point's dot [px] (a point with no finite neighbour).
+const DOT_RADIUS: f64 = 3.0;
+
+/// Draws mark `m` centred at `c` (pixel coordinates) in `color`.
+fn draw_mark(canvas: &mut Canvas, m: Mark, (cx, cy): (f64, f64), color: [u8; 4], clip: Rect) {
+    let r = MARK_SIZE;
+    match m {
+        // Apex away from the range: up for values above it, down for those below.
+        Mark::Above | Mark::Below => {
+            let d = if m == Mark::Above { -1.0 } else { 1.0 };
+            let tri = [
+                (cx, cy + d * r),
+                (cx + r, cy - d * 0.8 * r),
+                (cx - r, cy - d * 0.8 * r),
+            ];
+            canvas.fill_polygon(&tri, color, clip);
+        }
+        Mark::Flagged => {
+            let a = 0.75 * r;
+            let w = 1.5;
+            canvas.draw_polyline(&[(cx - a, cy - a), (cx + a, cy + a)], w, color, clip);
+            canvas.draw_polyline(&[(cx - a, cy + a), (cx + a, cy - a)], w, color, clip);
+        }
+    }
 }
 
 fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
@@ -613,13 +768,26 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
     if n == 0 {
         return;
     }
+    // The marks present, each a row after the series' (kept when series are cut).
+    let mark_rows: Vec<(Mark, String)> = marks_present(panel)
+        .into_iter()
+        .map(|m| {
+            let label = match m {
+                Mark::Above => panel.above.as_ref().map_or("", |b| b.label.as_str()),
+                Mark::Below => panel.below.as_ref().map_or("", |b| b.label.as_str()),
+                Mark::Flagged if panel.flagged_label.is_empty() => "diverged",
+                Mark::Flagged => panel.flagged_label.as_str(),
+            };
+            (m, label.to_string())
+        })
+        .collect();
     const ROW: i32 = GLYPH_SIZE + 2;
     const SWATCH: i32 = 18;
     let max_label_px = plot.w - 8 - (PAD + SWATCH + PAD + PAD);
     if max_label_px < 3 * GLYPH_SIZE {
         return;
     }
-    let rows_fit = ((plot.h - 8 - 6) / ROW).max(0) as usize;
+    let rows_fit = (((plot.h - 8 - 6) / ROW).max(0) as usize).saturating_sub(mark_rows.len());
     if rows_fit == 0 {
         return;
     }
@@ -641,13 +809,19 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
         })
         .collect();
     let more_text = (more > 0).then(|| fit_text(&format!("+{more} more"), max_label_px));
+    let mark_labels: Vec<String> = mark_rows
+        .iter()
+        .map(|(_, l)| fit_text(l, max_label_px))
+        .collect();
     let text_w = labels
         .iter()
         .chain(more_text.iter())
+        .chain(mark_labels.iter())
         .map(|l| Canvas::text_width(l, 1))
         .max()
         .unwrap_or(0);
-    let rows = (shown + usize::from(more > 0)) as i32;
+    let series_rows = shown + usize::from(more > 0);
+    let rows = (series_rows + mark_rows.len()) as i32;
     let box_w = PAD + SWATCH + PAD + text_w + PAD;
     let box_h = rows * ROW + 6;
     let bx = plot.x + plot.w - 4 - box_w;
@@ -670,6 +844,16 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
     if let Some(t) = more_text {
         let row_y = by + 3 + shown as i32 * ROW;
         canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 1, &t, 1, NOTE);
+    }
+    // Each mark in the text's colour, centred on the swatch.
+    for (k, ((m, _), label)) in mark_rows.iter().zip(&mark_labels).enumerate() {
+        let row_y = by + 3 + (series_rows + k) as i32 * ROW;
+        let c = (
+            (bx + PAD) as f64 + SWATCH as f64 / 2.0,
+            row_y as f64 + ROW as f64 / 2.0,
+        );
+        draw_mark(canvas, *m, c, TEXT, rect.inflate(-1));
+        canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 1, label, 1, TEXT);
     }
 }
 
@@ -801,6 +985,7 @@ mod tests {
                 y_label: String::new(),
                 series: vec![Series::new("", x, y)],
                 x_log: false,
+                ..Panel::default()
             }],
         }
     }
@@ -920,6 +1105,113 @@ mod tests {
         fig.render();
     }
 
+    /// Regression (a critical speed stable to the top speed searched, or a diverged
+    /// variant, was a silent gap in a line plot): a point beyond [`Panel::above`] is a
+    /// triangle pointing up at that bound (the y axis reaching it), one beyond
+    /// [`Panel::below`] one pointing down, a flagged point a cross on the bottom edge;
+    /// each in its series' colour at its x, each kind named by a legend row. Without a
+    /// bound, `+inf` stays a break.
+    #[test]
+    fn points_beyond_the_range_or_flagged_are_marked_where_they_lie() {
+        let x: Vec<f64> = (0..=10).map(|i| i as f64).collect();
+        let mut y: Vec<f64> = (0..=10).map(|i| i as f64 * 0.5).collect();
+        y[5] = f64::INFINITY;
+        y[7] = f64::NEG_INFINITY;
+        y[3] = f64::NAN;
+        let mut line = Series::new("V", x, y);
+        line.flagged = vec![false, false, false, true];
+        let fig = |above: bool, below: bool| Figure {
+            width: 700,
+            height: 400,
+            panels: vec![Panel {
+                series: vec![line.clone()],
+                // Values 0..5 and the bounds 10 and -4: the ticks run -4 to 10.
+                above: above.then(|| Bound {
+                    value: 10.0,
+                    label: "stable to 10 (above the range)".into(),
+                }),
+                below: below.then(|| Bound {
+                    value: -4.0,
+                    label: "below".into(),
+                }),
+                flagged_label: "diverged".into(),
+                ..Panel::default()
+            }],
+            ..Figure::default()
+        };
+        let c = fig(true, true).render();
+        if let Some(dir) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            c.write_png(&Path::new(&dir).join("marks.png")).unwrap();
+        }
+        let f = frame(&c);
+        let col = series_color(0);
+        let px = |x: f64| (f.x as f64 + 0.5 + x / 10.0 * (f.w - 1) as f64) as i32;
+        let py =
+            |y: f64| (f.y as f64 + f.h as f64 - 0.5 - (y + 4.0) / 14.0 * (f.h - 1) as f64) as i32;
+        // Pixels of the series' colour in row `r` within 6 px of column `cx`.
+        let width = |c: &Canvas, cx: i32, r: i32| {
+            (cx - 6..=cx + 6)
+                .filter(|&x| c.pixel(x as u32, r as u32) == col)
+                .count()
+        };
+        // Up at the top bound: wide 3 px under the bound, narrow 3 px over it.
+        let (cx, cy) = (px(5.0), py(10.0));
+        assert_eq!(cy, f.y, "the axis reaches the bound 10 at its top");
+        assert!(
+            width(&c, cx, cy + 3) > 5 && width(&c, cx, cy - 3) < 4,
+            "no upward triangle at ({cx}, {cy}): rows {} / {}",
+            width(&c, cx, cy + 3),
+            width(&c, cx, cy - 3)
+        );
+        // A lone point (x = 4, between a break and a mark) is a dot, not a 2 px speck.
+        assert!(width(&c, px(4.0), py(2.0)) >= 5, "no dot at x = 4");
+        // Down at the bottom bound.
+        let (cx, cy) = (px(7.0), py(-4.0));
+        assert_eq!(
+            cy,
+            f.y + f.h - 1,
+            "the axis reaches the bound -4 at its bottom"
+        );
+        assert!(
+            width(&c, cx, cy - 3) > 5 && width(&c, cx, cy + 3) < 4,
+            "no downward triangle at ({cx}, {cy})"
+        );
+        // The cross on the bottom edge at x = 3 (its centre 6 px above the frame's
+        // last row), its arms through the four corners of a 7 px box.
+        let (cx, cy) = (px(3.0), f.y + f.h - 1 - 5);
+        for (dx, dy) in [(-3, -3), (3, 3), (-3, 3), (3, -3), (0, 0)] {
+            assert!(
+                close_to_color(&c, cx + dx, cy + dy, col, 1),
+                "cross at ({cx}, {cy}) + ({dx}, {dy})"
+            );
+        }
+        assert!(!close_to_color(&c, cx, cy - 5, col, 1) && !close_to_color(&c, cx - 5, cy, col, 0));
+        // Legend rows: the line, then one per kind of mark (above, below, flagged).
+        let legend_bottom = |c: &Canvas| {
+            (0..c.height)
+                .rev()
+                .find(|&y| c.pixel(c.width - 3 * PAD as u32 - 10, y) == LEGEND_BORDER)
+                .unwrap()
+        };
+        let plain = fig(false, false).render();
+        let ff = frame(&plain);
+        assert_eq!(ff.y, f.y);
+        const ROW: u32 = GLYPH_SIZE as u32 + 2;
+        // Without bounds the flagged cross is still a row.
+        assert_eq!(legend_bottom(&c), legend_bottom(&plain) + 2 * ROW);
+        // Without bounds, +inf and -inf are breaks: nothing at their x, and the axis
+        // is the values' own (0 to 5).
+        let pxp = |x: f64| (ff.x as f64 + 0.5 + x / 10.0 * (ff.w - 1) as f64) as i32;
+        let top =
+            |x: f64| (ff.y..ff.y + ff.h).find(|&r| plain.pixel(pxp(x) as u32, r as u32) == col);
+        assert_eq!(top(5.0), None, "a break at x = 5");
+        assert_eq!(top(7.0), None, "a break at x = 7");
+        assert!(
+            top(10.0).is_some_and(|r| r < ff.y + 4),
+            "the values reach the top"
+        );
+    }
+
     #[test]
     fn empty_and_degenerate_panels() {
         let fig = Figure {
@@ -934,6 +1226,7 @@ mod tests {
                     y_label: "y [m]".into(),
                     series: vec![Series::new("nothing", vec![], vec![])],
                     x_log: false,
+                    ..Panel::default()
                 },
                 Panel {
                     title: "all NaN".into(),
@@ -1034,6 +1327,7 @@ mod tests {
                     y_label: "y [m]".into(),
                     series,
                     x_log: false,
+                    ..Panel::default()
                 },
                 Panel {
                     title: "Yaw".into(),
@@ -1045,6 +1339,7 @@ mod tests {
                         t.iter().map(|&t| 2e-6 * (t * 3.0).cos()).collect(),
                     )],
                     x_log: false,
+                    ..Panel::default()
                 },
             ],
         }

@@ -429,6 +429,61 @@ impl Canvas {
         write_atomic(path, &bytes)
     }
 
+    /// Fills the polygon through `points` (pixel coordinates, y down; closed from the
+    /// last point back to the first; a marker such as a triangle), clipped to `clip`.
+    /// Each pixel is covered by the share of its 4 x 4 sample points inside the polygon
+    /// (the even-odd rule), so edges are anti-aliased and the pixels depend on nothing
+    /// but the points. A polygon with a non-finite point, or of fewer than 3, is not
+    /// drawn.
+    pub fn fill_polygon(&mut self, points: &[(f64, f64)], color: [u8; 4], clip: Rect) {
+        if points.len() < 3 || points.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
+            return;
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for &(px, py) in points {
+            (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
+        }
+        let at = |v: f64| v.clamp(-1e9, 1e9) as i32;
+        let bbox = Rect::new(
+            at(x0.floor()),
+            at(y0.floor()),
+            at(x1.ceil()) - at(x0.floor()) + 1,
+            at(y1.ceil()) - at(y0.floor()) + 1,
+        );
+        let area = intersect(intersect(clip, self.bounds()), bbox);
+        const N: u32 = 4;
+        let inside = |sx: f64, sy: f64| {
+            let mut odd = false;
+            let mut j = points.len() - 1;
+            for (i, &(xi, yi)) in points.iter().enumerate() {
+                let (xj, yj) = points[j];
+                if (yi > sy) != (yj > sy) && sx < xi + (sy - yi) / (yj - yi) * (xj - xi) {
+                    odd = !odd;
+                }
+                j = i;
+            }
+            odd
+        };
+        for y in area.y as i64..area.bottom() {
+            for x in area.x as i64..area.right() {
+                let mut hits = 0u32;
+                for j in 0..N {
+                    for i in 0..N {
+                        let sx = x as f64 + (i as f64 + 0.5) / N as f64;
+                        let sy = y as f64 + (j as f64 + 0.5) / N as f64;
+                        hits += u32::from(inside(sx, sy));
+                    }
+                }
+                self.blend_pixel(x, y, color, hits as f32 / (N * N) as f32);
+            }
+        }
+    }
+
     /// Copies an RGBA8 image `w` x `h` (`rgba`, rows top to bottom) onto the canvas
     /// with its top-left pixel at (`x`, `y`), replacing the pixels (no blending),
     /// clipped to the canvas.
@@ -696,6 +751,56 @@ mod tests {
                 "seed {seed}, case {case}: width {width}, points {points:?}"
             );
         }
+    }
+
+    /// A filled polygon covers each pixel by its area inside: a triangle's pixels sum
+    /// to its area (within the 4 x 4 sampling's error along its edges), a square on
+    /// pixel edges fills whole pixels and nothing around them, and the apex pointing up
+    /// is at the top (a flipped `y` would put the wide base there).
+    #[test]
+    fn a_filled_polygon_covers_each_pixel_by_its_area_inside() {
+        let mut c = Canvas::new(40, 40, [0, 0, 0, 0]);
+        let full = Rect::new(0, 0, 40, 40);
+        c.fill_polygon(
+            &[(10.0, 10.0), (20.0, 10.0), (20.0, 20.0), (10.0, 20.0)],
+            RED,
+            full,
+        );
+        for y in 0..40 {
+            for x in 0..40 {
+                let inside = (10..20).contains(&x) && (10..20).contains(&y);
+                assert_eq!(c.pixel(x, y)[3], if inside { 255 } else { 0 }, "({x}, {y})");
+            }
+        }
+        // An upward triangle, apex (20, 4), base y = 24 from x = 10 to 30: area 200.
+        let mut c = Canvas::new(40, 40, [0, 0, 0, 0]);
+        c.fill_polygon(&[(20.0, 4.0), (30.0, 24.0), (10.0, 24.0)], RED, full);
+        let area: f64 = c.rgba.chunks(4).map(|p| p[3] as f64 / 255.0).sum();
+        assert!((area - 200.0).abs() < 2.0, "covered {area} px, area 200");
+        let row = |y: u32| (0..40).filter(|&x| c.pixel(x, y)[3] > 128).count();
+        assert!(
+            row(6) < 4 && row(22) > 16,
+            "rows 6: {}, 22: {}",
+            row(6),
+            row(22)
+        );
+        assert_eq!(
+            row(2) + row(26),
+            0,
+            "nothing above the apex or below the base"
+        );
+        // Clipped, and a non-finite point draws nothing.
+        let mut d = Canvas::new(40, 40, [0, 0, 0, 0]);
+        d.fill_polygon(
+            &[(20.0, 4.0), (30.0, 24.0), (10.0, 24.0)],
+            RED,
+            Rect::new(0, 0, 20, 40),
+        );
+        assert!((20..40).all(|x| (0..40).all(|y| d.pixel(x, y)[3] == 0)));
+        assert!((0..20).all(|x| (0..40).all(|y| d.pixel(x, y) == c.pixel(x, y))));
+        let mut e = Canvas::new(40, 40, [0, 0, 0, 0]);
+        e.fill_polygon(&[(20.0, f64::NAN), (30.0, 24.0), (10.0, 24.0)], RED, full);
+        assert!(e.rgba.iter().all(|&b| b == 0));
     }
 
     #[test]
