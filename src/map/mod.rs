@@ -17,7 +17,7 @@ use crate::params::{self, Kind, P};
 use crate::render::contour::round_levels;
 use crate::render::heatmap::{BoundaryLine, Painter, FLAG_DIVERGED};
 use crate::render::{
-    Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
+    Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
 use crate::results::Column;
 use crate::scenario::{Boundary, MapMetric, TitleSpeed};
@@ -963,15 +963,26 @@ pub fn draw(
     }
     // Text, not drawn: a subscript as `V_A` ([`crate::render::font::plain`]).
     let (above, below) = beyond_labels(sweep, &m);
+    let line_plot = sweep.is_grid() && lay.y.is_none();
+    // What the marks mean, as the picture draws them: cells, points or a line's marks.
+    let empty = if line_plot {
+        format!("Crosses on the bottom edge: {hatched_label}; breaks in a line: no value.")
+    } else if sweep.is_grid() {
+        format!("Hatched cells: {hatched_label}; grey cells: no value.")
+    } else {
+        format!("Dark red points: {hatched_label}; grey points: no value.")
+    };
     let beyond = if above.is_empty() {
         String::new()
+    } else if line_plot {
+        format!(" Triangles pointing up at the top of the range: {above}; pointing down at its bottom: {below}.")
     } else {
         format!(
             " The colormap's top colour past the colour bar: {above}; its bottom colour: {below}."
         )
     };
     let caption = crate::render::font::plain(&format!(
-        "{shown}{}; {fixed_keys}. Hatched cells: {hatched_label}; grey cells: no value.{beyond}",
+        "{shown}{}; {fixed_keys}. {empty}{beyond}",
         lay.panels
             .as_ref()
             .map(|p| {
@@ -984,28 +995,7 @@ pub fn draw(
         draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
-        let mut series = Vec::new();
-        for (p, vals) in data.values.iter().enumerate() {
-            let label = match &lay.panels {
-                Some(a) => shown_setting(sweep, a.k, sweep.axes[a.k].values[p]),
-                None => quantity.to_string(),
-            };
-            series.push(Series::new(label, lay.x.values.clone(), vals.clone()));
-        }
-        Figure {
-            width: size.0,
-            height: size.1,
-            title: title.clone(),
-            subtitle: fixed.clone(),
-            panels: vec![Panel {
-                title: String::new(),
-                x_label: lay.x.label.clone(),
-                y_label: lay.shown.label.clone(),
-                series,
-                x_log: lay.x.log,
-            }],
-        }
-        .render()
+        line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size).render()
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let y = lay.y.as_ref().expect("a 2-d map has y");
@@ -1098,6 +1088,55 @@ pub fn draw(
         caption,
         text,
     })
+}
+
+/// A 1-D map's line plot: one line per panel value, points beyond the range searched
+/// (`±inf` in `data`) marked at its ends, empty ones of a hatched status (`data`'s
+/// [`FLAG_DIVERGED`]) marked as `hatched_label`, under the title and the fixed
+/// values' line (`text`).
+fn line_figure(
+    sweep: &Sweep,
+    lay: &Layout,
+    data: MapData,
+    (title, fixed): (&str, &str),
+    hatched_label: &str,
+    size: (u32, u32),
+) -> Figure {
+    let mut series = Vec::new();
+    for (p, (vals, flags)) in data.values.into_iter().zip(&data.flags).enumerate() {
+        let label = match &lay.panels {
+            Some(a) => shown_setting(sweep, a.k, sweep.axes[a.k].values[p]),
+            None => lay.shown.quantity.to_string(),
+        };
+        let mut line = Series::new(label, lay.x.values.clone(), vals);
+        line.flagged = flags.iter().map(|f| f & FLAG_DIVERGED != 0).collect();
+        series.push(line);
+    }
+    // Values beyond the range searched are marks at its ends (`±inf` in the data).
+    let (above, below) = beyond_labels(sweep, &lay.metric);
+    let reach = |label: String, v: f64| {
+        (!label.is_empty()).then_some(Bound {
+            value: v * lay.shown.scale,
+            label,
+        })
+    };
+    let s = &sweep.scenario.search;
+    Figure {
+        width: size.0,
+        height: size.1,
+        title: title.to_string(),
+        subtitle: fixed.to_string(),
+        panels: vec![Panel {
+            title: String::new(),
+            x_label: lay.x.label.clone(),
+            y_label: lay.shown.label.clone(),
+            series,
+            x_log: lay.x.log,
+            above: reach(above, s.to),
+            below: reach(below, s.from),
+            flagged_label: hatched_label.to_string(),
+        }],
+    }
 }
 
 /// A sampled sweep's map: each point at its axis values, coloured by the metric.
@@ -1497,6 +1536,40 @@ values = ["solid", "irw"]
         }
     }
 
+    /// Regression (a line plot left a failed variant out as a silent gap, and its
+    /// caption spoke of hatched and grey cells): the point of a variant whose status
+    /// is hatched is flagged (a cross on the bottom edge, named in the legend by the
+    /// status), an empty point of another status is not.
+    #[test]
+    fn regression_a_line_plot_marks_a_failed_variant_and_its_caption_says_so() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| (c[0] != 1).then_some(30.0));
+        let csv = dir.path().join("variants.csv");
+        let line = MapSpec {
+            y: None,
+            panels: Some(P::WheelsetKind),
+            ..spec(Reduce::Slice)
+        };
+        let ll = resolve(&s, &line).unwrap();
+        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
+        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let p = &fig.panels[0];
+        assert_eq!(p.flagged_label, "linear failed");
+        for line in &p.series {
+            assert_eq!(line.flagged, [false, true, false]);
+            assert!(line.y[1].is_nan() && line.y[0] == 108.0);
+        }
+        let prov = Provenance::default();
+        let d = draw(&s, &csv, &line, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        assert!(
+            d.caption
+                .contains("Crosses on the bottom edge: linear failed; breaks in a line: no value.")
+                && !d.caption.contains("cells"),
+            "{}",
+            d.caption
+        );
+    }
+
     /// Regression (the Sobol sweep's V_A map showed 555 of its 1024 points, stable up
     /// to the top speed searched, as grey "no value"): a critical speed beyond the
     /// range searched is read as `+inf` above (`search = stable_to_limit`) and `-inf`
@@ -1610,6 +1683,42 @@ values = ["solid", "irw"]
         );
         // The file is as written: no number was made up.
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
+        // A line plot over conicity at kx = 8 MN/m, one line per wheelset kind: the
+        // point stable to the limit at +inf under a bound at 540 km/h, the one unstable
+        // at the lowest speed at -inf over 3.6 km/h, none of them left out; its caption
+        // says how they are drawn (marks, not colours).
+        let line = MapSpec {
+            y: None,
+            panels: Some(P::WheelsetKind),
+            at: vec![(P::PrimaryKx, 8e6)],
+            ..spec(Reduce::Slice)
+        };
+        let ll = resolve(&s, &line).unwrap();
+        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
+        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let p = &fig.panels[0];
+        assert_eq!(p.series.len(), 2);
+        assert_eq!(
+            p.series[0].y,
+            [f64::INFINITY, 31.0 * 3.6, f64::NEG_INFINITY]
+        );
+        let bound = |b: &Option<Bound>| b.as_ref().map(|b| (b.value, b.label.clone()));
+        assert_eq!(
+            bound(&p.above),
+            Some((540.0, "stable to 540 km/h (above the range)".into()))
+        );
+        assert_eq!(
+            bound(&p.below),
+            Some((3.6, "unstable at 3.6 km/h (below the range)".into()))
+        );
+        let d = draw(&s, &csv, &line, 2, (640, 480), &prov, &Painter::Cpu).unwrap();
+        assert!(
+            d.caption
+                .contains("Triangles pointing up at the top of the range: stable to 540 km/h")
+                && !d.caption.contains("colour"),
+            "{}",
+            d.caption
+        );
         // A sampled sweep's points likewise: every other point stable to the limit.
         let sampled = Sweep::parse(
             "name = \"pts\"\n[scenario]\nkind = \"linear_stability\"\nspeed = 30\n[sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
