@@ -281,6 +281,22 @@ ISSUE11_HALO = [
     ("gpu-halo-line-not-inset", "shaders/map_cells.wgsl", "select(0u, m - halo, m > halo)", "m", LINES_GPU),
 ]
 
+MARKS_LIB = ["render::plot::", "render::raster::", "map::"]
+ISSUE11_MARKS = [
+    ("above-mark-points-down", "src/render/plot.rs", "let d = if m == Mark::Above { -1.0 } else { 1.0 };", "let d = if m == Mark::Above { 1.0 } else { -1.0 };", MARKS_LIB),
+    ("bound-not-in-y-range", "src/render/plot.rs", "                Mark::Above => bound(&panel.above),", "                Mark::Above => None,", MARKS_LIB),
+    ("below-never-marked", "src/render/plot.rs", "} else if y == f64::NEG_INFINITY && panel.below.is_some() {", "} else if false {", MARKS_LIB),
+    ("flagged-never-marked", "src/render/plot.rs", "let mark = if s.flagged.get(i) == Some(&true) {", "let mark = if false {", MARKS_LIB),
+    ("cross-at-the-top", "src/render/plot.rs", "                Mark::Flagged => Some(bottom),", "                Mark::Flagged => Some(plot.y as f64 + MARK_SIZE),", MARKS_LIB),
+    ("marks-not-in-legend", "src/render/plot.rs", "        .filter(|&m| {\n            panel", "        .filter(|&m| false && {\n            panel", MARKS_LIB),
+    ("lone-point-a-speck", "src/render/plot.rs", "if (k == 0 || !finite(k - 1)) && !finite(k + 1) {", "if false {", MARKS_LIB),
+    ("polygon-coverage-all-or-nothing", "src/render/raster.rs", "hits as f32 / (N * N) as f32", "u32::from(hits > 0) as f32", MARKS_LIB),
+    ("map-flags-not-passed", "src/map/mod.rs", "line.flagged = flags.iter().map(|f| f & FLAG_DIVERGED != 0).collect();", "line.flagged = Vec::new();", MARKS_LIB),
+    ("map-bound-not-scaled", "src/map/mod.rs", "            value: v * lay.shown.scale,", "            value: v,", MARKS_LIB),
+    ("map-bounds-swapped", "src/map/mod.rs", "            above: reach(above, s.to),", "            above: reach(above, s.from),", MARKS_LIB),
+    ("line-caption-of-cells", "src/map/mod.rs", "let line_plot = sweep.is_grid() && lay.y.is_none();", "let line_plot = false;", MARKS_LIB),
+]
+
 LABELS_LIB = ["render::clabel::", "render::font::", "render::heatmap::"]
 ISSUE11_LABELS = [
     ("label-turned-the-other-way", "src/render/font.rs", "(centre.0 + cos * u - sin * v, centre.1 + sin * u + cos * v)", "(centre.0 + cos * u + sin * v, centre.1 - sin * u + cos * v)", LABELS_LIB),
@@ -340,7 +356,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
