@@ -970,7 +970,10 @@ pub fn draw(
     } else if sweep.is_grid() {
         format!("Hatched cells: {hatched_label}; grey cells: no value.")
     } else {
-        format!("Dark red points: {hatched_label}; grey points: no value.")
+        format!(
+            "Points in {}: {hatched_label}; grey points: no value.",
+            crate::render::heatmap::hatch_name(colormap)
+        )
     };
     let beyond = if above.is_empty() {
         String::new()

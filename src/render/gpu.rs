@@ -17,7 +17,7 @@
 use anyhow::{ensure, Context, Result};
 use wgpu::util::DeviceExt;
 
-use super::heatmap::{HeatPanel, DIVERGED_COLOR, DIVERGED_LIGHT, NO_VALUE_COLOR};
+use super::heatmap::{hatch_colors, HeatPanel, NO_VALUE_COLOR};
 use super::lines::{Lines, Segment};
 use super::Colormap;
 use crate::engine::gpu::GpuContext;
@@ -193,7 +193,8 @@ impl MapRenderer {
                     .iter()
                     .map(|&[r, g, b]| pack([r, g, b, 255]))
                     .collect();
-                t.extend([NO_VALUE_COLOR, DIVERGED_COLOR, DIVERGED_LIGHT].map(pack));
+                let (dark, light) = hatch_colors(*cm);
+                t.extend([NO_VALUE_COLOR, dark, light].map(pack));
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(cm.name()),
                     contents: bytemuck::cast_slice(&t),

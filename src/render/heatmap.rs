@@ -12,8 +12,10 @@
 //! 3. `t` is looked up in a 256-entry table at index `floor(256 t)`, clamped to
 //!    0..=255 (matplotlib's lookup for N = 256; [`cell_index`]).
 //!
-//! Cells flagged as diverged are drawn in [`DIVERGED_COLOR`] (hatched in the
-//! full picture) and cells without a value (`NaN`) in [`NO_VALUE_COLOR`].
+//! Cells flagged as diverged are drawn in the colormap's hatch colour
+//! ([`hatch_colors`]: [`DIVERGED_COLOR`], or [`HATCH_DARK`] over the diverging map;
+//! hatched in the full picture) and cells without a value (`NaN`) in
+//! [`NO_VALUE_COLOR`].
 //!
 //! ```no_run
 //! use railsweep::render::{HeatAxis, Heatmap};
@@ -43,6 +45,35 @@ pub const DIVERGED_COLOR: [u8; 4] = [150, 0, 24, 255];
 
 /// The light stripes of the diverged-cell hatching.
 pub const DIVERGED_LIGHT: [u8; 4] = [240, 170, 170, 255];
+
+/// The dark stripes of the hatching over the diverging map (near-black).
+pub const HATCH_DARK: [u8; 4] = [40, 40, 40, 255];
+
+/// The light stripes of the hatching over the diverging map (yellow).
+pub const HATCH_LIGHT: [u8; 4] = [255, 214, 0, 255];
+
+/// The stripes (dark, light) of the hatching of diverged cells over `colormap`: dark
+/// red and pink over viridis and cividis, which hold no red; black and yellow over
+/// the diverging map, whose top end is a dark red (`#67001f`): hatched in red there,
+/// a diverged cell of the quickstart's growth-rate map read as a fast-growing one.
+/// Each stripe is far from every entry of its map
+/// (`tests::hatching_is_far_from_every_colour_of_its_map`).
+pub fn hatch_colors(colormap: Colormap) -> ([u8; 4], [u8; 4]) {
+    if colormap.is_diverging() {
+        (HATCH_DARK, HATCH_LIGHT)
+    } else {
+        (DIVERGED_COLOR, DIVERGED_LIGHT)
+    }
+}
+
+/// The hatch's dark stripe as the caption names it ([`hatch_colors`]).
+pub fn hatch_name(colormap: Colormap) -> &'static str {
+    if colormap.is_diverging() {
+        "black"
+    } else {
+        "dark red"
+    }
+}
 
 /// Value of [`Heatmap::flags`] marking a diverged cell.
 pub const FLAG_DIVERGED: u8 = 1;
@@ -296,7 +327,7 @@ impl Heatmap {
     /// The RGBA colour of cell `i` (row-major) with colour range `(lo, hi)`.
     fn cell_color(&self, i: usize, lo: f64, hi: f64) -> [u8; 4] {
         if self.is_diverged(i) {
-            return DIVERGED_COLOR;
+            return hatch_colors(self.colormap).0;
         }
         let v = self.value(i);
         if v.is_nan() {
@@ -315,7 +346,7 @@ impl Heatmap {
     /// `(ix, ny - 1 - iy)` holds cell `values[iy * nx + ix]`.
     ///
     /// This is the shared, testable core that any other renderer must
-    /// reproduce exactly: diverged cells are [`DIVERGED_COLOR`], `NaN` cells
+    /// reproduce exactly: diverged cells the dark of [`hatch_colors`], `NaN` cells
     /// [`NO_VALUE_COLOR`], all others
     /// `colormap.lookup(normalize(v, lo, hi))` with `(lo, hi)` from
     /// [`Heatmap::value_range`] (`(0, 1)` when that is `None`).
@@ -682,7 +713,11 @@ impl Heatmap {
                     Swatch::Hatched => {
                         for sy in sw.y..sw.y + sw.h {
                             for sx in sw.x..sw.x + sw.w {
-                                canvas.set_pixel(sx as i64, sy as i64, hatch(sx as i64, sy as i64));
+                                canvas.set_pixel(
+                                    sx as i64,
+                                    sy as i64,
+                                    hatch(sx as i64, sy as i64, self.colormap),
+                                );
                             }
                         }
                         canvas.stroke_rect(sw.inflate(1), FRAME);
@@ -722,7 +757,7 @@ impl Heatmap {
             let px = plot.x as f64 + xm.frac(tr(xm, x)) * plot.w as f64;
             let py = plot.y as f64 + (1.0 - ym.frac(tr(ym, y))) * plot.h as f64;
             let color = if hatched {
-                DIVERGED_COLOR
+                hatch_colors(self.colormap).0
             } else if v.is_nan() {
                 NO_VALUE_COLOR
             } else {
@@ -1079,7 +1114,7 @@ impl HeatPanel {
             for (px, &ix) in cols.iter().enumerate() {
                 let i = iy * nx + ix;
                 let mut c = if codes[i] == CODE_HATCHED {
-                    hatch(origin.0 + px as i64, origin.1 + py as i64)
+                    hatch(origin.0 + px as i64, origin.1 + py as i64, colormap)
                 } else {
                     colors[i]
                 };
@@ -1148,13 +1183,15 @@ pub struct BoundaryLine {
     pub legend: String,
 }
 
-/// Diverged-cell hatching: dark red with light diagonal stripes, in canvas
-/// coordinates so that neighbouring cells join seamlessly.
-fn hatch(x: i64, y: i64) -> [u8; 4] {
+/// Diverged-cell hatching over `colormap`: its dark colour with light diagonal
+/// stripes ([`hatch_colors`]), in canvas coordinates so that neighbouring cells join
+/// seamlessly.
+fn hatch(x: i64, y: i64, colormap: Colormap) -> [u8; 4] {
+    let (dark, light) = hatch_colors(colormap);
     if (x + y).rem_euclid(6) < 2 {
-        DIVERGED_LIGHT
+        light
     } else {
-        DIVERGED_COLOR
+        dark
     }
 }
 
@@ -1691,6 +1728,55 @@ mod tests {
         let below = &canvas.rgba[((plot.y + plot.h + 20) * canvas.width as i32 * 4) as usize..];
         assert!(below.chunks(4).any(|p| p == NO_VALUE_COLOR));
         assert!(below.chunks(4).any(|p| p == DIVERGED_COLOR));
+    }
+
+    /// Regression (the quickstart's growth-rate map hatched its diverged cells in dark
+    /// red and pink over `RdBu_r`, whose top end is dark red: they read as fast-growing
+    /// cells): each stripe of a map's hatching lies at least 60 RGB steps (Euclidean)
+    /// from every entry of that map and from the no-value grey; drawn, a diverging
+    /// map's hatched cell holds its stripes and nothing of the red one.
+    #[test]
+    fn hatching_is_far_from_every_colour_of_its_map() {
+        let dist = |a: [u8; 4], b: [u8; 3]| {
+            (0..3)
+                .map(|c| (a[c] as f64 - b[c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        for cm in Colormap::ALL {
+            let (dark, light) = hatch_colors(cm);
+            for stripe in [dark, light] {
+                let nearest = cm
+                    .table()
+                    .iter()
+                    .map(|&e| dist(stripe, e))
+                    .fold(f64::INFINITY, f64::min);
+                println!("{}: {stripe:?} nearest entry at {nearest:.1}", cm.name());
+                assert!(nearest >= 60.0, "{}: {stripe:?} at {nearest:.1}", cm.name());
+                let g = NO_VALUE_COLOR;
+                assert!(
+                    dist(stripe, [g[0], g[1], g[2]]) >= 60.0,
+                    "{stripe:?} near grey"
+                );
+            }
+        }
+        let mut h = grid(2, 1, |ix, _| [-1.0, 3.0][ix]);
+        h.colormap = Colormap::Diverging;
+        h.values[1] = f64::NAN;
+        h.flags = vec![0, 1];
+        let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let mid_y = (plot.y + plot.h / 2) as u32;
+        let (mut dark, mut light) = (0, 0);
+        for x in plot.x + plot.w / 2 + 1..plot.x + plot.w {
+            match canvas.pixel(x as u32, mid_y) {
+                HATCH_DARK => dark += 1,
+                HATCH_LIGHT => light += 1,
+                p => panic!("unexpected {p:?} in a diverged cell of a diverging map"),
+            }
+        }
+        assert!(dark > light && light > 0, "{dark} {light}");
+        assert_eq!(h.cells_rgba()[4..8], HATCH_DARK);
     }
 
     #[test]
