@@ -297,6 +297,12 @@ ISSUE11_MARKS = [
     ("line-caption-of-cells", "src/map/mod.rs", "let line_plot = sweep.is_grid() && lay.y.is_none();", "let line_plot = false;", MARKS_LIB),
 ]
 
+ISSUE11_HATCH = [
+    ("diverging-hatched-in-red", "src/render/heatmap.rs", "    if colormap.is_diverging() {\n        (HATCH_DARK, HATCH_LIGHT)", "    if false {\n        (HATCH_DARK, HATCH_LIGHT)", ["render::heatmap::"]),
+    ("points-hatch-red-always", "src/render/heatmap.rs", "            let color = if hatched {\n                hatch_colors(self.colormap).0", "            let color = if hatched {\n                DIVERGED_COLOR", ["render::heatmap::", "map::"]),
+    ("gpu-table-hatch-of-viridis", "src/render/gpu.rs", "let (dark, light) = hatch_colors(*cm);", "let (dark, light) = hatch_colors(Colormap::Viridis);", ["render::", "maps::gpu_and_cpu_draw_the_same_pixels"]),
+]
+
 LABELS_LIB = ["render::clabel::", "render::font::", "render::heatmap::"]
 ISSUE11_LABELS = [
     ("label-turned-the-other-way", "src/render/font.rs", "(centre.0 + cos * u - sin * v, centre.1 + sin * u + cos * v)", "(centre.0 + cos * u + sin * v, centre.1 - sin * u + cos * v)", LABELS_LIB),
@@ -356,7 +362,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

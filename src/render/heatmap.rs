@@ -1777,6 +1777,22 @@ mod tests {
         }
         assert!(dark > light && light > 0, "{dark} {light}");
         assert_eq!(h.cells_rgba()[4..8], HATCH_DARK);
+        // A sampled map's hatched point takes the same dark colour, not the red one.
+        let mut sc = Heatmap::new(
+            HeatAxis::new("x", vec![0.0, 1.0]),
+            HeatAxis::new("y", vec![0.0, 1.0]),
+            Vec::new(),
+        );
+        sc.colormap = Colormap::Diverging;
+        sc.points = vec![(0.5, 0.5, f64::NAN, true), (0.2, 0.8, 1.0, false)];
+        let c = sc.render();
+        let count = |k: [u8; 4]| c.rgba.chunks_exact(4).filter(|p| *p == k).count();
+        assert!(
+            count(HATCH_DARK) > 10 && count(DIVERGED_COLOR) == 0,
+            "{} {}",
+            count(HATCH_DARK),
+            count(DIVERGED_COLOR)
+        );
     }
 
     #[test]
