@@ -294,6 +294,10 @@ ISSUE11_MARKS = [
     ("map-flags-not-passed", "src/map/mod.rs", "line.flagged = flags.iter().map(|f| f & FLAG_DIVERGED != 0).collect();", "line.flagged = Vec::new();", MARKS_LIB),
     ("map-bound-not-scaled", "src/map/mod.rs", "            value: v * lay.shown.scale,", "            value: v,", MARKS_LIB),
     ("map-bounds-swapped", "src/map/mod.rs", "            above: reach(above, s.to),", "            above: reach(above, s.from),", MARKS_LIB),
+    ("markers-never", "src/render/plot.rs", "n > 0 && n * MARKER_SPACING as i64 <= plot_w as i64", "false", MARKS_LIB),
+    ("markers-always", "src/render/plot.rs", "n > 0 && n * MARKER_SPACING as i64 <= plot_w as i64", "n > 0", MARKS_LIB),
+    ("legend-without-marker", "src/render/plot.rs", "if is_marked(&panel.series[i], plot.w) {", "if false {", MARKS_LIB),
+    ("square-as-circle", "src/render/plot.rs", "                let h = 0.86 * r;", "                let h = 0.62 * r;", MARKS_LIB),
     ("line-caption-of-cells", "src/map/mod.rs", "let line_plot = sweep.is_grid() && lay.y.is_none();", "let line_plot = false;", MARKS_LIB),
 ]
 

@@ -6,6 +6,12 @@
 //! points break the line instead of failing; a panel without any finite
 //! point shows an empty box with the note "no finite data".
 //!
+//! Each series' points carry a marker of its own shape ([`SHAPES`]: circle, square,
+//! diamond, plus, as matplotlib's `plot(x, y, "o-")`), so that the lines are told apart
+//! by shape as well as colour (printed in grey too) and the computed points show;
+//! series whose points lie closer than [`MARKER_SPACING`] on average (a trace of
+//! thousands of samples) are a line alone.
+//!
 //! Points that have no value for a known reason are marked rather than left out
 //! (matplotlib's `^`, `v` and `x` markers): a value beyond the range searched
 //! (`y = ±inf` with [`Panel::above`] / [`Panel::below`] set: a critical speed stable to
@@ -695,21 +701,19 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
             None => (f64::NAN, f64::NAN),
         }));
         canvas.draw_polyline(&pts, LINE_WIDTH, series_color(i), clip);
-        // A point with no neighbour to join (between breaks or marks) is a dot the
-        // size of a mark, not a speck of the line's width.
         let finite = |k: usize| {
             pts.get(k)
                 .is_some_and(|p: &(f64, f64)| p.0.is_finite() && p.1.is_finite())
         };
+        let marked = is_marked(s, plot.w);
         for k in (0..pts.len()).filter(|&k| finite(k)) {
-            if (k == 0 || !finite(k - 1)) && !finite(k + 1) {
-                let (cx, cy) = pts[k];
-                let disc: Vec<(f64, f64)> = (0..24)
-                    .map(|j| {
-                        let a = j as f64 * std::f64::consts::TAU / 24.0;
-                        (cx + DOT_RADIUS * a.cos(), cy + DOT_RADIUS * a.sin())
-                    })
-                    .collect();
+            if marked {
+                let shape = SHAPES[i % SHAPES.len()];
+                canvas.fill_polygon(&shape.polygon(pts[k], MARKER_RADIUS), series_color(i), clip);
+            } else if (k == 0 || !finite(k - 1)) && !finite(k + 1) {
+                // A point with no neighbour to join (between breaks or marks) is a dot
+                // the size of a mark, not a speck of the line's width.
+                let disc = Shape::Circle.polygon(pts[k], DOT_RADIUS);
                 canvas.fill_polygon(&disc, series_color(i), clip);
             }
         }
@@ -737,8 +741,81 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
 /// Half the size of a mark [px]: a triangle's half-width, a cross's arm.
 const MARK_SIZE: f64 = 5.0;
 
-/// Radius of a lone point's dot [px] (a point with no finite neighbour).
+/// Radius of a lone point's dot [px] (a point with no finite neighbour, in a series
+/// without markers).
 const DOT_RADIUS: f64 = 3.0;
+
+/// A point marker's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A disc (matplotlib's `o`).
+    Circle,
+    /// A square (`s`).
+    Square,
+    /// A square on its corner (`D`).
+    Diamond,
+    /// A plus sign, filled (`P`).
+    Plus,
+}
+
+/// The series' marker shapes, by index (cycled; with the 10 colours of [`PALETTE`], 20
+/// series differ in colour and shape). Triangles and crosses are the marks of points
+/// beyond the range or flagged ([`Panel::above`], [`Series::flagged`]), not series'.
+pub const SHAPES: [Shape; 4] = [Shape::Circle, Shape::Square, Shape::Diamond, Shape::Plus];
+
+/// Radius of a series' point marker [px]: a disc's radius (matplotlib's default 6 pt
+/// marker at 100 dpi is 8 px across); the other shapes are sized to about its area.
+pub const MARKER_RADIUS: f64 = 3.5;
+
+/// A series is marked only where its points lie at least this far apart on average
+/// [px]: the plot's width over the number of its finite points.
+pub const MARKER_SPACING: i32 = 10;
+
+/// Whether series `s` is drawn with point markers in a plot `plot_w` pixels wide.
+fn is_marked(s: &Series, plot_w: i32) -> bool {
+    let n = series_points(s).flatten().count() as i64;
+    n > 0 && n * MARKER_SPACING as i64 <= plot_w as i64
+}
+
+impl Shape {
+    /// The polygon of the shape centred at `c` (pixel coordinates) for radius `r`.
+    pub fn polygon(self, (cx, cy): (f64, f64), r: f64) -> Vec<(f64, f64)> {
+        let at = |pts: &[(f64, f64)]| pts.iter().map(|&(x, y)| (cx + x, cy + y)).collect();
+        match self {
+            Shape::Circle => (0..24)
+                .map(|j| {
+                    let a = j as f64 * std::f64::consts::TAU / 24.0;
+                    (cx + r * a.cos(), cy + r * a.sin())
+                })
+                .collect(),
+            Shape::Square => {
+                let h = 0.86 * r;
+                at(&[(-h, -h), (h, -h), (h, h), (-h, h)])
+            }
+            Shape::Diamond => {
+                let h = 1.2 * r;
+                at(&[(0.0, -h), (h, 0.0), (0.0, h), (-h, 0.0)])
+            }
+            Shape::Plus => {
+                let (a, t) = (1.15 * r, 0.4 * r);
+                at(&[
+                    (-t, -a),
+                    (t, -a),
+                    (t, -t),
+                    (a, -t),
+                    (a, t),
+                    (t, t),
+                    (t, a),
+                    (-t, a),
+                    (-t, t),
+                    (-a, t),
+                    (-a, -t),
+                    (-t, -t),
+                ])
+            }
+        }
+    }
+}
 
 /// Draws mark `m` centred at `c` (pixel coordinates) in `color`.
 fn draw_mark(canvas: &mut Canvas, m: Mark, (cx, cy): (f64, f64), color: [u8; 4], clip: Rect) {
@@ -839,6 +916,15 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
             series_color(i),
             rect.inflate(-1),
         );
+        if is_marked(&panel.series[i], plot.w) {
+            let shape = SHAPES[i % SHAPES.len()];
+            let c = (sx + SWATCH as f64 / 2.0, mid);
+            canvas.fill_polygon(
+                &shape.polygon(c, MARKER_RADIUS),
+                series_color(i),
+                rect.inflate(-1),
+            );
+        }
         canvas.draw_text(bx + PAD + SWATCH + PAD, row_y + 1, label, 1, TEXT);
     }
     if let Some(t) = more_text {
@@ -1210,6 +1296,109 @@ mod tests {
             top(10.0).is_some_and(|r| r < ff.y + 4),
             "the values reach the top"
         );
+    }
+
+    /// The four shapes are told apart: probes at offsets (2.6, 2.6), (0, 3.8) and
+    /// (1.9, 1.9) from the centre, radius 3.5, fall inside a different set of them.
+    #[test]
+    fn the_marker_shapes_differ() {
+        let inside = |poly: &[(f64, f64)], (sx, sy): (f64, f64)| {
+            let mut odd = false;
+            let mut j = poly.len() - 1;
+            for i in 0..poly.len() {
+                let ((xi, yi), (xj, yj)) = (poly[i], poly[j]);
+                if (yi > sy) != (yj > sy) && sx < xi + (sy - yi) / (yj - yi) * (xj - xi) {
+                    odd = !odd;
+                }
+                j = i;
+            }
+            odd
+        };
+        let probes = [(2.6, 2.6), (0.0, 3.8), (1.9, 1.9)];
+        let signature = |s: Shape| {
+            let poly = s.polygon((0.0, 0.0), MARKER_RADIUS);
+            probes.map(|p| inside(&poly, p))
+        };
+        assert_eq!(signature(Shape::Circle), [false, false, true]);
+        assert_eq!(signature(Shape::Square), [true, false, true]);
+        assert_eq!(signature(Shape::Diamond), [false, true, true]);
+        assert_eq!(signature(Shape::Plus), [false, true, false]);
+        assert_eq!(
+            SHAPES,
+            [Shape::Circle, Shape::Square, Shape::Diamond, Shape::Plus]
+        );
+    }
+
+    /// A sweep's few computed points carry markers (ink 3 px off a horizontal line at
+    /// each point, none between them); a trace of hundreds of samples is a line alone;
+    /// the legend's swatch carries its series' marker too.
+    #[test]
+    fn a_few_points_carry_markers_and_a_dense_trace_none() {
+        let fig = |n: usize| {
+            let x: Vec<f64> = (0..n).map(|i| i as f64 * 10.0 / (n - 1) as f64).collect();
+            let mut y = vec![1.0; n];
+            // The axis 0..2, the line at 1 (mid-height) but for its end segments.
+            (y[0], y[n - 1]) = (0.0, 2.0);
+            if n > 300 {
+                // Point 200 alone between breaks.
+                for k in [197, 198, 199, 201, 202, 203] {
+                    y[k] = f64::NAN;
+                }
+            }
+            Figure {
+                width: 700,
+                height: 400,
+                panels: vec![Panel {
+                    series: vec![Series::new("a", x, y)],
+                    ..Panel::default()
+                }],
+                ..Figure::default()
+            }
+        };
+        let inked = |c: &Canvas, x: i32, y: i32| {
+            let p = c.pixel(x as u32, y as u32);
+            (0..3).map(|k| 255 - p[k] as i32).sum::<i32>() > 60 && p != GRID
+        };
+        for (n, marked) in [(11, true), (400, false)] {
+            let c = fig(n).render();
+            let f = frame(&c);
+            let px = |x: f64| (f.x as f64 + 0.5 + x / 10.0 * (f.w - 1) as f64) as i32;
+            // The line's top row, midway between the points at x = 5 and 6.
+            let col = px(5.5);
+            let top = (f.y..f.y + f.h)
+                .find(|&r| c.pixel(col as u32, r as u32) == series_color(0))
+                .expect("the line at y = 1");
+            for k in 2..8 {
+                let x = px(k as f64);
+                let above = (top - 3..top - 1).any(|r| inked(&c, x, r));
+                assert_eq!(above, marked, "{n} points: marker at x = {k}");
+            }
+            assert!(
+                !(top - 3..top - 1).any(|r| inked(&c, col, r)),
+                "ink between points"
+            );
+            if !marked {
+                // Unmarked, a lone point is a dot 3 px in radius, not a 2 px speck.
+                let x = px(200.0 * 10.0 / (n - 1) as f64);
+                let wide = (top - 1..=top + 1)
+                    .map(|r| (x - 4..=x + 4).filter(|&xx| inked(&c, xx, r)).count())
+                    .max()
+                    .unwrap();
+                assert!(wide >= 5, "a speck at point 200: {wide} px");
+            }
+            // The legend swatch (its line at the first row's middle): ink 3 px over
+            // it only when marked.
+            let ly = f.y + 4 + 3 + (GLYPH_SIZE + 2) / 2;
+            let lx = (f.x + f.w / 2..f.x + f.w)
+                .find(|&x| (ly - 1..=ly).any(|r| c.pixel(x as u32, r as u32) == series_color(0)))
+                .expect("the legend's swatch line");
+            let swatch_mid = lx + 9;
+            assert_eq!(
+                (ly - 4..ly - 1).any(|r| inked(&c, swatch_mid, r)),
+                marked,
+                "{n} points: the swatch's marker"
+            );
+        }
     }
 
     #[test]
