@@ -1337,8 +1337,9 @@ mod tests {
         let fig = |n: usize| {
             let x: Vec<f64> = (0..n).map(|i| i as f64 * 10.0 / (n - 1) as f64).collect();
             let mut y = vec![1.0; n];
-            // The axis 0..2, the line at 1 (mid-height) but for its end segments.
-            (y[0], y[n - 1]) = (0.0, 2.0);
+            // The axis 0..2 from two lone points at the ends, the line at 1 between
+            // them, clear of the frame (which `frame` finds by its edges' pixels).
+            (y[0], y[1], y[n - 2], y[n - 1]) = (0.0, f64::NAN, f64::NAN, 2.0);
             if n > 300 {
                 // Point 200 alone between breaks.
                 for k in [197, 198, 199, 201, 202, 203] {
@@ -1362,13 +1363,15 @@ mod tests {
         for (n, marked) in [(11, true), (400, false)] {
             let c = fig(n).render();
             let f = frame(&c);
+            assert!(f.w > 600 && f.h > 300, "{n} points: frame {f:?}");
             let px = |x: f64| (f.x as f64 + 0.5 + x / 10.0 * (f.w - 1) as f64) as i32;
             // The line's top row, midway between the points at x = 5 and 6.
             let col = px(5.5);
             let top = (f.y..f.y + f.h)
                 .find(|&r| c.pixel(col as u32, r as u32) == series_color(0))
                 .expect("the line at y = 1");
-            for k in 2..8 {
+            // (x = 5 is next to the lone point 200 of the dense trace.)
+            for k in [2, 3, 4, 6, 7] {
                 let x = px(k as f64);
                 let above = (top - 3..top - 1).any(|r| inked(&c, x, r));
                 assert_eq!(above, marked, "{n} points: marker at x = {k}");
