@@ -1481,26 +1481,32 @@ values = ["solid", "irw"]
         text
     }
 
-    /// Writes a `variants.csv` of `sweep` whose `critical_speed` of the variant at
-    /// coordinates `c` is `f(c)` (m/s; `None`: empty, status `linear_failed`).
-    fn write_csv(sweep: &Sweep, f: impl Fn(&[usize]) -> Option<f64>) -> tempdir::Dir {
-        let kind = sweep.scenario.kind;
-        let col = kind.column("critical_speed").unwrap();
-        let n_cols = kind.columns().len();
+    /// The text of a `variants.csv` of `sweep`: its header, then a row per variant
+    /// whose cells (the scenario's columns, `status` first, empty to begin with)
+    /// `fill(index, cells)` sets.
+    fn csv_text(sweep: &Sweep, fill: impl Fn(u64, &mut [String])) -> String {
+        let n_cols = sweep.scenario.kind.columns().len();
         let mut text = csv_header(sweep);
         for i in 0..sweep.len() {
-            let c = sweep.coords(i);
             let mut cells = vec![String::new(); n_cols];
-            match f(&c) {
-                Some(v) => {
-                    cells[0] = "decaying".into();
-                    cells[col] = format!("{v}");
-                }
-                None => cells[0] = "linear_failed".into(),
-            }
+            fill(i, &mut cells);
             let axes: Vec<String> = sweep.point(i).iter().map(|v| format!("{v}")).collect();
             text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
         }
+        text
+    }
+
+    /// Writes a `variants.csv` of `sweep` whose `critical_speed` of the variant at
+    /// coordinates `c` is `f(c)` (m/s; `None`: empty, status `linear_failed`).
+    fn write_csv(sweep: &Sweep, f: impl Fn(&[usize]) -> Option<f64>) -> tempdir::Dir {
+        let col = sweep.scenario.kind.column("critical_speed").unwrap();
+        let text = csv_text(sweep, |i, cells| match f(&sweep.coords(i)) {
+            Some(v) => {
+                cells[0] = "decaying".into();
+                cells[col] = format!("{v}");
+            }
+            None => cells[0] = "linear_failed".into(),
+        });
         let dir = tempdir::Dir::new();
         std::fs::write(dir.path().join("variants.csv"), text).unwrap();
         dir
@@ -1587,12 +1593,10 @@ values = ["solid", "irw"]
             kind.column("critical_speed").unwrap(),
             kind.column("search").unwrap(),
         );
-        let mut text = csv_header(&s);
         // Conicity 0.1 (ix 0): stable to the limit; ix 2, kx 8 MN/m: unstable at the
         // lowest speed; the rest found at 30 + ix m/s.
-        for i in 0..s.len() {
+        let text = csv_text(&s, |i, cells| {
             let c = s.coords(i);
-            let mut cells = vec![String::new(); kind.columns().len()];
             cells[0] = "stable".into();
             cells[search] = match (c[0], c[1]) {
                 (0, _) => "stable_to_limit".into(),
@@ -1602,9 +1606,7 @@ values = ["solid", "irw"]
                     "found".into()
                 }
             };
-            let axes: Vec<String> = s.point(i).iter().map(|v| format!("{v}")).collect();
-            text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
-        }
+        });
         let dir = tempdir::Dir::new();
         let csv = dir.path().join("variants.csv");
         std::fs::write(&csv, &text).unwrap();
@@ -1728,9 +1730,7 @@ values = ["solid", "irw"]
             Path::new("pts.toml"),
         )
         .unwrap();
-        let mut pts = csv_header(&sampled);
-        for i in 0..sampled.len() {
-            let mut cells = vec![String::new(); kind.columns().len()];
+        let pts = csv_text(&sampled, |i, cells| {
             cells[0] = "stable".into();
             cells[search] = if i % 2 == 0 {
                 "stable_to_limit".into()
@@ -1738,9 +1738,7 @@ values = ["solid", "irw"]
                 cells[cs] = "40".into();
                 "found".into()
             };
-            let p = sampled.point(i);
-            pts.push_str(&format!("{i},{},{},{}\n", p[0], p[1], cells.join(",")));
-        }
+        });
         std::fs::write(&csv, &pts).unwrap();
         let d = draw(
             &sampled,
@@ -1899,10 +1897,8 @@ values = ["solid", "irw"]
         );
         // Unstable from conicity index 2 for solid, 3 for irw; the growth rate is
         // noise of either sign; (conicity 0.4, 4 MN/m, irw) is undetermined.
-        let mut text = csv_header(&s);
-        for i in 0..s.len() {
+        let text = csv_text(&s, |i, cells| {
             let c = s.coords(i);
-            let mut cells = vec![String::new(); kind.columns().len()];
             if c == [3, 2, 1] {
                 cells[status] = "undetermined".into();
             } else {
@@ -1911,9 +1907,7 @@ values = ["solid", "irw"]
                 cells[unstable] = format!("{u}");
                 cells[growth] = format!("{}", if i % 2 == 0 { 1e-3 } else { -1e-3 });
             }
-            let axes: Vec<String> = s.point(i).iter().map(|v| format!("{v}")).collect();
-            text.push_str(&format!("{i},{},{}\n", axes.join(","), cells.join(",")));
-        }
+        });
         let dir = tempdir::Dir::new();
         let csv = dir.path().join("variants.csv");
         std::fs::write(&csv, text).unwrap();

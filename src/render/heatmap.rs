@@ -1714,20 +1714,31 @@ mod tests {
         let mid_y = (plot.y + plot.h / 2) as u32;
         let left = canvas.pixel((plot.x + plot.w / 4) as u32, mid_y);
         assert_eq!(left, NO_VALUE_COLOR);
-        let mut dark = 0;
-        let mut light = 0;
-        for x in plot.x + plot.w / 2 + 1..plot.x + plot.w {
-            match canvas.pixel(x as u32, mid_y) {
-                DIVERGED_COLOR => dark += 1,
-                DIVERGED_LIGHT => light += 1,
-                p => panic!("unexpected {p:?} in a diverged cell"),
-            }
-        }
+        let (dark, light) = right_cell_stripes(&canvas, plot, (DIVERGED_COLOR, DIVERGED_LIGHT));
         assert!(dark > light && light > 0, "{dark} {light}");
         // Legend swatches below the plot.
         let below = &canvas.rgba[((plot.y + plot.h + 20) * canvas.width as i32 * 4) as usize..];
         assert!(below.chunks(4).any(|p| p == NO_VALUE_COLOR));
         assert!(below.chunks(4).any(|p| p == DIVERGED_COLOR));
+    }
+
+    /// The pixels of `stripes` (dark, light) along the middle row of the right cell of
+    /// a 2 x 1 map in plot box `plot`; any other colour there panics.
+    fn right_cell_stripes(
+        canvas: &Canvas,
+        plot: Rect,
+        stripes: ([u8; 4], [u8; 4]),
+    ) -> (usize, usize) {
+        let mid_y = (plot.y + plot.h / 2) as u32;
+        let (mut dark, mut light) = (0, 0);
+        for x in plot.x + plot.w / 2 + 1..plot.x + plot.w {
+            match canvas.pixel(x as u32, mid_y) {
+                p if p == stripes.0 => dark += 1,
+                p if p == stripes.1 => light += 1,
+                p => panic!("unexpected {p:?} in a diverged cell, stripes {stripes:?}"),
+            }
+        }
+        (dark, light)
     }
 
     /// Regression (the quickstart's growth-rate map hatched its diverged cells in dark
@@ -1765,16 +1776,7 @@ mod tests {
         h.values[1] = f64::NAN;
         h.flags = vec![0, 1];
         let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
-        let plot = plot.unwrap();
-        let mid_y = (plot.y + plot.h / 2) as u32;
-        let (mut dark, mut light) = (0, 0);
-        for x in plot.x + plot.w / 2 + 1..plot.x + plot.w {
-            match canvas.pixel(x as u32, mid_y) {
-                HATCH_DARK => dark += 1,
-                HATCH_LIGHT => light += 1,
-                p => panic!("unexpected {p:?} in a diverged cell of a diverging map"),
-            }
-        }
+        let (dark, light) = right_cell_stripes(&canvas, plot.unwrap(), (HATCH_DARK, HATCH_LIGHT));
         assert!(dark > light && light > 0, "{dark} {light}");
         assert_eq!(h.cells_rgba()[4..8], HATCH_DARK);
         // A sampled map's hatched point takes the same dark colour, not the red one.

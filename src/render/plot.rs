@@ -1302,18 +1302,7 @@ mod tests {
     /// (1.9, 1.9) from the centre, radius 3.5, fall inside a different set of them.
     #[test]
     fn the_marker_shapes_differ() {
-        let inside = |poly: &[(f64, f64)], (sx, sy): (f64, f64)| {
-            let mut odd = false;
-            let mut j = poly.len() - 1;
-            for i in 0..poly.len() {
-                let ((xi, yi), (xj, yj)) = (poly[i], poly[j]);
-                if (yi > sy) != (yj > sy) && sx < xi + (sy - yi) / (yj - yi) * (xj - xi) {
-                    odd = !odd;
-                }
-                j = i;
-            }
-            odd
-        };
+        let inside = super::super::raster::inside_polygon;
         let probes = [(2.6, 2.6), (0.0, 3.8), (1.9, 1.9)];
         let signature = |s: Shape| {
             let poly = s.polygon((0.0, 0.0), MARKER_RADIUS);

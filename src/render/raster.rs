@@ -308,20 +308,9 @@ impl Canvas {
         // hw + 0.5 px beyond its points), not the whole clip: a map's contour can be
         // thousands of small loops, and a canvas-sized mask each cost a minute at
         // 4096 x 4096 cells.
-        let (mut x0, mut y0, mut x1, mut y1) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for &(px, py) in points {
-            if px.is_finite() && py.is_finite() {
-                (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
-            }
-        }
-        if x0 > x1 {
+        let Some((x0, y0, x1, y1)) = finite_bounds(points) else {
             return;
-        }
+        };
         let reach = hw + 3.0;
         let lo = |v: f64| (v - reach).floor().clamp(-1e9, 1e9) as i32;
         let hi = |v: f64| (v + reach).ceil().clamp(-1e9, 1e9) as i32;
@@ -439,15 +428,9 @@ impl Canvas {
         if points.len() < 3 || points.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
             return;
         }
-        let (mut x0, mut y0, mut x1, mut y1) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for &(px, py) in points {
-            (x0, y0, x1, y1) = (x0.min(px), y0.min(py), x1.max(px), y1.max(py));
-        }
+        let Some((x0, y0, x1, y1)) = finite_bounds(points) else {
+            return;
+        };
         let at = |v: f64| v.clamp(-1e9, 1e9) as i32;
         let bbox = Rect::new(
             at(x0.floor()),
@@ -457,18 +440,6 @@ impl Canvas {
         );
         let area = intersect(intersect(clip, self.bounds()), bbox);
         const N: u32 = 4;
-        let inside = |sx: f64, sy: f64| {
-            let mut odd = false;
-            let mut j = points.len() - 1;
-            for (i, &(xi, yi)) in points.iter().enumerate() {
-                let (xj, yj) = points[j];
-                if (yi > sy) != (yj > sy) && sx < xi + (sy - yi) / (yj - yi) * (xj - xi) {
-                    odd = !odd;
-                }
-                j = i;
-            }
-            odd
-        };
         for y in area.y as i64..area.bottom() {
             for x in area.x as i64..area.right() {
                 let mut hits = 0u32;
@@ -476,7 +447,7 @@ impl Canvas {
                     for i in 0..N {
                         let sx = x as f64 + (i as f64 + 0.5) / N as f64;
                         let sy = y as f64 + (j as f64 + 0.5) / N as f64;
-                        hits += u32::from(inside(sx, sy));
+                        hits += u32::from(inside_polygon(points, (sx, sy)));
                     }
                 }
                 self.blend_pixel(x, y, color, hits as f32 / (N * N) as f32);
@@ -543,6 +514,39 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
         let _ = fs::remove_file(&tmp);
     }
     result
+}
+
+/// The box `(x0, y0, x1, y1)` of the finite points among `points`; `None` when none is.
+fn finite_bounds(points: &[(f64, f64)]) -> Option<(f64, f64, f64, f64)> {
+    points
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .fold(None, |b, &(x, y)| {
+            Some(b.map_or((x, y, x, y), |(x0, y0, x1, y1)| {
+                (
+                    f64::min(x0, x),
+                    f64::min(y0, y),
+                    f64::max(x1, x),
+                    f64::max(y1, y),
+                )
+            }))
+        })
+}
+
+/// Whether `(sx, sy)` lies inside the polygon through `points` (closed from the last
+/// point to the first) by the even-odd rule: a ray to the right crosses its edges an
+/// odd number of times ([`Canvas::fill_polygon`]'s samples).
+pub(crate) fn inside_polygon(points: &[(f64, f64)], (sx, sy): (f64, f64)) -> bool {
+    let mut odd = false;
+    let mut j = points.len().wrapping_sub(1);
+    for (i, &(xi, yi)) in points.iter().enumerate() {
+        let (xj, yj) = points[j];
+        if (yi > sy) != (yj > sy) && sx < xi + (sy - yi) / (yj - yi) * (xj - xi) {
+            odd = !odd;
+        }
+        j = i;
+    }
+    odd
 }
 
 fn intersect(a: Rect, b: Rect) -> Rect {
@@ -754,7 +758,7 @@ mod tests {
     }
 
     /// A filled polygon covers each pixel by its area inside: a triangle's pixels sum
-    /// to its area (within the 4 x 4 sampling's error along its edges), a square on
+    /// to its area (within the rounding of their coverage to 8 bits), a square on
     /// pixel edges fills whole pixels and nothing around them, and the apex pointing up
     /// is at the top (a flipped `y` would put the wide base there).
     #[test]
@@ -776,7 +780,9 @@ mod tests {
         let mut c = Canvas::new(40, 40, [0, 0, 0, 0]);
         c.fill_polygon(&[(20.0, 4.0), (30.0, 24.0), (10.0, 24.0)], RED, full);
         let area: f64 = c.rgba.chunks(4).map(|p| p[3] as f64 / 255.0).sum();
-        assert!((area - 200.0).abs() < 2.0, "covered {area} px, area 200");
+        // Measured: 200 exactly (the samples are symmetric about the edges); the bound
+        // is the u8 rounding of the ~250 edge pixels' coverage (1/510 each).
+        assert!((area - 200.0).abs() < 0.5, "covered {area} px, area 200");
         let row = |y: u32| (0..40).filter(|&x| c.pixel(x, y)[3] > 128).count();
         assert!(
             row(6) < 4 && row(22) > 16,
