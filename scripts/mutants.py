@@ -220,13 +220,14 @@ ISSUE10_TABLE = [
 MAP_LIB = ["map::", "render::heatmap::"]
 MAP_GPU = ["maps::"]
 ISSUE11_MAPS = [
-    ("map-cell-transposed", "src/map/mod.rs", "let a = &mut acc[ip * cells + iy * nx + ix];", "let a = &mut acc[ip * cells + ix * ny + iy];", MAP_LIB),
-    ("map-mean-not-divided", "src/map/mod.rs", "values[p][cell] /= n[cell] as f64;", "values[p][cell] /= 1.0;", MAP_LIB),
+    ("map-cell-transposed", "src/map/mod.rs", "let cell = iy * nx + ix;", "let cell = ix * ny + iy;", MAP_LIB),
+    ("map-mean-not-divided", "src/map/mod.rs", "let mean = values[p][cell] / n[cell] as f64;", "let mean = values[p][cell];", MAP_LIB),
     ("map-empty-contributor-ignored", "src/map/mod.rs", "if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 {", "if *f & CELL_SEEN == 0 {", MAP_LIB),
     ("map-at-ignored", "src/map/mod.rs", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key) {", "let index = match spec.at.iter().find(|(p, _)| *p == ax.key && false) {", MAP_LIB),
     ("contour-y-not-flipped", "src/render/heatmap.rs", "let py = plot.y as f64 + plot.h as f64 - (gy + 0.5) * plot.h as f64 / ny as f64;", "let py = plot.y as f64 + (gy + 0.5) * plot.h as f64 / ny as f64;", MAP_LIB),
     ("diverging-not-centred", "src/render/heatmap.rs", "if self.colormap.is_diverging() {", "if false {", MAP_LIB),
-    ("gpu-rows-not-flipped", "shaders/map_cells.wgsl", "let iy = p.ny - 1u - (py * p.ny) / p.h;", "let iy = (py * p.ny) / p.h;", MAP_GPU),
+    ("shown-rows-not-flipped", "src/render/heatmap.rs", "            let iy = ny - 1 - q;", "            let iy = q;", MAP_LIB),
+    ("gpu-shown-index-transposed", "shaders/map_cells.wgsl", "let code = codes[rows[py] * p.nc + cols[px]];", "let code = codes[cols[px] * p.nc + rows[py]];", MAP_GPU),
     ("gpu-hatch-phase", "shaders/map_cells.wgsl", "c = select(table[257], table[258], r < 2);", "c = select(table[257], table[258], r < 3);", MAP_GPU),
     ("folder-maps-unchecked", "src/results/folder.rs", "if files.contains_key(crate::map::FOLDER) && maps.is_dir() {", "if false && maps.is_dir() {", ["reliability::user_file_inside_the_maps_folder"]),
     ("compare-allowance-strict", "src/render/compare.rs", "self.worst_channel <= MAX_CHANNEL_DIFFERENCE", "self.worst_channel < MAX_CHANNEL_DIFFERENCE", ["render::compare::"]),
@@ -234,8 +235,17 @@ ISSUE11_MAPS = [
     ("plot-log-ticks-no-125", "src/render/plot.rs", "values = inside(&[1.0, 2.0, 5.0]);", "values = inside(&[1.0]);", ["render::plot::"]),
     ("polyline-mask-too-small", "src/render/raster.rs", "let reach = hw + 3.0;", "let reach = hw - 0.5;", ["render::"]),
     ("map-flags-not-masked", "src/map/mod.rs", "            *f &= FLAG_DIVERGED;", "            *f &= FLAG_DIVERGED | CELL_SEEN;", MAP_LIB),
-    ("contour-empty-label-boxed", "src/render/heatmap.rs", "                if c.label.is_empty() {", "                if c.label.is_empty() && false {", ["render::heatmap::"]),
+    ("contour-empty-label-boxed", "src/render/heatmap.rs", "if !c.label.is_empty() && super::clabel::carries(&pts, line.closed, tw) {", "if super::clabel::carries(&pts, line.closed, tw) {", ["render::heatmap::"]),
     ("parse-map-shape-unchecked", "src/sweep/map.rs", "if let Err(why) = crate::map::shape(&keys, &lens, sampled, &spec) {", "if let Err(why) = Ok::<(), String>(()) {", ["maps::map_tables_are_checked"]),
+]
+
+# Issue 11: the painters read only the cells their pixels show (ShownCells).
+ISSUE11_SHOWN = [
+    ("shown-columns-rounded", "src/render/heatmap.rs", "let c = (p as u64 * n as u64 / len as u64) as usize;", "let c = ((p as u64 * n as u64 + len as u64 / 2) / len as u64).min(n as u64 - 1) as usize;", MAP_LIB),
+    ("shown-slot-off-by-one", "src/render/heatmap.rs", "        slot.push(cells.len() as u32 - 1);", "        slot.push((cells.len() as u32 - 1).saturating_sub(1));", MAP_LIB),
+    ("shown-hatch-before-value-dropped", "src/render/heatmap.rs", "                if self.is_hatched(i) {\n                    CODE_HATCHED\n                } else if v.is_nan() {", "                if v.is_nan() {", MAP_LIB),
+    ("gpu-shown-tile-offset-dropped", "shaders/map_cells.wgsl", "    let px = p.tx + g.x;\n", "    let px = g.x;\n", MAP_GPU),
+    ("gpu-shown-nc-wrong", "src/render/gpu.rs", "                    shown.nc as u32,\n", "                    shown.nc as u32 + 1,\n", MAP_GPU),
 ]
 
 LINES_LIB = ["render::lines::", "render::heatmap::"]
@@ -366,7 +376,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

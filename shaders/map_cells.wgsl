@@ -1,9 +1,9 @@
 // The data layer of a map (railsweep::render::gpu): every pixel of a panel's plot box
 // shows its nearest cell through the colormap, grey without a value, striped where
 // hatched, with the contour lines over it. Integer arithmetic only, step for step the
-// CPU's (render::heatmap::HeatPanel::data_layer, render::lines): the host has turned
-// each cell into a code (its colormap entry 0..255, 256 no value, 257 hatched;
-// HeatPanel::cell_codes) and each contour line into segments of at most 7.5 px with
+// CPU's (render::heatmap::HeatPanel::data_layer, render::lines): the host has found the
+// cell each pixel shows and turned each cell shown into a code (its colormap entry
+// 0..255, 256 no value, 257 hatched; HeatPanel::shown_cells) and each contour line into segments of at most 7.5 px with
 // ends in 1/256 px (render::lines::segments), so no floating point runs on the device.
 //
 // Two entry points over one bind group: `lines` (one invocation per segment) writes
@@ -13,8 +13,8 @@
 // it by the coverages that closeness gives (render::lines::shade).
 
 struct Params {
-    nx: u32,
-    ny: u32,
+    // Columns of `codes`.
+    nc: u32,
     // The box [px].
     w: u32,
     h: u32,
@@ -37,6 +37,8 @@ struct Params {
     // The halo's width beyond the reach [1/256 px] (0: none), and its colour.
     halo: i32,
     halo_color: u32,
+    // Unused: a uniform struct is whole 16-byte rows.
+    pad: u32,
 }
 
 // A contour line's piece in the box's coordinates [1/256 px] (render::lines::Segment).
@@ -50,7 +52,7 @@ struct Segment {
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
-// Per cell, row-major (iy * nx + ix): its code.
+// Per cell shown, row-major (rows[py] * nc + cols[px]): its code.
 @group(0) @binding(1) var<storage, read> codes: array<u32>;
 // The colormap, 256 entries, then no value, hatch dark, hatch light; RGBA packed
 // little-endian (r in the low byte).
@@ -60,6 +62,10 @@ struct Segment {
 // Per pixel of the tile, row-major: the closeness to the lines (render::lines::closeness,
 // 0..=reach + halo), zeroed by the host before `lines`.
 @group(0) @binding(5) var<storage, read_write> cov: array<atomic<u32>>;
+// Per pixel column of the box: its column of `codes`; per pixel row (top first): its
+// row of `codes` (nearest cell, row 0 at the bottom: render::heatmap::ShownCells).
+@group(0) @binding(6) var<storage, read> cols: array<u32>;
+@group(0) @binding(7) var<storage, read> rows: array<u32>;
 
 fn unpack(c: u32) -> vec4<u32> {
     return vec4<u32>(c & 255u, (c >> 8u) & 255u, (c >> 16u) & 255u, c >> 24u);
@@ -136,13 +142,10 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
     if (g.x >= p.tw || g.y >= p.th) {
         return;
     }
-    // The pixel in the box, and its cell (nearest: column px * nx / w, row 0 at the
-    // bottom).
+    // The pixel in the box, and the code of the cell it shows.
     let px = p.tx + g.x;
     let py = p.ty + g.y;
-    let ix = (px * p.nx) / p.w;
-    let iy = p.ny - 1u - (py * p.ny) / p.h;
-    let code = codes[iy * p.nx + ix];
+    let code = codes[rows[py] * p.nc + cols[px]];
     var c: u32;
     if (code == 257u) {
         let s = (p.ox + i32(px) + p.oy + i32(py)) % 6;

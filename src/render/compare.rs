@@ -3,7 +3,7 @@
 //! the report of where they differ.
 //!
 //! The GPU kernel (`shaders/map_cells.wgsl`) does integer arithmetic only on cell codes
-//! the host computed in `f64` ([`super::HeatPanel::cell_codes`]) and on the contour
+//! the host computed in `f64` ([`super::HeatPanel::shown_cells`]) and on the contour
 //! lines' pieces in 1/256 px ([`super::lines`]), so on any conforming
 //! device the two images are expected to be identical; the allowance for a
 //! hardware GPU is one level per channel, and [`MapComparison::passed`] applies it.

@@ -5,8 +5,8 @@
 //! with rows padded to wgpu's 256-byte `bytes_per_row` alignment and read back without
 //! the padding. The frame (axes, ticks, text, colour bar, contour labels) is composited
 //! on the CPU as for the CPU path, so a map drawn on either is the same picture: both
-//! draw from the same integers (the cell codes, [`HeatPanel::cell_codes`], computed
-//! once on the host in `f64`, and the lines' pieces in 1/256 px, [`super::lines`]) with
+//! draw from the same integers (the codes of the cells the pixels show,
+//! [`HeatPanel::shown_cells`], computed once on the host in `f64`, and the lines' pieces in 1/256 px, [`super::lines`]) with
 //! integer arithmetic only, and the test `maps::gpu_and_cpu_draw_the_same_pixels`
 //! requires identical pixels.
 //!
@@ -86,10 +86,8 @@ macro_rules! params_layout {
 }
 
 params_layout! {
-    /// Cells per row.
-    nx: u32,
-    /// Cell rows.
-    ny: u32,
+    /// Columns of the shown cells' codes ([`super::heatmap::ShownCells::nc`]).
+    nc: u32,
     /// The box's width [px].
     w: u32,
     /// The box's height [px].
@@ -120,6 +118,8 @@ params_layout! {
     halo: i32,
     /// The halo's colour, RGBA packed as the tables.
     halo_color: u32,
+    /// Unused: a uniform struct is whole 16-byte rows.
+    pad: u32,
 }
 
 impl MapRenderer {
@@ -167,6 +167,8 @@ impl MapRenderer {
                 },
                 storage(4, true),
                 storage(5, false),
+                storage(6, true),
+                storage(7, true),
             ],
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -239,24 +241,29 @@ impl MapRenderer {
         let (nx, ny) = dims;
         let (w, h) = size;
         let mut out = vec![0u8; w as usize * h as usize * 4];
-        if nx == 0 || ny == 0 || w == 0 || h == 0 {
+        let shown = panel.shown_cells(dims, range, size);
+        if shown.codes.is_empty() {
             return Ok(out);
         }
-        // The kernel's cell index is a 32-bit product: px * nx < 2^32.
+        // The kernel's index into the codes is 32-bit (at most the box's pixels).
         ensure!(
-            (w as u64) * (nx as u64) < 1 << 32 && (h as u64) * (ny as u64) < 1 << 32,
-            "a {w} x {h} px box of {nx} x {ny} cells is beyond the GPU renderer's 32-bit cell index"
+            shown.codes.len() < 1 << 32,
+            "a {w} x {h} px box is beyond the GPU renderer's 32-bit cell index"
         );
-        let codes = panel.cell_codes(nx * ny, range);
         let device = &ctx.device;
         // Errors of the device (a buffer beyond its limits, out of memory) come back
         // as errors, not as wgpu's default panic.
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let codes = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("map cell codes"),
-            contents: bytemuck::cast_slice(&codes),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let storage = |label, data: &[u32]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(data),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let codes = storage("map cell codes", &shown.codes);
+        let cols = storage("map pixel columns", &shown.cols);
+        let rows = storage("map pixel rows", &shown.rows);
         // The segments in chunks of at most one binding (one placeholder when there are
         // none: a binding cannot be empty; `lines` is not dispatched for it).
         let placeholder = [Segment::default()];
@@ -282,7 +289,8 @@ impl MapRenderer {
             .collect();
         if let Some(e) = pollster::block_on(scope.pop()) {
             anyhow::bail!(
-                "uploading {nx} x {ny} cells and {} contour segments to the GPU: {e}",
+                "uploading {} of {nx} x {ny} cells and {} contour segments to the GPU: {e}",
+                shown.codes.len(),
                 lines.segments.len()
             );
         }
@@ -292,7 +300,7 @@ impl MapRenderer {
             .context("a colormap without a table")?;
         // Tiles of at most the texture limit (`max_side`, or `tile_side` when set):
         // each dispatch draws pixels `tx .. tx + tw` of the box with the box's cell
-        // mapping.
+        // mapping (`cols`, `rows`).
         let side = self.tile_side.unwrap_or(self.max_side).max(GROUP);
         let mut ty = 0;
         while ty < h {
@@ -302,9 +310,10 @@ impl MapRenderer {
                 let tw = side.min(w - tx);
                 let tile = self.tile(
                     ctx,
-                    (&codes, &seg_buffers),
+                    [&codes, &cols, &rows],
+                    &seg_buffers,
                     cm,
-                    dims,
+                    shown.nc as u32,
                     (w, h),
                     (tx, ty),
                     (tw, th),
@@ -324,14 +333,16 @@ impl MapRenderer {
     }
 
     /// One tile: pixels `offset .. offset + tile` of a `size` box: the coverage buffer
-    /// zeroed, `lines` once per segment buffer, then the cells.
+    /// zeroed, `lines` once per segment buffer, then the cells (the shown cells' codes
+    /// with their pixel columns and rows, `nc` codes a row).
     #[allow(clippy::too_many_arguments)]
     fn tile(
         &self,
         ctx: &GpuContext,
-        (codes, seg_buffers): (&wgpu::Buffer, &[(wgpu::Buffer, u32)]),
+        [codes, cols, rows]: [&wgpu::Buffer; 3],
+        seg_buffers: &[(wgpu::Buffer, u32)],
         cm: usize,
-        (nx, ny): (usize, usize),
+        nc: u32,
         (w, h): (u32, u32),
         (tx, ty): (u32, u32),
         (tw, th): (u32, u32),
@@ -341,8 +352,7 @@ impl MapRenderer {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let tile_params = Params {
-            nx: nx as u32,
-            ny: ny as u32,
+            nc,
             w,
             h,
             ox: origin.0 as i32,
@@ -357,6 +367,7 @@ impl MapRenderer {
             line: pack(lines.color),
             halo: lines.halo,
             halo_color: pack(lines.halo_color),
+            pad: 0,
         };
         let cov = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("map line coverage"),
@@ -424,6 +435,14 @@ impl MapRenderer {
                         wgpu::BindGroupEntry {
                             binding: 5,
                             resource: cov.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 6,
+                            resource: cols.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 7,
+                            resource: rows.as_entire_binding(),
                         },
                     ],
                 });

@@ -1069,54 +1069,48 @@ impl HeatPanel {
     /// The data layer of the panel: an RGBA8 image `size = (w, h)` pixels of the
     /// `dims = (nx, ny)` cell grid scaled to it, nearest cell (pixel column `px` shows
     /// cell column `px * nx / w`, pixel row `py` cell row `ny - 1 - py * ny / h`: row
-    /// 0 at the bottom), each cell through the colormap over `(lo, hi)`
+    /// 0 at the bottom; [`ShownCells`]), each cell through the colormap over `(lo, hi)`
     /// ([`normalize`], [`Colormap::lookup`]), `NaN` cells [`NO_VALUE_COLOR`], hatched
     /// cells striped ([`hatch`], in canvas coordinates: the layer's top-left pixel is
     /// at `origin` on the canvas, so that neighbouring cells and panels join
     /// seamlessly), and `lines` over them ([`super::lines::draw`] and
-    /// [`super::lines::shade`]: halo, then line). Integer arithmetic on [`HeatPanel::cell_codes`] and
-    /// the lines' pieces: what any other renderer of the layer (the GPU kernel) must
-    /// reproduce exactly.
+    /// [`super::lines::shade`]: halo, then line). Integer arithmetic on
+    /// [`HeatPanel::shown_cells`] and the lines' pieces: what any other renderer of the
+    /// layer (the GPU kernel) must reproduce exactly.
     pub fn data_layer(
         &self,
         dims: (usize, usize),
-        (lo, hi): (f64, f64),
+        range: (f64, f64),
         colormap: Colormap,
         (w, h): (u32, u32),
         origin: (i64, i64),
         lines: &Lines,
     ) -> Vec<u8> {
-        let (nx, ny) = dims;
         let cov = (!lines.segments.is_empty())
             .then(|| super::lines::draw(&lines.segments, lines.outer(), (w, h), (0, 0, w, h)));
+        let shown = self.shown_cells(dims, range, (w, h));
         let (w, h) = (w as usize, h as usize);
         let mut out = vec![0u8; w * h * 4];
-        if nx == 0 || ny == 0 {
+        if shown.codes.is_empty() {
             return out;
         }
-        // One code per cell (what the GPU kernel reads), then nearest-cell scaling.
-        let codes = self.cell_codes(nx * ny, (lo, hi));
         let table = colormap.table();
-        let colors: Vec<[u8; 4]> = codes
-            .iter()
-            .map(|&c| match c {
-                CODE_EMPTY | CODE_HATCHED => NO_VALUE_COLOR,
-                k => {
-                    let [r, g, b] = table[k as usize];
-                    [r, g, b, 255]
-                }
-            })
-            .collect();
-        let cols: Vec<usize> = (0..w).map(|px| px * nx / w).collect();
-        for py in 0..h {
-            let iy = ny - 1 - py * ny / h;
+        let color = |code: u32| match code {
+            CODE_EMPTY | CODE_HATCHED => NO_VALUE_COLOR,
+            k => {
+                let [r, g, b] = table[k as usize];
+                [r, g, b, 255]
+            }
+        };
+        for (py, &row_of) in shown.rows.iter().enumerate() {
+            let codes = &shown.codes[row_of as usize * shown.nc..][..shown.nc];
             let row = &mut out[py * w * 4..(py + 1) * w * 4];
-            for (px, &ix) in cols.iter().enumerate() {
-                let i = iy * nx + ix;
-                let mut c = if codes[i] == CODE_HATCHED {
+            for (px, &col_of) in shown.cols.iter().enumerate() {
+                let code = codes[col_of as usize];
+                let mut c = if code == CODE_HATCHED {
                     hatch(origin.0 + px as i64, origin.1 + py as i64, colormap)
                 } else {
-                    colors[i]
+                    color(code)
                 };
                 if let Some(cov) = &cov {
                     c = super::lines::shade(c, lines, cov[py * w + px]);
@@ -1128,9 +1122,9 @@ impl HeatPanel {
     }
 }
 
-/// [`HeatPanel::cell_codes`] of a cell without a value.
+/// [`HeatPanel::shown_cells`]' code of a cell without a value.
 pub const CODE_EMPTY: u32 = 256;
-/// [`HeatPanel::cell_codes`] of a hatched cell.
+/// [`HeatPanel::shown_cells`]' code of a hatched cell.
 pub const CODE_HATCHED: u32 = 257;
 
 /// The colormap entry of value `v` over the colour range `(lo, hi)`: matplotlib's
@@ -1140,14 +1134,65 @@ pub fn cell_index(v: f64, lo: f64, hi: f64) -> u32 {
     Colormap::index(normalize(v, lo, hi)).unwrap_or(0) as u32
 }
 
+/// The cells a box's pixels show, and their codes, as both data-layer painters take
+/// them ([`HeatPanel::shown_cells`]). Nearest cell: pixel column `px` of a `w` px box
+/// shows cell column `px * nx / w`, pixel row `py` (top first) cell row
+/// `ny - 1 - py * ny / h` (row 0 at the bottom), in 64-bit integers. Only the cells
+/// some pixel shows are coded: at most `min(nx, w) x min(ny, h)`, so a map of more
+/// cells than pixels (4096 x 4096 cells in a 900 x 650 px box) sends the painter what
+/// its pixels show (585,000 codes, 2.3 MB), not every cell (67 MB).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ShownCells {
+    /// Per pixel column of the box, left first: its column of [`ShownCells::codes`].
+    pub cols: Vec<u32>,
+    /// Per pixel row of the box, top first: its row of [`ShownCells::codes`].
+    pub rows: Vec<u32>,
+    /// Columns of [`ShownCells::codes`]: the distinct cell columns shown.
+    pub nc: usize,
+    /// The code of each cell shown, row-major: pixel `(px, py)` shows
+    /// `codes[rows[py] * nc + cols[px]]`, its colormap entry ([`cell_index`], 0..=255),
+    /// [`CODE_EMPTY`] or [`CODE_HATCHED`]. Empty when the grid or the box is.
+    pub codes: Vec<u32>,
+}
+
+/// Nearest-cell sampling of `n` cells by `len` pixels: per pixel, its slot (the
+/// distinct cells shown, in pixel order), and per slot, its cell `p * n / len` (of the
+/// slot's first pixel `p`; the same for all its pixels, as `p * n / len` does not
+/// decrease with `p`).
+fn nearest(n: usize, len: usize) -> (Vec<u32>, Vec<usize>) {
+    let mut slot = Vec::with_capacity(len);
+    let mut cells: Vec<usize> = Vec::with_capacity(n.min(len));
+    for p in 0..len {
+        let c = (p as u64 * n as u64 / len as u64) as usize;
+        if cells.last() != Some(&c) {
+            cells.push(c);
+        }
+        slot.push(cells.len() as u32 - 1);
+    }
+    (slot, cells)
+}
+
 impl HeatPanel {
-    /// The first `n` cells as both data-layer renderers take them: the colormap entry
-    /// of each value ([`cell_index`], 0..=255), [`CODE_EMPTY`] or [`CODE_HATCHED`].
-    /// The normalisation is done here, once, in `f64`, so that the CPU and the GPU
-    /// kernel draw from the same integers (no floating point on the device).
-    pub fn cell_codes(&self, n: usize, (lo, hi): (f64, f64)) -> Vec<u32> {
-        (0..n)
-            .map(|i| {
+    /// The cells of a `dims = (nx, ny)` grid that the pixels of a `size` box show,
+    /// coded ([`ShownCells`]). The normalisation is done here, once, in `f64`, so that
+    /// the CPU and the GPU kernel draw from the same integers (no floating point on the
+    /// device).
+    pub fn shown_cells(
+        &self,
+        (nx, ny): (usize, usize),
+        (lo, hi): (f64, f64),
+        (w, h): (u32, u32),
+    ) -> ShownCells {
+        if nx == 0 || ny == 0 || w == 0 || h == 0 {
+            return ShownCells::default();
+        }
+        let (cols, xs) = nearest(nx, w as usize);
+        let (rows, ys) = nearest(ny, h as usize);
+        let mut codes = Vec::with_capacity(xs.len() * ys.len());
+        for q in ys {
+            let iy = ny - 1 - q;
+            codes.extend(xs.iter().map(|&ix| {
+                let i = iy * nx + ix;
                 let v = self.value(i);
                 if self.is_hatched(i) {
                     CODE_HATCHED
@@ -1156,8 +1201,14 @@ impl HeatPanel {
                 } else {
                     cell_index(v, lo, hi)
                 }
-            })
-            .collect()
+            }));
+        }
+        ShownCells {
+            cols,
+            rows,
+            nc: xs.len(),
+            codes,
+        }
     }
 }
 
@@ -1647,6 +1698,68 @@ mod tests {
         assert_eq!(px(&c, 3, 2, 1), rgba(ct[0])); // 2 -> t = 0
         assert_eq!(px(&c, 3, 0, 0), rgba(ct[128])); // 3 -> t = 0.5 -> 128
         assert_eq!(px(&c, 3, 2, 0), rgba(ct[255])); // 5 -> clamped
+    }
+
+    /// The painters read a box's pixels through [`ShownCells`]: every pixel's code is
+    /// the code of the cell the documented nearest-cell rule gives it (column
+    /// `px * nx / w`, row `ny - 1 - py * ny / h`), and only cells some pixel shows are
+    /// coded (at most `min(nx, w) x min(ny, h)`: what a map of more cells than pixels
+    /// holds). Fresh random grids and boxes each run, fewer and more cells than pixels,
+    /// with empty and hatched cells; the seed is printed.
+    #[test]
+    fn shown_cells_are_the_nearest_cell_of_every_pixel_and_no_more() {
+        let seed = crate::consistency::fresh_seed();
+        println!("seed {seed}");
+        let mut rng = crate::consistency::SplitMix64(seed);
+        let mut pick = |n: usize| (rng.next_u64() % n as u64) as usize;
+        for case in 0..40 {
+            let (nx, ny) = (
+                1 + pick(if case % 2 == 0 { 40 } else { 3000 }),
+                1 + pick(900),
+            );
+            let (w, h) = (1 + pick(700) as u32, 1 + pick(500) as u32);
+            let mut panel = HeatPanel::default();
+            for i in 0..nx * ny {
+                let r = pick(100);
+                panel
+                    .values
+                    .push(if r < 5 { f64::NAN } else { (i % 977) as f64 });
+                panel.flags.push(u8::from(r < 2));
+            }
+            let range = (0.0, 976.0);
+            let shown = panel.shown_cells((nx, ny), range, (w, h));
+            let ctx = format!("seed {seed}, case {case}: {nx} x {ny} cells, {w} x {h} px");
+            assert_eq!(
+                (shown.cols.len(), shown.rows.len()),
+                (w as usize, h as usize),
+                "{ctx}"
+            );
+            assert_eq!(shown.nc, nx.min(w as usize), "{ctx}");
+            assert_eq!(shown.codes.len(), shown.nc * ny.min(h as usize), "{ctx}");
+            let mut used = vec![false; shown.codes.len()];
+            for py in 0..h as usize {
+                for px in 0..w as usize {
+                    let (ix, iy) = (px * nx / w as usize, ny - 1 - py * ny / h as usize);
+                    let i = iy * nx + ix;
+                    let want = if panel.flags[i] == FLAG_DIVERGED {
+                        CODE_HATCHED
+                    } else if panel.values[i].is_nan() {
+                        CODE_EMPTY
+                    } else {
+                        cell_index(panel.values[i], range.0, range.1)
+                    };
+                    let k = shown.rows[py] as usize * shown.nc + shown.cols[px] as usize;
+                    assert_eq!(
+                        shown.codes[k], want,
+                        "{ctx}: pixel ({px}, {py}), cell ({ix}, {iy})"
+                    );
+                    used[k] = true;
+                }
+            }
+            assert!(used.iter().all(|&u| u), "{ctx}: a code no pixel shows");
+        }
+        let empty = HeatPanel::default().shown_cells((0, 5), (0.0, 1.0), (10, 10));
+        assert!(empty.codes.is_empty() && empty.cols.is_empty());
     }
 
     #[test]
