@@ -248,6 +248,20 @@ ISSUE11_SHOWN = [
     ("gpu-shown-nc-wrong", "src/render/gpu.rs", "                    shown.nc as u32,\n", "                    shown.nc as u32 + 1,\n", MAP_GPU),
 ]
 
+# Issue 11: captions that say what the map shows, the fixed values with [set], who
+# drew what, the build that drew the image, line-plot log ticks.
+ISSUE11_CAPTIONS = [
+    ("caption-names-absent-marks", "src/map/mod.rs", "    if shows.above {\n        marks.push", "    if true {\n        marks.push", MAP_LIB),
+    ("caption-levels-undrawn-as-drawn", "src/map/mod.rs", "let v = lines.levels.iter().filter(|(_, d)| *d == drawn);", "let v = lines.levels.iter().filter(|(_, d)| *d || drawn);", MAP_LIB),
+    ("auto-levels-not-filtered", "src/map/mod.rs", "if matches!((&spec.contour, m.boundary), (Levels::Default, None)) {", "if false {", MAP_LIB),
+    ("colourbar-marks-undrawn-levels", "src/render/heatmap.rs", "for c in drawn.filter(|(_, &d)| d).map(|(c, _)| c) {", "for c in drawn.map(|(c, _)| c) {", ["render::heatmap::"]),
+    ("level-crossing-into-hatched", "src/render/heatmap.rs", "                            if p.is_hatched(i) {\n                                f64::NAN", "                            if false {\n                                f64::NAN", ["render::heatmap::"]),
+    ("set-values-not-shown", "src/map/mod.rs", "    for (key, _) in &sweep.set {", "    for (key, _) in sweep.set.iter().take(0) {", MAP_LIB),
+    ("software-is-the-computing-build", "src/map/mod.rs", "                build_name(\n                    crate::results::manifest::VERSION,", "                build_name(\n                    if true { \"0.0.1\" } else { crate::results::manifest::VERSION },", MAP_LIB),
+    ("who-drew-ignores-line-plots", "src/map/mod.rs", "(cells, others) = (cells || grid, others || !grid);", "(cells, others) = (cells || grid, others);", MAP_LIB),
+    ("log-ticks-125-only-without-decades", "src/render/plot.rs", "if values.len() < 2 || hi < 100.0 * lo {", "if values.len() < 2 {", ["render::plot::"]),
+]
+
 LINES_LIB = ["render::lines::", "render::heatmap::"]
 LINES_GPU = ["maps::gpu_and_cpu_draw_the_same_pixels", "maps::a_4096"]
 ISSUE11_LINES = [
@@ -376,7 +390,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -100,7 +100,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode> {
     for p in &written {
         println!("wrote {}", p.display());
     }
-    println!("cells drawn by {painter_name}");
+    println!("{painter_name}");
     Ok(ExitCode::SUCCESS)
 }
 

@@ -272,7 +272,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         None => println!("wrote {}", written(&s.dir)),
     }
     if let Some(by) = &s.maps_drawn_by {
-        println!("cells of the maps drawn by {by}");
+        println!("{by}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -167,6 +167,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
     let shown = Shown {
         quantity: column.label,
         label: format!("{} [{}]", column.label, typeset_unit(unit)),
+        unit: typeset_unit(unit),
         scale,
     };
     if let Some(m) = kind.maps().iter().find(|m| m.column == column.name) {
@@ -193,6 +194,8 @@ struct Shown {
     quantity: &'static str,
     /// The colour bar's (or the line plot's y axis's) label: the quantity and its unit.
     label: String,
+    /// The unit shown, as a picture writes it (`km/h`).
+    unit: String,
     /// The factor from the column's SI unit to the values shown.
     scale: f64,
 }
@@ -262,7 +265,10 @@ impl ShownAxis {
 /// What identifies the run a map comes from, written into every PNG's text chunks.
 #[derive(Clone, Debug, Default)]
 pub struct Provenance {
-    /// railsweep's version and commit (`0.1.0 (abc123…)`).
+    /// The version and commit of the railsweep that computed the values (`0.1.0
+    /// (abc123…)`, `, modified` after the commit where its working tree differed);
+    /// the image names the build that drew it as well (`Software`), which differs
+    /// after `railsweep render` on another build.
     pub software: String,
     /// The back end that computed the values (`cpu`, `gpu: NAME`).
     pub backend: String,
@@ -276,12 +282,19 @@ impl Provenance {
     /// The provenance of the result whose manifest is `m`.
     pub fn of(m: &crate::results::manifest::Manifest) -> Provenance {
         Provenance {
-            software: format!("{} ({})", m.railsweep, m.commit),
+            software: build_name(&m.railsweep, &m.commit, &m.commit_dirty),
             backend: m.run.backend.clone(),
             sweep_sha256: m.sweep_sha256.clone(),
             fingerprint: m.fingerprint.clone(),
         }
     }
+}
+
+/// A build of railsweep as the maps name it: `0.1.0 (abc123…)`, `, modified` added
+/// where its working tree differed from the commit.
+fn build_name(version: &str, commit: &str, dirty: &str) -> String {
+    let modified = if dirty == "true" { ", modified" } else { "" };
+    format!("{version} ({commit}{modified})")
 }
 
 /// The manifest summary shown on `index.html`: (what, value) rows.
@@ -785,7 +798,11 @@ fn fmt_num(v: f64) -> String {
 /// `120 km/h`, `1 kN·m·s/rad`: [`typeset_unit`]), choices and booleans by name
 /// ([`shown_name`]).
 fn shown_value(sweep: &Sweep, k: usize, v: f64) -> String {
-    let key = sweep.axes[k].key;
+    value_shown(sweep.axes[k].key, v)
+}
+
+/// Value `v` (SI) of `key` as a figure writes it ([`shown_value`]).
+fn value_shown(key: P, v: f64) -> String {
     match key.spec().kind {
         Kind::Real { .. } => input_value(key, v),
         _ => shown_name(key, v),
@@ -853,7 +870,9 @@ enum Naming {
     Keys,
 }
 
-/// The subtitle (or, by key, the text chunk `railsweep.fixed`): the preset and the
+/// The subtitle (or, by key, the text chunk `railsweep.fixed`): the preset, the
+/// values `[set]` gives it (in file order; the parser refuses a key both set and
+/// swept), and the
 /// values the other axes take (or how they are reduced).
 fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> String {
     let name = |k: usize| match naming {
@@ -861,6 +880,16 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         Naming::Keys => sweep.axes[k].key.key(),
     };
     let mut parts = vec![format!("preset {}", sweep.preset)];
+    for (key, _) in &sweep.set {
+        let Some(p) = P::from_key(key) else {
+            continue;
+        };
+        let v = sweep.base.get(p);
+        parts.push(match naming {
+            Naming::Labels => format!("{} = {}", p.spec().label, value_shown(p, v)),
+            Naming::Keys => format!("{} = {}", p.key(), input_value(p, v)),
+        });
+    }
     if !sweep.is_grid() {
         parts.push(format!("all {} points", sweep.len()));
     } else if reduce == Reduce::Slice {
@@ -961,44 +990,20 @@ pub fn draw(
     if hatched_label.is_empty() {
         hatched_label = "diverged".into();
     }
-    // Text, not drawn: a subscript as `V_A` ([`crate::render::font::plain`]).
-    let (above, below) = beyond_labels(sweep, &m);
-    let line_plot = sweep.is_grid() && lay.y.is_none();
-    // What the marks mean, as the picture draws them: cells, points or a line's marks.
-    let empty = if line_plot {
-        format!("Crosses on the bottom edge: {hatched_label}; breaks in a line: no value.")
-    } else if sweep.is_grid() {
-        format!("Hatched cells: {hatched_label}; grey cells: no value.")
-    } else {
-        format!(
-            "Points in {}: {hatched_label}; grey points: no value.",
-            crate::render::heatmap::hatch_name(colormap)
-        )
+    let kind = match (sweep.is_grid(), &lay.y) {
+        (false, _) => Drawing::Points(colormap),
+        (true, None) => Drawing::Line,
+        (true, Some(_)) => Drawing::Cells,
     };
-    let beyond = if above.is_empty() {
-        String::new()
-    } else if line_plot {
-        format!(" Triangles pointing up at the top of the range: {above}; pointing down at its bottom: {below}.")
-    } else {
-        format!(
-            " The colormap's top colour past the colour bar: {above}; its bottom colour: {below}."
-        )
-    };
-    let caption = crate::render::font::plain(&format!(
-        "{shown}{}; {fixed_keys}. {empty}{beyond}",
-        lay.panels
-            .as_ref()
-            .map(|p| {
-                let what = if lay.y.is_some() { "panel" } else { "line" };
-                format!(", one {what} per {}", named(p))
-            })
-            .unwrap_or_default()
-    ));
-    let canvas = if !sweep.is_grid() {
-        draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?
+    // What the picture shows besides its colours (its legend's entries, its lines),
+    // known once it is drawn: the caption says that and no more.
+    let (canvas, shows, lines) = if !sweep.is_grid() {
+        let (canvas, shows) = draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?;
+        (canvas, shows, MapLines::default())
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
-        line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size).render()
+        let fig = line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size);
+        (fig.render(), fig.panels[0].contents(), MapLines::default())
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let y = lay.y.as_ref().expect("a 2-d map has y");
@@ -1046,8 +1051,44 @@ pub fn draw(
         heat.width = size.0;
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
-        heat.render_on(painter)?
+        let mut shows = heat.contents();
+        // Levels chosen for the map (round values over its range) that no line shows
+        // are left out, of the colour bar too; a level asked for is named as not
+        // reached.
+        if matches!((&spec.contour, m.boundary), (Levels::Default, None)) {
+            let mut drawn = shows.levels.iter();
+            heat.contours.retain(|_| *drawn.next().unwrap_or(&false));
+            shows.levels.retain(|&d| d);
+        }
+        let lines = MapLines {
+            boundary: heat.boundary.as_ref().map(|b| b.legend.clone()),
+            levels: heat
+                .contours
+                .iter()
+                .zip(&shows.levels)
+                .map(|(c, &d)| (c.value, d))
+                .collect(),
+        };
+        (heat.render_on(painter)?, shows, lines)
     };
+    let (above, below) = beyond_labels(sweep, &m);
+    let words = Words {
+        hatched: &hatched_label,
+        above: &above,
+        below: &below,
+        unit: &lay.shown.unit,
+    };
+    let caption = crate::render::font::plain(&format!(
+        "{shown}{}; {fixed_keys}.{}",
+        lay.panels
+            .as_ref()
+            .map(|p| {
+                let what = if lay.y.is_some() { "panel" } else { "line" };
+                format!(", one {what} per {}", named(p))
+            })
+            .unwrap_or_default(),
+        what_it_shows(kind, &shows, &lines, &words)
+    ));
     let mut file = format!("{number:02}-{}", m.column);
     if let Some(y) = &lay.y {
         write!(file, "-{}-{}", lay.x.key.key(), y.key.key()).ok();
@@ -1060,6 +1101,17 @@ pub fn draw(
         ("Description".to_string(), caption.clone()),
         (
             "Software".to_string(),
+            format!(
+                "railsweep {}",
+                build_name(
+                    crate::results::manifest::VERSION,
+                    crate::results::manifest::COMMIT,
+                    crate::results::manifest::DIRTY
+                )
+            ),
+        ),
+        (
+            "railsweep.computed_by".to_string(),
             format!("railsweep {}", prov.software),
         ),
         (
@@ -1091,6 +1143,116 @@ pub fn draw(
         caption,
         text,
     })
+}
+
+/// How a map draws its values, for its caption: cells, a line plot, or scattered
+/// points (in a colormap, for the hatch's colour name).
+#[derive(Clone, Copy, Debug)]
+enum Drawing {
+    Cells,
+    Line,
+    Points(Colormap),
+}
+
+/// A map's lines, for its caption: the boundary's legend, if it has one, and each
+/// contour level (display units) with whether a line of it is drawn.
+#[derive(Default)]
+struct MapLines {
+    boundary: Option<String>,
+    levels: Vec<(f64, bool)>,
+}
+
+/// The words a caption uses for a map's marks: the hatched statuses, the values
+/// beyond the range searched, the metric's unit.
+struct Words<'a> {
+    hatched: &'a str,
+    above: &'a str,
+    below: &'a str,
+    unit: &'a str,
+}
+
+/// The sentences of a map's caption after its first (what, over what, fixed at
+/// what): each mark the picture shows (`shows`: no more), in the words of its kind,
+/// then its lines. Empty when it shows nothing more.
+fn what_it_shows(
+    kind: Drawing,
+    shows: &crate::render::heatmap::Contents,
+    lines: &MapLines,
+    w: &Words<'_>,
+) -> String {
+    let (hatched, no_value, top, bottom) = match kind {
+        Drawing::Cells => (
+            "hatched cells".to_string(),
+            "grey cells",
+            "cells in the colormap's top colour",
+            "cells in the colormap's bottom colour",
+        ),
+        Drawing::Line => (
+            "crosses on the bottom edge".to_string(),
+            "breaks in a line",
+            "triangles pointing up at the top of the range",
+            "triangles pointing down at the bottom of the range",
+        ),
+        Drawing::Points(cm) => (
+            format!("points in {}", crate::render::heatmap::hatch_name(cm)),
+            "grey points",
+            "points in the colormap's top colour",
+            "points in the colormap's bottom colour",
+        ),
+    };
+    let mut marks = Vec::new();
+    if shows.hatched {
+        marks.push(format!("{hatched}: {}", w.hatched));
+    }
+    if shows.no_value {
+        marks.push(format!("{no_value}: no value"));
+    }
+    if shows.above {
+        marks.push(format!("{top}: {}", w.above));
+    }
+    if shows.below {
+        marks.push(format!("{bottom}: {}", w.below));
+    }
+    let list = |v: &[f64]| {
+        let v: Vec<String> = v.iter().map(|&x| fmt_num(x)).collect();
+        match v.as_slice() {
+            [] => String::new(),
+            [a] => a.clone(),
+            [init @ .., last] => format!("{} and {last}", init.join(", ")),
+        }
+    };
+    let mut said = Vec::new();
+    if let Some(legend) = lines.boundary.as_ref().filter(|_| shows.boundary) {
+        said.push(format!("black line: {legend}"));
+    }
+    let level = |drawn: bool| -> Vec<f64> {
+        let v = lines.levels.iter().filter(|(_, d)| *d == drawn);
+        v.map(|(v, _)| *v).collect()
+    };
+    let (drawn, not) = (level(true), level(false));
+    if !drawn.is_empty() {
+        let s = if drawn.len() == 1 { "" } else { "s" };
+        said.push(format!("contour{s} at {} {}", list(&drawn), w.unit));
+    }
+    if !not.is_empty() {
+        said.push(format!(
+            "no value reaches {} {} (no line)",
+            list(&not),
+            w.unit
+        ));
+    }
+    sentence(&marks) + &sentence(&said)
+}
+
+/// `parts` as one sentence after a space (`" Hatched cells: diverged; grey cells: no
+/// value."`), or nothing when there are none.
+fn sentence(parts: &[String]) -> String {
+    let s = parts.join("; ");
+    let mut c = s.chars();
+    match c.next() {
+        Some(first) => format!(" {}{}.", first.to_uppercase(), c.as_str()),
+        None => String::new(),
+    }
 }
 
 /// A 1-D map's line plot: one line per panel value, points beyond the range searched
@@ -1152,7 +1314,7 @@ fn draw_points(
     title: &str,
     fixed: &str,
     size: (u32, u32),
-) -> Result<Canvas> {
+) -> Result<(Canvas, crate::render::heatmap::Contents)> {
     let y = lay
         .y
         .as_ref()
@@ -1218,7 +1380,7 @@ fn draw_points(
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
-    Ok(heat.render())
+    Ok((heat.render(), heat.contents()))
 }
 
 /// The maps of one finished result to draw: [`write_all`] and [`write_all_on`].
@@ -1280,7 +1442,7 @@ pub fn write_all(set: &MapSet<'_>, painter: &Painter<'_>) -> Result<Vec<PathBuf>
 
 /// [`write_all`] with the data layer drawn on `device` when one is given (by a
 /// [`crate::render::gpu::MapRenderer`] built on it), else on the CPU; returns the files
-/// written and who drew the cells (`the GPU (NAME)` or `the CPU`). With `fall_back`,
+/// written and a line saying who drew what ([`who_drew`]). With `fall_back`,
 /// when the GPU fails to draw a map's data layer
 /// ([`crate::render::gpu::GpuDrawError`]) the error is reported on stderr and every
 /// map is drawn again on the CPU (each file is replaced whole: PNGs are written
@@ -1292,8 +1454,9 @@ pub fn write_all_on(
     device: Option<&crate::engine::gpu::GpuContext>,
     fall_back: bool,
 ) -> Result<(Vec<PathBuf>, String)> {
+    let cpu = || who_drew(set, "the CPU");
     let Some(ctx) = device else {
-        return Ok((write_all(set, &Painter::Cpu)?, "the CPU".into()));
+        return Ok((write_all(set, &Painter::Cpu)?, cpu()));
     };
     let renderer = crate::render::gpu::MapRenderer::new(ctx);
     match write_all(
@@ -1303,7 +1466,7 @@ pub fn write_all_on(
             ctx,
         },
     ) {
-        Ok(w) => Ok((w, format!("the GPU ({})", ctx.info.name))),
+        Ok(w) => Ok((w, who_drew(set, &format!("the GPU ({})", ctx.info.name)))),
         Err(e)
             if fall_back
                 && e.chain()
@@ -1312,9 +1475,30 @@ pub fn write_all_on(
             eprintln!(
                 "railsweep: the GPU could not draw the maps ({e:#}); drawing them on the CPU"
             );
-            Ok((write_all(set, &Painter::Cpu)?, "the CPU".into()))
+            Ok((write_all(set, &Painter::Cpu)?, cpu()))
         }
         Err(e) => Err(e),
+    }
+}
+
+/// Who drew the maps of `set` whose cells `painter` drew (`the GPU (NAME)`): `cells of
+/// the maps drawn by PAINTER`, and line plots and scattered points, which only the CPU
+/// draws, named as such where there are any.
+fn who_drew(set: &MapSet<'_>, painter: &str) -> String {
+    let (mut cells, mut others) = (false, false);
+    for (i, spec) in set.specs.iter().enumerate() {
+        if set.only.is_some_and(|k| k != i + 1) {
+            continue;
+        }
+        let grid = set.sweep.is_grid() && resolve(set.sweep, spec).is_ok_and(|l| l.y.is_some());
+        (cells, others) = (cells || grid, others || !grid);
+    }
+    match (cells, others) {
+        (true, false) => format!("cells of the maps drawn by {painter}"),
+        (true, true) => format!(
+            "cells of the maps drawn by {painter}; line plots and scattered points by the CPU"
+        ),
+        _ => "line plots and scattered points drawn by the CPU".to_string(),
     }
 }
 
@@ -1572,10 +1756,75 @@ values = ["solid", "irw"]
         let d = draw(&s, &csv, &line, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
         assert!(
             d.caption
-                .contains("Crosses on the bottom edge: linear failed; breaks in a line: no value.")
-                && !d.caption.contains("cells"),
+                .ends_with(". Crosses on the bottom edge: linear failed.")
+                && !d.caption.contains("cells")
+                && !d.caption.contains("breaks"),
             "{}",
             d.caption
+        );
+    }
+
+    /// Regression (linear-solid-vs-irw's V_A map, every speed found, said "The
+    /// colormap's top colour past the colour bar: stable to 540 km/h", and no caption
+    /// named its contours): a caption names each mark its map shows and no other, and
+    /// the contour levels drawn; a level asked for that no value reaches is named as
+    /// such, and round levels chosen for the map that no line shows are left out.
+    #[test]
+    fn regression_a_caption_says_only_what_its_map_shows() {
+        let s = sweep();
+        let prov = Provenance::default();
+        let caption = |dir: &tempdir::Dir, sp: &MapSpec| {
+            let csv = dir.path().join("variants.csv");
+            draw(&s, &csv, sp, 1, (640, 480), &prov, &Painter::Cpu)
+                .unwrap()
+                .caption
+        };
+        // Every value found: 108, 111.6 and 115.2 km/h along the conicity.
+        let found = write_csv(&s, |c| Some(30.0 + c[0] as f64));
+        let asked = MapSpec {
+            contour: Levels::Values(vec![110.0 / 3.6, 200.0 / 3.6]),
+            ..spec(Reduce::Slice)
+        };
+        let c = caption(&found, &asked);
+        for absent in ["colour:", "grey", "Hatched", "range)"] {
+            assert!(!c.contains(absent), "{absent:?} in {c}");
+        }
+        assert!(
+            c.ends_with(". Contour at 110 km/h; no value reaches 200 km/h (no line)."),
+            "{c}"
+        );
+        // A failed variant: hatched cells, named by their status; no grey cells.
+        let failed = write_csv(&s, |c| (c[0] != 1).then_some(30.0));
+        let c = caption(&failed, &spec(Reduce::Slice));
+        assert!(
+            c.contains(". Hatched cells: linear failed.") && !c.contains("grey"),
+            "{c}"
+        );
+        // Round levels over a colour range reaching the search's top (540 km/h, as a
+        // variant stable to it widens it) that no found value crosses: none drawn.
+        let kind = s.scenario.kind;
+        let (cs, search) = (
+            kind.column("critical_speed").unwrap(),
+            kind.column("search").unwrap(),
+        );
+        let beyond = tempdir::Dir::new();
+        let text = csv_text(&s, |i, cells| {
+            let c = s.coords(i);
+            cells[0] = "stable".into();
+            if c[0] == 0 && c[1] == 0 {
+                cells[search] = "stable_to_limit".into();
+            } else {
+                cells[search] = "found".into();
+                cells[cs] = "30".into();
+            }
+        });
+        std::fs::write(beyond.path().join("variants.csv"), text).unwrap();
+        let c = caption(&beyond, &spec(Reduce::Slice));
+        assert!(
+            c.ends_with(
+                ". Cells in the colormap's top colour: stable to 540 km/h (above the range)."
+            ),
+            "{c}"
         );
     }
 
@@ -2016,6 +2265,106 @@ values = ["solid", "irw"]
         assert!(
             with > bare + 100,
             "with the verdicts {with} dark pixels, without {bare}"
+        );
+    }
+
+    /// Regression (a map redrawn by `railsweep render` on a newer build named the
+    /// build that had computed the values as its `Software`): `Software` names the
+    /// build that drew the image, `railsweep.computed_by` the one that computed it.
+    #[test]
+    fn regression_a_redrawn_map_names_the_build_that_drew_it() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some(30.0 + c[0] as f64));
+        let prov = Provenance {
+            software: build_name("0.0.1", "0123abc", "true"),
+            ..Provenance::default()
+        };
+        let csv = dir.path().join("variants.csv");
+        let d = draw(
+            &s,
+            &csv,
+            &spec(Reduce::Slice),
+            1,
+            (640, 480),
+            &prov,
+            &Painter::Cpu,
+        )
+        .unwrap();
+        let get = |k: &str| d.text.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
+        assert_eq!(
+            get("railsweep.computed_by"),
+            Some("railsweep 0.0.1 (0123abc, modified)")
+        );
+        let drew = get("Software").unwrap();
+        assert!(
+            drew.starts_with(&format!(
+                "railsweep {} ({}",
+                crate::results::manifest::VERSION,
+                crate::results::manifest::COMMIT
+            )),
+            "{drew}"
+        );
+    }
+
+    /// Who drew what, as `run` and `render` print it: a line plot is drawn on the CPU
+    /// whoever paints the cells of the other maps.
+    #[test]
+    fn the_painter_is_named_for_the_maps_it_drew() {
+        let s = sweep();
+        let line = MapSpec {
+            y: None,
+            ..spec(Reduce::Slice)
+        };
+        let summary = Vec::new();
+        let prov = Provenance::default();
+        let said = |specs: &[MapSpec], only| {
+            let set = MapSet {
+                dir: Path::new("."),
+                sweep: &s,
+                specs,
+                only,
+                size: DEFAULT_SIZE,
+                prov: &prov,
+                summary: &summary,
+            };
+            who_drew(&set, "the GPU (X)")
+        };
+        let both = [spec(Reduce::Slice), line.clone()];
+        assert_eq!(
+            said(&both[..1], None),
+            "cells of the maps drawn by the GPU (X)"
+        );
+        assert_eq!(
+            said(&both, None),
+            "cells of the maps drawn by the GPU (X); line plots and scattered points by the CPU"
+        );
+        assert_eq!(
+            said(&both, Some(2)),
+            "line plots and scattered points drawn by the CPU"
+        );
+    }
+
+    /// Regression (the ramp DCW sweep's maps named only its preset, not the DCW, the
+    /// creep law or the flange contact its `[set]` chose): the fixed values are the
+    /// preset, then `[set]` in file order, then
+    /// the axes the map does not show; by label in the subtitle, by key in the chunk.
+    #[test]
+    fn the_fixed_values_name_the_set_table_and_the_other_axes() {
+        let text = SWEEP.replace(
+            "[scenario]",
+            "[set]\n\"flange.enabled\" = true\n\"contact.model\" = \"saturated\"\n\"secondary.cy\" = \"20 kN*s/m\"\n[scenario]",
+        );
+        let s = Sweep::parse(&text, Path::new("maptest.toml")).unwrap();
+        let lay = resolve(&s, &spec(Reduce::Slice)).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
+            "preset cho-kwak-2012, flange contact = on, creep law = saturated, \
+             secondary lateral damping = 20 kN·s/m, wheelset kind = solid"
+        );
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
+            "preset cho-kwak-2012, flange.enabled = true, contact.model = saturated, \
+             secondary.cy = 20 kN·s/m, wheelset.kind = solid"
         );
     }
 

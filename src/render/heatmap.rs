@@ -439,36 +439,16 @@ impl Heatmap {
         }
 
         // Legend entries.
-        let stats =
-            |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
         let scatter = !self.points.is_empty();
-        let has_nan = if scatter {
-            self.points.iter().any(|p| p.2.is_nan() && !p.3)
-        } else {
-            stats(&|p, i| !p.is_hatched(i) && p.value(i).is_nan())
-        };
-        let has_div = if scatter {
-            self.points.iter().any(|p| p.3)
-        } else {
-            stats(&|p, i| p.is_hatched(i))
-        };
-
-        let has_boundary = !scatter && n > 0 && self.shows_boundary(&panels);
-        // Cells past the colour bar's ends, where the legend names them.
-        let has_inf = |sign: f64, label: &str| {
-            !label.is_empty()
-                && if scatter {
-                    self.points
-                        .iter()
-                        .any(|p| p.2 == sign * f64::INFINITY && !p.3)
-                } else {
-                    stats(&|p, i| !p.is_hatched(i) && p.value(i) == sign * f64::INFINITY)
-                }
-        };
-        let (has_above, has_below) = (
-            has_inf(1.0, &self.above_label),
-            has_inf(-1.0, &self.below_label),
-        );
+        let shows = self.contents_of(&panels);
+        let Contents {
+            no_value: has_nan,
+            hatched: has_div,
+            above: has_above,
+            below: has_below,
+            boundary: has_boundary,
+            ..
+        } = shows;
         let has_legend = has_nan || has_div || has_boundary || has_above || has_below;
 
         // Vertical layout.
@@ -652,9 +632,11 @@ impl Heatmap {
             label_right = label_right.max(x + Canvas::text_width(&t.label, 1));
         }
         // Contour levels marked on the colour bar, as matplotlib's colorbar.add_lines;
-        // not where no panel draws lines (a categorical axis).
-        if let Some((lo, hi)) = range.filter(|_| self.draws_lines()) {
-            for c in &self.contours {
+        // only those some panel draws a line of (none on a categorical axis, none of a
+        // level the field does not cross).
+        if let Some((lo, hi)) = range {
+            let drawn = self.contours.iter().zip(&shows.levels);
+            for c in drawn.filter(|(_, &d)| d).map(|(c, _)| c) {
                 let f = normalize(c.value, lo, hi);
                 if (0.0..=1.0).contains(&f) && hi > lo {
                     let r = pixel_at(1.0 - f, bar.y, bar.h) as i64;
@@ -799,26 +781,71 @@ impl Heatmap {
         nx >= 2 && ny >= 2 && !categorical
     }
 
-    /// Whether some panel draws a boundary line, and so the legend names it: exactly
-    /// when one of its squares (four neighbouring cells, all with a value) has corners
-    /// on both sides of the level, with [`super::contour`]'s rules (a corner equal to
-    /// the level counts as above; a square with an empty corner is a hole).
-    fn shows_boundary(&self, panels: &[HeatPanel]) -> bool {
+    /// What the map shows besides its colours ([`Contents`]): what its legend names
+    /// and what a caption must say, and no more.
+    pub fn contents(&self) -> Contents {
+        self.contents_of(&self.panel_list())
+    }
+
+    fn contents_of(&self, panels: &[HeatPanel]) -> Contents {
+        let n = self.cell_count();
         let (nx, _) = self.dims();
-        self.draws_lines()
+        let scatter = !self.points.is_empty();
+        let cells =
+            |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
+        let (no_value, hatched) = if scatter {
+            (
+                self.points.iter().any(|p| p.2.is_nan() && !p.3),
+                self.points.iter().any(|p| p.3),
+            )
+        } else {
+            (
+                cells(&|p, i| !p.is_hatched(i) && p.value(i).is_nan()),
+                cells(&|p, i| p.is_hatched(i)),
+            )
+        };
+        // Cells past the colour bar's ends, where the legend names them.
+        let beyond = |sign: f64, label: &str| {
+            !label.is_empty()
+                && if scatter {
+                    self.points
+                        .iter()
+                        .any(|p| p.2 == sign * f64::INFINITY && !p.3)
+                } else {
+                    cells(&|p, i| !p.is_hatched(i) && p.value(i) == sign * f64::INFINITY)
+                }
+        };
+        let lines = !scatter && n > 0 && self.draws_lines();
+        let boundary = lines
             && panels.iter().any(|p| {
-                self.boundary_of(p).is_some_and(|(f, level)| {
-                    // Bounded by the cells: one square per cell not in the last row or column.
-                    (0..f.len().saturating_sub(nx))
-                        .filter(|i| (i + 1) % nx != 0)
-                        .any(|i| {
-                            let c = [f[i], f[i + 1], f[i + nx], f[i + nx + 1]];
-                            c.iter().all(|v| v.is_finite())
-                                && c.iter().any(|&v| v >= level)
-                                && c.iter().any(|&v| v < level)
+                self.boundary_of(p)
+                    .is_some_and(|(f, level)| crosses(f.len(), nx, level, |i| f[i]))
+            });
+        // Hatched cells are holes of the contours (as [`Heatmap::contours_of`]).
+        let levels = self
+            .contours
+            .iter()
+            .map(|c| {
+                lines
+                    && panels.iter().any(|p| {
+                        crosses(n, nx, c.value, |i| {
+                            if p.is_hatched(i) {
+                                f64::NAN
+                            } else {
+                                p.value(i)
+                            }
                         })
-                })
+                    })
             })
+            .collect();
+        Contents {
+            no_value,
+            hatched,
+            above: beyond(1.0, &self.above_label),
+            below: beyond(-1.0, &self.below_label),
+            boundary,
+            levels,
+        }
     }
 
     /// Pixel position of grid coordinate `(gx, gy)` (cell centres at whole numbers, row
@@ -1027,6 +1054,44 @@ const LABEL_HALO: [(f64, f64); 8] = [
     (0.0, 1.0),
     (1.0, 1.0),
 ];
+
+/// What a [`Heatmap`] shows besides its colours ([`Heatmap::contents`]): each entry
+/// its legend has, and which of its contour levels have a line. A caption built from
+/// it says only what the picture shows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Contents {
+    /// Some cell (point) has no value and is not hatched: grey.
+    pub no_value: bool,
+    /// Some cell (point) is hatched ([`Heatmap::hatched_label`]).
+    pub hatched: bool,
+    /// Some cell is `+inf` and [`Heatmap::above_label`] names it.
+    pub above: bool,
+    /// Some cell is `-inf` and [`Heatmap::below_label`] names it.
+    pub below: bool,
+    /// Some panel draws the [`Heatmap::boundary`] line.
+    pub boundary: bool,
+    /// Per [`Heatmap::contours`], in order: some panel draws a line of it.
+    pub levels: Vec<bool>,
+}
+
+/// Whether the contour of `level` over an `n`-cell grid `nx` wide (values `f(i)`)
+/// has a line: exactly when one of its squares (four neighbouring cells, all finite)
+/// has corners on both sides of the level, with [`super::contour`]'s rules (a corner
+/// equal to the level counts as above; a square with a non-finite corner is a hole).
+fn crosses(n: usize, nx: usize, level: f64, f: impl Fn(usize) -> f64) -> bool {
+    if nx < 2 || !level.is_finite() {
+        return false;
+    }
+    // One square per cell not in the last row or column.
+    (0..n.saturating_sub(nx))
+        .filter(|i| (i + 1) % nx != 0)
+        .any(|i| {
+            let c = [f(i), f(i + 1), f(i + nx), f(i + nx + 1)];
+            c.iter().all(|v| v.is_finite())
+                && c.iter().any(|&v| v >= level)
+                && c.iter().any(|&v| v < level)
+        })
+}
 
 /// Who draws the data layer of a [`Heatmap`] ([`Heatmap::render_on`]).
 pub enum Painter<'a> {
@@ -2400,16 +2465,20 @@ mod tests {
         // The legend: exactly when a line is drawn. Cells on both sides; a share of
         // one half counts as above (the contour's tie rule); sides parted by a hole, or
         // categories, draw none.
-        assert!(h.shows_boundary(std::slice::from_ref(&panel)));
+        assert!(h.contents_of(std::slice::from_ref(&panel)).boundary);
         let half = HeatPanel {
             boundary: field(&|ix, _| if ix >= 12 { 0.5 } else { 0.0 }),
             ..panel.clone()
         };
-        assert!(h.shows_boundary(std::slice::from_ref(&half)));
+        assert!(h.contents_of(std::slice::from_ref(&half)).boundary);
         assert!(!h.contours_of(&half, plot).0.segments.is_empty());
         let mut categories = h.clone();
         categories.x = HeatAxis::categorical("x", (0..20).map(|i| format!("c{i}")).collect());
-        assert!(!categories.shows_boundary(std::slice::from_ref(&panel)));
+        assert!(
+            !categories
+                .contents_of(std::slice::from_ref(&panel))
+                .boundary
+        );
         assert!(categories.contours_of(&panel, plot).0.segments.is_empty());
         // Column 12 unstable, its every square holed by an empty cell on odd rows.
         let parted = field(&|ix, iy| match (ix, iy % 2) {
@@ -2427,7 +2496,7 @@ mod tests {
                 boundary: one_side,
                 ..panel.clone()
             };
-            assert!(!h.shows_boundary(std::slice::from_ref(&p)));
+            assert!(!h.contents_of(std::slice::from_ref(&p)).boundary);
             let (l, _) = h.contours_of(&p, plot);
             assert!(l.segments.is_empty());
         }
@@ -2448,6 +2517,22 @@ mod tests {
         let plain = numeric.render();
         numeric.contours = labelled(&[1.5, 3.5]);
         assert_ne!(numeric.render().rgba, plain.rgba);
+        assert_eq!(numeric.contents().levels, [true, true]);
+        // Regression (the ramp DCW's V_A map marked 50, 100 and 150 km/h on its colour
+        // bar and drew no line): a level the cells do not cross (here one inside the
+        // colour range, which ±inf cells or a set range can widen) has no line and no
+        // mark; nor has one whose only crossing is into a hatched cell (a hole).
+        numeric.range = Some((0.0, 10.0));
+        let widened = numeric.render();
+        let mut uncrossed = numeric.clone();
+        uncrossed.contours = labelled(&[1.5, 3.5, 7.5]);
+        assert_eq!(uncrossed.contents().levels, [true, true, false]);
+        assert_eq!(uncrossed.render().rgba, widened.rgba);
+        let mut holed = grid(2, 2, |ix, iy| if (ix, iy) == (1, 1) { 9.0 } else { 0.0 });
+        holed.contours = labelled(&[5.0]);
+        assert_eq!(holed.contents().levels, [true]);
+        holed.flags = vec![0, 0, 0, FLAG_DIVERGED];
+        assert_eq!(holed.contents().levels, [false]);
     }
 
     /// Cells of value ±inf take the colormap's ends (with a colour range of no width

@@ -370,8 +370,10 @@ pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
         }
         v
     };
+    // Decades; 1-2-5 within less than two decades (a 1 to 20 MN/m axis: 1, 2, 5, 10,
+    // 20, not 1 and 10 alone), or where fewer than two decades lie inside.
     let mut values = inside(&[1.0]);
-    if values.len() < 2 {
+    if values.len() < 2 || hi < 100.0 * lo {
         values = inside(&[1.0, 2.0, 5.0]);
     }
     // Ticks are one significant digit (m * 10^e); the ends of a narrow range three.
@@ -431,6 +433,32 @@ fn marks<'a>(panel: &'a Panel, s: &'a Series) -> impl Iterator<Item = (f64, Mark
         };
         x.is_finite().then_some((x, mark))
     })
+}
+
+impl Panel {
+    /// What the panel shows besides its lines ([`super::heatmap::Contents`], as a map
+    /// has it): a point without a value (a break in its line), a flagged point (a
+    /// cross), a point above or below the bounds (a triangle). No contours.
+    pub fn contents(&self) -> super::heatmap::Contents {
+        let present = marks_present(self);
+        super::heatmap::Contents {
+            no_value: self.series.iter().any(|s| {
+                s.x.iter().enumerate().any(|(i, x)| {
+                    let y = s.y.get(i).copied().unwrap_or(f64::NAN);
+                    x.is_finite() && s.flagged.get(i) != Some(&true) && !y.is_finite() && {
+                        // An infinity beyond a bound is a triangle, not a break.
+                        !(y == f64::INFINITY && self.above.is_some()
+                            || y == f64::NEG_INFINITY && self.below.is_some())
+                    }
+                })
+            }),
+            hatched: present.contains(&Mark::Flagged),
+            above: present.contains(&Mark::Above),
+            below: present.contains(&Mark::Below),
+            boundary: false,
+            levels: Vec::new(),
+        }
+    }
 }
 
 /// The marks present in `panel`, in the legend's order.
@@ -1153,6 +1181,10 @@ mod tests {
         assert_eq!(t.values, [0.01, 0.1, 1.0, 10.0]);
         assert_eq!(t.labels(), ["0.01", "0.1", "1", "10"]);
         assert_eq!((t.lo, t.hi), (0.01, 10.0));
+        let t = log_ticks(1.0, 20.0);
+        assert_eq!(t.labels(), ["1", "2", "5", "10", "20"]);
+        let t = log_ticks(1.0, 100.0);
+        assert_eq!(t.labels(), ["1", "10", "100"]);
         let t = log_ticks(0.03, 0.45);
         assert_eq!(t.labels(), ["0.05", "0.1", "0.2"]);
         let t = log_ticks(1.1, 1.3);

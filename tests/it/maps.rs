@@ -52,7 +52,7 @@ fn render_redraws_a_result_and_draws_new_maps() {
     let before: Vec<Vec<u8>> = maps.iter().map(|p| std::fs::read(p).unwrap()).collect();
     // Every map again, on the CPU: the same bytes as `run` drew.
     let out = ok_in(&dir, &["render", "OUT", "--backend", "cpu"]);
-    assert!(out.contains("cells drawn by the CPU"), "{out}");
+    assert!(out.contains("cells of the maps drawn by the CPU"), "{out}");
     for (p, b) in maps.iter().zip(&before) {
         assert!(std::fs::read(p).unwrap() == *b, "{} changed", p.display());
     }
@@ -264,7 +264,7 @@ fn render_on_the_gpu_writes_the_cpu_bytes() {
         .map(|p| std::fs::read(p).unwrap())
         .collect();
     let out = ok_in(&dir, &["render", "OUT", "--backend", "gpu"]);
-    assert!(out.contains("cells drawn by the GPU"), "{out}");
+    assert!(out.contains("cells of the maps drawn by the GPU"), "{out}");
     let gpu: Vec<Vec<u8>> = railsweep::map::map_files(&dir.join("OUT"))
         .iter()
         .map(|p| std::fs::read(p).unwrap())

@@ -701,7 +701,15 @@ fn maps_draw_the_csv_values() {
         m["fingerprint"].as_str().unwrap()
     );
     assert_eq!(get("railsweep.metric"), "peak_y [m]");
-    assert!(get("Software").contains(m["commit"].as_str().unwrap()));
+    // Drawn and computed by this build (`render` on another names both).
+    for k in ["Software", "railsweep.computed_by"] {
+        assert!(
+            get(k).contains(m["commit"].as_str().unwrap()),
+            "{k}: {text:?}"
+        );
+        let modified = m["commit_dirty"].as_str() == Some("true");
+        assert_eq!(get(k).contains(", modified"), modified, "{k}: {text:?}");
+    }
     assert!(
         get("Source").starts_with("railsweep back end cpu"),
         "{text:?}"
