@@ -259,6 +259,7 @@ ISSUE11_CAPTIONS = [
     ("set-values-not-shown", "src/map/mod.rs", "    for (key, _) in &sweep.set {", "    for (key, _) in sweep.set.iter().take(0) {", MAP_LIB),
     ("software-is-the-computing-build", "src/map/mod.rs", "                build_name(\n                    crate::results::manifest::VERSION,", "                build_name(\n                    if true { \"0.0.1\" } else { crate::results::manifest::VERSION },", MAP_LIB),
     ("who-drew-ignores-line-plots", "src/map/mod.rs", "(cells, others) = (cells || grid, others || !grid);", "(cells, others) = (cells || grid, others);", MAP_LIB),
+    ("diverging-centres-magnitudes", "src/map/mod.rs", "        heat.signed = m.diverging;", "        heat.signed = true;", MAP_LIB),
     ("log-ticks-125-only-without-decades", "src/render/plot.rs", "if values.len() < 2 || hi < 100.0 * lo {", "if values.len() < 2 {", ["render::plot::"]),
 ]
 

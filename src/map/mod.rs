@@ -1045,6 +1045,7 @@ pub fn draw(
         heat.subtitle = fixed.clone();
         heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
+        heat.signed = m.diverging;
         heat.hatched_label = hatched_label.clone();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
         reach_the_range_searched(&mut heat, sweep, &lay);
@@ -1375,6 +1376,7 @@ fn draw_points(
     heat.subtitle = fixed.to_string();
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
+    heat.signed = lay.metric.diverging;
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     reach_the_range_searched(&mut heat, sweep, lay);
     heat.width = size.0;
@@ -2266,6 +2268,38 @@ values = ["solid", "irw"]
             with > bare + 100,
             "with the verdicts {with} dark pixels, without {bare}"
         );
+    }
+
+    /// Regression (`render --metric peak_y --colormap rdbu` drew a colour bar from
+    /// -26 to 26 mm, negative magnitudes): a diverging colormap chosen for a metric
+    /// that is not signed spans its values; a signed metric's (the growth rate's)
+    /// stays centred on zero.
+    #[test]
+    fn regression_a_diverging_colormap_centres_only_a_signed_metric() {
+        let s = sweep();
+        let dir = write_csv(&s, |c| Some(30.0 + c[0] as f64));
+        let csv = dir.path().join("variants.csv");
+        let sp = MapSpec {
+            colormap: Some(Colormap::Diverging),
+            contour: Levels::Values(Vec::new()),
+            ..spec(Reduce::Slice)
+        };
+        let prov = Provenance::default();
+        let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        // The slowest cells take the map's bottom colour: a whole column of cells, not
+        // only the colour bar's last rows (centred, they would lie in its red half).
+        let bottom = Colormap::Diverging.lookup(0.0).unwrap();
+        let n = d
+            .canvas
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| p[..3] == bottom)
+            .count();
+        assert!(n > 10_000, "{n} pixels of the bottom colour");
+        // The growth rate is signed: its maps stay centred (`Heatmap::signed`).
+        let kind = s.scenario.kind;
+        let growth = &kind.columns()[kind.column("growth_rate").unwrap()];
+        assert!(metric_of(&s, growth).0.diverging);
     }
 
     /// Regression (a map redrawn by `railsweep render` on a newer build named the

@@ -236,6 +236,11 @@ pub struct Heatmap {
     pub range: Option<(f64, f64)>,
     /// The colour map.
     pub colormap: Colormap,
+    /// The values are a signed quantity whose sign matters (a growth rate): a
+    /// diverging colormap is then centred on zero, its white the sign change
+    /// (default). `false` (a magnitude drawn in a diverging map because the user chose
+    /// one): the map spans the values, as matplotlib's `imshow` without a norm.
+    pub signed: bool,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.
@@ -263,6 +268,7 @@ impl Heatmap {
             colorbar_label: String::new(),
             range: None,
             colormap: Colormap::Viridis,
+            signed: true,
             width: 800,
             height: 600,
         }
@@ -314,8 +320,9 @@ impl Heatmap {
                 });
             }
         }
-        // A diverging map is centred on zero: its middle (white) is the sign change.
-        if self.colormap.is_diverging() {
+        // A diverging map of a signed quantity is centred on zero: its middle (white)
+        // is the sign change.
+        if self.colormap.is_diverging() && self.signed {
             r = r.map(|(lo, hi)| {
                 let m = lo.abs().max(hi.abs());
                 (-m, m)
