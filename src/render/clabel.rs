@@ -257,11 +257,13 @@ pub fn place(
             }
         })
         .collect();
-    // An open line's block whose gap would run past an end of the line comes after
-    // those whose gap lies inside it: a label is read as the line's, not as a note at
-    // its end.
+    // An open line's block whose gap would run past an end of the line, or leave less
+    // than a label width of line beyond it, comes after those with a label width of
+    // line on either side: a label is read as the line's, not as a note at its end
+    // (nor beside a dash, below).
     let off_end = |mid: f64| {
-        !closed && (mid - 0.5 * width - SPACING < 0.0 || mid + 0.5 * width + SPACING > l)
+        let reach = 0.5 * width + SPACING + width;
+        !closed && (mid - reach < 0.0 || mid + reach > l)
     };
     let mut order: Vec<(bool, f64, f64, f64)> = starts
         .iter()
@@ -288,7 +290,8 @@ pub fn place(
             .any(|q| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2) < (1.2 * width).powi(2))
     };
     // The line without its gap: half a label width and the spacing on either side of
-    // the centre.
+    // the centre. An open line's end shorter than the label's height beyond the gap
+    // goes too: a stub that short beside the text reads as a minus sign ("-120").
     let kept = |mid: f64| {
         let (u, v) = (mid - 0.5 * width - SPACING, mid + 0.5 * width + SPACING);
         let mut pieces = Vec::new();
@@ -296,10 +299,13 @@ pub fn place(
             // Never empty: the line is at least twice the gap long ([`carries`]).
             pieces.push(arc.between(v, u + l));
         } else {
-            if u > 0.0 {
+            // (Unless it is all that is left of the line.)
+            let (first, last) = (u > 0.0, v < l);
+            let short = |len: f64, other: bool| len < height && other;
+            if first && !short(u, last && l - v >= height) {
                 pieces.push(arc.between(0.0, u));
             }
-            if v < l {
+            if last && !short(l - v, first && u >= height) {
                 pieces.push(arc.between(v, l));
             }
         }
@@ -628,6 +634,57 @@ mod tests {
         assert!(lab.at.1 < 100.0, "on the arc, not the tail: {:?}", lab.at);
         let tail = place(&pts, false, 20.0, H, |p, _| p.1 > 100.0, &[]).unwrap();
         assert!(tail.at.1 > 100.0 && tail.pieces.len() == 1, "{:?}", tail.at);
+    }
+
+    /// Regression (linear-solid-vs-irw's V_A map read "-120": the label sat a few px
+    /// from an open line's end, and the stub beyond it read as a minus sign): a label
+    /// goes where a label width of line lies on either side of its gap when there is
+    /// such a place, and no piece of an open line shorter than the label's height is
+    /// left at an end beside it (unless it is all that is left of the line). A quarter
+    /// circle with a straight tail a gap and 10 px long: straightest on the tail, whose
+    /// gap would leave 10 px beyond it.
+    #[test]
+    fn regression_no_stub_is_left_beside_a_label_at_a_line_s_end() {
+        let (width, height) = (20.0, 14.0);
+        let gap = width + 2.0 * SPACING;
+        let mut pts: Vec<(f64, f64)> = (0..=45)
+            .map(|k| {
+                let t = std::f64::consts::FRAC_PI_2 * k as f64 / 45.0;
+                (100.0 * t.sin(), 100.0 - 100.0 * t.cos())
+            })
+            .collect();
+        pts.push((100.0, 100.0 + gap + 10.0));
+        let lab = place(&pts, false, width, height, anywhere, &[]).unwrap();
+        assert!(lab.at.1 < 100.0, "on the arc, not the tail: {:?}", lab.at);
+        assert_eq!(lab.pieces.len(), 2);
+        // Only the tail fits: the label goes there, and the 10 px beyond it go.
+        let tail = place(
+            &pts,
+            false,
+            width,
+            height,
+            |p, _| p.1 > 100.0 + 0.5 * width,
+            &[],
+        )
+        .unwrap();
+        assert_eq!(tail.pieces.len(), 1, "{:?}", tail.at);
+        let end = tail.pieces[0][tail.pieces[0].len() - 1];
+        assert!(
+            end.1 < tail.at.1,
+            "the piece left is the arc's: {end:?}, label {:?}",
+            tail.at
+        );
+        // A stub the label's height long stays.
+        let lab = place(
+            &pts,
+            false,
+            width,
+            10.0,
+            |p, _| p.1 > 100.0 + 0.5 * width,
+            &[],
+        )
+        .unwrap();
+        assert_eq!(lab.pieces.len(), 2, "{:?}", lab.at);
     }
 
     /// A closed loop (a circle of radius 40 px): one label, tangent to the circle,
