@@ -582,7 +582,7 @@ impl Heatmap {
         let span_w = last.x + last.w - first.x;
         let mut y_below = frame.y + frame.h + TICK_LEN + TICK_GAP + GLYPH_SIZE + 4;
         if !self.x.label.is_empty() {
-            let t = fit_text(&self.x.label, bounds.w - 2 * PAD);
+            let t = super::plot::fit_label(&self.x.label, bounds.w - 2 * PAD);
             draw_centered(&mut canvas, span_x + span_w / 2, y_below, &t, TEXT);
             y_below += GLYPH_SIZE + 5;
         }
@@ -603,7 +603,7 @@ impl Heatmap {
             canvas.draw_text(x, y, &t.label, 1, TEXT);
         }
         if !self.y.label.is_empty() {
-            let t = fit_text(&self.y.label, first.h);
+            let t = super::plot::fit_label(&self.y.label, first.h);
             let tw = Canvas::text_width(&t, 1);
             canvas.draw_text_vertical(PAD, first.y + first.h / 2 + tw / 2, &t, TEXT);
         }
@@ -652,7 +652,7 @@ impl Heatmap {
             }
         }
         if !self.colorbar_label.is_empty() {
-            let t = fit_text(&self.colorbar_label, plot_h);
+            let t = super::plot::fit_label(&self.colorbar_label, plot_h);
             let tw = Canvas::text_width(&t, 1);
             let x = (label_right + 6).min(bounds.w - GLYPH_SIZE - 1);
             canvas.draw_text_vertical(x, plot_y + plot_h / 2 + tw / 2, &t, TEXT);

@@ -509,6 +509,24 @@ pub(crate) fn fit_text(text: &str, max_px: i32) -> String {
     fit_text_at(text, max_px, 1)
 }
 
+/// An axis or colour-bar label (`quantity [unit]`) as it fits in `max_px` pixels: cut,
+/// where it must be, in its words and never in its unit (`primary longitudinal
+/// stiff… [MN/m]`, not `primary longitudinal stiffness [M…`); as [`fit_text`] where
+/// it has no unit or not even the unit fits beside an ellipsis.
+pub(crate) fn fit_label(text: &str, max_px: i32) -> String {
+    if Canvas::text_width(text, 1) <= max_px {
+        return text.to_string();
+    }
+    if let Some(k) = text.rfind(" [").filter(|_| text.ends_with(']')) {
+        let (words, unit) = text.split_at(k);
+        let head = fit_text(words, max_px - Canvas::text_width(unit, 1));
+        if !head.is_empty() {
+            return head + unit;
+        }
+    }
+    fit_text(text, max_px)
+}
+
 /// `text` as it fits in `max_px` pixels at size step `scale` (body text 1, titles 2):
 /// whole, or cut with an ellipsis ("…"), or empty when not even that fits.
 pub(crate) fn fit_text_at(text: &str, max_px: i32, scale: u32) -> String {
@@ -613,12 +631,12 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
 
     // Axis labels.
     if !panel.x_label.is_empty() {
-        let t = fit_text(&panel.x_label, area.w - 2 * PAD);
+        let t = fit_label(&panel.x_label, area.w - 2 * PAD);
         let y = plot.y + plot.h + TICK_LEN + TICK_GAP + GLYPH_SIZE + 5;
         draw_centered(canvas, plot.x + plot.w / 2, y, &t, TEXT);
     }
     if !panel.y_label.is_empty() {
-        let t = fit_text(&panel.y_label, plot.h);
+        let t = fit_label(&panel.y_label, plot.h);
         let tw = Canvas::text_width(&t, 1);
         let yb = plot.y + plot.h / 2 + tw / 2;
         canvas.draw_text_vertical(area.x + PAD, yb, &t, TEXT);
@@ -1173,6 +1191,26 @@ mod tests {
         let f = frame(&c);
         let (x, y) = (f.x + 3 * f.w / 10, f.y + f.h - 3 * f.h / 10);
         assert!(!close_to_color(&c, x, y, col, 3));
+    }
+
+    #[test]
+    fn a_label_is_cut_in_its_words_not_its_unit() {
+        let label = "primary longitudinal stiffness [MN/m]";
+        assert_eq!(fit_label(label, 1000), label);
+        let w = Canvas::text_width(label, 1);
+        let cut = fit_label(label, w * 2 / 3);
+        assert!(
+            cut.ends_with("\u{2026} [MN/m]") && cut.starts_with("primary"),
+            "{cut}"
+        );
+        assert!(Canvas::text_width(&cut, 1) <= w * 2 / 3, "{cut}");
+        // No unit, or no room for it: cut as any text.
+        assert_eq!(
+            fit_label("equivalent conicity λ", 60),
+            fit_text("equivalent conicity λ", 60)
+        );
+        let unit = Canvas::text_width(" [MN/m]", 1);
+        assert_eq!(fit_label(label, unit), fit_text(label, unit));
     }
 
     #[test]
