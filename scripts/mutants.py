@@ -266,6 +266,7 @@ ISSUE11_CAPTIONS = [
 # Issue 11: no stub beside a label at a line's end.
 ISSUE11_STUB = [
     ("label-near-end-not-last", "src/render/clabel.rs", "        let reach = 0.5 * width + SPACING + width;", "        let reach = 0.5 * width + SPACING;", ["render::clabel::"]),
+    ("label-cut-in-its-unit", "src/render/plot.rs", "if let Some(k) = text.rfind(\" [\").filter(|_| text.ends_with(']')) {", "if let Some(k) = text.rfind(\" [\").filter(|_| false) {", ["render::plot::"]),
     ("stub-kept", "src/render/clabel.rs", "            let short = |len: f64, other: bool| len < height && other;", "            let short = |len: f64, other: bool| len < height && other && false;", ["render::clabel::"]),
 ]
 
