@@ -17,7 +17,7 @@
 use anyhow::{ensure, Context, Result};
 use wgpu::util::DeviceExt;
 
-use super::heatmap::{hatch_colors, HeatPanel, NO_VALUE_COLOR};
+use super::heatmap::{hatch_colors, no_value_color, HeatPanel};
 use super::lines::{Lines, Segment};
 use super::Colormap;
 use crate::engine::gpu::GpuContext;
@@ -196,7 +196,7 @@ impl MapRenderer {
                     .map(|&[r, g, b]| pack([r, g, b, 255]))
                     .collect();
                 let (dark, light) = hatch_colors(*cm);
-                t.extend([NO_VALUE_COLOR, dark, light].map(pack));
+                t.extend([no_value_color(*cm), dark, light].map(pack));
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(cm.name()),
                     contents: bytemuck::cast_slice(&t),

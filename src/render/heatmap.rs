@@ -35,9 +35,25 @@ use super::lines::Lines;
 use super::plot::{draw_centered, fit_text, nice_ticks};
 use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
 
-/// Colour of cells without a value (`NaN`), distinct from every entry of
-/// the colour maps.
+/// Colour of cells without a value (`NaN`) over viridis and cividis: a light grey,
+/// far from every entry of those maps ([`no_value_color`]).
 pub const NO_VALUE_COLOR: [u8; 4] = [205, 205, 205, 255];
+
+/// Colour of cells without a value over the diverging map: a mid grey. The light
+/// grey lies 36 RGB steps from its light blue (entry 94, `#bddbea`), close enough to
+/// be read as a small negative value.
+pub const NO_VALUE_MID: [u8; 4] = [128, 128, 128, 255];
+
+/// The colour of cells (and points) without a value over `colormap`: at least 60 RGB
+/// steps from every entry of its map and from its hatch's stripes
+/// (`tests::hatching_is_far_from_every_colour_of_its_map`).
+pub fn no_value_color(colormap: Colormap) -> [u8; 4] {
+    if colormap.is_diverging() {
+        NO_VALUE_MID
+    } else {
+        NO_VALUE_COLOR
+    }
+}
 
 /// Colour of diverged cells in [`Heatmap::cells_rgba`] and the dark stripes
 /// of their hatching in [`Heatmap::render`].
@@ -338,7 +354,7 @@ impl Heatmap {
         }
         let v = self.value(i);
         if v.is_nan() {
-            return NO_VALUE_COLOR;
+            return no_value_color(self.colormap);
         }
         let [r, g, b] = self
             .colormap
@@ -712,7 +728,7 @@ impl Heatmap {
                         canvas.stroke_rect(sw.inflate(1), FRAME);
                     }
                     Swatch::NoValue => {
-                        canvas.fill_rect(sw, NO_VALUE_COLOR);
+                        canvas.fill_rect(sw, no_value_color(self.colormap));
                         canvas.stroke_rect(sw.inflate(1), FRAME);
                     }
                     Swatch::Fill(c) => {
@@ -748,7 +764,7 @@ impl Heatmap {
             let color = if hatched {
                 hatch_colors(self.colormap).0
             } else if v.is_nan() {
-                NO_VALUE_COLOR
+                no_value_color(self.colormap)
             } else {
                 let [r, g, b] = self
                     .colormap
@@ -1168,7 +1184,7 @@ impl HeatPanel {
         }
         let table = colormap.table();
         let color = |code: u32| match code {
-            CODE_EMPTY | CODE_HATCHED => NO_VALUE_COLOR,
+            CODE_EMPTY | CODE_HATCHED => no_value_color(colormap),
             k => {
                 let [r, g, b] = table[k as usize];
                 [r, g, b, 255]
@@ -1949,12 +1965,29 @@ mod tests {
                     .fold(f64::INFINITY, f64::min);
                 println!("{}: {stripe:?} nearest entry at {nearest:.1}", cm.name());
                 assert!(nearest >= 60.0, "{}: {stripe:?} at {nearest:.1}", cm.name());
-                let g = NO_VALUE_COLOR;
+                let g = no_value_color(cm);
                 assert!(
                     dist(stripe, [g[0], g[1], g[2]]) >= 60.0,
                     "{stripe:?} near grey"
                 );
             }
+            // Regression (over RdBu the light grey of no value lay 36 RGB steps from
+            // a light blue, so an empty cell read as a small negative value).
+            let grey = no_value_color(cm);
+            let nearest = cm
+                .table()
+                .iter()
+                .map(|&e| dist(grey, e))
+                .fold(f64::INFINITY, f64::min);
+            println!(
+                "{}: no value {grey:?} nearest entry at {nearest:.1}",
+                cm.name()
+            );
+            assert!(
+                nearest >= 60.0,
+                "{}: no value {grey:?} at {nearest:.1}",
+                cm.name()
+            );
         }
         let mut h = grid(2, 1, |ix, _| [-1.0, 3.0][ix]);
         h.colormap = Colormap::Diverging;
