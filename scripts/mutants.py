@@ -268,6 +268,7 @@ ISSUE11_STUB = [
     ("label-near-end-not-last", "src/render/clabel.rs", "        let reach = 0.5 * width + SPACING + width;", "        let reach = 0.5 * width + SPACING;", ["render::clabel::"]),
     ("label-cut-in-its-unit", "src/render/plot.rs", "if let Some(k) = text.rfind(\" [\").filter(|_| text.ends_with(']')) {", "if let Some(k) = text.rfind(\" [\").filter(|_| false) {", ["render::plot::"]),
     ("no-value-light-over-rdbu", "src/render/heatmap.rs", "    if colormap.is_diverging() {\n        NO_VALUE_MID", "    if false {\n        NO_VALUE_MID", ["render::heatmap::", "maps::gpu_and_cpu_draw_the_same_pixels"]),
+    ("choices-default-heat-map", "src/map/mod.rs", "        [a, b] if sweep.is_grid() && choices(0) != choices(1) => {", "        [a, b] if false && choices(0) != choices(1) => {", MAP_LIB),
     ("stub-kept", "src/render/clabel.rs", "            let short = |len: f64, other: bool| len < height && other;", "            let short = |len: f64, other: bool| len < height && other && false;", ["render::clabel::"]),
 ]
 

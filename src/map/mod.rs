@@ -116,7 +116,10 @@ impl MapSpec {
 pub const DEFAULT_SIZE: (u32, u32) = (1000, 720);
 
 /// The maps `run` draws for `sweep`: its `[[map]]` tables, else each default map of
-/// its scenario (none for a sweep without axes, or a sampled one over one axis).
+/// its scenario (none for a sweep without axes, or a sampled one over one axis). A
+/// grid of one numeric axis and one of choices (conicity × wheelset kind) draws them
+/// as line plots over the numeric axis, one line per choice, as Cho & Kwak's Figs
+/// 13–16, not as a heat map two or three cells high.
 pub fn maps_of(sweep: &Sweep) -> Vec<MapSpec> {
     if !sweep.maps.is_empty() {
         return sweep.maps.clone();
@@ -124,12 +127,27 @@ pub fn maps_of(sweep: &Sweep) -> Vec<MapSpec> {
     if sweep.axes.is_empty() || (!sweep.is_grid() && sweep.axes.len() < 2) {
         return Vec::new();
     }
+    let choices = |k: usize| !matches!(sweep.axes[k].key.spec().kind, Kind::Real { .. });
+    let lines = match sweep.axes.as_slice() {
+        [a, b] if sweep.is_grid() && choices(0) != choices(1) => {
+            let (x, per) = if choices(0) { (b, a) } else { (a, b) };
+            Some((x.key, per.key))
+        }
+        _ => None,
+    };
     sweep
         .scenario
         .kind
         .maps()
         .iter()
-        .map(|m| MapSpec::of(m.column))
+        .map(|m| match lines {
+            Some((x, per)) => MapSpec {
+                x: Some(x),
+                panels: Some(per),
+                ..MapSpec::of(m.column)
+            },
+            None => MapSpec::of(m.column),
+        })
         .collect()
 }
 
@@ -2376,6 +2394,36 @@ values = ["solid", "irw"]
             said(&both, Some(2)),
             "line plots and scattered points drawn by the CPU"
         );
+    }
+
+    /// Without `[[map]]`, a grid of conicity × wheelset kind draws Cho & Kwak's line
+    /// plots (critical speed against conicity, one line per kind), not a heat map two
+    /// cells high; two numeric axes (or a third) still draw heat maps.
+    #[test]
+    fn a_numeric_axis_by_choices_draws_one_line_per_choice() {
+        let cone = "[[axis]]\nkey = \"wheel.conicity\"\nvalues = [0.1, 0.2, 0.3]\n";
+        let kinds = "[[axis]]\nkey = \"wheelset.kind\"\nvalues = [\"solid\", \"irw\"]\n";
+        let head =
+            "name = \"lines\"\n[scenario]\nkind = \"linear_stability\"\nspeed = \"100 km/h\"\n";
+        for (first, second) in [(cone, kinds), (kinds, cone)] {
+            let text = format!("{head}{first}{second}");
+            let s = Sweep::parse(&text, Path::new("lines.toml")).unwrap();
+            let specs = maps_of(&s);
+            assert!(!specs.is_empty());
+            for sp in &specs {
+                assert_eq!(
+                    (sp.x, sp.y, sp.panels),
+                    (Some(P::Conicity), None, Some(P::WheelsetKind)),
+                    "{text}"
+                );
+                let lay = resolve(&s, sp).unwrap();
+                assert!(lay.y.is_none() && lay.panels.is_some());
+            }
+        }
+        // Three axes (two numeric): heat maps as before.
+        for sp in maps_of(&sweep()) {
+            assert_eq!((sp.x, sp.y, sp.panels), (None, None, None));
+        }
     }
 
     /// Regression (the ramp DCW sweep's maps named only its preset, not the DCW, the
