@@ -120,9 +120,11 @@ pub(crate) fn assert_gpu_gives_the_cpu_result(
         let mut args = vec!["run", sweep, "--backend", "gpu", "--out", gpu_out, "-q"];
         args.extend_from_slice(extra);
         let text = ok_in(dir, &args);
+        // Cells drawn on the GPU; line plots (a numeric axis by choices) on the CPU.
         if dir.join(&format!("{gpu_out}/maps")).exists() {
             assert!(
-                text.contains("cells of the maps drawn by the GPU ("),
+                text.contains("cells of the maps drawn by the GPU (")
+                    || text.contains("line plots and scattered points drawn by the CPU"),
                 "{text}"
             );
         }
