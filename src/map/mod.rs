@@ -2320,44 +2320,6 @@ values = ["solid", "irw"]
         assert!(metric_of(&s, growth).0.diverging);
     }
 
-    /// Regression (a map redrawn by `railsweep render` on a newer build named the
-    /// build that had computed the values as its `Software`): `Software` names the
-    /// build that drew the image, `railsweep.computed_by` the one that computed it.
-    #[test]
-    fn regression_a_redrawn_map_names_the_build_that_drew_it() {
-        let s = sweep();
-        let dir = write_csv(&s, |c| Some(30.0 + c[0] as f64));
-        let prov = Provenance {
-            software: build_name("0.0.1", "0123abc", "true"),
-            ..Provenance::default()
-        };
-        let csv = dir.path().join("variants.csv");
-        let d = draw(
-            &s,
-            &csv,
-            &spec(Reduce::Slice),
-            1,
-            (640, 480),
-            &prov,
-            &Painter::Cpu,
-        )
-        .unwrap();
-        let get = |k: &str| d.text.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
-        assert_eq!(
-            get("railsweep.computed_by"),
-            Some("railsweep 0.0.1 (0123abc, modified)")
-        );
-        let drew = get("Software").unwrap();
-        assert!(
-            drew.starts_with(&format!(
-                "railsweep {} ({}",
-                crate::results::manifest::VERSION,
-                crate::results::manifest::COMMIT
-            )),
-            "{drew}"
-        );
-    }
-
     /// Who drew what, as `run` and `render` print it: a line plot is drawn on the CPU
     /// whoever paints the cells of the other maps.
     #[test]
@@ -2540,7 +2502,7 @@ values = ["solid", "irw"]
         let dir = write_csv(&s, |c| Some(20.0 + c[0] as f64 + 2.0 * c[1] as f64));
         let csv = dir.path().join("variants.csv");
         let prov = Provenance {
-            software: "0.1.0 (abc)".into(),
+            software: build_name("0.1.0", "abc", "true"),
             backend: "cpu".into(),
             sweep_sha256: "00ff".into(),
             fingerprint: "ee".into(),
@@ -2564,6 +2526,22 @@ values = ["solid", "irw"]
             "preset cho-kwak-2012, wheelset.kind = solid"
         );
         assert_eq!(text["railsweep.sweep_sha256"], "00ff");
+        // Regression (a map redrawn by `railsweep render` on a newer build named the
+        // build that had computed it as its `Software`): `Software` is the build that
+        // drew the image, `railsweep.computed_by` the one that computed the values.
+        assert_eq!(
+            text["railsweep.computed_by"],
+            "railsweep 0.1.0 (abc, modified)"
+        );
+        let (version, commit) = (
+            crate::results::manifest::VERSION,
+            crate::results::manifest::COMMIT,
+        );
+        assert!(
+            text["Software"].starts_with(&format!("railsweep {version} ({commit}")),
+            "{}",
+            text["Software"]
+        );
         assert_eq!(
             text["Title"],
             "maptest: linear critical speed V_A (3.6 to 540 km/h)"
