@@ -1016,7 +1016,8 @@ pub fn draw(
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
     let (canvas, shows, lines) = if !sweep.is_grid() {
-        let (canvas, shows) = draw_points(sweep, csv, &lay, colormap, &title, &fixed, size)?;
+        let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
+        let (canvas, shows) = draw_points(sweep, csv, &lay, colormap, words, size)?;
         (canvas, shows, MapLines::default())
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
@@ -1323,15 +1324,18 @@ fn line_figure(
     }
 }
 
-/// A sampled sweep's map: each point at its axis values, coloured by the metric.
-#[allow(clippy::too_many_arguments)]
+/// The margin of a scattered-points map's axes beyond the points' range, each side,
+/// as a fraction of the range in the axis's scale (matplotlib's `axes.xmargin`).
+const MARGIN: f64 = 0.05;
+
+/// A sampled sweep's map: each point at its axis values, coloured by the metric, its
+/// hatched points named by `hatched_label`.
 fn draw_points(
     sweep: &Sweep,
     csv: &Path,
     lay: &Layout,
     colormap: Colormap,
-    title: &str,
-    fixed: &str,
+    (title, fixed, hatched_label): (&str, &str, &str),
     size: (u32, u32),
 ) -> Result<(Canvas, crate::render::heatmap::Contents)> {
     let y = lay
@@ -1369,6 +1373,16 @@ fn draw_points(
         } else {
             (lo - 0.5 * lo.abs().max(1.0), lo + 0.5 * lo.abs().max(1.0))
         };
+        // Margins of 5 % of the range on either side, in the axis's scale (matplotlib's
+        // `axes.xmargin`), so that no point's disc is cut by the frame: a Sobol
+        // sequence's first point lies on the corner of the ranges.
+        let (lo, hi) = if a.log {
+            let m = (hi / lo).powf(MARGIN);
+            (lo / m, hi * m)
+        } else {
+            let m = MARGIN * (hi - lo);
+            (lo - m, hi + m)
+        };
         // A fine virtual grid over the range: the points land where their value is.
         let n = 200;
         let vals: Vec<f64> = (0..n)
@@ -1395,6 +1409,7 @@ fn draw_points(
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
     heat.signed = lay.metric.diverging;
+    heat.hatched_label = hatched_label.to_string();
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     reach_the_range_searched(&mut heat, sweep, lay);
     heat.width = size.0;
@@ -2026,8 +2041,9 @@ values = ["solid", "irw"]
                 .filter(|p| p[..3] == c)
                 .count()
         };
-        // Four discs (about 38 px each) and the legend's swatch in the top colour.
-        assert!(named(top) > 100, "{} top pixels", named(top));
+        // Four discs in the top colour, each with at least 12 pixels wholly of it (the
+        // pixels whose centres lie within 2 px of its centre), and the legend's.
+        assert!(named(top) >= 4 * 12, "{} top pixels", named(top));
         std::fs::write(&csv, &text).unwrap();
         // The damping ratio has no search: its empty cells stay empty.
         let damping = resolve(&s, &MapSpec::of("damping_ratio")).unwrap();
@@ -2494,6 +2510,127 @@ values = ["solid", "irw"]
             title(&at_speed, &lay),
             "maptest: largest lateral rail force Y at 100 km/h"
         );
+    }
+
+    /// The sweep of the golden maps: a grid over conicity (a range), primary
+    /// longitudinal stiffness (a log range) and wheelset kind, its maps asked for in
+    /// the file: the heat map's panels by kind with two contours, and a line plot.
+    const GOLDEN_SWEEP: &str = r#"name = "golden"
+preset = "cho-kwak-2012"
+[set]
+"carbody.mass" = "14 t"
+[scenario]
+kind = "linear_stability"
+speed = "100 km/h"
+[[axis]]
+key = "wheel.conicity"
+from = 0.05
+to = 0.4
+steps = 8
+[[axis]]
+key = "primary.kx"
+from = "1 MN/m"
+to = "16 MN/m"
+steps = 5
+scale = "log"
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw"]
+[[map]]
+metric = "critical_speed"
+x = "wheel.conicity"
+y = "primary.kx"
+panels = "wheelset.kind"
+contour = ["150 km/h", "250 km/h"]
+[[map]]
+metric = "critical_speed"
+x = "wheel.conicity"
+panels = "wheelset.kind"
+others = "slice"
+at = { "primary.kx" = "4 MN/m" }
+"#;
+
+    /// The critical speed of the golden sweeps' variant at conicity `lambda` and
+    /// stiffness `kx` [N/m], solid wheelset [m/s]: falling with conicity, rising with
+    /// stiffness (72 to 400 km/h over the grid).
+    fn golden_speed(lambda: f64, kx: f64) -> f64 {
+        20.0 + 55.0 * (0.45 - lambda) / 0.4 * (1.0 + 0.35 * (kx / 1e6).log2())
+    }
+
+    /// The golden images of what `map::draw` draws from a sweep file and its
+    /// `variants.csv`, layout and text included (`tests/golden/map-*.png`, up to the
+    /// layout tolerance of [`crate::render::golden`]): a heat map in two panels with
+    /// contours, hatched (linear failed), grey (invalid) and past-the-colour-bar
+    /// (stable to the limit) cells; a line plot with a cross, a break and triangles;
+    /// scattered points of a Sobol sweep. `RAILSWEEP_UPDATE_GOLDEN=1` rewrites them.
+    /// Regressions: the scattered points' legend called a `linear_failed` point
+    /// "diverged" (its caption said "linear failed"), a cell's box was its swatch, and
+    /// the Sobol sequence's first point, on the corner of the ranges, was cut by the
+    /// frame.
+    #[test]
+    fn golden_images_of_a_heat_map_a_line_plot_and_scattered_points() {
+        let s = Sweep::parse(GOLDEN_SWEEP, Path::new("golden.toml")).unwrap();
+        let kind = s.scenario.kind;
+        let (cs, search) = (
+            kind.column("critical_speed").unwrap(),
+            kind.column("search").unwrap(),
+        );
+        let text = csv_text(&s, |i, cells| {
+            let (c, p) = (s.coords(i), s.point(i));
+            match (c[2], c[0], c[1]) {
+                // Solid: linear failed at one corner, one variant refused.
+                (0, 7, 0) | (0, 6, 0) => cells[0] = "linear_failed".into(),
+                (0, 3, 2) => cells[0] = "invalid".into(),
+                // IRW: no hunting up to the top speed below conicity 0.2.
+                (1, ix, _) if ix < 3 => {
+                    cells[0] = "stable".into();
+                    cells[search] = "stable_to_limit".into();
+                }
+                (k, _, _) => {
+                    cells[0] = "stable".into();
+                    cells[search] = "found".into();
+                    let v = golden_speed(p[0], p[1]) * if k == 1 { 1.4 } else { 1.0 };
+                    cells[cs] = format!("{v}");
+                }
+            }
+        });
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, text).unwrap();
+        let prov = Provenance::default();
+        let specs = maps_of(&s);
+        assert_eq!(specs.len(), 2);
+        let heat = draw(&s, &csv, &specs[0], 1, (720, 400), &prov, &Painter::Cpu).unwrap();
+        crate::render::golden::check(&heat.canvas, "map-heat.png");
+        let line = draw(&s, &csv, &specs[1], 2, (640, 400), &prov, &Painter::Cpu).unwrap();
+        crate::render::golden::check(&line.canvas, "map-lines.png");
+        // Scattered points: a Sobol sweep over the same two numeric axes, its default
+        // map (V_A).
+        let sampled = Sweep::parse(
+            "name = \"golden-sobol\"\npreset = \"cho-kwak-2012\"\n[scenario]\n\
+             kind = \"linear_stability\"\nspeed = \"100 km/h\"\n[sampling]\n\
+             kind = \"sobol\"\nn = 64\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\n\
+             to = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\n\
+             to = \"16 MN/m\"\nscale = \"log\"\n",
+            Path::new("golden-sobol.toml"),
+        )
+        .unwrap();
+        let text = csv_text(&sampled, |i, cells| {
+            let p = sampled.point(i);
+            cells[0] = "stable".into();
+            if i == 5 {
+                cells[0] = "linear_failed".into();
+            } else if p[0] < 0.1 {
+                cells[search] = "stable_to_limit".into();
+            } else {
+                cells[search] = "found".into();
+                cells[cs] = format!("{}", golden_speed(p[0], p[1]));
+            }
+        });
+        std::fs::write(&csv, text).unwrap();
+        let spec = &maps_of(&sampled)[0];
+        let points = draw(&sampled, &csv, spec, 1, (640, 400), &prov, &Painter::Cpu).unwrap();
+        crate::render::golden::check(&points.canvas, "map-points.png");
     }
 
     #[test]

@@ -706,7 +706,23 @@ impl Heatmap {
                     break;
                 }
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
+                // A scattered-points map's entries show the point as drawn (as
+                // matplotlib's legend of a `scatter` shows its marker), not a cell.
+                let point = |c: [u8; 4]| Swatch::Point(c);
+                let swatch = match swatch {
+                    Swatch::NoValue if scatter => point(no_value_color(self.colormap)),
+                    Swatch::Hatched if scatter => point(hatch_colors(self.colormap).0),
+                    Swatch::Fill(c) if scatter => point(c),
+                    other => other,
+                };
                 match swatch {
+                    Swatch::Point(c) => {
+                        let centre = (
+                            sw.x as f64 + sw.w as f64 / 2.0,
+                            sw.y as f64 + sw.h as f64 / 2.0,
+                        );
+                        draw_disc(&mut canvas, centre, c, sw.inflate(2));
+                    }
                     Swatch::Line => {
                         // The line as the data layer strokes it: 1.5 px, centred.
                         let cy = sw.y + sw.h / 2;
@@ -772,20 +788,7 @@ impl Heatmap {
                     .unwrap_or([0, 0, 0]);
                 [r, g, b, 255]
             };
-            let r = POINT_RADIUS;
-            let (x0, x1) = ((px - r - 1.0).floor() as i64, (px + r + 1.0).ceil() as i64);
-            let (y0, y1) = ((py - r - 1.0).floor() as i64, (py + r + 1.0).ceil() as i64);
-            for cy in y0.max(plot.y as i64)..=y1.min((plot.y + plot.h - 1) as i64) {
-                for cx in x0.max(plot.x as i64)..=x1.min((plot.x + plot.w - 1) as i64) {
-                    let d =
-                        ((cx as f64 + 0.5 - px).powi(2) + (cy as f64 + 0.5 - py).powi(2)).sqrt();
-                    // Outline (dark), then fill, each by its coverage of the pixel.
-                    let outline = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
-                    let fill = (r - 0.5 - d).clamp(0.0, 1.0) as f32;
-                    canvas.blend_pixel(cx, cy, FRAME, outline);
-                    canvas.blend_pixel(cx, cy, color, fill);
-                }
-            }
+            draw_disc(canvas, (px, py), color, plot);
         }
     }
 
@@ -1029,6 +1032,25 @@ impl Heatmap {
     }
 }
 
+/// Draws a point of a scattered-points map: a disc of radius [`POINT_RADIUS`] centred
+/// at `(px, py)` [px], filled with `color` inside a dark outline, each by its coverage
+/// of the pixel, clipped to `clip`.
+fn draw_disc(canvas: &mut Canvas, (px, py): (f64, f64), color: [u8; 4], clip: Rect) {
+    let r = POINT_RADIUS;
+    let (x0, x1) = ((px - r - 1.0).floor() as i64, (px + r + 1.0).ceil() as i64);
+    let (y0, y1) = ((py - r - 1.0).floor() as i64, (py + r + 1.0).ceil() as i64);
+    for cy in y0.max(clip.y as i64)..=y1.min((clip.y + clip.h - 1) as i64) {
+        for cx in x0.max(clip.x as i64)..=x1.min((clip.x + clip.w - 1) as i64) {
+            let d = ((cx as f64 + 0.5 - px).powi(2) + (cy as f64 + 0.5 - py).powi(2)).sqrt();
+            // Outline (dark), then fill, each by its coverage of the pixel.
+            let outline = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
+            let fill = (r - 0.5 - d).clamp(0.0, 1.0) as f32;
+            canvas.blend_pixel(cx, cy, FRAME, outline);
+            canvas.blend_pixel(cx, cy, color, fill);
+        }
+    }
+}
+
 /// What a legend entry shows beside its text.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Swatch {
@@ -1040,6 +1062,8 @@ enum Swatch {
     Hatched,
     /// A stretch of contour line.
     Line,
+    /// A scattered-points map's point of this colour.
+    Point([u8; 4]),
 }
 
 /// A contour label on the canvas ([`super::clabel`]).
@@ -2847,10 +2871,10 @@ mod tests {
     }
 
     /// The golden image of a small synthetic map (panels, contours with labels, hatched
-    /// and empty cells, a log axis), `tests/golden/heatmap-small.png`: the
-    /// rendering must match it up to a layout tolerance (each pixel within 1 px of a
-    /// pixel of the same colour, to 24 levels per channel, for all but 0.2 % of the
-    /// pixels). `RAILSWEEP_UPDATE_GOLDEN=1` rewrites it (look at it before committing).
+    /// and empty cells, a log axis), `tests/golden/heatmap-small.png`, up to the
+    /// layout tolerance of [`crate::render::golden`] (each pixel within 1 px of a pixel
+    /// of the same colour, to 24 levels per channel, for all but 0.05 % of the pixels).
+    /// `RAILSWEEP_UPDATE_GOLDEN=1` rewrites it (look at it before committing).
     #[test]
     fn golden_image_of_a_small_map() {
         let nx = 12;
@@ -2899,60 +2923,6 @@ mod tests {
         h.contours = labelled(&[80.0, 160.0]);
         h.width = 720;
         h.height = 360;
-        let got = h.render();
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/heatmap-small.png");
-        if std::env::var_os("RAILSWEEP_UPDATE_GOLDEN").is_some() {
-            got.write_png(&path).unwrap();
-        }
-        let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap_or_else(|e| {
-            panic!(
-                "{}: {e} (RAILSWEEP_UPDATE_GOLDEN=1 writes it)",
-                path.display()
-            )
-        }));
-        let mut reader = png::Decoder::new(file).read_info().unwrap();
-        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!((info.width, info.height), (got.width, got.height));
-        let want = &buf[..info.buffer_size()];
-        let (w, hgt) = (got.width as i64, got.height as i64);
-        let at = |img: &[u8], x: i64, y: i64| -> [u8; 4] {
-            let i = ((y * w + x) * 4) as usize;
-            [img[i], img[i + 1], img[i + 2], img[i + 3]]
-        };
-        let close = |a: [u8; 4], b: [u8; 4]| a.iter().zip(&b).all(|(p, q)| p.abs_diff(*q) <= 24);
-        let mut bad = 0usize;
-        let mut first_bad = None;
-        for y in 0..hgt {
-            for x in 0..w {
-                let g = at(&got.rgba, x, y);
-                let near = (-1..=1).any(|dy: i64| {
-                    (-1..=1).any(|dx: i64| {
-                        let (xx, yy) = (x + dx, y + dy);
-                        (0..w).contains(&xx) && (0..hgt).contains(&yy) && close(g, at(want, xx, yy))
-                    })
-                });
-                if !near {
-                    bad += 1;
-                    first_bad.get_or_insert((x, y, g, at(want, x, y)));
-                }
-            }
-        }
-        let limit = (w * hgt) as usize / 500;
-        // The measured margin, printed (`--nocapture`): the count of pixels beyond the
-        // tolerance and the largest channel difference of any pixel from the file's.
-        let worst = got
-            .rgba
-            .iter()
-            .zip(want)
-            .map(|(a, b)| a.abs_diff(*b))
-            .max()
-            .unwrap_or(0);
-        eprintln!("golden: {bad} pixels beyond the layout tolerance (limit {limit}); largest channel difference {worst}");
-        assert!(
-            bad <= limit,
-            "{bad} pixels (limit {limit}) differ from {} beyond the layout tolerance; first: {first_bad:?}",
-            path.display()
-        );
+        crate::render::golden::check(&h.render(), "heatmap-small.png");
     }
 }

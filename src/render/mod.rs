@@ -5,6 +5,7 @@
 //! * [`font`]: text in DejaVu Sans through the `ab_glyph` rasteriser.
 //! * [`colormap`]: matplotlib's viridis and cividis tables and ColorBrewer's RdBu.
 //! * [`compare`]: the GPU-drawn maps against the CPU's, pixel for pixel.
+//! * `golden` (tests only): renderings against the images in `tests/golden/`.
 //! * [`contour`]: iso-lines by marching squares.
 //! * [`clabel`]: where contour labels go along their lines (matplotlib's inline rules).
 //! * [`heatmap`]: maps over two axes (panels, contours, hatched cells, colour bar).
@@ -38,6 +39,8 @@ pub mod colormap;
 pub mod compare;
 pub mod contour;
 pub mod font;
+#[cfg(test)]
+pub mod golden;
 pub mod gpu;
 pub mod heatmap;
 pub mod lines;
