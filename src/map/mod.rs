@@ -194,6 +194,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
     let main = kind.map();
     let metric = MapMetric {
         column: column.name,
+        empty: None,
         hatched: main.hatched,
         title_speed: main.title_speed,
         boundary: ["growth_rate", "damping_ratio"]
@@ -523,12 +524,91 @@ pub struct MapData {
     pub values: Vec<Vec<f64>>,
     /// Per panel, [`FLAG_DIVERGED`] where a hatched status left the cell empty.
     pub flags: Vec<Vec<u8>>,
+    /// Why the cells that are neither hatched nor valued have no value.
+    pub no_value: NoValue,
+}
+
+/// Why a map's cells (points) of the no-value grey have no value: the statuses of the
+/// variants whose metric is empty (one per cell: its first such variant), and the
+/// cells that have no row at all or are a mean over a bound. What the legend and the
+/// caption say after "no value" ([`NoValue::words`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NoValue {
+    /// The metric's own reason ([`MapMetric::empty`]), said instead of the status of a
+    /// variant that was judged (any but `invalid` and `undetermined`).
+    own: Option<&'static str>,
+    /// A judged variant had no value, for the metric's own reason.
+    own_seen: bool,
+    /// [`Status::ALL`]'s statuses found, by their position there (bit `i`).
+    statuses: u32,
+    /// A variant with a status railsweep does not know (a hand-edited file).
+    unknown: bool,
+    /// A cell without a row in `variants.csv` (a run stopped before it).
+    no_row: bool,
+    /// A mean over variants of which some lie beyond the range searched.
+    mean_of_bound: bool,
+}
+
+impl NoValue {
+    /// No reason yet, for a metric whose own reason is `own` ([`MapMetric::empty`]).
+    fn of(own: Option<&'static str>) -> NoValue {
+        NoValue {
+            own,
+            ..NoValue::default()
+        }
+    }
+
+    /// Notes status `s` (`None`: unknown) of an empty variant.
+    fn add(&mut self, s: Option<Status>) {
+        let judged = s.is_some_and(|s| !matches!(s, Status::Invalid | Status::Undetermined));
+        if judged && self.own.is_some() {
+            self.own_seen = true;
+            return;
+        }
+        match s.and_then(|s| Status::ALL.iter().position(|&a| a == s)) {
+            Some(i) => self.statuses |= 1 << i,
+            None => self.unknown = true,
+        }
+    }
+
+    /// The reasons as words: the statuses in [`Status::ALL`]'s order, the metric's own,
+    /// then the others (`undetermined, invalid`; `not in the results`); empty when
+    /// none is known.
+    pub fn words(&self) -> String {
+        let mut w: Vec<String> = Status::ALL
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| self.statuses & (1 << i) != 0)
+            .map(|(_, s)| s.name().replace('_', " "))
+            .collect();
+        w.extend(self.own.filter(|_| self.own_seen).map(str::to_string));
+        let others = [
+            (self.unknown, "of an unknown status"),
+            (self.no_row, "not in the results"),
+            (self.mean_of_bound, "a mean over a bound"),
+        ];
+        w.extend(others.iter().filter(|o| o.0).map(|o| o.1.to_string()));
+        w.join(", ")
+    }
+
+    /// The legend's and caption's words for the grey: `no value (undetermined)`.
+    pub fn label(&self) -> String {
+        match self.words() {
+            w if w.is_empty() => "no value".to_string(),
+            w => format!("no value ({w})"),
+        }
+    }
 }
 
 /// [`read_grid`]'s working bits in a cell's flag byte (beside [`FLAG_DIVERGED`], the
-/// only bit left when it returns): a contributor had no value; some contributor had one.
+/// only bit left when it returns): a contributor had no value; some contributor had one;
+/// the status of the first contributor without a value that is not hatched
+/// ([`Status::ALL`]'s position plus one, [`REASON_UNKNOWN`] for an unknown status, 0:
+/// none).
 const CELL_EMPTY: u8 = 0x40;
 const CELL_SEEN: u8 = 0x80;
+const CELL_REASON: u8 = 0x3e;
+const REASON_UNKNOWN: u8 = 31;
 
 /// Reads the cells of `lay` from `variants.csv` (a grid sweep) in one pass.
 fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<MapData> {
@@ -538,6 +618,7 @@ fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<
         scale: lay.shown.scale,
         hatched: lay.metric.hatched,
         beyond: beyond_of(sweep, &lay.metric),
+        empty: lay.metric.empty,
     };
     read_cells(sweep, csv, lay, reduce, &read, number)
 }
@@ -563,6 +644,7 @@ fn read_flags(
         scale: 1.0,
         hatched: &[],
         beyond: None,
+        empty: None,
     };
     Ok(read_cells(sweep, csv, lay, reduce, &read, flag)?.values)
 }
@@ -577,6 +659,8 @@ struct Read {
     hatched: &'static [Status],
     /// Where an empty metric lies beyond the range searched ([`beyond_of`]).
     beyond: Option<(usize, crate::scenario::Beyond)>,
+    /// The metric's own reason for an empty value ([`MapMetric::empty`]).
+    empty: Option<&'static str>,
 }
 
 /// The outcome column (its position among the scenario's) and values that say where
@@ -611,15 +695,22 @@ fn read_cells(
     let ny = lay.y.as_ref().map_or(1, |a| a.values.len());
     let np = lay.panels.as_ref().map_or(1, |a| a.values.len());
     let cells = nx * ny;
-    // The map's memory: one f64 and one flag byte per cell, reduced in place (and a
-    // count per cell for a mean), moved into the panels without a copy.
+    // The map's memory: one f64 and one flag byte per cell, reduced in place (and, for
+    // a minimum, maximum or mean, a count of the variants read per cell), moved into
+    // the panels without a copy.
     let mut values = vec![vec![f64::NAN; cells]; np];
     let mut flags = vec![vec![0u8; cells]; np];
-    let mut counts = if reduce == Reduce::Mean {
-        vec![vec![0u32; cells]; np]
-    } else {
+    let mut counts = if reduce == Reduce::Slice {
         Vec::new()
+    } else {
+        vec![vec![0u32; cells]; np]
     };
+    // The variants a reduced cell reduces over: every combination of the other axes.
+    let per_cell: u64 = lay
+        .others
+        .iter()
+        .map(|(a, _)| a.values.len() as u64)
+        .product();
     let n_axes = sweep.axes.len();
     let scale = read.scale;
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
@@ -635,6 +726,9 @@ fn read_cells(
         let ip = lay.panels.as_ref().map_or(0, |a| c[a.k]);
         let cell = iy * nx + ix;
         let (v, f) = (&mut values[ip][cell], &mut flags[ip][cell]);
+        if let Some(n) = counts.get_mut(ip) {
+            n[cell] += 1;
+        }
         let parsed = cols.get(read.col).and_then(|t| parse(t));
         match parsed.or_else(|| beyond_value(cols, read.beyond)) {
             Some(x) => {
@@ -650,31 +744,45 @@ fn read_cells(
                     }
                 };
                 *f |= CELL_SEEN;
-                if let Some(n) = counts.get_mut(ip) {
-                    n[cell] += 1;
-                }
             }
             _ => {
                 *f |= CELL_EMPTY;
                 if status.is_some_and(|s| read.hatched.contains(&s)) {
                     *f |= FLAG_DIVERGED;
+                } else if *f & CELL_REASON == 0 {
+                    let code = status.and_then(|s| Status::ALL.iter().position(|&a| a == s));
+                    *f |= code.map_or(REASON_UNKNOWN, |i| i as u8 + 1) << 1;
                 }
             }
         }
         Ok(())
     })?;
+    let mut no_value = NoValue::of(read.empty);
     for p in 0..np {
         for cell in 0..cells {
             let f = &mut flags[p][cell];
-            // A cell with any empty contributor is empty: a minimum, maximum or mean
-            // over part of the variants is not the map's value.
-            if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 {
+            let grey = *f & FLAG_DIVERGED == 0;
+            // Some of the variants a reduced cell reduces over have no row (a run
+            // stopped before them).
+            let rows_missing = counts.get(p).is_some_and(|n| u64::from(n[cell]) < per_cell);
+            // A cell with any empty contributor, or any without a row, is empty: a
+            // minimum, maximum or mean over part of the variants is not the map's value.
+            if *f & CELL_EMPTY != 0 || *f & CELL_SEEN == 0 || rows_missing {
                 values[p][cell] = f64::NAN;
-            } else if let Some(n) = counts.get(p) {
+                if grey {
+                    match (*f & CELL_REASON) >> 1 {
+                        0 => no_value.no_row = true,
+                        REASON_UNKNOWN => no_value.add(None),
+                        code => no_value.add(Status::ALL.get(code as usize - 1).copied()),
+                    }
+                }
+            } else if reduce == Reduce::Mean {
+                let n = &counts[p];
                 // A mean over a variant known only to lie beyond the range searched
                 // (±inf) is not known to lie there too: empty.
                 let mean = values[p][cell] / n[cell] as f64;
                 values[p][cell] = if mean.is_finite() { mean } else { f64::NAN };
+                no_value.mean_of_bound |= !mean.is_finite();
             }
             *f &= FLAG_DIVERGED;
         }
@@ -684,6 +792,7 @@ fn read_cells(
         ny,
         values,
         flags,
+        no_value,
     })
 }
 
@@ -1015,16 +1124,19 @@ pub fn draw(
     };
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
-    let (canvas, shows, lines) = if !sweep.is_grid() {
+    let (canvas, shows, lines, no_value) = if !sweep.is_grid() {
         let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
-        let (canvas, shows) = draw_points(sweep, csv, &lay, colormap, words, size)?;
-        (canvas, shows, MapLines::default())
+        let (canvas, shows, no_value) = draw_points(sweep, csv, &lay, colormap, words, size)?;
+        (canvas, shows, MapLines::default(), no_value)
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
+        let no_value = data.no_value.clone();
         let fig = line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size);
-        (fig.render(), fig.panels[0].contents(), MapLines::default())
+        let shows = fig.panels[0].contents();
+        (fig.render(), shows, MapLines::default(), no_value)
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
+        let no_value = data.no_value.clone();
         let y = lay.y.as_ref().expect("a 2-d map has y");
         let mut heat = Heatmap::new(lay.x.heat_axis(), y.heat_axis(), Vec::new());
         // The stability boundary from its own column, where the map asks for no
@@ -1066,6 +1178,7 @@ pub fn draw(
         heat.colormap = colormap;
         heat.signed = m.diverging;
         heat.hatched_label = hatched_label.clone();
+        heat.no_value_label = no_value.label();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
         reach_the_range_searched(&mut heat, sweep, &lay);
         heat.width = size.0;
@@ -1089,11 +1202,13 @@ pub fn draw(
                 .map(|(c, &d)| (c.value, d))
                 .collect(),
         };
-        (heat.render_on(painter)?, shows, lines)
+        (heat.render_on(painter)?, shows, lines, no_value)
     };
     let (above, below) = beyond_labels(sweep, &m);
+    let no_value = no_value.label();
     let words = Words {
         hatched: &hatched_label,
+        no_value: &no_value,
         above: &above,
         below: &below,
         unit: &lay.shown.unit,
@@ -1182,10 +1297,12 @@ struct MapLines {
     levels: Vec<(f64, bool)>,
 }
 
-/// The words a caption uses for a map's marks: the hatched statuses, the values
-/// beyond the range searched, the metric's unit.
+/// The words a caption uses for a map's marks: the hatched statuses, why the grey
+/// has no value, the values beyond the range searched, the metric's unit.
 struct Words<'a> {
     hatched: &'a str,
+    /// What the grey says: `no value (undetermined)` ([`NoValue::label`]).
+    no_value: &'a str,
     above: &'a str,
     below: &'a str,
     unit: &'a str,
@@ -1225,7 +1342,7 @@ fn what_it_shows(
         marks.push(format!("{hatched}: {}", w.hatched));
     }
     if shows.no_value {
-        marks.push(format!("{no_value}: no value"));
+        marks.push(format!("{no_value}: {}", w.no_value));
     }
     if shows.above {
         marks.push(format!("{top}: {}", w.above));
@@ -1337,12 +1454,13 @@ fn draw_points(
     colormap: Colormap,
     (title, fixed, hatched_label): (&str, &str, &str),
     size: (u32, u32),
-) -> Result<(Canvas, crate::render::heatmap::Contents)> {
+) -> Result<(Canvas, crate::render::heatmap::Contents, NoValue)> {
     let y = lay
         .y
         .as_ref()
         .context("a map of sampled points needs two axes (x and y)")?;
     let mut pts: Vec<(f64, f64, f64, bool)> = Vec::new();
+    let mut no_value = NoValue::of(lay.metric.empty);
     let n_axes = sweep.axes.len();
     let beyond = beyond_of(sweep, &lay.metric);
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
@@ -1354,6 +1472,9 @@ fn draw_points(
             .or_else(|| beyond_value(cols, beyond))
             .map_or(f64::NAN, |v| v * lay.shown.scale);
         let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
+        if v.is_nan() && !hatched {
+            no_value.add(status);
+        }
         pts.push((
             p[lay.x.k] * lay.x.scale,
             p[y.k] * y.scale,
@@ -1415,7 +1536,8 @@ fn draw_points(
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
-    Ok((heat.render(), heat.contents()))
+    heat.no_value_label = no_value.label();
+    Ok((heat.render(), heat.contents(), no_value))
 }
 
 /// The maps of one finished result to draw: [`write_all`] and [`write_all_on`].
@@ -2123,6 +2245,116 @@ values = ["solid", "irw"]
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Mean, Naming::Keys),
             "preset cho-kwak-2012, mean over wheelset.kind"
+        );
+    }
+
+    /// Regression (every grey cell said only "no value": a variant refused before the
+    /// run, one whose metric a hand-edited file left with an unknown status, one the
+    /// run never reached and a mean over a bound looked alike, on the map and in its
+    /// caption): the grey names why, each reason once, and only for grey cells (a
+    /// hatched cell's other empty variant is not named). Regression too: a minimum,
+    /// maximum or mean over the other axes was taken over the rows present, so a cell
+    /// of a stopped run showed the IRW's value as the maximum over both kinds.
+    #[test]
+    fn regression_grey_cells_name_why_they_have_no_value() {
+        let s = sweep();
+        let kind = s.scenario.kind;
+        let (cs, search) = (
+            kind.column("critical_speed").unwrap(),
+            kind.column("search").unwrap(),
+        );
+        // Coordinates (conicity, kx, kind).
+        let text = csv_text(&s, |i, cells| {
+            cells[0] = "stable".into();
+            cells[search] = "found".into();
+            cells[cs] = "40".into();
+            match s.coords(i)[..] {
+                [0, 0, 0] => cells[0] = "invalid".into(),
+                // Both kinds empty at (1, 0): linear failed (hatched) for solid, invalid
+                // for IRW; the mean over kinds is hatched, its invalid variant unnamed.
+                [1, 0, 0] => cells[0] = "linear_failed".into(),
+                [1, 0, 1] => cells[0] = "invalid".into(),
+                [2, 1, 1] => cells[0] = "edited".into(),
+                [0, 3, 1] => cells[search] = "stable_to_limit".into(),
+                _ => return,
+            }
+            cells[cs].clear();
+        });
+        // The run stopped before the variant at (2, 3, solid): no row.
+        let missing = (0..s.len()).find(|&i| s.coords(i) == [2, 3, 0]).unwrap();
+        let text: String = text
+            .lines()
+            .filter(|l| !l.starts_with(&format!("{missing},")))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, text).unwrap();
+        let grey = |sp: &MapSpec| {
+            let lay = resolve(&s, sp).unwrap();
+            read_grid(&s, &csv, &lay, sp.others).unwrap().no_value
+        };
+        let solid = grey(&spec(Reduce::Slice));
+        assert_eq!(solid.words(), "invalid, not in the results");
+        assert_eq!(solid.label(), "no value (invalid, not in the results)");
+        let mut irw = spec(Reduce::Slice);
+        irw.at = vec![(P::WheelsetKind, 1.0)];
+        assert_eq!(grey(&irw).words(), "invalid, of an unknown status");
+        // Over both kinds: (1, 0) is hatched; (0, 3)'s mean of 40 m/s and a bound.
+        assert_eq!(
+            grey(&spec(Reduce::Mean)).words(),
+            "invalid, of an unknown status, not in the results, a mean over a bound"
+        );
+        assert_eq!(
+            grey(&spec(Reduce::Max)).words(),
+            "invalid, of an unknown status, not in the results"
+        );
+        let lay = resolve(&s, &spec(Reduce::Max)).unwrap();
+        let max = read_grid(&s, &csv, &lay, Reduce::Max).unwrap();
+        // Cell (2, 3): IRW's 40 m/s read, solid's row missing.
+        assert!(max.values[0][3 * 3 + 2].is_nan(), "{}", max.values[0][11]);
+        assert_eq!(max.values[0][3 * 3 + 1], 40.0 * 3.6);
+        // A metric whose emptiness its status does not explain says its own reason for
+        // a judged variant: the hysteresis of a variant whose V_B was found, or stable
+        // to the limit, is empty for want of V_A or V_B; an invalid one's is invalid.
+        let hysteresis = crate::scenario::ScenarioKind::CriticalSpeed
+            .maps()
+            .iter()
+            .find(|m| m.column == "hysteresis")
+            .unwrap();
+        let mut h = NoValue::of(hysteresis.empty);
+        for st in [Status::Found, Status::StableToLimit, Status::Invalid] {
+            h.add(Some(st));
+        }
+        assert_eq!(
+            h.label(),
+            "no value (invalid, V_{A} or V_{B} not found in the range searched)"
+        );
+        // A map without grey cells names none.
+        let full = write_csv(&s, |_| Some(30.0));
+        let lay = resolve(&s, &spec(Reduce::Slice)).unwrap();
+        let d = read_grid(&s, &full.path().join("variants.csv"), &lay, Reduce::Slice).unwrap();
+        assert_eq!(
+            (d.no_value.words(), d.no_value.label()),
+            (String::new(), "no value".into())
+        );
+        // The caption says it as the legend does.
+        let prov = Provenance::default();
+        let d = draw(
+            &s,
+            &csv,
+            &spec(Reduce::Slice),
+            1,
+            (640, 480),
+            &prov,
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert!(
+            d.caption
+                .contains("grey cells: no value (invalid, not in the results)"),
+            "{}",
+            d.caption
         );
     }
 

@@ -235,6 +235,9 @@ pub struct Heatmap {
     pub boundary: Option<BoundaryLine>,
     /// What the legend calls hatched cells (default, when empty: "diverged").
     pub hatched_label: String,
+    /// What the legend calls grey cells (or points) without a value (default, when
+    /// empty: "no value"; a map names the reasons: `no value (undetermined)`).
+    pub no_value_label: String,
     /// What the legend calls cells (or points) of value `+inf`, drawn in the colormap's
     /// top colour, beyond the colour bar (a critical speed above the range searched:
     /// matplotlib's `extend = "max"`); empty: no entry.
@@ -243,7 +246,8 @@ pub struct Heatmap {
     pub below_label: String,
     /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
     /// in axis units; the axes' values then only span the range. Drawn as discs
-    /// coloured by value, hollow grey without a value, dark red where hatched.
+    /// coloured by value, grey without a value, in the hatching's dark colour where
+    /// hatched.
     pub points: Vec<(f64, f64, f64, bool)>,
     /// Label of the colour bar, e.g. `"linear critical speed [km/h]"`.
     pub colorbar_label: String,
@@ -278,6 +282,7 @@ impl Heatmap {
             contours: Vec::new(),
             boundary: None,
             hatched_label: String::new(),
+            no_value_label: String::new(),
             above_label: String::new(),
             below_label: String::new(),
             points: Vec::new(),
@@ -683,13 +688,18 @@ impl Heatmap {
             } else {
                 self.hatched_label.as_str()
             };
+            let no_value_label = if self.no_value_label.is_empty() {
+                "no value"
+            } else {
+                self.no_value_label.as_str()
+            };
             let boundary_label = self.boundary.as_ref().map_or("", |b| b.legend.as_str());
             let end = |t: f64| {
                 let [r, g, b] = self.colormap.lookup(t).unwrap_or([0, 0, 0]);
                 Swatch::Fill([r, g, b, 255])
             };
             let entries = [
-                (has_nan, "no value", Swatch::NoValue),
+                (has_nan, no_value_label, Swatch::NoValue),
                 (has_div, hatched_label, Swatch::Hatched),
                 (has_above, self.above_label.as_str(), end(1.0)),
                 (has_below, self.below_label.as_str(), end(0.0)),

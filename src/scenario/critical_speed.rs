@@ -161,6 +161,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
@@ -172,6 +173,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "linear_critical_speed",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
@@ -183,6 +185,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "hysteresis",
+            empty: Some("V_{A} or V_{B} not found in the range searched"),
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,

@@ -222,6 +222,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "tgamma",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
@@ -230,6 +231,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "max_y_q",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
@@ -238,6 +240,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "frictional_power",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,

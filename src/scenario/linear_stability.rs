@@ -112,6 +112,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            empty: None,
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
@@ -120,6 +121,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "damping_ratio",
+            empty: None,
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(super::Boundary::Level(0.0)),

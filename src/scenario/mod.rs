@@ -47,6 +47,12 @@ pub struct MapMetric {
     /// colour, as matplotlib's `extend` draws values past the colour bar, and named
     /// in the legend; `None`: such cells are empty (grey).
     pub beyond: Option<Beyond>,
+    /// Why a variant that was judged has no value of the metric, where its status does
+    /// not say it (`hysteresis`: V_A or V_B not found in the range searched, whatever
+    /// V_B's status); `None`: the status says it (a limit cycle's amplitude of a
+    /// `decaying` variant, a centring time `not_centred`). What a map's grey cells
+    /// name ([`crate::map::NoValue`]).
+    pub empty: Option<&'static str>,
 }
 
 /// How a map tells that a variant's metric lies beyond the searched range

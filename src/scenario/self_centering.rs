@@ -98,6 +98,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "residual_offset",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
@@ -106,6 +107,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "centring_time",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,

@@ -136,6 +136,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "peak_y",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             // The verdict's boundary, as on the growth rate's map: round levels of the
@@ -147,6 +148,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "growth_rate",
+            empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(VERDICT_BOUNDARY),
