@@ -272,6 +272,21 @@ ISSUE11_STUB = [
     ("stub-kept", "src/render/clabel.rs", "            let short = |len: f64, other: bool| len < height && other;", "            let short = |len: f64, other: bool| len < height && other && false;", ["render::clabel::"]),
 ]
 
+# The golden images of map::draw's shapes, the grey cells' reasons, reductions over missing rows.
+GREY_LIB = ["map::", "render::golden::"]
+ISSUE11_GREY = [
+    ("points-legend-says-diverged", "src/map/mod.rs", "    heat.hatched_label = hatched_label.to_string();", "    heat.hatched_label = String::new();", GREY_LIB),
+    ("points-without-margin", "src/map/mod.rs", "const MARGIN: f64 = 0.05;", "const MARGIN: f64 = 0.0;", GREY_LIB),
+    ("points-legend-boxes", "src/render/heatmap.rs", "                    Swatch::Hatched if scatter => point(hatch_colors(self.colormap).0),", "                    Swatch::Hatched if false => point(hatch_colors(self.colormap).0),", GREY_LIB),
+    ("golden-neighbourhood-too-wide", "src/render/golden.rs", "            let near = (-1..=1).any(|dy: i64| {", "            let near = (-2..=2).any(|dy: i64| {", GREY_LIB),
+    ("reduced-missing-row-ignored", "src/map/mod.rs", "is_some_and(|n| u64::from(n[cell]) < per_cell);", "is_some_and(|n| u64::from(n[cell]) < 1);", GREY_LIB),
+    ("hatched-cell-reason-named", "src/map/mod.rs", "            let grey = *f & FLAG_DIVERGED == 0;", "            let grey = true;", GREY_LIB),
+    ("own-reason-ignored", "src/map/mod.rs", "        if judged && self.own.is_some() {", "        if judged && self.own.is_some() && false {", GREY_LIB),
+    ("invalid-hidden-by-own-reason", "src/map/mod.rs", "        let judged = s.is_some_and(|s| !matches!(s, Status::Invalid | Status::Undetermined));", "        let judged = s.is_some();", GREY_LIB),
+    ("grey-label-not-drawn", "src/map/mod.rs", "        heat.no_value_label = no_value.label();\n        (heat.above_label", "        (heat.above_label", GREY_LIB),
+    ("mean-of-bound-unnamed", "src/map/mod.rs", "                no_value.mean_of_bound |= !mean.is_finite();", "", GREY_LIB),
+]
+
 LINES_LIB = ["render::lines::", "render::heatmap::"]
 LINES_GPU = ["maps::gpu_and_cpu_draw_the_same_pixels", "maps::a_4096"]
 ISSUE11_LINES = [
@@ -400,7 +415,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
