@@ -168,6 +168,32 @@ pub fn display_unit(unit: &str) -> (&str, f64) {
     }
 }
 
+/// The lengths along (or across) the track a figure writes in metres, as a railway
+/// engineer does (a curve radius of 300 m, a lead-in of 20 m), where the vehicle's
+/// lengths and displacements are in millimetres (a flange clearance of 9 mm, a track
+/// gauge of 1435 mm): the alignment's lengths and the lateral bump's position and
+/// length.
+pub const LENGTHS_IN_METRES: [P; 7] = [
+    P::TrackRadius,
+    P::TrackLeadIn,
+    P::TrackEntryTransition,
+    P::TrackCurveLength,
+    P::TrackExitTransition,
+    P::IrregularityStart,
+    P::IrregularityLength,
+];
+
+/// The unit a figure writes parameter `key` in and the factor from its SI unit
+/// ([`display_unit`], or metres for [`LENGTHS_IN_METRES`]); `None` for a choice or a
+/// boolean.
+pub fn shown_unit(key: P) -> Option<(&'static str, f64)> {
+    match key.spec().kind {
+        Kind::Real { .. } if LENGTHS_IN_METRES.contains(&key) => Some(("m", 1.0)),
+        Kind::Real { unit, .. } => Some(display_unit(unit)),
+        _ => None,
+    }
+}
+
 /// Unit `u` as a picture writes it: products with a middle dot, as the SI brochure
 /// writes them (`kN·m/rad`, not `kN*m/rad`); the unit parser reads it back
 /// ([`crate::units::parse_unit`]), so a unit copied from a map's text is valid input.
@@ -238,12 +264,9 @@ struct ShownAxis {
 fn shown_axis(sweep: &Sweep, k: usize) -> ShownAxis {
     let a = &sweep.axes[k];
     let spec = a.key.spec();
-    let (unit, scale, names) = match spec.kind {
-        Kind::Real { unit, .. } => {
-            let (u, s) = display_unit(unit);
-            (u.to_string(), s, false)
-        }
-        Kind::Bool | Kind::Choice(_) => (String::new(), 1.0, true),
+    let (unit, scale, names) = match shown_unit(a.key) {
+        Some((u, s)) => (u.to_string(), s, false),
+        None => (String::new(), 1.0, true),
     };
     let names: Vec<String> = if names {
         a.values.iter().map(|&v| shown_name(a.key, v)).collect()
@@ -958,9 +981,8 @@ fn shown_setting(sweep: &Sweep, k: usize, v: f64) -> String {
 /// Value `v` (SI) of parameter `key` in the unit a map shows it in ([`display_unit`]):
 /// `1 MN/m`, `120 km/h`; choices and booleans by name.
 pub fn format_axis_value(key: P, v: f64) -> String {
-    match key.spec().kind {
-        Kind::Real { unit, .. } => {
-            let (u, scale) = display_unit(unit);
+    match shown_unit(key) {
+        Some((u, scale)) => {
             if u == "-" {
                 fmt_num(v * scale)
             } else {
@@ -3006,19 +3028,22 @@ at = { "primary.kx" = "4 MN/m" }
     /// a typeset unit the parser refuses fails here). Every metric column's too.
     #[test]
     fn every_shown_unit_reads_back_as_its_quantity() {
-        let mut units: Vec<&str> = params::ALL
+        let mut units: Vec<(&str, (&str, f64))> = params::ALL
             .iter()
-            .filter_map(|p| match p.spec().kind {
-                Kind::Real { unit, .. } => Some(unit),
+            .filter_map(|&p| match p.spec().kind {
+                Kind::Real { unit, .. } => Some((unit, shown_unit(p).unwrap())),
                 _ => None,
             })
             .collect();
         for kind in crate::sweep::ScenarioKind::ALL {
-            units.extend(kind.columns().iter().map(|c| c.unit));
+            units.extend(
+                kind.columns()
+                    .iter()
+                    .map(|c| (c.unit, display_unit(c.unit))),
+            );
         }
         let mut seen = 0;
-        for si in units {
-            let (shown, scale) = display_unit(si);
+        for (si, (shown, scale)) in units {
             // Pure numbers, and flags (`unstable`: a boolean column).
             if shown == "-" || ["", "-", "1", "bool"].contains(&si) {
                 continue;
@@ -3038,6 +3063,27 @@ at = { "primary.kx" = "4 MN/m" }
         }
         assert!(seen > 40, "{seen}");
         assert_eq!(typeset_unit("N*m*s/rad"), "N·m·s/rad");
+    }
+
+    /// Regression (the curving map's subtitle said "lead-in length = 20000 mm"): the
+    /// track's lengths are written in metres, the vehicle's in millimetres.
+    #[test]
+    fn regression_track_lengths_are_written_in_metres() {
+        assert_eq!(format_axis_value(P::TrackLeadIn, 20.0), "20 m");
+        assert_eq!(format_axis_value(P::TrackRadius, 300.0), "300 m");
+        assert_eq!(format_axis_value(P::FlangeClearance, 0.009), "9 mm");
+        assert_eq!(format_axis_value(P::TrackGauge, 1.435), "1435 mm");
+        let s = Sweep::parse(
+            "name = \"r\"\n[set]\n\"track.curve_length\" = \"100 m\"\n[scenario]\n\
+             kind = \"curving\"\nspeed = \"20 km/h\"\n[[axis]]\nkey = \"track.radius\"\nvalues = [\"150 m\", \"300 m\"]\n",
+            Path::new("r.toml"),
+        )
+        .unwrap();
+        let a = shown_axis(&s, 0);
+        assert_eq!(
+            (a.label.as_str(), &a.values[..]),
+            ("curve radius R [m]", &[150.0, 300.0][..])
+        );
     }
 
     /// Every text a figure takes from a table (each scenario's column labels, each
