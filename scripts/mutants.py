@@ -279,6 +279,7 @@ ISSUE11_GREY = [
     ("points-without-margin", "src/map/mod.rs", "const MARGIN: f64 = 0.05;", "const MARGIN: f64 = 0.0;", GREY_LIB),
     ("points-legend-boxes", "src/render/heatmap.rs", "                    Swatch::Hatched if scatter => point(hatch_colors(self.colormap).0),", "                    Swatch::Hatched if false => point(hatch_colors(self.colormap).0),", GREY_LIB),
     ("golden-neighbourhood-too-wide", "src/render/golden.rs", "            let near = (-1..=1).any(|dy: i64| {", "            let near = (-2..=2).any(|dy: i64| {", GREY_LIB),
+    ("golden-neighbourhood-too-wide-across", "src/render/golden.rs", "                (-1..=1).any(|dx: i64| {", "                (-2..=2).any(|dx: i64| {", GREY_LIB),
     ("reduced-missing-row-ignored", "src/map/mod.rs", "is_some_and(|n| u64::from(n[cell]) < per_cell);", "is_some_and(|n| u64::from(n[cell]) < 1);", GREY_LIB),
     ("hatched-cell-reason-named", "src/map/mod.rs", "            let grey = *f & FLAG_DIVERGED == 0;", "            let grey = true;", GREY_LIB),
     ("own-reason-ignored", "src/map/mod.rs", "        if judged && self.own.is_some() {", "        if judged && self.own.is_some() && false {", GREY_LIB),

@@ -139,14 +139,17 @@ pub fn check(got: &Canvas, name: &str) {
 mod tests {
     use super::*;
 
-    /// The tolerance lets a pixel's match lie one pixel away, and no further: a shift
-    /// of one pixel passes, a shift of two fails, and a changed colour fails.
+    /// The tolerance lets a pixel's match lie one pixel away, and no further, across
+    /// and down: a shift of one pixel passes, a shift of two fails, and a changed
+    /// colour fails.
     #[test]
     fn a_one_pixel_shift_passes_and_a_moved_or_recoloured_line_fails() {
-        let picture = |x0: u32, color: [u8; 4]| {
-            let mut c = Canvas::new(60, 40, [255, 255, 255, 255]);
-            for y in 0..40 {
-                for x in x0..x0 + 3 {
+        // A line 3 px wide, upright at x0 (`across`) or level at y = x0.
+        let picture = |x0: u32, color: [u8; 4], across: bool| {
+            let mut c = Canvas::new(60, 60, [255, 255, 255, 255]);
+            for a in 0..60 {
+                for b in x0..x0 + 3 {
+                    let (x, y) = if across { (b, a) } else { (a, b) };
                     let i = ((y * 60 + x) * 4) as usize;
                     c.rgba[i..i + 4].copy_from_slice(&color);
                 }
@@ -154,16 +157,18 @@ mod tests {
             c
         };
         let black = [0, 0, 0, 255];
-        let want = picture(20, black).rgba;
-        assert_eq!(compare(&picture(20, black), &want).bad, 0);
-        assert_eq!(compare(&picture(21, black), &want).bad, 0);
-        // Two pixels over: the new line's right column (black beside no black) and the
-        // old line's middle column (white amid black) find no match, 40 px each,
-        // beyond the limit of 1 for 2,400 pixels.
-        let moved = compare(&picture(22, black), &want);
-        assert_eq!((moved.bad, moved.limit), (80, 1));
-        let recoloured = compare(&picture(20, [0, 0, 60, 255]), &want);
-        assert_eq!(recoloured.bad, 120);
-        assert_eq!(recoloured.worst, 60);
+        for across in [true, false] {
+            let want = picture(20, black, across).rgba;
+            assert_eq!(compare(&picture(20, black, across), &want).bad, 0);
+            assert_eq!(compare(&picture(21, black, across), &want).bad, 0);
+            // Two pixels over: the new line's far side (black beside no black) and the
+            // old line's middle (white amid black) find no match, 60 px each, beyond
+            // the limit of 1 for 3,600 pixels.
+            let moved = compare(&picture(22, black, across), &want);
+            assert_eq!((moved.bad, moved.limit), (120, 1), "across: {across}");
+            let recoloured = compare(&picture(20, [0, 0, 60, 255], across), &want);
+            assert_eq!(recoloured.bad, 180);
+            assert_eq!(recoloured.worst, 60);
+        }
     }
 }
