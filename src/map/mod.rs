@@ -218,11 +218,16 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
         return (*m, shown);
     }
     let main = kind.map();
+    let title_speed = if kind.spec().at_speed.contains(&column.name) {
+        TitleSpeed::AtSpeed
+    } else {
+        main.title_speed
+    };
     let metric = MapMetric {
         column: column.name,
         empty: None,
         hatched: main.hatched,
-        title_speed: main.title_speed,
+        title_speed,
         boundary: ["growth_rate", "damping_ratio"]
             .contains(&column.name)
             .then_some(crate::scenario::Boundary::Level(0.0)),
@@ -863,23 +868,29 @@ fn for_each_row(
 /// The title: the sweep's name, the metric, and the speed where the scenario has one
 /// speed (not when speed is swept: then its value is among the fixed ones).
 fn title(sweep: &Sweep, lay: &Layout) -> String {
-    let (m, quantity) = (&lay.metric, lay.shown.quantity);
+    format!(
+        "{}: {}{}",
+        sweep.name,
+        lay.shown.quantity,
+        speed_of(sweep, &lay.metric)
+    )
+}
+
+/// The speed a map's title (and caption) gives after the metric: ` at 120 km/h` (the
+/// scenario's one speed), ` (3.6 to 540 km/h)` (a search's range), or nothing (speed
+/// swept, or a metric without).
+fn speed_of(sweep: &Sweep, m: &MapMetric) -> String {
     let speed_swept = sweep.axes.iter().any(|a| a.key == P::Speed);
     match m.title_speed {
-        TitleSpeed::AtSpeed if !speed_swept => format!(
-            "{}: {} at {} km/h",
-            sweep.name,
-            quantity,
-            fmt_num(sweep.scenario.speed * 3.6)
-        ),
+        TitleSpeed::AtSpeed if !speed_swept => {
+            format!(" at {} km/h", fmt_num(sweep.scenario.speed * 3.6))
+        }
         TitleSpeed::SearchRange => format!(
-            "{}: {} ({} to {} km/h)",
-            sweep.name,
-            quantity,
+            " ({} to {} km/h)",
             fmt_num(sweep.scenario.search.from * 3.6),
             fmt_num(sweep.scenario.search.to * 3.6)
         ),
-        _ => format!("{}: {}", sweep.name, quantity),
+        _ => String::new(),
     }
 }
 
@@ -944,14 +955,9 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
-/// Value `v` (SI) of axis `k` as the map shows it: in the unit shown (`1 MN/m`,
+/// Value `v` (SI) of `key` as a figure writes it: in the unit shown (`1 MN/m`,
 /// `120 km/h`, `1 kN·m·s/rad`: [`typeset_unit`]), choices and booleans by name
 /// ([`shown_name`]).
-fn shown_value(sweep: &Sweep, k: usize, v: f64) -> String {
-    value_shown(sweep.axes[k].key, v)
-}
-
-/// Value `v` (SI) of `key` as a figure writes it ([`shown_value`]).
 fn value_shown(key: P, v: f64) -> String {
     match key.spec().kind {
         Kind::Real { .. } => input_value(key, v),
@@ -971,11 +977,17 @@ fn shown_name(key: P, v: f64) -> String {
 /// `quantity = value` for axis `k` at `v`, as a figure writes it (panel titles,
 /// legends, fixed values): the quantity by its label ([`params::Spec::label`]).
 fn shown_setting(sweep: &Sweep, k: usize, v: f64) -> String {
-    format!(
-        "{} = {}",
-        sweep.axes[k].key.spec().label,
-        shown_value(sweep, k, v)
-    )
+    setting_shown(sweep.axes[k].key, v)
+}
+
+/// Parameter `key` at value `v` (SI) as a figure's fixed values and panel titles name
+/// it: `label = value` (`wheelset kind = IRW`), and a curve radius of 0 as what it
+/// means, `tangent track` ("curve radius R = 0 m" read as a curve of no radius).
+fn setting_shown(key: P, v: f64) -> String {
+    if key == P::TrackRadius && v == 0.0 {
+        return "tangent track".to_string();
+    }
+    format!("{} = {}", key.spec().label, value_shown(key, v))
 }
 
 /// Value `v` (SI) of parameter `key` in the unit a map shows it in ([`display_unit`]):
@@ -1035,12 +1047,27 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         };
         let v = sweep.base.get(p);
         parts.push(match naming {
-            Naming::Labels => format!("{} = {}", p.spec().label, value_shown(p, v)),
+            Naming::Labels => setting_shown(p, v),
             Naming::Keys => format!("{} = {}", p.key(), input_value(p, v)),
         });
     }
     if !sweep.is_grid() {
-        parts.push(format!("all {} points", sweep.len()));
+        // The sampled axes the map does not show vary from point to point too: a
+        // point's colour is not the shown axes' alone.
+        let shown = [Some(lay.x.k), lay.y.as_ref().map(|a| a.k)];
+        let others: Vec<&str> = (0..sweep.axes.len())
+            .filter(|k| !shown.contains(&Some(*k)))
+            .map(name)
+            .collect();
+        parts.push(match others.as_slice() {
+            [] => format!("all {} points", sweep.len()),
+            [a] => format!("all {} points, {a} sampled too", sweep.len()),
+            [init @ .., last] => format!(
+                "all {} points, {} and {last} sampled too",
+                sweep.len(),
+                init.join(", ")
+            ),
+        });
     } else if reduce == Reduce::Slice {
         for (ax, i) in &lay.others {
             let v = sweep.axes[ax.k].values[*i];
@@ -1124,6 +1151,9 @@ pub fn draw(
     let fixed_keys = fixed_values(sweep, &lay, spec.others, Naming::Keys);
     // The caption names each axis by quantity and by key.
     let named = |a: &ShownAxis| format!("{} ({})", a.key.spec().label, a.key.key());
+    // The metric as the title names it, with its speed (the caption stands alone on
+    // `index.html`).
+    let quantity = format!("{quantity}{}", speed_of(sweep, &m));
     let shown = match (&lay.y, sweep.is_grid()) {
         (_, false) => format!("{quantity} at the sampled points"),
         (Some(y), true) => format!("{quantity} over {} and {}", named(&lay.x), named(y)),
@@ -1389,16 +1419,17 @@ fn what_it_shows(
         v.map(|(v, _)| *v).collect()
     };
     let (drawn, not) = (level(true), level(false));
+    // Levels with their unit; a pure number's "-" is no unit to write.
+    let unit = match w.unit {
+        "" | "-" => String::new(),
+        u => format!(" {u}"),
+    };
     if !drawn.is_empty() {
         let s = if drawn.len() == 1 { "" } else { "s" };
-        said.push(format!("contour{s} at {} {}", list(&drawn), w.unit));
+        said.push(format!("contour{s} at {}{unit}", list(&drawn)));
     }
     if !not.is_empty() {
-        said.push(format!(
-            "no value reaches {} {} (no line)",
-            list(&not),
-            w.unit
-        ));
+        said.push(format!("no value reaches {}{unit} (no line)", list(&not)));
     }
     sentence(&marks) + &sentence(&said)
 }
@@ -2588,6 +2619,11 @@ values = ["solid", "irw"]
         let kind = s.scenario.kind;
         let growth = &kind.columns()[kind.column("growth_rate").unwrap()];
         assert!(metric_of(&s, growth).0.diverging);
+        // So is the hysteresis V_A - V_B (negative where V_B lies above V_A): its zero
+        // must show, not be one teal of viridis among others. V_B is not.
+        let cs = crate::scenario::ScenarioKind::CriticalSpeed;
+        let diverging = |c: &str| cs.maps().iter().find(|m| m.column == c).unwrap().diverging;
+        assert!(diverging("hysteresis") && !diverging("critical_speed"));
     }
 
     /// Who drew what, as `run` and `render` print it: a line plot is drawn on the CPU
@@ -2741,13 +2777,15 @@ values = ["solid", "irw"]
         assert_eq!(lay.shown.label, "frequency of the least damped mode [Hz]");
         let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
         let text: std::collections::HashMap<_, _> = d.text.iter().cloned().collect();
+        // Regression too: it was titled by the range the critical speed is searched
+        // over, though it is evaluated at the scenario's speed.
         assert_eq!(
             text["Title"],
-            "maptest: frequency of the least damped mode (3.6 to 540 km/h)"
+            "maptest: frequency of the least damped mode at 100 km/h"
         );
         assert!(
             d.caption
-                .starts_with("frequency of the least damped mode over "),
+                .starts_with("frequency of the least damped mode at 100 km/h over "),
             "{}",
             d.caption
         );
@@ -2764,6 +2802,67 @@ values = ["solid", "irw"]
             title(&at_speed, &lay),
             "maptest: largest lateral rail force Y at 100 km/h"
         );
+    }
+
+    /// Regression (the Y/Q map's caption ended "Contours at 0.5, 0.55 and 0.6 -.", the
+    /// pure number's unit written as a dash): a level of a pure number has no unit.
+    #[test]
+    fn regression_a_pure_number_s_levels_have_no_unit_in_the_caption() {
+        let shows = crate::render::heatmap::Contents {
+            levels: vec![true, true, false],
+            ..Default::default()
+        };
+        let lines = MapLines {
+            boundary: None,
+            levels: vec![(0.5, true), (0.55, true), (0.9, false)],
+        };
+        let words = |unit| Words {
+            hatched: "diverged",
+            no_value: "no value",
+            above: "",
+            below: "",
+            unit,
+        };
+        assert_eq!(
+            what_it_shows(Drawing::Cells, &shows, &lines, &words("-")),
+            " Contours at 0.5 and 0.55; no value reaches 0.9 (no line)."
+        );
+        assert_eq!(
+            what_it_shows(Drawing::Cells, &shows, &lines, &words("kN")),
+            " Contours at 0.5 and 0.55 kN; no value reaches 0.9 kN (no line)."
+        );
+    }
+
+    /// Regression (the Sobol sweep's scattered points, solid and IRW mixed, said only
+    /// "all 1024 points"): a sampled map's fixed values name the sampled axes it does
+    /// not show, whose values vary from point to point too; and every column a scenario
+    /// evaluates at its speed is one of its columns.
+    #[test]
+    fn regression_a_sampled_map_names_the_axes_it_does_not_show() {
+        let s = Sweep::parse(
+            "name = \"pts\"\n[scenario]\nkind = \"linear_stability\"\nspeed = 30\n\
+             [sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\n\
+             from = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\n\
+             to = \"8 MN/m\"\n[[axis]]\nkey = \"wheelset.kind\"\nvalues = [\"solid\", \"irw\"]\n\
+             [[axis]]\nkey = \"primary.ky\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
+            Path::new("pts.toml"),
+        )
+        .unwrap();
+        let lay = resolve(&s, &MapSpec::of("critical_speed")).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
+            "preset cho-kwak-2012, all 8 points, wheelset kind and primary lateral \
+             stiffness sampled too"
+        );
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
+            "preset cho-kwak-2012, all 8 points, wheelset.kind and primary.ky sampled too"
+        );
+        for kind in crate::sweep::ScenarioKind::ALL {
+            for c in kind.spec().at_speed {
+                assert!(kind.column(c).is_some(), "{}: {c}", kind.name());
+            }
+        }
     }
 
     /// The sweep of the golden maps: a grid over conicity (a range), primary
@@ -3065,10 +3164,17 @@ at = { "primary.kx" = "4 MN/m" }
         assert_eq!(typeset_unit("N*m*s/rad"), "N·m·s/rad");
     }
 
-    /// Regression (the curving map's subtitle said "lead-in length = 20000 mm"): the
-    /// track's lengths are written in metres, the vehicle's in millimetres.
+    /// Regression (the curving map's subtitle said "lead-in length = 20000 mm", and
+    /// "curve radius R = 0 m" for tangent track): the track's lengths are written in
+    /// metres, the vehicle's in millimetres, a radius of 0 as tangent track.
     #[test]
     fn regression_track_lengths_are_written_in_metres() {
+        // A curve radius of 0 is tangent track, not a curve of no radius.
+        assert_eq!(setting_shown(P::TrackRadius, 0.0), "tangent track");
+        assert_eq!(
+            setting_shown(P::TrackRadius, 300.0),
+            "curve radius R = 300 m"
+        );
         assert_eq!(format_axis_value(P::TrackLeadIn, 20.0), "20 m");
         assert_eq!(format_axis_value(P::TrackRadius, 300.0), "300 m");
         assert_eq!(format_axis_value(P::FlangeClearance, 0.009), "9 mm");

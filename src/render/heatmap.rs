@@ -457,10 +457,18 @@ impl Heatmap {
             canvas.draw_text(x, PAD, &t, scale, TEXT);
             top = PAD + super::font::line_height(scale) + PAD;
         }
-        if !self.subtitle.is_empty() {
-            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);
-            draw_centered(&mut canvas, bounds.w / 2, top - 2, &t, NOTE);
-            top += GLYPH_SIZE + PAD;
+        let subtitle = super::plot::wrap_text(
+            &self.subtitle,
+            bounds.w - 2 * PAD,
+            super::plot::SUBTITLE_LINES,
+        );
+        for (i, t) in subtitle.iter().enumerate() {
+            draw_centered(&mut canvas, bounds.w / 2, top - 2, t, NOTE);
+            top += if i + 1 == subtitle.len() {
+                GLYPH_SIZE + PAD
+            } else {
+                GLYPH_SIZE + 2
+            };
         }
         if titled {
             top += GLYPH_SIZE + 4;

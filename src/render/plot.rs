@@ -158,8 +158,7 @@ impl Figure {
             canvas.draw_text(x, PAD + 2, &title, scale, TEXT);
             top = PAD + 2 + super::font::line_height(scale) + 2;
         }
-        if !self.subtitle.is_empty() {
-            let t = fit_text(&self.subtitle, bounds.w - 2 * PAD);
+        for t in wrap_text(&self.subtitle, bounds.w - 2 * PAD, SUBTITLE_LINES) {
             draw_centered(&mut canvas, bounds.w / 2, top, &t, NOTE);
             top += super::font::line_height(1) + 2;
         }
@@ -507,6 +506,47 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
 /// Shortens `text` with a trailing ".." so it is at most `max_px` wide.
 pub(crate) fn fit_text(text: &str, max_px: i32) -> String {
     fit_text_at(text, max_px, 1)
+}
+
+/// The most lines a figure's subtitle (its fixed values) takes.
+pub(crate) const SUBTITLE_LINES: usize = 3;
+
+/// `text`, a list of items separated by `", "` (a map's fixed values), in lines of at
+/// most `max_px` pixels: broken after a comma, never inside an item (an item wider
+/// than a line alone on it, cut with an ellipsis), at most `max_lines` lines (the
+/// last cut with an ellipsis where the rest does not fit). A cut subtitle hid the
+/// value that fixes the slice a map shows ("…, coupling d…").
+pub(crate) fn wrap_text(text: &str, max_px: i32, max_lines: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    let items: Vec<&str> = text.split(", ").collect();
+    for (i, item) in items.iter().enumerate() {
+        let joined = if line.is_empty() {
+            item.to_string()
+        } else {
+            format!("{line}, {item}")
+        };
+        // The comma stays at the end of a line that another follows.
+        let comma = if i + 1 < items.len() { "," } else { "" };
+        if line.is_empty() || Canvas::text_width(&format!("{joined}{comma}"), 1) <= max_px {
+            line = joined;
+        } else {
+            lines.push(format!("{line},"));
+            line = item.to_string();
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    if lines.len() > max_lines {
+        let rest = lines.split_off(max_lines - 1).join(" ");
+        lines.push(rest);
+    }
+    lines
+        .iter()
+        .map(|l| fit_text(l, max_px))
+        .filter(|l| !l.is_empty())
+        .collect()
 }
 
 /// An axis or colour-bar label (`quantity [unit]`) as it fits in `max_px` pixels: cut,
@@ -1519,6 +1559,33 @@ mod tests {
             let c = f.render();
             assert_eq!(c.rgba.len(), (w * h * 4) as usize);
         }
+    }
+
+    /// Regression (dcw-conicity-vs-clutch's subtitle ended "…clutch slip torque = 0
+    /// N·m, coupling d…", hiding the damping that fixes its slice): a subtitle too
+    /// long for a line is broken after its commas, every item whole, each line within
+    /// the width; past [`SUBTITLE_LINES`] lines the last is cut.
+    #[test]
+    fn regression_a_long_subtitle_is_wrapped_after_its_commas_not_cut() {
+        let text = "preset wu-dcw-2014, wheelset kind = DCW, creep law = saturated, \
+                    flange contact = on, clutch slip torque = 0 N·m, \
+                    coupling damping d = 1 kN·m·s/rad";
+        let w = Canvas::text_width(text, 1);
+        for (max, n) in [(w, 1), (w * 3 / 4, 2), (w * 9 / 20, 3)] {
+            let lines = wrap_text(text, max, SUBTITLE_LINES);
+            assert_eq!(lines.join(" "), text, "{max}: {lines:?}");
+            assert_eq!(lines.len(), n, "{max}: {lines:?}");
+            for (i, l) in lines.iter().enumerate() {
+                assert!(Canvas::text_width(l, 1) <= max, "{l}");
+                assert_eq!(l.ends_with(','), i + 1 < lines.len(), "{l}");
+            }
+        }
+        // Too narrow for three lines: the third is cut with an ellipsis.
+        let lines = wrap_text(text, w / 5, SUBTITLE_LINES);
+        assert_eq!(lines.len(), 3);
+        assert!(lines[2].ends_with('\u{2026}'), "{lines:?}");
+        assert_eq!(lines[0], "preset wu-dcw-2014,");
+        assert!(wrap_text("", 100, 3).is_empty());
     }
 
     /// A subtitle is a grey line between the title and the panels, which move down by

@@ -189,10 +189,13 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
-            diverging: false,
+            // Signed: V_B above V_A (`loss = above_linear`) is negative, and its zero
+            // (no hysteresis) must show; on viridis it was one teal among others.
+            diverging: true,
             beyond: None,
         },
     ],
+    at_speed: &[],
     compute: super::Compute::Search {
         rows,
         runs_per_variant,

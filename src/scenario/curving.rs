@@ -248,6 +248,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             beyond: None,
         },
     ],
+    at_speed: &[],
     compute: super::Compute::OneRun(|_, run, r, cfg, p| {
         evaluate(r, cfg, p.get(P::TimeStep), run.steps, p)
     }),

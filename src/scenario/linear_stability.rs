@@ -129,6 +129,13 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             beyond: None,
         },
     ],
+    at_speed: &[
+        "unstable",
+        "growth_rate",
+        "damping_ratio",
+        "damping_frequency",
+        "damping_mode",
+    ],
     compute: super::Compute::Parameters(|p, sc| cells(p, sc.search)),
     length: |_| super::LengthRule::None,
     settings,

@@ -334,6 +334,11 @@ pub struct ScenarioSpec {
     pub statuses: &'static [Status],
     /// The default maps (`maps/`), the first the main one.
     pub maps: &'static [MapMetric],
+    /// The columns evaluated at the scenario's one speed where its main map is a
+    /// search's (`linear_stability`'s damping ratio and frequency at `speed`, beside its
+    /// critical speed searched over a range): a map of one names that speed, not the
+    /// range ([`TitleSpeed`]).
+    pub at_speed: &'static [&'static str],
     /// How the cells are computed.
     pub compute: Compute,
     /// How the run length is set and checked, for the resolved scenario (it may depend

@@ -115,6 +115,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             beyond: None,
         },
     ],
+    at_speed: &[],
     compute: super::Compute::OneRun(|_, run, r, cfg, p| {
         (
             cells(r, cfg, p.get(crate::params::P::TimeStep), run.steps, p),

@@ -156,6 +156,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             beyond: None,
         },
     ],
+    at_speed: &[],
     compute: super::Compute::OneRun(one_run),
     length: |_| super::LengthRule::Windows,
     settings,
