@@ -288,6 +288,24 @@ ISSUE11_GREY = [
     ("mean-of-bound-unnamed", "src/map/mod.rs", "                no_value.mean_of_bound |= !mean.is_finite();", "", GREY_LIB),
 ]
 
+# The review of the shipped sweeps' maps (2026-12-24): subtitles, captions, units, signs.
+REVIEW_LIB = ["map::", "render::plot::"]
+ISSUE11_REVIEW = [
+    ("subtitle-one-line", "src/render/plot.rs", "pub(crate) const SUBTITLE_LINES: usize = 3;", "pub(crate) const SUBTITLE_LINES: usize = 1;", REVIEW_LIB),
+    ("subtitle-comma-dropped", "src/render/plot.rs", "            lines.push(format!(\"{line},\"));", "            lines.push(line.clone());", REVIEW_LIB),
+    ("heat-subtitle-not-wrapped", "src/render/heatmap.rs", "            super::plot::SUBTITLE_LINES,\n        );", "            1,\n        );", ["render::heatmap::", "map::"]),
+    ("caption-without-speed", "src/map/mod.rs", "    let quantity = format!(\"{quantity}{}\", speed_of(sweep, &m));", "    let quantity = quantity.to_string();", REVIEW_LIB),
+    ("dash-unit-written", "src/map/mod.rs", "        \"\" | \"-\" => String::new(),", "        \"\" => String::new(),", REVIEW_LIB),
+    ("tangent-as-radius-0", "src/map/mod.rs", "    if key == P::TrackRadius && v == 0.0 {", "    if false {", REVIEW_LIB),
+    ("sampled-others-unnamed", "src/map/mod.rs", "            .filter(|k| !shown.contains(&Some(*k)))", "            .filter(|_| false)", REVIEW_LIB),
+    ("hysteresis-sequential", "src/scenario/critical_speed.rs", "            // (no hysteresis) must show; on viridis it was one teal among others.\n            diverging: true,", "            diverging: false,", REVIEW_LIB),
+    ("at-speed-ignored", "src/map/mod.rs", "    let title_speed = if kind.spec().at_speed.contains(&column.name) {", "    let title_speed = if false {", REVIEW_LIB),
+    ("plot-without-margin", "src/render/plot.rs", "pub(crate) const MARGIN: f64 = 0.05;", "pub(crate) const MARGIN: f64 = 0.0;", REVIEW_LIB),
+    ("legend-fixed-upper-right", "src/render/plot.rs", "        .min_by_key(|&r| covered(r))", "        .min_by_key(|_| 0)", REVIEW_LIB),
+    ("legend-ignores-lines", "src/render/plot.rs", "                drawn.extend((1..5).map(|k| {", "                drawn.extend((1..1).map(|k| {", REVIEW_LIB),
+    ("track-lengths-in-mm", "src/map/mod.rs", "        Kind::Real { .. } if LENGTHS_IN_METRES.contains(&key) => Some((\"m\", 1.0)),", "        Kind::Real { .. } if false => Some((\"m\", 1.0)),", REVIEW_LIB),
+]
+
 LINES_LIB = ["render::lines::", "render::heatmap::"]
 LINES_GPU = ["maps::gpu_and_cpu_draw_the_same_pixels", "maps::a_4096"]
 ISSUE11_LINES = [
@@ -416,7 +434,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

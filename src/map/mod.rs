@@ -1494,10 +1494,6 @@ fn line_figure(
     }
 }
 
-/// The margin of a scattered-points map's axes beyond the points' range, each side,
-/// as a fraction of the range in the axis's scale (matplotlib's `axes.xmargin`).
-const MARGIN: f64 = 0.05;
-
 /// A sampled sweep's map: each point at its axis values, coloured by the metric, its
 /// hatched points named by `hatched_label`.
 fn draw_points(
@@ -1551,10 +1547,10 @@ fn draw_points(
         // `axes.xmargin`), so that no point's disc is cut by the frame: a Sobol
         // sequence's first point lies on the corner of the ranges.
         let (lo, hi) = if a.log {
-            let m = (hi / lo).powf(MARGIN);
+            let m = (hi / lo).powf(crate::render::plot::MARGIN);
             (lo / m, hi * m)
         } else {
-            let m = MARGIN * (hi - lo);
+            let m = crate::render::plot::MARGIN * (hi - lo);
             (lo - m, hi + m)
         };
         // A fine virtual grid over the range: the points land where their value is.
@@ -2867,11 +2863,16 @@ values = ["solid", "irw"]
 
     /// The sweep of the golden maps: a grid over conicity (a range), primary
     /// longitudinal stiffness (a log range) and wheelset kind, its maps asked for in
-    /// the file: the heat map's panels by kind with two contours, and a line plot.
+    /// the file: the heat map's panels by kind with two contours, and a line plot; a
+    /// `[set]` long enough that the subtitle takes two lines.
     const GOLDEN_SWEEP: &str = r#"name = "golden"
 preset = "cho-kwak-2012"
 [set]
 "carbody.mass" = "14 t"
+"primary.ky" = "5 MN/m"
+"flange.clearance" = "8 mm"
+"wheel.radius" = "0.45 m"
+"track.radius" = "0 m"
 [scenario]
 kind = "linear_stability"
 speed = "100 km/h"

@@ -395,6 +395,34 @@ pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
     }
 }
 
+/// The margin of a plot's axes beyond its data on either side, as a fraction of the
+/// data's range in the axis's scale: matplotlib's `axes.xmargin` and `axes.ymargin`
+/// (0.05), so that no marker at the data's end is cut by the frame (the solid axle's
+/// residual offset of 0 lay on self-centering-wu's bottom frame line).
+pub(crate) const MARGIN: f64 = 0.05;
+
+/// The axis range over data `lo..=hi`: [`MARGIN`] of the range wider on either side,
+/// in log10 on a log axis (`lo > 0`), after [`sanitize_range`] on a linear one.
+fn with_margins(lo: f64, hi: f64, log: bool) -> (f64, f64) {
+    if log && lo > 0.0 && hi > lo {
+        let r = (hi / lo).powf(MARGIN);
+        return (lo / r, hi * r);
+    }
+    let (lo, hi) = sanitize_range(lo, hi);
+    let m = MARGIN * (hi - lo);
+    (lo - m, hi + m)
+}
+
+/// `t`'s ticks over the axis `lo..=hi` (not rounded out to them, as matplotlib's
+/// `autolimit_mode = "data"`): those inside it, to rounding.
+fn ticks_inside(mut t: Ticks, lo: f64, hi: f64) -> Ticks {
+    let slack = 1e-9 * (hi - lo);
+    t.values.retain(|&v| v >= lo - slack && v <= hi + slack);
+    t.lo = lo;
+    t.hi = hi;
+    t
+}
+
 /// Finite `(x, y)` pairs of a series, with `None` marking breaks.
 fn series_points(s: &Series) -> impl Iterator<Item = Option<(f64, f64)>> + '_ {
     s.x.iter().zip(s.y.iter()).map(|(&x, &y)| {
@@ -646,7 +674,8 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
     };
     let y_ticks = bounds.map(|(_, (y0, y1))| {
         let target = (plot_h / 40).clamp(2, 10) as usize;
-        nice_ticks(y0, y1, target)
+        let (a0, a1) = with_margins(y0, y1, false);
+        ticks_inside(nice_ticks(a0, a1, target), a0, a1)
     });
     let y_labels = y_ticks.as_ref().map(Ticks::labels).unwrap_or_default();
     let y_label_w = y_labels
@@ -702,6 +731,7 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
     } else {
         (x0, x1)
     };
+    let (x0, x1) = with_margins(x0, x1, x_log);
 
     // X ticks: as many as fit without the labels colliding.
     let mut target = (plot.w / 90).clamp(2, 10) as usize;
@@ -715,7 +745,7 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
             }
             t
         } else {
-            nice_ticks(x0, x1, target)
+            ticks_inside(nice_ticks(x0, x1, target), x0, x1)
         };
         let labels = t.labels();
         let widest = labels
@@ -808,6 +838,7 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
     // crosses on the bottom edge. Their clip leaves room for a triangle at the frame.
     let mark_clip = plot.inflate(MARK_SIZE as i32 + 1);
     let bottom = (plot.y + plot.h) as f64 - 1.0 - MARK_SIZE;
+    let mut drawn = Vec::new();
     for (i, s) in panel.series.iter().enumerate() {
         for (x, m) in marks(panel, s) {
             let y = match m {
@@ -817,11 +848,28 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
             };
             if let Some(y) = y {
                 draw_mark(canvas, m, (px(x), y), series_color(i), mark_clip);
+                drawn.push((px(x), y));
             }
         }
     }
+    // Where the data lie, for the legend to keep off: each point, and four points
+    // along each stretch of line between two.
+    for s in &panel.series {
+        let mut last: Option<(f64, f64)> = None;
+        for p in series_points(s) {
+            let p = p.map(|(x, y)| (px(x), py(y)));
+            if let (Some(a), Some(b)) = (last, p) {
+                drawn.extend((1..5).map(|k| {
+                    let t = k as f64 / 5.0;
+                    (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+                }));
+            }
+            drawn.extend(p);
+            last = p;
+        }
+    }
 
-    draw_legend(canvas, panel, plot);
+    draw_legend(canvas, panel, plot, &drawn);
 }
 
 /// Half the size of a mark [px]: a triangle's half-width, a cross's arm.
@@ -926,7 +974,11 @@ fn draw_mark(canvas: &mut Canvas, m: Mark, (cx, cy): (f64, f64), color: [u8; 4],
     }
 }
 
-fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
+/// Draws the legend of `panel` in the corner of `plot` that covers the fewest of the
+/// data's pixel positions `drawn` (matplotlib's `loc = "best"`, its corners in its
+/// order: upper right, upper left, lower left, lower right; a tie goes to the first).
+/// Fixed at the upper right, it hid the last point of a line rising to that corner.
+fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect, drawn: &[(f64, f64)]) {
     let n = panel.series.len();
     if n == 0 {
         return;
@@ -987,9 +1039,26 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect) {
     let rows = (series_rows + mark_rows.len()) as i32;
     let box_w = PAD + SWATCH + PAD + text_w + PAD;
     let box_h = rows * ROW + 6;
-    let bx = plot.x + plot.w - 4 - box_w;
-    let by = plot.y + 4;
-    let rect = Rect::new(bx, by, box_w, box_h);
+    let (right, left) = (plot.x + plot.w - 4 - box_w, plot.x + 4);
+    let (top, low) = (plot.y + 4, plot.y + plot.h - 4 - box_h);
+    let covered = |r: Rect| {
+        let r = r.inflate(MARKER_RADIUS.ceil() as i32);
+        drawn
+            .iter()
+            .filter(|&&(x, y)| {
+                x >= r.x as f64
+                    && x < (r.x + r.w) as f64
+                    && y >= r.y as f64
+                    && y < (r.y + r.h) as f64
+            })
+            .count()
+    };
+    let rect = [(right, top), (left, top), (left, low), (right, low)]
+        .into_iter()
+        .map(|(x, y)| Rect::new(x, y, box_w, box_h))
+        .min_by_key(|&r| covered(r))
+        .expect("four corners");
+    let (bx, by) = (rect.x, rect.y);
     canvas.fill_rect(rect, LEGEND_BG);
     canvas.stroke_rect(rect, LEGEND_BORDER);
     for (i, label) in labels.iter().enumerate() {
@@ -1341,9 +1410,12 @@ mod tests {
         }
         let f = frame(&c);
         let col = series_color(0);
-        let px = |x: f64| (f.x as f64 + 0.5 + x / 10.0 * (f.w - 1) as f64) as i32;
+        // The axes: x 0 to 10 and y -4 to 10, each 5 % wider on either side (`MARGIN`).
+        let px = |x: f64| (f.x as f64 + 0.5 + (x + 0.5) / 11.0 * (f.w - 1) as f64) as i32;
         let py =
-            |y: f64| (f.y as f64 + f.h as f64 - 0.5 - (y + 4.0) / 14.0 * (f.h - 1) as f64) as i32;
+            |y: f64| (f.y as f64 + f.h as f64 - 0.5 - (y + 4.7) / 15.4 * (f.h - 1) as f64) as i32;
+        // A bound lies its margin inside the frame: 0.7 of 15.4 of the height.
+        let margin = (0.7 / 15.4 * (f.h - 1) as f64) as i32;
         // Pixels of the series' colour in row `r` within 6 px of column `cx`.
         let width = |c: &Canvas, cx: i32, r: i32| {
             (cx - 6..=cx + 6)
@@ -1352,7 +1424,10 @@ mod tests {
         };
         // Up at the top bound: wide 3 px under the bound, narrow 3 px over it.
         let (cx, cy) = (px(5.0), py(10.0));
-        assert_eq!(cy, f.y, "the axis reaches the bound 10 at its top");
+        assert!(
+            (cy - f.y - margin).abs() <= 1,
+            "the axis reaches past the bound 10 by its margin"
+        );
         assert!(
             width(&c, cx, cy + 3) > 5 && width(&c, cx, cy - 3) < 4,
             "no upward triangle at ({cx}, {cy}): rows {} / {}",
@@ -1363,10 +1438,9 @@ mod tests {
         assert!(width(&c, px(4.0), py(2.0)) >= 5, "no dot at x = 4");
         // Down at the bottom bound.
         let (cx, cy) = (px(7.0), py(-4.0));
-        assert_eq!(
-            cy,
-            f.y + f.h - 1,
-            "the axis reaches the bound -4 at its bottom"
+        assert!(
+            (f.y + f.h - 1 - cy - margin).abs() <= 1,
+            "the axis reaches past the bound -4 by its margin"
         );
         assert!(
             width(&c, cx, cy - 3) > 5 && width(&c, cx, cy + 3) < 4,
@@ -1383,28 +1457,39 @@ mod tests {
         }
         assert!(!close_to_color(&c, cx, cy - 5, col, 1) && !close_to_color(&c, cx - 5, cy, col, 0));
         // Legend rows: the line, then one per kind of mark (above, below, flagged).
-        let legend_bottom = |c: &Canvas| {
-            (0..c.height)
-                .rev()
-                .find(|&y| c.pixel(c.width - 3 * PAD as u32 - 10, y) == LEGEND_BORDER)
-                .unwrap()
-        };
         let plain = fig(false, false).render();
         let ff = frame(&plain);
+        if let Some(dir) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            plain
+                .write_png(&Path::new(&dir).join("marks-plain.png"))
+                .unwrap();
+        }
         assert_eq!(ff.y, f.y);
         const ROW: u32 = GLYPH_SIZE as u32 + 2;
         // Without bounds the flagged cross is still a row.
-        assert_eq!(legend_bottom(&c), legend_bottom(&plain) + 2 * ROW);
+        assert_eq!(legend_box(&c).h, legend_box(&plain).h + 2 * ROW as i32);
+        // The line rises to the upper right: the legend keeps off it, in the upper left
+        // (matplotlib's "best"); with the bounds' triangles at the top it is clear of
+        // the data at the upper right.
+        assert!(
+            legend_box(&plain).x < ff.x + ff.w / 2,
+            "{:?}",
+            legend_box(&plain)
+        );
+        assert!(legend_box(&c).x > f.x + f.w / 2, "{:?}", legend_box(&c));
         // Without bounds, +inf and -inf are breaks: nothing at their x, and the axis
-        // is the values' own (0 to 5).
-        let pxp = |x: f64| (ff.x as f64 + 0.5 + x / 10.0 * (ff.w - 1) as f64) as i32;
+        // is the values' own (0 to 5, and its margins).
+        let pxp = |x: f64| (ff.x as f64 + 0.5 + (x + 0.5) / 11.0 * (ff.w - 1) as f64) as i32;
         let top =
             |x: f64| (ff.y..ff.y + ff.h).find(|&r| plain.pixel(pxp(x) as u32, r as u32) == col);
         assert_eq!(top(5.0), None, "a break at x = 5");
         assert_eq!(top(7.0), None, "a break at x = 7");
+        // The top value, 5, lies the margin (0.25 of 5.5) below the top.
+        let below_top = (0.25 / 5.5 * (ff.h - 1) as f64) as i32;
         assert!(
-            top(10.0).is_some_and(|r| r < ff.y + 4),
-            "the values reach the top"
+            top(10.0).is_some_and(|r| (r - ff.y - below_top).abs() <= 2),
+            "the values reach the top, but for its margin: {:?}",
+            top(10.0)
         );
     }
 
@@ -1463,7 +1548,7 @@ mod tests {
             let c = fig(n).render();
             let f = frame(&c);
             assert!(f.w > 600 && f.h > 300, "{n} points: frame {f:?}");
-            let px = |x: f64| (f.x as f64 + 0.5 + x / 10.0 * (f.w - 1) as f64) as i32;
+            let px = |x: f64| (f.x as f64 + 0.5 + (x + 0.5) / 11.0 * (f.w - 1) as f64) as i32;
             // The line's top row, midway between the points at x = 5 and 6.
             let col = px(5.5);
             let top = (f.y..f.y + f.h)
@@ -1490,8 +1575,9 @@ mod tests {
             }
             // The legend swatch (its line at the first row's middle): ink 3 px over
             // it only when marked.
-            let ly = f.y + 4 + 3 + (GLYPH_SIZE + 2) / 2;
-            let lx = (f.x + f.w / 2..f.x + f.w)
+            let lb = legend_box(&c);
+            let ly = lb.y + 3 + (GLYPH_SIZE + 2) / 2;
+            let lx = (lb.x..lb.x + lb.w)
                 .find(|&x| (ly - 1..=ly).any(|r| c.pixel(x as u32, r as u32) == series_color(0)))
                 .expect("the legend's swatch line");
             let swatch_mid = lx + 9;
@@ -1501,6 +1587,33 @@ mod tests {
                 "{n} points: the swatch's marker"
             );
         }
+    }
+
+    /// The legend's box, in whichever corner it went: the bounding box of the runs of
+    /// its border's colour at least 20 px long (its top and bottom edges; text's
+    /// anti-aliasing has pixels of that grey too, never such a run).
+    fn legend_box(c: &Canvas) -> Rect {
+        let (mut x0, mut y0, mut x1, mut y1) = (u32::MAX, u32::MAX, 0, 0);
+        for y in 0..c.height {
+            let mut run = 0;
+            for x in 0..c.width {
+                run = if c.pixel(x, y) == LEGEND_BORDER {
+                    run + 1
+                } else {
+                    0
+                };
+                if run >= 20 {
+                    (x0, y0, x1, y1) = (x0.min(x + 1 - run), y0.min(y), x1.max(x), y1.max(y));
+                }
+            }
+        }
+        assert!(x0 <= x1, "no legend");
+        Rect::new(
+            x0 as i32,
+            y0 as i32,
+            (x1 - x0 + 1) as i32,
+            (y1 - y0 + 1) as i32,
+        )
     }
 
     #[test]
