@@ -303,6 +303,9 @@ ISSUE11_REVIEW = [
     ("plot-without-margin", "src/render/plot.rs", "pub(crate) const MARGIN: f64 = 0.05;", "pub(crate) const MARGIN: f64 = 0.0;", REVIEW_LIB),
     ("legend-fixed-upper-right", "src/render/plot.rs", "        .min_by_key(|&r| covered(r))", "        .min_by_key(|_| 0)", REVIEW_LIB),
     ("legend-ignores-lines", "src/render/plot.rs", "                drawn.extend((1..5).map(|k| {", "                drawn.extend((1..1).map(|k| {", REVIEW_LIB),
+    ("empty-series-unnamed-in-legend", "src/render/plot.rs", "            let l = if panel.draws_nothing(s) {", "            let l = if false {", REVIEW_LIB),
+    ("empty-series-is-a-break", "src/render/plot.rs", "                !self.draws_nothing(s)\n", "                true\n", REVIEW_LIB),
+    ("empty-line-not-in-caption", "src/map/mod.rs", "    if !lines.empty.is_empty() {", "    if false {", REVIEW_LIB),
     ("track-lengths-in-mm", "src/map/mod.rs", "        Kind::Real { .. } if LENGTHS_IN_METRES.contains(&key) => Some((\"m\", 1.0)),", "        Kind::Real { .. } if false => Some((\"m\", 1.0)),", REVIEW_LIB),
 ]
 

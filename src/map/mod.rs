@@ -1184,8 +1184,15 @@ pub fn draw(
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let no_value = data.no_value.clone();
         let fig = line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size);
-        let shows = fig.panels[0].contents();
-        (fig.render(), shows, MapLines::default(), no_value)
+        let p = &fig.panels[0];
+        let shows = p.contents();
+        // A series that draws nothing is no line at all: the caption names it.
+        let empty = p.series.iter().filter(|s| p.draws_nothing(s));
+        let lines = MapLines {
+            empty: empty.map(|s| s.label.clone()).collect(),
+            ..MapLines::default()
+        };
+        (fig.render(), shows, lines, no_value)
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let no_value = data.no_value.clone();
@@ -1253,6 +1260,7 @@ pub fn draw(
                 .zip(&shows.levels)
                 .map(|(c, &d)| (c.value, d))
                 .collect(),
+            empty: Vec::new(),
         };
         (heat.render_on(painter)?, shows, lines, no_value)
     };
@@ -1341,12 +1349,14 @@ enum Drawing {
     Points(Colormap),
 }
 
-/// A map's lines, for its caption: the boundary's legend, if it has one, and each
-/// contour level (display units) with whether a line of it is drawn.
+/// A map's lines, for its caption: the boundary's legend, if it has one, each
+/// contour level (display units) with whether a line of it is drawn, and a line
+/// plot's series that draw nothing (their legend labels).
 #[derive(Default)]
 struct MapLines {
     boundary: Option<String>,
     levels: Vec<(f64, bool)>,
+    empty: Vec<String>,
 }
 
 /// The words a caption uses for a map's marks: the hatched statuses, why the grey
@@ -1395,6 +1405,13 @@ fn what_it_shows(
     }
     if shows.no_value {
         marks.push(format!("{no_value}: {}", w.no_value));
+    }
+    if !lines.empty.is_empty() {
+        marks.push(format!(
+            "no line for {}: {}",
+            lines.empty.join(" or "),
+            w.no_value
+        ));
     }
     if shows.above {
         marks.push(format!("{top}: {}", w.above));
@@ -1965,6 +1982,52 @@ values = ["solid", "irw"]
                 .ends_with(". Crosses on the bottom edge: linear failed.")
                 && !d.caption.contains("cells")
                 && !d.caption.contains("breaks"),
+            "{}",
+            d.caption
+        );
+    }
+
+    /// Regression (self-centering-wu's IRW, never centred, had a legend row and no
+    /// line, and the caption spoke only of breaks): a line plot's series that draws
+    /// nothing is named by the caption as no line, with why, and not as a break; its
+    /// legend row says "(no value)".
+    #[test]
+    fn regression_a_line_plot_names_a_series_that_draws_nothing() {
+        let s = sweep();
+        let text = csv_text(&s, |i, cells| {
+            let irw = s.coords(i)[2] == 1;
+            cells[0] = if irw { "invalid" } else { "stable" }.into();
+            if !irw {
+                cells[s.scenario.kind.column("critical_speed").unwrap()] = "30".into();
+                cells[s.scenario.kind.column("search").unwrap()] = "found".into();
+            }
+        });
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, text).unwrap();
+        let line = MapSpec {
+            y: None,
+            panels: Some(P::WheelsetKind),
+            ..spec(Reduce::Slice)
+        };
+        let ll = resolve(&s, &line).unwrap();
+        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
+        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let p = &fig.panels[0];
+        assert_eq!(
+            p.series
+                .iter()
+                .map(|l| p.draws_nothing(l))
+                .collect::<Vec<_>>(),
+            [false, true]
+        );
+        assert!(!p.contents().no_value, "an empty series is no break");
+        let prov = Provenance::default();
+        let d = draw(&s, &csv, &line, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        assert!(
+            d.caption
+                .ends_with(". No line for wheelset kind = IRW: no value (invalid).")
+                && !d.caption.contains("reaks"),
             "{}",
             d.caption
         );
@@ -2811,6 +2874,7 @@ values = ["solid", "irw"]
         let lines = MapLines {
             boundary: None,
             levels: vec![(0.5, true), (0.55, true), (0.9, false)],
+            empty: Vec::new(),
         };
         let words = |unit| Words {
             hatched: "diverged",

@@ -463,21 +463,30 @@ fn marks<'a>(panel: &'a Panel, s: &'a Series) -> impl Iterator<Item = (f64, Mark
 }
 
 impl Panel {
+    /// Whether series `s` of this panel draws nothing: no finite point and no mark
+    /// (every value empty for a reason that is not marked).
+    pub fn draws_nothing(&self, s: &Series) -> bool {
+        series_points(s).flatten().next().is_none() && marks(self, s).next().is_none()
+    }
+
     /// What the panel shows besides its lines ([`super::heatmap::Contents`], as a map
     /// has it): a point without a value (a break in its line), a flagged point (a
     /// cross), a point above or below the bounds (a triangle). No contours.
     pub fn contents(&self) -> super::heatmap::Contents {
         let present = marks_present(self);
         super::heatmap::Contents {
+            // Breaks in a line: empty points of a series that draws something (one
+            // that draws nothing is no line, not a break).
             no_value: self.series.iter().any(|s| {
-                s.x.iter().enumerate().any(|(i, x)| {
-                    let y = s.y.get(i).copied().unwrap_or(f64::NAN);
-                    x.is_finite() && s.flagged.get(i) != Some(&true) && !y.is_finite() && {
-                        // An infinity beyond a bound is a triangle, not a break.
-                        !(y == f64::INFINITY && self.above.is_some()
-                            || y == f64::NEG_INFINITY && self.below.is_some())
-                    }
-                })
+                !self.draws_nothing(s)
+                    && s.x.iter().enumerate().any(|(i, x)| {
+                        let y = s.y.get(i).copied().unwrap_or(f64::NAN);
+                        x.is_finite() && s.flagged.get(i) != Some(&true) && !y.is_finite() && {
+                            // An infinity beyond a bound is a triangle, not a break.
+                            !(y == f64::INFINITY && self.above.is_some()
+                                || y == f64::NEG_INFINITY && self.below.is_some())
+                        }
+                    })
             }),
             hatched: present.contains(&Mark::Flagged),
             above: present.contains(&Mark::Above),
@@ -1019,6 +1028,13 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect, drawn: &[(f64, f6
                 format!("series {}", i + 1)
             } else {
                 s.label.clone()
+            };
+            // A series with nothing drawn says so (self-centering-wu's IRW, never
+            // centred, had a legend row and no line).
+            let l = if panel.draws_nothing(s) {
+                format!("{l} (no value)")
+            } else {
+                l
             };
             fit_text(&l, max_label_px)
         })
@@ -1587,6 +1603,31 @@ mod tests {
                 "{n} points: the swatch's marker"
             );
         }
+    }
+
+    /// A series that draws nothing (every value empty, none marked) says so in its
+    /// legend row, "(no value)": the row widens the legend by that text's width.
+    #[test]
+    fn a_series_that_draws_nothing_says_so_in_the_legend() {
+        let x: Vec<f64> = (0..5).map(f64::from).collect();
+        let fig = |y: Vec<f64>| Figure {
+            width: 600,
+            height: 400,
+            panels: vec![Panel {
+                series: vec![
+                    Series::new("a", x.clone(), x.clone()),
+                    Series::new("b", x.clone(), y),
+                ],
+                ..Panel::default()
+            }],
+            ..Figure::default()
+        };
+        let drawn = legend_box(&fig(vec![1.0; 5]).render());
+        let empty = legend_box(&fig(vec![f64::NAN; 5]).render());
+        assert_eq!(
+            empty.w - drawn.w,
+            Canvas::text_width("b (no value)", 1) - Canvas::text_width("b", 1)
+        );
     }
 
     /// The legend's box, in whichever corner it went: the bounding box of the runs of
