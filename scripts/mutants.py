@@ -306,6 +306,7 @@ ISSUE11_REVIEW = [
     ("empty-series-unnamed-in-legend", "src/render/plot.rs", "            let l = if panel.draws_nothing(s) {", "            let l = if false {", REVIEW_LIB),
     ("empty-series-is-a-break", "src/render/plot.rs", "                !self.draws_nothing(s)\n", "                true\n", REVIEW_LIB),
     ("empty-line-not-in-caption", "src/map/mod.rs", "    if !lines.empty.is_empty() {", "    if false {", REVIEW_LIB),
+    ("fine-ticks-scientific", "src/render/plot.rs", "(e >= -4 || (e >= -7 && maxabs >= 100.0 * step))", "(e >= -4)", REVIEW_LIB),
     ("track-lengths-in-mm", "src/map/mod.rs", "        Kind::Real { .. } if LENGTHS_IN_METRES.contains(&key) => Some((\"m\", 1.0)),", "        Kind::Real { .. } if false => Some((\"m\", 1.0)),", REVIEW_LIB),
 ]
 

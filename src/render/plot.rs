@@ -330,7 +330,11 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
     let first = values[0];
     let last = values[values.len() - 1];
     let maxabs = first.abs().max(last.abs());
-    let format = if (-4..=5).contains(&e) && maxabs < 1e6 {
+    // Fixed point for steps of 1e-4 to 1e5, and for finer steps down to 1e-7 where the
+    // values are at least a hundred steps from zero (a Y/Q of 0.01540 by steps of
+    // 5e-5 read "1.540e-2"; matplotlib writes `0.01540`); else scientific.
+    let fixed = maxabs < 1e6 && e <= 5 && (e >= -4 || (e >= -7 && maxabs >= 100.0 * step));
+    let format = if fixed {
         TickFormat::Fixed((-e).max(0) as usize)
     } else {
         let lead = if maxabs > 0.0 {
@@ -1176,6 +1180,16 @@ mod tests {
         assert_eq!(t.labels(), ["0.00", "0.01", "0.02", "0.03"]);
         let t = nice_ticks(0.0, 4.0e7, 4);
         assert!(t.labels().iter().all(|l| l.len() <= 5), "{:?}", t.labels());
+        // Regression (lqr-on-off's Y/Q colour bar read "1.490e-2" to "1.540e-2"): fine
+        // steps over values far from zero are fixed point, as matplotlib writes them.
+        let t = nice_ticks(0.01486, 0.01545, 12);
+        assert_eq!(t.labels()[..3], ["0.01485", "0.01490", "0.01495"], "{t:?}");
+        // Steps as fine, but values within a hundred steps of zero: scientific.
+        let t = nice_ticks(0.0, 6e-5, 12);
+        assert!(
+            t.labels().iter().all(|l| l == "0" || l.contains('e')),
+            "{t:?}"
+        );
     }
 
     #[test]
