@@ -1644,6 +1644,48 @@ mod tests {
         );
     }
 
+    /// The legend keeps off lines as well as points: a line along the top to the upper
+    /// right corner, with one point there, outweighs two lone points in the upper left
+    /// (matplotlib's "best" counts the line's stretches in a box too).
+    #[test]
+    fn the_legend_keeps_off_lines_not_only_points() {
+        let nan = f64::NAN;
+        let series = |label: &str, x: Vec<f64>, y: Vec<f64>| Series::new(label, x, y);
+        let fig = Figure {
+            width: 600,
+            height: 400,
+            panels: vec![Panel {
+                series: vec![
+                    // Two lone points in the upper left, two in each lower corner.
+                    series(
+                        "points at the upper left",
+                        vec![0.0, 0.1, 0.2],
+                        vec![10.0, nan, 10.0],
+                    ),
+                    series(
+                        "points in the lower corners",
+                        vec![0.0, 0.1, 0.2, 9.8, 9.9, 10.0],
+                        vec![0.0, nan, 0.0, 0.0, nan, 0.0],
+                    ),
+                    // A line along the top from the middle to the upper right corner.
+                    series(
+                        "a line to the upper right",
+                        vec![5.0, 10.0],
+                        vec![10.0, 10.0],
+                    ),
+                ],
+                ..Panel::default()
+            }],
+            ..Figure::default()
+        };
+        let c = fig.render();
+        let (f, b) = (frame(&c), legend_box(&c));
+        assert!(
+            b.x < f.x + f.w / 2 && b.y < f.y + f.h / 2,
+            "legend at {b:?} in {f:?}"
+        );
+    }
+
     /// The legend's box, in whichever corner it went: the bounding box of the runs of
     /// its border's colour at least 20 px long (its top and bottom edges; text's
     /// anti-aliasing has pixels of that grey too, never such a run).
