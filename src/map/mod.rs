@@ -1919,6 +1919,24 @@ values = ["solid", "irw"]
         dir
     }
 
+    /// The positions among `s`'s scenario columns of `critical_speed` and `search`
+    /// (`linear_stability`'s).
+    fn search_columns(s: &Sweep) -> (usize, usize) {
+        let kind = s.scenario.kind;
+        (
+            kind.column("critical_speed").unwrap(),
+            kind.column("search").unwrap(),
+        )
+    }
+
+    /// A temporary folder holding `text` as its `variants.csv`, and that file's path.
+    fn written(text: impl AsRef<[u8]>) -> (tempdir::Dir, std::path::PathBuf) {
+        let dir = tempdir::Dir::new();
+        let csv = dir.path().join("variants.csv");
+        std::fs::write(&csv, text).unwrap();
+        (dir, csv)
+    }
+
     mod tempdir {
         /// A temporary folder, removed on drop.
         pub struct Dir(std::path::PathBuf);
@@ -2002,9 +2020,7 @@ values = ["solid", "irw"]
                 cells[s.scenario.kind.column("search").unwrap()] = "found".into();
             }
         });
-        let dir = tempdir::Dir::new();
-        let csv = dir.path().join("variants.csv");
-        std::fs::write(&csv, text).unwrap();
+        let (_dir, csv) = written(text);
         let line = MapSpec {
             y: None,
             panels: Some(P::WheelsetKind),
@@ -2071,11 +2087,7 @@ values = ["solid", "irw"]
         );
         // Round levels over a colour range reaching the search's top (540 km/h, as a
         // variant stable to it widens it) that no found value crosses: none drawn.
-        let kind = s.scenario.kind;
-        let (cs, search) = (
-            kind.column("critical_speed").unwrap(),
-            kind.column("search").unwrap(),
-        );
+        let (cs, search) = search_columns(&s);
         let beyond = tempdir::Dir::new();
         let text = csv_text(&s, |i, cells| {
             let c = s.coords(i);
@@ -2106,11 +2118,7 @@ values = ["solid", "irw"]
     #[test]
     fn a_critical_speed_beyond_the_range_searched_is_shown_past_the_colour_bar() {
         let s = sweep();
-        let kind = s.scenario.kind;
-        let (cs, search) = (
-            kind.column("critical_speed").unwrap(),
-            kind.column("search").unwrap(),
-        );
+        let (cs, search) = search_columns(&s);
         // Conicity 0.1 (ix 0): stable to the limit; ix 2, kx 8 MN/m: unstable at the
         // lowest speed; the rest found at 30 + ix m/s.
         let text = csv_text(&s, |i, cells| {
@@ -2125,9 +2133,7 @@ values = ["solid", "irw"]
                 }
             };
         });
-        let dir = tempdir::Dir::new();
-        let csv = dir.path().join("variants.csv");
-        std::fs::write(&csv, &text).unwrap();
+        let (_dir, csv) = written(&text);
         let sp = spec(Reduce::Slice);
         let lay = resolve(&s, &sp).unwrap();
         let d = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
@@ -2370,11 +2376,7 @@ values = ["solid", "irw"]
     #[test]
     fn regression_grey_cells_name_why_they_have_no_value() {
         let s = sweep();
-        let kind = s.scenario.kind;
-        let (cs, search) = (
-            kind.column("critical_speed").unwrap(),
-            kind.column("search").unwrap(),
-        );
+        let (cs, search) = search_columns(&s);
         // Coordinates (conicity, kx, kind).
         let text = csv_text(&s, |i, cells| {
             cells[0] = "stable".into();
@@ -2399,9 +2401,7 @@ values = ["solid", "irw"]
             .filter(|l| !l.starts_with(&format!("{missing},")))
             .map(|l| format!("{l}\n"))
             .collect();
-        let dir = tempdir::Dir::new();
-        let csv = dir.path().join("variants.csv");
-        std::fs::write(&csv, text).unwrap();
+        let (_dir, csv) = written(text);
         let grey = |sp: &MapSpec| {
             let lay = resolve(&s, sp).unwrap();
             read_grid(&s, &csv, &lay, sp.others).unwrap().no_value
@@ -2537,9 +2537,7 @@ values = ["solid", "irw"]
                 cells[growth] = format!("{}", if i % 2 == 0 { 1e-3 } else { -1e-3 });
             }
         });
-        let dir = tempdir::Dir::new();
-        let csv = dir.path().join("variants.csv");
-        std::fs::write(&csv, text).unwrap();
+        let (dir, csv) = written(text);
         let mut sp = MapSpec::of("growth_rate");
         sp.x = Some(P::Conicity);
         sp.y = Some(P::PrimaryKx);
@@ -2988,11 +2986,7 @@ at = { "primary.kx" = "4 MN/m" }
     #[test]
     fn golden_images_of_a_heat_map_a_line_plot_and_scattered_points() {
         let s = Sweep::parse(GOLDEN_SWEEP, Path::new("golden.toml")).unwrap();
-        let kind = s.scenario.kind;
-        let (cs, search) = (
-            kind.column("critical_speed").unwrap(),
-            kind.column("search").unwrap(),
-        );
+        let (cs, search) = search_columns(&s);
         let text = csv_text(&s, |i, cells| {
             let (c, p) = (s.coords(i), s.point(i));
             match (c[2], c[0], c[1]) {
@@ -3012,9 +3006,7 @@ at = { "primary.kx" = "4 MN/m" }
                 }
             }
         });
-        let dir = tempdir::Dir::new();
-        let csv = dir.path().join("variants.csv");
-        std::fs::write(&csv, text).unwrap();
+        let (_dir, csv) = written(text);
         let prov = Provenance::default();
         let specs = maps_of(&s);
         assert_eq!(specs.len(), 2);
