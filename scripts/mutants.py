@@ -277,7 +277,7 @@ GREY_LIB = ["map::", "render::golden::"]
 ISSUE11_GREY = [
     ("points-legend-says-diverged", "src/map/mod.rs", "    heat.hatched_label = hatched_label.to_string();", "    heat.hatched_label = String::new();", GREY_LIB),
     ("points-without-margin", "src/map/mod.rs", "            let m = crate::render::plot::MARGIN * (hi - lo);", "            let m = 0.0 * (hi - lo);", GREY_LIB),
-    ("points-legend-boxes", "src/render/heatmap.rs", "                    Swatch::Hatched if scatter => point(hatch_colors(self.colormap).0),", "                    Swatch::Hatched if false => point(hatch_colors(self.colormap).0),", GREY_LIB),
+    ("points-legend-boxes", "src/render/heatmap.rs", "                    Swatch::Hatched if scatter => Swatch::Point(hatch_colors(self.colormap).0),", "                    Swatch::Hatched if false => Swatch::Point(hatch_colors(self.colormap).0),", GREY_LIB),
     ("golden-neighbourhood-too-wide", "src/render/golden.rs", "            let near = (-1..=1).any(|dy: i64| {", "            let near = (-2..=2).any(|dy: i64| {", GREY_LIB),
     ("golden-neighbourhood-too-wide-across", "src/render/golden.rs", "                (-1..=1).any(|dx: i64| {", "                (-2..=2).any(|dx: i64| {", GREY_LIB),
     ("reduced-missing-row-ignored", "src/map/mod.rs", "is_some_and(|n| u64::from(n[cell]) < per_cell);", "is_some_and(|n| u64::from(n[cell]) < 1);", GREY_LIB),

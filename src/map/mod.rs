@@ -2012,12 +2012,12 @@ values = ["solid", "irw"]
     #[test]
     fn regression_a_line_plot_names_a_series_that_draws_nothing() {
         let s = sweep();
+        let (cs, search) = search_columns(&s);
         let text = csv_text(&s, |i, cells| {
             let irw = s.coords(i)[2] == 1;
             cells[0] = if irw { "invalid" } else { "stable" }.into();
             if !irw {
-                cells[s.scenario.kind.column("critical_speed").unwrap()] = "30".into();
-                cells[s.scenario.kind.column("search").unwrap()] = "found".into();
+                (cells[cs], cells[search]) = ("30".into(), "found".into());
             }
         });
         let (_dir, csv) = written(text);

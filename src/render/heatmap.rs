@@ -726,11 +726,10 @@ impl Heatmap {
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
                 // A scattered-points map's entries show the point as drawn (as
                 // matplotlib's legend of a `scatter` shows its marker), not a cell.
-                let point = |c: [u8; 4]| Swatch::Point(c);
                 let swatch = match swatch {
-                    Swatch::NoValue if scatter => point(no_value_color(self.colormap)),
-                    Swatch::Hatched if scatter => point(hatch_colors(self.colormap).0),
-                    Swatch::Fill(c) if scatter => point(c),
+                    Swatch::NoValue if scatter => Swatch::Point(no_value_color(self.colormap)),
+                    Swatch::Hatched if scatter => Swatch::Point(hatch_colors(self.colormap).0),
+                    Swatch::Fill(c) if scatter => Swatch::Point(c),
                     other => other,
                 };
                 match swatch {
