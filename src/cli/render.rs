@@ -45,7 +45,8 @@ pub struct RenderArgs {
     /// Image size in pixels, WxH.
     #[arg(long, value_name = "WxH", default_value = "1000x720")]
     pub size: String,
-    /// The colormap: viridis, cividis or rdbu (diverging) [default: per metric].
+    /// The colormap: viridis, cividis, rdbu_r (diverging: red above zero) or rdbu
+    /// (red below) [default: per metric].
     #[arg(long, value_name = "C")]
     pub colormap: Option<String>,
     /// Who draws the cells: gpu (any Vulkan, Metal or DX12 adapter, lavapipe

@@ -98,7 +98,7 @@ pub struct MapSpec {
     pub at: Vec<(P, f64)>,
     /// The contour levels.
     pub contour: Levels,
-    /// The colormap (`None`: viridis, or the diverging map for a signed metric).
+    /// The colormap (`None`: the metric's own, [`crate::scenario::MapMetric::colormap`]).
     pub colormap: Option<Colormap>,
 }
 
@@ -231,7 +231,11 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
         boundary: ["growth_rate", "damping_ratio"]
             .contains(&column.name)
             .then_some(crate::scenario::Boundary::Level(0.0)),
-        diverging: ["growth_rate", "damping_ratio", "rate_difference"].contains(&column.name),
+        colormap: match column.name {
+            "growth_rate" | "rate_difference" => Colormap::Diverging,
+            "damping_ratio" => Colormap::DivergingRedLow,
+            _ => Colormap::Viridis,
+        },
         beyond: None,
     };
     (metric, shown)
@@ -1140,11 +1144,7 @@ pub fn draw(
 ) -> Result<Drawn> {
     let lay = resolve(sweep, spec)?;
     let m = lay.metric;
-    let colormap = spec.colormap.unwrap_or(if m.diverging {
-        Colormap::Diverging
-    } else {
-        Colormap::Viridis
-    });
+    let colormap = spec.colormap.unwrap_or(m.colormap);
     let title = title(sweep, &lay);
     let quantity = lay.shown.quantity;
     let fixed = fixed_values(sweep, &lay, spec.others, Naming::Labels);
@@ -1235,7 +1235,7 @@ pub fn draw(
         heat.subtitle = fixed.clone();
         heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
-        heat.signed = m.diverging;
+        heat.signed = m.colormap.is_diverging();
         heat.hatched_label = hatched_label.clone();
         heat.no_value_label = no_value.label();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
@@ -1595,7 +1595,7 @@ fn draw_points(
     heat.subtitle = fixed.to_string();
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
-    heat.signed = lay.metric.diverging;
+    heat.signed = lay.metric.colormap.is_diverging();
     heat.hatched_label = hatched_label.to_string();
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     reach_the_range_searched(&mut heat, sweep, lay);
@@ -2675,12 +2675,80 @@ values = ["solid", "irw"]
         // The growth rate is signed: its maps stay centred (`Heatmap::signed`).
         let kind = s.scenario.kind;
         let growth = &kind.columns()[kind.column("growth_rate").unwrap()];
-        assert!(metric_of(&s, growth).0.diverging);
+        assert!(metric_of(&s, growth).0.colormap.is_diverging());
         // So is the hysteresis V_A - V_B (negative where V_B lies above V_A): its zero
         // must show, not be one teal of viridis among others. V_B is not.
         let cs = crate::scenario::ScenarioKind::CriticalSpeed;
-        let diverging = |c: &str| cs.maps().iter().find(|m| m.column == c).unwrap().diverging;
+        let diverging = |c: &str| {
+            let m = cs.maps().iter().find(|m| m.column == c).unwrap();
+            m.colormap.is_diverging()
+        };
         assert!(diverging("hysteresis") && !diverging("critical_speed"));
+    }
+
+    /// Regression (the damping ratio's map, in `rdbu_r`, was dark red where the mode
+    /// is best damped, and the growth rate's where it grows fastest): red means
+    /// "unstable" on both. A damping ratio below zero is drawn red, a growth rate above
+    /// zero red, and the most stable ends blue.
+    #[test]
+    fn regression_red_means_unstable_on_the_damping_ratio_map_as_on_the_growth_rate_map() {
+        let s = sweep();
+        let kind = s.scenario.kind;
+        let col = kind.column("damping_ratio").unwrap();
+        // Unstable (-0.1) in the first conicity column, well damped (+0.05) elsewhere.
+        let text = csv_text(&s, |i, cells| {
+            cells[0] = "decaying".into();
+            let z = if s.coords(i)[0] == 0 { -0.1 } else { 0.05 };
+            cells[col] = format!("{z}");
+        });
+        let (_dir, csv) = written(text);
+        let sp = MapSpec {
+            metric: "damping_ratio".into(),
+            contour: Levels::Values(Vec::new()),
+            ..spec(Reduce::Slice)
+        };
+        let d = draw(
+            &s,
+            &csv,
+            &sp,
+            1,
+            (640, 480),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        let count = |c: [u8; 3]| {
+            d.canvas
+                .rgba
+                .chunks_exact(4)
+                .filter(|p| p[..3] == c)
+                .count()
+        };
+        // The unstable column of cells is the scale's end (-0.1 of a range centred on 0,
+        // +-0.1): the dark red, over a whole column of cells, not the colour bar's rows.
+        let dark_red = [0x67, 0x00, 0x1f];
+        assert!(
+            count(dark_red) > 10_000,
+            "{} dark red pixels",
+            count(dark_red)
+        );
+        let is_red = |[r, g, b]: [u8; 3]| r > g && r > b;
+        let is_blue = |[r, g, b]: [u8; 3]| b > r && b > g;
+        let damping = metric_of(&s, &kind.columns()[col]).0.colormap;
+        assert!(is_red(damping.lookup(0.0).unwrap()) && is_blue(damping.lookup(1.0).unwrap()));
+        // The growth rate's map the other way: red above zero.
+        let sas = crate::scenario::ScenarioKind::StabilityAtSpeed;
+        let growth = sas
+            .maps()
+            .iter()
+            .find(|m| m.column == "growth_rate")
+            .unwrap();
+        let g = growth.colormap;
+        assert!(is_red(g.lookup(1.0).unwrap()) && is_blue(g.lookup(0.0).unwrap()));
+        // A column without a map of its own in its scenario (`linear_stability`'s
+        // growth rate at the title's speed) follows the same rule.
+        let own = &kind.columns()[kind.column("growth_rate").unwrap()];
+        assert_eq!(metric_of(&s, own).0.colormap, Colormap::Diverging);
     }
 
     /// Who drew what, as `run` and `render` print it: a line plot is drawn on the CPU

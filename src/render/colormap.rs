@@ -105,30 +105,42 @@ pub enum Colormap {
     /// red-green colour vision deficiency.
     Cividis,
     /// ColorBrewer's 11-class `RdBu`, reversed (matplotlib's `RdBu_r`), for
-    /// signed metrics: entry 0 is `#053061` (dark blue), the middle is
-    /// `#f7f7f7` (near-white) and entry 255 is `#67001f` (dark red). Name
-    /// `"rdbu"`; `"diverging"` is accepted too.
+    /// signed metrics that are unstable above zero (a growth rate): entry 0 is
+    /// `#053061` (dark blue), the middle is `#f7f7f7` (near-white) and entry 255
+    /// is `#67001f` (dark red). Name `"rdbu_r"`; `"diverging"` is accepted too.
     Diverging,
+    /// ColorBrewer's 11-class `RdBu` in its own order (matplotlib's `RdBu`), for
+    /// signed metrics that are unstable below zero (a damping ratio): entry 0 is
+    /// `#67001f` (dark red), entry 255 `#053061` (dark blue). With it red means
+    /// "unstable" on a damping ratio's map as on a growth rate's. Name `"rdbu"`.
+    DivergingRedLow,
 }
 
 impl Colormap {
     /// Every colormap, in declaration order (the default first).
-    pub const ALL: [Colormap; 3] = [Colormap::Viridis, Colormap::Cividis, Colormap::Diverging];
+    pub const ALL: [Colormap; 4] = [
+        Colormap::Viridis,
+        Colormap::Cividis,
+        Colormap::Diverging,
+        Colormap::DivergingRedLow,
+    ];
 
-    /// The lower-case name: `"viridis"`, `"cividis"` or `"rdbu"` (the names
-    /// matplotlib uses, so that a reader can reproduce a figure there; the
-    /// diverging map is the reversed scheme, matplotlib's `"RdBu_r"`).
+    /// The lower-case name: `"viridis"`, `"cividis"`, `"rdbu_r"` or `"rdbu"`
+    /// (the names matplotlib uses, so that a reader can reproduce a figure
+    /// there: `"rdbu_r"` is blue below and red above, `"rdbu"` the other way).
     pub fn name(self) -> &'static str {
         match self {
             Colormap::Viridis => "viridis",
             Colormap::Cividis => "cividis",
-            Colormap::Diverging => "rdbu",
+            Colormap::Diverging => "rdbu_r",
+            Colormap::DivergingRedLow => "rdbu",
         }
     }
 
     /// The colormap named `s`, ignoring ASCII case: `"viridis"`, `"cividis"`,
-    /// `"rdbu"`, or `"diverging"` for [`Colormap::Diverging`]. `None` for any
-    /// other name (see [`Colormap::names`] for the error message).
+    /// `"rdbu_r"` (or `"diverging"`) for [`Colormap::Diverging`], `"rdbu"` for
+    /// [`Colormap::DivergingRedLow`]. `None` for any other name (see
+    /// [`Colormap::names`] for the error message).
     pub fn from_name(s: &str) -> Option<Colormap> {
         if s.eq_ignore_ascii_case("diverging") {
             return Some(Colormap::Diverging);
@@ -139,9 +151,9 @@ impl Colormap {
     }
 
     /// The accepted names, for error messages:
-    /// `"viridis, cividis, rdbu (diverging)"`.
+    /// `"viridis, cividis, rdbu_r (diverging), rdbu"`.
     pub fn names() -> &'static str {
-        "viridis, cividis, rdbu (diverging)"
+        "viridis, cividis, rdbu_r (diverging), rdbu"
     }
 
     /// The 256 entries as 8-bit sRGB code values `[r, g, b]`: each channel
@@ -151,7 +163,8 @@ impl Colormap {
         match self {
             Colormap::Viridis => &VIRIDIS_U8,
             Colormap::Cividis => &CIVIDIS_U8,
-            Colormap::Diverging => &RDBU_U8,
+            Colormap::Diverging => &RDBU_R_U8,
+            Colormap::DivergingRedLow => &RDBU_U8,
         }
     }
 
@@ -159,7 +172,7 @@ impl Colormap {
     /// the middle of a colour range symmetric about zero) rather than
     /// sequential.
     pub fn is_diverging(self) -> bool {
-        matches!(self, Colormap::Diverging)
+        matches!(self, Colormap::Diverging | Colormap::DivergingRedLow)
     }
 
     /// Entry for a normalised value t in [0, 1]: index = floor(t * 256)
@@ -199,7 +212,8 @@ impl Colormap {
         match self {
             Colormap::Viridis => &VIRIDIS,
             Colormap::Cividis => &CIVIDIS,
-            Colormap::Diverging => &RDBU,
+            Colormap::Diverging => &RDBU_R,
+            Colormap::DivergingRedLow => &RDBU,
         }
     }
 }
@@ -242,10 +256,12 @@ const fn to_u8_table(data: &[[f64; 3]; 256]) -> [[u8; 3]; 256] {
 
 static VIRIDIS_U8: [[u8; 3]; 256] = to_u8_table(&VIRIDIS_DATA);
 static CIVIDIS_U8: [[u8; 3]; 256] = to_u8_table(&CIVIDIS_DATA);
+static RDBU_R_U8: [[u8; 3]; 256] = to_u8_table(&RDBU_R_DATA);
 static RDBU_U8: [[u8; 3]; 256] = to_u8_table(&RDBU_DATA);
 
 static VIRIDIS: [[f64; 3]; 256] = VIRIDIS_DATA;
 static CIVIDIS: [[f64; 3]; 256] = CIVIDIS_DATA;
+static RDBU_R: [[f64; 3]; 256] = RDBU_R_DATA;
 static RDBU: [[f64; 3]; 256] = RDBU_DATA;
 
 // ---------------------------------------------------------------------------
@@ -270,9 +286,10 @@ const RDBU_11: [[u8; 3]; 11] = [
     [0x05, 0x30, 0x61],
 ];
 
-/// The reversed RdBu (blue first) as matplotlib's
-/// `LinearSegmentedColormap.from_list("rdbu", _RdBu_data[::-1], N=256)`
-/// builds it: control colour `k` (of 11, byte / 255) at `x = k / 10`, entry
+/// RdBu over 256 entries as matplotlib's
+/// `LinearSegmentedColormap.from_list("rdbu", data, N=256)` builds it, with
+/// `data = _RdBu_data[::-1]` (blue first, `reversed`: our `rdbu_r`) or
+/// `_RdBu_data` (red first: matplotlib's registered `RdBu`, our `rdbu`): control colour `k` (of 11, byte / 255) at `x = k / 10`, entry
 /// `i` at `x = i / 255`, linear interpolation in sRGB between the two
 /// neighbouring control colours.
 ///
@@ -285,14 +302,14 @@ const RDBU_11: [[u8; 3]; 11] = [
 /// entries are the end colours. (matplotlib's registered `RdBu_r` reverses
 /// the forward map's breakpoints as `1 - x`, which moves some values by up
 /// to 4.4e-16; the 8-bit tables are the same.)
-const fn rdbu_reversed_256() -> [[f64; 3]; 256] {
+const fn rdbu_256(reversed: bool) -> [[f64; 3]; 256] {
     let mut y = [[0.0f64; 3]; 11];
     let mut x = [0.0f64; 11];
     let mut k = 0;
     while k < 11 {
         let mut c = 0;
         while c < 3 {
-            y[k][c] = RDBU_11[10 - k][c] as f64 / 255.0;
+            y[k][c] = RDBU_11[if reversed { 10 - k } else { k }][c] as f64 / 255.0;
             c += 1;
         }
         let vals = if k == 10 {
@@ -331,7 +348,8 @@ const fn rdbu_reversed_256() -> [[f64; 3]; 256] {
     out
 }
 
-const RDBU_DATA: [[f64; 3]; 256] = rdbu_reversed_256();
+const RDBU_R_DATA: [[f64; 3]; 256] = rdbu_256(true);
+const RDBU_DATA: [[f64; 3]; 256] = rdbu_256(false);
 
 // ---------------------------------------------------------------------------
 // Published data: matplotlib 3.11.2, lib/matplotlib/_cm_listed.py
@@ -988,6 +1006,13 @@ mod tests {
         assert_eq!(hash_f64(Colormap::Viridis.data()), 0x2494a4d5039909e5);
         assert_eq!(hash_f64(Colormap::Cividis.data()), 0x56d48b533056a8ee);
         assert_eq!(hash_f64(Colormap::Diverging.data()), 0xf5cde60fab4754cd);
+        // matplotlib's registered `RdBu` (`from_list("RdBu", _RdBu_data, N=256)`),
+        // hashed from numpy running `_create_lookup_table`'s operations (the same
+        // script gives the hashes above for `rdbu_r`).
+        assert_eq!(
+            hash_f64(Colormap::DivergingRedLow.data()),
+            0x317d2b2774f663a9
+        );
     }
 
     #[test]
@@ -997,6 +1022,10 @@ mod tests {
         assert_eq!(hash_u8(Colormap::Viridis.table()), 0x1b8e5490518c939b);
         assert_eq!(hash_u8(Colormap::Cividis.table()), 0x7a7f3ae563911aa6);
         assert_eq!(hash_u8(Colormap::Diverging.table()), 0x498dbdaf54954393);
+        assert_eq!(
+            hash_u8(Colormap::DivergingRedLow.table()),
+            0x74d1d10c5c6a4bcb
+        );
         // Each 8-bit value is the nearest code to the float, within half a
         // code value (and never a truncation that loses more).
         for cm in Colormap::ALL {
@@ -1101,6 +1130,23 @@ mod tests {
         );
     }
 
+    /// matplotlib's `RdBu` is `RdBu_r` read backwards: their 8-bit tables are each
+    /// other's reverse, and their floats agree to within rounding (the two are
+    /// interpolated from either end).
+    #[test]
+    fn rdbu_is_rdbu_r_reversed() {
+        let (f, r) = (Colormap::DivergingRedLow, Colormap::Diverging);
+        for i in 0..256 {
+            assert_eq!(f.table()[i], r.table()[255 - i], "entry {i}");
+            for c in 0..3 {
+                let d = (f.data()[i][c] - r.data()[255 - i][c]).abs();
+                assert!(d <= 1e-15, "entry {i} channel {c}: {d:e}");
+            }
+        }
+        assert_eq!(f.table()[0], hex(0x67001f));
+        assert_eq!(f.table()[255], hex(0x053061));
+    }
+
     #[test]
     fn diverging_is_blue_white_red_and_nearly_symmetric_in_lightness() {
         let cm = Colormap::Diverging;
@@ -1188,16 +1234,21 @@ mod tests {
             assert!(Colormap::names().contains(cm.name()));
         }
         assert_eq!(Colormap::from_name("Diverging"), Some(Colormap::Diverging));
-        assert_eq!(Colormap::from_name("RdBu"), Some(Colormap::Diverging));
+        // matplotlib's names: `RdBu` is red below, `RdBu_r` blue below.
+        assert_eq!(Colormap::from_name("RdBu_r"), Some(Colormap::Diverging));
+        assert_eq!(Colormap::from_name("RdBu"), Some(Colormap::DivergingRedLow));
         assert_eq!(Colormap::from_name("Viridis"), Some(Colormap::Viridis));
         assert_eq!(Colormap::from_name("jet"), None);
         assert_eq!(Colormap::from_name(""), None);
-        assert_eq!(Colormap::from_name("rdbu_r"), None);
-        assert_eq!(Colormap::names(), "viridis, cividis, rdbu (diverging)");
+        assert_eq!(Colormap::from_name("viridis_r"), None);
+        assert_eq!(
+            Colormap::names(),
+            "viridis, cividis, rdbu_r (diverging), rdbu"
+        );
         let names: Vec<&str> = Colormap::ALL.iter().map(|c| c.name()).collect();
-        assert_eq!(names, ["viridis", "cividis", "rdbu"]);
+        assert_eq!(names, ["viridis", "cividis", "rdbu_r", "rdbu"]);
         assert_eq!(Colormap::default(), Colormap::Viridis);
         let div: Vec<bool> = Colormap::ALL.iter().map(|c| c.is_diverging()).collect();
-        assert_eq!(div, [false, false, true]);
+        assert_eq!(div, [false, false, true, true]);
     }
 }

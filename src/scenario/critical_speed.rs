@@ -165,7 +165,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: Some(super::Beyond {
                 column: "status",
                 ..super::SEARCH_BEYOND
@@ -177,7 +177,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: Some(super::Beyond {
                 column: "linear_search",
                 ..super::SEARCH_BEYOND
@@ -191,7 +191,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             boundary: None,
             // Signed: V_B above V_A (`loss = above_linear`) is negative, and its zero
             // (no hysteresis) must show; on viridis it was one teal among others.
-            diverging: true,
+            colormap: crate::render::Colormap::Diverging,
             beyond: None,
         },
     ],

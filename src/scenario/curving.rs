@@ -226,7 +226,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
         super::MapMetric {
@@ -235,7 +235,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
         super::MapMetric {
@@ -244,7 +244,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
     ],

@@ -116,7 +116,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::SearchRange,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: Some(super::SEARCH_BEYOND),
         },
         super::MapMetric {
@@ -125,7 +125,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(super::Boundary::Level(0.0)),
-            diverging: true,
+            colormap: crate::render::Colormap::DivergingRedLow,
             beyond: None,
         },
     ],

@@ -40,8 +40,16 @@ pub struct MapMetric {
     /// The map's stability boundary, drawn by default (when the map asks for no
     /// contour levels of its own).
     pub boundary: Option<Boundary>,
-    /// A signed metric: drawn with the diverging colormap, centred on zero.
-    pub diverging: bool,
+    /// The colormap the map draws the metric in unless the map names one: viridis for
+    /// a magnitude; for a signed metric a diverging map, centred on zero, chosen so
+    /// that red means "unstable" wherever the sign carries a verdict:
+    /// [`Colormap::Diverging`] (`rdbu_r`, red above zero) for a growth rate (and for
+    /// the hysteresis, whose sign carries none), [`Colormap::DivergingRedLow`]
+    /// (`rdbu`, red below zero) for a damping ratio.
+    ///
+    /// [`Colormap::Diverging`]: crate::render::Colormap::Diverging
+    /// [`Colormap::DivergingRedLow`]: crate::render::Colormap::DivergingRedLow
+    pub colormap: crate::render::Colormap,
     /// Where the metric lies beyond the range searched (a critical speed above the
     /// search's top speed or below its lowest): cells drawn in the colormap's end
     /// colour, as matplotlib's `extend` draws values past the colour bar, and named

@@ -102,7 +102,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
         super::MapMetric {
@@ -111,7 +111,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: None,
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
     ],

@@ -143,7 +143,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             // peak fall where a few limit cycles stand out (the quickstart's five
             // crowded round two cells of 25 mm and said nothing of the rest).
             boundary: Some(VERDICT_BOUNDARY),
-            diverging: false,
+            colormap: crate::render::Colormap::Viridis,
             beyond: None,
         },
         super::MapMetric {
@@ -152,7 +152,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(VERDICT_BOUNDARY),
-            diverging: true,
+            colormap: crate::render::Colormap::Diverging,
             beyond: None,
         },
     ],

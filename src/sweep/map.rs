@@ -10,7 +10,7 @@
 //! others = "slice"              # slice (at = { key = value }) | min | max | mean
 //! at = { "vehicle.mass" = "30 t" }
 //! contour = ["120 km/h"]        # levels with units; [] for none
-//! colormap = "viridis"          # viridis | cividis | rdbu (diverging)
+//! colormap = "viridis"          # viridis | cividis | rdbu_r (diverging) | rdbu
 //! ```
 
 use super::ctx::{closest, quote_key, Ctx, Val};
@@ -301,7 +301,7 @@ pub(super) fn parse_maps(
                         Some(v.span()),
                         &path,
                         format!("unknown colormap \"{s}\"; colormaps: {}", Colormap::names()),
-                        "write colormap = \"viridis\", \"cividis\" or \"rdbu\" (diverging, for signed metrics)",
+                        "write colormap = \"viridis\", \"cividis\", or for a signed metric \"rdbu_r\" (red above zero) or \"rdbu\" (red below)",
                     )
                 })?)
             }
