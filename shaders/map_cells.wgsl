@@ -3,7 +3,8 @@
 // hatched, with the contour lines over it. Integer arithmetic only, step for step the
 // CPU's (render::heatmap::HeatPanel::data_layer, render::lines): the host has found the
 // cell each pixel shows and turned each cell shown into a code (its colormap entry
-// 0..255, 256 no value, 257 hatched; HeatPanel::shown_cells) and each contour line into segments of at most 7.5 px with
+// 0..255, 256 no value, 257 hatched, 258 over (+inf), 259 under (-inf);
+// HeatPanel::shown_cells) and each contour line into segments of at most 7.5 px with
 // ends in 1/256 px (render::lines::segments), so no floating point runs on the device.
 //
 // Two entry points over one bind group: `lines` (one invocation per segment) writes
@@ -54,9 +55,9 @@ struct Segment {
 @group(0) @binding(0) var<uniform> p: Params;
 // Per cell shown, row-major (rows[py] * nc + cols[px]): its code.
 @group(0) @binding(1) var<storage, read> codes: array<u32>;
-// The colormap, 256 entries, then no value, hatch dark, hatch light; RGBA packed
-// little-endian (r in the low byte).
-@group(0) @binding(2) var<storage, read> table: array<u32, 259>;
+// The colormap, 256 entries, then no value, hatch dark, hatch light, over, under
+// (render::heatmap::beyond_colors); RGBA packed little-endian (r in the low byte).
+@group(0) @binding(2) var<storage, read> table: array<u32, 261>;
 @group(0) @binding(3) var out: texture_storage_2d<rgba8uint, write>;
 @group(0) @binding(4) var<storage, read> segs: array<Segment>;
 // Per pixel of the tile, row-major: the closeness to the lines (render::lines::closeness,
@@ -151,6 +152,9 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
         let s = (p.ox + i32(px) + p.oy + i32(py)) % 6;
         let r = select(s, s + 6, s < 0);
         c = select(table[257], table[258], r < 2);
+    } else if (code == 258u || code == 259u) {
+        // Beyond the colour bar's ends: the over and the under colour.
+        c = table[code + 1u];
     } else {
         c = table[min(code, 256u)];
     }

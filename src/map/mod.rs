@@ -15,7 +15,7 @@ use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
 use crate::render::contour::round_levels;
-use crate::render::heatmap::{BoundaryLine, Painter, FLAG_DIVERGED};
+use crate::render::heatmap::{beyond_names, BoundaryLine, Painter, FLAG_DIVERGED};
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
@@ -703,7 +703,7 @@ fn beyond_of(sweep: &Sweep, m: &MapMetric) -> Option<(usize, crate::scenario::Be
 }
 
 /// The value a map shows for an empty metric beyond the range searched: `+inf` above
-/// (the colormap's top colour), `-inf` below; `None` for any other empty metric.
+/// (the over colour, [`crate::render::heatmap::beyond_colors`]), `-inf` below; `None` for any other empty metric.
 fn beyond_value(cols: &[&str], beyond: Option<(usize, crate::scenario::Beyond)>) -> Option<f64> {
     let (col, b) = beyond?;
     match cols.get(col) {
@@ -915,9 +915,9 @@ fn beyond_labels(sweep: &Sweep, m: &MapMetric) -> (String, String) {
 }
 
 /// Where some cell (or point) lies beyond the range searched, the colour bar reaches
-/// the search's end on that side (display units), so that its end colour stands for
-/// that bound and no value found inside the range takes it (a V_B found at 329 km/h
-/// drawn as the cells stable to 360 km/h were).
+/// the search's end on that side (display units), so that its end is that bound and
+/// its triangle past it the cells beyond (a V_B found at 329 km/h had been drawn as
+/// the cells stable to 360 km/h were).
 fn reach_the_range_searched(heat: &mut Heatmap, sweep: &Sweep, lay: &Layout) {
     if lay.metric.beyond.is_none() {
         return;
@@ -1172,7 +1172,7 @@ pub fn draw(
     let kind = match (sweep.is_grid(), &lay.y) {
         (false, _) => Drawing::Points(colormap),
         (true, None) => Drawing::Line,
-        (true, Some(_)) => Drawing::Cells,
+        (true, Some(_)) => Drawing::Cells(colormap),
     };
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
@@ -1344,7 +1344,7 @@ pub fn draw(
 /// points (in a colormap, for the hatch's colour name).
 #[derive(Clone, Copy, Debug)]
 enum Drawing {
-    Cells,
+    Cells(Colormap),
     Line,
     Points(Colormap),
 }
@@ -1380,23 +1380,23 @@ fn what_it_shows(
     w: &Words<'_>,
 ) -> String {
     let (hatched, no_value, top, bottom) = match kind {
-        Drawing::Cells => (
+        Drawing::Cells(cm) => (
             "hatched cells".to_string(),
             "grey cells",
-            "cells in the colormap's top colour",
-            "cells in the colormap's bottom colour",
+            format!("{} cells", beyond_names(cm).0),
+            format!("{} cells", beyond_names(cm).1),
         ),
         Drawing::Line => (
             "crosses on the bottom edge".to_string(),
             "breaks in a line",
-            "triangles pointing up at the top of the range",
-            "triangles pointing down at the bottom of the range",
+            "triangles pointing up at the top of the range".to_string(),
+            "triangles pointing down at the bottom of the range".to_string(),
         ),
         Drawing::Points(cm) => (
             format!("points in {}", crate::render::heatmap::hatch_name(cm)),
             "grey points",
-            "points in the colormap's top colour",
-            "points in the colormap's bottom colour",
+            format!("{} points", beyond_names(cm).0),
+            format!("{} points", beyond_names(cm).1),
         ),
     };
     let mut marks = Vec::new();
@@ -1853,6 +1853,7 @@ fn write_index(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::heatmap::{OVER_COLOR, UNDER_COLOR};
 
     /// A linear_stability sweep over 3 conicities x 4 stiffnesses x 2 wheelset kinds.
     const SWEEP: &str = r#"name = "maptest"
@@ -2102,9 +2103,7 @@ values = ["solid", "irw"]
         std::fs::write(beyond.path().join("variants.csv"), text).unwrap();
         let c = caption(&beyond, &spec(Reduce::Slice));
         assert!(
-            c.ends_with(
-                ". Cells in the colormap's top colour: stable to 540 km/h (above the range)."
-            ),
+            c.ends_with(". White cells: stable to 540 km/h (above the range)."),
             "{c}"
         );
     }
@@ -2183,7 +2182,8 @@ values = ["solid", "irw"]
         assert_eq!(max.values[0][0], f64::INFINITY);
         let mean = read_grid(&s, &csv, &lay, Reduce::Mean).unwrap();
         assert!(mean.values[0][0].is_nan() && mean.values[0][1] == 31.0 * 3.6);
-        // Drawn: the legend names both, the caption too; the cells take the ends.
+        // Drawn: the legend names both, the caption too; the cells take the over and
+        // under colours, not the colormap's ends.
         let prov = Provenance::default();
         let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
         assert!(
@@ -2192,10 +2192,8 @@ values = ["solid", "irw"]
             d.caption
         );
         assert!(d.caption.contains("unstable at 3.6 km/h (below the range)"));
-        let (top, bottom) = (
-            Colormap::Viridis.lookup(1.0).unwrap(),
-            Colormap::Viridis.lookup(0.0).unwrap(),
-        );
+        let rgb = |c: [u8; 4]| [c[0], c[1], c[2]];
+        let (top, bottom) = (rgb(OVER_COLOR), rgb(UNDER_COLOR));
         let count = |c: [u8; 3]| {
             d.canvas
                 .rgba
@@ -2274,16 +2272,31 @@ values = ["solid", "irw"]
             &Painter::Cpu,
         )
         .unwrap();
-        let named = |c: [u8; 3]| {
+        let named = |d: &Drawn, c: [u8; 3]| {
             d.canvas
                 .rgba
                 .chunks_exact(4)
                 .filter(|p| p[..3] == c)
                 .count()
         };
-        // Four discs in the top colour, each with at least 12 pixels wholly of it (the
+        // The same points all found: white only off the points.
+        let found = csv_text(&sampled, |_, cells| {
+            cells[0] = "stable".into();
+            cells[search] = "found".into();
+            cells[cs] = "40".into();
+        });
+        std::fs::write(&csv, &found).unwrap();
+        let spec = MapSpec::of("critical_speed");
+        let all_found = draw(&sampled, &csv, &spec, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        // Four discs in the over colour, each with at least 12 pixels wholly of it (the
         // pixels whose centres lie within 2 px of its centre), and the legend's.
-        assert!(named(top) >= 4 * 12, "{} top pixels", named(top));
+        let more = named(&d, top) - named(&all_found, top);
+        assert!(more >= 4 * 12, "{more} more white pixels");
+        assert!(
+            d.caption.contains("White points: stable to"),
+            "{}",
+            d.caption
+        );
         std::fs::write(&csv, &text).unwrap();
         // The damping ratio has no search: its empty cells stay empty.
         let damping = resolve(&s, &MapSpec::of("damping_ratio")).unwrap();
@@ -2950,11 +2963,21 @@ values = ["solid", "irw"]
             unit,
         };
         assert_eq!(
-            what_it_shows(Drawing::Cells, &shows, &lines, &words("-")),
+            what_it_shows(
+                Drawing::Cells(Colormap::Viridis),
+                &shows,
+                &lines,
+                &words("-")
+            ),
             " Contours at 0.5 and 0.55; no value reaches 0.9 (no line)."
         );
         assert_eq!(
-            what_it_shows(Drawing::Cells, &shows, &lines, &words("kN")),
+            what_it_shows(
+                Drawing::Cells(Colormap::Viridis),
+                &shows,
+                &lines,
+                &words("kN")
+            ),
             " Contours at 0.5 and 0.55 kN; no value reaches 0.9 kN (no line)."
         );
     }

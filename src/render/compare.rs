@@ -72,7 +72,8 @@ fn uniform(state: &mut u64) -> f64 {
 }
 
 /// The `k`-th map of the set for `seed`: three panels on one scale (random values of
-/// very different magnitudes, 5 % empty and 5 % hatched cells, a constant panel), the
+/// very different magnitudes, 5 % empty, 5 % hatched and 3 % each of cells beyond the
+/// colour bar's top and bottom (`±inf`), a constant panel), the
 /// `k`-th colormap in turn, two contour levels, and a boundary line in panel b (the
 /// edge of a random 0/1 field, as a map's stability boundary).
 fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
@@ -84,6 +85,10 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
             let u = uniform(state);
             v.push(if u < 0.05 {
                 f64::NAN
+            } else if (0.1..0.13).contains(&u) {
+                f64::INFINITY
+            } else if (0.13..0.16).contains(&u) {
+                f64::NEG_INFINITY
             } else {
                 (uniform(state) - 0.3) * scale
             });
@@ -148,6 +153,8 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
         level: 0.5,
         legend: "stability boundary".into(),
     });
+    heat.above_label = "above".into();
+    heat.below_label = "below".into();
     heat.width = 3 * case.panel_w + 200;
     heat.height = case.panel_h + 150;
     heat

@@ -17,7 +17,7 @@
 use anyhow::{ensure, Context, Result};
 use wgpu::util::DeviceExt;
 
-use super::heatmap::{hatch_colors, no_value_color, HeatPanel};
+use super::heatmap::{beyond_colors, hatch_colors, no_value_color, HeatPanel};
 use super::lines::{Lines, Segment};
 use super::Colormap;
 use crate::engine::gpu::GpuContext;
@@ -50,7 +50,7 @@ pub struct MapRenderer {
     lines: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     /// One table per [`Colormap::ALL`], in that order: its 256 entries, then no value,
-    /// hatch dark, hatch light.
+    /// hatch dark, hatch light, over, under.
     tables: Vec<wgpu::Buffer>,
     /// The largest tile side [px]: the device's texture limit, and a tile's coverage
     /// buffer (4 bytes a pixel) within its storage binding limit.
@@ -196,7 +196,8 @@ impl MapRenderer {
                     .map(|&[r, g, b]| pack([r, g, b, 255]))
                     .collect();
                 let (dark, light) = hatch_colors(*cm);
-                t.extend([no_value_color(*cm), dark, light].map(pack));
+                let (over, under) = beyond_colors(*cm);
+                t.extend([no_value_color(*cm), dark, light, over, under].map(pack));
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some(cm.name()),
                     contents: bytemuck::cast_slice(&t),

@@ -91,6 +91,47 @@ pub fn hatch_name(colormap: Colormap) -> &'static str {
     }
 }
 
+/// The colour of cells (and points) of value `+inf`, beyond the colour bar's top end
+/// (a critical speed above the range searched), over a sequential map: white, the
+/// lightness ramp continued past viridis's and cividis's light yellow. matplotlib's
+/// `Colormap.set_over`; the colour bar shows it in a triangle above its top
+/// (`extend = "max"`).
+pub const OVER_COLOR: [u8; 4] = [255, 255, 255, 255];
+
+/// The colour of cells of value `-inf`, beyond the colour bar's bottom end, over a
+/// sequential map: black, past the maps' dark blue and violet (`set_under`).
+pub const UNDER_COLOR: [u8; 4] = [0, 0, 0, 255];
+
+/// The colour beyond the top end of a diverging map, both of whose ends are dark:
+/// ColorBrewer PRGn's dark green (`#1b7837`), a hue RdBu does not hold.
+pub const OVER_DIVERGING: [u8; 4] = [0x1b, 0x78, 0x37, 255];
+
+/// The colour beyond the bottom end of a diverging map: PRGn's dark purple (`#762a83`).
+pub const UNDER_DIVERGING: [u8; 4] = [0x76, 0x2a, 0x83, 255];
+
+/// The colours (over, under) of the values beyond the colour bar's ends over
+/// `colormap` (`+inf` and `-inf`: beyond the range searched). Each is at least 60
+/// RGB steps from every entry of its map, from its no-value grey and from its hatch's
+/// stripes (`tests::beyond_colours_are_far_from_every_other_colour_of_their_map`), so
+/// that a speed found just below the top of the search does not read as "stable to
+/// the top" (matplotlib's default over colour is the top entry, which it did).
+pub fn beyond_colors(colormap: Colormap) -> ([u8; 4], [u8; 4]) {
+    if colormap.is_diverging() {
+        (OVER_DIVERGING, UNDER_DIVERGING)
+    } else {
+        (OVER_COLOR, UNDER_COLOR)
+    }
+}
+
+/// The over and under colours as a caption names them ([`beyond_colors`]).
+pub fn beyond_names(colormap: Colormap) -> (&'static str, &'static str) {
+    if colormap.is_diverging() {
+        ("dark green", "purple")
+    } else {
+        ("white", "black")
+    }
+}
+
 /// Value of [`Heatmap::flags`] marking a diverged cell.
 pub const FLAG_DIVERGED: u8 = 1;
 
@@ -105,6 +146,9 @@ const BAR_GAP: i32 = 14;
 const BAR_WIDTH: i32 = 16;
 const LEGEND_ROW: i32 = GLYPH_SIZE + 2;
 const SWATCH_W: i32 = 16;
+/// Length of the colour bar's extension triangles, a share of the plot box's height
+/// (matplotlib's `extendfrac` default, 0.05).
+const EXTEND_FRAC: f64 = 0.05;
 /// Horizontal gap between panels [px].
 const PANEL_GAP: i32 = 14;
 /// Colour of contour lines and their labels.
@@ -238,11 +282,12 @@ pub struct Heatmap {
     /// What the legend calls grey cells (or points) without a value (default, when
     /// empty: "no value"; a map names the reasons: `no value (undetermined)`).
     pub no_value_label: String,
-    /// What the legend calls cells (or points) of value `+inf`, drawn in the colormap's
-    /// top colour, beyond the colour bar (a critical speed above the range searched:
-    /// matplotlib's `extend = "max"`); empty: no entry.
+    /// What the legend calls cells (or points) of value `+inf`, drawn in the over
+    /// colour ([`beyond_colors`]), beyond the colour bar, which shows it in a triangle
+    /// past its top (a critical speed above the range searched: matplotlib's
+    /// `set_over` and `extend = "max"`); empty: no entry.
     pub above_label: String,
-    /// What the legend calls cells of value `-inf`, in the bottom colour; empty: none.
+    /// What the legend calls cells of value `-inf`, in the under colour; empty: none.
     pub below_label: String,
     /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
     /// in axis units; the axes' values then only span the range. Drawn as discs
@@ -357,15 +402,24 @@ impl Heatmap {
         if self.is_diverged(i) {
             return hatch_colors(self.colormap).0;
         }
-        let v = self.value(i);
+        self.value_color(self.value(i), lo, hi)
+    }
+
+    /// The RGBA colour of value `v` with colour range `(lo, hi)`: its colormap entry,
+    /// the no-value grey for `NaN`, and the over or under colour for `±inf`
+    /// ([`beyond_colors`]).
+    fn value_color(&self, v: f64, lo: f64, hi: f64) -> [u8; 4] {
+        let (over, under) = beyond_colors(self.colormap);
         if v.is_nan() {
-            return no_value_color(self.colormap);
+            no_value_color(self.colormap)
+        } else if v == f64::INFINITY {
+            over
+        } else if v == f64::NEG_INFINITY {
+            under
+        } else {
+            let [r, g, b] = self.colormap.table()[cell_index(v, lo, hi) as usize];
+            [r, g, b, 255]
         }
-        let [r, g, b] = self
-            .colormap
-            .lookup(normalize(v, lo, hi))
-            .unwrap_or([0, 0, 0]);
-        [r, g, b, 255]
     }
 
     /// The colour-mapped cell grid alone: an `nx` x `ny` RGBA8 image, one
@@ -506,7 +560,17 @@ impl Heatmap {
         let y_map = AxisMap::new(&self.y);
         let fits_y = |ticks: &[Tick]| spacing_ok(ticks, plot_h, |_, _| GLYPH_SIZE + 4);
         let y_ticks = y_map.ticks(fits_y);
-        let bar_ticks = range.map(|(lo, hi)| colorbar_ticks(lo, hi, plot_h));
+        // The colour bar's extensions: a triangle in the over (under) colour past its
+        // top (bottom) where some cell lies beyond it, as matplotlib's `extend`, each
+        // [`EXTEND_FRAC`] of the box's height; the bar between them.
+        let ext = ((plot_h as f64 * EXTEND_FRAC).round() as i32).max(6);
+        let ext_top = if has_above { ext } else { 0 };
+        let ext_bottom = if has_below { ext } else { 0 };
+        let bar_h = plot_h - ext_top - ext_bottom;
+        if bar_h < 4 {
+            return Ok((canvas, None));
+        }
+        let bar_ticks = range.map(|(lo, hi)| colorbar_ticks(lo, hi, bar_h));
         let label_w = |ticks: &[Tick]| {
             ticks
                 .iter()
@@ -641,9 +705,9 @@ impl Heatmap {
         let last_frame = last.inflate(1);
         let bar = Rect::new(
             last_frame.x + last_frame.w + BAR_GAP,
-            plot_y,
+            plot_y + ext_top,
             BAR_WIDTH,
-            plot_h,
+            bar_h,
         );
         for py in 0..bar.h {
             let t = 1.0 - (py as f64 + 0.5) / bar.h as f64;
@@ -657,6 +721,31 @@ impl Heatmap {
         }
         let bar_frame = bar.inflate(1);
         canvas.stroke_rect(bar_frame, FRAME);
+        let (over, under) = beyond_colors(self.colormap);
+        // Each triangle's base is the frame's end row, its apex `ext` px past it on the
+        // bar's axis: the frame's colour over the whole triangle, then the colour 1 px
+        // inside it (over the frame's row, which it continues).
+        let cx = bar_frame.x as f64 + bar_frame.w as f64 / 2.0;
+        let (left, right) = (bar_frame.x as f64, (bar_frame.x + bar_frame.w) as f64);
+        let (top, bottom) = (bar_frame.y as f64, (bar_frame.y + bar_frame.h) as f64);
+        // (present, the end row's outer edge, its inner edge, outwards, colour)
+        for (present, outer, inner, dir, color) in [
+            (has_above, top, top + 1.0, -1.0, over),
+            (has_below, bottom, bottom - 1.0, 1.0, under),
+        ] {
+            if present {
+                let apex = inner + dir * (ext + 1) as f64;
+                let clip = canvas.bounds();
+                let edge = [(left, inner), (right, inner), (cx, apex)];
+                canvas.fill_polygon(&edge, FRAME, clip);
+                let fill = [
+                    (left + 1.0, outer),
+                    (right - 1.0, outer),
+                    (cx, apex - dir * 2.2),
+                ];
+                canvas.fill_polygon(&fill, color, clip);
+            }
+        }
         let bar_right = (bar_frame.x + bar_frame.w) as i64;
         let mut label_right = bar_frame.x + bar_frame.w;
         for t in bar_ticks.iter().flatten() {
@@ -702,15 +791,12 @@ impl Heatmap {
                 self.no_value_label.as_str()
             };
             let boundary_label = self.boundary.as_ref().map_or("", |b| b.legend.as_str());
-            let end = |t: f64| {
-                let [r, g, b] = self.colormap.lookup(t).unwrap_or([0, 0, 0]);
-                Swatch::Fill([r, g, b, 255])
-            };
+            let (over, under) = beyond_colors(self.colormap);
             let entries = [
                 (has_nan, no_value_label, Swatch::NoValue),
                 (has_div, hatched_label, Swatch::Hatched),
-                (has_above, self.above_label.as_str(), end(1.0)),
-                (has_below, self.below_label.as_str(), end(0.0)),
+                (has_above, self.above_label.as_str(), Swatch::Fill(over)),
+                (has_below, self.below_label.as_str(), Swatch::Fill(under)),
                 (has_boundary, boundary_label, Swatch::Line),
             ];
             for &(present, label, swatch) in &entries {
@@ -796,14 +882,8 @@ impl Heatmap {
             let py = plot.y as f64 + (1.0 - ym.frac(tr(ym, y))) * plot.h as f64;
             let color = if hatched {
                 hatch_colors(self.colormap).0
-            } else if v.is_nan() {
-                no_value_color(self.colormap)
             } else {
-                let [r, g, b] = self
-                    .colormap
-                    .lookup(normalize(v, lo, hi))
-                    .unwrap_or([0, 0, 0]);
-                [r, g, b, 255]
+                self.value_color(v, lo, hi)
             };
             draw_disc(canvas, (px, py), color, plot);
         }
@@ -1073,7 +1153,7 @@ fn draw_disc(canvas: &mut Canvas, (px, py): (f64, f64), color: [u8; 4], clip: Re
 enum Swatch {
     /// A box of the no-value grey.
     NoValue,
-    /// A box of one colour (the colormap's end, for the cells past it).
+    /// A box of one colour (the over or under colour, for the cells past the bar).
     Fill([u8; 4]),
     /// A box of the hatching.
     Hatched,
@@ -1224,8 +1304,11 @@ impl HeatPanel {
             return out;
         }
         let table = colormap.table();
+        let (over, under) = beyond_colors(colormap);
         let color = |code: u32| match code {
             CODE_EMPTY | CODE_HATCHED => no_value_color(colormap),
+            CODE_OVER => over,
+            CODE_UNDER => under,
             k => {
                 let [r, g, b] = table[k as usize];
                 [r, g, b, 255]
@@ -1255,6 +1338,11 @@ impl HeatPanel {
 pub const CODE_EMPTY: u32 = 256;
 /// [`HeatPanel::shown_cells`]' code of a hatched cell.
 pub const CODE_HATCHED: u32 = 257;
+/// [`HeatPanel::shown_cells`]' code of a cell of value `+inf`, beyond the colour
+/// bar's top (drawn in the over colour, [`beyond_colors`]).
+pub const CODE_OVER: u32 = 258;
+/// [`HeatPanel::shown_cells`]' code of a cell of value `-inf` (the under colour).
+pub const CODE_UNDER: u32 = 259;
 
 /// The colormap entry of value `v` over the colour range `(lo, hi)`: matplotlib's
 /// lookup for N = 256, `floor(256 t)` of `t = (v - lo) / (hi - lo)` in `f64`, clamped
@@ -1327,6 +1415,10 @@ impl HeatPanel {
                     CODE_HATCHED
                 } else if v.is_nan() {
                     CODE_EMPTY
+                } else if v == f64::INFINITY {
+                    CODE_OVER
+                } else if v == f64::NEG_INFINITY {
+                    CODE_UNDER
                 } else {
                     cell_index(v, lo, hi)
                 }
@@ -1911,14 +2003,17 @@ mod tests {
                 rgba(Colormap::Viridis.table()[128])
             );
         }
-        // Infinities saturate; they do not widen the automatic range.
+        // Infinities take the under and over colours, not the ends; they do not widen
+        // the automatic range.
         let h = grid(4, 1, |ix, _| {
             [f64::NEG_INFINITY, 1.0, 2.0, f64::INFINITY][ix]
         });
         assert_eq!(h.value_range(), Some((1.0, 2.0)));
         let c = h.cells_rgba();
-        assert_eq!(px(&c, 4, 0, 0), rgba(Colormap::Viridis.table()[0]));
-        assert_eq!(px(&c, 4, 3, 0), rgba(Colormap::Viridis.table()[255]));
+        assert_eq!(px(&c, 4, 0, 0), UNDER_COLOR);
+        assert_eq!(px(&c, 4, 1, 0), rgba(Colormap::Viridis.table()[0]));
+        assert_eq!(px(&c, 4, 2, 0), rgba(Colormap::Viridis.table()[255]));
+        assert_eq!(px(&c, 4, 3, 0), OVER_COLOR);
     }
 
     #[test]
@@ -2616,23 +2711,26 @@ mod tests {
         assert_eq!(holed.contents().levels, [false]);
     }
 
-    /// Cells of value ±inf take the colormap's ends (with a colour range of no width
-    /// too) and the legend names them where it has their labels, and only where some
-    /// cell is one.
+    /// Cells of value ±inf take the over and under colours, not the colormap's ends
+    /// (with a colour range of no width too), and the legend names them where it has
+    /// their labels, and only where some cell is one; the colour bar then shows each
+    /// colour in a triangle past its end, the bar itself shortened to make room.
+    /// Regression: a speed found just below the top of the search took the top colour
+    /// as the cells stable to the top did.
     #[test]
-    fn cells_past_the_colour_bar_take_its_ends_and_are_named() {
+    fn cells_past_the_colour_bar_take_the_over_and_under_colours_and_are_named() {
         assert_eq!(normalize(f64::INFINITY, 2.0, 2.0), f64::INFINITY);
         assert_eq!(normalize(f64::NEG_INFINITY, 2.0, 2.0), f64::NEG_INFINITY);
         assert_eq!(normalize(3.0, 2.0, 2.0), 0.5);
         let mut h = grid(4, 3, |ix, _| if ix == 0 { f64::INFINITY } else { 5.0 });
-        let top = Colormap::Viridis.lookup(1.0).unwrap();
         let cells = h.cells_rgba();
-        assert_eq!(&cells[..3], &top, "cell (0, 2)");
+        assert_eq!(&cells[..4], &OVER_COLOR, "cell (0, 2)");
+        assert_eq!(&cells[4..8], &rgba(Colormap::Viridis.table()[128]));
         let bare = h.render();
         h.above_label = "stable to 540 km/h (above the range)".into();
         h.below_label = "unstable at 18 km/h (below the range)".into();
         let named = h.render();
-        assert_ne!(named.rgba, bare.rgba, "a legend entry for the top colour");
+        assert_ne!(named.rgba, bare.rgba, "a legend entry for the over colour");
         // No -inf cell: the below entry is not drawn (the picture is the one with the
         // above entry alone).
         let mut above_only = h.clone();
@@ -2643,6 +2741,100 @@ mod tests {
         let plain = finite.render();
         finite.above_label = h.above_label.clone();
         assert_eq!(finite.render().rgba, plain.rgba);
+
+        // Both ends over the diverging map, whose over and under colours are not white.
+        let mut both = grid(4, 3, |ix, _| match ix {
+            0 => f64::INFINITY,
+            3 => f64::NEG_INFINITY,
+            _ => ix as f64,
+        });
+        both.colormap = Colormap::Diverging;
+        both.width = 500;
+        both.height = 400;
+        let (over, under) = beyond_colors(Colormap::Diverging);
+        let cells = both.cells_rgba();
+        assert_eq!((&cells[..4], &cells[12..16]), (&over[..], &under[..]));
+        let bar_pixels = |h: &Heatmap| {
+            let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
+            let plot = plot.unwrap();
+            let x0 = plot.x + plot.w + 1 + BAR_GAP;
+            let count = |y0: i32, y1: i32, c: [u8; 4]| {
+                let mut n = 0;
+                for y in y0..y1 {
+                    for x in x0..x0 + BAR_WIDTH {
+                        n += usize::from(canvas.pixel(x as u32, y as u32) == c);
+                    }
+                }
+                n
+            };
+            let ext = ((plot.h as f64 * EXTEND_FRAC).round() as i32).max(6);
+            let mid = |y: i32| canvas.pixel((x0 + BAR_WIDTH / 2) as u32, y as u32);
+            let (top, bottom) = (plot.y, plot.y + plot.h);
+            (
+                count(top, top + ext, over),
+                count(bottom - ext, bottom, under),
+                [
+                    mid(top),
+                    mid(top + ext),
+                    mid(bottom - ext - 1),
+                    mid(bottom - 1),
+                ],
+                ext,
+            )
+        };
+        let t = Colormap::Diverging.table();
+        // Unnamed: no triangles, the bar the box's height.
+        let (o, u, ends, _) = bar_pixels(&both);
+        assert_eq!((o, u), (0, 0));
+        assert_eq!((ends[0], ends[3]), (rgba(t[255]), rgba(t[0])));
+        // Named: a triangle of each colour, the bar between them.
+        both.above_label = h.above_label.clone();
+        both.below_label = h.below_label.clone();
+        let (o, u, ends, ext) = bar_pixels(&both);
+        assert!(
+            o >= 3 * ext as usize && u >= 3 * ext as usize,
+            "{o} {u} (ext {ext})"
+        );
+        assert_eq!((ends[1], ends[2]), (rgba(t[255]), rgba(t[0])));
+        assert!(ends[0] != rgba(t[255]) && ends[3] != rgba(t[0]));
+    }
+
+    /// The over and under colours stand apart from every other colour of their map:
+    /// at least 60 RGB steps from each of its entries, its no-value grey, its hatch's
+    /// stripes, and each other.
+    #[test]
+    fn beyond_colours_are_far_from_every_other_colour_of_their_map() {
+        let dist = |a: [u8; 4], b: [u8; 4]| {
+            (0..3)
+                .map(|c| (a[c] as f64 - b[c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        for cm in Colormap::ALL {
+            let (over, under) = beyond_colors(cm);
+            let (dark, light) = hatch_colors(cm);
+            let others =
+                cm.table()
+                    .iter()
+                    .map(|&c| rgba(c))
+                    .chain([no_value_color(cm), dark, light]);
+            for (name, c) in [("over", over), ("under", under)] {
+                let nearest = others
+                    .clone()
+                    .map(|o| dist(c, o))
+                    .fold(f64::INFINITY, f64::min);
+                println!(
+                    "{}: {name} {c:?} nearest other colour at {nearest:.1}",
+                    cm.name()
+                );
+                assert!(
+                    nearest >= 60.0,
+                    "{}: {name} {c:?} at {nearest:.1}",
+                    cm.name()
+                );
+            }
+            assert!(dist(over, under) >= 60.0, "{}", cm.name());
+        }
     }
 
     /// A contour label over the dark end of viridis reads: its box holds the text's

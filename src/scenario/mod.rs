@@ -51,9 +51,9 @@ pub struct MapMetric {
     /// [`Colormap::DivergingRedLow`]: crate::render::Colormap::DivergingRedLow
     pub colormap: crate::render::Colormap,
     /// Where the metric lies beyond the range searched (a critical speed above the
-    /// search's top speed or below its lowest): cells drawn in the colormap's end
-    /// colour, as matplotlib's `extend` draws values past the colour bar, and named
-    /// in the legend; `None`: such cells are empty (grey).
+    /// search's top speed or below its lowest): cells drawn in the over or under
+    /// colour, shown in a triangle past the colour bar's end (matplotlib's `set_over`
+    /// and `extend`), and named in the legend; `None`: such cells are empty (grey).
     pub beyond: Option<Beyond>,
     /// Why a variant that was judged has no value of the metric, where its status does
     /// not say it (`hysteresis`: V_A or V_B not found in the range searched, whatever
