@@ -15,7 +15,7 @@ use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
 use crate::render::contour::round_levels;
-use crate::render::heatmap::{beyond_names, BoundaryLine, Painter, FLAG_DIVERGED};
+use crate::render::heatmap::{beyond_names, BoundaryLine, Contents, Painter, FLAG_DIVERGED};
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
@@ -226,14 +226,17 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
     let metric = MapMetric {
         column: column.name,
         empty: None,
+        shares: &[],
         hatched: main.hatched,
         title_speed,
         boundary: ["growth_rate", "damping_ratio"]
             .contains(&column.name)
             .then_some(crate::scenario::Boundary::Level(0.0)),
+        // Signed, unstable above zero (`linear_stability`'s growth rate at its speed)
+        // or without a verdict (the two rates' difference): red above zero. The damping
+        // ratio, red below zero, has a map of its own.
         colormap: match column.name {
             "growth_rate" | "rate_difference" => Colormap::Diverging,
-            "damping_ratio" => Colormap::DivergingRedLow,
             _ => Colormap::Viridis,
         },
         beyond: None,
@@ -922,27 +925,80 @@ fn reach_the_range_searched(heat: &mut Heatmap, sweep: &Sweep, lay: &Layout) {
     if lay.metric.beyond.is_none() {
         return;
     }
-    let Some((mut lo, mut hi)) = heat.value_range() else {
-        return;
-    };
     let values = heat
         .panels
         .iter()
         .flat_map(|p| p.values.iter())
         .chain(heat.points.iter().map(|p| &p.2));
-    let (mut above, mut below) = (false, false);
-    for &v in values {
+    heat.range = span_of(values.copied(), sweep, lay);
+}
+
+/// The span of `values`' finite members (`None` without one), reaching the search's
+/// end on a side where some value lies beyond it (`±inf`) and `lay`'s metric has a
+/// search ([`MapMetric::beyond`]; display units): the colour range of a map of them.
+fn span_of(values: impl Iterator<Item = f64>, sweep: &Sweep, lay: &Layout) -> Option<(f64, f64)> {
+    let (mut span, mut above, mut below) = (None, false, false);
+    for v in values {
+        if v.is_finite() {
+            span = Some(span.map_or((v, v), |(lo, hi): (f64, f64)| (lo.min(v), hi.max(v))));
+        }
         above |= v == f64::INFINITY;
         below |= v == f64::NEG_INFINITY;
     }
-    let s = &sweep.scenario.search;
-    if above {
-        hi = hi.max(s.to * lay.shown.scale);
+    let (mut lo, mut hi) = span?;
+    if lay.metric.beyond.is_some() {
+        let s = &sweep.scenario.search;
+        if above {
+            hi = hi.max(s.to * lay.shown.scale);
+        }
+        if below {
+            lo = lo.min(s.from * lay.shown.scale);
+        }
     }
-    if below {
-        lo = lo.min(s.from * lay.shown.scale);
+    Some((lo, hi))
+}
+
+/// Widens the colour range of `heat`, the map `spec` of `lay`'s metric, to span its
+/// companions' values too ([`MapMetric::shares`]: V_B's map and V_A's on one scale,
+/// so that one colour is one speed on both), each read over the same cells (or
+/// points) as `lay`'s and reaching the search's ends as its own would
+/// ([`span_of`]). Returns the companions it spanned (their quantities, for the
+/// caption); none where the scenario has no such column. The companions are speeds,
+/// unsigned: a shared range is not centred on zero as a signed metric's own is.
+fn share_the_range(
+    heat: &mut Heatmap,
+    sweep: &Sweep,
+    csv: &Path,
+    spec: &MapSpec,
+    lay: &Layout,
+) -> Result<Vec<&'static str>> {
+    let mut range = heat.value_range();
+    let mut shared = Vec::new();
+    for &column in lay.metric.shares {
+        if sweep.scenario.kind.column(column).is_none() {
+            continue;
+        }
+        let other = MapSpec {
+            metric: column.to_string(),
+            ..spec.clone()
+        };
+        let lc = resolve(sweep, &other)?;
+        let span = if sweep.is_grid() {
+            let data = read_grid(sweep, csv, &lc, spec.others)?;
+            span_of(data.values.into_iter().flatten(), sweep, &lc)
+        } else {
+            let (points, _) = read_points(sweep, csv, &lc)?;
+            span_of(points.into_iter().map(|p| p.2), sweep, &lc)
+        };
+        if let Some((lo, hi)) = span {
+            range = Some(range.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+        }
+        shared.push(lc.shown.quantity);
     }
-    heat.range = Some((lo, hi));
+    if !shared.is_empty() {
+        heat.range = range;
+    }
+    Ok(shared)
 }
 
 /// A number as a label: up to 4 significant digits, no trailing zeros.
@@ -1176,10 +1232,11 @@ pub fn draw(
     };
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
-    let (canvas, shows, lines, no_value) = if !sweep.is_grid() {
+    let (canvas, shows, lines, no_value, shared) = if !sweep.is_grid() {
         let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
-        let (canvas, shows, no_value) = draw_points(sweep, csv, &lay, colormap, words, size)?;
-        (canvas, shows, MapLines::default(), no_value)
+        let (canvas, shows, no_value, shared) =
+            draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
+        (canvas, shows, MapLines::default(), no_value, shared)
     } else if lay.y.is_none() {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let no_value = data.no_value.clone();
@@ -1192,7 +1249,7 @@ pub fn draw(
             empty: empty.map(|s| s.label.clone()).collect(),
             ..MapLines::default()
         };
-        (fig.render(), shows, lines, no_value)
+        (fig.render(), shows, lines, no_value, Vec::new())
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let no_value = data.no_value.clone();
@@ -1240,6 +1297,7 @@ pub fn draw(
         heat.no_value_label = no_value.label();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
         reach_the_range_searched(&mut heat, sweep, &lay);
+        let shared = share_the_range(&mut heat, sweep, csv, spec, &lay)?;
         heat.width = size.0;
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
@@ -1262,7 +1320,7 @@ pub fn draw(
                 .collect(),
             empty: Vec::new(),
         };
-        (heat.render_on(painter)?, shows, lines, no_value)
+        (heat.render_on(painter)?, shows, lines, no_value, shared)
     };
     let (above, below) = beyond_labels(sweep, &m);
     let no_value = no_value.label();
@@ -1273,8 +1331,16 @@ pub fn draw(
         below: &below,
         unit: &lay.shown.unit,
     };
+    // Companion maps on one colour scale say so: a colour is the same speed on both.
+    let shared = match shared.as_slice() {
+        [] => String::new(),
+        names => format!(
+            " Coloured on one scale with the map of {}.",
+            names.join(" and ")
+        ),
+    };
     let caption = crate::render::font::plain(&format!(
-        "{shown}{}; {fixed_keys}.{}",
+        "{shown}{}; {fixed_keys}.{}{shared}",
         lay.panels
             .as_ref()
             .map(|p| {
@@ -1511,21 +1577,18 @@ fn line_figure(
     }
 }
 
-/// A sampled sweep's map: each point at its axis values, coloured by the metric, its
-/// hatched points named by `hatched_label`.
-fn draw_points(
-    sweep: &Sweep,
-    csv: &Path,
-    lay: &Layout,
-    colormap: Colormap,
-    (title, fixed, hatched_label): (&str, &str, &str),
-    size: (u32, u32),
-) -> Result<(Canvas, crate::render::heatmap::Contents, NoValue)> {
+/// A scattered point as [`Heatmap::points`] holds it: `(x, y, value, hatched)`.
+type Point = (f64, f64, f64, bool);
+
+/// A sampled sweep's points as `lay`'s map shows them, in axis and display units
+/// (the value `±inf` beyond the range searched, `NaN` without one), and why those
+/// without a value have none.
+fn read_points(sweep: &Sweep, csv: &Path, lay: &Layout) -> Result<(Vec<Point>, NoValue)> {
     let y = lay
         .y
         .as_ref()
         .context("a map of sampled points needs two axes (x and y)")?;
-    let mut pts: Vec<(f64, f64, f64, bool)> = Vec::new();
+    let mut pts: Vec<Point> = Vec::new();
     let mut no_value = NoValue::of(lay.metric.empty);
     let n_axes = sweep.axes.len();
     let beyond = beyond_of(sweep, &lay.metric);
@@ -1549,6 +1612,27 @@ fn draw_points(
         ));
         Ok(())
     })?;
+    Ok((pts, no_value))
+}
+
+/// A sampled sweep's map: each point at its axis values, coloured by the metric, its
+/// hatched points named by `hatched_label`.
+/// Returns the picture, what it shows, why points have no value, and the companion
+/// maps it shares its colour range with ([`share_the_range`]).
+fn draw_points(
+    sweep: &Sweep,
+    csv: &Path,
+    spec: &MapSpec,
+    lay: &Layout,
+    colormap: Colormap,
+    (title, fixed, hatched_label): (&str, &str, &str),
+    size: (u32, u32),
+) -> Result<(Canvas, Contents, NoValue, Vec<&'static str>)> {
+    let y = lay
+        .y
+        .as_ref()
+        .context("a map of sampled points needs two axes (x and y)")?;
+    let (pts, no_value) = read_points(sweep, csv, lay)?;
     let axis = |a: &ShownAxis| -> HeatAxis {
         let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -1599,11 +1683,12 @@ fn draw_points(
     heat.hatched_label = hatched_label.to_string();
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     reach_the_range_searched(&mut heat, sweep, lay);
+    let shared = share_the_range(&mut heat, sweep, csv, spec, lay)?;
     heat.width = size.0;
     heat.height = size.1;
     heat.contours = Vec::new();
     heat.no_value_label = no_value.label();
-    Ok((heat.render(), heat.contents(), no_value))
+    Ok((heat.render(), heat.contents(), no_value, shared))
 }
 
 /// The maps of one finished result to draw: [`write_all`] and [`write_all_on`].
@@ -2208,6 +2293,22 @@ values = ["solid", "irw"]
             count(top),
             count(bottom)
         );
+        // Over a diverging map, whose over and under colours are nowhere else in the
+        // picture (white is its background too): each where its cells are, a column
+        // of four cells above the range and one cell below.
+        let div = MapSpec {
+            colormap: Some(Colormap::Diverging),
+            ..sp.clone()
+        };
+        let d = draw(&s, &csv, &div, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+        let (over, under) = crate::render::heatmap::beyond_colors(Colormap::Diverging);
+        let count = |c: [u8; 4]| d.canvas.rgba.chunks_exact(4).filter(|p| *p == c).count();
+        assert!(
+            count(over) > 3 * count(under) && count(under) > 1_000,
+            "{} {}",
+            count(over),
+            count(under)
+        );
         // The file is as written: no number was made up.
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), text);
         // A line plot over conicity at kx = 8 MN/m, one line per wheelset kind: the
@@ -2762,6 +2863,127 @@ values = ["solid", "irw"]
         // growth rate at the title's speed) follows the same rule.
         let own = &kind.columns()[kind.column("growth_rate").unwrap()];
         assert_eq!(metric_of(&s, own).0.colormap, Colormap::Diverging);
+    }
+
+    /// Regression (a critical-speed sweep's V_B and V_A maps each spanned their own
+    /// values, so one colour was two speeds): the two are drawn on one colour scale,
+    /// the span of both (with the search's top where some variant is stable to it),
+    /// and their captions say so; a map without companions keeps its own range.
+    #[test]
+    fn regression_the_v_b_and_v_a_maps_share_one_colour_scale() {
+        let s = Sweep::parse(
+            &SWEEP.replace(
+                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
+                "kind = \"critical_speed\"",
+            ),
+            Path::new("pair.toml"),
+        )
+        .unwrap();
+        let kind = s.scenario.kind;
+        let col = |c: &str| kind.column(c).unwrap();
+        let (vb, va, search) = (
+            col("critical_speed"),
+            col("linear_critical_speed"),
+            col("linear_search"),
+        );
+        // V_B 100 to 200 km/h along the conicity, V_A 150 to 300 km/h.
+        let text = csv_text(&s, |i, cells| {
+            let ix = s.coords(i)[0] as f64;
+            cells[0] = "found".into();
+            cells[vb] = format!("{}", (100.0 + 50.0 * ix) / 3.6);
+            cells[va] = format!("{}", (150.0 + 75.0 * ix) / 3.6);
+            cells[search] = "found".into();
+        });
+        let (_dir, csv) = written(text);
+        let prov = Provenance::default();
+        let map = |metric: &str| {
+            let sp = MapSpec {
+                metric: metric.into(),
+                contour: Levels::Values(Vec::new()),
+                ..spec(Reduce::Slice)
+            };
+            let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
+            let count = |k: usize| {
+                let c = Colormap::Viridis.table()[k];
+                d.canvas
+                    .rgba
+                    .chunks_exact(4)
+                    .filter(|p| p[..3] == c)
+                    .count()
+            };
+            // Pixels of the top entry and of the bottom one; the colour bar has a few.
+            (count(255), count(0), d.caption)
+        };
+        // On the scale of 100 to 300 km/h: V_B's 200 km/h is the middle (entry 128),
+        // no cell the top; V_A's 150 km/h the first quarter, no cell the bottom.
+        let (top, bottom, caption) = map("critical_speed");
+        assert!(
+            top < 500 && bottom > 10_000,
+            "V_B: {top} top, {bottom} bottom pixels"
+        );
+        assert!(
+            caption.contains("Coloured on one scale with the map of linear critical speed V_A."),
+            "{caption}"
+        );
+        let (top, bottom, caption) = map("linear_critical_speed");
+        assert!(
+            top > 10_000 && bottom < 500,
+            "V_A: {top} top, {bottom} bottom pixels"
+        );
+        assert!(
+            caption.contains("one scale with the map of nonlinear critical speed"),
+            "{caption}"
+        );
+        // The hysteresis has no companion: its own range, no such sentence.
+        let (_, _, caption) = map("hysteresis");
+        assert!(!caption.contains("one scale"), "{caption}");
+        // A variant stable to the top of V_A's search widens V_B's scale to the top.
+        let text = csv_text(&s, |i, cells| {
+            cells[0] = "found".into();
+            cells[vb] = "30".into();
+            if i == 0 {
+                cells[search] = "stable_to_limit".into();
+            } else {
+                cells[va] = "40".into();
+                cells[search] = "found".into();
+            }
+        });
+        std::fs::write(&csv, text).unwrap();
+        let lay = resolve(&s, &MapSpec::of("critical_speed")).unwrap();
+        let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        let mut heat = Heatmap::new(
+            lay.x.heat_axis(),
+            lay.y.as_ref().unwrap().heat_axis(),
+            Vec::new(),
+        );
+        heat.values = data.values[0].clone();
+        let shared = share_the_range(&mut heat, &s, &csv, &MapSpec::of("critical_speed"), &lay);
+        assert_eq!(shared.unwrap().len(), 1);
+        let top = s.scenario.search.to * 3.6;
+        assert_eq!(heat.range, Some((108.0, top)));
+        // A sampled sweep's points likewise, its companion read at its points.
+        let sampled = Sweep::parse(
+            "name = \"pts\"\n[scenario]\nkind = \"critical_speed\"\n[sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
+            Path::new("pts.toml"),
+        )
+        .unwrap();
+        let text = csv_text(&sampled, |i, cells| {
+            cells[0] = "found".into();
+            cells[vb] = "30".into();
+            cells[va] = if i == 3 { "60" } else { "35" }.into();
+            cells[search] = "found".into();
+        });
+        std::fs::write(&csv, text).unwrap();
+        let sp = MapSpec::of("critical_speed");
+        let lay = resolve(&sampled, &sp).unwrap();
+        let mut heat = Heatmap::new(
+            lay.x.heat_axis(),
+            lay.y.as_ref().unwrap().heat_axis(),
+            Vec::new(),
+        );
+        heat.points = read_points(&sampled, &csv, &lay).unwrap().0;
+        share_the_range(&mut heat, &sampled, &csv, &sp, &lay).unwrap();
+        assert_eq!(heat.range, Some((108.0, 216.0)));
     }
 
     /// Who drew what, as `run` and `render` print it: a line plot is drawn on the CPU

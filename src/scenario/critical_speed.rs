@@ -161,6 +161,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            shares: &["linear_critical_speed"],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
@@ -173,6 +174,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "linear_critical_speed",
+            shares: &["critical_speed"],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,
@@ -185,6 +187,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "hysteresis",
+            shares: &[],
             empty: Some("V_{A} or V_{B} not found in the range searched"),
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::SearchRange,

@@ -222,6 +222,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "tgamma",
+            shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
@@ -231,6 +232,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "max_y_q",
+            shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
@@ -240,6 +242,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "frictional_power",
+            shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,

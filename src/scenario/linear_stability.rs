@@ -112,6 +112,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            shares: &[],
             empty: None,
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::SearchRange,
@@ -121,6 +122,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "damping_ratio",
+            shares: &[],
             empty: None,
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::AtSpeed,

@@ -55,6 +55,11 @@ pub struct MapMetric {
     /// colour, shown in a triangle past the colour bar's end (matplotlib's `set_over`
     /// and `extend`), and named in the legend; `None`: such cells are empty (grey).
     pub beyond: Option<Beyond>,
+    /// The columns drawn on one colour scale with this one (`critical_speed`'s V_B
+    /// and V_A: one colour is one speed on both maps): the map's colour range spans
+    /// their values over its cells too, and its caption says so; empty for its own
+    /// range (matplotlib's default).
+    pub shares: &'static [&'static str],
     /// Why a variant that was judged has no value of the metric, where its status does
     /// not say it (`hysteresis`: V_A or V_B not found in the range searched, whatever
     /// V_B's status); `None`: the status says it (a limit cycle's amplitude of a

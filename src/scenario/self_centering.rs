@@ -98,6 +98,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "residual_offset",
+            shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
@@ -107,6 +108,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "centring_time",
+            shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
             title_speed: super::TitleSpeed::AtSpeed,
