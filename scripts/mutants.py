@@ -259,7 +259,7 @@ ISSUE11_CAPTIONS = [
     ("set-values-not-shown", "src/map/mod.rs", "    for (key, _) in &sweep.set {", "    for (key, _) in sweep.set.iter().take(0) {", MAP_LIB),
     ("software-is-the-computing-build", "src/map/mod.rs", "                build_name(\n                    crate::results::manifest::VERSION,", "                build_name(\n                    if true { \"0.0.1\" } else { crate::results::manifest::VERSION },", MAP_LIB),
     ("who-drew-ignores-line-plots", "src/map/mod.rs", "(cells, others) = (cells || grid, others || !grid);", "(cells, others) = (cells || grid, others);", MAP_LIB),
-    ("diverging-centres-magnitudes", "src/map/mod.rs", "        heat.signed = m.diverging;", "        heat.signed = true;", MAP_LIB),
+    ("diverging-centres-magnitudes", "src/map/mod.rs", "        heat.signed = m.colormap.is_diverging();", "        heat.signed = true;", MAP_LIB),
     ("log-ticks-125-only-without-decades", "src/render/plot.rs", "if values.len() < 2 || hi < 100.0 * lo {", "if values.len() < 2 {", ["render::plot::"]),
 ]
 
@@ -270,6 +270,31 @@ ISSUE11_STUB = [
     ("no-value-light-over-rdbu", "src/render/heatmap.rs", "    if colormap.is_diverging() {\n        NO_VALUE_MID", "    if false {\n        NO_VALUE_MID", ["render::heatmap::", "maps::gpu_and_cpu_draw_the_same_pixels"]),
     ("choices-default-heat-map", "src/map/mod.rs", "        [a, b] if sweep.is_grid() && choices(0) != choices(1) => {", "        [a, b] if false && choices(0) != choices(1) => {", MAP_LIB),
     ("stub-kept", "src/render/clabel.rs", "            let short = |len: f64, other: bool| len < height && other;", "            let short = |len: f64, other: bool| len < height && other && false;", ["render::clabel::"]),
+]
+
+# Colour scales from the review: red means unstable on the damping ratio's map, over/under
+# colours and extend triangles for values beyond the range searched, V_B and V_A on one scale.
+SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::"]
+SCALES_GPU = SCALES_LIB + ["maps::gpu_and_cpu_draw_the_same_pixels"]
+ISSUE11_SCALES = [
+    ("damping-ratio-red-above", "src/scenario/linear_stability.rs", "            colormap: crate::render::Colormap::DivergingRedLow,", "            colormap: crate::render::Colormap::Diverging,", SCALES_LIB),
+    ("rdbu-forward-reversed", "src/render/colormap.rs", "RDBU_11[if reversed { 10 - k } else { k }]", "RDBU_11[10 - k]", SCALES_LIB),
+    ("rdbu-names-swapped", "src/render/colormap.rs", "            Colormap::Diverging => \"rdbu_r\",\n            Colormap::DivergingRedLow => \"rdbu\",", "            Colormap::Diverging => \"rdbu\",\n            Colormap::DivergingRedLow => \"rdbu_r\",", SCALES_LIB),
+    ("fallback-growth-sequential", "src/map/mod.rs", "            \"growth_rate\" | \"rate_difference\" => Colormap::Diverging,", "            \"rate_difference\" => Colormap::Diverging,", SCALES_LIB),
+    ("over-code-is-top-entry", "src/render/heatmap.rs", "                } else if v == f64::INFINITY {\n                    CODE_OVER", "                } else if v == f64::INFINITY {\n                    255", SCALES_LIB),
+    ("layer-over-under-swapped", "src/render/heatmap.rs", "            CODE_OVER => over,\n            CODE_UNDER => under,", "            CODE_OVER => under,\n            CODE_UNDER => over,", SCALES_LIB),
+    ("cell-over-is-top-entry", "src/render/heatmap.rs", "        } else if v == f64::INFINITY {\n            over\n", "        } else if v == f64::INFINITY {\n            [253, 231, 37, 255]\n", SCALES_LIB),
+    ("over-colour-is-viridis-top", "src/render/heatmap.rs", "pub const OVER_COLOR: [u8; 4] = [255, 255, 255, 255];", "pub const OVER_COLOR: [u8; 4] = [253, 231, 37, 255];", SCALES_LIB),
+    ("kernel-over-from-no-value", "shaders/map_cells.wgsl", "        c = table[code + 1u];", "        c = table[256u];", SCALES_GPU),
+    ("kernel-table-over-under-swapped", "src/render/gpu.rs", "dark, light, over, under].map(pack)", "dark, light, under, over].map(pack)", SCALES_GPU),
+    ("no-top-triangle", "src/render/heatmap.rs", "        let ext_top = if has_above { ext } else { 0 };", "        let ext_top = 0;", SCALES_LIB),
+    ("triangles-not-drawn", "src/render/heatmap.rs", "                canvas.fill_polygon(&fill, color, clip);", "", SCALES_LIB),
+    ("bar-ticks-over-box-height", "src/render/heatmap.rs", "colorbar_ticks(lo, hi, bar_h)", "colorbar_ticks(lo, hi, plot_h)", SCALES_LIB),
+    ("range-not-shared", "src/map/mod.rs", "    if !shared.is_empty() {\n        heat.range = range;\n    }", "", SCALES_LIB),
+    ("companion-without-beyond", "src/map/mod.rs", "            span_of(data.values.into_iter().flatten(), sweep, &lc)", "            span_of(data.values.into_iter().flatten().filter(|v| v.is_finite()), sweep, &lc)", SCALES_LIB),
+    ("points-companion-ignored", "src/map/mod.rs", "            span_of(points.into_iter().map(|p| p.2), sweep, &lc)", "            None", SCALES_LIB),
+    ("v-b-shares-nothing", "src/scenario/critical_speed.rs", "            shares: &[\"linear_critical_speed\"],", "            shares: &[],", SCALES_LIB),
+    ("shared-caption-dropped", "src/map/mod.rs", "{fixed_keys}.{}{shared}\",", "{fixed_keys}.{}\",", SCALES_LIB),
 ]
 
 # The golden images of map::draw's shapes, the grey cells' reasons, reductions over missing rows.
@@ -298,7 +323,7 @@ ISSUE11_REVIEW = [
     ("dash-unit-written", "src/map/mod.rs", "        \"\" | \"-\" => String::new(),", "        \"\" => String::new(),", REVIEW_LIB),
     ("tangent-as-radius-0", "src/map/mod.rs", "    if key == P::TrackRadius && v == 0.0 {", "    if false {", REVIEW_LIB),
     ("sampled-others-unnamed", "src/map/mod.rs", "            .filter(|k| !shown.contains(&Some(*k)))", "            .filter(|_| false)", REVIEW_LIB),
-    ("hysteresis-sequential", "src/scenario/critical_speed.rs", "            // (no hysteresis) must show; on viridis it was one teal among others.\n            diverging: true,", "            diverging: false,", REVIEW_LIB),
+    ("hysteresis-sequential", "src/scenario/critical_speed.rs", "            // (no hysteresis) must show; on viridis it was one teal among others.\n            colormap: crate::render::Colormap::Diverging,", "            colormap: crate::render::Colormap::Viridis,", REVIEW_LIB),
     ("at-speed-ignored", "src/map/mod.rs", "    let title_speed = if kind.spec().at_speed.contains(&column.name) {", "    let title_speed = if false {", REVIEW_LIB),
     ("plot-without-margin", "src/render/plot.rs", "pub(crate) const MARGIN: f64 = 0.05;", "pub(crate) const MARGIN: f64 = 0.0;", REVIEW_LIB),
     ("legend-fixed-upper-right", "src/render/plot.rs", "        .min_by_key(|&r| covered(r))", "        .min_by_key(|_| 0)", REVIEW_LIB),
@@ -332,7 +357,7 @@ ISSUE11_HALO = [
     ("halo-closeness-clamped-to-a-pixel", "src/render/lines.rs", "(r - distance(s, px, py)).clamp(0, r.max(0)) as u32", "(r - distance(s, px, py)).clamp(0, SUBPIXEL) as u32", HALO_LIB),
     ("halo-line-not-inset", "src/render/lines.rs", "m.saturating_sub(halo).min(SUBPIXEL as u32)", "m.min(SUBPIXEL as u32)", HALO_LIB),
     ("halo-width-zero", "src/render/heatmap.rs", "const CONTOUR_HALO: f64 = 0.75;", "const CONTOUR_HALO: f64 = 0.0;", HALO_LIB),
-    ("peak-map-without-boundary", "src/scenario/stability_at_speed.rs", "            boundary: Some(VERDICT_BOUNDARY),\n            diverging: false,", "            boundary: None,\n            diverging: false,", HALO_LIB),
+    ("peak-map-without-boundary", "src/scenario/stability_at_speed.rs", "            boundary: Some(VERDICT_BOUNDARY),\n            colormap: crate::render::Colormap::Viridis,", "            boundary: None,\n            colormap: crate::render::Colormap::Viridis,", HALO_LIB),
     ("label-halo-not-drawn", "src/render/heatmap.rs", "        for (dx, dy) in LABEL_HALO {", "        for (dx, dy) in LABEL_HALO.into_iter().take(0) {", HALO_LIB),
     ("subscript-not-lowered", "src/render/font.rs", "        ascent + (SUB_DROP * line_height(scale) as f32).round()", "        ascent", HALO_LIB + ["render::font::"]),
     ("subscript-full-size", "src/render/font.rs", "        PxScale::from(s.y * SUB_SIZE)", "        s", HALO_LIB + ["render::font::"]),
@@ -438,7 +463,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
