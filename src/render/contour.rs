@@ -350,6 +350,115 @@ fn finish(mut points: Vec<(f64, f64)>, mut closed: bool) -> Option<Polyline> {
 /// is unreadable anyway).
 pub const MAX_ROUND_LEVELS: usize = 1000;
 
+/// The edges between neighbouring cells on either side of `level`: a true/false
+/// field's boundary (a stability verdict's, 0 stable and 1 unstable, at 0.5), drawn
+/// along the cells it separates, as the cells are drawn, not cut across their corners
+/// as [`contour_lines`]' interpolation at 0.5 would (a single unstable cell's
+/// boundary is its square, not a diamond inside it).
+///
+/// Cells `(i, j)` and `(i + 1, j)` are separated by the vertical edge `x = i + 0.5`,
+/// `y` from `j - 0.5` to `j + 0.5` (grid units, see the [module docs](self)); `(i, j)`
+/// and `(i, j + 1)` by the horizontal edge `y = j + 0.5`. An edge is drawn where its
+/// two cells are finite and on opposite sides of `level` (the tie rule: a value equal
+/// to `level` is above). Neighbouring edges on one line with the above side on the
+/// same hand are joined, so the result is the boundary's straight runs, each an open
+/// two-point [`Polyline`] oriented with the values `>= level` on its left, as
+/// [`contour_lines`] orients its lines. The runs reach the outer cells' far edges
+/// (`-0.5` and `n - 0.5`): the boundary ends at the map's frame.
+///
+/// Vertical runs first, column by column (left to right, bottom to top), then
+/// horizontal ones row by row. Empty for a non-finite `level` or a `values` that is
+/// not `nx * ny` long. At most `(nx - 1) ny + nx (ny - 1)` runs, one pass over the
+/// cells.
+pub fn cell_edges(values: &[f64], nx: usize, ny: usize, level: f64) -> Vec<Polyline> {
+    let mut runs = Vec::new();
+    if !level.is_finite() || nx.checked_mul(ny) != Some(values.len()) {
+        return runs;
+    }
+    // The side of the edge between cells a and b holding the above one: +1 where b
+    // (right, upper) is above, -1 where a is, 0 where the edge is not drawn.
+    let side = |a: f64, b: f64| -> i8 {
+        if !(a.is_finite() && b.is_finite()) || (a >= level) == (b >= level) {
+            0
+        } else if b >= level {
+            1
+        } else {
+            -1
+        }
+    };
+    // A run along one line from `from` to `to` (in the line's own coordinate, cell
+    // edges at half units), oriented by its side.
+    let mut push = |fixed: f64, from: usize, to: usize, s: i8, vertical: bool| {
+        let (lo, hi) = (from as f64 - 0.5, to as f64 + 0.5);
+        // Above on the left: travelling up (+y) a vertical edge has -x on its left,
+        // travelling right (+x) a horizontal edge has +y on its left.
+        let (a, b) = match (vertical, s > 0) {
+            (true, true) => (hi, lo),
+            (true, false) => (lo, hi),
+            (false, true) => (lo, hi),
+            (false, false) => (hi, lo),
+        };
+        let points = if vertical {
+            vec![(fixed, a), (fixed, b)]
+        } else {
+            vec![(a, fixed), (b, fixed)]
+        };
+        runs.push(Polyline {
+            points,
+            closed: false,
+        });
+    };
+    // Vertical edges: between columns i and i + 1, along y.
+    for i in 0..nx.saturating_sub(1) {
+        let mut open: Option<(usize, i8)> = None;
+        for j in 0..=ny {
+            let s = if j < ny {
+                side(values[j * nx + i], values[j * nx + i + 1])
+            } else {
+                0
+            };
+            match open {
+                Some((_, o)) if o == s => continue,
+                Some((from, o)) => push(i as f64 + 0.5, from, j - 1, o, true),
+                None => {}
+            }
+            open = (s != 0).then_some((j, s));
+        }
+    }
+    // Horizontal edges: between rows j and j + 1, along x.
+    for j in 0..ny.saturating_sub(1) {
+        let mut open: Option<(usize, i8)> = None;
+        for i in 0..=nx {
+            let s = if i < nx {
+                side(values[j * nx + i], values[(j + 1) * nx + i])
+            } else {
+                0
+            };
+            match open {
+                Some((_, o)) if o == s => continue,
+                Some((from, o)) => push(j as f64 + 0.5, from, i - 1, o, false),
+                None => {}
+            }
+            open = (s != 0).then_some((i, s));
+        }
+    }
+    runs
+}
+
+/// Whether [`cell_edges`] draws any edge: some two neighbouring finite cells lie on
+/// opposite sides of `level`. Stops at the first.
+pub fn has_cell_edge(values: &[f64], nx: usize, ny: usize, level: f64) -> bool {
+    if !level.is_finite() || nx.checked_mul(ny) != Some(values.len()) {
+        return false;
+    }
+    let apart = |a: f64, b: f64| a.is_finite() && b.is_finite() && (a >= level) != (b >= level);
+    (0..values.len()).any(|k| {
+        let (i, j) = (k % nx, k / nx);
+        (i + 1 < nx && apart(values[k], values[k + 1]))
+            || (j + 1 < ny && apart(values[k], values[k + nx]))
+    })
+}
+
 /// Default contour levels for a value range: "round" levels, the multiples
 /// `k * step` of a 1-2-5 step (`step = m * 10^e`, `m` in {1, 2, 5}) that lie
 /// **strictly** inside `(lo, hi)`, in increasing order, at most `max` of
@@ -430,6 +539,70 @@ fn scaled(k: f64, mult: f64, e: i32) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    /// A single unstable cell's boundary is its square, along its four edges (not the
+    /// diamond marching squares cut across its corners), with the unstable cell on
+    /// each run's left; an L of three cells gives straight runs joined along a line;
+    /// empty and non-finite cells draw no edge.
+    #[test]
+    fn cell_edges_run_along_the_cells_with_the_above_side_on_their_left() {
+        let mut v = vec![0.0; 9];
+        v[4] = 1.0;
+        let runs = cell_edges(&v, 3, 3, 0.5);
+        let pts: Vec<_> = runs.iter().map(|r| (r.points[0], r.points[1])).collect();
+        assert_eq!(
+            pts,
+            [
+                // x = 0.5: the cell on the right above, so travelling down.
+                ((0.5, 1.5), (0.5, 0.5)),
+                // x = 1.5: the cell on the left above, so travelling up.
+                ((1.5, 0.5), (1.5, 1.5)),
+                // y = 0.5: the cell above it above, travelling right.
+                ((0.5, 0.5), (1.5, 0.5)),
+                // y = 1.5: the cell below above, travelling left.
+                ((1.5, 1.5), (0.5, 1.5)),
+            ]
+        );
+        assert!(runs.iter().all(|r| !r.closed));
+        assert!(has_cell_edge(&v, 3, 3, 0.5));
+        // The left of each run (its direction turned a quarter anticlockwise) holds
+        // the above cell: half a unit that way from the run's middle is its centre.
+        for r in &runs {
+            let ((ax, ay), (bx, by)) = (r.points[0], r.points[1]);
+            let (mx, my) = ((ax + bx) / 2.0, (ay + by) / 2.0);
+            let (dx, dy) = (bx - ax, by - ay);
+            let (lx, ly) = (mx - dy * 0.5, my + dx * 0.5);
+            assert_eq!((lx, ly), (1.0, 1.0), "{r:?}");
+        }
+        // A column of three above cells on the left of a 2 x 3 grid: one vertical run
+        // the map's height, from frame to frame.
+        let col = [1.0, 0.0, 1.0, 0.0, 1.0, 0.0];
+        let runs = cell_edges(&col, 2, 3, 0.5);
+        assert_eq!(runs.len(), 1);
+        assert_eq!(runs[0].points, [(0.5, -0.5), (0.5, 2.5)]);
+        // The side flips half way: two runs on one line.
+        let flip = [1.0, 0.0, 0.0, 1.0];
+        let runs = cell_edges(&flip, 2, 2, 0.5);
+        let vertical: Vec<_> = runs
+            .iter()
+            .filter(|r| r.points.iter().all(|p| p.0 == 0.5))
+            .collect();
+        assert_eq!(vertical.len(), 2, "{runs:?}");
+        // Ties count as above; an empty or infinite cell has no edge; nor has a
+        // uniform field or a bad level or length.
+        assert_eq!(cell_edges(&[0.5, 0.0], 2, 1, 0.5).len(), 1);
+        for hole in [f64::NAN, f64::INFINITY] {
+            assert!(cell_edges(&[hole, 0.0], 2, 1, 0.5).is_empty());
+            assert!(!has_cell_edge(&[hole, 0.0], 2, 1, 0.5));
+        }
+        assert!(cell_edges(&[1.0; 6], 3, 2, 0.5).is_empty());
+        assert!(!has_cell_edge(&[1.0; 6], 3, 2, 0.5));
+        assert!(cell_edges(&v, 3, 3, f64::NAN).is_empty());
+        assert!(cell_edges(&v, 2, 3, 0.5).is_empty());
+        // Above a row below: has_cell_edge sees vertical neighbours too.
+        assert!(has_cell_edge(&[0.0, 1.0], 1, 2, 0.5));
+        assert!(!has_cell_edge(&[0.0, 1.0], 2, 1, f64::INFINITY));
+    }
+
     use super::*;
     use std::f64::consts::PI;
 

@@ -912,7 +912,7 @@ impl Heatmap {
 
     fn contents_of(&self, panels: &[HeatPanel]) -> Contents {
         let n = self.cell_count();
-        let (nx, _) = self.dims();
+        let (nx, ny) = self.dims();
         let scatter = !self.points.is_empty();
         let cells =
             |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
@@ -942,7 +942,7 @@ impl Heatmap {
         let boundary = lines
             && panels.iter().any(|p| {
                 self.boundary_of(p)
-                    .is_some_and(|(f, level)| crosses(f.len(), nx, level, |i| f[i]))
+                    .is_some_and(|(f, level)| super::contour::has_cell_edge(f, nx, ny, level))
             });
         // Hatched cells are holes of the contours (as [`Heatmap::contours_of`]).
         let levels = self
@@ -1080,7 +1080,7 @@ impl Heatmap {
         }
         // The boundary: whole lines, which labels keep clear of as of any line.
         if let Some((field, level)) = self.boundary_of(panel) {
-            for line in contour_lines(field, nx, ny, level) {
+            for line in super::contour::cell_edges(field, nx, ny, level) {
                 let pts = in_box(&line.points);
                 if let Some(cl) = clear.as_mut() {
                     cl.add_line(id, &pts, line.closed);
@@ -1443,10 +1443,12 @@ pub struct ContourLevel {
     pub label: String,
 }
 
-/// [`Heatmap::boundary`]: the iso-line at `level` of each panel's
-/// [`HeatPanel::boundary`] field, drawn as a contour line but unlabelled, and named in
-/// the legend by `legend` (a map's stability boundary: the edge between the cells a
-/// verdict calls stable, 0, and unstable, 1, at level 0.5).
+/// [`Heatmap::boundary`]: the edges between the cells of each panel's
+/// [`HeatPanel::boundary`] field on either side of `level`, along the cells
+/// ([`super::contour::cell_edges`]: a staircase, not a line cut across the cells'
+/// corners), drawn as a contour line but unlabelled, and named in the legend by
+/// `legend` (a map's stability boundary: the edge between the cells a verdict calls
+/// stable, 0, and unstable, 1, at level 0.5).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundaryLine {
     /// The level, in the units of the boundary field.
@@ -2613,7 +2615,8 @@ mod tests {
                 );
             }
         }
-        // It spans the plot: from the first row's centre to the last's.
+        // It spans the plot along the cells' edge, from frame to frame (not from the
+        // first row's centre to the last's, as an interpolated contour does).
         let ys: Vec<f64> = lines
             .segments
             .iter()
@@ -2621,7 +2624,7 @@ mod tests {
             .collect();
         let span = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - ys.iter().copied().fold(f64::INFINITY, f64::min);
-        assert!((span - 11.0 * plot.h as f64 / 12.0).abs() < 1.0, "{span}");
+        assert!((span - plot.h as f64).abs() < 1.0, "{span}");
         // A labelled level keeps off it: level 0.5 of a ramp along x on the boundary.
         let mut ramp = grid(20, 12, |ix, _| ix as f64 - 11.0);
         ramp.width = 600;
@@ -2656,18 +2659,29 @@ mod tests {
                 .boundary
         );
         assert!(categories.contours_of(&panel, plot).0.segments.is_empty());
-        // Column 12 unstable, its every square holed by an empty cell on odd rows.
+        // Column 12 unstable, with empty cells on the odd rows of columns 11 and 12:
+        // every marching square is holed, but the edges between finite cells on either
+        // side are known, and drawn: both sides of column 12 on the even rows, none
+        // beside an empty cell.
         let parted = field(&|ix, iy| match (ix, iy % 2) {
             (11 | 12, 1) => f64::NAN,
             (12, _) => 1.0,
             _ => 0.0,
         });
-        for one_side in [
-            field(&|_, _| 0.0),
-            field(&|_, _| f64::NAN),
-            Vec::new(),
-            parted,
-        ] {
+        let p = HeatPanel {
+            boundary: parted.clone(),
+            ..panel.clone()
+        };
+        assert!(h.contents_of(std::slice::from_ref(&p)).boundary);
+        let edges = super::super::contour::cell_edges(&parted, 20, 12, 0.5);
+        assert_eq!(edges.len(), 2 * 6, "{edges:?}");
+        for e in &edges {
+            let [(ax, ay), (bx, by)] = [e.points[0], e.points[1]];
+            let row = (ay + by) / 2.0;
+            assert!(ax == bx && [11.5, 12.5].contains(&ax), "{e:?}");
+            assert!((ay - by).abs() == 1.0 && row % 2.0 == 0.0, "{e:?}");
+        }
+        for one_side in [field(&|_, _| 0.0), field(&|_, _| f64::NAN), Vec::new()] {
             let p = HeatPanel {
                 boundary: one_side,
                 ..panel.clone()
