@@ -296,10 +296,10 @@ ISSUE11_SCALES = [
     ("v-b-shares-nothing", "src/scenario/critical_speed.rs", "            shares: &[\"linear_critical_speed\"],", "            shares: &[],", SCALES_LIB),
     ("shared-caption-dropped", "src/map/mod.rs", "{fixed_keys}.{}{shared}\",", "{fixed_keys}.{}\",", SCALES_LIB),
     # The stability boundary along the cells' edges.
-    ("edges-vertical-reversed", "src/render/contour.rs", "            (true, true) => (hi, lo),", "            (true, true) => (lo, hi),", SCALES_LIB),
+    ("edges-orientation-reversed", "src/render/contour.rs", "let (a, b) = if (o > 0) == vertical {", "let (a, b) = if (o > 0) != vertical {", SCALES_LIB),
     ("edges-tie-below", "src/render/contour.rs", "        } else if b >= level {\n            1", "        } else if b > level {\n            1", SCALES_LIB),
-    ("edges-no-horizontal", "src/render/contour.rs", "    for j in 0..ny.saturating_sub(1) {\n        let mut open", "    for j in 0..0 {\n        let mut open", SCALES_LIB),
-    ("edges-run-not-split-on-flip", "src/render/contour.rs", "                Some((_, o)) if o == s => continue,\n                Some((from, o)) => push(i as f64 + 0.5", "                Some((_, o)) if o == s || s != 0 => continue,\n                Some((from, o)) => push(i as f64 + 0.5", SCALES_LIB),
+    ("edges-no-horizontal", "src/render/contour.rs", "    edge_runs(&mut runs, ny.saturating_sub(1), nx, false,", "    edge_runs(&mut runs, 0, nx, false,", SCALES_LIB),
+    ("edges-run-not-split-on-flip", "src/render/contour.rs", "                Some((_, o)) if o == s => continue,", "                Some((_, o)) if o == s || s != 0 => continue,", SCALES_LIB),
     ("boundary-by-marching-squares", "src/render/heatmap.rs", "            for line in super::contour::cell_edges(field, nx, ny, level) {", "            for line in contour_lines(field, nx, ny, level) {", SCALES_LIB),
     ("has-edge-across-only", "src/render/contour.rs", "            || (j + 1 < ny && apart(values[k], values[k + nx]))", "", SCALES_LIB),
 ]

@@ -2015,6 +2015,17 @@ values = ["solid", "irw"]
         )
     }
 
+    /// A Sobol sweep of 8 points over conicity and primary.kx whose `[scenario]` table
+    /// holds `scenario`.
+    fn sampled_sweep(scenario: &str) -> Sweep {
+        let text = format!(
+            "name = \"pts\"\n[scenario]\n{scenario}\n[sampling]\nkind = \"sobol\"\nn = 8\n\
+             [[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n\
+             [[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n"
+        );
+        Sweep::parse(&text, Path::new("pts.toml")).unwrap()
+    }
+
     /// A temporary folder holding `text` as its `variants.csv`, and that file's path.
     fn written(text: impl AsRef<[u8]>) -> (tempdir::Dir, std::path::PathBuf) {
         let dir = tempdir::Dir::new();
@@ -2348,11 +2359,7 @@ values = ["solid", "irw"]
             d.caption
         );
         // A sampled sweep's points likewise: every other point stable to the limit.
-        let sampled = Sweep::parse(
-            "name = \"pts\"\n[scenario]\nkind = \"linear_stability\"\nspeed = 30\n[sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
-            Path::new("pts.toml"),
-        )
-        .unwrap();
+        let sampled = sampled_sweep("kind = \"linear_stability\"\nspeed = 30");
         let pts = csv_text(&sampled, |i, cells| {
             cells[0] = "stable".into();
             cells[search] = if i % 2 == 0 {
@@ -2962,11 +2969,7 @@ values = ["solid", "irw"]
         let top = s.scenario.search.to * 3.6;
         assert_eq!(heat.range, Some((108.0, top)));
         // A sampled sweep's points likewise, its companion read at its points.
-        let sampled = Sweep::parse(
-            "name = \"pts\"\n[scenario]\nkind = \"critical_speed\"\n[sampling]\nkind = \"sobol\"\nn = 8\n[[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n[[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n",
-            Path::new("pts.toml"),
-        )
-        .unwrap();
+        let sampled = sampled_sweep("kind = \"critical_speed\"");
         let text = csv_text(&sampled, |i, cells| {
             cells[0] = "found".into();
             cells[vb] = "30".into();

@@ -386,63 +386,61 @@ pub fn cell_edges(values: &[f64], nx: usize, ny: usize, level: f64) -> Vec<Polyl
             -1
         }
     };
-    // A run along one line from `from` to `to` (in the line's own coordinate, cell
-    // edges at half units), oriented by its side.
-    let mut push = |fixed: f64, from: usize, to: usize, s: i8, vertical: bool| {
-        let (lo, hi) = (from as f64 - 0.5, to as f64 + 0.5);
-        // Above on the left: travelling up (+y) a vertical edge has -x on its left,
-        // travelling right (+x) a horizontal edge has +y on its left.
-        let (a, b) = match (vertical, s > 0) {
-            (true, true) => (hi, lo),
-            (true, false) => (lo, hi),
-            (false, true) => (lo, hi),
-            (false, false) => (hi, lo),
-        };
-        let points = if vertical {
-            vec![(fixed, a), (fixed, b)]
-        } else {
-            vec![(a, fixed), (b, fixed)]
-        };
-        runs.push(Polyline {
-            points,
-            closed: false,
-        });
-    };
-    // Vertical edges: between columns i and i + 1, along y.
-    for i in 0..nx.saturating_sub(1) {
-        let mut open: Option<(usize, i8)> = None;
-        for j in 0..=ny {
-            let s = if j < ny {
-                side(values[j * nx + i], values[j * nx + i + 1])
-            } else {
-                0
-            };
-            match open {
-                Some((_, o)) if o == s => continue,
-                Some((from, o)) => push(i as f64 + 0.5, from, j - 1, o, true),
-                None => {}
-            }
-            open = (s != 0).then_some((j, s));
-        }
-    }
-    // Horizontal edges: between rows j and j + 1, along x.
-    for j in 0..ny.saturating_sub(1) {
-        let mut open: Option<(usize, i8)> = None;
-        for i in 0..=nx {
-            let s = if i < nx {
-                side(values[j * nx + i], values[(j + 1) * nx + i])
-            } else {
-                0
-            };
-            match open {
-                Some((_, o)) if o == s => continue,
-                Some((from, o)) => push(j as f64 + 0.5, from, i - 1, o, false),
-                None => {}
-            }
-            open = (s != 0).then_some((i, s));
-        }
-    }
+    let at = |i: usize, j: usize| values[j * nx + i];
+    // Vertical edges: line i between columns i and i + 1, along y.
+    edge_runs(&mut runs, nx.saturating_sub(1), ny, true, |i, j| {
+        side(at(i, j), at(i + 1, j))
+    });
+    // Horizontal edges: line j between rows j and j + 1, along x.
+    edge_runs(&mut runs, ny.saturating_sub(1), nx, false, |j, i| {
+        side(at(i, j), at(i, j + 1))
+    });
     runs
+}
+
+/// [`cell_edges`]' runs over `lines` lines of `len` edges each (line `l` at `l +
+/// 0.5`, edge `t` of it from `t - 0.5` to `t + 0.5`, along y where `vertical`), edge
+/// `t` of line `l` drawn on side `side(l, t)` (0: not drawn): each maximal stretch of
+/// drawn edges on one side, oriented with the above side on its left, pushed to
+/// `runs`.
+fn edge_runs(
+    runs: &mut Vec<Polyline>,
+    lines: usize,
+    len: usize,
+    vertical: bool,
+    side: impl Fn(usize, usize) -> i8,
+) {
+    for l in 0..lines {
+        let fixed = l as f64 + 0.5;
+        let mut open: Option<(usize, i8)> = None;
+        for t in 0..=len {
+            let s = if t < len { side(l, t) } else { 0 };
+            match open {
+                Some((_, o)) if o == s => continue,
+                Some((from, o)) => {
+                    let (lo, hi) = (from as f64 - 0.5, t as f64 - 0.5);
+                    // Above on the left: travelling up (+y) a vertical edge has -x on
+                    // its left, travelling right (+x) a horizontal edge has +y.
+                    let (a, b) = if (o > 0) == vertical {
+                        (hi, lo)
+                    } else {
+                        (lo, hi)
+                    };
+                    let points = if vertical {
+                        vec![(fixed, a), (fixed, b)]
+                    } else {
+                        vec![(a, fixed), (b, fixed)]
+                    };
+                    runs.push(Polyline {
+                        points,
+                        closed: false,
+                    });
+                }
+                None => {}
+            }
+            open = (s != 0).then_some((t, s));
+        }
+    }
 }
 
 /// Whether [`cell_edges`] draws any edge: some two neighbouring finite cells lie on
