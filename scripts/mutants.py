@@ -274,7 +274,7 @@ ISSUE11_STUB = [
 
 # Colour scales from the review: red means unstable on the damping ratio's map, over/under
 # colours and extend triangles for values beyond the range searched, V_B and V_A on one scale.
-SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::"]
+SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::", "render::contour::"]
 SCALES_GPU = SCALES_LIB + ["maps::gpu_and_cpu_draw_the_same_pixels"]
 ISSUE11_SCALES = [
     ("damping-ratio-red-above", "src/scenario/linear_stability.rs", "            colormap: crate::render::Colormap::DivergingRedLow,", "            colormap: crate::render::Colormap::Diverging,", SCALES_LIB),

@@ -2811,6 +2811,38 @@ mod tests {
         );
         assert_eq!((ends[1], ends[2]), (rgba(t[255]), rgba(t[0])));
         assert!(ends[0] != rgba(t[255]) && ends[3] != rgba(t[0]));
+        // The bar's ticks are chosen for its own length, not the box's: at a height
+        // where the two choices differ, the bar has the tick marks `colorbar_ticks`
+        // gives for its length.
+        both.range = Some((0.0, 7.3));
+        let (lo, hi) = (0.0, 7.3);
+        let mut checked = None;
+        for height in (150..600).step_by(5) {
+            both.height = height;
+            let (canvas, plot) = both.render_layout(&Painter::Cpu).unwrap();
+            let plot = plot.unwrap();
+            let ext = ((plot.h as f64 * EXTEND_FRAC).round() as i32).max(6);
+            let (bar_y, bar_h) = (plot.y + ext, plot.h - 2 * ext);
+            let own = colorbar_ticks(lo, hi, bar_h);
+            if own == colorbar_ticks(lo, hi, plot.h) {
+                continue;
+            }
+            // A column through the tick marks, right of the bar's frame: a mark on the
+            // row of each of the bar's own ticks, and none elsewhere.
+            let x = plot.x + plot.w + 1 + BAR_GAP + BAR_WIDTH + 2;
+            let marks: Vec<i32> = (plot.y..plot.y + plot.h)
+                .filter(|&y| canvas.pixel(x as u32, y as u32) == FRAME)
+                .collect();
+            let want: Vec<i32> = own
+                .iter()
+                .map(|t| pixel_at(1.0 - t.frac, bar_y, bar_h))
+                .rev()
+                .collect();
+            assert_eq!(marks, want, "height {height}");
+            checked = Some(height);
+            break;
+        }
+        assert!(checked.is_some(), "no height where the two choices differ");
     }
 
     /// The over and under colours stand apart from every other colour of their map:
