@@ -289,7 +289,7 @@ ISSUE11_SCALES = [
     ("kernel-table-over-under-swapped", "src/render/gpu.rs", "dark, light, over, under].map(pack)", "dark, light, under, over].map(pack)", SCALES_GPU),
     ("no-top-triangle", "src/render/heatmap.rs", "        let ext_top = if has_above { ext } else { 0 };", "        let ext_top = 0;", SCALES_LIB),
     ("triangles-not-drawn", "src/render/heatmap.rs", "                canvas.fill_polygon(&fill, color, clip);", "", SCALES_LIB),
-    ("bar-ticks-over-box-height", "src/render/heatmap.rs", "colorbar_ticks(lo, hi, bar_h)", "colorbar_ticks(lo, hi, plot_h)", SCALES_LIB),
+    ("bar-ticks-over-box-height", "src/render/heatmap.rs", "range.map(|(lo, hi)| colorbar_ticks(lo, hi, bar_h))", "range.map(|(lo, hi)| colorbar_ticks(lo, hi, plot_h))", SCALES_LIB),
     ("range-not-shared", "src/map/mod.rs", "    if !shared.is_empty() {\n        heat.range = range;\n    }", "", SCALES_LIB),
     ("companion-without-beyond", "src/map/mod.rs", "            span_of(data.values.into_iter().flatten(), sweep, &lc)", "            span_of(data.values.into_iter().flatten().filter(|v| v.is_finite()), sweep, &lc)", SCALES_LIB),
     ("points-companion-ignored", "src/map/mod.rs", "            span_of(points.into_iter().map(|p| p.2), sweep, &lc)", "            None", SCALES_LIB),
