@@ -2026,6 +2026,15 @@ values = ["solid", "irw"]
         Sweep::parse(&text, Path::new("pts.toml")).unwrap()
     }
 
+    /// How many pixels of a drawn map are of colour `rgb` (any alpha).
+    fn pixels_of(d: &Drawn, rgb: [u8; 3]) -> usize {
+        d.canvas
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| p[..3] == rgb)
+            .count()
+    }
+
     /// A temporary folder holding `text` as its `variants.csv`, and that file's path.
     fn written(text: impl AsRef<[u8]>) -> (tempdir::Dir, std::path::PathBuf) {
         let dir = tempdir::Dir::new();
@@ -2290,13 +2299,7 @@ values = ["solid", "irw"]
         assert!(d.caption.contains("unstable at 3.6 km/h (below the range)"));
         let rgb = |c: [u8; 4]| [c[0], c[1], c[2]];
         let (top, bottom) = (rgb(OVER_COLOR), rgb(UNDER_COLOR));
-        let count = |c: [u8; 3]| {
-            d.canvas
-                .rgba
-                .chunks_exact(4)
-                .filter(|p| p[..3] == c)
-                .count()
-        };
+        let count = |c: [u8; 3]| pixels_of(&d, c);
         // The column of ix 0 fills a third of the box's width: many top pixels.
         assert!(
             count(top) > 10_000 && count(bottom) > 1_000,
@@ -2313,7 +2316,7 @@ values = ["solid", "irw"]
         };
         let d = draw(&s, &csv, &div, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
         let (over, under) = crate::render::heatmap::beyond_colors(Colormap::Diverging);
-        let count = |c: [u8; 4]| d.canvas.rgba.chunks_exact(4).filter(|p| *p == c).count();
+        let count = |c: [u8; 4]| pixels_of(&d, [c[0], c[1], c[2]]);
         assert!(
             count(over) > 3 * count(under) && count(under) > 1_000,
             "{} {}",
@@ -2380,13 +2383,7 @@ values = ["solid", "irw"]
             &Painter::Cpu,
         )
         .unwrap();
-        let named = |d: &Drawn, c: [u8; 3]| {
-            d.canvas
-                .rgba
-                .chunks_exact(4)
-                .filter(|p| p[..3] == c)
-                .count()
-        };
+        let named = pixels_of;
         // The same points all found: white only off the points.
         let found = csv_text(&sampled, |_, cells| {
             cells[0] = "stable".into();
@@ -2786,12 +2783,7 @@ values = ["solid", "irw"]
         // The slowest cells take the map's bottom colour: a whole column of cells, not
         // only the colour bar's last rows (centred, they would lie in its red half).
         let bottom = Colormap::Diverging.lookup(0.0).unwrap();
-        let n = d
-            .canvas
-            .rgba
-            .chunks_exact(4)
-            .filter(|p| p[..3] == bottom)
-            .count();
+        let n = pixels_of(&d, bottom);
         assert!(n > 10_000, "{n} pixels of the bottom colour");
         // The growth rate is signed: its maps stay centred (`Heatmap::signed`).
         let kind = s.scenario.kind;
@@ -2838,13 +2830,7 @@ values = ["solid", "irw"]
             &Painter::Cpu,
         )
         .unwrap();
-        let count = |c: [u8; 3]| {
-            d.canvas
-                .rgba
-                .chunks_exact(4)
-                .filter(|p| p[..3] == c)
-                .count()
-        };
+        let count = |c: [u8; 3]| pixels_of(&d, c);
         // The unstable column of cells is the scale's end (-0.1 of a range centred on 0,
         // +-0.1): the dark red, over a whole column of cells, not the colour bar's rows.
         let dark_red = [0x67, 0x00, 0x1f];
@@ -2910,14 +2896,7 @@ values = ["solid", "irw"]
                 ..spec(Reduce::Slice)
             };
             let d = draw(&s, &csv, &sp, 1, (640, 480), &prov, &Painter::Cpu).unwrap();
-            let count = |k: usize| {
-                let c = Colormap::Viridis.table()[k];
-                d.canvas
-                    .rgba
-                    .chunks_exact(4)
-                    .filter(|p| p[..3] == c)
-                    .count()
-            };
+            let count = |k: usize| pixels_of(&d, Colormap::Viridis.table()[k]);
             // Pixels of the top entry and of the bottom one; the colour bar has a few.
             (count(255), count(0), d.caption)
         };

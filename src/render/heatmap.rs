@@ -429,7 +429,8 @@ impl Heatmap {
     ///
     /// This is the shared, testable core that any other renderer must
     /// reproduce exactly: diverged cells the dark of [`hatch_colors`], `NaN` cells
-    /// [`NO_VALUE_COLOR`], all others
+    /// [`no_value_color`], `±inf` cells the over and under colours
+    /// ([`beyond_colors`]), all others
     /// `colormap.lookup(normalize(v, lo, hi))` with `(lo, hi)` from
     /// [`Heatmap::value_range`] (`(0, 1)` when that is `None`).
     pub fn cells_rgba(&self) -> Vec<u8> {
@@ -1279,7 +1280,8 @@ impl HeatPanel {
     /// `dims = (nx, ny)` cell grid scaled to it, nearest cell (pixel column `px` shows
     /// cell column `px * nx / w`, pixel row `py` cell row `ny - 1 - py * ny / h`: row
     /// 0 at the bottom; [`ShownCells`]), each cell through the colormap over `(lo, hi)`
-    /// ([`normalize`], [`Colormap::lookup`]), `NaN` cells [`NO_VALUE_COLOR`], hatched
+    /// ([`normalize`], [`Colormap::lookup`]), `NaN` cells [`no_value_color`], `±inf`
+    /// cells [`beyond_colors`], hatched
     /// cells striped ([`hatch`], in canvas coordinates: the layer's top-left pixel is
     /// at `origin` on the canvas, so that neighbouring cells and panels join
     /// seamlessly), and `lines` over them ([`super::lines::draw`] and
@@ -1368,7 +1370,8 @@ pub struct ShownCells {
     pub nc: usize,
     /// The code of each cell shown, row-major: pixel `(px, py)` shows
     /// `codes[rows[py] * nc + cols[px]]`, its colormap entry ([`cell_index`], 0..=255),
-    /// [`CODE_EMPTY`] or [`CODE_HATCHED`]. Empty when the grid or the box is.
+    /// [`CODE_EMPTY`], [`CODE_HATCHED`], [`CODE_OVER`] or [`CODE_UNDER`]. Empty when the grid or
+    /// the box is.
     pub codes: Vec<u32>,
 }
 
