@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
-use crate::render::contour::round_levels;
+use crate::render::contour::{round_levels, Side};
 use crate::render::heatmap::{beyond_names, BoundaryLine, Contents, Painter, FLAG_DIVERGED};
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
@@ -229,9 +229,17 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
         shares: &[],
         hatched: main.hatched,
         title_speed,
-        boundary: ["growth_rate", "damping_ratio"]
-            .contains(&column.name)
-            .then_some(crate::scenario::Boundary::Level(0.0)),
+        // Zero is the linear verdict's change: unstable above it for a growth rate,
+        // below it for a damping ratio.
+        boundary: match column.name {
+            "growth_rate" => Some(Side::Above),
+            "damping_ratio" => Some(Side::Below),
+            _ => None,
+        }
+        .map(|unstable| crate::scenario::Boundary::Level {
+            value: 0.0,
+            unstable,
+        }),
         // Signed, unstable above zero (`linear_stability`'s growth rate at its speed)
         // or without a verdict (the two rates' difference): red above zero. The damping
         // ratio, red below zero, has a map of its own.
@@ -1172,7 +1180,13 @@ fn levels(spec: &MapSpec, lay: &Layout, range: Option<(f64, f64)>) -> Vec<Contou
     let vals: Vec<f64> = match &spec.contour {
         Levels::Values(v) => v.iter().map(|x| x * scale).collect(),
         Levels::Default => match (m.boundary, range) {
-            (Some(Boundary::Level(b)), _) => vec![b * scale],
+            (Some(Boundary::Level { value, unstable }), _) => {
+                return vec![ContourLevel {
+                    value: value * scale,
+                    label: fmt_num(value * scale),
+                    ticks: Some(unstable),
+                }];
+            }
             // Drawn from its own column ([`read_flags`]), not as a level of the metric.
             (Some(Boundary::Flag { .. }), _) => Vec::new(),
             (None, Some((lo, hi))) => round_levels(lo, hi, AUTO_LEVELS),
@@ -1183,6 +1197,7 @@ fn levels(spec: &MapSpec, lay: &Layout, range: Option<(f64, f64)>) -> Vec<Contou
         .map(|v| ContourLevel {
             value: v,
             label: fmt_num(v),
+            ticks: None,
         })
         .collect()
 }
@@ -1266,6 +1281,7 @@ pub fn draw(
                 heat.boundary = Some(BoundaryLine {
                     level: 0.5,
                     legend: legend.to_string(),
+                    ticks: Some(Side::Above),
                 });
                 read_flags(sweep, csv, &lay, spec.others, col)?
             }
@@ -1311,12 +1327,15 @@ pub fn draw(
             shows.levels.retain(|&d| d);
         }
         let lines = MapLines {
-            boundary: heat.boundary.as_ref().map(|b| b.legend.clone()),
+            boundary: heat
+                .boundary
+                .as_ref()
+                .map(|b| (b.legend.clone(), b.ticks.is_some())),
             levels: heat
                 .contours
                 .iter()
                 .zip(&shows.levels)
-                .map(|(c, &d)| (c.value, d))
+                .map(|(c, &d)| (c.value, d, c.ticks))
                 .collect(),
             empty: Vec::new(),
         };
@@ -1420,8 +1439,10 @@ enum Drawing {
 /// plot's series that draw nothing (their legend labels).
 #[derive(Default)]
 struct MapLines {
-    boundary: Option<String>,
-    levels: Vec<(f64, bool)>,
+    /// The boundary's legend, and whether its ticks mark its unstable side.
+    boundary: Option<(String, bool)>,
+    /// Each level, whether a line shows it, and the side its ticks mark as unstable.
+    levels: Vec<(f64, bool, Option<Side>)>,
     empty: Vec<String>,
 }
 
@@ -1494,12 +1515,21 @@ fn what_it_shows(
         }
     };
     let mut said = Vec::new();
-    if let Some(legend) = lines.boundary.as_ref().filter(|_| shows.boundary) {
-        said.push(format!("black line: {legend}"));
+    if let Some((legend, ticked)) = lines.boundary.as_ref().filter(|_| shows.boundary) {
+        let ticks = if *ticked {
+            ", ticked on its unstable side"
+        } else {
+            ""
+        };
+        said.push(format!("black line: {legend}{ticks}"));
     }
+    // The plain levels (a ticked one is named below, as the boundary it is).
     let level = |drawn: bool| -> Vec<f64> {
-        let v = lines.levels.iter().filter(|(_, d)| *d == drawn);
-        v.map(|(v, _)| *v).collect()
+        let v = lines
+            .levels
+            .iter()
+            .filter(|l| l.1 == drawn && l.2.is_none());
+        v.map(|l| l.0).collect()
     };
     let (drawn, not) = (level(true), level(false));
     // Levels with their unit; a pure number's "-" is no unit to write.
@@ -1510,6 +1540,20 @@ fn what_it_shows(
     if !drawn.is_empty() {
         let s = if drawn.len() == 1 { "" } else { "s" };
         said.push(format!("contour{s} at {}{unit}", list(&drawn)));
+    }
+    // A stability boundary's level, ticked where the variants are unstable.
+    for &(v, drawn, side) in &lines.levels {
+        let side = match side {
+            Some(Side::Above) => "above",
+            Some(Side::Below) => "below",
+            None => continue,
+        };
+        let v = fmt_num(v);
+        said.push(if drawn {
+            format!("contour at {v}{unit}: stability boundary, ticked on its unstable side ({side} {v}{unit})")
+        } else {
+            format!("no value reaches {v}{unit}, the stability boundary (no line)")
+        });
     }
     if !not.is_empty() {
         said.push(format!("no value reaches {}{unit} (no line)", list(&not)));
@@ -2762,6 +2806,40 @@ values = ["solid", "irw"]
             with > bare + 100,
             "with the verdicts {with} dark pixels, without {bare}"
         );
+        // Its ticks point into the unstable cells: the solid slice's peak |y| map (no
+        // values, grey cells), the boundary between conicity columns 1 and 2 in the
+        // middle, the line's dark pixels beside it to the right (higher conicity,
+        // unstable) and none to the left (grey cells, the white halo).
+        let d = draw(
+            &s,
+            &csv,
+            &MapSpec::of("peak_y"),
+            1,
+            (600, 400),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        let (w, h) = (d.canvas.width, d.canvas.height);
+        let line = |x: u32| {
+            (h * 15 / 100..h * 80 / 100)
+                .filter(|&y| d.canvas.pixel(x, y)[..3].iter().all(|&c| c < 110))
+                .count()
+        };
+        let xb = (w / 5..w * 4 / 5).max_by_key(|&x| line(x)).unwrap();
+        let (left, right): (usize, usize) = (
+            (xb - 4..=xb - 2).map(line).sum(),
+            (xb + 2..=xb + 4).map(line).sum(),
+        );
+        assert!(
+            line(xb) > 100,
+            "the boundary at x {xb}: {} pixels",
+            line(xb)
+        );
+        assert!(
+            right > 30 && left == 0,
+            "ticks: {left} px left, {right} px right"
+        );
     }
 
     /// Regression (`render --metric peak_y --colormap rdbu` drew a colour bar from
@@ -2856,6 +2934,41 @@ values = ["solid", "irw"]
         // growth rate at the title's speed) follows the same rule.
         let own = &kind.columns()[kind.column("growth_rate").unwrap()];
         assert_eq!(metric_of(&s, own).0.colormap, Colormap::Diverging);
+    }
+
+    /// A level boundary is ticked on the side its map paints red, the unstable side
+    /// (a damping ratio below 0, a growth rate above), in every scenario's table and
+    /// in the rule for columns without a map of their own (a verdict's boundary,
+    /// ticked into its `unstable` cells: `the_stability_boundary_is_the_verdicts_edge…`).
+    #[test]
+    fn every_stability_boundary_is_ticked_on_its_red_side() {
+        let is_red = |[r, g, b]: [u8; 3]| r > g + 40 && r > b + 40;
+        let check = |m: &MapMetric| match m.boundary {
+            Some(Boundary::Level { unstable, .. }) => {
+                let end = if unstable == Side::Above { 1.0 } else { 0.0 };
+                assert!(
+                    is_red(m.colormap.lookup(end).unwrap()),
+                    "{}: ticked {unstable:?}, painted {:?} there",
+                    m.column,
+                    m.colormap.lookup(end)
+                );
+                1
+            }
+            _ => 0,
+        };
+        let mut levels = 0;
+        for kind in crate::scenario::ScenarioKind::ALL {
+            for m in kind.maps() {
+                levels += check(m);
+            }
+        }
+        assert!(levels >= 1, "no level boundary in any table");
+        let s = sweep();
+        let kind = s.scenario.kind;
+        for name in ["growth_rate", "damping_ratio"] {
+            let (m, _) = metric_of(&s, &kind.columns()[kind.column(name).unwrap()]);
+            assert_eq!(check(&m), 1, "{name}");
+        }
     }
 
     /// Regression (a critical-speed sweep's V_B and V_A maps each spanned their own
@@ -3156,7 +3269,7 @@ values = ["solid", "irw"]
         };
         let lines = MapLines {
             boundary: None,
-            levels: vec![(0.5, true), (0.55, true), (0.9, false)],
+            levels: vec![(0.5, true, None), (0.55, true, None), (0.9, false, None)],
             empty: Vec::new(),
         };
         let words = |unit| Words {

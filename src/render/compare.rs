@@ -8,6 +8,7 @@
 //! device the two images are expected to be identical; the allowance for a
 //! hardware GPU is one level per channel, and [`MapComparison::passed`] applies it.
 
+use super::contour::Side;
 use super::gpu::MapRenderer;
 use super::heatmap::{HeatPanel, Painter, FLAG_DIVERGED};
 use super::{Colormap, ContourLevel, HeatAxis, Heatmap};
@@ -143,15 +144,18 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
         ContourLevel {
             value: 10.0,
             label: "10".into(),
+            ticks: Some(Side::Below),
         },
         ContourLevel {
             value: 1e-4,
             label: String::new(),
+            ticks: Some(Side::Above),
         },
     ];
     heat.boundary = Some(super::heatmap::BoundaryLine {
         level: 0.5,
         legend: "stability boundary".into(),
+        ticks: Some(Side::Above),
     });
     heat.above_label = "above".into();
     heat.below_label = "below".into();

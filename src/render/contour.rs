@@ -70,6 +70,17 @@
 
 use std::collections::HashMap;
 
+/// The side of a level a line's ticks point to (matplotlib's `TickedStroke`): the
+/// side a map's stability boundary marks as unstable. [`contour_lines`] and
+/// [`cell_edges`] orient their lines with [`Side::Above`] on the left.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The values `>= level` (a verdict's `unstable = 1`, a growth rate above 0).
+    Above,
+    /// The values `< level` (a damping ratio below 0).
+    Below,
+}
+
 /// One iso-line: a maximal chain of marching-squares segments.
 ///
 /// `points` are in grid coordinates (`x = i + fraction`, `y = j +

@@ -30,7 +30,7 @@
 use std::path::Path;
 
 pub use super::colormap::Colormap;
-use super::contour::contour_lines;
+use super::contour::{contour_lines, Side};
 use super::lines::Lines;
 use super::plot::{draw_centered, fit_text, nice_ticks};
 use super::raster::{Canvas, Rect, RenderError, GLYPH_SIZE};
@@ -160,6 +160,12 @@ const CONTOUR_WIDTH: f64 = 1.5;
 const CONTOUR_HALO: f64 = 0.75;
 /// Colour of a contour line's halo.
 const CONTOUR_HALO_COLOR: [u8; 4] = [255, 255, 255, 255];
+/// Distance between the ticks along a ticked line [px], measured along the line
+/// ([`side_ticks`]; matplotlib's `TickedStroke` spaces its ticks 10 pt, 14 px at
+/// 100 dpi, apart).
+const TICK_SPACING: f64 = 8.0;
+/// Length of a tick from the line's centre [px], square to the line.
+const TICK_LENGTH: f64 = 5.0;
 /// Background of a scatter plot's box.
 const SCATTER_BG: [u8; 4] = [248, 248, 248, 255];
 /// Radius of a scattered point [px].
@@ -798,7 +804,11 @@ impl Heatmap {
                 (has_div, hatched_label, Swatch::Hatched),
                 (has_above, self.above_label.as_str(), Swatch::Fill(over)),
                 (has_below, self.below_label.as_str(), Swatch::Fill(under)),
-                (has_boundary, boundary_label, Swatch::Line),
+                (
+                    has_boundary,
+                    boundary_label,
+                    Swatch::Line(self.boundary.as_ref().and_then(|b| b.ticks)),
+                ),
             ];
             for &(present, label, swatch) in &entries {
                 if !present {
@@ -827,12 +837,29 @@ impl Heatmap {
                         );
                         draw_disc(&mut canvas, centre, c, sw.inflate(2));
                     }
-                    Swatch::Line => {
+                    Swatch::Line(ticks) => {
                         // The line as the data layer strokes it: 1.5 px, centred.
                         let cy = sw.y + sw.h / 2;
                         for sx in sw.x..sw.x + sw.w {
                             canvas.blend_pixel(sx as i64, cy as i64, CONTOUR, 1.0);
                             canvas.blend_pixel(sx as i64, cy as i64 + 1, CONTOUR, 0.5);
+                        }
+                        // Its ticks as [`side_ticks`] spaces them along a line drawn
+                        // left to right, whose above side is its left: up.
+                        if let Some(side) = ticks {
+                            let (from, to) = match side {
+                                Side::Above => (cy - TICK_LENGTH as i32, cy - 1),
+                                Side::Below => (cy + 2, cy + 1 + TICK_LENGTH as i32),
+                            };
+                            let mut at = TICK_SPACING / 2.0;
+                            while at < sw.w as f64 {
+                                let sx = sw.x as i64 + at as i64;
+                                for sy in from..=to {
+                                    canvas.blend_pixel(sx, sy as i64, CONTOUR, 1.0);
+                                    canvas.blend_pixel(sx + 1, sy as i64, CONTOUR, 0.5);
+                                }
+                                at += TICK_SPACING;
+                            }
                         }
                     }
                     Swatch::Hatched => {
@@ -1026,12 +1053,14 @@ impl Heatmap {
         // one wait until all are marked; the rest become pieces at once, so that only
         // lines long enough to carry a label are held (a noisy field's many small
         // loops are not), and nothing is held when no level is labelled.
-        /// A line of level `k` that may carry its label, in the plot box's pixels.
+        /// A line of level `k` that may carry its label, in the plot box's pixels, and
+        /// its ticks.
         struct Waiting {
             k: usize,
             id: u32,
             closed: bool,
             pts: Vec<(f64, f64)>,
+            ticks: Vec<[(f64, f64); 2]>,
         }
         fn whole(lines: &mut Lines, mut pts: Vec<(f64, f64)>, closed: bool) {
             if closed {
@@ -1042,6 +1071,34 @@ impl Heatmap {
             lines
                 .segments
                 .extend(super::lines::segments([pts.as_slice()]));
+        }
+        /// The ticks of a line of `pts` (`closed`: the last point joins the first) on
+        /// `side`, each given to the clearance as a line of `id` (no label sits on
+        /// them, its own line's neither).
+        fn ticks_of(
+            pts: &[(f64, f64)],
+            closed: bool,
+            side: Side,
+            phase: &mut f64,
+            clear: Option<&mut super::clabel::Clearance>,
+            id: u32,
+        ) -> Vec<[(f64, f64); 2]> {
+            let mut ticks = Vec::new();
+            side_ticks(pts, side, phase, &mut ticks);
+            if closed && pts.len() > 2 {
+                side_ticks(&[pts[pts.len() - 1], pts[0]], side, phase, &mut ticks);
+            }
+            if let Some(cl) = clear {
+                for t in &ticks {
+                    cl.add_line(id, t, false);
+                }
+            }
+            ticks
+        }
+        fn add_ticks(lines: &mut Lines, ticks: &[[(f64, f64); 2]]) {
+            lines
+                .segments
+                .extend(super::lines::segments(ticks.iter().map(|t| t.as_slice())));
         }
         let labelled = self.contours.iter().any(|c| !c.label.is_empty());
         let mut clear = labelled.then(|| super::clabel::Clearance::new(w, h));
@@ -1065,6 +1122,13 @@ impl Heatmap {
                 if let Some(cl) = clear.as_mut() {
                     cl.add_line(id, &pts, line.closed);
                 }
+                let ticks = match c.ticks {
+                    Some(side) => {
+                        let mut phase = TICK_SPACING / 2.0;
+                        ticks_of(&pts, line.closed, side, &mut phase, clear.as_mut(), id)
+                    }
+                    None => Vec::new(),
+                };
                 // An unlabelled level keeps its lines whole.
                 if !c.label.is_empty() && super::clabel::carries(&pts, line.closed, tw) {
                     waiting.push(Waiting {
@@ -1072,19 +1136,29 @@ impl Heatmap {
                         id,
                         closed: line.closed,
                         pts,
+                        ticks,
                     });
                 } else {
                     whole(&mut lines, pts, line.closed);
+                    add_ticks(&mut lines, &ticks);
                 }
                 id = id.saturating_add(1).min(u32::MAX - 2);
             }
         }
         // The boundary: whole lines, which labels keep clear of as of any line.
+        // Its runs are one line for the ticks' spacing: a staircase of cells smaller
+        // than the spacing is ticked as evenly as a straight edge.
         if let Some((field, level)) = self.boundary_of(panel) {
+            let side = self.boundary.as_ref().and_then(|b| b.ticks);
+            let mut phase = TICK_SPACING / 2.0;
             for line in super::contour::cell_edges(field, nx, ny, level) {
                 let pts = in_box(&line.points);
                 if let Some(cl) = clear.as_mut() {
                     cl.add_line(id, &pts, line.closed);
+                }
+                if let Some(side) = side {
+                    let ticks = ticks_of(&pts, line.closed, side, &mut phase, clear.as_mut(), id);
+                    add_ticks(&mut lines, &ticks);
                 }
                 whole(&mut lines, pts, line.closed);
                 id = id.saturating_add(1).min(u32::MAX - 2);
@@ -1099,7 +1173,14 @@ impl Heatmap {
         let Some(cl) = clear.as_mut() else {
             return (lines, labels);
         };
-        for Waiting { k, id, closed, pts } in waiting {
+        for Waiting {
+            k,
+            id,
+            closed,
+            pts,
+            ticks,
+        } in waiting
+        {
             let c = &self.contours[k];
             let tw = Canvas::text_width(&c.label, 1) as f64;
             let fits = |at: (f64, f64), angle: f64| {
@@ -1116,6 +1197,18 @@ impl Heatmap {
                     lines.segments.extend(super::lines::segments(
                         lab.pieces.iter().map(|p| p.as_slice()),
                     ));
+                    // The ticks of the line's break under the label go with it.
+                    let (hw, hh) = (0.5 * (tw + CONTOUR_WIDTH) + 1.0, 0.5 * th + 1.0);
+                    let (s, co) = lab.angle.sin_cos();
+                    let under = |p: (f64, f64)| {
+                        let (dx, dy) = (p.0 - lab.at.0, p.1 - lab.at.1);
+                        (co * dx + s * dy).abs() <= hw && (-s * dx + co * dy).abs() <= hh
+                    };
+                    let kept: Vec<_> = ticks
+                        .into_iter()
+                        .filter(|t| !under(t[0]) && !under(t[1]))
+                        .collect();
+                    add_ticks(&mut lines, &kept);
                     taken.push(lab.at);
                     labels.push(Label {
                         at: (lab.at.0 + x0, lab.at.1 + y0),
@@ -1123,10 +1216,53 @@ impl Heatmap {
                         text: c.label.as_str(),
                     });
                 }
-                None => whole(&mut lines, pts, closed),
+                None => {
+                    whole(&mut lines, pts, closed);
+                    add_ticks(&mut lines, &ticks);
+                }
             }
         }
         (lines, labels)
+    }
+}
+
+/// Ticks along the line over `pts` (in the plot box's pixels, y down; non-finite
+/// points are breaks) on `side` of the level it is a line of, pushed to `out` as
+/// two-point pieces: matplotlib's `patheffects.TickedStroke` at angle 90°, a map's
+/// stability boundary ticked on its unstable side. The lines of [`super::contour`] run
+/// with [`Side::Above`] on their left in the map's own coordinates (y up), which is
+/// their right on the canvas (y down): a piece of direction `(ex, ey)` has the above
+/// side towards `(ey, -ex)`. One tick every [`TICK_SPACING`] px of line, the first
+/// `*phase` px from its start, each [`TICK_LENGTH`] px long square to the piece it
+/// stands on; on return `*phase` is the distance from the line's end to its next
+/// tick, so that the pieces of one line (a boundary's runs) keep its spacing. At most
+/// one tick per [`TICK_SPACING`] px of line and one per piece.
+fn side_ticks(pts: &[(f64, f64)], side: Side, phase: &mut f64, out: &mut Vec<[(f64, f64); 2]>) {
+    let sign = match side {
+        Side::Above => 1.0,
+        Side::Below => -1.0,
+    };
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = ex.hypot(ey);
+        if !(len.is_finite() && len > 0.0 && phase.is_finite()) {
+            continue;
+        }
+        if *phase <= len {
+            let count = ((len - *phase) / TICK_SPACING).floor() as usize + 1;
+            let (nx, ny) = (
+                sign * ey / len * TICK_LENGTH,
+                -sign * ex / len * TICK_LENGTH,
+            );
+            for k in 0..count {
+                let t = (*phase + k as f64 * TICK_SPACING) / len;
+                let p = (a.0 + t * ex, a.1 + t * ey);
+                out.push([p, (p.0 + nx, p.1 + ny)]);
+            }
+            *phase += count as f64 * TICK_SPACING;
+        }
+        *phase -= len;
     }
 }
 
@@ -1158,8 +1294,8 @@ enum Swatch {
     Fill([u8; 4]),
     /// A box of the hatching.
     Hatched,
-    /// A stretch of contour line.
-    Line,
+    /// A stretch of contour line, ticked on this side of its level.
+    Line(Option<Side>),
     /// A scattered-points map's point of this colour.
     Point([u8; 4]),
 }
@@ -1444,6 +1580,10 @@ pub struct ContourLevel {
     pub value: f64,
     /// The text written on the line.
     pub label: String,
+    /// Ticks along its lines pointing to this side ([`side_ticks`]; a damping
+    /// ratio's 0, the linear stability boundary, ticked on its unstable side, below);
+    /// `None`: a plain line.
+    pub ticks: Option<Side>,
 }
 
 /// [`Heatmap::boundary`]: the edges between the cells of each panel's
@@ -1458,6 +1598,10 @@ pub struct BoundaryLine {
     pub level: f64,
     /// What the legend calls the line.
     pub legend: String,
+    /// Ticks along the line pointing to this side of `level` ([`side_ticks`]; the
+    /// verdict's `unstable` side, above), shown in its legend swatch too; `None`: a
+    /// plain line.
+    pub ticks: Option<Side>,
 }
 
 /// Diverged-cell hatching over `colormap`: its dark colour with light diagonal
@@ -1865,6 +2009,7 @@ mod tests {
             .map(|&v| ContourLevel {
                 value: v,
                 label: format!("{v}"),
+                ticks: None,
             })
             .collect()
     }
@@ -2452,6 +2597,7 @@ mod tests {
         h.contours = vec![ContourLevel {
             value: radius,
             label: String::new(),
+            ticks: None,
         }];
         let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
@@ -2522,6 +2668,7 @@ mod tests {
         h.contours = vec![ContourLevel {
             value: 9.5,
             label: "9.5".into(),
+            ticks: None,
         }];
         let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();
@@ -2577,6 +2724,178 @@ mod tests {
         assert!(nearest < 0.5, "{nearest}");
     }
 
+    /// The ticks among a panel's contour pieces (each [`TICK_LENGTH`] long; the lines
+    /// of the tests' fields are cells long), as (base, tip) in the plot box's pixels.
+    fn ticks_among(lines: &Lines) -> Vec<((f64, f64), (f64, f64))> {
+        let k = super::super::lines::SUBPIXEL as f64;
+        lines
+            .segments
+            .iter()
+            .map(|s| {
+                (
+                    (s.ax as f64 / k, s.ay as f64 / k),
+                    (s.bx as f64 / k, s.by as f64 / k),
+                )
+            })
+            .filter(|(a, b)| ((b.0 - a.0).hypot(b.1 - a.1) - TICK_LENGTH).abs() < 0.02)
+            .collect()
+    }
+
+    /// A stability boundary's ticks (matplotlib's `TickedStroke`) stand on its line,
+    /// one every [`TICK_SPACING`] px along it from half a spacing after its start, and
+    /// point [`TICK_LENGTH`] px square to it into the side asked for: a 0/1 field
+    /// that changes between columns 11 and 12 (unstable from 12) is ticked to the
+    /// right, mirrored to the left, with `Side::Below` the other way; one that
+    /// changes between rows 5 and 6 is ticked up; a staircase's runs keep one spacing
+    /// between them, and each of its ticks ends in an unstable cell. Without ticks
+    /// asked for, there are none.
+    #[test]
+    fn a_ticked_boundary_s_ticks_point_to_its_unstable_side() {
+        let (nx, ny) = (20usize, 12usize);
+        let mut h = grid(nx, ny, |_, _| 0.0);
+        h.width = 600;
+        h.height = 400;
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let (cw, ch) = (plot.w as f64 / nx as f64, plot.h as f64 / ny as f64);
+        let field = |f: &dyn Fn(usize, usize) -> bool| -> Vec<f64> {
+            (0..ny)
+                .flat_map(|iy| (0..nx).map(move |ix| (ix, iy)))
+                .map(|(ix, iy)| if f(ix, iy) { 1.0 } else { 0.0 })
+                .collect()
+        };
+        let ticks = |h: &mut Heatmap, side: Option<Side>, f: &dyn Fn(usize, usize) -> bool| {
+            h.boundary = Some(BoundaryLine {
+                level: 0.5,
+                legend: "stability boundary".into(),
+                ticks: side,
+            });
+            let mut panel = h.panel_list()[0].clone();
+            panel.boundary = field(f);
+            ticks_among(&h.contours_of(&panel, plot).0)
+        };
+        let near = |a: f64, b: f64| (a - b).abs() < 0.01;
+        // Bases one spacing apart along a straight line of length `len`, the first
+        // half a spacing from its start.
+        let spaced = |mut along: Vec<f64>, len: f64| {
+            along.sort_by(f64::total_cmp);
+            let n = ((len - TICK_SPACING / 2.0) / TICK_SPACING).floor() as usize + 1;
+            assert_eq!(along.len(), n, "{along:?} over {len} px");
+            // (The line runs either way.)
+            let ends = (along[0], len - along[along.len() - 1]);
+            let half = TICK_SPACING / 2.0;
+            assert!(near(ends.0, half) || near(ends.1, half), "ends {ends:?}");
+            for w in along.windows(2) {
+                assert!(near(w[1] - w[0], TICK_SPACING), "{w:?}");
+            }
+        };
+        let xb = 12.0 * cw;
+        for (unstable_right, side, dx) in [
+            (true, Side::Above, TICK_LENGTH),
+            (false, Side::Above, -TICK_LENGTH),
+            (true, Side::Below, -TICK_LENGTH),
+        ] {
+            let t = ticks(&mut h, Some(side), &|ix, _| (ix >= 12) == unstable_right);
+            for &(b, tip) in &t {
+                assert!(
+                    near(b.0, xb) && near(tip.0, xb + dx) && near(tip.1, b.1),
+                    "{b:?} {tip:?}"
+                );
+            }
+            spaced(t.iter().map(|t| t.0 .1).collect(), plot.h as f64);
+        }
+        let yb = plot.h as f64 - 6.0 * ch;
+        let t = ticks(&mut h, Some(Side::Above), &|_, iy| iy >= 6);
+        for &(b, tip) in &t {
+            assert!(
+                near(b.1, yb) && near(tip.1, yb - TICK_LENGTH) && near(tip.0, b.0),
+                "{b:?} {tip:?}"
+            );
+        }
+        spaced(t.iter().map(|t| t.0 .0).collect(), plot.w as f64);
+        // A staircase: unstable where ix + iy >= 16, 12 steps a cell wide and high.
+        let stair = |ix: usize, iy: usize| ix + iy >= 16;
+        let t = ticks(&mut h, Some(Side::Above), &stair);
+        // Its length: every vertical and horizontal edge between cells on either side.
+        let v = (0..ny)
+            .flat_map(|iy| (0..nx - 1).map(move |ix| (ix, iy)))
+            .filter(|&(ix, iy)| stair(ix, iy) != stair(ix + 1, iy))
+            .count() as f64;
+        let hz = (0..ny - 1)
+            .flat_map(|iy| (0..nx).map(move |ix| (ix, iy)))
+            .filter(|&(ix, iy)| stair(ix, iy) != stair(ix, iy + 1))
+            .count() as f64;
+        let len = v * ch + hz * cw;
+        let n = ((len - TICK_SPACING / 2.0) / TICK_SPACING).floor() as usize + 1;
+        assert_eq!(t.len(), n, "{} ticks over {len} px of staircase", t.len());
+        for &(_, tip) in &t {
+            let (ix, iy) = (
+                (tip.0 / cw) as usize,
+                ((plot.h as f64 - tip.1) / ch) as usize,
+            );
+            assert!(
+                stair(ix, iy),
+                "a tick ends in stable cell ({ix}, {iy}) at {tip:?}"
+            );
+        }
+        assert!(ticks(&mut h, None, &stair).is_empty());
+    }
+
+    /// A level's ticks point to its side asked for, `Side::Below` to the lower values
+    /// (a damping ratio's unstable side), and a labelled level drops those under its
+    /// label with the line: a ramp along x, level 9.5, ticked towards lower x.
+    #[test]
+    fn a_ticked_level_s_ticks_point_to_its_side_and_leave_its_label_clear() {
+        let mut h = grid(20, 12, |ix, _| ix as f64);
+        h.width = 600;
+        h.height = 400;
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let panel = h.panel_list()[0].clone();
+        let xl = 10.0 * plot.w as f64 / 20.0;
+        let near = |a: f64, b: f64| (a - b).abs() < 0.01;
+        for side in [Side::Below, Side::Above] {
+            h.contours = vec![ContourLevel {
+                value: 9.5,
+                label: String::new(),
+                ticks: Some(side),
+            }];
+            let dx = if side == Side::Below {
+                -TICK_LENGTH
+            } else {
+                TICK_LENGTH
+            };
+            let t = ticks_among(&h.contours_of(&panel, plot).0);
+            assert!(t.len() > 10, "{t:?}");
+            for &(b, tip) in &t {
+                assert!(
+                    near(b.0, xl) && near(tip.0, xl + dx),
+                    "{side:?}: {b:?} {tip:?}"
+                );
+            }
+            h.contours[0].label = "9.5".into();
+            let (lines, labels) = h.contours_of(&panel, plot);
+            let labelled = ticks_among(&lines);
+            assert_eq!(labels.len(), 1);
+            let at = (
+                labels[0].at.0 - plot.x as f64,
+                labels[0].at.1 - plot.y as f64,
+            );
+            let half = Canvas::text_width("9.5", 1) as f64 / 2.0;
+            assert!(labelled.len() < t.len());
+            for &(b, _) in &labelled {
+                assert!(
+                    (b.1 - at.1).abs() > half,
+                    "a tick at {b:?} under the label at {at:?}"
+                );
+            }
+            // The others are where they were.
+            assert!(labelled.iter().all(|x| t.contains(x)));
+        }
+        h.contours[0].ticks = None;
+        assert!(ticks_among(&h.contours_of(&panel, plot).0).is_empty());
+    }
+
     /// A boundary line runs where its own field crosses its level, not the values':
     /// a 0/1 field that changes between columns 11 and 12 gives one vertical line at
     /// grid x 11.5 over values that cross their own levels everywhere; unlabelled, it
@@ -2604,6 +2923,7 @@ mod tests {
         h.boundary = Some(BoundaryLine {
             level: 0.5,
             legend: "stability boundary".into(),
+            ticks: None,
         });
         let (lines, labels) = h.contours_of(&panel, plot);
         assert!(labels.is_empty(), "{labels:?}");
@@ -3043,6 +3363,7 @@ mod tests {
         h.contours = vec![ContourLevel {
             value: 2047.5,
             label: String::new(),
+            ticks: None,
         }];
         let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
         let plot = plot.unwrap();

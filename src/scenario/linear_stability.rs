@@ -126,7 +126,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             empty: None,
             hatched: &[Status::LinearFailed],
             title_speed: super::TitleSpeed::AtSpeed,
-            boundary: Some(super::Boundary::Level(0.0)),
+            boundary: Some(super::Boundary::Level {
+                value: 0.0,
+                unstable: crate::render::contour::Side::Below,
+            }),
             colormap: crate::render::Colormap::DivergingRedLow,
             beyond: None,
         },

@@ -94,12 +94,18 @@ pub const SEARCH_BEYOND: Beyond = Beyond {
 /// Where a map's stability boundary runs ([`MapMetric::boundary`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Boundary {
-    /// Where the metric crosses this value, in the column's unit: a labelled contour
+    /// Where the metric crosses `value`, in the column's unit: a labelled contour
     /// (the damping ratio of the least damped eigenvalue: 0, where the linear verdict
-    /// changes).
-    Level(f64),
+    /// changes), ticked on its `unstable` side (the damping ratio's: below).
+    Level {
+        /// The level, in the column's unit.
+        value: f64,
+        /// The side of it where the variants are unstable, which its ticks mark.
+        unstable: crate::render::contour::Side,
+    },
     /// The edge between the cells whose boolean column `column` is false and those
-    /// where it is true, named `legend` in the legend (`stability_at_speed`'s
+    /// where it is true, ticked on the true side (the column says "unstable"), named
+    /// `legend` in the legend (`stability_at_speed`'s
     /// `unstable`: the verdict's boundary, not the growth rate's zero, which a field of
     /// limit cycles, growth rate 0 give or take the noise, crosses everywhere; and
     /// which runs along diverged cells too, where the growth rate has no value).

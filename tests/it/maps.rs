@@ -231,6 +231,7 @@ fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
     heat.contours = vec![ContourLevel {
         value: 1000.0,
         label: "1000".into(),
+        ticks: None,
     }];
     heat.width = 1200;
     heat.height = 900;

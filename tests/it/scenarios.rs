@@ -5,6 +5,8 @@ use crate::cli::{ok_in, Dir};
 use crate::physics::closed_form_critical_speed;
 use railsweep::consistency::{fresh_seed, SplitMix64};
 use railsweep::params::P;
+use railsweep::render::contour::Side;
+use railsweep::scenario::{Boundary, ScenarioKind};
 use railsweep::stability;
 use railsweep::sweep::{LinearSearch, Sweep};
 use std::collections::HashMap;
@@ -74,12 +76,17 @@ values = ["1 MN/m", "2 MN/m", "3 MN/m", "5 MN/m"]
 /// Every `linear_stability` column of every variant against an independent value: the
 /// critical speed against the closed form (0.5 %) and against the fine scan of
 /// `railsweep linear` (2 mm/s), the hunting frequency against the fine scan's, the
-/// growth rate and the least damping ratio against the full mode table at the speed;
-/// and every `.npy` array against the CSV.
+/// growth rate and the least damping ratio against the full mode table at the speed,
+/// and the side of the damping ratio's zero that its map ticks as unstable against the
+/// verdict; and every `.npy` array against the CSV.
 #[test]
 fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
     let dir = Dir::new();
-    dir.write("sweep.toml", WICKENS_LINEAR);
+    // At 300 km/h (83 m/s), between the variants' critical speeds (47 to 245 m/s):
+    // variants stable and unstable at the speed.
+    let text = WICKENS_LINEAR.replace("speed = \"100 km/h\"", "speed = \"300 km/h\"");
+    assert_ne!(text, WICKENS_LINEAR);
+    dir.write("sweep.toml", &text);
     let out = ok_in(&dir, &["run", "sweep.toml", "--out", "res"]);
     assert!(out.contains("24 variants"), "{out}");
     let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
@@ -89,7 +96,18 @@ fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
         let c = &r[k];
         (!c.is_empty()).then(|| c.parse().unwrap_or_else(|_| panic!("{k} = {c}")))
     };
+    // The side of its zero that the damping ratio's map ticks as unstable.
+    let damping = ScenarioKind::LinearStability
+        .maps()
+        .iter()
+        .find(|m| m.column == "damping_ratio")
+        .unwrap();
+    let Some(Boundary::Level { value, unstable }) = damping.boundary else {
+        panic!("the damping ratio's map has no level boundary")
+    };
     let mut found = 0;
+    // Variants on the stable and on the unstable side of it.
+    let mut sides = [0; 2];
     for (i, r) in rows.iter().enumerate() {
         let p = sweep.variant(i as u64);
         assert_eq!(num(r, "index"), Some(i as f64));
@@ -147,6 +165,21 @@ fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
                 .iter()
                 .map(|m| m.real.hypot(m.imag))
                 .fold(1.0, f64::max);
+        // The map's ticked side is the verdict's: a mode growing, the least damping
+        // ratio below zero (away from the verdict's tolerance).
+        let dr = least.damping_ratio;
+        let ticked = match unstable {
+            Side::Above => dr >= value,
+            Side::Below => dr < value,
+        };
+        if growth.abs() > tol {
+            assert_eq!(
+                ticked,
+                growth > tol,
+                "row {i}: damping ratio {dr}, growth {growth}"
+            );
+            sides[usize::from(ticked)] += 1;
+        }
         let unstable = growth > tol;
         assert_eq!(r["unstable"], unstable.to_string());
         assert_eq!(r["status"], if unstable { "unstable" } else { "stable" });
@@ -157,6 +190,11 @@ fn linear_stability_sweep_gives_the_closed_form_critical_speed_per_variant() {
         found >= 12,
         "only {found} of 24 variants have a V_A in range"
     );
+    println!(
+        "{} stable and {} unstable variants at the speed",
+        sides[0], sides[1]
+    );
+    assert!(sides[0] > 0 && sides[1] > 0, "{sides:?}");
     // The arrays hold the CSV's values, shaped as the grid.
     let axes = dir.json("res/npy/axes.json");
     assert_eq!(
