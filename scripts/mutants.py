@@ -276,6 +276,21 @@ ISSUE11_STUB = [
 # colours and extend triangles for values beyond the range searched, V_B and V_A on one scale.
 SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::", "render::contour::"]
 SCALES_GPU = SCALES_LIB + ["maps::gpu_and_cpu_draw_the_same_pixels"]
+TICKS_LIB = ["map::", "render::heatmap::", "render::contour::"]
+ISSUE11_TICKS = [
+    ("ticks-side-flipped", "src/render/heatmap.rs", "        Side::Above => 1.0,", "        Side::Above => -1.0,", TICKS_LIB),
+    ("ticks-along-the-line", "src/render/heatmap.rs", "                sign * ey / len * TICK_LENGTH,\n                -sign * ex / len * TICK_LENGTH,", "                sign * ex / len * TICK_LENGTH,\n                sign * ey / len * TICK_LENGTH,", TICKS_LIB),
+    ("ticks-phase-reset-per-piece", "src/render/heatmap.rs", "        *phase -= len;", "        *phase = TICK_SPACING / 2.0;", TICKS_LIB),
+    ("ticks-phase-per-run", "src/render/heatmap.rs", "                    let ticks = ticks_of(&pts, line.closed, side, &mut phase, clear.as_mut(), id);", "                    let ticks = ticks_of(&pts, line.closed, side, &mut (TICK_SPACING / 2.0), clear.as_mut(), id);", TICKS_LIB),
+    ("ticks-closing-piece-dropped", "src/render/heatmap.rs", "            if closed && pts.len() > 2 {", "            if false && closed && pts.len() > 2 {", TICKS_LIB),
+    ("ticks-under-label-kept", "src/render/heatmap.rs", "                        .filter(|t| !under(t[0]) && !under(t[1]))", "                        .filter(|_| true)", TICKS_LIB),
+    ("swatch-ticks-down", "src/render/heatmap.rs", "                                Side::Above => (cy - TICK_LENGTH as i32, cy - 1),", "                                Side::Above => (cy + 2, cy + 1 + TICK_LENGTH as i32),", TICKS_LIB),
+    ("verdict-ticked-below", "src/map/mod.rs", "                    legend: legend.to_string(),\n                    ticks: Some(Side::Above),", "                    legend: legend.to_string(),\n                    ticks: Some(Side::Below),", TICKS_LIB),
+    ("level-boundary-unticked", "src/map/mod.rs", "                    ticks: Some(unstable),", "                    ticks: None,", TICKS_LIB),
+    ("fallback-growth-ticked-below", "src/map/mod.rs", "            \"growth_rate\" => Some(Side::Above),", "            \"growth_rate\" => Some(Side::Below),", TICKS_LIB),
+    ("damping-ticked-above", "src/scenario/linear_stability.rs", "                unstable: crate::render::contour::Side::Below,", "                unstable: crate::render::contour::Side::Above,", TICKS_LIB + ["scenarios::linear_stability_sweep"]),
+    ("caption-boundary-ticks-unsaid", "src/map/mod.rs", "                .map(|b| (b.legend.clone(), b.ticks.is_some())),", "                .map(|b| (b.legend.clone(), false)),", TICKS_LIB),
+]
 ISSUE11_SCALES = [
     ("damping-ratio-red-above", "src/scenario/linear_stability.rs", "            colormap: crate::render::Colormap::DivergingRedLow,", "            colormap: crate::render::Colormap::Diverging,", SCALES_LIB),
     ("rdbu-forward-reversed", "src/render/colormap.rs", "RDBU_11[if reversed { 10 - k } else { k }]", "RDBU_11[10 - k]", SCALES_LIB),
@@ -470,7 +485,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -2840,6 +2840,12 @@ values = ["solid", "irw"]
             right > 30 && left == 0,
             "ticks: {left} px left, {right} px right"
         );
+        assert!(
+            d.caption
+                .contains("Black line: stability boundary (verdict), ticked on its unstable side."),
+            "{}",
+            d.caption
+        );
     }
 
     /// Regression (`render --metric peak_y --colormap rdbu` drew a colour bar from
@@ -2969,6 +2975,31 @@ values = ["solid", "irw"]
             let (m, _) = metric_of(&s, &kind.columns()[kind.column(name).unwrap()]);
             assert_eq!(check(&m), 1, "{name}");
         }
+        // The caption of a damping ratio's map names the side.
+        let col = kind.column("damping_ratio").unwrap();
+        let text = csv_text(&s, |i, cells| {
+            cells[0] = "decaying".into();
+            let z = if s.coords(i)[0] == 0 { -0.1 } else { 0.05 };
+            cells[col] = format!("{z}");
+        });
+        let (_dir, csv) = written(text);
+        let d = draw(
+            &s,
+            &csv,
+            &MapSpec::of("damping_ratio"),
+            1,
+            (640, 480),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert!(
+            d.caption.ends_with(
+                " Contour at 0: stability boundary, ticked on its unstable side (below 0)."
+            ),
+            "{}",
+            d.caption
+        );
     }
 
     /// Regression (a critical-speed sweep's V_B and V_A maps each spanned their own

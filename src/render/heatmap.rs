@@ -2894,6 +2894,96 @@ mod tests {
         }
         h.contours[0].ticks = None;
         assert!(ticks_among(&h.contours_of(&panel, plot).0).is_empty());
+        // A closed loop (a circle of radius 4 cells, the higher values inside) is
+        // ticked all round, its closing piece too, inward for `Side::Above`.
+        let mut c = grid(20, 12, |ix, iy| {
+            -((ix as f64 - 9.5).powi(2) + (iy as f64 - 5.5).powi(2)).sqrt()
+        });
+        c.width = 600;
+        c.height = 400;
+        let (_, plot) = c.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let panel = c.panel_list()[0].clone();
+        c.contours = vec![ContourLevel {
+            value: -4.0,
+            label: String::new(),
+            ticks: Some(Side::Above),
+        }];
+        let loops = contour_lines(&panel.values, 20, 12, -4.0);
+        assert!(loops.len() == 1 && loops[0].closed);
+        let pts: Vec<(f64, f64)> = loops[0]
+            .points
+            .iter()
+            .map(|&(gx, gy)| c.grid_to_pixel(plot, gx, gy))
+            .collect();
+        let len: f64 = (0..pts.len())
+            .map(|i| {
+                let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+                (b.0 - a.0).hypot(b.1 - a.1)
+            })
+            .sum();
+        let t = ticks_among(&c.contours_of(&panel, plot).0);
+        let n = ((len - TICK_SPACING / 2.0) / TICK_SPACING).floor() as usize + 1;
+        assert_eq!(t.len(), n, "{} ticks round {len} px", t.len());
+        let centre = c.grid_to_pixel(plot, 9.5, 5.5);
+        let centre = (centre.0 - plot.x as f64, centre.1 - plot.y as f64);
+        let r = |p: (f64, f64)| (p.0 - centre.0).hypot(p.1 - centre.1);
+        assert!(t.iter().all(|&(b, tip)| r(tip) < r(b) - 0.8 * TICK_LENGTH));
+    }
+
+    /// The legend's swatch of a ticked boundary shows its ticks on the line's left as
+    /// drawn left to right, up, for `Side::Above`, and down for `Side::Below`: the
+    /// pixels that ticks add outside the plot box lie on one side of the swatch's line.
+    #[test]
+    fn a_ticked_boundary_s_legend_swatch_shows_its_ticks() {
+        let mut h = grid(20, 12, |_, _| 0.0);
+        h.width = 600;
+        h.height = 400;
+        let mut field = vec![0.0; 240];
+        for (i, v) in field.iter_mut().enumerate() {
+            *v = if i % 20 >= 12 { 1.0 } else { 0.0 };
+        }
+        let draw = |h: &mut Heatmap, ticks: Option<Side>| {
+            h.boundary = Some(BoundaryLine {
+                level: 0.5,
+                legend: "stability boundary".into(),
+                ticks,
+            });
+            h.panels = h.panel_list().into_owned();
+            h.panels[0].boundary = field.clone();
+            h.render_layout(&Painter::Cpu).unwrap()
+        };
+        let (plain, plot) = draw(&mut h, None);
+        let plot = plot.unwrap().inflate(2);
+        // The swatch's line: the plain picture's full dark rows outside the plot box.
+        let outside = |x: u32, y: u32| {
+            let (x, y) = (x as i32, y as i32);
+            !(x >= plot.x && x < plot.x + plot.w && y >= plot.y && y < plot.y + plot.h)
+        };
+        let dark = |c: &Canvas, x: u32, y: u32| c.pixel(x, y)[..3] == CONTOUR[..3];
+        let mut line_rows: Vec<u32> = (0..h.height)
+            .filter(|&y| {
+                (0..h.width)
+                    .filter(|&x| outside(x, y) && dark(&plain, x, y))
+                    .count()
+                    >= (SWATCH_W - 2) as usize
+            })
+            .collect();
+        line_rows.dedup();
+        assert_eq!(line_rows.len(), 1, "{line_rows:?}");
+        let row = line_rows[0];
+        for (side, up) in [(Side::Above, true), (Side::Below, false)] {
+            let (ticked, _) = draw(&mut h, Some(side));
+            let added: Vec<(u32, u32)> = (0..h.height)
+                .flat_map(|y| (0..h.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| outside(x, y) && ticked.pixel(x, y) != plain.pixel(x, y))
+                .collect();
+            assert!(added.len() >= 2 * (TICK_LENGTH as usize - 1), "{added:?}");
+            assert!(
+                added.iter().all(|&(_, y)| (y < row) == up && y != row),
+                "{side:?}: {added:?} about row {row}"
+            );
+        }
     }
 
     /// A boundary line runs where its own field crosses its level, not the values':
