@@ -276,6 +276,12 @@ ISSUE11_STUB = [
 # colours and extend triangles for values beyond the range searched, V_B and V_A on one scale.
 SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::", "render::contour::"]
 SCALES_GPU = SCALES_LIB + ["maps::gpu_and_cpu_draw_the_same_pixels"]
+ISSUE11_YRANGE = [
+    ("line-plot-span-unused", "src/map/mod.rs", "        fig.panels[0].y_span = span;", "        fig.panels[0].y_span = None;", ["map::", "render::plot::"]),
+    ("y-span-ignored", "src/render/plot.rs", "    if let Some((lo, hi)) = panel.y_span.filter(|_| xs.is_some()) {", "    if let Some((lo, hi)) = panel.y_span.filter(|_| false) {", ["map::", "render::plot::"]),
+    ("span-without-finite-drops-the-bottom", "src/map/mod.rs", "            grow(s.from * lay.shown.scale);", "            grow(f64::NAN);", ["map::", "render::plot::"]),
+    ("line-caption-says-colour", "src/map/mod.rs", "            \" Drawn over one y range with the plot of {}.\",", "            \" Coloured on one scale with the map of {}.\",", ["map::", "render::plot::"]),
+]
 TICKS_LIB = ["map::", "render::heatmap::", "render::contour::"]
 ISSUE11_TICKS = [
     ("ticks-side-flipped", "src/render/heatmap.rs", "        Side::Above => 1.0,", "        Side::Above => -1.0,", TICKS_LIB),
@@ -485,7 +491,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

@@ -941,29 +941,32 @@ fn reach_the_range_searched(heat: &mut Heatmap, sweep: &Sweep, lay: &Layout) {
     heat.range = span_of(values.copied(), sweep, lay);
 }
 
-/// The span of `values`' finite members (`None` without one), reaching the search's
-/// end on a side where some value lies beyond it (`±inf`) and `lay`'s metric has a
-/// search ([`MapMetric::beyond`]; display units): the colour range of a map of them.
+/// The span of `values`' finite members, reaching the search's end on a side where
+/// some value lies beyond it (`±inf`) and `lay`'s metric has a search
+/// ([`MapMetric::beyond`]; display units), that end alone where no value is finite
+/// (a line plot marks such values at the end); `None` with neither: the colour range
+/// of a map of them.
 fn span_of(values: impl Iterator<Item = f64>, sweep: &Sweep, lay: &Layout) -> Option<(f64, f64)> {
-    let (mut span, mut above, mut below) = (None, false, false);
+    let mut span: Option<(f64, f64)> = None;
+    let mut grow = |v: f64| span = Some(span.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))));
+    let (mut above, mut below) = (false, false);
     for v in values {
         if v.is_finite() {
-            span = Some(span.map_or((v, v), |(lo, hi): (f64, f64)| (lo.min(v), hi.max(v))));
+            grow(v);
         }
         above |= v == f64::INFINITY;
         below |= v == f64::NEG_INFINITY;
     }
-    let (mut lo, mut hi) = span?;
     if lay.metric.beyond.is_some() {
         let s = &sweep.scenario.search;
         if above {
-            hi = hi.max(s.to * lay.shown.scale);
+            grow(s.to * lay.shown.scale);
         }
         if below {
-            lo = lo.min(s.from * lay.shown.scale);
+            grow(s.from * lay.shown.scale);
         }
     }
-    Some((lo, hi))
+    span
 }
 
 /// Widens the colour range of `heat`, the map `spec` of `lay`'s metric, to span its
@@ -980,7 +983,29 @@ fn share_the_range(
     spec: &MapSpec,
     lay: &Layout,
 ) -> Result<Vec<&'static str>> {
-    let mut range = heat.value_range();
+    let (range, shared) = companions_span(heat.value_range(), sweep, csv, spec, lay)?;
+    if !shared.is_empty() {
+        heat.range = range;
+    }
+    Ok(shared)
+}
+
+/// A range of values, `(lo, hi)` in display units.
+type Span = (f64, f64);
+
+/// `own` (a map's own range) widened by the span of the companions of `lay`'s metric
+/// ([`MapMetric::shares`]), each read over the same cells, points or line points as
+/// map `spec` ([`span_of`]), and the companions read (their quantities, for the
+/// caption): the range [`share_the_range`] colours a map over, and a line plot's y
+/// axis spans ([`crate::render::Panel::y_span`]).
+fn companions_span(
+    own: Option<(f64, f64)>,
+    sweep: &Sweep,
+    csv: &Path,
+    spec: &MapSpec,
+    lay: &Layout,
+) -> Result<(Option<Span>, Vec<&'static str>)> {
+    let mut range = own;
     let mut shared = Vec::new();
     for &column in lay.metric.shares {
         if sweep.scenario.kind.column(column).is_none() {
@@ -1003,10 +1028,7 @@ fn share_the_range(
         }
         shared.push(lc.shown.quantity);
     }
-    if !shared.is_empty() {
-        heat.range = range;
-    }
-    Ok(shared)
+    Ok((range, shared))
 }
 
 /// A number as a label: up to 4 significant digits, no trailing zeros.
@@ -1253,9 +1275,8 @@ pub fn draw(
             draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
         (canvas, shows, MapLines::default(), no_value, shared)
     } else if lay.y.is_none() {
-        let data = read_grid(sweep, csv, &lay, spec.others)?;
-        let no_value = data.no_value.clone();
-        let fig = line_figure(sweep, &lay, data, (&title, &fixed), &hatched_label, size);
+        let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
+        let (fig, no_value, shared) = line_plot(sweep, csv, spec, &lay, words, size)?;
         let p = &fig.panels[0];
         let shows = p.contents();
         // A series that draws nothing is no line at all: the caption names it.
@@ -1264,7 +1285,7 @@ pub fn draw(
             empty: empty.map(|s| s.label.clone()).collect(),
             ..MapLines::default()
         };
-        (fig.render(), shows, lines, no_value, Vec::new())
+        (fig.render(), shows, lines, no_value, shared)
     } else {
         let data = read_grid(sweep, csv, &lay, spec.others)?;
         let no_value = data.no_value.clone();
@@ -1350,10 +1371,15 @@ pub fn draw(
         below: &below,
         unit: &lay.shown.unit,
     };
-    // Companion maps on one colour scale say so: a colour is the same speed on both.
-    let shared = match shared.as_slice() {
-        [] => String::new(),
-        names => format!(
+    // Companion maps on one colour scale say so: a colour is the same speed on both;
+    // a line plot's on one y range, a height is.
+    let shared = match (shared.as_slice(), kind) {
+        ([], _) => String::new(),
+        (names, Drawing::Line) => format!(
+            " Drawn over one y range with the plot of {}.",
+            names.join(" and ")
+        ),
+        (names, _) => format!(
             " Coloured on one scale with the map of {}.",
             names.join(" and ")
         ),
@@ -1572,6 +1598,28 @@ fn sentence(parts: &[String]) -> String {
     }
 }
 
+/// A 1-D map's line plot ([`line_figure`]), why its points without a value have
+/// none, and the companion plots whose values its y axis spans too
+/// ([`companions_span`]: V_B's and V_A's plots over one speed range, as their maps
+/// share one colour scale).
+fn line_plot(
+    sweep: &Sweep,
+    csv: &Path,
+    spec: &MapSpec,
+    lay: &Layout,
+    (title, fixed, hatched_label): (&str, &str, &str),
+    size: (u32, u32),
+) -> Result<(Figure, NoValue, Vec<&'static str>)> {
+    let data = read_grid(sweep, csv, lay, spec.others)?;
+    let no_value = data.no_value.clone();
+    let mut fig = line_figure(sweep, lay, data, (title, fixed), hatched_label, size);
+    let (span, shared) = companions_span(None, sweep, csv, spec, lay)?;
+    if !shared.is_empty() {
+        fig.panels[0].y_span = span;
+    }
+    Ok((fig, no_value, shared))
+}
+
 /// A 1-D map's line plot: one line per panel value, points beyond the range searched
 /// (`±inf` in `data`) marked at its ends, empty ones of a hatched status (`data`'s
 /// [`FLAG_DIVERGED`]) marked as `hatched_label`, under the title and the fixed
@@ -1617,6 +1665,7 @@ fn line_figure(
             above: reach(above, s.to),
             below: reach(below, s.from),
             flagged_label: hatched_label.to_string(),
+            y_span: None,
         }],
     }
 }
@@ -3000,6 +3049,119 @@ values = ["solid", "irw"]
             "{}",
             d.caption
         );
+    }
+
+    /// Regression (a critical-speed sweep's line plots of V_B and V_A each spanned
+    /// their own values, V_B's 100 to 200 km/h, V_A's only the marks of "unstable at
+    /// the lowest speed"): the two plots span one y range, both metrics' values and
+    /// marks, and their captions say so; the hysteresis's plot keeps its own.
+    #[test]
+    fn regression_the_v_b_and_v_a_line_plots_share_one_y_range() {
+        let s = Sweep::parse(
+            &SWEEP.replace(
+                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
+                "kind = \"critical_speed\"",
+            ),
+            Path::new("pair.toml"),
+        )
+        .unwrap();
+        let kind = s.scenario.kind;
+        let col = |c: &str| kind.column(c).unwrap();
+        let (vb, search) = (col("critical_speed"), col("linear_search"));
+        // V_B 100 to 200 km/h along the conicity; V_A unstable at the lowest speed.
+        let text = csv_text(&s, |i, cells| {
+            let ix = s.coords(i)[0] as f64;
+            cells[0] = "found".into();
+            cells[vb] = format!("{}", (100.0 + 50.0 * ix) / 3.6);
+            cells[search] = "unstable_at_lowest_speed".into();
+        });
+        let (_dir, csv) = written(text);
+        let plot = |metric: &str| {
+            let sp = MapSpec {
+                metric: metric.into(),
+                x: Some(P::Conicity),
+                y: None,
+                ..spec(Reduce::Slice)
+            };
+            let lay = resolve(&s, &sp).unwrap();
+            assert!(lay.y.is_none());
+            let (fig, _, shared) =
+                line_plot(&s, &csv, &sp, &lay, ("t", "f", "h"), (640, 480)).unwrap();
+            (fig.panels[0].y_bounds(), shared)
+        };
+        let from = s.scenario.search.from * 3.6;
+        let (b, shared_b) = plot("critical_speed");
+        let (a, shared_a) = plot("linear_critical_speed");
+        let (lo, hi) = b.unwrap();
+        assert_eq!(b, a, "V_B's plot spans {b:?}, V_A's {a:?}");
+        assert!(
+            (lo - from).abs() < 1e-9 && (hi - 200.0).abs() < 1e-9,
+            "{b:?}"
+        );
+        assert_eq!(shared_b, ["linear critical speed V_{A}"]);
+        assert_eq!(shared_a, ["nonlinear critical speed V_{B}"]);
+        let (h, shared_h) = plot("hysteresis");
+        assert!(
+            shared_h.is_empty() && h.is_none_or(|(lo, _)| lo > from),
+            "{h:?}"
+        );
+        // Drawn: the caption says so.
+        let sp = MapSpec {
+            metric: "critical_speed".into(),
+            x: Some(P::Conicity),
+            y: None,
+            ..spec(Reduce::Slice)
+        };
+        let d = draw(
+            &s,
+            &csv,
+            &sp,
+            1,
+            (640, 480),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert!(
+            d.caption
+                .ends_with(" Drawn over one y range with the plot of linear critical speed V_A."),
+            "{}",
+            d.caption
+        );
+        // Every variant stable to the top of both searches: both maps (no finite
+        // value) span the search's top alone, and draw their cells past the bar.
+        let text = csv_text(&s, |_, cells| {
+            cells[0] = "stable_to_limit".into();
+            cells[search] = "stable_to_limit".into();
+        });
+        std::fs::write(&csv, text).unwrap();
+        for metric in ["critical_speed", "linear_critical_speed"] {
+            let (b, _) = plot(metric);
+            let to = s.scenario.search.to * 3.6;
+            assert!(
+                b.is_some_and(|(lo, hi)| lo == hi && (hi - to).abs() < 1e-9),
+                "{metric}: {b:?}"
+            );
+            let sp = MapSpec {
+                metric: metric.into(),
+                ..spec(Reduce::Slice)
+            };
+            let d = draw(
+                &s,
+                &csv,
+                &sp,
+                1,
+                (640, 480),
+                &Provenance::default(),
+                &Painter::Cpu,
+            )
+            .unwrap();
+            assert!(
+                d.caption.contains("White cells: stable to"),
+                "{}",
+                d.caption
+            );
+        }
     }
 
     /// Regression (a critical-speed sweep's V_B and V_A maps each spanned their own

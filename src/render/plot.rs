@@ -120,6 +120,10 @@ pub struct Panel {
     pub below: Option<Bound>,
     /// The legend's words for the points of [`Series::flagged`] ("diverged" when empty).
     pub flagged_label: String,
+    /// Values the vertical axis spans besides its own points' (matplotlib's `sharey`
+    /// across figures: a companion plot's span, so that one height is one value on
+    /// both); `None`: its own points' only. Not finite: ignored.
+    pub y_span: Option<(f64, f64)>,
 }
 
 /// A whole image: an optional title and panels stacked vertically, each
@@ -473,6 +477,12 @@ impl Panel {
         series_points(s).flatten().next().is_none() && marks(self, s).next().is_none()
     }
 
+    /// The data range its vertical axis spans before margins and ticks (its points,
+    /// its marks' bounds, [`Panel::y_span`]); `None` when it has nothing to draw.
+    pub fn y_bounds(&self) -> Option<(f64, f64)> {
+        data_bounds(self).map(|(_, y)| y)
+    }
+
     /// What the panel shows besides its lines ([`super::heatmap::Contents`], as a map
     /// has it): a point without a value (a break in its line), a flagged point (a
     /// cross), a point above or below the bounds (a triangle). No contours.
@@ -538,6 +548,12 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
             if let Some(y) = y {
                 grow(&mut ys, y);
             }
+        }
+    }
+    // A span shared with another plot, where it has points to span.
+    if let Some((lo, hi)) = panel.y_span.filter(|_| xs.is_some()) {
+        for v in [lo, hi].into_iter().filter(|v| v.is_finite()) {
+            grow(&mut ys, v);
         }
     }
     // Only flagged points: a unit range at 0 for the crosses on the bottom edge.
