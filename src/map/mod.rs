@@ -15,7 +15,9 @@ use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
 use crate::render::contour::{round_levels, Side};
-use crate::render::heatmap::{beyond_names, BoundaryLine, Contents, Painter, FLAG_DIVERGED};
+use crate::render::heatmap::{
+    beyond_names, BoundaryLine, Contents, Marker, Painter, FLAG_DIVERGED,
+};
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
@@ -1271,9 +1273,13 @@ pub fn draw(
     // known once it is drawn: the caption says that and no more.
     let (canvas, shows, lines, no_value, shared) = if !sweep.is_grid() {
         let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
-        let (canvas, shows, no_value, shared) =
+        let (canvas, shows, no_value, shared, shapes) =
             draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
-        (canvas, shows, MapLines::default(), no_value, shared)
+        let lines = MapLines {
+            shapes,
+            ..MapLines::default()
+        };
+        (canvas, shows, lines, no_value, shared)
     } else if lay.y.is_none() {
         let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
         let (fig, no_value, shared) = line_plot(sweep, csv, spec, &lay, words, size)?;
@@ -1358,7 +1364,7 @@ pub fn draw(
                 .zip(&shows.levels)
                 .map(|(c, &d)| (c.value, d, c.ticks))
                 .collect(),
-            empty: Vec::new(),
+            ..MapLines::default()
         };
         (heat.render_on(painter)?, shows, lines, no_value, shared)
     };
@@ -1470,6 +1476,8 @@ struct MapLines {
     /// Each level, whether a line shows it, and the side its ticks mark as unstable.
     levels: Vec<(f64, bool, Option<Side>)>,
     empty: Vec<String>,
+    /// A sampled map's marker shapes: the axis they tell apart, each shape's value.
+    shapes: Option<(String, Vec<(Marker, String)>)>,
 }
 
 /// The words a caption uses for a map's marks: the hatched statuses, why the grey
@@ -1584,6 +1592,14 @@ fn what_it_shows(
     if !not.is_empty() {
         said.push(format!("no value reaches {}{unit} (no line)", list(&not)));
     }
+    // The points' shapes, as the legend gives them.
+    if let Some((axis, shapes)) = &lines.shapes {
+        let each: Vec<String> = shapes
+            .iter()
+            .map(|(m, v)| format!("{}: {v}", m.name()))
+            .collect();
+        said.push(format!("marker shape by {axis} ({})", each.join("; ")));
+    }
     sentence(&marks) + &sentence(&said)
 }
 
@@ -1676,7 +1692,36 @@ type Point = (f64, f64, f64, bool);
 /// A sampled sweep's points as `lay`'s map shows them, in axis and display units
 /// (the value `±inf` beyond the range searched, `NaN` without one), and why those
 /// without a value have none.
+/// The axis whose value picks each point's marker shape on a sampled sweep's map of
+/// `lay` ([`crate::render::heatmap::Marker`]): the first axis the map does not show
+/// that takes a list of values, choices or a boolean (the Sobol sweep's wheelset
+/// kind), of at most as many values as there are shapes; `None` for a grid, or
+/// without one (every point a disc).
+fn marker_axis(sweep: &Sweep, lay: &Layout) -> Option<usize> {
+    if sweep.is_grid() {
+        return None;
+    }
+    let shown = [Some(lay.x.k), lay.y.as_ref().map(|a| a.k)];
+    (0..sweep.axes.len()).find(|&k| {
+        let a = &sweep.axes[k];
+        !shown.contains(&Some(k))
+            && !a.continuous
+            && matches!(a.key.spec().kind, Kind::Choice(_) | Kind::Bool)
+            && (2..=Marker::ALL.len()).contains(&a.values.len())
+    })
+}
+
 fn read_points(sweep: &Sweep, csv: &Path, lay: &Layout) -> Result<(Vec<Point>, NoValue)> {
+    read_points_of(sweep, csv, lay, |_| ())
+}
+
+/// [`read_points`], and `also(index)` of each point's variant, in the points' order.
+fn read_points_of(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    mut also: impl FnMut(u64),
+) -> Result<(Vec<Point>, NoValue)> {
     let y = lay
         .y
         .as_ref()
@@ -1703,10 +1748,51 @@ fn read_points(sweep: &Sweep, csv: &Path, lay: &Layout) -> Result<(Vec<Point>, N
             v,
             hatched && v.is_nan(),
         ));
+        also(index);
         Ok(())
     })?;
     Ok((pts, no_value))
 }
+
+/// A sampled map's marker shapes: each point's (an index into [`Marker::ALL`]), the
+/// words for each shape (the values of the axis they tell apart), and that axis's
+/// name ([`marker_axis`]).
+type Shapes = (Vec<u8>, Vec<String>, &'static str);
+
+/// [`read_points`], with each point's marker shape by its value of the choice axis
+/// the map does not show ([`marker_axis`]), in the points' order (a file's rows
+/// need not be in the variants' order); `None` without such an axis.
+fn read_marked_points(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+) -> Result<(Vec<Point>, NoValue, Option<Shapes>)> {
+    let by = marker_axis(sweep, lay);
+    let mut shape: Vec<u8> = Vec::new();
+    let (pts, no_value) = read_points_of(sweep, csv, lay, |index| {
+        if let Some(k) = by {
+            let axis = &sweep.axes[k];
+            shape.push(axis.position(sweep.point(index)[k]).map_or(0, |m| m as u8));
+        }
+    })?;
+    let markers = by.map(|k| {
+        let (key, values) = (sweep.axes[k].key, &sweep.axes[k].values);
+        let labels = values.iter().map(|&v| value_shown(key, v));
+        (shape, labels.collect::<Vec<String>>(), key.spec().label)
+    });
+    Ok((pts, no_value, markers))
+}
+
+/// What [`draw_points`] returns: the picture, what it shows, why points have no value,
+/// the companion maps it shares its colour range with, and the marker shapes' axis
+/// with each shape's value ([`MapLines::shapes`]).
+type PointsDrawn = (
+    Canvas,
+    Contents,
+    NoValue,
+    Vec<&'static str>,
+    Option<(String, Vec<(Marker, String)>)>,
+);
 
 /// A sampled sweep's map: each point at its axis values, coloured by the metric, its
 /// hatched points named by `hatched_label`.
@@ -1720,12 +1806,12 @@ fn draw_points(
     colormap: Colormap,
     (title, fixed, hatched_label): (&str, &str, &str),
     size: (u32, u32),
-) -> Result<(Canvas, Contents, NoValue, Vec<&'static str>)> {
+) -> Result<PointsDrawn> {
     let y = lay
         .y
         .as_ref()
         .context("a map of sampled points needs two axes (x and y)")?;
-    let (pts, no_value) = read_points(sweep, csv, lay)?;
+    let (pts, no_value, markers) = read_marked_points(sweep, csv, lay)?;
     let axis = |a: &ShownAxis| -> HeatAxis {
         let lo = a.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = a.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -1768,6 +1854,10 @@ fn draw_points(
     };
     let mut heat = Heatmap::new(axis(&lay.x), axis(y), Vec::new());
     heat.points = pts;
+    if let Some((shape, labels, title)) = markers {
+        (heat.point_markers, heat.marker_labels) = (shape, labels);
+        heat.marker_title = title.to_string();
+    }
     heat.title = title.to_string();
     heat.subtitle = fixed.to_string();
     heat.colorbar_label = lay.shown.label.clone();
@@ -1781,7 +1871,15 @@ fn draw_points(
     heat.height = size.1;
     heat.contours = Vec::new();
     heat.no_value_label = no_value.label();
-    Ok((heat.render(), heat.contents(), no_value, shared))
+    // The shapes for the caption, as the legend names them.
+    let shapes = (!heat.marker_title.is_empty())
+        .then(|| {
+            let named = heat.shapes_shown().into_iter();
+            let named: Vec<(Marker, String)> = named.map(|(m, l)| (m, l.to_string())).collect();
+            (!named.is_empty()).then(|| (heat.marker_title.clone(), named))
+        })
+        .flatten();
+    Ok((heat.render(), heat.contents(), no_value, shared, shapes))
 }
 
 /// The maps of one finished result to draw: [`write_all`] and [`write_all_on`].
@@ -3051,6 +3149,83 @@ values = ["solid", "irw"]
         );
     }
 
+    /// A sampled sweep's points over a choice axis the map does not show (the
+    /// wheelset kind) take a marker shape per choice, by each row's own variant (the
+    /// rows here in reverse order), and the legend and caption name the shapes; a
+    /// map that shows the axis, or a sweep without one, draws discs.
+    #[test]
+    fn a_sampled_choice_axis_the_map_does_not_show_picks_the_points_marker_shapes() {
+        let text = "name = \"pts\"\n[scenario]\nkind = \"linear_stability\"\nspeed = 30\n\
+                    [sampling]\nkind = \"sobol\"\nn = 12\n\
+                    [[axis]]\nkey = \"wheel.conicity\"\nfrom = 0.05\nto = 0.4\n\
+                    [[axis]]\nkey = \"primary.kx\"\nfrom = \"1 MN/m\"\nto = \"8 MN/m\"\n\
+                    [[axis]]\nkey = \"wheelset.kind\"\nvalues = [\"solid\", \"irw\", \"dcw\"]\n";
+        let s = Sweep::parse(text, Path::new("pts.toml")).unwrap();
+        let kind = s.scenario.kind;
+        let cs = kind.column("critical_speed").unwrap();
+        let search = kind.column("search").unwrap();
+        let csv_rows = csv_text(&s, |_, cells| {
+            cells[0] = "stable".into();
+            cells[cs] = "40".into();
+            cells[search] = "found".into();
+        });
+        // The header, then the rows last first.
+        let mut lines: Vec<&str> = csv_rows.lines().collect();
+        lines[1..].reverse();
+        let (_dir, csv) = written(lines.join("\n") + "\n");
+        let lay = resolve(&s, &MapSpec::of("critical_speed")).unwrap();
+        assert_eq!(marker_axis(&s, &lay), Some(2));
+        let (pts, _, shapes) = read_marked_points(&s, &csv, &lay).unwrap();
+        let (shape, labels, title) = shapes.unwrap();
+        assert_eq!(
+            (labels, title),
+            (
+                vec!["solid".to_string(), "IRW".into(), "DCW".into()],
+                "wheelset kind"
+            )
+        );
+        assert_eq!(shape.len(), pts.len());
+        let mut taken = [false; 3];
+        for (p, &m) in pts.iter().zip(&shape) {
+            let i = (0..s.len())
+                .find(|&i| s.point(i)[0] == p.0 && s.point(i)[1] * 1e-6 == p.1)
+                .unwrap();
+            assert_eq!(f64::from(m), s.point(i)[2], "variant {i}");
+            taken[usize::from(m)] = true;
+        }
+        assert_eq!(taken, [true; 3]);
+        let d = draw(
+            &s,
+            &csv,
+            &MapSpec::of("critical_speed"),
+            1,
+            (640, 480),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert!(
+            d.caption.ends_with(
+                " Marker shape by wheelset kind (discs: solid; squares: IRW; \
+                 triangles pointing up: DCW)."
+            ),
+            "{}",
+            d.caption
+        );
+        // Shown on an axis, or absent: discs.
+        let mut on_x = MapSpec::of("critical_speed");
+        (on_x.x, on_x.y) = (Some(P::WheelsetKind), Some(P::Conicity));
+        assert_eq!(marker_axis(&s, &resolve(&s, &on_x).unwrap()), None);
+        let two = sampled_sweep("kind = \"linear_stability\"\nspeed = 30");
+        assert_eq!(
+            marker_axis(
+                &two,
+                &resolve(&two, &MapSpec::of("critical_speed")).unwrap()
+            ),
+            None
+        );
+    }
+
     /// Regression (a critical-speed sweep's line plots of V_B and V_A each spanned
     /// their own values, V_B's 100 to 200 km/h, V_A's only the marks of "unstable at
     /// the lowest speed"): the two plots span one y range, both metrics' values and
@@ -3463,7 +3638,7 @@ values = ["solid", "irw"]
         let lines = MapLines {
             boundary: None,
             levels: vec![(0.5, true, None), (0.55, true, None), (0.9, false, None)],
-            empty: Vec::new(),
+            ..MapLines::default()
         };
         let words = |unit| Words {
             hatched: "diverged",

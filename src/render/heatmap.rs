@@ -300,6 +300,15 @@ pub struct Heatmap {
     /// coloured by value, grey without a value, in the hatching's dark colour where
     /// hatched.
     pub points: Vec<(f64, f64, f64, bool)>,
+    /// The shape of each of [`Heatmap::points`], an index into [`Marker::ALL`] (a
+    /// sampled choice axis the map does not show: the point's value's position in
+    /// its list); empty (or short): discs.
+    pub point_markers: Vec<u8>,
+    /// The legend's words for each shape of [`Marker::ALL`] the points take, in order
+    /// ("IRW"); empty: no marker entries.
+    pub marker_labels: Vec<String>,
+    /// What the shapes tell apart, the legend's words before them ("wheelset kind").
+    pub marker_title: String,
     /// Label of the colour bar, e.g. `"linear critical speed [km/h]"`.
     pub colorbar_label: String,
     /// Colour range `(lo, hi)`; `None` (or a non-finite pair) uses the
@@ -337,6 +346,9 @@ impl Heatmap {
             above_label: String::new(),
             below_label: String::new(),
             points: Vec::new(),
+            point_markers: Vec::new(),
+            marker_labels: Vec::new(),
+            marker_title: String::new(),
             colorbar_label: String::new(),
             range: None,
             colormap: Colormap::Viridis,
@@ -546,7 +558,10 @@ impl Heatmap {
             boundary: has_boundary,
             ..
         } = shows;
-        let has_legend = has_nan || has_div || has_boundary || has_above || has_below;
+        // The shapes the points take, each with its words.
+        let shapes: Vec<(Marker, &str)> = self.shapes_shown();
+        let has_legend =
+            has_nan || has_div || has_boundary || has_above || has_below || !shapes.is_empty();
 
         // Vertical layout.
         let mut bottom = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
@@ -799,7 +814,7 @@ impl Heatmap {
             };
             let boundary_label = self.boundary.as_ref().map_or("", |b| b.legend.as_str());
             let (over, under) = beyond_colors(self.colormap);
-            let entries = [
+            let mut entries = vec![
                 (has_nan, no_value_label, Swatch::NoValue),
                 (has_div, hatched_label, Swatch::Hatched),
                 (has_above, self.above_label.as_str(), Swatch::Fill(over)),
@@ -810,6 +825,12 @@ impl Heatmap {
                     Swatch::Line(self.boundary.as_ref().and_then(|b| b.ticks)),
                 ),
             ];
+            // The shapes under their axis's name, as matplotlib's legend title.
+            let shapes_title = format!("{}:", self.marker_title);
+            if !shapes.is_empty() && !self.marker_title.is_empty() {
+                entries.push((true, shapes_title.as_str(), Swatch::Title));
+            }
+            entries.extend(shapes.iter().map(|&(m, l)| (true, l, Swatch::Shape(m))));
             for &(present, label, swatch) in &entries {
                 if !present {
                     continue;
@@ -820,6 +841,11 @@ impl Heatmap {
                 if label.is_empty() {
                     break;
                 }
+                if swatch == Swatch::Title {
+                    canvas.draw_text(x, y, label, 1, TEXT);
+                    x += Canvas::text_width(label, 1) + 6;
+                    continue;
+                }
                 let sw = Rect::new(x, y + 2, SWATCH_W, GLYPH_SIZE - 4);
                 // A scattered-points map's entries show the point as drawn (as
                 // matplotlib's legend of a `scatter` shows its marker), not a cell.
@@ -829,13 +855,17 @@ impl Heatmap {
                     Swatch::Fill(c) if scatter => Swatch::Point(c),
                     other => other,
                 };
+                let centre = (
+                    sw.x as f64 + sw.w as f64 / 2.0,
+                    sw.y as f64 + sw.h as f64 / 2.0,
+                );
                 match swatch {
                     Swatch::Point(c) => {
-                        let centre = (
-                            sw.x as f64 + sw.w as f64 / 2.0,
-                            sw.y as f64 + sw.h as f64 / 2.0,
-                        );
-                        draw_disc(&mut canvas, centre, c, sw.inflate(2));
+                        draw_marker(&mut canvas, centre, c, sw.inflate(2), Marker::Disc);
+                    }
+                    // A shape alone: white inside its outline (its colour is the value's).
+                    Swatch::Shape(m) => {
+                        draw_marker(&mut canvas, centre, BACKGROUND, sw.inflate(3), m);
                     }
                     Swatch::Line(ticks) => {
                         // The line as the data layer strokes it: 1.5 px, centred.
@@ -882,6 +912,8 @@ impl Heatmap {
                         canvas.fill_rect(sw, c);
                         canvas.stroke_rect(sw.inflate(1), FRAME);
                     }
+                    // (Drawn as words above.)
+                    Swatch::Title => {}
                 }
                 canvas.draw_text(x + SWATCH_W + 6, y, label, 1, TEXT);
                 x += SWATCH_W + 6 + Canvas::text_width(label, 1) + 18;
@@ -889,6 +921,33 @@ impl Heatmap {
         }
 
         Ok((canvas, Some(first)))
+    }
+
+    /// The shapes of [`Marker::ALL`] some point takes ([`Heatmap::point_markers`]),
+    /// in order, each with its words of [`Heatmap::marker_labels`]: the legend's
+    /// entries for them. None without words for every shape taken.
+    pub fn shapes_shown(&self) -> Vec<(Marker, &str)> {
+        let n = Marker::ALL.len();
+        let mut taken = vec![false; n];
+        for (k, &m) in self
+            .point_markers
+            .iter()
+            .enumerate()
+            .take(self.points.len())
+        {
+            if self.points[k].0.is_finite() && self.points[k].1.is_finite() {
+                taken[usize::from(m) % n] = true;
+            }
+        }
+        let shown: Vec<(Marker, &str)> = (0..n)
+            .filter(|&m| taken[m])
+            .filter_map(|m| Some((Marker::ALL[m], self.marker_labels.get(m)?.as_str())))
+            .collect();
+        if shown.len() == taken.iter().filter(|&&t| t).count() {
+            shown
+        } else {
+            Vec::new()
+        }
     }
 
     /// Draws [`Heatmap::points`] in plot box `plot`: discs of radius
@@ -902,7 +961,7 @@ impl Heatmap {
         (lo, hi): (f64, f64),
     ) {
         let tr = |m: &AxisMap, v: f64| if m.log { v.log10() } else { v };
-        for &(x, y, v, hatched) in &self.points {
+        for (i, &(x, y, v, hatched)) in self.points.iter().enumerate() {
             if !x.is_finite() || !y.is_finite() {
                 continue;
             }
@@ -913,7 +972,10 @@ impl Heatmap {
             } else {
                 self.value_color(v, lo, hi)
             };
-            draw_disc(canvas, (px, py), color, plot);
+            let marker = self.point_markers.get(i).map_or(Marker::Disc, |&m| {
+                Marker::ALL[usize::from(m) % Marker::ALL.len()]
+            });
+            draw_marker(canvas, (px, py), color, plot, marker);
         }
     }
 
@@ -1266,21 +1328,99 @@ fn side_ticks(pts: &[(f64, f64)], side: Side, phase: &mut f64, out: &mut Vec<[(f
     }
 }
 
-/// Draws a point of a scattered-points map: a disc of radius [`POINT_RADIUS`] centred
-/// at `(px, py)` [px], filled with `color` inside a dark outline, each by its coverage
-/// of the pixel, clipped to `clip`.
-fn draw_disc(canvas: &mut Canvas, (px, py): (f64, f64), color: [u8; 4], clip: Rect) {
+/// A scattered point's shape ([`Heatmap::point_markers`]): matplotlib's filled
+/// markers `o`, `s`, `^`, `D`, `v`, each of the disc's area, so that no value of a
+/// choice axis draws its points larger than another's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    /// `o`: a disc of radius [`POINT_RADIUS`].
+    Disc,
+    /// `s`: a square.
+    Square,
+    /// `^`: a triangle pointing up.
+    TriangleUp,
+    /// `D`: a square standing on a corner.
+    Diamond,
+    /// `v`: a triangle pointing down.
+    TriangleDown,
+}
+
+impl Marker {
+    /// The shapes in the order a choice axis's values take them.
+    pub const ALL: [Marker; 5] = [
+        Marker::Disc,
+        Marker::Square,
+        Marker::TriangleUp,
+        Marker::Diamond,
+        Marker::TriangleDown,
+    ];
+
+    /// The shape's name, as a caption gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Marker::Disc => "discs",
+            Marker::Square => "squares",
+            Marker::TriangleUp => "triangles pointing up",
+            Marker::Diamond => "diamonds",
+            Marker::TriangleDown => "triangles pointing down",
+        }
+    }
+
+    /// The signed distance [px] from the shape's edge of a pixel centre `(dx, dy)`
+    /// from its centre (y down; negative inside) for a disc of radius `r`: exact
+    /// for the disc, the largest of the edges' distances for a polygon (exact along
+    /// its edges, where the coverage is taken). Equal areas: a square of half side
+    /// `r √π / 2`, a diamond of half diagonal `r √(π / 2)`, an equilateral triangle
+    /// of inradius `r √(π / (3 √3))` about its centroid.
+    fn edge_distance(self, (dx, dy): (f64, f64), r: f64) -> f64 {
+        let pi = std::f64::consts::PI;
+        let (s3, half) = (3f64.sqrt(), 0.5);
+        match self {
+            Marker::Disc => dx.hypot(dy) - r,
+            Marker::Square => dx.abs().max(dy.abs()) - r * pi.sqrt() / 2.0,
+            Marker::Diamond => (dx.abs() + dy.abs() - r * (pi / 2.0).sqrt()) / 2f64.sqrt(),
+            Marker::TriangleUp | Marker::TriangleDown => {
+                let dy = if self == Marker::TriangleUp { dy } else { -dy };
+                let a = r * (pi / (3.0 * s3)).sqrt();
+                // The base below (normal down), the two sides up-left and up-right.
+                let sides = (s3 / 2.0 * dx.abs()) - half * dy;
+                dy.max(sides) - a
+            }
+        }
+    }
+}
+
+/// Draws a point of a scattered-points map: `marker` of the area of a disc of radius
+/// [`POINT_RADIUS`] centred at `(px, py)` [px], filled with `color` inside a dark
+/// outline, each by its coverage of the pixel, clipped to `clip`.
+fn draw_marker(
+    canvas: &mut Canvas,
+    (px, py): (f64, f64),
+    color: [u8; 4],
+    clip: Rect,
+    marker: Marker,
+) {
     let r = POINT_RADIUS;
-    let (x0, x1) = ((px - r - 1.0).floor() as i64, (px + r + 1.0).ceil() as i64);
-    let (y0, y1) = ((py - r - 1.0).floor() as i64, (py + r + 1.0).ceil() as i64);
+    // The triangle's corners reach twice its inradius from its centre.
+    let reach = 1.6 * r + 1.0;
+    let (x0, x1) = ((px - reach).floor() as i64, (px + reach).ceil() as i64);
+    let (y0, y1) = ((py - reach).floor() as i64, (py + reach).ceil() as i64);
     for cy in y0.max(clip.y as i64)..=y1.min((clip.y + clip.h - 1) as i64) {
         for cx in x0.max(clip.x as i64)..=x1.min((clip.x + clip.w - 1) as i64) {
-            let d = ((cx as f64 + 0.5 - px).powi(2) + (cy as f64 + 0.5 - py).powi(2)).sqrt();
+            let (dx, dy) = (cx as f64 + 0.5 - px, cy as f64 + 0.5 - py);
             // Outline (dark), then fill, each by its coverage of the pixel.
-            let outline = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
-            let fill = (r - 0.5 - d).clamp(0.0, 1.0) as f32;
-            canvas.blend_pixel(cx, cy, FRAME, outline);
-            canvas.blend_pixel(cx, cy, color, fill);
+            let (outline, fill) = match marker {
+                Marker::Disc => {
+                    let d = (dx.powi(2) + dy.powi(2)).sqrt();
+                    (r + 0.5 - d, r - 0.5 - d)
+                }
+                m => {
+                    let e = m.edge_distance((dx, dy), r);
+                    (0.5 - e, -0.5 - e)
+                }
+            };
+            canvas.blend_pixel(cx, cy, FRAME, outline.clamp(0.0, 1.0) as f32);
+            canvas.blend_pixel(cx, cy, color, fill.clamp(0.0, 1.0) as f32);
         }
     }
 }
@@ -1298,6 +1438,10 @@ enum Swatch {
     Line(Option<Side>),
     /// A scattered-points map's point of this colour.
     Point([u8; 4]),
+    /// A shape of the points ([`Heatmap::point_markers`]), white.
+    Shape(Marker),
+    /// No swatch: the words alone (the shapes' axis, before them).
+    Title,
 }
 
 /// A contour label on the canvas ([`super::clabel`]).
@@ -2299,6 +2443,79 @@ mod tests {
             count(HATCH_DARK),
             count(DIVERGED_COLOR)
         );
+    }
+
+    /// A sampled map's points take the marker shapes of their choice value, each of
+    /// the disc's area (within 2 %, by sampling each shape's inside on a 0.02 px
+    /// lattice); probe points inside one shape and outside another tell them apart (a
+    /// square's corner beyond the disc, a diamond's tip beyond the square, a
+    /// triangle's apex beyond the other triangle's base); each point drawn alone
+    /// touches exactly the pixels its shape reaches within half a pixel. The legend
+    /// names the shapes taken, and none without words for each.
+    #[test]
+    fn scattered_points_take_their_marker_shapes_of_equal_area() {
+        use Marker::*;
+        let r = POINT_RADIUS;
+        let inside = |m: Marker, dx: f64, dy: f64| m.edge_distance((dx, dy), r) < 0.0;
+        let step = 0.02;
+        let n = (2.0 * r / step) as i64;
+        for m in Marker::ALL {
+            let count = (-n..=n)
+                .flat_map(|i| (-n..=n).map(move |j| (i as f64 * step, j as f64 * step)))
+                .filter(|&(dx, dy)| inside(m, dx, dy))
+                .count();
+            let area = count as f64 * step * step;
+            let disc = std::f64::consts::PI * r * r;
+            assert!(
+                (area / disc - 1.0).abs() < 0.02,
+                "{m:?}: {area} px² against {disc}"
+            );
+        }
+        let corner = 0.75 * r;
+        assert!(inside(Square, corner, corner) && !inside(Disc, corner, corner));
+        assert!(inside(Diamond, 0.0, 1.1 * r) && !inside(Square, 0.0, 1.1 * r));
+        assert!(!inside(Disc, 0.0, 1.1 * r));
+        // Up is -y on the canvas.
+        assert!(inside(TriangleUp, 0.0, -1.25 * r) && !inside(TriangleDown, 0.0, -1.25 * r));
+        assert!(inside(TriangleDown, 0.0, 1.25 * r) && !inside(TriangleUp, 0.0, 1.25 * r));
+        let mut sc = Heatmap::new(
+            HeatAxis::new("x", vec![0.0, 1.0]),
+            HeatAxis::new("y", vec![0.0, 1.0]),
+            Vec::new(),
+        );
+        sc.width = 300;
+        sc.height = 240;
+        sc.range = Some((0.0, 1.0));
+        for (k, m) in Marker::ALL.into_iter().enumerate() {
+            let mut one = sc.clone();
+            one.points = vec![(0.5, 0.5, 0.5, false)];
+            one.point_markers = vec![k as u8];
+            let (c, plot) = one.render_layout(&Painter::Cpu).unwrap();
+            let plot = plot.unwrap();
+            // The point's centre as the map places it (see `draw_points`).
+            let (cx, cy) = (
+                plot.x as f64 + 0.5 * plot.w as f64,
+                plot.y as f64 + 0.5 * plot.h as f64,
+            );
+            let pixels = (plot.y + 2..plot.y + plot.h - 2)
+                .flat_map(|y| (plot.x + 2..plot.x + plot.w - 2).map(move |x| (x, y)));
+            for (x, y) in pixels {
+                let touched = c.pixel(x as u32, y as u32) != SCATTER_BG;
+                let e = m.edge_distance((x as f64 + 0.5 - cx, y as f64 + 0.5 - cy), r);
+                assert_eq!(touched, e < 0.5, "{m:?} at ({x}, {y}): edge distance {e}");
+            }
+        }
+        // The legend's entries: the shapes taken, in order, with their words.
+        sc.points = vec![
+            (0.2, 0.2, 0.5, false),
+            (0.8, 0.8, 0.5, false),
+            (0.5, 0.5, 0.5, false),
+        ];
+        sc.point_markers = vec![2, 0, 2];
+        sc.marker_labels = vec!["solid".into(), "IRW".into(), "DCW".into()];
+        assert_eq!(sc.shapes_shown(), [(Disc, "solid"), (TriangleUp, "DCW")]);
+        sc.marker_labels.truncate(2);
+        assert!(sc.shapes_shown().is_empty());
     }
 
     #[test]
