@@ -276,6 +276,17 @@ ISSUE11_STUB = [
 # colours and extend triangles for values beyond the range searched, V_B and V_A on one scale.
 SCALES_LIB = ["map::", "render::heatmap::", "render::colormap::", "render::contour::"]
 SCALES_GPU = SCALES_LIB + ["maps::gpu_and_cpu_draw_the_same_pixels"]
+MARKERS_LIB = ["map::", "render::heatmap::"]
+ISSUE11_MARKERS = [
+    ("marker-by-row-order", "src/map/mod.rs", "            shape.push(axis.position(sweep.point(index)[k]).map_or(0, |m| m as u8));", "            shape.push(axis.position(sweep.point(shape.len() as u64)[k]).map_or(0, |m| m as u8));", MARKERS_LIB),
+    ("marker-axis-may-be-shown", "src/map/mod.rs", "        !shown.contains(&Some(k))", "        true", MARKERS_LIB),
+    ("square-of-the-disc-s-radius", "src/render/heatmap.rs", "            Marker::Square => dx.abs().max(dy.abs()) - r * pi.sqrt() / 2.0,", "            Marker::Square => dx.abs().max(dy.abs()) - r,", MARKERS_LIB),
+    ("diamond-distance-unscaled", "src/render/heatmap.rs", "            Marker::Diamond => (dx.abs() + dy.abs() - r * (pi / 2.0).sqrt()) / 2f64.sqrt(),", "            Marker::Diamond => dx.abs() + dy.abs() - r * (pi / 2.0).sqrt(),", MARKERS_LIB),
+    ("triangles-swapped", "src/render/heatmap.rs", "                let dy = if self == Marker::TriangleUp { dy } else { -dy };", "                let dy = if self == Marker::TriangleUp { -dy } else { dy };", MARKERS_LIB),
+    ("points-drawn-as-discs", "src/render/heatmap.rs", "            let marker = self.point_markers.get(i).map_or(Marker::Disc, |&m| {", "            let marker = self.point_markers.get(usize::MAX).map_or(Marker::Disc, |&m| {", MARKERS_LIB),
+    ("shapes-without-words-shown", "src/render/heatmap.rs", "        if shown.len() == taken.iter().filter(|&&t| t).count() {", "        if true {", MARKERS_LIB),
+    ("caption-shapes-unsaid", "src/map/mod.rs", "        said.push(format!(\"marker shape by {axis} ({})\", each.join(\"; \")));", "        let _ = each;", MARKERS_LIB),
+]
 ISSUE11_YRANGE = [
     ("line-plot-span-unused", "src/map/mod.rs", "        fig.panels[0].y_span = span;", "        fig.panels[0].y_span = None;", ["map::", "render::plot::"]),
     ("y-span-ignored", "src/render/plot.rs", "    if let Some((lo, hi)) = panel.y_span.filter(|_| xs.is_some()) {", "    if let Some((lo, hi)) = panel.y_span.filter(|_| false) {", ["map::", "render::plot::"]),
@@ -491,7 +502,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
