@@ -700,7 +700,7 @@ struct Read {
     col: usize,
     /// The factor to the values shown.
     scale: f64,
-    /// The statuses whose empty cells are hatched.
+    /// The statuses whose cells are hatched, their values not shown.
     hatched: &'static [Status],
     /// Where an empty metric lies beyond the range searched ([`beyond_of`]).
     beyond: Option<(usize, crate::scenario::Beyond)>,
@@ -774,8 +774,12 @@ fn read_cells(
         if let Some(n) = counts.get_mut(ip) {
             n[cell] += 1;
         }
+        // A hatched status's cell is hatched, value or not (a limit cycle's growth rate
+        // is the beating of a bounded amplitude, not a rate of growth).
+        let hatched = status.is_some_and(|s| read.hatched.contains(&s));
         let parsed = cols.get(read.col).and_then(|t| parse(t));
-        match parsed.or_else(|| beyond_value(cols, read.beyond)) {
+        let shown = parsed.or_else(|| beyond_value(cols, read.beyond));
+        match shown.filter(|_| !hatched) {
             Some(x) => {
                 let x = x * scale;
                 *v = if *f & CELL_SEEN == 0 {
@@ -792,7 +796,7 @@ fn read_cells(
             }
             _ => {
                 *f |= CELL_EMPTY;
-                if status.is_some_and(|s| read.hatched.contains(&s)) {
+                if hatched {
                     *f |= FLAG_DIVERGED;
                 } else if *f & CELL_REASON == 0 {
                     let code = status.and_then(|s| Status::ALL.iter().position(|&a| a == s));
@@ -1733,12 +1737,14 @@ fn read_points_of(
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
         let p = sweep.point(index);
         let status = Status::from_name(cols[0]);
+        // A hatched status's point is hatched, value or not (as [`read_cells`]).
+        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
         let v = cols
             .get(lay.metric_col)
             .and_then(|t| t.parse::<f64>().ok())
             .or_else(|| beyond_value(cols, beyond))
+            .filter(|_| !hatched)
             .map_or(f64::NAN, |v| v * lay.shown.scale);
-        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
         if v.is_nan() && !hatched {
             no_value.add(status);
         }
@@ -2833,15 +2839,15 @@ values = ["solid", "irw"]
             kind.column("unstable").unwrap(),
             kind.column("growth_rate").unwrap(),
         );
-        // Unstable from conicity index 2 for solid, 3 for irw; the growth rate is
-        // noise of either sign; (conicity 0.4, 4 MN/m, irw) is undetermined.
+        // Unstable (growing) from conicity index 2 for solid, 3 for irw; the growth
+        // rate is noise of either sign; (conicity 0.4, 4 MN/m, irw) is undetermined.
         let text = csv_text(&s, |i, cells| {
             let c = s.coords(i);
             if c == [3, 2, 1] {
                 cells[status] = "undetermined".into();
             } else {
                 let u = c[0] >= 2 + c[2];
-                cells[status] = (if u { "limit_cycle" } else { "decaying" }).into();
+                cells[status] = (if u { "growing" } else { "decaying" }).into();
                 cells[unstable] = format!("{u}");
                 cells[growth] = format!("{}", if i % 2 == 0 { 1e-3 } else { -1e-3 });
             }
@@ -3087,6 +3093,103 @@ values = ["solid", "irw"]
         // growth rate at the title's speed) follows the same rule.
         let own = &kind.columns()[kind.column("growth_rate").unwrap()];
         assert_eq!(metric_of(&s, own).0.colormap, Colormap::Diverging);
+    }
+
+    /// Regression (`dcw-conicity-vs-clutch`'s growth-rate map painted its 929 limit
+    /// cycles' growth rates, -1.4 to +1.3 1/s, as strong decay and growth: the
+    /// beating of a bounded amplitude between its last two windows): a limit cycle's
+    /// growth rate is hatched with the diverged, not painted, and spans no colour
+    /// range, on cells and on sampled points; its peak |y| is painted.
+    #[test]
+    fn regression_a_limit_cycle_s_growth_rate_is_hatched_not_painted() {
+        let s = Sweep::parse(
+            r#"name = "lc"
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+[[axis]]
+key = "wheel.conicity"
+values = [0.1, 0.2, 0.3, 0.4]
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "2 MN/m", "4 MN/m"]
+"#,
+            Path::new("lc.toml"),
+        )
+        .unwrap();
+        let kind = s.scenario.kind;
+        let (growth, peak) = (
+            kind.column("growth_rate").unwrap(),
+            kind.column("peak_y").unwrap(),
+        );
+        // Limit cycles at conicity 0.3 and 0.4 (growth rates of +-1.4), decaying at
+        // -0.5 elsewhere.
+        let text = csv_text(&s, |i, cells| {
+            let lc = s.coords(i)[0] >= 2;
+            cells[0] = (if lc { "limit_cycle" } else { "decaying" }).into();
+            cells[growth] = format!(
+                "{}",
+                if !lc {
+                    -0.5
+                } else if i % 2 == 0 {
+                    1.4
+                } else {
+                    -1.4
+                }
+            );
+            cells[peak] = "0.004".into();
+        });
+        let (_dir, csv) = written(text);
+        let sp = MapSpec::of("growth_rate");
+        let lay = resolve(&s, &sp).unwrap();
+        let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        for (cell, (&v, &f)) in data.values[0].iter().zip(&data.flags[0]).enumerate() {
+            let lc = cell % 4 >= 2;
+            assert_eq!(v.is_nan(), lc, "cell {cell}: {v}");
+            assert_eq!(f & FLAG_DIVERGED != 0, lc, "cell {cell}");
+            if !lc {
+                assert_eq!(v, -0.5);
+            }
+        }
+        let d = draw(
+            &s,
+            &csv,
+            &sp,
+            1,
+            (640, 480),
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap();
+        assert!(
+            d.caption
+                .contains("Hatched cells: diverged or limit cycle."),
+            "{}",
+            d.caption
+        );
+        // The peak |y| map paints them.
+        let lay = resolve(&s, &MapSpec::of("peak_y")).unwrap();
+        let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        assert!(
+            data.values[0].iter().all(|&v| (v - 4.0).abs() < 1e-9),
+            "{:?}",
+            data.values
+        );
+        // Sampled points: the same.
+        let sampled = sampled_sweep("kind = \"stability_at_speed\"\nspeed = \"120 km/h\"");
+        let pts = csv_text(&sampled, |i, cells| {
+            let lc = i % 2 == 0;
+            cells[0] = (if lc { "limit_cycle" } else { "decaying" }).into();
+            cells[growth] = (if lc { "1.4" } else { "-0.5" }).into();
+        });
+        std::fs::write(&csv, pts).unwrap();
+        let lay = resolve(&sampled, &sp).unwrap();
+        let (points, _) = read_points(&sampled, &csv, &lay).unwrap();
+        assert_eq!(points.len(), 8);
+        for p in &points {
+            assert!(p.3 == p.2.is_nan() && (p.3 || p.2 == -0.5), "{p:?}");
+        }
+        assert_eq!(points.iter().filter(|p| p.3).count(), 4);
     }
 
     /// A level boundary is ticked on the side its map paints red, the unstable side

@@ -32,8 +32,10 @@ pub struct MapMetric {
     /// The column shown; the map names it by the column's [`Column::label`] and shows
     /// it in the column's unit as a map shows it ([`crate::map::display_unit`]).
     pub column: &'static str,
-    /// The statuses whose cells the map hatches (a run that left its bounds or a
-    /// linearisation that failed: no value, and not for want of one).
+    /// The statuses whose cells the map hatches, their value not shown (a run that
+    /// left its bounds or a linearisation that failed: no value, and not for want of
+    /// one; on the growth rate's map a limit cycle too, whose growth rate is the
+    /// beating of a bounded amplitude between two windows, not a rate of growth).
     pub hatched: &'static [Status],
     /// What the title gives besides the metric.
     pub title_speed: TitleSpeed,

@@ -151,7 +151,10 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             column: "growth_rate",
             shares: &[],
             empty: None,
-            hatched: &[Status::Diverged],
+            // A limit cycle's amplitude is bounded: its last two windows' ratio is the
+            // beating of a steady hunt (-1.4 to +1.3 1/s over `dcw-conicity-vs-clutch`'s
+            // 929), which painted as a rate read as strong decay or growth.
+            hatched: &[Status::Diverged, Status::LimitCycle],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(VERDICT_BOUNDARY),
             colormap: crate::render::Colormap::Diverging,
