@@ -2157,6 +2157,28 @@ values = ["solid", "irw"]
         Sweep::parse(SWEEP, Path::new("maptest.toml")).unwrap()
     }
 
+    /// A `stability_at_speed` sweep: 4 conicities x 3 stiffnesses x solid and IRW.
+    fn at_speed_sweep() -> Sweep {
+        Sweep::parse(
+            r#"name = "b"
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+[[axis]]
+key = "wheel.conicity"
+values = [0.1, 0.2, 0.3, 0.4]
+[[axis]]
+key = "primary.kx"
+values = ["1 MN/m", "2 MN/m", "4 MN/m"]
+[[axis]]
+key = "wheelset.kind"
+values = ["solid", "irw"]
+"#,
+            Path::new("b.toml"),
+        )
+        .unwrap()
+    }
+
     /// The header line of a test's `variants.csv` of `sweep`: `index`, its axes' keys,
     /// its scenario's columns with their units (the reader skips the header).
     fn csv_header(sweep: &Sweep) -> String {
@@ -2815,24 +2837,7 @@ values = ["solid", "irw"]
     /// of the growth rate; asked-for levels replace it.
     #[test]
     fn the_stability_boundary_is_the_verdicts_edge_not_the_growth_rates_zero() {
-        let s = Sweep::parse(
-            r#"name = "b"
-[scenario]
-kind = "stability_at_speed"
-speed = "120 km/h"
-[[axis]]
-key = "wheel.conicity"
-values = [0.1, 0.2, 0.3, 0.4]
-[[axis]]
-key = "primary.kx"
-values = ["1 MN/m", "2 MN/m", "4 MN/m"]
-[[axis]]
-key = "wheelset.kind"
-values = ["solid", "irw"]
-"#,
-            Path::new("b.toml"),
-        )
-        .unwrap();
+        let s = at_speed_sweep();
         let kind = s.scenario.kind;
         let (status, unstable, growth) = (
             0,
@@ -3102,21 +3107,8 @@ values = ["solid", "irw"]
     /// range, on cells and on sampled points; its peak |y| is painted.
     #[test]
     fn regression_a_limit_cycle_s_growth_rate_is_hatched_not_painted() {
-        let s = Sweep::parse(
-            r#"name = "lc"
-[scenario]
-kind = "stability_at_speed"
-speed = "120 km/h"
-[[axis]]
-key = "wheel.conicity"
-values = [0.1, 0.2, 0.3, 0.4]
-[[axis]]
-key = "primary.kx"
-values = ["1 MN/m", "2 MN/m", "4 MN/m"]
-"#,
-            Path::new("lc.toml"),
-        )
-        .unwrap();
+        // (Its maps slice the first wheelset kind, solid.)
+        let s = at_speed_sweep();
         let kind = s.scenario.kind;
         let (growth, peak) = (
             kind.column("growth_rate").unwrap(),

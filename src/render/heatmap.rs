@@ -2173,6 +2173,17 @@ mod tests {
         h
     }
 
+    /// A ramp along x over 20 x 12 cells (cell `ix` holds `ix`), 600 x 400 px, its
+    /// plot box and its panel.
+    fn ramp_in_its_box() -> (Heatmap, Rect, HeatPanel) {
+        let mut h = grid(20, 12, |ix, _| ix as f64);
+        h.width = 600;
+        h.height = 400;
+        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let panel = h.panel_list()[0].clone();
+        (h, plot.unwrap(), panel)
+    }
+
     fn px(buf: &[u8], w: usize, x: usize, y: usize) -> [u8; 4] {
         let i = (y * w + x) * 4;
         [buf[i], buf[i + 1], buf[i + 2], buf[i + 3]]
@@ -3063,12 +3074,7 @@ mod tests {
     /// label with the line: a ramp along x, level 9.5, ticked towards lower x.
     #[test]
     fn a_ticked_level_s_ticks_point_to_its_side_and_leave_its_label_clear() {
-        let mut h = grid(20, 12, |ix, _| ix as f64);
-        h.width = 600;
-        h.height = 400;
-        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
-        let plot = plot.unwrap();
-        let panel = h.panel_list()[0].clone();
+        let (mut h, plot, panel) = ramp_in_its_box();
         let xl = 10.0 * plot.w as f64 / 20.0;
         let near = |a: f64, b: f64| (a - b).abs() < 0.01;
         for side in [Side::Below, Side::Above] {
@@ -3560,12 +3566,7 @@ mod tests {
     /// both are labelled, and no piece of any line passes through either label's box.
     #[test]
     fn crowded_levels_leave_their_labels_off_rather_than_strike_them_through() {
-        let mut h = grid(20, 12, |ix, _| ix as f64);
-        h.width = 600;
-        h.height = 400;
-        let (_, plot) = h.render_layout(&Painter::Cpu).unwrap();
-        let plot = plot.unwrap();
-        let panel = h.panel_list()[0].clone();
+        let (mut h, plot, panel) = ramp_in_its_box();
         h.contours = labelled(&[9.5, 9.6]);
         let (lines, labels) = h.contours_of(&panel, plot);
         assert!(labels.is_empty(), "{labels:?}");
