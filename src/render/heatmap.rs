@@ -2461,7 +2461,11 @@ mod tests {
     /// lattice); probe points inside one shape and outside another tell them apart (a
     /// square's corner beyond the disc, a diamond's tip beyond the square, a
     /// triangle's apex beyond the other triangle's base); each point drawn alone
-    /// touches exactly the pixels its shape reaches within half a pixel. The legend
+    /// touches exactly the pixels its shape's edge distance puts within half a pixel,
+    /// and, measured apart from that distance's scale (to the nearest of the shape's
+    /// inside points on a 0.05 px lattice), every pixel within 0.5 px and none beyond
+    /// 1.06 px (a diamond's distance unscaled by 1/√2 left pixels 0.46 px out
+    /// untouched). The legend
     /// names the shapes taken, and none without words for each.
     #[test]
     fn scattered_points_take_their_marker_shapes_of_equal_area() {
@@ -2510,11 +2514,49 @@ mod tests {
             );
             let pixels = (plot.y + 2..plot.y + plot.h - 2)
                 .flat_map(|y| (plot.x + 2..plot.x + plot.w - 2).map(move |x| (x, y)));
+            // The shape's inside on a 0.05 px lattice, for distances measured apart
+            // from `edge_distance`'s scale.
+            let h = 0.05;
+            let k = (2.0 * r / h) as i64;
+            let inner: Vec<(f64, f64)> = (-k..=k)
+                .flat_map(|i| (-k..=k).map(move |j| (i as f64 * h, j as f64 * h)))
+                .filter(|&(dx, dy)| inside(m, dx, dy))
+                .collect();
+            let mut near_edge = 0;
             for (x, y) in pixels {
                 let touched = c.pixel(x as u32, y as u32) != SCATTER_BG;
-                let e = m.edge_distance((x as f64 + 0.5 - cx, y as f64 + 0.5 - cy), r);
+                let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                let e = m.edge_distance((dx, dy), r);
                 assert_eq!(touched, e < 0.5, "{m:?} at ({x}, {y}): edge distance {e}");
+                // The distance to the inside (a lattice point's, no less than the
+                // true one, which bounds the edges' distance): within 0.5 px touched
+                // (an outline half a pixel wide); beyond 1.06 px not (a 60° corner's
+                // edges reach twice as far along its bisector as a half plane's).
+                if dx.abs() > 2.0 * r + 2.0 || dy.abs() > 2.0 * r + 2.0 {
+                    continue;
+                }
+                let d = inner
+                    .iter()
+                    .map(|p| (p.0 - dx).hypot(p.1 - dy))
+                    .fold(f64::INFINITY, f64::min);
+                if d < 0.5 {
+                    assert!(
+                        touched,
+                        "{m:?} at ({x}, {y}): {d:.2} px from the shape, untouched"
+                    );
+                    near_edge += usize::from(d > 0.36);
+                }
+                assert!(
+                    d < 1.06 || !touched,
+                    "{m:?} at ({x}, {y}): {d:.2} px away, touched"
+                );
             }
+            // (The disc of radius 3.5 about a pixel centre has none.)
+            eprintln!("{m:?}: {near_edge} pixels 0.36 to 0.5 px outside");
+            assert!(
+                m == Disc || near_edge > 0,
+                "{m:?}: no pixel 0.36 to 0.5 px outside"
+            );
         }
         // The legend's entries: the shapes taken, in order, with their words.
         sc.points = vec![
