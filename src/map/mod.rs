@@ -2245,6 +2245,20 @@ values = ["solid", "irw"]
         Sweep::parse(&text, Path::new("pts.toml")).unwrap()
     }
 
+    /// Map `spec` (the first) of `sweep`'s result `csv` at `size`, drawn on the CPU.
+    fn drawn(sweep: &Sweep, csv: &Path, spec: &MapSpec, size: (u32, u32)) -> Drawn {
+        draw(
+            sweep,
+            csv,
+            spec,
+            1,
+            size,
+            &Provenance::default(),
+            &Painter::Cpu,
+        )
+        .unwrap()
+    }
+
     /// How many pixels of a drawn map are of colour `rgb` (any alpha).
     fn pixels_of(d: &Drawn, rgb: [u8; 3]) -> usize {
         d.canvas
@@ -2924,16 +2938,7 @@ values = ["solid", "irw"]
         let mut growth_map = MapSpec::of("growth_rate");
         (growth_map.x, growth_map.y) = (Some(P::Conicity), Some(P::PrimaryKx));
         let dark = |csv: &Path| {
-            let d = draw(
-                &s,
-                csv,
-                &growth_map,
-                1,
-                (500, 400),
-                &Provenance::default(),
-                &Painter::Cpu,
-            )
-            .unwrap();
+            let d = drawn(&s, csv, &growth_map, (500, 400));
             d.canvas
                 .rgba
                 .chunks_exact(4)
@@ -2968,16 +2973,7 @@ values = ["solid", "irw"]
         // values, grey cells), the boundary between conicity columns 1 and 2 in the
         // middle, the line's dark pixels beside it to the right (higher conicity,
         // unstable) and none to the left (grey cells, the white halo).
-        let d = draw(
-            &s,
-            &csv,
-            &MapSpec::of("peak_y"),
-            1,
-            (600, 400),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &MapSpec::of("peak_y"), (600, 400));
         let (w, h) = (d.canvas.width, d.canvas.height);
         let line = |x: u32| {
             (h * 15 / 100..h * 80 / 100)
@@ -3062,16 +3058,7 @@ values = ["solid", "irw"]
             contour: Levels::Values(Vec::new()),
             ..spec(Reduce::Slice)
         };
-        let d = draw(
-            &s,
-            &csv,
-            &sp,
-            1,
-            (640, 480),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &sp, (640, 480));
         let count = |c: [u8; 3]| pixels_of(&d, c);
         // The unstable column of cells is the scale's end (-0.1 of a range centred on 0,
         // +-0.1): the dark red, over a whole column of cells, not the colour bar's rows.
@@ -3143,16 +3130,7 @@ values = ["solid", "irw"]
                 assert_eq!(v, -0.5);
             }
         }
-        let d = draw(
-            &s,
-            &csv,
-            &sp,
-            1,
-            (640, 480),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &sp, (640, 480));
         assert!(
             d.caption
                 .contains("Hatched cells: diverged or limit cycle."),
@@ -3225,16 +3203,7 @@ values = ["solid", "irw"]
             cells[col] = format!("{z}");
         });
         let (_dir, csv) = written(text);
-        let d = draw(
-            &s,
-            &csv,
-            &MapSpec::of("damping_ratio"),
-            1,
-            (640, 480),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &MapSpec::of("damping_ratio"), (640, 480));
         assert!(
             d.caption.ends_with(
                 " Contour at 0: stability boundary, ticked on its unstable side (below 0)."
@@ -3289,16 +3258,7 @@ values = ["solid", "irw"]
             taken[usize::from(m)] = true;
         }
         assert_eq!(taken, [true; 3]);
-        let d = draw(
-            &s,
-            &csv,
-            &MapSpec::of("critical_speed"),
-            1,
-            (640, 480),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &MapSpec::of("critical_speed"), (640, 480));
         assert!(
             d.caption.ends_with(
                 " Marker shape by wheelset kind (discs: solid; squares: IRW; \
@@ -3382,16 +3342,7 @@ values = ["solid", "irw"]
             y: None,
             ..spec(Reduce::Slice)
         };
-        let d = draw(
-            &s,
-            &csv,
-            &sp,
-            1,
-            (640, 480),
-            &Provenance::default(),
-            &Painter::Cpu,
-        )
-        .unwrap();
+        let d = drawn(&s, &csv, &sp, (640, 480));
         assert!(
             d.caption
                 .ends_with(" Drawn over one y range with the plot of linear critical speed V_A."),
@@ -3416,16 +3367,7 @@ values = ["solid", "irw"]
                 metric: metric.into(),
                 ..spec(Reduce::Slice)
             };
-            let d = draw(
-                &s,
-                &csv,
-                &sp,
-                1,
-                (640, 480),
-                &Provenance::default(),
-                &Painter::Cpu,
-            )
-            .unwrap();
+            let d = drawn(&s, &csv, &sp, (640, 480));
             assert!(
                 d.caption.contains("White cells: stable to"),
                 "{}",

@@ -139,7 +139,8 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
         },
     ];
     heat.colormap = Colormap::ALL[k % Colormap::ALL.len()];
-    // A labelled level through panel a, an unlabelled one through a and b.
+    // A labelled level through panel a, an unlabelled one through a and b, ticked
+    // each way (the boundary too).
     heat.contours = vec![
         ContourLevel {
             value: 10.0,
