@@ -281,6 +281,25 @@ ISSUE11_LIMIT = [
     ("hatched-cell-value-shown", "src/map/mod.rs", "        match shown.filter(|_| !hatched) {", "        match shown {", ["map::"]),
     ("hatched-point-value-shown", "src/map/mod.rs", "            .filter(|_| !hatched)\n", "", ["map::"]),
 ]
+WINDOWS_IT = ["metrics::stability_at_speed_columns"]
+ISSUE11_WINDOWS_TABLE = [
+    ("peak-over-the-whole-run", "src/scenario/stability_at_speed.rs", "        meaning: \"largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged\",\n        over: Over::MetricsWindow,", "        meaning: \"largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged\",\n        over: Over::WholeRun,", WINDOWS_IT),
+    ("growth-over-one-window", "src/scenario/stability_at_speed.rs", "        over: Over::LastTwoVerdictWindows,", "        over: Over::LastVerdictWindow,", WINDOWS_IT),
+    ("max-q-over-the-metrics-window", "src/scenario/stability_at_speed.rs", "        meaning: \"largest lateral rail force on any wheel (creep + flange); empty when diverged\",\n        over: Over::WholeRun,", "        meaning: \"largest lateral rail force on any wheel (creep + flange); empty when diverged\",\n        over: Over::MetricsWindow,", WINDOWS_IT),
+    ("amplitude-over-two-windows", "src/scenario/stability_at_speed.rs", "(a limit cycle's amplitude); empty when diverged\",\n        over: Over::LastVerdictWindow,", "(a limit cycle's amplitude); empty when diverged\",\n        over: Over::LastTwoVerdictWindows,", WINDOWS_IT),
+    ("map-times-of-the-metrics-window-unread", "src/map/mod.rs", "            metrics_start: int(\"metrics_window_start_step\"),", "            metrics_start: None,", WINDOWS_IT),
+]
+WINDOWS_LIB = ["map::"]
+ISSUE11_WINDOWS = [
+    ("last-two-is-last-one", "src/map/mod.rs", "                span(last(2)),", "                span(last(1)),", WINDOWS_LIB),
+    ("last-windows-off-by-one", "src/map/mod.rs", "        let last = |k: u64| windows.map(|v| v.first + (v.count - k) * v.len);", "        let last = |k: u64| windows.map(|v| (v.count - k) * v.len);", WINDOWS_LIB),
+    ("whole-run-from-the-window", "src/map/mod.rs", "            Over::WholeRun => (\"over\", \"the whole run\".to_string(), span(Some(0))),", "            Over::WholeRun => (\"over\", \"the whole run\".to_string(), span(times.and_then(|r| r.metrics_start))),", WINDOWS_LIB),
+    ("end-one-step-early", "src/map/mod.rs", "                times.and_then(|r| at(r.steps)).map(|t| (t, None)),", "                times.and_then(|r| at(r.steps - 1)).map(|t| (t, None)),", WINDOWS_LIB),
+    ("subtitle-unsaid", "src/map/mod.rs", "        write!(subtitle, \"; {}\", m.subtitle()).ok();", "        let _ = m;", WINDOWS_LIB),
+    ("caption-unsaid", "src/map/mod.rs", "        \"{shown}{}; {fixed_keys}.{over}{}{shared}\",", "        \"{shown}{}; {fixed_keys}.{}{shared}\",", WINDOWS_LIB),
+    ("verdict-count-unchecked", "src/map/mod.rs", "            (Some(first), Some(len), Some(count)) if count >= 2 => {", "            (Some(first), Some(len), Some(count)) if count >= 9 => {", WINDOWS_LIB),
+    ("times-from-steps-per-run", "src/map/mod.rs", "        let steps = int(\"steps\")?;", "        let steps = int(\"steps\").or(int(\"max_steps_per_run\"))?;", WINDOWS_LIB),
+]
 MARKERS_LIB = ["map::", "render::heatmap::"]
 ISSUE11_MARKERS = [
     ("marker-by-row-order", "src/map/mod.rs", "            shape.push(axis.position(sweep.point(index)[k]).map_or(0, |m| m as u8));", "            shape.push(axis.position(sweep.point(shape.len() as u64)[k]).map_or(0, |m| m as u8));", MARKERS_LIB),
@@ -507,7 +526,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):

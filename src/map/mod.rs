@@ -21,7 +21,7 @@ use crate::render::heatmap::{
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
-use crate::results::Column;
+use crate::results::{Column, Over};
 use crate::scenario::{Boundary, MapMetric, TitleSpeed};
 use crate::sweep::Sweep;
 use crate::verdict::Status;
@@ -340,6 +340,154 @@ pub struct Provenance {
     pub sweep_sha256: String,
     /// The run's fingerprint.
     pub fingerprint: String,
+    /// The time windows of the result's runs, where every variant ran the same steps
+    /// (`stability_at_speed`, `self_centering`, `curving`); `None` where the runs
+    /// differ (a critical-speed search) or the manifest does not say: a map then names
+    /// the window of its metric without its times.
+    pub times: Option<RunTimes>,
+}
+
+/// The time windows of a result's runs, from its manifest's `scenario` object
+/// (`time_step_s`, `steps`, `metrics_window_start_step`, `verdict_start_step`,
+/// `verdict_window_steps`, `verdict_windows`): what a map needs to state the times its
+/// metric was measured over ([`Column::over`], [`Measured`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunTimes {
+    /// Time step [s].
+    pub dt: f64,
+    /// Steps of every run.
+    pub steps: u64,
+    /// The first step of the metrics window; `None` where the scenario has none.
+    pub metrics_start: Option<u64>,
+    /// The verdict windows; `None` where the scenario judges none.
+    pub verdict: Option<VerdictWindows>,
+}
+
+/// The verdict windows of a run ([`RunTimes::verdict`], [`crate::engine::Run`]):
+/// `count` windows ending at steps `first + k len`, k = 1 ..= count (the run's end),
+/// the first one from step 0, longer by the `first` remainder steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VerdictWindows {
+    /// The remainder steps the first window takes ([`crate::engine::Run::verdict_start`]).
+    pub first: u64,
+    /// Steps of each window.
+    pub len: u64,
+    /// Windows ([`crate::verdict::WINDOWS`]).
+    pub count: u64,
+}
+
+impl RunTimes {
+    /// The times of a manifest's `scenario` object; `None` unless it gives the time
+    /// step and one step count for every run.
+    pub fn of(scenario: &serde_json::Value) -> Option<RunTimes> {
+        let int = |k: &str| scenario.get(k).and_then(serde_json::Value::as_u64);
+        let dt = scenario.get("time_step_s")?.as_f64()?;
+        let steps = int("steps")?;
+        let verdict = match (
+            int("verdict_start_step"),
+            int("verdict_window_steps"),
+            int("verdict_windows"),
+        ) {
+            (Some(first), Some(len), Some(count)) if count >= 2 => {
+                Some(VerdictWindows { first, len, count })
+            }
+            _ => None,
+        };
+        (dt > 0.0 && steps > 0).then_some(RunTimes {
+            dt,
+            steps,
+            metrics_start: int("metrics_window_start_step"),
+            verdict,
+        })
+    }
+}
+
+/// The stretch of the run a map's metric was measured over ([`Column::over`]), as the
+/// map states it ([`Measured::subtitle`], [`Measured::sentence`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measured {
+    /// How the quantity relates to it: `over`, `from` (a growth rate read from two
+    /// windows), `at` (the end of the run).
+    pub prep: &'static str,
+    /// The stretch in words: `the last quarter of the run`.
+    pub what: String,
+    /// Its times [s]: from and to, or one instant (the end); `None` where the result's
+    /// runs do not all have the same steps, or the stretch is each wheelset's own.
+    pub times: Option<(f64, Option<f64>)>,
+}
+
+impl Measured {
+    /// The stretch of the run `over` is, for runs of `times` (`None`: in words only);
+    /// `None` for a quantity not measured over part of a run.
+    pub fn of(over: Over, times: Option<&RunTimes>) -> Option<Measured> {
+        let at = |step: u64| times.map(|r| step as f64 * r.dt);
+        let span = |a: Option<u64>| {
+            times
+                .zip(a)
+                .map(|(r, a)| (a as f64 * r.dt, Some(r.steps as f64 * r.dt)))
+        };
+        let windows = times.and_then(|r| r.verdict);
+        // The first step of the last `k` verdict windows.
+        let last = |k: u64| windows.map(|v| v.first + (v.count - k) * v.len);
+        let of = windows.map_or("the run's".to_string(), |v| format!("the {}", v.count));
+        let (prep, what, times) = match over {
+            Over::Nothing => return None,
+            Over::WholeRun => ("over", "the whole run".to_string(), span(Some(0))),
+            Over::MetricsWindow => (
+                "over",
+                "the last quarter of the run".to_string(),
+                span(times.and_then(|r| r.metrics_start)),
+            ),
+            Over::LastVerdictWindow => (
+                "over",
+                format!("the last of {of} verdict windows"),
+                span(last(1)),
+            ),
+            Over::LastTwoVerdictWindows => (
+                "from",
+                format!("the last two of {of} verdict windows"),
+                span(last(2)),
+            ),
+            Over::SteadyCurve => (
+                "over",
+                "each wheelset's time on the circular arc".to_string(),
+                None,
+            ),
+            Over::End => (
+                "at",
+                "the end of the run".to_string(),
+                times.and_then(|r| at(r.steps)).map(|t| (t, None)),
+            ),
+        };
+        Some(Measured { prep, what, times })
+    }
+
+    /// The times as a figure writes them: `t = 14.75 to 19.67 s`, `t = 30 s`.
+    fn times_shown(&self) -> Option<String> {
+        self.times.map(|(a, b)| match b {
+            Some(b) => format!("t = {} to {} s", fmt_num(a), fmt_num(b)),
+            None => format!("t = {} s", fmt_num(a)),
+        })
+    }
+
+    /// As the subtitle's last item: `t = 14.75 to 19.67 s (the last quarter of the
+    /// run)`, or without times `over the last quarter of the run`.
+    pub fn subtitle(&self) -> String {
+        match self.times_shown() {
+            Some(t) => format!("{t} ({})", self.what),
+            None => format!("{} {}", self.prep, self.what),
+        }
+    }
+
+    /// As the caption says it of the quantity `label`: `Peak lateral displacement |y|
+    /// over t = 14.75 to 19.67 s, the last quarter of the run.` (after a space).
+    pub fn sentence(&self, label: &str) -> String {
+        let t = self
+            .times_shown()
+            .map(|t| format!("{t}, "))
+            .unwrap_or_default();
+        sentence(&[format!("{label} {} {t}{}", self.prep, self.what)])
+    }
 }
 
 impl Provenance {
@@ -350,6 +498,7 @@ impl Provenance {
             backend: m.run.backend.clone(),
             sweep_sha256: m.sweep_sha256.clone(),
             fingerprint: m.fingerprint.clone(),
+            times: RunTimes::of(&m.scenario),
         }
     }
 }
@@ -1246,8 +1395,18 @@ pub fn draw(
     let colormap = spec.colormap.unwrap_or(m.colormap);
     let title = title(sweep, &lay);
     let quantity = lay.shown.quantity;
-    let fixed = fixed_values(sweep, &lay, spec.others, Naming::Labels);
     let fixed_keys = fixed_values(sweep, &lay, spec.others, Naming::Keys);
+    // The subtitle: the fixed values, then the stretch of the run the metric was
+    // measured over (also a sentence of the caption).
+    let column = &sweep.scenario.kind.columns()[lay.metric_col];
+    let measured = Measured::of(column.over, prov.times.as_ref());
+    let mut subtitle = fixed_values(sweep, &lay, spec.others, Naming::Labels);
+    if let Some(m) = &measured {
+        write!(subtitle, "; {}", m.subtitle()).ok();
+    }
+    let over = measured
+        .map(|m| m.sentence(column.label))
+        .unwrap_or_default();
     // The caption names each axis by quantity and by key.
     let named = |a: &ShownAxis| format!("{} ({})", a.key.spec().label, a.key.key());
     // The metric as the title names it, with its speed (the caption stands alone on
@@ -1276,7 +1435,7 @@ pub fn draw(
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
     let (canvas, shows, lines, no_value, shared) = if !sweep.is_grid() {
-        let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
+        let words = (title.as_str(), subtitle.as_str(), hatched_label.as_str());
         let (canvas, shows, no_value, shared, shapes) =
             draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
         let lines = MapLines {
@@ -1285,7 +1444,7 @@ pub fn draw(
         };
         (canvas, shows, lines, no_value, shared)
     } else if lay.y.is_none() {
-        let words = (title.as_str(), fixed.as_str(), hatched_label.as_str());
+        let words = (title.as_str(), subtitle.as_str(), hatched_label.as_str());
         let (fig, no_value, shared) = line_plot(sweep, csv, spec, &lay, words, size)?;
         let p = &fig.panels[0];
         let shows = p.contents();
@@ -1336,7 +1495,7 @@ pub fn draw(
             })
             .collect();
         heat.title = title.clone();
-        heat.subtitle = fixed.clone();
+        heat.subtitle = subtitle.clone();
         heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
         heat.signed = m.colormap.is_diverging();
@@ -1395,7 +1554,7 @@ pub fn draw(
         ),
     };
     let caption = crate::render::font::plain(&format!(
-        "{shown}{}; {fixed_keys}.{}{shared}",
+        "{shown}{}; {fixed_keys}.{over}{}{shared}",
         lay.panels
             .as_ref()
             .map(|p| {
@@ -3087,6 +3246,141 @@ values = ["solid", "irw"]
         assert_eq!(metric_of(&s, own).0.colormap, Colormap::Diverging);
     }
 
+    /// Runs of 8003 steps of 1 ms: the metrics window from step 6002 (not where the
+    /// last two verdict windows start, so that the two are told apart), 8 verdict
+    /// windows of 1000 steps after 3 remainder steps.
+    fn test_times() -> RunTimes {
+        RunTimes {
+            dt: 0.001,
+            steps: 8003,
+            metrics_start: Some(6002),
+            verdict: Some(VerdictWindows {
+                first: 3,
+                len: 1000,
+                count: 8,
+            }),
+        }
+    }
+
+    /// A map states the stretch of the run its metric was measured over
+    /// ([`Column::over`]), with the times of the result's runs from its manifest: as the
+    /// subtitle's last item and as a sentence of the caption; in words alone where the
+    /// runs' times are not known (a critical-speed search, whose runs differ); nothing
+    /// for a quantity not measured over part of a run.
+    #[test]
+    fn a_map_states_the_stretch_of_the_run_its_metric_was_measured_over() {
+        let manifest = serde_json::json!({
+            "kind": "stability_at_speed", "time_step_s": 0.001, "steps": 8003,
+            "metrics_window_start_step": 6002, "verdict_start_step": 3,
+            "verdict_window_steps": 1000, "verdict_windows": 8,
+        });
+        let times = test_times();
+        assert_eq!(RunTimes::of(&manifest), Some(times));
+        // A bisection's runs differ in length: no times.
+        let search = serde_json::json!({"time_step_s": 0.001, "max_steps_per_run": 8003});
+        assert_eq!(RunTimes::of(&search), None);
+        let curve = serde_json::json!({"time_step_s": 0.001, "steps": 500});
+        let curve = RunTimes::of(&curve).unwrap();
+        assert_eq!((curve.metrics_start, curve.verdict), (None, None));
+        let subtitle = |o: Over, t: Option<&RunTimes>| Measured::of(o, t).map(|m| m.subtitle());
+        let t = Some(&times);
+        for (over, with, without) in [
+            (
+                Over::WholeRun,
+                "t = 0 to 8.003 s (the whole run)",
+                "over the whole run",
+            ),
+            (
+                Over::MetricsWindow,
+                "t = 6.002 to 8.003 s (the last quarter of the run)",
+                "over the last quarter of the run",
+            ),
+            (
+                Over::LastVerdictWindow,
+                "t = 7.003 to 8.003 s (the last of the 8 verdict windows)",
+                "over the last of the run's verdict windows",
+            ),
+            (
+                Over::LastTwoVerdictWindows,
+                "t = 6.003 to 8.003 s (the last two of the 8 verdict windows)",
+                "from the last two of the run's verdict windows",
+            ),
+            (
+                Over::End,
+                "t = 8.003 s (the end of the run)",
+                "at the end of the run",
+            ),
+        ] {
+            assert_eq!(subtitle(over, t).as_deref(), Some(with), "{over:?}");
+            assert_eq!(subtitle(over, None).as_deref(), Some(without), "{over:?}");
+        }
+        // Each wheelset's own time on the arc has no one time span.
+        let arc = "over each wheelset's time on the circular arc";
+        assert_eq!(subtitle(Over::SteadyCurve, t).as_deref(), Some(arc));
+        assert_eq!(subtitle(Over::Nothing, t), None);
+        // Runs without verdict windows or metrics window: words alone.
+        assert_eq!(
+            subtitle(Over::MetricsWindow, Some(&curve)).as_deref(),
+            Some("over the last quarter of the run")
+        );
+        assert_eq!(
+            Measured::of(Over::LastTwoVerdictWindows, t)
+                .unwrap()
+                .sentence("growth rate of the oscillation"),
+            " Growth rate of the oscillation from t = 6.003 to 8.003 s, the last two of the 8 verdict windows."
+        );
+        // On a map: the caption's sentence, from the provenance's times; the subtitle's
+        // item changes the picture.
+        let s = at_speed_sweep();
+        let growth = s.scenario.kind.column("growth_rate").unwrap();
+        let text = csv_text(&s, |i, cells| {
+            cells[0] = "decaying".into();
+            cells[growth] = format!("{}", -0.1 * (i % 7) as f64);
+        });
+        let (_dir, csv) = written(text);
+        let draw_with = |metric: &str, times: Option<RunTimes>| {
+            let prov = Provenance {
+                times,
+                ..Provenance::default()
+            };
+            draw(
+                &s,
+                &csv,
+                &MapSpec::of(metric),
+                1,
+                (640, 480),
+                &prov,
+                &Painter::Cpu,
+            )
+            .unwrap()
+        };
+        let (known, unknown) = (
+            draw_with("growth_rate", Some(times)),
+            draw_with("growth_rate", None),
+        );
+        let said = " Growth rate of the oscillation from t = 6.003 to 8.003 s, the last two of the 8 verdict windows.";
+        assert!(known.caption.contains(said), "{}", known.caption);
+        assert!(
+            unknown.caption.contains(
+                " Growth rate of the oscillation from the last two of the run's verdict windows."
+            ),
+            "{}",
+            unknown.caption
+        );
+        assert_ne!(
+            known.canvas.rgba, unknown.canvas.rgba,
+            "the subtitle states the times"
+        );
+        // A property of the parameters: no stretch stated.
+        let conicity = draw_with("equivalent_conicity", Some(times));
+        assert!(!conicity.caption.contains(" t = "), "{}", conicity.caption);
+        assert!(
+            !conicity.caption.contains("of the run"),
+            "{}",
+            conicity.caption
+        );
+    }
+
     /// Regression (`dcw-conicity-vs-clutch`'s growth-rate map painted its 929 limit
     /// cycles' growth rates, -1.4 to +1.3 1/s, as strong decay and growth: the
     /// beating of a bounded amplitude between its last two windows): a limit cycle's
@@ -3630,6 +3924,7 @@ values = ["solid", "irw"]
             backend: "cpu".into(),
             sweep_sha256: "00ff".into(),
             fingerprint: "ee".into(),
+            times: None,
         };
         let mut sp = spec(Reduce::Slice);
         sp.metric = "damping_frequency".into();
@@ -3866,6 +4161,7 @@ at = { "primary.kx" = "4 MN/m" }
             backend: "cpu".into(),
             sweep_sha256: "00ff".into(),
             fingerprint: "ee".into(),
+            times: None,
         };
         let d = draw(
             &s,

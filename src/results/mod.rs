@@ -49,6 +49,36 @@ pub struct Column {
     pub unit: &'static str,
     /// What it is, and when it is empty.
     pub meaning: &'static str,
+    /// The stretch of the run it is measured over: a map states it with its times
+    /// (`over t = 14.75 to 19.67 s, the last quarter of the run`), and the independent
+    /// `f64` history checks (`tests/it/metrics.rs`) recompute the column over it.
+    pub over: Over,
+}
+
+/// The stretch of a run a [`Column`] is measured over ([`Column::over`]). The time
+/// windows are the engine's (docs/scenarios.md): the metrics window is the last quarter
+/// of the run ([`crate::engine::Run::window_start`]), the verdict windows are
+/// [`crate::verdict::WINDOWS`] equal windows ending at the run's end, the first taking
+/// the remainder steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Over {
+    /// Not a quantity measured over part of a run: a parameter, a verdict, a limit, the
+    /// result of a search over speed or of an eigenvalue problem, the time of an event.
+    Nothing,
+    /// Every step of the run (a largest value, a mean, a total).
+    WholeRun,
+    /// The metrics window: the last quarter of the run (peak, RMS).
+    MetricsWindow,
+    /// The last verdict window (an amplitude, a frequency).
+    LastVerdictWindow,
+    /// The last two verdict windows (the growth rate: the log ratio of their
+    /// amplitudes over the window length).
+    LastTwoVerdictWindows,
+    /// Each wheelset's own steps on the circular arc of the curve (its steady-curve
+    /// window; a time that differs between wheelsets and variants).
+    SteadyCurve,
+    /// The run's final state.
+    End,
 }
 
 /// One cell of a row.

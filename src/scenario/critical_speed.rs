@@ -34,7 +34,7 @@ use crate::params::{Params, P};
 use crate::physics::accumulators::flat;
 use crate::physics::Vehicle;
 use crate::plan::RunPlan;
-use crate::results::{Cell, Column};
+use crate::results::{Cell, Column, Over};
 use crate::stability::SearchStatus;
 use crate::sweep::{Method, RampSettings};
 use crate::verdict::{self, Judgement, Status};
@@ -47,102 +47,119 @@ pub const COLUMNS: &[Column] = &[
         label: "outcome of the V_{B} search",
         unit: "-",
         meaning: "found | stable_to_limit (no hunting up to scenario.search_to; ramp: not hunting at from_speed, the amplitude below the threshold by the end of the hold) | unstable_at_lowest_speed (hunting at scenario.search_from; ramp: still hunting at to_speed) | undetermined (a run too short to judge; see reason) | diverged (ramp: a wheelset left solver.max_lateral, the hunting too violent to follow) | invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "reason",
         label: "reason code",
         unit: "-",
         meaning: "why a variant is undetermined or invalid (a code); ramp: half_rate_<status> when the run at half the rate ended otherwise than the run at the rate; empty otherwise",
+        over: Over::Nothing,
     },
     Column {
         name: "critical_speed",
         label: "nonlinear critical speed V_{B}",
         unit: "m/s",
         meaning: "nonlinear critical speed V_B: the middle of the final bracket [speed_stable, speed_hunting], the lowest speed at which the disturbed vehicle keeps hunting; ramp: the speed at which the amplitude fell below the threshold for good (the last crossing), at scenario.ramp_rate; empty unless found",
+        over: Over::Nothing,
     },
     Column {
         name: "critical_speed_half_rate",
         label: "V_{B} at half the ramp rate",
         unit: "m/s",
         meaning: "ramp: V_B of the run at half of scenario.ramp_rate (the ramp's bias: hunting stops later on a faster ramp); empty unless that run found one, and for the bisection",
+        over: Over::Nothing,
     },
     Column {
         name: "rate_difference",
         label: "ramp-rate bias of V_{B}",
         unit: "1",
         meaning: "ramp: (critical_speed - critical_speed_half_rate) / critical_speed_half_rate; empty unless both are found",
+        over: Over::Nothing,
     },
     Column {
         name: "rate_sensitive",
         label: "sensitive to the ramp rate",
         unit: "1",
         meaning: "ramp: 1 when |rate_difference| > 2 % or only one of the two runs found V_B (a slower ramp would move V_B: rerun with a lower scenario.ramp_rate), else 0; empty unless one of them is found, and for the bisection",
+        over: Over::Nothing,
     },
     Column {
         name: "speed_stable",
         label: "highest decaying speed",
         unit: "m/s",
         meaning: "the highest speed of the bisection whose run decayed (the bracket's lower end); empty unless found, and for the ramp",
+        over: Over::Nothing,
     },
     Column {
         name: "speed_hunting",
         label: "lowest hunting speed",
         unit: "m/s",
         meaning: "the lowest speed of the bisection whose run kept hunting (limit cycle, growing or diverged; the bracket's upper end); empty unless found, and for the ramp",
+        over: Over::Nothing,
     },
     Column {
         name: "linear_critical_speed",
         label: "linear critical speed V_{A}",
         unit: "m/s",
         meaning: "linear critical speed V_A from the eigenvalues of the linear model (as linear_stability's critical_speed) over the same range; empty unless its search found one",
+        over: Over::Nothing,
     },
     Column {
         name: "linear_search",
         label: "outcome of the V_{A} search",
         unit: "-",
         meaning: "how the V_A search ended, as linear_stability's search: found | stable_to_limit | unstable_at_lowest_speed | linear_failed; empty when invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "hysteresis",
         label: "hysteresis V_{A} − V_{B}",
         unit: "m/s",
         meaning: "V_A - V_B: how far below the linear critical speed hunting from the disturbance persists; empty unless both exist",
+        over: Over::Nothing,
     },
     Column {
         name: "loss",
         label: "kind of stability loss",
         unit: "-",
         meaning: "subcritical (hard: hunting below V_A, V_B under V_A by more than 2 % and the bracket width, for the ramp the difference between its two rates) | supercritical (soft: V_B at V_A within them) | above_linear (V_B above V_A by more than them: runs from the disturbance decayed where the centred motion is unstable, whose slow growth the runs were too short to see; a longer scenario.duration settles it); empty unless both exist",
+        over: Over::Nothing,
     },
     Column {
         name: "hunting_amplitude",
         label: "hunting amplitude",
         unit: "m",
         meaning: "oscillation amplitude in the last verdict window of the run at speed_hunting: half the peak-to-peak lateral displacement, largest over the wheelsets (as stability_at_speed's amplitude); empty unless found or when that run diverged, and for the ramp",
+        over: Over::LastVerdictWindow,
     },
     Column {
         name: "hunting_frequency",
         label: "hunting frequency",
         unit: "Hz",
         meaning: "frequency of that oscillation; empty with hunting_amplitude",
+        over: Over::LastVerdictWindow,
     },
     Column {
         name: "runs",
         label: "fixed-speed runs",
         unit: "1",
         meaning: "fixed-speed runs integrated for the variant (the solver statistic of the search); empty when invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "variant_steps",
         label: "solver steps",
         unit: "1",
         meaning: "solver steps integrated for the variant over all its runs; empty when invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "equivalent_conicity",
         label: "equivalent conicity as run",
         unit: "1",
         meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+        over: Over::Nothing,
     },
 ];
 

@@ -12,7 +12,7 @@
 
 use super::Row;
 use crate::params::{Params, P};
-use crate::results::{Cell, Column};
+use crate::results::{Cell, Column, Over};
 use crate::stability::{self, LinearError, SearchStatus};
 use crate::sweep::LinearSearch;
 use crate::verdict::Status;
@@ -24,78 +24,91 @@ pub const COLUMNS: &[Column] = &[
         label: "linear verdict",
         unit: "-",
         meaning: "stable | unstable | linear_failed | invalid: whether some eigenvalue of the linear model at the variant's speed has a real part above the neutral tolerance 1e-9 x max(1, spectral radius) (unstable), none has (stable), or the eigenvalue problem had no answer",
+        over: Over::Nothing,
     },
     Column {
         name: "reason",
         label: "reason code",
         unit: "-",
         meaning: "why a variant is invalid or linear_failed (a code); empty otherwise",
+        over: Over::Nothing,
     },
     Column {
         name: "unstable",
         label: "linearly unstable",
         unit: "bool",
         meaning: "status is unstable; empty when linear_failed or invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "growth_rate",
         label: "largest Re λ",
         unit: "1/s",
         meaning: "largest real part of the linear model's eigenvalues at the speed (the growth rate of its least stable motion; about +-1e-12 for a structurally neutral mode); empty when linear_failed",
+        over: Over::Nothing,
     },
     Column {
         name: "damping_ratio",
         label: "damping ratio of the least damped mode",
         unit: "1",
         meaning: "least damping ratio -Re(lambda)/|lambda| at the speed over the eigenvalues with |lambda| above the neutral tolerance (a real eigenvalue counts -1 or +1; negative: growing); empty when linear_failed or when every eigenvalue is neutral",
+        over: Over::Nothing,
     },
     Column {
         name: "damping_frequency",
         label: "frequency of the least damped mode",
         unit: "Hz",
         meaning: "damped frequency |Im(lambda)|/(2 pi) of the least damped mode at the speed (0 for a real eigenvalue); empty with damping_ratio",
+        over: Over::Nothing,
     },
     Column {
         name: "damping_mode",
         label: "least damped mode",
         unit: "-",
         meaning: "what the least damped mode moves most, from its eigenvector (bogie_hunting, wheelset_hunting, car_body_hunting, clutch_oscillation, spin_oscillation, divergence, spin_mode); empty with damping_ratio",
+        over: Over::Nothing,
     },
     Column {
         name: "critical_speed",
         label: "linear critical speed V_{A}",
         unit: "m/s",
         meaning: "linear critical speed V_A: the lowest speed of scenario.search_from..search_to where a stable band of the linear model ends in an instability, to 1 mm/s (coarse scan every scenario.scan_step refined by regula falsi); empty unless search is found",
+        over: Over::Nothing,
     },
     Column {
         name: "hunting_frequency",
         label: "hunting frequency at V_{A}",
         unit: "Hz",
         meaning: "frequency |Im(lambda)|/(2 pi) of the mode that turns unstable at V_A, just above it (0 for a divergence); empty with critical_speed",
+        over: Over::Nothing,
     },
     Column {
         name: "critical_mode",
         label: "mode unstable above V_{A}",
         unit: "-",
         meaning: "what the mode that turns unstable at V_A moves most (as damping_mode); empty with critical_speed",
+        over: Over::Nothing,
     },
     Column {
         name: "search",
         label: "outcome of the V_{A} search",
         unit: "-",
         meaning: "how the V_A search ended: found | stable_to_limit (stable from some speed to search_to) | unstable_at_lowest_speed (unstable at every speed scanned) | linear_failed (an eigenvalue problem of the search had no answer); empty when invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "eigen_solves",
         label: "eigenvalue problems solved",
         unit: "1",
         meaning: "eigenvalue problems solved for the variant (at the speed and in the V_A search): the solver statistic of the scan; empty when invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "equivalent_conicity",
         label: "equivalent conicity as run",
         unit: "1",
         meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+        over: Over::Nothing,
     },
 ];
 

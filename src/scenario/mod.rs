@@ -21,7 +21,7 @@ use crate::engine::{Backend, Run, VariantResult};
 use crate::params::Params;
 use crate::physics::vehicle::{Config, MAX_WS};
 use crate::plan::RunPlan;
-use crate::results::{Cell, Column, VariantCells};
+use crate::results::{Cell, Column, Over, VariantCells};
 pub use crate::sweep::ScenarioKind;
 use crate::sweep::{RampSettings, Scenario};
 use crate::verdict::Status;
@@ -125,6 +125,7 @@ pub const MAX_CONTROL_TORQUE: Column = Column {
     label: "largest control torque",
     unit: "N*m",
     meaning: "largest |active yaw control torque| u = -K x on any wheelset over the run (control.kind = lqr, seed 001); empty without control or when diverged",
+    over: Over::WholeRun,
 };
 
 /// Column of every time-domain scenario but `critical_speed`: the RMS control torque.
@@ -133,6 +134,7 @@ pub const RMS_CONTROL_TORQUE: Column = Column {
     label: "RMS control torque",
     unit: "N*m",
     meaning: "largest RMS active yaw control torque over the wheelsets, over every step of the run (control.kind = lqr); empty without control or when diverged",
+    over: Over::WholeRun,
 };
 
 /// Sets [`MAX_CONTROL_TORQUE`] and [`RMS_CONTROL_TORQUE`] of a variant of configuration

@@ -15,7 +15,7 @@ use crate::engine::VariantResult;
 use crate::params::Params;
 use crate::physics::accumulators::flat;
 use crate::physics::vehicle::{ws, Config, WS_STRIDE};
-use crate::results::{Cell, Column};
+use crate::results::{Cell, Column, Over};
 use crate::verdict::Status;
 
 /// Default speed of the run [m/s]: 20 km/h, as Wu et al. Fig. 6.
@@ -32,54 +32,63 @@ pub const COLUMNS: &[Column] = &[
         label: "centring verdict",
         unit: "-",
         meaning: "centred (max |y| of the wheelsets inside +-scenario.threshold at the end of the run) | not_centred | diverged | invalid",
+        over: Over::End,
     },
     Column {
         name: "reason",
         label: "reason code",
         unit: "-",
         meaning: "why a variant is invalid (a code); empty otherwise",
+        over: Over::Nothing,
     },
     Column {
         name: "centred",
         label: "returned to the centre",
         unit: "bool",
         meaning: "status is centred; empty when diverged or invalid",
+        over: Over::End,
     },
     Column {
         name: "centring_time",
         label: "centring time",
         unit: "s",
         meaning: "the last time max |y| entered the band +-threshold (the time to re-centre); empty unless centred",
+        over: Over::WholeRun,
     },
     Column {
         name: "residual_offset",
         label: "residual offset |y|",
         unit: "m",
         meaning: "largest |y| of the wheelsets at the end of the run (the offset that remains); empty when diverged",
+        over: Over::End,
     },
     Column {
         name: "residual_yaw",
         label: "residual yaw |ψ|",
         unit: "rad",
         meaning: "largest |psi| of the wheelsets at the end of the run; empty when diverged",
+        over: Over::End,
     },
     Column {
         name: "max_dw",
         label: "largest |ω_{L} − ω_{R}|",
         unit: "rad/s",
         meaning: "largest |omega_L - omega_R| of any wheelset over the run (0 for solid axles); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "diverged_at",
         label: "time of divergence",
         unit: "s",
         meaning: "time the variant left solver.max_lateral or became non-finite; empty unless diverged",
+        over: Over::Nothing,
     },
     Column {
         name: "equivalent_conicity",
         label: "equivalent conicity as run",
         unit: "1",
         meaning: "the variant's equivalent conicity, as in stability_at_speed: a property of the parameters",
+        over: Over::Nothing,
     },
     super::MAX_CONTROL_TORQUE,
     super::RMS_CONTROL_TORQUE,

@@ -8,7 +8,7 @@ use crate::engine::{Run, VariantResult};
 use crate::params::{Params, P};
 use crate::physics::accumulators::flat;
 use crate::physics::vehicle::Config;
-use crate::results::{Cell, Column};
+use crate::results::{Cell, Column, Over};
 use crate::sweep::Scenario;
 use crate::verdict::{self, Judgement, Status};
 
@@ -19,96 +19,112 @@ pub const COLUMNS: &[Column] = &[
         label: "verdict",
         unit: "-",
         meaning: "decaying | limit_cycle | growing | diverged | undetermined | invalid: the verdict from the growth of the oscillation amplitude over the verdict windows (docs/reliability.md)",
+        over: Over::Nothing,
     },
     Column {
         name: "reason",
         label: "reason code",
         unit: "-",
         meaning: "why a variant is invalid or undetermined (a code); empty otherwise",
+        over: Over::Nothing,
     },
     Column {
         name: "unstable",
         label: "unstable at speed",
         unit: "bool",
         meaning: "growing, limit_cycle or diverged; empty when undetermined or invalid",
+        over: Over::Nothing,
     },
     Column {
         name: "growth_rate",
         label: "growth rate of the oscillation",
         unit: "1/s",
         meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is 0",
+        over: Over::LastTwoVerdictWindows,
     },
     Column {
         name: "amplitude",
         label: "oscillation amplitude",
         unit: "m",
         meaning: "oscillation amplitude in the last verdict window: half the peak-to-peak lateral displacement, largest over the wheelsets (a limit cycle's amplitude); empty when diverged",
+        over: Over::LastVerdictWindow,
     },
     Column {
         name: "frequency",
         label: "oscillation frequency",
         unit: "Hz",
         meaning: "frequency of wheelset 1's lateral motion in the last verdict window, from the sign changes of its velocity; empty when diverged or without oscillation",
+        over: Over::LastVerdictWindow,
     },
     Column {
         name: "diverged_at",
         label: "time of divergence",
         unit: "s",
         meaning: "time at which the run left solver.max_lateral or became non-finite; empty when it did not",
+        over: Over::Nothing,
     },
     Column {
         name: "peak_y",
         label: "peak lateral displacement |y|",
         unit: "m",
         meaning: "largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged",
+        over: Over::MetricsWindow,
     },
     Column {
         name: "rms_y",
         label: "window RMS y",
         unit: "m",
         meaning: "largest RMS y over the metrics window, over the wheelsets; empty when diverged",
+        over: Over::MetricsWindow,
     },
     Column {
         name: "max_q",
         label: "largest lateral rail force Y",
         unit: "N",
         meaning: "largest lateral rail force on any wheel (creep + flange); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "max_qp",
         label: "largest derailment quotient Y/Q",
         unit: "1",
         meaning: "largest derailment quotient Y/Q of any wheel: its lateral rail force over its vertical load, the static W/2 shifted by the quasi-static load transfer of curves (vehicle.cg_height; none when 0); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "frictional_power",
         label: "mean frictional power",
         unit: "W",
         meaning: "mean frictional power of all wheels over the run; empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "max_dw",
         label: "largest |ω_{L} − ω_{R}|",
         unit: "rad/s",
         meaning: "largest |omega_L - omega_R| of any wheelset (0 for solid axles); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "t_cross",
         label: "last threshold crossing",
         unit: "s",
         meaning: "time of the last crossing of the threshold by max |y| (-1: never crossed); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "max_unloading",
         label: "largest wheel unloading ΔQ/Q₀",
         unit: "1",
         meaning: "largest quasi-static wheel-load reduction dQ/Q0 = 1 - Q/(W/2) of any wheel in curves (cant deficiency and body roll: vehicle.cg_height, vehicle.roll_flexibility; 0 without load transfer); empty when diverged",
+        over: Over::WholeRun,
     },
     Column {
         name: "equivalent_conicity",
         label: "equivalent conicity as run",
         unit: "1",
         meaning: "the variant's equivalent conicity: on the cone the conicity it runs with (wheel.conicity, or EN 15302 from the profiles at wheel.conicity_amplitude); with contact.geometry = profiles the profile pair's EN 15302 value at wheel.conicity_amplitude, 3 mm when that is 0; a property of the parameters, given for diverged variants too; empty where the profiles give none",
+        over: Over::Nothing,
     },
     super::MAX_CONTROL_TORQUE,
     super::RMS_CONTROL_TORQUE,

@@ -8,6 +8,7 @@
 use crate::cli::{ok_in, Dir};
 use crate::scenarios::{assert_npy_matches_csv, csv_by_name};
 use railsweep::params::P;
+use railsweep::results::Over;
 use railsweep::sweep::Sweep;
 use std::collections::HashMap;
 use std::path::Path;
@@ -110,10 +111,31 @@ impl History {
     }
 }
 
+/// The steps of a run of `steps` steps that `stability_at_speed`'s column `name` is
+/// measured over, by the stretch its table declares ([`Column::over`], which its maps
+/// state): the metrics window is the last quarter, the verdict windows are eight of
+/// `steps / 8` steps ending at `steps` (docs/scenarios.md). Declaring another stretch
+/// for a column fails its check against the history.
+///
+/// [`Column::over`]: railsweep::results::Column::over
+fn steps_of(name: &str, steps: usize) -> std::ops::Range<usize> {
+    let c = railsweep::scenario::stability_at_speed::COLUMNS
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    let len = steps / 8;
+    match c.over {
+        Over::WholeRun => 0..steps,
+        Over::MetricsWindow => steps - steps / 4..steps,
+        Over::LastVerdictWindow => steps - len..steps,
+        Over::LastTwoVerdictWindows => steps - 2 * len..steps,
+        o => panic!("{name}: no history check over {o:?}"),
+    }
+}
+
 /// The metrics of one variant from its history, rows `0 .. steps` (each step's start,
-/// where the engine's accumulators look), with the engine's window definitions
-/// (docs/reliability.md): the metrics window is the last quarter, the verdict windows
-/// are eight of `steps / 8` steps ending at `steps`.
+/// where the engine's accumulators look), each over the steps its column declares
+/// ([`steps_of`]).
 fn metrics_from_history(
     h: &History,
     steps: usize,
@@ -125,19 +147,20 @@ fn metrics_from_history(
     let n_ws = h.n_ws();
     let t = h.col("t");
     let ys: Vec<&[f64]> = (1..=n_ws).map(|i| h.col(&format!("ws{i}.y"))).collect();
-    let window = steps - steps / 4..steps;
+    let over = |name: &str| steps_of(name, steps);
     let peak_y = ys
         .iter()
-        .flat_map(|y| y[window.clone()].iter().map(|v| v.abs()))
+        .flat_map(|y| y[over("peak_y")].iter().map(|v| v.abs()))
         .fold(0.0, f64::max);
+    let rms = over("rms_y");
     let rms_y = ys
         .iter()
-        .map(|y| {
-            (y[window.clone()].iter().map(|v| v * v).sum::<f64>() / window.len() as f64).sqrt()
-        })
+        .map(|y| (y[rms.clone()].iter().map(|v| v * v).sum::<f64>() / rms.len() as f64).sqrt())
         .fold(0.0, f64::max);
     let (mut max_q, mut max_qp, mut max_unload, mut power) = (0.0f64, 0.0f64, 0.0f64, 0.0);
     let mut max_dw = 0.0f64;
+    let (q_over, qp_over, unload_over) = (over("max_q"), over("max_qp"), over("max_unloading"));
+    let power_over = over("frictional_power");
     for i in 1..=n_ws {
         for side in ["l", "r"] {
             let q = h.col(&format!("ws{i}.q_{side}"));
@@ -148,25 +171,34 @@ fn metrics_from_history(
                     load[n] > 0.1,
                     "a wheel nearly lifts: the load floor would matter"
                 );
-                max_q = max_q.max(q[n].abs());
-                max_qp = max_qp.max(q[n].abs() / (load[n] * wheel_load));
-                max_unload = max_unload.max(1.0 - load[n]);
-                power += p[n];
+                if q_over.contains(&n) {
+                    max_q = max_q.max(q[n].abs());
+                }
+                if qp_over.contains(&n) {
+                    max_qp = max_qp.max(q[n].abs() / (load[n] * wheel_load));
+                }
+                if unload_over.contains(&n) {
+                    max_unload = max_unload.max(1.0 - load[n]);
+                }
+                if power_over.contains(&n) {
+                    power += p[n];
+                }
             }
         }
         if let (Some(l), Some(r)) = (
             h.columns.get(&format!("ws{i}.spin_l")),
             h.columns.get(&format!("ws{i}.spin_r")),
         ) {
-            for n in 0..steps {
+            for n in over("max_dw") {
                 max_dw = max_dw.max((l[n] - r[n]).abs());
             }
         }
     }
-    // The last crossing of the threshold by the largest |y| (from "below" at t = 0).
+    // The last crossing of the threshold by the largest |y| (from "below" at the
+    // stretch's start).
     let mut above = false;
     let mut t_cross = -1.0;
-    for n in 0..steps {
+    for n in over("t_cross") {
         let now = ys.iter().map(|y| y[n].abs()).fold(0.0, f64::max) > threshold;
         if now != above {
             t_cross = t[n];
@@ -174,8 +206,8 @@ fn metrics_from_history(
         above = now;
     }
     // The verdict windows: amplitude (half the peak-to-peak y, largest over the
-    // wheelsets) of the last two, the sign changes of ws1's lateral velocity in the last.
-    let len = steps / 8;
+    // wheelsets), the growth rate from the two halves of its stretch, the sign changes
+    // of ws1's lateral velocity.
     let amp = |r: std::ops::Range<usize>| {
         ys.iter()
             .map(|y| {
@@ -186,9 +218,12 @@ fn metrics_from_history(
             .fold(0.0, f64::max)
             / 2.0
     };
-    let (a6, a7) = (amp(steps - 2 * len..steps - len), amp(steps - len..steps));
+    let g = over("growth_rate");
+    let half = g.len() / 2;
+    let (a6, a7) = (amp(g.start..g.start + half), amp(g.start + half..g.end));
+    let growth_rate = (a7 / a6).ln() / (half as f64 * dt);
     let vy = h.col("ws1.vy");
-    let turns: Vec<f64> = (steps - len..steps)
+    let turns: Vec<f64> = over("frequency")
         .filter(|&n| (vy[n] < 0.0) != (vy[n - 1] < 0.0))
         .map(|n| t[n])
         .collect();
@@ -200,11 +235,11 @@ fn metrics_from_history(
         ("max_q", Some(max_q)),
         ("max_qp", Some(max_qp)),
         ("max_unloading", Some(max_unload)),
-        ("frictional_power", Some(power / steps as f64)),
+        ("frictional_power", Some(power / power_over.len() as f64)),
         ("max_dw", Some(max_dw)),
         ("t_cross", Some(t_cross)),
-        ("amplitude", Some(a7)),
-        ("growth_rate", Some((a7 / a6).ln() / (len as f64 * dt))),
+        ("amplitude", Some(amp(over("amplitude")))),
+        ("growth_rate", Some(growth_rate)),
         ("frequency", frequency),
     ])
 }
@@ -321,6 +356,50 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
     worst.sort_by(|a, b| a.0.cmp(b.0));
     println!("worst relative differences, CSV (f32 engine) vs f64 history: {worst:?}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Each default map states the times its metric was measured over: the stretch the
+    // history check above recomputed it over.
+    let dt = sweep.variant(0).get(P::TimeStep);
+    for column in ["peak_y", "growth_rate"] {
+        let stated = stated_times(&dir.join("res/maps"), column);
+        let r = steps_of(column, steps);
+        let want = (r.start as f64 * dt, r.end as f64 * dt);
+        assert!(
+            (stated.0 - want.0).abs() <= 1e-3 * want.0
+                && (stated.1 - want.1).abs() <= 1e-3 * want.1,
+            "{column}'s map states t = {} to {} s; it was measured over {} to {} s",
+            stated.0,
+            stated.1,
+            want.0,
+            want.1
+        );
+    }
+}
+
+/// The times `t = A to B s` that the caption (`Description`) of the map of `column` in
+/// `maps` states.
+fn stated_times(maps: &Path, column: &str) -> (f64, f64) {
+    let file = std::fs::read_dir(maps)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .contains(&format!("-{column}-"))
+        })
+        .unwrap_or_else(|| panic!("no map of {column} in {}", maps.display()));
+    let text = railsweep::map::png_text(&file).unwrap();
+    let caption = &text.iter().find(|(k, _)| k == "Description").unwrap().1;
+    let at = caption
+        .find(" t = ")
+        .unwrap_or_else(|| panic!("{column}'s caption states no times: {caption}"));
+    let words: Vec<&str> = caption[at + 5..].split(' ').take(4).collect();
+    assert_eq!(
+        (words[1], words[3].trim_end_matches(',')),
+        ("to", "s"),
+        "{caption}"
+    );
+    (words[0].parse().unwrap(), words[2].parse().unwrap())
 }
 
 /// `diverged_at` is the time at which the `f64` history of the same variant leaves
