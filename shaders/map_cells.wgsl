@@ -3,7 +3,8 @@
 // hatched, with the contour lines over it. Integer arithmetic only, step for step the
 // CPU's (render::heatmap::HeatPanel::data_layer, render::lines): the host has found the
 // cell each pixel shows and turned each cell shown into a code (its colormap entry
-// 0..255, 256 no value, 257 hatched, 258 over (+inf), 259 under (-inf);
+// 0..255, 256 no value, 257 hatched, 258 over (+inf), 259 under (-inf), 260 hatched
+// the other way;
 // HeatPanel::shown_cells) and each contour line into segments of at most 7.5 px with
 // ends in 1/256 px (render::lines::segments), so no floating point runs on the device.
 //
@@ -148,8 +149,13 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
     let py = p.ty + g.y;
     let code = codes[rows[py] * p.nc + cols[px]];
     var c: u32;
-    if (code == 257u) {
-        let s = (p.ox + i32(px) + p.oy + i32(py)) % 6;
+    if (code == 257u || code == 260u) {
+        // Stripes rising to the right (x + y), or for 260 falling (x - y - 1): the
+        // hatch's light colour where the sum modulo 6 is under 2
+        // (render::heatmap::hatch, hatch_back).
+        let x = p.ox + i32(px);
+        let y = p.oy + i32(py);
+        let s = select(x + y, x - y - 1, code == 260u) % 6;
         let r = select(s, s + 6, s < 0);
         c = select(table[257], table[258], r < 2);
     } else if (code == 258u || code == 259u) {

@@ -16,7 +16,7 @@ use anyhow::{bail, Context, Result};
 use crate::params::{self, Kind, P};
 use crate::render::contour::{round_levels, Side};
 use crate::render::heatmap::{
-    beyond_names, BoundaryLine, Contents, Marker, Painter, FLAG_DIVERGED,
+    beyond_names, BoundaryLine, Contents, Marker, Painter, FLAG_DIVERGED, FLAG_HATCH_BACK,
 };
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
@@ -716,7 +716,8 @@ pub struct MapData {
     pub ny: usize,
     /// Per panel, row-major values (`NaN`: empty).
     pub values: Vec<Vec<f64>>,
-    /// Per panel, [`FLAG_DIVERGED`] where a hatched status left the cell empty.
+    /// Per panel, [`FLAG_DIVERGED`] where the first hatched status left the cell empty,
+    /// [`FLAG_HATCH_BACK`] where only the second did ([`hatch_flag`]).
     pub flags: Vec<Vec<u8>>,
     /// Why the cells that are neither hatched nor valued have no value.
     pub no_value: NoValue,
@@ -794,11 +795,12 @@ impl NoValue {
     }
 }
 
-/// [`read_grid`]'s working bits in a cell's flag byte (beside [`FLAG_DIVERGED`], the
-/// only bit left when it returns): a contributor had no value; some contributor had one;
-/// the status of the first contributor without a value that is not hatched
-/// ([`Status::ALL`]'s position plus one, [`REASON_UNKNOWN`] for an unknown status, 0:
-/// none).
+/// [`read_grid`]'s working bits in a cell's flag byte (beside [`FLAG_DIVERGED`], set
+/// for a hatched contributor; when it returns a cell's flag is only its hatching,
+/// [`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`] or 0): a contributor had no value; some
+/// contributor had one; in the reason bits, for a cell not hatched the status of the
+/// first contributor without a value ([`Status::ALL`]'s position plus one,
+/// [`REASON_UNKNOWN`] for an unknown status, 0: none), for a hatched cell its hatching.
 const CELL_EMPTY: u8 = 0x40;
 const CELL_SEEN: u8 = 0x80;
 const CELL_REASON: u8 = 0x3e;
@@ -925,7 +927,8 @@ fn read_cells(
         }
         // A hatched status's cell is hatched, value or not (a limit cycle's growth rate
         // is the beating of a bounded amplitude, not a rate of growth).
-        let hatched = status.is_some_and(|s| read.hatched.contains(&s));
+        let hatch = hatch_flag(read.hatched, status);
+        let hatched = hatch != 0;
         let parsed = cols.get(read.col).and_then(|t| parse(t));
         let shown = parsed.or_else(|| beyond_value(cols, read.beyond));
         match shown.filter(|_| !hatched) {
@@ -946,7 +949,16 @@ fn read_cells(
             _ => {
                 *f |= CELL_EMPTY;
                 if hatched {
-                    *f |= FLAG_DIVERGED;
+                    // The hatching in the reason bits (a hatched cell has no grey to
+                    // name): the first status's wins over the second's (a minimum,
+                    // maximum or mean over a diverged run and a limit cycle is
+                    // hatched as diverged).
+                    let held = if *f & FLAG_DIVERGED != 0 {
+                        *f & CELL_REASON
+                    } else {
+                        CELL_REASON
+                    };
+                    *f = (*f & !CELL_REASON) | FLAG_DIVERGED | (hatch << 1).min(held);
                 } else if *f & CELL_REASON == 0 {
                     let code = status.and_then(|s| Status::ALL.iter().position(|&a| a == s));
                     *f |= code.map_or(REASON_UNKNOWN, |i| i as u8 + 1) << 1;
@@ -982,7 +994,11 @@ fn read_cells(
                 values[p][cell] = if mean.is_finite() { mean } else { f64::NAN };
                 no_value.mean_of_bound |= !mean.is_finite();
             }
-            *f &= FLAG_DIVERGED;
+            *f = if *f & FLAG_DIVERGED != 0 {
+                (*f & CELL_REASON) >> 1
+            } else {
+                0
+            };
         }
     }
     Ok(MapData {
@@ -1417,16 +1433,7 @@ pub fn draw(
         (Some(y), true) => format!("{quantity} over {} and {}", named(&lay.x), named(y)),
         (None, true) => format!("{quantity} against {}", named(&lay.x)),
     };
-    // The statuses as words (`linear failed`), not column values.
-    let mut hatched_label = m
-        .hatched
-        .iter()
-        .map(|s| s.name().replace('_', " "))
-        .collect::<Vec<_>>()
-        .join(" or ");
-    if hatched_label.is_empty() {
-        hatched_label = "diverged".into();
-    }
+    let hatched_label = Hatches::of(&m);
     let kind = match (sweep.is_grid(), &lay.y) {
         (false, _) => Drawing::Points(colormap),
         (true, None) => Drawing::Line,
@@ -1435,7 +1442,7 @@ pub fn draw(
     // What the picture shows besides its colours (its legend's entries, its lines),
     // known once it is drawn: the caption says that and no more.
     let (canvas, shows, lines, no_value, shared) = if !sweep.is_grid() {
-        let words = (title.as_str(), subtitle.as_str(), hatched_label.as_str());
+        let words = (title.as_str(), subtitle.as_str(), &hatched_label);
         let (canvas, shows, no_value, shared, shapes) =
             draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
         let lines = MapLines {
@@ -1444,7 +1451,7 @@ pub fn draw(
         };
         (canvas, shows, lines, no_value, shared)
     } else if lay.y.is_none() {
-        let words = (title.as_str(), subtitle.as_str(), hatched_label.as_str());
+        let words = (title.as_str(), subtitle.as_str(), &hatched_label);
         let (fig, no_value, shared) = line_plot(sweep, csv, spec, &lay, words, size)?;
         let p = &fig.panels[0];
         let shows = p.contents();
@@ -1499,7 +1506,8 @@ pub fn draw(
         heat.colorbar_label = lay.shown.label.clone();
         heat.colormap = colormap;
         heat.signed = m.colormap.is_diverging();
-        heat.hatched_label = hatched_label.clone();
+        heat.hatched_label = hatched_label.first.clone();
+        heat.hatched_back_label = hatched_label.back.clone();
         heat.no_value_label = no_value.label();
         (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
         reach_the_range_searched(&mut heat, sweep, &lay);
@@ -1643,10 +1651,59 @@ struct MapLines {
     shapes: Option<(String, Vec<(Marker, String)>)>,
 }
 
+/// What a map calls its hatched cells ([`MapMetric::hatched`]): the first hatched
+/// status as words (`diverged`, `linear failed`: not column values), and the second,
+/// hatched the other way ([`FLAG_HATCH_BACK`]: `limit cycle` on the growth rate's map;
+/// empty for none).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Hatches {
+    first: String,
+    back: String,
+}
+
+impl Hatches {
+    /// One hatched status's words.
+    #[cfg(test)]
+    fn one(words: &str) -> Hatches {
+        Hatches {
+            first: words.into(),
+            back: String::new(),
+        }
+    }
+
+    fn of(m: &MapMetric) -> Hatches {
+        let words = |k: usize| {
+            m.hatched
+                .get(k)
+                .map_or(String::new(), |s| s.name().replace('_', " "))
+        };
+        let first = words(0);
+        Hatches {
+            first: if first.is_empty() {
+                "diverged".into()
+            } else {
+                first
+            },
+            back: words(1),
+        }
+    }
+}
+
+/// The hatching of a row of status `status` on a map hatching `hatched`: the first
+/// status's [`FLAG_DIVERGED`], the second's [`FLAG_HATCH_BACK`] (a table hatches at
+/// most two: `scenario::tests::every_scenario_table_is_well_formed`), 0 for none.
+fn hatch_flag(hatched: &[Status], status: Option<Status>) -> u8 {
+    match status.and_then(|s| hatched.iter().position(|&h| h == s)) {
+        Some(0) => FLAG_DIVERGED,
+        Some(_) => FLAG_HATCH_BACK,
+        None => 0,
+    }
+}
+
 /// The words a caption uses for a map's marks: the hatched statuses, why the grey
 /// has no value, the values beyond the range searched, the metric's unit.
 struct Words<'a> {
-    hatched: &'a str,
+    hatched: &'a Hatches,
     /// What the grey says: `no value (undetermined)` ([`NoValue::label`]).
     no_value: &'a str,
     above: &'a str,
@@ -1663,21 +1720,30 @@ fn what_it_shows(
     lines: &MapLines,
     w: &Words<'_>,
 ) -> String {
-    let (hatched, no_value, top, bottom) = match kind {
+    // Where the map hatches two statuses, each hatching's marks are told apart.
+    let two = !w.hatched.back.is_empty();
+    let (hatched, back, no_value, top, bottom) = match kind {
         Drawing::Cells(cm) => (
-            "hatched cells".to_string(),
+            if two {
+                "hatched cells (rising stripes)".to_string()
+            } else {
+                "hatched cells".to_string()
+            },
+            "hatched cells (falling stripes)".to_string(),
             "grey cells",
             format!("{} cells", beyond_names(cm).0),
             format!("{} cells", beyond_names(cm).1),
         ),
         Drawing::Line => (
             "crosses on the bottom edge".to_string(),
+            "rings on the bottom edge".to_string(),
             "breaks in a line",
             "triangles pointing up at the top of the range".to_string(),
             "triangles pointing down at the bottom of the range".to_string(),
         ),
         Drawing::Points(cm) => (
             format!("points in {}", crate::render::heatmap::hatch_name(cm)),
+            format!("points in {}", crate::render::heatmap::hatch_light_name(cm)),
             "grey points",
             format!("{} points", beyond_names(cm).0),
             format!("{} points", beyond_names(cm).1),
@@ -1685,7 +1751,10 @@ fn what_it_shows(
     };
     let mut marks = Vec::new();
     if shows.hatched {
-        marks.push(format!("{hatched}: {}", w.hatched));
+        marks.push(format!("{hatched}: {}", w.hatched.first));
+    }
+    if shows.hatched_back {
+        marks.push(format!("{back}: {}", w.hatched.back));
     }
     if shows.no_value {
         marks.push(format!("{no_value}: {}", w.no_value));
@@ -1786,7 +1855,7 @@ fn line_plot(
     csv: &Path,
     spec: &MapSpec,
     lay: &Layout,
-    (title, fixed, hatched_label): (&str, &str, &str),
+    (title, fixed, hatched_label): (&str, &str, &Hatches),
     size: (u32, u32),
 ) -> Result<(Figure, NoValue, Vec<&'static str>)> {
     let data = read_grid(sweep, csv, lay, spec.others)?;
@@ -1801,14 +1870,14 @@ fn line_plot(
 
 /// A 1-D map's line plot: one line per panel value, points beyond the range searched
 /// (`±inf` in `data`) marked at its ends, empty ones of a hatched status (`data`'s
-/// [`FLAG_DIVERGED`]) marked as `hatched_label`, under the title and the fixed
-/// values' line (`text`).
+/// [`FLAG_DIVERGED`], a cross; [`FLAG_HATCH_BACK`], a ring) marked as `hatched_label`
+/// says, under the title and the fixed values' line (`text`).
 fn line_figure(
     sweep: &Sweep,
     lay: &Layout,
     data: MapData,
     (title, fixed): (&str, &str),
-    hatched_label: &str,
+    hatched_label: &Hatches,
     size: (u32, u32),
 ) -> Figure {
     let mut series = Vec::new();
@@ -1818,7 +1887,8 @@ fn line_figure(
             None => lay.shown.quantity.to_string(),
         };
         let mut line = Series::new(label, lay.x.values.clone(), vals);
-        line.flagged = flags.iter().map(|f| f & FLAG_DIVERGED != 0).collect();
+        line.flagged = flags.iter().map(|&f| f == FLAG_DIVERGED).collect();
+        line.flagged_back = flags.iter().map(|&f| f == FLAG_HATCH_BACK).collect();
         series.push(line);
     }
     // Values beyond the range searched are marks at its ends (`±inf` in the data).
@@ -1843,14 +1913,16 @@ fn line_figure(
             x_log: lay.x.log,
             above: reach(above, s.to),
             below: reach(below, s.from),
-            flagged_label: hatched_label.to_string(),
+            flagged_label: hatched_label.first.clone(),
+            flagged_back_label: hatched_label.back.clone(),
             y_span: None,
         }],
     }
 }
 
-/// A scattered point as [`Heatmap::points`] holds it: `(x, y, value, hatched)`.
-type Point = (f64, f64, f64, bool);
+/// A scattered point as [`Heatmap::points`] holds it: `(x, y, value, hatch)`, the
+/// hatch [`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`] or 0 ([`hatch_flag`]).
+type Point = (f64, f64, f64, u8);
 
 /// A sampled sweep's points as `lay`'s map shows them, in axis and display units
 /// (the value `±inf` beyond the range searched, `NaN` without one), and why those
@@ -1897,7 +1969,8 @@ fn read_points_of(
         let p = sweep.point(index);
         let status = Status::from_name(cols[0]);
         // A hatched status's point is hatched, value or not (as [`read_cells`]).
-        let hatched = status.is_some_and(|s| lay.metric.hatched.contains(&s));
+        let hatch = hatch_flag(lay.metric.hatched, status);
+        let hatched = hatch != 0;
         let v = cols
             .get(lay.metric_col)
             .and_then(|t| t.parse::<f64>().ok())
@@ -1907,12 +1980,7 @@ fn read_points_of(
         if v.is_nan() && !hatched {
             no_value.add(status);
         }
-        pts.push((
-            p[lay.x.k] * lay.x.scale,
-            p[y.k] * y.scale,
-            v,
-            hatched && v.is_nan(),
-        ));
+        pts.push((p[lay.x.k] * lay.x.scale, p[y.k] * y.scale, v, hatch));
         also(index);
         Ok(())
     })?;
@@ -1969,7 +2037,7 @@ fn draw_points(
     spec: &MapSpec,
     lay: &Layout,
     colormap: Colormap,
-    (title, fixed, hatched_label): (&str, &str, &str),
+    (title, fixed, hatched_label): (&str, &str, &Hatches),
     size: (u32, u32),
 ) -> Result<PointsDrawn> {
     let y = lay
@@ -2028,7 +2096,8 @@ fn draw_points(
     heat.colorbar_label = lay.shown.label.clone();
     heat.colormap = colormap;
     heat.signed = lay.metric.colormap.is_diverging();
-    heat.hatched_label = hatched_label.to_string();
+    heat.hatched_label = hatched_label.first.clone();
+    heat.hatched_back_label = hatched_label.back.clone();
     (heat.above_label, heat.below_label) = beyond_labels(sweep, &lay.metric);
     reach_the_range_searched(&mut heat, sweep, lay);
     let shared = share_the_range(&mut heat, sweep, csv, spec, lay)?;
@@ -2484,7 +2553,14 @@ values = ["solid", "irw"]
         };
         let ll = resolve(&s, &line).unwrap();
         let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let fig = line_figure(
+            &s,
+            &ll,
+            data,
+            ("t", "f"),
+            &Hatches::one("linear failed"),
+            (640, 480),
+        );
         let p = &fig.panels[0];
         assert_eq!(p.flagged_label, "linear failed");
         for line in &p.series {
@@ -2526,7 +2602,14 @@ values = ["solid", "irw"]
         };
         let ll = resolve(&s, &line).unwrap();
         let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let fig = line_figure(
+            &s,
+            &ll,
+            data,
+            ("t", "f"),
+            &Hatches::one("linear failed"),
+            (640, 480),
+        );
         let p = &fig.panels[0];
         assert_eq!(
             p.series
@@ -2729,7 +2812,14 @@ values = ["solid", "irw"]
         };
         let ll = resolve(&s, &line).unwrap();
         let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(&s, &ll, data, ("t", "f"), "linear failed", (640, 480));
+        let fig = line_figure(
+            &s,
+            &ll,
+            data,
+            ("t", "f"),
+            &Hatches::one("linear failed"),
+            (640, 480),
+        );
         let p = &fig.panels[0];
         assert_eq!(p.series.len(), 2);
         assert_eq!(
@@ -3384,8 +3474,10 @@ values = ["solid", "irw"]
     /// Regression (`dcw-conicity-vs-clutch`'s growth-rate map painted its 929 limit
     /// cycles' growth rates, -1.4 to +1.3 1/s, as strong decay and growth: the
     /// beating of a bounded amplitude between its last two windows): a limit cycle's
-    /// growth rate is hatched with the diverged, not painted, and spans no colour
-    /// range, on cells and on sampled points; its peak |y| is painted.
+    /// growth rate is hatched, not painted, and spans no colour range, on cells and on
+    /// sampled points; its peak |y| is painted. It is hatched the other way from the
+    /// diverged runs ([`FLAG_HATCH_BACK`]), and named apart from them; a cell reducing
+    /// over both is hatched as diverged.
     #[test]
     fn regression_a_limit_cycle_s_growth_rate_is_hatched_not_painted() {
         // (Its maps slice the first wheelset kind, solid.)
@@ -3396,64 +3488,173 @@ values = ["solid", "irw"]
             kind.column("peak_y").unwrap(),
         );
         // Limit cycles at conicity 0.3 and 0.4 (growth rates of +-1.4), decaying at
-        // -0.5 elsewhere.
+        // -0.5 elsewhere; the solid axle diverged at conicity 0.4 and 1 MN/m.
+        let diverged = |c: &[usize]| c[0] == 3 && c[1] == 0 && c[2] == 0;
         let text = csv_text(&s, |i, cells| {
-            let lc = s.coords(i)[0] >= 2;
-            cells[0] = (if lc { "limit_cycle" } else { "decaying" }).into();
+            let c = s.coords(i);
+            let lc = c[0] >= 2;
+            cells[0] = (if diverged(&c) {
+                "diverged"
+            } else if lc {
+                "limit_cycle"
+            } else {
+                "decaying"
+            })
+            .into();
             cells[growth] = format!(
                 "{}",
-                if !lc {
+                if diverged(&c) {
+                    f64::NAN
+                } else if !lc {
                     -0.5
                 } else if i % 2 == 0 {
                     1.4
                 } else {
                     -1.4
                 }
-            );
+            )
+            .replace("NaN", "");
             cells[peak] = "0.004".into();
         });
         let (_dir, csv) = written(text);
         let sp = MapSpec::of("growth_rate");
         let lay = resolve(&s, &sp).unwrap();
-        let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
-        for (cell, (&v, &f)) in data.values[0].iter().zip(&data.flags[0]).enumerate() {
-            let lc = cell % 4 >= 2;
-            assert_eq!(v.is_nan(), lc, "cell {cell}: {v}");
-            assert_eq!(f & FLAG_DIVERGED != 0, lc, "cell {cell}");
-            if !lc {
-                assert_eq!(v, -0.5);
+        for reduce in [Reduce::Slice, Reduce::Mean, Reduce::Max] {
+            let data = read_grid(&s, &csv, &lay, reduce).unwrap();
+            for (cell, (&v, &f)) in data.values[0].iter().zip(&data.flags[0]).enumerate() {
+                let lc = cell % 4 >= 2;
+                assert_eq!(v.is_nan(), lc, "cell {cell}: {v}");
+                // Cell 3 reduces over the diverged solid axle (and, but for the
+                // slice, the IRW's limit cycle): hatched as diverged.
+                let want = match (cell, lc) {
+                    (3, _) => FLAG_DIVERGED,
+                    (_, true) => FLAG_HATCH_BACK,
+                    _ => 0,
+                };
+                assert_eq!(f, want, "{reduce:?}: cell {cell}");
+                if !lc {
+                    assert_eq!(v, -0.5);
+                }
             }
         }
         let d = drawn(&s, &csv, &sp, (640, 480));
         assert!(
-            d.caption
-                .contains("Hatched cells: diverged or limit cycle."),
+            d.caption.contains(
+                "Hatched cells (rising stripes): diverged; hatched cells (falling stripes): limit cycle."
+            ),
             "{}",
             d.caption
         );
         // The peak |y| map paints them.
         let lay = resolve(&s, &MapSpec::of("peak_y")).unwrap();
         let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        let painted = data.values[0].iter().enumerate().filter(|&(c, _)| c != 3);
         assert!(
-            data.values[0].iter().all(|&v| (v - 4.0).abs() < 1e-9),
+            painted.clone().all(|(_, &v)| (v - 4.0).abs() < 1e-9),
             "{:?}",
             data.values
         );
-        // Sampled points: the same.
+        assert_eq!(painted.count(), 11);
+        // A line plot against conicity, one line per wheelset kind (at 1 MN/m): the
+        // diverged solid axle a cross, the limit cycles rings.
+        let line = MapSpec {
+            x: Some(P::Conicity),
+            y: None,
+            panels: Some(P::WheelsetKind),
+            ..MapSpec::of("growth_rate")
+        };
+        let ll = resolve(&s, &line).unwrap();
+        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
+        let fig = line_figure(
+            &s,
+            &ll,
+            data,
+            ("t", "f"),
+            &Hatches::of(&ll.metric),
+            (640, 480),
+        );
+        let p = &fig.panels[0];
+        assert_eq!(
+            (p.flagged_label.as_str(), p.flagged_back_label.as_str()),
+            ("diverged", "limit cycle")
+        );
+        let marks = |k: usize| {
+            (
+                p.series[k].flagged.clone(),
+                p.series[k].flagged_back.clone(),
+            )
+        };
+        assert_eq!(
+            marks(0),
+            (
+                vec![false, false, false, true],
+                vec![false, false, true, false]
+            )
+        );
+        assert_eq!(marks(1), (vec![false; 4], vec![false, false, true, true]));
+        let d = drawn(&s, &csv, &line, (640, 480));
+        assert!(
+            d.caption.contains(
+                "Crosses on the bottom edge: diverged; rings on the bottom edge: limit cycle."
+            ),
+            "{}",
+            d.caption
+        );
+        // Sampled points: the same; a diverged one in the hatch's dark colour, the
+        // limit cycles in its light colour.
         let sampled = sampled_sweep("kind = \"stability_at_speed\"\nspeed = \"120 km/h\"");
         let pts = csv_text(&sampled, |i, cells| {
-            let lc = i % 2 == 0;
-            cells[0] = (if lc { "limit_cycle" } else { "decaying" }).into();
-            cells[growth] = (if lc { "1.4" } else { "-0.5" }).into();
+            let (lc, div) = (i % 2 == 0, i == 1);
+            cells[0] = (if div {
+                "diverged"
+            } else if lc {
+                "limit_cycle"
+            } else {
+                "decaying"
+            })
+            .into();
+            cells[growth] = (if div {
+                ""
+            } else if lc {
+                "1.4"
+            } else {
+                "-0.5"
+            })
+            .into();
         });
         std::fs::write(&csv, pts).unwrap();
         let lay = resolve(&sampled, &sp).unwrap();
         let (points, _) = read_points(&sampled, &csv, &lay).unwrap();
         assert_eq!(points.len(), 8);
-        for p in &points {
-            assert!(p.3 == p.2.is_nan() && (p.3 || p.2 == -0.5), "{p:?}");
+        for (i, p) in points.iter().enumerate() {
+            let want = match i {
+                1 => FLAG_DIVERGED,
+                i if i % 2 == 0 => FLAG_HATCH_BACK,
+                _ => 0,
+            };
+            assert_eq!(p.3, want, "point {i}: {p:?}");
+            assert_eq!(p.2.is_nan(), want != 0, "point {i}: {p:?}");
         }
-        assert_eq!(points.iter().filter(|p| p.3).count(), 4);
+        let d = drawn(&sampled, &csv, &sp, (640, 480));
+        assert!(
+            d.caption
+                .contains("Points in black: diverged; points in yellow: limit cycle."),
+            "{}",
+            d.caption
+        );
+        // Four yellow points (measured: 13 px of the exact colour inside each outline
+        // of r = 3.5 px), and one in the legend (its last 30 rows).
+        let c = &d.canvas;
+        let yellow = |rows: std::ops::Range<u32>| {
+            rows.flat_map(|y| (0..c.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| c.pixel(x, y)[..3] == [255, 214, 0])
+                .count()
+        };
+        let (legend, all) = (yellow(c.height - 30..c.height), yellow(0..c.height));
+        assert!(
+            legend > 0 && all - legend >= 4 * 10,
+            "{legend} in the legend, {all} in all"
+        );
     }
 
     /// A level boundary is ticked on the side its map paints red, the unstable side
@@ -3609,8 +3810,15 @@ values = ["solid", "irw"]
             };
             let lay = resolve(&s, &sp).unwrap();
             assert!(lay.y.is_none());
-            let (fig, _, shared) =
-                line_plot(&s, &csv, &sp, &lay, ("t", "f", "h"), (640, 480)).unwrap();
+            let (fig, _, shared) = line_plot(
+                &s,
+                &csv,
+                &sp,
+                &lay,
+                ("t", "f", &Hatches::one("h")),
+                (640, 480),
+            )
+            .unwrap();
             (fig.panels[0].y_bounds(), shared)
         };
         let from = s.scenario.search.from * 3.6;
@@ -3972,8 +4180,9 @@ values = ["solid", "irw"]
             levels: vec![(0.5, true, None), (0.55, true, None), (0.9, false, None)],
             ..MapLines::default()
         };
+        let diverged = Hatches::one("diverged");
         let words = |unit| Words {
-            hatched: "diverged",
+            hatched: &diverged,
             no_value: "no value",
             above: "",
             below: "",

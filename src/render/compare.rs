@@ -10,7 +10,7 @@
 
 use super::contour::Side;
 use super::gpu::MapRenderer;
-use super::heatmap::{HeatPanel, Painter, FLAG_DIVERGED};
+use super::heatmap::{HeatPanel, Painter, FLAG_DIVERGED, FLAG_HATCH_BACK};
 use super::{Colormap, ContourLevel, HeatAxis, Heatmap};
 use crate::engine::gpu::GpuContext;
 use anyhow::Result;
@@ -73,7 +73,7 @@ fn uniform(state: &mut u64) -> f64 {
 }
 
 /// The `k`-th map of the set for `seed`: three panels on one scale (random values of
-/// very different magnitudes, 5 % empty, 5 % hatched and 3 % each of cells beyond the
+/// very different magnitudes, 5 % empty, 2.5 % hatched each way and 3 % each of cells beyond the
 /// colour bar's top and bottom (`±inf`), a constant panel), the
 /// `k`-th colormap in turn, two contour levels, and a boundary line in panel b (the
 /// edge of a random 0/1 field, as a map's stability boundary).
@@ -93,8 +93,10 @@ fn map_of(case: Case, k: usize, state: &mut u64) -> Heatmap {
             } else {
                 (uniform(state) - 0.3) * scale
             });
-            f.push(if (0.05..0.1).contains(&u) {
+            f.push(if (0.05..0.075).contains(&u) {
                 FLAG_DIVERGED
+            } else if (0.075..0.1).contains(&u) {
+                FLAG_HATCH_BACK
             } else {
                 0
             });
@@ -360,6 +362,7 @@ mod tests {
         let p = &ma.panels[0];
         assert!(p.values.iter().any(|v| v.is_nan()));
         assert!(p.flags.contains(&FLAG_DIVERGED));
+        assert!(p.flags.contains(&FLAG_HATCH_BACK));
         assert_eq!(p.values.len(), 40 * 33);
     }
 }

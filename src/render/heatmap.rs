@@ -91,6 +91,16 @@ pub fn hatch_name(colormap: Colormap) -> &'static str {
     }
 }
 
+/// The hatch's light stripe as the caption names it ([`hatch_colors`]): the colour of
+/// a point of the second hatched status ([`FLAG_HATCH_BACK`]).
+pub fn hatch_light_name(colormap: Colormap) -> &'static str {
+    if colormap.is_diverging() {
+        "yellow"
+    } else {
+        "pink"
+    }
+}
+
 /// The colour of cells (and points) of value `+inf`, beyond the colour bar's top end
 /// (a critical speed above the range searched), over a sequential map: white, the
 /// lightness ramp continued past viridis's and cividis's light yellow. matplotlib's
@@ -132,8 +142,14 @@ pub fn beyond_names(colormap: Colormap) -> (&'static str, &'static str) {
     }
 }
 
-/// Value of [`Heatmap::flags`] marking a diverged cell.
+/// Value of [`Heatmap::flags`] marking a diverged cell: hatched in stripes rising to
+/// the right (matplotlib's hatch `/`), the first of a map's hatched statuses.
 pub const FLAG_DIVERGED: u8 = 1;
+/// Value of [`Heatmap::flags`] marking a cell of a map's second hatched status (the
+/// growth rate's limit cycles, beside its diverged runs): hatched in stripes falling
+/// to the right (matplotlib's `\\`), named by [`Heatmap::hatched_back_label`]; a point
+/// of it is drawn in the hatch's light colour.
+pub const FLAG_HATCH_BACK: u8 = 2;
 
 const BACKGROUND: [u8; 4] = [255, 255, 255, 255];
 const TEXT: [u8; 4] = [25, 25, 25, 255];
@@ -271,7 +287,8 @@ pub struct Heatmap {
     /// colour.
     pub values: Vec<f64>,
     /// Per-cell flags, empty or `nx * ny` long (same order as `values`):
-    /// [`FLAG_DIVERGED`] (1) marks a diverged cell, anything else is normal.
+    /// [`FLAG_DIVERGED`] (1) marks a diverged cell, [`FLAG_HATCH_BACK`] (2) a cell of
+    /// the second hatched status, anything else is normal.
     /// Flags override values. A missing entry counts as normal.
     pub flags: Vec<u8>,
     /// Panels drawn side by side on one colour scale, each with its own cells (same
@@ -285,6 +302,8 @@ pub struct Heatmap {
     pub boundary: Option<BoundaryLine>,
     /// What the legend calls hatched cells (default, when empty: "diverged").
     pub hatched_label: String,
+    /// What the legend calls the cells hatched the other way ([`FLAG_HATCH_BACK`]).
+    pub hatched_back_label: String,
     /// What the legend calls grey cells (or points) without a value (default, when
     /// empty: "no value"; a map names the reasons: `no value (undetermined)`).
     pub no_value_label: String,
@@ -295,11 +314,12 @@ pub struct Heatmap {
     pub above_label: String,
     /// What the legend calls cells of value `-inf`, in the under colour; empty: none.
     pub below_label: String,
-    /// Scattered points instead of cells (a sampled sweep): `(x, y, value, hatched)`
-    /// in axis units; the axes' values then only span the range. Drawn as discs
-    /// coloured by value, grey without a value, in the hatching's dark colour where
-    /// hatched.
-    pub points: Vec<(f64, f64, f64, bool)>,
+    /// Scattered points instead of cells (a sampled sweep): `(x, y, value, flag)` in
+    /// axis units, the flag as [`Heatmap::flags`]'; the axes' values then only span the
+    /// range. Drawn as discs coloured by value, grey without a value, in the
+    /// hatching's dark colour where flagged [`FLAG_DIVERGED`], its light colour where
+    /// [`FLAG_HATCH_BACK`].
+    pub points: Vec<(f64, f64, f64, u8)>,
     /// The shape of each of [`Heatmap::points`], an index into [`Marker::ALL`] (a
     /// sampled choice axis the map does not show: the point's value's position in
     /// its list); empty (or short): discs.
@@ -342,6 +362,7 @@ impl Heatmap {
             contours: Vec::new(),
             boundary: None,
             hatched_label: String::new(),
+            hatched_back_label: String::new(),
             no_value_label: String::new(),
             above_label: String::new(),
             below_label: String::new(),
@@ -374,9 +395,9 @@ impl Heatmap {
         self.values.get(i).copied().unwrap_or(f64::NAN)
     }
 
-    /// True when cell `i` (row-major) is flagged as diverged.
+    /// True when cell `i` (row-major) is hatched (either way).
     pub fn is_diverged(&self, i: usize) -> bool {
-        self.flags.get(i) == Some(&FLAG_DIVERGED)
+        matches!(self.flags.get(i), Some(&FLAG_DIVERGED | &FLAG_HATCH_BACK))
     }
 
     /// The colour range used for the cells: [`Heatmap::range`] when both
@@ -553,6 +574,7 @@ impl Heatmap {
         let Contents {
             no_value: has_nan,
             hatched: has_div,
+            hatched_back: has_back,
             above: has_above,
             below: has_below,
             boundary: has_boundary,
@@ -560,8 +582,13 @@ impl Heatmap {
         } = shows;
         // The shapes the points take, each with its words.
         let shapes: Vec<(Marker, &str)> = self.shapes_shown();
-        let has_legend =
-            has_nan || has_div || has_boundary || has_above || has_below || !shapes.is_empty();
+        let has_legend = has_nan
+            || has_div
+            || has_back
+            || has_boundary
+            || has_above
+            || has_below
+            || !shapes.is_empty();
 
         // Vertical layout.
         let mut bottom = TICK_LEN + TICK_GAP + GLYPH_SIZE + PAD;
@@ -816,7 +843,12 @@ impl Heatmap {
             let (over, under) = beyond_colors(self.colormap);
             let mut entries = vec![
                 (has_nan, no_value_label, Swatch::NoValue),
-                (has_div, hatched_label, Swatch::Hatched),
+                (has_div, hatched_label, Swatch::Hatched(false)),
+                (
+                    has_back,
+                    self.hatched_back_label.as_str(),
+                    Swatch::Hatched(true),
+                ),
                 (has_above, self.above_label.as_str(), Swatch::Fill(over)),
                 (has_below, self.below_label.as_str(), Swatch::Fill(under)),
                 (
@@ -851,7 +883,12 @@ impl Heatmap {
                 // matplotlib's legend of a `scatter` shows its marker), not a cell.
                 let swatch = match swatch {
                     Swatch::NoValue if scatter => Swatch::Point(no_value_color(self.colormap)),
-                    Swatch::Hatched if scatter => Swatch::Point(hatch_colors(self.colormap).0),
+                    Swatch::Hatched(false) if scatter => {
+                        Swatch::Point(hatch_colors(self.colormap).0)
+                    }
+                    Swatch::Hatched(true) if scatter => {
+                        Swatch::Point(hatch_colors(self.colormap).1)
+                    }
                     Swatch::Fill(c) if scatter => Swatch::Point(c),
                     other => other,
                 };
@@ -892,13 +929,14 @@ impl Heatmap {
                             }
                         }
                     }
-                    Swatch::Hatched => {
+                    Swatch::Hatched(back) => {
+                        let stripes = if back { hatch_back } else { hatch };
                         for sy in sw.y..sw.y + sw.h {
                             for sx in sw.x..sw.x + sw.w {
                                 canvas.set_pixel(
                                     sx as i64,
                                     sy as i64,
-                                    hatch(sx as i64, sy as i64, self.colormap),
+                                    stripes(sx as i64, sy as i64, self.colormap),
                                 );
                             }
                         }
@@ -961,16 +999,16 @@ impl Heatmap {
         (lo, hi): (f64, f64),
     ) {
         let tr = |m: &AxisMap, v: f64| if m.log { v.log10() } else { v };
-        for (i, &(x, y, v, hatched)) in self.points.iter().enumerate() {
+        for (i, &(x, y, v, flag)) in self.points.iter().enumerate() {
             if !x.is_finite() || !y.is_finite() {
                 continue;
             }
             let px = plot.x as f64 + xm.frac(tr(xm, x)) * plot.w as f64;
             let py = plot.y as f64 + (1.0 - ym.frac(tr(ym, y))) * plot.h as f64;
-            let color = if hatched {
-                hatch_colors(self.colormap).0
-            } else {
-                self.value_color(v, lo, hi)
+            let color = match flag {
+                FLAG_DIVERGED => hatch_colors(self.colormap).0,
+                FLAG_HATCH_BACK => hatch_colors(self.colormap).1,
+                _ => self.value_color(v, lo, hi),
             };
             let marker = self.point_markers.get(i).map_or(Marker::Disc, |&m| {
                 Marker::ALL[usize::from(m) % Marker::ALL.len()]
@@ -1006,15 +1044,18 @@ impl Heatmap {
         let scatter = !self.points.is_empty();
         let cells =
             |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
-        let (no_value, hatched) = if scatter {
+        let hatch = |flag: u8| flag == FLAG_DIVERGED || flag == FLAG_HATCH_BACK;
+        let (no_value, hatched, hatched_back) = if scatter {
             (
-                self.points.iter().any(|p| p.2.is_nan() && !p.3),
-                self.points.iter().any(|p| p.3),
+                self.points.iter().any(|p| p.2.is_nan() && !hatch(p.3)),
+                self.points.iter().any(|p| p.3 == FLAG_DIVERGED),
+                self.points.iter().any(|p| p.3 == FLAG_HATCH_BACK),
             )
         } else {
             (
                 cells(&|p, i| !p.is_hatched(i) && p.value(i).is_nan()),
-                cells(&|p, i| p.is_hatched(i)),
+                cells(&|p, i| p.hatch_of(i) == FLAG_DIVERGED),
+                cells(&|p, i| p.hatch_of(i) == FLAG_HATCH_BACK),
             )
         };
         // Cells past the colour bar's ends, where the legend names them.
@@ -1023,7 +1064,7 @@ impl Heatmap {
                 && if scatter {
                     self.points
                         .iter()
-                        .any(|p| p.2 == sign * f64::INFINITY && !p.3)
+                        .any(|p| p.2 == sign * f64::INFINITY && !hatch(p.3))
                 } else {
                     cells(&|p, i| !p.is_hatched(i) && p.value(i) == sign * f64::INFINITY)
                 }
@@ -1054,6 +1095,7 @@ impl Heatmap {
         Contents {
             no_value,
             hatched,
+            hatched_back,
             above: beyond(1.0, &self.above_label),
             below: beyond(-1.0, &self.below_label),
             boundary,
@@ -1432,8 +1474,8 @@ enum Swatch {
     NoValue,
     /// A box of one colour (the over or under colour, for the cells past the bar).
     Fill([u8; 4]),
-    /// A box of the hatching.
-    Hatched,
+    /// A box of the hatching; `true`: the other way ([`FLAG_HATCH_BACK`]).
+    Hatched(bool),
     /// A stretch of contour line, ticked on this side of its level.
     Line(Option<Side>),
     /// A scattered-points map's point of this colour.
@@ -1489,6 +1531,9 @@ pub struct Contents {
     pub no_value: bool,
     /// Some cell (point) is hatched ([`Heatmap::hatched_label`]).
     pub hatched: bool,
+    /// Some cell (point) is hatched the other way ([`FLAG_HATCH_BACK`],
+    /// [`Heatmap::hatched_back_label`]).
+    pub hatched_back: bool,
     /// Some cell is `+inf` and [`Heatmap::above_label`] names it.
     pub above: bool,
     /// Some cell is `-inf` and [`Heatmap::below_label`] names it.
@@ -1553,7 +1598,15 @@ impl HeatPanel {
 
     /// True when cell `i` is flagged [`FLAG_DIVERGED`] (hatched).
     fn is_hatched(&self, i: usize) -> bool {
-        self.flags.get(i) == Some(&FLAG_DIVERGED)
+        self.hatch_of(i) != 0
+    }
+
+    /// The hatching of cell `i`: [`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`], or 0 for none.
+    fn hatch_of(&self, i: usize) -> u8 {
+        match self.flags.get(i) {
+            Some(&f @ (FLAG_DIVERGED | FLAG_HATCH_BACK)) => f,
+            _ => 0,
+        }
     }
 
     /// The data layer of the panel: an RGBA8 image `size = (w, h)` pixels of the
@@ -1588,7 +1641,7 @@ impl HeatPanel {
         let table = colormap.table();
         let (over, under) = beyond_colors(colormap);
         let color = |code: u32| match code {
-            CODE_EMPTY | CODE_HATCHED => no_value_color(colormap),
+            CODE_EMPTY | CODE_HATCHED | CODE_HATCHED_BACK => no_value_color(colormap),
             CODE_OVER => over,
             CODE_UNDER => under,
             k => {
@@ -1601,10 +1654,11 @@ impl HeatPanel {
             let row = &mut out[py * w * 4..(py + 1) * w * 4];
             for (px, &col_of) in shown.cols.iter().enumerate() {
                 let code = codes[col_of as usize];
-                let mut c = if code == CODE_HATCHED {
-                    hatch(origin.0 + px as i64, origin.1 + py as i64, colormap)
-                } else {
-                    color(code)
+                let (x, y) = (origin.0 + px as i64, origin.1 + py as i64);
+                let mut c = match code {
+                    CODE_HATCHED => hatch(x, y, colormap),
+                    CODE_HATCHED_BACK => hatch_back(x, y, colormap),
+                    _ => color(code),
                 };
                 if let Some(cov) = &cov {
                     c = super::lines::shade(c, lines, cov[py * w + px]);
@@ -1625,6 +1679,8 @@ pub const CODE_HATCHED: u32 = 257;
 pub const CODE_OVER: u32 = 258;
 /// [`HeatPanel::shown_cells`]' code of a cell of value `-inf` (the under colour).
 pub const CODE_UNDER: u32 = 259;
+/// [`HeatPanel::shown_cells`]' code of a cell hatched the other way ([`FLAG_HATCH_BACK`]).
+pub const CODE_HATCHED_BACK: u32 = 260;
 
 /// The colormap entry of value `v` over the colour range `(lo, hi)`: matplotlib's
 /// lookup for N = 256, `floor(256 t)` of `t = (v - lo) / (hi - lo)` in `f64`, clamped
@@ -1694,8 +1750,11 @@ impl HeatPanel {
             codes.extend(xs.iter().map(|&ix| {
                 let i = iy * nx + ix;
                 let v = self.value(i);
-                if self.is_hatched(i) {
+                let hatch = self.hatch_of(i);
+                if hatch == FLAG_DIVERGED {
                     CODE_HATCHED
+                } else if hatch == FLAG_HATCH_BACK {
+                    CODE_HATCHED_BACK
                 } else if v.is_nan() {
                     CODE_EMPTY
                 } else if v == f64::INFINITY {
@@ -1758,6 +1817,12 @@ fn hatch(x: i64, y: i64, colormap: Colormap) -> [u8; 4] {
     } else {
         dark
     }
+}
+
+/// The colour of canvas pixel `(x, y)` in the hatching of [`FLAG_HATCH_BACK`] cells:
+/// [`hatch`] mirrored, its light stripes falling to the right (`x - y` constant).
+fn hatch_back(x: i64, y: i64, colormap: Colormap) -> [u8; 4] {
+    hatch(x, -y - 1, colormap)
 }
 
 // ---------------------------------------------------------------------------
@@ -2364,6 +2429,74 @@ mod tests {
         assert!(below.chunks(4).any(|p| p == DIVERGED_COLOR));
     }
 
+    /// The second hatched status ([`FLAG_HATCH_BACK`]) is hatched in the same colours
+    /// the other way: in a cell of [`FLAG_DIVERGED`] the light stripes rise to the
+    /// right (each light pixel's upper-right neighbour light, its lower-right one not),
+    /// in a [`FLAG_HATCH_BACK`] cell they fall; both cells join their neighbours'
+    /// stripes seamlessly (canvas coordinates), each kind has its own legend entry with
+    /// its own stripes, and [`Heatmap::contents`] tells the two apart.
+    #[test]
+    fn a_second_hatched_status_is_hatched_the_other_way() {
+        let mut h = grid(2, 1, |ix, _| ix as f64);
+        h.colormap = Colormap::Diverging;
+        h.flags = vec![FLAG_DIVERGED, FLAG_HATCH_BACK];
+        h.hatched_label = "diverged".into();
+        h.hatched_back_label = "limit cycle".into();
+        let shows = h.contents();
+        assert!(shows.hatched && shows.hatched_back, "{shows:?}");
+        let (canvas, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        let (dark, light) = (HATCH_DARK, HATCH_LIGHT);
+        // Counts, over the inner pixels of one cell, of light pixels whose up-right and
+        // down-right neighbours are light.
+        let slants = |x0: i32, x1: i32| {
+            let (mut rising, mut falling, mut lit) = (0, 0, 0);
+            for y in plot.y + 2..plot.y + plot.h - 2 {
+                for x in x0 + 2..x1 - 2 {
+                    let at = |x: i32, y: i32| canvas.pixel(x as u32, y as u32);
+                    let p = at(x, y);
+                    assert!(p == dark || p == light, "{p:?} at ({x}, {y})");
+                    if p == light {
+                        lit += 1;
+                        rising += usize::from(at(x + 1, y - 1) == light);
+                        falling += usize::from(at(x + 1, y + 1) == light);
+                    }
+                }
+            }
+            (rising, falling, lit)
+        };
+        let mid = plot.x + plot.w / 2;
+        let (r, f, lit) = slants(plot.x, mid);
+        assert!(
+            lit > 100 && r == lit && f < lit / 2,
+            "diverged: {r} {f} of {lit}"
+        );
+        let (r, f, lit) = slants(mid, plot.x + plot.w);
+        assert!(
+            lit > 100 && f == lit && r < lit / 2,
+            "limit cycle: {r} {f} of {lit}"
+        );
+        // The legend below: a swatch of each, the second's stripes falling.
+        let legend_y = (plot.y + plot.h + 8) as u32..canvas.height;
+        let swatches: Vec<(u32, u32)> = legend_y
+            .clone()
+            .flat_map(|y| (0..canvas.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                canvas.pixel(x, y) == light
+                    && x + 1 < canvas.width
+                    && y + 1 < canvas.height
+                    && canvas.pixel(x + 1, y + 1) == light
+                    && y >= 1
+                    && canvas.pixel(x + 1, y - 1) != light
+            })
+            .collect();
+        assert!(!swatches.is_empty(), "no falling stripes in the legend");
+        // Without the second kind, no second entry: the first alone is named.
+        h.flags = vec![FLAG_DIVERGED, 0];
+        let shows = h.contents();
+        assert!(shows.hatched && !shows.hatched_back, "{shows:?}");
+    }
+
     /// The pixels of `stripes` (dark, light) along the middle row of the right cell of
     /// a 2 x 1 map in plot box `plot`; any other colour there panics.
     fn right_cell_stripes(
@@ -2445,7 +2578,7 @@ mod tests {
             Vec::new(),
         );
         sc.colormap = Colormap::Diverging;
-        sc.points = vec![(0.5, 0.5, f64::NAN, true), (0.2, 0.8, 1.0, false)];
+        sc.points = vec![(0.5, 0.5, f64::NAN, FLAG_DIVERGED), (0.2, 0.8, 1.0, 0)];
         let c = sc.render();
         let count = |k: [u8; 4]| c.rgba.chunks_exact(4).filter(|p| *p == k).count();
         assert!(
@@ -2503,7 +2636,7 @@ mod tests {
         sc.range = Some((0.0, 1.0));
         for (k, m) in Marker::ALL.into_iter().enumerate() {
             let mut one = sc.clone();
-            one.points = vec![(0.5, 0.5, 0.5, false)];
+            one.points = vec![(0.5, 0.5, 0.5, 0)];
             one.point_markers = vec![k as u8];
             let (c, plot) = one.render_layout(&Painter::Cpu).unwrap();
             let plot = plot.unwrap();
@@ -2559,11 +2692,7 @@ mod tests {
             );
         }
         // The legend's entries: the shapes taken, in order, with their words.
-        sc.points = vec![
-            (0.2, 0.2, 0.5, false),
-            (0.8, 0.8, 0.5, false),
-            (0.5, 0.5, 0.5, false),
-        ];
+        sc.points = vec![(0.2, 0.2, 0.5, 0), (0.8, 0.8, 0.5, 0), (0.5, 0.5, 0.5, 0)];
         sc.point_markers = vec![2, 0, 2];
         sc.marker_labels = vec!["solid".into(), "IRW".into(), "DCW".into()];
         assert_eq!(sc.shapes_shown(), [(Disc, "solid"), (TriangleUp, "DCW")]);

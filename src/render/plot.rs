@@ -73,6 +73,10 @@ pub struct Series {
     /// series' colour, their `y` not drawn. Shorter than `x` (empty by default): the
     /// points past its end are not flagged.
     pub flagged: Vec<bool>,
+    /// Points of the panel's second flagged status ([`Panel::flagged_back_label`]: a
+    /// limit cycle's growth rate, beside the diverged runs), by index as
+    /// [`Series::flagged`]: a ring on the bottom edge (matplotlib's hollow `o`).
+    pub flagged_back: Vec<bool>,
 }
 
 impl Series {
@@ -83,6 +87,7 @@ impl Series {
             x,
             y,
             flagged: Vec::new(),
+            flagged_back: Vec::new(),
         }
     }
 }
@@ -120,6 +125,8 @@ pub struct Panel {
     pub below: Option<Bound>,
     /// The legend's words for the points of [`Series::flagged`] ("diverged" when empty).
     pub flagged_label: String,
+    /// The legend's words for the points of [`Series::flagged_back`].
+    pub flagged_back_label: String,
     /// Values the vertical axis spans besides its own points' (matplotlib's `sharey`
     /// across figures: a companion plot's span, so that one height is one value on
     /// both); `None`: its own points' only. Not finite: ignored.
@@ -451,6 +458,8 @@ enum Mark {
     Below,
     /// [`Series::flagged`]: a cross on the bottom edge.
     Flagged,
+    /// [`Series::flagged_back`]: a ring on the bottom edge.
+    FlaggedBack,
 }
 
 /// The marked points of series `s` in `panel`: `(x, mark)`, `x` finite.
@@ -459,6 +468,8 @@ fn marks<'a>(panel: &'a Panel, s: &'a Series) -> impl Iterator<Item = (f64, Mark
         let y = s.y.get(i).copied().unwrap_or(f64::NAN);
         let mark = if s.flagged.get(i) == Some(&true) {
             Mark::Flagged
+        } else if s.flagged_back.get(i) == Some(&true) {
+            Mark::FlaggedBack
         } else if y == f64::INFINITY && panel.above.is_some() {
             Mark::Above
         } else if y == f64::NEG_INFINITY && panel.below.is_some() {
@@ -495,7 +506,9 @@ impl Panel {
                 !self.draws_nothing(s)
                     && s.x.iter().enumerate().any(|(i, x)| {
                         let y = s.y.get(i).copied().unwrap_or(f64::NAN);
-                        x.is_finite() && s.flagged.get(i) != Some(&true) && !y.is_finite() && {
+                        let flagged =
+                            s.flagged.get(i) == Some(&true) || s.flagged_back.get(i) == Some(&true);
+                        x.is_finite() && !flagged && !y.is_finite() && {
                             // An infinity beyond a bound is a triangle, not a break.
                             !(y == f64::INFINITY && self.above.is_some()
                                 || y == f64::NEG_INFINITY && self.below.is_some())
@@ -503,6 +516,7 @@ impl Panel {
                     })
             }),
             hatched: present.contains(&Mark::Flagged),
+            hatched_back: present.contains(&Mark::FlaggedBack),
             above: present.contains(&Mark::Above),
             below: present.contains(&Mark::Below),
             boundary: false,
@@ -513,7 +527,7 @@ impl Panel {
 
 /// The marks present in `panel`, in the legend's order.
 fn marks_present(panel: &Panel) -> Vec<Mark> {
-    [Mark::Above, Mark::Below, Mark::Flagged]
+    [Mark::Above, Mark::Below, Mark::Flagged, Mark::FlaggedBack]
         .into_iter()
         .filter(|&m| {
             panel
@@ -543,7 +557,7 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
             let y = match m {
                 Mark::Above => bound(&panel.above),
                 Mark::Below => bound(&panel.below),
-                Mark::Flagged => None,
+                Mark::Flagged | Mark::FlaggedBack => None,
             };
             if let Some(y) = y {
                 grow(&mut ys, y);
@@ -873,7 +887,7 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
             let y = match m {
                 Mark::Above => panel.above.as_ref().map(|b| py(b.value)),
                 Mark::Below => panel.below.as_ref().map(|b| py(b.value)),
-                Mark::Flagged => Some(bottom),
+                Mark::Flagged | Mark::FlaggedBack => Some(bottom),
             };
             if let Some(y) = y {
                 draw_mark(canvas, m, (px(x), y), series_color(i), mark_clip);
@@ -1000,6 +1014,17 @@ fn draw_mark(canvas: &mut Canvas, m: Mark, (cx, cy): (f64, f64), color: [u8; 4],
             canvas.draw_polyline(&[(cx - a, cy - a), (cx + a, cy + a)], w, color, clip);
             canvas.draw_polyline(&[(cx - a, cy + a), (cx + a, cy - a)], w, color, clip);
         }
+        // A closed polyline round a circle of the cross's half-width, 1.5 px wide.
+        Mark::FlaggedBack => {
+            let a = 0.75 * r;
+            let ring: Vec<(f64, f64)> = (0..=24)
+                .map(|k| {
+                    let t = k as f64 * std::f64::consts::TAU / 24.0;
+                    (cx + a * t.cos(), cy + a * t.sin())
+                })
+                .collect();
+            canvas.draw_polyline(&ring, 1.5, color, clip);
+        }
     }
 }
 
@@ -1021,6 +1046,7 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect, drawn: &[(f64, f6
                 Mark::Below => panel.below.as_ref().map_or("", |b| b.label.as_str()),
                 Mark::Flagged if panel.flagged_label.is_empty() => "diverged",
                 Mark::Flagged => panel.flagged_label.as_str(),
+                Mark::FlaggedBack => panel.flagged_back_label.as_str(),
             };
             (m, label.to_string())
         })
@@ -1414,6 +1440,63 @@ mod tests {
         let mut fig = diag_figure(vec![1.0, f64::INFINITY, f64::NEG_INFINITY, 2.0, 3.0]);
         fig.panels[0].series[0].x.truncate(3);
         fig.render();
+    }
+
+    /// A point of the panel's second flagged status ([`Series::flagged_back`]: a limit
+    /// cycle's growth rate) is a ring on the bottom edge at its x in its series' colour,
+    /// hollow, apart from the first status's cross, with its own legend row and
+    /// [`super::super::heatmap::Contents::hatched_back`].
+    #[test]
+    fn a_second_flagged_status_is_a_ring_on_the_bottom_edge() {
+        let x: Vec<f64> = (0..=10).map(|i| i as f64).collect();
+        let y: Vec<f64> = (0..=10).map(|i| i as f64 * 0.5).collect();
+        let mut line = Series::new("g", x, y);
+        line.flagged = vec![false, false, false, true];
+        line.flagged_back = vec![false; 6];
+        line.flagged_back.push(true);
+        let fig = |back: bool| {
+            let mut l = line.clone();
+            if !back {
+                l.flagged_back.clear();
+            }
+            Figure {
+                width: 700,
+                height: 400,
+                panels: vec![Panel {
+                    series: vec![l],
+                    flagged_label: "diverged".into(),
+                    flagged_back_label: "limit cycle".into(),
+                    ..Panel::default()
+                }],
+                ..Figure::default()
+            }
+        };
+        let shows = fig(true).panels[0].contents();
+        assert!(shows.hatched && shows.hatched_back, "{shows:?}");
+        assert!(!fig(false).panels[0].contents().hatched_back);
+        let c = fig(true).render();
+        if let Some(dir) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            c.write_png(&Path::new(&dir).join("ring.png")).unwrap();
+        }
+        let f = frame(&c);
+        let col = series_color(0);
+        let px = |x: f64| (f.x as f64 + 0.5 + (x + 0.5) / 11.0 * (f.w - 1) as f64) as i32;
+        // The ring at x = 6, centred as the cross (6 px above the frame's last row),
+        // of the cross's half-width (3.75 px): its four sides inked, its middle not.
+        let (cx, cy) = (px(6.0), f.y + f.h - 1 - 5);
+        for (dx, dy) in [(-4, 0), (4, 0), (0, -4), (0, 4)] {
+            assert!(
+                close_to_color(&c, cx + dx, cy + dy, col, 1),
+                "ring at ({cx}, {cy}) + ({dx}, {dy})"
+            );
+        }
+        assert!(!close_to_color(&c, cx, cy, col, 1), "the ring is hollow");
+        // The cross at x = 3 has ink (anti-aliased, of the series' hue) at its middle.
+        let p = c.pixel(px(3.0) as u32, cy as u32);
+        assert!(p[2] > 150 && p[0] < 150, "cross at x = 3: {p:?}");
+        // Its own legend row.
+        const ROW: i32 = GLYPH_SIZE + 2;
+        assert_eq!(legend_box(&c).h, legend_box(&fig(false).render()).h + ROW);
     }
 
     /// Regression (a critical speed stable to the top speed searched, or a diverged

@@ -35,7 +35,9 @@ pub struct MapMetric {
     /// The statuses whose cells the map hatches, their value not shown (a run that
     /// left its bounds or a linearisation that failed: no value, and not for want of
     /// one; on the growth rate's map a limit cycle too, whose growth rate is the
-    /// beating of a bounded amplitude between two windows, not a rate of growth).
+    /// beating of a bounded amplitude between two windows, not a rate of growth). At
+    /// most two: the first hatched in rising stripes, the second in falling ones
+    /// (`crate::map::hatch_flag`; the growth rate's map: diverged, then limit cycle).
     pub hatched: &'static [Status],
     /// What the title gives besides the metric.
     pub title_speed: TitleSpeed,
@@ -554,11 +556,15 @@ mod tests {
                 assert!(!c.meaning.is_empty() && !c.unit.is_empty());
             }
             assert!(k.column(k.map().column).is_some(), "{}", k.name());
-            assert!(
-                k.map().hatched.iter().all(|s| k.statuses().contains(s)),
-                "{}: hatches a status it does not have",
-                k.name()
-            );
+            for m in k.spec().maps {
+                assert!(
+                    m.hatched.iter().all(|s| k.statuses().contains(s)),
+                    "{}: hatches a status it does not have",
+                    k.name()
+                );
+                // A map has two hatchings (crate::map::hatch_flag).
+                assert!(m.hatched.len() <= 2, "{}: {:?}", k.name(), m.hatched);
+            }
             assert!(k.statuses().contains(&Status::Invalid));
             let inv = invalid_cells(k, "x");
             assert_eq!(inv.len(), cols.len());

@@ -5,7 +5,7 @@ use crate::cli::{assert_maps, ok_in, Dir, TINY_SWEEP};
 use railsweep::engine::gpu::{acquire, AdapterChoice};
 use railsweep::render::compare::compare_painters;
 use railsweep::render::gpu::MapRenderer;
-use railsweep::render::heatmap::{HeatPanel, Painter, FLAG_DIVERGED};
+use railsweep::render::heatmap::{HeatPanel, Painter, FLAG_DIVERGED, FLAG_HATCH_BACK};
 use railsweep::render::{ContourLevel, HeatAxis, Heatmap};
 
 fn tiny_result() -> Dir {
@@ -212,8 +212,10 @@ fn a_4096_by_4096_cell_map_draws_the_same_pixels_on_the_gpu() {
             } else {
                 (ix as f64 - 2048.0).hypot(iy as f64 - 1500.0) + 50.0 * r
             });
-            if r < 0.005 {
+            if r < 0.0025 {
                 flags[iy * n + ix] = FLAG_DIVERGED;
+            } else if r < 0.005 {
+                flags[iy * n + ix] = FLAG_HATCH_BACK;
             }
         }
     }
