@@ -281,6 +281,22 @@ ISSUE11_LIMIT = [
     ("hatched-cell-value-shown", "src/map/mod.rs", "        match shown.filter(|_| !hatched) {", "        match shown {", ["map::"]),
     ("hatched-point-value-shown", "src/map/mod.rs", "            .filter(|_| !hatched)\n", "", ["map::"]),
 ]
+HATCH2_LIB = ["map::", "render::heatmap::", "render::plot::"]
+ISSUE11_HATCH2 = [
+    ("back-hatch-rises", "src/render/heatmap.rs", "    hatch(x, -y - 1, colormap)", "    hatch(x, y, colormap)", HATCH2_LIB),
+    ("second-status-hatched-first", "src/map/mod.rs", "        Some(_) => FLAG_HATCH_BACK,", "        Some(_) => FLAG_DIVERGED,", HATCH2_LIB),
+    ("last-hatch-wins", "src/map/mod.rs", "(hatch << 1).min(held);", "(hatch << 1);", HATCH2_LIB),
+    ("hatch-decoded-as-first", "src/map/mod.rs", "            *f = if *f & FLAG_DIVERGED != 0 {\n                (*f & CELL_REASON) >> 1\n", "            *f = if *f & FLAG_DIVERGED != 0 {\n                FLAG_DIVERGED\n", HATCH2_LIB),
+    ("back-code-is-first", "src/render/heatmap.rs", "                } else if hatch == FLAG_HATCH_BACK {\n                    CODE_HATCHED_BACK", "                } else if hatch == FLAG_HATCH_BACK {\n                    CODE_HATCHED", HATCH2_LIB),
+    ("back-point-dark", "src/render/heatmap.rs", "                FLAG_HATCH_BACK => hatch_colors(self.colormap).1,", "                FLAG_HATCH_BACK => hatch_colors(self.colormap).0,", HATCH2_LIB),
+    ("back-legend-entry-dropped", "src/render/heatmap.rs", "                    has_back,\n", "                    false,\n", HATCH2_LIB),
+    ("ring-drawn-as-cross", "src/render/plot.rs", "        } else if s.flagged_back.get(i) == Some(&true) {\n            Mark::FlaggedBack", "        } else if s.flagged_back.get(i) == Some(&true) {\n            Mark::Flagged", HATCH2_LIB),
+    ("line-rings-unset", "src/map/mod.rs", "        line.flagged_back = flags.iter().map(|&f| f == FLAG_HATCH_BACK).collect();", "        line.flagged_back = Vec::new();", HATCH2_LIB),
+    ("caption-back-unsaid", "src/map/mod.rs", "        marks.push(format!(\"{back}: {}\", w.hatched.back));", "        let _ = back;", HATCH2_LIB),
+]
+ISSUE11_HATCH2_GPU = [
+    ("kernel-back-hatch-rises", "shaders/map_cells.wgsl", "        let s = select(x + y, x - y - 1, code == 260u) % 6;", "        let s = (x + y) % 6;", ["maps::gpu_and_cpu_draw_the_same_pixels", "maps::a_4096"]),
+]
 WINDOWS_IT = ["metrics::stability_at_speed_columns"]
 ISSUE11_WINDOWS_TABLE = [
     ("peak-over-the-whole-run", "src/scenario/stability_at_speed.rs", "        meaning: \"largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged\",\n        over: Over::MetricsWindow,", "        meaning: \"largest peak |y| over the metrics window (the last quarter), over the wheelsets; empty when diverged\",\n        over: Over::WholeRun,", WINDOWS_IT),
@@ -526,7 +542,7 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+LISTS = {"issue11-hatch2": ISSUE11_HATCH2, "issue11-hatch2-gpu": ISSUE11_HATCH2_GPU, "issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
