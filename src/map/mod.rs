@@ -2473,6 +2473,14 @@ values = ["solid", "irw"]
         Sweep::parse(&text, Path::new("pts.toml")).unwrap()
     }
 
+    /// The line plot of 1-D map `spec` over `csv` (slices; `("t", "f")` as its title
+    /// and fixed values), its flagged points named by `hatches`.
+    fn line_of(s: &Sweep, csv: &Path, spec: &MapSpec, hatches: &Hatches) -> Figure {
+        let lay = resolve(s, spec).unwrap();
+        let data = read_grid(s, csv, &lay, Reduce::Slice).unwrap();
+        line_figure(s, &lay, data, ("t", "f"), hatches, (640, 480))
+    }
+
     /// Map `spec` (the first) of `sweep`'s result `csv` at `size`, drawn on the CPU.
     fn drawn(sweep: &Sweep, csv: &Path, spec: &MapSpec, size: (u32, u32)) -> Drawn {
         draw(
@@ -2551,16 +2559,7 @@ values = ["solid", "irw"]
             panels: Some(P::WheelsetKind),
             ..spec(Reduce::Slice)
         };
-        let ll = resolve(&s, &line).unwrap();
-        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(
-            &s,
-            &ll,
-            data,
-            ("t", "f"),
-            &Hatches::one("linear failed"),
-            (640, 480),
-        );
+        let fig = line_of(&s, &csv, &line, &Hatches::one("linear failed"));
         let p = &fig.panels[0];
         assert_eq!(p.flagged_label, "linear failed");
         for line in &p.series {
@@ -2600,16 +2599,7 @@ values = ["solid", "irw"]
             panels: Some(P::WheelsetKind),
             ..spec(Reduce::Slice)
         };
-        let ll = resolve(&s, &line).unwrap();
-        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(
-            &s,
-            &ll,
-            data,
-            ("t", "f"),
-            &Hatches::one("linear failed"),
-            (640, 480),
-        );
+        let fig = line_of(&s, &csv, &line, &Hatches::one("linear failed"));
         let p = &fig.panels[0];
         assert_eq!(
             p.series
@@ -2810,16 +2800,7 @@ values = ["solid", "irw"]
             at: vec![(P::PrimaryKx, 8e6)],
             ..spec(Reduce::Slice)
         };
-        let ll = resolve(&s, &line).unwrap();
-        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(
-            &s,
-            &ll,
-            data,
-            ("t", "f"),
-            &Hatches::one("linear failed"),
-            (640, 480),
-        );
+        let fig = line_of(&s, &csv, &line, &Hatches::one("linear failed"));
         let p = &fig.panels[0];
         assert_eq!(p.series.len(), 2);
         assert_eq!(
@@ -3563,15 +3544,11 @@ values = ["solid", "irw"]
             panels: Some(P::WheelsetKind),
             ..MapSpec::of("growth_rate")
         };
-        let ll = resolve(&s, &line).unwrap();
-        let data = read_grid(&s, &csv, &ll, Reduce::Slice).unwrap();
-        let fig = line_figure(
+        let fig = line_of(
             &s,
-            &ll,
-            data,
-            ("t", "f"),
-            &Hatches::of(&ll.metric),
-            (640, 480),
+            &csv,
+            &line,
+            &Hatches::of(&resolve(&s, &line).unwrap().metric),
         );
         let p = &fig.panels[0];
         assert_eq!(
