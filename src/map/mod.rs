@@ -1720,8 +1720,8 @@ fn what_it_shows(
     lines: &MapLines,
     w: &Words<'_>,
 ) -> String {
-    // Where the map hatches two statuses, each hatching's marks are told apart.
-    let two = !w.hatched.back.is_empty();
+    // Where the picture shows both hatchings, each one's marks are told apart.
+    let two = shows.hatched && shows.hatched_back;
     let (hatched, back, no_value, top, bottom) = match kind {
         Drawing::Cells(cm) => (
             if two {
@@ -3618,6 +3618,19 @@ values = ["solid", "irw"]
                 .contains("Points in black: diverged; points in yellow: limit cycle."),
             "{}",
             d.caption
+        );
+        // With no limit cycle in the picture the diverged cells are just hatched.
+        let only = csv_text(&s, |i, cells| {
+            let div = diverged(&s.coords(i));
+            cells[0] = (if div { "diverged" } else { "decaying" }).into();
+            cells[growth] = (if div { "" } else { "-0.5" }).into();
+        });
+        std::fs::write(&csv, only).unwrap();
+        let d1 = drawn(&s, &csv, &sp, (640, 480));
+        assert!(
+            d1.caption.contains(" Hatched cells: diverged.") && !d1.caption.contains("stripes"),
+            "{}",
+            d1.caption
         );
         // Four yellow points (measured: 13 px of the exact colour inside each outline
         // of r = 3.5 px), and one in the legend (its last 30 rows).
