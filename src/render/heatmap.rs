@@ -151,6 +151,15 @@ pub const FLAG_DIVERGED: u8 = 1;
 /// of it is drawn in the hatch's light colour.
 pub const FLAG_HATCH_BACK: u8 = 2;
 
+/// The hatching a cell's (or point's) flag asks for: [`FLAG_DIVERGED`],
+/// [`FLAG_HATCH_BACK`], or 0 for none (any other flag is a normal cell).
+fn hatching(flag: u8) -> u8 {
+    match flag {
+        FLAG_DIVERGED | FLAG_HATCH_BACK => flag,
+        _ => 0,
+    }
+}
+
 const BACKGROUND: [u8; 4] = [255, 255, 255, 255];
 const TEXT: [u8; 4] = [25, 25, 25, 255];
 const NOTE: [u8; 4] = [120, 120, 120, 255];
@@ -302,7 +311,8 @@ pub struct Heatmap {
     pub boundary: Option<BoundaryLine>,
     /// What the legend calls hatched cells (default, when empty: "diverged").
     pub hatched_label: String,
-    /// What the legend calls the cells hatched the other way ([`FLAG_HATCH_BACK`]).
+    /// What the legend calls the cells hatched the other way ([`FLAG_HATCH_BACK`];
+    /// default, when empty: "limit cycle").
     pub hatched_back_label: String,
     /// What the legend calls grey cells (or points) without a value (default, when
     /// empty: "no value"; a map names the reasons: `no value (undetermined)`).
@@ -397,7 +407,7 @@ impl Heatmap {
 
     /// True when cell `i` (row-major) is hatched (either way).
     pub fn is_diverged(&self, i: usize) -> bool {
-        matches!(self.flags.get(i), Some(&FLAG_DIVERGED | &FLAG_HATCH_BACK))
+        self.flags.get(i).is_some_and(|&f| hatching(f) != 0)
     }
 
     /// The colour range used for the cells: [`Heatmap::range`] when both
@@ -834,6 +844,11 @@ impl Heatmap {
             } else {
                 self.hatched_label.as_str()
             };
+            let hatched_back_label = if self.hatched_back_label.is_empty() {
+                "limit cycle"
+            } else {
+                self.hatched_back_label.as_str()
+            };
             let no_value_label = if self.no_value_label.is_empty() {
                 "no value"
             } else {
@@ -844,11 +859,7 @@ impl Heatmap {
             let mut entries = vec![
                 (has_nan, no_value_label, Swatch::NoValue),
                 (has_div, hatched_label, Swatch::Hatched(false)),
-                (
-                    has_back,
-                    self.hatched_back_label.as_str(),
-                    Swatch::Hatched(true),
-                ),
+                (has_back, hatched_back_label, Swatch::Hatched(true)),
                 (has_above, self.above_label.as_str(), Swatch::Fill(over)),
                 (has_below, self.below_label.as_str(), Swatch::Fill(under)),
                 (
@@ -1044,7 +1055,7 @@ impl Heatmap {
         let scatter = !self.points.is_empty();
         let cells =
             |f: &dyn Fn(&HeatPanel, usize) -> bool| panels.iter().any(|p| (0..n).any(|i| f(p, i)));
-        let hatch = |flag: u8| flag == FLAG_DIVERGED || flag == FLAG_HATCH_BACK;
+        let hatch = |flag: u8| hatching(flag) != 0;
         let (no_value, hatched, hatched_back) = if scatter {
             (
                 self.points.iter().any(|p| p.2.is_nan() && !hatch(p.3)),
@@ -1603,10 +1614,7 @@ impl HeatPanel {
 
     /// The hatching of cell `i`: [`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`], or 0 for none.
     fn hatch_of(&self, i: usize) -> u8 {
-        match self.flags.get(i) {
-            Some(&f @ (FLAG_DIVERGED | FLAG_HATCH_BACK)) => f,
-            _ => 0,
-        }
+        self.flags.get(i).map_or(0, |&f| hatching(f))
     }
 
     /// The data layer of the panel: an RGBA8 image `size = (w, h)` pixels of the
@@ -2432,9 +2440,8 @@ mod tests {
     /// The second hatched status ([`FLAG_HATCH_BACK`]) is hatched in the same colours
     /// the other way: in a cell of [`FLAG_DIVERGED`] the light stripes rise to the
     /// right (each light pixel's upper-right neighbour light, its lower-right one not),
-    /// in a [`FLAG_HATCH_BACK`] cell they fall; both cells join their neighbours'
-    /// stripes seamlessly (canvas coordinates), each kind has its own legend entry with
-    /// its own stripes, and [`Heatmap::contents`] tells the two apart.
+    /// in a [`FLAG_HATCH_BACK`] cell they fall; the legend shows the falling stripes,
+    /// and [`Heatmap::contents`] tells the two apart.
     #[test]
     fn a_second_hatched_status_is_hatched_the_other_way() {
         let mut h = grid(2, 1, |ix, _| ix as f64);
@@ -2476,22 +2483,29 @@ mod tests {
             lit > 100 && f == lit && r < lit / 2,
             "limit cycle: {r} {f} of {lit}"
         );
-        // The legend below: a swatch of each, the second's stripes falling.
-        let legend_y = (plot.y + plot.h + 8) as u32..canvas.height;
-        let swatches: Vec<(u32, u32)> = legend_y
-            .clone()
-            .flat_map(|y| (0..canvas.width).map(move |x| (x, y)))
-            .filter(|&(x, y)| {
-                canvas.pixel(x, y) == light
-                    && x + 1 < canvas.width
-                    && y + 1 < canvas.height
-                    && canvas.pixel(x + 1, y + 1) == light
-                    && y >= 1
-                    && canvas.pixel(x + 1, y - 1) != light
-            })
-            .collect();
-        assert!(!swatches.is_empty(), "no falling stripes in the legend");
-        // Without the second kind, no second entry: the first alone is named.
+        // The legend below shows the second's stripes falling; so it does when the
+        // second kind has no words of its own (the default's).
+        let falling_in_legend = |canvas: &Canvas| {
+            let below = (plot.y + plot.h + 8) as u32..canvas.height - 1;
+            below
+                .flat_map(|y| (0..canvas.width - 1).map(move |x| (x, y)))
+                .any(|(x, y)| {
+                    canvas.pixel(x, y) == light
+                        && canvas.pixel(x + 1, y + 1) == light
+                        && canvas.pixel(x + 1, y - 1) != light
+                })
+        };
+        assert!(
+            falling_in_legend(&canvas),
+            "no falling stripes in the legend"
+        );
+        h.hatched_back_label.clear();
+        let (unnamed, _) = h.render_layout(&Painter::Cpu).unwrap();
+        assert!(
+            falling_in_legend(&unnamed),
+            "an unnamed second kind left the legend"
+        );
+        // Without the second kind, the contents name the first alone.
         h.flags = vec![FLAG_DIVERGED, 0];
         let shows = h.contents();
         assert!(shows.hatched && !shows.hatched_back, "{shows:?}");

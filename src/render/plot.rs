@@ -125,7 +125,8 @@ pub struct Panel {
     pub below: Option<Bound>,
     /// The legend's words for the points of [`Series::flagged`] ("diverged" when empty).
     pub flagged_label: String,
-    /// The legend's words for the points of [`Series::flagged_back`].
+    /// The legend's words for the points of [`Series::flagged_back`] ("limit cycle"
+    /// when empty).
     pub flagged_back_label: String,
     /// Values the vertical axis spans besides its own points' (matplotlib's `sharey`
     /// across figures: a companion plot's span, so that one height is one value on
@@ -1046,6 +1047,7 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect, drawn: &[(f64, f6
                 Mark::Below => panel.below.as_ref().map_or("", |b| b.label.as_str()),
                 Mark::Flagged if panel.flagged_label.is_empty() => "diverged",
                 Mark::Flagged => panel.flagged_label.as_str(),
+                Mark::FlaggedBack if panel.flagged_back_label.is_empty() => "limit cycle",
                 Mark::FlaggedBack => panel.flagged_back_label.as_str(),
             };
             (m, label.to_string())
