@@ -45,6 +45,17 @@ pub const MIN_TURNS: f32 = 3.0;
 /// Oscillation amplitude below which a variant counts as settled [m] (0.1 µm; the
 /// rounding noise of a steady curving offset of millimetres in `f32` is ~1e-10 m).
 pub const AMPLITUDE_FLOOR: f64 = 1e-7;
+/// Smallest oscillation amplitude a growth rate or a frequency is read from [m]:
+/// `f32`'s smallest normal number, 2⁻¹²⁶ ≈ 1.18e-38. Below it the state carries fewer
+/// than 24 significant bits, and what is read off it drifts from the motion the model
+/// has. Measured against the `f64` integration of the same variant (`simulate --from`,
+/// one `dcw-conicity-vs-clutch` variant run 10.4 to 11.0 s; docs/reliability.md): the
+/// growth rate 0.002 1/s off at 14 bits and 0.11 1/s off at 7 bits, the growth
+/// tolerance being 0.01 1/s; the frequency 5 % off at 14 bits, and 2.2 times the
+/// `f64` one at 17 bits in another variant. A Vulkan device may also flush subnormal
+/// numbers to zero (docs/consistency.md), which leaves these rates empty there too:
+/// the rule gives the same empty cell on both back ends.
+pub const RESOLVED_AMPLITUDE: f64 = f32::MIN_POSITIVE as f64;
 /// Default growth-rate tolerance [1/s]: an amplitude changing by less than about 1 %
 /// per second is neither growing nor decaying (`scenario.growth_tolerance`).
 pub const DEFAULT_GROWTH_TOLERANCE: f64 = 0.01;
@@ -164,13 +175,15 @@ pub struct Judgement {
     /// The verdict.
     pub status: Status,
     /// g₂, the growth rate of the oscillation amplitude over the last two windows [1/s];
-    /// `None` when diverged or when an amplitude is exactly zero.
+    /// `None` when diverged or when an amplitude is below [`RESOLVED_AMPLITUDE`] (0
+    /// included).
     pub growth_rate: Option<f64>,
     /// A₇, the oscillation amplitude in the last window [m]; `None` when diverged.
     pub amplitude: Option<f64>,
     /// Frequency of wheelset 1's lateral motion in the last window, from its velocity's
     /// sign changes: n of them from t₁ to t_n span n − 1 half periods, so
-    /// f = (n − 1) / (2 (t_n − t₁)) [Hz]; `None` when diverged or with fewer than two.
+    /// f = (n − 1) / (2 (t_n − t₁)) [Hz]; `None` when diverged, with fewer than two, or
+    /// when the amplitude is below [`RESOLVED_AMPLITUDE`].
     pub frequency: Option<f64>,
     /// Why the status is `undetermined` (a code for the `reason` column).
     pub reason: Option<&'static str>,
@@ -205,7 +218,8 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
     let turns = |k: usize| r.accum[flat::TURNS + k];
     let (a0, a1, a2) = (amp(0), amp(1), amp(2));
     let span = r.accum[flat::TURN_SPAN] as f64;
-    let rate = |a: f64, b: f64| (a > 0.0 && b > 0.0).then(|| (b / a).ln() / tw);
+    let resolved = |a: f64| a >= RESOLVED_AMPLITUDE;
+    let rate = |a: f64, b: f64| (resolved(a) && resolved(b)).then(|| (b / a).ln() / tw);
     let g1 = rate(a0, a1);
     let g2 = rate(a1, a2);
     let mut j = Judgement {
@@ -213,7 +227,8 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
         growth_rate: g2,
         amplitude: Some(a2),
         // n sign changes span n − 1 half periods.
-        frequency: (turns(2) >= 2.0 && span > 0.0).then(|| (turns(2) as f64 - 1.0) / (2.0 * span)),
+        frequency: (turns(2) >= 2.0 && span > 0.0 && resolved(a2))
+            .then(|| (turns(2) as f64 - 1.0) / (2.0 * span)),
         reason: None,
     };
     if a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR {
@@ -226,8 +241,8 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
         return j;
     }
     let (Some(g1), Some(g2)) = (g1, g2) else {
-        // The motion started from exactly nothing within the judged windows (a track
-        // input late in the run): no growth rate to read.
+        // The motion started from nothing (0, or below f32's normal range) within the
+        // judged windows (a track input late in the run): no growth rate to read.
         j.reason = Some("motion_started_late");
         return j;
     };
@@ -343,6 +358,49 @@ mod tests {
         assert!((g + 0.5).abs() < 1e-6, "{g}");
         assert_eq!(j.status, Status::LimitCycle, "grew then decayed");
         assert_eq!(j.frequency, Some(4.0));
+    }
+
+    /// Regression (a growth rate read from amplitudes below `f32`'s normal range was
+    /// painted like any other: 1 of the quickstart's runs, 24 of
+    /// `dcw-conicity-vs-clutch`'s): no rate and no frequency from an amplitude below
+    /// [`RESOLVED_AMPLITUDE`], the verdict unchanged.
+    #[test]
+    fn regression_no_rate_or_frequency_is_read_from_subnormal_amplitudes() {
+        let dt = 1e-3;
+        let normal = f32::MIN_POSITIVE;
+        let sub = f32::MIN_POSITIVE / 2.0;
+        let judged = |a: [f32; 3]| judge(&result(a, [8.0; 3]), &run(), dt, 0.01);
+        // Both judged amplitudes normal, the smallest exactly 2^-126: read.
+        let j = judged([1e-30, 4.0 * normal, normal]);
+        let g = j.growth_rate.unwrap();
+        assert!(
+            (g - 0.25f64.ln()).abs() < 1e-12,
+            "ln(1/4) per window of 1 s: {g}"
+        );
+        assert_eq!(j.frequency, Some(4.0));
+        assert_eq!(j.status, Status::Decaying);
+        // Either judged amplitude subnormal: neither read; still decaying, the
+        // amplitude as measured.
+        for a in [[1e-30, 4.0 * normal, sub], [1e-30, sub, normal]] {
+            let j = judged(a);
+            assert_eq!(j.growth_rate, None, "{a:?}");
+            assert_eq!(j.status, Status::Decaying, "{a:?}");
+            assert_eq!(j.amplitude, Some(a[2] as f64), "{a:?}");
+        }
+        assert_eq!(judged([1e-30, 4.0 * normal, sub]).frequency, None);
+        assert_eq!(judged([1e-30, sub, normal]).frequency, Some(4.0));
+        // Motion growing out of a subnormal residue in the judged windows: no rate to
+        // read, as out of exactly nothing.
+        let j = judged([sub, 1e-3, 2e-3]);
+        assert_eq!(
+            (j.status, j.reason),
+            (Status::Undetermined, Some("motion_started_late"))
+        );
+        let g = j.growth_rate.unwrap();
+        assert!(
+            (g - 2f64.ln()).abs() < 1e-6,
+            "g2 from two normal amplitudes: {g}"
+        );
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub const COLUMNS: &[Column] = &[
         name: "growth_rate",
         label: "growth rate of the oscillation",
         unit: "1/s",
-        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is 0",
+        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is below f32's normal range, 1.18e-38 m (0 included: decayed past what f32 resolves, verdict::RESOLVED_AMPLITUDE)",
         over: Over::LastTwoVerdictWindows,
     },
     Column {
@@ -53,7 +53,7 @@ pub const COLUMNS: &[Column] = &[
         name: "frequency",
         label: "oscillation frequency",
         unit: "Hz",
-        meaning: "frequency of wheelset 1's lateral motion in the last verdict window, from the sign changes of its velocity; empty when diverged or without oscillation",
+        meaning: "frequency of wheelset 1's lateral motion in the last verdict window, from the sign changes of its velocity; empty when diverged, without oscillation, or when the amplitude is below f32's normal range, 1.18e-38 m",
         over: Over::LastVerdictWindow,
     },
     Column {
@@ -166,7 +166,9 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         super::MapMetric {
             column: "growth_rate",
             shares: &[],
-            empty: None,
+            // A judged run without a rate is one that decayed below f32's normal range
+            // (`verdict::RESOLVED_AMPLITUDE`); its status, decaying, would not say why.
+            empty: Some("decayed below f32's normal range"),
             // A limit cycle's amplitude is bounded: its last two windows' ratio is the
             // beating of a steady hunt (-1.4 to +1.3 1/s over `dcw-conicity-vs-clutch`'s
             // 929), which painted as a rate read as strong decay or growth.

@@ -402,6 +402,83 @@ fn stated_times(maps: &Path, column: &str) -> (f64, f64) {
     (words[0].parse().unwrap(), words[2].parse().unwrap())
 }
 
+/// Wu et al.'s DCW bogie on tangent track at 120 km/h, its clutch damping
+/// 4.544 kN·m·s/rad (one of `dcw-conicity-vs-clutch`'s variants), at two conicities:
+/// at 0.05 the motion decays slowly; at 0.208 it decays at 9.5 1/s, from 5 mm to
+/// 3e-41 m in the 10.4 s run.
+const SUBNORMAL_SWEEP: &str = r#"name = "subnormal"
+preset = "wu-dcw-2014"
+
+[set]
+"wheelset.kind" = "dcw"
+"clutch.stiffness" = "60 kN*m/rad"
+"track.radius" = 0
+"clutch.slip_torque" = 0
+"clutch.stick_torque" = 0
+"clutch.damping" = "4543.98764239077 N*m*s/rad"
+
+[scenario]
+kind = "stability_at_speed"
+speed = "120 km/h"
+duration = "10.4017 s"
+
+[[axis]]
+key = "wheel.conicity"
+values = [0.05, 0.20806451612903226]
+"#;
+
+/// Regression (a growth rate read from amplitudes below `f32`'s normal range was
+/// painted like any other: 1 of the quickstart's runs, 24 of `dcw-conicity-vs-clutch`'s;
+/// measured, such rates drift from the `f64` ones by up to 0.11 1/s, frequencies by a
+/// factor 2): a run whose oscillation decays below 2^-126 m has no growth rate and no
+/// frequency, stays `decaying`, and its map says why it has no value. The `f64`
+/// integration of the same variant decays below that too: the words "decayed below
+/// f32's normal range" describe the model, not an `f32` artefact.
+#[test]
+fn regression_a_rate_below_f32_s_normal_range_is_left_empty_and_named() {
+    let dir = Dir::new();
+    let (_, rows, manifest) = run_on_cpu(&dir, SUBNORMAL_SWEEP, &[2]);
+    let steps = manifest["scenario"]["steps"].as_u64().unwrap() as usize;
+    let normal = f32::MIN_POSITIVE as f64;
+    let amplitude = |i: usize| rows[i]["amplitude"].parse::<f64>().unwrap();
+    // The slow one: read as before.
+    assert!(amplitude(0) > 1e-15, "{:?}", rows[0]);
+    assert!(rows[0]["growth_rate"].parse::<f64>().unwrap() < 0.0);
+    assert!(rows[0]["frequency"].parse::<f64>().unwrap() > 0.0);
+    // The fast one: below the normal range, but not flushed to 0 (the case this
+    // test is about is reached).
+    let a = amplitude(1);
+    assert!(a > 0.0 && a < normal, "amplitude {a} m");
+    assert_eq!(rows[1]["status"], "decaying");
+    assert_eq!(rows[1]["unstable"], "false");
+    assert_eq!(rows[1]["growth_rate"], "", "{:?}", rows[1]);
+    assert_eq!(rows[1]["frequency"], "", "{:?}", rows[1]);
+    let h = History::of_variant(&dir, "res", 1, &[]);
+    let last = steps_of("amplitude", steps);
+    let a64 = (1..=2)
+        .map(|k| {
+            let y = &h.col(&format!("ws{k}.y"))[last.clone()];
+            let (hi, lo) = y
+                .iter()
+                .fold((f64::MIN, f64::MAX), |(hi, lo), &v| (hi.max(v), lo.min(v)));
+            (hi - lo) / 2.0
+        })
+        .fold(0.0, f64::max);
+    println!("amplitude in the last window: {a} m (engine, f32), {a64} m (f64 history)");
+    assert!(a64 > 0.0 && a64 < normal, "f64 amplitude {a64} m");
+    let png = std::fs::read_dir(dir.join("res/maps"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().contains("-growth_rate-"))
+        .expect("a growth-rate map");
+    let text = railsweep::map::png_text(&png).unwrap();
+    let caption = &text.iter().find(|(k, _)| k == "Description").unwrap().1;
+    assert!(
+        caption.ends_with("Breaks in a line: no value (decayed below f32's normal range)."),
+        "{caption}"
+    );
+}
+
 /// `diverged_at` is the time at which the `f64` history of the same variant leaves
 /// `solver.max_lateral` (within two steps), and a diverged variant's measured metrics
 /// are empty: two hunting variants of the quickstart's bogie (conicity 0.4, soft
