@@ -542,7 +542,20 @@ ISSUE11_NAMES = [
     ("growth-zero-drawn-too", "src/map/mod.rs", "            (Some(Boundary::Flag { .. }), _) => Vec::new(),", "            (Some(Boundary::Flag { .. }), _) => vec![0.0],", NAMES_LIB),
 ]
 
-LISTS = {"issue11-hatch2": ISSUE11_HATCH2, "issue11-hatch2-gpu": ISSUE11_HATCH2_GPU, "issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
+SUBNORMAL_LIB = ["verdict::"]
+SUBNORMAL_IT = ["metrics::regression_a_rate_below_f32_s_normal_range_is_left_empty_and_named"]
+ISSUE11_SUBNORMAL = [
+    ("rate-from-any-nonzero", "src/verdict.rs", "    let resolved = |a: f64| a >= RESOLVED_AMPLITUDE;", "    let resolved = |a: f64| a > 0.0;", SUBNORMAL_LIB),
+    ("smallest-normal-excluded", "src/verdict.rs", "    let resolved = |a: f64| a >= RESOLVED_AMPLITUDE;", "    let resolved = |a: f64| a > RESOLVED_AMPLITUDE;", SUBNORMAL_LIB),
+    ("f64-normal-range", "src/verdict.rs", "pub const RESOLVED_AMPLITUDE: f64 = f32::MIN_POSITIVE as f64;", "pub const RESOLVED_AMPLITUDE: f64 = f64::MIN_POSITIVE;", SUBNORMAL_LIB),
+    ("rate-checks-one-window", "src/verdict.rs", "(resolved(a) && resolved(b)).then(", "resolved(b).then(", SUBNORMAL_LIB),
+    ("frequency-unguarded", "src/verdict.rs", "        frequency: (turns(2) >= 2.0 && span > 0.0 && resolved(a2))", "        frequency: (turns(2) >= 2.0 && span > 0.0)", SUBNORMAL_LIB),
+]
+ISSUE11_SUBNORMAL_IT = [
+    ("map-grey-unexplained", "src/scenario/stability_at_speed.rs", "            empty: Some(\"decayed below f32's normal range\"),", "            empty: None,", SUBNORMAL_IT),
+    ("rate-from-any-nonzero-it", "src/verdict.rs", "    let resolved = |a: f64| a >= RESOLVED_AMPLITUDE;", "    let resolved = |a: f64| a > 0.0;", SUBNORMAL_IT),
+]
+LISTS = {"issue11-subnormal": ISSUE11_SUBNORMAL, "issue11-subnormal-it": ISSUE11_SUBNORMAL_IT, "issue11-hatch2": ISSUE11_HATCH2, "issue11-hatch2-gpu": ISSUE11_HATCH2_GPU, "issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}
 
 
 def run(cmd, timeout):
