@@ -21,6 +21,14 @@ bin=.device/railsweep
     timeout 120 "$bin" check --random 10000 --fast
     echo "== consistency, sweeps/consistency.toml"
     timeout 60 "$bin" check sweeps/consistency.toml
+    echo "== subnormals: a run decaying to 3e-41 m (below f32's normal range), GPU against CPU"
+    # Does the device flush subnormal f32 to zero? Then its amplitude column reads 0 where
+    # the CPU's reads 2.8e-41; growth_rate and frequency are empty on both either way.
+    sed -n '/^const SUBNORMAL_SWEEP/,/^"#;/p' tests/it/metrics.rs | sed '1s/.*r#"//; $d' > "$out/subnormal.toml"
+    timeout 60 "$bin" run "$out/subnormal.toml" --backend gpu --out /tmp/sub-gpu > /dev/null
+    timeout 60 "$bin" run "$out/subnormal.toml" --backend cpu --out /tmp/sub-cpu > /dev/null
+    cut -d, -f1,2,5-8 /tmp/sub-gpu/variants.csv /tmp/sub-cpu/variants.csv
+    cmp /tmp/sub-gpu/variants.csv /tmp/sub-cpu/variants.csv && echo "variants.csv identical"
     echo "== bench"
     timeout 150 "$bin" bench
     echo "== bench, every term on a curve, GPU"
