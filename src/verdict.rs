@@ -175,8 +175,9 @@ pub struct Judgement {
     /// The verdict.
     pub status: Status,
     /// g₂, the growth rate of the oscillation amplitude over the last two windows [1/s];
-    /// `None` when diverged or when an amplitude is below [`RESOLVED_AMPLITUDE`] (0
-    /// included).
+    /// `None` when diverged, when an amplitude is below [`RESOLVED_AMPLITUDE`] (0
+    /// included), or when a judged window is shorter than the motion
+    /// (`window_shorter_than_motion`: its peak-to-peak depends on the phase).
     pub growth_rate: Option<f64>,
     /// A₇, the oscillation amplitude in the last window [m]; `None` when diverged.
     pub amplitude: Option<f64>,
@@ -237,7 +238,11 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
     }
     let short = |t: f32| t > 0.0 && t < MIN_TURNS;
     if short(turns(1)) || short(turns(2)) {
+        // Less than 1.5 periods in a window: its peak-to-peak, and so the ratio of two
+        // windows', depends on the phase. No rate is read (it had been written, and
+        // painted on the growth rate's map beside the judged runs).
         j.reason = Some("window_shorter_than_motion");
+        j.growth_rate = None;
         return j;
     }
     let (Some(g1), Some(g2)) = (g1, g2) else {
@@ -414,8 +419,14 @@ mod tests {
         assert_eq!(s([3e-3, 3.015e-3, 3.03e-3], [6.0; 3]), Status::LimitCycle);
         assert_eq!(s([1e-3, 1e-9, 1e-10], [6.0; 3]), Status::Decaying);
         assert_eq!(s([0.0, 0.0, 0.0], [0.0; 3]), Status::Decaying, "at rest");
-        // 2 sign changes in the last window: less than 1.5 periods
+        // 2 sign changes in the last window: less than 1.5 periods; no rate read
         assert_eq!(s([4e-3, 2e-3, 1e-3], [6.0, 6.0, 2.0]), Status::Undetermined);
+        for t in [[6.0, 6.0, 2.0], [6.0, 1.0, 6.0]] {
+            let j = judge(&result([4e-3, 2e-3, 1e-3], t), &run(), dt, 0.01);
+            assert_eq!(j.reason, Some("window_shorter_than_motion"), "{t:?}");
+            assert_eq!(j.growth_rate, None, "{t:?}: a phase-dependent ratio");
+            assert_eq!(j.amplitude, Some(1e-3f32 as f64), "{t:?}: as measured");
+        }
         // monotone (no sign change at all) is judged by the ratio
         assert_eq!(s([4e-3, 2e-3, 1e-3], [0.0; 3]), Status::Decaying);
         assert_eq!(s([0.0, 0.0, 1e-3], [0.0, 0.0, 6.0]), Status::Undetermined);

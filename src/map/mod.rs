@@ -543,9 +543,11 @@ pub fn summary_of(m: &crate::results::manifest::Manifest) -> Vec<(String, String
         ),
         ("variants".into(), format!("{} ({counts})", m.variants_done)),
         ("back end".into(), m.run.backend.clone()),
+        // The build that computed the values, as the maps' `railsweep.computed_by`
+        // names it (the page had left out `, modified`).
         (
             "railsweep".into(),
-            format!("{} ({})", m.railsweep, m.commit),
+            build_name(&m.railsweep, &m.commit, &m.commit_dirty),
         ),
     ]
 }
@@ -1063,7 +1065,8 @@ fn title(sweep: &Sweep, lay: &Layout) -> String {
 }
 
 /// The speed a map's title (and caption) gives after the metric: ` at 120 km/h` (the
-/// scenario's one speed), ` (3.6 to 540 km/h)` (a search's range), or nothing (speed
+/// scenario's one speed), ` (searched from 3.6 to 540 km/h)` (a search's range), or
+/// nothing (speed
 /// swept, or a metric without).
 fn speed_of(sweep: &Sweep, m: &MapMetric) -> String {
     let speed_swept = sweep.axes.iter().any(|a| a.key == P::Speed);
@@ -1071,8 +1074,10 @@ fn speed_of(sweep: &Sweep, m: &MapMetric) -> String {
         TitleSpeed::AtSpeed if !speed_swept => {
             format!(" at {} km/h", fmt_num(sweep.scenario.speed * 3.6))
         }
+        // "searched": a review read the bare range after the hysteresis as the range
+        // of its values.
         TitleSpeed::SearchRange => format!(
-            " ({} to {} km/h)",
+            " (searched from {} to {} km/h)",
             fmt_num(sweep.scenario.search.from * 3.6),
             fmt_num(sweep.scenario.search.to * 3.6)
         ),
@@ -1295,7 +1300,8 @@ enum Naming {
 /// The subtitle (or, by key, the text chunk `railsweep.fixed`): the preset, the
 /// values `[set]` gives it (in file order; the parser refuses a key both set and
 /// swept), and the
-/// values the other axes take (or how they are reduced).
+/// values the other axes take, each with its place among the axis's values
+/// (`clutch damping = 1 kN·m·s/rad (slice 1 of 8)`), or how they are reduced.
 fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> String {
     let name = |k: usize| match naming {
         Naming::Labels => sweep.axes[k].key.spec().label,
@@ -1309,7 +1315,7 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         let v = sweep.base.get(p);
         parts.push(match naming {
             Naming::Labels => setting_shown(p, v),
-            Naming::Keys => format!("{} = {}", p.key(), input_value(p, v)),
+            Naming::Keys => setting_keyed(p, v),
         });
     }
     if !sweep.is_grid() {
@@ -1331,10 +1337,18 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         });
     } else if reduce == Reduce::Slice {
         for (ax, i) in &lay.others {
-            let v = sweep.axes[ax.k].values[*i];
-            parts.push(match naming {
+            let values = &sweep.axes[ax.k].values;
+            let v = values[*i];
+            let setting = match naming {
                 Naming::Labels => shown_setting(sweep, ax.k, v),
-                Naming::Keys => format!("{} = {}", name(ax.k), input_value(ax.key, v)),
+                Naming::Keys => setting_keyed(ax.key, v),
+            };
+            // A swept axis the map slices is not a fixed setting of the run: say which
+            // of its values this is (a review read `clutch.damping = 1 kN·m·s/rad`, the
+            // first of 8, as the sweep's damping).
+            parts.push(match values.len() {
+                1 => setting,
+                n => format!("{setting} (slice {} of {n})", i + 1),
             });
         }
     } else if !lay.others.is_empty() {
@@ -1349,6 +1363,18 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         ));
     }
     parts.join(", ")
+}
+
+/// Parameter `key` at value `v` (SI) as the caption and the text chunk name it, by key
+/// and as input reads it back (`track.radius = 0 m`), a curve radius of 0 followed by
+/// what it means (`track.radius = 0 m (tangent track)`: a review read the bare
+/// `0 m` as a curve of no radius).
+fn setting_keyed(key: P, v: f64) -> String {
+    let said = format!("{} = {}", key.key(), input_value(key, v));
+    if key == P::TrackRadius && v == 0.0 {
+        return format!("{said} (tangent track)");
+    }
+    said
 }
 
 /// Value `v` (SI) of `key` as input reads it back, in the unit a map shows
@@ -2930,11 +2956,11 @@ values = ["solid", "irw"]
         let lay = resolve(&s, &at).unwrap();
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
-            "preset cho-kwak-2012, wheelset kind = IRW"
+            "preset cho-kwak-2012, wheelset kind = IRW (slice 2 of 2)"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
-            "preset cho-kwak-2012, wheelset.kind = irw"
+            "preset cho-kwak-2012, wheelset.kind = irw (slice 2 of 2)"
         );
         let lay = resolve(&s, &spec(Reduce::Mean)).unwrap();
         assert_eq!(
@@ -3206,7 +3232,8 @@ values = ["solid", "irw"]
         let d = drawn(&s, &csv, &MapSpec::of("peak_y"), (600, 400));
         let (w, h) = (d.canvas.width, d.canvas.height);
         let line = |x: u32| {
-            (h * 15 / 100..h * 80 / 100)
+            // Inside the plot box, below the two lines of the subtitle.
+            (h * 22 / 100..h * 80 / 100)
                 .filter(|&y| d.canvas.pixel(x, y)[..3].iter().all(|&c| c < 110))
                 .count()
         };
@@ -4061,12 +4088,12 @@ values = ["solid", "irw"]
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
             "preset cho-kwak-2012, flange contact = on, creep law = saturated, \
-             secondary lateral damping = 20 kN·s/m, wheelset kind = solid"
+             secondary lateral damping = 20 kN·s/m, wheelset kind = solid (slice 1 of 2)"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
             "preset cho-kwak-2012, flange.enabled = true, contact.model = saturated, \
-             secondary.cy = 20 kN·s/m, wheelset.kind = solid"
+             secondary.cy = 20 kN·s/m, wheelset.kind = solid (slice 1 of 2)"
         );
     }
 
@@ -4378,7 +4405,7 @@ at = { "primary.kx" = "4 MN/m" }
         assert_eq!(text["railsweep.metric"], "critical_speed [m/s]");
         assert_eq!(
             text["railsweep.fixed"],
-            "preset cho-kwak-2012, wheelset.kind = solid"
+            "preset cho-kwak-2012, wheelset.kind = solid (slice 1 of 2)"
         );
         assert_eq!(text["railsweep.sweep_sha256"], "00ff");
         // Regression (a map redrawn by `railsweep render` on a newer build named the
@@ -4399,7 +4426,7 @@ at = { "primary.kx" = "4 MN/m" }
         );
         assert_eq!(
             text["Title"],
-            "maptest: linear critical speed V_A (3.6 to 540 km/h)"
+            "maptest: linear critical speed V_A (searched from 3.6 to 540 km/h)"
         );
         // A line plot over x, one line per wheelset kind.
         let mut line = MapSpec::of("critical_speed");
@@ -4411,7 +4438,7 @@ at = { "primary.kx" = "4 MN/m" }
             d.caption.contains(
                 "against equivalent conicity λ (wheel.conicity), \
                  one line per wheelset kind (wheelset.kind); \
-                 preset cho-kwak-2012, primary.kx = 1 MN/m."
+                 preset cho-kwak-2012, primary.kx = 1 MN/m (slice 1 of 4)."
             ),
             "{}",
             d.caption
@@ -4536,6 +4563,11 @@ at = { "primary.kx" = "4 MN/m" }
     fn regression_track_lengths_are_written_in_metres() {
         // A curve radius of 0 is tangent track, not a curve of no radius.
         assert_eq!(setting_shown(P::TrackRadius, 0.0), "tangent track");
+        assert_eq!(
+            setting_keyed(P::TrackRadius, 0.0),
+            "track.radius = 0 m (tangent track)"
+        );
+        assert_eq!(setting_keyed(P::TrackRadius, 400.0), "track.radius = 400 m");
         assert_eq!(
             setting_shown(P::TrackRadius, 300.0),
             "curve radius R = 300 m"

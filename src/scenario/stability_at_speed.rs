@@ -39,7 +39,7 @@ pub const COLUMNS: &[Column] = &[
         name: "growth_rate",
         label: "growth rate of the oscillation",
         unit: "1/s",
-        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged or an amplitude is below f32's normal range, 1.18e-38 m (0 included: decayed past what f32 resolves, verdict::RESOLVED_AMPLITUDE)",
+        meaning: "growth rate of the oscillation amplitude over the last two verdict windows, ln(A7/A6)/T_w (the time-domain max Re(lambda)); empty when diverged, undetermined with a window shorter than the motion (the ratio depends on the phase), or an amplitude is below f32's normal range, 1.18e-38 m (0 included: decayed past what f32 resolves, verdict::RESOLVED_AMPLITUDE)",
         over: Over::LastTwoVerdictWindows,
     },
     Column {

@@ -98,6 +98,41 @@ fn render_redraws_a_result_and_draws_new_maps() {
     assert_maps(&dir.join("OUT"));
 }
 
+/// Regression (the review of 2026-12-25: `index.html` named the build that computed a
+/// result without the `, modified` that its manifest and its maps' text chunks carry):
+/// the page names the build as the maps' `railsweep.computed_by` does.
+#[test]
+fn regression_the_index_page_names_a_modified_build_as_its_maps_do() {
+    let dir = tiny_result();
+    // As if computed from a working tree that differed from its commit.
+    let manifest = dir.read("OUT/manifest.json");
+    let dirty = manifest.replacen(
+        "\"commit_dirty\": \"false\"",
+        "\"commit_dirty\": \"true\"",
+        1,
+    );
+    dir.write(
+        "OUT/manifest.json",
+        if dirty == manifest { &manifest } else { &dirty },
+    );
+    assert!(dir
+        .read("OUT/manifest.json")
+        .contains("\"commit_dirty\": \"true\""));
+    ok_in(&dir, &["render", "OUT", "--backend", "cpu"]);
+    let map = &railsweep::map::map_files(&dir.join("OUT"))[0];
+    let text = railsweep::map::png_text(map).unwrap();
+    let computed_by = &text
+        .iter()
+        .find(|(k, _)| k == "railsweep.computed_by")
+        .unwrap()
+        .1;
+    assert!(computed_by.ends_with(", modified)"), "{computed_by}");
+    let index = dir.read("OUT/index.html");
+    // The page's row "railsweep" gives the version and commit after its name.
+    let build = computed_by.trim_start_matches("railsweep ");
+    assert!(index.contains(build), "{build} not on the page");
+}
+
 #[test]
 fn render_refuses_bad_input_with_exit_2() {
     let dir = tiny_result();
