@@ -1308,16 +1308,27 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         Naming::Keys => sweep.axes[k].key.key(),
     };
     let mut parts = vec![format!("preset {}", sweep.preset)];
-    for (key, _) in &sweep.set {
-        let Some(p) = P::from_key(key) else {
-            continue;
-        };
+    let setting = |p: P| {
         let v = sweep.base.get(p);
-        parts.push(match naming {
+        match naming {
             Naming::Labels => setting_shown(p, v),
             Naming::Keys => setting_keyed(p, v),
-        });
-    }
+        }
+    };
+    let set: Vec<P> = sweep
+        .set
+        .iter()
+        .filter_map(|(k, _)| P::from_key(k))
+        .collect();
+    parts.extend(set.iter().map(|&p| setting(p)));
+    // The contact model, where neither `[set]` nor an axis names it.
+    let geometry = sweep.base.get(P::ContactGeometry);
+    parts.extend(
+        model_switches(geometry)
+            .iter()
+            .filter(|p| !set.contains(p) && !sweep.axes.iter().any(|a| a.key == **p))
+            .map(|&p| setting(p)),
+    );
     if !sweep.is_grid() {
         // The sampled axes the map does not show vary from point to point too: a
         // point's colour is not the shown axes' alone.
@@ -1363,6 +1374,28 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         ));
     }
     parts.join(", ")
+}
+
+/// The parameters of the contact model that every map's fixed values name, from the
+/// preset where the sweep does not set or sweep them: the contact geometry, the creep
+/// law, the flange contact, and with `contact.geometry = profiles` (value `geometry`)
+/// the two profiles. None of them shows in the picture, and each changes every number
+/// on it: the review of 2026-12-25 read the quickstart's 26 mm peak |y| against its
+/// 9 mm flange clearance without being told that flange contact was off.
+fn model_switches(geometry: f64) -> &'static [P] {
+    const CONE: [P; 3] = [P::ContactGeometry, P::ContactModel, P::FlangeEnabled];
+    const PROFILES: [P; 5] = [
+        P::ContactGeometry,
+        P::WheelProfile,
+        P::RailProfile,
+        P::ContactModel,
+        P::FlangeEnabled,
+    ];
+    if geometry == 0.0 {
+        &CONE
+    } else {
+        &PROFILES
+    }
 }
 
 /// Parameter `key` at value `v` (SI) as the caption and the text chunk name it, by key
@@ -2956,20 +2989,24 @@ values = ["solid", "irw"]
         let lay = resolve(&s, &at).unwrap();
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
-            "preset cho-kwak-2012, wheelset kind = IRW (slice 2 of 2)"
+            "preset cho-kwak-2012, contact geometry = cone, creep law = linear, flange contact = off, \
+             wheelset kind = IRW (slice 2 of 2)"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
-            "preset cho-kwak-2012, wheelset.kind = irw (slice 2 of 2)"
+            "preset cho-kwak-2012, contact.geometry = cone, contact.model = linear, flange.enabled = false, \
+             wheelset.kind = irw (slice 2 of 2)"
         );
         let lay = resolve(&s, &spec(Reduce::Mean)).unwrap();
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Mean, Naming::Labels),
-            "preset cho-kwak-2012, mean over wheelset kind"
+            "preset cho-kwak-2012, contact geometry = cone, creep law = linear, flange contact = off, \
+             mean over wheelset kind"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Mean, Naming::Keys),
-            "preset cho-kwak-2012, mean over wheelset.kind"
+            "preset cho-kwak-2012, contact.geometry = cone, contact.model = linear, flange.enabled = false, \
+             mean over wheelset.kind"
         );
     }
 
@@ -3232,8 +3269,8 @@ values = ["solid", "irw"]
         let d = drawn(&s, &csv, &MapSpec::of("peak_y"), (600, 400));
         let (w, h) = (d.canvas.width, d.canvas.height);
         let line = |x: u32| {
-            // Inside the plot box, below the two lines of the subtitle.
-            (h * 22 / 100..h * 80 / 100)
+            // Inside the plot box, below the three lines of the subtitle.
+            (h * 27 / 100..h * 80 / 100)
                 .filter(|&y| d.canvas.pixel(x, y)[..3].iter().all(|&c| c < 110))
                 .count()
         };
@@ -4088,12 +4125,14 @@ values = ["solid", "irw"]
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
             "preset cho-kwak-2012, flange contact = on, creep law = saturated, \
-             secondary lateral damping = 20 kN·s/m, wheelset kind = solid (slice 1 of 2)"
+             secondary lateral damping = 20 kN·s/m, contact geometry = cone, \
+             wheelset kind = solid (slice 1 of 2)"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
             "preset cho-kwak-2012, flange.enabled = true, contact.model = saturated, \
-             secondary.cy = 20 kN·s/m, wheelset.kind = solid (slice 1 of 2)"
+             secondary.cy = 20 kN·s/m, contact.geometry = cone, \
+             wheelset.kind = solid (slice 1 of 2)"
         );
     }
 
@@ -4243,12 +4282,14 @@ values = ["solid", "irw"]
         let lay = resolve(&s, &MapSpec::of("critical_speed")).unwrap();
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
-            "preset cho-kwak-2012, all 8 points, wheelset kind and primary lateral \
+            "preset cho-kwak-2012, contact geometry = cone, creep law = linear, flange contact = off, \
+             all 8 points, wheelset kind and primary lateral \
              stiffness sampled too"
         );
         assert_eq!(
             fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
-            "preset cho-kwak-2012, all 8 points, wheelset.kind and primary.ky sampled too"
+            "preset cho-kwak-2012, contact.geometry = cone, contact.model = linear, flange.enabled = false, \
+             all 8 points, wheelset.kind and primary.ky sampled too"
         );
         for kind in crate::sweep::ScenarioKind::ALL {
             for c in kind.spec().at_speed {
@@ -4405,7 +4446,8 @@ at = { "primary.kx" = "4 MN/m" }
         assert_eq!(text["railsweep.metric"], "critical_speed [m/s]");
         assert_eq!(
             text["railsweep.fixed"],
-            "preset cho-kwak-2012, wheelset.kind = solid (slice 1 of 2)"
+            "preset cho-kwak-2012, contact.geometry = cone, contact.model = linear, flange.enabled = false, \
+             wheelset.kind = solid (slice 1 of 2)"
         );
         assert_eq!(text["railsweep.sweep_sha256"], "00ff");
         // Regression (a map redrawn by `railsweep render` on a newer build named the
@@ -4438,7 +4480,8 @@ at = { "primary.kx" = "4 MN/m" }
             d.caption.contains(
                 "against equivalent conicity λ (wheel.conicity), \
                  one line per wheelset kind (wheelset.kind); \
-                 preset cho-kwak-2012, primary.kx = 1 MN/m (slice 1 of 4)."
+                 preset cho-kwak-2012, contact.geometry = cone, contact.model = linear, \
+                 flange.enabled = false, primary.kx = 1 MN/m (slice 1 of 4)."
             ),
             "{}",
             d.caption

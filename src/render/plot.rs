@@ -583,29 +583,41 @@ pub(crate) fn fit_text(text: &str, max_px: i32) -> String {
 /// The most lines a figure's subtitle (its fixed values) takes.
 pub(crate) const SUBTITLE_LINES: usize = 3;
 
-/// `text`, a list of items separated by `", "` (a map's fixed values), in lines of at
-/// most `max_px` pixels: broken after a comma, never inside an item (an item wider
-/// than a line alone on it, cut with an ellipsis), at most `max_lines` lines (the
-/// last cut with an ellipsis where the rest does not fit). A cut subtitle hid the
-/// value that fixes the slice a map shows ("…, coupling d…").
+/// `text`, a list of items separated by `", "` or `"; "` (a map's fixed values, then
+/// the stretch of the run), in lines of at most `max_px` pixels: broken after a comma
+/// or semicolon, never inside an item (an item wider than a line alone on it, cut
+/// with an ellipsis), at most `max_lines` lines (the last cut with an ellipsis where
+/// the rest does not fit). A cut subtitle hid the value that fixes the slice a map
+/// shows ("…, coupling d…").
 pub(crate) fn wrap_text(text: &str, max_px: i32, max_lines: usize) -> Vec<String> {
+    // (item, the punctuation after it: ',' or ';', or none for the last)
+    let mut items: Vec<(&str, Option<char>)> = Vec::new();
+    let mut rest = text;
+    while let Some(k) = [", ", "; "].iter().filter_map(|sep| rest.find(sep)).min() {
+        items.push((&rest[..k], rest[k..].chars().next()));
+        rest = &rest[k + 2..];
+    }
+    items.push((rest, None));
     let mut lines: Vec<String> = Vec::new();
     let mut line = String::new();
-    let items: Vec<&str> = text.split(", ").collect();
-    for (i, item) in items.iter().enumerate() {
-        let joined = if line.is_empty() {
-            item.to_string()
-        } else {
-            format!("{line}, {item}")
+    let mut after: Option<char> = None;
+    for &(item, punct) in &items {
+        let joined = match after {
+            Some(c) if !line.is_empty() => format!("{line}{c} {item}"),
+            _ => item.to_string(),
         };
-        // The comma stays at the end of a line that another follows.
-        let comma = if i + 1 < items.len() { "," } else { "" };
-        if line.is_empty() || Canvas::text_width(&format!("{joined}{comma}"), 1) <= max_px {
+        // The punctuation stays at the end of a line that another follows.
+        let end: String = punct.into_iter().collect();
+        if line.is_empty() || Canvas::text_width(&format!("{joined}{end}"), 1) <= max_px {
             line = joined;
         } else {
-            lines.push(format!("{line},"));
+            lines.push(format!(
+                "{line}{}",
+                after.map_or(String::new(), String::from)
+            ));
             line = item.to_string();
         }
+        after = punct;
     }
     if !line.is_empty() {
         lines.push(line);
@@ -1897,6 +1909,19 @@ mod tests {
         assert!(lines[2].ends_with('\u{2026}'), "{lines:?}");
         assert_eq!(lines[0], "preset wu-dcw-2014,");
         assert!(wrap_text("", 100, 3).is_empty());
+        // The stretch of the run follows the fixed values after a semicolon, which
+        // breaks a line as a comma does, and stays at its end.
+        let text = "preset cho-kwak-2012, flange contact = off, wheelset kind = solid; \
+                    t = 14.75 to 19.67 s (the last quarter of the run)";
+        let head = "preset cho-kwak-2012, flange contact = off, wheelset kind = solid;";
+        let lines = wrap_text(text, Canvas::text_width(head, 1), SUBTITLE_LINES);
+        assert_eq!(
+            lines,
+            [head, "t = 14.75 to 19.67 s (the last quarter of the run)"],
+            "{lines:?}"
+        );
+        let w = Canvas::text_width(text, 1);
+        assert_eq!(wrap_text(text, w, SUBTITLE_LINES), [text]);
     }
 
     /// A subtitle is a grey line between the title and the panels, which move down by
