@@ -4114,6 +4114,46 @@ values = ["solid", "irw"]
     /// creep law or the flange contact its `[set]` chose): the fixed values are the
     /// preset, then `[set]` in file order, then
     /// the axes the map does not show; by label in the subtitle, by key in the chunk.
+    /// Regression (the review of 2026-12-25 read the quickstart's 26 mm peak |y|
+    /// against its 9 mm flange clearance, not told that flange contact was off): every
+    /// map names its contact model where the sweep does not, after `[set]`; with
+    /// profiles, the two profiles too; a part of it that `[set]` or an axis names is
+    /// not named twice.
+    #[test]
+    fn regression_every_map_names_its_contact_model() {
+        let text = SWEEP
+            .replace("\"linear_stability\"", "\"stability_at_speed\"")
+            .replace(
+                "[scenario]",
+                "[set]\n\"contact.geometry\" = \"profiles\"\n[scenario]",
+            )
+            + "[[axis]]\nkey = \"contact.model\"\nvalues = [\"linear\", \"saturated\"]\n";
+        let s = Sweep::parse(&text, Path::new("maptest.toml")).unwrap();
+        let mut sp = MapSpec::of("peak_y");
+        (sp.x, sp.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let lay = resolve(&s, &sp).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Labels),
+            "preset cho-kwak-2012, contact geometry = profiles, wheel profile = S1002, \
+             rail profile = 60E1, flange contact = off, wheelset kind = solid (slice 1 of 2), \
+             creep law = linear (slice 1 of 2)"
+        );
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Slice, Naming::Keys),
+            "preset cho-kwak-2012, contact.geometry = profiles, contact.wheel_profile = S1002, \
+             contact.rail_profile = 60E1, flange.enabled = false, \
+             wheelset.kind = solid (slice 1 of 2), contact.model = linear (slice 1 of 2)"
+        );
+        // On the cone, from the preset alone: geometry, creep law, flange contact.
+        let s = sweep();
+        let lay = resolve(&s, &spec(Reduce::Mean)).unwrap();
+        assert_eq!(
+            fixed_values(&s, &lay, Reduce::Mean, Naming::Labels),
+            "preset cho-kwak-2012, contact geometry = cone, creep law = linear, \
+             flange contact = off, mean over wheelset kind"
+        );
+    }
+
     #[test]
     fn the_fixed_values_name_the_set_table_and_the_other_axes() {
         let text = SWEEP.replace(
