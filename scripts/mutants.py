@@ -558,8 +558,8 @@ ISSUE11_SUBNORMAL_IT = [
 REVIEW2_LIB = ["verdict::", "map::"]
 ISSUE11_REVIEW2 = [
     ("undetermined-rate-kept", "src/verdict.rs", "        j.growth_rate = None;\n        return j;", "        return j;", REVIEW2_LIB),
-    ("slice-place-unsaid", "src/map/mod.rs", "                n => format!(\"{setting} (slice {} of {n})\", i + 1),", "                _ => setting,", REVIEW2_LIB),
-    ("slice-place-from-zero", "src/map/mod.rs", "                n => format!(\"{setting} (slice {} of {n})\", i + 1),", "                n => format!(\"{setting} (slice {} of {n})\", i),", REVIEW2_LIB),
+    ("slice-place-unsaid", "src/map/mod.rs", "                n => format!(\"{at} (slice {} of {n})\", i + 1),", "                _ => at,", REVIEW2_LIB),
+    ("slice-place-from-zero", "src/map/mod.rs", "                n => format!(\"{at} (slice {} of {n})\", i + 1),", "                n => format!(\"{at} (slice {} of {n})\", i),", REVIEW2_LIB),
     ("caption-radius-0-unexplained", "src/map/mod.rs", "        return format!(\"{said} (tangent track)\");", "        return said;", REVIEW2_LIB),
     ("search-range-unsaid", "src/map/mod.rs", "            \" (searched from {} to {} km/h)\",", "            \" ({} to {} km/h)\",", REVIEW2_LIB),
 ]
@@ -571,7 +571,7 @@ ISSUE11_MODEL = [
     ("profiles-unnamed", "src/map/mod.rs", "    if geometry == 0.0 {\n        &CONE", "    if true {\n        &CONE", MODEL_LIB),
     ("swept-switch-named-twice", "src/map/mod.rs", "            .filter(|p| !set.contains(p) && !sweep.axes.iter().any(|a| a.key == **p))", "            .filter(|p| !set.contains(p))", MODEL_LIB),
     ("set-switch-named-twice", "src/map/mod.rs", "            .filter(|p| !set.contains(p) && !sweep.axes.iter().any(|a| a.key == **p))", "            .filter(|p| !sweep.axes.iter().any(|a| a.key == **p))", MODEL_LIB),
-    ("model-unnamed", "src/map/mod.rs", "            .map(|&p| setting(p)),\n    );", "            .map(|&p| setting(p))\n            .take(0),\n    );", MODEL_LIB),
+    ("model-unnamed", "src/map/mod.rs", "            .map(|&p| setting(p, sweep.base.get(p))),\n    );", "            .map(|&p| setting(p, sweep.base.get(p)))\n            .take(0),\n    );", MODEL_LIB),
     ("semicolon-no-break", "src/render/plot.rs", "[\", \", \"; \"].iter()", "[\", \"].iter()", MODEL_LIB),
 ]
 LISTS = {"issue11-model": ISSUE11_MODEL, "issue11-review2": ISSUE11_REVIEW2, "issue11-review2-it": ISSUE11_REVIEW2_IT, "issue11-subnormal": ISSUE11_SUBNORMAL, "issue11-subnormal-it": ISSUE11_SUBNORMAL_IT, "issue11-hatch2": ISSUE11_HATCH2, "issue11-hatch2-gpu": ISSUE11_HATCH2_GPU, "issue11-windows": ISSUE11_WINDOWS, "issue11-windows-table": ISSUE11_WINDOWS_TABLE, "issue11-limit": ISSUE11_LIMIT, "issue11-markers": ISSUE11_MARKERS, "issue11-yrange": ISSUE11_YRANGE, "issue11-ticks": ISSUE11_TICKS, "issue11-scales": ISSUE11_SCALES, "issue11-review": ISSUE11_REVIEW, "issue11-grey": ISSUE11_GREY, "issue11-stub": ISSUE11_STUB, "issue11-captions": ISSUE11_CAPTIONS, "issue11-shown": ISSUE11_SHOWN, "issue11-hatch": ISSUE11_HATCH, "issue11-marks": ISSUE11_MARKS, "issue11-halo": ISSUE11_HALO, "issue11-names": ISSUE11_NAMES, "issue11-axes": ISSUE11_AXES, "issue11-clear": ISSUE11_CLEAR, "issue11-labels": ISSUE11_LABELS, "issue11-maps": ISSUE11_MAPS, "issue11-lines": ISSUE11_LINES, "issue10-table": ISSUE10_TABLE, "issue10-wheels": ISSUE10_WHEELS, "issue10": ISSUE10, "issue10-ramp": ISSUE10_RAMP, "issue10-control": ISSUE10_CONTROL, "issue10-curving": ISSUE10_CURVING, "issue10-columns": ISSUE10_COLUMNS, "issue10-sampling": ISSUE10_SAMPLING, "issue9-loads": ISSUE9_LOADS, "issue7": ISSUE7, "issue8": ISSUE8, "issue8b": ISSUE8B, "issue9": ISSUE9, "issue9-named": ISSUE9_NAMED, "issue9-profiles": ISSUE9_PROFILES}

@@ -1308,26 +1308,24 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         Naming::Keys => sweep.axes[k].key.key(),
     };
     let mut parts = vec![format!("preset {}", sweep.preset)];
-    let setting = |p: P| {
-        let v = sweep.base.get(p);
-        match naming {
-            Naming::Labels => setting_shown(p, v),
-            Naming::Keys => setting_keyed(p, v),
-        }
+    // `key = value`, as the naming names it.
+    let setting = |p: P, v: f64| match naming {
+        Naming::Labels => setting_shown(p, v),
+        Naming::Keys => setting_keyed(p, v),
     };
     let set: Vec<P> = sweep
         .set
         .iter()
         .filter_map(|(k, _)| P::from_key(k))
         .collect();
-    parts.extend(set.iter().map(|&p| setting(p)));
+    parts.extend(set.iter().map(|&p| setting(p, sweep.base.get(p))));
     // The contact model, where neither `[set]` nor an axis names it.
     let geometry = sweep.base.get(P::ContactGeometry);
     parts.extend(
         model_switches(geometry)
             .iter()
             .filter(|p| !set.contains(p) && !sweep.axes.iter().any(|a| a.key == **p))
-            .map(|&p| setting(p)),
+            .map(|&p| setting(p, sweep.base.get(p))),
     );
     if !sweep.is_grid() {
         // The sampled axes the map does not show vary from point to point too: a
@@ -1349,17 +1347,13 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
     } else if reduce == Reduce::Slice {
         for (ax, i) in &lay.others {
             let values = &sweep.axes[ax.k].values;
-            let v = values[*i];
-            let setting = match naming {
-                Naming::Labels => shown_setting(sweep, ax.k, v),
-                Naming::Keys => setting_keyed(ax.key, v),
-            };
+            let at = setting(ax.key, values[*i]);
             // A swept axis the map slices is not a fixed setting of the run: say which
             // of its values this is (a review read `clutch.damping = 1 kN·m·s/rad`, the
             // first of 8, as the sweep's damping).
             parts.push(match values.len() {
-                1 => setting,
-                n => format!("{setting} (slice {} of {n})", i + 1),
+                1 => at,
+                n => format!("{at} (slice {} of {n})", i + 1),
             });
         }
     } else if !lay.others.is_empty() {

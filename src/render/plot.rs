@@ -602,9 +602,10 @@ pub(crate) fn wrap_text(text: &str, max_px: i32, max_lines: usize) -> Vec<String
     let mut line = String::new();
     let mut after: Option<char> = None;
     for &(item, punct) in &items {
+        // Only the first item has nothing before it.
         let joined = match after {
-            Some(c) if !line.is_empty() => format!("{line}{c} {item}"),
-            _ => item.to_string(),
+            Some(c) => format!("{line}{c} {item}"),
+            None => item.to_string(),
         };
         // The punctuation stays at the end of a line that another follows.
         let end: String = punct.into_iter().collect();
