@@ -105,16 +105,13 @@ fn render_redraws_a_result_and_draws_new_maps() {
 fn regression_the_index_page_names_a_modified_build_as_its_maps_do() {
     let dir = tiny_result();
     // As if computed from a working tree that differed from its commit.
-    let manifest = dir.read("OUT/manifest.json");
-    let dirty = manifest.replacen(
+    // (Unchanged where this build is itself modified.)
+    let dirty = dir.read("OUT/manifest.json").replacen(
         "\"commit_dirty\": \"false\"",
         "\"commit_dirty\": \"true\"",
         1,
     );
-    dir.write(
-        "OUT/manifest.json",
-        if dirty == manifest { &manifest } else { &dirty },
-    );
+    dir.write("OUT/manifest.json", &dirty);
     assert!(dir
         .read("OUT/manifest.json")
         .contains("\"commit_dirty\": \"true\""));
