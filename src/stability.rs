@@ -108,9 +108,36 @@ fn linear_params(p: &Params, speed: f64) -> Result<Params, ParamError> {
     Ok(q)
 }
 
-/// Whether the clutch is linearised stuck.
-fn clutch_stuck(p: &Params) -> bool {
+/// Whether a DCW clutch is linearised stuck: when `clutch.stick_torque` > 0
+/// (infinitesimal motions never break it loose); open otherwise.
+pub fn clutch_stuck(p: &Params) -> bool {
     p.get(P::ClutchStickTorque) > 0.0
+}
+
+/// The parameters whose effect the linear model leaves out: the creep law's
+/// saturation and the flange dead band (no first-order effect at the centred
+/// equilibrium), the curve and the irregularities (inputs, not part of the
+/// homogeneous linear system). [`left_out`] names those of a variant that differ from
+/// the linear model's own.
+pub const LEFT_OUT: [P; 4] = [
+    P::ContactModel,
+    P::FlangeEnabled,
+    P::TrackRadius,
+    P::IrregularityAmplitude,
+];
+
+/// The parameters of `p` ([`LEFT_OUT`]) whose values the linear model does not use:
+/// a saturated creep law, flange contact on, a curve, irregularities. Empty for a
+/// variant the linear model describes as it is.
+pub fn left_out(p: &Params) -> Vec<P> {
+    LEFT_OUT
+        .into_iter()
+        .filter(|&k| match k {
+            P::ContactModel => p.choice(k) == 1,
+            P::FlangeEnabled => p.flag(k),
+            _ => p.get(k) != 0.0,
+        })
+        .collect()
 }
 
 /// Linearises the equations of motion at `speed` [m/s].

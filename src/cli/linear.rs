@@ -183,25 +183,8 @@ pub fn linear(args: LinearArgs) -> Result<ExitCode> {
 /// centred equilibrium on tangent, smooth track with the linear creep law), as
 /// `key = value` texts.
 pub fn outside_linear_model(p: &Params) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut note = |k: P| {
-        out.push(format!(
-            "{} = {}",
-            k.key(),
-            params::format_value(k, p.get(k))
-        ))
-    };
-    if p.choice(P::ContactModel) == 1 {
-        note(P::ContactModel);
-    }
-    if p.flag(P::FlangeEnabled) {
-        note(P::FlangeEnabled);
-    }
-    if p.get(P::TrackRadius) != 0.0 {
-        note(P::TrackRadius);
-    }
-    if p.get(P::IrregularityAmplitude) != 0.0 {
-        note(P::IrregularityAmplitude);
-    }
-    out
+    stability::left_out(p)
+        .into_iter()
+        .map(|k| format!("{} = {}", k.key(), params::format_value(k, p.get(k))))
+        .collect()
 }

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::params::{self, Kind, P};
+use crate::physics::vehicle::WheelsetKind;
 use crate::render::contour::{round_levels, Side};
 use crate::render::heatmap::{
     beyond_names, BoundaryLine, Contents, Marker, Painter, FLAG_DIVERGED, FLAG_HATCH_BACK,
@@ -431,7 +432,8 @@ impl Measured {
         let last = |k: u64| windows.map(|v| v.first + (v.count - k) * v.len);
         let of = windows.map_or("the run's".to_string(), |v| format!("the {}", v.count));
         let (prep, what, times) = match over {
-            Over::Nothing => return None,
+            // The linear model's columns say so apart ([`linear_model`]).
+            Over::Nothing | Over::LinearModel => return None,
             Over::WholeRun => ("over", "the whole run".to_string(), span(Some(0))),
             Over::MetricsWindow => (
                 "over",
@@ -1309,10 +1311,7 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
     };
     let mut parts = vec![format!("preset {}", sweep.preset)];
     // `key = value`, as the naming names it.
-    let setting = |p: P, v: f64| match naming {
-        Naming::Labels => setting_shown(p, v),
-        Naming::Keys => setting_keyed(p, v),
-    };
+    let setting = |p: P, v: f64| setting_named(naming, p, v);
     let set: Vec<P> = sweep
         .set
         .iter()
@@ -1368,6 +1367,69 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
         ));
     }
     parts.join(", ")
+}
+
+/// The model a map of a linear-model column ([`Over::LinearModel`]) shows, with what it
+/// leaves out of the sweep's own: `linear model (without creep law = saturated and
+/// flange contact = on; clutch stuck)`. A swept key the model leaves out is named as
+/// swept (`without creep law (swept)`), and where the sweep has a DCW the clutch's
+/// linearisation is said: stuck, open, or stuck where the stick torque is above 0.
+/// The review of 2026-12-25 read a V_A map captioned "creep law = saturated, flange
+/// contact = on" (the sweep's, for its V_B) as the saturated model's, and its bands
+/// along the stick torque, which the stuck linearisation does not see, as a finding.
+fn linear_model(sweep: &Sweep, naming: Naming) -> String {
+    let name = |p: P| match naming {
+        Naming::Labels => p.spec().label,
+        Naming::Keys => p.key(),
+    };
+    let axis = |p: P| sweep.axes.iter().find(|a| a.key == p);
+    let left = crate::stability::left_out(&sweep.base);
+    let without: Vec<String> = crate::stability::LEFT_OUT
+        .into_iter()
+        .filter_map(|p| match axis(p) {
+            Some(_) => Some(format!("{} (swept)", name(p))),
+            None => left
+                .contains(&p)
+                .then(|| setting_named(naming, p, sweep.base.get(p))),
+        })
+        .collect();
+    let values = |p: P| match axis(p) {
+        Some(a) => a.values.clone(),
+        None => vec![sweep.base.get(p)],
+    };
+    let dcw = values(P::WheelsetKind)
+        .iter()
+        .any(|&k| WheelsetKind::ALL.get(k as usize) == Some(&WheelsetKind::Dcw));
+    let mut inside = Vec::new();
+    match without.as_slice() {
+        [] => {}
+        [one] => inside.push(format!("without {one}")),
+        [init @ .., last] => inside.push(format!("without {} and {last}", init.join(", "))),
+    }
+    if dcw {
+        let torques = values(P::ClutchStickTorque);
+        let stuck = torques.iter().filter(|&&m| m > 0.0).count();
+        inside.push(match stuck {
+            0 => "clutch linearised open".to_string(),
+            n if n == torques.len() => "clutch linearised stuck".to_string(),
+            _ => format!(
+                "clutch linearised stuck where {} > 0",
+                name(P::ClutchStickTorque)
+            ),
+        });
+    }
+    match inside.is_empty() {
+        true => "linear model".to_string(),
+        false => format!("linear model ({})", inside.join("; ")),
+    }
+}
+
+/// `key = value` as `naming` names it ([`setting_shown`], [`setting_keyed`]).
+fn setting_named(naming: Naming, p: P, v: f64) -> String {
+    match naming {
+        Naming::Labels => setting_shown(p, v),
+        Naming::Keys => setting_keyed(p, v),
+    }
 }
 
 /// The parameters of the contact model that every map's fixed values name, from the
@@ -1473,9 +1535,18 @@ pub fn draw(
     if let Some(m) = &measured {
         write!(subtitle, "; {}", m.subtitle()).ok();
     }
-    let over = measured
+    let mut over = measured
         .map(|m| m.sentence(column.label))
         .unwrap_or_default();
+    // A linear-model column says which model, and what of the sweep it leaves out.
+    if column.over == Over::LinearModel {
+        write!(subtitle, "; {}", linear_model(sweep, Naming::Labels)).ok();
+        over.push_str(&sentence(&[format!(
+            "{} is from the {}",
+            column.label,
+            linear_model(sweep, Naming::Keys)
+        )]));
+    }
     // The caption names each axis by quantity and by key.
     let named = |a: &ShownAxis| format!("{} ({})", a.key.spec().label, a.key.key());
     // The metric as the title names it, with its speed (the caption stands alone on
@@ -4146,6 +4217,86 @@ values = ["solid", "irw"]
             "preset cho-kwak-2012, contact geometry = cone, creep law = linear, \
              flange contact = off, mean over wheelset kind"
         );
+    }
+
+    /// A map of the linear model's column names that model and what of the sweep it
+    /// leaves out (regression: a V_A map captioned "creep law = saturated, flange
+    /// contact = on", the sweep's settings for its V_B, read as the saturated model's).
+    #[test]
+    fn regression_a_linear_map_names_its_model_and_what_it_leaves_out() {
+        // The linear model's own settings: nothing left out, no DCW.
+        assert_eq!(linear_model(&sweep(), Naming::Labels), "linear model");
+        // Saturated creep and flange contact set; a DCW whose stick torque is swept.
+        let text = SWEEP
+            .replace(
+                "[scenario]",
+                "[set]\n\"contact.model\" = \"saturated\"\n\"flange.enabled\" = true\n\"clutch.slip_torque\" = 0\n[scenario]",
+            )
+            .replace("[\"solid\", \"irw\"]", "[\"solid\", \"dcw\"]")
+            + "[[axis]]\nkey = \"clutch.stick_torque\"\nvalues = [0, \"100 N*m\"]\n";
+        let s = Sweep::parse(&text, Path::new("maptest.toml")).unwrap();
+        assert_eq!(
+            linear_model(&s, Naming::Labels),
+            "linear model (without creep law = saturated and flange contact = on; \
+             clutch linearised stuck where clutch stick torque > 0)"
+        );
+        assert_eq!(
+            linear_model(&s, Naming::Keys),
+            "linear model (without contact.model = saturated and flange.enabled = true; \
+             clutch linearised stuck where clutch.stick_torque > 0)"
+        );
+        // Every stick torque above 0: stuck; all 0: open. A swept key the model leaves
+        // out is named as swept; an irregularity of the [set] is left out too.
+        let stuck = text.replace(
+            "values = [0, \"100 N*m\"]",
+            "values = [\"50 N*m\", \"100 N*m\"]",
+        );
+        let s = Sweep::parse(&stuck, Path::new("maptest.toml")).unwrap();
+        assert!(linear_model(&s, Naming::Labels).ends_with("; clutch linearised stuck)"));
+        let open = text
+            .replace(
+                "values = [0, \"100 N*m\"]",
+                "values = [\"linear\", \"saturated\"]",
+            )
+            .replace("key = \"clutch.stick_torque\"", "key = \"contact.model\"")
+            .replace(
+                "\"contact.model\" = \"saturated\"\n",
+                "\"clutch.stick_torque\" = 0\n\"irregularity.amplitude\" = \"1 mm\"\n",
+            );
+        let s = Sweep::parse(&open, Path::new("maptest.toml")).unwrap();
+        assert_eq!(
+            linear_model(&s, Naming::Labels),
+            "linear model (without creep law (swept), flange contact = on and lateral \
+             bump amplitude = 1 mm; clutch linearised open)"
+        );
+        // Drawn: the V_A map's subtitle and caption say it; a map of a column measured
+        // on the runs does not.
+        let dir = write_csv(
+            &Sweep::parse(&stuck, Path::new("maptest.toml")).unwrap(),
+            |c| Some(30.0 + c[0] as f64),
+        );
+        let csv = dir.path().join("variants.csv");
+        let s = Sweep::parse(&stuck, Path::new("maptest.toml")).unwrap();
+        let mut sp = MapSpec::of("critical_speed");
+        (sp.x, sp.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let d = drawn(&s, &csv, &sp, (900, 640));
+        assert!(
+            d.caption.contains(
+                "Linear critical speed V_A is from the linear model (without \
+                 contact.model = saturated and flange.enabled = true; clutch linearised stuck)."
+            ),
+            "{}",
+            d.caption
+        );
+        let sub = d.text.iter().find(|(k, _)| k == "railsweep.fixed").unwrap();
+        assert!(
+            !sub.1.contains("linear model"),
+            "the fixed values are the sweep's"
+        );
+        let s = at_speed_sweep();
+        let lay = resolve(&s, &MapSpec::of("growth_rate")).unwrap();
+        let col = &s.scenario.kind.columns()[lay.metric_col];
+        assert_ne!(col.over, Over::LinearModel, "measured on the runs");
     }
 
     #[test]

@@ -79,6 +79,13 @@ pub enum Over {
     SteadyCurve,
     /// The run's final state.
     End,
+    /// Not measured on a run: from the eigenvalues of the linear model (docs/model.md
+    /// §9), linearised about the centred equilibrium on tangent, smooth track, which
+    /// leaves out the creep law's saturation, the flange, curves and irregularities
+    /// ([`crate::stability::left_out`]) and holds a DCW clutch stuck where its stick
+    /// torque is above 0. A map of such a column says so, with what of the sweep's
+    /// settings the model leaves out.
+    LinearModel,
 }
 
 /// One cell of a row.

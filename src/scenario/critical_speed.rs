@@ -103,14 +103,14 @@ pub const COLUMNS: &[Column] = &[
         label: "linear critical speed V_{A}",
         unit: "m/s",
         meaning: "linear critical speed V_A from the eigenvalues of the linear model (as linear_stability's critical_speed) over the same range; empty unless its search found one",
-        over: Over::Nothing,
+        over: Over::LinearModel,
     },
     Column {
         name: "linear_search",
         label: "outcome of the V_{A} search",
         unit: "-",
         meaning: "how the V_A search ended, as linear_stability's search: found | stable_to_limit | unstable_at_lowest_speed | linear_failed; empty when invalid",
-        over: Over::Nothing,
+        over: Over::LinearModel,
     },
     Column {
         name: "hysteresis",
