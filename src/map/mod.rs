@@ -1948,6 +1948,14 @@ fn what_it_shows(
     if !not.is_empty() {
         said.push(format!("no value reaches {}{unit} (no line)", list(&not)));
     }
+    // A colour bar of two slopes: a reader of its ticks alone might miss it.
+    if let Some((lo, hi)) = shows.two_slopes {
+        said.push(format!(
+            "the colour bar has two slopes: its lower half spans {} to 0{unit}, its upper half 0 to {}{unit}",
+            fmt_num(lo),
+            fmt_num(hi)
+        ));
+    }
     // The points' shapes, as the legend gives them.
     if let Some((axis, shapes)) = &lines.shapes {
         let each: Vec<String> = shapes
@@ -3819,8 +3827,17 @@ values = ["solid", "irw"]
         let (_dir, csv) = written(text);
         let d = drawn(&s, &csv, &MapSpec::of("damping_ratio"), (640, 480));
         assert!(
+            d.caption.contains(
+                " Contour at 0: stability boundary, ticked on its unstable side (below 0)"
+            ),
+            "{}",
+            d.caption
+        );
+        // Its colour bar's two slopes are said too (−0.1 below zero, 0.05 above).
+        assert!(
             d.caption.ends_with(
-                " Contour at 0: stability boundary, ticked on its unstable side (below 0)."
+                "; the colour bar has two slopes: its lower half spans -0.1 to 0, its \
+                 upper half 0 to 0.05."
             ),
             "{}",
             d.caption
@@ -4297,6 +4314,11 @@ values = ["solid", "irw"]
         let lay = resolve(&s, &MapSpec::of("growth_rate")).unwrap();
         let col = &s.scenario.kind.columns()[lay.metric_col];
         assert_ne!(col.over, Over::LinearModel, "measured on the runs");
+        // `critical_speed`'s V_A is the linear model's; its V_B is measured on the runs.
+        let kind = crate::scenario::ScenarioKind::CriticalSpeed;
+        let over = |name: &str| kind.columns()[kind.column(name).unwrap()].over;
+        assert_eq!(over("linear_critical_speed"), Over::LinearModel);
+        assert_ne!(over("critical_speed"), Over::LinearModel);
     }
 
     #[test]

@@ -17,7 +17,7 @@
 use anyhow::{ensure, Context, Result};
 use wgpu::util::DeviceExt;
 
-use super::heatmap::{beyond_colors, hatch_colors, no_value_color, HeatPanel};
+use super::heatmap::{beyond_colors, hatch_colors, no_value_color, HeatPanel, Scale};
 use super::lines::{Lines, Segment};
 use super::Colormap;
 use crate::engine::gpu::GpuContext;
@@ -233,7 +233,7 @@ impl MapRenderer {
         ctx: &GpuContext,
         panel: &HeatPanel,
         dims: (usize, usize),
-        range: (f64, f64),
+        scale: Scale,
         colormap: Colormap,
         size: (u32, u32),
         origin: (i64, i64),
@@ -242,7 +242,7 @@ impl MapRenderer {
         let (nx, ny) = dims;
         let (w, h) = size;
         let mut out = vec![0u8; w as usize * h as usize * 4];
-        let shown = panel.shown_cells(dims, range, size);
+        let shown = panel.shown_cells(dims, scale, size);
         if shown.codes.is_empty() {
             return Ok(out);
         }

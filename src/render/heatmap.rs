@@ -8,7 +8,9 @@
 //!    finite), otherwise the minimum and maximum of the finite values; see
 //!    [`Heatmap::value_range`].
 //! 2. A value `v` becomes `t = (v - lo) / (hi - lo)`, computed in `f64`, with
-//!    `t = 0.5` when `hi == lo` ([`normalize`]).
+//!    `t = 0.5` when `hi == lo` ([`normalize`]); on a diverging map of a signed
+//!    quantity, centred on zero with two slopes, `lo..0` onto `0..0.5` and `0..hi`
+//!    onto `0.5..1` ([`Heatmap::scale`], [`Scale::t`]).
 //! 3. `t` is looked up in a 256-entry table at index `floor(256 t)`, clamped to
 //!    0..=255 (matplotlib's lookup for N = 256; [`cell_index`]).
 //!
@@ -210,6 +212,70 @@ pub fn normalize(v: f64, lo: f64, hi: f64) -> f64 {
         return 0.5;
     }
     (v - lo) / (hi - lo)
+}
+
+/// A map's colour scale: the range `lo..hi` its colours span, and how a value maps onto
+/// the colormap's unit interval ([`Scale::t`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale {
+    /// The value at the colour bar's bottom.
+    pub lo: f64,
+    /// The value at its top.
+    pub hi: f64,
+    /// Centred on zero, with two slopes (matplotlib's `TwoSlopeNorm(vcenter = 0)`):
+    /// `lo..0` onto the colormap's lower half, `0..hi` onto its upper half, so that a
+    /// diverging map's white is the sign change and each sign has its half of the
+    /// colours whatever the other's span (`lo < 0 < hi`, [`Scale::centred`]).
+    /// `false`: linear over `lo..hi` ([`normalize`]).
+    pub centred: bool,
+}
+
+impl Scale {
+    /// Linear over `lo..hi` ([`normalize`]).
+    pub fn linear(lo: f64, hi: f64) -> Scale {
+        Scale {
+            lo,
+            hi,
+            centred: false,
+        }
+    }
+
+    /// Centred on zero over `lo..hi`, `lo < 0 < hi` ([`Scale::centred`]).
+    pub fn centred(lo: f64, hi: f64) -> Scale {
+        debug_assert!(lo < 0.0 && hi > 0.0, "{lo} {hi}");
+        Scale {
+            lo,
+            hi,
+            centred: true,
+        }
+    }
+
+    /// `v` on the colormap's unit interval, not clamped: [`normalize`] when linear;
+    /// centred, `0.5 (1 - v / lo)` below zero and `0.5 (1 + v / hi)` above it (`0.5` at
+    /// zero; a value on a side of span 0 at that side's end). Infinities map beyond the
+    /// ends, `NaN` stays `NaN`.
+    pub fn t(&self, v: f64) -> f64 {
+        if !self.centred {
+            return normalize(v, self.lo, self.hi);
+        }
+        if v.is_infinite() {
+            return v;
+        }
+        if v < 0.0 {
+            match self.lo < 0.0 {
+                true => 0.5 * (1.0 - v / self.lo),
+                false => 0.0,
+            }
+        } else if v > 0.0 {
+            match self.hi > 0.0 {
+                true => 0.5 * (1.0 + v / self.hi),
+                false => 1.0,
+            }
+        } else {
+            // Zero, or `NaN`.
+            v + 0.5
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -435,29 +501,56 @@ impl Heatmap {
                 });
             }
         }
-        // A diverging map of a signed quantity is centred on zero: its middle (white)
-        // is the sign change.
-        if self.colormap.is_diverging() && self.signed {
+        // A diverging map of a signed quantity is centred on zero ([`Heatmap::scale`]):
+        // each sign spans its own values; a sign no value has mirrors the other's, so
+        // that a map of one sign shows the other half of its colours unused.
+        if self.centred() {
             r = r.map(|(lo, hi)| {
-                let m = lo.abs().max(hi.abs());
-                (-m, m)
+                let (neg, pos) = ((-lo).max(0.0), hi.max(0.0));
+                match (neg > 0.0, pos > 0.0) {
+                    (true, true) => (-neg, pos),
+                    _ => (-neg.max(pos), neg.max(pos)),
+                }
             });
         }
         r
     }
 
+    /// Whether the colours are centred on zero: a diverging map of a signed quantity.
+    fn centred(&self) -> bool {
+        self.colormap.is_diverging() && self.signed
+    }
+
+    /// The colour scale of the cells: [`Heatmap::value_range`], centred on zero with
+    /// two slopes for a diverging map of a signed quantity ([`Scale::centred`]: the
+    /// quantity's sign change is the map's white, and each sign has half the colours:
+    /// on one symmetric about zero the quickstart's three growing cells, +0.03 to +0.13
+    /// 1/s beside decay rates down to −4.8 1/s, were drawn near-white), linear
+    /// otherwise (and over a range given that does not span zero); `None` without a
+    /// range.
+    pub fn scale(&self) -> Option<Scale> {
+        self.value_range().map(|(lo, hi)| {
+            // A range given that does not span zero stays linear.
+            if self.centred() && lo < 0.0 && hi > 0.0 {
+                Scale::centred(lo, hi)
+            } else {
+                Scale::linear(lo, hi)
+            }
+        })
+    }
+
     /// The RGBA colour of cell `i` (row-major) with colour range `(lo, hi)`.
-    fn cell_color(&self, i: usize, lo: f64, hi: f64) -> [u8; 4] {
+    fn cell_color(&self, i: usize, scale: Scale) -> [u8; 4] {
         if self.is_diverged(i) {
             return hatch_colors(self.colormap).0;
         }
-        self.value_color(self.value(i), lo, hi)
+        self.value_color(self.value(i), scale)
     }
 
     /// The RGBA colour of value `v` with colour range `(lo, hi)`: its colormap entry,
     /// the no-value grey for `NaN`, and the over or under colour for `±inf`
     /// ([`beyond_colors`]).
-    fn value_color(&self, v: f64, lo: f64, hi: f64) -> [u8; 4] {
+    fn value_color(&self, v: f64, scale: Scale) -> [u8; 4] {
         let (over, under) = beyond_colors(self.colormap);
         if v.is_nan() {
             no_value_color(self.colormap)
@@ -466,7 +559,7 @@ impl Heatmap {
         } else if v == f64::NEG_INFINITY {
             under
         } else {
-            let [r, g, b] = self.colormap.table()[cell_index(v, lo, hi) as usize];
+            let [r, g, b] = self.colormap.table()[cell_index(v, scale) as usize];
             [r, g, b, 255]
         }
     }
@@ -485,12 +578,12 @@ impl Heatmap {
     pub fn cells_rgba(&self) -> Vec<u8> {
         let (nx, ny) = self.dims();
         let n = self.cell_count();
-        let (lo, hi) = self.value_range().unwrap_or((0.0, 1.0));
+        let scale = self.scale().unwrap_or(Scale::linear(0.0, 1.0));
         let mut out = Vec::with_capacity(n * 4);
         for row in 0..ny {
             let iy = ny - 1 - row;
             for ix in 0..nx {
-                out.extend_from_slice(&self.cell_color(iy * nx + ix, lo, hi));
+                out.extend_from_slice(&self.cell_color(iy * nx + ix, scale));
             }
         }
         out
@@ -614,7 +707,7 @@ impl Heatmap {
             return Ok((canvas, None));
         }
 
-        let range = self.value_range();
+        let scale = self.scale();
         let x_map = AxisMap::new(&self.x);
         let y_map = AxisMap::new(&self.y);
         let fits_y = |ticks: &[Tick]| spacing_ok(ticks, plot_h, |_, _| GLYPH_SIZE + 4);
@@ -629,7 +722,7 @@ impl Heatmap {
         if bar_h < 4 {
             return Ok((canvas, None));
         }
-        let bar_ticks = range.map(|(lo, hi)| colorbar_ticks(lo, hi, bar_h));
+        let bar_ticks = scale.map(|s| colorbar_ticks(s, bar_h));
         let label_w = |ticks: &[Tick]| {
             ticks
                 .iter()
@@ -659,7 +752,7 @@ impl Heatmap {
             .map(|k| Rect::new(left + k * (plot_w + PANEL_GAP), plot_y, plot_w, plot_h))
             .collect();
 
-        let (lo, hi) = range.unwrap_or((0.0, 1.0));
+        let cells = scale.unwrap_or(Scale::linear(0.0, 1.0));
         let fits_x = |ticks: &[Tick]| {
             spacing_ok(ticks, plot_w, |a, b| {
                 (Canvas::text_width(&a.label, 1) + Canvas::text_width(&b.label, 1)) / 2 + 8
@@ -670,21 +763,21 @@ impl Heatmap {
             let plot = *plot;
             if scatter {
                 canvas.fill_rect(plot, SCATTER_BG);
-                self.draw_points(&mut canvas, plot, &x_map, &y_map, (lo, hi));
+                self.draw_points(&mut canvas, plot, &x_map, &y_map, cells);
             } else if n > 0 {
                 let size = (plot.w as u32, plot.h as u32);
                 let origin = (plot.x as i64, plot.y as i64);
                 let (lines, labels) = self.contours_of(panel, plot);
                 let layer = match painter {
                     Painter::Cpu => {
-                        panel.data_layer((nx, ny), (lo, hi), self.colormap, size, origin, &lines)
+                        panel.data_layer((nx, ny), cells, self.colormap, size, origin, &lines)
                     }
                     Painter::Gpu { renderer, ctx } => renderer
                         .data_layer(
                             ctx,
                             panel,
                             (nx, ny),
-                            (lo, hi),
+                            cells,
                             self.colormap,
                             size,
                             origin,
@@ -818,11 +911,11 @@ impl Heatmap {
         // Contour levels marked on the colour bar, as matplotlib's colorbar.add_lines;
         // only those some panel draws a line of (none on a categorical axis, none of a
         // level the field does not cross).
-        if let Some((lo, hi)) = range {
+        if let Some(s) = scale {
             let drawn = self.contours.iter().zip(&shows.levels);
             for c in drawn.filter(|(_, &d)| d).map(|(c, _)| c) {
-                let f = normalize(c.value, lo, hi);
-                if (0.0..=1.0).contains(&f) && hi > lo {
+                let f = s.t(c.value);
+                if (0.0..=1.0).contains(&f) && s.hi > s.lo {
                     let r = pixel_at(1.0 - f, bar.y, bar.h) as i64;
                     canvas.hline(bar.x as i64, (bar.x + bar.w - 1) as i64, r, CONTOUR);
                 }
@@ -1007,7 +1100,7 @@ impl Heatmap {
         plot: Rect,
         xm: &AxisMap,
         ym: &AxisMap,
-        (lo, hi): (f64, f64),
+        scale: Scale,
     ) {
         let tr = |m: &AxisMap, v: f64| if m.log { v.log10() } else { v };
         for (i, &(x, y, v, flag)) in self.points.iter().enumerate() {
@@ -1019,7 +1112,7 @@ impl Heatmap {
             let color = match flag {
                 FLAG_DIVERGED => hatch_colors(self.colormap).0,
                 FLAG_HATCH_BACK => hatch_colors(self.colormap).1,
-                _ => self.value_color(v, lo, hi),
+                _ => self.value_color(v, scale),
             };
             let marker = self.point_markers.get(i).map_or(Marker::Disc, |&m| {
                 Marker::ALL[usize::from(m) % Marker::ALL.len()]
@@ -1103,7 +1196,12 @@ impl Heatmap {
                     })
             })
             .collect();
+        let two_slopes = self
+            .scale()
+            .filter(|s| s.centred && s.lo != -s.hi)
+            .map(|s| (s.lo, s.hi));
         Contents {
+            two_slopes,
             no_value,
             hatched,
             hatched_back,
@@ -1553,6 +1651,10 @@ pub struct Contents {
     pub boundary: bool,
     /// Per [`Heatmap::contours`], in order: some panel draws a line of it.
     pub levels: Vec<bool>,
+    /// The colour scale's `(lo, hi)` where it is centred on zero with two slopes of
+    /// different steepness ([`Heatmap::scale`]: the colour bar's halves span `lo..0`
+    /// and `0..hi`); `None` for a linear scale or one symmetric about zero.
+    pub two_slopes: Option<(f64, f64)>,
 }
 
 /// Whether the contour of `level` over an `n`-cell grid `nx` wide (values `f(i)`)
@@ -1632,7 +1734,7 @@ impl HeatPanel {
     pub fn data_layer(
         &self,
         dims: (usize, usize),
-        range: (f64, f64),
+        scale: Scale,
         colormap: Colormap,
         (w, h): (u32, u32),
         origin: (i64, i64),
@@ -1640,7 +1742,7 @@ impl HeatPanel {
     ) -> Vec<u8> {
         let cov = (!lines.segments.is_empty())
             .then(|| super::lines::draw(&lines.segments, lines.outer(), (w, h), (0, 0, w, h)));
-        let shown = self.shown_cells(dims, range, (w, h));
+        let shown = self.shown_cells(dims, scale, (w, h));
         let (w, h) = (w as usize, h as usize);
         let mut out = vec![0u8; w * h * 4];
         if shown.codes.is_empty() {
@@ -1690,11 +1792,11 @@ pub const CODE_UNDER: u32 = 259;
 /// [`HeatPanel::shown_cells`]' code of a cell hatched the other way ([`FLAG_HATCH_BACK`]).
 pub const CODE_HATCHED_BACK: u32 = 260;
 
-/// The colormap entry of value `v` over the colour range `(lo, hi)`: matplotlib's
-/// lookup for N = 256, `floor(256 t)` of `t = (v - lo) / (hi - lo)` in `f64`, clamped
-/// to 0..=255 (`t = 0.5` for a single-valued range, [`normalize`]).
-pub fn cell_index(v: f64, lo: f64, hi: f64) -> u32 {
-    Colormap::index(normalize(v, lo, hi)).unwrap_or(0) as u32
+/// The colormap entry of value `v` on colour scale `scale`: matplotlib's lookup for
+/// N = 256, `floor(256 t)` of `t` = [`Scale::t`] in `f64` (`(v - lo) / (hi - lo)` on a
+/// linear scale, `0.5` for a single-valued range), clamped to 0..=255.
+pub fn cell_index(v: f64, scale: Scale) -> u32 {
+    Colormap::index(scale.t(v)).unwrap_or(0) as u32
 }
 
 /// The cells a box's pixels show, and their codes, as both data-layer painters take
@@ -1744,7 +1846,7 @@ impl HeatPanel {
     pub fn shown_cells(
         &self,
         (nx, ny): (usize, usize),
-        (lo, hi): (f64, f64),
+        scale: Scale,
         (w, h): (u32, u32),
     ) -> ShownCells {
         if nx == 0 || ny == 0 || w == 0 || h == 0 {
@@ -1770,7 +1872,7 @@ impl HeatPanel {
                 } else if v == f64::NEG_INFINITY {
                     CODE_UNDER
                 } else {
-                    cell_index(v, lo, hi)
+                    cell_index(v, scale)
                 }
             }));
         }
@@ -2133,9 +2235,47 @@ impl AxisMap {
     }
 }
 
-/// Colour bar ticks for the range `lo..hi` on a bar `len` pixels tall; a
+/// Colour bar ticks for `scale` on a bar `len` pixels tall. Linear: round values over
+/// `lo..hi` ([`linear_ticks`]). Centred with two slopes: each half of the bar gets the
+/// round values of its own side, `lo..0` below the middle and `0..hi` above it, asking
+/// [`nice_ticks`] for at most half as many as the whole bar, zero once (matplotlib's locator over the
+/// whole range would leave a short side without a tick); a centred scale symmetric
+/// about zero is the linear one.
+fn colorbar_ticks(scale: Scale, len: i32) -> Vec<Tick> {
+    let Scale { lo, hi, centred } = scale;
+    if !centred || lo == -hi {
+        return linear_ticks(lo, hi, len);
+    }
+    let most = (tick_target(len) / 2).max(2);
+    let half = |a: f64, b: f64, offset: f64| {
+        ticks_upto(a, b, len / 2, most)
+            .into_iter()
+            .map(move |t| Tick {
+                frac: offset + 0.5 * t.frac,
+                label: t.label,
+            })
+    };
+    let mut ticks: Vec<Tick> = half(lo, 0.0, 0.0).collect();
+    let upper = half(0.0, hi, 0.5).filter(|t| t.frac > 0.5);
+    ticks.extend(upper);
+    ticks
+}
+
+/// Colour bar ticks for the range `lo..hi` on a bar `len` pixels tall, linear; a
 /// constant range gets one tick in the middle.
-fn colorbar_ticks(lo: f64, hi: f64, len: i32) -> Vec<Tick> {
+fn linear_ticks(lo: f64, hi: f64, len: i32) -> Vec<Tick> {
+    ticks_upto(lo, hi, len, tick_target(len))
+}
+
+/// The most ticks a colour bar `len` pixels tall asks [`nice_ticks`] for: one per 30
+/// px, 2 to 10.
+fn tick_target(len: i32) -> usize {
+    (len / 30).clamp(2, 10) as usize
+}
+
+/// [`linear_ticks`] asking [`nice_ticks`] for at most `most`, fewer where their labels
+/// would not fit.
+fn ticks_upto(lo: f64, hi: f64, len: i32, most: usize) -> Vec<Tick> {
     if hi == lo {
         return vec![Tick {
             frac: 0.5,
@@ -2144,7 +2284,7 @@ fn colorbar_ticks(lo: f64, hi: f64, len: i32) -> Vec<Tick> {
     }
     let tol = (hi - lo) * 1e-9;
     let mut best = Vec::new();
-    for target in (2..=(len / 30).clamp(2, 10) as usize).rev() {
+    for target in (2..=most).rev() {
         let t = nice_ticks(lo, hi, target);
         let set: Vec<Tick> = t
             .values
@@ -2325,8 +2465,8 @@ mod tests {
                     .push(if r < 5 { f64::NAN } else { (i % 977) as f64 });
                 panel.flags.push(u8::from(r < 2));
             }
-            let range = (0.0, 976.0);
-            let shown = panel.shown_cells((nx, ny), range, (w, h));
+            let scale = Scale::linear(0.0, 976.0);
+            let shown = panel.shown_cells((nx, ny), scale, (w, h));
             let ctx = format!("seed {seed}, case {case}: {nx} x {ny} cells, {w} x {h} px");
             assert_eq!(
                 (shown.cols.len(), shown.rows.len()),
@@ -2345,7 +2485,7 @@ mod tests {
                     } else if panel.values[i].is_nan() {
                         CODE_EMPTY
                     } else {
-                        cell_index(panel.values[i], range.0, range.1)
+                        cell_index(panel.values[i], scale)
                     };
                     let k = shown.rows[py] as usize * shown.nc + shown.cols[px] as usize;
                     assert_eq!(
@@ -2357,7 +2497,7 @@ mod tests {
             }
             assert!(used.iter().all(|&u| u), "{ctx}: a code no pixel shows");
         }
-        let empty = HeatPanel::default().shown_cells((0, 5), (0.0, 1.0), (10, 10));
+        let empty = HeatPanel::default().shown_cells((0, 5), Scale::linear(0.0, 1.0), (10, 10));
         assert!(empty.codes.is_empty() && empty.cols.is_empty());
     }
 
@@ -2944,10 +3084,10 @@ mod tests {
         assert!(t.iter().any(|t| t.label == "0.3"), "{t:?}");
         assert!(t.iter().all(|t| t.label != "0.13"), "{t:?}");
         // Colour bar.
-        let t = colorbar_ticks(0.0, 1.0, 300);
+        let t = linear_ticks(0.0, 1.0, 300);
         assert_eq!(t.first().unwrap().frac, 0.0);
         assert_eq!(t.last().unwrap().frac, 1.0);
-        assert_eq!(colorbar_ticks(2.0, 2.0, 300)[0].label, "2");
+        assert_eq!(linear_ticks(2.0, 2.0, 300)[0].label, "2");
         assert_eq!(fmt_compact(123.456789), "123.5");
         assert_eq!(fmt_compact(1.5e-7), "1.5e-7");
         assert_eq!(fmt_125(2.0, -3), "0.002");
@@ -3644,8 +3784,8 @@ mod tests {
             let plot = plot.unwrap();
             let ext = ((plot.h as f64 * EXTEND_FRAC).round() as i32).max(6);
             let (bar_y, bar_h) = (plot.y + ext, plot.h - 2 * ext);
-            let own = colorbar_ticks(lo, hi, bar_h);
-            if own == colorbar_ticks(lo, hi, plot.h) {
+            let own = linear_ticks(lo, hi, bar_h);
+            if own == linear_ticks(lo, hi, plot.h) {
                 continue;
             }
             // A column through the tick marks, right of the bar's frame: a mark on the
@@ -3919,10 +4059,87 @@ mod tests {
         let second_x = first.x + first.w + PANEL_GAP + first.w / 2;
         let p = c.pixel(second_x as u32, (first.y + first.h / 2) as u32);
         assert!(p == DIVERGED_COLOR || p == DIVERGED_LIGHT, "{p:?}");
-        // A diverging map is centred on zero.
+        // A diverging map is centred on zero, each sign over its own span.
         let mut d = grid(2, 1, |ix, _| [-1.0, 3.0][ix]);
         d.colormap = Colormap::Diverging;
-        assert_eq!(d.value_range(), Some((-3.0, 3.0)));
+        assert_eq!(d.value_range(), Some((-1.0, 3.0)));
+        assert_eq!(d.scale(), Some(Scale::centred(-1.0, 3.0)));
+    }
+
+    /// A diverging map of a signed quantity gives each sign its half of the colours,
+    /// zero at the middle (regression: on a scale symmetric about zero the quickstart's
+    /// growing cells, +0.03 to +0.13 1/s beside decay down to −4.8 1/s, took the
+    /// near-white entries 128 to 131). Its colour bar ticks each half with its own
+    /// round values.
+    #[test]
+    fn regression_a_diverging_map_gives_each_sign_half_its_colours() {
+        let mut d = grid(4, 1, |ix, _| [-4.8, -2.4, 0.03, 0.13][ix]);
+        d.colormap = Colormap::Diverging;
+        let s = d.scale().unwrap();
+        assert_eq!(s, Scale::centred(-4.8, 0.13));
+        let codes: Vec<u32> = [-4.8, -2.4, 0.0, 0.03, 0.13]
+            .iter()
+            .map(|&v| cell_index(v, s))
+            .collect();
+        // floor(256 t): t = 0, 0.25, 0.5, 0.5 (1 + 0.03 / 0.13) = 0.615, 1 (clamped).
+        assert_eq!(codes, [0, 64, 128, 157, 255]);
+        let table = Colormap::Diverging.table();
+        let rgba = |k: usize| [table[k][0], table[k][1], table[k][2], 255];
+        let cells = d.cells_rgba();
+        assert_eq!(
+            &cells[12..16],
+            &rgba(255),
+            "the fastest growth is the darkest red"
+        );
+        assert_eq!(&cells[0..4], &rgba(0));
+        assert_eq!(d.contents().two_slopes, Some((-4.8, 0.13)));
+        // One sign only: the other half mirrors it, unused.
+        let mut neg = grid(2, 1, |ix, _| [-2.0, -1.0][ix]);
+        neg.colormap = Colormap::Diverging;
+        assert_eq!(neg.scale(), Some(Scale::centred(-2.0, 2.0)));
+        assert_eq!(cell_index(-1.0, neg.scale().unwrap()), 64);
+        assert_eq!(neg.contents().two_slopes, None, "one slope");
+        // Not signed (a magnitude in a diverging map), or a range given that does not
+        // span zero: linear.
+        neg.signed = false;
+        assert_eq!(neg.scale(), Some(Scale::linear(-2.0, -1.0)));
+        let mut magnitude = grid(2, 1, |ix, _| [-1.0, 3.0][ix]);
+        (magnitude.colormap, magnitude.signed) = (Colormap::Diverging, false);
+        assert_eq!(magnitude.scale(), Some(Scale::linear(-1.0, 3.0)));
+        let mut given = grid(2, 1, |ix, _| [1.0, 2.0][ix]);
+        given.colormap = Colormap::Diverging;
+        given.range = Some((0.0, 7.3));
+        assert_eq!(given.scale(), Some(Scale::linear(0.0, 7.3)));
+        // The ticks: negative ones on the lower half, positive ones on the upper, each
+        // where the scale puts its value, zero once at the middle.
+        let ticks = colorbar_ticks(s, 500);
+        // Each half asks for half a whole bar's ticks (5 of 10 at 500 px): the whole
+        // bar's count on each half crowded the labels (13 above zero at 290 px).
+        let labels: Vec<&str> = ticks.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            ["-4", "-3", "-2", "-1", "0", "0.02", "0.04", "0.06", "0.08", "0.10", "0.12"]
+        );
+        let zero: Vec<&Tick> = ticks.iter().filter(|t| t.frac == 0.5).collect();
+        assert_eq!(zero.len(), 1);
+        assert_eq!(zero[0].label.parse::<f64>(), Ok(0.0), "{ticks:?}");
+        let (below, above): (Vec<&Tick>, Vec<&Tick>) = ticks
+            .iter()
+            .filter(|t| t.frac != 0.5)
+            .partition(|t| t.frac < 0.5);
+        assert!(below.len() >= 2 && above.len() >= 2, "{ticks:?}");
+        for t in &ticks {
+            let v: f64 = t.label.replace('−', "-").parse().unwrap();
+            assert!((s.t(v) - t.frac).abs() < 1e-12, "{t:?}");
+            assert_eq!(v < 0.0, t.frac < 0.5, "{t:?}");
+        }
+        // A centred scale symmetric about zero ticks as the linear one.
+        let sym = Scale::centred(-3.0, 3.0);
+        assert_eq!(colorbar_ticks(sym, 500), linear_ticks(-3.0, 3.0, 500));
+        // Zero, infinities and NaN.
+        assert_eq!(s.t(-0.0), 0.5);
+        assert_eq!(s.t(f64::INFINITY), f64::INFINITY);
+        assert!(s.t(f64::NAN).is_nan());
     }
 
     #[test]

@@ -522,6 +522,7 @@ impl Panel {
             below: present.contains(&Mark::Below),
             boundary: false,
             levels: Vec::new(),
+            two_slopes: None,
         }
     }
 }
