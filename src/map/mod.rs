@@ -18,6 +18,7 @@ use crate::physics::vehicle::WheelsetKind;
 use crate::render::contour::{round_levels, Side};
 use crate::render::heatmap::{
     beyond_names, BoundaryLine, Contents, Marker, Painter, FLAG_DIVERGED, FLAG_HATCH_BACK,
+    FLAG_MARKED,
 };
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
@@ -228,6 +229,7 @@ fn metric_of(sweep: &Sweep, column: &Column) -> (MapMetric, Shown) {
     };
     let metric = MapMetric {
         column: column.name,
+        caveat: None,
         empty: None,
         shares: &[],
         hatched: main.hatched,
@@ -847,6 +849,54 @@ fn read_flags(
         empty: None,
     };
     Ok(read_cells(sweep, csv, lay, reduce, &read, flag)?.values)
+}
+
+/// Dots the cells of `heat`'s panels (the map's grid over `lay`) that show a value (a
+/// number, or beyond the range searched) where the 0/1 column of `caveat` is 1 for
+/// some variant of the cell (a slice's one, or any of those a minimum, maximum or mean
+/// reduces over: a caveat of one is a caveat of the cell), and names them; returns how
+/// many cells are dotted. A cell without a value has none to qualify. One pass over
+/// `variants.csv`.
+fn mark_caveat(
+    heat: &mut Heatmap,
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    reduce: Reduce,
+    caveat: crate::scenario::Caveat,
+) -> Result<usize> {
+    let col = sweep
+        .scenario
+        .kind
+        .column(caveat.column)
+        .with_context(|| format!("no column `{}` for the map's caveat", caveat.column))?;
+    let read = Read {
+        col,
+        scale: 1.0,
+        hatched: &[],
+        beyond: None,
+        empty: None,
+    };
+    let number = |t: &str| t.parse::<f64>().ok().filter(|x| x.is_finite());
+    // Some variant of the cell: the slice's, or the maximum over the others.
+    let some = match reduce {
+        Reduce::Slice => Reduce::Slice,
+        _ => Reduce::Max,
+    };
+    let fields = read_cells(sweep, csv, lay, some, &read, number)?.values;
+    let mut count = 0;
+    for (panel, field) in heat.panels.iter_mut().zip(fields) {
+        panel.flags.resize(field.len().max(panel.flags.len()), 0);
+        let shown = panel.values.iter().map(|v| !v.is_nan());
+        for ((flag, v), shown) in panel.flags.iter_mut().zip(field).zip(shown) {
+            if v > 0.0 && shown {
+                *flag |= FLAG_MARKED;
+                count += 1;
+            }
+        }
+    }
+    heat.marked_label = caveat.legend.to_string();
+    Ok(count)
 }
 
 /// What [`read_cells`] reads.
@@ -1639,6 +1689,10 @@ pub fn draw(
         heat.width = size.0;
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
+        let marked = match m.caveat {
+            Some(c) => Some((c, mark_caveat(&mut heat, sweep, csv, &lay, spec.others, c)?)),
+            None => None,
+        };
         let mut shows = heat.contents();
         // Levels chosen for the map (round values over its range) that no line shows
         // are left out, of the colour bar too; a level asked for is named as not
@@ -1661,7 +1715,16 @@ pub fn draw(
                 .collect(),
             ..MapLines::default()
         };
-        (heat.render_on(painter)?, shows, lines, no_value, shared)
+        let (canvas, plot) = heat.render_layout(painter)?;
+        let lines = MapLines {
+            marks: marked.filter(|&(_, n)| n > 0).map(|(c, n)| Marks {
+                legend: format!("{} ({})", c.legend, c.meaning),
+                cells: n,
+                dotted: plot.is_some_and(|p| heat.dots_fit(p)),
+            }),
+            ..lines
+        };
+        (canvas, shows, lines, no_value, shared)
     };
     let (above, below) = beyond_labels(sweep, &m);
     let no_value = no_value.label();
@@ -1773,6 +1836,19 @@ struct MapLines {
     empty: Vec<String>,
     /// A sampled map's marker shapes: the axis they tell apart, each shape's value.
     shapes: Option<(String, Vec<(Marker, String)>)>,
+    /// The cells a caveat marks ([`MapMetric::caveat`]), where some are.
+    marks: Option<Marks>,
+}
+
+/// The cells of a map that carry its caveat ([`mark_caveat`]), for its caption.
+#[derive(Clone, Debug, Default)]
+struct Marks {
+    /// What the legend calls them, with what that means.
+    legend: String,
+    /// How many cells (of all panels).
+    cells: usize,
+    /// Whether they are dotted ([`Heatmap::dots_fit`]).
+    dotted: bool,
 }
 
 /// What a map calls its hatched cells ([`MapMetric::hatched`]): the first hatched
@@ -1895,6 +1971,17 @@ fn what_it_shows(
     }
     if shows.below {
         marks.push(format!("{bottom}: {}", w.below));
+    }
+    // The caveat's cells, dotted or, too small for dots, counted.
+    match &lines.marks {
+        Some(k) if k.dotted => marks.push(format!("white dots: {}", k.legend)),
+        Some(k) => marks.push(format!(
+            "{} in {} cells, not dotted (cells under {} px)",
+            k.legend,
+            k.cells,
+            crate::render::heatmap::MARK_MIN_CELL
+        )),
+        None => {}
     }
     let list = |v: &[f64]| {
         let v: Vec<String> = v.iter().map(|&x| fmt_num(x)).collect();
@@ -3911,6 +3998,104 @@ values = ["solid", "irw"]
             None
         );
     }
+
+    /// Regression (7 of `critical-speed-ramp-dcw`'s 10 values of V_B were flagged
+    /// `rate_sensitive`, and its maps did not show it): V_B's and the hysteresis's
+    /// cells whose variant is flagged are dotted, only those with a value, and the
+    /// caption names them; cells too small for dots are counted instead.
+    #[test]
+    fn regression_a_rate_sensitive_critical_speed_is_dotted_and_named() {
+        let s = Sweep::parse(
+            &SWEEP.replace(
+                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
+                "kind = \"critical_speed\"\nmethod = \"ramp\"",
+            ),
+            Path::new("ramp.toml"),
+        )
+        .unwrap();
+        let kind = s.scenario.kind;
+        let col = |c: &str| kind.column(c).unwrap();
+        let (vb, sens) = (col("critical_speed"), col("rate_sensitive"));
+        // Conicity 0.1 to 0.3 x 4 stiffnesses (x 2 kinds, the map's slice: solid).
+        // Flagged: (0.2, 1 MN/m) and (0.3, 8 MN/m), whose V_B is empty (no dot), and
+        // the IRW slice's every variant (not shown).
+        let flagged = |c: &[usize]| c[2] == 1 || (c[0], c[1]) == (1, 0) || (c[0], c[1]) == (2, 3);
+        let text = csv_text(&s, |i, cells| {
+            let c = s.coords(i);
+            cells[0] = "found".into();
+            if (c[0], c[1]) != (2, 3) {
+                cells[vb] = format!("{}", 30.0 + c[0] as f64);
+            }
+            cells[sens] = if flagged(&c) { "1" } else { "0" }.into();
+        });
+        let (_dir, csv) = written(text);
+        let mut sp = MapSpec::of("critical_speed");
+        (sp.x, sp.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let d = drawn(&s, &csv, &sp, (640, 480));
+        assert!(
+            d.caption.contains(
+                "; white dots: V_B sensitive to the ramp rate (rate_sensitive: V_B at half \
+                 the ramp rate differs by more than 2 %, or only one of the two runs found it)"
+            ),
+            "{}",
+            d.caption
+        );
+        // The cells dotted.
+        let lay = resolve(&s, &sp).unwrap();
+        let data = read_grid(&s, &csv, &lay, Reduce::Slice).unwrap();
+        let mut heat = Heatmap::new(
+            lay.x.heat_axis(),
+            lay.y.as_ref().unwrap().heat_axis(),
+            Vec::new(),
+        );
+        heat.panels = vec![HeatPanel {
+            values: data.values[0].clone(),
+            flags: data.flags[0].clone(),
+            ..HeatPanel::default()
+        }];
+        assert_eq!(
+            mark_caveat(&mut heat, &s, &csv, &lay, Reduce::Slice, RATE).unwrap(),
+            1
+        );
+        let marked: Vec<usize> = (0..12)
+            .filter(|&i| heat.panels[0].flags[i] & FLAG_MARKED != 0)
+            .collect();
+        assert_eq!(
+            marked,
+            [1],
+            "cell (0.2, 1 MN/m) only: (0.3, 8 MN/m) has no value"
+        );
+        // Over the kinds, the maximum: every cell with a value has a flagged IRW.
+        let mut max = heat.clone();
+        assert_eq!(
+            mark_caveat(&mut max, &s, &csv, &lay, Reduce::Max, RATE).unwrap(),
+            11
+        );
+        // Too small for dots: the legend and the caption count them.
+        let mut many = MapSpec::of("critical_speed");
+        (many.x, many.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let small = drawn(&s, &csv, &many, (120, 90));
+        assert!(
+            small.caption.contains(
+                "V_B sensitive to the ramp rate (rate_sensitive: V_B at half the ramp rate \
+                 differs by more than 2 %, or only one of the two runs found it) in 1 \
+                 cells, not dotted (cells under 10 px)"
+            ),
+            "{}",
+            small.caption
+        );
+        // No caveat on V_A's map.
+        let mut va = MapSpec::of("linear_critical_speed");
+        (va.x, va.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        assert!(!drawn(&s, &csv, &va, (640, 480)).caption.contains("dots"));
+    }
+
+    /// `critical_speed`'s caveat of V_B.
+    const RATE: crate::scenario::Caveat = crate::scenario::Caveat {
+        column: "rate_sensitive",
+        legend: "V_{B} sensitive to the ramp rate",
+        meaning: "rate_sensitive",
+    };
 
     /// Regression (a critical-speed sweep's line plots of V_B and V_A each spanned
     /// their own values, V_B's 100 to 200 km/h, V_A's only the marks of "unstable at

@@ -152,12 +152,24 @@ pub const FLAG_DIVERGED: u8 = 1;
 /// to the right (matplotlib's `\\`), named by [`Heatmap::hatched_back_label`]; a point
 /// of it is drawn in the hatch's light colour.
 pub const FLAG_HATCH_BACK: u8 = 2;
+/// Bit of [`Heatmap::flags`] marking a cell whose value carries a caveat (named by
+/// [`Heatmap::marked_label`]): a white dot at its centre over whatever the cell shows,
+/// where the cells are at least [`MARK_MIN_CELL`] px; it combines with the others
+/// (`FLAG_DIVERGED | FLAG_MARKED`). Cells only: the data layer does not see it.
+pub const FLAG_MARKED: u8 = 4;
+
+/// The smallest cell [px], in both directions, that takes a [`FLAG_MARKED`] dot.
+pub const MARK_MIN_CELL: i32 = 10;
+
+/// The radius [px] of a [`FLAG_MARKED`] dot.
+const MARK_RADIUS: f64 = 3.5;
 
 /// The hatching a cell's (or point's) flag asks for: [`FLAG_DIVERGED`],
-/// [`FLAG_HATCH_BACK`], or 0 for none (any other flag is a normal cell).
+/// [`FLAG_HATCH_BACK`], or 0 for none (any other flag is a normal cell), whatever its
+/// [`FLAG_MARKED`] bit.
 fn hatching(flag: u8) -> u8 {
-    match flag {
-        FLAG_DIVERGED | FLAG_HATCH_BACK => flag,
+    match flag & !FLAG_MARKED {
+        f @ (FLAG_DIVERGED | FLAG_HATCH_BACK) => f,
         _ => 0,
     }
 }
@@ -390,6 +402,8 @@ pub struct Heatmap {
     pub above_label: String,
     /// What the legend calls cells of value `-inf`, in the under colour; empty: none.
     pub below_label: String,
+    /// What the legend calls the dotted cells ([`FLAG_MARKED`]); empty: no dots.
+    pub marked_label: String,
     /// Scattered points instead of cells (a sampled sweep): `(x, y, value, flag)` in
     /// axis units, the flag as [`Heatmap::flags`]'; the axes' values then only span the
     /// range. Drawn as discs coloured by value, grey without a value, in the
@@ -441,6 +455,7 @@ impl Heatmap {
             hatched_back_label: String::new(),
             no_value_label: String::new(),
             above_label: String::new(),
+            marked_label: String::new(),
             below_label: String::new(),
             points: Vec::new(),
             point_markers: Vec::new(),
@@ -607,6 +622,18 @@ impl Heatmap {
         Ok(self.render_layout(painter)?.0)
     }
 
+    /// Whether the [`FLAG_MARKED`] cells of panels `plot` big are dotted: every cell at
+    /// least [`MARK_MIN_CELL`] px wide and tall (a box of `w` px shows `nx` cells of
+    /// `floor(w / nx)` px or one more, [`ShownCells`]). Smaller cells are not dotted:
+    /// a dot would cover them and their neighbours; the legend says so.
+    pub fn dots_fit(&self, plot: Rect) -> bool {
+        let (nx, ny) = self.dims();
+        nx > 0
+            && ny > 0
+            && plot.w as usize / nx >= MARK_MIN_CELL as usize
+            && plot.h as usize / ny >= MARK_MIN_CELL as usize
+    }
+
     /// Renders the heatmap and writes it as PNG to `path` (atomically, see
     /// [`Canvas::write_png`]).
     pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
@@ -632,7 +659,10 @@ impl Heatmap {
 
     /// Renders and also returns the first panel's plot box (where the cells are), if
     /// drawn.
-    fn render_layout(&self, painter: &Painter<'_>) -> anyhow::Result<(Canvas, Option<Rect>)> {
+    pub(crate) fn render_layout(
+        &self,
+        painter: &Painter<'_>,
+    ) -> anyhow::Result<(Canvas, Option<Rect>)> {
         let mut canvas = Canvas::new(self.width, self.height, BACKGROUND);
         let bounds = canvas.bounds();
         let (nx, ny) = self.dims();
@@ -691,6 +721,7 @@ impl Heatmap {
             || has_boundary
             || has_above
             || has_below
+            || shows.marked
             || !shapes.is_empty();
 
         // Vertical layout.
@@ -751,6 +782,7 @@ impl Heatmap {
         let boxes: Vec<Rect> = (0..np)
             .map(|k| Rect::new(left + k * (plot_w + PANEL_GAP), plot_y, plot_w, plot_h))
             .collect();
+        let dotted = shows.marked && self.dots_fit(boxes[0]);
 
         let cells = scale.unwrap_or(Scale::linear(0.0, 1.0));
         let fits_x = |ticks: &[Tick]| {
@@ -786,6 +818,9 @@ impl Heatmap {
                         .map_err(|e| super::gpu::GpuDrawError(format!("{e:#}")))?,
                 };
                 canvas.blit(plot.x, plot.y, plot.w as u32, plot.h as u32, &layer);
+                if dotted {
+                    draw_marks(&mut canvas, panel, (nx, ny), plot);
+                }
                 for l in &labels {
                     l.draw(&mut canvas);
                 }
@@ -961,6 +996,15 @@ impl Heatmap {
                     Swatch::Line(self.boundary.as_ref().and_then(|b| b.ticks)),
                 ),
             ];
+            // Marked cells too small for their dots: the words alone, saying so.
+            let undotted = format!(
+                "{}: not dotted (cells under {MARK_MIN_CELL} px)",
+                self.marked_label
+            );
+            entries.push(match dotted {
+                true => (true, self.marked_label.as_str(), Swatch::Mark),
+                false => (shows.marked, undotted.as_str(), Swatch::Title),
+            });
             // The shapes under their axis's name, as matplotlib's legend title.
             let shapes_title = format!("{}:", self.marker_title);
             if !shapes.is_empty() && !self.marker_title.is_empty() {
@@ -1008,6 +1052,7 @@ impl Heatmap {
                     Swatch::Shape(m) => {
                         draw_marker(&mut canvas, centre, BACKGROUND, sw.inflate(3), m);
                     }
+                    Swatch::Mark => draw_dot(&mut canvas, centre, sw.inflate(3)),
                     Swatch::Line(ticks) => {
                         // The line as the data layer strokes it: 1.5 px, centred.
                         let cy = sw.y + sw.h / 2;
@@ -1200,7 +1245,11 @@ impl Heatmap {
             .scale()
             .filter(|s| s.centred && s.lo != -s.hi)
             .map(|s| (s.lo, s.hi));
+        let marked = !scatter
+            && !self.marked_label.is_empty()
+            && cells(&|p, i| p.flags.get(i).is_some_and(|f| f & FLAG_MARKED != 0));
         Contents {
+            marked,
             two_slopes,
             no_value,
             hatched,
@@ -1544,14 +1593,57 @@ impl Marker {
 /// Draws a point of a scattered-points map: `marker` of the area of a disc of radius
 /// [`POINT_RADIUS`] centred at `(px, py)` [px], filled with `color` inside a dark
 /// outline, each by its coverage of the pixel, clipped to `clip`.
-fn draw_marker(
+fn draw_marker(canvas: &mut Canvas, at: (f64, f64), color: [u8; 4], clip: Rect, marker: Marker) {
+    draw_marker_sized(canvas, at, color, clip, marker, POINT_RADIUS);
+}
+
+/// The dot of a [`FLAG_MARKED`] cell at `at`: a white disc of [`MARK_RADIUS`] in a dark
+/// outline, which reads over every colour of every map (the over and under colours,
+/// white and black, included).
+fn draw_dot(canvas: &mut Canvas, at: (f64, f64), clip: Rect) {
+    draw_marker_sized(canvas, at, BACKGROUND, clip, Marker::Disc, MARK_RADIUS);
+}
+
+/// The dots of `panel`'s [`FLAG_MARKED`] cells of a `(nx, ny)` grid drawn in `plot`,
+/// each at the centre of the pixels that show its cell ([`ShownCells`]' nearest rule:
+/// cell column `ix` is pixel columns `ceil(ix w / nx)` to `ceil((ix + 1) w / nx) - 1`;
+/// rows from the bottom).
+fn draw_marks(canvas: &mut Canvas, panel: &HeatPanel, (nx, ny): (usize, usize), plot: Rect) {
+    let (w, h) = (plot.w as usize, plot.h as usize);
+    // The middle of the pixels showing cell `i` of `n` along `len` px.
+    let mid = |i: usize, n: usize, len: usize| {
+        let first = (i * len).div_ceil(n);
+        let end = ((i + 1) * len).div_ceil(n);
+        (first + end) as f64 / 2.0
+    };
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let marked = panel
+                .flags
+                .get(iy * nx + ix)
+                .is_some_and(|f| f & FLAG_MARKED != 0);
+            if marked {
+                // Cell row `iy` is shown by the pixel rows counted from the top as
+                // cell row `ny - 1 - iy`.
+                let at = (
+                    plot.x as f64 + mid(ix, nx, w),
+                    plot.y as f64 + mid(ny - 1 - iy, ny, h),
+                );
+                draw_dot(canvas, at, plot);
+            }
+        }
+    }
+}
+
+/// [`draw_marker`] of radius `r` [px].
+fn draw_marker_sized(
     canvas: &mut Canvas,
     (px, py): (f64, f64),
     color: [u8; 4],
     clip: Rect,
     marker: Marker,
+    r: f64,
 ) {
-    let r = POINT_RADIUS;
     // The triangle's corners reach twice its inradius from its centre.
     let reach = 1.6 * r + 1.0;
     let (x0, x1) = ((px - reach).floor() as i64, (px + reach).ceil() as i64);
@@ -1593,6 +1685,8 @@ enum Swatch {
     Shape(Marker),
     /// No swatch: the words alone (the shapes' axis, before them).
     Title,
+    /// The dot of a [`FLAG_MARKED`] cell.
+    Mark,
 }
 
 /// A contour label on the canvas ([`super::clabel`]).
@@ -1651,6 +1745,10 @@ pub struct Contents {
     pub boundary: bool,
     /// Per [`Heatmap::contours`], in order: some panel draws a line of it.
     pub levels: Vec<bool>,
+    /// Some cell is [`FLAG_MARKED`] and [`Heatmap::marked_label`] names it: the legend
+    /// has its entry, and the cells are dotted where they are large enough
+    /// ([`Heatmap::dots_fit`]).
+    pub marked: bool,
     /// The colour scale's `(lo, hi)` where it is centred on zero with two slopes of
     /// different steepness ([`Heatmap::scale`]: the colour bar's halves span `lo..0`
     /// and `0..hi`); `None` for a linear scale or one symmetric about zero.
@@ -4064,6 +4162,94 @@ mod tests {
         d.colormap = Colormap::Diverging;
         assert_eq!(d.value_range(), Some((-1.0, 3.0)));
         assert_eq!(d.scale(), Some(Scale::centred(-1.0, 3.0)));
+    }
+
+    /// A [`FLAG_MARKED`] cell takes a white dot in a dark outline at the centre of its
+    /// pixels, over its colour or hatching, with a legend entry; nothing else changes.
+    /// Cells under [`MARK_MIN_CELL`] px are not dotted, and the legend says so.
+    #[test]
+    fn a_marked_cell_takes_a_dot_at_its_centre_and_a_legend_entry() {
+        let mut h = grid(4, 2, |ix, iy| (ix + 4 * iy) as f64);
+        (h.width, h.height) = (640, 480);
+        // A hatched cell in both pictures, so that both have a legend row.
+        h.flags = vec![0; 8];
+        h.flags[0] = FLAG_DIVERGED;
+        h.marked_label = "sensitive".into();
+        let (plain, _) = h.render_layout(&Painter::Cpu).unwrap();
+        assert!(!h.contents().marked);
+        // Cell (1, 1) marked, and the hatched cell (0, 0) too.
+        h.flags[5] = FLAG_MARKED;
+        h.flags[0] = FLAG_DIVERGED | FLAG_MARKED;
+        assert!(h.contents().marked && h.is_diverged(0));
+        let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
+        let plot = plot.unwrap();
+        assert!(h.dots_fit(plot));
+        let (w, ht) = (plot.w as usize, plot.h as usize);
+        let mid = |i: usize, n: usize, len: usize| {
+            ((i * len).div_ceil(n) + ((i + 1) * len).div_ceil(n)) as f64 / 2.0
+        };
+        // Cell row 1 is the top one: pixel rows of cell row 0 counted from the top.
+        let centre = |ix: usize, iy: usize| {
+            (
+                (plot.x as f64 + mid(ix, 4, w)) as u32,
+                (plot.y as f64 + mid(1 - iy, 2, ht)) as u32,
+            )
+        };
+        let (x, y) = centre(1, 1);
+        assert_eq!(c.pixel(x, y), BACKGROUND, "white at its centre");
+        assert_ne!(
+            plain.pixel(x, y),
+            BACKGROUND,
+            "the cell's colour without it"
+        );
+        let ring = c.pixel(x + 3, y);
+        assert!(ring[0] < 128 && ring[1] < 128 && ring[2] < 128, "{ring:?}");
+        let (x0, y0) = centre(0, 0);
+        assert_eq!(c.pixel(x0, y0), BACKGROUND, "over the hatching too");
+        let (x2, y2) = centre(2, 1);
+        assert_eq!(
+            c.pixel(x2, y2),
+            plain.pixel(x2, y2),
+            "an unmarked cell unchanged"
+        );
+        // Inside the plot box only the two dots differ (each within r + 1 of its
+        // centre).
+        let mut outside = 0;
+        for py in plot.y..plot.y + plot.h {
+            for px in plot.x..plot.x + plot.w {
+                let (px, py) = (px as u32, py as u32);
+                let near = [(x, y), (x0, y0)].iter().any(|&(a, b)| {
+                    (px as f64 - a as f64).hypot(py as f64 - b as f64) <= MARK_RADIUS + 2.0
+                });
+                if c.pixel(px, py) != plain.pixel(px, py) && !near {
+                    outside += 1;
+                }
+            }
+        }
+        assert_eq!(outside, 0);
+        // Too small for dots: none, and the legend says why.
+        let mut small = grid(200, 2, |ix, _| ix as f64);
+        (small.width, small.height) = (640, 480);
+        small.flags = vec![FLAG_MARKED; 400];
+        small.marked_label = "sensitive".into();
+        let (s, plot) = small.render_layout(&Painter::Cpu).unwrap();
+        assert!(!small.dots_fit(plot.unwrap()) && small.contents().marked);
+        let plot = plot.unwrap();
+        let white = (plot.y..plot.y + plot.h)
+            .flat_map(|py| (plot.x..plot.x + plot.w).map(move |px| (px, py)))
+            .filter(|&(px, py)| s.pixel(px as u32, py as u32) == BACKGROUND)
+            .count();
+        assert_eq!(white, 0, "no dot drawn");
+        // Its legend entry is its words (longer words, more ink on the legend row).
+        let legend = |canvas: &Canvas| {
+            (canvas.height - LEGEND_ROW as u32..canvas.height)
+                .flat_map(|py| (0..canvas.width).map(move |px| (px, py)))
+                .filter(|&(px, py)| canvas.pixel(px, py) != BACKGROUND)
+                .count()
+        };
+        small.marked_label = "s".into();
+        let (short, _) = small.render_layout(&Painter::Cpu).unwrap();
+        assert!(legend(&s) > legend(&short) && legend(&short) > 0);
     }
 
     /// A diverging map of a signed quantity gives each sign its half of the colours,

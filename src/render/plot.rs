@@ -523,6 +523,7 @@ impl Panel {
             boundary: false,
             levels: Vec::new(),
             two_slopes: None,
+            marked: false,
         }
     }
 }

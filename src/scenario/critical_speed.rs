@@ -178,6 +178,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            caveat: Some(RATE_CAVEAT),
             shares: &["linear_critical_speed"],
             empty: None,
             hatched: &[Status::Diverged],
@@ -191,6 +192,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "linear_critical_speed",
+            caveat: None,
             shares: &["critical_speed"],
             empty: None,
             hatched: &[Status::Diverged],
@@ -204,6 +206,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "hysteresis",
+            caveat: Some(RATE_CAVEAT),
             shares: &[],
             empty: Some("V_{A} or V_{B} not found in the range searched"),
             hatched: &[Status::Diverged],
@@ -278,6 +281,16 @@ pub const RAMP_THRESHOLD: f64 = 0.002;
 /// V_B at the rate and at half the rate differing by more than this fraction flags
 /// the variant (`rate_sensitive`): the ramp is too fast for it.
 pub const RATE_MARGIN: f64 = 0.02;
+
+/// The caveat of V_B by the ramp, and of the hysteresis from it: the variants
+/// flagged `rate_sensitive` (the review of 2026-12-25 found 7 of
+/// `critical-speed-ramp-dcw`'s 10 values of V_B flagged, up to 9.5 %, and nothing on
+/// its maps said so).
+const RATE_CAVEAT: super::Caveat = super::Caveat {
+    column: "rate_sensitive",
+    legend: "V_{B} sensitive to the ramp rate",
+    meaning: "rate_sensitive: V_{B} at half the ramp rate differs by more than 2 %, or only one of the two runs found it",
+};
 
 /// Default bracket width at which the bisection stops [m/s]: 0.5 km/h.
 pub const DEFAULT_SPEED_TOLERANCE: f64 = 0.5 / 3.6;

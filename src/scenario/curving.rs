@@ -248,6 +248,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "tgamma",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
@@ -258,6 +259,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "max_y_q",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
@@ -268,6 +270,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "frictional_power",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],

@@ -125,6 +125,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "critical_speed",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::LinearFailed],
@@ -135,6 +136,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "damping_ratio",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::LinearFailed],

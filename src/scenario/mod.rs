@@ -70,6 +70,22 @@ pub struct MapMetric {
     /// `decaying` variant, a centring time `not_centred`). What a map's grey cells
     /// name ([`crate::map::NoValue`]).
     pub empty: Option<&'static str>,
+    /// A caveat some variants' values carry, from a 0/1 column of the table: cells
+    /// where it holds are dotted, and the legend and caption name it
+    /// (`critical_speed`'s V_B by the ramp: `rate_sensitive`, V_B moving more than 2 %
+    /// at half the ramp rate); `None` for none.
+    pub caveat: Option<Caveat>,
+}
+
+/// A caveat a map's values carry where a 0/1 column is 1 ([`MapMetric::caveat`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Caveat {
+    /// The column (`rate_sensitive`).
+    pub column: &'static str,
+    /// What the legend calls the dotted cells, short.
+    pub legend: &'static str,
+    /// What the caption says of them, after the legend's words: the rule.
+    pub meaning: &'static str,
 }
 
 /// How a map tells that a variant's metric lies beyond the searched range

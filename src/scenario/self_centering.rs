@@ -107,6 +107,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "residual_offset",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
@@ -117,6 +118,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "centring_time",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],

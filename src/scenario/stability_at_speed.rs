@@ -152,6 +152,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
     maps: &[
         super::MapMetric {
             column: "peak_y",
+            caveat: None,
             shares: &[],
             empty: None,
             hatched: &[Status::Diverged],
@@ -165,6 +166,7 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
         },
         super::MapMetric {
             column: "growth_rate",
+            caveat: None,
             shares: &[],
             // A judged run without a rate is one that decayed below f32's normal range
             // (`verdict::RESOLVED_AMPLITUDE`); its status, decaying, would not say why.
