@@ -587,7 +587,7 @@ SLOPES_LIB = ["render::heatmap::", "map::"]
 ISSUE11_SLOPES = [
     ("slopes-symmetric", "src/render/heatmap.rs", "                    (true, true) => (-neg, pos),", "                    (true, true) => (-neg.max(pos), neg.max(pos)),", SLOPES_LIB),
     ("slopes-no-mirror", "src/render/heatmap.rs", "                    _ => (-neg.max(pos), neg.max(pos)),", "                    _ => (-neg, pos),", SLOPES_LIB),
-    ("slopes-upper-by-lower", "src/render/heatmap.rs", "                true => 0.5 * (1.0 + v / self.hi),", "                true => 0.5 * (1.0 - v / self.lo),", SLOPES_LIB),
+    ("slopes-upper-by-lower", "src/render/heatmap.rs", "            0.5 * (1.0 + v / self.hi)\n", "            0.5 * (1.0 - v / self.lo)\n", SLOPES_LIB),
     ("slopes-unsigned-centred", "src/render/heatmap.rs", "            if self.centred() && lo < 0.0 && hi > 0.0 {", "            if self.colormap.is_diverging() && lo < 0.0 && hi > 0.0 {", SLOPES_LIB),
     ("slopes-ticks-one-scale", "src/render/heatmap.rs", "    if !centred || lo == -hi {\n        return linear_ticks", "    if true {\n        return linear_ticks", SLOPES_LIB),
     ("slopes-zero-twice", "src/render/heatmap.rs", ".filter(|t| t.frac > 0.5)", ".filter(|t| t.frac >= 0.5)", SLOPES_LIB),

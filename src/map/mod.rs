@@ -812,9 +812,13 @@ const CELL_SEEN: u8 = 0x80;
 const CELL_REASON: u8 = 0x3e;
 const REASON_UNKNOWN: u8 = 31;
 
+/// A cell of `variants.csv` as a finite number; `None` for anything else (empty).
+fn number(t: &str) -> Option<f64> {
+    t.parse::<f64>().ok().filter(|x| x.is_finite())
+}
+
 /// Reads the cells of `lay` from `variants.csv` (a grid sweep) in one pass.
 fn read_grid(sweep: &Sweep, csv: &Path, lay: &Layout, reduce: Reduce) -> Result<MapData> {
-    let number = |t: &str| t.parse::<f64>().ok().filter(|x| x.is_finite());
     let read = Read {
         col: lay.metric_col,
         scale: lay.shown.scale,
@@ -877,7 +881,6 @@ fn mark_caveat(
         beyond: None,
         empty: None,
     };
-    let number = |t: &str| t.parse::<f64>().ok().filter(|x| x.is_finite());
     // Some variant of the cell: the slice's, or the maximum over the others.
     let some = match reduce {
         Reduce::Slice => Reduce::Slice,
@@ -1349,19 +1352,34 @@ enum Naming {
     Keys,
 }
 
+impl Naming {
+    /// Parameter `p`'s name: its label or its key.
+    fn name(self, p: P) -> &'static str {
+        match self {
+            Naming::Labels => p.spec().label,
+            Naming::Keys => p.key(),
+        }
+    }
+
+    /// `key = value` for `p` at `v` (SI): [`setting_shown`] or [`setting_keyed`].
+    fn setting(self, p: P, v: f64) -> String {
+        match self {
+            Naming::Labels => setting_shown(p, v),
+            Naming::Keys => setting_keyed(p, v),
+        }
+    }
+}
+
 /// The subtitle (or, by key, the text chunk `railsweep.fixed`): the preset, the
 /// values `[set]` gives it (in file order; the parser refuses a key both set and
 /// swept), and the
 /// values the other axes take, each with its place among the axis's values
 /// (`clutch damping = 1 kN·m·s/rad (slice 1 of 8)`), or how they are reduced.
 fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> String {
-    let name = |k: usize| match naming {
-        Naming::Labels => sweep.axes[k].key.spec().label,
-        Naming::Keys => sweep.axes[k].key.key(),
-    };
+    let name = |k: usize| naming.name(sweep.axes[k].key);
     let mut parts = vec![format!("preset {}", sweep.preset)];
     // `key = value`, as the naming names it.
-    let setting = |p: P, v: f64| setting_named(naming, p, v);
+    let setting = |p: P, v: f64| naming.setting(p, v);
     let set: Vec<P> = sweep
         .set
         .iter()
@@ -1428,10 +1446,7 @@ fn fixed_values(sweep: &Sweep, lay: &Layout, reduce: Reduce, naming: Naming) -> 
 /// contact = on" (the sweep's, for its V_B) as the saturated model's, and its bands
 /// along the stick torque, which the stuck linearisation does not see, as a finding.
 fn linear_model(sweep: &Sweep, naming: Naming) -> String {
-    let name = |p: P| match naming {
-        Naming::Labels => p.spec().label,
-        Naming::Keys => p.key(),
-    };
+    let name = |p: P| naming.name(p);
     let axis = |p: P| sweep.axes.iter().find(|a| a.key == p);
     let left = crate::stability::left_out(&sweep.base);
     let without: Vec<String> = crate::stability::LEFT_OUT
@@ -1440,7 +1455,7 @@ fn linear_model(sweep: &Sweep, naming: Naming) -> String {
             Some(_) => Some(format!("{} (swept)", name(p))),
             None => left
                 .contains(&p)
-                .then(|| setting_named(naming, p, sweep.base.get(p))),
+                .then(|| naming.setting(p, sweep.base.get(p))),
         })
         .collect();
     let values = |p: P| match axis(p) {
@@ -1471,14 +1486,6 @@ fn linear_model(sweep: &Sweep, naming: Naming) -> String {
     match inside.is_empty() {
         true => "linear model".to_string(),
         false => format!("linear model ({})", inside.join("; ")),
-    }
-}
-
-/// `key = value` as `naming` names it ([`setting_shown`], [`setting_keyed`]).
-fn setting_named(naming: Naming, p: P, v: f64) -> String {
-    match naming {
-        Naming::Labels => setting_shown(p, v),
-        Naming::Keys => setting_keyed(p, v),
     }
 }
 
@@ -1841,7 +1848,7 @@ struct MapLines {
 }
 
 /// The cells of a map that carry its caveat ([`mark_caveat`]), for its caption.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct Marks {
     /// What the legend calls them, with what that means.
     legend: String,
@@ -2602,6 +2609,16 @@ values = ["solid", "irw"]
 
     fn sweep() -> Sweep {
         Sweep::parse(SWEEP, Path::new("maptest.toml")).unwrap()
+    }
+
+    /// [`SWEEP`] as a `critical_speed` sweep, `scenario` (`method = "ramp"`, or empty:
+    /// the bisection) added to its `[scenario]` table.
+    fn critical_speed_sweep(scenario: &str) -> Sweep {
+        let text = SWEEP.replace(
+            "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
+            &format!("kind = \"critical_speed\"\n{scenario}"),
+        );
+        Sweep::parse(&text, Path::new("maptest.toml")).unwrap()
     }
 
     /// A `stability_at_speed` sweep: 4 conicities x 3 stiffnesses x solid and IRW.
@@ -4005,14 +4022,7 @@ values = ["solid", "irw"]
     /// caption names them; cells too small for dots are counted instead.
     #[test]
     fn regression_a_rate_sensitive_critical_speed_is_dotted_and_named() {
-        let s = Sweep::parse(
-            &SWEEP.replace(
-                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
-                "kind = \"critical_speed\"\nmethod = \"ramp\"",
-            ),
-            Path::new("ramp.toml"),
-        )
-        .unwrap();
+        let s = critical_speed_sweep("method = \"ramp\"");
         let kind = s.scenario.kind;
         let col = |c: &str| kind.column(c).unwrap();
         let (vb, sens) = (col("critical_speed"), col("rate_sensitive"));
@@ -4103,14 +4113,7 @@ values = ["solid", "irw"]
     /// marks, and their captions say so; the hysteresis's plot keeps its own.
     #[test]
     fn regression_the_v_b_and_v_a_line_plots_share_one_y_range() {
-        let s = Sweep::parse(
-            &SWEEP.replace(
-                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
-                "kind = \"critical_speed\"",
-            ),
-            Path::new("pair.toml"),
-        )
-        .unwrap();
+        let s = critical_speed_sweep("");
         let kind = s.scenario.kind;
         let col = |c: &str| kind.column(c).unwrap();
         let (vb, search) = (col("critical_speed"), col("linear_search"));
@@ -4205,14 +4208,7 @@ values = ["solid", "irw"]
     /// and their captions say so; a map without companions keeps its own range.
     #[test]
     fn regression_the_v_b_and_v_a_maps_share_one_colour_scale() {
-        let s = Sweep::parse(
-            &SWEEP.replace(
-                "kind = \"linear_stability\"\nspeed = \"100 km/h\"",
-                "kind = \"critical_speed\"",
-            ),
-            Path::new("pair.toml"),
-        )
-        .unwrap();
+        let s = critical_speed_sweep("");
         let kind = s.scenario.kind;
         let col = |c: &str| kind.column(c).unwrap();
         let (vb, va, search) = (

@@ -263,9 +263,8 @@ impl Scale {
     }
 
     /// `v` on the colormap's unit interval, not clamped: [`normalize`] when linear;
-    /// centred, `0.5 (1 - v / lo)` below zero and `0.5 (1 + v / hi)` above it (`0.5` at
-    /// zero; a value on a side of span 0 at that side's end). Infinities map beyond the
-    /// ends, `NaN` stays `NaN`.
+    /// centred (`lo < 0 < hi`), `0.5 (1 - v / lo)` below zero and `0.5 (1 + v / hi)`
+    /// above it (`0.5` at zero). Infinities map beyond the ends, `NaN` stays `NaN`.
     pub fn t(&self, v: f64) -> f64 {
         if !self.centred {
             return normalize(v, self.lo, self.hi);
@@ -274,15 +273,9 @@ impl Scale {
             return v;
         }
         if v < 0.0 {
-            match self.lo < 0.0 {
-                true => 0.5 * (1.0 - v / self.lo),
-                false => 0.0,
-            }
+            0.5 * (1.0 - v / self.lo)
         } else if v > 0.0 {
-            match self.hi > 0.0 {
-                true => 0.5 * (1.0 + v / self.hi),
-                false => 1.0,
-            }
+            0.5 * (1.0 + v / self.hi)
         } else {
             // Zero, or `NaN`.
             v + 0.5
