@@ -869,24 +869,7 @@ fn mark_caveat(
     reduce: Reduce,
     caveat: crate::scenario::Caveat,
 ) -> Result<usize> {
-    let col = sweep
-        .scenario
-        .kind
-        .column(caveat.column)
-        .with_context(|| format!("no column `{}` for the map's caveat", caveat.column))?;
-    let read = Read {
-        col,
-        scale: 1.0,
-        hatched: &[],
-        beyond: None,
-        empty: None,
-    };
-    // Some variant of the cell: the slice's, or the maximum over the others.
-    let some = match reduce {
-        Reduce::Slice => Reduce::Slice,
-        _ => Reduce::Max,
-    };
-    let fields = read_cells(sweep, csv, lay, some, &read, number)?.values;
+    let fields = caveat_fields(sweep, csv, lay, reduce, caveat)?;
     let mut count = 0;
     for (panel, field) in heat.panels.iter_mut().zip(fields) {
         panel.flags.resize(field.len().max(panel.flags.len()), 0);
@@ -900,6 +883,40 @@ fn mark_caveat(
     }
     heat.marked_label = caveat.legend.to_string();
     Ok(count)
+}
+
+/// The column of `caveat` among the scenario's.
+fn caveat_column(sweep: &Sweep, caveat: crate::scenario::Caveat) -> Result<usize> {
+    sweep
+        .scenario
+        .kind
+        .column(caveat.column)
+        .with_context(|| format!("no column `{}` for the map's caveat", caveat.column))
+}
+
+/// The 0/1 column of `caveat` over the cells of `lay` (per panel, `NaN` where empty):
+/// a slice's variant's, or the largest of those the map's `reduce` takes a cell over
+/// (a caveat of one variant is a caveat of the cell). One pass over `variants.csv`.
+fn caveat_fields(
+    sweep: &Sweep,
+    csv: &Path,
+    lay: &Layout,
+    reduce: Reduce,
+    caveat: crate::scenario::Caveat,
+) -> Result<Vec<Vec<f64>>> {
+    let read = Read {
+        col: caveat_column(sweep, caveat)?,
+        scale: 1.0,
+        hatched: &[],
+        beyond: None,
+        empty: None,
+    };
+    // Some variant of the cell: the slice's, or the maximum over the others.
+    let some = match reduce {
+        Reduce::Slice => Reduce::Slice,
+        _ => Reduce::Max,
+    };
+    Ok(read_cells(sweep, csv, lay, some, &read, number)?.values)
 }
 
 /// What [`read_cells`] reads.
@@ -1624,10 +1641,11 @@ pub fn draw(
     // known once it is drawn: the caption says that and no more.
     let (canvas, shows, lines, no_value, shared) = if !sweep.is_grid() {
         let words = (title.as_str(), subtitle.as_str(), &hatched_label);
-        let (canvas, shows, no_value, shared, shapes) =
+        let (canvas, shows, no_value, shared, shapes, marked) =
             draw_points(sweep, csv, spec, &lay, colormap, words, size)?;
         let lines = MapLines {
             shapes,
+            marks: caveat_marks(&m, marked, true),
             ..MapLines::default()
         };
         (canvas, shows, lines, no_value, shared)
@@ -1640,6 +1658,7 @@ pub fn draw(
         let empty = p.series.iter().filter(|s| p.draws_nothing(s));
         let lines = MapLines {
             empty: empty.map(|s| s.label.clone()).collect(),
+            marks: caveat_marks(&m, p.caveated_points(), true),
             ..MapLines::default()
         };
         (fig.render(), shows, lines, no_value, shared)
@@ -1697,8 +1716,8 @@ pub fn draw(
         heat.height = size.1;
         heat.contours = levels(spec, &lay, heat.value_range());
         let marked = match m.caveat {
-            Some(c) => Some((c, mark_caveat(&mut heat, sweep, csv, &lay, spec.others, c)?)),
-            None => None,
+            Some(c) => mark_caveat(&mut heat, sweep, csv, &lay, spec.others, c)?,
+            None => 0,
         };
         let mut shows = heat.contents();
         // Levels chosen for the map (round values over its range) that no line shows
@@ -1724,11 +1743,7 @@ pub fn draw(
         };
         let (canvas, plot) = heat.render_layout(painter)?;
         let lines = MapLines {
-            marks: marked.filter(|&(_, n)| n > 0).map(|(c, n)| Marks {
-                legend: format!("{} ({})", c.legend, c.meaning),
-                cells: n,
-                dotted: plot.is_some_and(|p| heat.dots_fit(p)),
-            }),
+            marks: caveat_marks(&m, marked, plot.is_some_and(|p| heat.dots_fit(p))),
             ..lines
         };
         (canvas, shows, lines, no_value, shared)
@@ -1847,7 +1862,19 @@ struct MapLines {
     marks: Option<Marks>,
 }
 
-/// The cells of a map that carry its caveat ([`mark_caveat`]), for its caption.
+/// The caption's words for the `n` cells or points of a map of `m` that carry its
+/// caveat, `dotted` or too small for dots; `None` where there are none.
+fn caveat_marks(m: &MapMetric, n: usize, dotted: bool) -> Option<Marks> {
+    let c = m.caveat.filter(|_| n > 0)?;
+    Some(Marks {
+        legend: format!("{} ({})", c.legend, c.meaning),
+        cells: n,
+        dotted,
+    })
+}
+
+/// The cells (points) of a map that carry its caveat ([`mark_caveat`]), for its
+/// caption.
 #[derive(Clone, Debug)]
 struct Marks {
     /// What the legend calls them, with what that means.
@@ -2087,6 +2114,15 @@ fn line_plot(
     let data = read_grid(sweep, csv, lay, spec.others)?;
     let no_value = data.no_value.clone();
     let mut fig = line_figure(sweep, lay, data, (title, fixed), hatched_label, size);
+    // The points whose value carries the metric's caveat, one line per panel value.
+    if let Some(c) = lay.metric.caveat {
+        let fields = caveat_fields(sweep, csv, lay, spec.others, c)?;
+        let panel = &mut fig.panels[0];
+        for (line, field) in panel.series.iter_mut().zip(fields) {
+            line.marked = field.iter().map(|&f| f > 0.0).collect();
+        }
+        panel.marked_label = c.legend.to_string();
+    }
     let (span, shared) = companions_span(None, sweep, csv, spec, lay)?;
     if !shared.is_empty() {
         fig.panels[0].y_span = span;
@@ -2141,13 +2177,15 @@ fn line_figure(
             below: reach(below, s.from),
             flagged_label: hatched_label.first.clone(),
             flagged_back_label: hatched_label.back.clone(),
+            marked_label: String::new(),
             y_span: None,
         }],
     }
 }
 
-/// A scattered point as [`Heatmap::points`] holds it: `(x, y, value, hatch)`, the
-/// hatch [`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`] or 0 ([`hatch_flag`]).
+/// A scattered point as [`Heatmap::points`] holds it: `(x, y, value, flag)`, the flag
+/// the hatch ([`FLAG_DIVERGED`], [`FLAG_HATCH_BACK`] or 0, [`hatch_flag`]) with the
+/// [`FLAG_MARKED`] bit where the point has a value and carries the metric's caveat.
 type Point = (f64, f64, f64, u8);
 
 /// A sampled sweep's points as `lay`'s map shows them, in axis and display units
@@ -2191,6 +2229,11 @@ fn read_points_of(
     let mut no_value = NoValue::of(lay.metric.empty);
     let n_axes = sweep.axes.len();
     let beyond = beyond_of(sweep, &lay.metric);
+    let caveat = lay
+        .metric
+        .caveat
+        .map(|c| caveat_column(sweep, c))
+        .transpose()?;
     for_each_row(csv, n_axes, sweep.len(), |index, cols| {
         let p = sweep.point(index);
         let status = Status::from_name(cols[0]);
@@ -2206,7 +2249,14 @@ fn read_points_of(
         if v.is_nan() && !hatched {
             no_value.add(status);
         }
-        pts.push((p[lay.x.k] * lay.x.scale, p[y.k] * y.scale, v, hatch));
+        // A point with a value whose variant carries the metric's caveat is marked.
+        let marked = caveat
+            .and_then(|c| cols.get(c))
+            .and_then(|t| number(t))
+            .is_some_and(|f| f > 0.0)
+            && !v.is_nan();
+        let flag = hatch | if marked { FLAG_MARKED } else { 0 };
+        pts.push((p[lay.x.k] * lay.x.scale, p[y.k] * y.scale, v, flag));
         also(index);
         Ok(())
     })?;
@@ -2251,6 +2301,7 @@ type PointsDrawn = (
     NoValue,
     Vec<&'static str>,
     Option<(String, Vec<(Marker, String)>)>,
+    usize,
 );
 
 /// A sampled sweep's map: each point at its axis values, coloured by the metric, its
@@ -2312,7 +2363,11 @@ fn draw_points(
         }
     };
     let mut heat = Heatmap::new(axis(&lay.x), axis(y), Vec::new());
+    let marked = pts.iter().filter(|p| p.3 & FLAG_MARKED != 0).count();
     heat.points = pts;
+    if let Some(c) = lay.metric.caveat {
+        heat.marked_label = c.legend.to_string();
+    }
     if let Some((shape, labels, title)) = markers {
         (heat.point_markers, heat.marker_labels) = (shape, labels);
         heat.marker_title = title.to_string();
@@ -2339,7 +2394,14 @@ fn draw_points(
             (!named.is_empty()).then(|| (heat.marker_title.clone(), named))
         })
         .flatten();
-    Ok((heat.render(), heat.contents(), no_value, shared, shapes))
+    Ok((
+        heat.render(),
+        heat.contents(),
+        no_value,
+        shared,
+        shapes,
+        marked,
+    ))
 }
 
 /// The maps of one finished result to draw: [`write_all`] and [`write_all_on`].
@@ -4098,6 +4160,86 @@ values = ["solid", "irw"]
         let mut va = MapSpec::of("linear_critical_speed");
         (va.x, va.y) = (Some(P::Conicity), Some(P::PrimaryKx));
         assert!(!drawn(&s, &csv, &va, (640, 480)).caption.contains("dots"));
+    }
+
+    /// Regression (a ramp sweep's V_B against one axis, Cho & Kwak's figures, and a
+    /// sampled sweep's points did not show which values are `rate_sensitive`; only
+    /// grid maps dotted them): a line plot's flagged points and a sampled map's
+    /// flagged points with a value take the caveat's dot, a reduced line's where some
+    /// variant is flagged, and the captions name them.
+    #[test]
+    fn regression_rate_sensitive_points_of_line_plots_and_scattered_maps_are_dotted() {
+        const NAMED: &str = "; white dots: V_B sensitive to the ramp rate (rate_sensitive: \
+                             V_B at half the ramp rate differs by more than 2 %, or only one \
+                             of the two runs found it)";
+        let s = critical_speed_sweep("method = \"ramp\"");
+        let kind = s.scenario.kind;
+        let col = |c: &str| kind.column(c).unwrap();
+        let (vb, sens) = (col("critical_speed"), col("rate_sensitive"));
+        // Along the conicity (0.1 to 0.3) at the slice 1 MN/m, solid: 0.2 flagged; 0.3
+        // flagged without a value; at 8 MN/m (not the slice) 0.1 flagged.
+        let text = csv_text(&s, |i, cells| {
+            let c = s.coords(i);
+            cells[0] = "found".into();
+            if (c[0], c[1]) != (2, 0) {
+                cells[vb] = format!("{}", 30.0 + c[0] as f64);
+            }
+            let flagged = c[2] == 0 && matches!((c[0], c[1]), (1, 0) | (2, 0) | (0, 3));
+            cells[sens] = if flagged { "1" } else { "0" }.into();
+        });
+        let (_dir, csv) = written(text);
+        let line = |others: Reduce| {
+            let sp = MapSpec {
+                metric: "critical_speed".into(),
+                x: Some(P::Conicity),
+                y: None,
+                ..spec(others)
+            };
+            let lay = resolve(&s, &sp).unwrap();
+            let hatches = Hatches::one("h");
+            let (fig, _, _) =
+                line_plot(&s, &csv, &sp, &lay, ("t", "f", &hatches), (640, 480)).unwrap();
+            (fig, sp)
+        };
+        let (fig, sp) = line(Reduce::Slice);
+        let p = &fig.panels[0];
+        assert_eq!(p.series[0].marked, [false, true, true]);
+        assert_eq!(p.caveated_points(), 1, "0.3 has no value to mark");
+        assert!(p.contents().marked);
+        let d = drawn(&s, &csv, &sp, (640, 480));
+        assert!(d.caption.contains(NAMED), "{}", d.caption);
+        // The largest over the others: 0.1's variant at 8 MN/m counts; 0.3's maximum
+        // is empty (one of its variants has no value), so it takes no dot.
+        let (max, _) = line(Reduce::Max);
+        assert_eq!(max.panels[0].series[0].marked, [true, true, true]);
+        assert_eq!(max.panels[0].caveated_points(), 2);
+        // V_A's plot has no caveat.
+        let va = MapSpec {
+            metric: "linear_critical_speed".into(),
+            ..sp.clone()
+        };
+        assert!(!drawn(&s, &csv, &va, (640, 480)).caption.contains("dots"));
+
+        // A sampled sweep's points: 0 and 3 flagged with a value, 5 without one.
+        let sampled = sampled_sweep("kind = \"critical_speed\"\nmethod = \"ramp\"");
+        let text = csv_text(&sampled, |i, cells| {
+            cells[0] = "found".into();
+            if i != 5 {
+                cells[vb] = "30".into();
+            }
+            cells[sens] = if [0, 3, 5].contains(&i) { "1" } else { "0" }.into();
+        });
+        let (_pdir, pcsv) = written(text);
+        let mut sp = MapSpec::of("critical_speed");
+        (sp.x, sp.y) = (Some(P::Conicity), Some(P::PrimaryKx));
+        let lay = resolve(&sampled, &sp).unwrap();
+        let (points, _) = read_points(&sampled, &pcsv, &lay).unwrap();
+        let marked: Vec<usize> = (0..points.len())
+            .filter(|&i| points[i].3 & FLAG_MARKED != 0)
+            .collect();
+        assert_eq!(marked, [0, 3]);
+        let d = drawn(&sampled, &pcsv, &sp, (640, 480));
+        assert!(d.caption.contains(NAMED), "{}", d.caption);
     }
 
     /// `critical_speed`'s caveat of V_B.

@@ -164,6 +164,16 @@ pub const MARK_MIN_CELL: i32 = 10;
 /// The radius [px] of a [`FLAG_MARKED`] dot.
 const MARK_RADIUS: f64 = 3.5;
 
+/// The radius [px] of a marked point's marker (a scattered point's, or a line plot's
+/// point, [`FLAG_MARKED`]): larger than an unmarked one ([`POINT_RADIUS`]) by the
+/// ring of its colour left round the caveat's dot ([`POINT_DOT_RADIUS`]: the colour at
+/// full coverage 3 to 4 px from the centre, between the two outlines), so that the
+/// dot hides neither its colour (the value, or the line) nor its shape.
+pub(crate) const MARKED_POINT_RADIUS: f64 = 5.5;
+
+/// The radius [px] of the white dot on a marked point ([`MARKED_POINT_RADIUS`]).
+pub(crate) const POINT_DOT_RADIUS: f64 = 2.5;
+
 /// The hatching a cell's (or point's) flag asks for: [`FLAG_DIVERGED`],
 /// [`FLAG_HATCH_BACK`], or 0 for none (any other flag is a normal cell), whatever its
 /// [`FLAG_MARKED`] bit.
@@ -401,7 +411,9 @@ pub struct Heatmap {
     /// axis units, the flag as [`Heatmap::flags`]'; the axes' values then only span the
     /// range. Drawn as discs coloured by value, grey without a value, in the
     /// hatching's dark colour where flagged [`FLAG_DIVERGED`], its light colour where
-    /// [`FLAG_HATCH_BACK`].
+    /// [`FLAG_HATCH_BACK`]; one with a value and the [`FLAG_MARKED`] bit larger, with
+    /// the caveat's white dot ([`MARKED_POINT_RADIUS`]), where
+    /// [`Heatmap::marked_label`] names it.
     pub points: Vec<(f64, f64, f64, u8)>,
     /// The shape of each of [`Heatmap::points`], an index into [`Marker::ALL`] (a
     /// sampled choice axis the map does not show: the point's value's position in
@@ -775,7 +787,9 @@ impl Heatmap {
         let boxes: Vec<Rect> = (0..np)
             .map(|k| Rect::new(left + k * (plot_w + PANEL_GAP), plot_y, plot_w, plot_h))
             .collect();
-        let dotted = shows.marked && self.dots_fit(boxes[0]);
+        // Scattered points take their dots whatever their spacing (a point is its own
+        // marker, not a cell its neighbours share).
+        let dotted = shows.marked && (scatter || self.dots_fit(boxes[0]));
 
         let cells = scale.unwrap_or(Scale::linear(0.0, 1.0));
         let fits_x = |ticks: &[Tick]| {
@@ -1031,6 +1045,7 @@ impl Heatmap {
                         Swatch::Point(hatch_colors(self.colormap).1)
                     }
                     Swatch::Fill(c) if scatter => Swatch::Point(c),
+                    Swatch::Mark if scatter => Swatch::MarkedPoint,
                     other => other,
                 };
                 let centre = (
@@ -1046,6 +1061,11 @@ impl Heatmap {
                         draw_marker(&mut canvas, centre, BACKGROUND, sw.inflate(3), m);
                     }
                     Swatch::Mark => draw_dot(&mut canvas, centre, sw.inflate(3)),
+                    // A grey point with the dot, as a marked point is drawn.
+                    Swatch::MarkedPoint => {
+                        let grey = no_value_color(self.colormap);
+                        draw_marked_point(&mut canvas, centre, grey, sw.inflate(4), Marker::Disc);
+                    }
                     Swatch::Line(ticks) => {
                         // The line as the data layer strokes it: 1.5 px, centred.
                         let cy = sw.y + sw.h / 2;
@@ -1147,7 +1167,7 @@ impl Heatmap {
             }
             let px = plot.x as f64 + xm.frac(tr(xm, x)) * plot.w as f64;
             let py = plot.y as f64 + (1.0 - ym.frac(tr(ym, y))) * plot.h as f64;
-            let color = match flag {
+            let color = match hatching(flag) {
                 FLAG_DIVERGED => hatch_colors(self.colormap).0,
                 FLAG_HATCH_BACK => hatch_colors(self.colormap).1,
                 _ => self.value_color(v, scale),
@@ -1155,8 +1175,22 @@ impl Heatmap {
             let marker = self.point_markers.get(i).map_or(Marker::Disc, |&m| {
                 Marker::ALL[usize::from(m) % Marker::ALL.len()]
             });
-            draw_marker(canvas, (px, py), color, plot, marker);
+            if self.point_is_marked(i) {
+                draw_marked_point(canvas, (px, py), color, plot, marker);
+            } else {
+                draw_marker(canvas, (px, py), color, plot, marker);
+            }
         }
+    }
+
+    /// Whether scattered point `i` ([`Heatmap::points`]) takes the caveat's dot: it is
+    /// [`FLAG_MARKED`], shows a value (a number, or beyond the range searched), and
+    /// [`Heatmap::marked_label`] names the mark.
+    fn point_is_marked(&self, i: usize) -> bool {
+        self.points
+            .get(i)
+            .is_some_and(|p| p.3 & FLAG_MARKED != 0 && !p.2.is_nan() && hatching(p.3) == 0)
+            && !self.marked_label.is_empty()
     }
 
     /// The boundary field of `panel` and its level, when the map draws a boundary and
@@ -1190,8 +1224,8 @@ impl Heatmap {
         let (no_value, hatched, hatched_back) = if scatter {
             (
                 self.points.iter().any(|p| p.2.is_nan() && !hatch(p.3)),
-                self.points.iter().any(|p| p.3 == FLAG_DIVERGED),
-                self.points.iter().any(|p| p.3 == FLAG_HATCH_BACK),
+                self.points.iter().any(|p| hatching(p.3) == FLAG_DIVERGED),
+                self.points.iter().any(|p| hatching(p.3) == FLAG_HATCH_BACK),
             )
         } else {
             (
@@ -1238,9 +1272,12 @@ impl Heatmap {
             .scale()
             .filter(|s| s.centred && s.lo != -s.hi)
             .map(|s| (s.lo, s.hi));
-        let marked = !scatter
-            && !self.marked_label.is_empty()
-            && cells(&|p, i| p.flags.get(i).is_some_and(|f| f & FLAG_MARKED != 0));
+        let marked = if scatter {
+            (0..self.points.len()).any(|i| self.point_is_marked(i))
+        } else {
+            !self.marked_label.is_empty()
+                && cells(&|p, i| p.flags.get(i).is_some_and(|f| f & FLAG_MARKED != 0))
+        };
         Contents {
             marked,
             two_slopes,
@@ -1597,6 +1634,27 @@ fn draw_dot(canvas: &mut Canvas, at: (f64, f64), clip: Rect) {
     draw_marker_sized(canvas, at, BACKGROUND, clip, Marker::Disc, MARK_RADIUS);
 }
 
+/// A marked point ([`FLAG_MARKED`]) of a scattered-points map: `marker` of radius
+/// [`MARKED_POINT_RADIUS`] in `color`, with the caveat's white dot at its centre
+/// ([`draw_point_dot`]).
+fn draw_marked_point(
+    canvas: &mut Canvas,
+    at: (f64, f64),
+    color: [u8; 4],
+    clip: Rect,
+    marker: Marker,
+) {
+    draw_marker_sized(canvas, at, color, clip, marker, MARKED_POINT_RADIUS);
+    draw_point_dot(canvas, at, clip);
+}
+
+/// The caveat's dot on a marked point at `at` (a scattered point, or a line plot's,
+/// [`super::plot`]): a white disc of [`POINT_DOT_RADIUS`] in a dark outline, as a
+/// marked cell's ([`draw_dot`]) but smaller, inside the point's marker.
+pub(crate) fn draw_point_dot(canvas: &mut Canvas, at: (f64, f64), clip: Rect) {
+    draw_marker_sized(canvas, at, BACKGROUND, clip, Marker::Disc, POINT_DOT_RADIUS);
+}
+
 /// The dots of `panel`'s [`FLAG_MARKED`] cells of a `(nx, ny)` grid drawn in `plot`,
 /// each at the centre of the pixels that show its cell ([`ShownCells`]' nearest rule:
 /// cell column `ix` is pixel columns `ceil(ix w / nx)` to `ceil((ix + 1) w / nx) - 1`;
@@ -1680,6 +1738,8 @@ enum Swatch {
     Title,
     /// The dot of a [`FLAG_MARKED`] cell.
     Mark,
+    /// A marked scattered point ([`draw_marked_point`]), grey.
+    MarkedPoint,
 }
 
 /// A contour label on the canvas ([`super::clabel`]).
@@ -4243,6 +4303,112 @@ mod tests {
         small.marked_label = "s".into();
         let (short, _) = small.render_layout(&Painter::Cpu).unwrap();
         assert!(legend(&s) > legend(&short) && legend(&short) > 0);
+    }
+
+    /// A [`FLAG_MARKED`] scattered point with a value is drawn larger
+    /// ([`MARKED_POINT_RADIUS`]: exactly the pixels that radius's edge distance puts
+    /// within half a pixel touched) in its value's colour, with the caveat's white dot
+    /// at its centre; the legend has its entry. One without a value, or without the
+    /// map's words for the caveat, is an ordinary point.
+    #[test]
+    fn a_marked_scattered_point_is_larger_with_a_white_dot() {
+        let mut sc = Heatmap::new(
+            HeatAxis::new("x", vec![0.0, 1.0]),
+            HeatAxis::new("y", vec![0.0, 1.0]),
+            Vec::new(),
+        );
+        (sc.width, sc.height) = (300, 240);
+        sc.range = Some((0.0, 1.0));
+        sc.marked_label = "sensitive".into();
+        let drawn = |h: &Heatmap| {
+            let (c, plot) = h.render_layout(&Painter::Cpu).unwrap();
+            (c, plot.unwrap())
+        };
+        let touched = |c: &Canvas, plot: Rect| -> Vec<(i32, i32)> {
+            (plot.y + 2..plot.y + plot.h - 2)
+                .flat_map(|y| (plot.x + 2..plot.x + plot.w - 2).map(move |x| (x, y)))
+                .filter(|&(x, y)| c.pixel(x as u32, y as u32) != SCATTER_BG)
+                .collect()
+        };
+        let within = |plot: Rect, r: f64| -> Vec<(i32, i32)> {
+            let (cx, cy) = (
+                plot.x as f64 + 0.5 * plot.w as f64,
+                plot.y as f64 + 0.5 * plot.h as f64,
+            );
+            (plot.y + 2..plot.y + plot.h - 2)
+                .flat_map(|y| (plot.x + 2..plot.x + plot.w - 2).map(move |x| (x, y)))
+                .filter(|&(x, y)| {
+                    Marker::Disc.edge_distance((x as f64 + 0.5 - cx, y as f64 + 0.5 - cy), r) < 0.5
+                })
+                .collect()
+        };
+        let mut one = sc.clone();
+        one.points = vec![(0.5, 0.5, 0.5, FLAG_MARKED)];
+        let (c, plot) = drawn(&one);
+        assert_eq!(touched(&c, plot), within(plot, MARKED_POINT_RADIUS));
+        let centre = (
+            (plot.x as f64 + 0.5 * plot.w as f64) as u32,
+            (plot.y as f64 + 0.5 * plot.h as f64) as u32,
+        );
+        assert_eq!(
+            c.pixel(centre.0, centre.1),
+            BACKGROUND,
+            "white at its centre"
+        );
+        // Its value's colour between the dot's outline (to 3 px, [`draw_marker_sized`])
+        // and its own (from 4 px), exactly.
+        let value = one.value_color(0.5, one.scale().unwrap());
+        let (cx, cy) = (
+            plot.x as f64 + 0.5 * plot.w as f64,
+            plot.y as f64 + 0.5 * plot.h as f64,
+        );
+        let ring: Vec<[u8; 4]> = touched(&c, plot)
+            .into_iter()
+            .filter(|&(x, y)| {
+                (3.0..=4.0).contains(&(x as f64 + 0.5 - cx).hypot(y as f64 + 0.5 - cy))
+            })
+            .map(|(x, y)| c.pixel(x as u32, y as u32))
+            .collect();
+        assert!(
+            ring.len() >= 8 && ring.iter().all(|&p| p == value),
+            "{ring:?}"
+        );
+        assert!(one.contents().marked);
+        // Without a value, or without words: an ordinary point.
+        for other in [
+            Heatmap {
+                points: vec![(0.5, 0.5, f64::NAN, FLAG_MARKED)],
+                ..sc.clone()
+            },
+            Heatmap {
+                marked_label: String::new(),
+                ..one.clone()
+            },
+        ] {
+            let (c, plot) = drawn(&other);
+            assert_eq!(touched(&c, plot), within(plot, POINT_RADIUS));
+            assert!(!other.contents().marked);
+        }
+        // The legend's entry: more ink on the legend row than without it.
+        let legend = |canvas: &Canvas| {
+            (canvas.height - LEGEND_ROW as u32..canvas.height)
+                .flat_map(|py| (0..canvas.width).map(move |px| (px, py)))
+                .filter(|&(px, py)| canvas.pixel(px, py) != BACKGROUND)
+                .count()
+        };
+        let unmarked = Heatmap {
+            marked_label: String::new(),
+            ..one.clone()
+        };
+        assert!(legend(&c) > legend(&drawn(&unmarked).0));
+        // Its swatch is a marked grey point (not the words of cells too small for dots,
+        // which a scattered map's virtual grid would ask for).
+        let grey = no_value_color(one.colormap);
+        let swatch = (c.height - LEGEND_ROW as u32..c.height)
+            .flat_map(|py| (0..c.width).map(move |px| (px, py)))
+            .filter(|&(px, py)| c.pixel(px, py) == grey)
+            .count();
+        assert!(swatch >= 8, "{swatch} grey pixels on the legend row");
     }
 
     /// A diverging map of a signed quantity gives each sign its half of the colours,

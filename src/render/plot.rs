@@ -77,6 +77,13 @@ pub struct Series {
     /// limit cycle's growth rate, beside the diverged runs), by index as
     /// [`Series::flagged`]: a ring on the bottom edge (matplotlib's hollow `o`).
     pub flagged_back: Vec<bool>,
+    /// Points whose value carries the panel's caveat ([`Panel::marked_label`]: a V_B
+    /// sensitive to the ramp rate), by index as [`Series::flagged`]: a point on the
+    /// line takes a larger marker of its series with a white dot at its centre
+    /// ([`super::heatmap::MARKED_POINT_RADIUS`], as a map's marked cells and points),
+    /// a point beyond a bound the dot inside its triangle. A point without a value
+    /// (a break, a cross, a ring) has none to qualify.
+    pub marked: Vec<bool>,
 }
 
 impl Series {
@@ -88,6 +95,7 @@ impl Series {
             y,
             flagged: Vec::new(),
             flagged_back: Vec::new(),
+            marked: Vec::new(),
         }
     }
 }
@@ -128,6 +136,9 @@ pub struct Panel {
     /// The legend's words for the points of [`Series::flagged_back`] ("limit cycle"
     /// when empty).
     pub flagged_back_label: String,
+    /// The legend's words for the points of [`Series::marked`] (their caveat); empty:
+    /// no point is marked.
+    pub marked_label: String,
     /// Values the vertical axis spans besides its own points' (matplotlib's `sharey`
     /// across figures: a companion plot's span, so that one height is one value on
     /// both); `None`: its own points' only. Not finite: ignored.
@@ -461,6 +472,9 @@ enum Mark {
     Flagged,
     /// [`Series::flagged_back`]: a ring on the bottom edge.
     FlaggedBack,
+    /// [`Series::marked`]: a white dot on the point's marker (a legend row only: it
+    /// marks a point drawn as one of the others, [`caveated`]).
+    Caveat,
 }
 
 /// The marked points of series `s` in `panel`: `(x, mark)`, `x` finite.
@@ -482,7 +496,36 @@ fn marks<'a>(panel: &'a Panel, s: &'a Series) -> impl Iterator<Item = (f64, Mark
     })
 }
 
+/// The points of series `s` in `panel` that take the caveat's dot ([`Series::marked`]):
+/// `(x, y, mark)`, `x` finite, `y` the point's own on its line (`mark` `None`) or the
+/// bound its triangle marks (`Some(Mark::Above)`, `Some(Mark::Below)`). None where the
+/// panel names no caveat.
+fn caveated<'a>(
+    panel: &'a Panel,
+    s: &'a Series,
+) -> impl Iterator<Item = (f64, f64, Option<Mark>)> + 'a {
+    let named = !panel.marked_label.is_empty();
+    s.marked.iter().enumerate().filter_map(move |(i, &m)| {
+        if !(m && named) || s.flagged.get(i) == Some(&true) || s.flagged_back.get(i) == Some(&true)
+        {
+            return None;
+        }
+        let x = s.x.get(i).copied().filter(|x| x.is_finite())?;
+        match s.y.get(i).copied()? {
+            y if y.is_finite() => Some((x, y, None)),
+            f64::INFINITY => Some((x, panel.above.as_ref()?.value, Some(Mark::Above))),
+            f64::NEG_INFINITY => Some((x, panel.below.as_ref()?.value, Some(Mark::Below))),
+            _ => None,
+        }
+    })
+}
+
 impl Panel {
+    /// How many points of the panel take the caveat's dot ([`Series::marked`]).
+    pub fn caveated_points(&self) -> usize {
+        self.series.iter().map(|s| caveated(self, s).count()).sum()
+    }
+
     /// Whether series `s` of this panel draws nothing: no finite point and no mark
     /// (every value empty for a reason that is not marked).
     pub fn draws_nothing(&self, s: &Series) -> bool {
@@ -523,13 +566,17 @@ impl Panel {
             boundary: false,
             levels: Vec::new(),
             two_slopes: None,
-            marked: false,
+            marked: present.contains(&Mark::Caveat),
         }
     }
 }
 
 /// The marks present in `panel`, in the legend's order.
 fn marks_present(panel: &Panel) -> Vec<Mark> {
+    let caveat = panel
+        .series
+        .iter()
+        .any(|s| caveated(panel, s).next().is_some());
     [Mark::Above, Mark::Below, Mark::Flagged, Mark::FlaggedBack]
         .into_iter()
         .filter(|&m| {
@@ -538,6 +585,7 @@ fn marks_present(panel: &Panel) -> Vec<Mark> {
                 .iter()
                 .any(|s| marks(panel, s).any(|(_, k)| k == m))
         })
+        .chain(caveat.then_some(Mark::Caveat))
         .collect()
 }
 
@@ -560,7 +608,7 @@ fn data_bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
             let y = match m {
                 Mark::Above => bound(&panel.above),
                 Mark::Below => bound(&panel.below),
-                Mark::Flagged | Mark::FlaggedBack => None,
+                Mark::Flagged | Mark::FlaggedBack | Mark::Caveat => None,
             };
             if let Some(y) = y {
                 grow(&mut ys, y);
@@ -904,11 +952,31 @@ fn draw_panel(canvas: &mut Canvas, panel: &Panel, area: Rect) {
                 Mark::Above => panel.above.as_ref().map(|b| py(b.value)),
                 Mark::Below => panel.below.as_ref().map(|b| py(b.value)),
                 Mark::Flagged | Mark::FlaggedBack => Some(bottom),
+                Mark::Caveat => None,
             };
             if let Some(y) = y {
                 draw_mark(canvas, m, (px(x), y), series_color(i), mark_clip);
                 drawn.push((px(x), y));
             }
+        }
+    }
+    // The caveat's dots over everything: on a point of the line, its series' marker
+    // enlarged round the dot; on a triangle, the dot at its centroid (a fifth of its
+    // half-width past its centre, away from the apex).
+    for (i, s) in panel.series.iter().enumerate() {
+        for (x, y, on) in caveated(panel, s) {
+            let (cx, cy) = (px(x), py(y));
+            let at = match on {
+                None => {
+                    let shape = SHAPES[i % SHAPES.len()];
+                    let r = super::heatmap::MARKED_POINT_RADIUS;
+                    canvas.fill_polygon(&shape.polygon((cx, cy), r), series_color(i), mark_clip);
+                    (cx, cy)
+                }
+                Some(Mark::Below) => (cx, cy - 0.2 * MARK_SIZE),
+                Some(_) => (cx, cy + 0.2 * MARK_SIZE),
+            };
+            super::heatmap::draw_point_dot(canvas, at, mark_clip);
         }
     }
     // Where the data lie, for the legend to keep off: each point, and four points
@@ -1041,6 +1109,12 @@ fn draw_mark(canvas: &mut Canvas, m: Mark, (cx, cy): (f64, f64), color: [u8; 4],
                 .collect();
             canvas.draw_polyline(&ring, 1.5, color, clip);
         }
+        // The legend's row of a marked point: a disc of the marked size with the dot.
+        Mark::Caveat => {
+            let r = super::heatmap::MARKED_POINT_RADIUS;
+            canvas.fill_polygon(&Shape::Circle.polygon((cx, cy), r), color, clip);
+            super::heatmap::draw_point_dot(canvas, (cx, cy), clip);
+        }
     }
 }
 
@@ -1064,6 +1138,7 @@ fn draw_legend(canvas: &mut Canvas, panel: &Panel, plot: Rect, drawn: &[(f64, f6
                 Mark::Flagged => panel.flagged_label.as_str(),
                 Mark::FlaggedBack if panel.flagged_back_label.is_empty() => "limit cycle",
                 Mark::FlaggedBack => panel.flagged_back_label.as_str(),
+                Mark::Caveat => panel.marked_label.as_str(),
             };
             (m, label.to_string())
         })
@@ -1514,6 +1589,106 @@ mod tests {
         // Its own legend row.
         const ROW: i32 = GLYPH_SIZE + 2;
         assert_eq!(legend_box(&c).h, legend_box(&fig(false).render()).h + ROW);
+    }
+
+    /// A point of [`Series::marked`] takes its series' marker enlarged round a white
+    /// dot, a marked point beyond a bound the dot inside its triangle, and the legend
+    /// a row for the caveat; a marked point without a value has no dot, and no pixel
+    /// away from the dots and the legend changes. Without the panel's words for the
+    /// caveat nothing is marked.
+    #[test]
+    fn a_marked_point_takes_a_white_dot_and_a_legend_row() {
+        let x: Vec<f64> = (0..=10).map(|i| i as f64).collect();
+        let mut y: Vec<f64> = (0..=10).map(|i| i as f64 * 0.5).collect();
+        y[5] = f64::INFINITY;
+        y[3] = f64::NAN;
+        let mut line = Series::new("V", x, y);
+        // Marked: 2 and 8 on the line, 3 without a value, 5 beyond the bound.
+        line.marked = (0..=10).map(|i| [2, 3, 5, 8].contains(&i)).collect();
+        let fig = |label: &str, marked: bool| Figure {
+            width: 700,
+            height: 400,
+            panels: vec![Panel {
+                series: vec![Series {
+                    marked: if marked {
+                        line.marked.clone()
+                    } else {
+                        Vec::new()
+                    },
+                    ..line.clone()
+                }],
+                above: Some(Bound {
+                    value: 10.0,
+                    label: "stable to 10".into(),
+                }),
+                marked_label: label.into(),
+                ..Panel::default()
+            }],
+            ..Figure::default()
+        };
+        let c = fig("sensitive", true).render();
+        let plain = fig("sensitive", false).render();
+        if let Some(dir) = std::env::var_os("RAILSWEEP_KEEP_PLOT") {
+            c.write_png(&Path::new(&dir).join("caveat.png")).unwrap();
+        }
+        assert_eq!(fig("sensitive", true).panels[0].caveated_points(), 3);
+        assert!(fig("sensitive", true).panels[0].contents().marked);
+        assert!(!fig("", true).panels[0].contents().marked);
+        assert!(fig("", true).render() == plain, "no words: no dots");
+        let f = frame(&c);
+        assert_eq!(frame(&plain), f);
+        // The axes: x 0 to 10 and y 0 to 10 (the bound), each 5 % wider either side.
+        let px = |x: f64| f.x as f64 + 0.5 + (x + 0.5) / 11.0 * (f.w - 1) as f64;
+        let py = |y: f64| f.y as f64 + f.h as f64 - 0.5 - (y + 0.5) / 11.0 * (f.h - 1) as f64;
+        let white = |c: &Canvas, (x, y): (f64, f64)| {
+            (-1..=1).any(|d| {
+                (-1..=1)
+                    .any(|e| c.pixel((x as i32 + d) as u32, (y as i32 + e) as u32) == BACKGROUND)
+            })
+        };
+        let col = series_color(0);
+        // The series' colour `r` px above and below a point's centre: the marker's.
+        let rim = |c: &Canvas, (x, y): (f64, f64), r: i32| {
+            [-r, r]
+                .iter()
+                .all(|&d| c.pixel(x as u32, (y as i32 + d) as u32) == col)
+        };
+        let dots = [(px(2.0), py(1.0)), (px(8.0), py(4.0))];
+        for at in dots {
+            assert!(white(&c, at) && !white(&plain, at), "a dot at {at:?}");
+            // The enlarged marker's ring: 4 px off the centre in the series' colour,
+            // beyond the plain marker (3.5 px) and the line (2 px, near level here).
+            assert!(rim(&c, at, 4) && !rim(&plain, at, 4), "a ring at {at:?}");
+        }
+        // The triangle at x = 5 and the bound: the dot at its centroid.
+        let tri = (px(5.0), py(10.0) + 0.2 * MARK_SIZE);
+        assert!(
+            white(&c, tri) && !white(&plain, tri),
+            "a dot in the triangle"
+        );
+        // No dot at the point without a value (x = 3, a break in the line).
+        let legend = [legend_box(&c), legend_box(&plain)];
+        let mut changed_elsewhere = 0;
+        for yy in 0..c.height {
+            for xx in 0..c.width {
+                let near = dots
+                    .iter()
+                    .chain([&tri])
+                    .any(|&(a, b)| (xx as f64 - a).hypot(yy as f64 - b) <= 7.5);
+                let in_legend = legend.iter().any(|r| {
+                    let r = r.inflate(1);
+                    (r.x..r.x + r.w).contains(&(xx as i32))
+                        && (r.y..r.y + r.h).contains(&(yy as i32))
+                });
+                if c.pixel(xx, yy) != plain.pixel(xx, yy) && !near && !in_legend {
+                    changed_elsewhere += 1;
+                }
+            }
+        }
+        assert_eq!(changed_elsewhere, 0);
+        // One more legend row, the caveat's.
+        const ROW: i32 = GLYPH_SIZE + 2;
+        assert_eq!(legend[0].h, legend[1].h + ROW);
     }
 
     /// Regression (a critical speed stable to the top speed searched, or a diverged
