@@ -602,7 +602,7 @@ ISSUE11_MARKS2 = [
     ("marks-on-empty-cells", "src/map/mod.rs", "            if v > 0.0 && shown {", "            if v > 0.0 {", MARKS_LIB),
     ("marks-always-max", "src/map/mod.rs", "        Reduce::Slice => Reduce::Slice,\n        _ => Reduce::Max,", "        _ => Reduce::Max,", MARKS_LIB),
     ("marks-dotted-when-small", "src/render/heatmap.rs", "            && plot.h as usize / ny >= MARK_MIN_CELL as usize", "            || plot.h as usize / ny >= MARK_MIN_CELL as usize", MARKS_LIB),
-    ("marks-caption-unsaid", "src/map/mod.rs", "        Some(k) if k.dotted => marks.push(format!(\"white dots: {}\", k.legend)),", "        Some(k) if k.dotted => {}", MARKS_LIB),
+    ("marks-caption-unsaid", "src/map/mod.rs", "        Some(k) if k.dotted => marks.push(format!(\"{dots}: {}\", k.legend)),", "        Some(k) if k.dotted => {}", MARKS_LIB),
     ("marks-no-caveat-on-vb", "src/scenario/critical_speed.rs", "            column: \"critical_speed\",\n            caveat: Some(RATE_CAVEAT),", "            column: \"critical_speed\",\n            caveat: None,", MARKS_LIB),
 ]
 POINT_MARKS_LIB = ["a_marked_point_takes_a_white_dot", "a_marked_scattered_point", "regression_rate_sensitive_points"]

@@ -2006,9 +2006,15 @@ fn what_it_shows(
     if shows.below {
         marks.push(format!("{bottom}: {}", w.below));
     }
-    // The caveat's cells, dotted or, too small for dots, counted.
+    // The caveat's cells, dotted or, too small for dots, counted; points (lines' and
+    // sampled maps') larger round their dots, not to be read as white points (a
+    // sampled map's over colour).
+    let dots = match kind {
+        Drawing::Cells(_) => "white dots",
+        Drawing::Line | Drawing::Points(_) => "larger points with a white dot",
+    };
     match &lines.marks {
-        Some(k) if k.dotted => marks.push(format!("white dots: {}", k.legend)),
+        Some(k) if k.dotted => marks.push(format!("{dots}: {}", k.legend)),
         Some(k) => marks.push(format!(
             "{} in {} cells, not dotted (cells under {} px)",
             k.legend,
@@ -4169,7 +4175,8 @@ values = ["solid", "irw"]
     /// variant is flagged, and the captions name them.
     #[test]
     fn regression_rate_sensitive_points_of_line_plots_and_scattered_maps_are_dotted() {
-        const NAMED: &str = "; white dots: V_B sensitive to the ramp rate (rate_sensitive: \
+        const NAMED: &str = "; larger points with a white dot: V_B sensitive to the ramp \
+                             rate (rate_sensitive: \
                              V_B at half the ramp rate differs by more than 2 %, or only one \
                              of the two runs found it)";
         let s = critical_speed_sweep("method = \"ramp\"");
