@@ -4312,9 +4312,12 @@ mod tests {
     /// map's words for the caveat, is an ordinary point.
     #[test]
     fn a_marked_scattered_point_is_larger_with_a_white_dot() {
+        // Axes as a sampled map's: a virtual grid of 200 values over the range, whose
+        // cells are too small for a grid map's dots.
+        let fine: Vec<f64> = (0..200).map(|i| i as f64 / 199.0).collect();
         let mut sc = Heatmap::new(
-            HeatAxis::new("x", vec![0.0, 1.0]),
-            HeatAxis::new("y", vec![0.0, 1.0]),
+            HeatAxis::new("x", fine.clone()),
+            HeatAxis::new("y", fine),
             Vec::new(),
         );
         (sc.width, sc.height) = (300, 240);
