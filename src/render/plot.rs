@@ -18,6 +18,10 @@
 //! the top speed searched) is a triangle at that bound pointing past it, a flagged
 //! point ([`Series::flagged`]: a diverged variant) a cross on the bottom edge; the
 //! legend names each kind of mark present.
+//!
+//! A point whose value carries a caveat ([`Series::marked`]: a V_B sensitive to the
+//! ramp rate) keeps its mark and takes a white dot in a dark outline, its marker
+//! enlarged round it, as a map's marked cells and scattered points do.
 
 use std::path::Path;
 
