@@ -2299,8 +2299,9 @@ fn read_marked_points(
 }
 
 /// What [`draw_points`] returns: the picture, what it shows, why points have no value,
-/// the companion maps it shares its colour range with, and the marker shapes' axis
-/// with each shape's value ([`MapLines::shapes`]).
+/// the companion maps it shares its colour range with, the marker shapes' axis with
+/// each shape's value ([`MapLines::shapes`]), and how many points carry the metric's
+/// caveat ([`MapLines::marks`]).
 type PointsDrawn = (
     Canvas,
     Contents,
@@ -2311,9 +2312,9 @@ type PointsDrawn = (
 );
 
 /// A sampled sweep's map: each point at its axis values, coloured by the metric, its
-/// hatched points named by `hatched_label`.
-/// Returns the picture, what it shows, why points have no value, and the companion
-/// maps it shares its colour range with ([`share_the_range`]).
+/// hatched points named by `hatched_label`, those whose value carries the metric's
+/// caveat dotted ([`FLAG_MARKED`]). Returns [`PointsDrawn`] (the companion maps:
+/// [`share_the_range`]).
 fn draw_points(
     sweep: &Sweep,
     csv: &Path,

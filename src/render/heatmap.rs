@@ -4294,12 +4294,7 @@ mod tests {
             .count();
         assert_eq!(white, 0, "no dot drawn");
         // Its legend entry is its words (longer words, more ink on the legend row).
-        let legend = |canvas: &Canvas| {
-            (canvas.height - LEGEND_ROW as u32..canvas.height)
-                .flat_map(|py| (0..canvas.width).map(move |px| (px, py)))
-                .filter(|&(px, py)| canvas.pixel(px, py) != BACKGROUND)
-                .count()
-        };
+        let legend = |canvas: &Canvas| legend_row_pixels(canvas, |p| p != BACKGROUND);
         small.marked_label = "s".into();
         let (short, _) = small.render_layout(&Painter::Cpu).unwrap();
         assert!(legend(&s) > legend(&short) && legend(&short) > 0);
@@ -4393,12 +4388,7 @@ mod tests {
             assert!(!other.contents().marked);
         }
         // The legend's entry: more ink on the legend row than without it.
-        let legend = |canvas: &Canvas| {
-            (canvas.height - LEGEND_ROW as u32..canvas.height)
-                .flat_map(|py| (0..canvas.width).map(move |px| (px, py)))
-                .filter(|&(px, py)| canvas.pixel(px, py) != BACKGROUND)
-                .count()
-        };
+        let legend = |canvas: &Canvas| legend_row_pixels(canvas, |p| p != BACKGROUND);
         let unmarked = Heatmap {
             marked_label: String::new(),
             ..one.clone()
@@ -4407,11 +4397,16 @@ mod tests {
         // Its swatch is a marked grey point (not the words of cells too small for dots,
         // which a scattered map's virtual grid would ask for).
         let grey = no_value_color(one.colormap);
-        let swatch = (c.height - LEGEND_ROW as u32..c.height)
-            .flat_map(|py| (0..c.width).map(move |px| (px, py)))
-            .filter(|&(px, py)| c.pixel(px, py) == grey)
-            .count();
+        let swatch = legend_row_pixels(&c, |p| p == grey);
         assert!(swatch >= 8, "{swatch} grey pixels on the legend row");
+    }
+
+    /// How many pixels of the bottom legend row of `canvas` (a map's legend) `f` picks.
+    fn legend_row_pixels(canvas: &Canvas, f: impl Fn([u8; 4]) -> bool) -> usize {
+        (canvas.height - LEGEND_ROW as u32..canvas.height)
+            .flat_map(|py| (0..canvas.width).map(move |px| (px, py)))
+            .filter(|&(px, py)| f(canvas.pixel(px, py)))
+            .count()
     }
 
     /// A diverging map of a signed quantity gives each sign its half of the colours,
