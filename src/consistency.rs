@@ -369,9 +369,8 @@ pub fn compare(
     for (v, (x, y)) in ra.iter().zip(rb).enumerate() {
         diverged.0 += x.diverged as usize;
         diverged.1 += y.diverged as usize;
-        let dt = params[v].get(P::TimeStep);
         let tol = crate::verdict::DEFAULT_GROWTH_TOLERANCE;
-        let judge = |r| crate::verdict::judge(r, run, dt, tol).status;
+        let judge = |r| crate::verdict::judge_variant(r, run, &params[v], tol).status;
         if judge(x) != judge(y) {
             verdict_mismatch.push(v);
         }

@@ -10,19 +10,26 @@
 //!   displacement, largest over the wheelsets (a steady curving offset is not an
 //!   oscillation), and the number of sign changes of wheelset 1's lateral velocity is
 //!   counted (two per period);
-//! * with A₅, A₆, A₇ the last three windows' amplitudes and T_w the window length, the
-//!   growth rates are g₁ = ln(A₆/A₅)/T_w and g₂ = ln(A₇/A₆)/T_w. For a linear model
-//!   dominated by its least-damped mode, A ∝ e^{σt} and g ≈ σ = max Re λ: the
-//!   time-domain counterpart of the eigenvalue verdict (measured: g₂ within 0.003 1/s
-//!   of σ on the quickstart grid);
-//! * **decaying** when g₂ < −tol and g₁ < tol, or when the amplitude of the last two
-//!   windows is below [`AMPLITUDE_FLOOR`] (settled: what is left is rounding);
-//!   **growing** when g₂ > tol and g₁ > −tol; otherwise **limit_cycle**: a sustained
-//!   oscillation neither growing nor decaying by more than `tol` (hunting with bounded
-//!   amplitude, reported as `amplitude`); **diverged** when the run left
-//!   `solver.max_lateral` or became non-finite; **undetermined** when a judged window
-//!   holds fewer than [`MIN_TURNS`] sign changes but some (less than 1.5 periods of its
-//!   motion: its peak-to-peak depends on the phase, so no growth can be read off).
+//! * with A₃ … A₇ the last [`KEPT_WINDOWS`] windows' amplitudes and T_w the window
+//!   length, the growth rate over a pair of windows is g = ln(Aₖ₊₁/Aₖ)/T_w, and
+//!   g₄ … g₇ are the last four. For a linear model dominated by its least-damped mode,
+//!   A ∝ e^{σt} and g ≈ σ = max Re λ: the time-domain counterpart of the eigenvalue
+//!   verdict (measured: g₇ within 0.003 1/s of σ on the quickstart grid);
+//! * **decaying** when every one of g₄ … g₇ is below −tol, or when the amplitude of the
+//!   last two windows is below [`AMPLITUDE_FLOOR`] (settled: what is left is rounding);
+//!   **growing** when every one is above tol; otherwise **limit_cycle**: a sustained
+//!   oscillation, steady or irregular, that neither grew nor decayed by more than `tol`
+//!   over each of the last four pairs (hunting with bounded amplitude, reported as
+//!   `amplitude`); **diverged** when the run left `solver.max_lateral` or became
+//!   non-finite; **undetermined** when a judged window holds fewer than [`MIN_TURNS`]
+//!   sign changes but some (less than 1.5 periods of its motion: its peak-to-peak
+//!   depends on the phase, so no growth can be read off).
+//! * Why four pairs: a DCW whose clutch sticks and slips hunts in bursts, its amplitude
+//!   rising and collapsing over several windows. Judged on the last two pairs (g₆ and
+//!   g₇, the rule until 2026-12-25), 72 of the 146 runs of `dcw-conicity-vs-clutch`'s
+//!   slice at 1 kN·m·s/rad called decaying at the default 10.4 s were hunting at 0.1 to
+//!   8 mm when run 16 times as long; every one of the four pairs decays in none of them
+//!   and in all 74 that do settle (docs/reliability.md, "Irregular oscillations").
 //!
 //! Unstable means growing, limit_cycle or diverged. The run must be long enough for
 //! the slowest motion it judges: [`reference_period`] estimates the slowest period of a
@@ -32,8 +39,8 @@
 
 use crate::engine::{Run, VariantResult};
 use crate::params::{Params, P};
-use crate::physics::accumulators::flat;
-use crate::physics::vehicle::{config_of, VehicleKind, WheelsetKind};
+use crate::physics::accumulators::{flat, KEPT_WINDOWS};
+use crate::physics::vehicle::{config_of, Vehicle, VehicleKind, WheelsetKind};
 
 /// Verdict windows per run.
 pub const WINDOWS: u32 = 8;
@@ -174,7 +181,7 @@ impl Status {
 pub struct Judgement {
     /// The verdict.
     pub status: Status,
-    /// g₂, the growth rate of the oscillation amplitude over the last two windows [1/s];
+    /// g₇, the growth rate of the oscillation amplitude over the last two windows [1/s];
     /// `None` when diverged, when an amplitude is below [`RESOLVED_AMPLITUDE`] (0
     /// included), or when a judged window is shorter than the motion
     /// (`window_shorter_than_motion`: its peak-to-peak depends on the phase).
@@ -203,8 +210,43 @@ impl Judgement {
     }
 }
 
-/// Judges one variant's result of `run` (time step `dt`, growth tolerance `tol` [1/s]).
-pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
+/// Judges one variant's result of `run` with its parameters `p` (its time step, and
+/// [`quiet_from`] its track), growth tolerance `tol` [1/s].
+pub fn judge_variant(r: &VariantResult, run: &Run, p: &Params, tol: f64) -> Judgement {
+    judge(r, run, p.get(P::TimeStep), tol, quiet_from(p))
+}
+
+/// The time from which every wheelset of a variant runs on tangent, smooth track [s]:
+/// the rear wheelset past the end of the curve's exit transition and past the
+/// irregularity's bump; 0 without track input. Before it the motion is forced: a rise
+/// of the amplitude there is the track's doing (a curve's exit re-exciting a bogie that
+/// had settled on the arc, `metrics::stability_at_speed_columns_match_…`'s variants),
+/// not the vehicle's.
+pub fn quiet_from(p: &Params) -> f64 {
+    let Ok(veh) = Vehicle::<f64>::from_params(p) else {
+        return 0.0;
+    };
+    if !veh.config.track || veh.v <= 0.0 {
+        return 0.0;
+    }
+    let t = &veh.track;
+    let mut end = f64::NEG_INFINITY;
+    if t.kappa0 != 0.0 || t.cant0 != 0.0 {
+        end = end.max(t.s_end);
+    }
+    if t.irr_amp16 != 0.0 && t.irr_inv_len > 0.0 {
+        end = end.max(t.irr_start + 1.0 / t.irr_inv_len);
+    }
+    let rear = (0..veh.config.n_ws())
+        .map(|i| veh.x_ws[i])
+        .fold(f64::INFINITY, f64::min);
+    ((end - rear) / veh.v).max(0.0)
+}
+
+/// Judges one variant's result of `run` (time step `dt`, growth tolerance `tol` [1/s]);
+/// the pairs of windows before `quiet` [s] ([`quiet_from`]) are left out of the trend,
+/// but for the last two.
+pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64, quiet: f64) -> Judgement {
     if r.diverged {
         return Judgement::bare(Status::Diverged);
     }
@@ -215,29 +257,49 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
         };
     }
     let tw = run.verdict_len as f64 * dt;
+    // Windows 0 … NEWEST of the kept ones, oldest first.
+    const NEWEST: usize = KEPT_WINDOWS - 1;
     let amp = |k: usize| r.accum[flat::AMP + k] as f64;
     let turns = |k: usize| r.accum[flat::TURNS + k];
-    let (a0, a1, a2) = (amp(0), amp(1), amp(2));
     let span = r.accum[flat::TURN_SPAN] as f64;
     let resolved = |a: f64| a >= RESOLVED_AMPLITUDE;
-    let rate = |a: f64, b: f64| (resolved(a) && resolved(b)).then(|| (b / a).ln() / tw);
-    let g1 = rate(a0, a1);
-    let g2 = rate(a1, a2);
+    // The growth rate from window k to window k + 1.
+    let rate = |k: usize| {
+        let (a, b) = (amp(k), amp(k + 1));
+        (resolved(a) && resolved(b)).then(|| (b / a).ln() / tw)
+    };
+    let (a1, a2) = (amp(NEWEST - 1), amp(NEWEST));
     let mut j = Judgement {
         status: Status::Undetermined,
-        growth_rate: g2,
+        growth_rate: rate(NEWEST - 1),
         amplitude: Some(a2),
         // n sign changes span n − 1 half periods.
-        frequency: (turns(2) >= 2.0 && span > 0.0 && resolved(a2))
-            .then(|| (turns(2) as f64 - 1.0) / (2.0 * span)),
+        frequency: (turns(NEWEST) >= 2.0 && span > 0.0 && resolved(a2))
+            .then(|| (turns(NEWEST) as f64 - 1.0) / (2.0 * span)),
         reason: None,
     };
     if a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR {
         j.status = Status::Decaying;
         return j;
     }
+    // The judged pairs: the last ones whose amplitudes are resolved, newest first (all
+    // of them unless the motion started within the kept windows), and that start once
+    // the track is tangent and smooth (the last two whenever). Only the last two
+    // windows must hold 1.5 periods: the last pair gives the reported rate, and the
+    // earlier pairs only veto a trend (checking theirs too left 7 of the quickstart's
+    // decaying runs at conicity 0.02, whose windows hold 2 or 3 sign changes each,
+    // undetermined).
+    let first_kept = WINDOWS as usize - KEPT_WINDOWS;
+    let start = |k: usize| {
+        (run.verdict_start as f64 + ((first_kept + k) as f64) * run.verdict_len as f64) * dt
+    };
+    let rates: Vec<f64> = (0..NEWEST)
+        .rev()
+        .take_while(|&k| k + 2 >= NEWEST || start(k) >= quiet)
+        .map_while(rate)
+        .collect();
     let short = |t: f32| t > 0.0 && t < MIN_TURNS;
-    if short(turns(1)) || short(turns(2)) {
+    if short(turns(NEWEST - 1)) || short(turns(NEWEST)) {
         // Less than 1.5 periods in a window: its peak-to-peak, and so the ratio of two
         // windows', depends on the phase. No rate is read (it had been written, and
         // painted on the growth rate's map beside the judged runs).
@@ -245,15 +307,17 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64) -> Judgement {
         j.growth_rate = None;
         return j;
     }
-    let (Some(g1), Some(g2)) = (g1, g2) else {
+    if rates.len() < 2 {
         // The motion started from nothing (0, or below f32's normal range) within the
-        // judged windows (a track input late in the run): no growth rate to read.
+        // last windows (a track input late in the run): no growth rate to read.
         j.reason = Some("motion_started_late");
         return j;
-    };
-    j.status = if g2 > tol && g1 > -tol {
+    }
+    // A trend only where every judged pair shows it: an oscillation that rises and
+    // falls between windows is sustained, whatever its last pair does.
+    j.status = if rates.iter().all(|&g| g > tol) {
         Status::Growing
-    } else if g2 < -tol && g1 < tol {
+    } else if rates.iter().all(|&g| g < -tol) {
         Status::Decaying
     } else {
         Status::LimitCycle
@@ -335,12 +399,13 @@ mod tests {
     use super::*;
     use crate::physics::accumulators::N_ACCUM;
 
-    fn result(amp: [f32; 3], turns: [f32; 3]) -> VariantResult {
+    /// A run's kept windows: amplitudes and sign-change counts, oldest first.
+    fn result(amp: [f32; KEPT_WINDOWS], turns: [f32; KEPT_WINDOWS]) -> VariantResult {
         let mut accum = [0.0; N_ACCUM];
-        accum[flat::AMP..flat::AMP + 3].copy_from_slice(&amp);
-        accum[flat::TURNS..flat::TURNS + 3].copy_from_slice(&turns);
+        accum[flat::AMP..flat::AMP + KEPT_WINDOWS].copy_from_slice(&amp);
+        accum[flat::TURNS..flat::TURNS + KEPT_WINDOWS].copy_from_slice(&turns);
         // the last window's sign changes 0.125 s apart: 4 Hz
-        accum[flat::TURN_SPAN] = (turns[2] - 1.0) * 0.125;
+        accum[flat::TURN_SPAN] = (turns[KEPT_WINDOWS - 1] - 1.0) * 0.125;
         VariantResult {
             state: [0.0; crate::physics::vehicle::N_STATE],
             modes: [0.0; 4],
@@ -357,8 +422,8 @@ mod tests {
 
     #[test]
     fn growth_rate_is_the_log_ratio_per_window_length() {
-        let r = result([1e-3, 1e-3 * 0.5f32.exp(), 1e-3], [8.0; 3]);
-        let j = judge(&r, &run(), 1e-3, 0.01);
+        let r = result([1e-3, 1e-3, 1e-3, 1e-3 * 0.5f32.exp(), 1e-3], [8.0; 5]);
+        let j = judge(&r, &run(), 1e-3, 0.01, 0.0);
         let g = j.growth_rate.unwrap();
         assert!((g + 0.5).abs() < 1e-6, "{g}");
         assert_eq!(j.status, Status::LimitCycle, "grew then decayed");
@@ -374,7 +439,16 @@ mod tests {
         let dt = 1e-3;
         let normal = f32::MIN_POSITIVE;
         let sub = f32::MIN_POSITIVE / 2.0;
-        let judged = |a: [f32; 3]| judge(&result(a, [8.0; 3]), &run(), dt, 0.01);
+        // the last three kept windows; the two before them far below the floor
+        let judged = |[a, b, c]: [f32; 3]| {
+            judge(
+                &result([1e-30, 1e-30, a, b, c], [8.0; 5]),
+                &run(),
+                dt,
+                0.01,
+                0.0,
+            )
+        };
         // Both judged amplitudes normal, the smallest exactly 2^-126: read.
         let j = judged([1e-30, 4.0 * normal, normal]);
         let g = j.growth_rate.unwrap();
@@ -411,41 +485,186 @@ mod tests {
     #[test]
     fn statuses() {
         let dt = 1e-3;
-        let s = |a: [f32; 3], t: [f32; 3]| judge(&result(a, t), &run(), dt, 0.01).status;
-        assert_eq!(s([4e-3, 2e-3, 1e-3], [6.0; 3]), Status::Decaying);
-        assert_eq!(s([1e-3, 2e-3, 4e-3], [6.0; 3]), Status::Growing);
-        assert_eq!(s([3e-3, 3e-3, 3e-3], [6.0; 3]), Status::LimitCycle);
+        let s = |a: [f32; 5], t: [f32; 5]| judge(&result(a, t), &run(), dt, 0.01, 0.0).status;
+        let halving = [16e-3, 8e-3, 4e-3, 2e-3, 1e-3];
+        assert_eq!(s(halving, [6.0; 5]), Status::Decaying);
+        assert_eq!(
+            s([1e-3, 2e-3, 4e-3, 8e-3, 16e-3], [6.0; 5]),
+            Status::Growing
+        );
+        assert_eq!(s([3e-3; 5], [6.0; 5]), Status::LimitCycle);
         // within the tolerance: 0.5 % per window of 1 s
-        assert_eq!(s([3e-3, 3.015e-3, 3.03e-3], [6.0; 3]), Status::LimitCycle);
-        assert_eq!(s([1e-3, 1e-9, 1e-10], [6.0; 3]), Status::Decaying);
-        assert_eq!(s([0.0, 0.0, 0.0], [0.0; 3]), Status::Decaying, "at rest");
-        // 2 sign changes in the last window: less than 1.5 periods; no rate read
-        assert_eq!(s([4e-3, 2e-3, 1e-3], [6.0, 6.0, 2.0]), Status::Undetermined);
-        for t in [[6.0, 6.0, 2.0], [6.0, 1.0, 6.0]] {
-            let j = judge(&result([4e-3, 2e-3, 1e-3], t), &run(), dt, 0.01);
+        let slow = std::array::from_fn(|k| 3e-3 * 1.005f32.powi(k as i32));
+        assert_eq!(s(slow, [6.0; 5]), Status::LimitCycle);
+        assert_eq!(
+            s([1e-3, 1e-5, 1e-7, 1e-9, 1e-10], [6.0; 5]),
+            Status::Decaying
+        );
+        assert_eq!(s([0.0; 5], [0.0; 5]), Status::Decaying, "at rest");
+        // A trend in every judged pair, not only in the last ones: a rise anywhere in
+        // the kept windows makes a decay a sustained oscillation, a fall a growth.
+        for k in 0..4 {
+            let mut bump = halving;
+            bump[k] = bump[k + 1] / 2.0;
+            assert_eq!(
+                s(bump, [6.0; 5]),
+                Status::LimitCycle,
+                "decays but {k}→{}",
+                k + 1
+            );
+            let mut dip = [1e-3, 2e-3, 4e-3, 8e-3, 16e-3];
+            dip[k] = dip[k + 1] * 2.0;
+            assert_eq!(
+                s(dip, [6.0; 5]),
+                Status::LimitCycle,
+                "grows but {k}→{}",
+                k + 1
+            );
+        }
+        // 2 sign changes in one of the last two windows: less than 1.5 periods; no rate
+        // read
+        assert_eq!(s(halving, [6.0, 6.0, 6.0, 6.0, 2.0]), Status::Undetermined);
+        for k in 3..5 {
+            let mut t = [6.0; 5];
+            t[k] = if k % 2 == 0 { 2.0 } else { 1.0 };
+            let j = judge(&result(halving, t), &run(), dt, 0.01, 0.0);
             assert_eq!(j.reason, Some("window_shorter_than_motion"), "{t:?}");
             assert_eq!(j.growth_rate, None, "{t:?}: a phase-dependent ratio");
             assert_eq!(j.amplitude, Some(1e-3f32 as f64), "{t:?}: as measured");
         }
+        // … in an earlier window: judged (those pairs only veto a trend)
+        for k in 0..3 {
+            let mut t = [6.0; 5];
+            t[k] = 2.0;
+            assert_eq!(s(halving, t), Status::Decaying, "{t:?}");
+        }
         // monotone (no sign change at all) is judged by the ratio
-        assert_eq!(s([4e-3, 2e-3, 1e-3], [0.0; 3]), Status::Decaying);
-        assert_eq!(s([0.0, 0.0, 1e-3], [0.0, 0.0, 6.0]), Status::Undetermined);
-        let mut d = result([0.0; 3], [0.0; 3]);
+        assert_eq!(s(halving, [0.0; 5]), Status::Decaying);
+        assert_eq!(
+            s([0.0, 0.0, 0.0, 0.0, 1e-3], [0.0, 0.0, 0.0, 0.0, 6.0]),
+            Status::Undetermined
+        );
+        // Motion from nothing two windows before the end: judged on the pairs it has.
+        assert_eq!(s([0.0, 0.0, 4e-3, 2e-3, 1e-3], [6.0; 5]), Status::Decaying);
+        assert_eq!(s([0.0, 0.0, 1e-3, 2e-3, 4e-3], [6.0; 5]), Status::Growing);
+        let mut d = result([0.0; 5], [0.0; 5]);
         d.diverged = true;
         assert_eq!(
-            judge(&d, &run(), dt, 0.01),
+            judge(&d, &run(), dt, 0.01, 0.0),
             Judgement::bare(Status::Diverged)
         );
         assert_eq!(
             judge(
-                &result([1e-3; 3], [6.0; 3]),
+                &result([1e-3; 5], [6.0; 5]),
                 &Run::new(7, 0.003, 0.005),
                 dt,
-                0.01
+                0.01,
+                0.0
             )
             .status,
             Status::Undetermined
         );
+    }
+
+    /// Regression (a DCW hunting in bursts was called decaying when its last window fell
+    /// in a lull: 72 of the 146 runs of `dcw-conicity-vs-clutch`'s slice at clutch
+    /// damping 1 kN·m·s/rad called decaying at the default 10.4 s were hunting at 0.1 to
+    /// 8 mm when run 16 times as long). The kept windows of two of them, from their
+    /// `f64` histories (`simulate --from`, docs/reliability.md, "Irregular
+    /// oscillations"): both decay over the last two pairs, both are sustained.
+    #[test]
+    fn regression_a_burst_of_hunting_that_ends_in_a_lull_is_not_decaying() {
+        let tw = 1.30021;
+        let run = Run::new(104_017, 0.003, 0.005);
+        let dt = tw / run.verdict_len as f64;
+        for (variant, amp) in [
+            // conicity 0.05, stick torque 1.48 kN·m: -0.27, +0.66, -0.34, -0.24 1/s
+            (23, [7.728e-3, 5.461e-3, 1.281e-2, 8.187e-3, 5.969e-3]),
+            // conicity 0.332, stick torque 1.94 kN·m: +0.42, 0.00, 0.00, -1.60 1/s
+            (830, [2.873e-3, 4.938e-3, 4.936e-3, 4.956e-3, 6.197e-4]),
+        ] {
+            let j = judge(&result(amp, [8.0; 5]), &run, dt, 0.01, 0.0);
+            assert_eq!(j.status, Status::LimitCycle, "variant {variant}");
+            assert!(
+                j.growth_rate.unwrap() < -0.2,
+                "variant {variant}: the last pair decays"
+            );
+        }
+        // The two that settle decay in every pair, however slowly (conicity 0.061 and
+        // 0.162 at no stick torque, 1.35e-8 and 1.76e-6 m at 10.4 s).
+        for (variant, amp) in [
+            (32, [1.348e-5, 2.289e-6, 4.498e-7, 4.683e-8, 1.352e-8]),
+            (321, [3.06e-6, 2.664e-6, 2.319e-6, 2.02e-6, 1.759e-6]),
+        ] {
+            let j = judge(&result(amp, [8.0; 5]), &run, dt, 0.01, 0.0);
+            assert_eq!(j.status, Status::Decaying, "variant {variant}");
+        }
+    }
+
+    /// A curve's exit re-excites a bogie that had settled on the arc (the
+    /// `metrics::stability_at_speed_columns_match_…` sweep: its solid bogie at conicity
+    /// 0.4 rose from 0.43 to 5.4 mm in the window of the exit, then decayed at −1.2 and
+    /// −2.2 1/s): the pairs that start before the track is quiet are not judged, the
+    /// last two always are.
+    #[test]
+    fn pairs_before_the_track_is_quiet_are_left_out_of_the_trend() {
+        // run(): windows of 1 s from t = 0; the kept ones start at 3, 4, 5, 6 and 7 s.
+        let status = |amp, quiet| judge(&result(amp, [6.0; 5]), &run(), 1e-3, 0.01, quiet).status;
+        let exit = [1e-3, 4e-3, 2e-3, 1e-3, 0.5e-3];
+        assert_eq!(status(exit, 0.0), Status::LimitCycle);
+        assert_eq!(
+            status(exit, 3.0),
+            Status::LimitCycle,
+            "from the window at 3 s"
+        );
+        assert_eq!(status(exit, 3.5), Status::Decaying);
+        assert_eq!(status(exit, 1e9), Status::Decaying, "the last two pairs");
+        let late = [4e-3, 2e-3, 1e-3, 2e-3, 4e-3];
+        assert_eq!(status(late, 1e9), Status::Growing, "the last two pairs");
+        assert_eq!(
+            status(late, 4.0),
+            Status::LimitCycle,
+            "from the window at 4 s"
+        );
+    }
+
+    /// `quiet_from`: the rear wheelset past the curve's end and past the bump, at the
+    /// speed; 0 on tangent, smooth track.
+    #[test]
+    fn the_track_is_quiet_once_the_rear_wheelset_has_passed_its_last_input() {
+        let mut p = crate::presets::params("cho-kwak-2012").unwrap();
+        p.set_text("vehicle", "bogie").unwrap();
+        p.set(P::Speed, 20.0).unwrap();
+        assert_eq!(quiet_from(&p), 0.0, "tangent, smooth track");
+        for (k, v) in [
+            ("track.radius", "400 m"),
+            ("track.lead_in", "5 m"),
+            ("track.entry_transition", "20 m"),
+            ("track.curve_length", "200 m"),
+            ("track.exit_transition", "15 m"),
+        ] {
+            p.set_text(k, v).unwrap();
+        }
+        // The bogie's rear wheelset runs a semi wheelbase behind its centre.
+        let a = p.get(P::SemiWheelbase);
+        let want = (5.0 + 20.0 + 200.0 + 15.0 + a) / 20.0;
+        assert!(
+            (quiet_from(&p) - want).abs() < 1e-12,
+            "{} vs {want}",
+            quiet_from(&p)
+        );
+        // A bump after the curve ends later.
+        p.set_text("irregularity.amplitude", "2 mm").unwrap();
+        p.set_text("irregularity.start", "300 m").unwrap();
+        p.set_text("irregularity.length", "12 m").unwrap();
+        let want = (312.0 + a) / 20.0;
+        assert!(
+            (quiet_from(&p) - want).abs() < 1e-12,
+            "{} vs {want}",
+            quiet_from(&p)
+        );
+        p.set_text("track.radius", "0").unwrap();
+        assert!((quiet_from(&p) - want).abs() < 1e-12, "the bump alone");
     }
 
     #[test]

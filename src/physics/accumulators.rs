@@ -11,11 +11,18 @@
 //! for each the accumulators keep every wheelset's largest and smallest y (the
 //! oscillation amplitude is half the peak-to-peak, so a steady curving offset does not
 //! count) and the number of sign changes of wheelset 1's lateral velocity (two per
-//! period of the motion). The last three windows' values are kept, oldest first.
+//! period of the motion). The last [`KEPT_WINDOWS`] windows' values are kept, oldest
+//! first.
 
 use super::dynamics::Probe;
 use super::real::Real;
 use super::vehicle::{ws, Shape, Vehicle, MAX_WS, N_STATE, WS_STRIDE};
+
+/// Completed verdict windows whose amplitude and sign-change count are kept: the
+/// verdict reads a trend only where it holds over each of the last `KEPT_WINDOWS − 1`
+/// window pairs ([`crate::verdict`]; why four pairs and not one or two: docs/reliability.md,
+/// "Irregular oscillations").
+pub const KEPT_WINDOWS: usize = 5;
 
 /// Running accumulators of one variant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,12 +53,12 @@ pub struct Accum<R> {
     pub osc_max: [R; MAX_WS],
     /// Smallest y of each wheelset in the current verdict window [m].
     pub osc_min: [R; MAX_WS],
-    /// Oscillation amplitude of the last three completed verdict windows, oldest first:
-    /// half the peak-to-peak y, largest over the wheelsets [m].
-    pub amp: [R; 3],
-    /// Sign changes of wheelset 1's lateral velocity in the last three completed
-    /// verdict windows, oldest first.
-    pub turns: [R; 3],
+    /// Oscillation amplitude of the last [`KEPT_WINDOWS`] completed verdict windows,
+    /// oldest first: half the peak-to-peak y, largest over the wheelsets [m].
+    pub amp: [R; KEPT_WINDOWS],
+    /// Sign changes of wheelset 1's lateral velocity in the last [`KEPT_WINDOWS`]
+    /// completed verdict windows, oldest first.
+    pub turns: [R; KEPT_WINDOWS],
     /// Sign changes of wheelset 1's lateral velocity so far in the current window.
     pub turn_count: R,
     /// 1 while wheelset 1's lateral velocity is negative, else 0.
@@ -61,7 +68,7 @@ pub struct Accum<R> {
     /// Time of the latest sign change in the current verdict window [s].
     pub t_last_turn: R,
     /// Time from the first to the last sign change in the last completed window [s]
-    /// (with `turns[2]`, the frequency: (turns − 1) / (2 span)).
+    /// (with the last entry of `turns`, the frequency: (turns − 1) / (2 span)).
     pub turn_span: R,
     /// Largest wheel-load reduction ΔQ/P = 1 − Q/P of either wheel of each wheelset [1]
     /// (0 without load transfer).
@@ -183,8 +190,8 @@ impl<R: Real> Accum<R> {
             n_window: R::c(0.0),
             osc_max: z,
             osc_min: z,
-            amp: [R::c(0.0); 3],
-            turns: [R::c(0.0); 3],
+            amp: [R::c(0.0); KEPT_WINDOWS],
+            turns: [R::c(0.0); KEPT_WINDOWS],
             turn_count: R::c(0.0),
             vy_sign: R::c(0.0),
             t_first_turn: R::c(0.0),
@@ -238,12 +245,12 @@ impl<R: Real> Default for Accum<R> {
 }
 
 /// Number of accumulator scalars in the flat layout of [`Accum::to_flat`].
-pub const N_ACCUM: usize = 25 * MAX_WS + 3 + 11;
+pub const N_ACCUM: usize = 25 * MAX_WS + 3 + 2 * KEPT_WINDOWS + 5;
 
 /// Offsets of the groups in the flat layout of [`Accum::to_flat`] (one per wheelset
 /// where the group has [`MAX_WS`] entries).
 pub mod flat {
-    use super::MAX_WS;
+    use super::{KEPT_WINDOWS, MAX_WS};
     /// Peak |y| over the metrics window.
     pub const PEAK_Y: usize = 0;
     /// Σ y² over the metrics window.
@@ -268,57 +275,59 @@ pub mod flat {
     pub const OSC_MAX: usize = 7 * MAX_WS + 3;
     /// Smallest y in the current verdict window.
     pub const OSC_MIN: usize = 8 * MAX_WS + 3;
-    /// Amplitudes of the last three verdict windows, oldest first.
+    /// Amplitudes of the last [`KEPT_WINDOWS`] verdict windows, oldest first.
     pub const AMP: usize = 9 * MAX_WS + 3;
-    /// Sign changes of wheelset 1's lateral velocity in the last three windows.
-    pub const TURNS: usize = 9 * MAX_WS + 6;
+    /// Sign changes of wheelset 1's lateral velocity in the last [`KEPT_WINDOWS`]
+    /// windows, oldest first.
+    pub const TURNS: usize = AMP + KEPT_WINDOWS;
     /// Sign changes in the current window.
-    pub const TURN_COUNT: usize = 9 * MAX_WS + 9;
+    pub const TURN_COUNT: usize = TURNS + KEPT_WINDOWS;
     /// Sign of wheelset 1's lateral velocity at the last sample.
-    pub const VY_SIGN: usize = 9 * MAX_WS + 10;
+    pub const VY_SIGN: usize = TURN_COUNT + 1;
     /// Time of the first sign change in the current window.
-    pub const T_FIRST_TURN: usize = 9 * MAX_WS + 11;
+    pub const T_FIRST_TURN: usize = TURN_COUNT + 2;
     /// Time of the latest sign change in the current window.
-    pub const T_LAST_TURN: usize = 9 * MAX_WS + 12;
+    pub const T_LAST_TURN: usize = TURN_COUNT + 3;
     /// First-to-last sign change span of the last completed window.
-    pub const TURN_SPAN: usize = 9 * MAX_WS + 13;
+    pub const TURN_SPAN: usize = TURN_COUNT + 4;
     /// Largest wheel-load reduction ΔQ/P.
-    pub const MAX_UNLOAD: usize = 9 * MAX_WS + 14;
+    pub const MAX_UNLOAD: usize = TURN_COUNT + 5;
     /// Steps on the arc.
-    pub const ARC_N: usize = 10 * MAX_WS + 14;
+    pub const ARC_N: usize = MAX_UNLOAD + MAX_WS;
     /// Σ frictional power on the arc, left wheels.
-    pub const ARC_POWER_L: usize = 11 * MAX_WS + 14;
+    pub const ARC_POWER_L: usize = MAX_UNLOAD + 2 * MAX_WS;
     /// Σ frictional power on the arc, right wheels.
-    pub const ARC_POWER_R: usize = 12 * MAX_WS + 14;
+    pub const ARC_POWER_R: usize = MAX_UNLOAD + 3 * MAX_WS;
     /// Σ load ratio on the arc, left wheels.
-    pub const ARC_LOAD_L: usize = 13 * MAX_WS + 14;
+    pub const ARC_LOAD_L: usize = MAX_UNLOAD + 4 * MAX_WS;
     /// Σ load ratio on the arc, right wheels.
-    pub const ARC_LOAD_R: usize = 14 * MAX_WS + 14;
+    pub const ARC_LOAD_R: usize = MAX_UNLOAD + 5 * MAX_WS;
     /// Σ wheelset lateral force on the arc.
-    pub const ARC_H: usize = 15 * MAX_WS + 14;
+    pub const ARC_H: usize = MAX_UNLOAD + 6 * MAX_WS;
     /// Σ attack angle on the arc.
-    pub const ARC_PSI: usize = 16 * MAX_WS + 14;
+    pub const ARC_PSI: usize = MAX_UNLOAD + 7 * MAX_WS;
     /// Largest track-shifting force.
-    pub const MAX_SUM_Y: usize = 17 * MAX_WS + 14;
+    pub const MAX_SUM_Y: usize = MAX_UNLOAD + 8 * MAX_WS;
     /// Largest |attack angle|.
-    pub const MAX_PSI: usize = 18 * MAX_WS + 14;
+    pub const MAX_PSI: usize = MAX_UNLOAD + 9 * MAX_WS;
     /// |Attack angle| at the largest Y/Q.
-    pub const PSI_AT_QP: usize = 19 * MAX_WS + 14;
+    pub const PSI_AT_QP: usize = MAX_UNLOAD + 10 * MAX_WS;
     /// Steps with the clutch slipping.
-    pub const SLIP_N: usize = 20 * MAX_WS + 14;
+    pub const SLIP_N: usize = MAX_UNLOAD + 11 * MAX_WS;
     /// Largest |control torque|.
-    pub const MAX_CONTROL: usize = 21 * MAX_WS + 14;
+    pub const MAX_CONTROL: usize = MAX_UNLOAD + 12 * MAX_WS;
     /// Σ control torque².
-    pub const SUMSQ_CONTROL: usize = 22 * MAX_WS + 14;
+    pub const SUMSQ_CONTROL: usize = MAX_UNLOAD + 13 * MAX_WS;
     /// Σ contact point position on the arc, left wheels.
-    pub const ARC_POS_L: usize = 23 * MAX_WS + 14;
+    pub const ARC_POS_L: usize = MAX_UNLOAD + 14 * MAX_WS;
     /// Σ contact point position on the arc, right wheels.
-    pub const ARC_POS_R: usize = 24 * MAX_WS + 14;
+    pub const ARC_POS_R: usize = MAX_UNLOAD + 15 * MAX_WS;
 }
 
 impl<R: Real> Accum<R> {
     /// Flat layout: peak_y, sumsq_y, max_dw, max_q, max_qp, energy_l, energy_r (4 each),
-    /// then t_cross, above, n_window, then osc_max, osc_min (4 each), amp (3), turns (3),
+    /// then t_cross, above, n_window, then osc_max, osc_min (4 each), amp, turns
+    /// ([`KEPT_WINDOWS`] each),
     /// turn_count, vy_sign, t_first_turn, t_last_turn, turn_span, then max_unload and
     /// the curving groups arc_n … slip_n (4 each, [`CURVE_GROUPS`]) (offsets in [`flat`]).
     /// The GPU buffers use the same order.
@@ -341,8 +350,8 @@ impl<R: Real> Accum<R> {
         out[flat::N_WINDOW] = self.n_window;
         out[flat::OSC_MAX..flat::OSC_MAX + MAX_WS].copy_from_slice(&self.osc_max);
         out[flat::OSC_MIN..flat::OSC_MIN + MAX_WS].copy_from_slice(&self.osc_min);
-        out[flat::AMP..flat::AMP + 3].copy_from_slice(&self.amp);
-        out[flat::TURNS..flat::TURNS + 3].copy_from_slice(&self.turns);
+        out[flat::AMP..flat::AMP + KEPT_WINDOWS].copy_from_slice(&self.amp);
+        out[flat::TURNS..flat::TURNS + KEPT_WINDOWS].copy_from_slice(&self.turns);
         out[flat::TURN_COUNT] = self.turn_count;
         out[flat::VY_SIGN] = self.vy_sign;
         out[flat::T_FIRST_TURN] = self.t_first_turn;
@@ -364,7 +373,7 @@ impl<R: Real> Accum<R> {
             std::array::from_fn(|i| f[base + i])
         }
         let g = |base| take::<R, MAX_WS>(f, base);
-        let three = |base| take::<R, 3>(f, base);
+        let kept = |base| take::<R, KEPT_WINDOWS>(f, base);
         Accum {
             peak_y: g(flat::PEAK_Y),
             sumsq_y: g(flat::SUMSQ_Y),
@@ -378,8 +387,8 @@ impl<R: Real> Accum<R> {
             n_window: f[flat::N_WINDOW],
             osc_max: g(flat::OSC_MAX),
             osc_min: g(flat::OSC_MIN),
-            amp: three(flat::AMP),
-            turns: three(flat::TURNS),
+            amp: kept(flat::AMP),
+            turns: kept(flat::TURNS),
             turn_count: f[flat::TURN_COUNT],
             vy_sign: f[flat::VY_SIGN],
             t_first_turn: f[flat::T_FIRST_TURN],
@@ -429,10 +438,10 @@ pub fn accum_names() -> Vec<(String, &'static str)> {
             out.push((format!("ws{}.{name}", i + 1), unit));
         }
     }
-    for k in 0..3 {
+    for k in 0..KEPT_WINDOWS {
         out.push((format!("amp[{k}]"), "m"));
     }
-    for k in 0..3 {
+    for k in 0..KEPT_WINDOWS {
         out.push((format!("turns[{k}]"), "1"));
     }
     out.push(("turn_count".into(), "1"));
@@ -567,9 +576,13 @@ pub fn accumulate<R: Real, S: Shape>(
     a.t_last_turn = R::select_lt(half, turned, t, a.t_last_turn);
     a.turn_count = count + turned;
     a.vy_sign = sign;
-    // Closing a window shifts the last three windows' values.
-    let (amp0, amp1) = (a.amp[1], a.amp[2]);
-    a.amp[2] = crate::choose!(
+    // Closing a window shifts the kept windows' values (oldest out, this one in last).
+    let newest = KEPT_WINDOWS - 1;
+    for k in 0..newest {
+        a.amp[k] = crate::choose!(R, last, a.amp[k + 1], a.amp[k]);
+        a.turns[k] = crate::choose!(R, last, a.turns[k + 1], a.turns[k]);
+    }
+    a.amp[newest] = crate::choose!(
         R,
         last,
         {
@@ -579,14 +592,9 @@ pub fn accumulate<R: Real, S: Shape>(
             });
             amp * R::c(0.5)
         },
-        a.amp[2]
+        a.amp[newest]
     );
-    a.amp[1] = crate::choose!(R, last, amp1, a.amp[1]);
-    a.amp[0] = crate::choose!(R, last, amp0, a.amp[0]);
-    let (turns0, turns1) = (a.turns[1], a.turns[2]);
-    a.turns[2] = crate::choose!(R, last, a.turn_count, a.turns[2]);
-    a.turns[1] = crate::choose!(R, last, turns1, a.turns[1]);
-    a.turns[0] = crate::choose!(R, last, turns0, a.turns[0]);
+    a.turns[newest] = crate::choose!(R, last, a.turn_count, a.turns[newest]);
     a.turn_span = crate::choose!(R, last, a.t_last_turn - a.t_first_turn, a.turn_span);
 }
 

@@ -390,7 +390,7 @@ fn judge_all(
     Ok(res
         .iter()
         .zip(ps)
-        .map(|(r, p)| verdict::judge(r, &run, p.get(P::TimeStep), sc.growth_tolerance))
+        .map(|(r, p)| verdict::judge_variant(r, &run, p, sc.growth_tolerance))
         .collect())
 }
 

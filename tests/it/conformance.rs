@@ -140,9 +140,8 @@ pub fn diverging_variant_is_flagged_and_others_unaffected(b: &mut dyn Backend) {
         alone[0].state.map(f32::to_bits),
         mixed[1].state.map(f32::to_bits)
     );
-    let dt = stable.get(P::TimeStep);
     let tol = railsweep::verdict::DEFAULT_GROWTH_TOLERANCE;
-    let status = |r| railsweep::verdict::judge(r, &run, dt, tol).status;
+    let status = |r| railsweep::verdict::judge_variant(r, &run, &stable, tol).status;
     assert_eq!(status(&mixed[0]), railsweep::verdict::Status::Diverged);
     assert_ne!(status(&mixed[1]), railsweep::verdict::Status::Diverged);
 }
@@ -166,7 +165,7 @@ pub fn windowed_peak_matches_oracle(b: &mut dyn Backend) {
     println!("peak |y1| over the window: batch {got:.6e} m, f64 oracle {peak:.6e} m");
     assert!(peak > 0.009, "the case hunts into the flange");
     assert!((got - peak).abs() < 1e-3 * peak);
-    let j = railsweep::verdict::judge(&r[0], &run, p.get(P::TimeStep), 0.01);
+    let j = railsweep::verdict::judge_variant(&r[0], &run, &p, 0.01);
     assert_eq!(j.status.unstable(), Some(true), "{j:?}");
 }
 
@@ -328,12 +327,7 @@ pub fn linear_verdict_agrees_with_eigenvalues(b: &mut dyn Backend) {
         let what = railsweep::consistency::describe(p);
         let sigma = stability::modes(p, speed).unwrap()[0].real;
         let crit = stability::critical_speed(p, 1.0, 150.0).unwrap();
-        let j = verdict::judge(
-            r,
-            &run,
-            p.get(P::TimeStep),
-            verdict::DEFAULT_GROWTH_TOLERANCE,
-        );
+        let j = verdict::judge_variant(r, &run, p, verdict::DEFAULT_GROWTH_TOLERANCE);
         *counts.entry(j.status.name()).or_insert(0) += 1;
         if crit
             .critical_speed_m_s

@@ -688,7 +688,7 @@ fn verdict_windows_match_the_time_history() {
     // history (`simulate::run`, every step): an independent implementation of the
     // window bookkeeping, on the same trajectory, so they must agree to rounding.
     use railsweep::engine::Run;
-    use railsweep::physics::accumulators::flat;
+    use railsweep::physics::accumulators::{flat, KEPT_WINDOWS};
     let cases: [&[(&str, &str)]; 3] = [
         &[("vehicle", "bogie"), ("speed", "25")],
         &[
@@ -732,7 +732,10 @@ fn verdict_windows_match_the_time_history() {
                 s0 + w * len..s0 + (w + 1) * len
             }
         };
-        for (slot, w) in [(0, 5), (1, 6), (2, 7)] {
+        // The kept windows are the last KEPT_WINDOWS of the 8, oldest first.
+        let newest = KEPT_WINDOWS - 1;
+        for slot in 0..KEPT_WINDOWS {
+            let w = 8 - KEPT_WINDOWS + slot;
             let rows = &h.rows[window(w)];
             let amp = (0..n_ws)
                 .map(|i| {
@@ -761,7 +764,7 @@ fn verdict_windows_match_the_time_history() {
                 changes.len() as f64,
                 "{kv:?} window {w}: sign changes"
             );
-            if slot == 2 && changes.len() >= 2 {
+            if slot == newest && changes.len() >= 2 {
                 let span = (changes[changes.len() - 1] - changes[0]) as f64 * dt;
                 assert!(
                     (a[flat::TURN_SPAN] - span).abs() < 1e-9,
@@ -770,14 +773,15 @@ fn verdict_windows_match_the_time_history() {
                 );
             }
         }
+        let kept = |base: usize| -> Vec<String> {
+            (0..KEPT_WINDOWS)
+                .map(|k| format!("{:.4e}", a[base + k]))
+                .collect()
+        };
         println!(
-            "{kv:?}: amplitudes {:.4e} {:.4e} {:.4e} m, sign changes {} {} {}",
-            a[flat::AMP],
-            a[flat::AMP + 1],
-            a[flat::AMP + 2],
-            a[flat::TURNS],
-            a[flat::TURNS + 1],
-            a[flat::TURNS + 2]
+            "{kv:?}: amplitudes {} m, sign changes {}",
+            kept(flat::AMP).join(" "),
+            kept(flat::TURNS).join(" ")
         );
     }
 }

@@ -572,12 +572,7 @@ fn quickstart_rows_are_what_the_library_computes_and_diverged_ones_are_empty() {
         let p = sweep.variant(i as u64);
         let v = Vehicle::<f32>::from_params(&p).unwrap();
         let r = integrate_variant(&v, &run);
-        let j = verdict::judge(
-            &r,
-            &run,
-            p.get(railsweep::params::P::TimeStep),
-            sweep.scenario.growth_tolerance,
-        );
+        let j = verdict::judge_variant(&r, &run, &p, sweep.scenario.growth_tolerance);
         let cells: Vec<String> = railsweep::scenario::stability_at_speed::cells(
             &r,
             &j,
@@ -861,4 +856,86 @@ fn kill_9_mid_curving_run_then_resume_gives_the_same_bytes_of_both_csv_files() {
     dir.write("sweep.toml", &sweep);
     kill_9_then_resume_gives_the_same_bytes(&dir, "1", 25, &["variants.csv", "wheels.csv"]);
     assert!(dir.join("OUT/npy/wheels/tgamma.npy").is_file());
+}
+
+/// Regression (a DCW hunting in bursts was called decaying when its last window fell in
+/// a lull): variants of `dcw-conicity-vs-clutch`'s slice at clutch damping
+/// 1 kN·m·s/rad (Wu's DCW bogie, no slip torque, 120 km/h), each judged at the slice's
+/// default length (10.4 s) and in a run 16 times as long, the independent answer: a
+/// variant called decaying at the default length must have settled below 0.1 µm by
+/// then, and one still hunting then must not have been called decaying. Judged on the
+/// last two pairs of windows (the rule until 2026-12-25), all 18 were called decaying at
+/// the default length, and 13 of them hunt at 2 to 15 mm in the long run
+/// (docs/reliability.md, "Irregular oscillations").
+#[test]
+fn regression_a_dcw_hunting_in_bursts_is_not_called_decaying() {
+    use railsweep::engine::{cpu::CpuBackend, Backend, Run};
+    use railsweep::params::P;
+    use railsweep::physics::Vehicle;
+    use railsweep::verdict::{self, Status};
+    // The slice's grid: conicity 0.05 to 0.4 by stick torque 0 to 2 kN·m, 32 × 32.
+    let variants = [
+        23, 36, 52, 53, 54, 124, 190, 213, 424, 443, 479, 682, 830, 32, 321, 353, 417, 576,
+    ];
+    let ps: Vec<_> = variants
+        .iter()
+        .map(|&i| {
+            let mut p = railsweep::presets::params("wu-dcw-2014").unwrap();
+            for (k, v) in [
+                ("wheelset.kind", "dcw"),
+                ("clutch.stiffness", "60 kN*m/rad"),
+                ("track.radius", "0"),
+                ("clutch.slip_torque", "0"),
+                ("clutch.damping", "1 kN*m*s/rad"),
+                ("speed", "120 km/h"),
+            ] {
+                p.set_text(k, v).unwrap();
+            }
+            p.set(P::Conicity, 0.05 + (i / 32) as f64 * 0.35 / 31.0)
+                .unwrap();
+            p.set(P::ClutchStickTorque, (i % 32) as f64 * 2000.0 / 31.0)
+                .unwrap();
+            p
+        })
+        .collect();
+    let vehicles: Vec<_> = ps
+        .iter()
+        .map(|p| Vehicle::<f32>::from_params(p).unwrap())
+        .collect();
+    let dt = ps[0].get(P::TimeStep);
+    let judged = |steps: u32| {
+        let run = Run::new(steps, 0.003, 0.005);
+        let res = CpuBackend::default()
+            .run(&vehicles, &run, &mut |_| {})
+            .unwrap();
+        res.iter()
+            .map(|r| verdict::judge(r, &run, dt, 0.01, 0.0))
+            .collect::<Vec<_>>()
+    };
+    let default_steps = 104_017;
+    let (short, long) = (judged(default_steps), judged(16 * default_steps));
+    let (mut settled, mut hunting) = (0, 0);
+    for ((i, s), l) in variants.iter().zip(&short).zip(&long) {
+        println!(
+            "variant {i}: {} at 10.4 s (amplitude {:.3e} m), {} at 166.4 s (amplitude {:.3e} m)",
+            s.status.name(),
+            s.amplitude.unwrap_or(f64::NAN),
+            l.status.name(),
+            l.amplitude.unwrap_or(f64::NAN)
+        );
+        let settles = l.amplitude.is_some_and(|a| a < verdict::AMPLITUDE_FLOOR);
+        if s.status == Status::Decaying {
+            assert!(settles, "variant {i}: decaying at 10.4 s, {l:?} at 166.4 s");
+        }
+        if settles {
+            settled += 1;
+        } else if l.status == Status::LimitCycle {
+            hunting += 1;
+            assert_ne!(s.status, Status::Decaying, "variant {i}");
+        }
+    }
+    assert!(
+        settled >= 4 && hunting >= 12,
+        "{settled} settle, {hunting} hunt"
+    );
 }
