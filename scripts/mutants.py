@@ -19,10 +19,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # (id, file, old, new, test filters)
 ISSUE7 = [
-    ("verdict-growing-or", "src/verdict.rs", "g2 > tol && g1 > -tol", "g2 > tol || g1 > -tol", ["verdict::", "linear_verdict"]),
-    ("verdict-decay-sign", "src/verdict.rs", "g2 < -tol && g1 < tol", "g2 < tol && g1 < tol", ["verdict::", "linear_verdict"]),
+    ("verdict-growing-any", "src/verdict.rs", "j.status = if rates.iter().all(|&g| g > tol) {", "j.status = if rates.iter().any(|&g| g > tol) {", ["verdict::", "linear_verdict"]),
+    ("verdict-decay-sign", "src/verdict.rs", "} else if rates.iter().all(|&g| g < -tol) {", "} else if rates.iter().all(|&g| g < tol) {", ["verdict::", "linear_verdict"]),
     ("verdict-ratio-flipped", "src/verdict.rs", "(b / a).ln() / tw", "(a / b).ln() / tw", ["verdict::", "linear_verdict"]),
-    ("verdict-short-window-dropped", "src/verdict.rs", "short(turns(1)) || short(turns(2))", "short(turns(1))", ["verdict::"]),
+    ("verdict-short-window-dropped", "src/verdict.rs", "short(turns(NEWEST - 1)) || short(turns(NEWEST))", "short(turns(NEWEST - 1))", ["verdict::"]),
     ("verdict-bogie-wavelength-dropped", "src/verdict.rs", "(1.0 + a * a / (b * b)).sqrt()\n", "1.0\n", ["verdict::"]),
     ("verdict-floor-dropped", "src/verdict.rs", "a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR", "a1 < 0.0 && a2 < 0.0", ["verdict::", "linear_verdict"]),
     ("accum-min-is-max", "src/physics/accumulators.rs", "a.osc_min[i] = a.osc_min[i].min(y);", "a.osc_min[i] = a.osc_min[i].max(y);", ["verdict_windows_match", "conformance::cpu::"]),
