@@ -27,9 +27,10 @@
 //! * Why four pairs: a DCW whose clutch sticks and slips hunts in bursts, its amplitude
 //!   rising and collapsing over several windows. Judged on the last two pairs (g₆ and
 //!   g₇, the rule until 2026-12-25), 72 of the 146 runs of `dcw-conicity-vs-clutch`'s
-//!   slice at 1 kN·m·s/rad called decaying at the default 10.4 s were hunting at 0.1 to
-//!   8 mm when run 16 times as long; every one of the four pairs decays in none of them
-//!   and in all 74 that do settle (docs/reliability.md, "Irregular oscillations").
+//!   slice at 1 kN·m·s/rad called decaying at the default 10.4 s (0.1 to 8 mm then)
+//!   were still hunting when run 16 times as long. None of them decays in each of its
+//!   last four pairs; all 74 that do settle do (docs/reliability.md, "Irregular
+//!   oscillations").
 //!
 //! Unstable means growing, limit_cycle or diverged. The run must be long enough for
 //! the slowest motion it judges: [`reference_period`] estimates the slowest period of a
@@ -568,8 +569,8 @@ mod tests {
 
     /// Regression (a DCW hunting in bursts was called decaying when its last window fell
     /// in a lull: 72 of the 146 runs of `dcw-conicity-vs-clutch`'s slice at clutch
-    /// damping 1 kN·m·s/rad called decaying at the default 10.4 s were hunting at 0.1 to
-    /// 8 mm when run 16 times as long). The kept windows of two of them, from their
+    /// damping 1 kN·m·s/rad called decaying at the default 10.4 s, at 0.1 to 8 mm then,
+    /// were still hunting when run 16 times as long). The kept windows of two of them, from their
     /// `f64` histories (`simulate --from`, docs/reliability.md, "Irregular
     /// oscillations"): both decay over the last two pairs, both are sustained.
     #[test]
