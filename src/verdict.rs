@@ -224,10 +224,14 @@ pub fn judge_variant(r: &VariantResult, run: &Run, p: &Params, tol: f64) -> Judg
 /// had settled on the arc, `metrics::stability_at_speed_columns_match_…`'s variants),
 /// not the vehicle's.
 pub fn quiet_from(p: &Params) -> f64 {
+    // Tangent, smooth track (most sweeps): no vehicle to build.
+    if !config_of(p).track {
+        return 0.0;
+    }
     let Ok(veh) = Vehicle::<f64>::from_params(p) else {
         return 0.0;
     };
-    if !veh.config.track || veh.v <= 0.0 {
+    if veh.v <= 0.0 {
         return 0.0;
     }
     let t = &veh.track;
@@ -591,8 +595,8 @@ mod tests {
                 "variant {variant}: the last pair decays"
             );
         }
-        // The two that settle decay in every pair, however slowly (conicity 0.061 and
-        // 0.162 at no stick torque, 1.35e-8 and 1.76e-6 m at 10.4 s).
+        // The two that settle decay in every pair, however slowly (conicity 0.061 at
+        // stick torque 0 and 0.163 at 65 N·m, 1.35e-8 and 1.76e-6 m at 10.4 s).
         for (variant, amp) in [
             (32, [1.348e-5, 2.289e-6, 4.498e-7, 4.683e-8, 1.352e-8]),
             (321, [3.06e-6, 2.664e-6, 2.319e-6, 2.02e-6, 1.759e-6]),

@@ -172,8 +172,9 @@ pub const SPEC: super::ScenarioSpec = super::ScenarioSpec {
             // (`verdict::RESOLVED_AMPLITUDE`); its status, decaying, would not say why.
             empty: Some("decayed below f32's normal range"),
             // A limit cycle's amplitude is bounded: its last two windows' ratio is the
-            // beating of a steady or irregular hunt (-1.4 to +1.3 1/s over `dcw-conicity-vs-clutch`'s
-            // 929), which painted as a rate read as strong decay or growth.
+            // beating of a steady or irregular hunt (-1.4 to +1.3 1/s over
+            // `dcw-conicity-vs-clutch`'s 929), which painted as a rate read as strong
+            // decay or growth.
             hatched: &[Status::Diverged, Status::LimitCycle],
             title_speed: super::TitleSpeed::AtSpeed,
             boundary: Some(VERDICT_BOUNDARY),

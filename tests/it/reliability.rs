@@ -912,6 +912,8 @@ fn regression_a_dcw_hunting_in_bursts_is_not_called_decaying() {
             .map(|r| verdict::judge(r, &run, dt, 0.01, 0.0))
             .collect::<Vec<_>>()
     };
+    // The length `run` derives for the whole slice (its manifest's `steps`: the longest
+    // `verdict::min_duration` over the 1,024 variants, 10.4 s at 0.1 ms).
     let default_steps = 104_017;
     let (short, long) = (judged(default_steps), judged(16 * default_steps));
     let (mut settled, mut hunting) = (0, 0);
