@@ -194,6 +194,12 @@ pub struct Judgement {
     /// f = (n − 1) / (2 (t_n − t₁)) [Hz]; `None` when diverged, with fewer than two, or
     /// when the amplitude is below [`RESOLVED_AMPLITUDE`].
     pub frequency: Option<f64>,
+    /// The spread of the judged pairs' growth rates, max − min of g₄ … g₇ (fewer where
+    /// the track was not yet quiet, [`quiet_from`]) [1/s]: about 0 for an exponential
+    /// decay or growth and for a steady limit cycle, large for an irregular hunt (a DCW
+    /// clutch sticking and slipping). `None` where `growth_rate` is, and with fewer than
+    /// two judged pairs.
+    pub rate_spread: Option<f64>,
     /// Why the status is `undetermined` (a code for the `reason` column).
     pub reason: Option<&'static str>,
 }
@@ -206,6 +212,7 @@ impl Judgement {
             growth_rate: None,
             amplitude: None,
             frequency: None,
+            rate_spread: None,
             reason: None,
         }
     }
@@ -281,12 +288,9 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64, quiet: f64) -> Jud
         // n sign changes span n − 1 half periods.
         frequency: (turns(NEWEST) >= 2.0 && span > 0.0 && resolved(a2))
             .then(|| (turns(NEWEST) as f64 - 1.0) / (2.0 * span)),
+        rate_spread: None,
         reason: None,
     };
-    if a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR {
-        j.status = Status::Decaying;
-        return j;
-    }
     // The judged pairs: the last ones whose amplitudes are resolved, newest first (all
     // of them unless the motion started within the kept windows), and that start once
     // the track is tangent and smooth (the last two whenever). Only the last two
@@ -303,6 +307,18 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64, quiet: f64) -> Jud
         .take_while(|&k| k + 2 >= NEWEST || start(k) >= quiet)
         .map_while(rate)
         .collect();
+    if rates.len() >= 2 && j.growth_rate.is_some() {
+        let (lo, hi) = rates
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &g| {
+                (lo.min(g), hi.max(g))
+            });
+        j.rate_spread = Some(hi - lo);
+    }
+    if a1 < AMPLITUDE_FLOOR && a2 < AMPLITUDE_FLOOR {
+        j.status = Status::Decaying;
+        return j;
+    }
     let short = |t: f32| t > 0.0 && t < MIN_TURNS;
     if short(turns(NEWEST - 1)) || short(turns(NEWEST)) {
         // Less than 1.5 periods in a window: its peak-to-peak, and so the ratio of two
@@ -310,6 +326,7 @@ pub fn judge(r: &VariantResult, run: &Run, dt: f64, tol: f64, quiet: f64) -> Jud
         // painted on the growth rate's map beside the judged runs).
         j.reason = Some("window_shorter_than_motion");
         j.growth_rate = None;
+        j.rate_spread = None;
         return j;
     }
     if rates.len() < 2 {
@@ -604,6 +621,58 @@ mod tests {
             let j = judge(&result(amp, [8.0; 5]), &run, dt, 0.01, 0.0);
             assert_eq!(j.status, Status::Decaying, "variant {variant}");
         }
+    }
+
+    /// `rate_spread`: max − min of the judged pairs' rates, ln(Aₖ₊₁/Aₖ)/T_w in closed
+    /// form; only the pairs the trend is judged on, and none where no rate is read.
+    #[test]
+    fn the_rate_spread_is_that_of_the_judged_pairs() {
+        // run(): windows of 1 s (T_w = 1 s); the kept ones start at 3, 4, 5, 6 and 7 s.
+        let judged = |amp, turns, quiet| judge(&result(amp, turns), &run(), 1e-3, 0.01, quiet);
+        // The rate of a pair of f32 amplitudes, in f64, over T_w = 1 s.
+        let g = |a: f32, b: f32| (b as f64 / a as f64).ln();
+        let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-12);
+        // Exponential decay at 0.7 1/s: the same rate in every pair, to f32's rounding.
+        let e = |k: i32| (1e-3 * (-0.7 * k as f64).exp()) as f32;
+        let j = judged([e(0), e(1), e(2), e(3), e(4)], [6.0; 5], 0.0);
+        assert_eq!(j.status, Status::Decaying);
+        assert!(j.rate_spread.unwrap() < 1e-6, "{j:?}");
+        // Bursts: rates ln 4, ln 1/2, ln 1/2, ln 3 (1/s).
+        let burst = [1e-3f32, 4e-3, 2e-3, 1e-3, 3e-3];
+        let j = judged(burst, [6.0; 5], 0.0);
+        assert_eq!(j.status, Status::LimitCycle);
+        let half = g(4e-3, 2e-3).min(g(2e-3, 1e-3));
+        assert!(close(j.rate_spread, g(1e-3, 4e-3) - half), "{j:?}");
+        assert!((j.rate_spread.unwrap() - (4f64.ln() - 0.5f64.ln())).abs() < 1e-6);
+        // The first pair (from 3 s) starts before the track is quiet: ln 3 - ln 1/2.
+        let j = judged(burst, [6.0; 5], 3.5);
+        assert!(close(j.rate_spread, g(1e-3, 3e-3) - half), "{j:?}");
+        assert!(close(j.growth_rate, g(1e-3, 3e-3)));
+        // Settled below the floor: still the judged pairs' spread, 0.7 - ln 2 1/s.
+        let f = [
+            1e-7f32,
+            5e-8,
+            2.5e-8,
+            1.25e-8,
+            (1.25e-8 * (-0.7f64).exp()) as f32,
+        ];
+        let j = judged(f, [6.0; 5], 0.0);
+        assert_eq!(j.status, Status::Decaying);
+        assert!(
+            (j.rate_spread.unwrap() - (0.7 - 2f64.ln())).abs() < 1e-6,
+            "{j:?}"
+        );
+        // A window shorter than the motion: no rate, no spread.
+        let j = judged(burst, [6.0, 6.0, 6.0, 2.0, 6.0], 0.0);
+        assert_eq!((j.growth_rate, j.rate_spread), (None, None));
+        // One judged pair only (the motion started in the last two windows): none.
+        let j = judged([0.0, 0.0, 0.0, 1e-3, 2e-3], [0.0, 0.0, 0.0, 6.0, 6.0], 0.0);
+        assert_eq!(j.reason, Some("motion_started_late"));
+        assert_eq!(j.rate_spread, None);
+        // Diverged: nothing.
+        let mut d = result(burst, [6.0; 5]);
+        d.diverged = true;
+        assert_eq!(judge(&d, &run(), 1e-3, 0.01, 0.0).rate_spread, None);
     }
 
     /// A curve's exit re-excites a bogie that had settled on the arc (the

@@ -452,6 +452,14 @@ impl Measured {
                 format!("the last two of {of} verdict windows"),
                 span(last(2)),
             ),
+            Over::KeptVerdictWindows => {
+                let k = crate::physics::accumulators::KEPT_WINDOWS;
+                (
+                    "from",
+                    format!("the last {} of {of} verdict windows", count_word(k)),
+                    span(last(k as u64)),
+                )
+            }
             Over::SteadyCurve => (
                 "over",
                 "each wheelset's time on the circular arc".to_string(),
@@ -492,6 +500,17 @@ impl Measured {
             .unwrap_or_default();
         sentence(&[format!("{label} {} {t}{}", self.prep, self.what)])
     }
+}
+
+/// A small count in words, as a sentence writes it ("five"); digits above twelve.
+fn count_word(n: usize) -> String {
+    const WORDS: [&str; 13] = [
+        "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+        "eleven", "twelve",
+    ];
+    WORDS
+        .get(n)
+        .map_or_else(|| n.to_string(), |w| w.to_string())
 }
 
 impl Provenance {
@@ -3685,6 +3704,11 @@ values = ["solid", "irw"]
                 Over::LastTwoVerdictWindows,
                 "t = 6.003 to 8.003 s (the last two of the 8 verdict windows)",
                 "from the last two of the run's verdict windows",
+            ),
+            (
+                Over::KeptVerdictWindows,
+                "t = 3.003 to 8.003 s (the last five of the 8 verdict windows)",
+                "from the last five of the run's verdict windows",
             ),
             (
                 Over::End,

@@ -74,6 +74,10 @@ pub enum Over {
     /// The last two verdict windows (the growth rate: the log ratio of their
     /// amplitudes over the window length).
     LastTwoVerdictWindows,
+    /// The verdict windows whose amplitudes are kept, the last
+    /// [`crate::physics::accumulators::KEPT_WINDOWS`] (the spread of the growth rates
+    /// of their pairs).
+    KeptVerdictWindows,
     /// Each wheelset's own steps on the circular arc of the curve (its steady-curve
     /// window; a time that differs between wheelsets and variants).
     SteadyCurve,

@@ -128,6 +128,13 @@ pub const COLUMNS: &[Column] = &[
     },
     super::MAX_CONTROL_TORQUE,
     super::RMS_CONTROL_TORQUE,
+    Column {
+        name: "rate_spread",
+        label: "spread of the growth rates",
+        unit: "1/s",
+        meaning: "max - min of the growth rates of the judged pairs of the last five verdict windows (up to four; a pair that starts before the track is tangent and smooth is left out, the last two never): about 0 for an exponential decay or growth and for a steady limit cycle, large for an irregular hunt (a DCW clutch sticking and slipping); empty where growth_rate is, and with fewer than two judged pairs",
+        over: Over::KeptVerdictWindows,
+    },
 ];
 
 /// Where the verdict changes: the edge between the variants whose `unstable` is false
@@ -243,6 +250,7 @@ pub fn cells(
         .sum();
     let seconds = run.steps as f64 * dt;
     row.set("growth_rate", Cell::opt(j.growth_rate))
+        .set("rate_spread", Cell::opt(j.rate_spread))
         .set("amplitude", Cell::opt(j.amplitude))
         .set("frequency", Cell::opt(j.frequency))
         .set("peak_y", Cell::Num(over(flat::PEAK_Y)))
@@ -326,6 +334,7 @@ mod tests {
             growth_rate: Some(-0.5),
             amplitude: Some(1e-3),
             frequency: None,
+            rate_spread: Some(0.25),
             reason: None,
         };
         let mut cfg = crate::physics::vehicle::config_of(&Params::default());
@@ -366,7 +375,8 @@ mod tests {
         let rms = ((4000.0 * 500.0f32.powi(2)) as f64 / 4000.0).sqrt();
         assert_eq!(c[17], Cell::Num(rms));
         assert!((rms - 500.0).abs() < 1e-9);
-        assert_eq!(c.len(), 18);
+        assert_eq!(c[18], Cell::Num(0.25), "rate_spread");
+        assert_eq!(c.len(), 19);
         let mut d = r;
         d.diverged = true;
         d.diverged_step = 1234;

@@ -129,19 +129,23 @@ fn steps_of(name: &str, steps: usize) -> std::ops::Range<usize> {
         Over::MetricsWindow => steps - steps / 4..steps,
         Over::LastVerdictWindow => steps - len..steps,
         Over::LastTwoVerdictWindows => steps - 2 * len..steps,
+        Over::KeptVerdictWindows => steps - 5 * len..steps,
         o => panic!("{name}: no history check over {o:?}"),
     }
 }
 
 /// The metrics of one variant from its history, rows `0 .. steps` (each step's start,
 /// where the engine's accumulators look), each over the steps its column declares
-/// ([`steps_of`]).
+/// ([`steps_of`]); `quiet` is the time from which the track is tangent and smooth
+/// ([`railsweep::verdict::quiet_from`]), before which a pair of verdict windows is not
+/// judged (the last two always are).
 fn metrics_from_history(
     h: &History,
     steps: usize,
     dt: f64,
     threshold: f64,
     wheel_load: f64,
+    quiet: f64,
 ) -> HashMap<&'static str, Option<f64>> {
     assert_eq!(h.rows, steps + 1, "one row per step plus the final state");
     let n_ws = h.n_ws();
@@ -229,6 +233,21 @@ fn metrics_from_history(
         .collect();
     let frequency = (turns.len() >= 2)
         .then(|| (turns.len() - 1) as f64 / (2.0 * (turns[turns.len() - 1] - turns[0])));
+    // The spread of the judged pairs' rates over the kept windows: five windows of
+    // `steps / 8` steps ending at `steps`; pairs newest first while they start once the
+    // track is quiet (the last two whatever).
+    let kept = over("rate_spread");
+    let len = kept.len() / 5;
+    let window = |w: usize| amp(kept.start + w * len..kept.start + (w + 1) * len);
+    let rates: Vec<f64> = (0..4)
+        .rev()
+        .take_while(|&k| k >= 2 || (kept.start + k * len) as f64 * dt >= quiet)
+        .map(|k| (window(k + 1) / window(k)).ln() / (len as f64 * dt))
+        .collect();
+    let rate_spread = (rates.len() >= 2).then(|| {
+        rates.iter().copied().fold(f64::MIN, f64::max)
+            - rates.iter().copied().fold(f64::MAX, f64::min)
+    });
     HashMap::from([
         ("peak_y", Some(peak_y)),
         ("rms_y", Some(rms_y)),
@@ -241,6 +260,7 @@ fn metrics_from_history(
         ("amplitude", Some(amp(over("amplitude")))),
         ("growth_rate", Some(growth_rate)),
         ("frequency", frequency),
+        ("rate_spread", rate_spread),
     ])
 }
 
@@ -309,11 +329,13 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
     // (column, rel, abs): lengths to 1e-3 + 0.1 um (f32 rounding of a 5 mm state over
     // ~24,000 steps), forces and powers to 1e-4 of their size, the crossing time and the
     // frequency to a few steps, the growth rate from two amplitudes to 1 %.
-    let tolerances: [(&str, f64, f64); 11] = [
+    let tolerances: [(&str, f64, f64); 12] = [
         ("peak_y", 1e-3, 1e-7),
         ("rms_y", 1e-3, 1e-7),
         ("amplitude", 1e-3, 1e-7),
         ("growth_rate", 1e-2, 1e-3),
+        // A difference of two such rates.
+        ("rate_spread", 1e-2, 2e-3),
         ("frequency", 1e-2, 0.0),
         ("max_q", 1e-4, 1e-3),
         ("max_qp", 1e-4, 1e-8),
@@ -334,7 +356,13 @@ fn stability_at_speed_columns_match_an_f64_history_of_each_variant() {
             r["wheelset.kind"], r["wheel.conicity"]
         );
         let hist = History::of_variant(&dir, "res", i, &[]);
-        let want = metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0);
+        let quiet = railsweep::verdict::quiet_from(&p);
+        let want =
+            metrics_from_history(&hist, steps, dt, threshold, p.get(P::AxleLoad) / 2.0, quiet);
+        println!(
+            "{var}: quiet from {quiet:.3} s, rate_spread {} (CSV), {:?} (history)",
+            r["rate_spread"], want["rate_spread"]
+        );
         compare_columns(r, &want, &tolerances, &var, &mut failures, &mut worst);
         // The columns that are not accumulators.
         assert_eq!(r["status"], "decaying", "{var}: below the critical speed");
@@ -689,7 +717,8 @@ fn critical_speed_hunting_columns_match_an_f64_history_at_speed_hunting() {
             &["--speed", &r["speed_hunting"], "--duration", "26 s"],
         );
         let p = sweep.variant(i as u64);
-        let want = metrics_from_history(&h, steps, dt, 1.0, p.get(P::AxleLoad) / 2.0);
+        let quiet = railsweep::verdict::quiet_from(&p);
+        let want = metrics_from_history(&h, steps, dt, 1.0, p.get(P::AxleLoad) / 2.0, quiet);
         for (col, metric) in [
             ("hunting_amplitude", "amplitude"),
             ("hunting_frequency", "frequency"),

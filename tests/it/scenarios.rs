@@ -412,7 +412,7 @@ fn stability_at_speed_arrays_match_the_csv() {
     let rows = csv_by_name(&dir.join("res/variants.csv"));
     assert_eq!(rows.len(), 6);
     let axes = dir.json("res/npy/axes.json");
-    assert_eq!(axes["metrics"].as_array().unwrap().len(), 18);
+    assert_eq!(axes["metrics"].as_array().unwrap().len(), 19);
     assert_eq!(
         axes["axes"][0]["values"],
         serde_json::json!([0.05, 0.175, 0.3])
