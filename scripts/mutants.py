@@ -644,6 +644,8 @@ RATE_SPREAD = [
     ("spread-kept-when-short", "src/verdict.rs", "        j.growth_rate = None;\n        j.rate_spread = None;\n", "        j.growth_rate = None;\n", SPREAD_LIB),
     ("spread-column-reads-growth", "src/scenario/stability_at_speed.rs", ".set(\"rate_spread\", Cell::opt(j.rate_spread))", ".set(\"rate_spread\", Cell::opt(j.growth_rate))", SPREAD_LIB),
     ("spread-stretch-two-windows", "src/map/mod.rs", "span(last(k as u64)),", "span(last(2)),", SPREAD_LIB),
+    ("columns-by-place", "src/map/mod.rs", "        .iter()\n        .map(|c| {\n            let name = header_name(c);\n            cells.iter().position(|h| *h == name)\n        })\n", "        .iter()\n        .enumerate()\n        .map(|(k, c)| {\n            let _ = header_name(c);\n            (k < cells.len()).then_some(k)\n        })\n", ["regression_an_older_result"]),
+    ("columns-unchecked", "src/cli/render.rs", "    map::check_columns(&dir, &sweep, &specs, only, &computed_by).map_err(UsageError)?;\n", "", ["regression_an_older_result"]),
     ("spread-without-quiet", "src/verdict.rs", "        .take_while(|&k| k + 2 >= NEWEST || start(k) >= quiet)\n        .map_while(rate)\n        .collect();\n    if rates.len() >= 2 && j.growth_rate.is_some() {\n        let (lo, hi) = rates\n", "        .take_while(|&k| k + 2 >= NEWEST || start(k) >= quiet)\n        .map_while(rate)\n        .collect();\n    if rates.len() >= 2 && j.growth_rate.is_some() {\n        let all: Vec<f64> = (0..NEWEST).filter_map(rate).collect();\n        let (lo, hi) = all\n", SPREAD_LIB),
 ]
 
@@ -695,7 +697,11 @@ def main():
                 how = "full suite"
         finally:
             subprocess.run(["git", "checkout", "--", path], cwd=ROOT)
-        if "error[E" in out and "could not compile" in out:
+        if rc == 124 and out == "timeout":
+            # Not caught: the tests did not finish (a machine shared with a build or CI
+            # can take longer than --timeout); run it again with a longer one.
+            verdict = "TIMED OUT"
+        elif "error[E" in out and "could not compile" in out:
             verdict = "DOES NOT COMPILE"
         elif rc == 0:
             verdict = "SURVIVED"

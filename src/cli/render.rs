@@ -210,6 +210,14 @@ fn prepare(args: &RenderArgs) -> Result<Prepared, UsageError> {
             s.colormap = Some(c);
         }
     }
+    // Every column the maps read is in the result (an older build's lacks the columns
+    // added since): refused before anything is drawn.
+    let only = match (&args.metric, args.map) {
+        (Some(_), _) => Some(specs.len()),
+        (None, i) => i,
+    };
+    let computed_by = format!("railsweep {}", map::Provenance::of(&m).software);
+    map::check_columns(&dir, &sweep, &specs, only, &computed_by).map_err(UsageError)?;
     Ok((dir, sweep, m, specs, size))
 }
 

@@ -23,7 +23,7 @@ use crate::render::heatmap::{
 use crate::render::{
     Bound, Canvas, Colormap, ContourLevel, Figure, HeatAxis, HeatPanel, Heatmap, Panel, Series,
 };
-use crate::results::{Column, Over};
+use crate::results::{axis_header, column_header as header_name, Column, Over};
 use crate::scenario::{Boundary, MapMetric, TitleSpeed};
 use crate::sweep::Sweep;
 use crate::verdict::Status;
@@ -1000,9 +1000,8 @@ fn read_cells(
         .iter()
         .map(|(a, _)| a.values.len() as u64)
         .product();
-    let n_axes = sweep.axes.len();
     let scale = read.scale;
-    for_each_row(csv, n_axes, sweep.len(), |index, cols| {
+    for_each_row(csv, sweep, |index, cols| {
         let status = Status::from_name(cols[0]);
         let c = sweep.coords(index);
         for (ax, at) in &lay.others {
@@ -1104,18 +1103,26 @@ fn read_cells(
 }
 
 /// Calls `f` with the index and the metric cells (as text, from `status` on) of every
-/// row of `variants.csv`.
+/// row of `variants.csv`, in the order of the scenario's table
+/// ([`crate::scenario::ScenarioKind::columns`]) whatever the order of the file's: its
+/// header finds each column by name and unit ([`csv_columns`]), so a result written by
+/// another build of railsweep, with other columns, is read by name (the columns a map
+/// needs are checked before it is drawn, [`check_columns`]; one the file does not have
+/// is read as empty). Until 2026-12-25 the cells were read by their place in today's
+/// table: a column added to it would have shifted every later one of an older result.
 fn for_each_row(
     csv: &Path,
-    n_axes: usize,
-    n_variants: u64,
+    sweep: &Sweep,
     mut f: impl FnMut(u64, &[&str]) -> Result<()>,
 ) -> Result<u64> {
+    let (n_axes, n_variants) = (sweep.axes.len(), sweep.len());
     let file = std::fs::File::open(csv).with_context(|| format!("reading {}", csv.display()))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
         .from_reader(std::io::BufReader::new(file));
+    let positions = csv_columns(sweep, csv, reader.headers()?)?;
+    let in_place = positions.iter().enumerate().all(|(k, p)| *p == Some(k));
     let mut rec = csv::StringRecord::new();
     let mut rows = 0u64;
     // Bounded by the file: one record per iteration.
@@ -1138,10 +1145,124 @@ fn for_each_row(
         if cols.len() < 1 + n_axes + 1 {
             bail!("{}:{line}: a row without its cells", csv.display());
         }
-        f(index, &cols[1 + n_axes..])?;
+        let cells = &cols[1 + n_axes..];
+        if in_place {
+            f(index, cells)?;
+        } else {
+            let ordered: Vec<&str> = positions
+                .iter()
+                .map(|p| p.and_then(|p| cells.get(p).copied()).unwrap_or(""))
+                .collect();
+            f(index, &ordered)?;
+        }
         rows += 1;
     }
     Ok(rows)
+}
+
+/// Where each of the scenario's columns is among the metric cells of `csv`'s rows
+/// (after `index` and the axes), by its header (`None`: the file has no such column,
+/// name and unit); an error when the header does not start with `index` and the
+/// sweep's axes.
+fn csv_columns(
+    sweep: &Sweep,
+    csv: &Path,
+    header: &csv::StringRecord,
+) -> Result<Vec<Option<usize>>> {
+    let n_axes = sweep.axes.len();
+    let axes: Vec<String> = sweep.axes.iter().map(|a| axis_header(a.key)).collect();
+    let start: Vec<&str> = header.iter().take(1 + n_axes).collect();
+    if start.first() != Some(&"index")
+        || start[1..] != axes.iter().map(String::as_str).collect::<Vec<_>>()[..]
+    {
+        bail!(
+            "{}: its header starts `{}`, not `index` and the sweep's axes (`{}`): not this sweep's results",
+            csv.display(),
+            start.join(","),
+            axes.join(",")
+        );
+    }
+    let cells: Vec<&str> = header.iter().skip(1 + n_axes).collect();
+    Ok(sweep
+        .scenario
+        .kind
+        .columns()
+        .iter()
+        .map(|c| {
+            let name = header_name(c);
+            cells.iter().position(|h| *h == name)
+        })
+        .collect())
+}
+
+/// The columns map `spec` reads from `variants.csv`: `status`, its metric, and those of
+/// its stability boundary, caveat, range beyond the search and shared colour scale.
+fn columns_read(sweep: &Sweep, spec: &MapSpec) -> Result<Vec<&'static Column>> {
+    let kind = sweep.scenario.kind;
+    let lay = resolve(sweep, spec)?;
+    let m = &lay.metric;
+    let mut names = vec!["status", m.column];
+    names.extend(flag_boundary(spec, m).map(|(c, _)| c));
+    names.extend(m.caveat.map(|c| c.column));
+    names.extend(m.beyond.map(|b| b.column));
+    names.extend(m.shares.iter().copied());
+    Ok(names
+        .into_iter()
+        .filter_map(|n| kind.columns().iter().find(|c| c.name == n))
+        .collect())
+}
+
+/// Checks, before anything is drawn, that `dir/variants.csv` has every column the maps
+/// of `set` read (by name and unit): a result computed by an older build of railsweep
+/// lacks the columns added since, and its map of one would be all "no value". The
+/// error names the file, the column, the map and the build that computed the result,
+/// and what to do.
+pub fn check_columns(
+    dir: &Path,
+    sweep: &Sweep,
+    specs: &[MapSpec],
+    only: Option<usize>,
+    computed_by: &str,
+) -> Result<(), String> {
+    let csv = dir.join("variants.csv");
+    let header = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_path(&csv)
+        .and_then(|mut r| r.headers().cloned())
+        .map_err(|e| format!("{}: {e}", csv.display()))?;
+    let present = csv_columns(sweep, &csv, &header).map_err(|e| format!("{e:#}"))?;
+    let columns = sweep.scenario.kind.columns();
+    for (i, spec) in specs.iter().enumerate() {
+        if only.is_some_and(|k| k != i + 1) || spec.metric.is_empty() {
+            continue;
+        }
+        let read = columns_read(sweep, spec)
+            .map_err(|e| format!("map {} ({}): {e:#}", i + 1, spec.metric))?;
+        for c in read {
+            let k = columns.iter().position(|x| x.name == c.name);
+            if k.is_some_and(|k| present[k].is_none()) {
+                let has: Vec<&str> = columns
+                    .iter()
+                    .zip(&present)
+                    .filter(|(c, p)| p.is_some() && c.name != "status" && c.name != "reason")
+                    .map(|(c, _)| c.name)
+                    .collect();
+                return Err(format!(
+                    "{}: no column `{}` for map {} ({}): the result was computed by {computed_by}, whose {} rows do not have it; rerun the sweep with this railsweep to map it (`railsweep run {} --out {} --force`), or map one of the columns it has: {}",
+                    csv.display(),
+                    header_name(c),
+                    i + 1,
+                    spec.metric,
+                    sweep.scenario.kind.name(),
+                    sweep.path.display(),
+                    dir.display(),
+                    has.join(", ")
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The title: the sweep's name, the metric, and the speed where the scenario has one
@@ -2252,14 +2373,13 @@ fn read_points_of(
         .context("a map of sampled points needs two axes (x and y)")?;
     let mut pts: Vec<Point> = Vec::new();
     let mut no_value = NoValue::of(lay.metric.empty);
-    let n_axes = sweep.axes.len();
     let beyond = beyond_of(sweep, &lay.metric);
     let caveat = lay
         .metric
         .caveat
         .map(|c| caveat_column(sweep, c))
         .transpose()?;
-    for_each_row(csv, n_axes, sweep.len(), |index, cols| {
+    for_each_row(csv, sweep, |index, cols| {
         let p = sweep.point(index);
         let status = Status::from_name(cols[0]);
         // A hatched status's point is hatched, value or not (as [`read_cells`]).
@@ -2466,6 +2586,14 @@ pub fn write_all(set: &MapSet<'_>, painter: &Painter<'_>) -> Result<Vec<PathBuf>
         return Ok(Vec::new());
     }
     let csv = dir.join("variants.csv");
+    check_columns(
+        dir,
+        sweep,
+        specs,
+        only,
+        &format!("railsweep {}", prov.software),
+    )
+    .map_err(anyhow::Error::msg)?;
     let maps = dir.join(FOLDER);
     std::fs::create_dir_all(&maps).with_context(|| format!("creating {}", maps.display()))?;
     let mut written = Vec::new();
@@ -2731,15 +2859,16 @@ values = ["solid", "irw"]
         .unwrap()
     }
 
-    /// The header line of a test's `variants.csv` of `sweep`: `index`, its axes' keys,
-    /// its scenario's columns with their units (the reader skips the header).
+    /// The header line of a test's `variants.csv` of `sweep`: `index`, its axes' keys
+    /// and its scenario's columns, with their units (as `run` writes it: the reader
+    /// finds the columns by it).
     fn csv_header(sweep: &Sweep) -> String {
         let mut text = String::from("index");
         for a in &sweep.axes {
-            text.push_str(&format!(",{}", a.key.key()));
+            text.push_str(&format!(",{}", axis_header(a.key)));
         }
         for c in sweep.scenario.kind.columns() {
-            text.push_str(&format!(",{} [{}]", c.name, c.unit));
+            text.push_str(&format!(",{}", header_name(c)));
         }
         text.push('\n');
         text

@@ -204,17 +204,25 @@ pub struct SweepInterrupted {
 /// `variants.csv`, row for row.
 pub const WHEELS_CSV: &str = "wheels.csv";
 
+/// An axis's name in the headers of the CSV files: `primary.kx [N/m]`.
+pub(crate) fn axis_header(key: crate::params::P) -> String {
+    let unit = match key.spec().kind {
+        Kind::Real { unit, .. } => unit,
+        Kind::Bool => "bool",
+        Kind::Choice(_) => "choice",
+    };
+    format!("{} [{unit}]", key.key())
+}
+
+/// A column's name in the header of `variants.csv`: `growth_rate [1/s]`.
+pub(crate) fn column_header(c: &Column) -> String {
+    format!("{} [{}]", c.name, c.unit)
+}
+
 /// `index` and the axis columns of both CSV files' headers.
 fn header_start(plan: &RunPlan) -> Vec<String> {
     let mut h = vec!["index".to_string()];
-    for ax in &plan.sweep.axes {
-        let unit = match ax.key.spec().kind {
-            Kind::Real { unit, .. } => unit,
-            Kind::Bool => "bool",
-            Kind::Choice(_) => "choice",
-        };
-        h.push(format!("{} [{unit}]", ax.key.key()));
-    }
+    h.extend(plan.sweep.axes.iter().map(|ax| axis_header(ax.key)));
     h
 }
 
@@ -236,9 +244,7 @@ pub(crate) fn wheels_header(plan: &RunPlan) -> Option<String> {
 
 fn header(plan: &RunPlan) -> String {
     let mut h = header_start(plan);
-    for c in plan.sweep.scenario.kind.columns() {
-        h.push(format!("{} [{}]", c.name, c.unit));
-    }
+    h.extend(plan.sweep.scenario.kind.columns().iter().map(column_header));
     csv_text([h])
 }
 

@@ -372,3 +372,97 @@ fn map_tables_are_checked_before_the_run() {
         dir.assert_usage_error(&["run", "sweep.toml", "--out", "OUT"], "OUT", needles);
     }
 }
+
+/// `variants.csv` of `dir/OUT` rewritten with its metric columns (after `index` and the
+/// two axes) taken in the order `pick` gives from the header's names (columns it leaves
+/// out are dropped), as another build of railsweep could have written it.
+fn rewrite_columns(dir: &Dir, pick: impl Fn(&[String]) -> Vec<usize>) {
+    let path = dir.join("OUT/variants.csv");
+    let mut r = csv::Reader::from_path(&path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let order: Vec<usize> = (0..3)
+        .chain(pick(&header[3..]).into_iter().map(|k| k + 3))
+        .collect();
+    let mut w = csv::Writer::from_path(path.with_extension("new")).unwrap();
+    w.write_record(order.iter().map(|&k| header[k].as_str()))
+        .unwrap();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        w.write_record(order.iter().map(|&k| rec.get(k).unwrap_or("")))
+            .unwrap();
+    }
+    w.flush().unwrap();
+    std::fs::rename(path.with_extension("new"), &path).unwrap();
+}
+
+/// Every file of `dir/OUT/maps/` with its bytes, in name order.
+fn maps_and_bytes(dir: &Dir) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    railsweep::map::map_files(&dir.join("OUT"))
+        .into_iter()
+        .map(|p| {
+            let b = std::fs::read(&p).unwrap();
+            (p, b)
+        })
+        .collect()
+}
+
+/// Regression (2026-12-25): `render --metric rate_spread` of a result computed before
+/// the column existed drew a map that was all "no value (decaying, growing)", and the
+/// cells were read by their place in today's column table, so a column added before
+/// others would have shifted every later one of an older result onto the wrong metric.
+/// The header now finds each column by name and unit: a result whose columns stand in
+/// another order draws the same maps, byte for byte, and a map of a column the result
+/// does not have is refused before anything is drawn (exit 2), naming the column, the
+/// build that computed the result and what to do.
+#[test]
+fn regression_an_older_result_s_columns_are_read_by_name_and_a_missing_one_is_refused() {
+    let dir = tiny_result();
+    let before = maps_and_bytes(&dir);
+    assert_eq!(before.len(), 2, "peak_y and growth_rate");
+    let named = |h: &[String], n: &str| {
+        h.iter()
+            .position(|c| c.starts_with(&format!("{n} [")))
+            .unwrap()
+    };
+    // The metric columns reversed: what the maps read (status, peak_y, growth_rate,
+    // unstable) all stand elsewhere.
+    rewrite_columns(&dir, |h| {
+        let order: Vec<usize> = (0..h.len()).rev().collect();
+        assert_ne!(order[0], named(h, "status"));
+        order
+    });
+    ok_in(&dir, &["render", "OUT", "--backend", "cpu"]);
+    assert!(
+        maps_and_bytes(&dir) == before,
+        "the same maps from columns in another order"
+    );
+    // Without rate_spread (as written before it existed).
+    rewrite_columns(&dir, |h| {
+        (0..h.len())
+            .filter(|&k| k != named(h, "rate_spread"))
+            .collect()
+    });
+    let index = std::fs::read(dir.join("OUT/index.html")).unwrap();
+    let o = dir.railsweep(&["render", "OUT", "--metric", "rate_spread"]);
+    let err = crate::cli::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for needle in [
+        "OUT/variants.csv",
+        "no column `rate_spread [1/s]`",
+        "computed by railsweep",
+        "--force",
+        "peak_y",
+    ] {
+        assert!(err.contains(needle), "{needle:?} not in: {err}");
+    }
+    assert!(maps_and_bytes(&dir) == before, "nothing drawn");
+    assert!(std::fs::read(dir.join("OUT/index.html")).unwrap() == index);
+    // Its other columns still map.
+    ok_in(&dir, &["render", "OUT", "--backend", "cpu"]);
+    assert!(maps_and_bytes(&dir) == before);
+    ok_in(
+        &dir,
+        &["render", "OUT", "--metric", "rms_y", "--backend", "cpu"],
+    );
+    assert_eq!(maps_and_bytes(&dir).len(), 3);
+}
