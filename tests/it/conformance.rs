@@ -278,6 +278,20 @@ pub fn every_accumulator_matches_f64_oracle(b: &mut dyn Backend) {
 /// The quickstart grid: Cho & Kwak's bogie with linear creep and no flange (a linear
 /// model), 16 conicities from 0.02 to 0.4 x 16 primary longitudinal stiffnesses from
 /// 1e5 to 1e8 N/m (log), at 120 km/h.
+/// The run length `run` derives for the variants `ps` [steps]: the slowest one's
+/// `verdict::min_duration`, at least `plan::MIN_DERIVED_DURATION`.
+fn derived_steps(ps: &[Params]) -> u32 {
+    ps.iter()
+        .map(|p| {
+            let d = railsweep::verdict::min_duration(p)
+                .unwrap()
+                .max(railsweep::plan::MIN_DERIVED_DURATION);
+            (d / p.get(P::TimeStep)).ceil() as u32
+        })
+        .max()
+        .unwrap()
+}
+
 fn linear_grid() -> Vec<Params> {
     let mut ps = Vec::new();
     for i in 0..16 {
@@ -307,17 +321,7 @@ pub fn linear_verdict_agrees_with_eigenvalues(b: &mut dyn Backend) {
     use railsweep::stability;
     use railsweep::verdict::{self, Status};
     let ps = linear_grid();
-    // The run length `run` derives for this grid.
-    let steps = ps
-        .iter()
-        .map(|p| {
-            let d = verdict::min_duration(p)
-                .unwrap()
-                .max(railsweep::plan::MIN_DERIVED_DURATION);
-            (d / p.get(P::TimeStep)).ceil() as u32
-        })
-        .max()
-        .unwrap();
+    let steps = derived_steps(&ps);
     let run = Run::new(steps, 0.003, 0.005);
     let res = b.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
     let speed = 120.0 / 3.6;
@@ -426,16 +430,7 @@ fn the_verdict_agrees_with_the_eigenvalues_on_every_configuration() {
                     ps.push(p);
                 }
             }
-            let steps = ps
-                .iter()
-                .map(|p| {
-                    let d = verdict::min_duration(p)
-                        .unwrap()
-                        .max(railsweep::plan::MIN_DERIVED_DURATION);
-                    (d / p.get(P::TimeStep)).ceil() as u32
-                })
-                .max()
-                .unwrap();
+            let steps = derived_steps(&ps);
             let run = Run::new(steps, 0.003, 0.005);
             let res = cpu.run(&vehicles(&ps), &run, &mut |_| {}).unwrap();
             let mut here = 0;
